@@ -1,0 +1,201 @@
+//! The command line: the only place that touches files, the terminal, clap, indicatif and exit
+//! codes. Each subcommand lives in its own file; this one holds the argument types they share
+//! (train selection, scenario flags), the progress-bar factory and the results-folder helper.
+
+pub mod analyze;
+pub mod simulate;
+
+use anyhow::{bail, Context};
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rideopt::config::{builtin_keys, Train};
+use rideopt::excitation::spectrum::{TrackSpectrum, WavelengthBand};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// rideopt: vertical ride comfort and suspension optimisation for railway vehicles.
+#[derive(Debug, Parser)]
+#[command(name = "rideopt", version, about, args_conflicts_with_subcommands = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Frequency-domain analysis of one train: modes, comfort indices, strokes, wheel loads.
+    Analyze(analyze::AnalyzeArgs),
+    /// List the compiled-in trains with their key figures.
+    Trains,
+    /// Time-domain simulation of one train on a seed input, a synthetic or a measured track.
+    Simulate(simulate::SimulateArgs),
+    /// Rerun the seed paper's experiment and compare with its published values.
+    Reproduce(simulate::ReproduceArgs),
+}
+
+/// Which train(s): a compiled-in key, `all`, or a TOML file.
+#[derive(Debug, Clone, Args)]
+pub struct TrainArgs {
+    /// Train key (thalys, ice3, crh2, manchester) or `all`.
+    #[arg(long, conflicts_with = "config")]
+    pub train: Option<String>,
+    /// A vehicle file in the format of configs/*.toml.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+}
+
+impl TrainArgs {
+    /// Loads the selected trains (in the order of the compiled-in list for `all`).
+    pub fn load(&self) -> anyhow::Result<Vec<Train>> {
+        match (&self.train, &self.config) {
+            (_, Some(path)) => {
+                let text = read_file(path)?;
+                Ok(vec![Train::from_toml_str(&text, &path.display().to_string())?])
+            }
+            (Some(key), None) if key == "all" => Ok(Train::all_builtin()),
+            (Some(key), None) => Ok(vec![Train::builtin(key)?]),
+            (None, None) => bail!("no train given: use --train KEY (one of {}, all) or --config FILE", builtin_keys().join(", ")),
+        }
+    }
+
+    /// Loads exactly one train (`all` is refused).
+    pub fn load_one(&self) -> anyhow::Result<Train> {
+        let mut trains = self.load()?;
+        if trains.len() != 1 {
+            bail!("this command takes one train, not 'all'");
+        }
+        Ok(trains.remove(0))
+    }
+}
+
+/// Scenario flags shared by analyze, optimize and simulate.
+#[derive(Debug, Clone, Args)]
+pub struct ScenarioArgs {
+    /// Speed [km/h] (default: the train's service speed).
+    #[arg(long, value_name = "V")]
+    pub speed_kmh: Option<f64>,
+    /// Track spectrum: german-low, german-high, fra-1 … fra-6, or a CSV file (SPEC §2.2 format).
+    #[arg(long, value_name = "NAME|FILE", default_value = "german-low")]
+    pub track: String,
+    /// Wavelength band [m] as MIN,MAX.
+    #[arg(long, value_name = "MIN,MAX", value_delimiter = ',', num_args = 2, default_values_t = [1.0, 150.0])]
+    pub wavelength_m: Vec<f64>,
+}
+
+impl ScenarioArgs {
+    /// The speed [m/s] for `train`, checked > 0.
+    pub fn speed(&self, train: &Train) -> anyhow::Result<f64> {
+        match self.speed_kmh {
+            None => Ok(train.service_speed),
+            Some(v) if v.is_finite() && v > 0.0 => Ok(v / 3.6),
+            Some(v) => bail!("--speed-kmh = {v} is not allowed: a finite speed > 0 km/h"),
+        }
+    }
+
+    /// The wavelength band.
+    pub fn band(&self) -> anyhow::Result<WavelengthBand> {
+        Ok(WavelengthBand::new(self.wavelength_m[0], self.wavelength_m[1]).context("--wavelength-m")?)
+    }
+
+    /// The track spectrum (a known name, or a CSV file).
+    pub fn spectrum(&self) -> anyhow::Result<TrackSpectrum> {
+        track_spectrum(&self.track)
+    }
+}
+
+/// A track spectrum by name, or read from a CSV file when the name is a path to one.
+pub fn track_spectrum(name: &str) -> anyhow::Result<TrackSpectrum> {
+    if TrackSpectrum::KNOWN.contains(&name) {
+        return Ok(TrackSpectrum::named(name)?);
+    }
+    let path = Path::new(name);
+    if name.ends_with(".csv") || path.exists() {
+        let text = read_file(path)?;
+        return Ok(TrackSpectrum::from_csv_str(&text, &path.display().to_string())?);
+    }
+    Ok(TrackSpectrum::named(name)?)
+}
+
+/// Reads a text file with the file name in the error.
+pub fn read_file(path: &Path) -> anyhow::Result<String> {
+    std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
+}
+
+/// The one progress-bar factory: hidden when stderr is not a terminal or with `--quiet`.
+pub fn progress_bar(len: u64, quiet: bool, what: &str) -> ProgressBar {
+    let pb = ProgressBar::new(len);
+    if quiet || !std::io::stderr().is_terminal() {
+        pb.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    pb.set_style(
+        ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} {per_sec} ETA {eta}")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    pb.set_message(what.to_string());
+    pb
+}
+
+/// Creates a new results folder (never overwriting an existing non-empty one) and checks it is
+/// writable, before any computing.
+pub fn create_out_dir(dir: &Path) -> anyhow::Result<PathBuf> {
+    if dir.exists() && std::fs::read_dir(dir).map(|mut d| d.next().is_some()).unwrap_or(false) {
+        bail!("output folder {} exists and is not empty; choose another --out", dir.display());
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
+    let probe = dir.join(".write-test");
+    std::fs::write(&probe, b"").with_context(|| format!("output folder {} is not writable", dir.display()))?;
+    std::fs::remove_file(&probe).ok();
+    Ok(dir.to_path_buf())
+}
+
+/// Writes a file atomically (temporary name, then rename), so no partial file is ever
+/// presented as complete.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    let tmp = path.with_extension("partial");
+    std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
+}
+
+/// A timestamp for folder names, `YYYYmmdd-HHMMSS` (UTC).
+pub fn timestamp() -> String {
+    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+    let days = secs / 86400;
+    let rem = secs % 86400;
+    // civil-from-days (H. Hinnant's algorithm)
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36524 - doe / 146_096) / 365;
+    let y = yoe + era * 400;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = if m <= 2 { y + 1 } else { y };
+    format!("{y:04}{m:02}{d:02}-{:02}{:02}{:02}", rem / 3600, (rem % 3600) / 60, rem % 60)
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Some(Command::Analyze(a)) => analyze::run(&a),
+        Some(Command::Trains) => analyze::run_trains(),
+        Some(Command::Simulate(a)) => simulate::run_simulate(&a),
+        Some(Command::Reproduce(a)) => simulate::run_reproduce(&a),
+        None => bail!("no command given; try `rideopt --help`"),
+    }
+}
+
+/// Entry point used by `main`: parse, run, print errors as one chain, exit code 2 on error.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

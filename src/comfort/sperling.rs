@@ -1,0 +1,1 @@
+//! Sperling ride comfort index (SPEC §3.1).

@@ -1,0 +1,1 @@
+//! Time-domain comfort indices (SPEC §3 on sampled signals).

@@ -1,0 +1,316 @@
+//! Vehicle configuration files (`configs/*.toml`): the serde types, the compiled-in trains and
+//! `validate()` into a [`Train`] once at the boundary. Unknown keys are refused
+//! (`deny_unknown_fields`) and no physical parameter has a default.
+//!
+//! Format (SI, units in comments; non-SI only with the unit in the key name):
+//!
+//! ```toml
+//! key = "thalys"
+//! name = "French Thalys (PBKA)"
+//! service_speed_kmh = 300.0
+//! note = "optional free text shown in reports"
+//! [vehicle]
+//! m_c = 26721.0            # [kg]
+//! i_c = 1.15e6             # [kg m^2]
+//! bogie_spacing_m = 18.7   # 2 l_c [m]
+//! m_b = 3261.0             # [kg]
+//! i_b = 2870.0             # [kg m^2]
+//! wheelbase_m = 3.0        # 2 l_b [m]
+//! k1z = 2.09e6             # [N/m] per wheelset
+//! c1z = 40e3               # [N s/m] per wheelset
+//! k2z = 2.45e6             # [N/m] per bogie
+//! c2z = 40e3               # [N s/m] per bogie
+//! # m_w = 1800.0           # optional wheelset mass [kg]
+//! [element_factors]        # optional: per-element multipliers (breaks the symmetry)
+//! k1z = [1.0, 1.0, 1.1, 1.1]
+//! [bounds]                 # optional absolute optimisation bounds [SI]
+//! c2z = [20e3, 80e3]
+//! ```
+
+use crate::error::{require_positive, Error, Result};
+use crate::model::{ElementFactors, Suspension, Vehicle};
+use serde::{Deserialize, Serialize};
+
+/// The shipped train files, compiled in so `--train KEY` works from any directory.
+pub const BUILTIN: &[(&str, &str)] = &[
+    ("thalys", include_str!("../configs/thalys.toml")),
+    ("ice3", include_str!("../configs/ice3.toml")),
+    ("crh2", include_str!("../configs/crh2.toml")),
+    ("manchester", include_str!("../configs/manchester.toml")),
+];
+
+/// The `[vehicle]` table as written in the file.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleFile {
+    /// Car-body mass [kg].
+    pub m_c: f64,
+    /// Car-body pitch inertia [kg m²].
+    pub i_c: f64,
+    /// Distance between bogie centres 2 l_c [m].
+    pub bogie_spacing_m: f64,
+    /// Bogie mass [kg].
+    pub m_b: f64,
+    /// Bogie pitch inertia [kg m²].
+    pub i_b: f64,
+    /// Bogie wheelbase 2 l_b [m].
+    pub wheelbase_m: f64,
+    /// Primary vertical stiffness per wheelset [N/m].
+    pub k1z: f64,
+    /// Primary vertical damping per wheelset [N s/m].
+    pub c1z: f64,
+    /// Secondary vertical stiffness per bogie [N/m].
+    pub k2z: f64,
+    /// Secondary vertical damping per bogie [N s/m].
+    pub c2z: f64,
+    /// Optional wheelset mass [kg].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub m_w: Option<f64>,
+}
+
+/// Optional per-element multipliers.
+#[derive(Debug, Clone, Deserialize, Serialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct FactorsFile {
+    /// Multipliers of k1z per wheelset.
+    pub k1z: Option<[f64; 4]>,
+    /// Multipliers of c1z per wheelset.
+    pub c1z: Option<[f64; 4]>,
+    /// Multipliers of k2z front, rear.
+    pub k2z: Option<[f64; 2]>,
+    /// Multipliers of c2z front, rear.
+    pub c2z: Option<[f64; 2]>,
+}
+
+/// Optional absolute optimisation bounds [SI] per design variable.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, Default, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BoundsFile {
+    /// [N/m]
+    pub k1z: Option<[f64; 2]>,
+    /// [N s/m]
+    pub c1z: Option<[f64; 2]>,
+    /// [N/m]
+    pub k2z: Option<[f64; 2]>,
+    /// [N s/m]
+    pub c2z: Option<[f64; 2]>,
+}
+
+impl BoundsFile {
+    /// The bounds of variable `i` in (k1z, c1z, k2z, c2z) order.
+    pub fn get(&self, i: usize) -> Option<[f64; 2]> {
+        [self.k1z, self.c1z, self.k2z, self.c2z][i]
+    }
+}
+
+/// A train file as written.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainFile {
+    /// Short key used on the command line.
+    pub key: String,
+    /// Full name.
+    pub name: String,
+    /// Service speed [km/h].
+    pub service_speed_kmh: f64,
+    /// Free-text note shown in reports.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
+    /// Inertia, geometry, suspension.
+    pub vehicle: VehicleFile,
+    /// Optional per-element multipliers.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub element_factors: Option<FactorsFile>,
+    /// Optional absolute optimisation bounds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bounds: Option<BoundsFile>,
+}
+
+/// A validated train.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Train {
+    /// Short key.
+    pub key: String,
+    /// Full name.
+    pub name: String,
+    /// Service speed [m/s].
+    pub service_speed: f64,
+    /// Note for reports.
+    pub note: Option<String>,
+    /// The validated vehicle with its baseline suspension.
+    pub vehicle: Vehicle,
+    /// Absolute optimisation bounds from the file, if any.
+    pub bounds: BoundsFile,
+}
+
+impl Train {
+    /// Service speed [km/h].
+    pub fn service_speed_kmh(&self) -> f64 {
+        self.service_speed * 3.6
+    }
+
+    /// The baseline suspension.
+    pub fn baseline(&self) -> Suspension {
+        self.vehicle.suspension
+    }
+
+    /// Parses and validates a train file; `source_name` names the file in errors.
+    pub fn from_toml_str(text: &str, source_name: &str) -> Result<Train> {
+        let file: TrainFile = toml::from_str(text).map_err(|e| {
+            let line = e.span().map(|s| text[..s.start.min(text.len())].lines().count().max(1)).unwrap_or(0);
+            Error::parse(source_name, line, e.message().to_string())
+        })?;
+        file.validate().map_err(|e| match e {
+            Error::InvalidParameter { name, value, allowed } => {
+                Error::InvalidParameter { name: format!("{source_name}: {name}"), value, allowed }
+            }
+            other => other,
+        })
+    }
+
+    /// A compiled-in train by key.
+    pub fn builtin(key: &str) -> Result<Train> {
+        let (k, text) = BUILTIN.iter().find(|(k, _)| *k == key).ok_or_else(|| Error::UnknownName {
+            kind: "train".into(),
+            name: key.into(),
+            known: format!("{}, all (or --config FILE)", builtin_keys().join(", ")),
+        })?;
+        Train::from_toml_str(text, &format!("configs/{k}.toml (compiled in)"))
+    }
+
+    /// Every compiled-in train, in the order of [`BUILTIN`].
+    pub fn all_builtin() -> Vec<Train> {
+        BUILTIN.iter().map(|(k, _)| Train::builtin(k).expect("shipped configs are valid (tested)")).collect()
+    }
+}
+
+/// Keys of the compiled-in trains.
+pub fn builtin_keys() -> Vec<&'static str> {
+    BUILTIN.iter().map(|(k, _)| *k).collect()
+}
+
+impl TrainFile {
+    /// Validates into a [`Train`]: every physical parameter finite and > 0.
+    pub fn validate(&self) -> Result<Train> {
+        let v = &self.vehicle;
+        let speed_kmh = require_positive("service_speed_kmh", self.service_speed_kmh)?;
+        let spacing = require_positive("vehicle.bogie_spacing_m", v.bogie_spacing_m)?;
+        let wheelbase = require_positive("vehicle.wheelbase_m", v.wheelbase_m)?;
+        for (name, x) in [
+            ("vehicle.m_c", v.m_c),
+            ("vehicle.i_c", v.i_c),
+            ("vehicle.m_b", v.m_b),
+            ("vehicle.i_b", v.i_b),
+            ("vehicle.k1z", v.k1z),
+            ("vehicle.c1z", v.c1z),
+            ("vehicle.k2z", v.k2z),
+            ("vehicle.c2z", v.c2z),
+        ] {
+            require_positive(name, x)?;
+        }
+        if let Some(mw) = v.m_w {
+            require_positive("vehicle.m_w", mw)?;
+        }
+        if wheelbase >= spacing {
+            return Err(Error::invalid(
+                "vehicle.wheelbase_m",
+                wheelbase,
+                format!("less than bogie_spacing_m = {spacing} m (the bogies would overlap)"),
+            ));
+        }
+        let mut factors = ElementFactors::default();
+        if let Some(f) = &self.element_factors {
+            if let Some(x) = f.k1z {
+                factors.k1z = x;
+            }
+            if let Some(x) = f.c1z {
+                factors.c1z = x;
+            }
+            if let Some(x) = f.k2z {
+                factors.k2z = x;
+            }
+            if let Some(x) = f.c2z {
+                factors.c2z = x;
+            }
+        }
+        let bounds = self.bounds.unwrap_or_default();
+        for (i, name) in ["k1z", "c1z", "k2z", "c2z"].iter().enumerate() {
+            if let Some([lo, hi]) = bounds.get(i) {
+                require_positive(&format!("bounds.{name}[0]"), lo)?;
+                require_positive(&format!("bounds.{name}[1]"), hi)?;
+                if lo >= hi {
+                    return Err(Error::invalid(format!("bounds.{name}"), format!("[{lo}, {hi}]"), "lower < upper"));
+                }
+            }
+        }
+        let vehicle = Vehicle {
+            m_c: v.m_c,
+            i_c: v.i_c,
+            l_c: spacing / 2.0,
+            m_b: v.m_b,
+            i_b: v.i_b,
+            l_b: wheelbase / 2.0,
+            m_w: v.m_w,
+            suspension: Suspension { k1z: v.k1z, c1z: v.c1z, k2z: v.k2z, c2z: v.c2z },
+            factors,
+        }
+        .validated()?;
+        if self.key.is_empty() || !self.key.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+            return Err(Error::invalid("key", &self.key, "a non-empty name of letters, digits, '-' or '_'"));
+        }
+        Ok(Train {
+            key: self.key.clone(),
+            name: self.name.clone(),
+            service_speed: speed_kmh / 3.6,
+            note: self.note.clone(),
+            vehicle,
+            bounds,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_shipped_config_parses_and_matches_spec_table() {
+        // SPEC §1.1 Table (seed Table 3) and the foundation issue's Manchester values.
+        let t = Train::builtin("thalys").unwrap();
+        assert_eq!(t.vehicle.suspension, Suspension { k1z: 2.09e6, c1z: 40e3, k2z: 2.45e6, c2z: 40e3 });
+        assert!((t.vehicle.l_c - 9.35).abs() < 1e-12 && (t.vehicle.l_b - 1.5).abs() < 1e-12);
+        assert!((t.service_speed_kmh() - 300.0).abs() < 1e-9);
+        let c = Train::builtin("crh2").unwrap();
+        assert!((c.service_speed_kmh() - 250.0).abs() < 1e-9);
+        assert!((c.vehicle.suspension.k2z - 0.1931e6).abs() < 1e-6);
+        assert_eq!(Train::all_builtin().len(), 4);
+        for (k, _) in BUILTIN {
+            assert_eq!(Train::builtin(k).unwrap().key, *k);
+        }
+    }
+
+    #[test]
+    fn unknown_key_names_the_key_and_line() {
+        let text = BUILTIN[0].1.replace("m_b = 3261.0", "m_bogie = 3261.0");
+        let e = Train::from_toml_str(&text, "x.toml").unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("x.toml") && msg.contains("m_bogie"), "{msg}");
+        match e {
+            Error::Parse { line, .. } => assert!(line > 1),
+            other => panic!("expected parse error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn non_positive_parameter_is_named() {
+        let text = BUILTIN[0].1.replace("c2z = 40e3", "c2z = -1.0");
+        let msg = Train::from_toml_str(&text, "x.toml").unwrap_err().to_string();
+        assert!(msg.contains("vehicle.c2z") && msg.contains("-1") && msg.contains("> 0"), "{msg}");
+    }
+
+    #[test]
+    fn unknown_builtin_lists_known() {
+        let msg = Train::builtin("tgv").unwrap_err().to_string();
+        assert!(msg.contains("thalys") && msg.contains("manchester"), "{msg}");
+    }
+}

@@ -1,0 +1,1 @@
+//! Time-domain wheelset inputs (SPEC §2.3).

@@ -1,0 +1,1 @@
+//! Track irregularity spectra (SPEC §2.2).

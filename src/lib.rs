@@ -1,0 +1,31 @@
+//! # rideopt
+//!
+//! Vertical ride-comfort analysis and suspension parameter optimisation for railway vehicles,
+//! on the 6-DOF half-car model of SPEC.md (body bounce and pitch, two bogies in bounce and
+//! pitch, four wheelsets following the track).
+//!
+//! The data flow:
+//! config → validated parameters and scenario → linear model → response spectrum or time
+//! history → comfort index → objective → optimiser / sweep → report.
+//!
+//! * [`config`]: TOML vehicle files, validated once into [`model::Vehicle`].
+//! * [`model`]: M-C-K assembly, state space, block structure, modal analysis.
+//! * [`excitation`]: track spectra and time-domain inputs.
+//! * [`response`]: frequency-domain and time-domain responses.
+//! * [`comfort`]: Sperling, ISO 2631-1 / EN 12299 weightings and scales.
+//! * [`evaluate`]: `evaluate(design, scenario) -> Evaluation`, the one path every command uses.
+//!
+//! The library does no I/O: it takes values and returns values; writers take any `io::Write`.
+#![warn(missing_docs)]
+#![deny(clippy::float_cmp)]
+
+pub mod comfort;
+pub mod config;
+pub mod error;
+pub mod evaluate;
+pub mod excitation;
+pub mod model;
+pub mod report;
+pub mod response;
+
+pub use error::{Error, Result};

@@ -1,0 +1,406 @@
+//! The 6-DOF vertical half-car model of SPEC.md §1: vehicle parameters, the general M-C-K
+//! assembly with its wheel-input matrices, the first-order state space, and the block structure
+//! (bounce pair, pitch pair, two bogie-pitch scalars) that the fast frequency path and the modal
+//! analysis use.
+//!
+//! Coordinates `q = [z_c, θ_c, z_b1, θ_b1, z_b2, θ_b2]` (m, rad), x forward, z up, pitch
+//! nose-up (a point at x on a body moves `z + x·θ`). Front bogie at `x = +l_c`, rear at `−l_c`;
+//! wheelsets at `l_c + l_b`, `l_c − l_b`, `−l_c + l_b`, `−l_c − l_b` (wheelset 1 leads).
+
+pub mod modal;
+
+use crate::error::{require_positive, Error, Result};
+use nalgebra::{SMatrix, SVector};
+
+/// 6×6 real matrix.
+pub type Mat6 = SMatrix<f64, 6, 6>;
+/// 6×4 real matrix (wheel-input columns).
+pub type Mat6x4 = SMatrix<f64, 6, 4>;
+/// 12×12 real matrix (first-order system).
+pub type Mat12 = SMatrix<f64, 12, 12>;
+/// 12×4 real matrix (first-order input matrix).
+pub type Mat12x4 = SMatrix<f64, 12, 4>;
+/// 6-vector.
+pub type Vec6 = SVector<f64, 6>;
+
+/// Index of each coordinate in `q`.
+pub mod dof {
+    /// Body bounce z_c [m].
+    pub const ZC: usize = 0;
+    /// Body pitch θ_c [rad].
+    pub const THC: usize = 1;
+    /// Front bogie bounce z_b1 [m].
+    pub const ZB1: usize = 2;
+    /// Front bogie pitch θ_b1 [rad].
+    pub const THB1: usize = 3;
+    /// Rear bogie bounce z_b2 [m].
+    pub const ZB2: usize = 4;
+    /// Rear bogie pitch θ_b2 [rad].
+    pub const THB2: usize = 5;
+}
+
+/// The four design parameters of the suspension (the nominal value of each element type).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Suspension {
+    /// Primary vertical stiffness per wheelset [N/m].
+    pub k1z: f64,
+    /// Primary vertical damping per wheelset [N·s/m].
+    pub c1z: f64,
+    /// Secondary vertical stiffness per bogie [N/m].
+    pub k2z: f64,
+    /// Secondary vertical damping per bogie [N·s/m].
+    pub c2z: f64,
+}
+
+impl Suspension {
+    /// The values in the order (k1z, c1z, k2z, c2z).
+    pub fn to_array(&self) -> [f64; 4] {
+        [self.k1z, self.c1z, self.k2z, self.c2z]
+    }
+    /// Builds from (k1z, c1z, k2z, c2z).
+    pub fn from_array(a: [f64; 4]) -> Self {
+        Suspension { k1z: a[0], c1z: a[1], k2z: a[2], c2z: a[3] }
+    }
+    /// Each value multiplied by `factor`.
+    pub fn scaled(&self, factors: [f64; 4]) -> Self {
+        let a = self.to_array();
+        Self::from_array([a[0] * factors[0], a[1] * factors[1], a[2] * factors[2], a[3] * factors[3]])
+    }
+}
+
+/// Per-element multipliers of the nominal suspension values, for vehicles whose elements differ
+/// (this breaks the block structure; the general M-C-K path is then used). All 1 = symmetric.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ElementFactors {
+    /// Multipliers of k1z for wheelsets 1–4 [-].
+    pub k1z: [f64; 4],
+    /// Multipliers of c1z for wheelsets 1–4 [-].
+    pub c1z: [f64; 4],
+    /// Multipliers of k2z for the front and rear secondary [-].
+    pub k2z: [f64; 2],
+    /// Multipliers of c2z for the front and rear secondary [-].
+    pub c2z: [f64; 2],
+}
+
+impl Default for ElementFactors {
+    fn default() -> Self {
+        ElementFactors { k1z: [1.0; 4], c1z: [1.0; 4], k2z: [1.0; 2], c2z: [1.0; 2] }
+    }
+}
+
+impl ElementFactors {
+    /// True when every factor is exactly 1.
+    pub fn is_unity(&self) -> bool {
+        self.k1z.iter().chain(&self.c1z).chain(&self.k2z).chain(&self.c2z).all(|&f| f == 1.0)
+    }
+}
+
+/// A vehicle: inertia, geometry and suspension. All SI.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Vehicle {
+    /// Car-body mass m_c [kg].
+    pub m_c: f64,
+    /// Car-body pitch inertia I_c [kg·m²].
+    pub i_c: f64,
+    /// Half bogie spacing l_c [m].
+    pub l_c: f64,
+    /// Bogie mass m_b [kg].
+    pub m_b: f64,
+    /// Bogie pitch inertia I_b [kg·m²].
+    pub i_b: f64,
+    /// Half wheelbase l_b [m].
+    pub l_b: f64,
+    /// Optional wheelset mass m_w [kg] (only for the dynamic wheel load and Q₀).
+    pub m_w: Option<f64>,
+    /// Nominal suspension values (the design variables).
+    pub suspension: Suspension,
+    /// Per-element multipliers (default: all 1, symmetric).
+    pub factors: ElementFactors,
+}
+
+/// Standard gravity used for the static wheel load [m/s²] (SPEC §3.4).
+pub const G: f64 = 9.81;
+
+/// Per-element suspension values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Elements {
+    /// Primary stiffness per wheelset [N/m].
+    pub k1: [f64; 4],
+    /// Primary damping per wheelset [N·s/m].
+    pub c1: [f64; 4],
+    /// Secondary stiffness front, rear [N/m].
+    pub k2: [f64; 2],
+    /// Secondary damping front, rear [N·s/m].
+    pub c2: [f64; 2],
+}
+
+/// A symmetric 2-DOF block `diag(m) q̈ + C q̇ + K q = (k_in + s c_in) u` of the structured model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Block2 {
+    /// Diagonal masses (or inertias) of the two coordinates.
+    pub m: [f64; 2],
+    /// Symmetric stiffness matrix (row-major: k11, k12, k22).
+    pub k: [f64; 3],
+    /// Symmetric damping matrix (c11, c12, c22).
+    pub c: [f64; 3],
+    /// Input stiffness on coordinate 2 (coordinate 1 is not driven directly).
+    pub k_in: f64,
+    /// Input damping on coordinate 2.
+    pub c_in: f64,
+}
+
+/// A scalar block `m q̈ + c q̇ + k q = (k_in + s c_in) u` (bogie pitch).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Block1 {
+    /// Inertia [kg·m²].
+    pub m: f64,
+    /// Stiffness [N·m/rad].
+    pub k: f64,
+    /// Damping [N·m·s/rad].
+    pub c: f64,
+    /// Input stiffness [N·m/m] per unit of the input difference.
+    pub k_in: f64,
+    /// Input damping.
+    pub c_in: f64,
+}
+
+/// The block form of a symmetric vehicle (SPEC §1 "Structure").
+///
+/// * bounce pair `(z_c, z̄_b)` with masses `(m_c, 2m_b)`, driven by `w̄ = Σ z_wj / 4`;
+/// * pitch pair `(θ_c, δ)`, `δ = (z_b1 − z_b2)/2`, masses `(I_c, 2m_b)`, driven by
+///   `w_d = (z_w1 + z_w2 − z_w3 − z_w4)/4`;
+/// * bogie pitch `θ_bi`, driven by `z_w1 − z_w2` (front) or `z_w3 − z_w4` (rear).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Blocks {
+    /// Bounce pair.
+    pub bounce: Block2,
+    /// Pitch pair.
+    pub pitch: Block2,
+    /// Bogie pitch (identical front and rear).
+    pub bogie_pitch: Block1,
+}
+
+impl Vehicle {
+    /// Checks every parameter (finite, > 0) and returns the vehicle unchanged.
+    pub fn validated(self) -> Result<Self> {
+        require_positive("m_c", self.m_c)?;
+        require_positive("i_c", self.i_c)?;
+        require_positive("l_c", self.l_c)?;
+        require_positive("m_b", self.m_b)?;
+        require_positive("i_b", self.i_b)?;
+        require_positive("l_b", self.l_b)?;
+        if let Some(mw) = self.m_w {
+            require_positive("m_w", mw)?;
+        }
+        self.suspension_checked(&self.suspension)?;
+        let f = &self.factors;
+        for (name, v) in [("k1z", &f.k1z[..]), ("c1z", &f.c1z[..]), ("k2z", &f.k2z[..]), ("c2z", &f.c2z[..])] {
+            for x in v {
+                require_positive(&format!("{name} element factor"), *x)?;
+            }
+        }
+        if self.l_b >= self.l_c {
+            return Err(Error::invalid("l_b", self.l_b, format!("less than l_c = {} m (the bogies would overlap)", self.l_c)));
+        }
+        Ok(self)
+    }
+
+    fn suspension_checked(&self, s: &Suspension) -> Result<()> {
+        require_positive("k1z", s.k1z)?;
+        require_positive("c1z", s.c1z)?;
+        require_positive("k2z", s.k2z)?;
+        require_positive("c2z", s.c2z)?;
+        Ok(())
+    }
+
+    /// The same vehicle with another suspension (element factors kept).
+    pub fn with_suspension(&self, s: Suspension) -> Vehicle {
+        Vehicle { suspension: s, ..self.clone() }
+    }
+
+    /// True when all elements of a type are equal, so the block structure holds.
+    pub fn is_symmetric(&self) -> bool {
+        self.factors.is_unity()
+    }
+
+    /// Per-element values.
+    pub fn elements(&self) -> Elements {
+        let s = &self.suspension;
+        let f = &self.factors;
+        Elements {
+            k1: f.k1z.map(|x| x * s.k1z),
+            c1: f.c1z.map(|x| x * s.c1z),
+            k2: f.k2z.map(|x| x * s.k2z),
+            c2: f.c2z.map(|x| x * s.c2z),
+        }
+    }
+
+    /// Longitudinal wheelset positions [m] (wheelset 1 leads).
+    pub fn wheelset_x(&self) -> [f64; 4] {
+        [self.l_c + self.l_b, self.l_c - self.l_b, -self.l_c + self.l_b, -self.l_c - self.l_b]
+    }
+
+    /// Distances behind wheelset 1 [m]: `d = [0, 2l_b, 2l_c, 2l_c + 2l_b]` (SPEC §2.1).
+    pub fn wheelset_lags(&self) -> [f64; 4] {
+        let (lb, lc) = (self.l_b, self.l_c);
+        [0.0, 2.0 * lb, 2.0 * lc, 2.0 * lc + 2.0 * lb]
+    }
+
+    /// Static wheel load of this half-car model, Q₀ = (m_c/4 + m_b/2 [+ m_w])·g [N] (SPEC §3.4).
+    pub fn static_wheel_load(&self) -> f64 {
+        (self.m_c / 4.0 + self.m_b / 2.0 + self.m_w.unwrap_or(0.0)) * G
+    }
+
+    /// Mass matrix `diag(m_c, I_c, m_b, I_b, m_b, I_b)`.
+    pub fn mass_matrix(&self) -> Mat6 {
+        Mat6::from_diagonal(&Vec6::from([self.m_c, self.i_c, self.m_b, self.i_b, self.m_b, self.i_b]))
+    }
+
+    /// `g_e = ∂d_e/∂q` of the secondary elements (front, rear).
+    pub fn secondary_gradients(&self) -> [Vec6; 2] {
+        let lc = self.l_c;
+        [Vec6::from([-1.0, -lc, 1.0, 0.0, 0.0, 0.0]), Vec6::from([-1.0, lc, 0.0, 0.0, 1.0, 0.0])]
+    }
+
+    /// `g_e = ∂d_e/∂q` of the primary elements (wheelsets 1–4); `∂d_e/∂z_wj = δ_ej`.
+    pub fn primary_gradients(&self) -> [Vec6; 4] {
+        let lb = self.l_b;
+        [
+            Vec6::from([0.0, 0.0, -1.0, -lb, 0.0, 0.0]),
+            Vec6::from([0.0, 0.0, -1.0, lb, 0.0, 0.0]),
+            Vec6::from([0.0, 0.0, 0.0, 0.0, -1.0, -lb]),
+            Vec6::from([0.0, 0.0, 0.0, 0.0, -1.0, lb]),
+        ]
+    }
+
+    /// `(K, C, K_w, C_w)` of `M q̈ + C q̇ + K q = K_w z_w + C_w ż_w` (SPEC §1).
+    pub fn mck(&self) -> (Mat6, Mat6, Mat6x4, Mat6x4) {
+        let e = self.elements();
+        let mut k = Mat6::zeros();
+        let mut c = Mat6::zeros();
+        let mut kw = Mat6x4::zeros();
+        let mut cw = Mat6x4::zeros();
+        for (i, g) in self.secondary_gradients().iter().enumerate() {
+            k += e.k2[i] * g * g.transpose();
+            c += e.c2[i] * g * g.transpose();
+        }
+        for (j, g) in self.primary_gradients().iter().enumerate() {
+            k += e.k1[j] * g * g.transpose();
+            c += e.c1[j] * g * g.transpose();
+            kw.set_column(j, &(-e.k1[j] * g));
+            cw.set_column(j, &(-e.c1[j] * g));
+        }
+        (k, c, kw, cw)
+    }
+
+    /// First-order system `ẋ = A x + B_k z_w + B_c ż_w` with `x = [q; q̇]`.
+    pub fn state_space(&self) -> (Mat12, Mat12x4, Mat12x4) {
+        let m_inv = self.mass_matrix().try_inverse().expect("diagonal positive mass matrix");
+        let (k, c, kw, cw) = self.mck();
+        let mut a = Mat12::zeros();
+        a.fixed_view_mut::<6, 6>(0, 6).copy_from(&Mat6::identity());
+        a.fixed_view_mut::<6, 6>(6, 0).copy_from(&(-m_inv * k));
+        a.fixed_view_mut::<6, 6>(6, 6).copy_from(&(-m_inv * c));
+        let mut bk = Mat12x4::zeros();
+        bk.fixed_view_mut::<6, 4>(6, 0).copy_from(&(m_inv * kw));
+        let mut bc = Mat12x4::zeros();
+        bc.fixed_view_mut::<6, 4>(6, 0).copy_from(&(m_inv * cw));
+        (a, bk, bc)
+    }
+
+    /// The block form (SPEC §1 "Structure"); `None` when the elements are not symmetric.
+    pub fn blocks(&self) -> Option<Blocks> {
+        if !self.is_symmetric() {
+            return None;
+        }
+        let s = &self.suspension;
+        let (k1, c1, k2, c2) = (s.k1z, s.c1z, s.k2z, s.c2z);
+        let (lc, lb) = (self.l_c, self.l_b);
+        let bounce = Block2 {
+            m: [self.m_c, 2.0 * self.m_b],
+            k: [2.0 * k2, -2.0 * k2, 2.0 * k2 + 4.0 * k1],
+            c: [2.0 * c2, -2.0 * c2, 2.0 * c2 + 4.0 * c1],
+            k_in: 4.0 * k1,
+            c_in: 4.0 * c1,
+        };
+        let pitch = Block2 {
+            m: [self.i_c, 2.0 * self.m_b],
+            k: [2.0 * lc * lc * k2, -2.0 * lc * k2, 2.0 * k2 + 4.0 * k1],
+            c: [2.0 * lc * lc * c2, -2.0 * lc * c2, 2.0 * c2 + 4.0 * c1],
+            k_in: 4.0 * k1,
+            c_in: 4.0 * c1,
+        };
+        let bogie_pitch = Block1 {
+            m: self.i_b,
+            k: 2.0 * lb * lb * k1,
+            c: 2.0 * lb * lb * c1,
+            k_in: lb * k1,
+            c_in: lb * c1,
+        };
+        Some(Blocks { bounce, pitch, bogie_pitch })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub(crate) fn thalys() -> Vehicle {
+        Vehicle {
+            m_c: 26721.0,
+            i_c: 1.15e6,
+            l_c: 18.7 / 2.0,
+            m_b: 3261.0,
+            i_b: 2870.0,
+            l_b: 1.5,
+            m_w: None,
+            suspension: Suspension { k1z: 2.09e6, c1z: 40e3, k2z: 2.45e6, c2z: 40e3 },
+            factors: ElementFactors::default(),
+        }
+    }
+
+    #[test]
+    fn k_and_c_are_symmetric() {
+        let (k, c, _, _) = thalys().mck();
+        assert!((k - k.transpose()).norm() <= 1e-12 * k.norm());
+        assert!((c - c.transpose()).norm() <= 1e-12 * c.norm());
+    }
+
+    #[test]
+    fn static_equilibrium_of_uniform_lift_is_rigid_lift() {
+        // Lifting all four wheelsets by h lifts every body by h with no pitch: K q = K_w z_w
+        // has the solution q = (h, 0, h, 0, h, 0) (closed form of the rigid-body motion).
+        let (k, _, kw, _) = thalys().mck();
+        let h = 0.01;
+        let q = k.lu().solve(&(kw * nalgebra::Vector4::repeat(h))).unwrap();
+        let expected = Vec6::from([h, 0.0, h, 0.0, h, 0.0]);
+        assert!((q - expected).norm() < 1e-12);
+    }
+
+    #[test]
+    fn blocks_reproduce_mck_in_transformed_coordinates() {
+        // T maps (Z, B, T, D, θb1, θb2) to q; T^T K T must equal the block matrices up to the
+        // factor 2 carried by the (m_c, 2 m_b) mass convention on the bogie coordinates.
+        let v = thalys();
+        let (k, _, _, _) = v.mck();
+        let b = v.blocks().unwrap();
+        // Bounce: z_b1 = z_b2 = B. Generalised stiffness on (Z, B).
+        let mut t = SMatrix::<f64, 6, 2>::zeros();
+        t[(dof::ZC, 0)] = 1.0;
+        t[(dof::ZB1, 1)] = 1.0;
+        t[(dof::ZB2, 1)] = 1.0;
+        let kb = t.transpose() * k * t;
+        assert!((kb[(0, 0)] - b.bounce.k[0]).abs() < 1e-6);
+        assert!((kb[(0, 1)] - b.bounce.k[1]).abs() < 1e-6);
+        assert!((kb[(1, 1)] - b.bounce.k[2]).abs() < 1e-6);
+        // Pitch: z_b1 = D, z_b2 = −D.
+        let mut t = SMatrix::<f64, 6, 2>::zeros();
+        t[(dof::THC, 0)] = 1.0;
+        t[(dof::ZB1, 1)] = 1.0;
+        t[(dof::ZB2, 1)] = -1.0;
+        let kp = t.transpose() * k * t;
+        assert!((kp[(0, 0)] - b.pitch.k[0]).abs() < 1e-3);
+        assert!((kp[(0, 1)] - b.pitch.k[1]).abs() < 1e-6);
+        assert!((kp[(1, 1)] - b.pitch.k[2]).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,1 @@
+//! Modal analysis of the block structure (SPEC §1 "Modal analysis").

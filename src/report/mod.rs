@@ -1,0 +1,3 @@
+//! Reports: tables, CSV/JSON writers into any `io::Write`, SVG plots.
+
+pub mod svg;

@@ -1,0 +1,1 @@
+//! SVG plots (plotters) rendered into strings.

@@ -1,0 +1,1 @@
+//! Time-domain response (SPEC §2.3).
