@@ -1,1 +1,35 @@
-fn main(){}
+//! Benchmarks of the evaluation hot path: one `evaluate` (every output of SPEC §3.4 at three
+//! points) on scenarios prepared for the default 0.5×–2× box and for 0.25×–4×, and the cost of
+//! preparing a scenario. Run with `cargo bench --bench evaluate`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use rideopt::config::Train;
+use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    for t in Train::all_builtin() {
+        for (lo, hi) in [(0.5, 2.0), (0.25, 4.0)] {
+            let mut spec = ScenarioSpec::default_at(t.service_speed);
+            spec.box_lo = lo;
+            spec.box_hi = hi;
+            let sc = Scenario::prepare(&t.vehicle, &spec).unwrap();
+            let design = t.baseline().scaled([1.1, 0.9, 1.2, 0.8]);
+            c.bench_function(&format!("evaluate/{}/box{lo}-{hi}/{}nodes", t.key, sc.node_count()), |b| {
+                b.iter(|| evaluate(black_box(&design), black_box(&sc)))
+            });
+            if t.key == "thalys" {
+                c.bench_function(&format!("prepare/{}/box{lo}-{hi}", t.key), |b| {
+                    b.iter(|| Scenario::prepare(black_box(&t.vehicle), black_box(&spec)).unwrap())
+                });
+            }
+        }
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(2)).warm_up_time(std::time::Duration::from_millis(500));
+    targets = bench
+}
+criterion_main!(benches);

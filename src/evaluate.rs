@@ -1,1 +1,542 @@
-//! The one evaluation path.
+//! `evaluate(design, scenario) -> Evaluation`: the one evaluation path that `analyze`,
+//! `optimize`, `sweep` and `table` all use (STYLE.md habit 2), and the scenario it runs on.
+//!
+//! A [`Scenario`] is prepared once (SPEC §4): the excited band, the frequency nodes and their
+//! quadrature weights, the track spectrum, the comfort weightings and the wheelbase delay
+//! phasors at every node. The nodes are composite Gauss–Legendre panels in ln f between the
+//! break points {v/λ_max, v/λ_min, 0.4, 0.5, 30, 100 Hz} that lie in the excited band, refined
+//! adaptively until every output is converged for a set of test designs spread over the
+//! optimisation box the scenario is prepared for (corners, centre and seeded interior points),
+//! because the resonances move when the parameters move. One evaluation is then a single pass
+//! over the nodes with the block-structured kernel ([`crate::response::freq::accumulate`]).
+
+use crate::comfort::iso::{Weighting, ISO_BAND_HZ};
+use crate::comfort::sperling::{bv_squared, wz_from_rms, SPERLING_BAND_HZ};
+use crate::error::{Error, Result};
+use crate::excitation::spectrum::{TrackSpectrum, WavelengthBand};
+use crate::model::modal::modes;
+use crate::model::{Suspension, Vehicle};
+use crate::response::freq::{accumulate, accumulate_general, NodeChunk, Sums, LANES};
+use std::f64::consts::PI;
+
+/// What a scenario is: speed, track, band and the design box it must be accurate for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioSpec {
+    /// Vehicle speed [m/s].
+    pub speed: f64,
+    /// Track irregularity spectrum.
+    pub spectrum: TrackSpectrum,
+    /// Wavelength band the spectrum is used over (zero outside).
+    pub band: WavelengthBand,
+    /// Lower box bound as a multiple of the baseline, for every design variable [-].
+    pub box_lo: f64,
+    /// Upper box bound as a multiple of the baseline [-].
+    pub box_hi: f64,
+}
+
+impl ScenarioSpec {
+    /// The default scenario of SPEC §4 for a vehicle at `speed`: german-low, 1–150 m, 0.5×–2×.
+    pub fn default_at(speed: f64) -> ScenarioSpec {
+        ScenarioSpec {
+            speed,
+            spectrum: TrackSpectrum::named("german-low").expect("built-in spectrum"),
+            band: WavelengthBand::default_band(),
+            box_lo: 0.5,
+            box_hi: 2.0,
+        }
+    }
+}
+
+/// Grid-refinement settings (defaults meet SPEC §4's 0.1 % with margin).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridOptions {
+    /// Gauss–Legendre points per panel.
+    pub order: usize,
+    /// A panel is split while its error estimate exceeds this fraction of an output's total.
+    pub panel_tol: f64,
+    /// Largest panel width as a frequency ratio.
+    pub max_ratio: f64,
+    /// Number of seeded interior test designs (besides the corners and the centre).
+    pub interior_designs: usize,
+    /// Panel width limit near resonances: a panel is split while its width exceeds `pole_kappa`
+    /// times its distance (in the complex frequency plane, Hz) to the nearest pole of any
+    /// sampled design in the box.
+    pub pole_kappa: f64,
+    /// Number of seeded designs whose poles are sampled (besides corners and centre).
+    pub pole_designs: usize,
+}
+
+impl Default for GridOptions {
+    fn default() -> Self {
+        GridOptions { order: 4, panel_tol: 1e-4, max_ratio: 2.0, interior_designs: 24, pole_kappa: 2.0, pole_designs: 200 }
+    }
+}
+
+/// A prepared scenario: everything that does not depend on the design, computed once.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// The scenario as specified.
+    pub spec: ScenarioSpec,
+    /// The baseline vehicle (its inertia and geometry are used; the suspension comes from the
+    /// design at each evaluation).
+    pub vehicle: Vehicle,
+    /// The excited band [Hz]: `[v/λ_max, v/λ_min]`.
+    pub excited_hz: (f64, f64),
+    /// Frequency panels [Hz] of the composite rule.
+    pub panels: Vec<(f64, f64)>,
+    /// Quadrature nodes [Hz] in ascending order (without padding).
+    pub nodes_hz: Vec<f64>,
+    chunks: Vec<NodeChunk>,
+}
+
+/// Comfort indices at one body point.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct PointIndices {
+    /// Longitudinal position [m].
+    pub x_m: f64,
+    /// Sperling W_z, PSD form: 4.42 · aw_sperling^0.3 (SPEC §3.1).
+    pub wz: f64,
+    /// Seed form 4.42 · a_rms^0.3 with the unweighted rms.
+    pub wz_seed: f64,
+    /// Unweighted rms acceleration over the excited band [m/s²].
+    pub a_rms: f64,
+    /// B_v-weighted rms over 0.5–30 Hz ∩ excited band [m/s²].
+    pub aw_sperling: f64,
+    /// ISO 2631-1 Wk-weighted rms over 0.4–100 Hz ∩ excited band [m/s²].
+    pub aw_wk: f64,
+    /// EN 12299 Wb-weighted rms over 0.4–100 Hz ∩ excited band [m/s²].
+    pub aw_wb: f64,
+}
+
+/// Names of the three standard points, in the order of [`Evaluation::points`].
+pub const POINT_NAMES: [&str; 3] = ["centre", "front", "rear"];
+
+/// Every frequency-domain output of one design on one scenario (SPEC §3.4).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct Evaluation {
+    /// Indices at the body centre, front (x = +l_c) and rear (x = −l_c).
+    pub points: [PointIndices; 3],
+    /// rms secondary stroke front, rear [m].
+    pub secondary_stroke_rms: [f64; 2],
+    /// rms primary stroke, wheelsets 1–4 [m].
+    pub primary_stroke_rms: [f64; 4],
+    /// rms dynamic wheel load, wheelsets 1–4 [N] (suspension part unless m_w is given).
+    pub wheel_load_rms: [f64; 4],
+    /// 3σ dynamic wheel load / static wheel load Q₀, wheelsets 1–4 [-].
+    pub wheel_load_ratio_3sigma: [f64; 4],
+}
+
+impl Evaluation {
+    /// Largest rms secondary stroke [m].
+    pub fn max_secondary_stroke_rms(&self) -> f64 {
+        self.secondary_stroke_rms.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+    /// Largest rms primary stroke [m].
+    pub fn max_primary_stroke_rms(&self) -> f64 {
+        self.primary_stroke_rms.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+    /// Largest 3σ wheel-load ratio [-].
+    pub fn max_wheel_load_ratio(&self) -> f64 {
+        self.wheel_load_ratio_3sigma.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+    /// True when every output is finite.
+    pub fn is_finite(&self) -> bool {
+        self.points.iter().all(|p| p.wz.is_finite() && p.a_rms.is_finite() && p.aw_wk.is_finite() && p.aw_wb.is_finite())
+            && self.secondary_stroke_rms.iter().chain(&self.primary_stroke_rms).chain(&self.wheel_load_rms).all(|x| x.is_finite())
+    }
+}
+
+/// Gauss–Legendre nodes and weights on [−1, 1] (Newton on P_n, Golub–Welsch-free).
+pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut x = vec![0.0; n];
+    let mut w = vec![0.0; n];
+    for i in 0..n.div_ceil(2) {
+        let mut z = (PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+        let mut dp = 0.0;
+        for _ in 0..100 {
+            let (mut p0, mut p1) = (1.0, z);
+            for k in 2..=n {
+                let p2 = ((2 * k - 1) as f64 * z * p1 - (k - 1) as f64 * p0) / k as f64;
+                p0 = p1;
+                p1 = p2;
+            }
+            let pn = if n == 0 { 1.0 } else if n == 1 { z } else { p1 };
+            let pn1 = if n == 1 { 1.0 } else { p0 };
+            dp = n as f64 * (z * pn - pn1) / (z * z - 1.0);
+            let dz = pn / dp;
+            z -= dz;
+            if dz.abs() < 1e-16 {
+                break;
+            }
+        }
+        x[i] = -z;
+        x[n - 1 - i] = z;
+        w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
+        w[n - 1 - i] = w[i];
+    }
+    (x, w)
+}
+
+/// Node data builder for one scenario (speed, spectrum, band, geometry).
+struct NodeFactory<'a> {
+    vehicle: &'a Vehicle,
+    spec: &'a ScenarioSpec,
+    gl: (Vec<f64>, Vec<f64>),
+}
+
+impl NodeFactory<'_> {
+    /// The nodes (f, quadrature weight in Hz) of one panel [a, b] Hz, GL in ln f.
+    fn panel_nodes(&self, a: f64, b: f64, out: &mut Vec<(f64, f64)>) {
+        let (ua, ub) = (a.ln(), b.ln());
+        let (c, h) = ((ua + ub) / 2.0, (ub - ua) / 2.0);
+        for (x, w) in self.gl.0.iter().zip(&self.gl.1) {
+            let f = (c + h * x).exp();
+            out.push((f, w * h * f));
+        }
+    }
+
+    fn chunks(&self, nodes: &[(f64, f64)]) -> Vec<NodeChunk> {
+        let lags = self.vehicle.wheelset_lags();
+        let mut chunks = vec![NodeChunk::default(); nodes.len().div_ceil(LANES)];
+        for (n, &(f, q)) in nodes.iter().enumerate() {
+            let ch = &mut chunks[n / LANES];
+            let i = n % LANES;
+            let omega = 2.0 * PI * f;
+            ch.omega[i] = omega;
+            ch.omega2[i] = omega * omega;
+            let e: Vec<(f64, f64)> = lags
+                .iter()
+                .map(|d| {
+                    let ph = -omega * d / self.spec.speed;
+                    (ph.cos(), ph.sin())
+                })
+                .collect();
+            for j in 0..4 {
+                ch.e[j][0][i] = e[j].0;
+                ch.e[j][1][i] = e[j].1;
+            }
+            for k in 0..2 {
+                let part = |x: (f64, f64)| if k == 0 { x.0 } else { x.1 };
+                ch.wbar[k][i] = 0.25 * (part(e[0]) + part(e[1]) + part(e[2]) + part(e[3]));
+                ch.wd[k][i] = 0.25 * (part(e[0]) + part(e[1]) - part(e[2]) - part(e[3]));
+                ch.u[0][k][i] = part(e[0]) - part(e[1]);
+                ch.u[1][k][i] = part(e[2]) - part(e[3]);
+            }
+            let g = q * self.spec.spectrum.temporal_psd(f, self.spec.speed, &self.spec.band);
+            ch.g_disp[i] = g;
+            let ga = g * omega.powi(4);
+            let inside = |band: (f64, f64)| f >= band.0 && f <= band.1;
+            ch.g_acc[0][i] = ga;
+            ch.g_acc[1][i] = if inside(SPERLING_BAND_HZ) { ga * bv_squared(f) } else { 0.0 };
+            ch.g_acc[2][i] = if inside(ISO_BAND_HZ) { ga * Weighting::Wk.magnitude_squared(f) } else { 0.0 };
+            ch.g_acc[3][i] = if inside(ISO_BAND_HZ) { ga * Weighting::Wb.magnitude_squared(f) } else { 0.0 };
+        }
+        // Padding lanes: valid frequencies (no division by zero), zero weights.
+        if let Some(last) = chunks.last_mut() {
+            for i in nodes.len() % LANES..LANES {
+                if nodes.len() % LANES == 0 {
+                    break;
+                }
+                last.omega[i] = 1.0;
+                last.omega2[i] = 1.0;
+            }
+        }
+        chunks
+    }
+}
+
+/// Sums of one design over a node set, on the structured path when the vehicle allows it.
+fn sums_for(vehicle: &Vehicle, chunks: &[NodeChunk]) -> Sums {
+    match vehicle.blocks() {
+        Some(b) => accumulate(&b, vehicle.l_c, vehicle.l_b, vehicle.m_w.unwrap_or(0.0), chunks),
+        None => accumulate_general(vehicle, chunks),
+    }
+}
+
+/// Deterministic test designs over the box: the 16 corners, the centre and seeded interior
+/// points (factors on the baseline, uniform in log space).
+fn test_designs(base: &Suspension, lo: f64, hi: f64, interior: usize) -> Vec<Suspension> {
+    let mut out = vec![*base];
+    for mask in 0..16u32 {
+        let f = [0, 1, 2, 3].map(|i| if mask & (1 << i) != 0 { hi } else { lo });
+        out.push(base.scaled(f));
+    }
+    let mut state: u64 = 0x5EED_0F_5CE7A210;
+    let mut next = || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (llo, lhi) = (lo.ln(), hi.ln());
+    for _ in 0..interior {
+        let f = [0, 1, 2, 3].map(|_| (llo + (lhi - llo) * next()).exp());
+        out.push(base.scaled(f));
+    }
+    out
+}
+
+impl Scenario {
+    /// Prepares a scenario with the default grid options.
+    pub fn prepare(vehicle: &Vehicle, spec: &ScenarioSpec) -> Result<Scenario> {
+        Self::prepare_with(vehicle, spec, &GridOptions::default())
+    }
+
+    /// Prepares a scenario: validates it, builds and refines the grid for its box.
+    pub fn prepare_with(vehicle: &Vehicle, spec: &ScenarioSpec, opts: &GridOptions) -> Result<Scenario> {
+        if !(spec.speed.is_finite() && spec.speed > 0.0) {
+            return Err(Error::invalid("speed", format!("{} km/h", spec.speed * 3.6), "a finite speed > 0"));
+        }
+        if !(spec.box_lo.is_finite() && spec.box_lo > 0.0 && spec.box_hi.is_finite() && spec.box_hi > spec.box_lo) {
+            return Err(Error::invalid("bounds", format!("{},{}", spec.box_lo, spec.box_hi), "0 < LO < HI (multiples of the baseline)"));
+        }
+        if opts.order < 1 || !(opts.panel_tol > 0.0) || !(opts.max_ratio > 1.0) {
+            return Err(Error::invalid("grid options", format!("{opts:?}"), "order ≥ 1, panel_tol > 0, max_ratio > 1"));
+        }
+        spec.spectrum.check_band(&spec.band)?;
+        let excited_hz = spec.band.freq_range_hz(spec.speed);
+        let factory = NodeFactory { vehicle, spec, gl: gauss_legendre(opts.order) };
+        // Segments between the break points, then panels no wider than max_ratio.
+        let mut bps = vec![excited_hz.0, excited_hz.1];
+        for b in [0.4, 0.5, 30.0, 100.0] {
+            if b > excited_hz.0 && b < excited_hz.1 {
+                bps.push(b);
+            }
+        }
+        bps.sort_by(f64::total_cmp);
+        let mut panels = Vec::new();
+        for w in bps.windows(2) {
+            let n = ((w[1] / w[0]).ln() / opts.max_ratio.ln()).ceil().max(1.0) as usize;
+            let r = (w[1] / w[0]).powf(1.0 / n as f64);
+            for i in 0..n {
+                let a = w[0] * r.powi(i as i32);
+                let b = if i + 1 == n { w[1] } else { a * r };
+                panels.push((a, b));
+            }
+        }
+        // Poles of sampled designs over the box: (f, σ) in Hz, f = Im λ/2π, σ = −Re λ/2π.
+        let poles: Vec<(f64, f64)> = test_designs(&vehicle.suspension, spec.box_lo, spec.box_hi, opts.pole_designs)
+            .into_iter()
+            .flat_map(|s| {
+                modes(&vehicle.with_suspension(s))
+                    .damped
+                    .iter()
+                    .map(|m| {
+                        let l = m.eigenvalue();
+                        (l.im.abs() / (2.0 * PI), -l.re / (2.0 * PI))
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let pole_distance = |a: f64, b: f64| {
+            poles
+                .iter()
+                .map(|&(f, sigma)| {
+                    let dx = if f < a { a - f } else if f > b { f - b } else { 0.0 };
+                    (dx * dx + sigma * sigma).sqrt()
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        loop {
+            let mut next = Vec::with_capacity(panels.len());
+            for &(a, b) in &panels {
+                if b - a > opts.pole_kappa * pole_distance(a, b) {
+                    let m = (a * b).sqrt();
+                    next.push((a, m));
+                    next.push((m, b));
+                } else {
+                    next.push((a, b));
+                }
+            }
+            let done = next.len() == panels.len();
+            panels = next;
+            if done {
+                break;
+            }
+        }
+        let designs: Vec<Vehicle> = test_designs(&vehicle.suspension, spec.box_lo, spec.box_hi, opts.interior_designs)
+            .into_iter()
+            .map(|s| vehicle.with_suspension(s))
+            .collect();
+        // Per panel: coarse sums per design (None = not yet computed) and whether it passed.
+        let panel_sums = |a: f64, b: f64| -> (Vec<[f64; 22]>, Vec<[f64; 22]>) {
+            let mut coarse = Vec::new();
+            factory.panel_nodes(a, b, &mut coarse);
+            let mut fine = Vec::new();
+            let m = (a * b).sqrt();
+            factory.panel_nodes(a, m, &mut fine);
+            factory.panel_nodes(m, b, &mut fine);
+            let (cc, fc) = (factory.chunks(&coarse), factory.chunks(&fine));
+            let c: Vec<[f64; 22]> = designs.iter().map(|v| sums_for(v, &cc).flat()).collect();
+            let f: Vec<[f64; 22]> = designs.iter().map(|v| sums_for(v, &fc).flat()).collect();
+            (c, f)
+        };
+        let mut state: Vec<(f64, f64, Vec<[f64; 22]>, Vec<[f64; 22]>)> =
+            panels.iter().map(|&(a, b)| {
+                let (c, f) = panel_sums(a, b);
+                (a, b, c, f)
+            }).collect();
+        for _iteration in 0..40 {
+            // Totals per design and output on the current (fine) estimate.
+            let mut totals = vec![[0.0f64; 22]; designs.len()];
+            for p in &state {
+                for (t, f) in totals.iter_mut().zip(&p.3) {
+                    for k in 0..22 {
+                        t[k] += f[k];
+                    }
+                }
+            }
+            let mut next = Vec::with_capacity(state.len() * 2);
+            let mut split_any = false;
+            for p in state {
+                let err = p
+                    .2
+                    .iter()
+                    .zip(&p.3)
+                    .zip(&totals)
+                    .map(|((c, f), t)| {
+                        (0..22).map(|k| if t[k] > 0.0 { (c[k] - f[k]).abs() / t[k] } else { 0.0 }).fold(0.0, f64::max)
+                    })
+                    .fold(0.0, f64::max);
+                if err > opts.panel_tol && p.1 / p.0 > 1.0 + 1e-9 {
+                    split_any = true;
+                    let m = (p.0 * p.1).sqrt();
+                    for (a, b) in [(p.0, m), (m, p.1)] {
+                        let (c, f) = panel_sums(a, b);
+                        next.push((a, b, c, f));
+                    }
+                } else {
+                    next.push(p);
+                }
+            }
+            state = next;
+            if !split_any {
+                break;
+            }
+        }
+        let panels: Vec<(f64, f64)> = state.iter().map(|p| (p.0, p.1)).collect();
+        let mut nodes = Vec::new();
+        for &(a, b) in &panels {
+            factory.panel_nodes(a, b, &mut nodes);
+        }
+        let chunks = factory.chunks(&nodes);
+        Ok(Scenario {
+            spec: spec.clone(),
+            vehicle: vehicle.clone(),
+            excited_hz,
+            panels,
+            nodes_hz: nodes.iter().map(|n| n.0).collect(),
+            chunks,
+        })
+    }
+
+    /// Number of frequency nodes.
+    pub fn node_count(&self) -> usize {
+        self.nodes_hz.len()
+    }
+
+    /// Static wheel load Q₀ [N] of the scenario's vehicle.
+    pub fn static_wheel_load(&self) -> f64 {
+        self.vehicle.static_wheel_load()
+    }
+
+    /// The same scenario on the general M-C-K path (for checks; much slower).
+    pub fn evaluate_general(&self, design: &Suspension) -> Evaluation {
+        let v = self.vehicle.with_suspension(*design);
+        self.finish(accumulate_general(&v, &self.chunks))
+    }
+
+    fn finish(&self, s: Sums) -> Evaluation {
+        let lc = self.vehicle.l_c;
+        let xs = [0.0, lc, -lc];
+        let mut points = [PointIndices::default(); 3];
+        for p in 0..3 {
+            let [a, bv, wk, wb] = s.acc[p].map(f64::sqrt);
+            points[p] = PointIndices {
+                x_m: xs[p],
+                wz: wz_from_rms(bv),
+                wz_seed: wz_from_rms(a),
+                a_rms: a,
+                aw_sperling: bv,
+                aw_wk: wk,
+                aw_wb: wb,
+            };
+        }
+        let q0 = self.static_wheel_load();
+        let wheel_load_rms = s.force.map(f64::sqrt);
+        Evaluation {
+            points,
+            secondary_stroke_rms: s.secondary.map(f64::sqrt),
+            primary_stroke_rms: s.primary.map(f64::sqrt),
+            wheel_load_rms,
+            wheel_load_ratio_3sigma: wheel_load_rms.map(|f| 3.0 * f / q0),
+        }
+    }
+}
+
+/// Evaluates one design on a prepared scenario: every output of SPEC §3.4 at the three points.
+/// A design with a non-positive or non-finite parameter gives non-finite outputs (callers such
+/// as the optimiser map that to +∞).
+pub fn evaluate(design: &Suspension, scenario: &Scenario) -> Evaluation {
+    let a = design.to_array();
+    if !a.iter().all(|x| x.is_finite() && *x > 0.0) {
+        let nan = f64::NAN;
+        let mut e = Evaluation::default();
+        e.points.iter_mut().for_each(|p| *p = PointIndices { x_m: p.x_m, wz: nan, wz_seed: nan, a_rms: nan, aw_sperling: nan, aw_wk: nan, aw_wb: nan });
+        e.secondary_stroke_rms = [nan; 2];
+        return e;
+    }
+    let v = scenario.vehicle.with_suspension(*design);
+    scenario.finish(sums_for(&v, &scenario.chunks))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Train;
+
+    #[test]
+    fn gauss_legendre_integrates_polynomials_exactly() {
+        // Closed form: an n-point rule is exact for degree 2n − 1; ∫_{-1}^{1} x^6 dx = 2/7.
+        let (x, w) = gauss_legendre(4);
+        let i: f64 = x.iter().zip(&w).map(|(x, w)| w * x.powi(6)).sum();
+        assert!((i - 2.0 / 7.0).abs() < 1e-14);
+        let s: f64 = w.iter().sum();
+        assert!((s - 2.0).abs() < 1e-14);
+        let (x5, w5) = gauss_legendre(5);
+        let i5: f64 = x5.iter().zip(&w5).map(|(x, w)| w * x.powi(8)).sum();
+        assert!((i5 - 2.0 / 9.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn thalys_default_scenario_matches_spec_section_7() {
+        // SPEC §7, "Published reference values (Thalys, default scenario)", tolerance 0.2 %.
+        let t = Train::builtin("thalys").unwrap();
+        let sc = Scenario::prepare(&t.vehicle, &ScenarioSpec::default_at(t.service_speed)).unwrap();
+        let e = evaluate(&t.baseline(), &sc);
+        let close = |got: f64, want: f64, what: &str| {
+            assert!((got / want - 1.0).abs() < 2e-3, "{what}: got {got}, SPEC §7 {want}");
+        };
+        let table = [
+            [2.5573, 2.9442, 0.25813, 0.16139, 0.17162, 0.14770],
+            [3.6373, 4.1269, 0.79554, 0.52224, 0.53276, 0.44340],
+            [3.6749, 4.1971, 0.84155, 0.54044, 0.53772, 0.44893],
+        ];
+        for (p, row) in table.iter().enumerate() {
+            let pi = &e.points[p];
+            let got = [pi.wz, pi.wz_seed, pi.a_rms, pi.aw_sperling, pi.aw_wk, pi.aw_wb];
+            for k in 0..6 {
+                close(got[k], row[k], &format!("{} column {k}", POINT_NAMES[p]));
+            }
+        }
+        close(e.secondary_stroke_rms[0] * 1e3, 2.3105, "secondary front");
+        close(e.secondary_stroke_rms[1] * 1e3, 2.5382, "secondary rear");
+        for (j, want) in [1.5250, 1.6592, 1.7340, 1.8555].iter().enumerate() {
+            close(e.primary_stroke_rms[j] * 1e3, *want, "primary");
+        }
+        for (j, want) in [0.13731, 0.15065, 0.15150, 0.16387].iter().enumerate() {
+            close(e.wheel_load_ratio_3sigma[j], *want, "wheel load");
+        }
+    }
+}

@@ -1,1 +1,1043 @@
-//! Modal analysis of the block structure (SPEC §1 "Modal analysis").
+//! Modal analysis of the vehicle (SPEC §1 "Modal analysis"): undamped natural frequencies from
+//! `K φ = ω² M φ` and damped modes from the eigenvalues of the first-order system, each labelled
+//! by the body share of its (displacement) eigenvector.
+//!
+//! A symmetric vehicle is analysed block by block (bounce pair, pitch pair, two bogie-pitch
+//! scalars, see [`Vehicle::blocks`]) in closed form: a quadratic in ω² per 2×2 block for the
+//! undamped problem, and for the damped problem the real quartic `det(λ²M + λC + K) = 0` of
+//! each pair (Ferrari's method through the real resolvent cubic, each root polished by Newton
+//! steps on the quartic) and a quadratic per scalar. No general eigen-decomposition, no heap
+//! allocation beyond the two output vectors: the whole [`modes`] costs well under 2 µs.
+//!
+//! A vehicle whose elements differ ([`Vehicle::blocks`] is `None`) goes through
+//! [`modes_general`]: the symmetric eigenproblem of `M^{-1/2} K M^{-1/2}` for the undamped modes
+//! and the complex eigenvalues of the (balanced) 12×12 state matrix for the damped ones, with
+//! eigenvectors from the null space of `λ²M + λC + K`; modes are labelled there by their
+//! dominant kinetic-energy share.
+
+use super::{Block1, Block2, Mat6, Vehicle};
+use nalgebra::{Complex, SMatrix, SVector, SymmetricEigen};
+use std::f64::consts::PI;
+
+/// The mode labels (`kind` of [`UndampedMode`] and [`DampedMode`]), SPEC §1.
+pub mod kind {
+    /// Bounce pair, body share > 0.5.
+    pub const BODY_BOUNCE: &str = "body bounce";
+    /// Bounce pair, body share ≤ 0.5.
+    pub const BOGIE_BOUNCE_IN_PHASE: &str = "bogie bounce in-phase";
+    /// Pitch pair, body share > 0.5.
+    pub const BODY_PITCH: &str = "body pitch";
+    /// Pitch pair, body share ≤ 0.5.
+    pub const BOGIE_BOUNCE_ANTI_PHASE: &str = "bogie bounce anti-phase";
+    /// Front bogie pitch scalar.
+    pub const BOGIE_PITCH_FRONT: &str = "bogie pitch front";
+    /// Rear bogie pitch scalar.
+    pub const BOGIE_PITCH_REAR: &str = "bogie pitch rear";
+}
+
+/// `|Im λ| ≤ OVERDAMPED_TOL·|λ|` makes an eigenvalue real (SPEC §1).
+const OVERDAMPED_TOL: f64 = 1e-9;
+
+type C64 = Complex<f64>;
+
+/// One undamped natural mode (`K φ = ω² M φ` of its block).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct UndampedMode {
+    /// Label (one of the [`kind`] constants).
+    pub kind: &'static str,
+    /// Natural frequency ω/2π [Hz].
+    pub freq_hz: f64,
+    /// Body share of the mode's kinetic energy, `m_1 φ_1² / Σ m_i φ_i²` over the block [-].
+    pub body_share: f64,
+}
+
+/// One damped mode: a complex eigenvalue λ (Im λ > 0, its conjugate not listed) or a real one.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct DampedMode {
+    /// Label (one of the [`kind`] constants), from this entry's own body share.
+    pub kind: &'static str,
+    /// Undamped-equivalent frequency |λ|/2π [Hz].
+    pub freq_hz: f64,
+    /// Damped frequency Im λ/2π [Hz] (0 for a real λ).
+    pub damped_freq_hz: f64,
+    /// Damping ratio −Re λ/|λ| [-] (1 for a real, stable λ).
+    pub damping_ratio: f64,
+    /// True when λ is real (`|Im λ| ≤ 1e-9 |λ|`): the entry does not oscillate.
+    pub overdamped: bool,
+    /// Body share `m_1|φ_1|² / Σ m_i|φ_i|²` of the displacement eigenvector [-].
+    pub body_share: f64,
+}
+
+/// The modal analysis of one vehicle.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Modes {
+    /// The six undamped modes, ascending `freq_hz`.
+    pub undamped: Vec<UndampedMode>,
+    /// Every damped eigenvalue (complex pairs once, real roots each), ascending `freq_hz`.
+    pub damped: Vec<DampedMode>,
+}
+
+fn is_bounce_kind(k: &str) -> bool {
+    k == kind::BODY_BOUNCE || k == kind::BOGIE_BOUNCE_IN_PHASE
+}
+
+impl DampedMode {
+    /// The eigenvalue λ [rad/s] of this entry (Im λ ≥ 0).
+    pub fn eigenvalue(&self) -> Complex<f64> {
+        let abs = 2.0 * PI * self.freq_hz;
+        Complex::new(-self.damping_ratio * abs, 2.0 * PI * self.damped_freq_hz)
+    }
+}
+
+impl Modes {
+    /// The undamped body-bounce frequency [Hz] (SPEC §1: the one used for constraints and
+    /// tables): the bounce-pair entry with the largest body share. NaN only when no entry is
+    /// labelled as a bounce mode (possible only on the general path of a strongly asymmetric
+    /// vehicle).
+    pub fn body_bounce_hz(&self) -> f64 {
+        self.undamped
+            .iter()
+            .filter(|m| is_bounce_kind(m.kind))
+            .max_by(|a, b| a.body_share.total_cmp(&b.body_share))
+            .map_or(f64::NAN, |m| m.freq_hz)
+    }
+
+    /// "The damped body bounce" of SPEC §1: the oscillating bounce-pair entry with the largest
+    /// body share, else the real bounce-pair root with the largest share; `None` when there is
+    /// no bounce-pair entry.
+    pub fn damped_body_bounce(&self) -> Option<&DampedMode> {
+        let best = |oscillating: bool| {
+            self.damped
+                .iter()
+                .filter(|m| is_bounce_kind(m.kind) && m.overdamped != oscillating)
+                .max_by(|a, b| a.body_share.total_cmp(&b.body_share))
+        };
+        best(true).or_else(|| best(false))
+    }
+
+    /// The largest |λ| over all damped entries [rad/s] (0 when there are none).
+    pub fn eigenvalues_max_abs(&self) -> f64 {
+        self.damped
+            .iter()
+            .map(|m| 2.0 * PI * m.freq_hz)
+            .fold(0.0, f64::max)
+    }
+
+    /// The largest Re λ over all damped entries [1/s] (−∞ when there are none); negative for a
+    /// stable vehicle.
+    pub fn max_real_part(&self) -> f64 {
+        self.damped
+            .iter()
+            .map(|m| m.eigenvalue().re)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+/// The modal analysis of SPEC §1: the block path for a symmetric vehicle, [`modes_general`]
+/// otherwise.
+pub fn modes(vehicle: &Vehicle) -> Modes {
+    let Some(blocks) = vehicle.blocks() else {
+        return modes_general(vehicle);
+    };
+    // 6 undamped; damped at most 4 + 4 real roots for the pairs and 2 + 2 for the scalars.
+    let mut undamped = Vec::with_capacity(6);
+    let mut damped = Vec::with_capacity(12);
+    let pairs = [
+        (
+            &blocks.bounce,
+            kind::BODY_BOUNCE,
+            kind::BOGIE_BOUNCE_IN_PHASE,
+        ),
+        (
+            &blocks.pitch,
+            kind::BODY_PITCH,
+            kind::BOGIE_BOUNCE_ANTI_PHASE,
+        ),
+    ];
+    for (b, body, bogie) in pairs {
+        let label = |share: f64| if share > 0.5 { body } else { bogie };
+        for (omega2, share) in undamped_pair(b) {
+            undamped.push(UndampedMode {
+                kind: label(share),
+                freq_hz: omega2.sqrt() / (2.0 * PI),
+                body_share: share,
+            });
+        }
+        for lambda in pair_eigenvalues(b) {
+            if let Some(lambda) = reported(lambda) {
+                let share = pair_damped_share(b, lambda);
+                damped.push(damped_mode(label(share), lambda, share));
+            }
+        }
+    }
+    let bp = &blocks.bogie_pitch;
+    for name in [kind::BOGIE_PITCH_FRONT, kind::BOGIE_PITCH_REAR] {
+        undamped.push(UndampedMode {
+            kind: name,
+            freq_hz: (bp.k / bp.m).sqrt() / (2.0 * PI),
+            body_share: 0.0,
+        });
+        for lambda in scalar_eigenvalues(bp) {
+            if let Some(lambda) = reported(lambda) {
+                damped.push(damped_mode(name, lambda, 0.0));
+            }
+        }
+    }
+    sort_by_freq(&mut undamped, |m| m.freq_hz);
+    sort_by_freq(&mut damped, |m| m.freq_hz);
+    Modes { undamped, damped }
+}
+
+/// Stable insertion sort by ascending key (the vectors hold at most a dozen entries; no
+/// allocation, ties keep their order: front before rear).
+fn sort_by_freq<T>(v: &mut [T], key: impl Fn(&T) -> f64) {
+    for i in 1..v.len() {
+        let mut j = i;
+        while j > 0 && key(&v[j - 1]) > key(&v[j]) {
+            v.swap(j - 1, j);
+            j -= 1;
+        }
+    }
+}
+
+/// The eigenvalue to report for `lambda`, or `None` for the conjugate of a listed one: a pair
+/// is listed once with Im λ > 0; a λ with `|Im λ| ≤ 1e-9|λ|` is real and listed as `Re λ`.
+fn reported(lambda: C64) -> Option<C64> {
+    let tol = OVERDAMPED_TOL * lambda.norm();
+    if lambda.im > tol {
+        Some(lambda)
+    } else if lambda.im < -tol {
+        None
+    } else {
+        Some(C64::new(lambda.re, 0.0))
+    }
+}
+
+fn damped_mode(kind: &'static str, lambda: C64, body_share: f64) -> DampedMode {
+    let abs = lambda.norm();
+    DampedMode {
+        kind,
+        freq_hz: abs / (2.0 * PI),
+        damped_freq_hz: lambda.im / (2.0 * PI),
+        damping_ratio: -lambda.re / abs,
+        overdamped: lambda.im.abs() <= OVERDAMPED_TOL * abs,
+        body_share,
+    }
+}
+
+/// Body share `m_1 a_1 / (m_1 a_1 + m_2 a_2)` with `a_i = |φ_i|²`.
+fn share(m: [f64; 2], a1: f64, a2: f64) -> f64 {
+    let e1 = m[0] * a1;
+    e1 / (e1 + m[1] * a2)
+}
+
+/// The two `(ω², body share)` of `K φ = ω² M φ` for a 2×2 block, ascending ω².
+fn undamped_pair(b: &Block2) -> [(f64, f64); 2] {
+    let [m1, m2] = b.m;
+    let [k11, k12, k22] = b.k;
+    // m1 m2 s² − (k11 m2 + k22 m1) s + (k11 k22 − k12²) = 0; the discriminant is a sum of
+    // squares, so no cancellation; the small root from the product of the roots.
+    let tr = k11 * m2 + k22 * m1;
+    let disc = (k11 * m2 - k22 * m1).powi(2) + 4.0 * m1 * m2 * k12 * k12;
+    let s_hi = (tr + disc.sqrt()) / (2.0 * m1 * m2);
+    let s_lo = (k11 * k22 - k12 * k12) / (m1 * m2 * s_hi);
+    [s_lo, s_hi].map(|s| {
+        // (K − s M) φ = 0: φ from whichever row has the larger entries.
+        let (a, c) = (k11 - s * m1, k22 - s * m2);
+        let (p1, p2) = if a.abs() >= c.abs() {
+            (k12, a)
+        } else {
+            (c, k12)
+        };
+        (s, share(b.m, p1 * p1, p2 * p2))
+    })
+}
+
+/// Body share of the damped pair mode at λ: φ from the null space of `λ²M + λC + K`.
+fn pair_damped_share(b: &Block2, lambda: C64) -> f64 {
+    let l2 = lambda * lambda;
+    let d11 = l2 * b.m[0] + lambda * b.c[0] + b.k[0];
+    let d12 = lambda * b.c[1] + b.k[1];
+    let d22 = l2 * b.m[1] + lambda * b.c[2] + b.k[2];
+    // Rows (d11, d12) and (d12, d22): φ ⟂ the row with the larger entries.
+    let r1 = d11.norm_sqr() + d12.norm_sqr();
+    let r2 = d22.norm_sqr() + d12.norm_sqr();
+    let (p1, p2) = if r1 >= r2 { (d12, d11) } else { (d22, d12) };
+    share(b.m, p1.norm_sqr(), p2.norm_sqr())
+}
+
+/// The four roots of `det(λ²M + λC + K) = 0` of a 2×2 block [rad/s]; real roots have Im = 0,
+/// complex ones come as exact conjugate pairs.
+pub(crate) fn pair_eigenvalues(b: &Block2) -> [C64; 4] {
+    let [m1, m2] = b.m;
+    let [c11, c12, c22] = b.c;
+    let [k11, k12, k22] = b.k;
+    // (m1λ² + c11λ + k11)(m2λ² + c22λ + k22) − (c12λ + k12)².
+    let a4 = m1 * m2;
+    let a3 = m1 * c22 + c11 * m2;
+    let a2 = m1 * k22 + c11 * c22 + k11 * m2 - c12 * c12;
+    let a1 = c11 * k22 + k11 * c22 - 2.0 * c12 * k12;
+    let a0 = k11 * k22 - k12 * k12;
+    quartic_roots(a4, a3, a2, a1, a0)
+}
+
+/// The two roots of `m λ² + c λ + k = 0` [rad/s] (real roots with Im = 0).
+pub(crate) fn scalar_eigenvalues(b: &Block1) -> [C64; 2] {
+    let (re, im) = quadratic(b.c / b.m, b.k / b.m);
+    [C64::new(re[0], im), C64::new(re[1], -im)]
+}
+
+/// Roots of `x² + p x + q = 0`: `([x1, x2], 0)` when real, `([re, re], im)` for `re ± i im`.
+fn quadratic(p: f64, q: f64) -> ([f64; 2], f64) {
+    let disc = p * p - 4.0 * q;
+    if disc >= 0.0 {
+        let h = -0.5 * (p + p.signum() * disc.sqrt());
+        if h == 0.0 {
+            ([0.0, 0.0], 0.0)
+        } else {
+            ([h, q / h], 0.0)
+        }
+    } else {
+        ([-0.5 * p; 2], 0.5 * (-disc).sqrt())
+    }
+}
+
+/// The largest real root of `x³ + e2 x² + e1 x + e0 = 0` (Cardano / trigonometric form, then
+/// Newton polish).
+fn cubic_largest_root(e2: f64, e1: f64, e0: f64) -> f64 {
+    let sh = e2 / 3.0;
+    let p = e1 - e2 * sh;
+    let q = e0 - sh * e1 + 2.0 * sh * sh * sh;
+    let disc = 0.25 * q * q + p * p * p / 27.0;
+    let t = if disc > 0.0 {
+        let u = (-0.5 * q - q.signum() * disc.sqrt()).cbrt();
+        if u == 0.0 {
+            0.0
+        } else {
+            u - p / (3.0 * u)
+        }
+    } else {
+        let r = (-p / 3.0).sqrt();
+        let cos3 = if r > 0.0 {
+            (-0.5 * q / (r * r * r)).clamp(-1.0, 1.0)
+        } else {
+            0.0
+        };
+        2.0 * r * (cos3.acos() / 3.0).cos()
+    };
+    let mut x = t - sh;
+    for _ in 0..2 {
+        let f = ((x + e2) * x + e1) * x + e0;
+        let df = (3.0 * x + 2.0 * e2) * x + e1;
+        if df != 0.0 {
+            let next = x - f / df;
+            if next.is_finite() {
+                x = next;
+            }
+        }
+    }
+    x
+}
+
+/// The four roots of `a4 x⁴ + a3 x³ + a2 x² + a1 x + a0 = 0` (a4, a0 > 0). Real roots have
+/// Im = 0; complex roots come as exact conjugate pairs.
+///
+/// The quartic is scaled to unit root product (`x = w0 μ`, `w0⁴ = a0/a4`). Ferrari's method
+/// shifts by a quarter of the root sum, which costs accuracy on roots much smaller than that
+/// shift; so it runs on whichever of the polynomial in μ and the one in 1/μ has the smaller root
+/// sum. Each root is then polished by Newton steps on the scaled quartic in μ.
+fn quartic_roots(a4: f64, a3: f64, a2: f64, a1: f64, a0: f64) -> [C64; 4] {
+    let w0 = (a0 / a4).sqrt().sqrt();
+    let a = a3 / (a4 * w0);
+    let b = a2 / (a4 * w0 * w0);
+    let c = a1 / (a4 * w0 * w0 * w0);
+    let d = a0 / (a4 * (w0 * w0) * (w0 * w0));
+    let reversed = a.abs() > c.abs();
+    let (mut roots, pair) = if reversed {
+        ferrari(c / d, b / d, a / d, 1.0 / d)
+    } else {
+        ferrari(a, b, c, d)
+    };
+    for (i, is_pair) in pair.into_iter().enumerate() {
+        if is_pair {
+            let mut mu = roots[2 * i];
+            if reversed {
+                mu = mu.inv();
+            }
+            let mu = polish_complex(C64::new(mu.re, mu.im.abs()), a, b, c, d) * w0;
+            roots[2 * i] = mu;
+            roots[2 * i + 1] = mu.conj();
+        } else {
+            for r in &mut roots[2 * i..2 * i + 2] {
+                let mu = if reversed { 1.0 / r.re } else { r.re };
+                *r = C64::new(polish_real(mu, a, b, c, d) * w0, 0.0);
+            }
+        }
+    }
+    roots
+}
+
+/// Ferrari's method for `x⁴ + a x³ + b x² + c x + d = 0`: the roots as two factors' roots
+/// (`[f1, f1', f2, f2']`) and whether each factor's roots are a complex pair.
+fn ferrari(a: f64, b: f64, c: f64, d: f64) -> ([C64; 4], [bool; 2]) {
+    // Depressed quartic in y = x + a/4: y⁴ + P y² + Q y + R.
+    let a_2 = a * a;
+    let pp = b - 0.375 * a_2;
+    let qq = c - 0.5 * a * b + 0.125 * a_2 * a;
+    let rr = d - 0.25 * a * c + a_2 * b / 16.0 - 3.0 * a_2 * a_2 / 256.0;
+    // (y² + m)² = (2m − P) y² − Q y + (m² − R) is a perfect square at the largest root of the
+    // resolvent cubic (it is ≥ P/2); then y⁴ + … = (y² − s y + m + t)(y² + s y + m − t).
+    let m = cubic_largest_root(-0.5 * pp, -rr, 0.5 * pp * rr - 0.125 * qq * qq);
+    let s2 = (2.0 * m - pp).max(0.0);
+    let t2 = (m * m - rr).max(0.0);
+    let (s, t) = if s2 >= t2 {
+        let s = s2.sqrt();
+        (s, if s > 0.0 { 0.5 * qq / s } else { 0.0 })
+    } else {
+        let t = qq.signum() * t2.sqrt();
+        (0.5 * qq / t, t)
+    };
+    let shift = -0.25 * a;
+    let mut roots = [C64::new(0.0, 0.0); 4];
+    let mut pair = [false; 2];
+    for (i, (p, q)) in [(-s, m + t), (s, m - t)].into_iter().enumerate() {
+        let (re, im) = quadratic(p, q);
+        pair[i] = im != 0.0;
+        roots[2 * i] = C64::new(re[0] + shift, im);
+        roots[2 * i + 1] = C64::new(re[1] + shift, -im);
+    }
+    (roots, pair)
+}
+
+/// At most this many Newton steps polish a root (they stop earlier once converged).
+const MAX_POLISH: usize = 8;
+
+/// Newton steps on the monic quartic μ⁴ + a μ³ + b μ² + c μ + d at a real root; a step is kept
+/// only when it reduces |p|, and the iteration stops at a relative step of 1e-15.
+fn polish_real(mut x: f64, a: f64, b: f64, c: f64, d: f64) -> f64 {
+    let eval = |x: f64| {
+        (
+            (((x + a) * x + b) * x + c) * x + d,
+            ((4.0 * x + 3.0 * a) * x + 2.0 * b) * x + c,
+        )
+    };
+    let (mut f, mut df) = eval(x);
+    for _ in 0..MAX_POLISH {
+        if f == 0.0 || df == 0.0 {
+            break;
+        }
+        let step = f / df;
+        let next = x - step;
+        let (f_next, df_next) = eval(next);
+        if !(f_next.abs() < f.abs()) {
+            break;
+        }
+        (x, f, df) = (next, f_next, df_next);
+        if step.abs() <= 1e-15 * x.abs() {
+            break;
+        }
+    }
+    x
+}
+
+/// [`polish_real`] for a complex root.
+fn polish_complex(mut x: C64, a: f64, b: f64, c: f64, d: f64) -> C64 {
+    let eval = |x: C64| {
+        (
+            (((x + a) * x + b) * x + c) * x + d,
+            ((x * 4.0 + 3.0 * a) * x + 2.0 * b) * x + c,
+        )
+    };
+    let (mut f, mut df) = eval(x);
+    for _ in 0..MAX_POLISH {
+        if f.norm_sqr() == 0.0 || df.norm_sqr() == 0.0 {
+            break;
+        }
+        let step = f / df;
+        let next = x - step;
+        let (f_next, df_next) = eval(next);
+        if !(f_next.norm_sqr() < f.norm_sqr()) {
+            break;
+        }
+        (x, f, df) = (next, f_next, df_next);
+        if step.norm() <= 1e-15 * x.norm() {
+            break;
+        }
+    }
+    x
+}
+
+/// Kinetic-energy weights of the six label groups of a displacement vector `φ`:
+/// `[m_c|z_c|², I_c|θ_c|², 2m_b|z̄_b|², 2m_b|δ|², I_b|θ_b1|², I_b|θ_b2|²]` with
+/// `z̄_b = (z_b1 + z_b2)/2`, `δ = (z_b1 − z_b2)/2` (they add up to `Σ m_i|φ_i|²`).
+fn energy_groups(v: &Vehicle, phi: &SVector<C64, 6>) -> [f64; 6] {
+    let mean = (phi[2] + phi[4]) * 0.5;
+    let half_diff = (phi[2] - phi[4]) * 0.5;
+    [
+        v.m_c * phi[0].norm_sqr(),
+        v.i_c * phi[1].norm_sqr(),
+        2.0 * v.m_b * mean.norm_sqr(),
+        2.0 * v.m_b * half_diff.norm_sqr(),
+        v.i_b * phi[3].norm_sqr(),
+        v.i_b * phi[5].norm_sqr(),
+    ]
+}
+
+/// Label and body share from the energy groups: body when the body's share exceeds 0.5 (bounce
+/// or pitch by the larger of the two), otherwise the largest bogie group.
+fn label_general(e: [f64; 6]) -> (&'static str, f64) {
+    let total: f64 = e.iter().sum();
+    let body = (e[0] + e[1]) / total;
+    if body > 0.5 {
+        return (
+            if e[0] >= e[1] {
+                kind::BODY_BOUNCE
+            } else {
+                kind::BODY_PITCH
+            },
+            body,
+        );
+    }
+    let names = [
+        kind::BOGIE_BOUNCE_IN_PHASE,
+        kind::BOGIE_BOUNCE_ANTI_PHASE,
+        kind::BOGIE_PITCH_FRONT,
+        kind::BOGIE_PITCH_REAR,
+    ];
+    let mut best = 0;
+    for i in 1..4 {
+        if e[2 + i] > e[2 + best] {
+            best = i;
+        }
+    }
+    (names[best], body)
+}
+
+/// The general M-C-K path (used by [`modes`] when the vehicle is not symmetric; public so the
+/// block path can be checked against it). Undamped modes from the symmetric eigenproblem
+/// `M^{-1/2} K M^{-1/2}`, damped ones from the complex eigenvalues of the balanced 12×12 state
+/// matrix, each with its eigenvector from the null space of `λ²M + λC + K`, refined by the
+/// two-sided Rayleigh functional. Labels by the dominant kinetic-energy share (see
+/// [`kind`]); for equal front and rear bogies the front/rear label of the double bogie-pitch
+/// root is arbitrary.
+pub fn modes_general(vehicle: &Vehicle) -> Modes {
+    let m = vehicle.mass_matrix();
+    let (k, c, _, _) = vehicle.mck();
+    let inv_sqrt_m = m.diagonal().map(|x| 1.0 / x.sqrt());
+    let k_tilde = Mat6::from_fn(|i, j| k[(i, j)] * inv_sqrt_m[i] * inv_sqrt_m[j]);
+    let eig = SymmetricEigen::new(k_tilde);
+    let mut undamped = Vec::with_capacity(6);
+    for i in 0..6 {
+        let phi = SVector::<C64, 6>::from_fn(|r, _| {
+            C64::new(eig.eigenvectors[(r, i)] * inv_sqrt_m[r], 0.0)
+        });
+        let (kind, body_share) = label_general(energy_groups(vehicle, &phi));
+        undamped.push(UndampedMode {
+            kind,
+            freq_hz: eig.eigenvalues[i].max(0.0).sqrt() / (2.0 * PI),
+            body_share,
+        });
+    }
+
+    let mut a = vehicle.state_space().0;
+    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut a);
+    let to_c = |x: &Mat6| x.map(|v| C64::new(v, 0.0));
+    let (mc, cc, kc) = (to_c(&m), to_c(&c), to_c(&k));
+    let mut damped = Vec::with_capacity(12);
+    for lambda0 in a.complex_eigenvalues().iter() {
+        let Some(lambda0) = reported(*lambda0) else {
+            continue;
+        };
+        let real = lambda0.im == 0.0;
+        let d: SMatrix<C64, 6, 6> = mc * (lambda0 * lambda0) + cc * lambda0 + kc;
+        let svd = d.svd(false, true);
+        let v_t = svd.v_t.expect("requested V^T");
+        let phi: SVector<C64, 6> = v_t.row(5).transpose().map(|z| z.conj());
+        // D(λ) is complex symmetric, so φᵀ D(μ) φ = 0 has a root μ within O(|δφ|²) of λ.
+        let qa = (phi.transpose() * mc * phi)[0];
+        let qb = (phi.transpose() * cc * phi)[0];
+        let qc = (phi.transpose() * kc * phi)[0];
+        let root = (qb * qb - qa * qc * 4.0).sqrt();
+        let cands = [(-qb + root) / (qa * 2.0), (-qb - root) / (qa * 2.0)];
+        let mut lambda = if (cands[0] - lambda0).norm() <= (cands[1] - lambda0).norm() {
+            cands[0]
+        } else {
+            cands[1]
+        };
+        if !(lambda.re.is_finite() && lambda.im.is_finite())
+            || (lambda - lambda0).norm() > 1e-6 * lambda0.norm()
+        {
+            lambda = lambda0;
+        }
+        if real {
+            lambda.im = 0.0;
+        }
+        let (kind, share) = label_general(energy_groups(vehicle, &phi));
+        damped.push(damped_mode(kind, lambda, share));
+    }
+    sort_by_freq(&mut undamped, |m| m.freq_hz);
+    sort_by_freq(&mut damped, |m| m.freq_hz);
+    Modes { undamped, damped }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{ElementFactors, Suspension};
+    use nalgebra::Matrix4;
+    use proptest::prelude::*;
+
+    /// A vehicle from the columns of SPEC §1.1 (2l_c and 2l_b as the table gives them).
+    #[allow(clippy::too_many_arguments)]
+    fn train(
+        m_c: f64,
+        i_c: f64,
+        two_lc: f64,
+        m_b: f64,
+        i_b: f64,
+        two_lb: f64,
+        s: [f64; 4],
+    ) -> Vehicle {
+        Vehicle {
+            m_c,
+            i_c,
+            l_c: two_lc / 2.0,
+            m_b,
+            i_b,
+            l_b: two_lb / 2.0,
+            m_w: None,
+            suspension: Suspension::from_array(s),
+            factors: ElementFactors::default(),
+        }
+    }
+
+    fn thalys() -> Vehicle {
+        train(
+            26721.0,
+            1.15e6,
+            18.7,
+            3261.0,
+            2870.0,
+            3.0,
+            [2.09e6, 40e3, 2.45e6, 40e3],
+        )
+    }
+    fn ice3() -> Vehicle {
+        train(
+            49000.0,
+            2.576e6,
+            17.38,
+            2700.0,
+            3330.0,
+            2.5,
+            [0.69e6, 54e3, 0.603e6, 29e3],
+        )
+    }
+    fn crh2() -> Vehicle {
+        train(
+            33200.0,
+            1.402e6,
+            17.5,
+            2600.0,
+            2600.0,
+            2.5,
+            [1.176e6, 19.6e3, 0.1931e6, 98e3],
+        )
+    }
+
+    fn rel(a: f64, b: f64) -> f64 {
+        (a - b).abs() / b.abs()
+    }
+
+    /// Σ (2 for an oscillating entry, 1 for a real one) per block kind group.
+    fn weight(m: &DampedMode) -> usize {
+        if m.overdamped {
+            1
+        } else {
+            2
+        }
+    }
+
+    fn block_counts(modes: &Modes) -> [usize; 4] {
+        let mut n = [0; 4];
+        for m in &modes.damped {
+            let i = match m.kind {
+                kind::BODY_BOUNCE | kind::BOGIE_BOUNCE_IN_PHASE => 0,
+                kind::BODY_PITCH | kind::BOGIE_BOUNCE_ANTI_PHASE => 1,
+                kind::BOGIE_PITCH_FRONT => 2,
+                kind::BOGIE_PITCH_REAR => 3,
+                other => panic!("unexpected label {other}"),
+            };
+            n[i] += weight(m);
+        }
+        n
+    }
+
+    /// Largest relative distance of a one-to-one nearest matching of two root sets, or ∞ when
+    /// the sizes differ.
+    fn set_distance(a: &[C64], b: &[C64]) -> f64 {
+        if a.len() != b.len() {
+            return f64::INFINITY;
+        }
+        let mut used = vec![false; b.len()];
+        let mut worst: f64 = 0.0;
+        for x in a {
+            let (j, d) = b
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| !used[*j])
+                .map(|(j, y)| (j, (x - y).norm()))
+                .min_by(|p, q| p.1.total_cmp(&q.1))
+                .expect("same length");
+            used[j] = true;
+            worst = worst.max(d / x.norm());
+        }
+        worst
+    }
+
+    fn damped_eigenvalues(m: &Modes) -> Vec<C64> {
+        m.damped.iter().map(DampedMode::eigenvalue).collect()
+    }
+
+    /// The 4×4 first-order matrix `[[0, I], [−M⁻¹K, −M⁻¹C]]` of a 2×2 block.
+    fn block_state_matrix(b: &Block2) -> Matrix4<f64> {
+        let [m1, m2] = b.m;
+        let [k11, k12, k22] = b.k;
+        let [c11, c12, c22] = b.c;
+        Matrix4::new(
+            0.0,
+            0.0,
+            1.0,
+            0.0, //
+            0.0,
+            0.0,
+            0.0,
+            1.0, //
+            -k11 / m1,
+            -k12 / m1,
+            -c11 / m1,
+            -c12 / m1, //
+            -k12 / m2,
+            -k22 / m2,
+            -c12 / m2,
+            -c22 / m2,
+        )
+    }
+
+    fn quartic_vs_nalgebra(v: &Vehicle) -> f64 {
+        let b = v.blocks().expect("symmetric");
+        [b.bounce, b.pitch]
+            .iter()
+            .map(|blk| {
+                let ours = pair_eigenvalues(blk);
+                // Balancing (a diagonal similarity) keeps the eigenvalues and sharpens Schur.
+                let mut a = block_state_matrix(blk);
+                nalgebra::linalg::balancing::balance_parlett_reinsch(&mut a);
+                let reference: Vec<C64> = a.complex_eigenvalues().iter().copied().collect();
+                set_distance(&reference, &ours)
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn thalys_undamped_frequencies_match_spec_7() {
+        // SPEC §7: 1.6819, 2.3515, 7.3018, 7.4435, 9.1108, 9.1108 Hz (4 digits → 0.02 % rel).
+        let m = modes(&thalys());
+        let spec = [1.6819, 2.3515, 7.3018, 7.4435, 9.1108, 9.1108];
+        assert_eq!(m.undamped.len(), 6);
+        for (got, want) in m.undamped.iter().zip(spec) {
+            assert!(rel(got.freq_hz, want) < 2e-4, "{got:?} vs {want}");
+        }
+        assert_eq!(m.undamped[0].kind, kind::BODY_BOUNCE);
+        assert_eq!(m.undamped[1].kind, kind::BODY_PITCH);
+        assert_eq!(m.undamped[4].kind, kind::BOGIE_PITCH_FRONT);
+        assert_eq!(m.undamped[5].kind, kind::BOGIE_PITCH_REAR);
+        assert!(rel(m.body_bounce_hz(), 1.6819) < 2e-4);
+    }
+
+    #[test]
+    fn thalys_damped_body_bounce_matches_spec_7() {
+        // SPEC §7: damped body bounce 1.6821 Hz, ζ 0.0924.
+        let m = modes(&thalys());
+        let bb = m.damped_body_bounce().expect("Thalys has a body bounce");
+        assert_eq!(bb.kind, kind::BODY_BOUNCE);
+        assert!(!bb.overdamped);
+        assert!(rel(bb.freq_hz, 1.6821) < 2e-3, "{bb:?}");
+        assert!(rel(bb.damping_ratio, 0.0924) < 5e-3, "{bb:?}");
+    }
+
+    #[test]
+    fn crh2_pitch_pair_has_a_real_root_and_a_pair_both_body_pitch() {
+        // SPEC §1 "Modal analysis": CRH2's pitch pair has a real root at 0.4095 Hz and an
+        // oscillating pair at 2.1487 Hz, both labelled "body pitch".
+        let m = modes(&crh2());
+        let near = |f: f64| {
+            m.damped
+                .iter()
+                .find(|d| rel(d.freq_hz, f) < 1e-3)
+                .unwrap_or_else(|| panic!("no entry near {f} Hz: {m:?}"))
+        };
+        let real = near(0.4095);
+        assert!(
+            real.overdamped
+                && real.damped_freq_hz == 0.0
+                && (real.damping_ratio - 1.0).abs() < 1e-12,
+            "{real:?}"
+        );
+        assert_eq!(real.kind, kind::BODY_PITCH);
+        let pair = near(2.1487);
+        assert!(!pair.overdamped && pair.damped_freq_hz > 0.0, "{pair:?}");
+        assert_eq!(pair.kind, kind::BODY_PITCH);
+        assert!(m.damped.len() > 6, "real roots are never dropped");
+    }
+
+    #[test]
+    fn bogie_pitch_undamped_is_the_closed_form() {
+        // Scalar block I_b θ̈ + 2 l_b² k1z θ = 0: f = sqrt(2 l_b² k1z / I_b)/2π.
+        for v in [thalys(), ice3(), crh2()] {
+            let f = (2.0 * v.l_b * v.l_b * v.suspension.k1z / v.i_b).sqrt() / (2.0 * PI);
+            let m = modes(&v);
+            for k in [kind::BOGIE_PITCH_FRONT, kind::BOGIE_PITCH_REAR] {
+                let e = m
+                    .undamped
+                    .iter()
+                    .find(|u| u.kind == k)
+                    .expect("bogie pitch mode");
+                assert!(rel(e.freq_hz, f) < 1e-12, "{e:?} vs {f}");
+                assert!(e.body_share.abs() < 1e-15);
+            }
+        }
+    }
+
+    #[test]
+    fn body_bounce_on_rigid_bogies_is_the_closed_form() {
+        // k1z → ∞ pins the bogies to the track: the body bounces on 2 k2z alone,
+        // f = sqrt(2 k2z / m_c)/2π (the k1z-finite correction is O(k2z/k1z) ≈ 1e-6).
+        for v in [thalys(), ice3(), crh2()] {
+            let s = Suspension {
+                k1z: 1e12,
+                ..v.suspension
+            };
+            let v = v.with_suspension(s);
+            let f = (2.0 * s.k2z / v.m_c).sqrt() / (2.0 * PI);
+            let got = modes(&v).body_bounce_hz();
+            assert!(rel(got, f) < 1e-5, "{got} vs {f}");
+        }
+    }
+
+    #[test]
+    fn bogie_pitch_damped_roots_are_the_closed_form_quadratic() {
+        // I λ² + c λ + k = 0 with ω_n = sqrt(k/I), ζ = c/(2 sqrt(k I)): for ζ < 1
+        // λ = ω_n(−ζ ± i sqrt(1 − ζ²)), else two real roots ω_n(−ζ ± sqrt(ζ² − 1)).
+        for c1_factor in [1.0, 0.1, 10.0] {
+            let v0 = thalys();
+            let v = v0.with_suspension(Suspension {
+                c1z: v0.suspension.c1z * c1_factor,
+                ..v0.suspension
+            });
+            let (k, c, i) = (
+                2.0 * v.l_b.powi(2) * v.suspension.k1z,
+                2.0 * v.l_b.powi(2) * v.suspension.c1z,
+                v.i_b,
+            );
+            let omega_n = (k / i).sqrt();
+            let zeta = c / (2.0 * (k * i).sqrt());
+            let m = modes(&v);
+            let front: Vec<&DampedMode> = m
+                .damped
+                .iter()
+                .filter(|d| d.kind == kind::BOGIE_PITCH_FRONT)
+                .collect();
+            if zeta < 1.0 {
+                assert_eq!(front.len(), 1, "ζ = {zeta}");
+                let d = front[0];
+                assert!(rel(d.freq_hz, omega_n / (2.0 * PI)) < 1e-12);
+                assert!(rel(d.damping_ratio, zeta) < 1e-12);
+                assert!(
+                    rel(
+                        d.damped_freq_hz,
+                        omega_n * (1.0 - zeta * zeta).sqrt() / (2.0 * PI)
+                    ) < 1e-12
+                );
+            } else {
+                assert_eq!(front.len(), 2, "ζ = {zeta}");
+                let r = (zeta * zeta - 1.0).sqrt();
+                let want = [omega_n * (zeta - r), omega_n * (zeta + r)];
+                for (d, w) in front.iter().zip(want) {
+                    assert!(
+                        d.overdamped && rel(2.0 * PI * d.freq_hz, w) < 1e-12,
+                        "{d:?} vs |λ| = {w}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn quartic_matches_nalgebra_on_the_spec_trains() {
+        // Reference: nalgebra's Schur eigenvalues of each pair block's 4×4 first-order matrix.
+        for v in [thalys(), ice3(), crh2()] {
+            let d = quartic_vs_nalgebra(&v);
+            assert!(d < 1e-9, "relative distance {d:e}");
+        }
+    }
+
+    #[test]
+    fn entry_counts_are_consistent_on_the_spec_trains() {
+        // Per block Σ(2 per oscillating entry, 1 per real root) = the block's order (4, 4, 2, 2).
+        for v in [thalys(), ice3(), crh2()] {
+            let m = modes(&v);
+            assert_eq!(block_counts(&m), [4, 4, 2, 2], "{m:?}");
+            assert!(m.damped.windows(2).all(|w| w[0].freq_hz <= w[1].freq_hz));
+            assert!(m.undamped.windows(2).all(|w| w[0].freq_hz <= w[1].freq_hz));
+            let max_abs = damped_eigenvalues(&m)
+                .iter()
+                .map(|l| l.norm())
+                .fold(0.0, f64::max);
+            assert!(rel(m.eigenvalues_max_abs(), max_abs) < 1e-15);
+        }
+    }
+
+    #[test]
+    fn general_path_reproduces_the_block_path_with_unit_factors() {
+        // SPEC §1 "Structure": the general M-C-K path agrees with the fast path to round-off.
+        for v in [thalys(), ice3(), crh2()] {
+            let fast = modes(&v);
+            let general = modes_general(&v);
+            assert_eq!(fast.undamped.len(), general.undamped.len());
+            for (a, b) in fast.undamped.iter().zip(&general.undamped) {
+                assert!(rel(b.freq_hz, a.freq_hz) < 1e-10, "{a:?} vs {b:?}");
+                assert!((a.body_share - b.body_share).abs() < 1e-8, "{a:?} vs {b:?}");
+                if !a.kind.starts_with("bogie pitch") {
+                    assert_eq!(a.kind, b.kind);
+                }
+            }
+            let d = set_distance(&damped_eigenvalues(&fast), &damped_eigenvalues(&general));
+            assert!(d < 1e-9, "relative distance {d:e}");
+            assert!(rel(general.body_bounce_hz(), fast.body_bounce_hz()) < 1e-10);
+            let (a, b) = (
+                fast.damped_body_bounce().unwrap(),
+                general.damped_body_bounce().unwrap(),
+            );
+            assert!(rel(b.freq_hz, a.freq_hz) < 1e-9 && (a.body_share - b.body_share).abs() < 1e-8);
+        }
+    }
+
+    #[test]
+    fn asymmetric_vehicle_uses_the_general_path_continuously() {
+        // A 1e-6 perturbation of one primary element moves every eigenvalue by O(1e-6): the
+        // asymmetric result stays within 1e-5 of the symmetric one, with the same labels for
+        // the body modes.
+        let v = thalys();
+        let mut w = v.clone();
+        w.factors.k1z[0] = 1.0 + 1e-6;
+        assert!(w.blocks().is_none());
+        let (a, b) = (modes(&v), modes(&w));
+        assert!(rel(b.body_bounce_hz(), a.body_bounce_hz()) < 1e-5);
+        let d = set_distance(&damped_eigenvalues(&a), &damped_eigenvalues(&b));
+        assert!(d < 1e-5, "relative distance {d:e}");
+        assert_eq!(b.undamped[0].kind, kind::BODY_BOUNCE);
+        assert_eq!(b.undamped[1].kind, kind::BODY_PITCH);
+        assert!(b.max_real_part() < 0.0);
+    }
+
+    /// Thalys with every parameter multiplied by `exp(u_i)`, `u_i ∈ [ln 0.05, ln 20]`; `l_b` kept
+    /// below `0.9 l_c` so the bogies do not overlap.
+    fn scaled_thalys(u: [f64; 10]) -> Vehicle {
+        let f = u.map(f64::exp);
+        let t = thalys();
+        let l_c = t.l_c * f[2];
+        let s = t.suspension.to_array();
+        Vehicle {
+            m_c: t.m_c * f[0],
+            i_c: t.i_c * f[1],
+            l_c,
+            m_b: t.m_b * f[3],
+            i_b: t.i_b * f[4],
+            l_b: (t.l_b * f[5]).min(0.9 * l_c),
+            suspension: Suspension::from_array([
+                s[0] * f[6],
+                s[1] * f[7],
+                s[2] * f[8],
+                s[3] * f[9],
+            ]),
+            ..t
+        }
+    }
+
+    #[test]
+    fn widely_spread_real_roots_keep_full_accuracy() {
+        // A pitch pair with roots from 2.5 to 1.3e5 rad/s, two of them 5 % apart (a case the
+        // property test found: Ferrari's shift by a quarter of the root sum lost 4 digits on
+        // the small roots before the reversed-polynomial choice). References: nalgebra's 4×4
+        // Schur eigenvalues and the 12×12 general path; the two close roots, from mpmath
+        // polyroots at 60 digits, are −2.53331568458978 and −2.66875552444375 rad/s.
+        let u = [
+            0.0,
+            -2.73118729036462,
+            2.5163191882480276,
+            1.4114067666487977,
+            0.0,
+            0.0,
+            -2.4796961424167265,
+            0.7661144889480459,
+            -0.9042874942614982,
+            2.229084180557829,
+        ];
+        let v = scaled_thalys(u);
+        assert!(quartic_vs_nalgebra(&v) < 1e-9);
+        let fast = modes(&v);
+        let d = set_distance(
+            &damped_eigenvalues(&fast),
+            &damped_eigenvalues(&modes_general(&v)),
+        );
+        assert!(d < 1e-9, "relative distance {d:e}");
+        let roots = pair_eigenvalues(&v.blocks().unwrap().pitch);
+        for want in [-2.53331568458978, -2.66875552444375] {
+            assert!(
+                roots.iter().any(|r| r.im == 0.0 && rel(r.re, want) < 1e-13),
+                "{roots:?}"
+            );
+        }
+    }
+
+    const LN20: f64 = 2.995_732_273_553_991;
+
+    proptest! {
+        // Failures are reported, not written into the source tree.
+        #![proptest_config(ProptestConfig { failure_persistence: None, ..ProptestConfig::default() })]
+
+        #[test]
+        fn quartic_matches_nalgebra_on_random_designs(u in proptest::array::uniform4(-1.6f64..1.6)) {
+            // Designs: the four suspension values of each SPEC §1.1 train × e^[−1.6, 1.6] (≈ ×0.2…×5).
+            for v in [thalys(), ice3(), crh2()] {
+                let s = v.suspension.to_array();
+                let v = v.with_suspension(Suspension::from_array([0, 1, 2, 3].map(|i| s[i] * u[i].exp())));
+                let d = quartic_vs_nalgebra(&v);
+                prop_assert!(d < 1e-9, "relative distance {:e} for {:?}", d, v.suspension);
+            }
+        }
+
+        #[test]
+        fn random_vehicles_are_stable_counted_and_match_the_general_path(
+            u in proptest::array::uniform10(-LN20..LN20)
+        ) {
+            // SPEC §1: with all parameters > 0 every eigenvalue has Re λ < 0; per block
+            // Σ(2 oscillating, 1 real) = 4, 4, 2, 2; the quartic matches the 4×4 Schur
+            // eigenvalues, and the fast and general paths agree.
+            let v = scaled_thalys(u);
+            let q = quartic_vs_nalgebra(&v);
+            prop_assert!(q < 1e-9, "quartic vs 4×4: relative distance {:e}", q);
+            let fast = modes(&v);
+            prop_assert!(fast.max_real_part() < 0.0, "{:?}", fast);
+            prop_assert_eq!(block_counts(&fast), [4, 4, 2, 2]);
+            let general = modes_general(&v);
+            prop_assert!(general.max_real_part() < 0.0);
+            let d = set_distance(&damped_eigenvalues(&fast), &damped_eigenvalues(&general));
+            prop_assert!(d < 1e-7, "relative distance {:e}\n{:?}\n{:?}", d, fast, general);
+            for (a, b) in fast.undamped.iter().zip(&general.undamped) {
+                prop_assert!(rel(b.freq_hz, a.freq_hz) < 1e-7, "{:?} vs {:?}", a, b);
+            }
+        }
+    }
+}

@@ -1,3 +1,4 @@
 //! Reports: tables, CSV/JSON writers into any `io::Write`, SVG plots.
 
+pub mod analysis;
 pub mod svg;

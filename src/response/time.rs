@@ -1,1 +1,623 @@
-//! Time-domain response (SPEC §2.3).
+//! Time-domain response of the 6-DOF model (SPEC §2.3): exact discretisation of the state
+//! `x = [q; q̇ − M⁻¹C_w z_w]`, which obeys `ẋ = A x + B̃ z_w` with
+//! `B̃ = [M⁻¹C_w; M⁻¹(K_w − C M⁻¹C_w)]`, needs no input derivative and stays continuous when an
+//! input jumps (the damper impulse `q̇(t⁺) = q̇(t⁻) + M⁻¹C_w Δz_w` is then exact).
+//!
+//! Discretisation with the matrix exponential of an augmented matrix, computed once per run:
+//! zero-order hold `x_{k+1} = Φ x_k + Γ₀ u_k` for piecewise-constant inputs, first-order hold
+//! `x_{k+1} = Φ x_k + (Γ₀ − Γ₁) u_k + Γ₁ u_{k+1}` for piecewise-linear inputs, with
+//! `exp([[A h, B h, 0], [0, 0, I], [0, 0, 0]]) = [[Φ, Γ₀, Γ₁], …]`. For symmetric vehicles the
+//! four blocks of SPEC §1 (bounce pair, pitch pair, two bogie-pitch scalars) are stepped
+//! separately with fixed-size matrices; other vehicles use the full 12-state system. Both
+//! paths give the same history to round-off (tested).
+//!
+//! Outputs (SPEC §1): body bounce and pitch, body acceleration at the centre, front (x = +l_c)
+//! and rear (x = −l_c), secondary and primary strokes (positive in compression) and primary
+//! element forces `k_1z d + c_1z ḋ` (the suspension part of the dynamic wheel load; ż_w analytic
+//! for sines, central differences for sampled profiles, 0 for held inputs). Samples are taken at
+//! `t_k = k·dt`, k = 0 … n; at t_0 the inputs already hold their t ≥ 0 values.
+
+use crate::error::{Error, Result};
+use crate::excitation::inputs::{Hold, InputStream, WheelInput};
+use crate::model::{Block1, Block2, Vehicle};
+use nalgebra::{DMatrix, SMatrix, SVector};
+
+/// How the vehicle starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Start {
+    /// At rest with all inputs 0 at t = 0⁻ (the seed experiment): `q = q̇ = 0`.
+    Rest,
+    /// In static equilibrium on the initial elevations: `q = K⁻¹K_w z_w(0)`, `q̇ = 0` (track runs).
+    Equilibrium,
+}
+
+/// Largest eigenvalue modulus `max_i |λ_i|` of the first-order system [rad/s] and the
+/// slowest decay time `1 / min_i(−Re λ_i)` [s].
+pub fn eigen_limits(vehicle: &Vehicle) -> (f64, f64) {
+    let (a, _, _) = vehicle.state_space();
+    let ev = a.complex_eigenvalues();
+    let max_abs = ev.iter().map(|l| l.norm()).fold(0.0, f64::max);
+    let min_decay = ev.iter().map(|l| -l.re).fold(f64::INFINITY, f64::min);
+    (max_abs, 1.0 / min_decay)
+}
+
+/// Largest allowed time step [s] (SPEC §2.3): `1 / (20 · max|λ| / 2π)`, and for track inputs at
+/// most `λ_min / (10 v)` (`track = Some((lambda_min_m, speed_m_s))`).
+pub fn dt_max(vehicle: &Vehicle, track: Option<(f64, f64)>) -> f64 {
+    let (max_abs, _) = eigen_limits(vehicle);
+    let modal = 2.0 * std::f64::consts::PI / (20.0 * max_abs);
+    match track {
+        Some((lambda_min, v)) => modal.min(lambda_min / (10.0 * v)),
+        None => modal,
+    }
+}
+
+/// Checks `dt` against (0, dt_max]; the error gives dt_max.
+pub fn check_dt(vehicle: &Vehicle, dt: f64, track: Option<(f64, f64)>) -> Result<()> {
+    let limit = dt_max(vehicle, track);
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(Error::invalid("dt", dt, format!("a time step > 0 s and at most dt_max = {limit:.6e} s")));
+    }
+    if dt > limit * (1.0 + 1e-12) {
+        let why = match track {
+            Some(_) => "1/(20 · largest modal frequency), and λ_min/(10 v) for track inputs",
+            None => "1/(20 · largest modal frequency)",
+        };
+        return Err(Error::invalid("dt", dt, format!("at most dt_max = {limit:.6e} s ({why}, SPEC §2.3)")));
+    }
+    Ok(())
+}
+
+/// Number of steps `n = duration/dt`; an error unless `duration > 0` and it is an integer
+/// multiple of `dt` (relative mismatch ≤ 1e-9).
+pub fn step_count(duration: f64, dt: f64) -> Result<usize> {
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(Error::invalid("duration", duration, "a finite duration > 0 s"));
+    }
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(Error::invalid("dt", dt, "a time step > 0 s"));
+    }
+    let n = (duration / dt).round();
+    if n < 1.0 || (n * dt - duration).abs() > 1e-9 * duration {
+        return Err(Error::invalid("duration", duration, format!("a whole multiple of dt = {dt} s")));
+    }
+    Ok(n as usize)
+}
+
+/// The state of the model at one sample, in physical coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// `q = [z_c, θ_c, z_b1, θ_b1, z_b2, θ_b2]` [m, rad].
+    pub q: [f64; 6],
+    /// `q̇` [m/s, rad/s] (just after any jump).
+    pub qd: [f64; 6],
+    /// Body bounce acceleration z̈_c [m/s²].
+    pub zc_dd: f64,
+    /// Body pitch acceleration θ̈_c [rad/s²].
+    pub thc_dd: f64,
+    /// Wheelset inputs z_w [m].
+    pub zw: [f64; 4],
+    /// Their derivative ż_w as used in the primary forces [m/s].
+    pub zw_d: [f64; 4],
+}
+
+/// Discrete system `x_{k+1} = Φ x_k + G₀ u_k + G₁ u_{k+1}`.
+#[derive(Debug, Clone, Copy)]
+struct Disc<const N: usize, const M: usize> {
+    phi: SMatrix<f64, N, N>,
+    g0: SMatrix<f64, N, M>,
+    g1: SMatrix<f64, N, M>,
+}
+
+fn discretise<const N: usize, const M: usize>(a: &SMatrix<f64, N, N>, b: &SMatrix<f64, N, M>, h: f64, hold: Hold) -> Disc<N, M> {
+    let size = match hold {
+        Hold::Zero => N + M,
+        Hold::FirstOrder => N + 2 * M,
+    };
+    let mut aug = DMatrix::<f64>::zeros(size, size);
+    for i in 0..N {
+        for j in 0..N {
+            aug[(i, j)] = a[(i, j)] * h;
+        }
+        for j in 0..M {
+            aug[(i, N + j)] = b[(i, j)] * h;
+        }
+    }
+    if hold == Hold::FirstOrder {
+        for j in 0..M {
+            aug[(N + j, N + M + j)] = 1.0;
+        }
+    }
+    let e = aug.exp();
+    let mut phi = SMatrix::<f64, N, N>::zeros();
+    let mut gam0 = SMatrix::<f64, N, M>::zeros();
+    let mut gam1 = SMatrix::<f64, N, M>::zeros();
+    for i in 0..N {
+        for j in 0..N {
+            phi[(i, j)] = e[(i, j)];
+        }
+        for j in 0..M {
+            gam0[(i, j)] = e[(i, N + j)];
+            if hold == Hold::FirstOrder {
+                gam1[(i, j)] = e[(i, N + M + j)];
+            }
+        }
+    }
+    Disc { phi, g0: gam0 - gam1, g1: gam1 }
+}
+
+/// Continuous no-derivative form of a 2-DOF block: state `[q1, q2, v1, v2]`,
+/// `v = q̇ − M⁻¹C_w u`, C_w = (0, c_in).
+fn block2_system(b: &Block2) -> (SMatrix<f64, 4, 4>, SMatrix<f64, 4, 1>) {
+    let [m1, m2] = b.m;
+    let (k11, k12, k22) = (b.k[0], b.k[1], b.k[2]);
+    let (c11, c12, c22) = (b.c[0], b.c[1], b.c[2]);
+    let mut a = SMatrix::<f64, 4, 4>::zeros();
+    a[(0, 2)] = 1.0;
+    a[(1, 3)] = 1.0;
+    a[(2, 0)] = -k11 / m1;
+    a[(2, 1)] = -k12 / m1;
+    a[(3, 0)] = -k12 / m2;
+    a[(3, 1)] = -k22 / m2;
+    a[(2, 2)] = -c11 / m1;
+    a[(2, 3)] = -c12 / m1;
+    a[(3, 2)] = -c12 / m2;
+    a[(3, 3)] = -c22 / m2;
+    let mcw = [0.0, b.c_in / m2];
+    let mut bb = SMatrix::<f64, 4, 1>::zeros();
+    bb[0] = mcw[0];
+    bb[1] = mcw[1];
+    // M⁻¹(K_w − C M⁻¹C_w), K_w = (0, k_in)
+    bb[2] = (0.0 - (c11 * mcw[0] + c12 * mcw[1])) / m1;
+    bb[3] = (b.k_in - (c12 * mcw[0] + c22 * mcw[1])) / m2;
+    (a, bb)
+}
+
+fn block1_system(b: &Block1) -> (SMatrix<f64, 2, 2>, SMatrix<f64, 2, 1>) {
+    let mut a = SMatrix::<f64, 2, 2>::zeros();
+    a[(0, 1)] = 1.0;
+    a[(1, 0)] = -b.k / b.m;
+    a[(1, 1)] = -b.c / b.m;
+    let mcw = b.c_in / b.m;
+    let bb = SMatrix::<f64, 2, 1>::new(mcw, (b.k_in - b.c * mcw) / b.m);
+    (a, bb)
+}
+
+/// Full 12-state no-derivative form `(A, B̃, M⁻¹C_w)`.
+fn full_system(vehicle: &Vehicle) -> (SMatrix<f64, 12, 12>, SMatrix<f64, 12, 4>, SMatrix<f64, 6, 4>) {
+    let m = vehicle.mass_matrix();
+    let m_inv = m.try_inverse().expect("positive diagonal mass matrix");
+    let (k, c, kw, cw) = vehicle.mck();
+    let (a, _, _) = vehicle.state_space();
+    let mcw = m_inv * cw;
+    let mut b = SMatrix::<f64, 12, 4>::zeros();
+    b.fixed_view_mut::<6, 4>(0, 0).copy_from(&mcw);
+    b.fixed_view_mut::<6, 4>(6, 0).copy_from(&(m_inv * (kw - c * mcw)));
+    let _ = k;
+    (a, b, mcw)
+}
+
+/// Initial state `(q, v = q̇ − M⁻¹C_w z_w)` in physical coordinates.
+fn initial_state(vehicle: &Vehicle, start: Start, zw0: [f64; 4]) -> ([f64; 6], [f64; 6]) {
+    match start {
+        Start::Rest => ([0.0; 6], [0.0; 6]),
+        Start::Equilibrium => {
+            let (k, _, kw, _) = vehicle.mck();
+            let (_, _, mcw) = full_system(vehicle);
+            let u = nalgebra::Vector4::from(zw0);
+            let q = k.lu().solve(&(kw * u)).expect("K is positive definite");
+            let v = -(mcw * u);
+            (q.into(), v.into())
+        }
+    }
+}
+
+enum Path {
+    Blocks {
+        bounce: Disc<4, 1>,
+        pitch: Disc<4, 1>,
+        bogie: Disc<2, 1>,
+        a_b: SMatrix<f64, 4, 4>,
+        b_b: SMatrix<f64, 4, 1>,
+        a_p: SMatrix<f64, 4, 4>,
+        b_p: SMatrix<f64, 4, 1>,
+        // M⁻¹C_w factors: bogie-bounce coordinate of each pair, bogie pitch
+        mcw_b: f64,
+        mcw_p: f64,
+        mcw_t: f64,
+    },
+    Full {
+        d: Box<Disc<12, 4>>,
+        a: Box<SMatrix<f64, 12, 12>>,
+        b: Box<SMatrix<f64, 12, 4>>,
+        mcw: SMatrix<f64, 6, 4>,
+    },
+}
+
+/// Block inputs from wheelset inputs: (w̄, w_d, z1 − z2, z3 − z4).
+#[inline]
+fn block_inputs(z: &[f64; 4]) -> (f64, f64, f64, f64) {
+    (0.25 * (z[0] + z[1] + z[2] + z[3]), 0.25 * (z[0] + z[1] - z[2] - z[3]), z[0] - z[1], z[2] - z[3])
+}
+
+/// Runs the model on `input` for `n` steps of `dt` [s] from `start` and calls `sink(k, &s)`
+/// for every sample k = 0 … n. `force_full` uses the 12-state path even for symmetric vehicles
+/// (for tests and comparisons). Checks `dt` against dt_max (without the track limit: callers
+/// with track inputs check that first with [`check_dt`]).
+pub fn simulate_with(
+    vehicle: &Vehicle,
+    input: &WheelInput,
+    dt: f64,
+    n: usize,
+    start: Start,
+    force_full: bool,
+    mut sink: impl FnMut(usize, &Sample),
+) -> Result<()> {
+    check_dt(vehicle, dt, None)?;
+    let hold = input.hold();
+    let mut stream = InputStream::new(input, dt, n)?;
+    let blocks = if force_full { None } else { vehicle.blocks() };
+    let path = match blocks {
+        Some(bl) => {
+            let (a_b, b_b) = block2_system(&bl.bounce);
+            let (a_p, b_p) = block2_system(&bl.pitch);
+            let (a_t, b_t) = block1_system(&bl.bogie_pitch);
+            Path::Blocks {
+                bounce: discretise(&a_b, &b_b, dt, hold),
+                pitch: discretise(&a_p, &b_p, dt, hold),
+                bogie: discretise(&a_t, &b_t, dt, hold),
+                a_b,
+                b_b,
+                a_p,
+                b_p,
+                mcw_b: bl.bounce.c_in / bl.bounce.m[1],
+                mcw_p: bl.pitch.c_in / bl.pitch.m[1],
+                mcw_t: bl.bogie_pitch.c_in / bl.bogie_pitch.m,
+            }
+        }
+        None => {
+            let (a, b, mcw) = full_system(vehicle);
+            Path::Full { d: Box::new(discretise(&a, &b, dt, hold)), a: Box::new(a), b: Box::new(b), mcw }
+        }
+    };
+    let (mut z, mut zd) = stream.at(0);
+    let (q0, v0) = initial_state(vehicle, start, z);
+    match path {
+        Path::Blocks { bounce, pitch, bogie, a_b, b_b, a_p, b_p, mcw_b, mcw_p, mcw_t } => {
+            // Block coordinates: z̄ = (z_b1 + z_b2)/2, δ = (z_b1 − z_b2)/2.
+            let mut xb = SVector::<f64, 4>::new(q0[0], 0.5 * (q0[2] + q0[4]), v0[0], 0.5 * (v0[2] + v0[4]));
+            let mut xp = SVector::<f64, 4>::new(q0[1], 0.5 * (q0[2] - q0[4]), v0[1], 0.5 * (v0[2] - v0[4]));
+            let mut xf = SVector::<f64, 2>::new(q0[3], v0[3]);
+            let mut xr = SVector::<f64, 2>::new(q0[5], v0[5]);
+            let a_b2 = a_b.row(2).into_owned();
+            let a_p2 = a_p.row(2).into_owned();
+            let (bb2, bp2) = (b_b[2], b_p[2]);
+            let mut u = block_inputs(&z);
+            let emit = |k: usize,
+                        xb: &SVector<f64, 4>,
+                        xp: &SVector<f64, 4>,
+                        xf: &SVector<f64, 2>,
+                        xr: &SVector<f64, 2>,
+                        u: (f64, f64, f64, f64),
+                        z: [f64; 4],
+                        zd: [f64; 4],
+                        sink: &mut dyn FnMut(usize, &Sample)| {
+                let zbar_d = xb[3] + mcw_b * u.0;
+                let delta_d = xp[3] + mcw_p * u.1;
+                let s = Sample {
+                    q: [xb[0], xp[0], xb[1] + xp[1], xf[0], xb[1] - xp[1], xr[0]],
+                    qd: [xb[2], xp[2], zbar_d + delta_d, xf[1] + mcw_t * u.2, zbar_d - delta_d, xr[1] + mcw_t * u.3],
+                    zc_dd: (a_b2 * xb)[0] + bb2 * u.0,
+                    thc_dd: (a_p2 * xp)[0] + bp2 * u.1,
+                    zw: z,
+                    zw_d: zd,
+                };
+                sink(k, &s);
+            };
+            emit(0, &xb, &xp, &xf, &xr, u, z, zd, &mut sink);
+            for k in 1..=n {
+                (z, zd) = stream.at(k);
+                let un = block_inputs(&z);
+                xb = bounce.phi * xb + bounce.g0 * u.0 + bounce.g1 * un.0;
+                xp = pitch.phi * xp + pitch.g0 * u.1 + pitch.g1 * un.1;
+                xf = bogie.phi * xf + bogie.g0 * u.2 + bogie.g1 * un.2;
+                xr = bogie.phi * xr + bogie.g0 * u.3 + bogie.g1 * un.3;
+                u = un;
+                emit(k, &xb, &xp, &xf, &xr, u, z, zd, &mut sink);
+            }
+        }
+        Path::Full { d, a, b, mcw } => {
+            let mut x = SVector::<f64, 12>::zeros();
+            for i in 0..6 {
+                x[i] = q0[i];
+                x[6 + i] = v0[i];
+            }
+            let mut u = nalgebra::Vector4::from(z);
+            let emit = |k: usize, x: &SVector<f64, 12>, u: &nalgebra::Vector4<f64>, zd: [f64; 4], sink: &mut dyn FnMut(usize, &Sample)| {
+                let qd = x.fixed_rows::<6>(6) + mcw * u;
+                let acc0 = a.row(6) * x + b.row(6) * u;
+                let acc1 = a.row(7) * x + b.row(7) * u;
+                let s = Sample {
+                    q: [x[0], x[1], x[2], x[3], x[4], x[5]],
+                    qd: qd.into(),
+                    zc_dd: acc0[0],
+                    thc_dd: acc1[0],
+                    zw: (*u).into(),
+                    zw_d: zd,
+                };
+                sink(k, &s);
+            };
+            emit(0, &x, &u, zd, &mut sink);
+            for k in 1..=n {
+                (z, zd) = stream.at(k);
+                let un = nalgebra::Vector4::from(z);
+                x = d.phi * x + d.g0 * u + d.g1 * un;
+                u = un;
+                emit(k, &x, &u, zd, &mut sink);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Names and units of the [`History`] columns, in order (for CSV headers and plots).
+pub const HISTORY_COLUMNS: [&str; 15] = [
+    "zc_m",
+    "thc_rad",
+    "acc_centre_m_s2",
+    "acc_front_m_s2",
+    "acc_rear_m_s2",
+    "secondary_stroke_front_m",
+    "secondary_stroke_rear_m",
+    "primary_stroke_1_m",
+    "primary_stroke_2_m",
+    "primary_stroke_3_m",
+    "primary_stroke_4_m",
+    "primary_force_1_n",
+    "primary_force_2_n",
+    "primary_force_3_n",
+    "primary_force_4_n",
+];
+
+/// A recorded time history, sampled at `t_k = t0 + k·dt`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct History {
+    /// Time step [s].
+    pub dt: f64,
+    /// Time of sample 0 [s] (negative when a run-in precedes the evaluation window).
+    pub t0: f64,
+    /// First sample of the evaluation window (samples before it are run-in).
+    pub eval_start: usize,
+    /// Half bogie spacing l_c [m] (front and rear points at ±l_c).
+    pub l_c: f64,
+    /// Static wheel load Q₀ [N] of the vehicle (SPEC §3.4).
+    pub static_wheel_load: f64,
+    /// Body bounce z_c [m].
+    pub zc: Vec<f64>,
+    /// Body pitch θ_c [rad].
+    pub thc: Vec<f64>,
+    /// Body vertical acceleration at the centre, front (+l_c) and rear (−l_c) [m/s²].
+    pub acc: [Vec<f64>; 3],
+    /// Secondary strokes front, rear [m] (positive in compression).
+    pub secondary_stroke: [Vec<f64>; 2],
+    /// Primary strokes of wheelsets 1–4 [m] (positive in compression).
+    pub primary_stroke: [Vec<f64>; 4],
+    /// Primary element forces `k_1z d + c_1z ḋ` of wheelsets 1–4 [N] (dynamic wheel load,
+    /// suspension part only).
+    pub primary_force: [Vec<f64>; 4],
+}
+
+impl History {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.zc.len()
+    }
+
+    /// True when no sample was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.zc.is_empty()
+    }
+
+    /// Time of sample `k` [s].
+    pub fn t(&self, k: usize) -> f64 {
+        self.t0 + k as f64 * self.dt
+    }
+
+    /// The columns in the order of [`HISTORY_COLUMNS`].
+    pub fn columns(&self) -> [&[f64]; 15] {
+        [
+            &self.zc,
+            &self.thc,
+            &self.acc[0],
+            &self.acc[1],
+            &self.acc[2],
+            &self.secondary_stroke[0],
+            &self.secondary_stroke[1],
+            &self.primary_stroke[0],
+            &self.primary_stroke[1],
+            &self.primary_stroke[2],
+            &self.primary_stroke[3],
+            &self.primary_force[0],
+            &self.primary_force[1],
+            &self.primary_force[2],
+            &self.primary_force[3],
+        ]
+    }
+
+    /// Writes the evaluation window as CSV (header `t_s,` + [`HISTORY_COLUMNS`]; `t` from the
+    /// start of the window), every value with 17 significant digits' round-trip format.
+    pub fn write_csv(&self, mut w: impl std::io::Write) -> std::io::Result<()> {
+        write!(w, "t_s")?;
+        for c in HISTORY_COLUMNS {
+            write!(w, ",{c}")?;
+        }
+        writeln!(w)?;
+        let cols = self.columns();
+        let mut line = String::with_capacity(400);
+        for k in self.eval_start..self.len() {
+            use std::fmt::Write as _;
+            line.clear();
+            let _ = write!(line, "{}", (k - self.eval_start) as f64 * self.dt);
+            for c in &cols {
+                let _ = write!(line, ",{:e}", c[k]);
+            }
+            line.push('\n');
+            w.write_all(line.as_bytes())?;
+        }
+        Ok(())
+    }
+}
+
+/// Simulates `n` steps of `dt` and records every output column (preallocated; no allocation
+/// per step). `eval_start` marks the first sample of the evaluation window and `t0` the time
+/// of sample 0.
+pub fn simulate(vehicle: &Vehicle, input: &WheelInput, dt: f64, n: usize, start: Start) -> Result<History> {
+    simulate_impl(vehicle, input, dt, n, start, false)
+}
+
+/// As [`simulate`], always on the general 12-state path (for comparisons).
+pub fn simulate_full(vehicle: &Vehicle, input: &WheelInput, dt: f64, n: usize, start: Start) -> Result<History> {
+    simulate_impl(vehicle, input, dt, n, start, true)
+}
+
+fn simulate_impl(vehicle: &Vehicle, input: &WheelInput, dt: f64, n: usize, start: Start, full: bool) -> Result<History> {
+    let cap = n + 1;
+    let col = || Vec::with_capacity(cap);
+    let mut h = History {
+        dt,
+        t0: 0.0,
+        eval_start: 0,
+        l_c: vehicle.l_c,
+        static_wheel_load: vehicle.static_wheel_load(),
+        zc: col(),
+        thc: col(),
+        acc: [col(), col(), col()],
+        secondary_stroke: [col(), col()],
+        primary_stroke: [col(), col(), col(), col()],
+        primary_force: [col(), col(), col(), col()],
+    };
+    let e = vehicle.elements();
+    let (lc, lb) = (vehicle.l_c, vehicle.l_b);
+    simulate_with(vehicle, input, dt, n, start, full, |_, s| {
+        let q = &s.q;
+        let qd = &s.qd;
+        h.zc.push(q[0]);
+        h.thc.push(q[1]);
+        h.acc[0].push(s.zc_dd);
+        h.acc[1].push(s.zc_dd + lc * s.thc_dd);
+        h.acc[2].push(s.zc_dd - lc * s.thc_dd);
+        h.secondary_stroke[0].push(q[2] - q[0] - lc * q[1]);
+        h.secondary_stroke[1].push(q[4] - q[0] + lc * q[1]);
+        let d = [s.zw[0] - q[2] - lb * q[3], s.zw[1] - q[2] + lb * q[3], s.zw[2] - q[4] - lb * q[5], s.zw[3] - q[4] + lb * q[5]];
+        let dd = [
+            s.zw_d[0] - qd[2] - lb * qd[3],
+            s.zw_d[1] - qd[2] + lb * qd[3],
+            s.zw_d[2] - qd[4] - lb * qd[5],
+            s.zw_d[3] - qd[4] + lb * qd[5],
+        ];
+        for j in 0..4 {
+            h.primary_stroke[j].push(d[j]);
+            h.primary_force[j].push(e.k1[j] * d[j] + e.c1[j] * dd[j]);
+        }
+    })?;
+    Ok(h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Train;
+    use crate::excitation::inputs::SeedSignal;
+
+    fn thalys() -> Vehicle {
+        Train::builtin("thalys").unwrap().vehicle
+    }
+
+    #[test]
+    fn bogie_pitch_step_matches_the_closed_form_with_its_impulse() {
+        // Issue 5: I_b θ̈ + 2l_b²c θ̇ + 2l_b²k θ = l_b(k z_w1 + c ż_w1), step h on wheelset 1 at
+        // t = 0 from rest. The impulse gives θ̇(0⁺) = l_b c h / I_b; then
+        // θ = θ∞ + e^{−σt}(A cos ω_d t + B sin ω_d t), θ∞ = h/(2 l_b), A = −θ∞,
+        // B = (θ̇(0⁺) − σA)/ω_d (closed form of the underdamped oscillator).
+        for key in ["thalys", "ice3", "crh2"] {
+            let v = Train::builtin(key).unwrap().vehicle;
+            let s = v.suspension;
+            let (ib, lb, h) = (v.i_b, v.l_b, 0.01);
+            let k = 2.0 * lb * lb * s.k1z;
+            let c = 2.0 * lb * lb * s.c1z;
+            let sigma = c / (2.0 * ib);
+            let wd = (k / ib - sigma * sigma).sqrt();
+            let th_inf = h / (2.0 * lb);
+            let a = -th_inf;
+            let b = (lb * s.c1z * h / ib - (-sigma) * a) / wd;
+            let input = WheelInput::Seed { signal: SeedSignal::Step, wheelsets: [true, false, false, false] };
+            let dt = 1e-3;
+            let n = 2000;
+            let mut err: f64 = 0.0;
+            let mut max_ref: f64 = 0.0;
+            for full in [false, true] {
+                simulate_with(&v, &input, dt, n, Start::Rest, full, |kk, smp| {
+                    let t = kk as f64 * dt;
+                    let r = th_inf + (-sigma * t).exp() * (a * (wd * t).cos() + b * (wd * t).sin());
+                    let rd = (-sigma * t).exp() * ((-sigma * a + wd * b) * (wd * t).cos() + (-sigma * b - wd * a) * (wd * t).sin());
+                    max_ref = max_ref.max(r.abs());
+                    err = err.max((smp.q[3] - r).abs());
+                    assert!((smp.qd[3] - rd).abs() < 1e-6 * (lb * s.c1z * h / ib), "{key} t={t}: θ̇ {} vs {rd}", smp.qd[3]);
+                    // The rear bogie is not excited.
+                    assert!(smp.q[5].abs() < 1e-15);
+                })
+                .unwrap();
+                assert!(err <= 1e-6 * max_ref, "{key} full={full}: {err} vs {max_ref}");
+            }
+        }
+    }
+
+    #[test]
+    fn block_path_equals_the_general_path_to_round_off() {
+        // SPEC §1: a general M-C-K path must agree with any specialised fast path to round-off.
+        let v = thalys();
+        let inputs = [
+            WheelInput::seed(SeedSignal::Random { seed: 3 }),
+            WheelInput::Sine { amplitude_m: [0.01, 0.008, 0.006, 0.004], freq_hz: 3.0, delay_s: [0.0, 0.01, 0.1, 0.13] },
+        ];
+        for input in &inputs {
+            let a = simulate(&v, input, 1e-3, 5000, Start::Equilibrium).unwrap();
+            let b = simulate_full(&v, input, 1e-3, 5000, Start::Equilibrium).unwrap();
+            for (ca, cb) in a.columns().iter().zip(b.columns()) {
+                let scale = ca.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                let diff = ca.iter().zip(cb).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+                assert!(diff <= 1e-9 * scale, "{diff} vs {scale}");
+            }
+        }
+    }
+
+    #[test]
+    fn step_settles_at_the_mean_input_and_acceleration_at_zero_plus_is_the_impulse() {
+        // SPEC §5: z_c,final = mean of the four wheelset inputs (h on 1–4, h/2 on 1 and 2).
+        // SPEC §2.3: body acceleration at 0⁺: Thalys 0.367, ICE 3 0.237, CRH2 0.445 m/s².
+        for (key, a0) in [("thalys", 0.367), ("ice3", 0.237), ("crh2", 0.445)] {
+            let v = Train::builtin(key).unwrap().vehicle;
+            let h2 = simulate(&v, &WheelInput::seed(SeedSignal::Step), 1e-3, 60_000, Start::Rest).unwrap();
+            let all = WheelInput::Seed { signal: SeedSignal::Step, wheelsets: [true; 4] };
+            let h4 = simulate(&v, &all, 1e-3, 60_000, Start::Rest).unwrap();
+            assert!((h2.zc.last().unwrap() - 0.005).abs() < 1e-6 * 0.005, "{key}");
+            assert!((h4.zc.last().unwrap() - 0.01).abs() < 1e-6 * 0.01, "{key}");
+            assert!(h4.thc.last().unwrap().abs() < 1e-9);
+            assert!((h2.acc[0][0].abs() - a0).abs() < 0.0006, "{key}: {}", h2.acc[0][0]);
+        }
+    }
+
+    #[test]
+    fn bad_steps_are_refused_with_dt_max() {
+        let v = thalys();
+        let lim = dt_max(&v, None);
+        let msg = check_dt(&v, 2.0 * lim, None).unwrap_err().to_string();
+        assert!(msg.contains(&format!("{lim:.6e}")), "{msg}");
+        assert!(check_dt(&v, 0.0, None).is_err());
+        assert!(check_dt(&v, -1e-3, None).is_err());
+        assert!(step_count(0.0, 1e-3).is_err());
+        assert!(step_count(1.0005, 1e-3).is_err());
+        assert_eq!(step_count(20.0, 1e-3).unwrap(), 20_000);
+    }
+}
