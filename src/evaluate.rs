@@ -68,7 +68,7 @@ pub struct GridOptions {
 
 impl Default for GridOptions {
     fn default() -> Self {
-        GridOptions { order: 4, panel_tol: 1e-4, max_ratio: 2.0, interior_designs: 24, pole_kappa: 2.0, pole_designs: 200 }
+        GridOptions { order: 5, panel_tol: 1e-4, max_ratio: 2.0, interior_designs: 24, pole_kappa: 2.0, pole_designs: 200 }
     }
 }
 

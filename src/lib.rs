@@ -25,6 +25,8 @@ pub mod error;
 pub mod evaluate;
 pub mod excitation;
 pub mod model;
+pub mod optimize;
+pub mod sweep;
 pub mod report;
 pub mod response;
 

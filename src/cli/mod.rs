@@ -3,7 +3,9 @@
 //! (train selection, scenario flags), the progress-bar factory and the results-folder helper.
 
 pub mod analyze;
+pub mod optimize;
 pub mod simulate;
+pub mod sweep;
 
 use anyhow::{bail, Context};
 use clap::{Args, Parser, Subcommand};
@@ -20,6 +22,9 @@ use std::process::ExitCode;
 pub struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    /// Without a subcommand: the optimisation (same as `rideopt optimize ...`).
+    #[command(flatten)]
+    optimize: optimize::OptimizeArgs,
 }
 
 #[derive(Debug, Subcommand)]
@@ -32,6 +37,14 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Rerun the seed paper's experiment and compare with its published values.
     Reproduce(simulate::ReproduceArgs),
+    /// Optimise the suspension of one or more trains for ride comfort (the default command).
+    Optimize(optimize::OptimizeArgs),
+    /// Run a design sweep from a plan file (grid, Latin hypercube, Sobol), resumable and shardable.
+    Sweep(sweep::SweepArgs),
+    /// Join the results folders of a sharded sweep into one cases.csv.
+    Merge(sweep::MergeArgs),
+    /// Tables of optimal damping per train, speed and track.
+    Table(sweep::TableArgs),
 }
 
 /// Which train(s): a compiled-in key, `all`, or a TOML file.
@@ -184,7 +197,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Trains) => analyze::run_trains(),
         Some(Command::Simulate(a)) => simulate::run_simulate(&a),
         Some(Command::Reproduce(a)) => simulate::run_reproduce(&a),
-        None => bail!("no command given; try `rideopt --help`"),
+        Some(Command::Optimize(a)) => optimize::run(&a),
+        Some(Command::Sweep(a)) => sweep::run_sweep(&a),
+        Some(Command::Merge(a)) => sweep::run_merge(&a),
+        Some(Command::Table(a)) => sweep::run_table(&a),
+        None => optimize::run(&cli.optimize),
     }
 }
 

@@ -203,7 +203,7 @@ fn sort_by_freq<T>(v: &mut [T], key: impl Fn(&T) -> f64) {
 /// The eigenvalue to report for `lambda`, or `None` for the conjugate of a listed one: a pair
 /// is listed once with Im λ > 0; a λ with `|Im λ| ≤ 1e-9|λ|` is real and listed as `Re λ`.
 fn reported(lambda: C64) -> Option<C64> {
-    let tol = OVERDAMPED_TOL * lambda.norm();
+    let tol = OVERDAMPED_TOL * lambda.norm_sqr().sqrt();
     if lambda.im > tol {
         Some(lambda)
     } else if lambda.im < -tol {
@@ -214,7 +214,7 @@ fn reported(lambda: C64) -> Option<C64> {
 }
 
 fn damped_mode(kind: &'static str, lambda: C64, body_share: f64) -> DampedMode {
-    let abs = lambda.norm();
+    let abs = lambda.norm_sqr().sqrt();
     DampedMode {
         kind,
         freq_hz: abs / (2.0 * PI),
@@ -460,7 +460,7 @@ fn polish_complex(mut x: C64, a: f64, b: f64, c: f64, d: f64) -> C64 {
             break;
         }
         (x, f, df) = (next, f_next, df_next);
-        if step.norm() <= 1e-15 * x.norm() {
+        if step.norm_sqr() <= 1e-30 * x.norm_sqr() {
             break;
         }
     }

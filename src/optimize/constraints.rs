@@ -1,0 +1,1 @@
+//! Constraints and the clarabel-solved projection step (SPEC §6).

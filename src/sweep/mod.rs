@@ -1,0 +1,1 @@
+//! Sweeps: plans, parallel runs, resume, shards.
