@@ -92,7 +92,7 @@ pub struct ScenarioArgs {
     #[arg(long, value_name = "NAME|FILE", default_value = "german-low")]
     pub track: String,
     /// Wavelength band [m] as MIN,MAX.
-    #[arg(long, value_name = "MIN,MAX", value_delimiter = ',', num_args = 2, default_values_t = [1.0, 150.0])]
+    #[arg(long, value_name = "MIN,MAX", value_delimiter = ',', allow_negative_numbers = true, default_values_t = [1.0, 150.0])]
     pub wavelength_m: Vec<f64>,
 }
 
@@ -108,6 +108,9 @@ impl ScenarioArgs {
 
     /// The wavelength band.
     pub fn band(&self) -> anyhow::Result<WavelengthBand> {
+        if self.wavelength_m.len() != 2 {
+            bail!("--wavelength-m takes two values MIN,MAX in m (e.g. 1,150), not {:?}", self.wavelength_m);
+        }
         Ok(WavelengthBand::new(self.wavelength_m[0], self.wavelength_m[1]).context("--wavelength-m")?)
     }
 

@@ -163,7 +163,7 @@ impl TrackSpectrum {
                         kind: "track".into(),
                         name: name.into(),
                         known: format!(
-                            "{}, or a CSV file of a tabulated spectrum (SPEC §2.2)",
+                            "{}, or a CSV file of a tabulated spectrum with header lines `# omega_unit = rad/m|cycle/m` and `# sided = one|two`",
                             Self::KNOWN.join(", ")
                         ),
                     }),

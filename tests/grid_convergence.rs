@@ -1,0 +1,99 @@
+//! SPEC §4: every frequency-domain output within 0.1 % of the converged value for every design
+//! inside the box the scenario was prepared for — checked at the baseline, the 16 corners and
+//! seeded random interior points (different from the ones the grid was refined on), for the
+//! default 0.5×–2× box and for 0.25×–4×, against a much finer grid (8-point panels, four
+//! times tighter pole spacing, 10⁴ times tighter panel tolerance).
+
+use rideopt::config::Train;
+use rideopt::evaluate::{evaluate, Evaluation, GridOptions, Scenario, ScenarioSpec};
+
+fn outputs(e: &Evaluation) -> Vec<f64> {
+    let mut v = Vec::new();
+    for p in &e.points {
+        v.extend([p.wz, p.wz_seed, p.a_rms, p.aw_sperling, p.aw_wk, p.aw_wb]);
+    }
+    v.extend(e.secondary_stroke_rms);
+    v.extend(e.primary_stroke_rms);
+    v.extend(e.wheel_load_ratio_3sigma);
+    v
+}
+
+fn check_box(lo: f64, hi: f64) {
+    let reference = GridOptions { order: 8, panel_tol: 1e-8, max_ratio: 1.2, interior_designs: 48, pole_kappa: 0.5, pole_designs: 400 };
+    for t in Train::all_builtin() {
+        let mut spec = ScenarioSpec::default_at(t.service_speed);
+        spec.box_lo = lo;
+        spec.box_hi = hi;
+        let sc = Scenario::prepare(&t.vehicle, &spec).unwrap();
+        let fine = Scenario::prepare_with(&t.vehicle, &spec, &reference).unwrap();
+        assert!(fine.node_count() > 3 * sc.node_count());
+        let mut state: u64 = 0xC0FFEE ^ (lo.to_bits() >> 12);
+        let mut uniform = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut designs = vec![[1.0; 4]];
+        for mask in 0..16 {
+            designs.push([0, 1, 2, 3].map(|i| if mask & (1 << i) != 0 { hi } else { lo }));
+        }
+        for _ in 0..40 {
+            designs.push([0, 1, 2, 3].map(|_| (lo.ln() + (hi.ln() - lo.ln()) * uniform()).exp()));
+        }
+        for f in designs {
+            let d = t.baseline().scaled(f);
+            let (a, b) = (outputs(&evaluate(&d, &sc)), outputs(&evaluate(&d, &fine)));
+            for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+                assert!((x / y - 1.0).abs() < 1e-3, "{} box {lo}-{hi} factors {f:?} output {k}: {x} vs converged {y}", t.key);
+            }
+        }
+    }
+}
+
+#[test]
+fn default_box_grid_is_converged_everywhere_in_the_box() {
+    check_box(0.5, 2.0);
+}
+
+#[test]
+fn wide_box_grid_is_converged_everywhere_in_the_box() {
+    check_box(0.25, 4.0);
+}
+
+#[test]
+fn structured_evaluation_equals_general_mck_path() {
+    // SPEC §1: the fast path must agree with the general M-C-K path to round-off (1e-9 rel),
+    // at the baseline and on randomly perturbed designs.
+    let mut state: u64 = 42;
+    let mut uniform = || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for t in Train::all_builtin() {
+        let sc = Scenario::prepare(&t.vehicle, &ScenarioSpec::default_at(t.service_speed)).unwrap();
+        for k in 0..4 {
+            let f = if k == 0 { [1.0; 4] } else { [0, 1, 2, 3].map(|_| 0.5 * 4f64.powf(uniform())) };
+            let d = t.baseline().scaled(f);
+            let (a, b) = (outputs(&evaluate(&d, &sc)), outputs(&sc.evaluate_general(&d)));
+            for (x, y) in a.iter().zip(&b) {
+                assert!((x / y - 1.0).abs() < 1e-9, "{}: {x} vs general {y}", t.key);
+            }
+        }
+    }
+}
+
+#[test]
+fn asymmetric_vehicle_uses_the_general_path_and_stays_consistent() {
+    // Breaking the symmetry slightly must move the outputs continuously from the symmetric
+    // values (no jump between the two paths).
+    let t = Train::builtin("thalys").unwrap();
+    let mut v = t.vehicle.clone();
+    v.factors.k1z = [1.0, 1.0, 1.0, 1.0 + 1e-7];
+    assert!(v.blocks().is_none());
+    let spec = ScenarioSpec::default_at(t.service_speed);
+    let sym = Scenario::prepare(&t.vehicle, &spec).unwrap();
+    let asym = Scenario::prepare(&v, &spec).unwrap();
+    let (a, b) = (outputs(&evaluate(&t.baseline(), &sym)), outputs(&evaluate(&t.baseline(), &asym)));
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x / y - 1.0).abs() < 1e-4, "{x} vs {y}");
+    }
+}

@@ -1,0 +1,195 @@
+//! Integration tests of the time domain (issue 5): the seed experiment against SPEC §7, the
+//! solver against the frequency domain, a synthetic track against `evaluate`, determinism, and
+//! the `simulate` / `reproduce` commands driven through the real binary (errors: exit code 2).
+
+use num_complex::Complex64;
+use rideopt::comfort::time_domain::{step_metrics, TimeIndexer};
+use rideopt::config::Train;
+use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
+use rideopt::excitation::inputs::{SeedSignal, WheelInput};
+use rideopt::excitation::spectrum::{TrackSpectrum, WavelengthBand};
+use rideopt::response::freq::harmonic_response;
+use rideopt::response::time::{seed_run, simulate, track_run, History, Start, TrackRun};
+use std::f64::consts::PI;
+use std::process::Command;
+
+fn rel(got: f64, want: f64) -> f64 {
+    (got / want - 1.0).abs()
+}
+
+#[test]
+fn thalys_seed_experiment_matches_spec_section_7() {
+    // SPEC §7 "Seed experiment, Thalys" (two independent implementations), tolerance 0.5 %.
+    let v = Train::builtin("thalys").unwrap().vehicle;
+    let ix = TimeIndexer::new(1e-3).unwrap();
+    let cases: [(SeedSignal, [f64; 5]); 3] = [
+        (SeedSignal::Step, [9.02e-3, 0.94e-3, 0.770, 0.0707, 1.997]),
+        (SeedSignal::Sine, [10.11e-3, 0.80e-3, 0.567, 0.2262, 2.830]),
+        (SeedSignal::Random { seed: 0 }, [16.72e-3, 1.48e-3, 2.537, 0.6938, 3.961]),
+    ];
+    for (signal, want) in cases {
+        let h = seed_run(&v, signal, 1e-3, 20.0).unwrap();
+        assert_eq!(h.len(), 20_001);
+        let t = ix.indices(&h).unwrap();
+        let c = &t.points[0];
+        let got = [t.zc_peak_m, t.thc_peak_rad, c.acc_peak, c.a_rms, c.wz_seed];
+        for (name, (g, w)) in ["zc_peak", "thc_peak", "acc_peak", "acc_rms", "wz_seed"].iter().zip(got.iter().zip(want)) {
+            assert!(rel(*g, w) < 0.005, "{}: {name} = {g} vs SPEC {w}", signal.name());
+        }
+        if signal == SeedSignal::Step {
+            let m = step_metrics(&h.zc, h.dt, 0.005);
+            assert!(rel(m.overshoot_m, 4.02e-3) < 0.005, "overshoot {}", m.overshoot_m);
+            assert!(rel(m.overshoot_pct, 80.3) < 0.005, "overshoot % {}", m.overshoot_pct);
+            assert!(rel(m.settling_s.unwrap(), 3.92) < 0.005, "settling {:?}", m.settling_s);
+        }
+    }
+}
+
+/// Complex amplitude `c` of `y = Re(c e^{jωt})` by a single-bin DFT over `len` samples from `k0`.
+fn bin(y: &[f64], f: f64, dt: f64, k0: usize, len: usize) -> Complex64 {
+    let mut acc = Complex64::new(0.0, 0.0);
+    for k in k0..k0 + len {
+        acc += y[k] * Complex64::from_polar(1.0, -2.0 * PI * f * k as f64 * dt);
+    }
+    acc * (2.0 / len as f64)
+}
+
+#[test]
+fn sine_track_matches_the_frequency_domain() {
+    // Issue 5: a sine track at 1 Hz and 4 Hz on all four wheelsets with the delays at the
+    // service speed, dt = 1 ms, single-bin DFT over whole periods after 30 s; every output to
+    // 1e-4 (1 Hz) and 3e-4 (4 Hz) relative to the harmonic solution of the M-C-K model.
+    let dt = 1e-3;
+    for key in ["thalys", "ice3", "crh2"] {
+        let train = Train::builtin(key).unwrap();
+        let v = &train.vehicle;
+        let delays = v.wheelset_lags().map(|d| d / train.service_speed);
+        for (f, tol) in [(1.0, 1e-4), (4.0, 3e-4)] {
+            let amp = 0.005;
+            let input = WheelInput::Sine { amplitude_m: [amp; 4], freq_hz: f, delay_s: delays };
+            let n = 40_000;
+            let h = simulate(v, &input, dt, n, Start::Equilibrium).unwrap();
+            // z_wj = amp sin(ω(t − τ_j)) = Re(−j amp e^{−jωτ_j} e^{jωt}).
+            let inputs = delays.map(|tau| Complex64::new(0.0, -amp) * Complex64::from_polar(1.0, -2.0 * PI * f * tau));
+            let r = harmonic_response(v, f, inputs);
+            let k0 = 30_000;
+            let len = (10.0 / dt) as usize; // 10 s = whole periods at 1 and 4 Hz
+            let mut pairs: Vec<(&str, &[f64], Complex64)> = vec![("zc", &h.zc, r.q[0]), ("thc", &h.thc, r.q[1])];
+            for p in 0..3 {
+                pairs.push(("acc", &h.acc[p], r.accel[p]));
+            }
+            for i in 0..2 {
+                pairs.push(("secondary", &h.secondary_stroke[i], r.secondary_stroke[i]));
+            }
+            for j in 0..4 {
+                pairs.push(("primary", &h.primary_stroke[j], r.primary_stroke[j]));
+                pairs.push(("force", &h.primary_force[j], r.primary_force[j]));
+            }
+            for (name, y, want) in pairs {
+                let got = bin(y, f, dt, k0, len);
+                let e = (got - want).norm() / want.norm();
+                assert!(e < tol, "{key} {f} Hz {name}: {got} vs {want} (rel {e:.2e})");
+            }
+        }
+    }
+}
+
+#[test]
+fn synthetic_german_low_matches_the_frequency_domain_within_3_percent() {
+    // Issue 5: ≥ 10 minutes of synthetic german-low: wz and the strokes' rms within 3 % of
+    // the frequency domain (`evaluate`, default scenario at the service speed).
+    let train = Train::builtin("thalys").unwrap();
+    let v = &train.vehicle;
+    let speed = train.service_speed;
+    let band = WavelengthBand::new(1.0, 150.0).unwrap();
+    let spectrum = TrackSpectrum::named("german-low").unwrap();
+    let run = TrackRun { speed, spectrum: spectrum.clone(), band, dt: 1e-3, duration: 600.0, seed: 1, bins: 4096 };
+    let h = track_run(v, &run).unwrap();
+    let t = TimeIndexer::new(1e-3).unwrap().indices(&h).unwrap();
+    let sc = Scenario::prepare(v, &ScenarioSpec { speed, spectrum, band, box_lo: 0.5, box_hi: 2.0 }).unwrap();
+    let ev = evaluate(&v.suspension, &sc);
+    for p in 0..3 {
+        assert!(rel(t.points[p].wz, ev.points[p].wz) < 0.03, "point {p}: wz {} vs {}", t.points[p].wz, ev.points[p].wz);
+    }
+    for i in 0..2 {
+        assert!(rel(t.secondary_stroke_sigma[i], ev.secondary_stroke_rms[i]) < 0.03, "secondary {i}");
+    }
+    for j in 0..4 {
+        assert!(rel(t.primary_stroke_sigma[j], ev.primary_stroke_rms[j]) < 0.03, "primary {j}");
+    }
+}
+
+fn same_bits(a: &History, b: &History) -> bool {
+    a.columns().iter().zip(b.columns()).all(|(x, y)| x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits()))
+}
+
+#[test]
+fn same_seed_gives_bit_identical_histories() {
+    let v = Train::builtin("crh2").unwrap().vehicle;
+    let a = seed_run(&v, SeedSignal::Random { seed: 42 }, 1e-3, 5.0).unwrap();
+    let b = seed_run(&v, SeedSignal::Random { seed: 42 }, 1e-3, 5.0).unwrap();
+    assert!(same_bits(&a, &b));
+    let c = seed_run(&v, SeedSignal::Random { seed: 43 }, 1e-3, 5.0).unwrap();
+    assert!(!same_bits(&a, &c));
+    let band = WavelengthBand::new(1.0, 150.0).unwrap();
+    let run = TrackRun { speed: 60.0, spectrum: TrackSpectrum::named("german-low").unwrap(), band, dt: 1e-3, duration: 2.0, seed: 5, bins: 4096 };
+    let x = track_run(&v, &run).unwrap();
+    let y = track_run(&v, &run).unwrap();
+    assert!(same_bits(&x, &y));
+}
+
+fn rideopt(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_rideopt")).args(args).output().expect("run rideopt")
+}
+
+#[test]
+fn bad_input_gives_clear_errors_and_exit_code_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = |name: &str| dir.path().join(name).display().to_string();
+    let short = dir.path().join("short.csv");
+    std::fs::write(&short, "distance_m,elevation_m\n0,0\n10,0.001\n100,0\n").unwrap();
+    let unsorted = dir.path().join("unsorted.csv");
+    std::fs::write(&unsorted, "0,0\n10,0.001\n5,0\n").unwrap();
+    let cases: Vec<(Vec<String>, Vec<&str>)> = vec![
+        (vec!["--input".into(), "step".into(), "--dt".into(), "0".into()], vec!["dt", "dt_max"]),
+        (vec!["--input".into(), "step".into(), "--dt".into(), "-0.001".into()], vec!["dt", "dt_max"]),
+        (vec!["--input".into(), "step".into(), "--dt".into(), "0.05".into()], vec!["dt_max"]),
+        (vec!["--input".into(), "random".into(), "--dt".into(), "0.0015".into()], vec!["dt", "0.1"]),
+        (vec!["--input".into(), "sine".into(), "--duration".into(), "0".into()], vec!["duration"]),
+        (vec!["--input".into(), "sine".into(), "--duration".into(), "-3".into()], vec!["duration"]),
+        (vec!["--input".into(), format!("profile={}", short.display())], vec!["shortfall", "m"]),
+        (vec!["--input".into(), format!("profile={}", unsorted.display())], vec!["unsorted.csv", "line 3", "increase"]),
+        (vec!["--input".into(), "profile=/nonexistent/track.csv".into()], vec!["/nonexistent/track.csv"]),
+        (vec!["--input".into(), "bump".into()], vec!["bump"]),
+    ];
+    for (i, (extra, needles)) in cases.iter().enumerate() {
+        let o = out(&format!("run{i}"));
+        let mut args: Vec<&str> = vec!["simulate", "--train", "thalys", "--out", &o];
+        args.extend(extra.iter().map(String::as_str));
+        let r = rideopt(&args);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.starts_with("error:"), "{err}");
+        for n in needles {
+            assert!(err.contains(n), "{args:?}: '{n}' not in {err}");
+        }
+    }
+}
+
+#[test]
+fn simulate_writes_history_indices_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("sim");
+    let r = rideopt(&["simulate", "--train", "ice3", "--input", "sine", "--duration", "6", "--out", o.to_str().unwrap()]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let csv = std::fs::read_to_string(o.join("history.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    assert!(header.starts_with("t_s,zc_m,thc_rad,acc_centre_m_s2"), "{header}");
+    assert_eq!(lines.count(), 6001);
+    let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(o.join("indices.json")).unwrap()).unwrap();
+    assert!(j["indices"]["points"][0]["wz"].as_f64().unwrap() > 0.0, "{j}");
+    assert!(std::fs::read_to_string(o.join("acceleration.svg")).unwrap().contains("<svg"));
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(stdout.contains("wz"), "{stdout}");
+}
