@@ -177,6 +177,9 @@ pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
     (x, w)
 }
 
+/// Per test design, the 22 sums of a panel with its own rule and with the rule on its halves.
+type PanelSums = (Vec<[f64; 22]>, Vec<[f64; 22]>);
+
 /// Node data builder for one scenario (speed, spectrum, band, geometry).
 struct NodeFactory<'a> {
     vehicle: &'a Vehicle,
@@ -204,16 +207,13 @@ impl NodeFactory<'_> {
             let omega = 2.0 * PI * f;
             ch.omega[i] = omega;
             ch.omega2[i] = omega * omega;
-            let e: Vec<(f64, f64)> = lags
-                .iter()
-                .map(|d| {
-                    let ph = -omega * d / self.spec.speed;
-                    (ph.cos(), ph.sin())
-                })
-                .collect();
-            for j in 0..4 {
-                ch.e[j][0][i] = e[j].0;
-                ch.e[j][1][i] = e[j].1;
+            let e: [(f64, f64); 4] = lags.map(|d| {
+                let ph = -omega * d / self.spec.speed;
+                (ph.cos(), ph.sin())
+            });
+            for (j, ej) in e.iter().enumerate() {
+                ch.e[j][0][i] = ej.0;
+                ch.e[j][1][i] = ej.1;
             }
             for k in 0..2 {
                 let part = |x: (f64, f64)| if k == 0 { x.0 } else { x.1 };
@@ -232,11 +232,9 @@ impl NodeFactory<'_> {
             ch.g_acc[3][i] = if inside(ISO_BAND_HZ) { ga * Weighting::Wb.magnitude_squared(f) } else { 0.0 };
         }
         // Padding lanes: valid frequencies (no division by zero), zero weights.
-        if let Some(last) = chunks.last_mut() {
-            for i in nodes.len() % LANES..LANES {
-                if nodes.len() % LANES == 0 {
-                    break;
-                }
+        let used = nodes.len() % LANES;
+        if let (Some(last), true) = (chunks.last_mut(), used != 0) {
+            for i in used..LANES {
                 last.omega[i] = 1.0;
                 last.omega2[i] = 1.0;
             }
@@ -261,7 +259,7 @@ fn test_designs(base: &Suspension, lo: f64, hi: f64, interior: usize) -> Vec<Sus
         let f = [0, 1, 2, 3].map(|i| if mask & (1 << i) != 0 { hi } else { lo });
         out.push(base.scaled(f));
     }
-    let mut state: u64 = 0x5EED_0F_5CE7A210;
+    let mut state: u64 = 0x5EED_0F5C_E7A2_1000;
     let mut next = || {
         state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = state;
@@ -291,7 +289,7 @@ impl Scenario {
         if !(spec.box_lo.is_finite() && spec.box_lo > 0.0 && spec.box_hi.is_finite() && spec.box_hi > spec.box_lo) {
             return Err(Error::invalid("bounds", format!("{},{}", spec.box_lo, spec.box_hi), "0 < LO < HI (multiples of the baseline)"));
         }
-        if opts.order < 1 || !(opts.panel_tol > 0.0) || !(opts.max_ratio > 1.0) {
+        if opts.order < 1 || opts.panel_tol.is_nan() || opts.panel_tol <= 0.0 || opts.max_ratio.is_nan() || opts.max_ratio <= 1.0 {
             return Err(Error::invalid("grid options", format!("{opts:?}"), "order ≥ 1, panel_tol > 0, max_ratio > 1"));
         }
         spec.spectrum.check_band(&spec.band)?;
@@ -360,7 +358,7 @@ impl Scenario {
             .map(|s| vehicle.with_suspension(s))
             .collect();
         // Per panel: coarse sums per design (None = not yet computed) and whether it passed.
-        let panel_sums = |a: f64, b: f64| -> (Vec<[f64; 22]>, Vec<[f64; 22]>) {
+        let panel_sums = |a: f64, b: f64| -> PanelSums {
             let mut coarse = Vec::new();
             factory.panel_nodes(a, b, &mut coarse);
             let mut fine = Vec::new();
@@ -372,16 +370,15 @@ impl Scenario {
             let f: Vec<[f64; 22]> = designs.iter().map(|v| sums_for(v, &fc).flat()).collect();
             (c, f)
         };
-        let mut state: Vec<(f64, f64, Vec<[f64; 22]>, Vec<[f64; 22]>)> =
+        let mut state: Vec<(f64, f64, PanelSums)> =
             panels.iter().map(|&(a, b)| {
-                let (c, f) = panel_sums(a, b);
-                (a, b, c, f)
+                (a, b, panel_sums(a, b))
             }).collect();
         for _iteration in 0..40 {
             // Totals per design and output on the current (fine) estimate.
             let mut totals = vec![[0.0f64; 22]; designs.len()];
             for p in &state {
-                for (t, f) in totals.iter_mut().zip(&p.3) {
+                for (t, f) in totals.iter_mut().zip(&p.2 .1) {
                     for k in 0..22 {
                         t[k] += f[k];
                     }
@@ -392,8 +389,9 @@ impl Scenario {
             for p in state {
                 let err = p
                     .2
+                     .0
                     .iter()
-                    .zip(&p.3)
+                    .zip(&p.2 .1)
                     .zip(&totals)
                     .map(|((c, f), t)| {
                         (0..22).map(|k| if t[k] > 0.0 { (c[k] - f[k]).abs() / t[k] } else { 0.0 }).fold(0.0, f64::max)
@@ -403,8 +401,7 @@ impl Scenario {
                     split_any = true;
                     let m = (p.0 * p.1).sqrt();
                     for (a, b) in [(p.0, m), (m, p.1)] {
-                        let (c, f) = panel_sums(a, b);
-                        next.push((a, b, c, f));
+                        next.push((a, b, panel_sums(a, b)));
                     }
                 } else {
                     next.push(p);

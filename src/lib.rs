@@ -18,6 +18,7 @@
 //! The library does no I/O: it takes values and returns values; writers take any `io::Write`.
 #![warn(missing_docs)]
 #![deny(clippy::float_cmp)]
+#![allow(clippy::needless_range_loop)]
 
 pub mod comfort;
 pub mod config;

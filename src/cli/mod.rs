@@ -111,7 +111,7 @@ impl ScenarioArgs {
         if self.wavelength_m.len() != 2 {
             bail!("--wavelength-m takes two values MIN,MAX in m (e.g. 1,150), not {:?}", self.wavelength_m);
         }
-        Ok(WavelengthBand::new(self.wavelength_m[0], self.wavelength_m[1]).context("--wavelength-m")?)
+        WavelengthBand::new(self.wavelength_m[0], self.wavelength_m[1]).context("--wavelength-m")
     }
 
     /// The track spectrum (a known name, or a CSV file).

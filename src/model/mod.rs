@@ -91,7 +91,7 @@ impl Default for ElementFactors {
 impl ElementFactors {
     /// True when every factor is exactly 1.
     pub fn is_unity(&self) -> bool {
-        self.k1z.iter().chain(&self.c1z).chain(&self.k2z).chain(&self.c2z).all(|&f| f == 1.0)
+        self.k1z.iter().chain(&self.c1z).chain(&self.k2z).chain(&self.c2z).all(|&f| f.to_bits() == 1.0f64.to_bits())
     }
 }
 

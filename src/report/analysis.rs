@@ -155,8 +155,8 @@ pub fn evaluation_text(e: &Evaluation) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "  {:<7} {:>7} {:>7} {:>9} {:>9} {:>9} {:>9}  {}",
-        "point", "Wz", "Wz-seed", "a_rms", "aw_Bv", "aw_Wk", "aw_Wb", "Sperling scale / ride quality (GB 5599) / ISO 2631"
+        "  {:<7} {:>7} {:>7} {:>9} {:>9} {:>9} {:>9}  Sperling scale / ride quality (GB 5599) / ISO 2631",
+        "point", "Wz", "Wz-seed", "a_rms", "aw_Bv", "aw_Wk", "aw_Wb"
     );
     for (p, name) in POINT_NAMES.iter().enumerate() {
         let pi = &e.points[p];
