@@ -8,6 +8,8 @@ use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
+    let t = Train::builtin("thalys").unwrap();
+    c.bench_function("modes/thalys", |b| b.iter(|| rideopt::model::modal::modes(black_box(&t.vehicle))));
     for t in Train::all_builtin() {
         for (lo, hi) in [(0.5, 2.0), (0.25, 4.0)] {
             let mut spec = ScenarioSpec::default_at(t.service_speed);
@@ -19,6 +21,9 @@ fn bench(c: &mut Criterion) {
                 b.iter(|| evaluate(black_box(&design), black_box(&sc)))
             });
             if t.key == "thalys" {
+                c.bench_function(&format!("evaluate-baseline-kernel/{}/box{lo}-{hi}", t.key), |b| {
+                    b.iter(|| sc.evaluate_baseline_kernel(black_box(&design)))
+                });
                 c.bench_function(&format!("prepare/{}/box{lo}-{hi}", t.key), |b| {
                     b.iter(|| Scenario::prepare(black_box(&t.vehicle), black_box(&spec)).unwrap())
                 });

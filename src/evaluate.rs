@@ -444,6 +444,16 @@ impl Scenario {
         self.finish(accumulate_general(&v, &self.chunks))
     }
 
+    /// [`evaluate`] with the kernel compiled for the baseline target only (no AVX), for
+    /// benchmarks and to check that every kernel variant gives the same bits.
+    pub fn evaluate_baseline_kernel(&self, design: &Suspension) -> Evaluation {
+        let v = self.vehicle.with_suspension(*design);
+        match v.blocks() {
+            Some(b) => self.finish(crate::response::freq::accumulate_baseline(&b, v.l_c, v.l_b, v.m_w.unwrap_or(0.0), &self.chunks)),
+            None => self.evaluate_general(design),
+        }
+    }
+
     fn finish(&self, s: Sums) -> Evaluation {
         let lc = self.vehicle.l_c;
         let xs = [0.0, lc, -lc];
@@ -492,6 +502,16 @@ pub fn evaluate(design: &Suspension, scenario: &Scenario) -> Evaluation {
 mod tests {
     use super::*;
     use crate::config::Train;
+
+    #[test]
+    fn every_kernel_variant_gives_the_same_bits() {
+        // The SIMD variants use the same operations in the same order (no FMA, fixed lane sums).
+        let t = Train::builtin("ice3").unwrap();
+        let sc = Scenario::prepare(&t.vehicle, &ScenarioSpec::default_at(t.service_speed)).unwrap();
+        let d = t.baseline().scaled([1.3, 0.7, 0.9, 1.6]);
+        let (a, b) = (evaluate(&d, &sc), sc.evaluate_baseline_kernel(&d));
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+    }
 
     #[test]
     fn gauss_legendre_integrates_polynomials_exactly() {

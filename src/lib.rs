@@ -19,6 +19,8 @@
 #![warn(missing_docs)]
 #![deny(clippy::float_cmp)]
 #![allow(clippy::needless_range_loop)]
+// Units are written in brackets in doc comments (`/// [m/s²]`), not links.
+#![allow(rustdoc::broken_intra_doc_links)]
 
 pub mod comfort;
 pub mod config;

@@ -1,1 +1,728 @@
 //! Constraints and the clarabel-solved projection step (SPEC §6).
+//!
+//! This module owns the constrained variant of the optimisation: the constraint types and
+//! their parser (`--constrain EXPR`, `--constrained`), their evaluation on the extended
+//! wavelength band of SPEC §6, the small quadratic programme that projects a Nelder–Mead
+//! proposal onto the local linearisation of the feasible set (the design's "LQ sub-problem",
+//! solved with clarabel), the Lagrange multipliers of the original problem (a small
+//! Lawson–Hanson NNLS), the least-violating design when nothing in the box is feasible, and
+//! [`optimize_constrained`], which ties them to the unconstrained machinery of
+//! [`crate::optimize`].
+//!
+//! Conventions. A constraint is `value ≤ limit` or `value ≥ limit`; g = value − limit (≤) or
+//! limit − value (≥), so g ≤ 0 is satisfied; the margin is −g (positive = satisfied, in the
+//! quantity's unit); the normalised violation is h = g / |limit| (dimensionless), which is
+//! what the QP and the least-violating objective use. With several operating conditions a
+//! constraint holds at every condition: its value is the worst one (largest for ≤, smallest
+//! for ≥). "The secondary stroke" (primary stroke, wheel load) is the largest element.
+
+use crate::error::{Error, Result};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+
+// ---------------------------------------------------------------------------------------------
+// Constraint types and parser
+// ---------------------------------------------------------------------------------------------
+
+/// The constrained quantity (SPEC §3.4, §6). Stroke and wheel-load quantities are evaluated on
+/// the extended wavelength band; the body bounce frequency is a property of the design alone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+pub enum ConstraintKind {
+    /// Largest rms secondary stroke [m] (`sec-stroke`).
+    SecStroke,
+    /// Largest 3σ secondary stroke [m] (`sec-stroke-3s`).
+    SecStroke3s,
+    /// Largest rms primary stroke [m] (`pri-stroke`).
+    PriStroke,
+    /// Largest 3σ primary stroke [m] (`pri-stroke-3s`).
+    PriStroke3s,
+    /// Largest 3σ dynamic wheel load as a ratio to the static wheel load Q₀ [-] (`wheel-load`).
+    WheelLoad,
+    /// Undamped body-bounce frequency [Hz] (`bounce-hz`).
+    BounceHz,
+}
+
+impl ConstraintKind {
+    /// Every kind, in the order of [`ConstraintKind::KNOWN`].
+    pub const ALL: [ConstraintKind; 6] = [
+        ConstraintKind::SecStroke,
+        ConstraintKind::SecStroke3s,
+        ConstraintKind::PriStroke,
+        ConstraintKind::PriStroke3s,
+        ConstraintKind::WheelLoad,
+        ConstraintKind::BounceHz,
+    ];
+    /// The names accepted by the parser.
+    pub const KNOWN: [&'static str; 6] =
+        ["sec-stroke", "sec-stroke-3s", "pri-stroke", "pri-stroke-3s", "wheel-load", "bounce-hz"];
+
+    /// The name used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            ConstraintKind::SecStroke => "sec-stroke",
+            ConstraintKind::SecStroke3s => "sec-stroke-3s",
+            ConstraintKind::PriStroke => "pri-stroke",
+            ConstraintKind::PriStroke3s => "pri-stroke-3s",
+            ConstraintKind::WheelLoad => "wheel-load",
+            ConstraintKind::BounceHz => "bounce-hz",
+        }
+    }
+
+    /// The kind of a name (exact, case-insensitive).
+    pub fn from_name(name: &str) -> Option<ConstraintKind> {
+        let lower = name.trim().to_ascii_lowercase();
+        Self::ALL.into_iter().find(|k| k.name() == lower)
+    }
+
+    /// The SI unit of the quantity, for reports.
+    pub fn unit(self) -> &'static str {
+        match self {
+            ConstraintKind::SecStroke
+            | ConstraintKind::SecStroke3s
+            | ConstraintKind::PriStroke
+            | ConstraintKind::PriStroke3s => "m",
+            ConstraintKind::WheelLoad => "-",
+            ConstraintKind::BounceHz => "Hz",
+        }
+    }
+
+    /// True when the quantity comes from the response spectrum (evaluated on the extended
+    /// band); false for the body bounce frequency (a modal property).
+    pub fn uses_response(self) -> bool {
+        !matches!(self, ConstraintKind::BounceHz)
+    }
+
+    /// The quantity of one evaluation (on the extended band) [unit of [`Self::unit`]]; for
+    /// [`ConstraintKind::BounceHz`] the given bounce frequency is returned.
+    pub fn value_of(self, e: &crate::evaluate::Evaluation, bounce_hz: f64) -> f64 {
+        match self {
+            ConstraintKind::SecStroke => e.max_secondary_stroke_rms(),
+            ConstraintKind::SecStroke3s => 3.0 * e.max_secondary_stroke_rms(),
+            ConstraintKind::PriStroke => e.max_primary_stroke_rms(),
+            ConstraintKind::PriStroke3s => 3.0 * e.max_primary_stroke_rms(),
+            ConstraintKind::WheelLoad => e.max_wheel_load_ratio(),
+            ConstraintKind::BounceHz => bounce_hz,
+        }
+    }
+}
+
+/// The direction of a constraint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+pub enum Sense {
+    /// value ≤ limit (`<=`).
+    AtMost,
+    /// value ≥ limit (`>=`).
+    AtLeast,
+}
+
+impl Sense {
+    /// `<=` or `>=`.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Sense::AtMost => "<=",
+            Sense::AtLeast => ">=",
+        }
+    }
+}
+
+/// A limit: absolute, or relative to the baseline train's value of the same quantity.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum Limit {
+    /// An absolute value in the quantity's unit.
+    Absolute(f64),
+    /// `factor ×` the baseline train's value (`baseline`, `baseline*1.1`) [-].
+    Baseline(f64),
+}
+
+/// One constraint: `kind sense limit`, e.g. `sec-stroke<=0.004` or `wheel-load<=baseline`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Constraint {
+    /// The constrained quantity.
+    pub kind: ConstraintKind,
+    /// ≤ or ≥.
+    pub sense: Sense,
+    /// The limit.
+    pub limit: Limit,
+}
+
+/// What `--constrain` accepts, for error messages.
+const EXPR_HELP: &str = "QUANTITY<=LIMIT or QUANTITY>=LIMIT with QUANTITY one of sec-stroke, \
+    sec-stroke-3s, pri-stroke, pri-stroke-3s (m), wheel-load (3-sigma ratio), bounce-hz (Hz) and \
+    LIMIT a number > 0, `baseline` or `baseline*F` (F > 0), e.g. sec-stroke<=0.004, \
+    wheel-load<=baseline*1.1, bounce-hz>=0.8";
+
+impl Constraint {
+    /// `kind ≤ limit` with an absolute limit.
+    pub fn at_most(kind: ConstraintKind, limit: f64) -> Constraint {
+        Constraint { kind, sense: Sense::AtMost, limit: Limit::Absolute(limit) }
+    }
+
+    /// `kind ≥ limit` with an absolute limit.
+    pub fn at_least(kind: ConstraintKind, limit: f64) -> Constraint {
+        Constraint { kind, sense: Sense::AtLeast, limit: Limit::Absolute(limit) }
+    }
+
+    /// `kind ≤ factor × baseline`.
+    pub fn at_most_baseline(kind: ConstraintKind, factor: f64) -> Constraint {
+        Constraint { kind, sense: Sense::AtMost, limit: Limit::Baseline(factor) }
+    }
+
+    /// The expression as the parser reads it, e.g. `sec-stroke<=baseline*1.1`.
+    pub fn name(&self) -> String {
+        let limit = match self.limit {
+            Limit::Absolute(v) => format!("{v}"),
+            Limit::Baseline(f) if (f - 1.0).abs() < 1e-12 => "baseline".to_string(),
+            Limit::Baseline(f) => format!("baseline*{f}"),
+        };
+        format!("{}{}{}", self.kind.name(), self.sense.symbol(), limit)
+    }
+
+    /// The limit in the quantity's unit, given the baseline train's (worst-condition) value.
+    pub fn resolve_limit(&self, baseline_value: f64) -> f64 {
+        match self.limit {
+            Limit::Absolute(v) => v,
+            Limit::Baseline(f) => f * baseline_value,
+        }
+    }
+
+    /// g = value − limit (≤) or limit − value (≥): satisfied when g ≤ 0.
+    pub fn g(&self, value: f64, limit: f64) -> f64 {
+        match self.sense {
+            Sense::AtMost => value - limit,
+            Sense::AtLeast => limit - value,
+        }
+    }
+
+    /// The worse of two values of this constraint's quantity (larger for ≤, smaller for ≥);
+    /// a NaN wins, so an unevaluable condition is never hidden.
+    pub fn worse(&self, a: f64, b: f64) -> f64 {
+        if a.is_nan() || b.is_nan() {
+            return f64::NAN;
+        }
+        match self.sense {
+            Sense::AtMost => a.max(b),
+            Sense::AtLeast => a.min(b),
+        }
+    }
+
+    /// Parses one expression `QUANTITY<=LIMIT` / `QUANTITY>=LIMIT` (also `≤`, `≥`; spaces
+    /// allowed; LIMIT a number > 0, `baseline` or `baseline*F`).
+    pub fn parse(expr: &str) -> Result<Constraint> {
+        let bad = |allowed: &str| Error::invalid("--constrain", format!("'{expr}'"), allowed);
+        let ops: [(&str, Sense); 4] =
+            [("<=", Sense::AtMost), (">=", Sense::AtLeast), ("≤", Sense::AtMost), ("≥", Sense::AtLeast)];
+        let found = ops.iter().find_map(|(op, sense)| expr.find(op).map(|i| (i, op.len(), *sense)));
+        let Some((at, len, sense)) = found else {
+            let hint = if expr.contains('<') || expr.contains('>') || expr.contains('=') {
+                format!("an operator <= or >= (strict < > and = are not accepted); {EXPR_HELP}")
+            } else {
+                EXPR_HELP.to_string()
+            };
+            return Err(bad(&hint));
+        };
+        let (lhs, rhs) = (expr[..at].trim(), expr[at + len..].trim());
+        if lhs.is_empty() || rhs.is_empty() || rhs.contains(['<', '>', '=']) {
+            return Err(bad(EXPR_HELP));
+        }
+        let kind = ConstraintKind::from_name(lhs).ok_or_else(|| Error::UnknownName {
+            kind: "constraint quantity".into(),
+            name: lhs.to_string(),
+            known: ConstraintKind::KNOWN.join(", "),
+        })?;
+        let positive = |s: &str, what: &str| -> Result<f64> {
+            match s.trim().parse::<f64>() {
+                Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+                _ => Err(Error::invalid(
+                    format!("--constrain {what}"),
+                    format!("'{}' in '{expr}'", s.trim()),
+                    "a finite number > 0 (SI units: m for strokes, Hz for bounce-hz, a ratio for \
+                     wheel-load), `baseline` or `baseline*F` with F > 0",
+                )),
+            }
+        };
+        let lower = rhs.to_ascii_lowercase();
+        let limit = if lower == "baseline" {
+            Limit::Baseline(1.0)
+        } else if let Some(f) = lower.strip_prefix("baseline") {
+            let f = f.trim_start();
+            match f.strip_prefix('*') {
+                Some(f) => Limit::Baseline(positive(f, "factor")?),
+                None => return Err(bad(EXPR_HELP)),
+            }
+        } else if let Some(f) = lower.strip_suffix("baseline") {
+            match f.trim_end().strip_suffix('*') {
+                Some(f) => Limit::Baseline(positive(f, "factor")?),
+                None => return Err(bad(EXPR_HELP)),
+            }
+        } else {
+            Limit::Absolute(positive(&lower, "limit")?)
+        };
+        Ok(Constraint { kind, sense, limit })
+    }
+}
+
+impl std::fmt::Display for Constraint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.name())
+    }
+}
+
+/// The default set of `--constrained` (SPEC §6): secondary stroke, primary stroke and wheel-load
+/// ratio no worse than the baseline train (rms strokes, 3σ wheel load), and the undamped body
+/// bounce frequency at least 0.5 Hz (the top of ISO 2631-1's motion-sickness band).
+pub fn default_constraints() -> Vec<Constraint> {
+    vec![
+        Constraint::at_most_baseline(ConstraintKind::SecStroke, 1.0),
+        Constraint::at_most_baseline(ConstraintKind::PriStroke, 1.0),
+        Constraint::at_most_baseline(ConstraintKind::WheelLoad, 1.0),
+        Constraint::at_least(ConstraintKind::BounceHz, 0.5),
+    ]
+}
+
+/// Parses `--constrain EXPR` (repeatable) and `--constrained` (`default_set`). With the default
+/// set, an explicit expression on the same quantity and sense replaces the default one (so
+/// `--constrained --constrain sec-stroke<=baseline*1.2` relaxes the stroke limit); identical
+/// expressions are kept once. The order is the default set, then the explicit expressions.
+pub fn parse_constraints(exprs: &[String], default_set: bool) -> Result<Vec<Constraint>> {
+    let explicit = exprs.iter().map(|e| Constraint::parse(e)).collect::<Result<Vec<_>>>()?;
+    let mut out: Vec<Constraint> = if default_set {
+        default_constraints()
+            .into_iter()
+            .filter(|d| !explicit.iter().any(|e| e.kind == d.kind && e.sense == d.sense))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    for c in explicit {
+        if !out.contains(&c) {
+            out.push(c);
+        }
+    }
+    Ok(out)
+}
+
+// ---------------------------------------------------------------------------------------------
+// The projection QP (clarabel)
+// ---------------------------------------------------------------------------------------------
+
+/// Outcome of one QP solve, mapped from clarabel's `SolverStatus` (a status, never an error).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+pub enum QpStatus {
+    /// Solved to the default accuracy.
+    Solved,
+    /// Solved to reduced accuracy (usable).
+    AlmostSolved,
+    /// The linearised constraints and the box have no common point (clarabel's
+    /// `PrimalInfeasible` or `AlmostPrimalInfeasible`).
+    PrimalInfeasible,
+    /// Unbounded (clarabel's `DualInfeasible` / `AlmostDualInfeasible`; cannot happen for a
+    /// projection, whose objective is strictly convex, but mapped for completeness).
+    DualInfeasible,
+    /// clarabel's iteration limit.
+    MaxIterations,
+    /// clarabel's time limit.
+    MaxTime,
+    /// clarabel stopped on a numerical error or for lack of progress.
+    NumericalError,
+    /// clarabel refused the problem data or did not run (setup error, unsolved, callback).
+    NotSolved,
+}
+
+impl QpStatus {
+    /// Maps clarabel's status.
+    pub fn from_clarabel(s: SolverStatus) -> QpStatus {
+        match s {
+            SolverStatus::Solved => QpStatus::Solved,
+            SolverStatus::AlmostSolved => QpStatus::AlmostSolved,
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => QpStatus::PrimalInfeasible,
+            SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => QpStatus::DualInfeasible,
+            SolverStatus::MaxIterations => QpStatus::MaxIterations,
+            SolverStatus::MaxTime => QpStatus::MaxTime,
+            SolverStatus::NumericalError | SolverStatus::InsufficientProgress => QpStatus::NumericalError,
+            SolverStatus::Unsolved | SolverStatus::CallbackTerminated => QpStatus::NotSolved,
+        }
+    }
+
+    /// True when the solution can be used (Solved or AlmostSolved).
+    pub fn is_usable(self) -> bool {
+        matches!(self, QpStatus::Solved | QpStatus::AlmostSolved)
+    }
+
+    /// A short description for reports.
+    pub fn describe(self) -> &'static str {
+        match self {
+            QpStatus::Solved => "solved",
+            QpStatus::AlmostSolved => "solved (reduced accuracy)",
+            QpStatus::PrimalInfeasible => "infeasible: the linearised constraints and the bounds have no common point",
+            QpStatus::DualInfeasible => "unbounded",
+            QpStatus::MaxIterations => "iteration limit reached",
+            QpStatus::MaxTime => "time limit reached",
+            QpStatus::NumericalError => "numerical error",
+            QpStatus::NotSolved => "not solved (problem data refused)",
+        }
+    }
+}
+
+/// The projection QP: the point of the box `lo ≤ x ≤ hi` closest to `target` in the scaled
+/// distance ‖D (x − target)‖, D = diag(`scale`), subject to the linearised constraints
+/// `g_at[i] + jac[i] · (x − at) ≤ −backoff[i]` (rows with an all-zero gradient are checked
+/// directly: satisfied ones are dropped, a violated one makes the QP infeasible).
+#[derive(Debug, Clone, Copy)]
+pub struct ProjectionQp<'a> {
+    /// The point to project.
+    pub target: &'a [f64],
+    /// D: the scaling of each coordinate (SPEC §6: 1 / log-bound width) [1/unit of x].
+    pub scale: &'a [f64],
+    /// Lower bounds of the box.
+    pub lo: &'a [f64],
+    /// Upper bounds of the box.
+    pub hi: &'a [f64],
+    /// The linearisation point.
+    pub at: &'a [f64],
+    /// Constraint values g(at) (satisfied when ≤ 0).
+    pub g_at: &'a [f64],
+    /// Constraint gradients at `at`, one row per constraint.
+    pub jac: &'a [Vec<f64>],
+    /// A non-negative safety margin per constraint (same units as g); empty = none.
+    pub backoff: &'a [f64],
+}
+
+/// The result of a [`ProjectionQp`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct QpOutcome {
+    /// The projected point (the target clipped into the box when the QP failed).
+    pub x: Vec<f64>,
+    /// clarabel's status, mapped.
+    pub status: QpStatus,
+    /// Lagrange multipliers of the linearised constraints for the objective ‖D (x − target)‖²
+    /// (0 for dropped rows); empty when the QP failed.
+    pub multipliers: Vec<f64>,
+    /// clarabel's interior-point iterations.
+    pub iterations: u32,
+}
+
+impl ProjectionQp<'_> {
+    /// Solves the projection with clarabel (`verbose = false`; the status is always read).
+    ///
+    /// The QP is solved in the scaled displacement u = D (x − target): minimise ‖u‖² with each
+    /// linear row normalised to unit length, so its conditioning does not depend on units.
+    pub fn solve(&self) -> QpOutcome {
+        let n = self.target.len();
+        let clipped: Vec<f64> = (0..n).map(|j| self.target[j].clamp(self.lo[j], self.hi[j])).collect();
+        let failed = |status: QpStatus, iterations: u32| QpOutcome { x: clipped.clone(), status, multipliers: Vec::new(), iterations };
+        let dims_ok = self.scale.len() == n
+            && self.lo.len() == n
+            && self.hi.len() == n
+            && self.at.len() == n
+            && self.jac.len() == self.g_at.len()
+            && self.jac.iter().all(|r| r.len() == n)
+            && (self.backoff.is_empty() || self.backoff.len() == self.g_at.len());
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !dims_ok
+            || !finite(self.target)
+            || !finite(self.at)
+            || !finite(self.g_at)
+            || !self.jac.iter().all(|r| finite(r))
+            || !self.scale.iter().all(|s| s.is_finite() && *s > 0.0)
+            || !finite(self.lo)
+            || !finite(self.hi)
+            || (0..n).any(|j| self.lo[j] > self.hi[j])
+        {
+            return failed(QpStatus::NotSolved, 0);
+        }
+        // Rows: a_i · u ≤ b_i with a_i = jac_i D⁻¹ / ‖jac_i D⁻¹‖.
+        let mut rows: Vec<(usize, Vec<f64>, f64, f64)> = Vec::new(); // (constraint, a, b, norm)
+        for (i, grad) in self.jac.iter().enumerate() {
+            let a: Vec<f64> = (0..n).map(|j| grad[j] / self.scale[j]).collect();
+            let norm = a.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let backoff = self.backoff.get(i).copied().unwrap_or(0.0).max(0.0);
+            // g_at + grad · (target − at) + grad · (x − target) ≤ −backoff
+            let shift: f64 = (0..n).map(|j| grad[j] * (self.target[j] - self.at[j])).sum();
+            let rhs = -backoff - self.g_at[i] - shift;
+            if norm <= 1e-300 {
+                if rhs < 0.0 {
+                    return failed(QpStatus::PrimalInfeasible, 0);
+                }
+                continue;
+            }
+            rows.push((i, a.iter().map(|v| v / norm).collect(), rhs / norm, norm));
+        }
+        let m_lin = rows.len();
+        let m = m_lin + 2 * n;
+        // Dense A (m × n) in CSC, column by column.
+        let mut colptr = Vec::with_capacity(n + 1);
+        let mut rowval = Vec::new();
+        let mut nzval = Vec::new();
+        colptr.push(0);
+        for j in 0..n {
+            for (r, row) in rows.iter().enumerate() {
+                rowval.push(r);
+                nzval.push(row.1[j]);
+            }
+            rowval.push(m_lin + j);
+            nzval.push(1.0);
+            rowval.push(m_lin + n + j);
+            nzval.push(-1.0);
+            colptr.push(rowval.len());
+        }
+        let a = CscMatrix::new(m, n, colptr, rowval, nzval);
+        let mut b: Vec<f64> = rows.iter().map(|r| r.2).collect();
+        b.extend((0..n).map(|j| self.scale[j] * (self.hi[j] - self.target[j])));
+        b.extend((0..n).map(|j| self.scale[j] * (self.target[j] - self.lo[j])));
+        let p = CscMatrix::new(n, n, (0..=n).collect(), (0..n).collect(), vec![2.0; n]);
+        let q = vec![0.0; n];
+        let cones = [SupportedConeT::NonnegativeConeT(m)];
+        let settings = DefaultSettings::<f64> { verbose: false, ..DefaultSettings::default() };
+        let Ok(mut solver) = DefaultSolver::new(&p, &q, &a, &b, &cones, settings) else {
+            return failed(QpStatus::NotSolved, 0);
+        };
+        solver.solve();
+        let status = QpStatus::from_clarabel(solver.solution.status);
+        let iterations = solver.solution.iterations;
+        if !status.is_usable() || !finite(&solver.solution.x) {
+            let status = if status.is_usable() { QpStatus::NumericalError } else { status };
+            return failed(status, iterations);
+        }
+        let u = &solver.solution.x;
+        // Back to x, clipped against round-off at the box faces.
+        let x: Vec<f64> =
+            (0..n).map(|j| (self.target[j] + u[j] / self.scale[j]).clamp(self.lo[j], self.hi[j])).collect();
+        let mut multipliers = vec![0.0; self.g_at.len()];
+        for (r, row) in rows.iter().enumerate() {
+            multipliers[row.0] = solver.solution.z[r].max(0.0) / row.3;
+        }
+        QpOutcome { x, status, multipliers, iterations }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Non-negative least squares (Lawson–Hanson)
+// ---------------------------------------------------------------------------------------------
+
+/// min ‖A μ − b‖ over μ ≥ 0 (Lawson & Hanson, "Solving Least Squares Problems", 1974, ch. 23),
+/// for the small systems of the multipliers (A given by its columns, each of length m).
+/// Returns μ (zeros for an empty or non-finite system).
+pub fn nnls(columns: &[Vec<f64>], b: &[f64]) -> Vec<f64> {
+    let k = columns.len();
+    let m = b.len();
+    let mut x = vec![0.0; k];
+    if k == 0 || m == 0 || columns.iter().any(|c| c.len() != m || c.iter().any(|v| !v.is_finite())) || b.iter().any(|v| !v.is_finite()) {
+        return x;
+    }
+    let scale = b.iter().chain(columns.iter().flatten()).fold(0.0f64, |s, v| s.max(v.abs())).max(1e-300);
+    let tol = 1e-12 * scale * scale * (m * k) as f64;
+    let residual = |x: &[f64]| -> Vec<f64> {
+        (0..m).map(|r| b[r] - (0..k).map(|j| columns[j][r] * x[j]).sum::<f64>()).collect()
+    };
+    let gradient = |x: &[f64]| -> Vec<f64> {
+        let res = residual(x);
+        (0..k).map(|j| (0..m).map(|r| columns[j][r] * res[r]).sum()).collect()
+    };
+    // Least squares on the passive set (SVD-based, minimum norm when rank deficient).
+    let ls = |passive: &[bool]| -> Vec<f64> {
+        let idx: Vec<usize> = (0..k).filter(|&j| passive[j]).collect();
+        let mut s = vec![0.0; k];
+        if idx.is_empty() {
+            return s;
+        }
+        let a = nalgebra::DMatrix::from_fn(m, idx.len(), |r, c| columns[idx[c]][r]);
+        let rhs = nalgebra::DVector::from_column_slice(b);
+        let svd = a.svd(true, true);
+        if let Ok(sol) = svd.solve(&rhs, 1e-12 * scale) {
+            for (c, &j) in idx.iter().enumerate() {
+                s[j] = sol[c];
+            }
+        }
+        s
+    };
+    let mut passive = vec![false; k];
+    let mut w = gradient(&x);
+    for _outer in 0..3 * k + 3 {
+        let candidate = (0..k).filter(|&j| !passive[j]).max_by(|&a, &b| w[a].total_cmp(&w[b]));
+        let Some(j) = candidate else { break };
+        if w[j] <= tol {
+            break;
+        }
+        passive[j] = true;
+        for _inner in 0..3 * k + 3 {
+            let s = ls(&passive);
+            if (0..k).filter(|&i| passive[i]).all(|i| s[i] > 0.0) {
+                x = s;
+                break;
+            }
+            let mut alpha = f64::INFINITY;
+            for i in (0..k).filter(|&i| passive[i] && s[i] <= 0.0) {
+                let d = x[i] - s[i];
+                if d > 0.0 {
+                    alpha = alpha.min(x[i] / d);
+                }
+            }
+            if !alpha.is_finite() {
+                alpha = 0.0;
+            }
+            for i in 0..k {
+                x[i] += alpha * (s[i] - x[i]);
+                if passive[i] && x[i] <= 1e-15 * scale {
+                    passive[i] = false;
+                    x[i] = 0.0;
+                }
+            }
+            if !passive.iter().any(|&p| p) {
+                break;
+            }
+        }
+        w = gradient(&x);
+    }
+    x.iter().map(|v| v.max(0.0)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn qp<'a>(target: &'a [f64], scale: &'a [f64], lo: &'a [f64], hi: &'a [f64], at: &'a [f64], g: &'a [f64], jac: &'a [Vec<f64>]) -> ProjectionQp<'a> {
+        ProjectionQp { target, scale, lo, hi, at, g_at: g, jac, backoff: &[] }
+    }
+
+    #[test]
+    fn projection_onto_a_half_plane_matches_the_closed_form() {
+        // Hand-solved: the projection of t onto {x : a·x ≤ c} is t − (a·t − c)/‖a‖² a, and the
+        // multiplier of min ‖x − t‖² is 2 (a·t − c)/‖a‖². Here a = (1, 2), c = 1, t = (1, 1):
+        // a·t − c = 2, ‖a‖² = 5 → x = (0.6, 0.2), multiplier 0.8. Written as g(at) + a·(x − at)
+        // with at = (0, 0), g(at) = −1. The box [−5, 5]² is not active.
+        let jac = vec![vec![1.0, 2.0]];
+        let out = qp(&[1.0, 1.0], &[1.0, 1.0], &[-5.0, -5.0], &[5.0, 5.0], &[0.0, 0.0], &[-1.0], &jac).solve();
+        assert_eq!(out.status, QpStatus::Solved);
+        assert!((out.x[0] - 0.6).abs() < 1e-7 && (out.x[1] - 0.2).abs() < 1e-7, "{:?}", out.x);
+        assert!((out.multipliers[0] - 0.8).abs() < 1e-6, "{:?}", out.multipliers);
+    }
+
+    #[test]
+    fn scaled_projection_uses_the_metric_d() {
+        // Hand-solved: min (x1/2)² + (x2 − 3)²... with D = diag(1/2, 1), target (0, 0) and the
+        // constraint x1 + x2 ≥ 1. Stationarity: x1/4 = x2 · 1 ... i.e. with weights w = D² =
+        // (1/4, 1), x_j = λ/(2 w_j) ⇒ x = λ(2, 1/2); x1 + x2 = 1 ⇒ λ = 0.4, x = (0.8, 0.2).
+        let jac = vec![vec![-1.0, -1.0]];
+        let out = qp(&[0.0, 0.0], &[0.5, 1.0], &[-5.0, -5.0], &[5.0, 5.0], &[0.0, 0.0], &[1.0], &jac).solve();
+        assert!(out.status.is_usable());
+        assert!((out.x[0] - 0.8).abs() < 1e-7 && (out.x[1] - 0.2).abs() < 1e-7, "{:?}", out.x);
+    }
+
+    #[test]
+    fn projection_onto_a_box_corner_and_an_inactive_constraint() {
+        // Hand-solved: the box [0, 1]² with the target (3, −2) projects onto the corner (1, 0);
+        // the constraint x1 + x2 ≤ 10 stays inactive (multiplier 0).
+        let jac = vec![vec![1.0, 1.0]];
+        let out = qp(&[3.0, -2.0], &[1.0, 1.0], &[0.0, 0.0], &[1.0, 1.0], &[0.0, 0.0], &[-10.0], &jac).solve();
+        assert_eq!(out.status, QpStatus::Solved);
+        assert!((out.x[0] - 1.0).abs() < 1e-7 && out.x[1].abs() < 1e-7, "{:?}", out.x);
+        assert!(out.multipliers[0].abs() < 1e-6);
+        // A half-plane through the corner region: x1 + x2 ≥ 1.5 in the box [0, 1]² from the
+        // target (2, 0): the box alone gives (1, 0), the constraint then pushes along x2 to
+        // (1, 0.5) (x1 is at its upper bound, so only x2 moves).
+        let jac = vec![vec![-1.0, -1.0]];
+        let out = qp(&[2.0, 0.0], &[1.0, 1.0], &[0.0, 0.0], &[1.0, 1.0], &[0.0, 0.0], &[1.5], &jac).solve();
+        assert!(out.status.is_usable());
+        assert!((out.x[0] - 1.0).abs() < 1e-7 && (out.x[1] - 0.5).abs() < 1e-7, "{:?}", out.x);
+    }
+
+    #[test]
+    fn backoff_moves_the_projection_inside() {
+        // x ≤ 1 with a back-off of 0.1 from the target 2 (1-D): x = 0.9 (hand-solved).
+        let jac = vec![vec![1.0]];
+        let q = ProjectionQp { target: &[2.0], scale: &[1.0], lo: &[-5.0], hi: &[5.0], at: &[0.0], g_at: &[-1.0], jac: &jac, backoff: &[0.1] };
+        let out = q.solve();
+        assert!((out.x[0] - 0.9).abs() < 1e-7, "{:?}", out.x);
+    }
+
+    #[test]
+    fn infeasible_projection_is_a_status() {
+        // x1 + x2 ≥ 3 cannot hold in the box [0, 1]²: clarabel certifies primal infeasibility;
+        // the outcome returns the clipped target and no multipliers.
+        let jac = vec![vec![-1.0, -1.0]];
+        let out = qp(&[0.5, 0.5], &[1.0, 1.0], &[0.0, 0.0], &[1.0, 1.0], &[0.0, 0.0], &[3.0], &jac).solve();
+        assert_eq!(out.status, QpStatus::PrimalInfeasible);
+        assert!(!out.status.is_usable());
+        assert!(out.multipliers.is_empty());
+        assert_eq!(out.x, vec![0.5, 0.5]);
+        assert!(out.status.describe().contains("infeasible"));
+        // A violated constraint with no gradient is infeasible without calling clarabel.
+        let jac = vec![vec![0.0, 0.0]];
+        let out = qp(&[0.5, 0.5], &[1.0, 1.0], &[0.0, 0.0], &[1.0, 1.0], &[0.0, 0.0], &[0.2], &jac).solve();
+        assert_eq!(out.status, QpStatus::PrimalInfeasible);
+        // Bad data (NaN) is refused as NotSolved, never a panic.
+        let jac = vec![vec![f64::NAN, 0.0]];
+        let out = qp(&[0.5, 0.5], &[1.0, 1.0], &[0.0, 0.0], &[1.0, 1.0], &[0.0, 0.0], &[0.2], &jac).solve();
+        assert_eq!(out.status, QpStatus::NotSolved);
+    }
+
+    #[test]
+    fn nnls_matches_hand_solved_cases() {
+        // A = I, b = (1, −2): μ = (1, 0) (the negative component is clamped; hand-solved).
+        let mu = nnls(&[vec![1.0, 0.0], vec![0.0, 1.0]], &[1.0, -2.0]);
+        assert!((mu[0] - 1.0).abs() < 1e-12 && mu[1].abs() < 1e-12, "{mu:?}");
+        // One column a = (1, 1), b = (1, 3): μ = a·b/‖a‖² = 2.
+        let mu = nnls(&[vec![1.0, 1.0]], &[1.0, 3.0]);
+        assert!((mu[0] - 2.0).abs() < 1e-12);
+        // Columns (1, 0), (1, 1), b = (0, 1): the unconstrained LS solution (−1, 1) is infeasible;
+        // NNLS: μ1 = 0, μ2 = argmin ‖μ (1, 1) − (0, 1)‖ = 0.5, residual 1/√2; the other
+        // one-column option (μ1 ≥ 0 alone) gives residual 1 (hand-solved by enumeration).
+        let mu = nnls(&[vec![1.0, 0.0], vec![1.0, 1.0]], &[0.0, 1.0]);
+        assert!(mu[0].abs() < 1e-12 && (mu[1] - 0.5).abs() < 1e-12, "{mu:?}");
+        // Exact positive solution of a square system: A = [[2, 1], [1, 3]], b = A (1, 2).
+        let mu = nnls(&[vec![2.0, 1.0], vec![1.0, 3.0]], &[4.0, 7.0]);
+        assert!((mu[0] - 1.0).abs() < 1e-10 && (mu[1] - 2.0).abs() < 1e-10, "{mu:?}");
+    }
+
+    #[test]
+    fn parser_reads_every_form() {
+        let c = Constraint::parse("sec-stroke<=0.004").unwrap();
+        assert_eq!(c, Constraint::at_most(ConstraintKind::SecStroke, 0.004));
+        let c = Constraint::parse(" wheel-load <= baseline * 1.1 ").unwrap();
+        assert_eq!(c, Constraint::at_most_baseline(ConstraintKind::WheelLoad, 1.1));
+        assert_eq!(c.name(), "wheel-load<=baseline*1.1");
+        assert_eq!(Constraint::parse("pri-stroke<=baseline").unwrap().name(), "pri-stroke<=baseline");
+        assert_eq!(Constraint::parse("bounce-hz>=0.8").unwrap(), Constraint::at_least(ConstraintKind::BounceHz, 0.8));
+        assert_eq!(Constraint::parse("bounce-hz≤1.2").unwrap().sense, Sense::AtMost);
+        assert_eq!(Constraint::parse("SEC-STROKE-3S<=0.012").unwrap().kind, ConstraintKind::SecStroke3s);
+        assert_eq!(Constraint::parse("pri-stroke-3s<=1.1*baseline").unwrap().limit, Limit::Baseline(1.1));
+        for k in ConstraintKind::ALL {
+            let c = Constraint { kind: k, sense: Sense::AtMost, limit: Limit::Absolute(0.5) };
+            assert_eq!(Constraint::parse(&c.name()).unwrap(), c);
+        }
+    }
+
+    #[test]
+    fn parser_errors_say_what_is_allowed() {
+        match Constraint::parse("stroke<=0.004") {
+            Err(Error::UnknownName { kind, name, known }) => {
+                assert_eq!(kind, "constraint quantity");
+                assert_eq!(name, "stroke");
+                assert!(known.contains("sec-stroke") && known.contains("bounce-hz"));
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+        for bad in ["sec-stroke<0.004", "sec-stroke=0.004", "sec-stroke", "sec-stroke<=", "<=0.1", "sec-stroke<=<=1"] {
+            let e = Constraint::parse(bad).unwrap_err();
+            assert!(e.to_string().contains("<="), "{bad}: {e}");
+        }
+        for bad in ["sec-stroke<=-1", "sec-stroke<=0", "sec-stroke<=abc", "sec-stroke<=baseline*0", "sec-stroke<=baseline*x", "sec-stroke<=inf"] {
+            let e = Constraint::parse(bad).unwrap_err();
+            assert!(matches!(e, Error::InvalidParameter { .. }), "{bad}: {e}");
+            assert!(e.to_string().contains("> 0") || e.to_string().contains("baseline"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn default_set_is_spec_section_6_and_explicit_overrides() {
+        let d = parse_constraints(&[], true).unwrap();
+        let names: Vec<String> = d.iter().map(|c| c.name()).collect();
+        assert_eq!(names, ["sec-stroke<=baseline", "pri-stroke<=baseline", "wheel-load<=baseline", "bounce-hz>=0.5"]);
+        let d = parse_constraints(&["sec-stroke<=baseline*1.2".into(), "bounce-hz<=1.2".into()], true).unwrap();
+        let names: Vec<String> = d.iter().map(|c| c.name()).collect();
+        assert_eq!(names, ["pri-stroke<=baseline", "wheel-load<=baseline", "bounce-hz>=0.5", "sec-stroke<=baseline*1.2", "bounce-hz<=1.2"]);
+        assert!(parse_constraints(&[], false).unwrap().is_empty());
+        assert_eq!(parse_constraints(&["sec-stroke<=0.004".into(), "sec-stroke<=0.004".into()], false).unwrap().len(), 1);
+        assert!(parse_constraints(&["x<=1".into()], true).is_err());
+    }
+}

@@ -185,6 +185,11 @@ pub fn accumulate(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeC
     accumulate_dispatch_mw(blocks, l_c, l_b, m_w, chunks)
 }
 
+/// [`accumulate`] on the baseline target only (no AVX), for benchmarks and checks.
+pub fn accumulate_baseline(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
+    accumulate_dispatch_mw(blocks, l_c, l_b, m_w, chunks)
+}
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 unsafe fn accumulate_avx512(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {

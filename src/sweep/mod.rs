@@ -1,1 +1,12 @@
-//! Sweeps: plans, parallel runs, resume, shards.
+//! Design sweeps (`rideopt sweep`): plans (full grid, Latin hypercube, Sobol) with stable case
+//! ids, the case rows of `cases.csv` formatted in parallel workers, the checks behind resume
+//! (torn last line, finished ids), shards and merge, and the post-processing (best designs,
+//! Pareto front, heat-map data) computed from the rows as a stream. Everything here works on
+//! values, strings and iterators; the command line (`src/cli/sweep.rs`) owns the files, the
+//! writer thread, Ctrl-C and the progress bar.
+
+pub mod lhs;
+pub mod plan;
+pub mod sobol;
+
+pub use plan::{DesignVar, Method, Plan, PlanFile, RankPoint, Resolver, Scale, Shard, VAR_NAMES};

@@ -1,0 +1,126 @@
+//! Latin hypercube samples for sweep plans, from a seeded SplitMix64 (Steele, Lea and Flood,
+//! "Fast splittable pseudorandom number generators", OOPSLA 2014; the same generator as the
+//! seed paper's random input, SPEC §2.3). Each dimension gets its own Fisher–Yates permutation
+//! of the n strata (drawn in order, dimension by dimension, from one stream seeded with the
+//! plan's seed); the position inside a stratum comes from a second, random-access SplitMix64
+//! stream, so a point costs O(1) and only the permutations (4 bytes per point and dimension)
+//! are held.
+
+/// The generator's name as recorded in manifests.
+pub const GENERATOR: &str = "Latin hypercube: per dimension a Fisher-Yates permutation of the n strata \
+from SplitMix64(seed) (draws j = floor(x * (i+1) / 2^64)), jitter inside the stratum from SplitMix64 \
+output k = dim * n + i of a second stream seeded with the first stream's next output; u = (perm + jitter) / n";
+
+const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// The SplitMix64 output function.
+fn mix(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// SplitMix64: state advanced by the golden gamma, then mixed.
+#[derive(Debug, Clone)]
+pub struct SplitMix64 {
+    state: u64,
+}
+
+impl SplitMix64 {
+    /// A generator seeded with `seed`.
+    pub fn new(seed: u64) -> Self {
+        SplitMix64 { state: seed }
+    }
+    /// The next output.
+    pub fn next_u64(&mut self) -> u64 {
+        self.state = self.state.wrapping_add(GAMMA);
+        mix(self.state)
+    }
+    /// Output `k` (0-based) of a generator seeded with `seed`, without stepping through the
+    /// others.
+    pub fn nth(seed: u64, k: u64) -> u64 {
+        mix(seed.wrapping_add(GAMMA.wrapping_mul(k.wrapping_add(1))))
+    }
+}
+
+/// Uniform [0, 1) with 53 bits from one output.
+fn unit(x: u64) -> f64 {
+    (x >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// A Latin hypercube of `n` points in `dims` dimensions.
+#[derive(Debug, Clone)]
+pub struct LatinHypercube {
+    n: u64,
+    perms: Vec<Vec<u32>>,
+    jitter_seed: u64,
+}
+
+impl LatinHypercube {
+    /// Draws the permutations (n ≤ 2^32 − 1 points; plans validate first).
+    pub fn new(n: u64, dims: usize, seed: u64) -> Self {
+        assert!(n <= u64::from(u32::MAX), "LHS: too many points");
+        let mut rng = SplitMix64::new(seed);
+        let mut perms = Vec::with_capacity(dims);
+        for _ in 0..dims {
+            let mut p: Vec<u32> = (0..n as u32).collect();
+            for i in (1..p.len()).rev() {
+                let j = ((u128::from(rng.next_u64()) * (i as u128 + 1)) >> 64) as usize;
+                p.swap(i, j);
+            }
+            perms.push(p);
+        }
+        let jitter_seed = rng.next_u64();
+        LatinHypercube { n, perms, jitter_seed }
+    }
+
+    /// Coordinate `dim` of point `index` (< n), in [0, 1).
+    pub fn coordinate(&self, index: u64, dim: usize) -> f64 {
+        let stratum = f64::from(self.perms[dim][index as usize]);
+        let jitter = unit(SplitMix64::nth(self.jitter_seed, dim as u64 * self.n + index));
+        (stratum + jitter) / self.n as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn splitmix_matches_spec_section_2_3() {
+        // SPEC §2.3: seed 0 gives x_0 = 0xE220A8397B1DCDAF, x_1 = 0x6E789E6AA1B965F4,
+        // x_2 = 0x06C45D188009454F.
+        let mut r = SplitMix64::new(0);
+        let want = [0xE220_A839_7B1D_CDAF_u64, 0x6E78_9E6A_A1B9_65F4, 0x06C4_5D18_8009_454F];
+        for (k, w) in want.iter().enumerate() {
+            assert_eq!(r.next_u64(), *w);
+            assert_eq!(SplitMix64::nth(0, k as u64), *w);
+        }
+    }
+
+    #[test]
+    fn each_dimension_hits_every_stratum_once() {
+        // Definition of a Latin hypercube.
+        let n = 997;
+        let l = LatinHypercube::new(n, 4, 42);
+        for d in 0..4 {
+            let mut hit = vec![0u32; n as usize];
+            for i in 0..n {
+                let u = l.coordinate(i, d);
+                assert!((0.0..1.0).contains(&u));
+                hit[(u * n as f64) as usize] += 1;
+            }
+            assert!(hit.iter().all(|&h| h == 1), "dim {d}");
+        }
+    }
+
+    #[test]
+    fn seed_changes_the_sample_and_same_seed_repeats_it() {
+        let a = LatinHypercube::new(50, 2, 1);
+        let b = LatinHypercube::new(50, 2, 1);
+        let c = LatinHypercube::new(50, 2, 2);
+        let pts = |l: &LatinHypercube| (0..50).map(|i| l.coordinate(i, 1).to_bits()).collect::<Vec<_>>();
+        assert_eq!(pts(&a), pts(&b));
+        assert_ne!(pts(&a), pts(&c));
+    }
+}

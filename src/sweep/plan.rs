@@ -1,0 +1,784 @@
+//! Sweep plans: the TOML file (`configs/sweeps/*.toml`), its validation into a [`Plan`], the
+//! deterministic case enumeration and the plan hash.
+//!
+//! Case ids: the cases are numbered `0 … total−1` in the order scenario outer, design inner:
+//! `case_id = scenario_index · designs + design_index`, scenarios ordered train, speed, track
+//! (as listed in the plan), so a run prepares each scenario once and the scenario changes only
+//! every `designs` cases. Designs: for `grid`, the full factorial with the last variable
+//! varying fastest, variables in the fixed order k1z, c1z, k2z, c2z (whatever the order in the
+//! file); for `lhs` and `sobol`, point `design_index` of the sample. The same designs are used
+//! for every scenario. Bounds are in SI; `log` spaces the points evenly in ln x.
+//!
+//! The plan hash is SHA-256 of the canonical plan: the validated plan as compact JSON with the
+//! variables in canonical order and every train resolved to its parameters (and tabulated
+//! spectra to their rows), so formatting, comments and key order do not change it, but any
+//! value that changes a row does.
+
+use super::lhs::LatinHypercube;
+use super::sobol::Sobol;
+use crate::config::{builtin_keys, Train};
+use crate::error::{Error, Result};
+use crate::evaluate::{Evaluation, ScenarioSpec, POINT_NAMES};
+use crate::excitation::spectrum::{TrackSpectrum, WavelengthBand};
+use crate::model::Suspension;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
+
+/// Names of the design variables, in canonical order (the order of [`Suspension::to_array`]).
+pub const VAR_NAMES: [&str; 4] = ["k1z", "c1z", "k2z", "c2z"];
+
+/// Largest plan accepted (cases).
+pub const MAX_CASES: u64 = 1_000_000_000_000;
+
+/// Sampling method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Full factorial grid, `points` per variable.
+    Grid,
+    /// Latin hypercube of `points` designs.
+    Lhs,
+    /// Sobol sequence, the first `points` designs.
+    Sobol,
+}
+
+/// Spacing of a variable's points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Scale {
+    /// Evenly spaced in ln x (the default: suspension parameters span decades).
+    #[default]
+    Log,
+    /// Evenly spaced in x.
+    Linear,
+}
+
+/// One `[vars.NAME]` table as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VarFile {
+    /// Lower bound [SI: N/m or N·s/m].
+    pub min: f64,
+    /// Upper bound [SI].
+    pub max: f64,
+    /// `log` (default) or `linear`.
+    #[serde(default)]
+    pub scale: Scale,
+    /// Grid only: points of this variable (default: the plan's `points`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points: Option<u64>,
+}
+
+/// The `[scenario]` table as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Speeds [km/h] (default: each train's service speed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speeds_kmh: Option<Vec<f64>>,
+    /// Track spectra by name or CSV file (default: german-low).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tracks: Option<Vec<String>>,
+    /// Wavelength band [m] as [min, max] (default [1, 150]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wavelength_m: Option<[f64; 2]>,
+    /// Body points the post-processing ranks designs at: centre, front, rear, max (default
+    /// centre). Every row holds the indices at all three points whatever this says.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points: Option<Vec<String>>,
+}
+
+/// A plan file as written (`deny_unknown_fields`: a typo fails).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanFile {
+    /// Sweep name: the results folder `results/<name>/`.
+    pub name: String,
+    /// Train keys (or `all`, or vehicle TOML files when run from the command line).
+    pub trains: Vec<String>,
+    /// `grid`, `lhs` or `sobol`.
+    pub method: Method,
+    /// Points per variable (grid) or in total (lhs, sobol).
+    pub points: u64,
+    /// Seed of the Latin hypercube (ignored by grid and sobol; default 1).
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Index the post-processing ranks by: wz (default), wz_seed, a_rms, aw_sperling, aw_wk,
+    /// aw_wb.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objective: Option<String>,
+    /// How many best designs per scenario and point go to best.csv (default 10).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub best: Option<usize>,
+    /// Design variables.
+    pub vars: BTreeMap<String, VarFile>,
+    /// Scenario variables.
+    #[serde(default)]
+    pub scenario: ScenarioFile,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+/// A validated design variable.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DesignVar {
+    /// k1z, c1z, k2z or c2z.
+    pub name: &'static str,
+    /// Index in (k1z, c1z, k2z, c2z).
+    pub slot: usize,
+    /// Lower bound [SI].
+    pub min: f64,
+    /// Upper bound [SI].
+    pub max: f64,
+    /// Spacing.
+    pub scale: Scale,
+    /// Grid points of this variable (lhs/sobol: the plan's total).
+    pub points: u64,
+}
+
+impl DesignVar {
+    /// The value at unit coordinate `u` ∈ [0, 1] (exact bounds at 0 and 1).
+    pub fn at(&self, u: f64) -> f64 {
+        if u <= 0.0 {
+            return self.min;
+        }
+        if u >= 1.0 {
+            return self.max;
+        }
+        match self.scale {
+            Scale::Log => (self.min.ln() + u * (self.max.ln() - self.min.ln())).exp(),
+            Scale::Linear => self.min + u * (self.max - self.min),
+        }
+    }
+
+    /// Grid value number `i` of `points` (one point: the middle of the range).
+    pub fn grid_value(&self, i: u64) -> f64 {
+        if self.points == 1 {
+            return self.at(0.5);
+        }
+        self.at(i as f64 / (self.points - 1) as f64)
+    }
+}
+
+/// A body point the post-processing ranks at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RankPoint {
+    /// Body centre.
+    Centre,
+    /// Above the front bogie.
+    Front,
+    /// Above the rear bogie.
+    Rear,
+    /// The largest of the three.
+    Max,
+}
+
+impl RankPoint {
+    /// Parses centre | front | rear | max.
+    pub fn parse(s: &str) -> Result<RankPoint> {
+        match s {
+            "centre" | "center" => Ok(RankPoint::Centre),
+            "front" => Ok(RankPoint::Front),
+            "rear" => Ok(RankPoint::Rear),
+            "max" => Ok(RankPoint::Max),
+            _ => Err(Error::UnknownName { kind: "point".into(), name: s.into(), known: "centre, front, rear, max".into() }),
+        }
+    }
+    /// Name in outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            RankPoint::Centre => "centre",
+            RankPoint::Front => "front",
+            RankPoint::Rear => "rear",
+            RankPoint::Max => "max",
+        }
+    }
+    /// The point indices (into [`POINT_NAMES`]) this covers.
+    pub fn indices(self) -> &'static [usize] {
+        match self {
+            RankPoint::Centre => &[0],
+            RankPoint::Front => &[1],
+            RankPoint::Rear => &[2],
+            RankPoint::Max => &[0, 1, 2],
+        }
+    }
+}
+
+/// Comfort indices of a point, in the column order of cases.csv.
+pub const INDEX_NAMES: [&str; 6] = ["wz", "wz_seed", "a_rms", "aw_sperling", "aw_wk", "aw_wb"];
+
+/// One index of an evaluation at a point.
+pub fn index_value(e: &Evaluation, point: usize, index: usize) -> f64 {
+    let p = &e.points[point];
+    [p.wz, p.wz_seed, p.a_rms, p.aw_sperling, p.aw_wk, p.aw_wb][index]
+}
+
+/// A distinct scenario of the plan.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlanScenario {
+    /// Index into [`Plan::trains`].
+    pub train: usize,
+    /// Speed [km/h] as written (or the train's service speed).
+    pub speed_kmh: f64,
+    /// Index into [`Plan::tracks`].
+    pub track: usize,
+}
+
+/// A validated plan.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The plan as written.
+    pub file: PlanFile,
+    /// Resolved trains, in plan order.
+    pub trains: Vec<Train>,
+    /// Track names as written and their spectra.
+    pub tracks: Vec<(String, TrackSpectrum)>,
+    /// Wavelength band.
+    pub band: WavelengthBand,
+    /// Design variables in canonical order.
+    pub vars: Vec<DesignVar>,
+    /// Distinct scenarios in enumeration order.
+    pub scenarios: Vec<PlanScenario>,
+    /// Designs per scenario.
+    pub designs: u64,
+    /// Ranking points.
+    pub rank_points: Vec<RankPoint>,
+    /// Ranking index (into [`INDEX_NAMES`]).
+    pub objective: usize,
+    /// Best designs kept per scenario and point.
+    pub best: usize,
+    sampler: Sampler,
+    canonical: String,
+    hash: String,
+}
+
+#[derive(Debug, Clone)]
+enum Sampler {
+    Grid,
+    Lhs(LatinHypercube),
+    Sobol(Sobol),
+}
+
+/// The 1-based line of the first line of `text` containing `needle` (0 if none).
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines().position(|l| l.contains(needle)).map(|i| i + 1).unwrap_or(0)
+}
+
+/// True when a name can go into a CSV field unquoted.
+fn csv_safe(s: &str) -> bool {
+    !s.is_empty() && !s.contains([',', '"', '\n', '\r'])
+}
+
+impl PlanFile {
+    /// Parses the TOML text; `source_name` names the file in errors.
+    pub fn parse(text: &str, source_name: &str) -> Result<PlanFile> {
+        toml::from_str(text).map_err(|e| {
+            let line = e.span().map(|s| text[..s.start.min(text.len())].lines().count().max(1)).unwrap_or(0);
+            Error::parse(source_name, line, e.message().to_string())
+        })
+    }
+}
+
+/// How train and track names that are not built in are resolved (the command line reads
+/// files; the library knows only the compiled-in trains and named spectra).
+pub struct Resolver<'a> {
+    /// A train entry other than a built-in key or `all`.
+    pub train: &'a dyn Fn(&str) -> Result<Train>,
+    /// A track entry other than a named spectrum.
+    pub track: &'a dyn Fn(&str) -> Result<TrackSpectrum>,
+}
+
+impl Resolver<'static> {
+    /// Built-in trains and named spectra only.
+    pub fn builtin() -> Resolver<'static> {
+        Resolver { train: &|k| Train::builtin(k), track: &|n| TrackSpectrum::named(n) }
+    }
+}
+
+impl Plan {
+    /// Parses and validates a plan with the built-in trains and spectra.
+    pub fn from_toml_str(text: &str, source_name: &str) -> Result<Plan> {
+        Plan::from_toml_str_with(text, source_name, &Resolver::builtin())
+    }
+
+    /// Parses and validates a plan; names that are not built in go to `resolve`.
+    pub fn from_toml_str_with(text: &str, source_name: &str, resolve: &Resolver) -> Result<Plan> {
+        let file = PlanFile::parse(text, source_name)?;
+        let at = |needle: &str, e: Error| -> Error {
+            let line = line_of(text, needle);
+            match e {
+                Error::Parse { .. } => e,
+                other => Error::parse(source_name, line, other.to_string()),
+            }
+        };
+        Plan::from_file(file, resolve).map_err(|(needle, e)| at(&needle, e))
+    }
+
+    /// Validates a parsed plan. Errors carry a text to locate the line by.
+    fn from_file(file: PlanFile, resolve: &Resolver) -> std::result::Result<Plan, (String, Error)> {
+        let err = |needle: &str, e: Error| (needle.to_string(), e);
+        if !csv_safe(&file.name) || file.name.contains(['/', '\\']) || file.name.starts_with('.') {
+            return Err(err("name", Error::invalid("name", &file.name, "a non-empty folder name without / \\ , \" or a leading dot")));
+        }
+        if file.points == 0 {
+            return Err(err("points", Error::invalid("points", 0, "at least 1")));
+        }
+        // Trains.
+        if file.trains.is_empty() {
+            return Err(err("trains", Error::invalid("trains", "[]", "at least one train")));
+        }
+        let mut trains: Vec<Train> = Vec::new();
+        for t in &file.trains {
+            let got = if t == "all" {
+                Train::all_builtin()
+            } else if builtin_keys().contains(&t.as_str()) {
+                vec![Train::builtin(t).map_err(|e| err(t, e))?]
+            } else if t.ends_with(".toml") {
+                vec![(resolve.train)(t).map_err(|e| err(t, e))?]
+            } else {
+                return Err(err(t, Train::builtin(t).expect_err("not a built-in key")));
+            };
+            for tr in got {
+                if !csv_safe(&tr.key) {
+                    return Err(err(t, Error::invalid("train key", &tr.key, "a key without , \" or line breaks")));
+                }
+                if trains.iter().any(|x| x.key == tr.key) {
+                    return Err(err(t, Error::invalid("trains", &tr.key, "each train once")));
+                }
+                trains.push(tr);
+            }
+        }
+        // Variables.
+        let mut vars: Vec<DesignVar> = Vec::new();
+        for name in file.vars.keys() {
+            if !VAR_NAMES.contains(&name.as_str()) {
+                return Err(err(
+                    &format!("vars.{name}"),
+                    Error::UnknownName { kind: "design variable".into(), name: name.clone(), known: VAR_NAMES.join(", ") },
+                ));
+            }
+        }
+        if file.vars.is_empty() {
+            return Err(err("vars", Error::invalid("vars", "none", "at least one [vars.NAME] table (k1z, c1z, k2z, c2z)")));
+        }
+        for (slot, name) in VAR_NAMES.iter().enumerate() {
+            let Some(v) = file.vars.get(*name) else { continue };
+            let here = format!("vars.{name}");
+            if !(v.min.is_finite() && v.max.is_finite() && v.min > 0.0) {
+                return Err(err(&here, Error::invalid(format!("vars.{name}.min"), v.min, "a finite value > 0 (SI)")));
+            }
+            if v.min >= v.max {
+                return Err(err(
+                    &here,
+                    Error::invalid(format!("vars.{name}"), format!("min = {}, max = {}", v.min, v.max), "min < max"),
+                ));
+            }
+            let points = match (file.method, v.points) {
+                (Method::Grid, Some(0)) => return Err(err(&here, Error::invalid(format!("vars.{name}.points"), 0, "at least 1"))),
+                (Method::Grid, Some(p)) => p,
+                (Method::Grid, None) => file.points,
+                (_, Some(_)) => {
+                    return Err(err(&here, Error::invalid(format!("vars.{name}.points"), "given", "only with method = \"grid\"")))
+                }
+                (_, None) => file.points,
+            };
+            vars.push(DesignVar { name, slot, min: v.min, max: v.max, scale: v.scale, points });
+        }
+        // Designs per scenario.
+        let designs = match file.method {
+            Method::Grid => vars.iter().try_fold(1u64, |acc, v| acc.checked_mul(v.points)),
+            _ => Some(file.points),
+        };
+        let too_big = Error::invalid("points", file.points, format!("a plan of at most {MAX_CASES} cases"));
+        let designs = designs.filter(|&d| d <= MAX_CASES).ok_or_else(|| err("points", too_big.clone()))?;
+        let sampler = match file.method {
+            Method::Grid => Sampler::Grid,
+            Method::Lhs => {
+                if designs > u64::from(u32::MAX) {
+                    return Err(err("points", Error::invalid("points", designs, "at most 2^32 − 1 for lhs")));
+                }
+                Sampler::Lhs(LatinHypercube::new(designs, vars.len(), file.seed))
+            }
+            Method::Sobol => {
+                if designs > 1u64 << super::sobol::BITS {
+                    return Err(err("points", Error::invalid("points", designs, "at most 2^32 for sobol")));
+                }
+                Sampler::Sobol(Sobol::new(vars.len()))
+            }
+        };
+        // Scenario.
+        let sc = &file.scenario;
+        let band = match sc.wavelength_m {
+            Some([a, b]) => WavelengthBand::new(a, b).map_err(|e| err("wavelength_m", e))?,
+            None => WavelengthBand::default_band(),
+        };
+        let track_names = sc.tracks.clone().unwrap_or_else(|| vec!["german-low".to_string()]);
+        if track_names.is_empty() {
+            return Err(err("tracks", Error::invalid("scenario.tracks", "[]", "at least one track")));
+        }
+        let mut tracks = Vec::new();
+        for t in &track_names {
+            if !csv_safe(t) {
+                return Err(err(t, Error::invalid("scenario.tracks", t, "a name without , \" or line breaks")));
+            }
+            let s = if TrackSpectrum::KNOWN.contains(&t.as_str()) || !t.ends_with(".csv") {
+                TrackSpectrum::named(t)
+            } else {
+                (resolve.track)(t)
+            }
+            .map_err(|e| err(t, e))?;
+            s.check_band(&band).map_err(|e| err(t, e))?;
+            if tracks.iter().any(|(n, _): &(String, TrackSpectrum)| n == t) {
+                return Err(err(t, Error::invalid("scenario.tracks", t, "each track once")));
+            }
+            tracks.push((t.clone(), s));
+        }
+        if let Some(speeds) = &sc.speeds_kmh {
+            if speeds.is_empty() {
+                return Err(err("speeds_kmh", Error::invalid("scenario.speeds_kmh", "[]", "at least one speed")));
+            }
+            for &v in speeds {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(err("speeds_kmh", Error::invalid("scenario.speeds_kmh", v, "finite speeds > 0 km/h")));
+                }
+            }
+        }
+        let rank_points = match &sc.points {
+            None => vec![RankPoint::Centre],
+            Some(p) if p.is_empty() => return Err(err("points", Error::invalid("scenario.points", "[]", "at least one point"))),
+            Some(p) => p.iter().map(|s| RankPoint::parse(s)).collect::<Result<Vec<_>>>().map_err(|e| err("points", e))?,
+        };
+        let objective = match &file.objective {
+            None => 0,
+            Some(o) => INDEX_NAMES.iter().position(|n| n == o).ok_or_else(|| {
+                err("objective", Error::UnknownName { kind: "objective".into(), name: o.clone(), known: INDEX_NAMES.join(", ") })
+            })?,
+        };
+        let best = file.best.unwrap_or(10);
+        if best == 0 {
+            return Err(err("best", Error::invalid("best", 0, "at least 1")));
+        }
+        let mut scenarios = Vec::new();
+        for (ti, t) in trains.iter().enumerate() {
+            let speeds = sc.speeds_kmh.clone().unwrap_or_else(|| vec![round_sig(t.service_speed_kmh(), 12)]);
+            for v in speeds {
+                for tk in 0..tracks.len() {
+                    scenarios.push(PlanScenario { train: ti, speed_kmh: v, track: tk });
+                }
+            }
+        }
+        let total = (scenarios.len() as u64).checked_mul(designs).filter(|&t| t <= MAX_CASES);
+        if total.is_none() {
+            return Err(err("points", too_big));
+        }
+        let mut plan = Plan {
+            file,
+            trains,
+            tracks,
+            band,
+            vars,
+            scenarios,
+            designs,
+            rank_points,
+            objective,
+            best,
+            sampler,
+            canonical: String::new(),
+            hash: String::new(),
+        };
+        plan.canonical = plan.canonical_json();
+        plan.hash = format!("sha256:{:x}", Sha256::digest(plan.canonical.as_bytes()));
+        Ok(plan)
+    }
+
+    fn canonical_json(&self) -> String {
+        let tracks: Vec<serde_json::Value> = self
+            .tracks
+            .iter()
+            .map(|(n, s)| match s {
+                TrackSpectrum::Tabulated { omega, s, .. } => serde_json::json!({"name": n, "omega": omega, "s": s}),
+                _ => serde_json::json!({"name": n}),
+            })
+            .collect();
+        let v = serde_json::json!({
+            "format": 1,
+            "name": self.file.name,
+            "method": self.file.method,
+            "seed": self.file.seed,
+            "vars": self.vars,
+            "trains": self.trains,
+            "speeds_kmh": self.file.scenario.speeds_kmh,
+            "tracks": tracks,
+            "wavelength_m": [self.band.min_m, self.band.max_m],
+            "rank_points": self.rank_points,
+            "objective": INDEX_NAMES[self.objective],
+            "best": self.best,
+        });
+        serde_json::to_string(&v).expect("plain JSON")
+    }
+
+    /// The canonical plan (compact JSON) the hash is taken of.
+    pub fn canonical(&self) -> &str {
+        &self.canonical
+    }
+
+    /// `sha256:<hex>` of [`Plan::canonical`].
+    pub fn hash(&self) -> &str {
+        &self.hash
+    }
+
+    /// Total number of cases.
+    pub fn total(&self) -> u64 {
+        self.scenarios.len() as u64 * self.designs
+    }
+
+    /// The generator, as recorded in the manifest.
+    pub fn generator(&self) -> String {
+        match self.file.method {
+            Method::Grid => "full factorial grid, last variable fastest, variables in the order k1z, c1z, k2z, c2z".into(),
+            Method::Lhs => format!("{} (seed {})", super::lhs::GENERATOR, self.file.seed),
+            Method::Sobol => super::sobol::GENERATOR.to_string(),
+        }
+    }
+
+    /// Splits a case id into (scenario index, design index).
+    pub fn split_id(&self, case_id: u64) -> (usize, u64) {
+        ((case_id / self.designs) as usize, case_id % self.designs)
+    }
+
+    /// Variable values [SI] of design `d`, in the order of [`Plan::vars`].
+    pub fn design_values(&self, d: u64, out: &mut [f64]) {
+        match &self.sampler {
+            Sampler::Grid => {
+                let mut rest = d;
+                for (k, v) in self.vars.iter().enumerate().rev() {
+                    out[k] = v.grid_value(rest % v.points);
+                    rest /= v.points;
+                }
+            }
+            Sampler::Lhs(l) => {
+                for (k, v) in self.vars.iter().enumerate() {
+                    out[k] = v.at(l.coordinate(d, k));
+                }
+            }
+            Sampler::Sobol(s) => {
+                for (k, v) in self.vars.iter().enumerate() {
+                    out[k] = v.at(s.coordinate(d, k));
+                }
+            }
+        }
+    }
+
+    /// The suspension of case design `d` on scenario `s`: the variables set, the others at the
+    /// train's baseline.
+    pub fn design(&self, s: usize, values: &[f64]) -> Suspension {
+        let mut a = self.trains[self.scenarios[s].train].baseline().to_array();
+        for (v, x) in self.vars.iter().zip(values) {
+            a[v.slot] = *x;
+        }
+        Suspension::from_array(a)
+    }
+
+    /// The specification to prepare scenario `s` with: its box (as multiples of the baseline)
+    /// covers every variable's range and the baseline.
+    pub fn scenario_spec(&self, s: usize) -> ScenarioSpec {
+        let sc = &self.scenarios[s];
+        let base = self.trains[sc.train].baseline().to_array();
+        let (mut lo, mut hi) = (1.0f64, 1.0f64);
+        for v in &self.vars {
+            lo = lo.min(v.min / base[v.slot]);
+            hi = hi.max(v.max / base[v.slot]);
+        }
+        if hi <= lo {
+            hi = lo * 1.000_001;
+        }
+        ScenarioSpec {
+            speed: sc.speed_kmh / 3.6,
+            spectrum: self.tracks[sc.track].1.clone(),
+            band: self.band,
+            box_lo: lo,
+            box_hi: hi,
+        }
+    }
+
+    /// The train of scenario `s`.
+    pub fn train_of(&self, s: usize) -> &Train {
+        &self.trains[self.scenarios[s].train]
+    }
+
+    /// The track name of scenario `s`.
+    pub fn track_of(&self, s: usize) -> &str {
+        &self.tracks[self.scenarios[s].track].0
+    }
+
+    /// True for a grid over exactly two variables (heat maps).
+    pub fn is_two_variable_grid(&self) -> bool {
+        self.file.method == Method::Grid && self.vars.len() == 2
+    }
+
+    /// The names of the point columns (for messages).
+    pub fn point_names() -> [&'static str; 3] {
+        POINT_NAMES
+    }
+}
+
+/// Rounds to `digits` significant digits (a service speed of 300 km/h, not 299.99999999999994).
+pub fn round_sig(x: f64, digits: i32) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let p = 10f64.powi(digits - 1 - x.abs().log10().floor() as i32);
+    (x * p).round() / p
+}
+
+/// A shard `I/N`: the contiguous block of case ids `[⌊(I−1)·T/N⌋, ⌊I·T/N⌋)` of a plan of T
+/// cases, so the N shards partition the plan, each is one range in id order (a merge is a
+/// concatenation) and each prepares only the scenarios its block touches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// 1-based index I.
+    pub index: u64,
+    /// Count N.
+    pub count: u64,
+}
+
+impl Shard {
+    /// The whole plan (1/1).
+    pub const ALL: Shard = Shard { index: 1, count: 1 };
+
+    /// Parses `I/N` with 1 ≤ I ≤ N.
+    pub fn parse(s: &str) -> Result<Shard> {
+        let bad = || Error::invalid("--shard", s, "I/N with 1 <= I <= N (e.g. 3/8, or $SLURM_ARRAY_TASK_ID/8 with --array=1-8)");
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let (index, count): (u64, u64) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+        if count == 0 || index == 0 || index > count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// The case-id range of this shard in a plan of `total` cases.
+    pub fn range(&self, total: u64) -> std::ops::Range<u64> {
+        let at = |k: u64| ((u128::from(k) * u128::from(total)) / u128::from(self.count)) as u64;
+        at(self.index - 1)..at(self.index)
+    }
+
+    /// `I-of-N`, for folder names.
+    pub fn label(&self) -> String {
+        format!("{}-of-{}", self.index, self.count)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ISSUE_PLAN: &str = r#"
+name = "ice3-damping"
+trains = ["ice3"]
+method = "grid"            # grid | lhs | sobol
+points = 40                # per variable for grid, in total for lhs and sobol
+seed = 1
+[vars.c1z]
+min = 10e3
+max = 100e3
+scale = "log"
+[vars.c2z]
+min = 10e3
+max = 100e3
+scale = "log"
+[scenario]
+speeds_kmh = [250, 300]
+tracks = ["german-low"]
+"#;
+
+    #[test]
+    fn the_issue_plan_parses_and_enumerates() {
+        let p = Plan::from_toml_str(ISSUE_PLAN, "issue.toml").unwrap();
+        assert_eq!(p.designs, 1600);
+        assert_eq!(p.scenarios.len(), 2);
+        assert_eq!(p.total(), 3200);
+        let mut v = [0.0; 2];
+        p.design_values(0, &mut v);
+        assert_eq!(v.map(f64::to_bits), [10e3f64.to_bits(); 2]);
+        p.design_values(1599, &mut v);
+        assert_eq!(v.map(f64::to_bits), [100e3f64.to_bits(); 2]);
+        // Design 1 steps the last variable (c2z) by one log step: 10e3 · 10^(1/39).
+        p.design_values(1, &mut v);
+        assert!((v[0] - 10e3).abs() < 1e-9 && (v[1] / (10e3 * 10f64.powf(1.0 / 39.0)) - 1.0).abs() < 1e-14);
+        assert_eq!(p.split_id(1600), (1, 0));
+        let s = p.design(0, &v);
+        assert_eq!(s.k1z.to_bits(), p.trains[0].baseline().k1z.to_bits());
+        let spec = p.scenario_spec(1);
+        assert!((spec.speed - 300.0 / 3.6).abs() < 1e-12);
+        assert!(spec.box_lo <= 10e3 / 54e3 + 1e-12 && spec.box_hi >= 100e3 / 29e3 - 1e-12);
+    }
+
+    #[test]
+    fn hash_ignores_layout_and_sees_values() {
+        let a = Plan::from_toml_str(ISSUE_PLAN, "a").unwrap();
+        let reordered = ISSUE_PLAN.replace("[vars.c1z]\nmin = 10e3\nmax = 100e3\nscale = \"log\"\n", "")
+            + "[vars.c1z]\nmax = 1e5 # comment\nmin = 10000.0\n";
+        let reordered = reordered.replace("[scenario]", "[scenario_]").replace("[scenario_]", "[scenario]");
+        // Move the c1z table after the scenario table: TOML keeps it a vars entry.
+        let b = Plan::from_toml_str(&reordered, "b").unwrap();
+        assert_eq!(a.hash(), b.hash());
+        let c = Plan::from_toml_str(&ISSUE_PLAN.replace("points = 40", "points = 41"), "c").unwrap();
+        assert_ne!(a.hash(), c.hash());
+    }
+
+    fn err_of(text: &str) -> String {
+        Plan::from_toml_str(text, "bad.toml").unwrap_err().to_string()
+    }
+
+    #[test]
+    fn bad_plans_are_refused_with_their_line() {
+        let e = err_of(&ISSUE_PLAN.replace("[vars.c2z]", "[vars.c3z]"));
+        assert!(e.contains("unknown design variable 'c3z'") && e.contains("k1z, c1z, k2z, c2z") && e.contains("line 14"), "{e}");
+        let e = err_of(&ISSUE_PLAN.replace("max = 100e3\nscale = \"log\"\n[vars.c2z]", "max = 5e3\nscale = \"log\"\n[vars.c2z]"));
+        assert!(e.contains("vars.c1z") && e.contains("min < max"), "{e}");
+        let e = err_of(&ISSUE_PLAN.replace("points = 40", "points = 0"));
+        assert!(e.contains("points = 0") && e.contains("at least 1"), "{e}");
+        let e = err_of(&ISSUE_PLAN.replace("[\"ice3\"]", "[\"ice4\"]"));
+        assert!(e.contains("unknown train 'ice4'") && e.contains("line 3"), "{e}");
+        let e = err_of(&ISSUE_PLAN.replace("seed = 1", "sed = 1"));
+        assert!(e.contains("unknown field") && e.contains("line 6"), "{e}");
+        let e = err_of(&ISSUE_PLAN.replace("german-low", "german-lo"));
+        assert!(e.contains("unknown track"), "{e}");
+    }
+
+    #[test]
+    fn shards_partition_the_plan() {
+        for total in [0u64, 1, 7, 1000, 1001] {
+            for n in 1..=9u64 {
+                let mut next = 0;
+                for i in 1..=n {
+                    let r = Shard { index: i, count: n }.range(total);
+                    assert_eq!(r.start, next);
+                    next = r.end;
+                }
+                assert_eq!(next, total);
+            }
+        }
+        assert!(Shard::parse("0/3").is_err() && Shard::parse("4/3").is_err() && Shard::parse("x").is_err());
+        assert_eq!(Shard::parse("2/3").unwrap(), Shard { index: 2, count: 3 });
+    }
+
+    #[test]
+    fn sobol_and_lhs_designs_stay_inside_the_bounds() {
+        for m in ["lhs", "sobol"] {
+            let text = ISSUE_PLAN.replace("\"grid\"", &format!("\"{m}\"")).replace("points = 40", "points = 64");
+            let p = Plan::from_toml_str(&text, "p").unwrap();
+            assert_eq!(p.designs, 64);
+            let mut v = [0.0; 2];
+            for d in 0..64 {
+                p.design_values(d, &mut v);
+                assert!(v.iter().all(|x| (10e3..=100e3).contains(x)), "{m} {d} {v:?}");
+            }
+        }
+    }
+}
