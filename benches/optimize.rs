@@ -1,1 +1,45 @@
-fn main() {}
+//! Benchmarks of the optimisation (issue 3's speed targets): one full default optimisation of
+//! one train (8 starts, default termination) on the machine's cores, the same on one thread
+//! (the `--jobs 1` run, whose time per evaluation is compared with one `evaluate`), and the
+//! `evaluate` call itself on the same scenario. Throughput is in evaluations, so criterion
+//! prints evaluations per second. Run with `cargo bench --bench optimize`.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use rideopt::config::Train;
+use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
+use rideopt::optimize::{optimize, Aggregate, DesignSpace, Objective, OptimizeOptions, Point, Problem, Var};
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    let opts = OptimizeOptions::default();
+    for key in ["thalys", "crh2"] {
+        let t = Train::builtin(key).unwrap();
+        let space = DesignSpace::relative(t.baseline(), Var::ALL.to_vec(), 0.5, 2.0).unwrap();
+        let sc = Scenario::prepare(&t.vehicle, &ScenarioSpec::default_at(t.service_speed)).unwrap();
+        let problem = Problem::new(space, Objective::Wz, Point::Centre, vec![sc.clone()], Aggregate::Max).unwrap();
+        let evals = optimize(&problem, &opts, &|_, _| {}).evaluations as u64;
+        let mut g = c.benchmark_group(format!("optimize/{key}"));
+        g.throughput(Throughput::Elements(evals));
+        g.bench_function(format!("default-8-starts/{}threads/{evals}evals", rayon::current_num_threads()), |b| {
+            b.iter(|| optimize(black_box(&problem), &opts, &|_, _| {}))
+        });
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        g.bench_function(format!("default-8-starts/1thread/{evals}evals"), |b| {
+            b.iter(|| one.install(|| optimize(black_box(&problem), &opts, &|_, _| {})))
+        });
+        g.finish();
+        let mut g = c.benchmark_group(format!("optimize/{key}"));
+        g.throughput(Throughput::Elements(1));
+        let design = t.baseline().scaled([1.1, 0.9, 1.2, 0.8]);
+        g.bench_function("evaluate-same-scenario", |b| b.iter(|| evaluate(black_box(&design), black_box(&sc))));
+        g.bench_function("objective_value", |b| b.iter(|| problem.objective_value(black_box(&design))));
+        g.finish();
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(20).measurement_time(std::time::Duration::from_secs(3)).warm_up_time(std::time::Duration::from_millis(500));
+    targets = bench
+}
+criterion_main!(benches);

@@ -1,1 +1,44 @@
-fn main() {}
+//! Benchmarks of the time domain (issue 5): 60 s at dt = 1 ms with the seed sine input and every
+//! `history.csv` column kept in memory (no file writing); the time-domain comfort indices at the
+//! three standard points (B_v, Wk, Wb filters, `wz-lines`, `nmv-z`) on that history; and track
+//! synthesis (german-low, λ 1–150 m, 4096 bins) for 60 s at the Thalys service speed.
+//! Run with `cargo bench --bench timedomain`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use rideopt::comfort::time_domain::TimeIndexer;
+use rideopt::config::Train;
+use rideopt::excitation::inputs::{SeedSignal, WheelInput};
+use rideopt::excitation::spectrum::{TrackSpectrum, WavelengthBand};
+use rideopt::response::time::{simulate, synthesize_track, Start, TrackRun};
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    let t = Train::builtin("thalys").unwrap();
+    let v = &t.vehicle;
+    let sine = WheelInput::seed(SeedSignal::Sine);
+    c.bench_function("simulate/thalys/seed-sine/60s-dt1ms", |b| {
+        b.iter(|| simulate(black_box(v), black_box(&sine), 1e-3, 60_000, Start::Rest).unwrap())
+    });
+    let h = simulate(v, &sine, 1e-3, 60_000, Start::Rest).unwrap();
+    let ix = TimeIndexer::new(1e-3).unwrap();
+    c.bench_function("indices/three-points/60s-dt1ms", |b| b.iter(|| ix.indices(black_box(&h)).unwrap()));
+    c.bench_function("indices/prepare-filters-and-fft", |b| b.iter(|| TimeIndexer::new(black_box(1e-3)).unwrap()));
+    let run = TrackRun {
+        speed: t.service_speed,
+        spectrum: TrackSpectrum::named("german-low").unwrap(),
+        band: WavelengthBand::new(1.0, 150.0).unwrap(),
+        dt: 1e-3,
+        duration: 60.0,
+        seed: 0,
+        bins: 4096,
+    };
+    let mut g = c.benchmark_group("synthesis");
+    g.sample_size(10);
+    g.bench_function("german-low/4096bins/thalys-300kmh/60s+run-in", |b| {
+        b.iter(|| synthesize_track(black_box(v), black_box(&run)).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

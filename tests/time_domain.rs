@@ -33,7 +33,8 @@ fn thalys_seed_experiment_matches_spec_section_7() {
         let t = ix.indices(&h).unwrap();
         let c = &t.points[0];
         let got = [t.zc_peak_m, t.thc_peak_rad, c.acc_peak, c.a_rms, c.wz_seed];
-        for (name, (g, w)) in ["zc_peak", "thc_peak", "acc_peak", "acc_rms", "wz_seed"].iter().zip(got.iter().zip(want)) {
+        for (name, (g, w)) in ["zc_peak", "thc_peak", "acc_peak", "acc_rms", "wz_seed"].iter().zip(got.iter().zip(want))
+        {
             assert!(rel(*g, w) < 0.005, "{}: {name} = {g} vs SPEC {w}", signal.name());
         }
         if signal == SeedSignal::Step {
@@ -132,7 +133,15 @@ fn same_seed_gives_bit_identical_histories() {
     let c = seed_run(&v, SeedSignal::Random { seed: 43 }, 1e-3, 5.0).unwrap();
     assert!(!same_bits(&a, &c));
     let band = WavelengthBand::new(1.0, 150.0).unwrap();
-    let run = TrackRun { speed: 60.0, spectrum: TrackSpectrum::named("german-low").unwrap(), band, dt: 1e-3, duration: 2.0, seed: 5, bins: 4096 };
+    let run = TrackRun {
+        speed: 60.0,
+        spectrum: TrackSpectrum::named("german-low").unwrap(),
+        band,
+        dt: 1e-3,
+        duration: 2.0,
+        seed: 5,
+        bins: 4096,
+    };
     let x = track_run(&v, &run).unwrap();
     let y = track_run(&v, &run).unwrap();
     assert!(same_bits(&x, &y));
@@ -180,7 +189,8 @@ fn bad_input_gives_clear_errors_and_exit_code_2() {
 fn simulate_writes_history_indices_and_plots() {
     let dir = tempfile::tempdir().unwrap();
     let o = dir.path().join("sim");
-    let r = rideopt(&["simulate", "--train", "ice3", "--input", "sine", "--duration", "6", "--out", o.to_str().unwrap()]);
+    let r =
+        rideopt(&["simulate", "--train", "ice3", "--input", "sine", "--duration", "6", "--out", o.to_str().unwrap()]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let csv = std::fs::read_to_string(o.join("history.csv")).unwrap();
     let mut lines = csv.lines();

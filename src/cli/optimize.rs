@@ -1,12 +1,264 @@
-//! `rideopt [optimize] --train TRAIN --objective OBJ`: the main job.
+//! `rideopt [optimize] --train TRAIN --objective OBJ`: the main job. Reads and checks every flag
+//! (and the output folder) before any computing, prepares each operating condition's scenario
+//! once per train for the optimisation box, runs the library's multi-start optimisation inside
+//! a rayon pool of `--jobs` threads, prints the report (or `--json`) and writes the results
+//! folder atomically.
 
+use super::{create_out_dir, progress_bar, timestamp, track_spectrum, write_atomic, ScenarioArgs, TrainArgs};
+use anyhow::{bail, Context};
 use clap::Args;
+use rayon::prelude::*;
+use rideopt::config::Train;
+use rideopt::evaluate::{Scenario, ScenarioSpec};
+use rideopt::excitation::spectrum::TrackSpectrum;
+use rideopt::optimize::{self, Aggregate, DesignSpace, Objective, OptimizeOptions, OptimizeResult, Point, Problem, Var};
+use rideopt::report::optimize as rep;
+use std::path::{Path, PathBuf};
 
 /// Arguments of the optimisation (also accepted without a subcommand).
 #[derive(Debug, Args)]
-pub struct OptimizeArgs {}
+pub struct OptimizeArgs {
+    #[command(flatten)]
+    train: TrainArgs,
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    /// Objective: wz (Sperling, PSD form), wz-seed, iso2631 (Wk; see --weighting) or a-rms.
+    #[arg(long, default_value = "wz")]
+    objective: String,
+    /// Weighting of --objective iso2631: wk (ISO 2631-1, default) or wb (EN 12299).
+    #[arg(long, value_name = "wk|wb")]
+    weighting: Option<String>,
+    /// Design variables, any subset of k1z,c1z,k2z,c2z.
+    #[arg(long, default_value = "k1z,c1z,k2z,c2z")]
+    vars: String,
+    /// Box as multiples of the baseline, LO,HI (default 0.5,2; overrides a config's [bounds]).
+    #[arg(long, value_name = "LO,HI", value_delimiter = ',', allow_hyphen_values = true)]
+    bounds: Option<Vec<f64>>,
+    /// Where the objective is taken: centre, front, rear or max (of the three).
+    #[arg(long, default_value = "centre")]
+    point: String,
+    /// Several speeds [km/h] optimised with one design (instead of --speed-kmh).
+    #[arg(long, value_name = "V1,V2,..", value_delimiter = ',', conflicts_with = "speed_kmh", allow_hyphen_values = true)]
+    speeds_kmh: Option<Vec<f64>>,
+    /// Several tracks optimised with one design (instead of --track).
+    #[arg(long, value_name = "T1,T2,..", value_delimiter = ',')]
+    tracks: Option<Vec<String>>,
+    /// How the conditions of --speeds-kmh/--tracks are combined: max or mean.
+    #[arg(long, default_value = "max")]
+    aggregate: String,
+    /// Number of starts (the baseline plus seeded points).
+    #[arg(long, default_value_t = 8)]
+    starts: usize,
+    /// Seed of the start points.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Worker threads (default: all cores); the result does not depend on it.
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Results folder (default results/<train>-<objective>-<timestamp>/); never overwritten.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Print summary.json to stdout (an array with --train all) instead of the tables.
+    #[arg(long)]
+    json: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    /// A constraint, e.g. sec-stroke<=baseline or bounce-hz>=0.8 (repeatable).
+    #[arg(long = "constrain", value_name = "EXPR")]
+    constrain: Vec<String>,
+    /// The default constraint set of SPEC §6 (strokes and wheel load no worse than the
+    /// baseline, body bounce at least 0.5 Hz).
+    #[arg(long)]
+    constrained: bool,
+}
+
+/// Everything checked from the flags before any computing.
+struct Plan {
+    trains: Vec<Train>,
+    objective: Objective,
+    point: Point,
+    aggregate: Aggregate,
+    vars: Vec<Var>,
+    options: OptimizeOptions,
+    speeds_kmh: Option<Vec<f64>>,
+    tracks: Vec<TrackSpectrum>,
+    constraints: Vec<optimize::constraints::Constraint>,
+}
+
+fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
+    let objective = Objective::parse(&args.objective, args.weighting.as_deref())?;
+    let point = Point::parse(&args.point)?;
+    let aggregate = Aggregate::parse(&args.aggregate)?;
+    let vars = Var::parse_list(&args.vars)?;
+    if let Some(b) = &args.bounds {
+        if b.len() != 2 {
+            bail!("--bounds needs two numbers LO,HI (multiples of the baseline), got {}", b.len());
+        }
+        let (lo, hi) = (b[0], b[1]);
+        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < hi) {
+            bail!("--bounds = {lo},{hi} is not allowed: 0 < LO < HI (multiples of the baseline)");
+        }
+    }
+    if args.starts < 1 {
+        bail!("--starts = 0 is not allowed: at least 1");
+    }
+    if args.jobs == Some(0) {
+        bail!("--jobs = 0 is not allowed: at least 1 thread");
+    }
+    let options = OptimizeOptions { starts: args.starts, seed: args.seed, ..OptimizeOptions::default() }.validated()?;
+    let constraints = if args.constrain.is_empty() && !args.constrained {
+        Vec::new()
+    } else {
+        optimize::constraints::parse_constraints(&args.constrain, args.constrained)?
+    };
+    // CONSTRAINED: remove this refusal once `optimize::optimize` delegates to
+    // `constraints::optimize_constrained` (the colleague's issue); until then a constrained run
+    // would silently be unconstrained.
+    if !constraints.is_empty() {
+        bail!("--constrain/--constrained: the constrained optimisation is not available in this build yet; run without them for the unconstrained optimum");
+    }
+    let trains = args.train.load()?;
+    let band = args.scenario.band()?;
+    let tracks = match &args.tracks {
+        Some(list) => list.iter().map(|t| track_spectrum(t.trim())).collect::<anyhow::Result<Vec<_>>>()?,
+        None => vec![args.scenario.spectrum()?],
+    };
+    for t in &tracks {
+        t.check_band(&band).with_context(|| format!("track {}", t.name()))?;
+    }
+    if let Some(list) = &args.speeds_kmh {
+        for v in list {
+            if !(v.is_finite() && *v > 0.0) {
+                bail!("--speeds-kmh contains {v}: every speed must be a finite number > 0 km/h");
+            }
+        }
+    }
+    // The excited band must reach the objective's band at every condition.
+    for t in &trains {
+        for speed in speeds_of(t, &args.scenario, args.speeds_kmh.as_deref())? {
+            objective.check_excited(speed, &band).with_context(|| format!("train {}", t.key))?;
+        }
+    }
+    Ok(Plan { trains, objective, point, aggregate, vars, options, speeds_kmh: args.speeds_kmh.clone(), tracks, constraints })
+}
+
+/// The speeds [m/s] of the conditions for one train.
+fn speeds_of(train: &Train, sc: &ScenarioArgs, list: Option<&[f64]>) -> anyhow::Result<Vec<f64>> {
+    Ok(match list {
+        Some(l) => l.iter().map(|v| v / 3.6).collect(),
+        None => vec![sc.speed(train)?],
+    })
+}
+
+/// The design space of one train: `--bounds` factors for every variable when given, otherwise
+/// the config's absolute `[bounds]` where it has them and 0.5x-2x elsewhere.
+fn space_for(train: &Train, vars: &[Var], bounds: Option<&[f64]>) -> anyhow::Result<DesignSpace> {
+    let base = train.baseline();
+    if let Some(b) = bounds {
+        return Ok(DesignSpace::relative(base, vars.to_vec(), b[0], b[1])?);
+    }
+    let a = base.to_array();
+    let mut lo = Vec::new();
+    let mut hi = Vec::new();
+    for v in vars {
+        match train.bounds.get(v.index()) {
+            Some([l, h]) => {
+                lo.push(l);
+                hi.push(h);
+            }
+            None => {
+                lo.push(0.5 * a[v.index()]);
+                hi.push(2.0 * a[v.index()]);
+            }
+        }
+    }
+    Ok(DesignSpace::new(base, vars.to_vec(), lo, hi).with_context(|| format!("bounds of train {}", train.key))?)
+}
+
+/// A folder name that does not exist yet: `base`, else `base-2`, `base-3`, …
+fn fresh_dir(base: PathBuf) -> PathBuf {
+    if !base.exists() {
+        return base;
+    }
+    (2..).map(|i| PathBuf::from(format!("{}-{i}", base.display()))).find(|p| !p.exists()).expect("an unused name")
+}
 
 /// Runs the optimisation.
-pub fn run(_args: &OptimizeArgs) -> anyhow::Result<()> {
-    anyhow::bail!("optimize is not available yet")
+pub fn run(args: &OptimizeArgs) -> anyhow::Result<()> {
+    let plan = plan(args)?;
+    let multi = plan.trains.len() > 1;
+    // The results folder is created and checked writable before any computing.
+    let out_dir = match &args.out {
+        Some(d) => d.clone(),
+        None => {
+            let who = if multi { "all".to_string() } else { plan.trains[0].key.clone() };
+            fresh_dir(Path::new("results").join(format!("{who}-{}-{}", plan.objective.label(), timestamp())))
+        }
+    };
+    let out_dir = create_out_dir(&out_dir)?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.jobs.unwrap_or(0)).build().context("cannot start the worker threads")?;
+    let mut problems = Vec::new();
+    let mut results: Vec<OptimizeResult> = Vec::new();
+    for train in &plan.trains {
+        let space = space_for(train, &plan.vars, args.bounds.as_deref())?;
+        let (box_lo, box_hi) = space.box_factors();
+        let band = args.scenario.band()?;
+        let mut specs = Vec::new();
+        for speed in speeds_of(train, &args.scenario, plan.speeds_kmh.as_deref())? {
+            for track in &plan.tracks {
+                specs.push(ScenarioSpec { speed, spectrum: track.clone(), band, box_lo, box_hi });
+            }
+        }
+        let scenarios = pool
+            .install(|| specs.par_iter().map(|s| Scenario::prepare(&train.vehicle, s)).collect::<rideopt::Result<Vec<_>>>())
+            .with_context(|| format!("preparing the scenarios of train {}", train.key))?;
+        let mut problem = Problem::new(space, plan.objective, plan.point, scenarios, plan.aggregate).with_context(|| format!("train {}", train.key))?;
+        problem.constraints = plan.constraints.clone();
+        let pb = progress_bar(plan.options.starts as u64, args.quiet || args.json, &train.key);
+        let result = pool.install(|| optimize::optimize(&problem, &plan.options, &|done, _| pb.set_position(done as u64)));
+        pb.finish_and_clear();
+        problems.push(problem);
+        results.push(result);
+    }
+    let runs: Vec<rep::Run> = plan
+        .trains
+        .iter()
+        .zip(problems.iter().zip(&results))
+        .map(|(train, (problem, result))| rep::Run { train, problem, result, options: &plan.options })
+        .collect();
+    // Files.
+    let mut summaries = Vec::new();
+    for run in &runs {
+        let dir = if multi { out_dir.join(&run.train.key) } else { out_dir.clone() };
+        std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        let summary = rep::summary_json(run);
+        write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
+        write_atomic(&dir.join("summary.md"), rep::summary_md(run).as_bytes())?;
+        let mut csv = Vec::new();
+        rep::write_convergence_csv(&mut csv, run.result).context("formatting convergence.csv")?;
+        write_atomic(&dir.join("convergence.csv"), &csv)?;
+        write_atomic(&dir.join("resolved-config.toml"), rep::resolved_config_toml(run).as_bytes())?;
+        write_atomic(&dir.join("psd.svg"), rep::psd_svg(run.problem, run.result)?.as_bytes())?;
+        write_atomic(&dir.join("convergence.svg"), rep::convergence_svg(run.problem, run.result)?.as_bytes())?;
+        summaries.push(summary);
+    }
+    if multi {
+        write_atomic(&out_dir.join("summary.json"), serde_json::to_string_pretty(&summaries)?.as_bytes())?;
+        write_atomic(&out_dir.join("summary.md"), rep::comparison_md(&runs).as_bytes())?;
+    }
+    // Terminal.
+    if args.json {
+        let v = if multi { serde_json::Value::Array(summaries) } else { summaries.remove(0) };
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        for run in &runs {
+            println!("{}", rep::summary_text(run));
+        }
+        if multi {
+            println!("{}", rep::comparison_text(&runs));
+        }
+        println!("Results written to {}", out_dir.display());
+    }
+    Ok(())
 }

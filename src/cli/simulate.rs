@@ -10,7 +10,9 @@ use rideopt::comfort::sperling::sperling_scale_label;
 use rideopt::comfort::time_domain::{step_metrics, StepMetrics, TimeIndexer, TimeIndices};
 use rideopt::config::Train;
 use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
-use rideopt::excitation::inputs::{Profile, SeedSignal, WheelInput, MIN_SYNTHESIS_BINS, SEED_AMPLITUDE_M, SEED_DT_S, SEED_DURATION_S};
+use rideopt::excitation::inputs::{
+    Profile, SeedSignal, WheelInput, MIN_SYNTHESIS_BINS, SEED_AMPLITUDE_M, SEED_DT_S, SEED_DURATION_S,
+};
 use rideopt::excitation::spectrum::WavelengthBand;
 use rideopt::report::svg::{render, Chart};
 use rideopt::response::time::{check_dt, profile_run, run_in_s, seed_run, step_count, track_run, History, TrackRun};
@@ -30,7 +32,7 @@ pub struct SimulateArgs {
     input: String,
     /// Simulated time [s] (seed inputs: 20 s; track: 300 s; profile: as long as the file allows),
     /// after the run-in of track runs.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
     duration: Option<f64>,
     /// Time step [s].
     #[arg(long, value_name = "S", default_value_t = SEED_DT_S, allow_hyphen_values = true)]
@@ -90,7 +92,14 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<()> {
     let dt = args.dt;
     check_dt(v, dt, None).context("--dt")?;
     let indexer = TimeIndexer::new(dt).context("--dt")?;
-    let out_default = || PathBuf::from(format!("results/simulate-{}-{}-{}", train.key, args.input.split('=').next().unwrap_or("x"), timestamp()));
+    let out_default = || {
+        PathBuf::from(format!(
+            "results/simulate-{}-{}-{}",
+            train.key,
+            args.input.split('=').next().unwrap_or("x"),
+            timestamp()
+        ))
+    };
     let (history, info) = match kind {
         InputKind::Seed(signal) => {
             let duration = args.duration.unwrap_or(SEED_DURATION_S);
@@ -114,7 +123,14 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<()> {
                 run_in_s: 0.0,
                 duration,
             };
-            finish(&train, &h, &info, &indexer, &out, matches!(signal, SeedSignal::Step).then_some(SEED_AMPLITUDE_M / 2.0))?;
+            finish(
+                &train,
+                &h,
+                &info,
+                &indexer,
+                &out,
+                matches!(signal, SeedSignal::Step).then_some(SEED_AMPLITUDE_M / 2.0),
+            )?;
             return Ok(());
         }
         InputKind::Track => {
@@ -127,12 +143,24 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<()> {
             check_dt(v, dt, Some((band.min_m, speed))).context("--dt")?;
             if let Some(max) = spectrum.max_speed_kmh() {
                 if speed * 3.6 > max {
-                    eprintln!("warning: {} is defined up to {max} km/h; running at {:.1} km/h", spectrum.name(), speed * 3.6);
+                    eprintln!(
+                        "warning: {} is defined up to {max} km/h; running at {:.1} km/h",
+                        spectrum.name(),
+                        speed * 3.6
+                    );
                 }
             }
             let out = args.out.clone().unwrap_or_else(out_default);
             create_out_dir(&out)?;
-            let run = TrackRun { speed, spectrum: spectrum.clone(), band, dt, duration, seed: args.seed, bins: MIN_SYNTHESIS_BINS };
+            let run = TrackRun {
+                speed,
+                spectrum: spectrum.clone(),
+                band,
+                dt,
+                duration,
+                seed: args.seed,
+                bins: MIN_SYNTHESIS_BINS,
+            };
             let h = track_run(v, &run)?;
             let info = RunInfo {
                 input: format!(
@@ -176,11 +204,15 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<()> {
                     d
                 }
             };
-            let h = profile_run(v, &profile, speed, band.min_m, dt, duration).with_context(|| format!("profile {}", path.display()))?;
+            let h = profile_run(v, &profile, speed, band.min_m, dt, duration)
+                .with_context(|| format!("profile {}", path.display()))?;
             let out = args.out.clone().unwrap_or_else(out_default);
             create_out_dir(&out)?;
             let info = RunInfo {
-                input: format!("measured profile {} (linear between points), all four wheelsets with the wheelbase delays", path.display()),
+                input: format!(
+                    "measured profile {} (linear between points), all four wheelsets with the wheelbase delays",
+                    path.display()
+                ),
                 hold: "first-order",
                 start: "static equilibrium",
                 speed: Some(speed),
@@ -196,7 +228,14 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<()> {
     finish(&train, &history, &info, &indexer, &out, None)
 }
 
-fn finish(train: &Train, h: &History, info: &RunInfo, indexer: &TimeIndexer, out: &Path, step_final: Option<f64>) -> anyhow::Result<()> {
+fn finish(
+    train: &Train,
+    h: &History,
+    info: &RunInfo,
+    indexer: &TimeIndexer,
+    out: &Path,
+    step_final: Option<f64>,
+) -> anyhow::Result<()> {
     let ix = indexer.indices(h)?;
     let step = step_final.map(|f| step_metrics(&h.zc[h.eval_start..], h.dt, f));
     let mut csv = Vec::with_capacity(h.len() * 260);
@@ -249,8 +288,16 @@ fn notes(ix: &TimeIndices) -> Vec<String> {
 fn summary(train: &Train, info: &RunInfo, ix: &TimeIndices, step: Option<&StepMetrics>) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{} — time domain, {}", train.name, info.input);
-    let _ = writeln!(s, "  {} s evaluated (run-in {:.2} s discarded), start: {}, hold: {}", info.duration, info.run_in_s, info.start, info.hold);
-    let _ = writeln!(s, "  {:<8} {:>7} {:>9} {:>9} {:>8} {:>10} {:>9} {:>9} {:>7}", "point", "wz", "wz-lines", "wz_seed", "a_rms", "a_peak", "aw_wk", "aw_wb", "nmv-z");
+    let _ = writeln!(
+        s,
+        "  {} s evaluated (run-in {:.2} s discarded), start: {}, hold: {}",
+        info.duration, info.run_in_s, info.start, info.hold
+    );
+    let _ = writeln!(
+        s,
+        "  {:<8} {:>7} {:>9} {:>9} {:>8} {:>10} {:>9} {:>9} {:>7}",
+        "point", "wz", "wz-lines", "wz_seed", "a_rms", "a_peak", "aw_wk", "aw_wb", "nmv-z"
+    );
     for (name, p) in ["centre", "front", "rear"].iter().zip(&ix.points) {
         let lines = p.wz_lines.map(|l| format!("{:.3}", l.mean)).unwrap_or_else(|| "-".into());
         let nmv = p.nmv_z.map(|l| format!("{:.2}", l.value)).unwrap_or_else(|| "-".into());
@@ -262,11 +309,22 @@ fn summary(train: &Train, info: &RunInfo, ix: &TimeIndices, step: Option<&StepMe
     }
     let _ = writeln!(s, "  (a in m/s²) centre wz: {}", sperling_scale_label(ix.points[0].wz));
     if let Some(n) = ix.points[0].nmv_z {
-        let _ = writeln!(s, "  centre nmv-z {:.2}: {} (vertical part only{})", n.value, nmv_label(n.value), if n.shorter_than_5_min { "; run < 5 min" } else { "" });
+        let _ = writeln!(
+            s,
+            "  centre nmv-z {:.2}: {} (vertical part only{})",
+            n.value,
+            nmv_label(n.value),
+            if n.shorter_than_5_min { "; run < 5 min" } else { "" }
+        );
     }
     let _ = writeln!(s, "  peaks: z_c {:.3} mm, θ_c {:.3} mrad", ix.zc_peak_m * 1e3, ix.thc_peak_rad * 1e3);
     let mm = |a: &[f64]| a.iter().map(|x| format!("{:.3}", x * 1e3)).collect::<Vec<_>>().join(", ");
-    let _ = writeln!(s, "  σ secondary stroke [mm] {}; primary [mm] {}", mm(&ix.secondary_stroke_sigma), mm(&ix.primary_stroke_sigma));
+    let _ = writeln!(
+        s,
+        "  σ secondary stroke [mm] {}; primary [mm] {}",
+        mm(&ix.secondary_stroke_sigma),
+        mm(&ix.primary_stroke_sigma)
+    );
     let _ = writeln!(
         s,
         "  3σ wheel load / Q0: {} (suspension part)",
@@ -321,7 +379,11 @@ fn write_plots(h: &History, out: &Path) -> anyhow::Result<()> {
             .line("wheelset 3", &t, &kn[2])
             .line("wheelset 4", &t, &kn[3]),
     )?;
-    for (name, svg) in plots.iter().map(|(n, s)| (*n, s.as_str())).chain([("strokes.svg", strokes.as_str()), ("wheel_loads.svg", loads.as_str())]) {
+    for (name, svg) in plots
+        .iter()
+        .map(|(n, s)| (*n, s.as_str()))
+        .chain([("strokes.svg", strokes.as_str()), ("wheel_loads.svg", loads.as_str())])
+    {
         write_atomic(&out.join(name), svg.as_bytes())?;
     }
     Ok(())
@@ -403,7 +465,10 @@ pub fn run_reproduce(args: &ReproduceArgs) -> anyhow::Result<()> {
         .collect();
     write_atomic(
         &out.join("frequency_domain.json"),
-        serde_json::to_string_pretty(&json!({"tool": "rideopt", "version": env!("CARGO_PKG_VERSION"), "default_scenario": freq_json}))?.as_bytes(),
+        serde_json::to_string_pretty(
+            &json!({"tool": "rideopt", "version": env!("CARGO_PKG_VERSION"), "default_scenario": freq_json}),
+        )?
+        .as_bytes(),
     )?;
     write_figures(&results, out)?;
     let report = reproduce_report(&results, &freq);
@@ -426,7 +491,8 @@ fn write_figures(results: &[SeedResult], out: &Path) -> anyhow::Result<()> {
         ];
         for (slug, title, ylabel, pick) in quantities {
             let ys: Vec<Vec<f64>> = rs.iter().map(|r| pick(&r.h)).collect();
-            let mut chart = Chart::new(format!("Figure {fig}: {title}, {input} input (seed paper experiment)"), "t [s]", ylabel);
+            let mut chart =
+                Chart::new(format!("Figure {fig}: {title}, {input} input (seed paper experiment)"), "t [s]", ylabel);
             for (r, y) in rs.iter().zip(&ys) {
                 chart = chart.line(r.train.name.clone(), &t, y);
             }
@@ -449,20 +515,25 @@ fn explain_table4(input: &str, key: &str, paper: (Option<f64>, Option<f64>), our
             "The paper prints < 0.01 for both; the transient after the step gives rms {:.4} and Wz {:.3}. The paper neglected the step's ride index.",
             ours.0, ours.1
         ),
-        (_, (None, Some(w))) => format!(
-            "The paper prints rms < 0.01 with Wz {w}, which by eq. (1) needs rms {:.3} m/s² — the printed pair is self-inconsistent; ours follows from the stated model.",
-            (w / 4.42f64).powf(1.0 / 0.3)
-        ),
+        (_, (None, Some(w))) => {
+            let implied = (w / 4.42f64).powf(1.0 / 0.3);
+            format!(
+                "The paper prints rms < 0.01 with Wz {w}; eq. (1) gives rms {implied:.4} m/s² for that Wz{}. The stated model gives {:.4} (ratio to the implied rms {:.1}); \
+                 not reproduced (SPEC §5), and the model is not tuned toward it.",
+                if implied < 0.01 { ", consistent with the printed bound" } else { ", which contradicts the printed bound" },
+                ours.0,
+                ours.0 / implied
+            )
+        }
         (_, (Some(a), Some(w))) => {
             let implied = (w / 4.42f64).powf(1.0 / 0.3);
             let consistent = (implied / a - 1.0).abs() < 0.02;
             let _ = key;
             format!(
-                "Ratio {:.2}. The paper's rms{} consistent with its Wz through eq. (1) with exponent 0.3 (implied rms {implied:.4}). \
-                 The stated model and inputs give {:.4}: SPEC §5 records that these values are not reproduced; the model is not tuned toward them.",
-                ours.0 / a,
-                if consistent { " is" } else { " is not" },
-                ours.0
+                "Not reproduced (SPEC §5). The paper's rms and Wz are{} consistent through eq. (1) with exponent 0.3 (implied rms {implied:.4}), \
+                 so the difference lies in the simulated response, not in the index; the inputs are as the paper states them. \
+                 The project keeps the stated model and does not tune toward the paper.",
+                if consistent { "" } else { " not" },
             )
         }
         _ => String::new(),
@@ -481,7 +552,7 @@ fn reproduce_report(results: &[SeedResult], freq: &[(Train, ScenarioSpec, rideop
          (`wz_seed`). Numbers are never tuned toward the paper (SPEC §5).\n"
     );
     let _ = writeln!(s, "## Table 4: paper vs this project (body-centre acceleration)\n");
-    let _ = writeln!(s, "| input | train | paper rms [m/s²] | ours rms | ratio | paper Wz | ours wz_seed | ratio | explanation |");
+    let _ = writeln!(s, "| input | train | paper rms [m/s²] | ours rms | ratio ours/paper | paper Wz | ours wz_seed | ratio ours/paper | explanation |");
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
     for (input, row) in PAPER_TABLE4 {
         for (i, key) in TRAINS.iter().enumerate() {
@@ -529,17 +600,18 @@ fn reproduce_report(results: &[SeedResult], freq: &[(Train, ScenarioSpec, rideop
             st.map(|t| format!("{:.2}", t / paper_t)).unwrap_or_else(|| "n/a".into())
         );
     }
-    let peaks: Vec<(String, f64)> = TRAINS.iter().map(|k| (step(k).train.name.clone(), step(k).ix.points[0].acc_peak)).collect();
+    let peaks: Vec<(String, f64)> =
+        TRAINS.iter().map(|k| (step(k).train.name.clone(), step(k).ix.points[0].acc_peak)).collect();
     let lowest = peaks.iter().min_by(|a, b| a.1.total_cmp(&b.1)).expect("three trains");
     let ice = step("ice3").ix.points[0].acc_peak;
     let _ = writeln!(
         s,
-        "| lowest acceleration peak | ICE 3, ≈ 0.1 m/s² | {} , {:.3} m/s² (ICE 3: {ice:.3}) | {:.2} | {} |",
+        "| lowest acceleration peak | ICE 3, ≈ 0.1 m/s² | {}, {:.3} m/s² (ICE 3: {ice:.3}) | {:.2} | {} |",
         lowest.0,
         lowest.1,
         ice / 0.1,
         if lowest.0.contains("ICE") {
-            "Ranking reproduced; the peak includes the damper impulse at 0⁺ (SPEC §2.3), which a Simulink run that starts the step at 1 s with a smoothed input may not show."
+            "Ranking reproduced. Our peak is the body acceleration at 0⁺ from the damper impulse (SPEC §2.3: ICE 3 0.237 m/s²); the paper's ≈ 0.1 m/s² is read off its Figure 7, whose plotted samples may miss the impulse."
         } else {
             "Ranking not reproduced by the stated model."
         }
@@ -554,7 +626,10 @@ fn reproduce_report(results: &[SeedResult], freq: &[(Train, ScenarioSpec, rideop
     for r in results {
         let c = &r.ix.points[0];
         let (ov, st) = match r.step {
-            Some(m) => (format!("{:.3} ({:.1} %)", m.overshoot_m * 1e3, m.overshoot_pct), m.settling_s.map(|t| format!("{t:.2}")).unwrap_or_else(|| "–".into())),
+            Some(m) => (
+                format!("{:.3} ({:.1} %)", m.overshoot_m * 1e3, m.overshoot_pct),
+                m.settling_s.map(|t| format!("{t:.2}")).unwrap_or_else(|| "–".into()),
+            ),
             None => ("–".into(), "–".into()),
         };
         let _ = writeln!(

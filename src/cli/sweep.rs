@@ -1,27 +1,446 @@
-//! `rideopt sweep`, `rideopt merge` and `rideopt table`.
+//! `rideopt sweep`, `rideopt merge` and `rideopt table`: the file side of sweeps. The plan,
+//! the case enumeration, row formatting, the resume scan and the post-processing live in
+//! `rideopt::sweep`; this file opens and repairs the results folder, runs the batches on a
+//! rayon pool of `--jobs` threads while a writer thread appends the previous batch (flushed
+//! and `sync_data`'d per batch, so at most two batches are in memory), handles Ctrl-C (the
+//! in-flight batch is finished and written, then the command says how to resume) and writes
+//! the post-processing files.
 
+use super::{progress_bar, read_file, write_atomic};
+use anyhow::{bail, Context};
 use clap::Args;
+use rideopt::config::Train;
+use rideopt::excitation::spectrum::TrackSpectrum;
+use rideopt::report::sweep::{heatmap_name, heatmap_svg, pareto_svg, write_best_csv, write_pareto_csv};
+use rideopt::sweep::post::{PostProcessor, ScenarioSummary};
+use rideopt::sweep::rows::{format_batch, header, scenarios_of, Manifest, PreparedScenario, RowScan};
+use rideopt::sweep::{Plan, Resolver, Shard};
+use std::collections::HashMap;
+use std::fs::{File, OpenOptions};
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
 
 /// Arguments of `rideopt sweep`.
 #[derive(Debug, Args)]
-pub struct SweepArgs {}
+pub struct SweepArgs {
+    /// The plan file (TOML; examples in configs/sweeps/).
+    pub plan: PathBuf,
+    /// Results folder (default results/<name>, or results/<name>/shard-I-of-N with --shard).
+    /// Rerunning the same command on the same folder resumes.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Worker threads (default: all cores). The rows do not depend on it.
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
+    /// Run only shard I of N: the contiguous block of case ids [(I-1)T/N, IT/N) (e.g. one
+    /// Slurm array task each; join the folders with `rideopt merge`).
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Rows per batch; each batch is written, flushed and synced as a unit.
+    #[arg(long, value_name = "N", default_value_t = 10_000)]
+    pub batch_rows: u64,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
 
 /// Arguments of `rideopt merge`.
 #[derive(Debug, Args)]
-pub struct MergeArgs {}
+pub struct MergeArgs {
+    /// The shard folders of one sweep (any order), e.g. results/NAME/shard-*.
+    #[arg(required = true, value_name = "DIR")]
+    pub dirs: Vec<PathBuf>,
+    /// Folder for the merged cases.csv (default results/<name>); must not hold a sweep yet.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
 
 /// Arguments of `rideopt table`.
 #[derive(Debug, Args)]
 pub struct TableArgs {}
 
+/// Resolves plan entries that are files, relative to the plan's folder.
+fn load_plan(path: &Path) -> anyhow::Result<(Plan, String)> {
+    let text = read_file(path)?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let locate = move |name: &str| -> PathBuf {
+        let p = PathBuf::from(name);
+        if p.is_absolute() || p.exists() {
+            p
+        } else {
+            base.join(p)
+        }
+    };
+    let locate2 = locate.clone();
+    let read = |p: &Path| {
+        std::fs::read_to_string(p).map_err(|e| rideopt::Error::Unsupported(format!("cannot read {}: {e}", p.display())))
+    };
+    let train = move |name: &str| -> rideopt::Result<Train> {
+        let p = locate(name);
+        Train::from_toml_str(&read(&p)?, &p.display().to_string())
+    };
+    let track = move |name: &str| -> rideopt::Result<TrackSpectrum> {
+        let p = locate2(name);
+        TrackSpectrum::from_csv_str(&read(&p)?, &p.display().to_string())
+    };
+    let plan = Plan::from_toml_str_with(&text, &path.display().to_string(), &Resolver { train: &train, track: &track })
+        .with_context(|| format!("plan {}", path.display()))?;
+    Ok((plan, text))
+}
+
+/// What the results folder holds before this run.
+struct Opened {
+    /// Rows already done (the first `done` ids of the shard).
+    done: u64,
+}
+
+fn manifest_path(dir: &Path) -> PathBuf {
+    dir.join("manifest.json")
+}
+
+fn write_manifest(dir: &Path, m: &Manifest) -> anyhow::Result<()> {
+    let mut text = serde_json::to_string_pretty(m)?;
+    text.push('\n');
+    write_atomic(&manifest_path(dir), text.as_bytes())
+}
+
+fn read_manifest(dir: &Path) -> anyhow::Result<Manifest> {
+    let p = manifest_path(dir);
+    let text = read_file(&p)?;
+    serde_json::from_str(&text).with_context(|| format!("{} is not a rideopt sweep manifest", p.display()))
+}
+
+/// Scans `path` with `scan`, line by line (memory flat).
+fn scan_file(path: &Path, mut scan: RowScan) -> anyhow::Result<RowScan> {
+    let f = File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut r = BufReader::with_capacity(1 << 20, f);
+    let mut line = Vec::with_capacity(1024);
+    loop {
+        line.clear();
+        let n = r.read_until(b'\n', &mut line).with_context(|| format!("cannot read {}", path.display()))?;
+        if n == 0 {
+            break;
+        }
+        scan.feed(&line)?;
+    }
+    Ok(scan)
+}
+
+/// Creates the folder, or checks and repairs an existing one for resuming.
+fn open_results(dir: &Path, plan: &Plan, shard: Shard, plan_text: &str, manifest: &Manifest) -> anyhow::Result<Opened> {
+    let cases = dir.join("cases.csv");
+    let hdr = header(plan);
+    if manifest_path(dir).exists() {
+        let old = read_manifest(dir)?;
+        if let Some(why) = old.mismatch(manifest) {
+            bail!(
+                "{why}; refusing to mix results in {}. Use another --out, or restore the plan this folder was started with (saved as {})",
+                dir.display(),
+                dir.join("plan.toml").display()
+            );
+        }
+        if !cases.exists() {
+            File::create(&cases).with_context(|| format!("cannot create {}", cases.display()))?;
+        }
+        let range = shard.range(plan.total());
+        let res = scan_file(&cases, RowScan::new(&cases.display().to_string(), &hdr, range))?.finish();
+        let f = OpenOptions::new().write(true).open(&cases).with_context(|| format!("cannot open {}", cases.display()))?;
+        if let Some(t) = &res.torn {
+            eprintln!("note: {}: cut off {t}; those cases run again", cases.display());
+        }
+        if !res.header_ok {
+            f.set_len(0)?;
+            let mut f = f;
+            f.write_all(format!("{hdr}\n").as_bytes())?;
+            f.sync_data()?;
+        } else if res.torn.is_some() {
+            f.set_len(res.valid_bytes)?;
+            f.sync_data()?;
+        }
+        return Ok(Opened { done: res.rows });
+    }
+    if dir.exists() && std::fs::read_dir(dir).map(|mut d| d.next().is_some()).unwrap_or(false) {
+        bail!("output folder {} exists, is not empty and holds no sweep manifest; choose another --out", dir.display());
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
+    write_atomic(&dir.join("plan.toml"), plan_text.as_bytes())?;
+    write_manifest(dir, manifest)?;
+    let mut f = File::create(&cases).with_context(|| format!("cannot create {}", cases.display()))?;
+    f.write_all(format!("{hdr}\n").as_bytes())?;
+    f.sync_data()?;
+    Ok(Opened { done: 0 })
+}
+
+/// The resume command to print.
+fn resume_hint(args: &SweepArgs, dir: &Path) -> String {
+    let mut s = format!("rideopt sweep {} --out {}", args.plan.display(), dir.display());
+    if let Some(sh) = &args.shard {
+        s.push_str(&format!(" --shard {sh}"));
+    }
+    s
+}
+
 /// Runs `rideopt sweep`.
-pub fn run_sweep(_args: &SweepArgs) -> anyhow::Result<()> {
-    anyhow::bail!("sweep is not available yet")
+pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
+    let (plan, text) = load_plan(&args.plan)?;
+    let shard = match &args.shard {
+        Some(s) => Shard::parse(s)?,
+        None => Shard::ALL,
+    };
+    if args.batch_rows == 0 {
+        bail!("--batch-rows = 0 is not allowed: at least 1");
+    }
+    if args.jobs == Some(0) {
+        bail!("--jobs = 0 is not allowed: at least 1 thread");
+    }
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.jobs.unwrap_or(0)).build().context("cannot start the worker threads")?;
+    let dir = match &args.out {
+        Some(d) => d.clone(),
+        None if shard == Shard::ALL => PathBuf::from("results").join(&plan.file.name),
+        None => PathBuf::from("results").join(&plan.file.name).join(format!("shard-{}", shard.label())),
+    };
+    let mut manifest = Manifest::new(&plan, shard);
+    let opened = open_results(&dir, &plan, shard, &text, &manifest)?;
+    let range = shard.range(plan.total());
+    let len = range.end - range.start;
+    let start = range.start + opened.done;
+    eprintln!(
+        "sweep {}: {} cases ({} scenarios x {} designs, {}), {}{}; results in {}",
+        plan.file.name,
+        plan.total(),
+        plan.scenarios.len(),
+        plan.designs,
+        manifest.method,
+        if shard == Shard::ALL { "whole plan".to_string() } else { format!("shard {}/{} = cases {}..{}", shard.index, shard.count, range.start, range.end) },
+        if opened.done > 0 { format!(", resuming after {} finished cases", opened.done) } else { String::new() },
+        dir.display()
+    );
+
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let presses = AtomicUsize::new(0);
+        // A second Ctrl-C stops at once (the resume repairs a torn last line).
+        let _ = ctrlc::set_handler(move || {
+            if presses.fetch_add(1, Ordering::SeqCst) > 0 {
+                eprintln!("\nstopped immediately; rerun the same command to resume");
+                std::process::exit(130);
+            }
+            stop.store(true, Ordering::SeqCst);
+            eprintln!("\nCtrl-C: finishing the current batch (Ctrl-C again to stop at once)");
+        });
+    }
+
+    let pb = progress_bar(len, args.quiet, "sweep");
+    pb.set_position(opened.done);
+    let cases_path = dir.join("cases.csv");
+    let file = OpenOptions::new().append(true).open(&cases_path).with_context(|| format!("cannot open {}", cases_path.display()))?;
+    let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<u8>>(1);
+    let writer_path = cases_path.clone();
+    let writer = std::thread::spawn(move || -> anyhow::Result<()> {
+        let mut file = file;
+        for buf in rx {
+            file.write_all(&buf).with_context(|| format!("cannot write {}", writer_path.display()))?;
+            file.flush()?;
+            file.sync_data().with_context(|| format!("cannot sync {}", writer_path.display()))?;
+        }
+        Ok(())
+    });
+
+    let mut prepared: HashMap<usize, PreparedScenario> = HashMap::new();
+    let mut next = start;
+    let mut interrupted = false;
+    while next < range.end {
+        if stop.load(Ordering::SeqCst) {
+            interrupted = true;
+            break;
+        }
+        let ids = next..(next + args.batch_rows).min(range.end);
+        let need = scenarios_of(&plan, &ids);
+        prepared.retain(|s, _| need.contains(s));
+        let missing: Vec<usize> = need.clone().filter(|s| !prepared.contains_key(s)).collect();
+        if !missing.is_empty() {
+            use rayon::prelude::*;
+            let got: Vec<(usize, PreparedScenario)> =
+                pool.install(|| missing.par_iter().map(|&s| (s, PreparedScenario::prepare(&plan, s))).collect());
+            for (s, p) in got {
+                if let Err(e) = &p.scenario {
+                    pb.suspend(|| eprintln!("warning: scenario {s} could not be prepared ({e}); its cases are recorded as failed"));
+                }
+                prepared.insert(s, p);
+            }
+        }
+        let inc = |n: u64| pb.inc(n);
+        let bytes = pool.install(|| format_batch(&plan, &prepared, ids.clone(), &inc));
+        if tx.send(bytes).is_err() {
+            break; // the writer stopped: its error is reported below
+        }
+        next = ids.end;
+    }
+    drop(tx);
+    let written = writer.join().map_err(|_| anyhow::anyhow!("the writer thread panicked"))?;
+    pb.finish_and_clear();
+    written?;
+    let done = next - range.start;
+    manifest.completed_cases = done;
+    if interrupted {
+        manifest.status = "interrupted".into();
+        write_manifest(&dir, &manifest)?;
+        eprintln!("interrupted: {done} of {len} cases written to {}; to resume run:\n  {}", cases_path.display(), resume_hint(args, &dir));
+        std::process::exit(130);
+    }
+    manifest.status = "complete".into();
+    write_manifest(&dir, &manifest)?;
+    eprintln!("{len} cases in {}", cases_path.display());
+    if shard == Shard::ALL {
+        post_process(&dir, &plan)
+    } else {
+        eprintln!("shard {}/{} done; when every shard is done: rideopt merge <all shard folders>", shard.index, shard.count);
+        Ok(())
+    }
+}
+
+/// Reads the rows of a complete cases.csv and writes best.csv, pareto.csv, pareto.svg and,
+/// for two-variable grids, one heat map per scenario.
+fn post_process(dir: &Path, plan: &Plan) -> anyhow::Result<()> {
+    let cases = dir.join("cases.csv");
+    let f = File::open(&cases).with_context(|| format!("cannot read {}", cases.display()))?;
+    let mut r = BufReader::with_capacity(1 << 20, f);
+    let mut line = String::new();
+    r.read_line(&mut line)?;
+    let mut pp = PostProcessor::new(plan);
+    let mut summaries = Vec::new();
+    let mut keep = |mut s: ScenarioSummary| -> anyhow::Result<()> {
+        if let Some(h) = s.heat.take() {
+            let svg = heatmap_svg(plan, &s, &h)?;
+            write_atomic(&dir.join(heatmap_name(plan, s.scenario)), svg.as_bytes())?;
+        }
+        summaries.push(s);
+        Ok(())
+    };
+    loop {
+        line.clear();
+        if r.read_line(&mut line).with_context(|| format!("cannot read {}", cases.display()))? == 0 {
+            break;
+        }
+        if let Some(s) = pp.feed(line.trim_end_matches('\n'))? {
+            keep(s)?;
+        }
+    }
+    if let Some(s) = pp.finish() {
+        keep(s)?;
+    }
+    let mut buf = Vec::new();
+    write_best_csv(&mut buf, plan, &summaries)?;
+    write_atomic(&dir.join("best.csv"), &buf)?;
+    buf.clear();
+    write_pareto_csv(&mut buf, plan, &summaries)?;
+    write_atomic(&dir.join("pareto.csv"), &buf)?;
+    write_atomic(&dir.join("pareto.svg"), pareto_svg(plan, &summaries)?.as_bytes())?;
+    let failed: u64 = summaries.iter().map(|s| s.failed).sum();
+    if failed > 0 {
+        eprintln!("warning: {failed} cases failed (see their status in cases.csv)");
+    }
+    eprintln!(
+        "best.csv, pareto.csv, pareto.svg{} written to {}",
+        if plan.is_two_variable_grid() { " and heat maps" } else { "" },
+        dir.display()
+    );
+    Ok(())
 }
 
 /// Runs `rideopt merge`.
-pub fn run_merge(_args: &MergeArgs) -> anyhow::Result<()> {
-    anyhow::bail!("merge is not available yet")
+pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
+    let mut shards: Vec<(PathBuf, Manifest)> = Vec::new();
+    for d in &args.dirs {
+        let m = read_manifest(d).with_context(|| format!("{} is not a sweep results folder", d.display()))?;
+        if let Some((d0, m0)) = shards.first() {
+            if m.plan_hash != m0.plan_hash {
+                bail!("{} and {} hold different plans (plan hash {} and {})", d0.display(), d.display(), m0.plan_hash, m.plan_hash);
+            }
+            if m.tool != m0.tool || m.format != m0.format {
+                bail!("{} was written by {}, {} by {}", d0.display(), m0.tool, d.display(), m.tool);
+            }
+        }
+        shards.push((d.clone(), m));
+    }
+    shards.sort_by_key(|(_, m)| m.cases);
+    let total = shards[0].1.total_cases;
+    let mut expected = 0u64;
+    let mut prev: Option<&Path> = None;
+    for (d, m) in &shards {
+        let [a, b] = m.cases;
+        if a > expected {
+            bail!("cases {expected}..{a} are missing: no folder holds them (add the missing shard folders)");
+        }
+        if a < expected {
+            bail!(
+                "cases {a}..{} are present twice ({} and {})",
+                expected.min(b),
+                prev.map(|p| p.display().to_string()).unwrap_or_default(),
+                d.display()
+            );
+        }
+        expected = b;
+        prev = Some(d);
+    }
+    if expected != total {
+        bail!("cases {expected}..{total} are missing: no folder holds them (add the missing shard folders)");
+    }
+    let (plan, text) = load_plan(&shards[0].0.join("plan.toml"))?;
+    if plan.hash() != shards[0].1.plan_hash {
+        bail!("the plan saved in {} no longer resolves to the same plan hash (a train or track file it names changed)", shards[0].0.display());
+    }
+    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results").join(&plan.file.name));
+    if manifest_path(&dir).exists() || dir.join("cases.csv").exists() {
+        bail!("{} already holds a sweep; choose another --out", dir.display());
+    }
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
+    let hdr = header(&plan);
+    let tmp = dir.join("cases.csv.partial");
+    let result = (|| -> anyhow::Result<()> {
+        let mut out = std::io::BufWriter::with_capacity(1 << 20, File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?);
+        out.write_all(format!("{hdr}\n").as_bytes())?;
+        for (d, m) in &shards {
+            let path = d.join("cases.csv");
+            let mut scan = RowScan::new(&path.display().to_string(), &hdr, m.cases[0]..m.cases[1]);
+            let f = File::open(&path).with_context(|| format!("cannot read {}", path.display()))?;
+            let mut r = BufReader::with_capacity(1 << 20, f);
+            let mut line = Vec::with_capacity(1024);
+            let mut first = true;
+            loop {
+                line.clear();
+                if r.read_until(b'\n', &mut line)? == 0 {
+                    break;
+                }
+                scan.feed(&line)?;
+                if !first {
+                    out.write_all(&line)?;
+                }
+                first = false;
+            }
+            scan.finish_complete()?;
+        }
+        let f = out.into_inner().map_err(|e| e.into_error())?;
+        f.sync_all()?;
+        Ok(())
+    })();
+    if let Err(e) = result {
+        std::fs::remove_file(&tmp).ok();
+        return Err(e);
+    }
+    std::fs::rename(&tmp, dir.join("cases.csv"))?;
+    if !dir.join("plan.toml").exists() {
+        write_atomic(&dir.join("plan.toml"), text.as_bytes())?;
+    }
+    let mut manifest = Manifest::new(&plan, Shard::ALL);
+    manifest.status = "complete".into();
+    manifest.completed_cases = total;
+    write_manifest(&dir, &manifest)?;
+    eprintln!("{} folders merged: {total} cases, each once, in {}", shards.len(), dir.join("cases.csv").display());
+    post_process(&dir, &plan)
 }
 
 /// Runs `rideopt table`.

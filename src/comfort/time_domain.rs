@@ -213,9 +213,15 @@ impl DiscreteFilter {
     }
 
     /// Filters two signals of equal length together (same result as two [`Self::apply_into`]
-    /// calls, faster).
+    /// calls, faster: the modes of both signals are updated as one fixed-width lane array).
     pub fn apply_pair_into(&self, u1: &[f64], u2: &[f64], y1: &mut Vec<f64>, y2: &mut Vec<f64>) {
         assert_eq!(u1.len(), u2.len());
+        const L: usize = 16;
+        if 2 * self.modes.len() > L {
+            self.apply_into(u1, y1);
+            self.apply_into(u2, y2);
+            return;
+        }
         y1.clear();
         y2.clear();
         y1.resize(u1.len(), 0.0);
@@ -223,34 +229,42 @@ impl DiscreteFilter {
         if u1.is_empty() {
             return;
         }
-        let nm = self.modes.len();
-        let mut re = vec![[0.0f64; 2]; nm];
-        let mut im = vec![[0.0f64; 2]; nm];
+        // Lane 2i is mode i on signal 1, lane 2i+1 mode i on signal 2; unused lanes stay 0.
+        let (mut re, mut im) = ([0.0f64; L], [0.0f64; L]);
+        let (mut w, mut ar, mut ai, mut gr, mut gi) = ([0.0f64; L], [0.0f64; L], [0.0f64; L], [0.0f64; L], [0.0f64; L]);
         for (i, m) in self.modes.iter().enumerate() {
-            let e1 = m.init * u1[0];
-            let e2 = m.init * u2[0];
-            re[i] = [e1.re, e2.re];
-            im[i] = [e1.im, e2.im];
-        }
-        let w: Vec<f64> = self.modes.iter().map(|m| if m.pair { 2.0 } else { 1.0 }).collect();
-        let ar: Vec<f64> = self.modes.iter().map(|m| m.a.re).collect();
-        let ai: Vec<f64> = self.modes.iter().map(|m| m.a.im).collect();
-        let gr: Vec<f64> = self.modes.iter().map(|m| m.g.re).collect();
-        let gi: Vec<f64> = self.modes.iter().map(|m| m.g.im).collect();
-        for k in 0..u1.len() {
-            let u = [u1[k], u2[k]];
-            let mut acc = [self.d * u[0], self.d * u[1]];
-            for i in 0..nm {
-                for l in 0..2 {
-                    acc[l] += w[i] * re[i][l];
-                    let nr = ar[i] * re[i][l] - ai[i] * im[i][l] + gr[i] * u[l];
-                    let ni = ar[i] * im[i][l] + ai[i] * re[i][l] + gi[i] * u[l];
-                    re[i][l] = nr;
-                    im[i][l] = ni;
-                }
+            for (l, u0) in [(2 * i, u1[0]), (2 * i + 1, u2[0])] {
+                let e = m.init * u0;
+                re[l] = e.re;
+                im[l] = e.im;
+                w[l] = if m.pair { 2.0 } else { 1.0 };
+                ar[l] = m.a.re;
+                ai[l] = m.a.im;
+                gr[l] = m.g.re;
+                gi[l] = m.g.im;
             }
-            y1[k] = acc[0];
-            y2[k] = acc[1];
+        }
+        for k in 0..u1.len() {
+            let mut ul = [0.0f64; L];
+            for l in 0..L / 2 {
+                ul[2 * l] = u1[k];
+                ul[2 * l + 1] = u2[k];
+            }
+            let mut acc = [0.0f64; L];
+            for l in 0..L {
+                acc[l] = w[l] * re[l];
+                let nr = ar[l] * re[l] - ai[l] * im[l] + gr[l] * ul[l];
+                let ni = ar[l] * im[l] + ai[l] * re[l] + gi[l] * ul[l];
+                re[l] = nr;
+                im[l] = ni;
+            }
+            let (mut s1, mut s2) = (self.d * u1[k], self.d * u2[k]);
+            for i in 0..self.modes.len() {
+                s1 += acc[2 * i];
+                s2 += acc[2 * i + 1];
+            }
+            y1[k] = s1;
+            y2[k] = s2;
         }
     }
 }
@@ -302,7 +316,12 @@ impl Fft {
         let mut roots: Vec<(usize, Vec<Complex64>)> = Vec::new();
         for &p in &factors {
             if !roots.iter().any(|(q, _)| *q == p) {
-                roots.push((p, (0..p).map(|k| Complex64::from_polar(1.0, -2.0 * std::f64::consts::PI * k as f64 / p as f64)).collect()));
+                roots.push((
+                    p,
+                    (0..p)
+                        .map(|k| Complex64::from_polar(1.0, -2.0 * std::f64::consts::PI * k as f64 / p as f64))
+                        .collect(),
+                ));
             }
         }
         Fft { n, stages, roots }
@@ -351,6 +370,28 @@ impl Fft {
                             dst[r0 + s * (4 * q + 1)] = (t1 + t3) * twq[1];
                             dst[r0 + s * (4 * q + 2)] = (t0 - t2) * twq[2];
                             dst[r0 + s * (4 * q + 3)] = (t1 - t3) * twq[3];
+                        }
+                        5 => {
+                            let (c1, c2) = ((0.4 * std::f64::consts::PI).cos(), (0.8 * std::f64::consts::PI).cos());
+                            let (s1, s2) = ((0.4 * std::f64::consts::PI).sin(), (0.8 * std::f64::consts::PI).sin());
+                            let a0 = src[r0 + s * q];
+                            let a1 = src[r0 + s * (q + m)];
+                            let a2 = src[r0 + s * (q + 2 * m)];
+                            let a3 = src[r0 + s * (q + 3 * m)];
+                            let a4 = src[r0 + s * (q + 4 * m)];
+                            let (b1, b2, d1, d2) = (a1 + a4, a2 + a3, a1 - a4, a2 - a3);
+                            let t1 = a0 + b1 * c1 + b2 * c2;
+                            let t2 = a0 + b1 * c2 + b2 * c1;
+                            let t3 = d1 * s1 + d2 * s2;
+                            let t4 = d1 * s2 - d2 * s1;
+                            // −j t = (t.im, −t.re)
+                            let mj3 = Complex64::new(t3.im, -t3.re);
+                            let mj4 = Complex64::new(t4.im, -t4.re);
+                            dst[r0 + s * (5 * q)] = a0 + b1 + b2;
+                            dst[r0 + s * (5 * q + 1)] = (t1 + mj3) * twq[1];
+                            dst[r0 + s * (5 * q + 2)] = (t2 + mj4) * twq[2];
+                            dst[r0 + s * (5 * q + 3)] = (t2 - mj4) * twq[3];
+                            dst[r0 + s * (5 * q + 4)] = (t1 - mj3) * twq[4];
                         }
                         _ => {
                             let buf: &mut [Complex64] = if p > 16 { &mut big[..] } else { &mut a[..p] };
@@ -513,8 +554,9 @@ impl TimeIndexer {
         let nw = (WINDOW_S / dt).round();
         let window_n = if nw >= 2.0 && (nw * dt - WINDOW_S).abs() <= 1e-9 * WINDOW_S { nw as usize } else { 0 };
         let (fft, hann, lines) = if window_n > 0 {
-            let hann: Vec<f64> =
-                (0..window_n).map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / window_n as f64).cos()).collect();
+            let hann: Vec<f64> = (0..window_n)
+                .map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / window_n as f64).cos())
+                .collect();
             let df = 1.0 / (window_n as f64 * dt);
             let lines: Vec<(usize, f64)> = (1..window_n / 2)
                 .map(|m| (m, m as f64 * df))
@@ -572,7 +614,11 @@ impl TimeIndexer {
             }
         }
         let mk = |v: &Vec<f64>| {
-            Some(WzLines { mean: v.iter().sum::<f64>() / v.len() as f64, max: v.iter().cloned().fold(0.0, f64::max), windows: v.len() })
+            Some(WzLines {
+                mean: v.iter().sum::<f64>() / v.len() as f64,
+                max: v.iter().cloned().fold(0.0, f64::max),
+                windows: v.len(),
+            })
         };
         (mk(&per[0]), mk(&per[1]), mk(&per[2]))
     }
@@ -589,7 +635,12 @@ impl TimeIndexer {
         }
         let rms: Vec<f64> = wb.chunks_exact(n).map(|c| mean_square(c).sqrt()).collect();
         let a95 = nearest_rank(&rms, 95.0);
-        Some(NmvZ { value: 6.0 * a95, a_zp95: a95, windows: rms.len(), shorter_than_5_min: (wb.len() as f64) * self.dt < NMV_MIN_S - 1e-9 })
+        Some(NmvZ {
+            value: 6.0 * a95,
+            a_zp95: a95,
+            windows: rms.len(),
+            shorter_than_5_min: (wb.len() as f64) * self.dt < NMV_MIN_S - 1e-9,
+        })
     }
 
     /// The indices of one acceleration signal `a` [m/s²] (samples at `dt`), evaluated from
@@ -686,7 +737,10 @@ impl TimeIndexer {
             points: self.three_points(h),
             zc_peak_m: peak(&h.zc[s..]),
             thc_peak_rad: peak(&h.thc[s..]),
-            secondary_stroke_sigma: [sample_sigma(&h.secondary_stroke[0][s..]), sample_sigma(&h.secondary_stroke[1][s..])],
+            secondary_stroke_sigma: [
+                sample_sigma(&h.secondary_stroke[0][s..]),
+                sample_sigma(&h.secondary_stroke[1][s..]),
+            ],
             primary_stroke_sigma: sig4(&h.primary_stroke),
             wheel_load_sigma: wl,
             wheel_load_ratio_3sigma: wl.map(|x| 3.0 * x / q0),
@@ -706,7 +760,12 @@ pub fn step_metrics(zc: &[f64], dt: f64, zc_final: f64) -> StepMetrics {
         Some(k) if k + 1 == zc.len() => None,
         Some(k) => Some(k as f64 * dt),
     };
-    StepMetrics { zc_final_m: zc_final, overshoot_m: overshoot, overshoot_pct: 100.0 * overshoot / zc_final, settling_s }
+    StepMetrics {
+        zc_final_m: zc_final,
+        overshoot_m: overshoot,
+        overshoot_pct: 100.0 * overshoot / zc_final,
+        settling_s,
+    }
 }
 
 #[cfg(test)]
@@ -721,7 +780,8 @@ mod tests {
     #[test]
     fn fft_equals_the_direct_dft() {
         for n in [1usize, 2, 3, 4, 5, 6, 8, 12, 20, 49, 250, 5000] {
-            let x: Vec<Complex64> = (0..n).map(|i| Complex64::new((i as f64 * 0.37).sin(), (i as f64 * 1.3).cos())).collect();
+            let x: Vec<Complex64> =
+                (0..n).map(|i| Complex64::new((i as f64 * 0.37).sin(), (i as f64 * 1.3).cos())).collect();
             let mut y = x.clone();
             let mut work = Vec::new();
             Fft::new(n).run(&mut y, &mut work);
@@ -729,7 +789,9 @@ mod tests {
                 let d: Complex64 = x
                     .iter()
                     .enumerate()
-                    .map(|(i, v)| v * Complex64::from_polar(1.0, -2.0 * std::f64::consts::PI * ((i * m) % n) as f64 / n as f64))
+                    .map(|(i, v)| {
+                        v * Complex64::from_polar(1.0, -2.0 * std::f64::consts::PI * ((i * m) % n) as f64 / n as f64)
+                    })
                     .sum();
                 assert!((d - y[m]).norm() < 1e-10 * (n as f64), "n={n} m={m}: {} vs {}", y[m], d);
             }
@@ -809,7 +871,9 @@ mod tests {
     fn step_metrics_follow_the_spec_rule() {
         // z = 1 − e^{−t} cos(πt): overshoot e^{-1}·… at t = 1; settling by the 2 % band rule.
         let dt = 1e-3;
-        let z: Vec<f64> = (0..10_000).map(|k| 1.0 - (-(k as f64) * dt).exp() * (std::f64::consts::PI * k as f64 * dt).cos()).collect();
+        let z: Vec<f64> = (0..10_000)
+            .map(|k| 1.0 - (-(k as f64) * dt).exp() * (std::f64::consts::PI * k as f64 * dt).cos())
+            .collect();
         let m = step_metrics(&z, dt, 1.0);
         let max = z.iter().cloned().fold(f64::MIN, f64::max);
         assert!((m.overshoot_m - (max - 1.0)).abs() < 1e-15);

@@ -382,7 +382,11 @@ impl WheelInput {
                     return Err(Error::invalid("sine frequency", freq_hz, "a finite frequency > 0 Hz"));
                 }
                 if amplitude_m.iter().chain(delay_s).any(|a| !a.is_finite()) {
-                    return Err(Error::invalid("sine amplitude/delay", format!("{amplitude_m:?}/{delay_s:?}"), "finite numbers"));
+                    return Err(Error::invalid(
+                        "sine amplitude/delay",
+                        format!("{amplitude_m:?}/{delay_s:?}"),
+                        "finite numbers",
+                    ));
                 }
             }
             _ => {}
@@ -399,7 +403,9 @@ pub fn random_hold_samples(dt: f64) -> Result<usize> {
         return Err(Error::invalid(
             "dt",
             dt,
-            format!("a time step that divides the random input's hold time {SEED_RANDOM_HOLD_S} s (e.g. 1e-3, 2e-3, 5e-3)"),
+            format!(
+                "a time step that divides the random input's hold time {SEED_RANDOM_HOLD_S} s (e.g. 1e-3, 2e-3, 5e-3)"
+            ),
         ));
     }
     Ok(n as usize)
@@ -424,7 +430,8 @@ impl<'a> InputStream<'a> {
     /// [`WheelInput::check_grid`] first).
     pub fn new(input: &'a WheelInput, dt: f64, n: usize) -> Result<Self> {
         input.check_grid(dt, n)?;
-        let mut s = InputStream { input, dt, hold_n: 1, levels: Vec::new(), rot: (1.0, 0.0), ph: [(1.0, 0.0); 4], omega: 0.0 };
+        let mut s =
+            InputStream { input, dt, hold_n: 1, levels: Vec::new(), rot: (1.0, 0.0), ph: [(1.0, 0.0); 4], omega: 0.0 };
         match input {
             WheelInput::Seed { signal: SeedSignal::Random { seed }, .. } => {
                 s.hold_n = random_hold_samples(dt)?;
@@ -435,13 +442,18 @@ impl<'a> InputStream<'a> {
                 let (si, co) = (s.omega * dt).sin_cos();
                 s.rot = (co, si);
             }
+            WheelInput::Seed { signal: SeedSignal::Sine, .. } => {
+                s.omega = 2.0 * std::f64::consts::PI * SEED_SINE_HZ;
+                let (si, co) = (s.omega * dt).sin_cos();
+                s.rot = (co, si);
+            }
             _ => {}
         }
         Ok(s)
     }
 
-    /// `(z_w(t_k), ż_w(t_k))` [m, m/s]. For sine inputs `k` must advance by one per call after
-    /// the first (the phasors are stepped); other inputs accept any `k`.
+    /// `(z_w(t_k), ż_w(t_k))` [m, m/s]. For sine inputs (seed sine included) `k` must start at 0
+    /// and advance by one per call (the phasors are stepped); other inputs accept any `k`.
     #[inline]
     pub fn at(&mut self, k: usize) -> ([f64; 4], [f64; 4]) {
         match self.input {
@@ -449,8 +461,17 @@ impl<'a> InputStream<'a> {
                 let v = match signal {
                     SeedSignal::Step => SEED_AMPLITUDE_M,
                     SeedSignal::Sine => {
-                        let (s, c) = (2.0 * std::f64::consts::PI * SEED_SINE_HZ * k as f64 * self.dt).sin_cos();
                         let w = 2.0 * std::f64::consts::PI * SEED_SINE_HZ;
+                        // Phasor e^{jωt_k} advanced by rotation, re-synchronised every 256 steps.
+                        if k % 256 == 0 {
+                            let (s, c) = (w * k as f64 * self.dt).sin_cos();
+                            self.ph[0] = (c, s);
+                        } else {
+                            let (rc, rs) = self.rot;
+                            let p = self.ph[0];
+                            self.ph[0] = (p.0 * rc - p.1 * rs, p.0 * rs + p.1 * rc);
+                        }
+                        let (c, s) = self.ph[0];
                         let mut z = [0.0; 4];
                         let mut zd = [0.0; 4];
                         for j in 0..4 {

@@ -16,7 +16,18 @@
 //! constraint holds at every condition: its value is the worst one (largest for ≤, smallest
 //! for ≥). "The secondary stroke" (primary stroke, wheel load) is the largest element.
 
+use super::{
+    active_bounds, finish_result, nelder_mead, start_points, ConstrainedReport, ConstraintRow, OptimizeOptions,
+    OptimizeResult, Problem, RunOutcome, ACTIVE_BOUND_TOL, FD_STEP,
+};
 use crate::error::{Error, Result};
+use crate::evaluate::{evaluate, Scenario};
+use crate::excitation::spectrum::WavelengthBand;
+use crate::model::modal::modes;
+use crate::model::Suspension;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
@@ -576,6 +587,550 @@ pub fn nnls(columns: &[Vec<f64>], b: &[f64]) -> Vec<f64> {
     x.iter().map(|v| v.max(0.0)).collect()
 }
 
+// ---------------------------------------------------------------------------------------------
+// Constraint evaluation on the extended band
+// ---------------------------------------------------------------------------------------------
+
+/// Shortest λ_max of the band the stroke and wheel-load constraints are evaluated on [m]
+/// (SPEC §6: λ ∈ [λ_min, max(λ_max, 300 m)]).
+pub const EXTENDED_LAMBDA_MAX_M: f64 = 300.0;
+
+/// The extended scenario of SPEC §6 for one problem scenario: the same spectrum, speed and
+/// box over λ ∈ [λ_min, max(λ_max, 300 m)], prepared once. Fails only when a tabulated spectrum
+/// does not cover the extended band.
+pub fn extended_scenario(sc: &Scenario) -> Result<Scenario> {
+    let max_m = sc.spec.band.max_m.max(EXTENDED_LAMBDA_MAX_M);
+    if max_m <= sc.spec.band.max_m {
+        return Ok(sc.clone());
+    }
+    let mut spec = sc.spec.clone();
+    spec.band = WavelengthBand::new(sc.spec.band.min_m, max_m)?;
+    Scenario::prepare(&sc.vehicle, &spec).map_err(|e| match e {
+        Error::InvalidParameter { name, value, allowed } => Error::InvalidParameter {
+            name: format!("{name} (stroke and wheel-load constraints use λ up to {max_m} m, SPEC §6)"),
+            value,
+            allowed,
+        },
+        other => other,
+    })
+}
+
+/// The constraints of a problem, prepared once: the extended scenarios (one per operating
+/// condition, when a stroke or wheel-load constraint needs them), the resolved limits and the
+/// baseline train's values.
+#[derive(Debug, Clone)]
+pub struct PreparedConstraints {
+    /// The constraints, in the problem's order.
+    pub constraints: Vec<Constraint>,
+    /// The extended scenario of each operating condition (empty when only `bounce-hz` is
+    /// constrained).
+    pub extended: Vec<Scenario>,
+    /// The vehicle whose body bounce frequency is constrained (inertia and geometry).
+    pub vehicle: crate::model::Vehicle,
+    /// Each constraint's limit in its quantity's unit (relative limits resolved).
+    pub limits: Vec<f64>,
+    /// Each constraint's value at the baseline train (worst condition).
+    pub baseline_values: Vec<f64>,
+}
+
+impl PreparedConstraints {
+    /// Prepares `constraints` for the problem's scenarios and baseline (the train as built, even
+    /// when the box excludes it).
+    pub fn new(problem: &Problem, constraints: &[Constraint]) -> Result<PreparedConstraints> {
+        if problem.scenarios.is_empty() {
+            return Err(Error::invalid("scenarios", "(none)", "at least one operating condition"));
+        }
+        let extended = if constraints.iter().any(|c| c.kind.uses_response()) {
+            problem.scenarios.iter().map(extended_scenario).collect::<Result<Vec<_>>>()?
+        } else {
+            Vec::new()
+        };
+        let mut p = PreparedConstraints {
+            constraints: constraints.to_vec(),
+            extended,
+            vehicle: problem.scenarios[0].vehicle.clone(),
+            limits: Vec::new(),
+            baseline_values: Vec::new(),
+        };
+        p.baseline_values = p.values(&problem.space.baseline);
+        p.limits = constraints.iter().zip(&p.baseline_values).map(|(c, &b)| c.resolve_limit(b)).collect();
+        for (c, l) in constraints.iter().zip(&p.limits) {
+            if !(l.is_finite() && *l > 0.0) {
+                return Err(Error::invalid(
+                    format!("limit of {}", c.name()),
+                    l,
+                    "a finite limit > 0 (the baseline value of a relative limit could not be evaluated)",
+                ));
+            }
+        }
+        Ok(p)
+    }
+
+    /// Each constraint's quantity at a design, the worst over the operating conditions (NaN
+    /// when a condition cannot be evaluated).
+    pub fn values(&self, s: &Suspension) -> Vec<f64> {
+        let bounce = if self.constraints.iter().any(|c| c.kind == ConstraintKind::BounceHz) {
+            modes(&self.vehicle.with_suspension(*s)).body_bounce_hz()
+        } else {
+            f64::NAN
+        };
+        let evals: Vec<_> = self.extended.iter().map(|sc| evaluate(s, sc)).collect();
+        self.constraints
+            .iter()
+            .map(|c| {
+                if c.kind.uses_response() {
+                    evals.iter().map(|e| c.kind.value_of(e, bounce)).reduce(|a, b| c.worse(a, b)).unwrap_or(f64::NAN)
+                } else {
+                    bounce
+                }
+            })
+            .collect()
+    }
+
+    /// g_i = value − limit (≤) or limit − value (≥) [quantity unit]: satisfied when ≤ 0.
+    pub fn g(&self, values: &[f64]) -> Vec<f64> {
+        self.constraints.iter().zip(values.iter().zip(&self.limits)).map(|(c, (&v, &l))| c.g(v, l)).collect()
+    }
+
+    /// Normalised h_i = g_i / |limit_i| [-] (+∞ for a value that is not finite).
+    pub fn h(&self, values: &[f64]) -> Vec<f64> {
+        self.g(values)
+            .iter()
+            .zip(&self.limits)
+            .map(|(g, l)| if g.is_finite() { g / l.abs() } else { f64::INFINITY })
+            .collect()
+    }
+
+    /// Margins −g_i (positive = satisfied) [quantity unit].
+    pub fn margins(&self, values: &[f64]) -> Vec<f64> {
+        self.g(values).iter().map(|g| -g).collect()
+    }
+
+    /// True when |margin| ≤ 1e-3 · |limit| (SPEC §6).
+    pub fn is_active(&self, i: usize, margin: f64) -> bool {
+        margin.abs() <= ACTIVE_CONSTRAINT_TOL * self.limits[i].abs()
+    }
+}
+
+/// A constraint is active when |margin| ≤ this × |limit| (SPEC §6).
+pub const ACTIVE_CONSTRAINT_TOL: f64 = 1e-3;
+
+/// The least-violating measure of SPEC §6: Σ_i max(0, −margin_i / |limit_i|)² = Σ max(0, h_i)²
+/// (+∞ when a value is not finite).
+pub fn violation_measure(h: &[f64]) -> f64 {
+    h.iter().map(|&v| if v.is_nan() { f64::INFINITY } else { v.max(0.0).powi(2) }).sum()
+}
+
+/// The flag of SPEC §6: set when the design's undamped body-bounce frequency lies below v/λ_max
+/// of any operating condition (the body mode is then below the excited band, where the
+/// objective does not see it).
+pub fn low_bounce_flag(problem: &Problem, s: &Suspension) -> Option<String> {
+    let sc0 = problem.scenarios.first()?;
+    let fb = modes(&sc0.vehicle.with_suspension(*s)).body_bounce_hz();
+    let below: Vec<String> = problem
+        .scenarios
+        .iter()
+        .filter(|sc| fb < sc.excited_hz.0)
+        .map(|sc| format!("{:.4} Hz at {} km/h, λ_max {} m", sc.excited_hz.0, sc.spec.speed * 3.6, sc.spec.band.max_m))
+        .collect();
+    if below.is_empty() {
+        None
+    } else {
+        Some(format!(
+            "undamped body bounce {fb:.4} Hz lies below the excited band's lower edge v/λ_max ({}): the objective does not see the body mode",
+            below.join("; ")
+        ))
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The constrained optimiser
+// ---------------------------------------------------------------------------------------------
+
+/// Tuning of the projected Nelder–Mead (defaults used by [`optimize_constrained`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProjectionSettings {
+    /// The Jacobian is refreshed when a proposal lies farther than this scaled distance
+    /// (SPEC §6) from the last linearisation point [-].
+    pub refresh_distance: f64,
+    /// Forward-difference step of the Jacobian in the log variables [-].
+    pub jacobian_step: f64,
+    /// Largest number of QP steps per projection (each re-linearises the constraint values at
+    /// the current iterate with the cached gradients, a chord iteration).
+    pub max_qp_steps: usize,
+    /// Safety margin of the projection, relative to |limit| [-]: projected points land this far
+    /// inside the limit, so round-off never makes them infeasible.
+    pub backoff: f64,
+    /// Weight of the squared scaled distance between a proposal and its projection, relative
+    /// to |baseline objective| (keeps the simplex near the feasible set; zero at feasible points).
+    pub distance_weight: f64,
+    /// Weight of the exact penalty Σ max(0, h_i) of a candidate that could not be projected,
+    /// relative to |baseline objective|.
+    pub penalty_weight: f64,
+}
+
+impl Default for ProjectionSettings {
+    fn default() -> Self {
+        ProjectionSettings {
+            refresh_distance: 0.05,
+            jacobian_step: 1e-4,
+            max_qp_steps: 6,
+            backoff: 1e-7,
+            distance_weight: 0.1,
+            penalty_weight: 1e3,
+        }
+    }
+}
+
+/// Counters of one start.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Counters {
+    qp_steps: usize,
+    qp_fallbacks: usize,
+    infeasible: usize,
+    jacobians: usize,
+    constraint_evaluations: usize,
+}
+
+/// The cached linearisation: normalised h and its Jacobian at `at`.
+#[derive(Debug, Clone)]
+struct Linearisation {
+    at: Vec<f64>,
+    jac: Vec<Vec<f64>>,
+}
+
+/// Mutable state of one start (one Nelder–Mead run evaluates sequentially; the mutex only
+/// satisfies `Sync`).
+#[derive(Debug, Default)]
+struct StartState {
+    lin: Option<Linearisation>,
+    best: Option<(f64, Vec<f64>)>,
+    history: Vec<f64>,
+    counters: Counters,
+}
+
+/// The projected cost of one start.
+struct Projector<'a> {
+    problem: &'a Problem,
+    prepared: &'a PreparedConstraints,
+    settings: ProjectionSettings,
+    llo: Vec<f64>,
+    lhi: Vec<f64>,
+    scale: Vec<f64>,
+    f_scale: f64,
+    backoff: Vec<f64>,
+}
+
+impl Projector<'_> {
+    fn h_at(&self, y: &[f64], state: &mut StartState) -> Vec<f64> {
+        state.counters.constraint_evaluations += 1;
+        self.prepared.h(&self.prepared.values(&self.problem.space.design_unclipped(y)))
+    }
+
+    /// Forward-difference Jacobian of h at `y` (columns evaluated in parallel), `h0` = h(y).
+    fn jacobian(&self, y: &[f64], h0: &[f64], state: &mut StartState) -> Linearisation {
+        let n = y.len();
+        let step = self.settings.jacobian_step;
+        let cols: Vec<Vec<f64>> = (0..n)
+            .into_par_iter()
+            .map(|j| {
+                let mut yp = y.to_vec();
+                // Step into the box so the design stays where the scenario is accurate.
+                let dir = if yp[j] + step <= self.lhi[j] { 1.0 } else { -1.0 };
+                yp[j] += dir * step;
+                let hp = self.prepared.h(&self.prepared.values(&self.problem.space.design_unclipped(&yp)));
+                hp.iter().zip(h0).map(|(a, b)| (a - b) / (dir * step)).collect()
+            })
+            .collect();
+        state.counters.jacobians += 1;
+        state.counters.constraint_evaluations += n;
+        let m = h0.len();
+        let jac = (0..m).map(|i| (0..n).map(|j| if cols[j][i].is_finite() { cols[j][i] } else { 0.0 }).collect()).collect();
+        Linearisation { at: y.to_vec(), jac }
+    }
+
+    fn record(&self, state: &mut StartState, f: f64, x: &[f64]) {
+        if f.is_finite() && state.best.as_ref().is_none_or(|(b, _)| f < *b) {
+            state.best = Some((f, x.to_vec()));
+        }
+    }
+
+    /// The cost Nelder–Mead sees at `y` (inside the box): the objective when `y` is feasible;
+    /// the objective at the projection plus a distance term when it is not; an exact penalty
+    /// when the projection fails. Records the best feasible point.
+    fn cost(&self, y: &[f64], state: &mut StartState) -> f64 {
+        let c = self.cost_inner(y, state);
+        let best = state.best.as_ref().map_or(f64::INFINITY, |b| b.0);
+        state.history.push(best);
+        if c.is_nan() {
+            f64::INFINITY
+        } else {
+            c
+        }
+    }
+
+    fn cost_inner(&self, y0: &[f64], state: &mut StartState) -> f64 {
+        let y: Vec<f64> = (0..y0.len()).map(|j| y0[j].clamp(self.llo[j], self.lhi[j])).collect();
+        let h0 = self.h_at(&y, state);
+        if h0.iter().any(|v| !v.is_finite()) {
+            return f64::INFINITY;
+        }
+        if h0.iter().all(|&v| v <= 0.0) {
+            let f = self.problem.objective_value(&self.problem.space.design_unclipped(&y));
+            self.record(state, f, &y);
+            return f;
+        }
+        let stale = state.lin.as_ref().is_none_or(|l| self.problem.space.scaled_distance(&l.at, &y) > self.settings.refresh_distance);
+        let mut refreshed = false;
+        if stale {
+            state.lin = Some(self.jacobian(&y, &h0, state));
+            refreshed = true;
+        }
+        let mut x = y.clone();
+        let mut hx = h0.clone();
+        for step in 0..self.settings.max_qp_steps {
+            let lin = state.lin.as_ref().expect("linearisation set above");
+            let qp = ProjectionQp {
+                target: &y,
+                scale: &self.scale,
+                lo: &self.llo,
+                hi: &self.lhi,
+                at: &x,
+                g_at: &hx,
+                jac: &lin.jac,
+                backoff: &self.backoff,
+            }
+            .solve();
+            state.counters.qp_steps += 1;
+            if !qp.status.is_usable() {
+                if !refreshed {
+                    // A stale linearisation may be what makes the QP fail: retry once fresh.
+                    state.lin = Some(self.jacobian(&x, &hx, state));
+                    refreshed = true;
+                    continue;
+                }
+                state.counters.qp_fallbacks += 1;
+                break;
+            }
+            x = qp.x;
+            hx = self.h_at(&x, state);
+            if hx.iter().any(|v| !v.is_finite()) {
+                break;
+            }
+            if hx.iter().all(|&v| v <= 0.0) {
+                let f = self.problem.objective_value(&self.problem.space.design_unclipped(&x));
+                self.record(state, f, &x);
+                let d = self.problem.space.scaled_distance(&x, &y);
+                return f + self.settings.distance_weight * self.f_scale * d * d;
+            }
+            if step >= 1 && !refreshed {
+                state.lin = Some(self.jacobian(&x, &hx, state));
+                refreshed = true;
+            }
+        }
+        // Not projected: an exact penalty on the proposal's own violation.
+        state.counters.infeasible += 1;
+        let f = self.problem.objective_value(&self.problem.space.design_unclipped(&y));
+        let viol: f64 = h0.iter().map(|v| v.max(0.0)).sum();
+        f + self.settings.penalty_weight * self.f_scale * (viol + viol * viol)
+    }
+}
+
+/// One finished constrained start.
+struct StartResult {
+    run: RunOutcome,
+    best: Option<(f64, Vec<f64>)>,
+    counters: Counters,
+}
+
+fn run_start(proj: &Projector<'_>, y0: &[f64], opts: &OptimizeOptions) -> StartResult {
+    let state = Mutex::new(StartState::default());
+    let cost = |y: &[f64]| {
+        let mut st = state.lock().unwrap_or_else(|e| e.into_inner());
+        proj.cost(y, &mut st)
+    };
+    let nm = nelder_mead(&cost, y0, &proj.problem.space, opts);
+    let st = state.into_inner().unwrap_or_else(|e| e.into_inner());
+    let (best_cost, best_y) = match &st.best {
+        Some((f, y)) => (*f, y.clone()),
+        None => (f64::INFINITY, nm.best_y.clone()),
+    };
+    let run = RunOutcome {
+        best_y,
+        best_cost,
+        evaluations: nm.evaluations,
+        infinite_costs: nm.infinite_costs,
+        iterations: nm.iterations,
+        converged: nm.converged,
+        history: st.history.clone(),
+    };
+    StartResult { run, best: st.best, counters: st.counters }
+}
+
+/// The least-violating design (SPEC §6) from the given starts: Nelder–Mead on
+/// Σ max(0, h_i)² (parallel starts; the lowest value wins, the lowest index on ties).
+fn least_violating(problem: &Problem, prepared: &PreparedConstraints, starts: &[Vec<f64>], opts: &OptimizeOptions) -> Vec<RunOutcome> {
+    let cost = |y: &[f64]| violation_measure(&prepared.h(&prepared.values(&problem.space.design(y))));
+    starts.par_iter().map(|y0| nelder_mead(&cost, y0, &problem.space, opts)).collect()
+}
+
+/// Lagrange multipliers of the original problem at `y` (SPEC §6): NNLS over μ ≥ 0 of
+/// ‖P(∇f + Σ μ_i ∇g_i)‖ for the active constraints, central differences with step
+/// [`FD_STEP`] in the log variables, P keeping the coordinates not at an active bound. Returns
+/// one entry per constraint (`None` for inactive ones) [objective unit per constraint unit].
+pub fn multipliers(problem: &Problem, prepared: &PreparedConstraints, y: &[f64]) -> Vec<Option<f64>> {
+    let values = prepared.values(&problem.space.design_unclipped(y));
+    let margins = prepared.margins(&values);
+    let active: Vec<usize> = (0..values.len()).filter(|&i| prepared.is_active(i, margins[i])).collect();
+    let mut out = vec![None; values.len()];
+    if active.is_empty() {
+        return out;
+    }
+    let (llo, lhi) = problem.space.log_bounds();
+    let free: Vec<usize> =
+        (0..y.len()).filter(|&j| (y[j] - llo[j]).abs() > ACTIVE_BOUND_TOL && (lhi[j] - y[j]).abs() > ACTIVE_BOUND_TOL).collect();
+    // Central differences of f and every g along each free coordinate (in parallel).
+    let diffs: Vec<(f64, Vec<f64>)> = free
+        .par_iter()
+        .map(|&j| {
+            let mut yp = y.to_vec();
+            let mut ym = y.to_vec();
+            yp[j] += FD_STEP;
+            ym[j] -= FD_STEP;
+            let (sp, sm) = (problem.space.design_unclipped(&yp), problem.space.design_unclipped(&ym));
+            let df = (problem.objective_value(&sp) - problem.objective_value(&sm)) / (2.0 * FD_STEP);
+            let gp = prepared.g(&prepared.values(&sp));
+            let gm = prepared.g(&prepared.values(&sm));
+            (df, gp.iter().zip(&gm).map(|(a, b)| (a - b) / (2.0 * FD_STEP)).collect())
+        })
+        .collect();
+    let b: Vec<f64> = diffs.iter().map(|d| -d.0).collect();
+    let columns: Vec<Vec<f64>> = active.iter().map(|&i| diffs.iter().map(|d| d.1[i]).collect()).collect();
+    let mu = if free.is_empty() { vec![0.0; active.len()] } else { nnls(&columns, &b) };
+    for (k, &i) in active.iter().enumerate() {
+        out[i] = Some(mu[k]);
+    }
+    out
+}
+
+/// The constrained optimisation of SPEC §6 with explicit constraints (see
+/// [`optimize_constrained`]); `Err` only when the constraints cannot be prepared (a tabulated
+/// spectrum that does not cover the extended band, or a relative limit whose baseline value
+/// cannot be evaluated).
+pub fn optimize_with_constraints(
+    problem: &Problem,
+    constraints: &[Constraint],
+    opts: &OptimizeOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<OptimizeResult> {
+    let t0 = std::time::Instant::now();
+    let prepared = PreparedConstraints::new(problem, constraints)?;
+    Ok(run_prepared(problem, &prepared, opts, progress, &ProjectionSettings::default(), t0))
+}
+
+/// The optimiser on prepared constraints with explicit settings.
+pub fn run_prepared(
+    problem: &Problem,
+    prepared: &PreparedConstraints,
+    opts: &OptimizeOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    settings: &ProjectionSettings,
+    t0: std::time::Instant,
+) -> OptimizeResult {
+    let space = &problem.space;
+    let (llo, lhi) = space.log_bounds();
+    let scale: Vec<f64> = space.log_widths().iter().map(|w| 1.0 / w).collect();
+    let f_base = problem.objective_value(&space.baseline);
+    let f_scale = if f_base.is_finite() && f_base.abs() > 0.0 { f_base.abs() } else { 1.0 };
+    let proj = Projector {
+        problem,
+        prepared,
+        settings: *settings,
+        llo: llo.clone(),
+        lhi: lhi.clone(),
+        scale,
+        f_scale,
+        backoff: vec![settings.backoff; prepared.constraints.len()],
+    };
+    let (starts, baseline_clipped) = start_points(space, opts);
+    let total = starts.len();
+    let done = AtomicUsize::new(0);
+    let results: Vec<StartResult> = starts
+        .par_iter()
+        .map(|y0| {
+            let r = run_start(&proj, y0, opts);
+            progress(done.fetch_add(1, Ordering::SeqCst) + 1, total);
+            r
+        })
+        .collect();
+    let mut counters = Counters::default();
+    for r in &results {
+        counters.qp_steps += r.counters.qp_steps;
+        counters.qp_fallbacks += r.counters.qp_fallbacks;
+        counters.infeasible += r.counters.infeasible;
+    }
+    let feasible = results.iter().any(|r| r.best.is_some());
+    let mut runs: Vec<RunOutcome> = results.into_iter().map(|r| r.run).collect();
+    let mut conflicting = Vec::new();
+    if !feasible {
+        // Nothing feasible found: the least-violating design (SPEC §6).
+        let lv = least_violating(problem, prepared, &starts, opts);
+        let mut win = 0;
+        for (i, r) in lv.iter().enumerate() {
+            if r.best_cost < lv[win].best_cost {
+                win = i;
+            }
+        }
+        for (i, (run, l)) in runs.iter_mut().zip(&lv).enumerate() {
+            run.best_y = l.best_y.clone();
+            run.best_cost = if i == win { problem.objective_value(&space.design(&l.best_y)) } else { f64::INFINITY };
+        }
+        let y = &lv[win].best_y;
+        let values = prepared.values(&space.design(y));
+        let margins = prepared.margins(&values);
+        for (i, c) in prepared.constraints.iter().enumerate() {
+            if margins[i] < 0.0 || prepared.is_active(i, margins[i]) {
+                conflicting.push(c.name());
+            }
+        }
+        for b in active_bounds(space, y) {
+            conflicting.push(format!("bound {b}"));
+        }
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let mut result = finish_result(problem, runs, baseline_clipped, None, wall);
+    let y_opt = result.starts[result.best_start].best_y.clone();
+    let opt_values = prepared.values(&space.design(&y_opt));
+    let margins = prepared.margins(&opt_values);
+    let feasible_now = feasible && margins.iter().all(|&m| m >= 0.0);
+    let mus = if feasible_now { multipliers(problem, prepared, &y_opt) } else { vec![None; margins.len()] };
+    let rows = prepared
+        .constraints
+        .iter()
+        .enumerate()
+        .map(|(i, c)| ConstraintRow {
+            name: c.name(),
+            limit: prepared.limits[i],
+            baseline: prepared.baseline_values[i],
+            optimum: opt_values[i],
+            margin: margins[i],
+            active: prepared.is_active(i, margins[i]),
+            multiplier: mus[i],
+        })
+        .collect();
+    result.constrained = Some(ConstrainedReport {
+        constraints: rows,
+        feasible: feasible_now,
+        qp_steps: counters.qp_steps,
+        qp_fallbacks: counters.qp_fallbacks,
+        infeasible_candidates: counters.infeasible,
+        conflicting,
+        low_bounce_flag: low_bounce_flag(problem, &result.optimum),
+    });
+    result.wall_s = t0.elapsed().as_secs_f64();
+    result
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -599,9 +1154,9 @@ mod tests {
 
     #[test]
     fn scaled_projection_uses_the_metric_d() {
-        // Hand-solved: min (x1/2)² + (x2 − 3)²... with D = diag(1/2, 1), target (0, 0) and the
-        // constraint x1 + x2 ≥ 1. Stationarity: x1/4 = x2 · 1 ... i.e. with weights w = D² =
-        // (1/4, 1), x_j = λ/(2 w_j) ⇒ x = λ(2, 1/2); x1 + x2 = 1 ⇒ λ = 0.4, x = (0.8, 0.2).
+        // Hand-solved: min (x1/2)² + x2² (D = diag(1/2, 1), target 0) s.t. x1 + x2 ≥ 1.
+        // Stationarity 2 w_j x_j = λ with w = D² = (1/4, 1) gives x = (2λ, λ/2); x1 + x2 = 1
+        // gives λ = 0.4, x = (0.8, 0.2).
         let jac = vec![vec![-1.0, -1.0]];
         let out = qp(&[0.0, 0.0], &[0.5, 1.0], &[-5.0, -5.0], &[5.0, 5.0], &[0.0, 0.0], &[1.0], &jac).solve();
         assert!(out.status.is_usable());

@@ -9,16 +9,20 @@
 //! scenarios (one design across operating conditions), aggregated by max or mean; every value
 //! comes from [`crate::evaluate::evaluate`], the one evaluation path.
 //!
-//! [`nelder_mead`] runs argmin's Nelder–Mead in log space from an explicit initial simplex.
-//! Nelder–Mead has no bounds: a proposal outside the box is evaluated at its projection onto the
-//! box (clipping) plus a linear penalty on the scaled distance to the box, so the penalised
-//! function's minimum is the bounded minimum itself and the simplex collapses onto a bound when
-//! the optimum lies there. argmin's own stopping rule (standard deviation of the simplex costs)
-//! is replaced by SPEC §6's: simplex spread ≤ `x_tol` in the scaled log variables **and**
-//! objective spread ≤ `f_tol` relative, at most `max_iters` iterations; the simplex is mirrored
-//! from the evaluations argmin requests (see [`BoundedNm`]). The best point ever evaluated (in
-//! the box) is returned. A design that cannot be evaluated costs +∞, never NaN (STYLE.md habit
-//! 7), and is counted.
+//! [`nelder_mead`] runs argmin's Nelder–Mead from an explicit initial simplex. Nelder–Mead has
+//! no bounds, so it works in unconstrained coordinates u with the log coordinate
+//! y = ln LO + (ln HI − ln LO)(1 − cos u)/2 (the transformation of D'Errico's `fminsearchbnd`):
+//! every proposal maps into the box, the map is smooth, and an optimum on a bound becomes an
+//! ordinary smooth minimum at u = 0 or π, which the simplex reaches to round-off. (Clipping with
+//! a penalty was tried first: the simplex then crawls along the bound faces and the starts
+//! disagree by several per cent.) argmin's own stopping rule (standard deviation of the simplex
+//! costs) is replaced by SPEC §6's, measured in the scaled log variables: simplex spread ≤
+//! `x_tol` **and** objective spread ≤ `f_tol` relative, at most `max_iters` iterations per start;
+//! the simplex is mirrored from the evaluations argmin requests (see `BoundedNm`). A converged
+//! run is restarted from its best point with a fresh simplex until a restart gains no more than
+//! `f_tol` (the usual remedy for a simplex that collapses early), within the same iteration
+//! budget. The best point ever evaluated is returned. A design that cannot be evaluated costs
+//! +∞, never NaN (STYLE.md habit 7), and is counted.
 //!
 //! [`optimize`] runs several starts (the baseline, clipped into the box, plus seeded points) in
 //! parallel with rayon, collects them in input order (so the result does not depend on the
@@ -32,6 +36,7 @@ use crate::comfort::iso::{Weighting, ISO_BAND_HZ};
 use crate::comfort::sperling::SPERLING_BAND_HZ;
 use crate::error::{Error, Result};
 use crate::evaluate::{evaluate, Evaluation, PointIndices, Scenario};
+use crate::excitation::spectrum::WavelengthBand;
 use crate::model::Suspension;
 use argmin::core::{CostFunction, Executor, IterState, Problem as ArgminProblem, Solver, State, TerminationReason, TerminationStatus, KV};
 use argmin::solver::neldermead::NelderMead;
@@ -205,23 +210,21 @@ impl Objective {
     /// Refuses a scenario whose excited band misses the index's band (the objective would be 0
     /// for every design), e.g. `--speed-kmh 1`.
     pub fn check_scenario(&self, sc: &Scenario) -> Result<()> {
-        let (f0, f1) = sc.excited_hz;
+        self.check_excited(sc.spec.speed, &sc.spec.band)
+    }
+
+    /// The same check before a scenario is prepared: speed [m/s] and wavelength band.
+    pub fn check_excited(&self, speed: f64, band: &WavelengthBand) -> Result<()> {
+        let (f0, f1) = band.freq_range_hz(speed);
         let (b0, b1) = self.band_hz();
         if f1 > b0 && f0 < b1 {
             return Ok(());
         }
         Err(Error::invalid(
             "scenario",
+            format!("{:.4} km/h with wavelengths {}-{} m (excited band {:.4}-{:.4} Hz)", speed * 3.6, band.min_m, band.max_m, f0, f1),
             format!(
-                "{:.4} km/h with wavelengths {}-{} m (excited band {:.4}-{:.4} Hz)",
-                sc.spec.speed * 3.6,
-                sc.spec.band.min_m,
-                sc.spec.band.max_m,
-                f0,
-                f1
-            ),
-            format!(
-                "an excited band that overlaps the {:.1}-{:.0} Hz band of objective {} (raise --speed-kmh or widen --wavelength-m)",
+                "an excited band that overlaps the {}-{} Hz band of objective {} (raise --speed-kmh or widen --wavelength-m)",
                 b0,
                 b1,
                 self.label()
@@ -464,9 +467,8 @@ pub struct Problem {
     pub scenarios: Vec<Scenario>,
     /// How the per-condition values are combined.
     pub aggregate: Aggregate,
-    // CONSTRAINT-FIELD: re-enable once `constraints::Constraint` exists.
-    // /// Constraints (empty: the unconstrained problem of this file).
-    // pub constraints: Vec<constraints::Constraint>,
+    /// Constraints (empty: the unconstrained problem of this file; see [`constraints`]).
+    pub constraints: Vec<constraints::Constraint>,
 }
 
 impl Problem {
@@ -479,7 +481,7 @@ impl Problem {
         for sc in &scenarios {
             objective.check_scenario(sc)?;
         }
-        Ok(Problem { space, objective, point, scenarios, aggregate /* CONSTRAINT-FIELD , constraints: Vec::new() */ })
+        Ok(Problem { space, objective, point, scenarios, aggregate, constraints: Vec::new() })
     }
 
     /// The objective of one design: [`evaluate`] on every scenario, the index at the point,
@@ -565,9 +567,9 @@ impl OptimizeOptions {
 pub struct RunOutcome {
     /// Log coordinates of the best point ever evaluated (inside the box).
     pub best_y: Vec<f64>,
-    /// Its cost (the objective, not the bound penalty).
+    /// Its cost.
     pub best_cost: f64,
-    /// Cost evaluations of this start (initial simplex, iterations and the final bound snap).
+    /// Cost evaluations of this start (initial simplices, iterations, restarts).
     pub evaluations: usize,
     /// How many of them were +∞ (a design that could not be evaluated).
     pub infinite_costs: usize,
@@ -579,20 +581,19 @@ pub struct RunOutcome {
     pub history: Vec<f64>,
 }
 
-/// The cost argmin sees: the user's cost at the clipped point plus a linear penalty on the
-/// scaled distance outside the box; records every evaluation for the simplex mirror, the best
-/// point and the history.
+/// The cost argmin sees: the user's cost at the box point `map(u)` of the unconstrained
+/// coordinates `u` (see [`nelder_mead`]); records every evaluation for the simplex mirror, the
+/// best point and the history.
 struct BoxedCost<'a> {
     cost: &'a (dyn Fn(&[f64]) -> f64 + Sync),
     llo: Vec<f64>,
-    lhi: Vec<f64>,
     width: Vec<f64>,
     rec: RefCell<Record>,
 }
 
 #[derive(Default)]
 struct Record {
-    /// Evaluations since the mirror was last updated: (raw point, penalised cost).
+    /// Evaluations since the mirror was last updated: (u, cost).
     pending: Vec<(Vec<f64>, f64)>,
     best_y: Vec<f64>,
     best: f64,
@@ -600,14 +601,15 @@ struct Record {
     infinite: usize,
 }
 
-/// Weight of the linear bound penalty per unit scaled distance, relative to 1 + |cost|.
-const BOUND_PENALTY: f64 = 10.0;
-
 impl BoxedCost<'_> {
-    fn eval(&self, y: &[f64]) -> f64 {
-        let yc: Vec<f64> = y.iter().enumerate().map(|(i, &v)| clip(v, self.llo[i], self.lhi[i])).collect();
-        let d = y.iter().zip(&yc).zip(&self.width).map(|((a, b), w)| ((a - b) / w).powi(2)).sum::<f64>().sqrt();
-        let raw = (self.cost)(&yc);
+    /// Box coordinate of `u`: `y = ln LO + w (1 − cos u) / 2`, inside the box for every u.
+    fn map(&self, u: &[f64]) -> Vec<f64> {
+        u.iter().enumerate().map(|(i, &v)| self.llo[i] + self.width[i] * 0.5 * (1.0 - v.cos())).collect()
+    }
+
+    fn eval(&self, u: &[f64]) -> f64 {
+        let y = self.map(u);
+        let raw = (self.cost)(&y);
         let c = if raw.is_nan() { f64::INFINITY } else { raw };
         let mut r = self.rec.borrow_mut();
         if c == f64::INFINITY {
@@ -615,21 +617,20 @@ impl BoxedCost<'_> {
         }
         if r.history.is_empty() || c < r.best {
             r.best = c;
-            r.best_y = yc;
+            r.best_y = y;
         }
         let best = r.best;
         r.history.push(best);
-        let penalised = if d > 0.0 { c + (1.0 + c.abs()) * BOUND_PENALTY * d } else { c };
-        r.pending.push((y.to_vec(), penalised));
-        penalised
+        r.pending.push((u.to_vec(), c));
+        c
     }
 }
 
 impl CostFunction for BoxedCost<'_> {
     type Param = Vec<f64>;
     type Output = f64;
-    fn cost(&self, y: &Self::Param) -> std::result::Result<f64, argmin::core::Error> {
-        Ok(self.eval(y))
+    fn cost(&self, u: &Self::Param) -> std::result::Result<f64, argmin::core::Error> {
+        Ok(self.eval(u))
     }
 }
 
@@ -660,14 +661,16 @@ impl BoundedNm {
     }
 
     fn spread_ok(&self) -> bool {
-        let (best_y, best_c) = (&self.simplex[0].0, self.simplex[0].1);
+        let to_y = |u: &[f64]| -> Vec<f64> { u.iter().zip(&self.width).map(|(v, w)| w * 0.5 * (1.0 - v.cos())).collect() };
+        let best_c = self.simplex[0].1;
+        let best_y = to_y(&self.simplex[0].0);
         let fmax = self.simplex.iter().map(|v| v.1).fold(f64::NEG_INFINITY, f64::max);
         if !(best_c.is_finite() && fmax.is_finite()) {
             return false;
         }
         let f_ok = fmax - best_c <= self.f_tol * best_c.abs().max(f64::MIN_POSITIVE);
-        let x_ok = self.simplex.iter().all(|(y, _)| {
-            y.iter().zip(best_y).zip(&self.width).map(|((a, b), w)| ((a - b) / w).powi(2)).sum::<f64>().sqrt() <= self.x_tol
+        let x_ok = self.simplex.iter().all(|(u, _)| {
+            to_y(u).iter().zip(&best_y).zip(&self.width).map(|((a, b), w)| ((a - b) / w).powi(2)).sum::<f64>().sqrt() <= self.x_tol
         });
         f_ok && x_ok
     }
@@ -730,28 +733,30 @@ impl<'a> Solver<BoxedCost<'a>, NmState> for BoundedNm {
     }
 }
 
-/// Initial step of the simplex along each coordinate, as a fraction of its log-bound width.
-const INITIAL_STEP: f64 = 0.1;
+/// Initial step of the simplex along each unconstrained coordinate u [rad]: 0.25 rad moves a
+/// mid-box point by 12 % of the log width.
+const INITIAL_STEP: f64 = 0.25;
 
 /// Largest number of Nelder–Mead runs per start (the first plus restarts).
-const MAX_RESTARTS: usize = 20;
+const MAX_RESTARTS: usize = 5;
 
 /// Nelder–Mead (argmin) on `cost` over the log box of `space`, from `y0` (clipped into the box).
 ///
-/// `cost` takes log coordinates inside the box. The initial simplex is `y0` plus a step of
-/// 10 % of the log width along each coordinate (towards the inside when `y0` is near the upper
-/// bound). Proposals outside the box are evaluated at their projection plus a linear penalty.
-/// Termination: SPEC §6 (`opts.x_tol`, `opts.f_tol`, `opts.max_iters`). At the end, every
-/// coordinate of the best point within 1e-3 (scaled) of a bound is tried exactly on that bound
-/// and kept if the cost is not worse (so an optimum on a bound is reported on it). Returns the
-/// best point ever evaluated, which lies in the box.
+/// `cost` takes log coordinates (always inside the box; NaN is counted and treated as +∞). The
+/// search runs in the unconstrained coordinates u of the module docs; the initial simplex is
+/// u₀ plus a step of 0.25 rad along each coordinate (towards the middle of the box).
+/// Termination: SPEC §6 (`opts.x_tol`, `opts.f_tol` in the scaled log variables, at most
+/// `opts.max_iters` iterations in all), with restarts from the best point while they gain more
+/// than `f_tol`. Returns the best point ever evaluated, which lies in the box.
 pub fn nelder_mead(cost: &(dyn Fn(&[f64]) -> f64 + Sync), y0: &[f64], space: &DesignSpace, opts: &OptimizeOptions) -> RunOutcome {
-    let (llo, lhi) = space.log_bounds();
+    let (llo, _) = space.log_bounds();
     let width = space.log_widths();
     let y0 = space.clip_log(y0);
     let n = y0.len();
-    let mut boxed = BoxedCost { cost, llo: llo.clone(), lhi: lhi.clone(), width: width.clone(), rec: RefCell::new(Record::default()) };
-    let mut start = y0.clone();
+    let mut boxed = BoxedCost { cost, llo: llo.clone(), width: width.clone(), rec: RefCell::new(Record::default()) };
+    // u of a box point: the inverse of the map on [0, π].
+    let to_u = |y: &[f64]| -> Vec<f64> { y.iter().enumerate().map(|(i, &v)| (1.0 - 2.0 * (v - llo[i]) / width[i]).clamp(-1.0, 1.0).acos()).collect() };
+    let mut start = to_u(&y0);
     let mut iterations = 0usize;
     let mut converged = false;
     let mut previous = f64::INFINITY;
@@ -759,8 +764,7 @@ pub fn nelder_mead(cost: &(dyn Fn(&[f64]) -> f64 + Sync), y0: &[f64], space: &De
         let mut simplex = vec![start.clone()];
         for i in 0..n {
             let mut v = start.clone();
-            let h = INITIAL_STEP * width[i];
-            v[i] = if v[i] + h <= lhi[i] { v[i] + h } else { v[i] - h };
+            v[i] += if v[i] <= std::f64::consts::FRAC_PI_2 { INITIAL_STEP } else { -INITIAL_STEP };
             simplex.push(v);
         }
         let solver = BoundedNm {
@@ -784,27 +788,12 @@ pub fn nelder_mead(cost: &(dyn Fn(&[f64]) -> f64 + Sync), y0: &[f64], space: &De
         iterations += r.state.get_iter() as usize;
         converged = r.solver.converged;
         boxed = r.problem.problem.expect("argmin returns the problem");
-        // Snap coordinates next to a bound onto it, keeping the change only if not worse.
-        let (mut best_y, mut best) = {
-            let rec = boxed.rec.borrow();
-            (rec.best_y.clone(), rec.best)
+        let best = {
+            let mut rec = boxed.rec.borrow_mut();
+            rec.pending.clear();
+            start = to_u(&rec.best_y);
+            rec.best
         };
-        for i in 0..n {
-            for b in [llo[i], lhi[i]] {
-                let gap = (best_y[i] - b).abs() / width[i];
-                if gap > 0.0 && gap <= 1e-3 {
-                    let mut t = best_y.clone();
-                    t[i] = b;
-                    if boxed.eval(&t) <= best {
-                        let rec = boxed.rec.borrow();
-                        best = rec.best;
-                        best_y = rec.best_y.clone();
-                    }
-                }
-            }
-        }
-        boxed.rec.borrow_mut().pending.clear();
-        start = best_y;
         let improved = restart == 0 || previous - best > opts.f_tol * best.abs();
         previous = best;
         if !converged || !improved || iterations >= opts.max_iters || !best.is_finite() {

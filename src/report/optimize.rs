@@ -1,1 +1,515 @@
-//! Optimisation reports.
+//! The optimisation report (`rideopt --train T --objective O`): the summary as a JSON value (the
+//! `--json` output and `summary.json`), the terminal table, `summary.md`, the comparison table of
+//! `--train all`, `convergence.csv`, `resolved-config.toml` and the two SVG plots (weighted
+//! body-acceleration PSD of baseline and optimum; convergence of every start). Everything here
+//! returns values or writes into any `io::Write`; nothing touches a file.
+
+use crate::comfort::iso::{Weighting, ISO_BAND_HZ};
+use crate::comfort::sperling::{bv_squared, SPERLING_BAND_HZ};
+use crate::config::{BoundsFile, FactorsFile, Train, TrainFile, VehicleFile};
+use crate::evaluate::{Scenario, POINT_NAMES};
+use crate::model::modal::{modes, Modes};
+use crate::model::Suspension;
+use crate::optimize::{Objective, OptimizeOptions, OptimizeResult, Point, Problem};
+use crate::report::analysis::{evaluation_json, evaluation_text, modes_json, params_json, scenario_json, scenario_warnings, LIMITATIONS};
+use crate::report::svg::{render, Chart};
+use crate::response::freq::{delay_phasors, harmonic_response, structured_harmonic};
+use serde_json::{json, Value};
+use std::fmt::Write as _;
+use std::io::{self, Write};
+
+/// The tool name and version recorded in every output.
+pub fn tool_version() -> String {
+    format!("rideopt {}", env!("CARGO_PKG_VERSION"))
+}
+
+/// The hint printed when the optimum sits on a bound (SPEC §6: soft springs look good when
+/// travel is free).
+pub const BOUND_HINT: &str = "the optimum sits on the box: soft springs and stiff dampers look good while suspension \
+travel is free; rerun with --constrained to keep strokes and wheel loads no worse than the baseline (or widen --bounds)";
+
+/// One train's optimisation, as the report sees it.
+#[derive(Debug, Clone, Copy)]
+pub struct Run<'a> {
+    /// The train.
+    pub train: &'a Train,
+    /// The problem that was solved.
+    pub problem: &'a Problem,
+    /// Its result.
+    pub result: &'a OptimizeResult,
+    /// The options used.
+    pub options: &'a OptimizeOptions,
+}
+
+fn objective_json(o: &Objective) -> Value {
+    match o {
+        Objective::Iso2631(w) => json!(w.name()),
+        _ => Value::Null,
+    }
+}
+
+fn design_json(run: &Run, s: &Suspension, objective: f64) -> Value {
+    let p = run.problem;
+    let evals = p.evaluations_of(s);
+    let m = modes(&p.scenarios[0].vehicle.with_suspension(*s));
+    let ratio: serde_json::Map<String, Value> = crate::optimize::Var::ALL
+        .iter()
+        .map(|v| (v.name().to_string(), json!(s.to_array()[v.index()] / p.space.baseline.to_array()[v.index()])))
+        .collect();
+    json!({
+        "params": params_json(s),
+        "ratio_to_baseline": ratio,
+        "objective": objective,
+        "evaluation": evaluation_json(&evals[0]),
+        "evaluations_per_condition": if evals.len() > 1 { Value::Array(evals.iter().map(evaluation_json).collect()) } else { Value::Null },
+        "modes": modes_json(&m),
+        "body_bounce_hz": m.body_bounce_hz(),
+    })
+}
+
+/// The `summary.json` object of one train (the shape issue 3 asks for, plus details).
+pub fn summary_json(run: &Run) -> Value {
+    let (p, r) = (run.problem, run.result);
+    let bounds: serde_json::Map<String, Value> =
+        p.space.vars.iter().enumerate().map(|(i, v)| (v.name().to_string(), json!([p.space.lo[i], p.space.hi[i]]))).collect();
+    let sens: serde_json::Map<String, Value> = r.sensitivities.iter().map(|(v, d)| (v.name().to_string(), json!(d))).collect();
+    let mut warnings: Vec<String> = Vec::new();
+    for sc in &p.scenarios {
+        for w in scenario_warnings(sc) {
+            if !warnings.contains(&w) {
+                warnings.push(w);
+            }
+        }
+    }
+    if r.baseline_clipped {
+        warnings.push("the box excludes the baseline: start 0 is the baseline clipped into the box".into());
+    }
+    let unconverged = r.starts.iter().filter(|s| !s.converged).count();
+    if unconverged > 0 {
+        warnings.push(format!("{unconverged} of {} starts stopped at the iteration limit without meeting the termination test", r.starts.len()));
+    }
+    json!({
+        "train": run.train.key,
+        "train_name": run.train.name,
+        "tool": tool_version(),
+        "objective": p.objective.name(),
+        "weighting": objective_json(&p.objective),
+        "objective_unit": p.objective.unit(),
+        "point": p.point.name(),
+        "aggregate": p.aggregate.name(),
+        "scenario": scenario_json(&p.scenarios[0]),
+        "scenarios": p.scenarios.iter().map(scenario_json).collect::<Vec<_>>(),
+        "vars": p.space.vars.iter().map(|v| v.name()).collect::<Vec<_>>(),
+        "bounds": bounds,
+        "baseline": design_json(run, &r.baseline, r.baseline_objective),
+        "optimum": design_json(run, &r.optimum, r.optimum_objective),
+        "improvement_pct": r.improvement_pct,
+        "active_bounds": r.active_bounds,
+        "sensitivities": sens,
+        "per_condition": r.per_condition,
+        "starts_spread": r.starts_spread,
+        "baseline_clipped": r.baseline_clipped,
+        "best_start": r.best_start,
+        "starts": r.starts.iter().enumerate().map(|(i, s)| json!({
+            "start": i,
+            "best_objective": s.best_cost,
+            "params": params_json(&p.space.design(&s.best_y)),
+            "evaluations": s.evaluations,
+            "iterations": s.iterations,
+            "converged": s.converged,
+            "infinite_costs": s.infinite_costs,
+        })).collect::<Vec<_>>(),
+        "evaluations": r.evaluations,
+        "infinite_costs": r.infinite_costs,
+        "constrained": r.constrained,
+        "options": run.options,
+        "termination": "Nelder-Mead (argmin) in bounded log space: simplex spread <= x_tol (scaled log variables) and objective spread <= f_tol (relative), at most max_iters iterations per start; restarts from the best point while they gain more than f_tol",
+        "warnings": warnings,
+        "limitations": LIMITATIONS,
+        "wall_s": r.wall_s,
+    })
+}
+
+fn fmt_obj(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.5}")
+    } else {
+        "inf".into()
+    }
+}
+
+fn scenario_line(sc: &Scenario) -> String {
+    format!(
+        "{:.1} km/h, track {}, wavelengths {}-{} m, excited band {:.3}-{:.2} Hz, {} frequency nodes (grid for box {:.3}x-{:.3}x)",
+        sc.spec.speed * 3.6,
+        sc.spec.spectrum.name(),
+        sc.spec.band.min_m,
+        sc.spec.band.max_m,
+        sc.excited_hz.0,
+        sc.excited_hz.1,
+        sc.node_count(),
+        sc.spec.box_lo,
+        sc.spec.box_hi
+    )
+}
+
+fn objective_title(p: &Problem) -> String {
+    let unit = if p.objective.unit().is_empty() { String::new() } else { format!(" [{}]", p.objective.unit()) };
+    let agg = if p.scenarios.len() > 1 { format!(", {} over {} conditions", p.aggregate.name(), p.scenarios.len()) } else { String::new() };
+    format!("{}{} at the body {}{}", p.objective.label(), unit, p.point.name(), agg)
+}
+
+fn modes_side_by_side(a: &Modes, b: &Modes) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "  {:<26} {:>10} {:>10}   (undamped natural frequencies [Hz])", "mode", "baseline", "optimum");
+    for (i, u) in a.undamped.iter().enumerate() {
+        let o = b.undamped.get(i).map_or(String::from("-"), |m| format!("{:.4}", m.freq_hz));
+        let kind = if b.undamped.get(i).is_some_and(|m| m.kind != u.kind) { format!("{} / {}", u.kind, b.undamped[i].kind) } else { u.kind.to_string() };
+        let _ = writeln!(s, "  {:<26} {:>10.4} {:>10}", kind, u.freq_hz, o);
+    }
+    let _ = writeln!(s, "  damped modes (|l|/2pi Hz, zeta):");
+    let n = a.damped.len().max(b.damped.len());
+    let cell = |m: Option<&crate::model::modal::DampedMode>| {
+        m.map_or(String::new(), |d| format!("{:<24} {:>7.4} {:>6.3}{}", d.kind, d.freq_hz, d.damping_ratio, if d.overdamped { " real" } else { "     " }))
+    };
+    let _ = writeln!(s, "  {:<44} | {}", "baseline", "optimum");
+    for i in 0..n {
+        let _ = writeln!(s, "  {:<44} | {}", cell(a.damped.get(i)), cell(b.damped.get(i)));
+    }
+    s
+}
+
+/// The terminal report of one train.
+pub fn summary_text(run: &Run) -> String {
+    let (p, r, t) = (run.problem, run.result, run.train);
+    let mut s = String::new();
+    let _ = writeln!(s, "rideopt optimize: {} ({})", t.name, t.key);
+    if let Some(n) = &t.note {
+        let _ = writeln!(s, "  note: {n}");
+    }
+    let _ = writeln!(s, "Objective: {}", objective_title(p));
+    for sc in &p.scenarios {
+        let _ = writeln!(s, "Scenario: {}", scenario_line(sc));
+    }
+    let _ = writeln!(s);
+    let base = p.space.baseline.to_array();
+    let opt = r.optimum.to_array();
+    let _ = writeln!(s, "  {:<5} {:<6} {:>12} {:>12} {:>8}   {:<27} {:>11}", "var", "unit", "baseline", "optimum", "ratio", "box", "dln f/dln x");
+    for v in crate::optimize::Var::ALL {
+        let i = v.index();
+        let (boxs, sens) = match p.space.vars.iter().position(|w| *w == v) {
+            Some(k) => {
+                let flag = r.active_bounds.iter().find(|a| a.starts_with(v.name())).map_or("", |a| if a.ends_with("lower") { " <lower" } else { " <upper" });
+                (
+                    format!("{:.4e}-{:.4e}{}", p.space.lo[k], p.space.hi[k], flag),
+                    r.sensitivities.iter().find(|(w, _)| *w == v).map_or(String::new(), |(_, d)| format!("{d:+.4}")),
+                )
+            }
+            None => ("(fixed at baseline)".to_string(), String::new()),
+        };
+        let _ = writeln!(s, "  {:<5} {:<6} {:>12.5e} {:>12.5e} {:>8.4}   {:<27} {:>11}", v.name(), v.unit(), base[i], opt[i], opt[i] / base[i], boxs, sens);
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        "Objective {}: baseline {} -> optimum {}   improvement {:.2} %",
+        p.objective.label(),
+        fmt_obj(r.baseline_objective),
+        fmt_obj(r.optimum_objective),
+        r.improvement_pct
+    );
+    if p.scenarios.len() > 1 {
+        let _ = writeln!(s, "  {:>10} {:<14} {:>10} {:>10} {:>8}", "speed km/h", "track", "baseline", "optimum", "change %");
+        for c in &r.per_condition {
+            let _ = writeln!(s, "  {:>10.1} {:<14} {:>10} {:>10} {:>8.2}", c.speed_kmh, c.track, fmt_obj(c.baseline), fmt_obj(c.optimum), 100.0 * (c.baseline - c.optimum) / c.baseline);
+        }
+    }
+    if r.active_bounds.is_empty() {
+        let _ = writeln!(s, "Active bounds: none (interior optimum)");
+    } else {
+        let _ = writeln!(s, "Active bounds: {}", r.active_bounds.join(", "));
+        if r.constrained.is_none() {
+            let _ = writeln!(s, "  hint: {BOUND_HINT}");
+        }
+    }
+    if let Some(c) = &r.constrained {
+        let _ = writeln!(s, "Constraints ({}):", if c.feasible { "feasible" } else { "NO FEASIBLE DESIGN IN THE BOX: least-violating design" });
+        let _ = writeln!(s, "  {:<36} {:>11} {:>11} {:>11} {:>11} {:>7} {:>11}", "constraint", "limit", "baseline", "optimum", "margin", "active", "multiplier");
+        for row in &c.constraints {
+            let _ = writeln!(
+                s,
+                "  {:<36} {:>11.4e} {:>11.4e} {:>11.4e} {:>11.3e} {:>7} {:>11}",
+                row.name,
+                row.limit,
+                row.baseline,
+                row.optimum,
+                row.margin,
+                if row.active { "yes" } else { "" },
+                row.multiplier.map_or(String::new(), |m| format!("{m:.4e}"))
+            );
+        }
+        if let Some(f) = &c.low_bounce_flag {
+            let _ = writeln!(s, "  warning: {f}");
+        }
+    }
+    let eb = p.evaluations_of(&r.baseline);
+    let eo = p.evaluations_of(&r.optimum);
+    let _ = writeln!(s, "\nComfort indices, baseline (first condition):");
+    s += &evaluation_text(&eb[0]);
+    let _ = writeln!(s, "Comfort indices, optimum (first condition):");
+    s += &evaluation_text(&eo[0]);
+    let mb = modes(&p.scenarios[0].vehicle.with_suspension(r.baseline));
+    let mo = modes(&p.scenarios[0].vehicle.with_suspension(r.optimum));
+    let _ = writeln!(s, "Modes:");
+    s += &modes_side_by_side(&mb, &mo);
+    let conv = r.starts.iter().filter(|x| x.converged).count();
+    let _ = writeln!(
+        s,
+        "Starts: {} (best: start {}{}), converged {}/{}, spread of the starts' best objectives {:.3e}",
+        r.starts.len(),
+        r.best_start,
+        if r.best_start == 0 { " = the baseline" } else { "" },
+        conv,
+        r.starts.len(),
+        r.starts_spread
+    );
+    if r.baseline_clipped {
+        let _ = writeln!(s, "  note: the box excludes the baseline; start 0 is the baseline clipped into the box");
+    }
+    let _ = writeln!(
+        s,
+        "Evaluations: {} ({} could not be evaluated), wall time {:.1} ms ({:.0} evaluations/s)",
+        r.evaluations,
+        r.infinite_costs,
+        r.wall_s * 1e3,
+        r.evaluations as f64 / r.wall_s.max(1e-12)
+    );
+    s
+}
+
+/// The comparison table of several trains (`--train all`).
+pub fn comparison_text(runs: &[Run]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "Comparison ({}):", runs.first().map_or(String::new(), |r| objective_title(r.problem)));
+    let _ = writeln!(
+        s,
+        "  {:<11} {:>10} {:>10} {:>8}  {:>7} {:>7} {:>7} {:>7}  {:<36} {:>7} {:>8}",
+        "train", "baseline", "optimum", "impr. %", "k1z x", "c1z x", "k2z x", "c2z x", "active bounds", "evals", "wall ms"
+    );
+    for run in runs {
+        let r = run.result;
+        let ratio: Vec<f64> = r.optimum.to_array().iter().zip(r.baseline.to_array()).map(|(o, b)| o / b).collect();
+        let _ = writeln!(
+            s,
+            "  {:<11} {:>10} {:>10} {:>8.2}  {:>7.3} {:>7.3} {:>7.3} {:>7.3}  {:<36} {:>7} {:>8.1}",
+            run.train.key,
+            fmt_obj(r.baseline_objective),
+            fmt_obj(r.optimum_objective),
+            r.improvement_pct,
+            ratio[0],
+            ratio[1],
+            ratio[2],
+            ratio[3],
+            if r.active_bounds.is_empty() { "none".to_string() } else { r.active_bounds.join(",") },
+            r.evaluations,
+            r.wall_s * 1e3
+        );
+    }
+    s
+}
+
+/// `summary.md` of one train (the terminal report in a code block, with a heading).
+pub fn summary_md(run: &Run) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# rideopt optimisation: {} ({})\n", run.train.name, run.train.key);
+    let _ = writeln!(s, "Objective: {}. Tool: {}.\n", objective_title(run.problem), tool_version());
+    let _ = writeln!(s, "```text\n{}```\n", summary_text(run));
+    let _ = writeln!(s, "Files: `summary.json` (everything, SI units), `convergence.csv`, `resolved-config.toml`, `psd.svg`, `convergence.svg`.\n");
+    let _ = writeln!(s, "{LIMITATIONS}");
+    s
+}
+
+/// `summary.md` of several trains: the comparison table, then each train's report.
+pub fn comparison_md(runs: &[Run]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# rideopt optimisation: {} trains\n", runs.len());
+    let _ = writeln!(s, "```text\n{}```\n", comparison_text(runs));
+    for run in runs {
+        let _ = writeln!(s, "## {} ({})\n\n```text\n{}```\n", run.train.name, run.train.key, summary_text(run));
+    }
+    let _ = writeln!(s, "{LIMITATIONS}");
+    s
+}
+
+/// `convergence.csv`: `start,evaluation,best_objective` for every evaluation of every start
+/// (start 0 = the baseline; evaluations counted from 1 within each start).
+pub fn write_convergence_csv(mut w: impl Write, r: &OptimizeResult) -> io::Result<()> {
+    writeln!(w, "start,evaluation,best_objective")?;
+    for (i, s) in r.starts.iter().enumerate() {
+        for (k, c) in s.history.iter().enumerate() {
+            writeln!(w, "{i},{},{c:e}", k + 1)?;
+        }
+    }
+    Ok(())
+}
+
+/// The point whose PSD is plotted: the objective's point, or for `max` the point where the
+/// optimum's objective is largest on the first condition.
+fn plot_point(p: &Problem, optimum: &Suspension) -> usize {
+    match p.point {
+        Point::Centre => 0,
+        Point::Front => 1,
+        Point::Rear => 2,
+        Point::Max => {
+            let e = &p.evaluations_of(optimum)[0];
+            (0..3).max_by(|&a, &b| p.objective.value(&e.points[a]).total_cmp(&p.objective.value(&e.points[b]))).unwrap_or(0)
+        }
+    }
+}
+
+/// The weighted body-acceleration PSD [(m/s²)²/Hz] of a design at `n` log-spaced frequencies of
+/// the first condition's excited band, at body point `point` (0 centre, 1 front, 2 rear), with
+/// the objective's weighting (B_v for wz; Wk or Wb for iso2631; none for wz-seed and a-rms;
+/// zero outside the weighting's band). Returns (f [Hz], G_w).
+pub fn weighted_psd(p: &Problem, design: &Suspension, point: usize, n: usize) -> (Vec<f64>, Vec<f64>) {
+    let sc = &p.scenarios[0];
+    let v = sc.vehicle.with_suspension(*design);
+    let (f0, f1) = sc.excited_hz;
+    let mut fs = Vec::with_capacity(n);
+    let mut gs = Vec::with_capacity(n);
+    for i in 0..n {
+        let f = f0 * (f1 / f0).powf(i as f64 / (n.max(2) - 1) as f64);
+        let inputs = delay_phasors(&v, f, sc.spec.speed);
+        let h = structured_harmonic(&v, f, inputs).unwrap_or_else(|| harmonic_response(&v, f, inputs));
+        let g = h.accel[point].norm_sqr() * sc.spec.spectrum.temporal_psd(f, sc.spec.speed, &sc.spec.band);
+        let inside = |b: (f64, f64)| f >= b.0 && f <= b.1;
+        let w = match p.objective {
+            Objective::Wz => {
+                if inside(SPERLING_BAND_HZ) {
+                    bv_squared(f)
+                } else {
+                    0.0
+                }
+            }
+            Objective::Iso2631(wt) => {
+                if inside(ISO_BAND_HZ) && wt != Weighting::Wd {
+                    wt.magnitude_squared(f)
+                } else {
+                    0.0
+                }
+            }
+            Objective::WzSeed | Objective::ARms => 1.0,
+        };
+        fs.push(f);
+        gs.push(g * w);
+    }
+    (fs, gs)
+}
+
+/// `psd.svg`: the weighted body-acceleration PSD of baseline and optimum (first condition).
+pub fn psd_svg(p: &Problem, r: &OptimizeResult) -> crate::Result<String> {
+    let point = plot_point(p, &r.optimum);
+    let (f, gb) = weighted_psd(p, &r.baseline, point, 600);
+    let (_, go) = weighted_psd(p, &r.optimum, point, 600);
+    let lf: Vec<f64> = f.iter().map(|x| x.log10()).collect();
+    let weighting = match p.objective {
+        Objective::Wz => "B_v-weighted",
+        Objective::Iso2631(w) => w.name(),
+        _ => "unweighted",
+    };
+    let sc = &p.scenarios[0];
+    let chart = Chart::new(
+        format!(
+            "{} body acceleration PSD at the {}, {:.0} km/h {}",
+            weighting,
+            POINT_NAMES[point],
+            sc.spec.speed * 3.6,
+            sc.spec.spectrum.name()
+        ),
+        "log10(f / 1 Hz)",
+        "G_w [(m/s^2)^2/Hz]",
+    )
+    .line(format!("baseline ({} = {})", p.objective.label(), fmt_obj(r.baseline_objective)), &lf, &gb)
+    .line(format!("optimum ({} = {})", p.objective.label(), fmt_obj(r.optimum_objective)), &lf, &go);
+    render(&chart)
+}
+
+/// `convergence.svg`: best objective so far against the evaluation number, every start.
+pub fn convergence_svg(p: &Problem, r: &OptimizeResult) -> crate::Result<String> {
+    let xs: Vec<Vec<f64>> = r.starts.iter().map(|s| (1..=s.history.len()).map(|k| k as f64).collect()).collect();
+    let ys: Vec<Vec<f64>> = r.starts.iter().map(|s| s.history.iter().map(|c| if c.is_finite() { *c } else { f64::NAN }).collect()).collect();
+    let mut chart = Chart::new(
+        format!("Convergence of {} starts (best: start {})", r.starts.len(), r.best_start),
+        "evaluation",
+        format!("best {} so far", p.objective.label()),
+    );
+    for (i, (x, y)) in xs.iter().zip(&ys).enumerate() {
+        chart = chart.line(if i == 0 { "start 0 (baseline)".to_string() } else { format!("start {i}") }, x, y);
+    }
+    render(&chart)
+}
+
+/// `resolved-config.toml`: the tool version, the train exactly as used (its `[train]` table is a
+/// valid `--config` file on its own once the `train.` prefix is dropped), the resolved
+/// scenario(s) and the optimisation options.
+pub fn resolved_config_toml(run: &Run) -> String {
+    let t = run.train;
+    let v = &t.vehicle;
+    let s = v.suspension;
+    let f = v.factors;
+    let file = TrainFile {
+        key: t.key.clone(),
+        name: t.name.clone(),
+        service_speed_kmh: t.service_speed_kmh(),
+        note: t.note.clone(),
+        vehicle: VehicleFile {
+            m_c: v.m_c,
+            i_c: v.i_c,
+            bogie_spacing_m: 2.0 * v.l_c,
+            m_b: v.m_b,
+            i_b: v.i_b,
+            wheelbase_m: 2.0 * v.l_b,
+            k1z: s.k1z,
+            c1z: s.c1z,
+            k2z: s.k2z,
+            c2z: s.c2z,
+            m_w: v.m_w,
+        },
+        element_factors: if f.is_unity() { None } else { Some(FactorsFile { k1z: Some(f.k1z), c1z: Some(f.c1z), k2z: Some(f.k2z), c2z: Some(f.c2z) }) },
+        bounds: if t.bounds == BoundsFile::default() { None } else { Some(t.bounds) },
+    };
+    let p = run.problem;
+    let scen: Vec<Value> = p
+        .scenarios
+        .iter()
+        .map(|sc| {
+            json!({
+                "speed_kmh": sc.spec.speed * 3.6,
+                "track": sc.spec.spectrum.name(),
+                "wavelength_m": [sc.spec.band.min_m, sc.spec.band.max_m],
+                "grid_box": [sc.spec.box_lo, sc.spec.box_hi],
+                "frequency_nodes": sc.node_count(),
+            })
+        })
+        .collect();
+    let bounds: serde_json::Map<String, Value> =
+        p.space.vars.iter().enumerate().map(|(i, v)| (v.name().to_string(), json!([p.space.lo[i], p.space.hi[i]]))).collect();
+    let opt = json!({
+        "objective": p.objective.name(),
+        "weighting": match p.objective { Objective::Iso2631(w) => w.name().to_string(), _ => "none".to_string() },
+        "point": p.point.name(),
+        "aggregate": p.aggregate.name(),
+        "vars": p.space.vars.iter().map(|v| v.name()).collect::<Vec<_>>(),
+        "bounds": bounds,
+        "starts": run.options.starts,
+        "seed": run.options.seed,
+        "max_iters": run.options.max_iters,
+        "x_tol": run.options.x_tol,
+        "f_tol": run.options.f_tol,
+        "constraints": p.constraints.iter().map(|c| c.name()).collect::<Vec<_>>(),
+    });
+    let doc = json!({ "tool": tool_version(), "train": file, "scenario": scen, "optimize": opt });
+    let mut out = String::from("# Resolved configuration of this rideopt run (SI units unless the key says otherwise).\n");
+    out += &toml::to_string(&doc).unwrap_or_else(|e| format!("# could not format the configuration as TOML: {e}\n"));
+    out
+}

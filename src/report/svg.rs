@@ -51,7 +51,14 @@ pub struct Chart<'a> {
 impl<'a> Chart<'a> {
     /// An 900×480 chart with thinning to 4000 points per series.
     pub fn new(title: impl Into<String>, x_label: impl Into<String>, y_label: impl Into<String>) -> Self {
-        Chart { title: title.into(), x_label: x_label.into(), y_label: y_label.into(), series: Vec::new(), size: (900, 480), max_points: 4000 }
+        Chart {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            series: Vec::new(),
+            size: (900, 480),
+            max_points: 4000,
+        }
     }
 
     /// Adds a line series.
@@ -67,8 +74,14 @@ impl<'a> Chart<'a> {
     }
 }
 
-const COLOURS: [RGBColor; 6] =
-    [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(255, 127, 14), RGBColor(148, 103, 189), RGBColor(140, 86, 75)];
+const COLOURS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
 
 /// Keeps first/min/max/last per bucket of consecutive points (order preserved).
 fn thin(x: &[f64], y: &[f64], max_points: usize) -> Vec<(f64, f64)> {
@@ -130,7 +143,11 @@ fn range<'a>(series: &[Series<'a>], pick: impl Fn(&Series<'a>) -> &'a [f64]) -> 
 pub fn render(chart: &Chart) -> Result<String> {
     for s in &chart.series {
         if s.x.len() != s.y.len() {
-            return Err(Error::invalid(format!("series '{}'", s.label), format!("{} x / {} y", s.x.len(), s.y.len()), "equal lengths"));
+            return Err(Error::invalid(
+                format!("series '{}'", s.label),
+                format!("{} x / {} y", s.x.len(), s.y.len()),
+                "equal lengths",
+            ));
         }
     }
     let (x0, x1) = range(&chart.series, |s| s.x);
@@ -193,7 +210,8 @@ mod tests {
     fn renders_lines_and_points_with_labels() {
         let x: Vec<f64> = (0..100).map(|i| i as f64 * 0.1).collect();
         let y: Vec<f64> = x.iter().map(|t| t.sin()).collect();
-        let svg = render(&Chart::new("A title", "t [s]", "z [m]").line("sine", &x, &y).points("pts", &x[..5], &y[..5])).unwrap();
+        let svg = render(&Chart::new("A title", "t [s]", "z [m]").line("sine", &x, &y).points("pts", &x[..5], &y[..5]))
+            .unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("A title") && svg.contains("t [s]") && svg.contains("sine"));
     }
 

@@ -110,7 +110,12 @@ struct Disc<const N: usize, const M: usize> {
     g1: SMatrix<f64, N, M>,
 }
 
-fn discretise<const N: usize, const M: usize>(a: &SMatrix<f64, N, N>, b: &SMatrix<f64, N, M>, h: f64, hold: Hold) -> Disc<N, M> {
+fn discretise<const N: usize, const M: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, M>,
+    h: f64,
+    hold: Hold,
+) -> Disc<N, M> {
     let size = match hold {
         Hold::Zero => N + M,
         Hold::FirstOrder => N + 2 * M,
@@ -294,28 +299,25 @@ pub fn simulate_with(
             let a_p2 = a_p.row(2).into_owned();
             let (bb2, bp2) = (b_b[2], b_p[2]);
             let mut u = block_inputs(&z);
-            let emit = |k: usize,
-                        xb: &SVector<f64, 4>,
+            let emit = |xb: &SVector<f64, 4>,
                         xp: &SVector<f64, 4>,
                         xf: &SVector<f64, 2>,
                         xr: &SVector<f64, 2>,
                         u: (f64, f64, f64, f64),
                         z: [f64; 4],
-                        zd: [f64; 4],
-                        sink: &mut dyn FnMut(usize, &Sample)| {
+                        zd: [f64; 4]| {
                 let zbar_d = xb[3] + mcw_b * u.0;
                 let delta_d = xp[3] + mcw_p * u.1;
-                let s = Sample {
+                Sample {
                     q: [xb[0], xp[0], xb[1] + xp[1], xf[0], xb[1] - xp[1], xr[0]],
                     qd: [xb[2], xp[2], zbar_d + delta_d, xf[1] + mcw_t * u.2, zbar_d - delta_d, xr[1] + mcw_t * u.3],
                     zc_dd: (a_b2 * xb)[0] + bb2 * u.0,
                     thc_dd: (a_p2 * xp)[0] + bp2 * u.1,
                     zw: z,
                     zw_d: zd,
-                };
-                sink(k, &s);
+                }
             };
-            emit(0, &xb, &xp, &xf, &xr, u, z, zd, &mut sink);
+            sink(0, &emit(&xb, &xp, &xf, &xr, u, z, zd));
             for k in 1..=n {
                 (z, zd) = stream.at(k);
                 let un = block_inputs(&z);
@@ -324,7 +326,7 @@ pub fn simulate_with(
                 xf = bogie.phi * xf + bogie.g0 * u.2 + bogie.g1 * un.2;
                 xr = bogie.phi * xr + bogie.g0 * u.3 + bogie.g1 * un.3;
                 u = un;
-                emit(k, &xb, &xp, &xf, &xr, u, z, zd, &mut sink);
+                sink(k, &emit(&xb, &xp, &xf, &xr, u, z, zd));
             }
         }
         Path::Full { d, a, b, mcw } => {
@@ -334,27 +336,26 @@ pub fn simulate_with(
                 x[6 + i] = v0[i];
             }
             let mut u = nalgebra::Vector4::from(z);
-            let emit = |k: usize, x: &SVector<f64, 12>, u: &nalgebra::Vector4<f64>, zd: [f64; 4], sink: &mut dyn FnMut(usize, &Sample)| {
+            let emit = |x: &SVector<f64, 12>, u: &nalgebra::Vector4<f64>, zd: [f64; 4]| {
                 let qd = x.fixed_rows::<6>(6) + mcw * u;
                 let acc0 = a.row(6) * x + b.row(6) * u;
                 let acc1 = a.row(7) * x + b.row(7) * u;
-                let s = Sample {
+                Sample {
                     q: [x[0], x[1], x[2], x[3], x[4], x[5]],
                     qd: qd.into(),
                     zc_dd: acc0[0],
                     thc_dd: acc1[0],
                     zw: (*u).into(),
                     zw_d: zd,
-                };
-                sink(k, &s);
+                }
             };
-            emit(0, &x, &u, zd, &mut sink);
+            sink(0, &emit(&x, &u, zd));
             for k in 1..=n {
                 (z, zd) = stream.at(k);
                 let un = nalgebra::Vector4::from(z);
                 x = d.phi * x + d.g0 * u + d.g1 * un;
                 u = un;
-                emit(k, &x, &u, zd, &mut sink);
+                sink(k, &emit(&x, &u, zd));
             }
         }
     }
@@ -481,7 +482,14 @@ pub fn simulate_full(vehicle: &Vehicle, input: &WheelInput, dt: f64, n: usize, s
     simulate_impl(vehicle, input, dt, n, start, true)
 }
 
-fn simulate_impl(vehicle: &Vehicle, input: &WheelInput, dt: f64, n: usize, start: Start, full: bool) -> Result<History> {
+fn simulate_impl(
+    vehicle: &Vehicle,
+    input: &WheelInput,
+    dt: f64,
+    n: usize,
+    start: Start,
+    full: bool,
+) -> Result<History> {
     let cap = n + 1;
     let col = || Vec::with_capacity(cap);
     let mut h = History {
@@ -509,7 +517,12 @@ fn simulate_impl(vehicle: &Vehicle, input: &WheelInput, dt: f64, n: usize, start
         h.acc[2].push(s.zc_dd - lc * s.thc_dd);
         h.secondary_stroke[0].push(q[2] - q[0] - lc * q[1]);
         h.secondary_stroke[1].push(q[4] - q[0] + lc * q[1]);
-        let d = [s.zw[0] - q[2] - lb * q[3], s.zw[1] - q[2] + lb * q[3], s.zw[2] - q[4] - lb * q[5], s.zw[3] - q[4] + lb * q[5]];
+        let d = [
+            s.zw[0] - q[2] - lb * q[3],
+            s.zw[1] - q[2] + lb * q[3],
+            s.zw[2] - q[4] - lb * q[5],
+            s.zw[3] - q[4] + lb * q[5],
+        ];
         let dd = [
             s.zw_d[0] - qd[2] - lb * qd[3],
             s.zw_d[1] - qd[2] + lb * qd[3],
@@ -533,7 +546,12 @@ pub fn run_in_s(vehicle: &Vehicle) -> f64 {
 
 /// The seed experiment (SPEC §2.3): `signal` on wheelsets 1 and 2 from rest, `duration` [s]
 /// at `dt` [s] (the paper: 20 s at 1 ms).
-pub fn seed_run(vehicle: &Vehicle, signal: crate::excitation::inputs::SeedSignal, dt: f64, duration: f64) -> Result<History> {
+pub fn seed_run(
+    vehicle: &Vehicle,
+    signal: crate::excitation::inputs::SeedSignal,
+    dt: f64,
+    duration: f64,
+) -> Result<History> {
     let n = step_count(duration, dt)?;
     check_dt(vehicle, dt, None)?;
     simulate(vehicle, &WheelInput::seed(signal), dt, n, Start::Rest)
@@ -636,10 +654,15 @@ mod tests {
                 simulate_with(&v, &input, dt, n, Start::Rest, full, |kk, smp| {
                     let t = kk as f64 * dt;
                     let r = th_inf + (-sigma * t).exp() * (a * (wd * t).cos() + b * (wd * t).sin());
-                    let rd = (-sigma * t).exp() * ((-sigma * a + wd * b) * (wd * t).cos() + (-sigma * b - wd * a) * (wd * t).sin());
+                    let rd = (-sigma * t).exp()
+                        * ((-sigma * a + wd * b) * (wd * t).cos() + (-sigma * b - wd * a) * (wd * t).sin());
                     max_ref = max_ref.max(r.abs());
                     err = err.max((smp.q[3] - r).abs());
-                    assert!((smp.qd[3] - rd).abs() < 1e-6 * (lb * s.c1z * h / ib), "{key} t={t}: θ̇ {} vs {rd}", smp.qd[3]);
+                    assert!(
+                        (smp.qd[3] - rd).abs() < 1e-6 * (lb * s.c1z * h / ib),
+                        "{key} t={t}: θ̇ {} vs {rd}",
+                        smp.qd[3]
+                    );
                     // The rear bogie is not excited.
                     assert!(smp.q[5].abs() < 1e-15);
                 })
@@ -655,7 +678,11 @@ mod tests {
         let v = thalys();
         let inputs = [
             WheelInput::seed(SeedSignal::Random { seed: 3 }),
-            WheelInput::Sine { amplitude_m: [0.01, 0.008, 0.006, 0.004], freq_hz: 3.0, delay_s: [0.0, 0.01, 0.1, 0.13] },
+            WheelInput::Sine {
+                amplitude_m: [0.01, 0.008, 0.006, 0.004],
+                freq_hz: 3.0,
+                delay_s: [0.0, 0.01, 0.1, 0.13],
+            },
         ];
         for input in &inputs {
             let a = simulate(&v, input, 1e-3, 5000, Start::Equilibrium).unwrap();

@@ -7,6 +7,8 @@
 
 pub mod lhs;
 pub mod plan;
+pub mod post;
+pub mod rows;
 pub mod sobol;
 
 pub use plan::{DesignVar, Method, Plan, PlanFile, RankPoint, Resolver, Scale, Shard, VAR_NAMES};

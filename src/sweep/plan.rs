@@ -277,7 +277,7 @@ impl PlanFile {
     /// Parses the TOML text; `source_name` names the file in errors.
     pub fn parse(text: &str, source_name: &str) -> Result<PlanFile> {
         toml::from_str(text).map_err(|e| {
-            let line = e.span().map(|s| text[..s.start.min(text.len())].lines().count().max(1)).unwrap_or(0);
+            let line = e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1).unwrap_or(0);
             Error::parse(source_name, line, e.message().to_string())
         })
     }
@@ -721,11 +721,10 @@ tracks = ["german-low"]
     #[test]
     fn hash_ignores_layout_and_sees_values() {
         let a = Plan::from_toml_str(ISSUE_PLAN, "a").unwrap();
-        let reordered = ISSUE_PLAN.replace("[vars.c1z]\nmin = 10e3\nmax = 100e3\nscale = \"log\"\n", "")
-            + "[vars.c1z]\nmax = 1e5 # comment\nmin = 10000.0\n";
-        let reordered = reordered.replace("[scenario]", "[scenario_]").replace("[scenario_]", "[scenario]");
-        // Move the c1z table after the scenario table: TOML keeps it a vars entry.
-        let b = Plan::from_toml_str(&reordered, "b").unwrap();
+        let reordered = "name = 'ice3-damping'\nmethod = 'grid'\ntrains = ['ice3']\npoints = 40\n\
+            [scenario]\ntracks = ['german-low']\nspeeds_kmh = [250.0, 300.0]\n\
+            [vars.c2z]\nmax = 1e5 # comment\nmin = 10000.0\n[vars.c1z]\nmin = 1e4\nmax = 100000\nscale = 'log'\n";
+        let b = Plan::from_toml_str(reordered, "b").unwrap();
         assert_eq!(a.hash(), b.hash());
         let c = Plan::from_toml_str(&ISSUE_PLAN.replace("points = 40", "points = 41"), "c").unwrap();
         assert_ne!(a.hash(), c.hash());
@@ -738,7 +737,7 @@ tracks = ["german-low"]
     #[test]
     fn bad_plans_are_refused_with_their_line() {
         let e = err_of(&ISSUE_PLAN.replace("[vars.c2z]", "[vars.c3z]"));
-        assert!(e.contains("unknown design variable 'c3z'") && e.contains("k1z, c1z, k2z, c2z") && e.contains("line 14"), "{e}");
+        assert!(e.contains("unknown design variable 'c3z'") && e.contains("k1z, c1z, k2z, c2z") && e.contains("line 11"), "{e}");
         let e = err_of(&ISSUE_PLAN.replace("max = 100e3\nscale = \"log\"\n[vars.c2z]", "max = 5e3\nscale = \"log\"\n[vars.c2z]"));
         assert!(e.contains("vars.c1z") && e.contains("min < max"), "{e}");
         let e = err_of(&ISSUE_PLAN.replace("points = 40", "points = 0"));

@@ -1,0 +1,230 @@
+//! Post-processing of a sweep, computed from the rows of `cases.csv` as a stream (memory per
+//! scenario, not per case): per scenario and ranking point the best designs by the plan's
+//! objective, the Pareto front of the objective against the largest rms secondary stroke
+//! (both minimised), a thinned sample of all designs for the scatter plot, and for
+//! two-variable grids the objective on the grid (thinned to at most [`HEAT_MAX`] points per
+//! axis) for the heat map. Failed cases are counted and left out.
+
+use super::plan::{Method, Plan};
+use super::rows::Layout;
+use crate::error::{Error, Result};
+
+/// Largest heat-map resolution per axis.
+pub const HEAT_MAX: u64 = 200;
+/// Designs per scenario kept for the background of the scatter plot (about).
+pub const SAMPLE_MAX: u64 = 2000;
+
+/// One design as the post-processing sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Candidate {
+    /// Case id.
+    pub case_id: u64,
+    /// Variable values [SI], plan order.
+    pub values: Vec<f64>,
+    /// Objective at the ranking point.
+    pub objective: f64,
+    /// Largest rms secondary stroke [m].
+    pub stroke: f64,
+}
+
+/// The heat-map data of one scenario: objective at thinned grid points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Heat {
+    /// Values of the first variable along the rows.
+    pub x: Vec<f64>,
+    /// Values of the second variable along the columns.
+    pub y: Vec<f64>,
+    /// Objective at (x[i], y[j]) as `z[i * y.len() + j]` (NaN for a failed case).
+    pub z: Vec<f64>,
+}
+
+/// What one scenario's rows give.
+#[derive(Debug, Clone)]
+pub struct ScenarioSummary {
+    /// Scenario index.
+    pub scenario: usize,
+    /// Best designs per ranking point, best first.
+    pub best: Vec<Vec<Candidate>>,
+    /// Pareto front per ranking point, by ascending objective.
+    pub front: Vec<Vec<Candidate>>,
+    /// (objective at the first ranking point, stroke) of a thinned sample of all designs.
+    pub sample: Vec<(f64, f64)>,
+    /// Heat-map data (two-variable grids, first ranking point).
+    pub heat: Option<Heat>,
+    /// Cases seen.
+    pub cases: u64,
+    /// Failed cases.
+    pub failed: u64,
+}
+
+/// Inserts `c` into a 2-D Pareto front sorted by ascending objective (strokes then strictly
+/// descending); a dominated or duplicate candidate is dropped, candidates it dominates removed.
+pub fn pareto_insert(front: &mut Vec<Candidate>, c: Candidate) {
+    let pos = front.partition_point(|q| q.objective < c.objective);
+    if pos > 0 && front[pos - 1].stroke <= c.stroke {
+        return;
+    }
+    if pos < front.len() && front[pos].objective <= c.objective && front[pos].stroke <= c.stroke {
+        return;
+    }
+    let mut end = pos;
+    while end < front.len() && front[end].stroke >= c.stroke {
+        end += 1;
+    }
+    front.splice(pos..end, std::iter::once(c));
+}
+
+/// Keeps the `k` best (lowest objective; earlier case first on ties), best first.
+fn best_insert(best: &mut Vec<Candidate>, c: Candidate, k: usize) {
+    if best.len() == k && best[k - 1].objective <= c.objective {
+        return;
+    }
+    let pos = best.partition_point(|q| q.objective <= c.objective);
+    best.insert(pos, c);
+    best.truncate(k);
+}
+
+/// Feeds rows (without line breaks, header excluded, in id order) and returns each scenario's
+/// summary when its last row has been seen.
+#[derive(Debug)]
+pub struct PostProcessor<'a> {
+    plan: &'a Plan,
+    layout: Layout,
+    current: Option<ScenarioSummary>,
+    heat_stride: [u64; 2],
+    sample_stride: u64,
+    line: usize,
+}
+
+impl<'a> PostProcessor<'a> {
+    /// A post-processor for `plan`'s rows.
+    pub fn new(plan: &'a Plan) -> Self {
+        let stride = |n: u64| n.div_ceil(HEAT_MAX).max(1);
+        let heat_stride = if plan.is_two_variable_grid() { [stride(plan.vars[0].points), stride(plan.vars[1].points)] } else { [1, 1] };
+        PostProcessor {
+            plan,
+            layout: Layout::of(plan),
+            current: None,
+            heat_stride,
+            sample_stride: (plan.designs / SAMPLE_MAX).max(1),
+            line: 1,
+        }
+    }
+
+    fn start(&self, s: usize) -> ScenarioSummary {
+        let n = self.plan.rank_points.len();
+        let heat = (self.plan.is_two_variable_grid() && self.plan.file.method == Method::Grid).then(|| {
+            let axis = |k: usize| {
+                let v = &self.plan.vars[k];
+                (0..v.points).step_by(self.heat_stride[k] as usize).map(|i| v.grid_value(i)).collect::<Vec<f64>>()
+            };
+            let (x, y) = (axis(0), axis(1));
+            let z = vec![f64::NAN; x.len() * y.len()];
+            Heat { x, y, z }
+        });
+        ScenarioSummary { scenario: s, best: vec![Vec::new(); n], front: vec![Vec::new(); n], sample: Vec::new(), heat, cases: 0, failed: 0 }
+    }
+
+    /// Feeds one row; returns the summary of the previous scenario when this row starts a new one.
+    pub fn feed(&mut self, row: &str) -> Result<Option<ScenarioSummary>> {
+        self.line += 1;
+        let f: Vec<&str> = row.split(',').collect();
+        let bad = |m: &str| Error::parse("cases.csv", self.line, m.to_string());
+        if f.len() != self.layout.len() {
+            return Err(bad("wrong number of fields"));
+        }
+        let id: u64 = f[0].parse().map_err(|_| bad("case id is not a number"))?;
+        let (s, d) = self.plan.split_id(id);
+        let mut done = None;
+        if self.current.as_ref().map(|c| c.scenario) != Some(s) {
+            done = self.current.replace(self.start(s));
+        }
+        let cur = self.current.as_mut().expect("set above");
+        cur.cases += 1;
+        if f[self.layout.status()] != "ok" {
+            cur.failed += 1;
+            return Ok(done);
+        }
+        let num = |i: usize| f[i].parse::<f64>().map_err(|_| bad("not a number"));
+        let values = (0..self.layout.nv).map(|k| num(self.layout.var(k))).collect::<Result<Vec<f64>>>()?;
+        let stroke = num(self.layout.secondary(0))?.max(num(self.layout.secondary(1))?);
+        for (r, rp) in self.plan.rank_points.iter().enumerate() {
+            let mut obj = f64::NEG_INFINITY;
+            for &p in rp.indices() {
+                obj = obj.max(num(self.layout.index(p, self.plan.objective))?);
+            }
+            if !obj.is_finite() {
+                continue;
+            }
+            let c = Candidate { case_id: id, values: values.clone(), objective: obj, stroke };
+            if r == 0 {
+                if d % self.sample_stride == 0 {
+                    cur.sample.push((obj, stroke));
+                }
+                if let Some(h) = &mut cur.heat {
+                    let (n1, st) = (self.plan.vars[1].points, self.heat_stride);
+                    let (i, j) = (d / n1, d % n1);
+                    if i % st[0] == 0 && j % st[1] == 0 {
+                        h.z[(i / st[0]) as usize * h.y.len() + (j / st[1]) as usize] = obj;
+                    }
+                }
+            }
+            best_insert(&mut cur.best[r], c.clone(), self.plan.best);
+            pareto_insert(&mut cur.front[r], c);
+        }
+        Ok(done)
+    }
+
+    /// The last scenario's summary.
+    pub fn finish(self) -> Option<ScenarioSummary> {
+        self.current
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn c(id: u64, o: f64, s: f64) -> Candidate {
+        Candidate { case_id: id, values: vec![], objective: o, stroke: s }
+    }
+
+    #[test]
+    fn pareto_front_matches_brute_force() {
+        // Brute force: a point is on the front when no other point is ≤ in both and < in one.
+        let mut rng = super::super::lhs::SplitMix64::new(7);
+        let pts: Vec<Candidate> = (0..400)
+            .map(|i| {
+                let a = (rng.next_u64() % 50) as f64;
+                let b = (rng.next_u64() % 50) as f64;
+                c(i, a, b)
+            })
+            .collect();
+        let mut front = Vec::new();
+        for p in &pts {
+            pareto_insert(&mut front, p.clone());
+        }
+        let mut want: Vec<(f64, f64)> = pts
+            .iter()
+            .filter(|p| {
+                !pts.iter().any(|q| {
+                    q.objective <= p.objective && q.stroke <= p.stroke && (q.objective < p.objective || q.stroke < p.stroke)
+                })
+            })
+            .map(|p| (p.objective, p.stroke))
+            .collect();
+        want.sort_by(|a, b| a.0.total_cmp(&b.0));
+        want.dedup_by(|a, b| a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits());
+        let got: Vec<(f64, f64)> = front.iter().map(|p| (p.objective, p.stroke)).collect();
+        assert_eq!(got, want);
+    }
+
+    #[test]
+    fn best_keeps_the_lowest_with_earliest_ties() {
+        let mut b = Vec::new();
+        for (i, o) in [5.0, 3.0, 3.0, 9.0, 1.0, 3.0].iter().enumerate() {
+            best_insert(&mut b, c(i as u64, *o, 0.0), 3);
+        }
+        assert_eq!(b.iter().map(|x| x.case_id).collect::<Vec<_>>(), vec![4, 1, 2]);
+    }
+}

@@ -1,0 +1,558 @@
+//! The rows of `cases.csv`: the column layout, row formatting (in rayon workers, collected in
+//! case order, so the bytes do not depend on the thread count), the scan behind resume and
+//! merge (header check, consecutive ids, a torn or damaged last line found and cut off), and
+//! the manifest stored next to the results.
+//!
+//! Floats are written in Rust's `{}` form of `f64`, the shortest decimal that reads back to
+//! the same bits (no exponent; a failed output is `NaN` or `inf`). Units: design variables in
+//! SI (N/m, N·s/m), speed in km/h, accelerations in m/s², strokes in m, wheel-load ratios
+//! dimensionless. `status` is `ok` or `failed: <reason>`; a failed case keeps its row (its
+//! index columns empty when the scenario itself could not be prepared) and the sweep goes on.
+
+use super::plan::{Plan, Shard, INDEX_NAMES};
+use crate::error::{Error, Result};
+use crate::evaluate::{evaluate, Evaluation, Scenario, POINT_NAMES};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::ops::Range;
+
+/// Version of the cases.csv layout (part of the manifest).
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Column positions of a plan's cases.csv.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    /// Number of design variables.
+    pub nv: usize,
+}
+
+impl Layout {
+    /// The layout of `plan`.
+    pub fn of(plan: &Plan) -> Layout {
+        Layout { nv: plan.vars.len() }
+    }
+    /// Column of design variable `k`.
+    pub fn var(&self, k: usize) -> usize {
+        4 + k
+    }
+    /// The `status` column.
+    pub fn status(&self) -> usize {
+        5 + self.nv
+    }
+    /// Column of index `index` (into [`INDEX_NAMES`]) at point `point` (into [`POINT_NAMES`]).
+    pub fn index(&self, point: usize, index: usize) -> usize {
+        match (point, index) {
+            (0, 0) => 4 + self.nv,
+            (0, i) => 6 + self.nv + i - 1,
+            (p, i) => 11 + self.nv + (p - 1) * 6 + i,
+        }
+    }
+    /// Column of the rms secondary stroke, `i` = 0 front, 1 rear.
+    pub fn secondary(&self, i: usize) -> usize {
+        23 + self.nv + i
+    }
+    /// Number of columns.
+    pub fn len(&self) -> usize {
+        33 + self.nv
+    }
+    /// Always false (a row has at least 33 columns).
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+}
+
+/// The column names of cases.csv, in order.
+pub fn columns(plan: &Plan) -> Vec<String> {
+    let mut c: Vec<String> = ["case_id", "train", "speed_kmh", "track"].iter().map(|s| s.to_string()).collect();
+    c.extend(plan.vars.iter().map(|v| v.name.to_string()));
+    c.push("wz".into());
+    c.push("status".into());
+    for (p, pn) in POINT_NAMES.iter().enumerate() {
+        for (i, name) in INDEX_NAMES.iter().enumerate() {
+            if p == 0 && i == 0 {
+                continue;
+            }
+            c.push(format!("{name}_{pn}"));
+        }
+    }
+    c.push("sec_stroke_rms_front".into());
+    c.push("sec_stroke_rms_rear".into());
+    for j in 1..=4 {
+        c.push(format!("prim_stroke_rms_{j}"));
+    }
+    for j in 1..=4 {
+        c.push(format!("wheel_load_3sigma_ratio_{j}"));
+    }
+    debug_assert_eq!(c.len(), Layout::of(plan).len());
+    c
+}
+
+/// The header line (without the line break).
+pub fn header(plan: &Plan) -> String {
+    columns(plan).join(",")
+}
+
+/// What each column means, with units (for the manifest).
+pub fn column_units() -> serde_json::Value {
+    serde_json::json!({
+        "case_id": "stable id: scenario_index * designs_per_scenario + design_index",
+        "speed_kmh": "km/h",
+        "k1z, k2z": "N/m",
+        "c1z, c2z": "N s/m",
+        "wz": "Sperling Wz, PSD form (SPEC 3.1), body centre",
+        "wz_seed_*": "4.42 a_rms^0.3 (seed form)",
+        "a_rms_*, aw_sperling_*, aw_wk_*, aw_wb_*": "m/s^2 (unweighted, B_v, ISO 2631-1 Wk, EN 12299 Wb)",
+        "*_centre, *_front, *_rear": "body centre, above the front bogie (x = +l_c), above the rear bogie (x = -l_c)",
+        "sec_stroke_rms_*, prim_stroke_rms_*": "m (rms over the excited band)",
+        "wheel_load_3sigma_ratio_*": "3 sigma dynamic wheel load / static wheel load Q0 (suspension part unless m_w is given)",
+        "status": "ok | failed: <reason>",
+    })
+}
+
+/// A scenario of the plan, prepared (or the reason it could not be), with its row prefix.
+#[derive(Debug)]
+pub struct PreparedScenario {
+    /// The prepared scenario, or why preparing it failed.
+    pub scenario: std::result::Result<Scenario, String>,
+    /// `train,speed_kmh,track,` of its rows.
+    prefix: String,
+}
+
+impl PreparedScenario {
+    /// Prepares scenario `s` of `plan` (the one expensive step per scenario).
+    pub fn prepare(plan: &Plan, s: usize) -> PreparedScenario {
+        let train = plan.train_of(s);
+        let scenario = Scenario::prepare(&train.vehicle, &plan.scenario_spec(s)).map_err(|e| e.to_string());
+        let prefix = format!("{},{},{},", train.key, plan.scenarios[s].speed_kmh, plan.track_of(s));
+        PreparedScenario { scenario, prefix }
+    }
+}
+
+/// Makes a failure reason safe for an unquoted CSV field.
+fn sanitize(reason: &str) -> String {
+    reason.replace([',', '"', '\n', '\r'], " ")
+}
+
+/// Appends one index/stroke/load block in column order.
+fn push_outputs(out: &mut String, e: &Evaluation) {
+    for p in 0..3 {
+        let pi = &e.points[p];
+        let vals = [pi.wz, pi.wz_seed, pi.a_rms, pi.aw_sperling, pi.aw_wk, pi.aw_wb];
+        for (i, v) in vals.iter().enumerate() {
+            if p == 0 && i == 0 {
+                continue;
+            }
+            let _ = write!(out, ",{v}");
+        }
+    }
+    for v in e.secondary_stroke_rms.iter().chain(&e.primary_stroke_rms).chain(&e.wheel_load_ratio_3sigma) {
+        let _ = write!(out, ",{v}");
+    }
+}
+
+/// Evaluates one case and appends its row (with the line break) to `out`.
+pub fn format_row(out: &mut String, plan: &Plan, case_id: u64, prepared: &PreparedScenario, values: &mut [f64]) {
+    let (s, d) = plan.split_id(case_id);
+    plan.design_values(d, values);
+    let _ = write!(out, "{case_id},{}", prepared.prefix);
+    for v in values.iter() {
+        let _ = write!(out, "{v},");
+    }
+    match &prepared.scenario {
+        Err(reason) => {
+            let _ = write!(out, ",failed: scenario not prepared: {}", sanitize(reason));
+            out.push_str(&",".repeat(27));
+        }
+        Ok(sc) => {
+            let design = plan.design(s, values);
+            let e = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| evaluate(&design, sc)));
+            match e {
+                Ok(e) => {
+                    let status = if e.is_finite() { "ok" } else { "failed: non-finite output" };
+                    let _ = write!(out, "{},{status}", e.points[0].wz);
+                    push_outputs(out, &e);
+                }
+                Err(panic) => {
+                    let msg = panic
+                        .downcast_ref::<&str>()
+                        .map(|s| s.to_string())
+                        .or_else(|| panic.downcast_ref::<String>().cloned())
+                        .unwrap_or_else(|| "unknown".into());
+                    let _ = write!(out, ",failed: evaluation panicked: {}", sanitize(&msg));
+                    out.push_str(&",".repeat(27));
+                }
+            }
+        }
+    }
+    out.push('\n');
+}
+
+/// Cases per rayon task when formatting a batch.
+const CHUNK: u64 = 256;
+
+/// Evaluates and formats the cases `ids` in parallel (in the current rayon pool) and returns
+/// their rows in id order. `prepared` must hold every scenario the ids touch; `progress` is
+/// called with the number of cases finished by each task.
+pub fn format_batch(
+    plan: &Plan,
+    prepared: &HashMap<usize, PreparedScenario>,
+    ids: Range<u64>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Vec<u8> {
+    let starts: Vec<u64> = (ids.start..ids.end).step_by(CHUNK as usize).collect();
+    let parts: Vec<String> = starts
+        .par_iter()
+        .map(|&a| {
+            let b = (a + CHUNK).min(ids.end);
+            let mut out = String::with_capacity((b - a) as usize * 600);
+            let mut values = vec![0.0; plan.vars.len()];
+            for id in a..b {
+                let s = plan.split_id(id).0;
+                format_row(&mut out, plan, id, &prepared[&s], &mut values);
+            }
+            progress(b - a);
+            out
+        })
+        .collect();
+    let mut bytes = Vec::with_capacity(parts.iter().map(String::len).sum());
+    for p in parts {
+        bytes.extend_from_slice(p.as_bytes());
+    }
+    bytes
+}
+
+/// The scenarios the case ids `ids` touch.
+pub fn scenarios_of(plan: &Plan, ids: &Range<u64>) -> Range<usize> {
+    if ids.is_empty() {
+        return 0..0;
+    }
+    plan.split_id(ids.start).0..plan.split_id(ids.end - 1).0 + 1
+}
+
+/// Streaming check of an existing cases.csv: header, then rows whose ids are exactly the
+/// consecutive ids of the shard's range from its start. A last line without its line break
+/// (a write cut by `kill -9` or a crash) or a damaged last line is "torn": the scan reports
+/// where the valid part ends, and a resume cuts the file there. Damage before the last line is
+/// an error.
+#[derive(Debug, Clone)]
+pub struct RowScan {
+    source: String,
+    header: String,
+    fields: usize,
+    range: Range<u64>,
+    line: usize,
+    header_seen: bool,
+    /// Rows accepted so far.
+    pub rows: u64,
+    /// Bytes of the file that are valid (header and accepted rows).
+    pub valid_bytes: u64,
+    bytes: u64,
+    pending: Option<(usize, String)>,
+    torn: Option<String>,
+}
+
+/// The outcome of a [`RowScan`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScanResult {
+    /// Rows accepted (the first `rows` ids of the range are done).
+    pub rows: u64,
+    /// Length the file must be cut to (equal to its length when nothing is torn).
+    pub valid_bytes: u64,
+    /// Whether the header line was found complete (if not, the file must be rewritten).
+    pub header_ok: bool,
+    /// What was cut off, if anything.
+    pub torn: Option<String>,
+}
+
+impl RowScan {
+    /// A scan expecting `header` and the ids of `range`; `source` names the file in errors.
+    pub fn new(source: &str, header: &str, range: Range<u64>) -> RowScan {
+        RowScan {
+            source: source.to_string(),
+            header: header.to_string(),
+            fields: header.split(',').count(),
+            range,
+            line: 0,
+            header_seen: false,
+            rows: 0,
+            valid_bytes: 0,
+            bytes: 0,
+            pending: None,
+            torn: None,
+        }
+    }
+
+    fn check_row(&self, text: &str) -> std::result::Result<(), String> {
+        if text.contains('\0') {
+            return Err("contains NUL bytes".into());
+        }
+        let n = text.split(',').count();
+        if n != self.fields {
+            return Err(format!("{n} fields, expected {}", self.fields));
+        }
+        let id = text.split(',').next().unwrap_or("");
+        let want = self.range.start + self.rows;
+        match id.parse::<u64>() {
+            Ok(i) if i == want && i < self.range.end => Ok(()),
+            Ok(i) if i >= self.range.end || i < self.range.start => {
+                Err(format!("case {i} is outside this folder's cases {}..{}", self.range.start, self.range.end))
+            }
+            Ok(i) if i < want => Err(format!("case {i} appears twice (or out of order)")),
+            Ok(i) => Err(format!("cases {want}..{i} are missing before case {i}")),
+            Err(_) => Err(format!("case id '{id}' is not a number")),
+        }
+    }
+
+    /// Feeds one line as read, including its line break if it has one.
+    pub fn feed(&mut self, raw: &[u8]) -> Result<()> {
+        self.line += 1;
+        let len = raw.len() as u64;
+        self.bytes += len;
+        if let Some((line, why)) = &self.pending {
+            return Err(Error::parse(&self.source, *line, format!("damaged row ({why}) followed by more rows; not a torn last line")));
+        }
+        if self.torn.is_some() {
+            return Err(Error::parse(&self.source, self.line, "data after a line without a line break"));
+        }
+        let complete = raw.last() == Some(&b'\n');
+        let text = String::from_utf8_lossy(if complete { &raw[..raw.len() - 1] } else { raw });
+        if !self.header_seen {
+            if complete && text == self.header {
+                self.header_seen = true;
+                self.valid_bytes = len;
+                return Ok(());
+            }
+            if !complete && self.header.starts_with(text.as_ref()) {
+                self.torn = Some("a torn header line".into());
+                return Ok(());
+            }
+            return Err(Error::parse(
+                &self.source,
+                1,
+                "the header does not match this plan's columns (a different plan or tool version wrote this file)",
+            ));
+        }
+        if !complete {
+            self.torn = Some(format!("a torn last line ({len} bytes, line {})", self.line));
+            return Ok(());
+        }
+        match self.check_row(&text) {
+            Ok(()) => {
+                self.rows += 1;
+                self.valid_bytes += len;
+            }
+            Err(why) => self.pending = Some((self.line, why)),
+        }
+        Ok(())
+    }
+
+    /// Ends the scan.
+    pub fn finish(self) -> ScanResult {
+        let torn = match (self.torn, self.pending) {
+            (t @ Some(_), _) => t,
+            (None, Some((line, why))) => Some(format!("a damaged last line (line {line}: {why})")),
+            (None, None) => None,
+        };
+        ScanResult { rows: self.rows, valid_bytes: self.valid_bytes, header_ok: self.header_seen, torn }
+    }
+
+    /// Ends the scan for a merge: nothing may be torn and every id of the range present.
+    pub fn finish_complete(self) -> Result<u64> {
+        let source = self.source.clone();
+        let range = self.range.clone();
+        let r = self.finish();
+        if let Some(t) = r.torn {
+            return Err(Error::parse(&source, 0, format!("{t}; resume this shard first (rerun its sweep command) to repair it")));
+        }
+        let want = range.end - range.start;
+        if r.rows != want {
+            return Err(Error::parse(
+                &source,
+                0,
+                format!("holds {} of its {want} cases (cases {}..{} missing); resume this shard first", r.rows, range.start + r.rows, range.end),
+            ));
+        }
+        Ok(r.rows)
+    }
+}
+
+/// The manifest next to the results (`manifest.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// `rideopt <version>`.
+    pub tool: String,
+    /// cases.csv layout version.
+    pub format: u32,
+    /// Plan name.
+    pub plan_name: String,
+    /// `sha256:<hex>` of the canonical plan.
+    pub plan_hash: String,
+    /// The canonical plan the hash is taken of (trains resolved).
+    pub plan: serde_json::Value,
+    /// grid | lhs | sobol.
+    pub method: String,
+    /// The design generator and its constants.
+    pub generator: String,
+    /// Cases in the whole plan.
+    pub total_cases: u64,
+    /// Designs per scenario.
+    pub designs_per_scenario: u64,
+    /// Scenarios in enumeration order.
+    pub scenarios: Vec<serde_json::Value>,
+    /// This folder's shard.
+    pub shard: Shard,
+    /// How shards split the plan.
+    pub shard_rule: String,
+    /// Case ids in this folder: `[first, end)`.
+    pub cases: [u64; 2],
+    /// Column names.
+    pub columns: Vec<String>,
+    /// Column meanings and units.
+    pub units: serde_json::Value,
+    /// How floats are written.
+    pub float_format: String,
+    /// running | interrupted | complete.
+    pub status: String,
+    /// Rows written when the status was last recorded.
+    pub completed_cases: u64,
+}
+
+/// The rule shards follow, in words.
+pub const SHARD_RULE: &str = "shard I/N holds the contiguous case ids [floor((I-1)*T/N), floor(I*T/N)) of a plan of T cases";
+
+impl Manifest {
+    /// The manifest of `plan` for `shard`, status `running`.
+    pub fn new(plan: &Plan, shard: Shard) -> Manifest {
+        let r = shard.range(plan.total());
+        let scenarios = plan
+            .scenarios
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let first = i as u64 * plan.designs;
+                serde_json::json!({
+                    "index": i, "train": plan.trains[s.train].key, "speed_kmh": s.speed_kmh,
+                    "track": plan.tracks[s.track].0, "cases": [first, first + plan.designs],
+                })
+            })
+            .collect();
+        Manifest {
+            tool: tool_version(),
+            format: FORMAT_VERSION,
+            plan_name: plan.file.name.clone(),
+            plan_hash: plan.hash().to_string(),
+            plan: serde_json::from_str(plan.canonical()).expect("canonical plan is JSON"),
+            method: format!("{:?}", plan.file.method).to_lowercase(),
+            generator: plan.generator(),
+            total_cases: plan.total(),
+            designs_per_scenario: plan.designs,
+            scenarios,
+            shard,
+            shard_rule: SHARD_RULE.into(),
+            cases: [r.start, r.end],
+            columns: columns(plan),
+            units: column_units(),
+            float_format: "shortest round-trip decimal (Rust f64 Display), SI units".into(),
+            status: "running".into(),
+            completed_cases: 0,
+        }
+    }
+
+    /// Why an existing folder's manifest does not fit this run (None: it fits).
+    pub fn mismatch(&self, other: &Manifest) -> Option<String> {
+        if self.plan_hash != other.plan_hash {
+            return Some(format!(
+                "the plan has changed since this folder was started (plan hash {} there, {} now)",
+                self.plan_hash, other.plan_hash
+            ));
+        }
+        if self.tool != other.tool || self.format != other.format {
+            return Some(format!("this folder was written by {} (format {}), this is {} (format {})", self.tool, self.format, other.tool, other.format));
+        }
+        if self.shard != other.shard {
+            return Some(format!(
+                "this folder holds shard {}/{}, not {}/{}",
+                self.shard.index, self.shard.count, other.shard.index, other.shard.count
+            ));
+        }
+        None
+    }
+}
+
+/// `rideopt <version>`.
+pub fn tool_version() -> String {
+    format!("rideopt {}", env!("CARGO_PKG_VERSION"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan() -> Plan {
+        Plan::from_toml_str(
+            "name='t'\ntrains=['thalys']\nmethod='grid'\npoints=3\n[vars.c2z]\nmin=20e3\nmax=80e3\n",
+            "t",
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn rows_have_the_header_field_count_and_round_trip_floats() {
+        let p = plan();
+        let prep = PreparedScenario::prepare(&p, 0);
+        let mut s = String::new();
+        let mut v = [0.0];
+        format_row(&mut s, &p, 2, &prep, &mut v);
+        let fields: Vec<&str> = s.trim_end().split(',').collect();
+        assert_eq!(fields.len(), Layout::of(&p).len());
+        assert_eq!(fields[0], "2");
+        assert_eq!(fields[Layout::of(&p).status()], "ok");
+        assert_eq!(fields[4], "80000");
+        // The wz column reads back to exactly the evaluated value.
+        let sc = prep.scenario.as_ref().unwrap();
+        let e = evaluate(&p.design(0, &[80e3]), sc);
+        assert_eq!(fields[5].parse::<f64>().unwrap().to_bits(), e.points[0].wz.to_bits());
+        let l = Layout::of(&p);
+        assert_eq!(fields[l.index(2, 5)].parse::<f64>().unwrap().to_bits(), e.points[2].aw_wb.to_bits());
+        assert_eq!(fields[l.secondary(1)].parse::<f64>().unwrap().to_bits(), e.secondary_stroke_rms[1].to_bits());
+        assert_eq!(columns(&p)[l.index(1, 0)], "wz_front");
+    }
+
+    #[test]
+    fn failed_scenario_rows_keep_their_place() {
+        let p = plan();
+        let prep = PreparedScenario { scenario: Err("bad, very".into()), prefix: "thalys,300,german-low,".into() };
+        let mut s = String::new();
+        format_row(&mut s, &p, 1, &prep, &mut [0.0]);
+        let fields: Vec<&str> = s.trim_end().split(',').collect();
+        assert_eq!(fields.len(), Layout::of(&p).len());
+        assert!(fields[Layout::of(&p).status()].starts_with("failed: scenario not prepared: bad  very"));
+    }
+
+    fn scan(text: &str, range: Range<u64>) -> Result<ScanResult> {
+        let mut s = RowScan::new("cases.csv", "case_id,a", range);
+        for line in text.split_inclusive('\n') {
+            s.feed(line.as_bytes())?;
+        }
+        Ok(s.finish())
+    }
+
+    #[test]
+    fn scan_finds_torn_and_damaged_last_lines() {
+        let r = scan("case_id,a\n0,x\n1,y\n2,", 0..5).unwrap();
+        assert_eq!((r.rows, r.valid_bytes, r.header_ok), (2, 18, true));
+        assert!(r.torn.unwrap().contains("torn last line"));
+        let r = scan("case_id,a\n0,x\n1\n", 0..5).unwrap();
+        assert_eq!((r.rows, r.valid_bytes), (1, 14));
+        assert!(r.torn.unwrap().contains("damaged last line"));
+        let r = scan("case_i", 0..5).unwrap();
+        assert!(!r.header_ok && r.valid_bytes == 0);
+        let r = scan("case_id,a\n3,x\n4,y\n", 3..5).unwrap();
+        assert_eq!((r.rows, r.torn), (2, None));
+        assert!(scan("case_id,a\n0,x\n0,x\n1,y\n", 0..5).unwrap_err().to_string().contains("twice"));
+        assert!(scan("case_id,a\n0,x\n2,x\n3,y\n", 0..5).unwrap_err().to_string().contains("missing"));
+        assert!(scan("case_id,b\n", 0..5).unwrap_err().to_string().contains("header"));
+    }
+}
