@@ -7,7 +7,9 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rideopt::config::Train;
 use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
-use rideopt::optimize::{optimize, Aggregate, DesignSpace, Objective, OptimizeOptions, Point, Problem, Var};
+use rideopt::optimize::{
+    nelder_mead, optimize, Aggregate, DesignSpace, Objective, OptimizeOptions, Point, Problem, Var,
+};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
@@ -35,6 +37,19 @@ fn bench(c: &mut Criterion) {
         g.bench_function("objective_value", |b| b.iter(|| problem.objective_value(black_box(&design))));
         g.finish();
     }
+    // The optimiser's own cost per evaluation: one start on a 4-D quadratic (no model).
+    let t = Train::builtin("thalys").unwrap();
+    let space = DesignSpace::relative(t.baseline(), Var::ALL.to_vec(), 0.5, 2.0).unwrap();
+    let centre: Vec<f64> = space.to_log(&t.baseline().scaled([0.7, 1.3, 0.9, 1.1]));
+    let quad = move |y: &[f64]| 1.0 + y.iter().zip(&centre).map(|(a, b)| (a - b).powi(2)).sum::<f64>();
+    let y0 = space.to_log(&t.baseline());
+    let n = nelder_mead(&quad, &y0, &space, &opts).evaluations as u64;
+    let mut g = c.benchmark_group("optimize/overhead");
+    g.throughput(Throughput::Elements(n));
+    g.bench_function(format!("nelder_mead-quadratic-4d/{n}evals"), |b| {
+        b.iter(|| nelder_mead(&quad, black_box(&y0), &space, &opts))
+    });
+    g.finish();
 }
 
 criterion_group! {

@@ -11,7 +11,9 @@ use rayon::prelude::*;
 use rideopt::config::Train;
 use rideopt::evaluate::{Scenario, ScenarioSpec};
 use rideopt::excitation::spectrum::TrackSpectrum;
-use rideopt::optimize::{self, Aggregate, DesignSpace, Objective, OptimizeOptions, OptimizeResult, Point, Problem, Var};
+use rideopt::optimize::{
+    self, Aggregate, DesignSpace, Objective, OptimizeOptions, OptimizeResult, Point, Problem, Var,
+};
 use rideopt::report::optimize as rep;
 use std::path::{Path, PathBuf};
 
@@ -38,7 +40,13 @@ pub struct OptimizeArgs {
     #[arg(long, default_value = "centre")]
     point: String,
     /// Several speeds [km/h] optimised with one design (instead of --speed-kmh).
-    #[arg(long, value_name = "V1,V2,..", value_delimiter = ',', conflicts_with = "speed_kmh", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "V1,V2,..",
+        value_delimiter = ',',
+        conflicts_with = "speed_kmh",
+        allow_hyphen_values = true
+    )]
     speeds_kmh: Option<Vec<f64>>,
     /// Several tracks optimised with one design (instead of --track).
     #[arg(long, value_name = "T1,T2,..", value_delimiter = ',')]
@@ -112,12 +120,6 @@ fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
     } else {
         optimize::constraints::parse_constraints(&args.constrain, args.constrained)?
     };
-    // CONSTRAINED: remove this refusal once `optimize::optimize` delegates to
-    // `constraints::optimize_constrained` (the colleague's issue); until then a constrained run
-    // would silently be unconstrained.
-    if !constraints.is_empty() {
-        bail!("--constrain/--constrained: the constrained optimisation is not available in this build yet; run without them for the unconstrained optimum");
-    }
     let trains = args.train.load()?;
     let band = args.scenario.band()?;
     let tracks = match &args.tracks {
@@ -140,7 +142,17 @@ fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
             objective.check_excited(speed, &band).with_context(|| format!("train {}", t.key))?;
         }
     }
-    Ok(Plan { trains, objective, point, aggregate, vars, options, speeds_kmh: args.speeds_kmh.clone(), tracks, constraints })
+    Ok(Plan {
+        trains,
+        objective,
+        point,
+        aggregate,
+        vars,
+        options,
+        speeds_kmh: args.speeds_kmh.clone(),
+        tracks,
+        constraints,
+    })
 }
 
 /// The speeds [m/s] of the conditions for one train.
@@ -173,7 +185,7 @@ fn space_for(train: &Train, vars: &[Var], bounds: Option<&[f64]>) -> anyhow::Res
             }
         }
     }
-    Ok(DesignSpace::new(base, vars.to_vec(), lo, hi).with_context(|| format!("bounds of train {}", train.key))?)
+    DesignSpace::new(base, vars.to_vec(), lo, hi).with_context(|| format!("bounds of train {}", train.key))
 }
 
 /// A folder name that does not exist yet: `base`, else `base-2`, `base-3`, …
@@ -197,7 +209,22 @@ pub fn run(args: &OptimizeArgs) -> anyhow::Result<()> {
         }
     };
     let out_dir = create_out_dir(&out_dir)?;
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.jobs.unwrap_or(0)).build().context("cannot start the worker threads")?;
+    let outcome = compute_and_write(args, &plan, &out_dir);
+    if outcome.is_err() {
+        // Leave no empty results folder behind for a run that failed (remove_dir only removes
+        // an empty folder, so nothing written is ever deleted).
+        let _ = std::fs::remove_dir(&out_dir);
+    }
+    outcome
+}
+
+fn compute_and_write(args: &OptimizeArgs, plan: &Plan, out_dir: &Path) -> anyhow::Result<()> {
+    let multi = plan.trains.len() > 1;
+    let out_dir = out_dir.to_path_buf();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.jobs.unwrap_or(0))
+        .build()
+        .context("cannot start the worker threads")?;
     let mut problems = Vec::new();
     let mut results: Vec<OptimizeResult> = Vec::new();
     for train in &plan.trains {
@@ -211,12 +238,22 @@ pub fn run(args: &OptimizeArgs) -> anyhow::Result<()> {
             }
         }
         let scenarios = pool
-            .install(|| specs.par_iter().map(|s| Scenario::prepare(&train.vehicle, s)).collect::<rideopt::Result<Vec<_>>>())
+            .install(|| {
+                specs.par_iter().map(|s| Scenario::prepare(&train.vehicle, s)).collect::<rideopt::Result<Vec<_>>>()
+            })
             .with_context(|| format!("preparing the scenarios of train {}", train.key))?;
-        let mut problem = Problem::new(space, plan.objective, plan.point, scenarios, plan.aggregate).with_context(|| format!("train {}", train.key))?;
+        let mut problem = Problem::new(space, plan.objective, plan.point, scenarios, plan.aggregate)
+            .with_context(|| format!("train {}", train.key))?;
+        if !plan.constraints.is_empty() {
+            // Bad input (e.g. a tabulated track that does not reach the extended 300 m band of
+            // the stroke and wheel-load constraints) is refused here, not silently worked around.
+            optimize::constraints::PreparedConstraints::new(&problem, &plan.constraints)
+                .with_context(|| format!("constraints of train {}", train.key))?;
+        }
         problem.constraints = plan.constraints.clone();
         let pb = progress_bar(plan.options.starts as u64, args.quiet || args.json, &train.key);
-        let result = pool.install(|| optimize::optimize(&problem, &plan.options, &|done, _| pb.set_position(done as u64)));
+        let result =
+            pool.install(|| optimize::optimize(&problem, &plan.options, &|done, _| pb.set_position(done as u64)));
         pb.finish_and_clear();
         problems.push(problem);
         results.push(result);
@@ -238,7 +275,7 @@ pub fn run(args: &OptimizeArgs) -> anyhow::Result<()> {
         let mut csv = Vec::new();
         rep::write_convergence_csv(&mut csv, run.result).context("formatting convergence.csv")?;
         write_atomic(&dir.join("convergence.csv"), &csv)?;
-        write_atomic(&dir.join("resolved-config.toml"), rep::resolved_config_toml(run).as_bytes())?;
+        write_atomic(&dir.join("resolved-config.toml"), rep::resolved_config_toml(run)?.as_bytes())?;
         write_atomic(&dir.join("psd.svg"), rep::psd_svg(run.problem, run.result)?.as_bytes())?;
         write_atomic(&dir.join("convergence.svg"), rep::convergence_svg(run.problem, run.result)?.as_bytes())?;
         summaries.push(summary);

@@ -6,13 +6,21 @@
 //! in-flight batch is finished and written, then the command says how to resume) and writes
 //! the post-processing files.
 
-use super::{progress_bar, read_file, write_atomic};
+use super::{progress_bar, read_file, track_spectrum, write_atomic};
 use anyhow::{bail, Context};
 use clap::Args;
 use rideopt::config::Train;
+use rideopt::evaluate::{Scenario, ScenarioSpec};
 use rideopt::excitation::spectrum::TrackSpectrum;
+use rideopt::excitation::spectrum::WavelengthBand;
+use rideopt::optimize::{
+    self, constraints, Aggregate, DesignSpace, Objective, OptimizeOptions, OptimizeResult, Point, Problem, Var,
+};
+use rideopt::report::analysis::scenario_warnings;
 use rideopt::report::sweep::{heatmap_name, heatmap_svg, pareto_svg, write_best_csv, write_pareto_csv};
+use rideopt::report::sweep::{table_md, table_svg, write_table_csv, TableRow};
 use rideopt::sweep::post::{PostProcessor, ScenarioSummary};
+use rideopt::sweep::rows::tool_version;
 use rideopt::sweep::rows::{format_batch, header, scenarios_of, Manifest, PreparedScenario, RowScan};
 use rideopt::sweep::{Plan, Resolver, Shard};
 use std::collections::HashMap;
@@ -59,7 +67,57 @@ pub struct MergeArgs {
 
 /// Arguments of `rideopt table`.
 #[derive(Debug, Args)]
-pub struct TableArgs {}
+pub struct TableArgs {
+    /// Trains: `all` or a comma-separated list of keys (or vehicle TOML files).
+    #[arg(long, default_value = "all", value_name = "all|K1,K2,..")]
+    pub trains: String,
+    /// Design variables, any subset of k1z,c1z,k2z,c2z.
+    #[arg(long, default_value = "c1z,c2z")]
+    pub vars: String,
+    /// Speeds [km/h].
+    #[arg(long, value_name = "V1,V2,..", value_delimiter = ',', default_values_t = [200.0, 250.0, 300.0, 350.0], allow_hyphen_values = true)]
+    pub speeds_kmh: Vec<f64>,
+    /// Track spectra (names or CSV files).
+    #[arg(long, value_name = "T1,T2,..", value_delimiter = ',', default_values_t = ["german-low".to_string(), "german-high".to_string()])]
+    pub tracks: Vec<String>,
+    /// Wavelength band [m] as MIN,MAX.
+    #[arg(long, value_name = "MIN,MAX", value_delimiter = ',', num_args = 2, default_values_t = [1.0, 150.0])]
+    pub wavelength_m: Vec<f64>,
+    /// Objective: wz, wz-seed, iso2631 (see --weighting) or a-rms.
+    #[arg(long, default_value = "wz")]
+    pub objective: String,
+    /// Weighting of --objective iso2631: wk or wb.
+    #[arg(long, value_name = "wk|wb")]
+    pub weighting: Option<String>,
+    /// Where the objective is taken: centre, front, rear or max.
+    #[arg(long, default_value = "centre")]
+    pub point: String,
+    /// Box as multiples of the baseline, LO,HI (default: a config's [bounds], else 0.5,2).
+    #[arg(long, value_name = "LO,HI", value_delimiter = ',', num_args = 2)]
+    pub bounds: Option<Vec<f64>>,
+    /// The default constraint set of SPEC §6 (strokes and wheel load no worse than the
+    /// baseline, body bounce at least 0.5 Hz).
+    #[arg(long)]
+    pub constrained: bool,
+    /// A constraint, e.g. sec-stroke<=baseline*1.2 (repeatable).
+    #[arg(long = "constrain", value_name = "EXPR")]
+    pub constrain: Vec<String>,
+    /// Starts per optimisation.
+    #[arg(long, default_value_t = 8)]
+    pub starts: usize,
+    /// Seed of the start points.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Worker threads (default: all cores); the table does not depend on it.
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
+    /// Results folder (default results/table-<objective>-<timestamp>/); never overwritten.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
 
 /// Resolves plan entries that are files, relative to the plan's folder.
 fn load_plan(path: &Path) -> anyhow::Result<(Plan, String)> {
@@ -94,6 +152,20 @@ fn load_plan(path: &Path) -> anyhow::Result<(Plan, String)> {
 struct Opened {
     /// Rows already done (the first `done` ids of the shard).
     done: u64,
+    /// The folder's lock, held while this process runs.
+    _lock: File,
+}
+
+/// One run per folder: an advisory lock held until this process ends, so a requeued job whose
+/// previous copy still runs is refused instead of interleaving rows (and the torn-line repair
+/// never cuts a file another process is appending to).
+fn lock_dir(dir: &Path) -> anyhow::Result<File> {
+    let p = dir.join(".lock");
+    let f = File::create(&p).with_context(|| format!("cannot create {}", p.display()))?;
+    if f.try_lock().is_err() {
+        bail!("another rideopt sweep is running in {} (its lock {} is held)", dir.display(), p.display());
+    }
+    Ok(f)
 }
 
 fn manifest_path(dir: &Path) -> PathBuf {
@@ -134,6 +206,7 @@ fn open_results(dir: &Path, plan: &Plan, shard: Shard, plan_text: &str, manifest
     let hdr = header(plan);
     if manifest_path(dir).exists() {
         let old = read_manifest(dir)?;
+        let lock = lock_dir(dir)?;
         if let Some(why) = old.mismatch(manifest) {
             bail!(
                 "{why}; refusing to mix results in {}. Use another --out, or restore the plan this folder was started with (saved as {})",
@@ -146,7 +219,8 @@ fn open_results(dir: &Path, plan: &Plan, shard: Shard, plan_text: &str, manifest
         }
         let range = shard.range(plan.total());
         let res = scan_file(&cases, RowScan::new(&cases.display().to_string(), &hdr, range))?.finish();
-        let f = OpenOptions::new().write(true).open(&cases).with_context(|| format!("cannot open {}", cases.display()))?;
+        let f =
+            OpenOptions::new().write(true).open(&cases).with_context(|| format!("cannot open {}", cases.display()))?;
         if let Some(t) = &res.torn {
             eprintln!("note: {}: cut off {t}; those cases run again", cases.display());
         }
@@ -159,18 +233,19 @@ fn open_results(dir: &Path, plan: &Plan, shard: Shard, plan_text: &str, manifest
             f.set_len(res.valid_bytes)?;
             f.sync_data()?;
         }
-        return Ok(Opened { done: res.rows });
+        return Ok(Opened { done: res.rows, _lock: lock });
     }
     if dir.exists() && std::fs::read_dir(dir).map(|mut d| d.next().is_some()).unwrap_or(false) {
         bail!("output folder {} exists, is not empty and holds no sweep manifest; choose another --out", dir.display());
     }
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
+    let lock = lock_dir(dir)?;
     write_atomic(&dir.join("plan.toml"), plan_text.as_bytes())?;
     write_manifest(dir, manifest)?;
     let mut f = File::create(&cases).with_context(|| format!("cannot create {}", cases.display()))?;
     f.write_all(format!("{hdr}\n").as_bytes())?;
     f.sync_data()?;
-    Ok(Opened { done: 0 })
+    Ok(Opened { done: 0, _lock: lock })
 }
 
 /// The resume command to print.
@@ -195,7 +270,10 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
     if args.jobs == Some(0) {
         bail!("--jobs = 0 is not allowed: at least 1 thread");
     }
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.jobs.unwrap_or(0)).build().context("cannot start the worker threads")?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.jobs.unwrap_or(0))
+        .build()
+        .context("cannot start the worker threads")?;
     let dir = match &args.out {
         Some(d) => d.clone(),
         None if shard == Shard::ALL => PathBuf::from("results").join(&plan.file.name),
@@ -213,7 +291,11 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
         plan.scenarios.len(),
         plan.designs,
         manifest.method,
-        if shard == Shard::ALL { "whole plan".to_string() } else { format!("shard {}/{} = cases {}..{}", shard.index, shard.count, range.start, range.end) },
+        if shard == Shard::ALL {
+            "whole plan".to_string()
+        } else {
+            format!("shard {}/{} = cases {}..{}", shard.index, shard.count, range.start, range.end)
+        },
         if opened.done > 0 { format!(", resuming after {} finished cases", opened.done) } else { String::new() },
         dir.display()
     );
@@ -233,10 +315,14 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
         });
     }
 
+    let t0 = std::time::Instant::now();
     let pb = progress_bar(len, args.quiet, "sweep");
     pb.set_position(opened.done);
     let cases_path = dir.join("cases.csv");
-    let file = OpenOptions::new().append(true).open(&cases_path).with_context(|| format!("cannot open {}", cases_path.display()))?;
+    let file = OpenOptions::new()
+        .append(true)
+        .open(&cases_path)
+        .with_context(|| format!("cannot open {}", cases_path.display()))?;
     let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<u8>>(1);
     let writer_path = cases_path.clone();
     let writer = std::thread::spawn(move || -> anyhow::Result<()> {
@@ -266,8 +352,22 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
             let got: Vec<(usize, PreparedScenario)> =
                 pool.install(|| missing.par_iter().map(|&s| (s, PreparedScenario::prepare(&plan, s))).collect());
             for (s, p) in got {
-                if let Err(e) = &p.scenario {
-                    pb.suspend(|| eprintln!("warning: scenario {s} could not be prepared ({e}); its cases are recorded as failed"));
+                match &p.scenario {
+                    Err(e) => pb.suspend(|| {
+                        eprintln!("warning: scenario {s} could not be prepared ({e}); its cases are recorded as failed")
+                    }),
+                    Ok(sc) => {
+                        for w in scenario_warnings(sc).iter().filter(|w| !w.contains("wheelset mass")) {
+                            pb.suspend(|| {
+                                eprintln!(
+                                    "warning: scenario {s} ({} {} km/h {}): {w}",
+                                    plan.train_of(s).key,
+                                    plan.scenarios[s].speed_kmh,
+                                    plan.track_of(s)
+                                )
+                            });
+                        }
+                    }
                 }
                 prepared.insert(s, p);
             }
@@ -288,16 +388,37 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
     if interrupted {
         manifest.status = "interrupted".into();
         write_manifest(&dir, &manifest)?;
-        eprintln!("interrupted: {done} of {len} cases written to {}; to resume run:\n  {}", cases_path.display(), resume_hint(args, &dir));
+        eprintln!(
+            "interrupted: {done} of {len} cases written to {}; to resume run:\n  {}",
+            cases_path.display(),
+            resume_hint(args, &dir)
+        );
         std::process::exit(130);
     }
     manifest.status = "complete".into();
     write_manifest(&dir, &manifest)?;
-    eprintln!("{len} cases in {}", cases_path.display());
+    if opened.done == len {
+        eprintln!(
+            "nothing to do: all {len} cases were already in {} (post-processing rewritten)",
+            cases_path.display()
+        );
+    }
+    eprintln!(
+        "{} cases computed and written in {:.2} s; all {len} in {}",
+        done - opened.done,
+        t0.elapsed().as_secs_f64(),
+        cases_path.display()
+    );
     if shard == Shard::ALL {
-        post_process(&dir, &plan)
+        let t1 = std::time::Instant::now();
+        post_process(&dir, &plan)?;
+        eprintln!("post-processing {:.2} s", t1.elapsed().as_secs_f64());
+        Ok(())
     } else {
-        eprintln!("shard {}/{} done; when every shard is done: rideopt merge <all shard folders>", shard.index, shard.count);
+        eprintln!(
+            "shard {}/{} done; when every shard is done: rideopt merge <all shard folders>",
+            shard.index, shard.count
+        );
         Ok(())
     }
 }
@@ -358,7 +479,13 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
         let m = read_manifest(d).with_context(|| format!("{} is not a sweep results folder", d.display()))?;
         if let Some((d0, m0)) = shards.first() {
             if m.plan_hash != m0.plan_hash {
-                bail!("{} and {} hold different plans (plan hash {} and {})", d0.display(), d.display(), m0.plan_hash, m.plan_hash);
+                bail!(
+                    "{} and {} hold different plans (plan hash {} and {})",
+                    d0.display(),
+                    d.display(),
+                    m0.plan_hash,
+                    m.plan_hash
+                );
             }
             if m.tool != m0.tool || m.format != m0.format {
                 bail!("{} was written by {}, {} by {}", d0.display(), m0.tool, d.display(), m.tool);
@@ -391,7 +518,10 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
     }
     let (plan, text) = load_plan(&shards[0].0.join("plan.toml"))?;
     if plan.hash() != shards[0].1.plan_hash {
-        bail!("the plan saved in {} no longer resolves to the same plan hash (a train or track file it names changed)", shards[0].0.display());
+        bail!(
+            "the plan saved in {} no longer resolves to the same plan hash (a train or track file it names changed)",
+            shards[0].0.display()
+        );
     }
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results").join(&plan.file.name));
     if manifest_path(&dir).exists() || dir.join("cases.csv").exists() {
@@ -401,7 +531,10 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
     let hdr = header(&plan);
     let tmp = dir.join("cases.csv.partial");
     let result = (|| -> anyhow::Result<()> {
-        let mut out = std::io::BufWriter::with_capacity(1 << 20, File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?);
+        let mut out = std::io::BufWriter::with_capacity(
+            1 << 20,
+            File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?,
+        );
         out.write_all(format!("{hdr}\n").as_bytes())?;
         for (d, m) in &shards {
             let path = d.join("cases.csv");
@@ -443,7 +576,192 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
     post_process(&dir, &plan)
 }
 
+/// The design space of one train: `--bounds` factors when given, otherwise the config's
+/// absolute `[bounds]` where it has them and 0.5x-2x elsewhere (as `rideopt optimize`).
+fn table_space(train: &Train, vars: &[Var], bounds: Option<&[f64]>) -> anyhow::Result<DesignSpace> {
+    let base = train.baseline();
+    if let Some(b) = bounds {
+        return Ok(DesignSpace::relative(base, vars.to_vec(), b[0], b[1])?);
+    }
+    let a = base.to_array();
+    let (mut lo, mut hi) = (Vec::new(), Vec::new());
+    for v in vars {
+        let [l, h] = train.bounds.get(v.index()).unwrap_or([0.5 * a[v.index()], 2.0 * a[v.index()]]);
+        lo.push(l);
+        hi.push(h);
+    }
+    DesignSpace::new(base, vars.to_vec(), lo, hi).with_context(|| format!("bounds of train {}", train.key))
+}
+
+/// One combination of the table.
+struct Combo {
+    train: usize,
+    speed_kmh: f64,
+    track: usize,
+}
+
 /// Runs `rideopt table`.
-pub fn run_table(_args: &TableArgs) -> anyhow::Result<()> {
-    anyhow::bail!("table is not available yet")
+pub fn run_table(args: &TableArgs) -> anyhow::Result<()> {
+    // Every flag is checked before any computing or folder.
+    let trains: Vec<Train> = if args.trains.trim() == "all" {
+        Train::all_builtin()
+    } else {
+        args.trains
+            .split(',')
+            .map(|k| {
+                let k = k.trim();
+                if k.ends_with(".toml") {
+                    Ok(Train::from_toml_str(&read_file(Path::new(k))?, k)?)
+                } else {
+                    Ok(Train::builtin(k)?)
+                }
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?
+    };
+    let vars = Var::parse_list(&args.vars).context("--vars")?;
+    let objective = Objective::parse(&args.objective, args.weighting.as_deref())?;
+    let point = Point::parse(&args.point)?;
+    let band = WavelengthBand::new(args.wavelength_m[0], args.wavelength_m[1]).context("--wavelength-m")?;
+    let tracks: Vec<(String, TrackSpectrum)> = args
+        .tracks
+        .iter()
+        .map(|t| Ok((t.trim().to_string(), track_spectrum(t.trim())?)))
+        .collect::<anyhow::Result<_>>()?;
+    for (n, t) in &tracks {
+        t.check_band(&band).with_context(|| format!("track {n}"))?;
+    }
+    if args.speeds_kmh.is_empty() {
+        bail!("--speeds-kmh: at least one speed");
+    }
+    for &v in &args.speeds_kmh {
+        if !(v.is_finite() && v > 0.0) {
+            bail!("--speeds-kmh contains {v}: every speed must be a finite number > 0 km/h");
+        }
+        objective.check_excited(v / 3.6, &band)?;
+    }
+    if let Some(b) = &args.bounds {
+        if !(b[0].is_finite() && b[1].is_finite() && b[0] > 0.0 && b[0] < b[1]) {
+            bail!("--bounds = {},{} is not allowed: 0 < LO < HI (multiples of the baseline)", b[0], b[1]);
+        }
+    }
+    if args.jobs == Some(0) {
+        bail!("--jobs = 0 is not allowed: at least 1 thread");
+    }
+    let options = OptimizeOptions { starts: args.starts, seed: args.seed, ..OptimizeOptions::default() }.validated()?;
+    let constraints = if args.constrain.is_empty() && !args.constrained {
+        Vec::new()
+    } else {
+        constraints::parse_constraints(&args.constrain, args.constrained)?
+    };
+    let spaces =
+        trains.iter().map(|t| table_space(t, &vars, args.bounds.as_deref())).collect::<anyhow::Result<Vec<_>>>()?;
+    let mut combos = Vec::new();
+    for t in 0..trains.len() {
+        for &v in &args.speeds_kmh {
+            for k in 0..tracks.len() {
+                combos.push(Combo { train: t, speed_kmh: v, track: k });
+            }
+        }
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.jobs.unwrap_or(0))
+        .build()
+        .context("cannot start the worker threads")?;
+    let problem_of = |c: &Combo| -> anyhow::Result<Problem> {
+        let space = spaces[c.train].clone();
+        let (box_lo, box_hi) = space.box_factors();
+        let spec = ScenarioSpec { speed: c.speed_kmh / 3.6, spectrum: tracks[c.track].1.clone(), band, box_lo, box_hi };
+        let t = &trains[c.train];
+        let sc = Scenario::prepare(&t.vehicle, &spec)
+            .with_context(|| format!("train {} at {} km/h on {}", t.key, c.speed_kmh, tracks[c.track].0))?;
+        let mut p = Problem::new(space, objective, point, vec![sc], Aggregate::Max)?;
+        p.constraints = constraints.clone();
+        Ok(p)
+    };
+    if !constraints.is_empty() {
+        // The optimiser reports a constrained result only once its constrained variant exists;
+        // refuse rather than print an unconstrained table under a constrained title.
+        let probe = problem_of(&combos[0])?;
+        let quick = OptimizeOptions { starts: 1, max_iters: 1, ..options };
+        if pool.install(|| optimize::optimize(&probe, &quick, &|_, _| {})).constrained.is_none() {
+            bail!("--constrained/--constrain: the constrained optimisation is not available in this build yet; run without them for the unconstrained table");
+        }
+    }
+    let out_dir = match &args.out {
+        Some(d) => d.clone(),
+        None => PathBuf::from("results").join(format!("table-{}-{}", objective.label(), super::timestamp())),
+    };
+    let out_dir = super::create_out_dir(&out_dir)?;
+    let pb = progress_bar(combos.len() as u64, args.quiet, "table");
+    let t0 = std::time::Instant::now();
+    let results: Vec<anyhow::Result<(Problem, OptimizeResult)>> = pool.install(|| {
+        use rayon::prelude::*;
+        combos
+            .par_iter()
+            .map(|c| {
+                let p = problem_of(c)?;
+                let r = optimize::optimize(&p, &options, &|_, _| {});
+                pb.inc(1);
+                Ok((p, r))
+            })
+            .collect()
+    });
+    pb.finish_and_clear();
+    let mut rows = Vec::new();
+    let mut details = Vec::new();
+    for (c, r) in combos.iter().zip(results) {
+        let (_p, r) = r?;
+        let t = &trains[c.train];
+        rows.push(TableRow::new(&t.key, c.speed_kmh, &tracks[c.track].0, &r, &vars));
+        details.push(serde_json::json!({
+            "train": t.key, "speed_kmh": c.speed_kmh, "track": tracks[c.track].0, "result": r,
+        }));
+    }
+    let label = objective.label();
+    let mut notes = vec![format!(
+        "Objective {label} at {}; design variables {} in log space, box {}; {} starts (seed {}), Nelder-Mead with SPEC 6 termination; {}; {} tool.",
+        point.name(),
+        vars.iter().map(|v| v.name()).collect::<Vec<_>>().join(", "),
+        match &args.bounds { Some(b) => format!("{}x-{}x the baseline", b[0], b[1]), None => "the config's [bounds] or 0.5x-2x the baseline".into() },
+        options.starts,
+        options.seed,
+        if constraints.is_empty() { "unconstrained".to_string() } else { format!("constraints {}", constraints.iter().map(|c| c.name()).collect::<Vec<_>>().join(", ")) },
+        tool_version()
+    )];
+    notes.push(format!(
+        "Wavelengths {}-{} m; improvement = 100 (baseline - optimum) / baseline, positive = better.",
+        band.min_m, band.max_m
+    ));
+    notes.push(rideopt::report::analysis::LIMITATIONS.to_string());
+    let title = format!(
+        "Optimal {} by train, speed and track ({label})",
+        vars.iter().map(|v| v.name()).collect::<Vec<_>>().join(" and ")
+    );
+    let mut csv = Vec::new();
+    write_table_csv(&mut csv, &label, &rows)?;
+    write_atomic(&out_dir.join("table.csv"), &csv)?;
+    write_atomic(&out_dir.join("table.md"), table_md(&title, &label, &rows, &notes).as_bytes())?;
+    for t in &trains {
+        write_atomic(&out_dir.join(format!("table-{}.svg", t.key)), table_svg(&t.key, &rows)?.as_bytes())?;
+    }
+    let json = serde_json::json!({
+        "tool": tool_version(),
+        "settings": {
+            "trains": trains.iter().map(|t| &t.key).collect::<Vec<_>>(), "vars": vars, "speeds_kmh": args.speeds_kmh,
+            "tracks": tracks.iter().map(|t| &t.0).collect::<Vec<_>>(), "wavelength_m": [band.min_m, band.max_m],
+            "objective": label, "point": point.name(), "bounds": args.bounds, "constraints": constraints.iter().map(|c| c.name()).collect::<Vec<_>>(),
+            "options": options,
+        },
+        "rows": rows,
+        "results": details,
+    });
+    write_atomic(&out_dir.join("table.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    print!("{}", table_md(&title, &label, &rows, &[]));
+    eprintln!(
+        "{} optimisations in {:.1} s; table.md, table.csv, table.json and table-<train>.svg in {}",
+        rows.len(),
+        t0.elapsed().as_secs_f64(),
+        out_dir.display()
+    );
+    Ok(())
 }

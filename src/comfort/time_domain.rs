@@ -270,6 +270,174 @@ impl DiscreteFilter {
 }
 
 // ---------------------------------------------------------------------------------------------
+// The three weightings on the front and rear accelerations in one pass.
+
+/// Lanes of the fused filter bank (2 signals × the modes of B_v, Wk and Wb, padded).
+const BANK_LANES: usize = 24;
+
+/// Mean squares of the filtered front, rear and centre signals over the evaluation window, and
+/// the Wb sums per 5 s window (for `nmv-z`).
+#[derive(Debug, Clone, Default)]
+struct BankSums {
+    /// Σ y_f², Σ y_r², Σ y_f y_r over the evaluation window, per filter (B_v, Wk, Wb).
+    ss: [[f64; 3]; 3],
+    /// Wb: Σ y² per complete 5 s window for front, rear, centre ((y_f + y_r)/2).
+    wb_windows: [Vec<f64>; 3],
+    /// Wb: Σ y_c² over the evaluation window.
+    wb_centre: f64,
+}
+
+/// B_v, Wk and Wb realised together on two signals: lane 2i + s is mode i (modes of the three
+/// filters in order) on signal s (front, rear). Each filter output is the same sum in the same
+/// order as [`DiscreteFilter::apply_into`], so the outputs are bit-identical to it.
+#[derive(Debug, Clone)]
+struct FilterBank {
+    /// Mode ranges of the three filters.
+    ranges: [(usize, usize); 3],
+    d: [f64; 3],
+    w: [f64; BANK_LANES],
+    ar: [f64; BANK_LANES],
+    ai: [f64; BANK_LANES],
+    gr: [f64; BANK_LANES],
+    gi: [f64; BANK_LANES],
+    init: [Complex64; BANK_LANES],
+}
+
+impl FilterBank {
+    fn new(filters: [&DiscreteFilter; 3]) -> Option<FilterBank> {
+        let total: usize = filters.iter().map(|f| f.modes.len()).sum();
+        if 2 * total > BANK_LANES {
+            return None;
+        }
+        let mut b = FilterBank {
+            ranges: [(0, 0); 3],
+            d: [0.0; 3],
+            w: [0.0; BANK_LANES],
+            ar: [0.0; BANK_LANES],
+            ai: [0.0; BANK_LANES],
+            gr: [0.0; BANK_LANES],
+            gi: [0.0; BANK_LANES],
+            init: [Complex64::new(0.0, 0.0); BANK_LANES],
+        };
+        let mut i = 0;
+        for (fi, f) in filters.iter().enumerate() {
+            b.d[fi] = f.d;
+            let start = i;
+            for m in &f.modes {
+                for l in [2 * i, 2 * i + 1] {
+                    b.w[l] = if m.pair { 2.0 } else { 1.0 };
+                    b.ar[l] = m.a.re;
+                    b.ai[l] = m.a.im;
+                    b.gr[l] = m.g.re;
+                    b.gi[l] = m.g.im;
+                    b.init[l] = m.init;
+                }
+                i += 1;
+            }
+            b.ranges[fi] = (start, i);
+        }
+        Some(b)
+    }
+
+    /// Runs the bank over the front and rear signals from zero state; sums from sample `start`
+    /// on, windows of `window_n` samples (0: none) from `start`.
+    fn run(&self, af: &[f64], ar: &[f64], start: usize, window_n: usize) -> BankSums {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports the features the function is compiled for.
+                return unsafe { self.run_avx512(af, ar, start, window_n) };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: as above.
+                return unsafe { self.run_avx2(af, ar, start, window_n) };
+            }
+        }
+        self.run_impl(af, ar, start, window_n)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn run_avx512(&self, af: &[f64], ar: &[f64], start: usize, window_n: usize) -> BankSums {
+        self.run_impl(af, ar, start, window_n)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn run_avx2(&self, af: &[f64], ar: &[f64], start: usize, window_n: usize) -> BankSums {
+        self.run_impl(af, ar, start, window_n)
+    }
+
+    #[inline(always)]
+    fn run_impl(&self, af: &[f64], ar: &[f64], start: usize, window_n: usize) -> BankSums {
+        const L: usize = BANK_LANES;
+        let n = af.len().min(ar.len());
+        let mut out = BankSums::default();
+        if n == 0 {
+            return out;
+        }
+        let (mut re, mut im) = ([0.0f64; L], [0.0f64; L]);
+        for l in 0..L {
+            let u0 = if l % 2 == 0 { af[0] } else { ar[0] };
+            let e = self.init[l] * u0;
+            re[l] = e.re;
+            im[l] = e.im;
+        }
+        let mut ss = [[0.0f64; 3]; 3];
+        let (mut win, mut wc) = ([0.0f64; 3], 0.0f64);
+        let mut in_win = 0usize;
+        let (af, ar) = (&af[..n], &ar[..n]);
+        for k in 0..n {
+            let (uf, ur) = (af[k], ar[k]);
+            let mut acc = [0.0f64; L];
+            for l in 0..L {
+                let ul = if l % 2 == 0 { uf } else { ur };
+                acc[l] = self.w[l] * re[l];
+                let nr = self.ar[l] * re[l] - self.ai[l] * im[l] + self.gr[l] * ul;
+                let ni = self.ar[l] * im[l] + self.ai[l] * re[l] + self.gi[l] * ul;
+                re[l] = nr;
+                im[l] = ni;
+            }
+            if k < start {
+                continue;
+            }
+            let mut y = [[0.0f64; 2]; 3];
+            for f in 0..3 {
+                let (m0, m1) = self.ranges[f];
+                let (mut yf, mut yr) = (self.d[f] * uf, self.d[f] * ur);
+                for m in m0..m1 {
+                    yf += acc[2 * m];
+                    yr += acc[2 * m + 1];
+                }
+                y[f] = [yf, yr];
+                ss[f][0] += yf * yf;
+                ss[f][1] += yr * yr;
+                ss[f][2] += yf * yr;
+            }
+            let [wf, wr] = y[2];
+            let yc = 0.5 * (wf + wr);
+            wc += yc * yc;
+            if window_n > 0 {
+                win[0] += wf * wf;
+                win[1] += wr * wr;
+                win[2] += yc * yc;
+                in_win += 1;
+                if in_win == window_n {
+                    for (v, s) in out.wb_windows.iter_mut().zip(win) {
+                        v.push(s);
+                    }
+                    win = [0.0; 3];
+                    in_win = 0;
+                }
+            }
+        }
+        out.ss = ss;
+        out.wb_centre = wc;
+        out
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
 // FFT (self-sorting Stockham, mixed radix) for the wz-lines windows.
 
 /// A prepared complex DFT of length n (any n ≥ 1; small prime factors are fast).
@@ -337,83 +505,125 @@ impl Fft {
         for (p, len, tw) in &self.stages {
             let (p, len) = (*p, *len);
             let m = len / p;
-            let (src, dst): (&[Complex64], &mut [Complex64]) = if in_x {
-                (&*x, &mut work[..])
-            } else {
-                // SAFETY-free split: copy pattern through two distinct buffers.
-                (&work[..], &mut *x)
-            };
+            let (src, dst): (&[Complex64], &mut [Complex64]) =
+                if in_x { (&*x, &mut work[..]) } else { (&work[..], &mut *x) };
             let root = &self.roots.iter().find(|(q, _)| *q == p).expect("radix root").1;
-            let mut a = [Complex64::new(0.0, 0.0); 16];
-            let mut big: Vec<Complex64> = if p > 16 { vec![Complex64::new(0.0, 0.0); p] } else { Vec::new() };
-            for q in 0..m {
-                let twq = &tw[q * p..(q + 1) * p];
-                for r0 in 0..s {
-                    match p {
-                        2 => {
-                            let x0 = src[r0 + s * q];
-                            let x1 = src[r0 + s * (q + m)];
-                            dst[r0 + s * (2 * q)] = x0 + x1;
-                            dst[r0 + s * (2 * q + 1)] = (x0 - x1) * twq[1];
-                        }
-                        4 => {
-                            let x0 = src[r0 + s * q];
-                            let x1 = src[r0 + s * (q + m)];
-                            let x2 = src[r0 + s * (q + 2 * m)];
-                            let x3 = src[r0 + s * (q + 3 * m)];
-                            let t0 = x0 + x2;
-                            let t1 = x0 - x2;
-                            let t2 = x1 + x3;
-                            let d13 = x1 - x3;
-                            let t3 = Complex64::new(d13.im, -d13.re); // −j (x1 − x3)
-                            dst[r0 + s * (4 * q)] = t0 + t2;
-                            dst[r0 + s * (4 * q + 1)] = (t1 + t3) * twq[1];
-                            dst[r0 + s * (4 * q + 2)] = (t0 - t2) * twq[2];
-                            dst[r0 + s * (4 * q + 3)] = (t1 - t3) * twq[3];
-                        }
-                        5 => {
-                            let (c1, c2) = ((0.4 * std::f64::consts::PI).cos(), (0.8 * std::f64::consts::PI).cos());
-                            let (s1, s2) = ((0.4 * std::f64::consts::PI).sin(), (0.8 * std::f64::consts::PI).sin());
-                            let a0 = src[r0 + s * q];
-                            let a1 = src[r0 + s * (q + m)];
-                            let a2 = src[r0 + s * (q + 2 * m)];
-                            let a3 = src[r0 + s * (q + 3 * m)];
-                            let a4 = src[r0 + s * (q + 4 * m)];
-                            let (b1, b2, d1, d2) = (a1 + a4, a2 + a3, a1 - a4, a2 - a3);
-                            let t1 = a0 + b1 * c1 + b2 * c2;
-                            let t2 = a0 + b1 * c2 + b2 * c1;
-                            let t3 = d1 * s1 + d2 * s2;
-                            let t4 = d1 * s2 - d2 * s1;
-                            // −j t = (t.im, −t.re)
-                            let mj3 = Complex64::new(t3.im, -t3.re);
-                            let mj4 = Complex64::new(t4.im, -t4.re);
-                            dst[r0 + s * (5 * q)] = a0 + b1 + b2;
-                            dst[r0 + s * (5 * q + 1)] = (t1 + mj3) * twq[1];
-                            dst[r0 + s * (5 * q + 2)] = (t2 + mj4) * twq[2];
-                            dst[r0 + s * (5 * q + 3)] = (t2 - mj4) * twq[3];
-                            dst[r0 + s * (5 * q + 4)] = (t1 - mj3) * twq[4];
-                        }
-                        _ => {
-                            let buf: &mut [Complex64] = if p > 16 { &mut big[..] } else { &mut a[..p] };
-                            for (k, b) in buf.iter_mut().enumerate() {
-                                *b = src[r0 + s * (q + k * m)];
-                            }
-                            for r in 0..p {
-                                let mut acc = buf[0];
-                                for (k, b) in buf.iter().enumerate().skip(1) {
-                                    acc += b * root[(r * k) % p];
-                                }
-                                dst[r0 + s * (p * q + r)] = acc * twq[r];
-                            }
-                        }
-                    }
-                }
+            match p {
+                2 => stage2(src, dst, s, m, tw),
+                4 => stage4(src, dst, s, m, tw),
+                5 => stage5(src, dst, s, m, tw),
+                _ => stage_generic(src, dst, s, m, p, tw, root),
             }
             s *= p;
             in_x = !in_x;
         }
         if !in_x {
             x.copy_from_slice(work);
+        }
+    }
+}
+
+// One Stockham stage of radix p: input block k (of s·m values) holds x_k at q·s + r0; output
+// chunk q (of s·p values) receives butterfly output r at r·s + r0, times the twiddle tw[q·p + r]
+// (r = 0 has twiddle 1 and is not multiplied).
+
+#[inline(always)]
+fn stage2(src: &[Complex64], dst: &mut [Complex64], s: usize, m: usize, tw: &[Complex64]) {
+    let (b0, b1) = src.split_at(s * m);
+    for (q, d) in dst.chunks_exact_mut(2 * s).enumerate() {
+        let t1 = tw[q * 2 + 1];
+        let (d0, d1) = d.split_at_mut(s);
+        let (i0, i1) = (&b0[q * s..(q + 1) * s], &b1[q * s..(q + 1) * s]);
+        for r0 in 0..s {
+            let (x0, x1) = (i0[r0], i1[r0]);
+            d0[r0] = x0 + x1;
+            d1[r0] = (x0 - x1) * t1;
+        }
+    }
+}
+
+#[inline(always)]
+fn stage4(src: &[Complex64], dst: &mut [Complex64], s: usize, m: usize, tw: &[Complex64]) {
+    let sm = s * m;
+    let (b0, b1, b2, b3) = (&src[..sm], &src[sm..2 * sm], &src[2 * sm..3 * sm], &src[3 * sm..4 * sm]);
+    for (q, d) in dst.chunks_exact_mut(4 * s).enumerate() {
+        let (t1, t2, t3) = (tw[q * 4 + 1], tw[q * 4 + 2], tw[q * 4 + 3]);
+        let (d0, rest) = d.split_at_mut(s);
+        let (d1, rest) = rest.split_at_mut(s);
+        let (d2, d3) = rest.split_at_mut(s);
+        let r = q * s..(q + 1) * s;
+        let (i0, i1, i2, i3) = (&b0[r.clone()], &b1[r.clone()], &b2[r.clone()], &b3[r]);
+        for r0 in 0..s {
+            let (x0, x1, x2, x3) = (i0[r0], i1[r0], i2[r0], i3[r0]);
+            let t0 = x0 + x2;
+            let u1 = x0 - x2;
+            let u2 = x1 + x3;
+            let d13 = x1 - x3;
+            let u3 = Complex64::new(d13.im, -d13.re); // −j (x1 − x3)
+            d0[r0] = t0 + u2;
+            d1[r0] = (u1 + u3) * t1;
+            d2[r0] = (t0 - u2) * t2;
+            d3[r0] = (u1 - u3) * t3;
+        }
+    }
+}
+
+#[inline(always)]
+fn stage5(src: &[Complex64], dst: &mut [Complex64], s: usize, m: usize, tw: &[Complex64]) {
+    let (c1, c2) = ((0.4 * std::f64::consts::PI).cos(), (0.8 * std::f64::consts::PI).cos());
+    let (s1, s2) = ((0.4 * std::f64::consts::PI).sin(), (0.8 * std::f64::consts::PI).sin());
+    let sm = s * m;
+    let b: [&[Complex64]; 5] = [0, 1, 2, 3, 4].map(|k| &src[k * sm..(k + 1) * sm]);
+    for (q, d) in dst.chunks_exact_mut(5 * s).enumerate() {
+        let (w1, w2, w3, w4) = (tw[q * 5 + 1], tw[q * 5 + 2], tw[q * 5 + 3], tw[q * 5 + 4]);
+        let (d0, rest) = d.split_at_mut(s);
+        let (d1, rest) = rest.split_at_mut(s);
+        let (d2, rest) = rest.split_at_mut(s);
+        let (d3, d4) = rest.split_at_mut(s);
+        let r = q * s..(q + 1) * s;
+        let (i0, i1, i2, i3, i4) = (&b[0][r.clone()], &b[1][r.clone()], &b[2][r.clone()], &b[3][r.clone()], &b[4][r]);
+        for r0 in 0..s {
+            let (a0, a1, a2, a3, a4) = (i0[r0], i1[r0], i2[r0], i3[r0], i4[r0]);
+            let (b1, b2, e1, e2) = (a1 + a4, a2 + a3, a1 - a4, a2 - a3);
+            let t1 = a0 + b1 * c1 + b2 * c2;
+            let t2 = a0 + b1 * c2 + b2 * c1;
+            let t3 = e1 * s1 + e2 * s2;
+            let t4 = e1 * s2 - e2 * s1;
+            // −j t = (t.im, −t.re)
+            let mj3 = Complex64::new(t3.im, -t3.re);
+            let mj4 = Complex64::new(t4.im, -t4.re);
+            d0[r0] = a0 + b1 + b2;
+            d1[r0] = (t1 + mj3) * w1;
+            d2[r0] = (t2 + mj4) * w2;
+            d3[r0] = (t2 - mj4) * w3;
+            d4[r0] = (t1 - mj3) * w4;
+        }
+    }
+}
+
+fn stage_generic(
+    src: &[Complex64],
+    dst: &mut [Complex64],
+    s: usize,
+    m: usize,
+    p: usize,
+    tw: &[Complex64],
+    root: &[Complex64],
+) {
+    let mut buf = vec![Complex64::new(0.0, 0.0); p];
+    for q in 0..m {
+        let twq = &tw[q * p..(q + 1) * p];
+        for r0 in 0..s {
+            for (k, b) in buf.iter_mut().enumerate() {
+                *b = src[r0 + s * (q + k * m)];
+            }
+            for r in 0..p {
+                let mut acc = buf[0];
+                for (k, b) in buf.iter().enumerate().skip(1) {
+                    acc += b * root[(r * k) % p];
+                }
+                dst[r0 + s * (p * q + r)] = acc * twq[r];
+            }
         }
     }
 }
@@ -513,6 +723,7 @@ pub struct TimeIndexer {
     fft: Option<Fft>,
     hann: Vec<f64>,
     lines: Vec<(usize, f64)>,
+    bank: Option<FilterBank>,
 }
 
 fn mean_square(x: &[f64]) -> f64 {
@@ -566,7 +777,8 @@ impl TimeIndexer {
         } else {
             (None, Vec::new(), Vec::new())
         };
-        Ok(TimeIndexer { dt, bv, wk, wb, window_n, fft, hann, lines })
+        let bank = FilterBank::new([&bv, &wk, &wb]);
+        Ok(TimeIndexer { dt, bv, wk, wb, window_n, fft, hann, lines, bank })
     }
 
     /// Time step [s].
@@ -628,6 +840,22 @@ impl TimeIndexer {
         self.wz_lines_pair(a, a).0
     }
 
+    /// `nmv-z` from the Σ y² of each complete window of a signal of `len` samples.
+    fn nmv_from_sums(&self, window_sums: &[f64], len: usize) -> Option<NmvZ> {
+        let n = self.window_n;
+        if n == 0 || len < n {
+            return None;
+        }
+        let rms: Vec<f64> = window_sums.iter().map(|s| (s / n as f64).sqrt()).collect();
+        let a95 = nearest_rank(&rms, 95.0);
+        Some(NmvZ {
+            value: 6.0 * a95,
+            a_zp95: a95,
+            windows: rms.len(),
+            shorter_than_5_min: (len as f64) * self.dt < NMV_MIN_S - 1e-9,
+        })
+    }
+
     fn nmv(&self, wb: &[f64]) -> Option<NmvZ> {
         let n = self.window_n;
         if n == 0 || wb.len() < n {
@@ -673,26 +901,37 @@ impl TimeIndexer {
     pub fn three_points(&self, h: &History) -> [TimePointIndices; 3] {
         let s = h.eval_start;
         let (af, ar) = (&h.acc[1], &h.acc[2]);
-        let (mut y1, mut y2) = (Vec::new(), Vec::new());
-        let n = af.len() - s;
-        // Weighted mean squares (front, rear, centre) per filter.
-        let ms = |f: &DiscreteFilter, y1: &mut Vec<f64>, y2: &mut Vec<f64>| -> [f64; 3] {
-            f.apply_pair_into(af, ar, y1, y2);
-            let (mut sff, mut srr, mut sfr) = (0.0, 0.0, 0.0);
-            for k in s..af.len() {
-                sff += y1[k] * y1[k];
-                srr += y2[k] * y2[k];
-                sfr += y1[k] * y2[k];
+        let nn = (af.len() - s) as f64;
+        let ms3 = |sff: f64, srr: f64, sfr: f64| [sff / nn, srr / nn, (sff + 2.0 * sfr + srr) / (4.0 * nn)];
+        let (bv, wk, wb, nmv) = match &self.bank {
+            Some(bank) => {
+                let sums = bank.run(af, ar, s, self.window_n);
+                let [b, k, w] = sums.ss;
+                let nmv = [0, 1, 2].map(|i| self.nmv_from_sums(&sums.wb_windows[i], af.len() - s));
+                (ms3(b[0], b[1], b[2]), ms3(k[0], k[1], k[2]), [w[0] / nn, w[1] / nn, sums.wb_centre / nn], nmv)
             }
-            let nn = n as f64;
-            [sff / nn, srr / nn, (sff + 2.0 * sfr + srr) / (4.0 * nn)]
+            None => {
+                let (mut y1, mut y2) = (Vec::new(), Vec::new());
+                // Weighted mean squares (front, rear, centre) per filter.
+                let ms = |f: &DiscreteFilter, y1: &mut Vec<f64>, y2: &mut Vec<f64>| -> [f64; 3] {
+                    f.apply_pair_into(af, ar, y1, y2);
+                    let (mut sff, mut srr, mut sfr) = (0.0, 0.0, 0.0);
+                    for k in s..af.len() {
+                        sff += y1[k] * y1[k];
+                        srr += y2[k] * y2[k];
+                        sfr += y1[k] * y2[k];
+                    }
+                    ms3(sff, srr, sfr)
+                };
+                let bv = ms(&self.bv, &mut y1, &mut y2);
+                let wk = ms(&self.wk, &mut y1, &mut y2);
+                self.wb.apply_pair_into(af, ar, &mut y1, &mut y2);
+                let yc: Vec<f64> = y1[s..].iter().zip(&y2[s..]).map(|(a, b)| 0.5 * (a + b)).collect();
+                let nmv = [self.nmv(&y1[s..]), self.nmv(&y2[s..]), self.nmv(&yc)];
+                let wb = [mean_square(&y1[s..]), mean_square(&y2[s..]), mean_square(&yc)];
+                (bv, wk, wb, nmv)
+            }
         };
-        let bv = ms(&self.bv, &mut y1, &mut y2);
-        let wk = ms(&self.wk, &mut y1, &mut y2);
-        self.wb.apply_pair_into(af, ar, &mut y1, &mut y2);
-        let yc: Vec<f64> = y1[s..].iter().zip(&y2[s..]).map(|(a, b)| 0.5 * (a + b)).collect();
-        let nmv = [self.nmv(&y1[s..]), self.nmv(&y2[s..]), self.nmv(&yc)];
-        let wb = [mean_square(&y1[s..]), mean_square(&y2[s..]), mean_square(&yc)];
         let (lf, lr, lc) = self.wz_lines_pair(&af[s..], &ar[s..]);
         let lines = [lf, lr, lc];
         // Output order: centre, front, rear; internal order: front, rear, centre.
@@ -844,6 +1083,23 @@ mod tests {
         assert_eq!(y1, filt.apply(&a));
         assert_eq!(y2, filt.apply(&b));
         assert!(y1[0].abs() < 1e-18, "zero initial state: y0 = {}", y1[0]);
+    }
+
+    #[test]
+    fn fused_filter_bank_equals_the_separate_filters_bit_for_bit() {
+        // The bank computes every filter output with the same sums in the same order as
+        // `apply_pair_into`; the indices must be identical, with and without a run-in.
+        let ix = TimeIndexer::new(1e-3).unwrap();
+        assert!(ix.bank.is_some());
+        let mut plain = ix.clone();
+        plain.bank = None;
+        let v = crate::config::Train::builtin("ice3").unwrap().vehicle;
+        let input = crate::excitation::inputs::WheelInput::seed(crate::excitation::inputs::SeedSignal::Random { seed: 4 });
+        let mut h = crate::response::time::simulate(&v, &input, 1e-3, 23_456, crate::response::time::Start::Rest).unwrap();
+        for start in [0, 1234] {
+            h.eval_start = start;
+            assert_eq!(ix.three_points(&h), plain.three_points(&h), "start {start}");
+        }
     }
 
     #[test]

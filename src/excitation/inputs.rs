@@ -411,125 +411,231 @@ pub fn random_hold_samples(dt: f64) -> Result<usize> {
     Ok(n as usize)
 }
 
+/// One kind of wheelset input, sampled at `t_k = k·dt`: `(z_w(t_k), ż_w(t_k))` [m, m/s].
+/// The concrete sources below are what [`InputStream::visit`] hands to a [`SampleVisitor`], so
+/// a time-stepping loop can be compiled once per input kind (no per-step dispatch).
+pub trait SampleSource {
+    /// `(z_w(t_k), ż_w(t_k))`; sine sources must be called with k = 0, 1, 2, … in order.
+    fn at(&mut self, k: usize) -> ([f64; 4], [f64; 4]);
+}
+
+/// A generic consumer of a [`SampleSource`] (see [`InputStream::visit`]).
+pub trait SampleVisitor {
+    /// What the visit returns.
+    type Out;
+    /// Consumes the concrete source.
+    fn visit<S: SampleSource>(self, source: S) -> Self::Out;
+}
+
+/// A held constant on the selected wheelsets (the seed step), ż_w = 0.
+#[derive(Debug, Clone, Copy)]
+pub struct ConstSource {
+    z: [f64; 4],
+}
+
+impl SampleSource for ConstSource {
+    #[inline(always)]
+    fn at(&mut self, _k: usize) -> ([f64; 4], [f64; 4]) {
+        (self.z, [0.0; 4])
+    }
+}
+
+/// The seed random input: level `levels[k / hold_n]` on the selected wheelsets, ż_w = 0.
+#[derive(Debug, Clone, Copy)]
+pub struct RandomSource<'a> {
+    levels: &'a [f64],
+    hold_n: usize,
+    mask: [bool; 4],
+}
+
+impl SampleSource for RandomSource<'_> {
+    #[inline(always)]
+    fn at(&mut self, k: usize) -> ([f64; 4], [f64; 4]) {
+        let v = self.levels[k / self.hold_n];
+        let mut z = [0.0; 4];
+        for j in 0..4 {
+            if self.mask[j] {
+                z[j] = v;
+            }
+        }
+        (z, [0.0; 4])
+    }
+}
+
+/// The seed sine `0.01 · sin(2π · 1 Hz · t)` on the selected wheelsets (analytic ż_w): the
+/// phasor e^{jωt_k} advanced by rotation, re-synchronised every 256 steps.
+#[derive(Debug, Clone, Copy)]
+pub struct SeedSineSource {
+    dt: f64,
+    rot: (f64, f64),
+    ph: (f64, f64),
+    mask: [bool; 4],
+}
+
+impl SampleSource for SeedSineSource {
+    #[inline(always)]
+    fn at(&mut self, k: usize) -> ([f64; 4], [f64; 4]) {
+        let w = 2.0 * std::f64::consts::PI * SEED_SINE_HZ;
+        if k % 256 == 0 {
+            let (s, c) = (w * k as f64 * self.dt).sin_cos();
+            self.ph = (c, s);
+        } else {
+            let (rc, rs) = self.rot;
+            let p = self.ph;
+            self.ph = (p.0 * rc - p.1 * rs, p.0 * rs + p.1 * rc);
+        }
+        let (c, s) = self.ph;
+        let mut z = [0.0; 4];
+        let mut zd = [0.0; 4];
+        for j in 0..4 {
+            if self.mask[j] {
+                z[j] = SEED_AMPLITUDE_M * s;
+                zd[j] = SEED_AMPLITUDE_M * w * c;
+            }
+        }
+        (z, zd)
+    }
+}
+
+/// `amplitude_j · sin(ω(t − τ_j))` on each wheelset (analytic ż_w): phasors advanced by
+/// rotation, re-synchronised every 256 steps.
+#[derive(Debug, Clone, Copy)]
+pub struct SineSource {
+    dt: f64,
+    omega: f64,
+    rot: (f64, f64),
+    ph: [(f64, f64); 4],
+    amplitude_m: [f64; 4],
+    delay_s: [f64; 4],
+}
+
+impl SampleSource for SineSource {
+    #[inline(always)]
+    fn at(&mut self, k: usize) -> ([f64; 4], [f64; 4]) {
+        if k % 256 == 0 {
+            for j in 0..4 {
+                let (s, c) = (self.omega * (k as f64 * self.dt - self.delay_s[j])).sin_cos();
+                self.ph[j] = (c, s);
+            }
+        } else {
+            let (rc, rs) = self.rot;
+            for p in self.ph.iter_mut() {
+                *p = (p.0 * rc - p.1 * rs, p.0 * rs + p.1 * rc);
+            }
+        }
+        let mut z = [0.0; 4];
+        let mut zd = [0.0; 4];
+        for j in 0..4 {
+            z[j] = self.amplitude_m[j] * self.ph[j].1;
+            zd[j] = self.amplitude_m[j] * self.omega * self.ph[j].0;
+        }
+        (z, zd)
+    }
+}
+
+/// Sampled elevations (first-order hold), ż_w by central differences (one-sided at the ends).
+#[derive(Debug, Clone, Copy)]
+pub struct SampledSource<'a> {
+    z: &'a [Vec<f64>; 4],
+    dt: f64,
+}
+
+impl SampleSource for SampledSource<'_> {
+    #[inline(always)]
+    fn at(&mut self, k: usize) -> ([f64; 4], [f64; 4]) {
+        let z = self.z;
+        let last = z[0].len() - 1;
+        let mut zz = [0.0; 4];
+        let mut zd = [0.0; 4];
+        for j in 0..4 {
+            zz[j] = z[j][k];
+            zd[j] = if last == 0 {
+                0.0
+            } else if k == 0 {
+                (z[j][1] - z[j][0]) / self.dt
+            } else if k == last {
+                (z[j][last] - z[j][last - 1]) / self.dt
+            } else {
+                (z[j][k + 1] - z[j][k - 1]) / (2.0 * self.dt)
+            };
+        }
+        (zz, zd)
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Kind<'a> {
+    Const(ConstSource),
+    Random { levels: Vec<f64>, hold_n: usize, mask: [bool; 4] },
+    SeedSine(SeedSineSource),
+    Sine(SineSource),
+    Sampled(SampledSource<'a>),
+}
+
 /// Streams the samples `z_w(t_k)` and `ż_w(t_k)` of a [`WheelInput`] for k = 0, 1, … without
 /// allocating per step (used by the time-domain response).
 #[derive(Debug, Clone)]
 pub struct InputStream<'a> {
-    input: &'a WheelInput,
-    dt: f64,
-    hold_n: usize,
-    levels: Vec<f64>,
-    // Sine: phasors e^{jω(t_k − τ_j)} advanced by rotation, re-synchronised every 256 steps.
-    rot: (f64, f64),
-    ph: [(f64, f64); 4],
-    omega: f64,
+    kind: Kind<'a>,
 }
 
 impl<'a> InputStream<'a> {
-    /// Prepares the stream for `n + 1` samples at spacing `dt` [s] (call
-    /// [`WheelInput::check_grid`] first).
+    /// Prepares the stream for `n + 1` samples at spacing `dt` [s] (checks the input with
+    /// [`WheelInput::check_grid`]).
     pub fn new(input: &'a WheelInput, dt: f64, n: usize) -> Result<Self> {
         input.check_grid(dt, n)?;
-        let mut s =
-            InputStream { input, dt, hold_n: 1, levels: Vec::new(), rot: (1.0, 0.0), ph: [(1.0, 0.0); 4], omega: 0.0 };
-        match input {
-            WheelInput::Seed { signal: SeedSignal::Random { seed }, .. } => {
-                s.hold_n = random_hold_samples(dt)?;
-                s.levels = seed_random_levels(*seed, n / s.hold_n + 1);
+        let kind = match input {
+            WheelInput::Seed { signal: SeedSignal::Step, wheelsets } => {
+                Kind::Const(ConstSource { z: wheelsets.map(|on| if on { SEED_AMPLITUDE_M } else { 0.0 }) })
             }
-            WheelInput::Sine { freq_hz, .. } => {
-                s.omega = 2.0 * std::f64::consts::PI * freq_hz;
-                let (si, co) = (s.omega * dt).sin_cos();
-                s.rot = (co, si);
+            WheelInput::Seed { signal: SeedSignal::Random { seed }, wheelsets } => {
+                let hold_n = random_hold_samples(dt)?;
+                Kind::Random { levels: seed_random_levels(*seed, n / hold_n + 1), hold_n, mask: *wheelsets }
             }
-            WheelInput::Seed { signal: SeedSignal::Sine, .. } => {
-                s.omega = 2.0 * std::f64::consts::PI * SEED_SINE_HZ;
-                let (si, co) = (s.omega * dt).sin_cos();
-                s.rot = (co, si);
+            WheelInput::Seed { signal: SeedSignal::Sine, wheelsets } => {
+                let omega = 2.0 * std::f64::consts::PI * SEED_SINE_HZ;
+                let (si, co) = (omega * dt).sin_cos();
+                Kind::SeedSine(SeedSineSource { dt, rot: (co, si), ph: (1.0, 0.0), mask: *wheelsets })
             }
-            _ => {}
-        }
-        Ok(s)
+            WheelInput::Sine { amplitude_m, freq_hz, delay_s } => {
+                let omega = 2.0 * std::f64::consts::PI * freq_hz;
+                let (si, co) = (omega * dt).sin_cos();
+                Kind::Sine(SineSource {
+                    dt,
+                    omega,
+                    rot: (co, si),
+                    ph: [(1.0, 0.0); 4],
+                    amplitude_m: *amplitude_m,
+                    delay_s: *delay_s,
+                })
+            }
+            WheelInput::Sampled { z } => Kind::Sampled(SampledSource { z, dt }),
+        };
+        Ok(InputStream { kind })
     }
 
     /// `(z_w(t_k), ż_w(t_k))` [m, m/s]. For sine inputs (seed sine included) `k` must start at 0
     /// and advance by one per call (the phasors are stepped); other inputs accept any `k`.
     #[inline]
     pub fn at(&mut self, k: usize) -> ([f64; 4], [f64; 4]) {
-        match self.input {
-            WheelInput::Seed { signal, wheelsets } => {
-                let v = match signal {
-                    SeedSignal::Step => SEED_AMPLITUDE_M,
-                    SeedSignal::Sine => {
-                        let w = 2.0 * std::f64::consts::PI * SEED_SINE_HZ;
-                        // Phasor e^{jωt_k} advanced by rotation, re-synchronised every 256 steps.
-                        if k % 256 == 0 {
-                            let (s, c) = (w * k as f64 * self.dt).sin_cos();
-                            self.ph[0] = (c, s);
-                        } else {
-                            let (rc, rs) = self.rot;
-                            let p = self.ph[0];
-                            self.ph[0] = (p.0 * rc - p.1 * rs, p.0 * rs + p.1 * rc);
-                        }
-                        let (c, s) = self.ph[0];
-                        let mut z = [0.0; 4];
-                        let mut zd = [0.0; 4];
-                        for j in 0..4 {
-                            if wheelsets[j] {
-                                z[j] = SEED_AMPLITUDE_M * s;
-                                zd[j] = SEED_AMPLITUDE_M * w * c;
-                            }
-                        }
-                        return (z, zd);
-                    }
-                    SeedSignal::Random { .. } => self.levels[k / self.hold_n],
-                };
-                let mut z = [0.0; 4];
-                for j in 0..4 {
-                    if wheelsets[j] {
-                        z[j] = v;
-                    }
-                }
-                (z, [0.0; 4])
-            }
-            WheelInput::Sine { amplitude_m, delay_s, .. } => {
-                if k % 256 == 0 {
-                    for j in 0..4 {
-                        let (s, c) = (self.omega * (k as f64 * self.dt - delay_s[j])).sin_cos();
-                        self.ph[j] = (c, s);
-                    }
-                } else {
-                    let (rc, rs) = self.rot;
-                    for p in self.ph.iter_mut() {
-                        *p = (p.0 * rc - p.1 * rs, p.0 * rs + p.1 * rc);
-                    }
-                }
-                let mut z = [0.0; 4];
-                let mut zd = [0.0; 4];
-                for j in 0..4 {
-                    z[j] = amplitude_m[j] * self.ph[j].1;
-                    zd[j] = amplitude_m[j] * self.omega * self.ph[j].0;
-                }
-                (z, zd)
-            }
-            WheelInput::Sampled { z } => {
-                let last = z[0].len() - 1;
-                let mut zz = [0.0; 4];
-                let mut zd = [0.0; 4];
-                for j in 0..4 {
-                    zz[j] = z[j][k];
-                    zd[j] = if last == 0 {
-                        0.0
-                    } else if k == 0 {
-                        (z[j][1] - z[j][0]) / self.dt
-                    } else if k == last {
-                        (z[j][last] - z[j][last - 1]) / self.dt
-                    } else {
-                        (z[j][k + 1] - z[j][k - 1]) / (2.0 * self.dt)
-                    };
-                }
-                (zz, zd)
-            }
+        match &mut self.kind {
+            Kind::Const(s) => s.at(k),
+            Kind::Random { levels, hold_n, mask } => RandomSource { levels, hold_n: *hold_n, mask: *mask }.at(k),
+            Kind::SeedSine(s) => s.at(k),
+            Kind::Sine(s) => s.at(k),
+            Kind::Sampled(s) => s.at(k),
+        }
+    }
+
+    /// Hands the concrete source (from sample 0) to `v`, so its loop is compiled for this
+    /// input kind; the samples are those of [`Self::at`].
+    pub fn visit<V: SampleVisitor>(&self, v: V) -> V::Out {
+        match &self.kind {
+            Kind::Const(s) => v.visit(*s),
+            Kind::Random { levels, hold_n, mask } => v.visit(RandomSource { levels, hold_n: *hold_n, mask: *mask }),
+            Kind::SeedSine(s) => v.visit(*s),
+            Kind::Sine(s) => v.visit(*s),
+            Kind::Sampled(s) => v.visit(*s),
         }
     }
 }

@@ -25,11 +25,11 @@ use crate::evaluate::{evaluate, Scenario};
 use crate::excitation::spectrum::WavelengthBand;
 use crate::model::modal::modes;
 use crate::model::Suspension;
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 // ---------------------------------------------------------------------------------------------
 // Constraint types and parser
@@ -403,24 +403,79 @@ pub struct ProjectionQp<'a> {
 pub struct QpOutcome {
     /// The projected point (the target clipped into the box when the QP failed).
     pub x: Vec<f64>,
-    /// clarabel's status, mapped.
+    /// The status: clarabel's, mapped; `Solved` when a warm-started active set was certified
+    /// optimal without calling clarabel.
     pub status: QpStatus,
     /// Lagrange multipliers of the linearised constraints for the objective ‖D (x − target)‖²
     /// (0 for dropped rows); empty when the QP failed.
     pub multipliers: Vec<f64>,
-    /// clarabel's interior-point iterations.
+    /// clarabel's interior-point iterations (0 when clarabel was not called).
     pub iterations: u32,
+    /// True when clarabel was called.
+    pub clarabel: bool,
+    /// The optimal active set (indices of the QP's rows: linearised constraints first, then
+    /// the upper and the lower bounds), usable as the warm start of the next solve.
+    pub active: Vec<usize>,
+}
+
+/// The QP in the scaled displacement u = D (x − target): minimise ‖u‖² subject to rows
+/// a_r · u ≤ b_r (unit-length linearised constraints, then u_j ≤ D_j (hi_j − t_j), then
+/// −u_j ≤ D_j (t_j − lo_j)).
+struct ScaledQp {
+    n: usize,
+    rows: Vec<Vec<f64>>,
+    b: Vec<f64>,
+    /// Per linearised row: (constraint index, norm of jac_i D⁻¹).
+    lin: Vec<(usize, f64)>,
+}
+
+/// Relative tolerance of the KKT certificate of an active set.
+const KKT_TOL: f64 = 1e-10;
+
+impl ScaledQp {
+    /// The equality-constrained minimiser on the active set `w` (u = −A_wᵀ z / 2 with
+    /// A_w A_wᵀ z = −2 b_w), when it satisfies every row and z ≥ 0 (the KKT conditions of this
+    /// strictly convex QP, hence its unique solution); `None` otherwise.
+    fn certified(&self, w: &[usize]) -> Option<(Vec<f64>, Vec<f64>)> {
+        let k = w.len();
+        if k > self.n {
+            return None;
+        }
+        let mut u = vec![0.0; self.n];
+        let mut z = vec![0.0; k];
+        if k > 0 {
+            let gram = nalgebra::DMatrix::from_fn(k, k, |i, j| {
+                self.rows[w[i]].iter().zip(&self.rows[w[j]]).map(|(a, b)| a * b).sum::<f64>()
+            });
+            let rhs = nalgebra::DVector::from_iterator(k, w.iter().map(|&r| -2.0 * self.b[r]));
+            let sol = gram.cholesky()?.solve(&rhs);
+            for (i, &r) in w.iter().enumerate() {
+                z[i] = sol[i];
+                for j in 0..self.n {
+                    u[j] -= 0.5 * sol[i] * self.rows[r][j];
+                }
+            }
+        }
+        let zmax = z.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        if z.iter().any(|&v| !v.is_finite() || v < -KKT_TOL * zmax) {
+            return None;
+        }
+        let unorm = u.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        for (r, row) in self.rows.iter().enumerate() {
+            let lhs: f64 = row.iter().zip(&u).map(|(a, b)| a * b).sum();
+            if lhs.is_nan() || lhs > self.b[r] + KKT_TOL * (unorm + self.b[r].abs()) {
+                return None;
+            }
+        }
+        Some((u, z))
+    }
 }
 
 impl ProjectionQp<'_> {
-    /// Solves the projection with clarabel (`verbose = false`; the status is always read).
-    ///
-    /// The QP is solved in the scaled displacement u = D (x − target): minimise ‖u‖² with each
-    /// linear row normalised to unit length, so its conditioning does not depend on units.
-    pub fn solve(&self) -> QpOutcome {
+    /// Checks the data and builds the scaled QP; `Err` with the status when the data are
+    /// refused (`NotSolved`) or a violated constraint has no gradient (`PrimalInfeasible`).
+    fn scaled(&self) -> std::result::Result<ScaledQp, QpStatus> {
         let n = self.target.len();
-        let clipped: Vec<f64> = (0..n).map(|j| self.target[j].clamp(self.lo[j], self.hi[j])).collect();
-        let failed = |status: QpStatus, iterations: u32| QpOutcome { x: clipped.clone(), status, multipliers: Vec::new(), iterations };
         let dims_ok = self.scale.len() == n
             && self.lo.len() == n
             && self.hi.len() == n
@@ -439,10 +494,9 @@ impl ProjectionQp<'_> {
             || !finite(self.hi)
             || (0..n).any(|j| self.lo[j] > self.hi[j])
         {
-            return failed(QpStatus::NotSolved, 0);
+            return Err(QpStatus::NotSolved);
         }
-        // Rows: a_i · u ≤ b_i with a_i = jac_i D⁻¹ / ‖jac_i D⁻¹‖.
-        let mut rows: Vec<(usize, Vec<f64>, f64, f64)> = Vec::new(); // (constraint, a, b, norm)
+        let mut qp = ScaledQp { n, rows: Vec::new(), b: Vec::new(), lin: Vec::new() };
         for (i, grad) in self.jac.iter().enumerate() {
             let a: Vec<f64> = (0..n).map(|j| grad[j] / self.scale[j]).collect();
             let norm = a.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -452,57 +506,138 @@ impl ProjectionQp<'_> {
             let rhs = -backoff - self.g_at[i] - shift;
             if norm <= 1e-300 {
                 if rhs < 0.0 {
-                    return failed(QpStatus::PrimalInfeasible, 0);
+                    return Err(QpStatus::PrimalInfeasible);
                 }
                 continue;
             }
-            rows.push((i, a.iter().map(|v| v / norm).collect(), rhs / norm, norm));
+            qp.rows.push(a.iter().map(|v| v / norm).collect());
+            qp.b.push(rhs / norm);
+            qp.lin.push((i, norm));
         }
-        let m_lin = rows.len();
-        let m = m_lin + 2 * n;
-        // Dense A (m × n) in CSC, column by column.
+        for j in 0..n {
+            let mut e = vec![0.0; n];
+            e[j] = 1.0;
+            qp.rows.push(e);
+            qp.b.push(self.scale[j] * (self.hi[j] - self.target[j]));
+        }
+        for j in 0..n {
+            let mut e = vec![0.0; n];
+            e[j] = -1.0;
+            qp.rows.push(e);
+            qp.b.push(self.scale[j] * (self.target[j] - self.lo[j]));
+        }
+        Ok(qp)
+    }
+
+    fn outcome(
+        &self,
+        qp: &ScaledQp,
+        u: &[f64],
+        z_rows: &[f64],
+        run: (QpStatus, u32, bool),
+        active: Vec<usize>,
+    ) -> QpOutcome {
+        let (status, iterations, clarabel) = run;
+        let n = self.target.len();
+        // Back to x, clipped against round-off at the box faces.
+        let x = (0..n).map(|j| (self.target[j] + u[j] / self.scale[j]).clamp(self.lo[j], self.hi[j])).collect();
+        let mut multipliers = vec![0.0; self.g_at.len()];
+        for (r, &(i, norm)) in qp.lin.iter().enumerate() {
+            multipliers[i] = z_rows[r].max(0.0) / norm;
+        }
+        QpOutcome { x, status, multipliers, iterations, clarabel, active }
+    }
+
+    fn failed(&self, status: QpStatus, iterations: u32, clarabel: bool) -> QpOutcome {
+        let n = self.target.len();
+        let x = (0..n).map(|j| self.target[j].clamp(self.lo[j], self.hi[j])).collect();
+        QpOutcome { x, status, multipliers: Vec::new(), iterations, clarabel, active: Vec::new() }
+    }
+
+    /// Solves the projection with clarabel (`verbose = false`; the status is always read),
+    /// then refines clarabel's interior-point solution on the active set it identifies (rows
+    /// with a positive multiplier): when that active set is certified by the KKT conditions,
+    /// the exact minimiser on it is returned, so the result does not carry clarabel's
+    /// termination tolerance (otherwise clarabel's point is returned as it is).
+    pub fn solve(&self) -> QpOutcome {
+        let qp = match self.scaled() {
+            Ok(q) => q,
+            Err(status) => return self.failed(status, 0, false),
+        };
+        let n = qp.n;
+        let m = qp.rows.len();
         let mut colptr = Vec::with_capacity(n + 1);
         let mut rowval = Vec::new();
         let mut nzval = Vec::new();
         colptr.push(0);
         for j in 0..n {
-            for (r, row) in rows.iter().enumerate() {
-                rowval.push(r);
-                nzval.push(row.1[j]);
+            for (r, row) in qp.rows.iter().enumerate() {
+                if row[j].abs() > 0.0 {
+                    rowval.push(r);
+                    nzval.push(row[j]);
+                }
             }
-            rowval.push(m_lin + j);
-            nzval.push(1.0);
-            rowval.push(m_lin + n + j);
-            nzval.push(-1.0);
             colptr.push(rowval.len());
         }
         let a = CscMatrix::new(m, n, colptr, rowval, nzval);
-        let mut b: Vec<f64> = rows.iter().map(|r| r.2).collect();
-        b.extend((0..n).map(|j| self.scale[j] * (self.hi[j] - self.target[j])));
-        b.extend((0..n).map(|j| self.scale[j] * (self.target[j] - self.lo[j])));
         let p = CscMatrix::new(n, n, (0..=n).collect(), (0..n).collect(), vec![2.0; n]);
         let q = vec![0.0; n];
         let cones = [SupportedConeT::NonnegativeConeT(m)];
         let settings = DefaultSettings::<f64> { verbose: false, ..DefaultSettings::default() };
-        let Ok(mut solver) = DefaultSolver::new(&p, &q, &a, &b, &cones, settings) else {
-            return failed(QpStatus::NotSolved, 0);
+        let Ok(mut solver) = DefaultSolver::new(&p, &q, &a, &qp.b, &cones, settings) else {
+            return self.failed(QpStatus::NotSolved, 0, true);
         };
         solver.solve();
         let status = QpStatus::from_clarabel(solver.solution.status);
         let iterations = solver.solution.iterations;
-        if !status.is_usable() || !finite(&solver.solution.x) {
+        let sol = &solver.solution;
+        if !status.is_usable() || sol.x.iter().chain(&sol.z).any(|v| !v.is_finite()) {
             let status = if status.is_usable() { QpStatus::NumericalError } else { status };
-            return failed(status, iterations);
+            return self.failed(status, iterations, true);
         }
-        let u = &solver.solution.x;
-        // Back to x, clipped against round-off at the box faces.
-        let x: Vec<f64> =
-            (0..n).map(|j| (self.target[j] + u[j] / self.scale[j]).clamp(self.lo[j], self.hi[j])).collect();
-        let mut multipliers = vec![0.0; self.g_at.len()];
-        for (r, row) in rows.iter().enumerate() {
-            multipliers[row.0] = solver.solution.z[r].max(0.0) / row.3;
+        // Active rows: multiplier larger than slack (the interior-point indicator), then, if
+        // that set is not certified, rows with a vanishing slack.
+        let by_ratio: Vec<usize> = (0..m).filter(|&r| sol.z[r] > sol.s[r]).collect();
+        let by_slack: Vec<usize> = (0..m).filter(|&r| sol.s[r] <= 1e-7 * (1.0 + qp.b[r].abs())).collect();
+        for w in [by_ratio, by_slack] {
+            if let Some((u, z)) = qp.certified(&w) {
+                let mut z_rows = vec![0.0; m];
+                for (k, &r) in w.iter().enumerate() {
+                    z_rows[r] = z[k];
+                }
+                return self.outcome(&qp, &u, &z_rows, (status, iterations, true), w);
+            }
         }
-        QpOutcome { x, status, multipliers, iterations }
+        let w: Vec<usize> = (0..m).filter(|&r| sol.z[r] > sol.s[r]).collect();
+        let u = sol.x.clone();
+        let z = sol.z.clone();
+        self.outcome(&qp, &u, &z, (status, iterations, true), w)
+    }
+
+    /// As [`Self::solve`], but first tries the empty active set and the `guesses` (e.g. recent
+    /// solves' active sets, the violated rows): when one is certified optimal by the KKT
+    /// conditions the exact solution is returned without calling clarabel (the same solution:
+    /// the QP is strictly convex, so its KKT point is unique).
+    pub fn solve_warm(&self, guesses: &[&[usize]]) -> QpOutcome {
+        let qp = match self.scaled() {
+            Ok(q) => q,
+            Err(status) => return self.failed(status, 0, false),
+        };
+        let m = qp.rows.len();
+        let empty: &[usize] = &[];
+        for &w in std::iter::once(&empty).chain(guesses) {
+            if w.iter().any(|&r| r >= m) {
+                continue;
+            }
+            if let Some((u, z)) = qp.certified(w) {
+                let mut z_rows = vec![0.0; m];
+                for (k, &r) in w.iter().enumerate() {
+                    z_rows[r] = z[k];
+                }
+                return self.outcome(&qp, &u, &z_rows, (QpStatus::Solved, 0, false), w.to_vec());
+            }
+        }
+        self.solve()
     }
 }
 
@@ -517,14 +652,17 @@ pub fn nnls(columns: &[Vec<f64>], b: &[f64]) -> Vec<f64> {
     let k = columns.len();
     let m = b.len();
     let mut x = vec![0.0; k];
-    if k == 0 || m == 0 || columns.iter().any(|c| c.len() != m || c.iter().any(|v| !v.is_finite())) || b.iter().any(|v| !v.is_finite()) {
+    if k == 0
+        || m == 0
+        || columns.iter().any(|c| c.len() != m || c.iter().any(|v| !v.is_finite()))
+        || b.iter().any(|v| !v.is_finite())
+    {
         return x;
     }
     let scale = b.iter().chain(columns.iter().flatten()).fold(0.0f64, |s, v| s.max(v.abs())).max(1e-300);
     let tol = 1e-12 * scale * scale * (m * k) as f64;
-    let residual = |x: &[f64]| -> Vec<f64> {
-        (0..m).map(|r| b[r] - (0..k).map(|j| columns[j][r] * x[j]).sum::<f64>()).collect()
-    };
+    let residual =
+        |x: &[f64]| -> Vec<f64> { (0..m).map(|r| b[r] - (0..k).map(|j| columns[j][r] * x[j]).sum::<f64>()).collect() };
     let gradient = |x: &[f64]| -> Vec<f64> {
         let res = residual(x);
         (0..k).map(|j| (0..m).map(|r| columns[j][r] * res[r]).sum()).collect()
@@ -666,6 +804,21 @@ impl PreparedConstraints {
         Ok(p)
     }
 
+    /// The fallback of [`optimize_constrained`] when the extended band cannot be prepared:
+    /// the constraints on the problem's own scenarios (limits from the baseline there).
+    fn on_own_scenarios(problem: &Problem, constraints: &[Constraint]) -> PreparedConstraints {
+        let mut p = PreparedConstraints {
+            constraints: constraints.to_vec(),
+            extended: problem.scenarios.clone(),
+            vehicle: problem.scenarios[0].vehicle.clone(),
+            limits: Vec::new(),
+            baseline_values: Vec::new(),
+        };
+        p.baseline_values = p.values(&problem.space.baseline);
+        p.limits = constraints.iter().zip(&p.baseline_values).map(|(c, &b)| c.resolve_limit(b)).collect();
+        p
+    }
+
     /// Each constraint's quantity at a design, the worst over the operating conditions (NaN
     /// when a condition cannot be evaluated).
     pub fn values(&self, s: &Suspension) -> Vec<f64> {
@@ -750,16 +903,18 @@ pub fn low_bounce_flag(problem: &Problem, s: &Suspension) -> Option<String> {
 /// Tuning of the projected Nelder–Mead (defaults used by [`optimize_constrained`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ProjectionSettings {
-    /// The Jacobian is refreshed when a proposal lies farther than this scaled distance
-    /// (SPEC §6) from the last linearisation point [-].
+    /// The constraint Jacobian is re-computed when a proposal lies farther than this scaled
+    /// distance (SPEC §6) from the point of the cached one [-] (0: at every proposal).
     pub refresh_distance: f64,
-    /// Forward-difference step of the Jacobian in the log variables [-].
+    /// Forward-difference step of the constraint Jacobian in the log variables [-].
     pub jacobian_step: f64,
-    /// Largest number of QP steps per projection (each re-linearises the constraint values at
-    /// the current iterate with the cached gradients, a chord iteration).
+    /// Largest number of QP steps per projection (each re-evaluates the true constraints at
+    /// the current iterate and re-linearises them with the proposal's Jacobian: a chord
+    /// iteration).
     pub max_qp_steps: usize,
     /// Safety margin of the projection, relative to |limit| [-]: projected points land this far
-    /// inside the limit, so round-off never makes them infeasible.
+    /// inside the limit, so round-off never makes them infeasible (far below SPEC §6's 1e-3
+    /// activity tolerance).
     pub backoff: f64,
     /// Weight of the squared scaled distance between a proposal and its projection, relative
     /// to |baseline objective| (keeps the simplex near the feasible set; zero at feasible points).
@@ -767,17 +922,33 @@ pub struct ProjectionSettings {
     /// Weight of the exact penalty Σ max(0, h_i) of a candidate that could not be projected,
     /// relative to |baseline objective|.
     pub penalty_weight: f64,
+    /// Exploration phase (every start): simplex-spread tolerance, at least the user's [-].
+    pub explore_x_tol: f64,
+    /// Exploration phase: relative objective-spread tolerance, at least the user's [-].
+    pub explore_f_tol: f64,
+    /// Exploration phase: iterations per start, at most the user's.
+    pub explore_max_iters: usize,
+    /// Polish phase (from the best feasible points, with the user's tolerances): iterations,
+    /// at most the user's.
+    pub polish_max_iters: usize,
+    /// Polish phase: how many of the best distinct starts are polished.
+    pub polish_starts: usize,
 }
 
 impl Default for ProjectionSettings {
     fn default() -> Self {
         ProjectionSettings {
-            refresh_distance: 0.05,
-            jacobian_step: 1e-4,
-            max_qp_steps: 6,
-            backoff: 1e-7,
-            distance_weight: 0.1,
+            refresh_distance: 0.0,
+            jacobian_step: 1e-5,
+            max_qp_steps: 10,
+            backoff: 1e-6,
+            distance_weight: 1.0,
             penalty_weight: 1e3,
+            explore_x_tol: 1e-3,
+            explore_f_tol: 1e-6,
+            explore_max_iters: 150,
+            polish_max_iters: 300,
+            polish_starts: 2,
         }
     }
 }
@@ -786,28 +957,27 @@ impl Default for ProjectionSettings {
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 struct Counters {
     qp_steps: usize,
+    clarabel_solves: usize,
     qp_fallbacks: usize,
     infeasible: usize,
     jacobians: usize,
     constraint_evaluations: usize,
 }
 
-/// The cached linearisation: normalised h and its Jacobian at `at`.
-#[derive(Debug, Clone)]
-struct Linearisation {
-    at: Vec<f64>,
-    jac: Vec<Vec<f64>>,
-}
-
 /// Mutable state of one start (one Nelder–Mead run evaluates sequentially; the mutex only
-/// satisfies `Sync`).
+/// satisfies `Sync`). The warm-start active set changes only the cost of a projection, never
+/// its value (a certified active set gives the QP's unique solution).
 #[derive(Debug, Default)]
 struct StartState {
-    lin: Option<Linearisation>,
+    lin: Option<(Vec<f64>, Vec<Vec<f64>>)>,
+    recent_active: Vec<Vec<usize>>,
     best: Option<(f64, Vec<f64>)>,
     history: Vec<f64>,
     counters: Counters,
 }
+
+/// Number of distinct recent active sets tried as warm starts of the projection QP.
+const RECENT_ACTIVE_SETS: usize = 6;
 
 /// The projected cost of one start.
 struct Projector<'a> {
@@ -827,26 +997,42 @@ impl Projector<'_> {
         self.prepared.h(&self.prepared.values(&self.problem.space.design_unclipped(y)))
     }
 
-    /// Forward-difference Jacobian of h at `y` (columns evaluated in parallel), `h0` = h(y).
-    fn jacobian(&self, y: &[f64], h0: &[f64], state: &mut StartState) -> Linearisation {
+    /// The Jacobian of h at `y` (`h0` = h(y)) by forward differences stepping into the box
+    /// (where the scenario's grid is accurate), the perturbed designs evaluated in parallel.
+    fn jacobian(&self, y: &[f64], h0: &[f64], state: &mut StartState) -> Vec<Vec<f64>> {
         let n = y.len();
         let step = self.settings.jacobian_step;
-        let cols: Vec<Vec<f64>> = (0..n)
+        let cols: Vec<(f64, Vec<f64>)> = (0..n)
             .into_par_iter()
             .map(|j| {
                 let mut yp = y.to_vec();
-                // Step into the box so the design stays where the scenario is accurate.
-                let dir = if yp[j] + step <= self.lhi[j] { 1.0 } else { -1.0 };
-                yp[j] += dir * step;
-                let hp = self.prepared.h(&self.prepared.values(&self.problem.space.design_unclipped(&yp)));
-                hp.iter().zip(h0).map(|(a, b)| (a - b) / (dir * step)).collect()
+                let dy = if yp[j] + step <= self.lhi[j] { step } else { -step };
+                yp[j] += dy;
+                (dy, self.prepared.h(&self.prepared.values(&self.problem.space.design_unclipped(&yp))))
             })
             .collect();
         state.counters.jacobians += 1;
         state.counters.constraint_evaluations += n;
-        let m = h0.len();
-        let jac = (0..m).map(|i| (0..n).map(|j| if cols[j][i].is_finite() { cols[j][i] } else { 0.0 }).collect()).collect();
-        Linearisation { at: y.to_vec(), jac }
+        (0..h0.len())
+            .map(|i| {
+                (0..n)
+                    .map(|j| {
+                        let d = (cols[j].1[i] - h0[i]) / cols[j].0;
+                        if d.is_finite() {
+                            d
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Indices of the violated constraints (a guess of the projection's active set: QP rows
+    /// of the constraints come first).
+    fn violated_rows(&self, h: &[f64]) -> Vec<usize> {
+        (0..h.len()).filter(|&i| h[i] > -self.backoff[i]).collect()
     }
 
     fn record(&self, state: &mut StartState, f: f64, x: &[f64]) {
@@ -855,9 +1041,9 @@ impl Projector<'_> {
         }
     }
 
-    /// The cost Nelder–Mead sees at `y` (inside the box): the objective when `y` is feasible;
-    /// the objective at the projection plus a distance term when it is not; an exact penalty
-    /// when the projection fails. Records the best feasible point.
+    /// The cost Nelder–Mead sees at `y`: the objective when `y` is feasible; the objective at
+    /// the projection plus a distance term when it is not; an exact penalty when the
+    /// projection fails. Records the best feasible point. Never NaN.
     fn cost(&self, y: &[f64], state: &mut StartState) -> f64 {
         let c = self.cost_inner(y, state);
         let best = state.best.as_ref().map_or(f64::INFINITY, |b| b.0);
@@ -880,16 +1066,24 @@ impl Projector<'_> {
             self.record(state, f, &y);
             return f;
         }
-        let stale = state.lin.as_ref().is_none_or(|l| self.problem.space.scaled_distance(&l.at, &y) > self.settings.refresh_distance);
-        let mut refreshed = false;
-        if stale {
-            state.lin = Some(self.jacobian(&y, &h0, state));
-            refreshed = true;
+        // The proposal's own Jacobian: the projection is then a smooth, deterministic function
+        // of the proposal (a Jacobian cached from earlier proposals would make the cost depend
+        // on the evaluation order, and Nelder–Mead would not converge).
+        let fresh = match &state.lin {
+            Some((at, _)) => self.problem.space.scaled_distance(at, &y) > self.settings.refresh_distance,
+            None => true,
+        };
+        if fresh {
+            let jac = self.jacobian(&y, &h0, state);
+            state.lin = Some((y.clone(), jac));
         }
+        let jac = state.lin.as_ref().map(|l| l.1.clone()).unwrap_or_default();
         let mut x = y.clone();
         let mut hx = h0.clone();
-        for step in 0..self.settings.max_qp_steps {
-            let lin = state.lin.as_ref().expect("linearisation set above");
+        for _ in 0..self.settings.max_qp_steps {
+            let violated = self.violated_rows(&hx);
+            let guesses: Vec<&[usize]> =
+                state.recent_active.iter().map(Vec::as_slice).chain(std::iter::once(violated.as_slice())).collect();
             let qp = ProjectionQp {
                 target: &y,
                 scale: &self.scale,
@@ -897,20 +1091,24 @@ impl Projector<'_> {
                 hi: &self.lhi,
                 at: &x,
                 g_at: &hx,
-                jac: &lin.jac,
+                jac: &jac,
                 backoff: &self.backoff,
             }
-            .solve();
+            .solve_warm(&guesses);
+            drop(guesses);
             state.counters.qp_steps += 1;
+            if qp.clarabel {
+                state.counters.clarabel_solves += 1;
+            }
             if !qp.status.is_usable() {
-                if !refreshed {
-                    // A stale linearisation may be what makes the QP fail: retry once fresh.
-                    state.lin = Some(self.jacobian(&x, &hx, state));
-                    refreshed = true;
-                    continue;
-                }
                 state.counters.qp_fallbacks += 1;
                 break;
+            }
+            if !state.recent_active.contains(&qp.active) {
+                if state.recent_active.len() >= RECENT_ACTIVE_SETS {
+                    state.recent_active.remove(0);
+                }
+                state.recent_active.push(qp.active.clone());
             }
             x = qp.x;
             hx = self.h_at(&x, state);
@@ -922,10 +1120,6 @@ impl Projector<'_> {
                 self.record(state, f, &x);
                 let d = self.problem.space.scaled_distance(&x, &y);
                 return f + self.settings.distance_weight * self.f_scale * d * d;
-            }
-            if step >= 1 && !refreshed {
-                state.lin = Some(self.jacobian(&x, &hx, state));
-                refreshed = true;
             }
         }
         // Not projected: an exact penalty on the proposal's own violation.
@@ -969,7 +1163,12 @@ fn run_start(proj: &Projector<'_>, y0: &[f64], opts: &OptimizeOptions) -> StartR
 
 /// The least-violating design (SPEC §6) from the given starts: Nelder–Mead on
 /// Σ max(0, h_i)² (parallel starts; the lowest value wins, the lowest index on ties).
-fn least_violating(problem: &Problem, prepared: &PreparedConstraints, starts: &[Vec<f64>], opts: &OptimizeOptions) -> Vec<RunOutcome> {
+fn least_violating(
+    problem: &Problem,
+    prepared: &PreparedConstraints,
+    starts: &[Vec<f64>],
+    opts: &OptimizeOptions,
+) -> Vec<RunOutcome> {
     let cost = |y: &[f64]| violation_measure(&prepared.h(&prepared.values(&problem.space.design(y))));
     starts.par_iter().map(|y0| nelder_mead(&cost, y0, &problem.space, opts)).collect()
 }
@@ -987,8 +1186,9 @@ pub fn multipliers(problem: &Problem, prepared: &PreparedConstraints, y: &[f64])
         return out;
     }
     let (llo, lhi) = problem.space.log_bounds();
-    let free: Vec<usize> =
-        (0..y.len()).filter(|&j| (y[j] - llo[j]).abs() > ACTIVE_BOUND_TOL && (lhi[j] - y[j]).abs() > ACTIVE_BOUND_TOL).collect();
+    let free: Vec<usize> = (0..y.len())
+        .filter(|&j| (y[j] - llo[j]).abs() > ACTIVE_BOUND_TOL && (lhi[j] - y[j]).abs() > ACTIVE_BOUND_TOL)
+        .collect();
     // Central differences of f and every g along each free coordinate (in parallel).
     let diffs: Vec<(f64, Vec<f64>)> = free
         .par_iter()
@@ -1013,6 +1213,34 @@ pub fn multipliers(problem: &Problem, prepared: &PreparedConstraints, y: &[f64])
     out
 }
 
+/// The constrained optimisation of SPEC §6 for `problem.constraints` (what
+/// [`crate::optimize::optimize`] delegates to when there are constraints).
+///
+/// Starts (see [`start_points`]) run projected Nelder–Mead in parallel: a proposal that
+/// violates a constraint is mapped by the projection QP (clarabel) onto the linearisation of
+/// the feasible set at the proposal (Jacobian by forward differences, in parallel), re-linearised
+/// at each iterate until the true constraints hold; Nelder–Mead sees the objective there plus
+/// the squared scaled distance to the proposal. Only points that meet the true nonlinear
+/// constraints are ever recorded, so infeasible points never win. The best feasible start is
+/// then polished with the user's tolerances. With no feasible point in the box the result is
+/// the least-violating design (`feasible: false`, the conflicting constraints named).
+///
+/// The constraints are prepared here (the extended scenarios take a few ms). When they cannot
+/// be prepared (a tabulated spectrum that does not reach λ = 300 m; callers should check with
+/// [`PreparedConstraints::new`] first and report that as bad input), they are evaluated on the
+/// problem's own scenarios instead.
+pub fn optimize_constrained(
+    problem: &Problem,
+    opts: &OptimizeOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> OptimizeResult {
+    let t0 = std::time::Instant::now();
+    let prepared = PreparedConstraints::new(problem, &problem.constraints).unwrap_or_else(|_| {
+        PreparedConstraints::on_own_scenarios(problem, &problem.constraints)
+    });
+    run_prepared(problem, &prepared, opts, progress, &ProjectionSettings::default(), t0).0
+}
+
 /// The constrained optimisation of SPEC §6 with explicit constraints (see
 /// [`optimize_constrained`]); `Err` only when the constraints cannot be prepared (a tabulated
 /// spectrum that does not cover the extended band, or a relative limit whose baseline value
@@ -1025,10 +1253,24 @@ pub fn optimize_with_constraints(
 ) -> Result<OptimizeResult> {
     let t0 = std::time::Instant::now();
     let prepared = PreparedConstraints::new(problem, constraints)?;
-    Ok(run_prepared(problem, &prepared, opts, progress, &ProjectionSettings::default(), t0))
+    Ok(run_prepared(problem, &prepared, opts, progress, &ProjectionSettings::default(), t0).0)
 }
 
-/// The optimiser on prepared constraints with explicit settings.
+/// Work counters of a constrained run beyond those of [`ConstrainedReport`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct ConstrainedStats {
+    /// Projection QPs that called clarabel (the others were certified from the warm-started
+    /// active set).
+    pub clarabel_solves: usize,
+    /// Constraint Jacobians computed (one per visited linearisation cell and start).
+    pub jacobians: usize,
+    /// Evaluations of the constraints (each: the extended scenarios and the modal analysis),
+    /// Jacobians included.
+    pub constraint_evaluations: usize,
+}
+
+/// The optimiser on prepared constraints with explicit settings; `t0` is when the run
+/// started (for `wall_s`).
 pub fn run_prepared(
     problem: &Problem,
     prepared: &PreparedConstraints,
@@ -1036,7 +1278,7 @@ pub fn run_prepared(
     progress: &(dyn Fn(usize, usize) + Sync),
     settings: &ProjectionSettings,
     t0: std::time::Instant,
-) -> OptimizeResult {
+) -> (OptimizeResult, ConstrainedStats) {
     let space = &problem.space;
     let (llo, lhi) = space.log_bounds();
     let scale: Vec<f64> = space.log_widths().iter().map(|w| 1.0 / w).collect();
@@ -1055,18 +1297,67 @@ pub fn run_prepared(
     let (starts, baseline_clipped) = start_points(space, opts);
     let total = starts.len();
     let done = AtomicUsize::new(0);
-    let results: Vec<StartResult> = starts
+    // Exploration: every start with loose tolerances (the projected cost has a kink on the
+    // active constraints, where Nelder–Mead needs many iterations to meet SPEC §6's tight
+    // objective spread), in parallel, collected in start order.
+    let explore = OptimizeOptions {
+        x_tol: opts.x_tol.max(settings.explore_x_tol),
+        f_tol: opts.f_tol.max(settings.explore_f_tol),
+        max_iters: opts.max_iters.min(settings.explore_max_iters),
+        ..*opts
+    };
+    let mut results: Vec<StartResult> = starts
         .par_iter()
         .map(|y0| {
-            let r = run_start(&proj, y0, opts);
+            let r = run_start(&proj, y0, &explore);
             progress(done.fetch_add(1, Ordering::SeqCst) + 1, total);
             r
         })
         .collect();
+    // Polish: the best feasible starts (up to `polish_starts`, distinct points) again from
+    // their best points with the user's tolerances, in parallel.
+    let mut order: Vec<usize> = (0..results.len()).filter(|&i| results[i].best.is_some()).collect();
+    order.sort_by(|&a, &b| results[a].run.best_cost.total_cmp(&results[b].run.best_cost).then(a.cmp(&b)));
+    let mut chosen: Vec<usize> = Vec::new();
+    for i in order {
+        if chosen.len() >= settings.polish_starts {
+            break;
+        }
+        if chosen.iter().all(|&c| space.scaled_distance(&results[c].run.best_y, &results[i].run.best_y) > 1e-3) {
+            chosen.push(i);
+        }
+    }
+    let polish = OptimizeOptions { max_iters: opts.max_iters.min(settings.polish_max_iters), ..*opts };
+    let polished: Vec<StartResult> =
+        chosen.par_iter().map(|&w| run_start(&proj, &results[w].run.best_y.clone(), &polish)).collect();
+    for (&w, p) in chosen.iter().zip(polished) {
+        let r = &mut results[w];
+        let before = r.run.best_cost;
+        r.run.history.extend(p.run.history.iter().map(|&h| h.min(before)));
+        r.run.evaluations += p.run.evaluations;
+        r.run.infinite_costs += p.run.infinite_costs;
+        r.run.iterations += p.run.iterations;
+        r.run.converged = p.run.converged;
+        if p.run.best_cost < before {
+            r.run.best_cost = p.run.best_cost;
+            r.run.best_y = p.run.best_y.clone();
+            r.best = p.best.clone();
+        }
+        let c = p.counters;
+        r.counters.qp_steps += c.qp_steps;
+        r.counters.qp_fallbacks += c.qp_fallbacks;
+        r.counters.clarabel_solves += c.clarabel_solves;
+        r.counters.jacobians += c.jacobians;
+        r.counters.constraint_evaluations += c.constraint_evaluations;
+        r.counters.infeasible += c.infeasible;
+    }
     let mut counters = Counters::default();
     for r in &results {
         counters.qp_steps += r.counters.qp_steps;
         counters.qp_fallbacks += r.counters.qp_fallbacks;
+        counters.clarabel_solves += r.counters.clarabel_solves;
+        counters.jacobians += r.counters.jacobians;
+        counters.constraint_evaluations += r.counters.constraint_evaluations;
         counters.infeasible += r.counters.infeasible;
     }
     let feasible = results.iter().any(|r| r.best.is_some());
@@ -1128,14 +1419,27 @@ pub fn run_prepared(
         low_bounce_flag: low_bounce_flag(problem, &result.optimum),
     });
     result.wall_s = t0.elapsed().as_secs_f64();
-    result
+    let stats = ConstrainedStats {
+        clarabel_solves: counters.clarabel_solves,
+        jacobians: counters.jacobians,
+        constraint_evaluations: counters.constraint_evaluations,
+    };
+    (result, stats)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn qp<'a>(target: &'a [f64], scale: &'a [f64], lo: &'a [f64], hi: &'a [f64], at: &'a [f64], g: &'a [f64], jac: &'a [Vec<f64>]) -> ProjectionQp<'a> {
+    fn qp<'a>(
+        target: &'a [f64],
+        scale: &'a [f64],
+        lo: &'a [f64],
+        hi: &'a [f64],
+        at: &'a [f64],
+        g: &'a [f64],
+        jac: &'a [Vec<f64>],
+    ) -> ProjectionQp<'a> {
         ProjectionQp { target, scale, lo, hi, at, g_at: g, jac, backoff: &[] }
     }
 
@@ -1185,7 +1489,16 @@ mod tests {
     fn backoff_moves_the_projection_inside() {
         // x ≤ 1 with a back-off of 0.1 from the target 2 (1-D): x = 0.9 (hand-solved).
         let jac = vec![vec![1.0]];
-        let q = ProjectionQp { target: &[2.0], scale: &[1.0], lo: &[-5.0], hi: &[5.0], at: &[0.0], g_at: &[-1.0], jac: &jac, backoff: &[0.1] };
+        let q = ProjectionQp {
+            target: &[2.0],
+            scale: &[1.0],
+            lo: &[-5.0],
+            hi: &[5.0],
+            at: &[0.0],
+            g_at: &[-1.0],
+            jac: &jac,
+            backoff: &[0.1],
+        };
         let out = q.solve();
         assert!((out.x[0] - 0.9).abs() < 1e-7, "{:?}", out.x);
     }
@@ -1261,7 +1574,14 @@ mod tests {
             let e = Constraint::parse(bad).unwrap_err();
             assert!(e.to_string().contains("<="), "{bad}: {e}");
         }
-        for bad in ["sec-stroke<=-1", "sec-stroke<=0", "sec-stroke<=abc", "sec-stroke<=baseline*0", "sec-stroke<=baseline*x", "sec-stroke<=inf"] {
+        for bad in [
+            "sec-stroke<=-1",
+            "sec-stroke<=0",
+            "sec-stroke<=abc",
+            "sec-stroke<=baseline*0",
+            "sec-stroke<=baseline*x",
+            "sec-stroke<=inf",
+        ] {
             let e = Constraint::parse(bad).unwrap_err();
             assert!(matches!(e, Error::InvalidParameter { .. }), "{bad}: {e}");
             assert!(e.to_string().contains("> 0") || e.to_string().contains("baseline"), "{bad}: {e}");
@@ -1275,9 +1595,21 @@ mod tests {
         assert_eq!(names, ["sec-stroke<=baseline", "pri-stroke<=baseline", "wheel-load<=baseline", "bounce-hz>=0.5"]);
         let d = parse_constraints(&["sec-stroke<=baseline*1.2".into(), "bounce-hz<=1.2".into()], true).unwrap();
         let names: Vec<String> = d.iter().map(|c| c.name()).collect();
-        assert_eq!(names, ["pri-stroke<=baseline", "wheel-load<=baseline", "bounce-hz>=0.5", "sec-stroke<=baseline*1.2", "bounce-hz<=1.2"]);
+        assert_eq!(
+            names,
+            [
+                "pri-stroke<=baseline",
+                "wheel-load<=baseline",
+                "bounce-hz>=0.5",
+                "sec-stroke<=baseline*1.2",
+                "bounce-hz<=1.2"
+            ]
+        );
         assert!(parse_constraints(&[], false).unwrap().is_empty());
-        assert_eq!(parse_constraints(&["sec-stroke<=0.004".into(), "sec-stroke<=0.004".into()], false).unwrap().len(), 1);
+        assert_eq!(
+            parse_constraints(&["sec-stroke<=0.004".into(), "sec-stroke<=0.004".into()], false).unwrap().len(),
+            1
+        );
         assert!(parse_constraints(&["x<=1".into()], true).is_err());
     }
 }

@@ -38,7 +38,10 @@ use crate::error::{Error, Result};
 use crate::evaluate::{evaluate, Evaluation, PointIndices, Scenario};
 use crate::excitation::spectrum::WavelengthBand;
 use crate::model::Suspension;
-use argmin::core::{CostFunction, Executor, IterState, Problem as ArgminProblem, Solver, State, TerminationReason, TerminationStatus, KV};
+use argmin::core::{
+    CostFunction, Executor, IterState, Problem as ArgminProblem, Solver, State, TerminationReason, TerminationStatus,
+    KV,
+};
 use argmin::solver::neldermead::NelderMead;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -150,10 +153,20 @@ impl Objective {
                 };
                 return Ok(Objective::Iso2631(w));
             }
-            _ => return Err(Error::UnknownName { kind: "objective".into(), name: name.trim().into(), known: Self::KNOWN.into() }),
+            _ => {
+                return Err(Error::UnknownName {
+                    kind: "objective".into(),
+                    name: name.trim().into(),
+                    known: Self::KNOWN.into(),
+                })
+            }
         };
         if let Some(w) = weighting {
-            return Err(Error::invalid("--weighting", w, format!("only with --objective iso2631 (objective {} has its own weighting)", o.name())));
+            return Err(Error::invalid(
+                "--weighting",
+                w,
+                format!("only with --objective iso2631 (objective {} has its own weighting)", o.name()),
+            ));
         }
         Ok(o)
     }
@@ -255,7 +268,11 @@ impl Point {
             "front" => Ok(Point::Front),
             "rear" => Ok(Point::Rear),
             "max" => Ok(Point::Max),
-            _ => Err(Error::UnknownName { kind: "point".into(), name: name.trim().into(), known: "centre, front, rear, max".into() }),
+            _ => Err(Error::UnknownName {
+                kind: "point".into(),
+                name: name.trim().into(),
+                known: "centre, front, rear, max".into(),
+            }),
         }
     }
 
@@ -304,7 +321,11 @@ impl Aggregate {
         match name.trim().to_ascii_lowercase().as_str() {
             "max" => Ok(Aggregate::Max),
             "mean" => Ok(Aggregate::Mean),
-            _ => Err(Error::UnknownName { kind: "aggregate".into(), name: name.trim().into(), known: "max, mean".into() }),
+            _ => Err(Error::UnknownName {
+                kind: "aggregate".into(),
+                name: name.trim().into(),
+                known: "max, mean".into(),
+            }),
         }
     }
 
@@ -355,12 +376,20 @@ impl DesignSpace {
             }
         }
         if lo.len() != vars.len() || hi.len() != vars.len() {
-            return Err(Error::invalid("bounds", format!("{} lower, {} upper", lo.len(), hi.len()), format!("one pair per variable ({})", vars.len())));
+            return Err(Error::invalid(
+                "bounds",
+                format!("{} lower, {} upper", lo.len(), hi.len()),
+                format!("one pair per variable ({})", vars.len()),
+            ));
         }
         for (i, v) in vars.iter().enumerate() {
             let (l, h) = (lo[i], hi[i]);
             if !(l.is_finite() && h.is_finite() && l > 0.0 && l < h) {
-                return Err(Error::invalid(format!("bounds of {}", v.name()), format!("[{l}, {h}] {}", v.unit()), "finite bounds with 0 < LO < HI"));
+                return Err(Error::invalid(
+                    format!("bounds of {}", v.name()),
+                    format!("[{l}, {h}] {}", v.unit()),
+                    "finite bounds with 0 < LO < HI",
+                ));
             }
         }
         crate::error::require_positive("baseline k1z", baseline.k1z)?;
@@ -374,7 +403,11 @@ impl DesignSpace {
     /// (`--bounds LO,HI`, default 0.5,2); checks 0 < LO < HI.
     pub fn relative(baseline: Suspension, vars: Vec<Var>, lo_factor: f64, hi_factor: f64) -> Result<Self> {
         if !(lo_factor.is_finite() && hi_factor.is_finite() && lo_factor > 0.0 && lo_factor < hi_factor) {
-            return Err(Error::invalid("--bounds", format!("{lo_factor},{hi_factor}"), "0 < LO < HI (multiples of the baseline)"));
+            return Err(Error::invalid(
+                "--bounds",
+                format!("{lo_factor},{hi_factor}"),
+                "0 < LO < HI (multiples of the baseline)",
+            ));
         }
         let b = baseline.to_array();
         let lo = vars.iter().map(|v| b[v.index()] * lo_factor).collect();
@@ -474,7 +507,13 @@ pub struct Problem {
 impl Problem {
     /// Builds an unconstrained problem, checking that there is at least one scenario and that
     /// every scenario's excited band reaches the objective's band.
-    pub fn new(space: DesignSpace, objective: Objective, point: Point, scenarios: Vec<Scenario>, aggregate: Aggregate) -> Result<Problem> {
+    pub fn new(
+        space: DesignSpace,
+        objective: Objective,
+        point: Point,
+        scenarios: Vec<Scenario>,
+        aggregate: Aggregate,
+    ) -> Result<Problem> {
         if scenarios.is_empty() {
             return Err(Error::invalid("scenarios", "(none)", "at least one operating condition"));
         }
@@ -490,7 +529,8 @@ impl Problem {
         let v = if self.scenarios.len() == 1 {
             self.point.value(&self.objective, &evaluate(s, &self.scenarios[0]))
         } else {
-            let vals: Vec<f64> = self.scenarios.iter().map(|sc| self.point.value(&self.objective, &evaluate(s, sc))).collect();
+            let vals: Vec<f64> =
+                self.scenarios.iter().map(|sc| self.point.value(&self.objective, &evaluate(s, sc))).collect();
             self.aggregate.combine(&vals)
         };
         if v.is_finite() {
@@ -602,14 +642,22 @@ struct Record {
 }
 
 impl BoxedCost<'_> {
-    /// Box coordinate of `u`: `y = ln LO + w (1 − cos u) / 2`, inside the box for every u.
-    fn map(&self, u: &[f64]) -> Vec<f64> {
-        u.iter().enumerate().map(|(i, &v)| self.llo[i] + self.width[i] * 0.5 * (1.0 - v.cos())).collect()
-    }
-
     fn eval(&self, u: &[f64]) -> f64 {
-        let y = self.map(u);
-        let raw = (self.cost)(&y);
+        // y = ln LO + w (1 − cos u)/2; on the stack for up to four variables (every valid
+        // design space), since this runs once per evaluation.
+        let map = |i: usize, v: f64| self.llo[i] + self.width[i] * 0.5 * (1.0 - v.cos());
+        let mut buf = [0.0f64; 4];
+        let heap: Vec<f64>;
+        let y: &[f64] = if u.len() <= 4 {
+            for (i, v) in u.iter().enumerate() {
+                buf[i] = map(i, *v);
+            }
+            &buf[..u.len()]
+        } else {
+            heap = u.iter().enumerate().map(|(i, v)| map(i, *v)).collect();
+            &heap
+        };
+        let raw = (self.cost)(y);
         let c = if raw.is_nan() { f64::INFINITY } else { raw };
         let mut r = self.rec.borrow_mut();
         if c == f64::INFINITY {
@@ -617,7 +665,8 @@ impl BoxedCost<'_> {
         }
         if r.history.is_empty() || c < r.best {
             r.best = c;
-            r.best_y = y;
+            r.best_y.clear();
+            r.best_y.extend_from_slice(y);
         }
         let best = r.best;
         r.history.push(best);
@@ -644,7 +693,6 @@ type NmState = IterState<Vec<f64>, (), (), (), (), f64>;
 struct BoundedNm {
     inner: NelderMead<Vec<f64>, f64>,
     simplex: Vec<(Vec<f64>, f64)>,
-    width: Vec<f64>,
     x_tol: f64,
     f_tol: f64,
     converged: bool,
@@ -660,19 +708,20 @@ impl BoundedNm {
         problem.problem.as_ref().map(|c| std::mem::take(&mut c.rec.borrow_mut().pending)).unwrap_or_default()
     }
 
+    /// SPEC §6's test on the mirrored simplex: objective spread first (cheap), then the
+    /// simplex spread in the scaled log variables.
     fn spread_ok(&self) -> bool {
-        let to_y = |u: &[f64]| -> Vec<f64> { u.iter().zip(&self.width).map(|(v, w)| w * 0.5 * (1.0 - v.cos())).collect() };
         let best_c = self.simplex[0].1;
-        let best_y = to_y(&self.simplex[0].0);
         let fmax = self.simplex.iter().map(|v| v.1).fold(f64::NEG_INFINITY, f64::max);
-        if !(best_c.is_finite() && fmax.is_finite()) {
+        if !(best_c.is_finite() && fmax.is_finite()) || fmax - best_c > self.f_tol * best_c.abs().max(f64::MIN_POSITIVE) {
             return false;
         }
-        let f_ok = fmax - best_c <= self.f_tol * best_c.abs().max(f64::MIN_POSITIVE);
-        let x_ok = self.simplex.iter().all(|(u, _)| {
-            to_y(u).iter().zip(&best_y).zip(&self.width).map(|((a, b), w)| ((a - b) / w).powi(2)).sum::<f64>().sqrt() <= self.x_tol
-        });
-        f_ok && x_ok
+        // Scaled log coordinate (y − ln LO)/w = (1 − cos u)/2.
+        let to_scaled = |u: &[f64]| -> Vec<f64> { u.iter().map(|v| 0.5 * (1.0 - v.cos())).collect() };
+        let best = to_scaled(&self.simplex[0].0);
+        self.simplex.iter().skip(1).all(|(u, _)| {
+            to_scaled(u).iter().zip(&best).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt() <= self.x_tol
+        })
     }
 }
 
@@ -681,14 +730,22 @@ impl<'a> Solver<BoxedCost<'a>, NmState> for BoundedNm {
         "Nelder-Mead (argmin) in bounded log space"
     }
 
-    fn init(&mut self, problem: &mut ArgminProblem<BoxedCost<'a>>, state: NmState) -> std::result::Result<(NmState, Option<KV>), argmin::core::Error> {
+    fn init(
+        &mut self,
+        problem: &mut ArgminProblem<BoxedCost<'a>>,
+        state: NmState,
+    ) -> std::result::Result<(NmState, Option<KV>), argmin::core::Error> {
         let out = Solver::<BoxedCost<'a>, NmState>::init(&mut self.inner, problem, state)?;
         self.simplex = Self::take_pending(problem);
         sort_simplex(&mut self.simplex);
         Ok(out)
     }
 
-    fn next_iter(&mut self, problem: &mut ArgminProblem<BoxedCost<'a>>, state: NmState) -> std::result::Result<(NmState, Option<KV>), argmin::core::Error> {
+    fn next_iter(
+        &mut self,
+        problem: &mut ArgminProblem<BoxedCost<'a>>,
+        state: NmState,
+    ) -> std::result::Result<(NmState, Option<KV>), argmin::core::Error> {
         let best_before = self.simplex[0].1;
         let out = Solver::<BoxedCost<'a>, NmState>::next_iter(&mut self.inner, problem, state)?;
         let mut ev = Self::take_pending(problem);
@@ -715,11 +772,16 @@ impl<'a> Solver<BoxedCost<'a>, NmState> for BoundedNm {
                 }
             }
             k => {
-                return Err(argmin::core::Error::msg(format!("Nelder-Mead mirror: unexpected {k} evaluations in one step")));
+                return Err(argmin::core::Error::msg(format!(
+                    "Nelder-Mead mirror: unexpected {k} evaluations in one step"
+                )));
             }
         }
         sort_simplex(&mut self.simplex);
-        debug_assert!(out.0.get_param().is_none_or(|p| *p == self.simplex[0].0), "simplex mirror out of step with argmin");
+        debug_assert!(
+            out.0.get_param().is_none_or(|p| *p == self.simplex[0].0),
+            "simplex mirror out of step with argmin"
+        );
         Ok(out)
     }
 
@@ -748,14 +810,21 @@ const MAX_RESTARTS: usize = 5;
 /// Termination: SPEC §6 (`opts.x_tol`, `opts.f_tol` in the scaled log variables, at most
 /// `opts.max_iters` iterations in all), with restarts from the best point while they gain more
 /// than `f_tol`. Returns the best point ever evaluated, which lies in the box.
-pub fn nelder_mead(cost: &(dyn Fn(&[f64]) -> f64 + Sync), y0: &[f64], space: &DesignSpace, opts: &OptimizeOptions) -> RunOutcome {
+pub fn nelder_mead(
+    cost: &(dyn Fn(&[f64]) -> f64 + Sync),
+    y0: &[f64],
+    space: &DesignSpace,
+    opts: &OptimizeOptions,
+) -> RunOutcome {
     let (llo, _) = space.log_bounds();
     let width = space.log_widths();
     let y0 = space.clip_log(y0);
     let n = y0.len();
     let mut boxed = BoxedCost { cost, llo: llo.clone(), width: width.clone(), rec: RefCell::new(Record::default()) };
     // u of a box point: the inverse of the map on [0, π].
-    let to_u = |y: &[f64]| -> Vec<f64> { y.iter().enumerate().map(|(i, &v)| (1.0 - 2.0 * (v - llo[i]) / width[i]).clamp(-1.0, 1.0).acos()).collect() };
+    let to_u = |y: &[f64]| -> Vec<f64> {
+        y.iter().enumerate().map(|(i, &v)| (1.0 - 2.0 * (v - llo[i]) / width[i]).clamp(-1.0, 1.0).acos()).collect()
+    };
     let mut start = to_u(&y0);
     let mut iterations = 0usize;
     let mut converged = false;
@@ -770,7 +839,6 @@ pub fn nelder_mead(cost: &(dyn Fn(&[f64]) -> f64 + Sync), y0: &[f64], space: &De
         let solver = BoundedNm {
             inner: NelderMead::new(simplex).with_sd_tolerance(0.0).expect("0 is a valid tolerance"),
             simplex: Vec::new(),
-            width: width.clone(),
             x_tol: opts.x_tol,
             f_tol: opts.f_tol,
             converged: false,
@@ -782,7 +850,15 @@ pub fn nelder_mead(cost: &(dyn Fn(&[f64]) -> f64 + Sync), y0: &[f64], space: &De
             // Not reachable: the cost never fails and the mirror always matches argmin's
             // steps. Reported as a non-converged start with nothing evaluated.
             Err(_) => {
-                return RunOutcome { best_y: y0, best_cost: f64::INFINITY, evaluations: 0, infinite_costs: 0, iterations, converged: false, history: Vec::new() }
+                return RunOutcome {
+                    best_y: y0,
+                    best_cost: f64::INFINITY,
+                    evaluations: 0,
+                    infinite_costs: 0,
+                    iterations,
+                    converged: false,
+                    history: Vec::new(),
+                }
             }
         };
         iterations += r.state.get_iter() as usize;
@@ -801,7 +877,15 @@ pub fn nelder_mead(cost: &(dyn Fn(&[f64]) -> f64 + Sync), y0: &[f64], space: &De
         }
     }
     let r = boxed.rec.into_inner();
-    RunOutcome { best_y: r.best_y, best_cost: r.best, evaluations: r.history.len(), infinite_costs: r.infinite, iterations, converged, history: r.history }
+    RunOutcome {
+        best_y: r.best_y,
+        best_cost: r.best,
+        evaluations: r.history.len(),
+        infinite_costs: r.infinite,
+        iterations,
+        converged,
+        history: r.history,
+    }
 }
 
 /// SplitMix64 generator: the seeded, platform-independent source of start points.
@@ -853,7 +937,11 @@ pub fn sensitivities(problem: &Problem, s: &Suspension) -> Vec<(Var, f64)> {
             ym[i] -= FD_STEP;
             let fp = problem.objective_value(&problem.space.design_unclipped(&yp));
             let fm = problem.objective_value(&problem.space.design_unclipped(&ym));
-            let d = if fp.is_finite() && fm.is_finite() && fp > 0.0 && fm > 0.0 { (fp.ln() - fm.ln()) / (2.0 * FD_STEP) } else { f64::NAN };
+            let d = if fp.is_finite() && fm.is_finite() && fp > 0.0 && fm > 0.0 {
+                (fp.ln() - fm.ln()) / (2.0 * FD_STEP)
+            } else {
+                f64::NAN
+            };
             (v, d)
         })
         .collect()
@@ -976,10 +1064,9 @@ pub struct OptimizeResult {
 /// is called as starts finish (from worker threads, in any order). Problems with constraints are
 /// handed to [`constraints`].
 pub fn optimize(problem: &Problem, opts: &OptimizeOptions, progress: &(dyn Fn(usize, usize) + Sync)) -> OptimizeResult {
-    // CONSTRAINED: delegate once `constraints::optimize_constrained` exists:
-    // if !problem.constraints.is_empty() {
-    //     return constraints::optimize_constrained(problem, opts, progress);
-    // }
+    if !problem.constraints.is_empty() {
+        return constraints::optimize_constrained(problem, opts, progress);
+    }
     let t0 = std::time::Instant::now();
     let (starts_y, baseline_clipped) = start_points(&problem.space, opts);
     let total = starts_y.len();
@@ -999,7 +1086,13 @@ pub fn optimize(problem: &Problem, opts: &OptimizeOptions, progress: &(dyn Fn(us
 /// Assembles an [`OptimizeResult`] from finished starts (also used by the constrained variant):
 /// picks the winner (lowest cost, lowest index on ties), and computes the spread, the active
 /// bounds, the sensitivities and the per-condition values.
-pub fn finish_result(problem: &Problem, runs: Vec<RunOutcome>, baseline_clipped: bool, constrained: Option<ConstrainedReport>, wall_s: f64) -> OptimizeResult {
+pub fn finish_result(
+    problem: &Problem,
+    runs: Vec<RunOutcome>,
+    baseline_clipped: bool,
+    constrained: Option<ConstrainedReport>,
+    wall_s: f64,
+) -> OptimizeResult {
     let mut best_start = 0;
     for (i, r) in runs.iter().enumerate() {
         if r.best_cost < runs[best_start].best_cost {
@@ -1023,7 +1116,12 @@ pub fn finish_result(problem: &Problem, runs: Vec<RunOutcome>, baseline_clipped:
         .scenarios
         .iter()
         .zip(bv.iter().zip(&ov))
-        .map(|(sc, (b, o))| ConditionValue { speed_kmh: sc.spec.speed * 3.6, track: sc.spec.spectrum.name(), baseline: *b, optimum: *o })
+        .map(|(sc, (b, o))| ConditionValue {
+            speed_kmh: sc.spec.speed * 3.6,
+            track: sc.spec.spectrum.name(),
+            baseline: *b,
+            optimum: *o,
+        })
         .collect();
     OptimizeResult {
         baseline,
@@ -1087,7 +1185,9 @@ mod tests {
         assert!(matches!(Objective::parse("comfort", None), Err(Error::UnknownName { .. })));
         assert!(Objective::parse("wz", Some("wb")).is_err());
         assert_eq!(Objective::parse("iso2631", Some("wb")).unwrap(), Objective::Iso2631(Weighting::Wb));
-        assert!(DesignSpace::relative(Suspension { k1z: 1.0, c1z: 1.0, k2z: 1.0, c2z: 1.0 }, vec![Var::K1z], 2.0, 2.0).is_err());
-        assert!(DesignSpace::relative(Suspension { k1z: 1.0, c1z: 1.0, k2z: 1.0, c2z: 1.0 }, vec![Var::K1z], 0.0, 2.0).is_err());
+        assert!(DesignSpace::relative(Suspension { k1z: 1.0, c1z: 1.0, k2z: 1.0, c2z: 1.0 }, vec![Var::K1z], 2.0, 2.0)
+            .is_err());
+        assert!(DesignSpace::relative(Suspension { k1z: 1.0, c1z: 1.0, k2z: 1.0, c2z: 1.0 }, vec![Var::K1z], 0.0, 2.0)
+            .is_err());
     }
 }

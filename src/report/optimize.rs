@@ -11,7 +11,9 @@ use crate::evaluate::{Scenario, POINT_NAMES};
 use crate::model::modal::{modes, Modes};
 use crate::model::Suspension;
 use crate::optimize::{Objective, OptimizeOptions, OptimizeResult, Point, Problem};
-use crate::report::analysis::{evaluation_json, evaluation_text, modes_json, params_json, scenario_json, scenario_warnings, LIMITATIONS};
+use crate::report::analysis::{
+    evaluation_json, evaluation_text, modes_json, params_json, scenario_json, scenario_warnings, LIMITATIONS,
+};
 use crate::report::svg::{render, Chart};
 use crate::response::freq::{delay_phasors, harmonic_response, structured_harmonic};
 use serde_json::{json, Value};
@@ -70,9 +72,15 @@ fn design_json(run: &Run, s: &Suspension, objective: f64) -> Value {
 /// The `summary.json` object of one train (the shape issue 3 asks for, plus details).
 pub fn summary_json(run: &Run) -> Value {
     let (p, r) = (run.problem, run.result);
-    let bounds: serde_json::Map<String, Value> =
-        p.space.vars.iter().enumerate().map(|(i, v)| (v.name().to_string(), json!([p.space.lo[i], p.space.hi[i]]))).collect();
-    let sens: serde_json::Map<String, Value> = r.sensitivities.iter().map(|(v, d)| (v.name().to_string(), json!(d))).collect();
+    let bounds: serde_json::Map<String, Value> = p
+        .space
+        .vars
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (v.name().to_string(), json!([p.space.lo[i], p.space.hi[i]])))
+        .collect();
+    let sens: serde_json::Map<String, Value> =
+        r.sensitivities.iter().map(|(v, d)| (v.name().to_string(), json!(d))).collect();
     let mut warnings: Vec<String> = Vec::new();
     for sc in &p.scenarios {
         for w in scenario_warnings(sc) {
@@ -86,7 +94,10 @@ pub fn summary_json(run: &Run) -> Value {
     }
     let unconverged = r.starts.iter().filter(|s| !s.converged).count();
     if unconverged > 0 {
-        warnings.push(format!("{unconverged} of {} starts stopped at the iteration limit without meeting the termination test", r.starts.len()));
+        warnings.push(format!(
+            "{unconverged} of {} starts stopped at the iteration limit without meeting the termination test",
+            r.starts.len()
+        ));
     }
     json!({
         "train": run.train.key,
@@ -155,7 +166,11 @@ fn scenario_line(sc: &Scenario) -> String {
 
 fn objective_title(p: &Problem) -> String {
     let unit = if p.objective.unit().is_empty() { String::new() } else { format!(" [{}]", p.objective.unit()) };
-    let agg = if p.scenarios.len() > 1 { format!(", {} over {} conditions", p.aggregate.name(), p.scenarios.len()) } else { String::new() };
+    let agg = if p.scenarios.len() > 1 {
+        format!(", {} over {} conditions", p.aggregate.name(), p.scenarios.len())
+    } else {
+        String::new()
+    };
     format!("{}{} at the body {}{}", p.objective.label(), unit, p.point.name(), agg)
 }
 
@@ -164,15 +179,27 @@ fn modes_side_by_side(a: &Modes, b: &Modes) -> String {
     let _ = writeln!(s, "  {:<26} {:>10} {:>10}   (undamped natural frequencies [Hz])", "mode", "baseline", "optimum");
     for (i, u) in a.undamped.iter().enumerate() {
         let o = b.undamped.get(i).map_or(String::from("-"), |m| format!("{:.4}", m.freq_hz));
-        let kind = if b.undamped.get(i).is_some_and(|m| m.kind != u.kind) { format!("{} / {}", u.kind, b.undamped[i].kind) } else { u.kind.to_string() };
+        let kind = if b.undamped.get(i).is_some_and(|m| m.kind != u.kind) {
+            format!("{} / {}", u.kind, b.undamped[i].kind)
+        } else {
+            u.kind.to_string()
+        };
         let _ = writeln!(s, "  {:<26} {:>10.4} {:>10}", kind, u.freq_hz, o);
     }
     let _ = writeln!(s, "  damped modes (|l|/2pi Hz, zeta):");
     let n = a.damped.len().max(b.damped.len());
     let cell = |m: Option<&crate::model::modal::DampedMode>| {
-        m.map_or(String::new(), |d| format!("{:<24} {:>7.4} {:>6.3}{}", d.kind, d.freq_hz, d.damping_ratio, if d.overdamped { " real" } else { "     " }))
+        m.map_or(String::new(), |d| {
+            format!(
+                "{:<24} {:>7.4} {:>6.3}{}",
+                d.kind,
+                d.freq_hz,
+                d.damping_ratio,
+                if d.overdamped { " real" } else { "     " }
+            )
+        })
     };
-    let _ = writeln!(s, "  {:<44} | {}", "baseline", "optimum");
+    let _ = writeln!(s, "  {:<44} | optimum", "baseline");
     for i in 0..n {
         let _ = writeln!(s, "  {:<44} | {}", cell(a.damped.get(i)), cell(b.damped.get(i)));
     }
@@ -194,12 +221,22 @@ pub fn summary_text(run: &Run) -> String {
     let _ = writeln!(s);
     let base = p.space.baseline.to_array();
     let opt = r.optimum.to_array();
-    let _ = writeln!(s, "  {:<5} {:<6} {:>12} {:>12} {:>8}   {:<27} {:>11}", "var", "unit", "baseline", "optimum", "ratio", "box", "dln f/dln x");
+    let _ = writeln!(
+        s,
+        "  {:<5} {:<6} {:>12} {:>12} {:>8}   {:<27} {:>11}",
+        "var", "unit", "baseline", "optimum", "ratio", "box", "dln f/dln x"
+    );
     for v in crate::optimize::Var::ALL {
         let i = v.index();
         let (boxs, sens) = match p.space.vars.iter().position(|w| *w == v) {
             Some(k) => {
-                let flag = r.active_bounds.iter().find(|a| a.starts_with(v.name())).map_or("", |a| if a.ends_with("lower") { " <lower" } else { " <upper" });
+                let flag = r.active_bounds.iter().find(|a| a.starts_with(v.name())).map_or("", |a| {
+                    if a.ends_with("lower") {
+                        " <lower"
+                    } else {
+                        " <upper"
+                    }
+                });
                 (
                     format!("{:.4e}-{:.4e}{}", p.space.lo[k], p.space.hi[k], flag),
                     r.sensitivities.iter().find(|(w, _)| *w == v).map_or(String::new(), |(_, d)| format!("{d:+.4}")),
@@ -207,7 +244,17 @@ pub fn summary_text(run: &Run) -> String {
             }
             None => ("(fixed at baseline)".to_string(), String::new()),
         };
-        let _ = writeln!(s, "  {:<5} {:<6} {:>12.5e} {:>12.5e} {:>8.4}   {:<27} {:>11}", v.name(), v.unit(), base[i], opt[i], opt[i] / base[i], boxs, sens);
+        let _ = writeln!(
+            s,
+            "  {:<5} {:<6} {:>12.5e} {:>12.5e} {:>8.4}   {:<27} {:>11}",
+            v.name(),
+            v.unit(),
+            base[i],
+            opt[i],
+            opt[i] / base[i],
+            boxs,
+            sens
+        );
     }
     let _ = writeln!(s);
     let _ = writeln!(
@@ -219,9 +266,21 @@ pub fn summary_text(run: &Run) -> String {
         r.improvement_pct
     );
     if p.scenarios.len() > 1 {
-        let _ = writeln!(s, "  {:>10} {:<14} {:>10} {:>10} {:>8}", "speed km/h", "track", "baseline", "optimum", "change %");
+        let _ = writeln!(
+            s,
+            "  {:>10} {:<14} {:>10} {:>10} {:>8}",
+            "speed km/h", "track", "baseline", "optimum", "change %"
+        );
         for c in &r.per_condition {
-            let _ = writeln!(s, "  {:>10.1} {:<14} {:>10} {:>10} {:>8.2}", c.speed_kmh, c.track, fmt_obj(c.baseline), fmt_obj(c.optimum), 100.0 * (c.baseline - c.optimum) / c.baseline);
+            let _ = writeln!(
+                s,
+                "  {:>10.1} {:<14} {:>10} {:>10} {:>8.2}",
+                c.speed_kmh,
+                c.track,
+                fmt_obj(c.baseline),
+                fmt_obj(c.optimum),
+                100.0 * (c.baseline - c.optimum) / c.baseline
+            );
         }
     }
     if r.active_bounds.is_empty() {
@@ -233,8 +292,16 @@ pub fn summary_text(run: &Run) -> String {
         }
     }
     if let Some(c) = &r.constrained {
-        let _ = writeln!(s, "Constraints ({}):", if c.feasible { "feasible" } else { "NO FEASIBLE DESIGN IN THE BOX: least-violating design" });
-        let _ = writeln!(s, "  {:<36} {:>11} {:>11} {:>11} {:>11} {:>7} {:>11}", "constraint", "limit", "baseline", "optimum", "margin", "active", "multiplier");
+        let _ = writeln!(
+            s,
+            "Constraints ({}):",
+            if c.feasible { "feasible" } else { "NO FEASIBLE DESIGN IN THE BOX: least-violating design" }
+        );
+        let _ = writeln!(
+            s,
+            "  {:<36} {:>11} {:>11} {:>11} {:>11} {:>7} {:>11}",
+            "constraint", "limit", "baseline", "optimum", "margin", "active", "multiplier"
+        );
         for row in &c.constraints {
             let _ = writeln!(
                 s,
@@ -294,7 +361,17 @@ pub fn comparison_text(runs: &[Run]) -> String {
     let _ = writeln!(
         s,
         "  {:<11} {:>10} {:>10} {:>8}  {:>7} {:>7} {:>7} {:>7}  {:<36} {:>7} {:>8}",
-        "train", "baseline", "optimum", "impr. %", "k1z x", "c1z x", "k2z x", "c2z x", "active bounds", "evals", "wall ms"
+        "train",
+        "baseline",
+        "optimum",
+        "impr. %",
+        "k1z x",
+        "c1z x",
+        "k2z x",
+        "c2z x",
+        "active bounds",
+        "evals",
+        "wall ms"
     );
     for run in runs {
         let r = run.result;
@@ -324,7 +401,10 @@ pub fn summary_md(run: &Run) -> String {
     let _ = writeln!(s, "# rideopt optimisation: {} ({})\n", run.train.name, run.train.key);
     let _ = writeln!(s, "Objective: {}. Tool: {}.\n", objective_title(run.problem), tool_version());
     let _ = writeln!(s, "```text\n{}```\n", summary_text(run));
-    let _ = writeln!(s, "Files: `summary.json` (everything, SI units), `convergence.csv`, `resolved-config.toml`, `psd.svg`, `convergence.svg`.\n");
+    let _ = writeln!(
+        s,
+        "Files: `summary.json` (everything, SI units), `convergence.csv`, `resolved-config.toml`, `psd.svg`, `convergence.svg`.\n"
+    );
     let _ = writeln!(s, "{LIMITATIONS}");
     s
 }
@@ -362,7 +442,9 @@ fn plot_point(p: &Problem, optimum: &Suspension) -> usize {
         Point::Rear => 2,
         Point::Max => {
             let e = &p.evaluations_of(optimum)[0];
-            (0..3).max_by(|&a, &b| p.objective.value(&e.points[a]).total_cmp(&p.objective.value(&e.points[b]))).unwrap_or(0)
+            (0..3)
+                .max_by(|&a, &b| p.objective.value(&e.points[a]).total_cmp(&p.objective.value(&e.points[b])))
+                .unwrap_or(0)
         }
     }
 }
@@ -437,7 +519,11 @@ pub fn psd_svg(p: &Problem, r: &OptimizeResult) -> crate::Result<String> {
 /// `convergence.svg`: best objective so far against the evaluation number, every start.
 pub fn convergence_svg(p: &Problem, r: &OptimizeResult) -> crate::Result<String> {
     let xs: Vec<Vec<f64>> = r.starts.iter().map(|s| (1..=s.history.len()).map(|k| k as f64).collect()).collect();
-    let ys: Vec<Vec<f64>> = r.starts.iter().map(|s| s.history.iter().map(|c| if c.is_finite() { *c } else { f64::NAN }).collect()).collect();
+    let ys: Vec<Vec<f64>> = r
+        .starts
+        .iter()
+        .map(|s| s.history.iter().map(|c| if c.is_finite() { *c } else { f64::NAN }).collect())
+        .collect();
     let mut chart = Chart::new(
         format!("Convergence of {} starts (best: start {})", r.starts.len(), r.best_start),
         "evaluation",
@@ -449,10 +535,22 @@ pub fn convergence_svg(p: &Problem, r: &OptimizeResult) -> crate::Result<String>
     render(&chart)
 }
 
+/// Removes null members (absent optional keys, which TOML cannot write) from every object.
+fn drop_nulls(v: &mut Value) {
+    match v {
+        Value::Object(m) => {
+            m.retain(|_, x| !x.is_null());
+            m.values_mut().for_each(drop_nulls);
+        }
+        Value::Array(a) => a.iter_mut().for_each(drop_nulls),
+        _ => {}
+    }
+}
+
 /// `resolved-config.toml`: the tool version, the train exactly as used (its `[train]` table is a
 /// valid `--config` file on its own once the `train.` prefix is dropped), the resolved
 /// scenario(s) and the optimisation options.
-pub fn resolved_config_toml(run: &Run) -> String {
+pub fn resolved_config_toml(run: &Run) -> crate::Result<String> {
     let t = run.train;
     let v = &t.vehicle;
     let s = v.suspension;
@@ -475,7 +573,11 @@ pub fn resolved_config_toml(run: &Run) -> String {
             c2z: s.c2z,
             m_w: v.m_w,
         },
-        element_factors: if f.is_unity() { None } else { Some(FactorsFile { k1z: Some(f.k1z), c1z: Some(f.c1z), k2z: Some(f.k2z), c2z: Some(f.c2z) }) },
+        element_factors: if f.is_unity() {
+            None
+        } else {
+            Some(FactorsFile { k1z: Some(f.k1z), c1z: Some(f.c1z), k2z: Some(f.k2z), c2z: Some(f.c2z) })
+        },
         bounds: if t.bounds == BoundsFile::default() { None } else { Some(t.bounds) },
     };
     let p = run.problem;
@@ -492,8 +594,13 @@ pub fn resolved_config_toml(run: &Run) -> String {
             })
         })
         .collect();
-    let bounds: serde_json::Map<String, Value> =
-        p.space.vars.iter().enumerate().map(|(i, v)| (v.name().to_string(), json!([p.space.lo[i], p.space.hi[i]]))).collect();
+    let bounds: serde_json::Map<String, Value> = p
+        .space
+        .vars
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (v.name().to_string(), json!([p.space.lo[i], p.space.hi[i]])))
+        .collect();
     let opt = json!({
         "objective": p.objective.name(),
         "weighting": match p.objective { Objective::Iso2631(w) => w.name().to_string(), _ => "none".to_string() },
@@ -508,8 +615,11 @@ pub fn resolved_config_toml(run: &Run) -> String {
         "f_tol": run.options.f_tol,
         "constraints": p.constraints.iter().map(|c| c.name()).collect::<Vec<_>>(),
     });
-    let doc = json!({ "tool": tool_version(), "train": file, "scenario": scen, "optimize": opt });
-    let mut out = String::from("# Resolved configuration of this rideopt run (SI units unless the key says otherwise).\n");
-    out += &toml::to_string(&doc).unwrap_or_else(|e| format!("# could not format the configuration as TOML: {e}\n"));
-    out
+    let mut doc = json!({ "tool": tool_version(), "train": file, "scenario": scen, "optimize": opt });
+    drop_nulls(&mut doc);
+    let mut out =
+        String::from("# Resolved configuration of this rideopt run (SI units unless the key says otherwise).\n");
+    out += &toml::to_string(&doc)
+        .map_err(|e| crate::Error::Unsupported(format!("cannot write resolved-config.toml: {e}")))?;
+    Ok(out)
 }

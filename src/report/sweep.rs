@@ -5,6 +5,7 @@
 
 use crate::error::{Error, Result};
 use crate::report::svg::{render, Chart};
+
 use crate::sweep::plan::{Plan, Scale, INDEX_NAMES};
 use crate::sweep::post::{Candidate, Heat, ScenarioSummary};
 use plotters::prelude::*;
@@ -62,45 +63,112 @@ pub fn write_pareto_csv(mut w: impl Write, plan: &Plan, summaries: &[ScenarioSum
     Ok(())
 }
 
+const FRONT_COLOURS: [RGBColor; 6] = [
+    RGBColor(214, 39, 40),
+    RGBColor(31, 119, 180),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+/// A tick label with three significant digits and a k/M suffix (1.5e5 → "150k", 98 716 →
+/// "98.7k").
+fn tick(v: f64) -> String {
+    let (x, suffix) = if v.abs() >= 1e6 {
+        (v / 1e6, "M")
+    } else if v.abs() >= 1e3 {
+        (v / 1e3, "k")
+    } else {
+        (v, "")
+    };
+    let d = if x == 0.0 { 0 } else { (2 - x.abs().log10().floor() as i32).max(0) as usize };
+    let t = format!("{x:.d$}");
+    let t = if t.contains('.') { t.trim_end_matches('0').trim_end_matches('.').to_string() } else { t };
+    format!("{t}{suffix}")
+}
+
 /// The Pareto scatter (first ranking point): a thinned sample of all designs of the first six
-/// scenarios in grey-blue, each scenario's front as a line. Strokes in mm.
+/// scenarios as light grey dots, each scenario's front as a coloured line with markers.
+/// Strokes in mm.
 pub fn pareto_svg(plan: &Plan, summaries: &[ScenarioSummary]) -> Result<String> {
-    let shown: Vec<&ScenarioSummary> = summaries.iter().take(5).collect();
-    let (mut sx, mut sy) = (Vec::new(), Vec::new());
-    for s in &shown {
-        for &(o, st) in &s.sample {
-            sx.push(st * 1e3);
-            sy.push(o);
-        }
-    }
-    let fronts: Vec<(String, Vec<f64>, Vec<f64>)> = shown
+    let fail = |e: String| Error::Unsupported(format!("SVG rendering failed: {e}"));
+    let shown: Vec<&ScenarioSummary> = summaries.iter().take(FRONT_COLOURS.len()).collect();
+    let sample: Vec<(f64, f64)> = shown
         .iter()
-        .map(|s| {
-            let f = &s.front[0];
-            (
-                format!("front {}", scenario_fields(plan, s.scenario).replace(',', " ")),
-                f.iter().map(|c| c.stroke * 1e3).collect(),
-                f.iter().map(|c| c.objective).collect(),
-            )
-        })
+        .flat_map(|s| s.sample.iter().map(|&(o, st)| (st * 1e3, o)))
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
         .collect();
-    let more = if summaries.len() > shown.len() { format!(" (first {} of {} scenarios)", shown.len(), summaries.len()) } else { String::new() };
-    let obj = INDEX_NAMES[plan.objective];
-    let mut chart = Chart::new(
-        format!("{}: {obj} at {} vs largest secondary stroke{more}", plan.file.name, plan.rank_points[0].name()),
-        "largest rms secondary stroke [mm]",
-        obj.to_string(),
-    );
-    chart = chart.points("designs (sample)", &sx, &sy);
-    for (label, x, y) in &fronts {
-        chart = chart.line(label.clone(), x, y);
+    let fronts: Vec<Vec<(f64, f64)>> =
+        shown.iter().map(|s| s.front[0].iter().map(|c| (c.stroke * 1e3, c.objective)).collect()).collect();
+    let all = sample.iter().chain(fronts.iter().flatten());
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for &(x, y) in all {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
     }
-    render(&chart)
+    if !(x0.is_finite() && y0.is_finite()) {
+        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    let pad = |a: f64, b: f64| {
+        let p = if b > a { 0.04 * (b - a) } else { 0.5 * a.abs().max(1e-9) };
+        (a - p, b + p)
+    };
+    let ((x0, x1), (y0, y1)) = (pad(x0, x1), pad(y0, y1));
+    let more = if summaries.len() > shown.len() {
+        format!(" (first {} of {} scenarios)", shown.len(), summaries.len())
+    } else {
+        String::new()
+    };
+    let obj = INDEX_NAMES[plan.objective];
+    let title =
+        format!("{}: {obj} at {} vs largest secondary stroke{more}", plan.file.name, plan.rank_points[0].name());
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, (900, 520)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
+        let mut ctx = ChartBuilder::on(&root)
+            .caption(&title, ("sans-serif", 17))
+            .margin(12)
+            .x_label_area_size(42)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| fail(e.to_string()))?;
+        ctx.configure_mesh()
+            .x_desc("largest rms secondary stroke [mm]")
+            .y_desc(obj)
+            .light_line_style(RGBColor(238, 238, 238))
+            .draw()
+            .map_err(|e| fail(e.to_string()))?;
+        ctx.draw_series(sample.iter().map(|&p| Circle::new(p, 2, RGBColor(185, 185, 185).filled())))
+            .map_err(|e| fail(e.to_string()))?
+            .label("designs (thinned sample)")
+            .legend(|(x, y)| Circle::new((x + 9, y), 3, RGBColor(185, 185, 185).filled()));
+        for (k, (s, f)) in shown.iter().zip(&fronts).enumerate() {
+            let c = FRONT_COLOURS[k];
+            ctx.draw_series(LineSeries::new(f.iter().copied(), c.stroke_width(2))).map_err(|e| fail(e.to_string()))?;
+            ctx.draw_series(f.iter().map(|&p| Circle::new(p, 3, c.filled())))
+                .map_err(|e| fail(e.to_string()))?
+                .label(format!("Pareto front, {}", scenario_fields(plan, s.scenario).replace(',', " ")))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(3)));
+        }
+        ctx.configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK.mix(0.3))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| fail(e.to_string()))?;
+        root.present().map_err(|e| fail(e.to_string()))?;
+    }
+    Ok(out)
 }
 
 /// Colour for t ∈ [0, 1] (viridis-like: dark blue → green → yellow).
 fn ramp(t: f64) -> RGBColor {
-    let stops = [(68.0, 1.0, 84.0), (59.0, 82.0, 139.0), (33.0, 145.0, 140.0), (94.0, 201.0, 98.0), (253.0, 231.0, 37.0)];
+    let stops =
+        [(68.0, 1.0, 84.0), (59.0, 82.0, 139.0), (33.0, 145.0, 140.0), (94.0, 201.0, 98.0), (253.0, 231.0, 37.0)];
     let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
     let x = t * (stops.len() - 1) as f64;
     let i = (x.floor() as usize).min(stops.len() - 2);
@@ -132,67 +200,86 @@ fn edges(v: &[f64], scale: Scale) -> Vec<f64> {
 pub fn heatmap_svg(plan: &Plan, sum: &ScenarioSummary, heat: &Heat) -> Result<String> {
     let fail = |e: String| Error::Unsupported(format!("SVG rendering failed: {e}"));
     let (vx, vy) = (&plan.vars[0], &plan.vars[1]);
-    let (ex, ey) = (edges(&heat.x, vx.scale), edges(&heat.y, vy.scale));
+    // Drawn in the plan's coordinates (ln x on a log scale), ticks labelled with the values.
+    let to = |scale: Scale| move |x: f64| if scale == Scale::Log { x.ln() } else { x };
+    let back = |scale: Scale| move |t: f64| if scale == Scale::Log { t.exp() } else { t };
+    let (tx, ty) = (to(vx.scale), to(vy.scale));
+    let (bx, by) = (back(vx.scale), back(vy.scale));
+    let ex: Vec<f64> = edges(&heat.x, vx.scale).into_iter().map(tx).collect();
+    let ey: Vec<f64> = edges(&heat.y, vy.scale).into_iter().map(ty).collect();
     let finite: Vec<f64> = heat.z.iter().copied().filter(|z| z.is_finite()).collect();
     let lo = finite.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let span = if hi > lo { hi - lo } else { 1.0 };
+    let (lo, span) = if lo.is_finite() && hi > lo {
+        (lo, hi - lo)
+    } else if lo.is_finite() {
+        (lo, 1.0)
+    } else {
+        (0.0, 1.0)
+    };
     let obj = INDEX_NAMES[plan.objective];
-    let title = format!("{obj} at {}: {}", plan.rank_points[0].name(), scenario_fields(plan, sum.scenario).replace(',', " "));
+    let title =
+        format!("{obj} at {}: {}", plan.rank_points[0].name(), scenario_fields(plan, sum.scenario).replace(',', " "));
+    let unit = |n: &str| if n.starts_with('c') { "N s/m" } else { "N/m" };
+    let desc = |v: &crate::sweep::plan::DesignVar| {
+        format!("{} [{}]{}", v.name, unit(v.name), if v.scale == Scale::Log { ", log scale" } else { "" })
+    };
+    let (xd, yd) = (desc(vx), desc(vy));
     let mut out = String::new();
     {
-        let root = SVGBackend::with_string(&mut out, (820, 640)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut out, (840, 640)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
-        let (main, bar) = root.split_horizontally(720);
-        let xr = ex[0]..ex[ex.len() - 1];
-        let yr = ey[0]..ey[ey.len() - 1];
-        let mut b = ChartBuilder::on(&main);
-        b.caption(&title, ("sans-serif", 16)).margin(12).x_label_area_size(45).y_label_area_size(75);
-        let xd = format!("{} [SI]{}", vx.name, if vx.scale == Scale::Log { " (log)" } else { "" });
-        let yd = format!("{} [SI]{}", vy.name, if vy.scale == Scale::Log { " (log)" } else { "" });
-        let cells = |c: &mut dyn FnMut((f64, f64), (f64, f64), RGBColor) -> Result<()>| -> Result<()> {
-            for i in 0..heat.x.len() {
-                for j in 0..heat.y.len() {
-                    let z = heat.z[i * heat.y.len() + j];
-                    let col = if z.is_finite() { ramp((z - lo) / span) } else { RGBColor(200, 200, 200) };
-                    c((ex[i], ey[j]), (ex[i + 1], ey[j + 1]), col)?;
-                }
+        let (main, bar) = root.split_horizontally(710);
+        let mut ctx = ChartBuilder::on(&main)
+            .caption(&title, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(ex[0]..ex[ex.len() - 1], ey[0]..ey[ey.len() - 1])
+            .map_err(|e| fail(e.to_string()))?;
+        ctx.configure_mesh()
+            .x_desc(xd.as_str())
+            .y_desc(yd.as_str())
+            .x_labels(7)
+            .y_labels(9)
+            .x_label_formatter(&|v| tick(bx(*v)))
+            .y_label_formatter(&|v| tick(by(*v)))
+            .label_style(("sans-serif", 13))
+            .disable_mesh()
+            .draw()
+            .map_err(|e| fail(e.to_string()))?;
+        let mut rects = Vec::with_capacity(heat.z.len());
+        for i in 0..heat.x.len() {
+            for j in 0..heat.y.len() {
+                let z = heat.z[i * heat.y.len() + j];
+                let col = if z.is_finite() { ramp((z - lo) / span) } else { RGBColor(200, 200, 200) };
+                rects.push(Rectangle::new([(ex[i], ey[j]), (ex[i + 1], ey[j + 1])], col.filled()));
             }
-            Ok(())
-        };
-        let best = sum.best.first().and_then(|b| b.first()).map(|c| (c.values[0], c.values[1]));
-        macro_rules! draw {
-            ($ctx:expr) => {{
-                let mut ctx = $ctx.map_err(|e| fail(e.to_string()))?;
-                ctx.configure_mesh().x_desc(xd.as_str()).y_desc(yd.as_str()).disable_mesh().draw().map_err(|e| fail(e.to_string()))?;
-                let mut rects = Vec::new();
-                cells(&mut |a, b, c| {
-                    rects.push(Rectangle::new([a, b], c.filled()));
-                    Ok(())
-                })?;
-                ctx.draw_series(rects).map_err(|e| fail(e.to_string()))?;
-                if let Some(p) = best {
-                    ctx.draw_series(std::iter::once(Cross::new(p, 7, RED.stroke_width(2))))
-                        .map_err(|e| fail(e.to_string()))?
-                        .label("best grid point");
-                }
-            }};
         }
-        match (vx.scale, vy.scale) {
-            (Scale::Log, Scale::Log) => draw!(b.build_cartesian_2d(xr.log_scale(), yr.log_scale())),
-            (Scale::Log, Scale::Linear) => draw!(b.build_cartesian_2d(xr.log_scale(), yr)),
-            (Scale::Linear, Scale::Log) => draw!(b.build_cartesian_2d(xr, yr.log_scale())),
-            (Scale::Linear, Scale::Linear) => draw!(b.build_cartesian_2d(xr, yr)),
+        ctx.draw_series(rects).map_err(|e| fail(e.to_string()))?;
+        if let Some(c) = sum.best.first().and_then(|b| b.first()) {
+            ctx.draw_series(std::iter::once(Cross::new((tx(c.values[0]), ty(c.values[1])), 8, RED.stroke_width(2))))
+                .map_err(|e| fail(e.to_string()))?;
         }
         let mut cb = ChartBuilder::on(&bar)
-            .margin_top(40)
+            .caption("(x: best)", ("sans-serif", 12))
+            .margin_top(14)
             .margin_bottom(57)
-            .margin_right(50)
+            .margin_right(4)
+            .margin_left(6)
             .y_label_area_size(0)
-            .right_y_label_area_size(45)
+            .right_y_label_area_size(75)
             .build_cartesian_2d(0.0..1.0, lo..(lo + span))
             .map_err(|e| fail(e.to_string()))?;
-        cb.configure_mesh().disable_mesh().disable_x_axis().y_desc(obj).draw().map_err(|e| fail(e.to_string()))?;
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_labels(8)
+            .y_label_formatter(&|v| format!("{v:.3}"))
+            .label_style(("sans-serif", 13))
+            .y_desc(obj)
+            .draw()
+            .map_err(|e| fail(e.to_string()))?;
         let n = 100;
         cb.draw_series((0..n).map(|k| {
             let (a, b) = (lo + span * k as f64 / n as f64, lo + span * (k + 1) as f64 / n as f64);
@@ -206,8 +293,15 @@ pub fn heatmap_svg(plan: &Plan, sum: &ScenarioSummary, heat: &Heat) -> Result<St
 
 /// File name of a scenario's heat map.
 pub fn heatmap_name(plan: &Plan, s: usize) -> String {
-    let clean = |x: &str| x.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' }).collect::<String>();
-    format!("heatmap-{}-{}kmh-{}.svg", clean(&plan.train_of(s).key), plan.scenarios[s].speed_kmh, clean(plan.track_of(s)))
+    let clean = |x: &str| {
+        x.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' }).collect::<String>()
+    };
+    format!(
+        "heatmap-{}-{}kmh-{}.svg",
+        clean(&plan.train_of(s).key),
+        plan.scenarios[s].speed_kmh,
+        clean(plan.track_of(s))
+    )
 }
 
 #[cfg(test)]
@@ -221,8 +315,214 @@ mod tests {
     }
 
     #[test]
+    fn ticks_have_three_significant_digits() {
+        assert_eq!(tick(98_716.0), "98.7k");
+        assert_eq!(tick(150_000.0), "150k");
+        assert_eq!(tick(2.45e6), "2.45M");
+        assert_eq!(tick(5.5), "5.5");
+    }
+
+    #[test]
     fn log_edges_are_geometric_midpoints() {
         let e = edges(&[1.0, 100.0], Scale::Log);
         assert!((e[1] - 10.0).abs() < 1e-12 && (e[0] - 0.1).abs() < 1e-12 && (e[2] - 1000.0).abs() < 1e-9);
     }
+}
+
+/// One row of the optimal-damping table (`rideopt table`): one train, speed and track.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TableRow {
+    /// Train key.
+    pub train: String,
+    /// Speed [km/h].
+    pub speed_kmh: f64,
+    /// Track name.
+    pub track: String,
+    /// Variable names, in the order of `baseline_values` / `optimal_values`.
+    pub vars: Vec<&'static str>,
+    /// Baseline values of the variables [SI].
+    pub baseline_values: Vec<f64>,
+    /// Optimal values [SI].
+    pub optimal_values: Vec<f64>,
+    /// Objective at the baseline.
+    pub baseline_objective: f64,
+    /// Objective at the optimum.
+    pub optimal_objective: f64,
+    /// 100 · (baseline − optimum) / baseline [%].
+    pub improvement_pct: f64,
+    /// Bounds the optimum sits on ("c2z:upper").
+    pub active_bounds: Vec<String>,
+    /// Active constraints (constrained tables).
+    pub active_constraints: Vec<String>,
+    /// False when no design met every constraint (constrained tables; true otherwise).
+    pub feasible: bool,
+}
+
+impl TableRow {
+    /// The row of one optimisation result.
+    pub fn new(
+        train: &str,
+        speed_kmh: f64,
+        track: &str,
+        r: &crate::optimize::OptimizeResult,
+        vars: &[crate::optimize::Var],
+    ) -> TableRow {
+        let (b, o) = (r.baseline.to_array(), r.optimum.to_array());
+        let (active_constraints, feasible) = match &r.constrained {
+            Some(c) => (c.constraints.iter().filter(|x| x.active).map(|x| x.name.clone()).collect(), c.feasible),
+            None => (Vec::new(), true),
+        };
+        TableRow {
+            train: train.to_string(),
+            speed_kmh,
+            track: track.to_string(),
+            vars: vars.iter().map(|v| v.name()).collect(),
+            baseline_values: vars.iter().map(|v| b[v.index()]).collect(),
+            optimal_values: vars.iter().map(|v| o[v.index()]).collect(),
+            baseline_objective: r.baseline_objective,
+            optimal_objective: r.optimum_objective,
+            improvement_pct: r.improvement_pct,
+            active_bounds: r.active_bounds.clone(),
+            active_constraints,
+            feasible,
+        }
+    }
+
+    fn active(&self) -> String {
+        let mut a = self.active_bounds.clone();
+        a.extend(self.active_constraints.iter().cloned());
+        if !self.feasible {
+            a.push("infeasible (least-violating design)".into());
+        }
+        a.join(" ")
+    }
+}
+
+/// Writes table.csv (SI, shortest round-trip floats; `active` lists active bounds and
+/// constraints separated by spaces).
+pub fn write_table_csv(mut w: impl Write, objective: &str, rows: &[TableRow]) -> io::Result<()> {
+    let Some(first) = rows.first() else {
+        return writeln!(w, "train,speed_kmh,track");
+    };
+    let mut head = vec!["train".to_string(), "speed_kmh".into(), "track".into()];
+    for v in &first.vars {
+        head.push(format!("{v}_baseline"));
+        head.push(format!("{v}_optimal"));
+    }
+    head.extend([
+        format!("{objective}_baseline"),
+        format!("{objective}_optimal"),
+        "improvement_pct".into(),
+        "active".into(),
+        "feasible".into(),
+    ]);
+    writeln!(w, "{}", head.join(","))?;
+    for r in rows {
+        let mut f = vec![r.train.clone(), r.speed_kmh.to_string(), r.track.clone()];
+        for (b, o) in r.baseline_values.iter().zip(&r.optimal_values) {
+            f.push(b.to_string());
+            f.push(o.to_string());
+        }
+        f.extend([
+            r.baseline_objective.to_string(),
+            r.optimal_objective.to_string(),
+            r.improvement_pct.to_string(),
+            r.active(),
+            r.feasible.to_string(),
+        ]);
+        writeln!(w, "{}", f.join(","))?;
+    }
+    Ok(())
+}
+
+/// Four significant digits, plain.
+fn sig4(x: f64) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return format!("{x}");
+    }
+    let d = (3 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.d$}")
+}
+
+/// table.md: one Markdown table per train, optimal values in kN s/m (damping) or kN/m
+/// (stiffness).
+pub fn table_md(title: &str, objective: &str, rows: &[TableRow], notes: &[String]) -> String {
+    let mut s = format!("# {title}\n\n");
+    let mut trains: Vec<&str> = Vec::new();
+    for r in rows {
+        if !trains.contains(&r.train.as_str()) {
+            trains.push(&r.train);
+        }
+    }
+    for t in trains {
+        let rs: Vec<&TableRow> = rows.iter().filter(|r| r.train == t).collect();
+        let unit = |v: &str| if v.starts_with('c') { "kN s/m" } else { "kN/m" };
+        s.push_str(&format!("## {t}\n\n| speed [km/h] | track |"));
+        for v in &rs[0].vars {
+            s.push_str(&format!(" {v} optimal [{}] (baseline) |", unit(v)));
+        }
+        s.push_str(&format!(
+            " {objective} baseline | {objective} optimal | improvement [%] | active bounds / constraints |\n|---:|---|"
+        ));
+        for _ in &rs[0].vars {
+            s.push_str("---:|");
+        }
+        s.push_str("---:|---:|---:|---|\n");
+        for r in rs {
+            s.push_str(&format!("| {} | {} |", r.speed_kmh, r.track));
+            for (b, o) in r.baseline_values.iter().zip(&r.optimal_values) {
+                s.push_str(&format!(" {} ({}) |", sig4(o / 1e3), sig4(b / 1e3)));
+            }
+            let active = r.active();
+            s.push_str(&format!(
+                " {} | {} | {:.2} | {} |\n",
+                sig4(r.baseline_objective),
+                sig4(r.optimal_objective),
+                r.improvement_pct,
+                if active.is_empty() { "none".to_string() } else { active }
+            ));
+        }
+        s.push('\n');
+    }
+    for n in notes {
+        s.push_str(&format!("{n}\n\n"));
+    }
+    s
+}
+
+/// The optimal values against speed for one train: one line per variable and track [kN s/m or
+/// kN/m].
+pub fn table_svg(train: &str, rows: &[TableRow]) -> Result<String> {
+    let rs: Vec<&TableRow> = rows.iter().filter(|r| r.train == train).collect();
+    let Some(first) = rs.first() else {
+        return Err(Error::invalid("train", train, "a train of the table"));
+    };
+    let mut tracks: Vec<&str> = Vec::new();
+    for r in &rs {
+        if !tracks.contains(&r.track.as_str()) {
+            tracks.push(&r.track);
+        }
+    }
+    let mut series: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
+    for (k, v) in first.vars.iter().enumerate() {
+        for t in &tracks {
+            let mut pts: Vec<(f64, f64)> =
+                rs.iter().filter(|r| r.track == *t).map(|r| (r.speed_kmh, r.optimal_values[k] / 1e3)).collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            series.push((
+                format!("{v} optimal, {t}"),
+                pts.iter().map(|p| p.0).collect(),
+                pts.iter().map(|p| p.1).collect(),
+            ));
+        }
+    }
+    let mut chart = Chart::new(
+        format!("{train}: optimal suspension values against speed"),
+        "speed [km/h]",
+        "optimal value [kN s/m (c), kN/m (k)]",
+    );
+    for (label, x, y) in &series {
+        chart = chart.line(label.clone(), x, y);
+    }
+    render(&chart)
 }

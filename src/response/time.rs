@@ -33,13 +33,11 @@ pub enum Start {
 }
 
 /// Largest eigenvalue modulus `max_i |λ_i|` of the first-order system [rad/s] and the
-/// slowest decay time `1 / min_i(−Re λ_i)` [s].
-pub fn eigen_limits(vehicle: &Vehicle) -> (f64, f64) {
-    let (a, _, _) = vehicle.state_space();
-    let ev = a.complex_eigenvalues();
-    let max_abs = ev.iter().map(|l| l.norm()).fold(0.0, f64::max);
-    let min_decay = ev.iter().map(|l| -l.re).fold(f64::INFINITY, f64::min);
-    (max_abs, 1.0 / min_decay)
+/// slowest decay time `1 / min_i(−Re λ_i)` [s], from the modal analysis of SPEC §1
+/// ([`crate::model::modal::modes`]).
+fn eigen_limits(vehicle: &Vehicle) -> (f64, f64) {
+    let m = crate::model::modal::modes(vehicle);
+    (m.eigenvalues_max_abs(), -1.0 / m.max_real_part())
 }
 
 /// Largest allowed time step [s] (SPEC §2.3): `1 / (20 · max|λ| / 2π)`, and for track inputs at
@@ -410,6 +408,24 @@ pub struct History {
 }
 
 impl History {
+    /// An empty history of `vehicle` at step `dt` [s] with room for `cap` samples per column.
+    fn with_capacity(vehicle: &Vehicle, dt: f64, cap: usize) -> History {
+        let col = || Vec::with_capacity(cap);
+        History {
+            dt,
+            t0: 0.0,
+            eval_start: 0,
+            l_c: vehicle.l_c,
+            static_wheel_load: vehicle.static_wheel_load(),
+            zc: col(),
+            thc: col(),
+            acc: [col(), col(), col()],
+            secondary_stroke: [col(), col()],
+            primary_stroke: [col(), col(), col(), col()],
+            primary_force: [col(), col(), col(), col()],
+        }
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.zc.len()
@@ -490,21 +506,30 @@ fn simulate_impl(
     start: Start,
     full: bool,
 ) -> Result<History> {
-    let cap = n + 1;
-    let col = || Vec::with_capacity(cap);
-    let mut h = History {
-        dt,
-        t0: 0.0,
-        eval_start: 0,
-        l_c: vehicle.l_c,
-        static_wheel_load: vehicle.static_wheel_load(),
-        zc: col(),
-        thc: col(),
-        acc: [col(), col(), col()],
-        secondary_stroke: [col(), col()],
-        primary_stroke: [col(), col(), col(), col()],
-        primary_force: [col(), col(), col(), col()],
-    };
+    let mut h = History::with_capacity(vehicle, dt, n + 1);
+    if !full {
+        if let Some(bl) = vehicle.blocks() {
+            check_dt(vehicle, dt, None)?;
+            let stream = InputStream::new(input, dt, n)?;
+            let kernel = BlockKernel::new(vehicle, &bl, dt, input.hold());
+            stream.visit(BlockRun { kernel: &kernel, vehicle, start, n, h: &mut h });
+            return Ok(h);
+        }
+    }
+    record_samples(vehicle, input, dt, n, start, full, h)
+}
+
+/// Records a history from the [`Sample`]s of [`simulate_with`] (the general path, and the
+/// reference the fast block recorder is tested against).
+fn record_samples(
+    vehicle: &Vehicle,
+    input: &WheelInput,
+    dt: f64,
+    n: usize,
+    start: Start,
+    full: bool,
+    mut h: History,
+) -> Result<History> {
     let e = vehicle.elements();
     let (lc, lb) = (vehicle.l_c, vehicle.l_b);
     simulate_with(vehicle, input, dt, n, start, full, |_, s| {
@@ -535,6 +560,273 @@ fn simulate_impl(
         }
     })?;
     Ok(h)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Fast block path for recording histories: the four blocks stepped on plain fixed-size arrays
+// (column-major Φ, so each product is the same sum in the same order as nalgebra's, and the
+// history is bit-identical to the [`simulate_with`] path, tested), states buffered for a chunk
+// of steps in struct-of-arrays form, then every output column computed over the chunk in
+// vectorisable loops and appended once. Compiled per input kind (no per-step dispatch) and,
+// on x86-64, in AVX-512 / AVX2 variants chosen at run time (same code, no FMA contraction, so
+// the variants give the same bits).
+
+/// Steps per chunk (the chunk's states, 24 × CHUNK values, stay in L1).
+const CHUNK: usize = 128;
+
+/// Indices of the buffered per-step values.
+mod rec {
+    pub const XB: usize = 0; // 4: z_c, z̄_b, v_c, v̄_b
+    pub const XP: usize = 4; // 4: θ_c, δ, v_θ, v_δ
+    pub const XF: usize = 8; // 2: θ_b1, v_θb1
+    pub const XR: usize = 10; // 2: θ_b2, v_θb2
+    pub const U: usize = 12; // 4: block inputs (w̄, w_d, z1 − z2, z3 − z4)
+    pub const Z: usize = 16; // 4: z_w
+    pub const ZD: usize = 20; // 4: ż_w
+    pub const N: usize = 24;
+}
+
+/// The discretised blocks and output coefficients of a symmetric vehicle.
+#[derive(Debug, Clone, Copy)]
+struct BlockKernel {
+    /// Φ columns, G₀, G₁ of the bounce and pitch pairs.
+    b_phi: [[f64; 4]; 4],
+    b_g0: [f64; 4],
+    b_g1: [f64; 4],
+    p_phi: [[f64; 4]; 4],
+    p_g0: [f64; 4],
+    p_g1: [f64; 4],
+    /// Φ columns, G₀, G₁ of the bogie-pitch scalar.
+    t_phi: [[f64; 2]; 2],
+    t_g0: [f64; 2],
+    t_g1: [f64; 2],
+    /// Row 2 of the pairs' A and B̃ (body accelerations).
+    a_b2: [f64; 4],
+    bb2: f64,
+    a_p2: [f64; 4],
+    bp2: f64,
+    mcw_b: f64,
+    mcw_p: f64,
+    mcw_t: f64,
+    lc: f64,
+    lb: f64,
+    k1: [f64; 4],
+    c1: [f64; 4],
+}
+
+fn cols4(m: &SMatrix<f64, 4, 4>) -> [[f64; 4]; 4] {
+    [0, 1, 2, 3].map(|j| [m[(0, j)], m[(1, j)], m[(2, j)], m[(3, j)]])
+}
+
+impl BlockKernel {
+    fn new(vehicle: &Vehicle, bl: &crate::model::Blocks, dt: f64, hold: Hold) -> BlockKernel {
+        let (a_b, b_b) = block2_system(&bl.bounce);
+        let (a_p, b_p) = block2_system(&bl.pitch);
+        let (a_t, b_t) = block1_system(&bl.bogie_pitch);
+        let db = discretise(&a_b, &b_b, dt, hold);
+        let dp = discretise(&a_p, &b_p, dt, hold);
+        let dtp = discretise(&a_t, &b_t, dt, hold);
+        let e = vehicle.elements();
+        BlockKernel {
+            b_phi: cols4(&db.phi),
+            b_g0: db.g0.into(),
+            b_g1: db.g1.into(),
+            p_phi: cols4(&dp.phi),
+            p_g0: dp.g0.into(),
+            p_g1: dp.g1.into(),
+            t_phi: [[dtp.phi[(0, 0)], dtp.phi[(1, 0)]], [dtp.phi[(0, 1)], dtp.phi[(1, 1)]]],
+            t_g0: dtp.g0.into(),
+            t_g1: dtp.g1.into(),
+            a_b2: [a_b[(2, 0)], a_b[(2, 1)], a_b[(2, 2)], a_b[(2, 3)]],
+            bb2: b_b[2],
+            a_p2: [a_p[(2, 0)], a_p[(2, 1)], a_p[(2, 2)], a_p[(2, 3)]],
+            bp2: b_p[2],
+            mcw_b: bl.bounce.c_in / bl.bounce.m[1],
+            mcw_p: bl.pitch.c_in / bl.pitch.m[1],
+            mcw_t: bl.bogie_pitch.c_in / bl.bogie_pitch.m,
+            lc: vehicle.l_c,
+            lb: vehicle.l_b,
+            k1: e.k1,
+            c1: e.c1,
+        }
+    }
+}
+
+/// `Φ x + G₀ u₀ + G₁ u₁` summed as nalgebra does: `((Σ_j Φ_{:,j} x_j) + G₀u₀) + G₁u₁`, j in order.
+#[inline(always)]
+fn step_n<const N: usize>(phi: &[[f64; N]; N], g0: &[f64; N], g1: &[f64; N], x: &[f64; N], u0: f64, u1: f64) -> [f64; N] {
+    let mut y = [0.0; N];
+    for i in 0..N {
+        y[i] = phi[0][i] * x[0];
+    }
+    for j in 1..N {
+        for i in 0..N {
+            y[i] += phi[j][i] * x[j];
+        }
+    }
+    for i in 0..N {
+        y[i] = (y[i] + g0[i] * u0) + g1[i] * u1;
+    }
+    y
+}
+
+/// The visitor that runs a [`BlockKernel`] on one concrete input source.
+struct BlockRun<'a> {
+    kernel: &'a BlockKernel,
+    vehicle: &'a Vehicle,
+    start: Start,
+    n: usize,
+    h: &'a mut History,
+}
+
+impl crate::excitation::inputs::SampleVisitor for BlockRun<'_> {
+    type Out = ();
+    fn visit<S: crate::excitation::inputs::SampleSource>(self, source: S) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports the features the function is compiled for.
+                return unsafe { block_run_avx512(self, source) };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: as above.
+                return unsafe { block_run_avx2(self, source) };
+            }
+        }
+        block_run(self, source)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn block_run_avx512<S: crate::excitation::inputs::SampleSource>(r: BlockRun<'_>, source: S) {
+    block_run(r, source)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn block_run_avx2<S: crate::excitation::inputs::SampleSource>(r: BlockRun<'_>, source: S) {
+    block_run(r, source)
+}
+
+#[inline(always)]
+fn block_run<S: crate::excitation::inputs::SampleSource>(r: BlockRun<'_>, mut source: S) {
+    let BlockRun { kernel: kn, vehicle, start, n, h } = r;
+    let (mut z, mut zd) = source.at(0);
+    let (q0, v0) = initial_state(vehicle, start, z);
+    let mut xb = [q0[0], 0.5 * (q0[2] + q0[4]), v0[0], 0.5 * (v0[2] + v0[4])];
+    let mut xp = [q0[1], 0.5 * (q0[2] - q0[4]), v0[1], 0.5 * (v0[2] - v0[4])];
+    let mut xf = [q0[3], v0[3]];
+    let mut xr = [q0[5], v0[5]];
+    let mut u = block_inputs(&z);
+    let mut buf = [[0.0f64; CHUNK]; rec::N];
+    let mut k = 0usize; // next sample to record
+    while k <= n {
+        let len = CHUNK.min(n + 1 - k);
+        for i in 0..len {
+            if k + i > 0 {
+                (z, zd) = source.at(k + i);
+                let un = block_inputs(&z);
+                xb = step_n(&kn.b_phi, &kn.b_g0, &kn.b_g1, &xb, u.0, un.0);
+                xp = step_n(&kn.p_phi, &kn.p_g0, &kn.p_g1, &xp, u.1, un.1);
+                xf = step_n(&kn.t_phi, &kn.t_g0, &kn.t_g1, &xf, u.2, un.2);
+                xr = step_n(&kn.t_phi, &kn.t_g0, &kn.t_g1, &xr, u.3, un.3);
+                u = un;
+            }
+            for j in 0..4 {
+                buf[rec::XB + j][i] = xb[j];
+                buf[rec::XP + j][i] = xp[j];
+                buf[rec::Z + j][i] = z[j];
+                buf[rec::ZD + j][i] = zd[j];
+            }
+            for j in 0..2 {
+                buf[rec::XF + j][i] = xf[j];
+                buf[rec::XR + j][i] = xr[j];
+            }
+            buf[rec::U][i] = u.0;
+            buf[rec::U + 1][i] = u.1;
+            buf[rec::U + 2][i] = u.2;
+            buf[rec::U + 3][i] = u.3;
+        }
+        record_chunk(kn, &buf, len, h);
+        k += len;
+    }
+}
+
+/// Appends the output columns of `len` buffered steps to `h` (the formulas of
+/// [`simulate_with`]'s samples and [`simulate_impl`]'s recorder, in the same order).
+#[inline(always)]
+fn record_chunk(kn: &BlockKernel, b: &[[f64; CHUNK]; rec::N], len: usize, h: &mut History) {
+    let (lc, lb) = (kn.lc, kn.lb);
+    let mut out = [0.0f64; CHUNK];
+    let xb = |j: usize| &b[rec::XB + j][..len];
+    let xp = |j: usize| &b[rec::XP + j][..len];
+    h.zc.extend_from_slice(xb(0));
+    h.thc.extend_from_slice(xp(0));
+    // Accelerations: z̈_c = a_b2·x_b + bb2 w̄, θ̈_c = a_p2·x_p + bp2 w_d.
+    let mut zdd = [0.0f64; CHUNK];
+    let mut tdd = [0.0f64; CHUNK];
+    for i in 0..len {
+        let x = [b[rec::XB][i], b[rec::XB + 1][i], b[rec::XB + 2][i], b[rec::XB + 3][i]];
+        let y = [b[rec::XP][i], b[rec::XP + 1][i], b[rec::XP + 2][i], b[rec::XP + 3][i]];
+        zdd[i] = (((kn.a_b2[0] * x[0] + kn.a_b2[1] * x[1]) + kn.a_b2[2] * x[2]) + kn.a_b2[3] * x[3])
+            + kn.bb2 * b[rec::U][i];
+        tdd[i] = (((kn.a_p2[0] * y[0] + kn.a_p2[1] * y[1]) + kn.a_p2[2] * y[2]) + kn.a_p2[3] * y[3])
+            + kn.bp2 * b[rec::U + 1][i];
+    }
+    h.acc[0].extend_from_slice(&zdd[..len]);
+    for i in 0..len {
+        out[i] = zdd[i] + lc * tdd[i];
+    }
+    h.acc[1].extend_from_slice(&out[..len]);
+    for i in 0..len {
+        out[i] = zdd[i] - lc * tdd[i];
+    }
+    h.acc[2].extend_from_slice(&out[..len]);
+    // Bogie bounce q2 = z̄ + δ, q4 = z̄ − δ and their rates.
+    let mut q2 = [0.0f64; CHUNK];
+    let mut q4 = [0.0f64; CHUNK];
+    let mut qd2 = [0.0f64; CHUNK];
+    let mut qd4 = [0.0f64; CHUNK];
+    for i in 0..len {
+        q2[i] = b[rec::XB + 1][i] + b[rec::XP + 1][i];
+        q4[i] = b[rec::XB + 1][i] - b[rec::XP + 1][i];
+        let zbar_d = b[rec::XB + 3][i] + kn.mcw_b * b[rec::U][i];
+        let delta_d = b[rec::XP + 3][i] + kn.mcw_p * b[rec::U + 1][i];
+        qd2[i] = zbar_d + delta_d;
+        qd4[i] = zbar_d - delta_d;
+    }
+    for i in 0..len {
+        out[i] = q2[i] - b[rec::XB][i] - lc * b[rec::XP][i];
+    }
+    h.secondary_stroke[0].extend_from_slice(&out[..len]);
+    for i in 0..len {
+        out[i] = q4[i] - b[rec::XB][i] + lc * b[rec::XP][i];
+    }
+    h.secondary_stroke[1].extend_from_slice(&out[..len]);
+    // Primary strokes and forces: wheelsets 1, 2 on the front bogie, 3, 4 on the rear.
+    let mut frc = [0.0f64; CHUNK];
+    for j in 0..4 {
+        let (qb, qdb, xt) = if j < 2 { (&q2, &qd2, rec::XF) } else { (&q4, &qd4, rec::XR) };
+        let sg = if j % 2 == 0 { -1.0 } else { 1.0 };
+        let (k1, c1) = (kn.k1[j], kn.c1[j]);
+        let (zj, zdj) = (&b[rec::Z + j], &b[rec::ZD + j]);
+        let (th, thd_v) = (&b[xt], &b[xt + 1]);
+        let u_t = &b[rec::U + 2 + j / 2];
+        for i in 0..len {
+            // d = z_w − q_b ∓ l_b θ_b; ḋ likewise with θ̇_b = v_θ + mcw_t · (z1 − z2 or z3 − z4).
+            let thd = thd_v[i] + kn.mcw_t * u_t[i];
+            let (d, dd) = if sg < 0.0 {
+                (zj[i] - qb[i] - lb * th[i], zdj[i] - qdb[i] - lb * thd)
+            } else {
+                (zj[i] - qb[i] + lb * th[i], zdj[i] - qdb[i] + lb * thd)
+            };
+            out[i] = d;
+            frc[i] = k1 * d + c1 * dd;
+        }
+        h.primary_stroke[j].extend_from_slice(&out[..len]);
+        h.primary_force[j].extend_from_slice(&frc[..len]);
+    }
 }
 
 /// Run-in discarded before the evaluation window of a track run [s] (SPEC §2.3): 10 s or five
@@ -691,6 +983,40 @@ mod tests {
                 let scale = ca.iter().fold(0.0f64, |m, x| m.max(x.abs()));
                 let diff = ca.iter().zip(cb).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
                 assert!(diff <= 1e-9 * scale, "{diff} vs {scale}");
+            }
+        }
+    }
+
+    #[test]
+    fn fast_block_recorder_is_bit_identical_to_the_sample_path() {
+        // The chunked block recorder computes the same sums in the same order as the
+        // Sample-based recorder on the block path of `simulate_with`.
+        for key in ["thalys", "ice3", "crh2"] {
+            let train = Train::builtin(key).unwrap();
+            let v = &train.vehicle;
+            let delays = v.wheelset_lags().map(|d| d / train.service_speed);
+            let z: [Vec<f64>; 4] =
+                [0.0, 0.3, 1.1, 1.7].map(|p| (0..=3001).map(|k| 0.004 * (0.013 * k as f64 + p).sin()).collect());
+            let inputs = [
+                (WheelInput::seed(SeedSignal::Step), Start::Rest),
+                (WheelInput::seed(SeedSignal::Sine), Start::Rest),
+                (WheelInput::seed(SeedSignal::Random { seed: 9 }), Start::Rest),
+                (WheelInput::Sine { amplitude_m: [0.005; 4], freq_hz: 2.5, delay_s: delays }, Start::Equilibrium),
+                (WheelInput::Sampled { z }, Start::Equilibrium),
+            ];
+            for (input, start) in &inputs {
+                let n = 3001;
+                let fast = simulate(v, input, 1e-3, n, *start).unwrap();
+                let h = History::with_capacity(v, 1e-3, n + 1);
+                let slow = record_samples(v, input, 1e-3, n, *start, false, h).unwrap();
+                assert_eq!(fast.len(), n + 1);
+                for (i, (a, b)) in fast.columns().iter().zip(slow.columns()).enumerate() {
+                    assert!(
+                        a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()) && a.len() == b.len(),
+                        "{key} {input:?}: column {}",
+                        HISTORY_COLUMNS[i]
+                    );
+                }
             }
         }
     }

@@ -185,7 +185,11 @@ impl RankPoint {
             "front" => Ok(RankPoint::Front),
             "rear" => Ok(RankPoint::Rear),
             "max" => Ok(RankPoint::Max),
-            _ => Err(Error::UnknownName { kind: "point".into(), name: s.into(), known: "centre, front, rear, max".into() }),
+            _ => Err(Error::UnknownName {
+                kind: "point".into(),
+                name: s.into(),
+                known: "centre, front, rear, max".into(),
+            }),
         }
     }
     /// Name in outputs.
@@ -322,7 +326,10 @@ impl Plan {
     fn from_file(file: PlanFile, resolve: &Resolver) -> std::result::Result<Plan, (String, Error)> {
         let err = |needle: &str, e: Error| (needle.to_string(), e);
         if !csv_safe(&file.name) || file.name.contains(['/', '\\']) || file.name.starts_with('.') {
-            return Err(err("name", Error::invalid("name", &file.name, "a non-empty folder name without / \\ , \" or a leading dot")));
+            return Err(err(
+                "name",
+                Error::invalid("name", &file.name, "a non-empty folder name without / \\ , \" or a leading dot"),
+            ));
         }
         if file.points == 0 {
             return Err(err("points", Error::invalid("points", 0, "at least 1")));
@@ -358,12 +365,19 @@ impl Plan {
             if !VAR_NAMES.contains(&name.as_str()) {
                 return Err(err(
                     &format!("vars.{name}"),
-                    Error::UnknownName { kind: "design variable".into(), name: name.clone(), known: VAR_NAMES.join(", ") },
+                    Error::UnknownName {
+                        kind: "design variable".into(),
+                        name: name.clone(),
+                        known: VAR_NAMES.join(", "),
+                    },
                 ));
             }
         }
         if file.vars.is_empty() {
-            return Err(err("vars", Error::invalid("vars", "none", "at least one [vars.NAME] table (k1z, c1z, k2z, c2z)")));
+            return Err(err(
+                "vars",
+                Error::invalid("vars", "none", "at least one [vars.NAME] table (k1z, c1z, k2z, c2z)"),
+            ));
         }
         for (slot, name) in VAR_NAMES.iter().enumerate() {
             let Some(v) = file.vars.get(*name) else { continue };
@@ -378,11 +392,16 @@ impl Plan {
                 ));
             }
             let points = match (file.method, v.points) {
-                (Method::Grid, Some(0)) => return Err(err(&here, Error::invalid(format!("vars.{name}.points"), 0, "at least 1"))),
+                (Method::Grid, Some(0)) => {
+                    return Err(err(&here, Error::invalid(format!("vars.{name}.points"), 0, "at least 1")))
+                }
                 (Method::Grid, Some(p)) => p,
                 (Method::Grid, None) => file.points,
                 (_, Some(_)) => {
-                    return Err(err(&here, Error::invalid(format!("vars.{name}.points"), "given", "only with method = \"grid\"")))
+                    return Err(err(
+                        &here,
+                        Error::invalid(format!("vars.{name}.points"), "given", "only with method = \"grid\""),
+                    ))
                 }
                 (_, None) => file.points,
             };
@@ -449,13 +468,20 @@ impl Plan {
         }
         let rank_points = match &sc.points {
             None => vec![RankPoint::Centre],
-            Some(p) if p.is_empty() => return Err(err("points", Error::invalid("scenario.points", "[]", "at least one point"))),
-            Some(p) => p.iter().map(|s| RankPoint::parse(s)).collect::<Result<Vec<_>>>().map_err(|e| err("points", e))?,
+            Some(p) if p.is_empty() => {
+                return Err(err("points", Error::invalid("scenario.points", "[]", "at least one point")))
+            }
+            Some(p) => {
+                p.iter().map(|s| RankPoint::parse(s)).collect::<Result<Vec<_>>>().map_err(|e| err("points", e))?
+            }
         };
         let objective = match &file.objective {
             None => 0,
             Some(o) => INDEX_NAMES.iter().position(|n| n == o).ok_or_else(|| {
-                err("objective", Error::UnknownName { kind: "objective".into(), name: o.clone(), known: INDEX_NAMES.join(", ") })
+                err(
+                    "objective",
+                    Error::UnknownName { kind: "objective".into(), name: o.clone(), known: INDEX_NAMES.join(", ") },
+                )
             })?,
         };
         let best = file.best.unwrap_or(10);
@@ -539,7 +565,9 @@ impl Plan {
     /// The generator, as recorded in the manifest.
     pub fn generator(&self) -> String {
         match self.file.method {
-            Method::Grid => "full factorial grid, last variable fastest, variables in the order k1z, c1z, k2z, c2z".into(),
+            Method::Grid => {
+                "full factorial grid, last variable fastest, variables in the order k1z, c1z, k2z, c2z".into()
+            }
             Method::Lhs => format!("{} (seed {})", super::lhs::GENERATOR, self.file.seed),
             Method::Sobol => super::sobol::GENERATOR.to_string(),
         }
@@ -652,7 +680,9 @@ impl Shard {
 
     /// Parses `I/N` with 1 ≤ I ≤ N.
     pub fn parse(s: &str) -> Result<Shard> {
-        let bad = || Error::invalid("--shard", s, "I/N with 1 <= I <= N (e.g. 3/8, or $SLURM_ARRAY_TASK_ID/8 with --array=1-8)");
+        let bad = || {
+            Error::invalid("--shard", s, "I/N with 1 <= I <= N (e.g. 3/8, or $SLURM_ARRAY_TASK_ID/8 with --array=1-8)")
+        };
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let (index, count): (u64, u64) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
         if count == 0 || index == 0 || index > count {
@@ -737,8 +767,13 @@ tracks = ["german-low"]
     #[test]
     fn bad_plans_are_refused_with_their_line() {
         let e = err_of(&ISSUE_PLAN.replace("[vars.c2z]", "[vars.c3z]"));
-        assert!(e.contains("unknown design variable 'c3z'") && e.contains("k1z, c1z, k2z, c2z") && e.contains("line 11"), "{e}");
-        let e = err_of(&ISSUE_PLAN.replace("max = 100e3\nscale = \"log\"\n[vars.c2z]", "max = 5e3\nscale = \"log\"\n[vars.c2z]"));
+        assert!(
+            e.contains("unknown design variable 'c3z'") && e.contains("k1z, c1z, k2z, c2z") && e.contains("line 11"),
+            "{e}"
+        );
+        let e = err_of(
+            &ISSUE_PLAN.replace("max = 100e3\nscale = \"log\"\n[vars.c2z]", "max = 5e3\nscale = \"log\"\n[vars.c2z]"),
+        );
         assert!(e.contains("vars.c1z") && e.contains("min < max"), "{e}");
         let e = err_of(&ISSUE_PLAN.replace("points = 40", "points = 0"));
         assert!(e.contains("points = 0") && e.contains("at least 1"), "{e}");

@@ -100,7 +100,11 @@ impl<'a> PostProcessor<'a> {
     /// A post-processor for `plan`'s rows.
     pub fn new(plan: &'a Plan) -> Self {
         let stride = |n: u64| n.div_ceil(HEAT_MAX).max(1);
-        let heat_stride = if plan.is_two_variable_grid() { [stride(plan.vars[0].points), stride(plan.vars[1].points)] } else { [1, 1] };
+        let heat_stride = if plan.is_two_variable_grid() {
+            [stride(plan.vars[0].points), stride(plan.vars[1].points)]
+        } else {
+            [1, 1]
+        };
         PostProcessor {
             plan,
             layout: Layout::of(plan),
@@ -122,7 +126,15 @@ impl<'a> PostProcessor<'a> {
             let z = vec![f64::NAN; x.len() * y.len()];
             Heat { x, y, z }
         });
-        ScenarioSummary { scenario: s, best: vec![Vec::new(); n], front: vec![Vec::new(); n], sample: Vec::new(), heat, cases: 0, failed: 0 }
+        ScenarioSummary {
+            scenario: s,
+            best: vec![Vec::new(); n],
+            front: vec![Vec::new(); n],
+            sample: Vec::new(),
+            heat,
+            cases: 0,
+            failed: 0,
+        }
     }
 
     /// Feeds one row; returns the summary of the previous scenario when this row starts a new one.
@@ -208,7 +220,9 @@ mod tests {
             .iter()
             .filter(|p| {
                 !pts.iter().any(|q| {
-                    q.objective <= p.objective && q.stroke <= p.stroke && (q.objective < p.objective || q.stroke < p.stroke)
+                    q.objective <= p.objective
+                        && q.stroke <= p.stroke
+                        && (q.objective < p.objective || q.stroke < p.stroke)
                 })
             })
             .map(|p| (p.objective, p.stroke))

@@ -3,8 +3,9 @@
 //! merge (header check, consecutive ids, a torn or damaged last line found and cut off), and
 //! the manifest stored next to the results.
 //!
-//! Floats are written in Rust's `{}` form of `f64`, the shortest decimal that reads back to
-//! the same bits (no exponent; a failed output is `NaN` or `inf`). Units: design variables in
+//! Floats are written in shortest round-trip form: the shortest decimal that reads back to the
+//! same bits (Ryū, see [`push_f64`]; a failed output is `NaN` or `inf`); speeds as written in
+//! the plan. Units: design variables in
 //! SI (N/m, N·s/m), speed in km/h, accelerations in m/s², strokes in m, wheel-load ratios
 //! dimensionless. `status` is `ok` or `failed: <reason>`; a failed case keeps its row (its
 //! index columns empty when the scenario itself could not be prepared) and the sweep goes on.
@@ -125,7 +126,7 @@ impl PreparedScenario {
     pub fn prepare(plan: &Plan, s: usize) -> PreparedScenario {
         let train = plan.train_of(s);
         let scenario = Scenario::prepare(&train.vehicle, &plan.scenario_spec(s)).map_err(|e| e.to_string());
-        let prefix = format!("{},{},{},", train.key, plan.scenarios[s].speed_kmh, plan.track_of(s));
+        let prefix = format!("{},{},{}", train.key, plan.scenarios[s].speed_kmh, plan.track_of(s));
         PreparedScenario { scenario, prefix }
     }
 }
@@ -133,6 +134,22 @@ impl PreparedScenario {
 /// Makes a failure reason safe for an unquoted CSV field.
 fn sanitize(reason: &str) -> String {
     reason.replace([',', '"', '\n', '\r'], " ")
+}
+
+/// Appends `,` and `v` in shortest round-trip form: the Ryū algorithm (through serde_json's
+/// formatter; the same shortest digits as Rust's `{}` Display, about three times faster, in
+/// Ryū's layout: `300.0`, `0.0012`, `1.5e-7`); `NaN`, `inf`, `-inf` for non-finite values.
+pub fn push_f64(out: &mut String, v: f64) {
+    use serde_json::ser::{CompactFormatter, Formatter};
+    out.push(',');
+    if !v.is_finite() {
+        let _ = write!(out, "{v}");
+        return;
+    }
+    let mut cur = std::io::Cursor::new([0u8; 40]);
+    CompactFormatter.write_f64(&mut cur, v).expect("40 bytes hold any f64");
+    let n = cur.position() as usize;
+    out.push_str(std::str::from_utf8(&cur.get_ref()[..n]).expect("ASCII digits"));
 }
 
 /// Appends one index/stroke/load block in column order.
@@ -144,11 +161,11 @@ fn push_outputs(out: &mut String, e: &Evaluation) {
             if p == 0 && i == 0 {
                 continue;
             }
-            let _ = write!(out, ",{v}");
+            push_f64(out, *v);
         }
     }
     for v in e.secondary_stroke_rms.iter().chain(&e.primary_stroke_rms).chain(&e.wheel_load_ratio_3sigma) {
-        let _ = write!(out, ",{v}");
+        push_f64(out, *v);
     }
 }
 
@@ -158,11 +175,11 @@ pub fn format_row(out: &mut String, plan: &Plan, case_id: u64, prepared: &Prepar
     plan.design_values(d, values);
     let _ = write!(out, "{case_id},{}", prepared.prefix);
     for v in values.iter() {
-        let _ = write!(out, "{v},");
+        push_f64(out, *v);
     }
     match &prepared.scenario {
         Err(reason) => {
-            let _ = write!(out, ",failed: scenario not prepared: {}", sanitize(reason));
+            let _ = write!(out, ",,failed: scenario not prepared: {}", sanitize(reason));
             out.push_str(&",".repeat(27));
         }
         Ok(sc) => {
@@ -171,7 +188,9 @@ pub fn format_row(out: &mut String, plan: &Plan, case_id: u64, prepared: &Prepar
             match e {
                 Ok(e) => {
                     let status = if e.is_finite() { "ok" } else { "failed: non-finite output" };
-                    let _ = write!(out, "{},{status}", e.points[0].wz);
+                    push_f64(out, e.points[0].wz);
+                    out.push(',');
+                    out.push_str(status);
                     push_outputs(out, &e);
                 }
                 Err(panic) => {
@@ -180,7 +199,7 @@ pub fn format_row(out: &mut String, plan: &Plan, case_id: u64, prepared: &Prepar
                         .map(|s| s.to_string())
                         .or_else(|| panic.downcast_ref::<String>().cloned())
                         .unwrap_or_else(|| "unknown".into());
-                    let _ = write!(out, ",failed: evaluation panicked: {}", sanitize(&msg));
+                    let _ = write!(out, ",,failed: evaluation panicked: {}", sanitize(&msg));
                     out.push_str(&",".repeat(27));
                 }
             }
@@ -311,7 +330,11 @@ impl RowScan {
         let len = raw.len() as u64;
         self.bytes += len;
         if let Some((line, why)) = &self.pending {
-            return Err(Error::parse(&self.source, *line, format!("damaged row ({why}) followed by more rows; not a torn last line")));
+            return Err(Error::parse(
+                &self.source,
+                *line,
+                format!("damaged row ({why}) followed by more rows; not a torn last line"),
+            ));
         }
         if self.torn.is_some() {
             return Err(Error::parse(&self.source, self.line, "data after a line without a line break"));
@@ -364,14 +387,23 @@ impl RowScan {
         let range = self.range.clone();
         let r = self.finish();
         if let Some(t) = r.torn {
-            return Err(Error::parse(&source, 0, format!("{t}; resume this shard first (rerun its sweep command) to repair it")));
+            return Err(Error::parse(
+                &source,
+                0,
+                format!("{t}; resume this shard first (rerun its sweep command) to repair it"),
+            ));
         }
         let want = range.end - range.start;
         if r.rows != want {
             return Err(Error::parse(
                 &source,
                 0,
-                format!("holds {} of its {want} cases (cases {}..{} missing); resume this shard first", r.rows, range.start + r.rows, range.end),
+                format!(
+                    "holds {} of its {want} cases (cases {}..{} missing); resume this shard first",
+                    r.rows,
+                    range.start + r.rows,
+                    range.end
+                ),
             ));
         }
         Ok(r.rows)
@@ -420,7 +452,8 @@ pub struct Manifest {
 }
 
 /// The rule shards follow, in words.
-pub const SHARD_RULE: &str = "shard I/N holds the contiguous case ids [floor((I-1)*T/N), floor(I*T/N)) of a plan of T cases";
+pub const SHARD_RULE: &str =
+    "shard I/N holds the contiguous case ids [floor((I-1)*T/N), floor(I*T/N)) of a plan of T cases";
 
 impl Manifest {
     /// The manifest of `plan` for `shard`, status `running`.
@@ -454,7 +487,7 @@ impl Manifest {
             cases: [r.start, r.end],
             columns: columns(plan),
             units: column_units(),
-            float_format: "shortest round-trip decimal (Rust f64 Display), SI units".into(),
+            float_format: "shortest round-trip decimal (Ryu via serde_json: 300.0, 0.0012, 1.5e-7; NaN/inf for failed outputs), SI units".into(),
             status: "running".into(),
             completed_cases: 0,
         }
@@ -469,7 +502,10 @@ impl Manifest {
             ));
         }
         if self.tool != other.tool || self.format != other.format {
-            return Some(format!("this folder was written by {} (format {}), this is {} (format {})", self.tool, self.format, other.tool, other.format));
+            return Some(format!(
+                "this folder was written by {} (format {}), this is {} (format {})",
+                self.tool, self.format, other.tool, other.format
+            ));
         }
         if self.shard != other.shard {
             return Some(format!(
@@ -509,7 +545,7 @@ mod tests {
         assert_eq!(fields.len(), Layout::of(&p).len());
         assert_eq!(fields[0], "2");
         assert_eq!(fields[Layout::of(&p).status()], "ok");
-        assert_eq!(fields[4], "80000");
+        assert_eq!(fields[4], "80000.0");
         // The wz column reads back to exactly the evaluated value.
         let sc = prep.scenario.as_ref().unwrap();
         let e = evaluate(&p.design(0, &[80e3]), sc);
@@ -523,7 +559,7 @@ mod tests {
     #[test]
     fn failed_scenario_rows_keep_their_place() {
         let p = plan();
-        let prep = PreparedScenario { scenario: Err("bad, very".into()), prefix: "thalys,300,german-low,".into() };
+        let prep = PreparedScenario { scenario: Err("bad, very".into()), prefix: "thalys,300,german-low".into() };
         let mut s = String::new();
         format_row(&mut s, &p, 1, &prep, &mut [0.0]);
         let fields: Vec<&str> = s.trim_end().split(',').collect();

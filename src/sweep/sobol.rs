@@ -15,11 +15,8 @@ struct JoeKuoRow {
 }
 
 /// `new-joe-kuo-6.21201`, rows d = 2, 3, 4 (`d s a m_i`: `2 1 0 1`, `3 2 1 1 3`, `4 3 1 1 3 1`).
-const JOE_KUO: [JoeKuoRow; 3] = [
-    JoeKuoRow { s: 1, a: 0, m: &[1] },
-    JoeKuoRow { s: 2, a: 1, m: &[1, 3] },
-    JoeKuoRow { s: 3, a: 1, m: &[1, 3, 1] },
-];
+const JOE_KUO: [JoeKuoRow; 3] =
+    [JoeKuoRow { s: 1, a: 0, m: &[1] }, JoeKuoRow { s: 2, a: 1, m: &[1, 3] }, JoeKuoRow { s: 3, a: 1, m: &[1, 3, 1] }];
 
 /// Highest dimension available (the number of design variables, k1z c1z k2z c2z).
 pub const MAX_DIM: usize = 4;

@@ -1,0 +1,393 @@
+//! Integration tests of `rideopt sweep` and `rideopt merge` through the real binary: a sweep
+//! killed with SIGKILL and resumed gives exactly the rows of an uninterrupted run, Ctrl-C
+//! stops cleanly and says how to resume, shards merge into the full sweep, `--jobs 1` and
+//! `--jobs 2` write the same bytes, a torn last line is repaired, a changed plan is refused,
+//! and bad plans exit with code 2 without creating a results folder.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rideopt"))
+}
+
+fn run(args: &[&str], cwd: &Path) -> Output {
+    bin().args(args).current_dir(cwd).output().expect("run rideopt")
+}
+
+fn ok(out: &Output) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(out.status.success(), "rideopt failed: {err}");
+    err
+}
+
+fn write_plan(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn read(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// A small plan with two trains, two speeds and three design variables (LHS).
+const SMALL: &str = r#"
+name = "small"
+trains = ["thalys", "crh2"]
+method = "lhs"
+points = 300
+seed = 3
+[vars.k2z]
+min = 0.15e6
+max = 3e6
+[vars.c1z]
+min = 10e3
+max = 80e3
+scale = "linear"
+[vars.c2z]
+min = 10e3
+max = 150e3
+[scenario]
+speeds_kmh = [200, 300]
+points = ["centre", "max"]
+"#;
+
+/// About 10^5 cases (316 x 316 grid), so that a kill lands part-way with small batches.
+const BIG: &str = r#"
+name = "big"
+trains = ["ice3"]
+method = "grid"
+points = 316
+[vars.c1z]
+min = 10e3
+max = 100e3
+[vars.c2z]
+min = 10e3
+max = 100e3
+"#;
+
+fn rows(p: &Path) -> usize {
+    read(p).iter().filter(|&&b| b == b'\n').count().saturating_sub(1)
+}
+
+#[test]
+fn jobs_1_and_jobs_2_write_identical_bytes() {
+    let t = tempfile::tempdir().unwrap();
+    let plan = write_plan(t.path(), "small.toml", SMALL);
+    let plan = plan.to_str().unwrap();
+    ok(&run(&["sweep", plan, "--out", "j1", "--jobs", "1", "--batch-rows", "97"], t.path()));
+    ok(&run(&["sweep", plan, "--out", "j2", "--jobs", "2"], t.path()));
+    let a = read(&t.path().join("j1/cases.csv"));
+    assert_eq!(a, read(&t.path().join("j2/cases.csv")));
+    assert_eq!(rows(&t.path().join("j1/cases.csv")), 4 * 300);
+    for f in ["best.csv", "pareto.csv", "manifest.json", "pareto.svg"] {
+        assert_eq!(read(&t.path().join("j1").join(f)), read(&t.path().join("j2").join(f)), "{f}");
+    }
+    // Every case ran and is ok; ids are 0..1200 in order.
+    let text = String::from_utf8(a).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let status = header.iter().position(|c| *c == "status").unwrap();
+    for (i, line) in text.lines().skip(1).enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f[0], i.to_string());
+        assert_eq!(f[status], "ok");
+    }
+    let manifest = String::from_utf8(read(&t.path().join("j1/manifest.json"))).unwrap();
+    assert!(
+        manifest.contains("\"plan_hash\": \"sha256:")
+            && manifest.contains("SplitMix64")
+            && manifest.contains("\"status\": \"complete\"")
+    );
+}
+
+#[test]
+fn killed_sweep_resumes_to_the_uninterrupted_rows() {
+    let t = tempfile::tempdir().unwrap();
+    let plan = write_plan(t.path(), "big.toml", BIG);
+    let plan = plan.to_str().unwrap();
+    ok(&run(&["sweep", plan, "--out", "full", "--quiet"], t.path()));
+    let full = read(&t.path().join("full/cases.csv"));
+    let total = 316 * 316;
+    assert_eq!(rows(&t.path().join("full/cases.csv")), total);
+
+    let cases = t.path().join("killed/cases.csv");
+    let mut child = bin()
+        .args(["sweep", plan, "--out", "killed", "--quiet", "--batch-rows", "300"])
+        .current_dir(t.path())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill once a few batches are on disk (well before the end).
+    let start = Instant::now();
+    loop {
+        let len = std::fs::metadata(&cases).map(|m| m.len()).unwrap_or(0);
+        if len as usize > full.len() / 20 {
+            break;
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "the sweep did not start writing");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let partial = read(&cases);
+    assert!(partial.len() < full.len(), "the kill landed after the end: make the plan bigger");
+    assert_eq!(&full[..partial.len()], &partial[..], "the rows written before the kill are a prefix of the full run");
+
+    let err = ok(&run(&["sweep", plan, "--out", "killed", "--quiet"], t.path()));
+    assert!(err.contains("resuming after"), "{err}");
+    assert_eq!(read(&cases), full, "resumed rows differ from the uninterrupted run");
+    assert_eq!(read(&t.path().join("killed/best.csv")), read(&t.path().join("full/best.csv")));
+}
+
+#[test]
+fn ctrl_c_finishes_the_batch_and_says_how_to_resume() {
+    let t = tempfile::tempdir().unwrap();
+    let plan = write_plan(t.path(), "big.toml", BIG);
+    let plan = plan.to_str().unwrap();
+    let cases = t.path().join("int/cases.csv");
+    let child = bin()
+        .args(["sweep", plan, "--out", "int", "--quiet", "--batch-rows", "300", "--jobs", "1"])
+        .current_dir(t.path())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while std::fs::metadata(&cases).map(|m| m.len()).unwrap_or(0) < 1_000_000 {
+        assert!(start.elapsed() < Duration::from_secs(60), "the sweep did not start writing");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let st = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(st.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(err.contains("to resume run:") && err.contains("--out int"), "{err}");
+    let n = rows(&cases);
+    assert!(n > 0 && n < 316 * 316 && n.is_multiple_of(300), "a whole number of batches: {n}");
+    let bytes = read(&cases);
+    assert_eq!(bytes.last(), Some(&b'\n'));
+    assert!(String::from_utf8_lossy(&read(&t.path().join("int/manifest.json"))).contains("\"status\": \"interrupted\""));
+    ok(&run(&["sweep", plan, "--out", "int", "--quiet"], t.path()));
+    assert_eq!(rows(&cases), 316 * 316);
+}
+
+#[test]
+fn shards_merge_into_the_full_sweep() {
+    let t = tempfile::tempdir().unwrap();
+    let text = SMALL.replace("\"lhs\"", "\"sobol\"").replace("points = 300", "points = 256");
+    let plan = write_plan(t.path(), "sobol.toml", &text);
+    let plan = plan.to_str().unwrap();
+    ok(&run(&["sweep", plan, "--out", "full", "--quiet"], t.path()));
+    for i in 1..=3 {
+        let err = ok(&run(&["sweep", plan, "--shard", &format!("{i}/3"), "--quiet"], t.path()));
+        assert!(err.contains("rideopt merge"), "{err}");
+    }
+    let shard = |i: u32| format!("results/small/shard-{i}-of-3");
+    // Missing and duplicated shards are refused.
+    let out = run(&["merge", &shard(1), &shard(3), "--out", "m"], t.path());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("missing"));
+    let out = run(&["merge", &shard(1), &shard(2), &shard(2), &shard(3), "--out", "m"], t.path());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("present twice"));
+    assert!(!t.path().join("m/cases.csv").exists());
+    ok(&run(&["merge", &shard(3), &shard(1), &shard(2)], t.path()));
+    let merged = t.path().join("results/small");
+    assert_eq!(read(&merged.join("cases.csv")), read(&t.path().join("full/cases.csv")));
+    assert_eq!(read(&merged.join("best.csv")), read(&t.path().join("full/best.csv")));
+    assert_eq!(read(&merged.join("pareto.csv")), read(&t.path().join("full/pareto.csv")));
+    // The merged folder is a complete sweep: rerunning the sweep there finds nothing to do.
+    let err = ok(&run(&["sweep", plan, "--quiet"], t.path()));
+    assert!(err.contains("0 cases computed"), "{err}");
+}
+
+#[test]
+fn torn_or_damaged_last_line_is_repaired() {
+    let t = tempfile::tempdir().unwrap();
+    let plan = write_plan(t.path(), "small.toml", SMALL);
+    let plan = plan.to_str().unwrap();
+    ok(&run(&["sweep", plan, "--out", "full", "--quiet"], t.path()));
+    let full = read(&t.path().join("full/cases.csv"));
+    // Cut in the middle of a row (as kill -9 during a write leaves it) …
+    let cut = full.len() * 2 / 3;
+    assert_ne!(full[cut - 1], b'\n');
+    // … and a crash that leaves zeros after the last row.
+    let mut zeros = full[..full.len() / 2].to_vec();
+    while zeros.last() != Some(&b'\n') {
+        zeros.pop();
+    }
+    zeros.extend_from_slice(&[0u8; 700]);
+    for (name, bytes) in [("torn", full[..cut].to_vec()), ("zeros", zeros)] {
+        let dir = t.path().join(name);
+        std::fs::create_dir(&dir).unwrap();
+        for f in ["manifest.json", "plan.toml"] {
+            std::fs::copy(t.path().join("full").join(f), dir.join(f)).unwrap();
+        }
+        std::fs::write(dir.join("cases.csv"), bytes).unwrap();
+        let err = ok(&run(&["sweep", plan, "--out", name, "--quiet"], t.path()));
+        assert!(err.contains("cut off a torn last line") || err.contains("cut off a damaged last line"), "{err}");
+        assert_eq!(read(&dir.join("cases.csv")), full, "{name}");
+    }
+}
+
+#[test]
+fn changed_plan_is_refused() {
+    let t = tempfile::tempdir().unwrap();
+    let plan = write_plan(t.path(), "small.toml", SMALL);
+    ok(&run(&["sweep", plan.to_str().unwrap(), "--out", "o", "--quiet"], t.path()));
+    let before = read(&t.path().join("o/cases.csv"));
+    // Layout changes (comments, order) are the same plan …
+    let same = write_plan(
+        t.path(),
+        "same.toml",
+        &format!("# a comment\n{}", SMALL.replace("seed = 3\n", "")).replace("method", "seed = 3\nmethod"),
+    );
+    let err = ok(&run(&["sweep", same.to_str().unwrap(), "--out", "o", "--quiet"], t.path()));
+    assert!(err.contains("0 cases computed"), "{err}");
+    // … a changed value is not.
+    for changed in [
+        SMALL.replace("seed = 3", "seed = 4"),
+        SMALL.replace("max = 80e3", "max = 90e3"),
+        SMALL.replace("[200, 300]", "[200, 301]"),
+    ] {
+        let p = write_plan(t.path(), "changed.toml", &changed);
+        let out = run(&["sweep", p.to_str().unwrap(), "--out", "o", "--quiet"], t.path());
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("the plan has changed") && err.contains("plan hash"), "{err}");
+        assert_eq!(read(&t.path().join("o/cases.csv")), before);
+    }
+}
+
+#[test]
+fn bad_plans_exit_2_and_create_no_folder() {
+    let t = tempfile::tempdir().unwrap();
+    let cases = [
+        (SMALL.replace("[vars.k2z]", "[vars.k3z]"), "unknown design variable 'k3z'"),
+        (SMALL.replace("max = 80e3", "max = 10e3"), "min < max"),
+        (SMALL.replace("max = 80e3", "max = 5e3"), "min < max"),
+        (SMALL.replace("points = 300", "points = 0"), "points = 0"),
+        (SMALL.replace("\"crh2\"", "\"crh3\""), "unknown train 'crh3'"),
+        (SMALL.replace("seed = 3", "sead = 3"), "unknown field `sead`"),
+        (SMALL.replace("method = \"lhs\"", "method = \"random\""), "unknown variant `random`"),
+        (SMALL.replace("points = [\"centre\", \"max\"]", "points = [\"roof\"]"), "unknown point 'roof'"),
+    ];
+    for (i, (text, want)) in cases.iter().enumerate() {
+        let plan = write_plan(t.path(), &format!("bad{i}.toml"), text);
+        for out_args in [vec!["--out", "o"], vec![]] {
+            let mut args = vec!["sweep", plan.to_str().unwrap()];
+            args.extend(out_args);
+            let out = run(&args, t.path());
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{want}: {err}");
+            assert!(
+                err.starts_with("error: ") && err.contains(want) && err.contains(&format!("bad{i}.toml")),
+                "{want}: {err}"
+            );
+            assert!(!t.path().join("o").exists() && !t.path().join("results").exists(), "{want}: a folder was created");
+        }
+    }
+    let plan = write_plan(t.path(), "good.toml", SMALL);
+    for bad in [["--shard", "4/3"], ["--jobs", "0"], ["--batch-rows", "0"]] {
+        let out = run(&["sweep", plan.to_str().unwrap(), bad[0], bad[1]], t.path());
+        assert_eq!(out.status.code(), Some(2));
+        assert!(!t.path().join("results").exists());
+    }
+}
+
+#[test]
+fn optimiser_matches_or_beats_the_best_point_of_a_fine_grid() {
+    // SPEC §6 objective (wz at the centre) on the 0.5x-2x box: the sweep's rows (the same
+    // evaluate) on a 61 x 61 log grid, against the optimiser on the same prepared scenario.
+    use rideopt::config::Train;
+    use rideopt::optimize::{optimize, Aggregate, DesignSpace, Objective, OptimizeOptions, Point, Problem, Var};
+    use rideopt::sweep::rows::{format_batch, Layout, PreparedScenario};
+    use rideopt::sweep::Plan;
+    use std::collections::HashMap;
+    let n = 61;
+    for key in ["thalys", "ice3", "crh2"] {
+        let base = Train::builtin(key).unwrap().baseline();
+        let text = format!(
+            "name='g'\ntrains=['{key}']\nmethod='grid'\npoints={n}\n[scenario]\nspeeds_kmh=[250]\n\
+             [vars.c1z]\nmin={}\nmax={}\n[vars.c2z]\nmin={}\nmax={}\n",
+            0.5 * base.c1z,
+            2.0 * base.c1z,
+            0.5 * base.c2z,
+            2.0 * base.c2z
+        );
+        let plan = Plan::from_toml_str(&text, "grid.toml").unwrap();
+        let prepared: HashMap<usize, PreparedScenario> =
+            [(0, PreparedScenario::prepare(&plan, 0))].into_iter().collect();
+        let bytes = format_batch(&plan, &prepared, 0..plan.total(), &|_| {});
+        let l = Layout::of(&plan);
+        let (mut best, mut at) = (f64::INFINITY, (0.0, 0.0));
+        for line in String::from_utf8(bytes).unwrap().lines() {
+            let f: Vec<&str> = line.split(',').collect();
+            let wz: f64 = f[l.index(0, 0)].parse().unwrap();
+            if wz < best {
+                best = wz;
+                at = (f[l.var(0)].parse().unwrap(), f[l.var(1)].parse().unwrap());
+            }
+        }
+        let sc = prepared[&0].scenario.as_ref().unwrap().clone();
+        let space = DesignSpace::relative(base, vec![Var::C1z, Var::C2z], 0.5, 2.0).unwrap();
+        assert_eq!((sc.spec.box_lo, sc.spec.box_hi), space.box_factors(), "same scenario box as the optimiser");
+        let problem = Problem::new(space, Objective::Wz, Point::Centre, vec![sc], Aggregate::Max).unwrap();
+        let r = optimize(&problem, &OptimizeOptions::default(), &|_, _| {});
+        let opt = r.optimum_objective;
+        assert!(opt <= best * (1.0 + 1e-9), "{key}: optimiser {opt} worse than the grid's best {best}");
+        let step = 4f64.ln() / (n - 1) as f64;
+        let near = |g: f64, o: f64| (g.ln() - o.ln()).abs() <= step * (1.0 + 1e-9);
+        let close = near(at.0, r.optimum.c1z) && near(at.1, r.optimum.c2z);
+        assert!(
+            close || (best - opt) / opt < 1e-3,
+            "{key}: grid best {at:?} ({best}) vs optimum ({}, {}) ({opt})",
+            r.optimum.c1z,
+            r.optimum.c2z
+        );
+    }
+}
+
+#[test]
+fn table_writes_markdown_csv_and_plots() {
+    let t = tempfile::tempdir().unwrap();
+    let out = run(
+        &[
+            "table",
+            "--trains",
+            "thalys,ice3",
+            "--speeds-kmh",
+            "250,300",
+            "--tracks",
+            "german-low",
+            "--starts",
+            "2",
+            "--out",
+            "tab",
+            "--quiet",
+        ],
+        t.path(),
+    );
+    ok(&out);
+    let csv = String::from_utf8(read(&t.path().join("tab/table.csv"))).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert!(lines[0].starts_with("train,speed_kmh,track,c1z_baseline,c1z_optimal,c2z_baseline,c2z_optimal,wz_baseline,wz_optimal,improvement_pct,active"));
+    assert_eq!(lines.len(), 5);
+    assert!(lines[1].starts_with("thalys,250,german-low,40000,"));
+    for l in &lines[1..] {
+        let f: Vec<&str> = l.split(',').collect();
+        let (b, o): (f64, f64) = (f[7].parse().unwrap(), f[8].parse().unwrap());
+        assert!(o <= b, "the optimum is never worse than the baseline: {l}");
+    }
+    let md = String::from_utf8(read(&t.path().join("tab/table.md"))).unwrap();
+    assert!(md.contains("## thalys") && md.contains("## ice3") && md.contains("improvement [%]"));
+    for f in ["table-thalys.svg", "table-ice3.svg", "table.json"] {
+        assert!(t.path().join("tab").join(f).exists(), "{f}");
+    }
+    // Unknown names are refused before any folder is made.
+    let out = run(&["table", "--trains", "ice4", "--out", "bad"], t.path());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(!t.path().join("bad").exists());
+}
