@@ -1,126 +1,313 @@
-//! scratch
-use rideopt::config::Train;
-use rideopt::evaluate::{Scenario, ScenarioSpec};
-use rideopt::optimize::constraints::*;
-use rideopt::optimize::*;
+//! Integration tests of the constrained optimisation (SPEC §6, issue 4): a problem with a
+//! known constrained optimum and multiplier (dense scan plus bisection, and re-solving with a
+//! perturbed limit), `--constrained --bounds 0.25,4` on every compiled-in train against an
+//! independent constrained search written here (grid plus extreme-barrier pattern search), an
+//! infeasible problem (least-violating design), several operating conditions, determinism
+//! across thread counts, and the low-bounce flag. The QP wrapper's hand-solved projections are
+//! unit tests in `src/optimize/constraints.rs`.
 
-fn problem(key: &str, vars: Vec<Var>, lo: f64, hi: f64) -> Problem {
+use rideopt::config::Train;
+use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
+use rideopt::excitation::spectrum::WavelengthBand;
+use rideopt::model::modal::modes;
+use rideopt::model::Suspension;
+use rideopt::optimize::constraints::{low_bounce_flag, optimize_constrained, parse_constraints, Constraint, ConstraintKind};
+use rideopt::optimize::{Aggregate, DesignSpace, Objective, OptimizeOptions, OptimizeResult, Point, Problem, Var};
+
+const ALL_VARS: [Var; 4] = [Var::K1z, Var::C1z, Var::K2z, Var::C2z];
+
+/// A wz problem at the centre on the default scenario at `speeds` [m/s] (service speed when
+/// empty), the scenario prepared for the box.
+fn problem(key: &str, vars: &[Var], lo: f64, hi: f64, speeds: &[f64], constraints: Vec<Constraint>) -> Problem {
     let t = Train::builtin(key).unwrap();
-    let space = DesignSpace::relative(t.baseline(), vars, lo, hi).unwrap();
-    let mut spec = ScenarioSpec::default_at(t.service_speed);
+    let space = DesignSpace::relative(t.baseline(), vars.to_vec(), lo, hi).unwrap();
     let (a, b) = space.box_factors();
-    spec.box_lo = a;
-    spec.box_hi = b;
-    let sc = Scenario::prepare(&t.vehicle, &spec).unwrap();
-    Problem::new(space, Objective::Wz, Point::Centre, vec![sc], Aggregate::Max).unwrap()
+    let speeds = if speeds.is_empty() { vec![t.service_speed] } else { speeds.to_vec() };
+    let scenarios = speeds
+        .iter()
+        .map(|&v| {
+            let mut spec = ScenarioSpec::default_at(v);
+            spec.box_lo = a;
+            spec.box_hi = b;
+            Scenario::prepare(&t.vehicle, &spec).unwrap()
+        })
+        .collect();
+    let mut p = Problem::new(space, Objective::Wz, Point::Centre, scenarios, Aggregate::Max).unwrap();
+    p.constraints = constraints;
+    p
+}
+
+/// The extended scenario of SPEC §6 built here independently: λ from λ_min to 300 m.
+fn extended(sc: &Scenario) -> Scenario {
+    let mut spec = sc.spec.clone();
+    spec.band = WavelengthBand::new(spec.band.min_m, spec.band.max_m.max(300.0)).unwrap();
+    Scenario::prepare(&sc.vehicle, &spec).unwrap()
+}
+
+fn quiet(_: usize, _: usize) {}
+
+fn run(p: &Problem) -> OptimizeResult {
+    optimize_constrained(p, &OptimizeOptions::default(), &quiet)
 }
 
 #[test]
-#[ignore]
-fn scratch_scan() {
-    for v in [Var::K1z, Var::C1z, Var::K2z, Var::C2z] {
-        let p = problem("thalys", vec![v], 0.25, 4.0);
-        let cs = parse_constraints(&[], true).unwrap();
-        let pc = PreparedConstraints::new(&p, &cs).unwrap();
-        println!("{v:?} baseline {:?}", pc.baseline_values);
-        let (lo, hi) = p.space.log_bounds();
-        for k in 0..=16 {
-            let y = lo[0] + (hi[0] - lo[0]) * k as f64 / 16.0;
-            let s = p.space.design(&[y]);
-            let vals = pc.values(&s);
-            println!("  f {:.3} wz {:.5} vals {:?}", (y - p.space.to_log(&p.space.baseline)[0]).exp(), p.objective_value(&s), vals.iter().zip(&pc.baseline_values).map(|(a, b)| a / b).collect::<Vec<_>>());
+fn known_optimum_one_variable_lands_on_the_stroke_limit_with_the_closed_form_multiplier() {
+    // Thalys, k2z alone in 0.25–4× the baseline, minimise wz subject to rms secondary stroke
+    // ≤ 3.0 mm (the baseline has 2.54 mm on the extended band; softer springs lower wz and raise
+    // the stroke, so the limit binds). Reference, independent of the optimiser: a dense scan of
+    // 2001 points in ln k2z shows wz increasing and the stroke decreasing along the box, so
+    // the constrained optimum is the root of stroke(k2z) = L, found by bisection on the
+    // scan's bracket; its multiplier is μ = −df*/dL (SPEC §6), by re-solving the reference
+    // with L(1 ± 1e-3) (central difference).
+    let limit = 0.003;
+    let p = problem("thalys", &[Var::K2z], 0.25, 4.0, &[], vec![Constraint::at_most(ConstraintKind::SecStroke, limit)]);
+    let ext = extended(&p.scenarios[0]);
+    let stroke = |y: f64| evaluate(&p.space.design_unclipped(&[y]), &ext).max_secondary_stroke_rms();
+    let wz = |y: f64| p.objective_value(&p.space.design_unclipped(&[y]));
+    let (lo, hi) = p.space.log_bounds();
+    let ys: Vec<f64> = (0..=2000).map(|k| lo[0] + (hi[0] - lo[0]) * k as f64 / 2000.0).collect();
+    let (w, s): (Vec<f64>, Vec<f64>) = ys.iter().map(|&y| (wz(y), stroke(y))).unzip();
+    assert!(w.windows(2).all(|v| v[1] > v[0]), "wz is not increasing in k2z over the box");
+    assert!(s.windows(2).all(|v| v[1] < v[0]), "the stroke is not decreasing in k2z");
+    let reference = |l: f64| -> f64 {
+        let k = s.iter().position(|&v| v <= l).expect("feasible somewhere");
+        assert!(k > 0, "limit not binding");
+        let (mut a, mut b) = (ys[k - 1], ys[k]);
+        for _ in 0..100 {
+            let m = 0.5 * (a + b);
+            if stroke(m) <= l {
+                b = m;
+            } else {
+                a = m;
+            }
+        }
+        b
+    };
+    let y_star = reference(limit);
+    let dl = 1e-3 * limit;
+    let mu_ref = -(wz(reference(limit + dl)) - wz(reference(limit - dl))) / (2.0 * dl);
+
+    let r = run(&p);
+    let c = r.constrained.as_ref().unwrap();
+    assert!(c.feasible);
+    let row = &c.constraints[0];
+    assert_eq!(row.name, "sec-stroke<=0.003");
+    assert!((r.optimum.k2z / y_star.exp() - 1.0).abs() < 1e-3, "k2z {} vs reference {}", r.optimum.k2z, y_star.exp());
+    assert!(row.optimum <= limit && (row.optimum / limit - 1.0).abs() < 1e-3, "stroke {} vs limit {limit}", row.optimum);
+    assert!(row.active);
+    assert!((r.optimum_objective / wz(y_star) - 1.0).abs() < 1e-3);
+    let mu = row.multiplier.expect("active constraint has a multiplier");
+    eprintln!("k2z {} (reference {}), stroke {}, multiplier {mu} (closed form {mu_ref})", r.optimum.k2z, y_star.exp(), row.optimum);
+    assert!((mu / mu_ref - 1.0).abs() < 0.01, "multiplier {mu} vs closed form {mu_ref}");
+    assert!(r.active_bounds.is_empty());
+}
+
+/// An independent constrained search for the tests: a 9⁴ grid over the log box ranks the
+/// points by a quadratic penalty f + W Σ max(0, h_i)² (h: violation relative to the limit);
+/// from the five best, a pattern search (coordinate and diagonal directions, step halving to
+/// 1e-6 of the box) minimises the penalised function for W = 1e2, 1e4, 1e6, 1e8 in turn.
+/// Returns the objective at the best final point and its largest relative violation (a
+/// quadratic penalty ends slightly outside, so its objective can only be optimistic).
+fn independent_optimum(p: &Problem) -> (f64, f64) {
+    let ext: Vec<Scenario> = p.scenarios.iter().map(extended).collect();
+    let base = p.space.baseline;
+    let worst = |s: &Suspension, f: fn(&rideopt::evaluate::Evaluation) -> f64| {
+        ext.iter().map(|sc| f(&evaluate(s, sc))).fold(f64::NEG_INFINITY, f64::max)
+    };
+    let limits = [
+        worst(&base, |e| e.max_secondary_stroke_rms()),
+        worst(&base, |e| e.max_primary_stroke_rms()),
+        worst(&base, |e| e.max_wheel_load_ratio()),
+    ];
+    let vehicle = &p.scenarios[0].vehicle;
+    let eval = |y: &[f64]| -> (f64, f64) {
+        let s = p.space.design(y);
+        let v = [
+            worst(&s, |e| e.max_secondary_stroke_rms()) / limits[0] - 1.0,
+            worst(&s, |e| e.max_primary_stroke_rms()) / limits[1] - 1.0,
+            worst(&s, |e| e.max_wheel_load_ratio()) / limits[2] - 1.0,
+            1.0 - modes(&vehicle.with_suspension(s)).body_bounce_hz() / 0.5,
+        ];
+        (p.objective_value(&s), v.iter().map(|x| x.max(0.0)).fold(0.0, f64::max))
+    };
+    let penalised = |y: &[f64], w: f64| {
+        let (f, v) = eval(y);
+        f + w * v * v
+    };
+    let (lo, hi) = p.space.log_bounds();
+    let n = lo.len();
+    let k = 9usize;
+    let mut grid: Vec<(f64, Vec<f64>)> = (0..k.pow(n as u32))
+        .map(|idx| {
+            let y: Vec<f64> =
+                (0..n).map(|j| lo[j] + (hi[j] - lo[j]) * ((idx / k.pow(j as u32)) % k) as f64 / (k - 1) as f64).collect();
+            (penalised(&y, 1e2), y)
+        })
+        .collect();
+    grid.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut dirs: Vec<Vec<f64>> = Vec::new();
+    for j in 0..n {
+        for sgn in [1.0, -1.0] {
+            let mut d = vec![0.0; n];
+            d[j] = sgn;
+            dirs.push(d);
         }
     }
+    for mask in 0..(1usize << n) {
+        dirs.push((0..n).map(|j| if mask & (1 << j) != 0 { 1.0 } else { -1.0 }).collect());
+    }
+    let mut best = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    for (_, y0) in grid.iter().take(5) {
+        let mut y = y0.clone();
+        for w in [1e2, 1e4, 1e6, 1e8] {
+            let mut c = penalised(&y, w);
+            let mut step = 0.05;
+            while step > 1e-6 {
+                let mut improved = false;
+                for d in &dirs {
+                    let t: Vec<f64> = (0..n).map(|j| (y[j] + step * d[j] * (hi[j] - lo[j])).clamp(lo[j], hi[j])).collect();
+                    let ct = penalised(&t, w);
+                    if ct < c {
+                        c = ct;
+                        y = t;
+                        improved = true;
+                        break;
+                    }
+                }
+                if !improved {
+                    step *= 0.5;
+                }
+            }
+        }
+        let c = penalised(&y, 1e8);
+        if c < best.0 {
+            let (f, v) = eval(&y);
+            best = (c, f, v);
+        }
+    }
+    (best.1, best.2)
 }
 
 #[test]
-#[ignore]
-fn scratch_trains() {
-    for key in ["thalys", "ice3", "crh2", "manchester"] {
-        let p = problem(key, vec![Var::K1z, Var::C1z, Var::K2z, Var::C2z], 0.25, 4.0);
-        let cs = parse_constraints(&[], true).unwrap();
-        let t0 = std::time::Instant::now();
-        let r = optimize_with_constraints(&p, &cs, &OptimizeOptions::default(), &|_, _| {}).unwrap();
-        let dt = t0.elapsed();
+fn default_set_on_every_train_is_feasible_and_matches_an_independent_search() {
+    for t in Train::all_builtin() {
+        let p = problem(&t.key, &ALL_VARS, 0.25, 4.0, &[], parse_constraints(&[], true).unwrap());
+        let r = run(&p);
         let c = r.constrained.as_ref().unwrap();
-        println!("{key}: {:?} wz {:.5} -> {:.5} feasible {} qp {} fb {} inf {} evals {} wall {:?} spread {}", r.optimum.to_array().iter().zip(r.baseline.to_array()).map(|(a, b)| a / b).collect::<Vec<_>>(), r.baseline_objective, r.optimum_objective, c.feasible, c.qp_steps, c.qp_fallbacks, c.infeasible_candidates, r.evaluations, dt, r.starts_spread);
-        for s in &r.starts { print!(" {:.5}/{}/{}/{}", s.best_cost, s.evaluations, s.iterations, s.converged); }
-        println!();
-        for row in &c.constraints { println!("   {} lim {:.6} base {:.6} opt {:.6} margin {:.3e} active {} mu {:?}", row.name, row.limit, row.baseline, row.optimum, row.margin, row.active, row.multiplier); }
-        println!("   bounds {:?} flag {:?}", r.active_bounds, c.low_bounce_flag);
+        assert!(c.feasible, "{}", t.key);
+        assert_eq!(c.constraints.len(), 4);
+        // Every constraint holds at the reported optimum, checked here on an independently
+        // prepared extended scenario (limits: the baseline train's values, 0.5 Hz).
+        let ext = extended(&p.scenarios[0]);
+        let (eo, eb) = (evaluate(&r.optimum, &ext), evaluate(&r.baseline, &ext));
+        assert!(eo.max_secondary_stroke_rms() <= eb.max_secondary_stroke_rms(), "{}", t.key);
+        assert!(eo.max_primary_stroke_rms() <= eb.max_primary_stroke_rms(), "{}", t.key);
+        assert!(eo.max_wheel_load_ratio() <= eb.max_wheel_load_ratio(), "{}", t.key);
+        assert!(modes(&t.vehicle.with_suspension(r.optimum)).body_bounce_hz() >= 0.5, "{}", t.key);
+        for row in &c.constraints {
+            assert!(row.margin >= 0.0, "{}: {row:?}", t.key);
+            assert_eq!(row.multiplier.is_some(), row.active, "{}: {row:?}", t.key);
+            if let Some(m) = row.multiplier {
+                assert!(m >= 0.0 && m.is_finite());
+            }
+        }
+        assert!(r.optimum_objective < r.baseline_objective, "{}", t.key);
+        let (reference, violation) = independent_optimum(&p);
+        assert!(violation < 1e-4, "{}: the independent search ended {violation} outside", t.key);
+        let active: Vec<String> =
+            c.constraints.iter().filter(|r| r.active).map(|r| format!("{} mu={:.4}", r.name, r.multiplier.unwrap_or(f64::NAN))).collect();
+        eprintln!(
+            "{}: wz {:.5} -> {:.5} (independent {:.5}, violation {:.1e}), x/x0 {:?}, active {:?}, bounds {:?}, qp {} fallbacks {} infeasible {}, flag {:?}",
+            t.key,
+            r.baseline_objective,
+            r.optimum_objective,
+            reference,
+            violation,
+            r.optimum.to_array().iter().zip(r.baseline.to_array()).map(|(a, b)| (a / b * 1e4).round() / 1e4).collect::<Vec<_>>(),
+            active,
+            r.active_bounds,
+            c.qp_steps,
+            c.qp_fallbacks,
+            c.infeasible_candidates,
+            c.low_bounce_flag
+        );
+        assert!(
+            r.optimum_objective <= reference * 1.005,
+            "{}: optimum {} more than 0.5 % above the independent search {}",
+            t.key,
+            r.optimum_objective,
+            reference
+        );
     }
 }
 
 #[test]
-#[ignore]
-fn scratch_qp_timing() {
-    let jac = vec![vec![1.0, 2.0, 0.5, -0.3], vec![-0.2, 0.1, 1.0, 0.4], vec![0.3, 0.3, 0.3, 0.3], vec![0.0, 0.0, -1.0, 0.0]];
-    let n = 2000;
-    let t0 = std::time::Instant::now();
-    let mut s = 0.0;
-    let mut it = 0;
-    for i in 0..n {
-        let t = [1.0 + i as f64 * 1e-6, 1.0, 0.5, 0.2];
-        let q = ProjectionQp { target: &t, scale: &[0.7; 4], lo: &[-1.0; 4], hi: &[1.0; 4], at: &[0.0; 4], g_at: &[0.1, -0.2, 0.05, -0.5], jac: &jac, backoff: &[] };
-        let o = q.solve();
-        s += o.x[0];
-        it += o.iterations;
-    }
-    println!("qp {:?} {s} iters {}", t0.elapsed() / n, it as f64 / n as f64);
+fn infeasible_limits_give_the_least_violating_design() {
+    // No design has a 0.1 mm rms secondary stroke (the baseline has 2.5 mm and the softest
+    // and stiffest corners of 0.25–4× stay above 0.5 mm, see the scan above): the result is
+    // the least-violating design, feasible false, with the stroke named as conflicting.
+    let p = problem("thalys", &ALL_VARS, 0.25, 4.0, &[], vec![Constraint::at_most(ConstraintKind::SecStroke, 1e-4)]);
+    let r = run(&p);
+    let c = r.constrained.as_ref().unwrap();
+    assert!(!c.feasible);
+    assert!(c.conflicting.iter().any(|s| s == "sec-stroke<=0.0001"), "{:?}", c.conflicting);
+    assert!(c.constraints[0].margin < 0.0);
+    assert!(c.constraints[0].multiplier.is_none());
+    // The least-violating design has a smaller stroke than the baseline.
+    assert!(c.constraints[0].optimum < c.constraints[0].baseline);
+    assert!(r.optimum_objective.is_finite());
+}
+
+#[test]
+fn a_constraint_holds_at_every_operating_condition() {
+    // Two speeds: the reported value is the worst (largest) stroke over both extended scenarios,
+    // and it meets the relative limit, which is the worst baseline value.
+    let speeds = [200.0 / 3.6, 300.0 / 3.6];
+    let cs = parse_constraints(&["sec-stroke<=baseline".to_string()], false).unwrap();
+    let p = problem("thalys", &[Var::K2z, Var::C2z], 0.25, 4.0, &speeds, cs);
+    let r = run(&p);
+    let c = r.constrained.as_ref().unwrap();
+    let ext: Vec<Scenario> = p.scenarios.iter().map(extended).collect();
+    let worst = |s: &Suspension| ext.iter().map(|sc| evaluate(s, sc).max_secondary_stroke_rms()).fold(0.0, f64::max);
+    let row = &c.constraints[0];
+    assert!((row.limit / worst(&r.baseline) - 1.0).abs() < 1e-12);
+    assert!((row.optimum / worst(&r.optimum) - 1.0).abs() < 1e-12);
+    assert!(row.optimum <= row.limit);
+    assert_eq!(r.per_condition.len(), 2);
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let p = problem("crh2", &ALL_VARS, 0.5, 2.0, &[], parse_constraints(&[], true).unwrap());
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run(&p));
+    let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap().install(|| run(&p));
+    assert_eq!(one.optimum, two.optimum);
+    assert_eq!(one.constrained, two.constrained);
+    assert_eq!(one.evaluations, two.evaluations);
+}
+
+#[test]
+fn low_bounce_is_flagged_below_the_excited_band() {
+    // v/λ_max = 83.33/150 = 0.556 Hz at 300 km/h. Thalys as built bounces at 1.68 Hz (SPEC §7).
+    // Estimate with the body on the series stiffness of one secondary (k2) and two primary
+    // (2 k1) elements per bogie, f ∝ √k_series: 2.45e6 ‖ 4.18e6 = 1.545e6 N/m; with k2/4 it is
+    // 0.52e6 (f ≈ 0.98 Hz, not flagged), with k2/16 0.148e6 (f ≈ 0.52 Hz < 0.556, flagged).
+    let p = problem("thalys", &ALL_VARS, 0.25, 4.0, &[], parse_constraints(&[], true).unwrap());
+    let b = p.space.baseline;
+    assert!(low_bounce_flag(&p, &b).is_none());
+    assert!(low_bounce_flag(&p, &b.scaled([1.0, 1.0, 0.25, 1.0])).is_none());
+    let flag = low_bounce_flag(&p, &b.scaled([1.0, 1.0, 1.0 / 16.0, 1.0])).expect("flagged");
+    assert!(flag.contains("below"), "{flag}");
 }
 
 #[test]
 #[ignore]
-fn scratch_settings() {
-    let rd: f64 = std::env::var("RD").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
-    let dw: f64 = std::env::var("DW").ok().and_then(|s| s.parse().ok()).unwrap_or(1.0);
-    let xt: f64 = std::env::var("XT").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
-    for key in ["thalys", "ice3", "crh2", "manchester"] {
-        let p = problem(key, vec![Var::K1z, Var::C1z, Var::K2z, Var::C2z], 0.25, 4.0);
-        let cs = parse_constraints(&[], true).unwrap();
-        let pc = PreparedConstraints::new(&p, &cs).unwrap();
-        let env = |k: &str, d: f64| std::env::var(k).ok().and_then(|s| s.parse().ok()).unwrap_or(d);
-        let d = ProjectionSettings::default();
-        let st = ProjectionSettings { refresh_distance: rd, distance_weight: dw, explore_x_tol: env("EX", d.explore_x_tol), explore_f_tol: env("EF", d.explore_f_tol), explore_max_iters: env("EI", d.explore_max_iters as f64) as usize, polish_max_iters: env("PI", d.polish_max_iters as f64) as usize, polish_starts: env("PS", d.polish_starts as f64) as usize, backoff: env("BO", d.backoff), ..d };
-        let opts = OptimizeOptions { x_tol: xt, ..Default::default() };
-        let t0 = std::time::Instant::now();
-        let (r, stats) = run_prepared(&p, &pc, &opts, &|_, _| {}, &st, t0);
-        let c = r.constrained.as_ref().unwrap();
-        println!("{key}: wz {:.5} qp {} fb {} inf {} evals {} wall {:?} {stats:?}", r.optimum_objective, c.qp_steps, c.qp_fallbacks, c.infeasible_candidates, r.evaluations, t0.elapsed());
-        for s in &r.starts { print!(" {:.5}/{}/{}/{}", s.best_cost, s.evaluations, s.iterations, s.converged); }
-        println!();
-    }
-}
-
-#[test]
-#[ignore]
-fn scratch_warm() {
-    let jac = vec![vec![1.0, 2.0]];
-    let q = ProjectionQp { target: &[1.0, 1.0], scale: &[1.0, 1.0], lo: &[-5.0, -5.0], hi: &[5.0, 5.0], at: &[0.0, 0.0], g_at: &[-1.0], jac: &jac, backoff: &[] };
-    let o = q.solve();
-    println!("{o:?}");
-    let o2 = q.solve_warm(&[&o.active]);
-    println!("{o2:?}");
-}
-
-#[test]
-#[ignore]
-fn scratch_real_qp() {
-    let p = problem("thalys", vec![Var::K1z, Var::C1z, Var::K2z, Var::C2z], 0.25, 4.0);
-    let cs = parse_constraints(&[], true).unwrap();
-    let pc = PreparedConstraints::new(&p, &cs).unwrap();
-    let b = p.space.to_log(&p.space.baseline);
-    let yopt: Vec<f64> = b.iter().zip([0.25f64, 1.5006, 0.25, 1.6589]).map(|(a, f)| a + f.ln()).collect();
-    let (lo, hi) = p.space.log_bounds();
-    let scale: Vec<f64> = p.space.log_widths().iter().map(|w| 1.0 / w).collect();
-    for d in [[0.01, 0.02, 0.01, -0.01], [0.001, -0.002, 0.003, 0.001], [0.03, 0.01, 0.05, 0.02]] {
-        let y: Vec<f64> = (0..4).map(|j| (yopt[j] + d[j]).clamp(lo[j], hi[j])).collect();
-        let h0 = pc.h(&pc.values(&p.space.design(&y)));
-        let jac: Vec<Vec<f64>> = (0..4).map(|i| (0..4).map(|j| { let mut yp = y.clone(); yp[j] += 1e-5; (pc.h(&pc.values(&p.space.design_unclipped(&yp)))[i] - h0[i]) / 1e-5 }).collect()).collect();
-        let q = ProjectionQp { target: &y, scale: &scale, lo: &lo, hi: &hi, at: &y, g_at: &h0, jac: &jac, backoff: &[1e-6; 4] };
-        let o = q.solve();
-        println!("h0 {h0:?}\n  {o:?}");
-        let o2 = q.solve_warm(&[&o.active]);
-        println!("  warm {:?} {:?}", o2.clarabel, o2.x);
+fn zz_timing_scratch() {
+    for t in Train::all_builtin() {
+        let p = problem(&t.key, &ALL_VARS, 0.25, 4.0, &[], parse_constraints(&[], true).unwrap());
+        let mut times: Vec<f64> = (0..9).map(|_| { let t0 = std::time::Instant::now(); let r = run(&p); std::hint::black_box(&r); t0.elapsed().as_secs_f64() * 1e3 }).collect();
+        times.sort_by(f64::total_cmp);
+        let r = run(&p);
+        eprintln!("{}: median {:.1} ms (min {:.1}, max {:.1}) evals {} wall_s {:.4}", t.key, times[4], times[0], times[8], r.evaluations, r.wall_s);
     }
 }

@@ -203,3 +203,71 @@ fn simulate_writes_history_indices_and_plots() {
     let stdout = String::from_utf8_lossy(&r.stdout);
     assert!(stdout.contains("wz"), "{stdout}");
 }
+
+#[test]
+fn time_objective_is_deterministic_and_matches_the_seed_run() {
+    // Issue 5: the optimiser's time-domain objective is deterministic (fixed seed); on the
+    // seed sine it is the seed experiment itself, so the baseline Thalys matches SPEC §7
+    // (wz_seed 2.830 at the centre, acc_rms 0.2262 m/s², to 0.5 %).
+    use rideopt::response::time::{time_evaluate, TimeInput, TimeScenario, TimeStatus};
+    let v = Train::builtin("thalys").unwrap().vehicle;
+    let ts = TimeScenario::prepare(&v, TimeInput::Sine, 20.0, 1e-3, 0).unwrap();
+    let a = time_evaluate(&v.suspension, &ts);
+    let b = time_evaluate(&v.suspension, &ts);
+    assert_eq!(a, b);
+    assert_eq!(a.status, TimeStatus::Ok);
+    assert!(rel(a.wz_seed[0], 2.830) < 0.005, "wz_seed {}", a.wz_seed[0]);
+    assert!(rel(a.a_rms[0], 0.2262) < 0.005, "a_rms {}", a.a_rms[0]);
+    let h = seed_run(&v, SeedSignal::Sine, 1e-3, 20.0).unwrap();
+    let t = TimeIndexer::new(1e-3).unwrap().indices(&h).unwrap();
+    for p in 0..3 {
+        assert_eq!(a.wz[p], t.points[p].wz);
+        assert_eq!(a.aw_wk[p], t.points[p].aw_wk);
+    }
+    assert_eq!(a.primary_stroke_sigma, t.primary_stroke_sigma);
+    assert!(ts.describe().starts_with("time domain"));
+    // A softer secondary damper changes the objective; bad designs are statuses, not errors.
+    let mut soft = v.suspension;
+    soft.c2z *= 0.5;
+    assert!(time_evaluate(&soft, &ts).wz[0] != a.wz[0]);
+    soft.k1z = -1.0;
+    let bad = time_evaluate(&soft, &ts);
+    assert_eq!(bad.status, TimeStatus::InvalidDesign);
+    assert!(!bad.is_finite());
+    let mut stiff = v.suspension;
+    stiff.k1z *= 1e4;
+    assert!(matches!(time_evaluate(&stiff, &ts).status, TimeStatus::StepTooLarge { .. }));
+    // Random input: same seed, same bits; another seed, another value.
+    let r0 = TimeScenario::prepare(&v, TimeInput::Random, 10.0, 1e-3, 3).unwrap();
+    let r1 = TimeScenario::prepare(&v, TimeInput::Random, 10.0, 1e-3, 4).unwrap();
+    assert_eq!(time_evaluate(&v.suspension, &r0), time_evaluate(&v.suspension, &r0));
+    assert!(time_evaluate(&v.suspension, &r0).wz[0] != time_evaluate(&v.suspension, &r1).wz[0]);
+    assert!(TimeScenario::prepare(&v, TimeInput::Random, 10.0, 1.5e-3, 3).is_err());
+    assert!(TimeScenario::prepare(&v, TimeInput::Sine, 0.0, 1e-3, 3).is_err());
+}
+
+#[test]
+fn time_objective_on_a_track_agrees_with_the_frequency_domain() {
+    // Issue 5's 3 % agreement of wz on a synthetic german-low track, here through the
+    // objective's path (fixed run-in, track synthesised once): 600 s, seed 1.
+    use rideopt::response::time::{time_evaluate, TimeInput, TimeScenario};
+    let train = Train::builtin("thalys").unwrap();
+    let v = &train.vehicle;
+    let speed = train.service_speed;
+    let band = WavelengthBand::new(1.0, 150.0).unwrap();
+    let spectrum = TrackSpectrum::named("german-low").unwrap();
+    let input = TimeInput::Track { speed, spectrum: spectrum.clone(), band, bins: 4096 };
+    let ts = TimeScenario::prepare(v, input, 600.0, 1e-3, 1).unwrap();
+    assert!(ts.run_in_s() >= 20.0);
+    let e = time_evaluate(&v.suspension, &ts);
+    assert!(e.run_in_sufficient && e.is_finite());
+    assert_eq!(e, time_evaluate(&v.suspension, &ts));
+    let sc = Scenario::prepare(v, &ScenarioSpec { speed, spectrum, band, box_lo: 0.5, box_hi: 2.0 }).unwrap();
+    let ev = evaluate(&v.suspension, &sc);
+    for p in 0..3 {
+        assert!(rel(e.wz[p], ev.points[p].wz) < 0.03, "point {p}: wz {} vs {}", e.wz[p], ev.points[p].wz);
+    }
+    for i in 0..2 {
+        assert!(rel(e.secondary_stroke_sigma[i], ev.secondary_stroke_rms[i]) < 0.03, "secondary {i}");
+    }
+}

@@ -300,6 +300,9 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
         dir.display()
     );
 
+    if plan.file.method == rideopt::sweep::Method::Sobol && !plan.designs.is_power_of_two() {
+        eprintln!("note: {} Sobol points is not a power of two; 2^k points are balanced best", plan.designs);
+    }
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();

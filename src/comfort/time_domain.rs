@@ -899,6 +899,10 @@ impl TimeIndexer {
     /// (a_centre = (a_front + a_rear)/2), equal to [`Self::point`] on the centre signal to
     /// round-off (tested).
     pub fn three_points(&self, h: &History) -> [TimePointIndices; 3] {
+        self.three_points_with(h, true)
+    }
+
+    fn three_points_with(&self, h: &History, with_lines: bool) -> [TimePointIndices; 3] {
         let s = h.eval_start;
         let (af, ar) = (&h.acc[1], &h.acc[2]);
         let nn = (af.len() - s) as f64;
@@ -932,7 +936,7 @@ impl TimeIndexer {
                 (bv, wk, wb, nmv)
             }
         };
-        let (lf, lr, lc) = self.wz_lines_pair(&af[s..], &ar[s..]);
+        let (lf, lr, lc) = if with_lines { self.wz_lines_pair(&af[s..], &ar[s..]) } else { (None, None, None) };
         let lines = [lf, lr, lc];
         // Output order: centre, front, rear; internal order: front, rear, centre.
         let map = [2usize, 0, 1];
@@ -961,6 +965,16 @@ impl TimeIndexer {
 
     /// Every time-domain output of a history over its evaluation window.
     pub fn indices(&self, h: &History) -> Result<TimeIndices> {
+        self.indices_with(h, true)
+    }
+
+    /// As [`Self::indices`] without the `wz-lines` spectra (`wz_lines` is `None`): what an
+    /// objective needs, cheaper.
+    pub fn objective_indices(&self, h: &History) -> Result<TimeIndices> {
+        self.indices_with(h, false)
+    }
+
+    fn indices_with(&self, h: &History, with_lines: bool) -> Result<TimeIndices> {
         if (h.dt - self.dt).abs() > 1e-12 * self.dt {
             return Err(Error::invalid("dt", h.dt, format!("the step the indexer was prepared for ({} s)", self.dt)));
         }
@@ -973,7 +987,7 @@ impl TimeIndexer {
         let wl = sig4(&h.primary_force);
         Ok(TimeIndices {
             window_s: (h.len() - 1 - s) as f64 * h.dt,
-            points: self.three_points(h),
+            points: self.three_points_with(h, with_lines),
             zc_peak_m: peak(&h.zc[s..]),
             thc_peak_rad: peak(&h.thc[s..]),
             secondary_stroke_sigma: [

@@ -938,7 +938,7 @@ pub struct ProjectionSettings {
 impl Default for ProjectionSettings {
     fn default() -> Self {
         ProjectionSettings {
-            refresh_distance: 0.0,
+            refresh_distance: 0.02,
             jacobian_step: 1e-5,
             max_qp_steps: 10,
             backoff: 1e-6,
@@ -980,6 +980,7 @@ struct StartState {
 const RECENT_ACTIVE_SETS: usize = 6;
 
 /// The projected cost of one start.
+#[derive(Clone)]
 struct Projector<'a> {
     problem: &'a Problem,
     prepared: &'a PreparedConstraints,
@@ -1235,9 +1236,8 @@ pub fn optimize_constrained(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> OptimizeResult {
     let t0 = std::time::Instant::now();
-    let prepared = PreparedConstraints::new(problem, &problem.constraints).unwrap_or_else(|_| {
-        PreparedConstraints::on_own_scenarios(problem, &problem.constraints)
-    });
+    let prepared = PreparedConstraints::new(problem, &problem.constraints)
+        .unwrap_or_else(|_| PreparedConstraints::on_own_scenarios(problem, &problem.constraints));
     run_prepared(problem, &prepared, opts, progress, &ProjectionSettings::default(), t0).0
 }
 
@@ -1294,6 +1294,8 @@ pub fn run_prepared(
         f_scale,
         backoff: vec![settings.backoff; prepared.constraints.len()],
     };
+    // The polish re-linearises at every proposal (a smooth, order-independent cost).
+    let polisher = Projector { settings: ProjectionSettings { refresh_distance: 0.0, ..*settings }, ..proj.clone() };
     let (starts, baseline_clipped) = start_points(space, opts);
     let total = starts.len();
     let done = AtomicUsize::new(0);
@@ -1329,7 +1331,7 @@ pub fn run_prepared(
     }
     let polish = OptimizeOptions { max_iters: opts.max_iters.min(settings.polish_max_iters), ..*opts };
     let polished: Vec<StartResult> =
-        chosen.par_iter().map(|&w| run_start(&proj, &results[w].run.best_y.clone(), &polish)).collect();
+        chosen.par_iter().map(|&w| run_start(&polisher, &results[w].run.best_y.clone(), &polish)).collect();
     for (&w, p) in chosen.iter().zip(polished) {
         let r = &mut results[w];
         let before = r.run.best_cost;

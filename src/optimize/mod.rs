@@ -713,7 +713,8 @@ impl BoundedNm {
     fn spread_ok(&self) -> bool {
         let best_c = self.simplex[0].1;
         let fmax = self.simplex.iter().map(|v| v.1).fold(f64::NEG_INFINITY, f64::max);
-        if !(best_c.is_finite() && fmax.is_finite()) || fmax - best_c > self.f_tol * best_c.abs().max(f64::MIN_POSITIVE) {
+        if !(best_c.is_finite() && fmax.is_finite()) || fmax - best_c > self.f_tol * best_c.abs().max(f64::MIN_POSITIVE)
+        {
             return false;
         }
         // Scaled log coordinate (y − ln LO)/w = (1 − cos u)/2.

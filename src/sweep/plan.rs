@@ -460,9 +460,12 @@ impl Plan {
             if speeds.is_empty() {
                 return Err(err("speeds_kmh", Error::invalid("scenario.speeds_kmh", "[]", "at least one speed")));
             }
-            for &v in speeds {
+            for (i, &v) in speeds.iter().enumerate() {
                 if !(v.is_finite() && v > 0.0) {
                     return Err(err("speeds_kmh", Error::invalid("scenario.speeds_kmh", v, "finite speeds > 0 km/h")));
+                }
+                if speeds[..i].iter().any(|w| w.to_bits() == v.to_bits()) {
+                    return Err(err("speeds_kmh", Error::invalid("scenario.speeds_kmh", v, "each speed once")));
                 }
             }
         }
