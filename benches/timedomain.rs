@@ -9,7 +9,7 @@ use rideopt::comfort::time_domain::TimeIndexer;
 use rideopt::config::Train;
 use rideopt::excitation::inputs::{SeedSignal, WheelInput};
 use rideopt::excitation::spectrum::{TrackSpectrum, WavelengthBand};
-use rideopt::response::time::{simulate, synthesize_track, Start, TrackRun};
+use rideopt::response::time::{simulate, simulate_into, synthesize_track, time_evaluate, Start, TimeInput, TimeScenario, TrackRun};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
@@ -19,10 +19,21 @@ fn bench(c: &mut Criterion) {
     c.bench_function("simulate/thalys/seed-sine/60s-dt1ms", |b| {
         b.iter(|| simulate(black_box(v), black_box(&sine), 1e-3, 60_000, Start::Rest).unwrap())
     });
+    // The same run into a reused history: the compute without the page faults of ~7 MB of
+    // fresh columns (what repeated runs, e.g. an objective, can have).
+    let mut reuse = simulate(v, &sine, 1e-3, 60_000, Start::Rest).unwrap();
+    c.bench_function("simulate-into-reused/thalys/seed-sine/60s-dt1ms", |b| {
+        b.iter(|| simulate_into(black_box(v), black_box(&sine), 1e-3, 60_000, Start::Rest, &mut reuse).unwrap())
+    });
     let h = simulate(v, &sine, 1e-3, 60_000, Start::Rest).unwrap();
+    assert_eq!(h, reuse);
     let ix = TimeIndexer::new(1e-3).unwrap();
     c.bench_function("indices/three-points/60s-dt1ms", |b| b.iter(|| ix.indices(black_box(&h)).unwrap()));
     c.bench_function("indices/prepare-filters-and-fft", |b| b.iter(|| TimeIndexer::new(black_box(1e-3)).unwrap()));
+    let ts = TimeScenario::prepare(v, TimeInput::Sine, 60.0, 1e-3, 0).unwrap();
+    c.bench_function("objective/time_evaluate/thalys/seed-sine/60s-dt1ms", |b| {
+        b.iter(|| time_evaluate(black_box(&v.suspension), black_box(&ts)))
+    });
     let run = TrackRun {
         speed: t.service_speed,
         spectrum: TrackSpectrum::named("german-low").unwrap(),

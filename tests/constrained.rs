@@ -11,7 +11,9 @@ use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
 use rideopt::excitation::spectrum::WavelengthBand;
 use rideopt::model::modal::modes;
 use rideopt::model::Suspension;
-use rideopt::optimize::constraints::{low_bounce_flag, optimize_constrained, parse_constraints, Constraint, ConstraintKind};
+use rideopt::optimize::constraints::{
+    low_bounce_flag, optimize_constrained, parse_constraints, Constraint, ConstraintKind,
+};
 use rideopt::optimize::{Aggregate, DesignSpace, Objective, OptimizeOptions, OptimizeResult, Point, Problem, Var};
 
 const ALL_VARS: [Var; 4] = [Var::K1z, Var::C1z, Var::K2z, Var::C2z];
@@ -93,11 +95,20 @@ fn known_optimum_one_variable_lands_on_the_stroke_limit_with_the_closed_form_mul
     let row = &c.constraints[0];
     assert_eq!(row.name, "sec-stroke<=0.003");
     assert!((r.optimum.k2z / y_star.exp() - 1.0).abs() < 1e-3, "k2z {} vs reference {}", r.optimum.k2z, y_star.exp());
-    assert!(row.optimum <= limit && (row.optimum / limit - 1.0).abs() < 1e-3, "stroke {} vs limit {limit}", row.optimum);
+    assert!(
+        row.optimum <= limit && (row.optimum / limit - 1.0).abs() < 1e-3,
+        "stroke {} vs limit {limit}",
+        row.optimum
+    );
     assert!(row.active);
     assert!((r.optimum_objective / wz(y_star) - 1.0).abs() < 1e-3);
     let mu = row.multiplier.expect("active constraint has a multiplier");
-    eprintln!("k2z {} (reference {}), stroke {}, multiplier {mu} (closed form {mu_ref})", r.optimum.k2z, y_star.exp(), row.optimum);
+    eprintln!(
+        "k2z {} (reference {}), stroke {}, multiplier {mu} (closed form {mu_ref})",
+        r.optimum.k2z,
+        y_star.exp(),
+        row.optimum
+    );
     assert!((mu / mu_ref - 1.0).abs() < 0.01, "multiplier {mu} vs closed form {mu_ref}");
     assert!(r.active_bounds.is_empty());
 }
@@ -139,8 +150,9 @@ fn independent_optimum(p: &Problem) -> (f64, f64) {
     let k = 9usize;
     let mut grid: Vec<(f64, Vec<f64>)> = (0..k.pow(n as u32))
         .map(|idx| {
-            let y: Vec<f64> =
-                (0..n).map(|j| lo[j] + (hi[j] - lo[j]) * ((idx / k.pow(j as u32)) % k) as f64 / (k - 1) as f64).collect();
+            let y: Vec<f64> = (0..n)
+                .map(|j| lo[j] + (hi[j] - lo[j]) * ((idx / k.pow(j as u32)) % k) as f64 / (k - 1) as f64)
+                .collect();
             (penalised(&y, 1e2), y)
         })
         .collect();
@@ -165,7 +177,8 @@ fn independent_optimum(p: &Problem) -> (f64, f64) {
             while step > 1e-6 {
                 let mut improved = false;
                 for d in &dirs {
-                    let t: Vec<f64> = (0..n).map(|j| (y[j] + step * d[j] * (hi[j] - lo[j])).clamp(lo[j], hi[j])).collect();
+                    let t: Vec<f64> =
+                        (0..n).map(|j| (y[j] + step * d[j] * (hi[j] - lo[j])).clamp(lo[j], hi[j])).collect();
                     let ct = penalised(&t, w);
                     if ct < c {
                         c = ct;
@@ -214,8 +227,12 @@ fn default_set_on_every_train_is_feasible_and_matches_an_independent_search() {
         assert!(r.optimum_objective < r.baseline_objective, "{}", t.key);
         let (reference, violation) = independent_optimum(&p);
         assert!(violation < 1e-4, "{}: the independent search ended {violation} outside", t.key);
-        let active: Vec<String> =
-            c.constraints.iter().filter(|r| r.active).map(|r| format!("{} mu={:.4}", r.name, r.multiplier.unwrap_or(f64::NAN))).collect();
+        let active: Vec<String> = c
+            .constraints
+            .iter()
+            .filter(|r| r.active)
+            .map(|r| format!("{} mu={:.4}", r.name, r.multiplier.unwrap_or(f64::NAN)))
+            .collect();
         eprintln!(
             "{}: wz {:.5} -> {:.5} (independent {:.5}, violation {:.1e}), x/x0 {:?}, active {:?}, bounds {:?}, qp {} fallbacks {} infeasible {}, flag {:?}",
             t.key,
@@ -298,16 +315,4 @@ fn low_bounce_is_flagged_below_the_excited_band() {
     assert!(low_bounce_flag(&p, &b.scaled([1.0, 1.0, 0.25, 1.0])).is_none());
     let flag = low_bounce_flag(&p, &b.scaled([1.0, 1.0, 1.0 / 16.0, 1.0])).expect("flagged");
     assert!(flag.contains("below"), "{flag}");
-}
-
-#[test]
-#[ignore]
-fn zz_timing_scratch() {
-    for t in Train::all_builtin() {
-        let p = problem(&t.key, &ALL_VARS, 0.25, 4.0, &[], parse_constraints(&[], true).unwrap());
-        let mut times: Vec<f64> = (0..9).map(|_| { let t0 = std::time::Instant::now(); let r = run(&p); std::hint::black_box(&r); t0.elapsed().as_secs_f64() * 1e3 }).collect();
-        times.sort_by(f64::total_cmp);
-        let r = run(&p);
-        eprintln!("{}: median {:.1} ms (min {:.1}, max {:.1}) evals {} wall_s {:.4}", t.key, times[4], times[0], times[8], r.evaluations, r.wall_s);
-    }
 }

@@ -49,8 +49,8 @@ fn thalys_seed_experiment_matches_spec_section_7() {
 /// Complex amplitude `c` of `y = Re(c e^{jωt})` by a single-bin DFT over `len` samples from `k0`.
 fn bin(y: &[f64], f: f64, dt: f64, k0: usize, len: usize) -> Complex64 {
     let mut acc = Complex64::new(0.0, 0.0);
-    for k in k0..k0 + len {
-        acc += y[k] * Complex64::from_polar(1.0, -2.0 * PI * f * k as f64 * dt);
+    for (k, v) in y.iter().enumerate().skip(k0).take(len) {
+        acc += v * Complex64::from_polar(1.0, -2.0 * PI * f * k as f64 * dt);
     }
     acc * (2.0 / len as f64)
 }

@@ -394,8 +394,11 @@ fn write_plots(h: &History, out: &Path) -> anyhow::Result<()> {
 
 const TRAINS: [&str; 3] = ["thalys", "ice3", "crh2"];
 
+/// One train's (acc rms, Wz) in the paper's Table 4; `None` = printed as "< 0.01".
+type PaperCell = (Option<f64>, Option<f64>);
+
 /// The paper's Table 4: (acc rms, Wz) per input and train; `None` = printed as "< 0.01".
-const PAPER_TABLE4: [(&str, [(Option<f64>, Option<f64>); 3]); 3] = [
+const PAPER_TABLE4: [(&str, [PaperCell; 3]); 3] = [
     ("step", [(None, Some(0.013)), (None, Some(0.120)), (None, None)]),
     ("sine", [(Some(0.058), Some(1.883)), (Some(0.024), Some(1.441)), (Some(0.1811), Some(2.647))]),
     ("random", [(Some(0.386), Some(3.321)), (None, Some(1.060)), (Some(0.1192), Some(2.335))]),

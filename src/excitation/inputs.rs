@@ -368,14 +368,12 @@ impl WheelInput {
             WheelInput::Seed { signal: SeedSignal::Random { .. }, .. } => {
                 random_hold_samples(dt)?;
             }
-            WheelInput::Sampled { z } => {
-                if z.iter().any(|c| c.len() != n + 1) {
-                    return Err(Error::invalid(
-                        "sampled input length",
-                        z[0].len(),
-                        format!("{} samples (duration/dt + 1)", n + 1),
-                    ));
-                }
+            WheelInput::Sampled { z } if z.iter().any(|c| c.len() != n + 1) => {
+                return Err(Error::invalid(
+                    "sampled input length",
+                    z[0].len(),
+                    format!("{} samples (duration/dt + 1)", n + 1),
+                ));
             }
             WheelInput::Sine { freq_hz, amplitude_m, delay_s } => {
                 if !(freq_hz.is_finite() && *freq_hz > 0.0) {
@@ -476,7 +474,7 @@ impl SampleSource for SeedSineSource {
     #[inline(always)]
     fn at(&mut self, k: usize) -> ([f64; 4], [f64; 4]) {
         let w = 2.0 * std::f64::consts::PI * SEED_SINE_HZ;
-        if k % 256 == 0 {
+        if k.is_multiple_of(256) {
             let (s, c) = (w * k as f64 * self.dt).sin_cos();
             self.ph = (c, s);
         } else {
@@ -512,7 +510,7 @@ pub struct SineSource {
 impl SampleSource for SineSource {
     #[inline(always)]
     fn at(&mut self, k: usize) -> ([f64; 4], [f64; 4]) {
-        if k % 256 == 0 {
+        if k.is_multiple_of(256) {
             for j in 0..4 {
                 let (s, c) = (self.omega * (k as f64 * self.dt - self.delay_s[j])).sin_cos();
                 self.ph[j] = (c, s);

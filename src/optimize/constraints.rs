@@ -9,6 +9,24 @@
 //! [`optimize_constrained`], which ties them to the unconstrained machinery of
 //! [`crate::optimize`].
 //!
+//! The method. Nelder–Mead (the unconstrained optimiser's [`nelder_mead`]) proposes points in
+//! log space. A proposal that violates a constraint is projected: minimise the scaled distance
+//! ‖D (x − y)‖ (D = diag(1/log-bound width), SPEC §6) subject to the constraints linearised
+//! at the proposal (Jacobian by forward differences, the perturbed designs evaluated in
+//! parallel) and the box, solved with clarabel ([`ProjectionQp`]); the true constraints are
+//! evaluated at the result and the linearisation's values refreshed there until they hold (a
+//! chord iteration). Nelder–Mead sees the objective at the projection plus the squared scaled
+//! distance; only points that meet the true nonlinear constraints are recorded as candidates,
+//! so infeasible points never win. Two details make this fast and convergent: (1) clarabel's
+//! interior-point solution is refined to the exact solution on the active set it identifies
+//! (KKT-certified), and later projections first try recent active sets, certified by the same
+//! KKT test, so clarabel runs only when the active set changes and every projection is exact
+//! (a projection carrying clarabel's 1e-8 tolerance makes the cost noisy and Nelder–Mead
+//! never meets SPEC §6's 1e-10 objective spread); (2) the starts explore with loose
+//! tolerances and a Jacobian reused within a small scaled distance, then the best two distinct
+//! starts are polished with the user's tolerances and a Jacobian at every proposal (a cost that
+//! does not depend on the order of evaluations).
+//!
 //! Conventions. A constraint is `value ≤ limit` or `value ≥ limit`; g = value − limit (≤) or
 //! limit − value (≥), so g ≤ 0 is satisfied; the margin is −g (positive = satisfied, in the
 //! quantity's unit); the normalised violation is h = g / |limit| (dimensionless), which is
@@ -903,8 +921,9 @@ pub fn low_bounce_flag(problem: &Problem, s: &Suspension) -> Option<String> {
 /// Tuning of the projected Nelder–Mead (defaults used by [`optimize_constrained`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ProjectionSettings {
-    /// The constraint Jacobian is re-computed when a proposal lies farther than this scaled
-    /// distance (SPEC §6) from the point of the cached one [-] (0: at every proposal).
+    /// Exploration phase: the constraint Jacobian is re-computed when a proposal lies farther
+    /// than this scaled distance (SPEC §6) from the point of the cached one [-] (0: at every
+    /// proposal). The polish phase always uses 0.
     pub refresh_distance: f64,
     /// Forward-difference step of the constraint Jacobian in the log variables [-].
     pub jacobian_step: f64,
@@ -946,7 +965,7 @@ impl Default for ProjectionSettings {
             penalty_weight: 1e3,
             explore_x_tol: 1e-3,
             explore_f_tol: 1e-6,
-            explore_max_iters: 150,
+            explore_max_iters: 100,
             polish_max_iters: 300,
             polish_starts: 2,
         }
@@ -1456,6 +1475,17 @@ mod tests {
         assert_eq!(out.status, QpStatus::Solved);
         assert!((out.x[0] - 0.6).abs() < 1e-7 && (out.x[1] - 0.2).abs() < 1e-7, "{:?}", out.x);
         assert!((out.multipliers[0] - 0.8).abs() < 1e-6, "{:?}", out.multipliers);
+        // clarabel's solution is refined on its active set (row 0): exact to round-off; a warm
+        // start from that set is certified without clarabel and gives the same point; a wrong
+        // guess (the upper bound of x1) is not certified, so clarabel decides.
+        assert_eq!(out.active, vec![0]);
+        assert!((out.x[0] - 0.6).abs() < 1e-14 && (out.x[1] - 0.2).abs() < 1e-14);
+        let warm = qp(&[1.0, 1.0], &[1.0, 1.0], &[-5.0, -5.0], &[5.0, 5.0], &[0.0, 0.0], &[-1.0], &jac)
+            .solve_warm(&[&[1], &out.active]);
+        assert!(!warm.clarabel && warm.x == out.x, "{warm:?}");
+        let wrong =
+            qp(&[1.0, 1.0], &[1.0, 1.0], &[-5.0, -5.0], &[5.0, 5.0], &[0.0, 0.0], &[-1.0], &jac).solve_warm(&[&[1]]);
+        assert!(wrong.clarabel && (wrong.x[0] - 0.6).abs() < 1e-12);
     }
 
     #[test]

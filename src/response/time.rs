@@ -216,25 +216,27 @@ fn initial_state(vehicle: &Vehicle, start: Start, zw0: [f64; 4]) -> ([f64; 6], [
     }
 }
 
+struct BlockPath {
+    bounce: Disc<4, 1>,
+    pitch: Disc<4, 1>,
+    bogie: Disc<2, 1>,
+    a_b: SMatrix<f64, 4, 4>,
+    b_b: SMatrix<f64, 4, 1>,
+    a_p: SMatrix<f64, 4, 4>,
+    b_p: SMatrix<f64, 4, 1>,
+    // M⁻¹C_w factors: bogie-bounce coordinate of each pair, bogie pitch
+    mcw_b: f64,
+    mcw_p: f64,
+    mcw_t: f64,
+}
+
 enum Path {
-    Blocks {
-        bounce: Disc<4, 1>,
-        pitch: Disc<4, 1>,
-        bogie: Disc<2, 1>,
-        a_b: SMatrix<f64, 4, 4>,
-        b_b: SMatrix<f64, 4, 1>,
-        a_p: SMatrix<f64, 4, 4>,
-        b_p: SMatrix<f64, 4, 1>,
-        // M⁻¹C_w factors: bogie-bounce coordinate of each pair, bogie pitch
-        mcw_b: f64,
-        mcw_p: f64,
-        mcw_t: f64,
-    },
+    Blocks(Box<BlockPath>),
     Full {
         d: Box<Disc<12, 4>>,
         a: Box<SMatrix<f64, 12, 12>>,
         b: Box<SMatrix<f64, 12, 4>>,
-        mcw: SMatrix<f64, 6, 4>,
+        mcw: Box<SMatrix<f64, 6, 4>>,
     },
 }
 
@@ -266,7 +268,7 @@ pub fn simulate_with(
             let (a_b, b_b) = block2_system(&bl.bounce);
             let (a_p, b_p) = block2_system(&bl.pitch);
             let (a_t, b_t) = block1_system(&bl.bogie_pitch);
-            Path::Blocks {
+            Path::Blocks(Box::new(BlockPath {
                 bounce: discretise(&a_b, &b_b, dt, hold),
                 pitch: discretise(&a_p, &b_p, dt, hold),
                 bogie: discretise(&a_t, &b_t, dt, hold),
@@ -277,17 +279,18 @@ pub fn simulate_with(
                 mcw_b: bl.bounce.c_in / bl.bounce.m[1],
                 mcw_p: bl.pitch.c_in / bl.pitch.m[1],
                 mcw_t: bl.bogie_pitch.c_in / bl.bogie_pitch.m,
-            }
+            }))
         }
         None => {
             let (a, b, mcw) = full_system(vehicle);
-            Path::Full { d: Box::new(discretise(&a, &b, dt, hold)), a: Box::new(a), b: Box::new(b), mcw }
+            Path::Full { d: Box::new(discretise(&a, &b, dt, hold)), a: Box::new(a), b: Box::new(b), mcw: Box::new(mcw) }
         }
     };
     let (mut z, mut zd) = stream.at(0);
     let (q0, v0) = initial_state(vehicle, start, z);
     match path {
-        Path::Blocks { bounce, pitch, bogie, a_b, b_b, a_p, b_p, mcw_b, mcw_p, mcw_t } => {
+        Path::Blocks(bp) => {
+            let BlockPath { bounce, pitch, bogie, a_b, b_b, a_p, b_p, mcw_b, mcw_p, mcw_t } = *bp;
             // Block coordinates: z̄ = (z_b1 + z_b2)/2, δ = (z_b1 − z_b2)/2.
             let mut xb = SVector::<f64, 4>::new(q0[0], 0.5 * (q0[2] + q0[4]), v0[0], 0.5 * (v0[2] + v0[4]));
             let mut xp = SVector::<f64, 4>::new(q0[1], 0.5 * (q0[2] - q0[4]), v0[1], 0.5 * (v0[2] - v0[4]));
@@ -335,7 +338,7 @@ pub fn simulate_with(
             }
             let mut u = nalgebra::Vector4::from(z);
             let emit = |x: &SVector<f64, 12>, u: &nalgebra::Vector4<f64>, zd: [f64; 4]| {
-                let qd = x.fixed_rows::<6>(6) + mcw * u;
+                let qd = x.fixed_rows::<6>(6) + *mcw * u;
                 let acc0 = a.row(6) * x + b.row(6) * u;
                 let acc1 = a.row(7) * x + b.row(7) * u;
                 Sample {
@@ -462,6 +465,14 @@ impl History {
         ]
     }
 
+    fn columns_mut(&mut self) -> [&mut Vec<f64>; 15] {
+        let [a0, a1, a2] = &mut self.acc;
+        let [s0, s1] = &mut self.secondary_stroke;
+        let [p0, p1, p2, p3] = &mut self.primary_stroke;
+        let [f0, f1, f2, f3] = &mut self.primary_force;
+        [&mut self.zc, &mut self.thc, a0, a1, a2, s0, s1, p0, p1, p2, p3, f0, f1, f2, f3]
+    }
+
     /// Writes the evaluation window as CSV (header `t_s,` + [`HISTORY_COLUMNS`]; `t` from the
     /// start of the window), every value with 17 significant digits' round-trip format.
     pub fn write_csv(&self, mut w: impl std::io::Write) -> std::io::Result<()> {
@@ -493,6 +504,32 @@ pub fn simulate(vehicle: &Vehicle, input: &WheelInput, dt: f64, n: usize, start:
     simulate_impl(vehicle, input, dt, n, start, false)
 }
 
+/// As [`simulate`], into an existing history whose columns are cleared and refilled (their
+/// allocations are reused: no fresh memory, no page faults when the capacity suffices). The
+/// result is identical to [`simulate`]'s; `h`'s metadata is reset for `vehicle` and `dt`.
+pub fn simulate_into(
+    vehicle: &Vehicle,
+    input: &WheelInput,
+    dt: f64,
+    n: usize,
+    start: Start,
+    h: &mut History,
+) -> Result<()> {
+    let mut fresh = History::with_capacity(vehicle, dt, 0);
+    std::mem::swap(&mut fresh.zc, &mut h.zc);
+    std::mem::swap(&mut fresh.thc, &mut h.thc);
+    std::mem::swap(&mut fresh.acc, &mut h.acc);
+    std::mem::swap(&mut fresh.secondary_stroke, &mut h.secondary_stroke);
+    std::mem::swap(&mut fresh.primary_stroke, &mut h.primary_stroke);
+    std::mem::swap(&mut fresh.primary_force, &mut h.primary_force);
+    for c in fresh.columns_mut() {
+        c.clear();
+        c.reserve(n + 1);
+    }
+    *h = simulate_into_history(vehicle, input, dt, n, start, false, fresh)?;
+    Ok(())
+}
+
 /// As [`simulate`], always on the general 12-state path (for comparisons).
 pub fn simulate_full(vehicle: &Vehicle, input: &WheelInput, dt: f64, n: usize, start: Start) -> Result<History> {
     simulate_impl(vehicle, input, dt, n, start, true)
@@ -506,7 +543,19 @@ fn simulate_impl(
     start: Start,
     full: bool,
 ) -> Result<History> {
-    let mut h = History::with_capacity(vehicle, dt, n + 1);
+    simulate_into_history(vehicle, input, dt, n, start, full, History::with_capacity(vehicle, dt, n + 1))
+}
+
+/// Fills the empty columns of `h` (capacity reserved by the caller).
+fn simulate_into_history(
+    vehicle: &Vehicle,
+    input: &WheelInput,
+    dt: f64,
+    n: usize,
+    start: Start,
+    full: bool,
+    mut h: History,
+) -> Result<History> {
     if !full {
         if let Some(bl) = vehicle.blocks() {
             check_dt(vehicle, dt, None)?;
@@ -727,10 +776,36 @@ fn block_run<S: crate::excitation::inputs::SampleSource>(r: BlockRun<'_>, mut so
             if k + i > 0 {
                 (z, zd) = source.at(k + i);
                 let un = block_inputs(&z);
-                xb = step_n(&kn.b_phi, &kn.b_g0, &kn.b_g1, &xb, u.0, un.0);
-                xp = step_n(&kn.p_phi, &kn.p_g0, &kn.p_g1, &xp, u.1, un.1);
-                xf = step_n(&kn.t_phi, &kn.t_g0, &kn.t_g1, &xf, u.2, un.2);
-                xr = step_n(&kn.t_phi, &kn.t_g0, &kn.t_g1, &xr, u.3, un.3);
+                // Bounce and pitch pairs as one 8-lane step, the two bogie scalars as one
+                // 4-lane step: per lane the sums of `step_n`, in the same order.
+                let mut y8 = [0.0f64; 8];
+                for i in 0..4 {
+                    y8[i] = kn.b_phi[0][i] * xb[0];
+                    y8[4 + i] = kn.p_phi[0][i] * xp[0];
+                }
+                for j in 1..4 {
+                    for i in 0..4 {
+                        y8[i] += kn.b_phi[j][i] * xb[j];
+                        y8[4 + i] += kn.p_phi[j][i] * xp[j];
+                    }
+                }
+                for i in 0..4 {
+                    xb[i] = (y8[i] + kn.b_g0[i] * u.0) + kn.b_g1[i] * un.0;
+                    xp[i] = (y8[4 + i] + kn.p_g0[i] * u.1) + kn.p_g1[i] * un.1;
+                }
+                let mut y4 = [0.0f64; 4];
+                for i in 0..2 {
+                    y4[i] = kn.t_phi[0][i] * xf[0];
+                    y4[2 + i] = kn.t_phi[0][i] * xr[0];
+                }
+                for i in 0..2 {
+                    y4[i] += kn.t_phi[1][i] * xf[1];
+                    y4[2 + i] += kn.t_phi[1][i] * xr[1];
+                }
+                for i in 0..2 {
+                    xf[i] = (y4[i] + kn.t_g0[i] * u.2) + kn.t_g1[i] * un.2;
+                    xr[i] = (y4[2 + i] + kn.t_g0[i] * u.3) + kn.t_g1[i] * un.3;
+                }
                 u = un;
             }
             for j in 0..4 {
@@ -1167,7 +1242,7 @@ pub fn time_evaluate(design: &Suspension, ts: &TimeScenario) -> TimeEvaluation {
         TimeInput::Track { speed, band, .. } => dt_max(&v, Some((band.min_m, *speed))),
         _ => dt_max(&v, None),
     };
-    if !(ts.dt <= limit * (1.0 + 1e-12)) {
+    if limit.is_nan() || ts.dt > limit * (1.0 + 1e-12) {
         return TimeEvaluation::nan(TimeStatus::StepTooLarge { dt_max: limit });
     }
     let n = ts.n_run + ts.n_eval;

@@ -478,6 +478,11 @@ impl Plan {
                 p.iter().map(|s| RankPoint::parse(s)).collect::<Result<Vec<_>>>().map_err(|e| err("points", e))?
             }
         };
+        for (i, r) in rank_points.iter().enumerate() {
+            if rank_points[..i].contains(r) {
+                return Err(err("points", Error::invalid("scenario.points", r.name(), "each point once")));
+            }
+        }
         let objective = match &file.objective {
             None => 0,
             Some(o) => INDEX_NAMES.iter().position(|n| n == o).ok_or_else(|| {

@@ -5,14 +5,48 @@
 //! two-variable grids the objective on the grid (thinned to at most [`HEAT_MAX`] points per
 //! axis) for the heat map. Failed cases are counted and left out.
 
-use super::plan::{Method, Plan};
+use super::plan::{index_value, Method, Plan};
 use super::rows::Layout;
 use crate::error::{Error, Result};
+use crate::evaluate::Evaluation;
 
 /// Largest heat-map resolution per axis.
 pub const HEAT_MAX: u64 = 200;
 /// Designs per scenario kept for the background of the scatter plot (about).
 pub const SAMPLE_MAX: u64 = 2000;
+
+/// Most ranking points a plan may list (centre, front, rear, max).
+pub const MAX_RANK: usize = 4;
+
+/// What the post-processing needs of one case: computed from its [`Evaluation`] by the worker
+/// that formats its row, or read back from the row (the same bits: the floats round-trip).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outcome {
+    /// Case id.
+    pub case_id: u64,
+    /// Status `ok`.
+    pub ok: bool,
+    /// Objective at each ranking point of the plan (unused entries NaN).
+    pub objective: [f64; MAX_RANK],
+    /// Largest rms secondary stroke [m].
+    pub stroke: f64,
+}
+
+impl Outcome {
+    /// The outcome of an evaluated case (`ok` when every output is finite, as its status).
+    pub fn of(plan: &Plan, case_id: u64, e: &Evaluation) -> Outcome {
+        let mut objective = [f64::NAN; MAX_RANK];
+        for (r, rp) in plan.rank_points.iter().enumerate() {
+            objective[r] = rp.indices().iter().map(|&p| index_value(e, p, plan.objective)).fold(f64::NEG_INFINITY, f64::max);
+        }
+        Outcome { case_id, ok: e.is_finite(), objective, stroke: e.max_secondary_stroke_rms() }
+    }
+
+    /// The outcome of a failed case.
+    pub fn failed(case_id: u64) -> Outcome {
+        Outcome { case_id, ok: false, objective: [f64::NAN; MAX_RANK], stroke: f64::NAN }
+    }
+}
 
 /// One design as the post-processing sees it.
 #[derive(Debug, Clone, PartialEq)]
@@ -60,13 +94,10 @@ pub struct ScenarioSummary {
 /// Inserts `c` into a 2-D Pareto front sorted by ascending objective (strokes then strictly
 /// descending); a dominated or duplicate candidate is dropped, candidates it dominates removed.
 pub fn pareto_insert(front: &mut Vec<Candidate>, c: Candidate) {
+    if pareto_rejects(front, c.objective, c.stroke) {
+        return;
+    }
     let pos = front.partition_point(|q| q.objective < c.objective);
-    if pos > 0 && front[pos - 1].stroke <= c.stroke {
-        return;
-    }
-    if pos < front.len() && front[pos].objective <= c.objective && front[pos].stroke <= c.stroke {
-        return;
-    }
     let mut end = pos;
     while end < front.len() && front[end].stroke >= c.stroke {
         end += 1;
@@ -74,9 +105,21 @@ pub fn pareto_insert(front: &mut Vec<Candidate>, c: Candidate) {
     front.splice(pos..end, std::iter::once(c));
 }
 
+/// True when a point (objective, stroke) is dominated by (or equal to) a point of the front.
+fn pareto_rejects(front: &[Candidate], objective: f64, stroke: f64) -> bool {
+    let pos = front.partition_point(|q| q.objective < objective);
+    (pos > 0 && front[pos - 1].stroke <= stroke)
+        || (pos < front.len() && front[pos].objective <= objective && front[pos].stroke <= stroke)
+}
+
+/// True when `best_insert` would drop a candidate with this objective.
+fn best_rejects(best: &[Candidate], objective: f64, k: usize) -> bool {
+    best.len() == k && best[k - 1].objective <= objective
+}
+
 /// Keeps the `k` best (lowest objective; earlier case first on ties), best first.
 fn best_insert(best: &mut Vec<Candidate>, c: Candidate, k: usize) {
-    if best.len() == k && best[k - 1].objective <= c.objective {
+    if best_rejects(best, c.objective, k) {
         return;
     }
     let pos = best.partition_point(|q| q.objective <= c.objective);
@@ -137,7 +180,8 @@ impl<'a> PostProcessor<'a> {
         }
     }
 
-    /// Feeds one row; returns the summary of the previous scenario when this row starts a new one.
+    /// Feeds one row of cases.csv (without its line break); returns the summary of the previous
+    /// scenario when this row starts a new one.
     pub fn feed(&mut self, row: &str) -> Result<Option<ScenarioSummary>> {
         self.line += 1;
         let f: Vec<&str> = row.split(',').collect();
@@ -146,45 +190,70 @@ impl<'a> PostProcessor<'a> {
             return Err(bad("wrong number of fields"));
         }
         let id: u64 = f[0].parse().map_err(|_| bad("case id is not a number"))?;
-        let (s, d) = self.plan.split_id(id);
-        let mut done = None;
-        if self.current.as_ref().map(|c| c.scenario) != Some(s) {
-            done = self.current.replace(self.start(s));
-        }
-        let cur = self.current.as_mut().expect("set above");
-        cur.cases += 1;
         if f[self.layout.status()] != "ok" {
-            cur.failed += 1;
-            return Ok(done);
+            return Ok(self.add(&Outcome::failed(id)));
         }
         let num = |i: usize| f[i].parse::<f64>().map_err(|_| bad("not a number"));
-        let values = (0..self.layout.nv).map(|k| num(self.layout.var(k))).collect::<Result<Vec<f64>>>()?;
-        let stroke = num(self.layout.secondary(0))?.max(num(self.layout.secondary(1))?);
+        let mut objective = [f64::NAN; MAX_RANK];
         for (r, rp) in self.plan.rank_points.iter().enumerate() {
             let mut obj = f64::NEG_INFINITY;
             for &p in rp.indices() {
                 obj = obj.max(num(self.layout.index(p, self.plan.objective))?);
             }
+            objective[r] = obj;
+        }
+        let stroke = num(self.layout.secondary(0))?.max(num(self.layout.secondary(1))?);
+        Ok(self.add(&Outcome { case_id: id, ok: true, objective, stroke }))
+    }
+
+    /// Adds one case (in id order); returns the summary of the previous scenario when this case
+    /// starts a new one.
+    pub fn add(&mut self, o: &Outcome) -> Option<ScenarioSummary> {
+        let (s, d) = self.plan.split_id(o.case_id);
+        let mut done = None;
+        if self.current.as_ref().map(|c| c.scenario) != Some(s) {
+            done = self.current.replace(self.start(s));
+        }
+        let plan = self.plan;
+        let cur = self.current.as_mut().expect("set above");
+        cur.cases += 1;
+        if !o.ok {
+            cur.failed += 1;
+            return done;
+        }
+        let mut values: Option<Vec<f64>> = None;
+        for r in 0..plan.rank_points.len() {
+            let obj = o.objective[r];
             if !obj.is_finite() {
                 continue;
             }
-            let c = Candidate { case_id: id, values: values.clone(), objective: obj, stroke };
             if r == 0 {
                 if d % self.sample_stride == 0 {
-                    cur.sample.push((obj, stroke));
+                    cur.sample.push((obj, o.stroke));
                 }
                 if let Some(h) = &mut cur.heat {
-                    let (n1, st) = (self.plan.vars[1].points, self.heat_stride);
+                    let (n1, st) = (plan.vars[1].points, self.heat_stride);
                     let (i, j) = (d / n1, d % n1);
                     if i % st[0] == 0 && j % st[1] == 0 {
                         h.z[(i / st[0]) as usize * h.y.len() + (j / st[1]) as usize] = obj;
                     }
                 }
             }
-            best_insert(&mut cur.best[r], c.clone(), self.plan.best);
+            if best_rejects(&cur.best[r], obj, plan.best) && pareto_rejects(&cur.front[r], obj, o.stroke) {
+                continue;
+            }
+            let v = values
+                .get_or_insert_with(|| {
+                    let mut v = vec![0.0; plan.vars.len()];
+                    plan.design_values(d, &mut v);
+                    v
+                })
+                .clone();
+            let c = Candidate { case_id: o.case_id, values: v, objective: obj, stroke: o.stroke };
+            best_insert(&mut cur.best[r], c.clone(), plan.best);
             pareto_insert(&mut cur.front[r], c);
         }
-        Ok(done)
+        done
     }
 
     /// The last scenario's summary.

@@ -11,6 +11,7 @@
 //! index columns empty when the scenario itself could not be prepared) and the sweep goes on.
 
 use super::plan::{Plan, Shard, INDEX_NAMES};
+use super::post::Outcome;
 use crate::error::{Error, Result};
 use crate::evaluate::{evaluate, Evaluation, Scenario, POINT_NAMES};
 use rayon::prelude::*;
@@ -169,18 +170,20 @@ fn push_outputs(out: &mut String, e: &Evaluation) {
     }
 }
 
-/// Evaluates one case and appends its row (with the line break) to `out`.
-pub fn format_row(out: &mut String, plan: &Plan, case_id: u64, prepared: &PreparedScenario, values: &mut [f64]) {
+/// Evaluates one case, appends its row (with the line break) to `out` and returns what the
+/// post-processing needs of it.
+pub fn format_row(out: &mut String, plan: &Plan, case_id: u64, prepared: &PreparedScenario, values: &mut [f64]) -> Outcome {
     let (s, d) = plan.split_id(case_id);
     plan.design_values(d, values);
     let _ = write!(out, "{case_id},{}", prepared.prefix);
     for v in values.iter() {
         push_f64(out, *v);
     }
-    match &prepared.scenario {
+    let outcome = match &prepared.scenario {
         Err(reason) => {
             let _ = write!(out, ",,failed: scenario not prepared: {}", sanitize(reason));
             out.push_str(&",".repeat(27));
+            Outcome::failed(case_id)
         }
         Ok(sc) => {
             let design = plan.design(s, values);
@@ -192,6 +195,7 @@ pub fn format_row(out: &mut String, plan: &Plan, case_id: u64, prepared: &Prepar
                     out.push(',');
                     out.push_str(status);
                     push_outputs(out, &e);
+                    Outcome::of(plan, case_id, &e)
                 }
                 Err(panic) => {
                     let msg = panic
@@ -201,43 +205,68 @@ pub fn format_row(out: &mut String, plan: &Plan, case_id: u64, prepared: &Prepar
                         .unwrap_or_else(|| "unknown".into());
                     let _ = write!(out, ",,failed: evaluation panicked: {}", sanitize(&msg));
                     out.push_str(&",".repeat(27));
+                    Outcome::failed(case_id)
                 }
             }
         }
-    }
+    };
     out.push('\n');
+    outcome
 }
 
 /// Cases per rayon task when formatting a batch.
-const CHUNK: u64 = 256;
+pub const CHUNK: u64 = 256;
 
-/// Evaluates and formats the cases `ids` in parallel (in the current rayon pool) and returns
-/// their rows in id order. `prepared` must hold every scenario the ids touch; `progress` is
+/// The rows of one rayon task and their outcomes; reused from batch to batch (the buffers keep
+/// their capacity, so memory is allocated once and not faulted in again for every batch).
+#[derive(Debug, Default, Clone)]
+pub struct BatchPart {
+    /// Rows with their line breaks, in id order.
+    pub rows: String,
+    /// One outcome per row.
+    pub outcomes: Vec<Outcome>,
+}
+
+/// Evaluates and formats the cases `ids` in parallel (in the current rayon pool) into `parts`
+/// (resized to one part per [`CHUNK`] cases, each cleared first; concatenated in order they are
+/// the rows in id order). `prepared` must hold every scenario the ids touch; `progress` is
 /// called with the number of cases finished by each task.
+pub fn format_batch_into(
+    plan: &Plan,
+    prepared: &HashMap<usize, PreparedScenario>,
+    ids: Range<u64>,
+    parts: &mut Vec<BatchPart>,
+    progress: &(dyn Fn(u64) + Sync),
+) {
+    let n = (ids.end - ids.start).div_ceil(CHUNK) as usize;
+    parts.resize_with(n, BatchPart::default);
+    parts.par_iter_mut().enumerate().for_each(|(k, part)| {
+        let a = ids.start + k as u64 * CHUNK;
+        let b = (a + CHUNK).min(ids.end);
+        part.rows.clear();
+        part.outcomes.clear();
+        let mut values = vec![0.0; plan.vars.len()];
+        for id in a..b {
+            let s = plan.split_id(id).0;
+            let o = format_row(&mut part.rows, plan, id, &prepared[&s], &mut values);
+            part.outcomes.push(o);
+        }
+        progress(b - a);
+    });
+}
+
+/// [`format_batch_into`] returning the rows as one buffer.
 pub fn format_batch(
     plan: &Plan,
     prepared: &HashMap<usize, PreparedScenario>,
     ids: Range<u64>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Vec<u8> {
-    let starts: Vec<u64> = (ids.start..ids.end).step_by(CHUNK as usize).collect();
-    let parts: Vec<String> = starts
-        .par_iter()
-        .map(|&a| {
-            let b = (a + CHUNK).min(ids.end);
-            let mut out = String::with_capacity((b - a) as usize * 600);
-            let mut values = vec![0.0; plan.vars.len()];
-            for id in a..b {
-                let s = plan.split_id(id).0;
-                format_row(&mut out, plan, id, &prepared[&s], &mut values);
-            }
-            progress(b - a);
-            out
-        })
-        .collect();
-    let mut bytes = Vec::with_capacity(parts.iter().map(String::len).sum());
+    let mut parts = Vec::new();
+    format_batch_into(plan, prepared, ids, &mut parts, progress);
+    let mut bytes = Vec::with_capacity(parts.iter().map(|p| p.rows.len()).sum());
     for p in parts {
-        bytes.extend_from_slice(p.as_bytes());
+        bytes.extend_from_slice(p.rows.as_bytes());
     }
     bytes
 }
