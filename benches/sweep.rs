@@ -1,12 +1,12 @@
-//! Benchmarks of the sweep hot path: one batch of 10^4 cases (evaluate + row formatting, in
-//! case order) on a rayon pool of 1 and 2 threads, the row formatting alone (one case), and
+//! Benchmarks of the sweep hot path: one batch of 10^4 cases (evaluate + row formatting into
+//! reused buffers, in case order) on a rayon pool of 1 and 2 threads, the row formatting alone (one case), and
 //! the design generators (Sobol, Latin hypercube). The end-to-end 10^6-case timing with the
 //! writer and the disk is a CLI run recorded in BENCHMARKS.md. Run with
 //! `cargo bench --bench sweep`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rideopt::sweep::lhs::LatinHypercube;
-use rideopt::sweep::rows::{format_batch, format_row, PreparedScenario};
+use rideopt::sweep::rows::{format_batch_into, format_row, PreparedScenario};
 use rideopt::sweep::sobol::Sobol;
 use rideopt::sweep::Plan;
 use std::collections::HashMap;
@@ -22,8 +22,11 @@ fn bench(c: &mut Criterion) {
     g.throughput(Throughput::Elements(10_000));
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let mut parts = Vec::new();
         g.bench_function(format!("10k-cases/{threads}-threads"), |b| {
-            b.iter(|| pool.install(|| format_batch(&plan, &prepared, black_box(123_456..133_456), &|_| {})))
+            b.iter(|| {
+                pool.install(|| format_batch_into(&plan, &prepared, black_box(123_456..133_456), &mut parts, &|_| {}))
+            })
         });
     }
     g.finish();

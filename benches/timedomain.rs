@@ -9,7 +9,9 @@ use rideopt::comfort::time_domain::TimeIndexer;
 use rideopt::config::Train;
 use rideopt::excitation::inputs::{SeedSignal, WheelInput};
 use rideopt::excitation::spectrum::{TrackSpectrum, WavelengthBand};
-use rideopt::response::time::{simulate, simulate_into, synthesize_track, time_evaluate, Start, TimeInput, TimeScenario, TrackRun};
+use rideopt::response::time::{
+    simulate, simulate_into, synthesize_track, time_evaluate, Start, TimeInput, TimeScenario, TrackRun,
+};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {

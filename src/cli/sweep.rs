@@ -19,9 +19,9 @@ use rideopt::optimize::{
 use rideopt::report::analysis::scenario_warnings;
 use rideopt::report::sweep::{heatmap_name, heatmap_svg, pareto_svg, write_best_csv, write_pareto_csv};
 use rideopt::report::sweep::{table_md, table_svg, write_table_csv, TableRow};
-use rideopt::sweep::post::{PostProcessor, ScenarioSummary};
+use rideopt::sweep::post::{Outcome, PostProcessor, ScenarioSummary};
 use rideopt::sweep::rows::tool_version;
-use rideopt::sweep::rows::{format_batch, header, scenarios_of, Manifest, PreparedScenario, RowScan};
+use rideopt::sweep::rows::{format_batch_into, header, scenarios_of, BatchPart, Manifest, PreparedScenario, RowScan};
 use rideopt::sweep::{Plan, Resolver, Shard};
 use std::collections::HashMap;
 use std::fs::{File, OpenOptions};
@@ -184,8 +184,13 @@ fn read_manifest(dir: &Path) -> anyhow::Result<Manifest> {
     serde_json::from_str(&text).with_context(|| format!("{} is not a rideopt sweep manifest", p.display()))
 }
 
-/// Scans `path` with `scan`, line by line (memory flat).
-fn scan_file(path: &Path, mut scan: RowScan) -> anyhow::Result<RowScan> {
+/// Scans `path` with `scan`, line by line (memory flat); `on_row` sees each accepted row
+/// (without its line break).
+fn scan_file(
+    path: &Path,
+    mut scan: RowScan,
+    on_row: &mut dyn FnMut(&str) -> anyhow::Result<()>,
+) -> anyhow::Result<RowScan> {
     let f = File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut r = BufReader::with_capacity(1 << 20, f);
     let mut line = Vec::with_capacity(1024);
@@ -195,13 +200,84 @@ fn scan_file(path: &Path, mut scan: RowScan) -> anyhow::Result<RowScan> {
         if n == 0 {
             break;
         }
+        let before = scan.rows;
         scan.feed(&line)?;
+        if scan.rows > before {
+            on_row(std::str::from_utf8(&line[..line.len() - 1]).context("cases.csv is not UTF-8")?)?;
+        }
     }
     Ok(scan)
 }
 
+/// The post-processing of a whole sweep, fed in case order (rows read back from cases.csv or
+/// outcomes from the workers); each scenario's heat map is written when its last case is seen.
+struct Post<'a> {
+    plan: &'a Plan,
+    dir: PathBuf,
+    pp: PostProcessor<'a>,
+    summaries: Vec<ScenarioSummary>,
+}
+
+impl<'a> Post<'a> {
+    fn new(plan: &'a Plan, dir: &Path) -> Self {
+        Post { plan, dir: dir.to_path_buf(), pp: PostProcessor::new(plan), summaries: Vec::new() }
+    }
+
+    fn keep(&mut self, done: Option<ScenarioSummary>) -> anyhow::Result<()> {
+        if let Some(mut s) = done {
+            if let Some(h) = s.heat.take() {
+                let svg = heatmap_svg(self.plan, &s, &h)?;
+                write_atomic(&self.dir.join(heatmap_name(self.plan, s.scenario)), svg.as_bytes())?;
+            }
+            self.summaries.push(s);
+        }
+        Ok(())
+    }
+
+    fn row(&mut self, line: &str) -> anyhow::Result<()> {
+        let done = self.pp.feed(line)?;
+        self.keep(done)
+    }
+
+    fn add(&mut self, o: &Outcome) -> anyhow::Result<()> {
+        let done = self.pp.add(o);
+        self.keep(done)
+    }
+
+    /// Writes best.csv, pareto.csv and pareto.svg.
+    fn finish(mut self) -> anyhow::Result<()> {
+        let last = std::mem::replace(&mut self.pp, PostProcessor::new(self.plan)).finish();
+        self.keep(last)?;
+        let (plan, dir, summaries) = (self.plan, &self.dir, &self.summaries);
+        let mut buf = Vec::new();
+        write_best_csv(&mut buf, plan, summaries)?;
+        write_atomic(&dir.join("best.csv"), &buf)?;
+        buf.clear();
+        write_pareto_csv(&mut buf, plan, summaries)?;
+        write_atomic(&dir.join("pareto.csv"), &buf)?;
+        write_atomic(&dir.join("pareto.svg"), pareto_svg(plan, summaries)?.as_bytes())?;
+        let failed: u64 = summaries.iter().map(|s| s.failed).sum();
+        if failed > 0 {
+            eprintln!("warning: {failed} cases failed (see their status in cases.csv)");
+        }
+        eprintln!(
+            "best.csv, pareto.csv, pareto.svg{} written to {}",
+            if plan.is_two_variable_grid() { " and heat maps" } else { "" },
+            dir.display()
+        );
+        Ok(())
+    }
+}
+
 /// Creates the folder, or checks and repairs an existing one for resuming.
-fn open_results(dir: &Path, plan: &Plan, shard: Shard, plan_text: &str, manifest: &Manifest) -> anyhow::Result<Opened> {
+fn open_results(
+    dir: &Path,
+    plan: &Plan,
+    shard: Shard,
+    plan_text: &str,
+    manifest: &Manifest,
+    post: &mut Option<Post>,
+) -> anyhow::Result<Opened> {
     let cases = dir.join("cases.csv");
     let hdr = header(plan);
     if manifest_path(dir).exists() {
@@ -218,7 +294,11 @@ fn open_results(dir: &Path, plan: &Plan, shard: Shard, plan_text: &str, manifest
             File::create(&cases).with_context(|| format!("cannot create {}", cases.display()))?;
         }
         let range = shard.range(plan.total());
-        let res = scan_file(&cases, RowScan::new(&cases.display().to_string(), &hdr, range))?.finish();
+        let mut on_row = |line: &str| match post.as_mut() {
+            Some(p) => p.row(line),
+            None => Ok(()),
+        };
+        let res = scan_file(&cases, RowScan::new(&cases.display().to_string(), &hdr, range), &mut on_row)?.finish();
         let f =
             OpenOptions::new().write(true).open(&cases).with_context(|| format!("cannot open {}", cases.display()))?;
         if let Some(t) = &res.torn {
@@ -280,7 +360,9 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
         None => PathBuf::from("results").join(&plan.file.name).join(format!("shard-{}", shard.label())),
     };
     let mut manifest = Manifest::new(&plan, shard);
-    let opened = open_results(&dir, &plan, shard, &text, &manifest)?;
+    // Shards are post-processed by `rideopt merge`.
+    let mut post = (shard == Shard::ALL).then(|| Post::new(&plan, &dir));
+    let opened = open_results(&dir, &plan, shard, &text, &manifest, &mut post)?;
     let range = shard.range(plan.total());
     let len = range.end - range.start;
     let start = range.start + opened.done;
@@ -326,14 +408,26 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
         .append(true)
         .open(&cases_path)
         .with_context(|| format!("cannot open {}", cases_path.display()))?;
-    let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<u8>>(1);
+    // Two sets of batch buffers circulate: the workers fill one while the writer appends,
+    // flushes and syncs the other and hands it back (memory flat, buffers reused).
+    let (tx, rx) = std::sync::mpsc::channel::<Vec<BatchPart>>();
+    let (back_tx, back_rx) = std::sync::mpsc::channel::<Vec<BatchPart>>();
+    for _ in 0..2 {
+        back_tx.send(Vec::new()).expect("receiver alive");
+    }
     let writer_path = cases_path.clone();
     let writer = std::thread::spawn(move || -> anyhow::Result<()> {
         let mut file = file;
-        for buf in rx {
-            file.write_all(&buf).with_context(|| format!("cannot write {}", writer_path.display()))?;
+        for set in rx {
+            for part in &set {
+                file.write_all(part.rows.as_bytes())
+                    .with_context(|| format!("cannot write {}", writer_path.display()))?;
+            }
             file.flush()?;
             file.sync_data().with_context(|| format!("cannot sync {}", writer_path.display()))?;
+            if back_tx.send(set).is_err() {
+                break;
+            }
         }
         Ok(())
     });
@@ -375,10 +469,18 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
                 prepared.insert(s, p);
             }
         }
-        let inc = |n: u64| pb.inc(n);
-        let bytes = pool.install(|| format_batch(&plan, &prepared, ids.clone(), &inc));
-        if tx.send(bytes).is_err() {
+        let Ok(mut set) = back_rx.recv() else {
             break; // the writer stopped: its error is reported below
+        };
+        let inc = |n: u64| pb.inc(n);
+        pool.install(|| format_batch_into(&plan, &prepared, ids.clone(), &mut set, &inc));
+        if let Some(p) = post.as_mut() {
+            for o in set.iter().flat_map(|part| &part.outcomes) {
+                p.add(o)?;
+            }
+        }
+        if tx.send(set).is_err() {
+            break;
         }
         next = ids.end;
     }
@@ -412,11 +514,8 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
         t0.elapsed().as_secs_f64(),
         cases_path.display()
     );
-    if shard == Shard::ALL {
-        let t1 = std::time::Instant::now();
-        post_process(&dir, &plan)?;
-        eprintln!("post-processing {:.2} s", t1.elapsed().as_secs_f64());
-        Ok(())
+    if let Some(post) = post {
+        post.finish()
     } else {
         eprintln!(
             "shard {}/{} done; when every shard is done: rideopt merge <all shard folders>",
@@ -424,55 +523,6 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
         );
         Ok(())
     }
-}
-
-/// Reads the rows of a complete cases.csv and writes best.csv, pareto.csv, pareto.svg and,
-/// for two-variable grids, one heat map per scenario.
-fn post_process(dir: &Path, plan: &Plan) -> anyhow::Result<()> {
-    let cases = dir.join("cases.csv");
-    let f = File::open(&cases).with_context(|| format!("cannot read {}", cases.display()))?;
-    let mut r = BufReader::with_capacity(1 << 20, f);
-    let mut line = String::new();
-    r.read_line(&mut line)?;
-    let mut pp = PostProcessor::new(plan);
-    let mut summaries = Vec::new();
-    let mut keep = |mut s: ScenarioSummary| -> anyhow::Result<()> {
-        if let Some(h) = s.heat.take() {
-            let svg = heatmap_svg(plan, &s, &h)?;
-            write_atomic(&dir.join(heatmap_name(plan, s.scenario)), svg.as_bytes())?;
-        }
-        summaries.push(s);
-        Ok(())
-    };
-    loop {
-        line.clear();
-        if r.read_line(&mut line).with_context(|| format!("cannot read {}", cases.display()))? == 0 {
-            break;
-        }
-        if let Some(s) = pp.feed(line.trim_end_matches('\n'))? {
-            keep(s)?;
-        }
-    }
-    if let Some(s) = pp.finish() {
-        keep(s)?;
-    }
-    let mut buf = Vec::new();
-    write_best_csv(&mut buf, plan, &summaries)?;
-    write_atomic(&dir.join("best.csv"), &buf)?;
-    buf.clear();
-    write_pareto_csv(&mut buf, plan, &summaries)?;
-    write_atomic(&dir.join("pareto.csv"), &buf)?;
-    write_atomic(&dir.join("pareto.svg"), pareto_svg(plan, &summaries)?.as_bytes())?;
-    let failed: u64 = summaries.iter().map(|s| s.failed).sum();
-    if failed > 0 {
-        eprintln!("warning: {failed} cases failed (see their status in cases.csv)");
-    }
-    eprintln!(
-        "best.csv, pareto.csv, pareto.svg{} written to {}",
-        if plan.is_two_variable_grid() { " and heat maps" } else { "" },
-        dir.display()
-    );
-    Ok(())
 }
 
 /// Runs `rideopt merge`.
@@ -533,6 +583,7 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
     let hdr = header(&plan);
     let tmp = dir.join("cases.csv.partial");
+    let mut post = Post::new(&plan, &dir);
     let result = (|| -> anyhow::Result<()> {
         let mut out = std::io::BufWriter::with_capacity(
             1 << 20,
@@ -551,9 +602,13 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
                 if r.read_until(b'\n', &mut line)? == 0 {
                     break;
                 }
+                let before = scan.rows;
                 scan.feed(&line)?;
                 if !first {
                     out.write_all(&line)?;
+                }
+                if scan.rows > before {
+                    post.row(std::str::from_utf8(&line[..line.len() - 1]).context("cases.csv is not UTF-8")?)?;
                 }
                 first = false;
             }
@@ -576,7 +631,7 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
     manifest.completed_cases = total;
     write_manifest(&dir, &manifest)?;
     eprintln!("{} folders merged: {total} cases, each once, in {}", shards.len(), dir.join("cases.csv").display());
-    post_process(&dir, &plan)
+    post.finish()
 }
 
 /// The design space of one train: `--bounds` factors when given, otherwise the config's

@@ -1108,8 +1108,10 @@ mod tests {
         let mut plain = ix.clone();
         plain.bank = None;
         let v = crate::config::Train::builtin("ice3").unwrap().vehicle;
-        let input = crate::excitation::inputs::WheelInput::seed(crate::excitation::inputs::SeedSignal::Random { seed: 4 });
-        let mut h = crate::response::time::simulate(&v, &input, 1e-3, 23_456, crate::response::time::Start::Rest).unwrap();
+        let input =
+            crate::excitation::inputs::WheelInput::seed(crate::excitation::inputs::SeedSignal::Random { seed: 4 });
+        let mut h =
+            crate::response::time::simulate(&v, &input, 1e-3, 23_456, crate::response::time::Start::Rest).unwrap();
         for start in [0, 1234] {
             h.eval_start = start;
             assert_eq!(ix.three_points(&h), plain.three_points(&h), "start {start}");

@@ -132,6 +132,8 @@ pub fn summary_json(run: &Run) -> Value {
         })).collect::<Vec<_>>(),
         "evaluations": r.evaluations,
         "infinite_costs": r.infinite_costs,
+        "constraints": r.constrained.as_ref().map(|c| json!(c.constraints)).unwrap_or_else(|| json!([])),
+        "feasible": r.constrained.as_ref().map(|c| c.feasible).unwrap_or(true),
         "constrained": r.constrained,
         "options": run.options,
         "termination": "Nelder-Mead (argmin) in bounded log space: simplex spread <= x_tol (scaled log variables) and objective spread <= f_tol (relative), at most max_iters iterations per start; restarts from the best point while they gain more than f_tol",

@@ -701,24 +701,6 @@ impl BlockKernel {
     }
 }
 
-/// `Φ x + G₀ u₀ + G₁ u₁` summed as nalgebra does: `((Σ_j Φ_{:,j} x_j) + G₀u₀) + G₁u₁`, j in order.
-#[inline(always)]
-fn step_n<const N: usize>(phi: &[[f64; N]; N], g0: &[f64; N], g1: &[f64; N], x: &[f64; N], u0: f64, u1: f64) -> [f64; N] {
-    let mut y = [0.0; N];
-    for i in 0..N {
-        y[i] = phi[0][i] * x[0];
-    }
-    for j in 1..N {
-        for i in 0..N {
-            y[i] += phi[j][i] * x[j];
-        }
-    }
-    for i in 0..N {
-        y[i] = (y[i] + g0[i] * u0) + g1[i] * u1;
-    }
-    y
-}
-
 /// The visitor that runs a [`BlockKernel`] on one concrete input source.
 struct BlockRun<'a> {
     kernel: &'a BlockKernel,
@@ -776,8 +758,9 @@ fn block_run<S: crate::excitation::inputs::SampleSource>(r: BlockRun<'_>, mut so
             if k + i > 0 {
                 (z, zd) = source.at(k + i);
                 let un = block_inputs(&z);
-                // Bounce and pitch pairs as one 8-lane step, the two bogie scalars as one
-                // 4-lane step: per lane the sums of `step_n`, in the same order.
+                // `Φ x + G₀ u₀ + G₁ u₁` summed as nalgebra does, `((Σ_j Φ_{:,j} x_j) + G₀u₀) + G₁u₁`
+                // with j in order; the bounce and pitch pairs as one 8-lane step, the two
+                // bogie scalars as one 4-lane step.
                 let mut y8 = [0.0f64; 8];
                 for i in 0..4 {
                     y8[i] = kn.b_phi[0][i] * xb[0];
@@ -844,8 +827,8 @@ fn record_chunk(kn: &BlockKernel, b: &[[f64; CHUNK]; rec::N], len: usize, h: &mu
     for i in 0..len {
         let x = [b[rec::XB][i], b[rec::XB + 1][i], b[rec::XB + 2][i], b[rec::XB + 3][i]];
         let y = [b[rec::XP][i], b[rec::XP + 1][i], b[rec::XP + 2][i], b[rec::XP + 3][i]];
-        zdd[i] = (((kn.a_b2[0] * x[0] + kn.a_b2[1] * x[1]) + kn.a_b2[2] * x[2]) + kn.a_b2[3] * x[3])
-            + kn.bb2 * b[rec::U][i];
+        zdd[i] =
+            (((kn.a_b2[0] * x[0] + kn.a_b2[1] * x[1]) + kn.a_b2[2] * x[2]) + kn.a_b2[3] * x[3]) + kn.bb2 * b[rec::U][i];
         tdd[i] = (((kn.a_p2[0] * y[0] + kn.a_p2[1] * y[1]) + kn.a_p2[2] * y[2]) + kn.a_p2[3] * y[3])
             + kn.bp2 * b[rec::U + 1][i];
     }
@@ -1125,7 +1108,9 @@ impl TimeScenario {
     pub fn describe(&self) -> String {
         let what = match &self.input {
             TimeInput::Sine => "seed sine 0.01 m at 1 Hz on wheelsets 1-2 from rest".to_string(),
-            TimeInput::Random => format!("seed random 0.01 m held 0.1 s on wheelsets 1-2 from rest, seed {}", self.seed),
+            TimeInput::Random => {
+                format!("seed random 0.01 m held 0.1 s on wheelsets 1-2 from rest, seed {}", self.seed)
+            }
             TimeInput::Track { speed, spectrum, band, bins } => format!(
                 "synthetic track {} (wavelengths {}-{} m, {bins} bins, seed {}) at {:.1} km/h, run-in {:.3} s",
                 spectrum.name(),
@@ -1372,6 +1357,9 @@ mod tests {
                 let fast = simulate(v, input, 1e-3, n, *start).unwrap();
                 let h = History::with_capacity(v, 1e-3, n + 1);
                 let slow = record_samples(v, input, 1e-3, n, *start, false, h).unwrap();
+                let mut reused = simulate(v, &WheelInput::seed(SeedSignal::Step), 1e-3, 10, Start::Rest).unwrap();
+                simulate_into(v, input, 1e-3, n, *start, &mut reused).unwrap();
+                assert_eq!(reused, fast);
                 assert_eq!(fast.len(), n + 1);
                 for (i, (a, b)) in fast.columns().iter().zip(slow.columns()).enumerate() {
                     assert!(

@@ -18,7 +18,7 @@ use super::lhs::LatinHypercube;
 use super::sobol::Sobol;
 use crate::config::{builtin_keys, Train};
 use crate::error::{Error, Result};
-use crate::evaluate::{Evaluation, ScenarioSpec, POINT_NAMES};
+use crate::evaluate::{Evaluation, ScenarioSpec};
 use crate::excitation::spectrum::{TrackSpectrum, WavelengthBand};
 use crate::model::Suspension;
 use serde::{Deserialize, Serialize};
@@ -201,7 +201,7 @@ impl RankPoint {
             RankPoint::Max => "max",
         }
     }
-    /// The point indices (into [`POINT_NAMES`]) this covers.
+    /// The point indices (into [`crate::evaluate::POINT_NAMES`]) this covers.
     pub fn indices(self) -> &'static [usize] {
         match self {
             RankPoint::Centre => &[0],
@@ -654,11 +654,6 @@ impl Plan {
     /// True for a grid over exactly two variables (heat maps).
     pub fn is_two_variable_grid(&self) -> bool {
         self.file.method == Method::Grid && self.vars.len() == 2
-    }
-
-    /// The names of the point columns (for messages).
-    pub fn point_names() -> [&'static str; 3] {
-        POINT_NAMES
     }
 }
 

@@ -37,7 +37,8 @@ impl Outcome {
     pub fn of(plan: &Plan, case_id: u64, e: &Evaluation) -> Outcome {
         let mut objective = [f64::NAN; MAX_RANK];
         for (r, rp) in plan.rank_points.iter().enumerate() {
-            objective[r] = rp.indices().iter().map(|&p| index_value(e, p, plan.objective)).fold(f64::NEG_INFINITY, f64::max);
+            objective[r] =
+                rp.indices().iter().map(|&p| index_value(e, p, plan.objective)).fold(f64::NEG_INFINITY, f64::max);
         }
         Outcome { case_id, ok: e.is_finite(), objective, stroke: e.max_secondary_stroke_rms() }
     }
@@ -300,6 +301,38 @@ mod tests {
         want.dedup_by(|a, b| a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits());
         let got: Vec<(f64, f64)> = front.iter().map(|p| (p.objective, p.stroke)).collect();
         assert_eq!(got, want);
+    }
+
+    #[test]
+    fn outcomes_from_the_workers_and_rows_read_back_give_the_same_summaries() {
+        // The sweep post-processes the workers' outcomes; resume and merge read rows back. The
+        // floats round-trip, so both must agree bit for bit.
+        use crate::sweep::rows::{format_batch_into, PreparedScenario};
+        let plan = crate::sweep::Plan::from_toml_str(
+            "name='p'\ntrains=['crh2','ice3']\nmethod='grid'\npoints=9\nbest=3\n[scenario]\npoints=['max','centre']\n\
+             [vars.k2z]\nmin=0.1e6\nmax=1e6\n[vars.c2z]\nmin=20e3\nmax=200e3\nscale='linear'\n",
+            "p",
+        )
+        .unwrap();
+        let prepared = (0..2).map(|s| (s, PreparedScenario::prepare(&plan, s))).collect();
+        let mut parts = Vec::new();
+        format_batch_into(&plan, &prepared, 0..plan.total(), &mut parts, &|_| {});
+        let (mut a, mut b) = (PostProcessor::new(&plan), PostProcessor::new(&plan));
+        let (mut sa, mut sb) = (Vec::new(), Vec::new());
+        for part in &parts {
+            for o in &part.outcomes {
+                sa.extend(a.add(o));
+            }
+            for row in part.rows.lines() {
+                sb.extend(b.feed(row).unwrap());
+            }
+        }
+        sa.extend(a.finish());
+        sb.extend(b.finish());
+        assert_eq!(sa.len(), 2);
+        assert_eq!(format!("{sa:?}"), format!("{sb:?}"));
+        assert_eq!(sa[0].best[0].len(), 3);
+        assert!(sa[0].heat.as_ref().unwrap().z.iter().all(|z| z.is_finite()));
     }
 
     #[test]

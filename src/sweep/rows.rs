@@ -172,7 +172,13 @@ fn push_outputs(out: &mut String, e: &Evaluation) {
 
 /// Evaluates one case, appends its row (with the line break) to `out` and returns what the
 /// post-processing needs of it.
-pub fn format_row(out: &mut String, plan: &Plan, case_id: u64, prepared: &PreparedScenario, values: &mut [f64]) -> Outcome {
+pub fn format_row(
+    out: &mut String,
+    plan: &Plan,
+    case_id: u64,
+    prepared: &PreparedScenario,
+    values: &mut [f64],
+) -> Outcome {
     let (s, d) = plan.split_id(case_id);
     plan.design_values(d, values);
     let _ = write!(out, "{case_id},{}", prepared.prefix);
