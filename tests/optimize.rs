@@ -399,3 +399,53 @@ fn bad_input_exits_with_code_2_a_clear_message_and_no_results_folder() {
     }
     assert!(!d.path().join("a-file").is_dir());
 }
+
+#[test]
+fn time_domain_objective_finds_the_scan_minimum() {
+    // Issue 5: the optimiser accepts a deterministic time-domain scenario. Reference: a dense
+    // 1-D scan of c2z (uniform in log space) with `time_evaluate` called directly here; the
+    // optimiser's objective must be within 0.1 % of the scan's best and never above it by more.
+    use rideopt::response::time::{time_evaluate, TimeInput, TimeScenario};
+    let t = Train::builtin("crh2").unwrap();
+    let ts = TimeScenario::prepare(&t.vehicle, TimeInput::Sine, 20.0, 0.001, 0).unwrap();
+    let p = problem("crh2", vec![Var::C2z], 0.5, 2.0).with_time_domain(ts.clone()).unwrap();
+    assert!(p.domain_description().contains("time domain"));
+    let r = optimize(&p, &OptimizeOptions { starts: 3, ..OptimizeOptions::default() }, &|_, _| {});
+    let (llo, lhi) = p.space.log_bounds();
+    let n = 201;
+    let scan = (0..n)
+        .map(|i| {
+            let y = llo[0] + (lhi[0] - llo[0]) * i as f64 / (n - 1) as f64;
+            time_evaluate(&p.space.design(&[y]), &ts).wz[0]
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!(r.optimum_objective <= scan * (1.0 + 1e-9), "{} vs scan {scan}", r.optimum_objective);
+    assert!(r.optimum_objective >= scan * (1.0 - 1e-3), "{} vs scan {scan}", r.optimum_objective);
+    let direct = time_evaluate(&r.optimum, &ts).wz[0];
+    assert!((direct - r.optimum_objective).abs() <= 1e-12 * direct);
+    // A time-domain run takes one operating condition and only indices it computes.
+    let t2 = TimeScenario::prepare(&t.vehicle, TimeInput::Sine, 5.0, 0.001, 0).unwrap();
+    let mut wb = problem("crh2", vec![Var::C2z], 0.5, 2.0);
+    wb.objective = Objective::Iso2631(rideopt::comfort::iso::Weighting::Wb);
+    assert!(wb.with_time_domain(t2).is_err());
+}
+
+#[test]
+fn time_domain_flags_are_checked() {
+    for (args, needle) in [
+        (vec!["--train", "thalys", "--input", "bump"], "--input"),
+        (vec!["--train", "thalys", "--input", "sine", "--duration", "0"], "--duration"),
+        (vec!["--train", "thalys", "--input", "sine", "--dt", "0.5"], "dt"),
+        (vec!["--train", "thalys", "--input", "track", "--speeds-kmh", "200,300"], "one operating condition"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let mut a = args.clone();
+        a.extend(["--out", out.to_str().unwrap(), "--quiet"]);
+        let o = Command::new(env!("CARGO_BIN_EXE_rideopt")).args(&a).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{a:?}: {err}");
+        assert!(err.contains(needle), "{a:?}: {err}");
+        assert!(!out.exists() || std::fs::read_dir(&out).unwrap().next().is_none(), "{a:?} left files");
+    }
+}

@@ -15,6 +15,7 @@ use rideopt::optimize::{
     self, Aggregate, DesignSpace, Objective, OptimizeOptions, OptimizeResult, Point, Problem, Var,
 };
 use rideopt::report::optimize as rep;
+use rideopt::response::time::{TimeInput, TimeScenario};
 use std::path::{Path, PathBuf};
 
 /// Arguments of the optimisation (also accepted without a subcommand).
@@ -79,6 +80,20 @@ pub struct OptimizeArgs {
     /// baseline, body bounce at least 0.5 Hz).
     #[arg(long)]
     constrained: bool,
+    /// Take the objective from a time-domain run instead of the frequency domain: the seed
+    /// sine or random input (wheelsets 1-2, from rest) or a synthetic track of --track at the
+    /// speed (after a run-in). Deterministic: fixed --input-seed.
+    #[arg(long, value_name = "sine|random|track")]
+    input: Option<String>,
+    /// Duration of the time-domain run [s] (default 20 for sine/random, 60 for track).
+    #[arg(long, value_name = "S", requires = "input", allow_hyphen_values = true)]
+    duration: Option<f64>,
+    /// Time step of the time-domain run [s].
+    #[arg(long, value_name = "S", default_value_t = 0.001, allow_hyphen_values = true)]
+    dt: f64,
+    /// Seed of the time-domain input (random input, synthetic track).
+    #[arg(long, default_value_t = 0)]
+    input_seed: u64,
 }
 
 /// Everything checked from the flags before any computing.
@@ -92,6 +107,8 @@ struct Plan {
     speeds_kmh: Option<Vec<f64>>,
     tracks: Vec<TrackSpectrum>,
     constraints: Vec<optimize::constraints::Constraint>,
+    /// Time-domain input kind and duration [s], when the objective comes from a time run.
+    time: Option<(String, f64)>,
 }
 
 fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
@@ -142,6 +159,24 @@ fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
             objective.check_excited(speed, &band).with_context(|| format!("train {}", t.key))?;
         }
     }
+    let time = match &args.input {
+        None => None,
+        Some(kind) => {
+            let default = match kind.as_str() {
+                "sine" | "random" => 20.0,
+                "track" => 60.0,
+                other => bail!("--input = {other} is not allowed: sine, random or track"),
+            };
+            if args.speeds_kmh.as_ref().is_some_and(|l| l.len() > 1) || tracks.len() > 1 {
+                bail!("--input takes one operating condition: give --speed-kmh and --track, not lists");
+            }
+            let duration = args.duration.unwrap_or(default);
+            if !(duration.is_finite() && duration > 0.0) {
+                bail!("--duration = {duration} is not allowed: a finite duration > 0 s");
+            }
+            Some((kind.clone(), duration))
+        }
+    };
     Ok(Plan {
         trains,
         objective,
@@ -152,6 +187,7 @@ fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
         speeds_kmh: args.speeds_kmh.clone(),
         tracks,
         constraints,
+        time,
     })
 }
 
@@ -244,6 +280,16 @@ fn compute_and_write(args: &OptimizeArgs, plan: &Plan, out_dir: &Path) -> anyhow
             .with_context(|| format!("preparing the scenarios of train {}", train.key))?;
         let mut problem = Problem::new(space, plan.objective, plan.point, scenarios, plan.aggregate)
             .with_context(|| format!("train {}", train.key))?;
+        if let Some((kind, duration)) = &plan.time {
+            let input = match kind.as_str() {
+                "sine" => TimeInput::Sine,
+                "random" => TimeInput::Random,
+                _ => TimeInput::Track { speed: specs[0].speed, spectrum: specs[0].spectrum.clone(), band, bins: 4096 },
+            };
+            let ts = TimeScenario::prepare(&train.vehicle, input, *duration, args.dt, args.input_seed)
+                .with_context(|| format!("time-domain scenario of train {}", train.key))?;
+            problem = problem.with_time_domain(ts).with_context(|| format!("train {}", train.key))?;
+        }
         if !plan.constraints.is_empty() {
             // Bad input (e.g. a tabulated track that does not reach the extended 300 m band of
             // the stroke and wheel-load constraints) is refused here, not silently worked around.

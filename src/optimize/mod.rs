@@ -502,6 +502,10 @@ pub struct Problem {
     pub aggregate: Aggregate,
     /// Constraints (empty: the unconstrained problem of this file; see [`constraints`]).
     pub constraints: Vec<constraints::Constraint>,
+    /// When set, the objective is taken from a deterministic time-domain run (fixed input and
+    /// seed) instead of the frequency domain; `scenarios` then holds the one matching
+    /// frequency-domain scenario, used for the reports' spectra and for constraints.
+    pub time_domain: Option<crate::response::time::TimeScenario>,
 }
 
 impl Problem {
@@ -520,13 +524,15 @@ impl Problem {
         for sc in &scenarios {
             objective.check_scenario(sc)?;
         }
-        Ok(Problem { space, objective, point, scenarios, aggregate, constraints: Vec::new() })
+        Ok(Problem { space, objective, point, scenarios, aggregate, constraints: Vec::new(), time_domain: None })
     }
 
     /// The objective of one design: [`evaluate`] on every scenario, the index at the point,
     /// aggregated; +∞ when the result is not finite (never NaN).
     pub fn objective_value(&self, s: &Suspension) -> f64 {
-        let v = if self.scenarios.len() == 1 {
+        let v = if let Some(ts) = &self.time_domain {
+            self.time_value(s, ts)
+        } else if self.scenarios.len() == 1 {
             self.point.value(&self.objective, &evaluate(s, &self.scenarios[0]))
         } else {
             let vals: Vec<f64> =
@@ -540,8 +546,64 @@ impl Problem {
         }
     }
 
+    /// Uses a time-domain run for the objective (one operating condition only; `wz`,
+    /// `wz-seed`, `a-rms` or `iso2631` with Wk).
+    pub fn with_time_domain(mut self, ts: crate::response::time::TimeScenario) -> Result<Problem> {
+        if self.scenarios.len() != 1 {
+            return Err(Error::invalid(
+                "operating conditions",
+                self.scenarios.len(),
+                "exactly one speed and track for a time-domain objective",
+            ));
+        }
+        if matches!(self.objective, Objective::Iso2631(Weighting::Wb) | Objective::Iso2631(Weighting::Wd)) {
+            return Err(Error::invalid(
+                "objective",
+                self.objective.label(),
+                "wz, wz-seed, a-rms or iso2631 with Wk in the time domain",
+            ));
+        }
+        self.time_domain = Some(ts);
+        Ok(self)
+    }
+
+    /// Which domain the objective is computed in, in words (for reports).
+    pub fn domain_description(&self) -> String {
+        match &self.time_domain {
+            Some(ts) => ts.describe(),
+            None => "frequency domain: one-sided response PSDs integrated over the excited band".to_string(),
+        }
+    }
+
+    fn time_value(&self, s: &Suspension, ts: &crate::response::time::TimeScenario) -> f64 {
+        let e = crate::response::time::time_evaluate(s, ts);
+        let at = |p: usize| match self.objective {
+            Objective::Wz => e.wz[p],
+            Objective::WzSeed => e.wz_seed[p],
+            Objective::ARms => e.a_rms[p],
+            Objective::Iso2631(Weighting::Wk) => e.aw_wk[p],
+            Objective::Iso2631(_) => f64::NAN,
+        };
+        match self.point {
+            Point::Centre => at(0),
+            Point::Front => at(1),
+            Point::Rear => at(2),
+            Point::Max => {
+                let v = [at(0), at(1), at(2)];
+                if v.iter().any(|x| x.is_nan()) {
+                    f64::NAN
+                } else {
+                    v.into_iter().fold(f64::NEG_INFINITY, f64::max)
+                }
+            }
+        }
+    }
+
     /// The objective per condition (same order as `scenarios`), +∞ where not finite.
     pub fn condition_values(&self, s: &Suspension) -> Vec<f64> {
+        if self.time_domain.is_some() {
+            return vec![self.objective_value(s)];
+        }
         self.scenarios
             .iter()
             .map(|sc| {

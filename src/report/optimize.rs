@@ -106,6 +106,7 @@ pub fn summary_json(run: &Run) -> Value {
         "objective": p.objective.name(),
         "weighting": objective_json(&p.objective),
         "objective_unit": p.objective.unit(),
+        "domain": p.domain_description(),
         "point": p.point.name(),
         "aggregate": p.aggregate.name(),
         "scenario": scenario_json(&p.scenarios[0]),
@@ -216,7 +217,7 @@ pub fn summary_text(run: &Run) -> String {
     if let Some(n) = &t.note {
         let _ = writeln!(s, "  note: {n}");
     }
-    let _ = writeln!(s, "Objective: {}", objective_title(p));
+    let _ = writeln!(s, "Objective: {} ({})", objective_title(p), p.domain_description());
     for sc in &p.scenarios {
         let _ = writeln!(s, "Scenario: {}", scenario_line(sc));
     }
@@ -401,7 +402,13 @@ pub fn comparison_text(runs: &[Run]) -> String {
 pub fn summary_md(run: &Run) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# rideopt optimisation: {} ({})\n", run.train.name, run.train.key);
-    let _ = writeln!(s, "Objective: {}. Tool: {}.\n", objective_title(run.problem), tool_version());
+    let _ = writeln!(
+        s,
+        "Objective: {} ({}). Tool: {}.\n",
+        objective_title(run.problem),
+        run.problem.domain_description(),
+        tool_version()
+    );
     let _ = writeln!(s, "```text\n{}```\n", summary_text(run));
     let _ = writeln!(
         s,
