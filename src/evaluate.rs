@@ -482,6 +482,23 @@ impl Scenario {
     }
 }
 
+/// Strokes and wheel loads only (the body accelerations are not computed: every
+/// [`PointIndices`] value except `x_m` is NaN). Same nodes and sums as [`evaluate`], so the
+/// stroke and wheel-load outputs are identical to the bit; for constraint evaluations.
+pub fn evaluate_travel(design: &Suspension, scenario: &Scenario) -> Evaluation {
+    let v = scenario.vehicle.with_suspension(*design);
+    let valid = design.to_array().iter().all(|x| x.is_finite() && *x > 0.0);
+    let mut e = match (valid, v.blocks()) {
+        (false, _) => return evaluate(design, scenario),
+        (true, Some(b)) => scenario.finish(crate::response::freq::accumulate_travel(&b, v.l_c, v.l_b, v.m_w.unwrap_or(0.0), &scenario.chunks)),
+        (true, None) => scenario.finish(accumulate_general(&v, &scenario.chunks)),
+    };
+    for p in e.points.iter_mut() {
+        *p = PointIndices { x_m: p.x_m, wz: f64::NAN, wz_seed: f64::NAN, a_rms: f64::NAN, aw_sperling: f64::NAN, aw_wk: f64::NAN, aw_wb: f64::NAN };
+    }
+    e
+}
+
 /// Evaluates one design on a prepared scenario: every output of SPEC §3.4 at the three points.
 /// A design with a non-positive or non-finite parameter gives non-finite outputs (callers such
 /// as the optimiser map that to +∞).
@@ -511,6 +528,16 @@ mod tests {
         let d = t.baseline().scaled([1.3, 0.7, 0.9, 1.6]);
         let (a, b) = (evaluate(&d, &sc), sc.evaluate_baseline_kernel(&d));
         assert_eq!(format!("{a:?}"), format!("{b:?}"));
+    }
+
+    #[test]
+    fn travel_only_evaluation_gives_the_same_strokes_and_wheel_loads() {
+        let t = Train::builtin("manchester").unwrap();
+        let sc = Scenario::prepare(&t.vehicle, &ScenarioSpec::default_at(t.service_speed)).unwrap();
+        let d = t.baseline().scaled([0.6, 1.8, 1.4, 0.7]);
+        let (a, b) = (evaluate(&d, &sc), evaluate_travel(&d, &sc));
+        assert_eq!(format!("{:?}", (a.secondary_stroke_rms, a.primary_stroke_rms, a.wheel_load_rms)), format!("{:?}", (b.secondary_stroke_rms, b.primary_stroke_rms, b.wheel_load_rms)));
+        assert!(b.points[0].wz.is_nan());
     }
 
     #[test]

@@ -234,6 +234,21 @@ fn share(m: [f64; 2], a1: f64, a2: f64) -> f64 {
     e1 / (e1 + m[1] * a2)
 }
 
+/// The undamped body-bounce frequency [Hz] alone, without the rest of the modal table: the
+/// same number as `modes(vehicle).body_bounce_hz()` (the bounce-pair entry with the larger
+/// body share), from the bounce block's closed-form quadratic when the vehicle is symmetric.
+/// Used by the bounce-frequency constraint, which is evaluated thousands of times per run.
+pub fn body_bounce_hz(vehicle: &Vehicle) -> f64 {
+    match vehicle.blocks() {
+        Some(b) => {
+            let [lo, hi] = undamped_pair(&b.bounce);
+            let (omega2, _) = if hi.1 > lo.1 { hi } else { lo };
+            omega2.sqrt() / (2.0 * PI)
+        }
+        None => modes(vehicle).body_bounce_hz(),
+    }
+}
+
 /// The two `(ω², body share)` of `K φ = ω² M φ` for a 2×2 block, ascending ω².
 fn undamped_pair(b: &Block2) -> [(f64, f64); 2] {
     let [m1, m2] = b.m;
@@ -584,6 +599,23 @@ pub fn modes_general(vehicle: &Vehicle) -> Modes {
     sort_by_freq(&mut undamped, |m| m.freq_hz);
     sort_by_freq(&mut damped, |m| m.freq_hz);
     Modes { undamped, damped }
+}
+
+#[cfg(test)]
+mod body_bounce_tests {
+    use super::*;
+    use crate::config::Train;
+
+    #[test]
+    fn closed_form_body_bounce_is_the_modal_tables_value() {
+        // Same quadratic, same selection rule as the modal table: identical to the bit.
+        for t in Train::all_builtin() {
+            for f in [[1.0; 4], [0.25, 4.0, 4.0, 0.25], [4.0, 0.25, 0.25, 4.0], [0.3, 1.7, 2.2, 0.9]] {
+                let v = t.vehicle.with_suspension(t.baseline().scaled(f));
+                assert_eq!(body_bounce_hz(&v).to_bits(), modes(&v).body_bounce_hz().to_bits(), "{}", t.key);
+            }
+        }
+    }
 }
 
 #[cfg(test)]

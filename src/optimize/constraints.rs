@@ -39,9 +39,8 @@ use super::{
     OptimizeResult, Problem, RunOutcome, ACTIVE_BOUND_TOL, FD_STEP,
 };
 use crate::error::{Error, Result};
-use crate::evaluate::{evaluate, Scenario};
+use crate::evaluate::Scenario;
 use crate::excitation::spectrum::WavelengthBand;
-use crate::model::modal::modes;
 use crate::model::Suspension;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -841,11 +840,15 @@ impl PreparedConstraints {
     /// when a condition cannot be evaluated).
     pub fn values(&self, s: &Suspension) -> Vec<f64> {
         let bounce = if self.constraints.iter().any(|c| c.kind == ConstraintKind::BounceHz) {
-            modes(&self.vehicle.with_suspension(*s)).body_bounce_hz()
+            crate::model::modal::body_bounce_hz(&self.vehicle.with_suspension(*s))
         } else {
             f64::NAN
         };
-        let evals: Vec<_> = self.extended.iter().map(|sc| evaluate(s, sc)).collect();
+        let evals: Vec<_> = if self.constraints.iter().any(|c| c.kind.uses_response()) {
+            self.extended.iter().map(|sc| crate::evaluate::evaluate_travel(s, sc)).collect()
+        } else {
+            Vec::new()
+        };
         self.constraints
             .iter()
             .map(|c| {
@@ -897,7 +900,7 @@ pub fn violation_measure(h: &[f64]) -> f64 {
 /// objective does not see it).
 pub fn low_bounce_flag(problem: &Problem, s: &Suspension) -> Option<String> {
     let sc0 = problem.scenarios.first()?;
-    let fb = modes(&sc0.vehicle.with_suspension(*s)).body_bounce_hz();
+    let fb = crate::model::modal::body_bounce_hz(&sc0.vehicle.with_suspension(*s));
     let below: Vec<String> = problem
         .scenarios
         .iter()

@@ -171,43 +171,53 @@ impl Sums {
 /// the widest the CPU supports is picked at run time. No fused multiply-add is used and the
 /// lanes are summed in a fixed order, so every variant gives bit-identical results.
 pub fn accumulate(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
+    accumulate_select::<true>(blocks, l_c, l_b, m_w, chunks)
+}
+
+/// [`accumulate`] without the body accelerations (`Sums::acc` stays zero): strokes and wheel
+/// loads only, for constraint evaluations.
+pub fn accumulate_travel(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
+    accumulate_select::<false>(blocks, l_c, l_b, m_w, chunks)
+}
+
+fn accumulate_select<const ACC: bool>(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports the features the function is compiled for.
-            return unsafe { accumulate_avx512(blocks, l_c, l_b, m_w, chunks) };
+            return unsafe { accumulate_avx512::<ACC>(blocks, l_c, l_b, m_w, chunks) };
         }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: as above.
-            return unsafe { accumulate_avx2(blocks, l_c, l_b, m_w, chunks) };
+            return unsafe { accumulate_avx2::<ACC>(blocks, l_c, l_b, m_w, chunks) };
         }
     }
-    accumulate_dispatch_mw(blocks, l_c, l_b, m_w, chunks)
+    accumulate_dispatch_mw::<ACC>(blocks, l_c, l_b, m_w, chunks)
 }
 
 /// [`accumulate`] on the baseline target only (no AVX), for benchmarks and checks.
 pub fn accumulate_baseline(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
-    accumulate_dispatch_mw(blocks, l_c, l_b, m_w, chunks)
+    accumulate_dispatch_mw::<true>(blocks, l_c, l_b, m_w, chunks)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn accumulate_avx512(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
-    accumulate_dispatch_mw(blocks, l_c, l_b, m_w, chunks)
+unsafe fn accumulate_avx512<const ACC: bool>(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
+    accumulate_dispatch_mw::<ACC>(blocks, l_c, l_b, m_w, chunks)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn accumulate_avx2(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
-    accumulate_dispatch_mw(blocks, l_c, l_b, m_w, chunks)
+unsafe fn accumulate_avx2<const ACC: bool>(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
+    accumulate_dispatch_mw::<ACC>(blocks, l_c, l_b, m_w, chunks)
 }
 
 #[inline(always)]
-fn accumulate_dispatch_mw(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
+fn accumulate_dispatch_mw<const ACC: bool>(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
     if m_w > 0.0 {
-        accumulate_impl::<true>(blocks, l_c, l_b, m_w, chunks)
+        accumulate_impl::<true, ACC>(blocks, l_c, l_b, m_w, chunks)
     } else {
-        accumulate_impl::<false>(blocks, l_c, l_b, 0.0, chunks)
+        accumulate_impl::<false, ACC>(blocks, l_c, l_b, 0.0, chunks)
     }
 }
 
@@ -243,7 +253,7 @@ fn block2_lanes(b: &crate::model::Block2, w: &Lanes, w2: &Lanes, u: &[Lanes; 2])
 }
 
 #[inline(always)]
-fn accumulate_impl<const WITH_MW: bool>(blocks: &Blocks, lc: f64, lb: f64, mw: f64, chunks: &[NodeChunk]) -> Sums {
+fn accumulate_impl<const WITH_MW: bool, const ACC: bool>(blocks: &Blocks, lc: f64, lb: f64, mw: f64, chunks: &[NodeChunk]) -> Sums {
     const L: usize = LANES;
     let pb = &blocks.bogie_pitch;
     // k1 and c1 per wheelset recovered from the bounce block input (k_in = 4 k1).
@@ -279,14 +289,16 @@ fn accumulate_impl<const WITH_MW: bool>(blocks: &Blocks, lc: f64, lb: f64, mw: f
         for i in 0..L {
             let ltr = lc * tr[i];
             let lti = lc * ti[i];
-            let a_c = zr[i] * zr[i] + zi[i] * zi[i];
-            let a_f = (zr[i] + ltr) * (zr[i] + ltr) + (zi[i] + lti) * (zi[i] + lti);
-            let a_r = (zr[i] - ltr) * (zr[i] - ltr) + (zi[i] - lti) * (zi[i] - lti);
-            for k in 0..4 {
-                let g = ch.g_acc[k][i];
-                acc[0][k][i] += g * a_c;
-                acc[1][k][i] += g * a_f;
-                acc[2][k][i] += g * a_r;
+            if ACC {
+                let a_c = zr[i] * zr[i] + zi[i] * zi[i];
+                let a_f = (zr[i] + ltr) * (zr[i] + ltr) + (zi[i] + lti) * (zi[i] + lti);
+                let a_r = (zr[i] - ltr) * (zr[i] - ltr) + (zi[i] - lti) * (zi[i] - lti);
+                for k in 0..4 {
+                    let g = ch.g_acc[k][i];
+                    acc[0][k][i] += g * a_c;
+                    acc[1][k][i] += g * a_f;
+                    acc[2][k][i] += g * a_r;
+                }
             }
             let gd = ch.g_disp[i];
             let sr = br[i] - zr[i];
