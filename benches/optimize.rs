@@ -37,6 +37,19 @@ fn bench(c: &mut Criterion) {
         g.bench_function("objective_value", |b| b.iter(|| problem.objective_value(black_box(&design))));
         g.finish();
     }
+    // Issue 4: one constrained optimisation (SPEC §6 default set, box 0.25x-4x) per train,
+    // including the preparation of the extended-band constraint scenarios.
+    for t in Train::all_builtin() {
+        let space = DesignSpace::relative(t.baseline(), Var::ALL.to_vec(), 0.25, 4.0).unwrap();
+        let (a, b) = space.box_factors();
+        let spec = ScenarioSpec { box_lo: a, box_hi: b, ..ScenarioSpec::default_at(t.service_speed) };
+        let sc = Scenario::prepare(&t.vehicle, &spec).unwrap();
+        let mut p = Problem::new(space, Objective::Wz, Point::Centre, vec![sc], Aggregate::Max).unwrap();
+        p.constraints = rideopt::optimize::constraints::parse_constraints(&[], true).unwrap();
+        c.bench_function(&format!("optimize_constrained/{}/box0.25-4", t.key), |bch| {
+            bch.iter(|| rideopt::optimize::constraints::optimize_constrained(black_box(&p), &opts, &|_, _| {}))
+        });
+    }
     // The optimiser's own cost per evaluation: one start on a 4-D quadratic (no model).
     let t = Train::builtin("thalys").unwrap();
     let space = DesignSpace::relative(t.baseline(), Var::ALL.to_vec(), 0.5, 2.0).unwrap();

@@ -408,86 +408,90 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
         .append(true)
         .open(&cases_path)
         .with_context(|| format!("cannot open {}", cases_path.display()))?;
-    // Two sets of batch buffers circulate: the workers fill one while the writer appends,
-    // flushes and syncs the other and hands it back (memory flat, buffers reused).
+    // Two sets of batch buffers circulate: the workers fill one while the writer thread appends
+    // the other, flushes and syncs it, feeds its outcomes to the post-processing (in id order,
+    // off the critical path) and hands it back (memory flat, buffers reused).
     let (tx, rx) = std::sync::mpsc::channel::<Vec<BatchPart>>();
     let (back_tx, back_rx) = std::sync::mpsc::channel::<Vec<BatchPart>>();
     for _ in 0..2 {
         back_tx.send(Vec::new()).expect("receiver alive");
     }
     let writer_path = cases_path.clone();
-    let writer = std::thread::spawn(move || -> anyhow::Result<()> {
-        let mut file = file;
-        for set in rx {
-            for part in &set {
-                file.write_all(part.rows.as_bytes())
-                    .with_context(|| format!("cannot write {}", writer_path.display()))?;
-            }
-            file.flush()?;
-            file.sync_data().with_context(|| format!("cannot sync {}", writer_path.display()))?;
-            if back_tx.send(set).is_err() {
-                break;
-            }
-        }
-        Ok(())
-    });
-
-    let mut prepared: HashMap<usize, PreparedScenario> = HashMap::new();
-    let mut next = start;
-    let mut interrupted = false;
-    while next < range.end {
-        if stop.load(Ordering::SeqCst) {
-            interrupted = true;
-            break;
-        }
-        let ids = next..(next + args.batch_rows).min(range.end);
-        let need = scenarios_of(&plan, &ids);
-        prepared.retain(|s, _| need.contains(s));
-        let missing: Vec<usize> = need.clone().filter(|s| !prepared.contains_key(s)).collect();
-        if !missing.is_empty() {
-            use rayon::prelude::*;
-            let got: Vec<(usize, PreparedScenario)> =
-                pool.install(|| missing.par_iter().map(|&s| (s, PreparedScenario::prepare(&plan, s))).collect());
-            for (s, p) in got {
-                match &p.scenario {
-                    Err(e) => pb.suspend(|| {
-                        eprintln!("warning: scenario {s} could not be prepared ({e}); its cases are recorded as failed")
-                    }),
-                    Ok(sc) => {
-                        for w in scenario_warnings(sc).iter().filter(|w| !w.contains("wheelset mass")) {
-                            pb.suspend(|| {
-                                eprintln!(
-                                    "warning: scenario {s} ({} {} km/h {}): {w}",
-                                    plan.train_of(s).key,
-                                    plan.scenarios[s].speed_kmh,
-                                    plan.track_of(s)
-                                )
-                            });
-                        }
+    let (next, interrupted, post) = std::thread::scope(|scope| -> anyhow::Result<(u64, bool, Option<Post>)> {
+        let writer = scope.spawn(move || -> anyhow::Result<Option<Post>> {
+            let (mut file, mut post) = (file, post);
+            for set in rx {
+                for part in &set {
+                    file.write_all(part.rows.as_bytes())
+                        .with_context(|| format!("cannot write {}", writer_path.display()))?;
+                }
+                file.flush()?;
+                file.sync_data().with_context(|| format!("cannot sync {}", writer_path.display()))?;
+                if let Some(p) = post.as_mut() {
+                    for o in set.iter().flat_map(|part| &part.outcomes) {
+                        p.add(o)?;
                     }
                 }
-                prepared.insert(s, p);
+                if back_tx.send(set).is_err() {
+                    break;
+                }
             }
-        }
-        let Ok(mut set) = back_rx.recv() else {
-            break; // the writer stopped: its error is reported below
-        };
-        let inc = |n: u64| pb.inc(n);
-        pool.install(|| format_batch_into(&plan, &prepared, ids.clone(), &mut set, &inc));
-        if let Some(p) = post.as_mut() {
-            for o in set.iter().flat_map(|part| &part.outcomes) {
-                p.add(o)?;
+            Ok(post)
+        });
+        let mut prepared: HashMap<usize, PreparedScenario> = HashMap::new();
+        let mut next = start;
+        let mut interrupted = false;
+        while next < range.end {
+            if stop.load(Ordering::SeqCst) {
+                interrupted = true;
+                break;
             }
+            let ids = next..(next + args.batch_rows).min(range.end);
+            let need = scenarios_of(&plan, &ids);
+            prepared.retain(|s, _| need.contains(s));
+            let missing: Vec<usize> = need.clone().filter(|s| !prepared.contains_key(s)).collect();
+            if !missing.is_empty() {
+                use rayon::prelude::*;
+                let got: Vec<(usize, PreparedScenario)> =
+                    pool.install(|| missing.par_iter().map(|&s| (s, PreparedScenario::prepare(&plan, s))).collect());
+                for (s, p) in got {
+                    match &p.scenario {
+                        Err(e) => pb.suspend(|| {
+                            eprintln!(
+                                "warning: scenario {s} could not be prepared ({e}); its cases are recorded as failed"
+                            )
+                        }),
+                        Ok(sc) => {
+                            for w in scenario_warnings(sc).iter().filter(|w| !w.contains("wheelset mass")) {
+                                pb.suspend(|| {
+                                    eprintln!(
+                                        "warning: scenario {s} ({} {} km/h {}): {w}",
+                                        plan.train_of(s).key,
+                                        plan.scenarios[s].speed_kmh,
+                                        plan.track_of(s)
+                                    )
+                                });
+                            }
+                        }
+                    }
+                    prepared.insert(s, p);
+                }
+            }
+            let Ok(mut set) = back_rx.recv() else {
+                break; // the writer stopped: its error is reported below
+            };
+            let inc = |n: u64| pb.inc(n);
+            pool.install(|| format_batch_into(&plan, &prepared, ids.clone(), &mut set, &inc));
+            if tx.send(set).is_err() {
+                break;
+            }
+            next = ids.end;
         }
-        if tx.send(set).is_err() {
-            break;
-        }
-        next = ids.end;
-    }
-    drop(tx);
-    let written = writer.join().map_err(|_| anyhow::anyhow!("the writer thread panicked"))?;
+        drop(tx);
+        let post = writer.join().map_err(|_| anyhow::anyhow!("the writer thread panicked"))??;
+        Ok((next, interrupted, post))
+    })?;
     pb.finish_and_clear();
-    written?;
     let done = next - range.start;
     manifest.completed_cases = done;
     if interrupted {
@@ -737,13 +741,10 @@ pub fn run_table(args: &TableArgs) -> anyhow::Result<()> {
         Ok(p)
     };
     if !constraints.is_empty() {
-        // The optimiser reports a constrained result only once its constrained variant exists;
-        // refuse rather than print an unconstrained table under a constrained title.
+        // Bad constraint input (e.g. a tabulated track that does not reach the extended band of
+        // the stroke constraints) is refused before any results folder exists.
         let probe = problem_of(&combos[0])?;
-        let quick = OptimizeOptions { starts: 1, max_iters: 1, ..options };
-        if pool.install(|| optimize::optimize(&probe, &quick, &|_, _| {})).constrained.is_none() {
-            bail!("--constrained/--constrain: the constrained optimisation is not available in this build yet; run without them for the unconstrained table");
-        }
+        optimize::constraints::PreparedConstraints::new(&probe, &constraints).context("--constrained/--constrain")?;
     }
     let out_dir = match &args.out {
         Some(d) => d.clone(),
