@@ -147,10 +147,10 @@ pub fn push_f64(out: &mut String, v: f64) {
         let _ = write!(out, "{v}");
         return;
     }
-    let mut cur = std::io::Cursor::new([0u8; 40]);
-    CompactFormatter.write_f64(&mut cur, v).expect("40 bytes hold any f64");
-    let n = cur.position() as usize;
-    out.push_str(std::str::from_utf8(&cur.get_ref()[..n]).expect("ASCII digits"));
+    // SAFETY: the formatter appends only ASCII digits, '.', 'e' and '-', so the String stays
+    // valid UTF-8; writing into a Vec<u8> cannot fail.
+    let bytes = unsafe { out.as_mut_vec() };
+    CompactFormatter.write_f64(bytes, v).expect("writing into a Vec cannot fail");
 }
 
 /// Appends one index/stroke/load block in column order.
