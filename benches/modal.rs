@@ -25,15 +25,9 @@ fn train(inertia: [f64; 6], s: [f64; 4]) -> Vehicle {
 }
 
 fn bench_modes(c: &mut Criterion) {
-    let thalys = train(
-        [26721.0, 1.15e6, 18.7, 3261.0, 2870.0, 3.0],
-        [2.09e6, 40e3, 2.45e6, 40e3],
-    );
+    let thalys = train([26721.0, 1.15e6, 18.7, 3261.0, 2870.0, 3.0], [2.09e6, 40e3, 2.45e6, 40e3]);
     c.bench_function("modes/thalys", |b| b.iter(|| modes(black_box(&thalys))));
-    let crh2 = train(
-        [33200.0, 1.402e6, 17.5, 2600.0, 2600.0, 2.5],
-        [1.176e6, 19.6e3, 0.1931e6, 98e3],
-    );
+    let crh2 = train([33200.0, 1.402e6, 17.5, 2600.0, 2600.0, 2.5], [1.176e6, 19.6e3, 0.1931e6, 98e3]);
     c.bench_function("modes/crh2", |b| b.iter(|| modes(black_box(&crh2))));
 }
 

@@ -68,7 +68,14 @@ pub struct GridOptions {
 
 impl Default for GridOptions {
     fn default() -> Self {
-        GridOptions { order: 5, panel_tol: 1e-4, max_ratio: 2.0, interior_designs: 24, pole_kappa: 2.0, pole_designs: 200 }
+        GridOptions {
+            order: 5,
+            panel_tol: 1e-4,
+            max_ratio: 2.0,
+            interior_designs: 24,
+            pole_kappa: 2.0,
+            pole_designs: 200,
+        }
     }
 }
 
@@ -141,8 +148,15 @@ impl Evaluation {
     }
     /// True when every output is finite.
     pub fn is_finite(&self) -> bool {
-        self.points.iter().all(|p| p.wz.is_finite() && p.a_rms.is_finite() && p.aw_wk.is_finite() && p.aw_wb.is_finite())
-            && self.secondary_stroke_rms.iter().chain(&self.primary_stroke_rms).chain(&self.wheel_load_rms).all(|x| x.is_finite())
+        self.points
+            .iter()
+            .all(|p| p.wz.is_finite() && p.a_rms.is_finite() && p.aw_wk.is_finite() && p.aw_wb.is_finite())
+            && self
+                .secondary_stroke_rms
+                .iter()
+                .chain(&self.primary_stroke_rms)
+                .chain(&self.wheel_load_rms)
+                .all(|x| x.is_finite())
     }
 }
 
@@ -160,7 +174,13 @@ pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
                 p0 = p1;
                 p1 = p2;
             }
-            let pn = if n == 0 { 1.0 } else if n == 1 { z } else { p1 };
+            let pn = if n == 0 {
+                1.0
+            } else if n == 1 {
+                z
+            } else {
+                p1
+            };
             let pn1 = if n == 1 { 1.0 } else { p0 };
             dp = n as f64 * (z * pn - pn1) / (z * z - 1.0);
             let dz = pn / dp;
@@ -287,9 +307,18 @@ impl Scenario {
             return Err(Error::invalid("speed", format!("{} km/h", spec.speed * 3.6), "a finite speed > 0"));
         }
         if !(spec.box_lo.is_finite() && spec.box_lo > 0.0 && spec.box_hi.is_finite() && spec.box_hi > spec.box_lo) {
-            return Err(Error::invalid("bounds", format!("{},{}", spec.box_lo, spec.box_hi), "0 < LO < HI (multiples of the baseline)"));
+            return Err(Error::invalid(
+                "bounds",
+                format!("{},{}", spec.box_lo, spec.box_hi),
+                "0 < LO < HI (multiples of the baseline)",
+            ));
         }
-        if opts.order < 1 || opts.panel_tol.is_nan() || opts.panel_tol <= 0.0 || opts.max_ratio.is_nan() || opts.max_ratio <= 1.0 {
+        if opts.order < 1
+            || opts.panel_tol.is_nan()
+            || opts.panel_tol <= 0.0
+            || opts.max_ratio.is_nan()
+            || opts.max_ratio <= 1.0
+        {
             return Err(Error::invalid("grid options", format!("{opts:?}"), "order ≥ 1, panel_tol > 0, max_ratio > 1"));
         }
         spec.spectrum.check_band(&spec.band)?;
@@ -331,7 +360,13 @@ impl Scenario {
             poles
                 .iter()
                 .map(|&(f, sigma)| {
-                    let dx = if f < a { a - f } else if f > b { f - b } else { 0.0 };
+                    let dx = if f < a {
+                        a - f
+                    } else if f > b {
+                        f - b
+                    } else {
+                        0.0
+                    };
                     (dx * dx + sigma * sigma).sqrt()
                 })
                 .fold(f64::INFINITY, f64::min)
@@ -370,10 +405,7 @@ impl Scenario {
             let f: Vec<[f64; 22]> = designs.iter().map(|v| sums_for(v, &fc).flat()).collect();
             (c, f)
         };
-        let mut state: Vec<(f64, f64, PanelSums)> =
-            panels.iter().map(|&(a, b)| {
-                (a, b, panel_sums(a, b))
-            }).collect();
+        let mut state: Vec<(f64, f64, PanelSums)> = panels.iter().map(|&(a, b)| (a, b, panel_sums(a, b))).collect();
         for _iteration in 0..40 {
             // Totals per design and output on the current (fine) estimate.
             let mut totals = vec![[0.0f64; 22]; designs.len()];
@@ -449,7 +481,13 @@ impl Scenario {
     pub fn evaluate_baseline_kernel(&self, design: &Suspension) -> Evaluation {
         let v = self.vehicle.with_suspension(*design);
         match v.blocks() {
-            Some(b) => self.finish(crate::response::freq::accumulate_baseline(&b, v.l_c, v.l_b, v.m_w.unwrap_or(0.0), &self.chunks)),
+            Some(b) => self.finish(crate::response::freq::accumulate_baseline(
+                &b,
+                v.l_c,
+                v.l_b,
+                v.m_w.unwrap_or(0.0),
+                &self.chunks,
+            )),
             None => self.evaluate_general(design),
         }
     }
@@ -490,11 +528,25 @@ pub fn evaluate_travel(design: &Suspension, scenario: &Scenario) -> Evaluation {
     let valid = design.to_array().iter().all(|x| x.is_finite() && *x > 0.0);
     let mut e = match (valid, v.blocks()) {
         (false, _) => return evaluate(design, scenario),
-        (true, Some(b)) => scenario.finish(crate::response::freq::accumulate_travel(&b, v.l_c, v.l_b, v.m_w.unwrap_or(0.0), &scenario.chunks)),
+        (true, Some(b)) => scenario.finish(crate::response::freq::accumulate_travel(
+            &b,
+            v.l_c,
+            v.l_b,
+            v.m_w.unwrap_or(0.0),
+            &scenario.chunks,
+        )),
         (true, None) => scenario.finish(accumulate_general(&v, &scenario.chunks)),
     };
     for p in e.points.iter_mut() {
-        *p = PointIndices { x_m: p.x_m, wz: f64::NAN, wz_seed: f64::NAN, a_rms: f64::NAN, aw_sperling: f64::NAN, aw_wk: f64::NAN, aw_wb: f64::NAN };
+        *p = PointIndices {
+            x_m: p.x_m,
+            wz: f64::NAN,
+            wz_seed: f64::NAN,
+            a_rms: f64::NAN,
+            aw_sperling: f64::NAN,
+            aw_wk: f64::NAN,
+            aw_wb: f64::NAN,
+        };
     }
     e
 }
@@ -507,7 +559,10 @@ pub fn evaluate(design: &Suspension, scenario: &Scenario) -> Evaluation {
     if !a.iter().all(|x| x.is_finite() && *x > 0.0) {
         let nan = f64::NAN;
         let mut e = Evaluation::default();
-        e.points.iter_mut().for_each(|p| *p = PointIndices { x_m: p.x_m, wz: nan, wz_seed: nan, a_rms: nan, aw_sperling: nan, aw_wk: nan, aw_wb: nan });
+        e.points.iter_mut().for_each(|p| {
+            *p =
+                PointIndices { x_m: p.x_m, wz: nan, wz_seed: nan, a_rms: nan, aw_sperling: nan, aw_wk: nan, aw_wb: nan }
+        });
         e.secondary_stroke_rms = [nan; 2];
         return e;
     }
@@ -536,7 +591,10 @@ mod tests {
         let sc = Scenario::prepare(&t.vehicle, &ScenarioSpec::default_at(t.service_speed)).unwrap();
         let d = t.baseline().scaled([0.6, 1.8, 1.4, 0.7]);
         let (a, b) = (evaluate(&d, &sc), evaluate_travel(&d, &sc));
-        assert_eq!(format!("{:?}", (a.secondary_stroke_rms, a.primary_stroke_rms, a.wheel_load_rms)), format!("{:?}", (b.secondary_stroke_rms, b.primary_stroke_rms, b.wheel_load_rms)));
+        assert_eq!(
+            format!("{:?}", (a.secondary_stroke_rms, a.primary_stroke_rms, a.wheel_load_rms)),
+            format!("{:?}", (b.secondary_stroke_rms, b.primary_stroke_rms, b.wheel_load_rms))
+        );
         assert!(b.points[0].wz.is_nan());
     }
 

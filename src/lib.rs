@@ -29,8 +29,8 @@ pub mod evaluate;
 pub mod excitation;
 pub mod model;
 pub mod optimize;
-pub mod sweep;
 pub mod report;
 pub mod response;
+pub mod sweep;
 
 pub use error::{Error, Result};

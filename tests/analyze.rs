@@ -156,7 +156,10 @@ fn psd_csv_errors_name_file_and_line() {
     let dir = tempfile::tempdir().unwrap();
     let no_header = dir.path().join("noheader.csv");
     std::fs::write(&no_header, "0.01, 1e-3\n0.1, 1e-5\n1.0, 1e-8\n").unwrap();
-    refused(&["analyze", "--train", "thalys", "--track", no_header.to_str().unwrap()], &["noheader.csv", "line", "omega_unit"]);
+    refused(
+        &["analyze", "--train", "thalys", "--track", no_header.to_str().unwrap()],
+        &["noheader.csv", "line", "omega_unit"],
+    );
     let malformed = dir.path().join("malformed.csv");
     std::fs::write(&malformed, "# omega_unit = rad/m\n# sided = one\n0.01, 1e-3\n0.1, abc\n1.0, 1e-8\n").unwrap();
     refused(&["analyze", "--train", "thalys", "--track", malformed.to_str().unwrap()], &["malformed.csv", "line 4"]);

@@ -19,7 +19,14 @@ fn outputs(e: &Evaluation) -> Vec<f64> {
 }
 
 fn check_box(lo: f64, hi: f64) {
-    let reference = GridOptions { order: 8, panel_tol: 1e-8, max_ratio: 1.2, interior_designs: 48, pole_kappa: 0.5, pole_designs: 400 };
+    let reference = GridOptions {
+        order: 8,
+        panel_tol: 1e-8,
+        max_ratio: 1.2,
+        interior_designs: 48,
+        pole_kappa: 0.5,
+        pole_designs: 400,
+    };
     for t in Train::all_builtin() {
         let mut spec = ScenarioSpec::default_at(t.service_speed);
         spec.box_lo = lo;
@@ -43,7 +50,11 @@ fn check_box(lo: f64, hi: f64) {
             let d = t.baseline().scaled(f);
             let (a, b) = (outputs(&evaluate(&d, &sc)), outputs(&evaluate(&d, &fine)));
             for (k, (x, y)) in a.iter().zip(&b).enumerate() {
-                assert!((x / y - 1.0).abs() < 1e-3, "{} box {lo}-{hi} factors {f:?} output {k}: {x} vs converged {y}", t.key);
+                assert!(
+                    (x / y - 1.0).abs() < 1e-3,
+                    "{} box {lo}-{hi} factors {f:?} output {k}: {x} vs converged {y}",
+                    t.key
+                );
             }
         }
     }

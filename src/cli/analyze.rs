@@ -26,13 +26,8 @@ pub struct AnalyzeArgs {
 
 /// Builds the scenario the flags describe (default box 0.5x-2x), checking every flag first.
 pub fn scenario_for(train: &Train, args: &ScenarioArgs, box_lo: f64, box_hi: f64) -> anyhow::Result<Scenario> {
-    let spec = ScenarioSpec {
-        speed: args.speed(train)?,
-        spectrum: args.spectrum()?,
-        band: args.band()?,
-        box_lo,
-        box_hi,
-    };
+    let spec =
+        ScenarioSpec { speed: args.speed(train)?, spectrum: args.spectrum()?, band: args.band()?, box_lo, box_hi };
     Ok(Scenario::prepare(&train.vehicle, &spec)?)
 }
 
@@ -63,7 +58,17 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
 pub fn run_trains() -> anyhow::Result<()> {
     println!(
         "{:<11} {:<42} {:>8} {:>8} {:>6} {:>9} {:>9} {:>9} {:>9} {:>8} {:>9}",
-        "key", "name", "m_c kg", "2l_c m", "2l_b m", "k1z N/m", "c1z Ns/m", "k2z N/m", "c2z Ns/m", "v km/h", "bounce Hz"
+        "key",
+        "name",
+        "m_c kg",
+        "2l_c m",
+        "2l_b m",
+        "k1z N/m",
+        "c1z Ns/m",
+        "k2z N/m",
+        "c2z Ns/m",
+        "v km/h",
+        "bounce Hz"
     );
     for t in Train::all_builtin() {
         let v = &t.vehicle;

@@ -68,7 +68,9 @@ impl TrainArgs {
             }
             (Some(key), None) if key == "all" => Ok(Train::all_builtin()),
             (Some(key), None) => Ok(vec![Train::builtin(key)?]),
-            (None, None) => bail!("no train given: use --train KEY (one of {}, all) or --config FILE", builtin_keys().join(", ")),
+            (None, None) => {
+                bail!("no train given: use --train KEY (one of {}, all) or --config FILE", builtin_keys().join(", "))
+            }
         }
     }
 

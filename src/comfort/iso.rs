@@ -45,30 +45,13 @@ impl Weighting {
 
     fn params(self) -> Params {
         match self {
-            Weighting::Wk => Params {
-                f1: 0.4,
-                f2: 100.0,
-                f3: 12.5,
-                f4: 12.5,
-                q4: 0.63,
-                step: Some((2.37, 0.91, 3.35, 0.91, 1.0)),
-            },
-            Weighting::Wb => Params {
-                f1: 0.4,
-                f2: 100.0,
-                f3: 16.0,
-                f4: 16.0,
-                q4: 0.63,
-                step: Some((2.5, 0.80, 4.0, 0.80, 1.024)),
-            },
-            Weighting::Wd => Params {
-                f1: 0.4,
-                f2: 100.0,
-                f3: 2.0,
-                f4: 2.0,
-                q4: 0.63,
-                step: None,
-            },
+            Weighting::Wk => {
+                Params { f1: 0.4, f2: 100.0, f3: 12.5, f4: 12.5, q4: 0.63, step: Some((2.37, 0.91, 3.35, 0.91, 1.0)) }
+            }
+            Weighting::Wb => {
+                Params { f1: 0.4, f2: 100.0, f3: 16.0, f4: 16.0, q4: 0.63, step: Some((2.5, 0.80, 4.0, 0.80, 1.024)) }
+            }
+            Weighting::Wd => Params { f1: 0.4, f2: 100.0, f3: 2.0, f4: 2.0, q4: 0.63, step: None },
         }
     }
 
@@ -86,18 +69,9 @@ impl Weighting {
         let p = self.params();
         let w = |f: f64| 2.0 * PI * f;
         let (w1, w2, w3, w4) = (w(p.f1), w(p.f2), w(p.f3), w(p.f4));
-        let hh = Rational {
-            num: vec![0.0, 0.0, 1.0],
-            den: vec![w1 * w1, SQRT_2 * w1, 1.0],
-        };
-        let hl = Rational {
-            num: vec![1.0],
-            den: vec![1.0, SQRT_2 / w2, 1.0 / (w2 * w2)],
-        };
-        let ht = Rational {
-            num: vec![1.0, 1.0 / w3],
-            den: vec![1.0, 1.0 / (p.q4 * w4), 1.0 / (w4 * w4)],
-        };
+        let hh = Rational { num: vec![0.0, 0.0, 1.0], den: vec![w1 * w1, SQRT_2 * w1, 1.0] };
+        let hl = Rational { num: vec![1.0], den: vec![1.0, SQRT_2 / w2, 1.0 / (w2 * w2)] };
+        let ht = Rational { num: vec![1.0, 1.0 / w3], den: vec![1.0, 1.0 / (p.q4 * w4), 1.0 / (w4 * w4)] };
         let mut h = hh.mul(&hl).mul(&ht);
         if let Some((f5, q5, f6, q6, k)) = p.step {
             let (w5, w6) = (w(f5), w(f6));
@@ -160,29 +134,19 @@ pub fn iso_comfort_label(aw_m_s2: f64) -> &'static str {
     if aw_m_s2.is_nan() {
         return "undefined";
     }
-    SCALE
-        .iter()
-        .find(|&&(lo, _)| aw_m_s2 >= lo)
-        .map_or("not uncomfortable", |&(_, l)| l)
+    SCALE.iter().find(|&&(lo, _)| aw_m_s2 >= lo).map_or("not uncomfortable", |&(_, l)| l)
 }
 
 /// EN 12299 comfort scale for an N_MV value `n` [1] (SPEC §3.3), lower bounds inclusive:
 /// < 1 "very comfortable", [1, 2) "comfortable", [2, 4) "medium", [4, 5) "uncomfortable",
 /// ≥ 5 "very uncomfortable". NaN gives "undefined".
 pub fn nmv_label(n: f64) -> &'static str {
-    const SCALE: [(f64, &str); 4] = [
-        (5.0, "very uncomfortable"),
-        (4.0, "uncomfortable"),
-        (2.0, "medium"),
-        (1.0, "comfortable"),
-    ];
+    const SCALE: [(f64, &str); 4] =
+        [(5.0, "very uncomfortable"), (4.0, "uncomfortable"), (2.0, "medium"), (1.0, "comfortable")];
     if n.is_nan() {
         return "undefined";
     }
-    SCALE
-        .iter()
-        .find(|&&(lo, _)| n >= lo)
-        .map_or("very comfortable", |&(_, l)| l)
+    SCALE.iter().find(|&&(lo, _)| n >= lo).map_or("very comfortable", |&(_, l)| l)
 }
 
 #[cfg(test)]
@@ -196,40 +160,22 @@ mod tests {
         for (n, want) in N.iter().zip(want) {
             let f = 10f64.powf(*n as f64 / 10.0);
             let got = w.magnitude(f);
-            assert!(
-                (got - want).abs() < 5e-4,
-                "{} at {f} Hz: {got} vs SPEC {want}",
-                w.name()
-            );
+            assert!((got - want).abs() < 5e-4, "{} at {f} Hz: {got} vs SPEC {want}", w.name());
             // The table is a 4-decimal rounding of the formula.
-            assert!(
-                (got - want).abs() <= 5.1e-5,
-                "{} at {f} Hz: {got} vs {want}",
-                w.name()
-            );
+            assert!((got - want).abs() <= 5.1e-5, "{} at {f} Hz: {got} vs {want}", w.name());
         }
     }
 
     /// SPEC §3.2 |Wk| table at the exact band centres, tolerance 5e-4.
     #[test]
     fn wk_matches_spec_table() {
-        check_table(
-            Weighting::Wk,
-            [
-                0.4188, 0.4825, 0.5308, 0.9648, 1.0374, 0.7743, 0.4031, 0.1339,
-            ],
-        );
+        check_table(Weighting::Wk, [0.4188, 0.4825, 0.5308, 0.9648, 1.0374, 0.7743, 0.4031, 0.1339]);
     }
 
     /// SPEC §3.2 |Wb| (EN 12299) table at the exact band centres, tolerance 5e-4.
     #[test]
     fn wb_matches_spec_table() {
-        check_table(
-            Weighting::Wb,
-            [
-                0.3359, 0.3911, 0.4362, 0.8183, 1.0557, 0.9227, 0.5288, 0.1760,
-            ],
-        );
+        check_table(Weighting::Wb, [0.3359, 0.3911, 0.4362, 0.8183, 1.0557, 0.9227, 0.5288, 0.1760]);
     }
 
     /// The factored magnitude and the expanded rational function are the same function
@@ -242,11 +188,7 @@ mod tests {
             for i in 0..=500 {
                 let f = 0.01 * 10f64.powf(i as f64 / 100.0);
                 let (a, b) = (w.magnitude(f), h.magnitude_at_hz(f));
-                assert!(
-                    (a / b - 1.0).abs() < 1e-10,
-                    "{} at {f} Hz: {a} vs {b}",
-                    w.name()
-                );
+                assert!((a / b - 1.0).abs() < 1e-10, "{} at {f} Hz: {a} vs {b}", w.name());
                 assert!((w.magnitude_squared(f) / (a * a) - 1.0).abs() < 1e-12);
             }
         }

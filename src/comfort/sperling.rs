@@ -45,11 +45,7 @@ pub fn bv(f_hz: f64) -> f64 {
 /// D is Hurwitz (1.563 · 0.2777 > 0.0368), N has a zero at s = 0 (no response to a constant).
 pub fn bv_filter() -> Rational {
     let num = BV_NUM.iter().map(|&c| BV_GAIN * c).collect();
-    Rational {
-        num,
-        den: BV_DEN.to_vec(),
-    }
-    .scaled_variable(2.0 * std::f64::consts::PI)
+    Rational { num, den: BV_DEN.to_vec() }.scaled_variable(2.0 * std::f64::consts::PI)
 }
 
 /// Comfort correction F(f) [1] of Sperling's law, vertical direction (SPEC §3.1), at `f_hz` [Hz]:
@@ -106,10 +102,7 @@ pub fn sperling_scale_label(w: f64) -> &'static str {
     if w.is_nan() {
         return "undefined";
     }
-    SCALE
-        .iter()
-        .find(|&&(lo, _)| w >= lo)
-        .map_or("not noticeable", |&(_, label)| label)
+    SCALE.iter().find(|&&(lo, _)| w >= lo).map_or("not noticeable", |&(_, label)| label)
 }
 
 /// Vehicle ride-quality grade of a passenger car (GB 5599 practice, SPEC §3.1):
@@ -149,10 +142,7 @@ mod tests {
             let got = bv(f);
             assert!((got - want).abs() < 5e-4, "B_v({f}) = {got}, SPEC {want}");
             // Tighter: the table is a 4-decimal rounding of the formula.
-            assert!(
-                (got - want).abs() <= 5.1e-5,
-                "B_v({f}) = {got}, SPEC {want} (rounding)"
-            );
+            assert!((got - want).abs() <= 5.1e-5, "B_v({f}) = {got}, SPEC {want} (rounding)");
         }
     }
 
@@ -190,22 +180,12 @@ mod tests {
     /// a_w = B_v(f) · A / √2 (rms of a weighted sine) 1.611 / 2.393 / 3.039. Tolerance 1e-3.
     #[test]
     fn single_sinusoids_match_spec() {
-        let cases = [
-            (1.0, 0.10, 1.598, 1.611),
-            (2.0, 0.30, 2.381, 2.393),
-            (5.0, 0.50, 3.041, 3.039),
-        ];
+        let cases = [(1.0, 0.10, 1.598, 1.611), (2.0, 0.30, 2.381, 2.393), (5.0, 0.50, 3.041, 3.039)];
         for (f, a, law, psd) in cases {
             let w_law = sperling_law(f, a);
-            assert!(
-                (w_law - law).abs() < 1e-3,
-                "law at {f} Hz: {w_law} vs {law}"
-            );
+            assert!((w_law - law).abs() < 1e-3, "law at {f} Hz: {w_law} vs {law}");
             let w_psd = wz_from_rms(bv(f) * a / std::f64::consts::SQRT_2);
-            assert!(
-                (w_psd - psd).abs() < 1e-3,
-                "PSD form at {f} Hz: {w_psd} vs {psd}"
-            );
+            assert!((w_psd - psd).abs() < 1e-3, "PSD form at {f} Hz: {w_psd} vs {psd}");
         }
         // SPEC §3.1 closed form of the constant: 0.896 · 100^0.3 = 3.567 with a in m/s².
         let w_si = 0.896 * 100f64.powf(0.3) * (0.1f64.powi(3) * 0.325).powf(0.1);
@@ -236,29 +216,14 @@ mod tests {
         assert_eq!(sperling_scale_label(1.0), "just noticeable");
         assert_eq!(sperling_scale_label(1.999), "just noticeable");
         assert_eq!(sperling_scale_label(2.0), "clearly noticeable");
-        assert_eq!(
-            sperling_scale_label(2.5),
-            "more pronounced but not unpleasant"
-        );
-        assert_eq!(
-            sperling_scale_label(2.999),
-            "more pronounced but not unpleasant"
-        );
-        assert_eq!(
-            sperling_scale_label(3.0),
-            "strong, irregular, still tolerable"
-        );
+        assert_eq!(sperling_scale_label(2.5), "more pronounced but not unpleasant");
+        assert_eq!(sperling_scale_label(2.999), "more pronounced but not unpleasant");
+        assert_eq!(sperling_scale_label(3.0), "strong, irregular, still tolerable");
         assert_eq!(sperling_scale_label(3.25), "very irregular");
         assert_eq!(sperling_scale_label(3.49), "very irregular");
         assert_eq!(sperling_scale_label(3.5), "extremely irregular, unpleasant");
-        assert_eq!(
-            sperling_scale_label(4.0),
-            "extremely unpleasant, prolonged exposure harmful"
-        );
-        assert_eq!(
-            sperling_scale_label(9.0),
-            "extremely unpleasant, prolonged exposure harmful"
-        );
+        assert_eq!(sperling_scale_label(4.0), "extremely unpleasant, prolonged exposure harmful");
+        assert_eq!(sperling_scale_label(9.0), "extremely unpleasant, prolonged exposure harmful");
         assert_eq!(sperling_scale_label(f64::NAN), "undefined");
     }
 

@@ -10,9 +10,7 @@ use std::f64::consts::PI;
 /// Ω_c of the FRA spectra (SPEC §2.2) [rad/m].
 const FRA_OMEGA_C: f64 = 0.8245;
 /// A_v of FRA classes 1 … 6 (SPEC §2.2) [m²·rad/m].
-const FRA_A_V: [f64; 6] = [
-    1.2107e-4, 1.0181e-4, 0.6816e-4, 0.5376e-4, 0.2095e-4, 0.0339e-4,
-];
+const FRA_A_V: [f64; 6] = [1.2107e-4, 1.0181e-4, 0.6816e-4, 0.5376e-4, 0.2095e-4, 0.0339e-4];
 /// Speed limits of FRA classes 1 … 6 for passenger trains [km/h] (15, 30, 60, 80, 90, 110 mph).
 const FRA_MAX_SPEED_KMH: [f64; 6] = [24.0, 48.0, 97.0, 129.0, 145.0, 177.0];
 /// Relative slack allowed when checking that a band lies inside a table's range (rounding of
@@ -47,10 +45,7 @@ impl WavelengthBand {
 
     /// The default band, λ 1–150 m (SPEC §2.1).
     pub fn default_band() -> Self {
-        WavelengthBand {
-            min_m: 1.0,
-            max_m: 150.0,
-        }
+        WavelengthBand { min_m: 1.0, max_m: 150.0 }
     }
 
     /// (Ω_min, Ω_max) = (2π/λ_max, 2π/λ_min) [rad/m].
@@ -110,11 +105,7 @@ fn power_law_integral(a: f64, b: f64, s_a: f64, k: f64) -> f64 {
     let l = (b / a).ln();
     let m = k + 1.0;
     let ml = m * l;
-    let factor = if ml.abs() < 1e-12 {
-        l * (1.0 + 0.5 * ml)
-    } else {
-        ml.exp_m1() / m
-    };
+    let factor = if ml.abs() < 1e-12 { l * (1.0 + 0.5 * ml) } else { ml.exp_m1() / m };
     s_a * a * factor
 }
 
@@ -125,34 +116,18 @@ fn atan_diff(x1: f64, x2: f64) -> f64 {
 
 impl TrackSpectrum {
     /// The names accepted by [`TrackSpectrum::named`].
-    pub const KNOWN: &'static [&'static str] = &[
-        "german-low",
-        "german-high",
-        "fra-1",
-        "fra-2",
-        "fra-3",
-        "fra-4",
-        "fra-5",
-        "fra-6",
-    ];
+    pub const KNOWN: &'static [&'static str] =
+        &["german-low", "german-high", "fra-1", "fra-2", "fra-3", "fra-4", "fra-5", "fra-6"];
 
     /// The built-in spectrum called `name` (case-insensitive): one of [`Self::KNOWN`].
     pub fn named(name: &str) -> Result<Self> {
         let key = name.trim().to_ascii_lowercase();
-        let german = |name, a_v| TrackSpectrum::German {
-            name,
-            a_v,
-            omega_c: 0.8246,
-            omega_r: 0.0206,
-        };
+        let german = |name, a_v| TrackSpectrum::German { name, a_v, omega_c: 0.8246, omega_r: 0.0206 };
         match key.as_str() {
             "german-low" => Ok(german("german-low", 4.032e-7)),
             "german-high" => Ok(german("german-high", 1.080e-6)),
             _ => {
-                let class = key
-                    .strip_prefix("fra-")
-                    .and_then(|c| c.parse::<u8>().ok())
-                    .filter(|c| (1..=6).contains(c));
+                let class = key.strip_prefix("fra-").and_then(|c| c.parse::<u8>().ok()).filter(|c| (1..=6).contains(c));
                 match class {
                     Some(class) => Ok(TrackSpectrum::Fra {
                         class,
@@ -225,22 +200,13 @@ impl TrackSpectrum {
                     _ => continue,
                 };
                 let Some(v) = parsed else {
-                    return Err(err(
-                        line,
-                        format!("{key} = '{value}' is not allowed: {allowed}"),
-                    ));
+                    return Err(err(line, format!("{key} = '{value}' is not allowed: {allowed}")));
                 };
                 if !omega.is_empty() {
-                    return Err(err(
-                        line,
-                        format!("header key {key} after the first data row"),
-                    ));
+                    return Err(err(line, format!("header key {key} after the first data row")));
                 }
                 if slot.is_some_and(|old| old != v) {
-                    return Err(err(
-                        line,
-                        format!("header key {key} given twice, differently"),
-                    ));
+                    return Err(err(line, format!("header key {key} given twice, differently")));
                 }
                 *slot = Some(v);
                 continue;
@@ -255,41 +221,25 @@ impl TrackSpectrum {
                 ));
             }
             if two_sided.is_none() {
-                return Err(err(
-                    line,
-                    "data row before the header line '# sided = one' or '# sided = two'".into(),
-                ));
+                return Err(err(line, "data row before the header line '# sided = one' or '# sided = two'".into()));
             }
             let fields: Vec<&str> = t.split(',').map(str::trim).collect();
             let nums: Option<Vec<f64>> = if fields.len() == 2 {
-                fields
-                    .iter()
-                    .map(|x| x.parse::<f64>().ok().filter(|v| v.is_finite()))
-                    .collect()
+                fields.iter().map(|x| x.parse::<f64>().ok().filter(|v| v.is_finite())).collect()
             } else {
                 None
             };
             let Some(nums) = nums else {
-                return Err(err(
-                    line,
-                    format!("expected two finite numbers 'spatial frequency, S', found '{t}'"),
-                ));
+                return Err(err(line, format!("expected two finite numbers 'spatial frequency, S', found '{t}'")));
             };
             let (n, sv) = (nums[0], nums[1]);
             if n <= 0.0 {
-                return Err(err(
-                    line,
-                    format!("spatial frequency {n} is not allowed: must be > 0"),
-                ));
+                return Err(err(line, format!("spatial frequency {n} is not allowed: must be > 0")));
             }
             if sv <= 0.0 {
                 return Err(err(line, format!("S = {sv} is not allowed: must be > 0")));
             }
-            let (w, mut sw) = if cycles == Some(true) {
-                (2.0 * PI * n, sv / (2.0 * PI))
-            } else {
-                (n, sv)
-            };
+            let (w, mut sw) = if cycles == Some(true) { (2.0 * PI * n, sv / (2.0 * PI)) } else { (n, sv) };
             if two_sided == Some(true) {
                 sw *= 2.0;
             }
@@ -313,16 +263,9 @@ impl TrackSpectrum {
             return Err(err(1, format!("missing header line {which}")));
         }
         if omega.len() < 2 {
-            return Err(err(
-                last_line.max(1),
-                format!("{} data row(s); at least 2 are needed", omega.len()),
-            ));
+            return Err(err(last_line.max(1), format!("{} data row(s); at least 2 are needed", omega.len())));
         }
-        Ok(TrackSpectrum::Tabulated {
-            name: source_name.to_string(),
-            omega,
-            s,
-        })
+        Ok(TrackSpectrum::Tabulated { name: source_name.to_string(), omega, s })
     }
 
     /// Name for outputs: "german-low", "fra-6", or the tabulated spectrum's source name.
@@ -343,15 +286,10 @@ impl TrackSpectrum {
         }
         let w2 = omega * omega;
         match self {
-            TrackSpectrum::German {
-                a_v,
-                omega_c,
-                omega_r,
-                ..
-            } => a_v * omega_c * omega_c / ((w2 + omega_r * omega_r) * (w2 + omega_c * omega_c)),
-            TrackSpectrum::Fra { a_v, omega_c, .. } => {
-                0.25 * a_v * omega_c * omega_c / (w2 * (w2 + omega_c * omega_c))
+            TrackSpectrum::German { a_v, omega_c, omega_r, .. } => {
+                a_v * omega_c * omega_c / ((w2 + omega_r * omega_r) * (w2 + omega_c * omega_c))
             }
+            TrackSpectrum::Fra { a_v, omega_c, .. } => 0.25 * a_v * omega_c * omega_c / (w2 * (w2 + omega_c * omega_c)),
             TrackSpectrum::Tabulated { omega: om, s, .. } => {
                 if om.len() < 2 || s.len() != om.len() {
                     return 0.0;
@@ -385,10 +323,7 @@ impl TrackSpectrum {
             if lo < first * (1.0 - RANGE_SLACK) || hi > last * (1.0 + RANGE_SLACK) {
                 return Err(Error::invalid(
                     "wavelength band",
-                    format!(
-                        "{} to {} m (Omega {:.6} to {:.6} rad/m)",
-                        band.min_m, band.max_m, lo, hi
-                    ),
+                    format!("{} to {} m (Omega {:.6} to {:.6} rad/m)", band.min_m, band.max_m, lo, hi),
                     format!(
                         "a band inside the range of the table '{name}': wavelengths {:.6} to \
                          {:.6} m (Omega {:.6} to {:.6} rad/m)",
@@ -422,9 +357,7 @@ impl TrackSpectrum {
     /// 145, 177 km/h), above which the class is not defined (warn); `None` for other spectra.
     pub fn max_speed_kmh(&self) -> Option<f64> {
         match self {
-            TrackSpectrum::Fra { class, .. } => FRA_MAX_SPEED_KMH
-                .get(usize::from(*class).wrapping_sub(1))
-                .copied(),
+            TrackSpectrum::Fra { class, .. } => FRA_MAX_SPEED_KMH.get(usize::from(*class).wrapping_sub(1)).copied(),
             _ => None,
         }
     }
@@ -439,16 +372,10 @@ impl TrackSpectrum {
             return 0.0;
         }
         match self {
-            TrackSpectrum::German {
-                a_v,
-                omega_c,
-                omega_r,
-                ..
-            } => {
+            TrackSpectrum::German { a_v, omega_c, omega_r, .. } => {
                 // 1/((x+r²)(x+c²)) = (1/(x+r²) − 1/(x+c²)) / (c² − r²), x = Ω².
                 let (c, r) = (*omega_c, *omega_r);
-                a_v * c * c / (c * c - r * r)
-                    * (atan_diff(lo / r, hi / r) / r - atan_diff(lo / c, hi / c) / c)
+                a_v * c * c / (c * c - r * r) * (atan_diff(lo / r, hi / r) / r - atan_diff(lo / c, hi / c) / c)
             }
             TrackSpectrum::Fra { a_v, omega_c, .. } => {
                 // Ω_c²/(Ω²(Ω²+Ω_c²)) = 1/Ω² − 1/(Ω²+Ω_c²).
@@ -500,10 +427,7 @@ mod tests {
         ];
         for (name, lo, hi, want, tol) in cases {
             let got = rms_mm(name, &band(lo, hi));
-            assert!(
-                (got / want - 1.0).abs() < tol,
-                "{name} {lo}-{hi} m: {got} mm vs SPEC {want}"
-            );
+            assert!((got / want - 1.0).abs() < tol, "{name} {lo}-{hi} m: {got} mm vs SPEC {want}");
         }
     }
 
@@ -545,21 +469,15 @@ mod tests {
     #[test]
     fn variance_is_conserved_in_the_temporal_psd() {
         let b = WavelengthBand::default_band();
-        let mut spectra: Vec<TrackSpectrum> = ["german-low", "fra-6"]
-            .iter()
-            .map(|n| TrackSpectrum::named(n).unwrap())
-            .collect();
+        let mut spectra: Vec<TrackSpectrum> =
+            ["german-low", "fra-6"].iter().map(|n| TrackSpectrum::named(n).unwrap()).collect();
         spectra.push(german_low_table());
         for sp in &spectra {
             for v in [50.0, 83.3] {
                 let (f_lo, f_hi) = b.freq_range_hz(v);
                 let q = simpson_log(|f| sp.temporal_psd(f, v, &b), f_lo, f_hi, 20_000);
                 let var = sp.variance(&b);
-                assert!(
-                    (q / var - 1.0).abs() < 1e-6,
-                    "{} at {v} m/s: {q} vs {var}",
-                    sp.name()
-                );
+                assert!((q / var - 1.0).abs() < 1e-6, "{} at {v} m/s: {q} vs {var}", sp.name());
             }
         }
         // Zero outside the excited band (SPEC §2.1).
@@ -631,11 +549,7 @@ mod tests {
 
     fn parse_err_line(text: &str) -> (usize, String) {
         match TrackSpectrum::from_csv_str(text, "track.csv") {
-            Err(Error::Parse {
-                source_name,
-                line,
-                message,
-            }) => {
+            Err(Error::Parse { source_name, line, message }) => {
                 assert_eq!(source_name, "track.csv");
                 (line, message)
             }
@@ -650,10 +564,7 @@ mod tests {
         // Missing header keys (data row before the header is complete).
         let (line, msg) = parse_err_line("# sided = one\n0.1, 1e-6\n1.0, 1e-7\n");
         assert_eq!(line, 2);
-        assert!(
-            msg.contains("omega_unit") && msg.contains("cycle/m"),
-            "{msg}"
-        );
+        assert!(msg.contains("omega_unit") && msg.contains("cycle/m"), "{msg}");
         let (line, msg) = parse_err_line("# omega_unit = rad/m\n\n0.1, 1e-6\n");
         assert_eq!(line, 3);
         assert!(msg.contains("sided") && msg.contains("two"), "{msg}");
@@ -689,9 +600,7 @@ mod tests {
     #[test]
     fn csv_units_convert_to_the_internal_convention() {
         let text = "# omega_unit = cycle/m\n# sided = two\n0.1, 2.0\n1.0, 4.0\n";
-        let TrackSpectrum::Tabulated { omega, s, .. } =
-            TrackSpectrum::from_csv_str(text, "t.csv").unwrap()
-        else {
+        let TrackSpectrum::Tabulated { omega, s, .. } = TrackSpectrum::from_csv_str(text, "t.csv").unwrap() else {
             panic!("not tabulated")
         };
         assert!((omega[0] - 0.2 * PI).abs() < 1e-15 && (omega[1] - 2.0 * PI).abs() < 1e-14);
@@ -706,43 +615,21 @@ mod tests {
         let tab = TrackSpectrum::from_csv_str(text, "short.csv").unwrap();
         tab.check_band(&band(2.5, 60.0)).unwrap();
         let e = tab.check_band(&WavelengthBand::default_band()).unwrap_err();
-        let Error::InvalidParameter {
-            name,
-            value,
-            allowed,
-        } = &e
-        else {
-            panic!("{e:?}")
-        };
+        let Error::InvalidParameter { name, value, allowed } = &e else { panic!("{e:?}") };
         assert_eq!(name, "wavelength band");
-        assert!(
-            value.contains("1 to 150 m") && value.contains("rad/m"),
-            "{value}"
-        );
+        assert!(value.contains("1 to 150 m") && value.contains("rad/m"), "{value}");
         assert!(allowed.contains("short.csv") && allowed.contains("2.094395 to 62.831853 m"));
         assert!(allowed.contains("0.100000 to 3.000000 rad/m"), "{allowed}");
         // Built-in spectra accept any valid band.
-        TrackSpectrum::named("german-low")
-            .unwrap()
-            .check_band(&band(0.1, 1000.0))
-            .unwrap();
+        TrackSpectrum::named("german-low").unwrap().check_band(&band(0.1, 1000.0)).unwrap();
     }
 
     /// Band validation, ranges (SPEC §2.1: Ω = 2π/λ, f = v/λ) and the default band.
     #[test]
     fn wavelength_band_validation_and_ranges() {
-        for (lo, hi) in [
-            (0.0, 150.0),
-            (-1.0, 150.0),
-            (150.0, 1.0),
-            (5.0, 5.0),
-            (1.0, f64::INFINITY),
-            (f64::NAN, 2.0),
-        ] {
+        for (lo, hi) in [(0.0, 150.0), (-1.0, 150.0), (150.0, 1.0), (5.0, 5.0), (1.0, f64::INFINITY), (f64::NAN, 2.0)] {
             let e = WavelengthBand::new(lo, hi).unwrap_err();
-            assert!(
-                matches!(&e, Error::InvalidParameter { name, .. } if name == "wavelength band")
-            );
+            assert!(matches!(&e, Error::InvalidParameter { name, .. } if name == "wavelength band"));
         }
         let b = WavelengthBand::default_band();
         assert_eq!(b, band(1.0, 150.0));
@@ -750,14 +637,8 @@ mod tests {
         assert!((w0 - 2.0 * PI / 150.0).abs() < 1e-15 && (w1 - 2.0 * PI).abs() < 1e-15);
         let (f0, f1) = b.freq_range_hz(75.0);
         assert!((f0 - 0.5).abs() < 1e-15 && (f1 - 75.0).abs() < 1e-15);
-        let invalid = WavelengthBand {
-            min_m: 10.0,
-            max_m: 1.0,
-        };
-        assert!(TrackSpectrum::named("fra-6")
-            .unwrap()
-            .check_band(&invalid)
-            .is_err());
+        let invalid = WavelengthBand { min_m: 10.0, max_m: 1.0 };
+        assert!(TrackSpectrum::named("fra-6").unwrap().check_band(&invalid).is_err());
     }
 
     /// Names, the unknown-name error and the FRA speed limits (15 … 110 mph in km/h).
@@ -766,19 +647,12 @@ mod tests {
         for name in TrackSpectrum::KNOWN {
             assert_eq!(TrackSpectrum::named(name).unwrap().name(), *name);
         }
-        assert_eq!(
-            TrackSpectrum::named("German-Low").unwrap().name(),
-            "german-low"
-        );
+        assert_eq!(TrackSpectrum::named("German-Low").unwrap().name(), "german-low");
         for bad in ["fra-0", "fra-7", "german", ""] {
             let e = TrackSpectrum::named(bad).unwrap_err();
-            let Error::UnknownName { kind, known, .. } = &e else {
-                panic!("{e:?}")
-            };
+            let Error::UnknownName { kind, known, .. } = &e else { panic!("{e:?}") };
             assert_eq!(kind, "track");
-            assert!(
-                known.contains("german-low") && known.contains("fra-6") && known.contains("CSV")
-            );
+            assert!(known.contains("german-low") && known.contains("fra-6") && known.contains("CSV"));
         }
         let limits = [24.0, 48.0, 97.0, 129.0, 145.0, 177.0];
         let mph = [15.0, 30.0, 60.0, 80.0, 90.0, 110.0];
@@ -786,15 +660,8 @@ mod tests {
             let sp = TrackSpectrum::named(&format!("fra-{}", c + 1)).unwrap();
             let got = sp.max_speed_kmh().unwrap();
             assert!((got - kmh).abs() < 1e-12);
-            assert!(
-                (got - m * 1.609344).abs() < 0.5,
-                "class {}: {got} vs {m} mph",
-                c + 1
-            );
+            assert!((got - m * 1.609344).abs() < 0.5, "class {}: {got} vs {m} mph", c + 1);
         }
-        assert!(TrackSpectrum::named("german-high")
-            .unwrap()
-            .max_speed_kmh()
-            .is_none());
+        assert!(TrackSpectrum::named("german-high").unwrap().max_speed_kmh().is_none());
     }
 }

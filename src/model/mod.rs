@@ -200,7 +200,11 @@ impl Vehicle {
             }
         }
         if self.l_b >= self.l_c {
-            return Err(Error::invalid("l_b", self.l_b, format!("less than l_c = {} m (the bogies would overlap)", self.l_c)));
+            return Err(Error::invalid(
+                "l_b",
+                self.l_b,
+                format!("less than l_c = {} m (the bogies would overlap)", self.l_c),
+            ));
         }
         Ok(self)
     }
@@ -330,13 +334,8 @@ impl Vehicle {
             k_in: 4.0 * k1,
             c_in: 4.0 * c1,
         };
-        let bogie_pitch = Block1 {
-            m: self.i_b,
-            k: 2.0 * lb * lb * k1,
-            c: 2.0 * lb * lb * c1,
-            k_in: lb * k1,
-            c_in: lb * c1,
-        };
+        let bogie_pitch =
+            Block1 { m: self.i_b, k: 2.0 * lb * lb * k1, c: 2.0 * lb * lb * c1, k_in: lb * k1, c_in: lb * c1 };
         Some(Blocks { bounce, pitch, bogie_pitch })
     }
 }

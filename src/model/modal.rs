@@ -120,19 +120,13 @@ impl Modes {
 
     /// The largest |λ| over all damped entries [rad/s] (0 when there are none).
     pub fn eigenvalues_max_abs(&self) -> f64 {
-        self.damped
-            .iter()
-            .map(|m| 2.0 * PI * m.freq_hz)
-            .fold(0.0, f64::max)
+        self.damped.iter().map(|m| 2.0 * PI * m.freq_hz).fold(0.0, f64::max)
     }
 
     /// The largest Re λ over all damped entries [1/s] (−∞ when there are none); negative for a
     /// stable vehicle.
     pub fn max_real_part(&self) -> f64 {
-        self.damped
-            .iter()
-            .map(|m| m.eigenvalue().re)
-            .fold(f64::NEG_INFINITY, f64::max)
+        self.damped.iter().map(|m| m.eigenvalue().re).fold(f64::NEG_INFINITY, f64::max)
     }
 }
 
@@ -146,25 +140,13 @@ pub fn modes(vehicle: &Vehicle) -> Modes {
     let mut undamped = Vec::with_capacity(6);
     let mut damped = Vec::with_capacity(12);
     let pairs = [
-        (
-            &blocks.bounce,
-            kind::BODY_BOUNCE,
-            kind::BOGIE_BOUNCE_IN_PHASE,
-        ),
-        (
-            &blocks.pitch,
-            kind::BODY_PITCH,
-            kind::BOGIE_BOUNCE_ANTI_PHASE,
-        ),
+        (&blocks.bounce, kind::BODY_BOUNCE, kind::BOGIE_BOUNCE_IN_PHASE),
+        (&blocks.pitch, kind::BODY_PITCH, kind::BOGIE_BOUNCE_ANTI_PHASE),
     ];
     for (b, body, bogie) in pairs {
         let label = |share: f64| if share > 0.5 { body } else { bogie };
         for (omega2, share) in undamped_pair(b) {
-            undamped.push(UndampedMode {
-                kind: label(share),
-                freq_hz: omega2.sqrt() / (2.0 * PI),
-                body_share: share,
-            });
+            undamped.push(UndampedMode { kind: label(share), freq_hz: omega2.sqrt() / (2.0 * PI), body_share: share });
         }
         for lambda in pair_eigenvalues(b) {
             if let Some(lambda) = reported(lambda) {
@@ -175,11 +157,7 @@ pub fn modes(vehicle: &Vehicle) -> Modes {
     }
     let bp = &blocks.bogie_pitch;
     for name in [kind::BOGIE_PITCH_FRONT, kind::BOGIE_PITCH_REAR] {
-        undamped.push(UndampedMode {
-            kind: name,
-            freq_hz: (bp.k / bp.m).sqrt() / (2.0 * PI),
-            body_share: 0.0,
-        });
+        undamped.push(UndampedMode { kind: name, freq_hz: (bp.k / bp.m).sqrt() / (2.0 * PI), body_share: 0.0 });
         for lambda in scalar_eigenvalues(bp) {
             if let Some(lambda) = reported(lambda) {
                 damped.push(damped_mode(name, lambda, 0.0));
@@ -262,11 +240,7 @@ fn undamped_pair(b: &Block2) -> [(f64, f64); 2] {
     [s_lo, s_hi].map(|s| {
         // (K − s M) φ = 0: φ from whichever row has the larger entries.
         let (a, c) = (k11 - s * m1, k22 - s * m2);
-        let (p1, p2) = if a.abs() >= c.abs() {
-            (k12, a)
-        } else {
-            (c, k12)
-        };
+        let (p1, p2) = if a.abs() >= c.abs() { (k12, a) } else { (c, k12) };
         (s, share(b.m, p1 * p1, p2 * p2))
     })
 }
@@ -336,11 +310,7 @@ fn cubic_largest_root(e2: f64, e1: f64, e0: f64) -> f64 {
         }
     } else {
         let r = (-p / 3.0).sqrt();
-        let cos3 = if r > 0.0 {
-            (-0.5 * q / (r * r * r)).clamp(-1.0, 1.0)
-        } else {
-            0.0
-        };
+        let cos3 = if r > 0.0 { (-0.5 * q / (r * r * r)).clamp(-1.0, 1.0) } else { 0.0 };
         2.0 * r * (cos3.acos() / 3.0).cos()
     };
     let mut x = t - sh;
@@ -371,11 +341,7 @@ fn quartic_roots(a4: f64, a3: f64, a2: f64, a1: f64, a0: f64) -> [C64; 4] {
     let c = a1 / (a4 * w0 * w0 * w0);
     let d = a0 / (a4 * (w0 * w0) * (w0 * w0));
     let reversed = a.abs() > c.abs();
-    let (mut roots, pair) = if reversed {
-        ferrari(c / d, b / d, a / d, 1.0 / d)
-    } else {
-        ferrari(a, b, c, d)
-    };
+    let (mut roots, pair) = if reversed { ferrari(c / d, b / d, a / d, 1.0 / d) } else { ferrari(a, b, c, d) };
     for (i, is_pair) in pair.into_iter().enumerate() {
         if is_pair {
             let mut mu = roots[2 * i];
@@ -433,12 +399,7 @@ const MAX_POLISH: usize = 8;
 /// Newton steps on the monic quartic μ⁴ + a μ³ + b μ² + c μ + d at a real root; a step is kept
 /// only when it reduces |p|, and the iteration stops at a relative step of 1e-15.
 fn polish_real(mut x: f64, a: f64, b: f64, c: f64, d: f64) -> f64 {
-    let eval = |x: f64| {
-        (
-            (((x + a) * x + b) * x + c) * x + d,
-            ((4.0 * x + 3.0 * a) * x + 2.0 * b) * x + c,
-        )
-    };
+    let eval = |x: f64| ((((x + a) * x + b) * x + c) * x + d, ((4.0 * x + 3.0 * a) * x + 2.0 * b) * x + c);
     let (mut f, mut df) = eval(x);
     for _ in 0..MAX_POLISH {
         if f == 0.0 || df == 0.0 {
@@ -462,12 +423,7 @@ fn polish_real(mut x: f64, a: f64, b: f64, c: f64, d: f64) -> f64 {
 
 /// [`polish_real`] for a complex root.
 fn polish_complex(mut x: C64, a: f64, b: f64, c: f64, d: f64) -> C64 {
-    let eval = |x: C64| {
-        (
-            (((x + a) * x + b) * x + c) * x + d,
-            ((x * 4.0 + 3.0 * a) * x + 2.0 * b) * x + c,
-        )
-    };
+    let eval = |x: C64| ((((x + a) * x + b) * x + c) * x + d, ((x * 4.0 + 3.0 * a) * x + 2.0 * b) * x + c);
     let (mut f, mut df) = eval(x);
     for _ in 0..MAX_POLISH {
         if f.norm_sqr() == 0.0 || df.norm_sqr() == 0.0 {
@@ -510,21 +466,10 @@ fn label_general(e: [f64; 6]) -> (&'static str, f64) {
     let total: f64 = e.iter().sum();
     let body = (e[0] + e[1]) / total;
     if body > 0.5 {
-        return (
-            if e[0] >= e[1] {
-                kind::BODY_BOUNCE
-            } else {
-                kind::BODY_PITCH
-            },
-            body,
-        );
+        return (if e[0] >= e[1] { kind::BODY_BOUNCE } else { kind::BODY_PITCH }, body);
     }
-    let names = [
-        kind::BOGIE_BOUNCE_IN_PHASE,
-        kind::BOGIE_BOUNCE_ANTI_PHASE,
-        kind::BOGIE_PITCH_FRONT,
-        kind::BOGIE_PITCH_REAR,
-    ];
+    let names =
+        [kind::BOGIE_BOUNCE_IN_PHASE, kind::BOGIE_BOUNCE_ANTI_PHASE, kind::BOGIE_PITCH_FRONT, kind::BOGIE_PITCH_REAR];
     let mut best = 0;
     for i in 1..4 {
         if e[2 + i] > e[2 + best] {
@@ -549,15 +494,9 @@ pub fn modes_general(vehicle: &Vehicle) -> Modes {
     let eig = SymmetricEigen::new(k_tilde);
     let mut undamped = Vec::with_capacity(6);
     for i in 0..6 {
-        let phi = SVector::<C64, 6>::from_fn(|r, _| {
-            C64::new(eig.eigenvectors[(r, i)] * inv_sqrt_m[r], 0.0)
-        });
+        let phi = SVector::<C64, 6>::from_fn(|r, _| C64::new(eig.eigenvectors[(r, i)] * inv_sqrt_m[r], 0.0));
         let (kind, body_share) = label_general(energy_groups(vehicle, &phi));
-        undamped.push(UndampedMode {
-            kind,
-            freq_hz: eig.eigenvalues[i].max(0.0).sqrt() / (2.0 * PI),
-            body_share,
-        });
+        undamped.push(UndampedMode { kind, freq_hz: eig.eigenvalues[i].max(0.0).sqrt() / (2.0 * PI), body_share });
     }
 
     let mut a = vehicle.state_space().0;
@@ -580,14 +519,8 @@ pub fn modes_general(vehicle: &Vehicle) -> Modes {
         let qc = (phi.transpose() * kc * phi)[0];
         let root = (qb * qb - qa * qc * 4.0).sqrt();
         let cands = [(-qb + root) / (qa * 2.0), (-qb - root) / (qa * 2.0)];
-        let mut lambda = if (cands[0] - lambda0).norm() <= (cands[1] - lambda0).norm() {
-            cands[0]
-        } else {
-            cands[1]
-        };
-        if !(lambda.re.is_finite() && lambda.im.is_finite())
-            || (lambda - lambda0).norm() > 1e-6 * lambda0.norm()
-        {
+        let mut lambda = if (cands[0] - lambda0).norm() <= (cands[1] - lambda0).norm() { cands[0] } else { cands[1] };
+        if !(lambda.re.is_finite() && lambda.im.is_finite()) || (lambda - lambda0).norm() > 1e-6 * lambda0.norm() {
             lambda = lambda0;
         }
         if real {
@@ -626,15 +559,7 @@ mod tests {
     use proptest::prelude::*;
 
     /// A vehicle from the columns of SPEC §1.1 (2l_c and 2l_b as the table gives them).
-    fn train(
-        m_c: f64,
-        i_c: f64,
-        two_lc: f64,
-        m_b: f64,
-        i_b: f64,
-        two_lb: f64,
-        s: [f64; 4],
-    ) -> Vehicle {
+    fn train(m_c: f64, i_c: f64, two_lc: f64, m_b: f64, i_b: f64, two_lb: f64, s: [f64; 4]) -> Vehicle {
         Vehicle {
             m_c,
             i_c,
@@ -649,37 +574,13 @@ mod tests {
     }
 
     fn thalys() -> Vehicle {
-        train(
-            26721.0,
-            1.15e6,
-            18.7,
-            3261.0,
-            2870.0,
-            3.0,
-            [2.09e6, 40e3, 2.45e6, 40e3],
-        )
+        train(26721.0, 1.15e6, 18.7, 3261.0, 2870.0, 3.0, [2.09e6, 40e3, 2.45e6, 40e3])
     }
     fn ice3() -> Vehicle {
-        train(
-            49000.0,
-            2.576e6,
-            17.38,
-            2700.0,
-            3330.0,
-            2.5,
-            [0.69e6, 54e3, 0.603e6, 29e3],
-        )
+        train(49000.0, 2.576e6, 17.38, 2700.0, 3330.0, 2.5, [0.69e6, 54e3, 0.603e6, 29e3])
     }
     fn crh2() -> Vehicle {
-        train(
-            33200.0,
-            1.402e6,
-            17.5,
-            2600.0,
-            2600.0,
-            2.5,
-            [1.176e6, 19.6e3, 0.1931e6, 98e3],
-        )
+        train(33200.0, 1.402e6, 17.5, 2600.0, 2600.0, 2.5, [1.176e6, 19.6e3, 0.1931e6, 98e3])
     }
 
     fn rel(a: f64, b: f64) -> f64 {
@@ -809,18 +710,10 @@ mod tests {
         // oscillating pair at 2.1487 Hz, both labelled "body pitch".
         let m = modes(&crh2());
         let near = |f: f64| {
-            m.damped
-                .iter()
-                .find(|d| rel(d.freq_hz, f) < 1e-3)
-                .unwrap_or_else(|| panic!("no entry near {f} Hz: {m:?}"))
+            m.damped.iter().find(|d| rel(d.freq_hz, f) < 1e-3).unwrap_or_else(|| panic!("no entry near {f} Hz: {m:?}"))
         };
         let real = near(0.4095);
-        assert!(
-            real.overdamped
-                && real.damped_freq_hz == 0.0
-                && (real.damping_ratio - 1.0).abs() < 1e-12,
-            "{real:?}"
-        );
+        assert!(real.overdamped && real.damped_freq_hz == 0.0 && (real.damping_ratio - 1.0).abs() < 1e-12, "{real:?}");
         assert_eq!(real.kind, kind::BODY_PITCH);
         let pair = near(2.1487);
         assert!(!pair.overdamped && pair.damped_freq_hz > 0.0, "{pair:?}");
@@ -835,11 +728,7 @@ mod tests {
             let f = (2.0 * v.l_b * v.l_b * v.suspension.k1z / v.i_b).sqrt() / (2.0 * PI);
             let m = modes(&v);
             for k in [kind::BOGIE_PITCH_FRONT, kind::BOGIE_PITCH_REAR] {
-                let e = m
-                    .undamped
-                    .iter()
-                    .find(|u| u.kind == k)
-                    .expect("bogie pitch mode");
+                let e = m.undamped.iter().find(|u| u.kind == k).expect("bogie pitch mode");
                 assert!(rel(e.freq_hz, f) < 1e-12, "{e:?} vs {f}");
                 assert!(e.body_share.abs() < 1e-15);
             }
@@ -851,10 +740,7 @@ mod tests {
         // k1z → ∞ pins the bogies to the track: the body bounces on 2 k2z alone,
         // f = sqrt(2 k2z / m_c)/2π (the k1z-finite correction is O(k2z/k1z) ≈ 1e-6).
         for v in [thalys(), ice3(), crh2()] {
-            let s = Suspension {
-                k1z: 1e12,
-                ..v.suspension
-            };
+            let s = Suspension { k1z: 1e12, ..v.suspension };
             let v = v.with_suspension(s);
             let f = (2.0 * s.k2z / v.m_c).sqrt() / (2.0 * PI);
             let got = modes(&v).body_bounce_hz();
@@ -868,43 +754,24 @@ mod tests {
         // λ = ω_n(−ζ ± i sqrt(1 − ζ²)), else two real roots ω_n(−ζ ± sqrt(ζ² − 1)).
         for c1_factor in [1.0, 0.1, 10.0] {
             let v0 = thalys();
-            let v = v0.with_suspension(Suspension {
-                c1z: v0.suspension.c1z * c1_factor,
-                ..v0.suspension
-            });
-            let (k, c, i) = (
-                2.0 * v.l_b.powi(2) * v.suspension.k1z,
-                2.0 * v.l_b.powi(2) * v.suspension.c1z,
-                v.i_b,
-            );
+            let v = v0.with_suspension(Suspension { c1z: v0.suspension.c1z * c1_factor, ..v0.suspension });
+            let (k, c, i) = (2.0 * v.l_b.powi(2) * v.suspension.k1z, 2.0 * v.l_b.powi(2) * v.suspension.c1z, v.i_b);
             let omega_n = (k / i).sqrt();
             let zeta = c / (2.0 * (k * i).sqrt());
             let m = modes(&v);
-            let front: Vec<&DampedMode> = m
-                .damped
-                .iter()
-                .filter(|d| d.kind == kind::BOGIE_PITCH_FRONT)
-                .collect();
+            let front: Vec<&DampedMode> = m.damped.iter().filter(|d| d.kind == kind::BOGIE_PITCH_FRONT).collect();
             if zeta < 1.0 {
                 assert_eq!(front.len(), 1, "ζ = {zeta}");
                 let d = front[0];
                 assert!(rel(d.freq_hz, omega_n / (2.0 * PI)) < 1e-12);
                 assert!(rel(d.damping_ratio, zeta) < 1e-12);
-                assert!(
-                    rel(
-                        d.damped_freq_hz,
-                        omega_n * (1.0 - zeta * zeta).sqrt() / (2.0 * PI)
-                    ) < 1e-12
-                );
+                assert!(rel(d.damped_freq_hz, omega_n * (1.0 - zeta * zeta).sqrt() / (2.0 * PI)) < 1e-12);
             } else {
                 assert_eq!(front.len(), 2, "ζ = {zeta}");
                 let r = (zeta * zeta - 1.0).sqrt();
                 let want = [omega_n * (zeta - r), omega_n * (zeta + r)];
                 for (d, w) in front.iter().zip(want) {
-                    assert!(
-                        d.overdamped && rel(2.0 * PI * d.freq_hz, w) < 1e-12,
-                        "{d:?} vs |λ| = {w}"
-                    );
+                    assert!(d.overdamped && rel(2.0 * PI * d.freq_hz, w) < 1e-12, "{d:?} vs |λ| = {w}");
                 }
             }
         }
@@ -927,10 +794,7 @@ mod tests {
             assert_eq!(block_counts(&m), [4, 4, 2, 2], "{m:?}");
             assert!(m.damped.windows(2).all(|w| w[0].freq_hz <= w[1].freq_hz));
             assert!(m.undamped.windows(2).all(|w| w[0].freq_hz <= w[1].freq_hz));
-            let max_abs = damped_eigenvalues(&m)
-                .iter()
-                .map(|l| l.norm())
-                .fold(0.0, f64::max);
+            let max_abs = damped_eigenvalues(&m).iter().map(|l| l.norm()).fold(0.0, f64::max);
             assert!(rel(m.eigenvalues_max_abs(), max_abs) < 1e-15);
         }
     }
@@ -952,10 +816,7 @@ mod tests {
             let d = set_distance(&damped_eigenvalues(&fast), &damped_eigenvalues(&general));
             assert!(d < 1e-9, "relative distance {d:e}");
             assert!(rel(general.body_bounce_hz(), fast.body_bounce_hz()) < 1e-10);
-            let (a, b) = (
-                fast.damped_body_bounce().unwrap(),
-                general.damped_body_bounce().unwrap(),
-            );
+            let (a, b) = (fast.damped_body_bounce().unwrap(), general.damped_body_bounce().unwrap());
             assert!(rel(b.freq_hz, a.freq_hz) < 1e-9 && (a.body_share - b.body_share).abs() < 1e-8);
         }
     }
@@ -992,12 +853,7 @@ mod tests {
             m_b: t.m_b * f[3],
             i_b: t.i_b * f[4],
             l_b: (t.l_b * f[5]).min(0.9 * l_c),
-            suspension: Suspension::from_array([
-                s[0] * f[6],
-                s[1] * f[7],
-                s[2] * f[8],
-                s[3] * f[9],
-            ]),
+            suspension: Suspension::from_array([s[0] * f[6], s[1] * f[7], s[2] * f[8], s[3] * f[9]]),
             ..t
         }
     }
@@ -1024,17 +880,11 @@ mod tests {
         let v = scaled_thalys(u);
         assert!(quartic_vs_nalgebra(&v) < 1e-9);
         let fast = modes(&v);
-        let d = set_distance(
-            &damped_eigenvalues(&fast),
-            &damped_eigenvalues(&modes_general(&v)),
-        );
+        let d = set_distance(&damped_eigenvalues(&fast), &damped_eigenvalues(&modes_general(&v)));
         assert!(d < 1e-9, "relative distance {d:e}");
         let roots = pair_eigenvalues(&v.blocks().unwrap().pitch);
         for want in [-2.53331568458978, -2.66875552444375] {
-            assert!(
-                roots.iter().any(|r| r.im == 0.0 && rel(r.re, want) < 1e-13),
-                "{roots:?}"
-            );
+            assert!(roots.iter().any(|r| r.im == 0.0 && rel(r.re, want) < 1e-13), "{roots:?}");
         }
     }
 

@@ -175,7 +175,10 @@ pub fn evaluation_text(e: &Evaluation) -> String {
             iso_comfort_label(pi.aw_wk)
         );
     }
-    let _ = writeln!(s, "  (accelerations in m/s^2, rms over the excited band; Wz = 4.42 aw_Bv^0.3, Wz-seed = 4.42 a_rms^0.3)");
+    let _ = writeln!(
+        s,
+        "  (accelerations in m/s^2, rms over the excited band; Wz = 4.42 aw_Bv^0.3, Wz-seed = 4.42 a_rms^0.3)"
+    );
     let mm = |x: &[f64]| x.iter().map(|v| format!("{:.4}", v * 1e3)).collect::<Vec<_>>().join(", ");
     let _ = writeln!(s, "Strokes, rms [mm] (3 sigma = 3 x rms):");
     let _ = writeln!(s, "  secondary front, rear:       {}", mm(&e.secondary_stroke_rms));

@@ -2,5 +2,5 @@
 
 pub mod analysis;
 pub mod optimize;
-pub mod sweep;
 pub mod svg;
+pub mod sweep;

@@ -46,11 +46,7 @@ pub fn accel_at(h: &Harmonic, f_hz: f64, x: f64) -> Complex64 {
 fn outputs_from_q(vehicle: &Vehicle, omega: f64, q: [Complex64; 6], inputs: [Complex64; 4]) -> Harmonic {
     let w2 = omega * omega;
     let lc = vehicle.l_c;
-    let accel = [
-        -q[dof::ZC] * w2,
-        -(q[dof::ZC] + q[dof::THC] * lc) * w2,
-        -(q[dof::ZC] - q[dof::THC] * lc) * w2,
-    ];
+    let accel = [-q[dof::ZC] * w2, -(q[dof::ZC] + q[dof::THC] * lc) * w2, -(q[dof::ZC] - q[dof::THC] * lc) * w2];
     let dot = |g: &SVector<f64, 6>| (0..6).map(|i| q[i] * g[i]).sum::<Complex64>();
     let sg = vehicle.secondary_gradients();
     let secondary_stroke = [dot(&sg[0]), dot(&sg[1])];
@@ -202,18 +198,36 @@ pub fn accumulate_baseline(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn accumulate_avx512<const ACC: bool>(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
+unsafe fn accumulate_avx512<const ACC: bool>(
+    blocks: &Blocks,
+    l_c: f64,
+    l_b: f64,
+    m_w: f64,
+    chunks: &[NodeChunk],
+) -> Sums {
     accumulate_dispatch_mw::<ACC>(blocks, l_c, l_b, m_w, chunks)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn accumulate_avx2<const ACC: bool>(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
+unsafe fn accumulate_avx2<const ACC: bool>(
+    blocks: &Blocks,
+    l_c: f64,
+    l_b: f64,
+    m_w: f64,
+    chunks: &[NodeChunk],
+) -> Sums {
     accumulate_dispatch_mw::<ACC>(blocks, l_c, l_b, m_w, chunks)
 }
 
 #[inline(always)]
-fn accumulate_dispatch_mw<const ACC: bool>(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
+fn accumulate_dispatch_mw<const ACC: bool>(
+    blocks: &Blocks,
+    l_c: f64,
+    l_b: f64,
+    m_w: f64,
+    chunks: &[NodeChunk],
+) -> Sums {
     if m_w > 0.0 {
         accumulate_impl::<true, ACC>(blocks, l_c, l_b, m_w, chunks)
     } else {
@@ -253,7 +267,13 @@ fn block2_lanes(b: &crate::model::Block2, w: &Lanes, w2: &Lanes, u: &[Lanes; 2])
 }
 
 #[inline(always)]
-fn accumulate_impl<const WITH_MW: bool, const ACC: bool>(blocks: &Blocks, lc: f64, lb: f64, mw: f64, chunks: &[NodeChunk]) -> Sums {
+fn accumulate_impl<const WITH_MW: bool, const ACC: bool>(
+    blocks: &Blocks,
+    lc: f64,
+    lb: f64,
+    mw: f64,
+    chunks: &[NodeChunk],
+) -> Sums {
     const L: usize = LANES;
     let pb = &blocks.bogie_pitch;
     // k1 and c1 per wheelset recovered from the bounce block input (k_in = 4 k1).
