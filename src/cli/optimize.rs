@@ -201,7 +201,7 @@ fn speeds_of(train: &Train, sc: &ScenarioArgs, list: Option<&[f64]>) -> anyhow::
 
 /// The design space of one train: `--bounds` factors for every variable when given, otherwise
 /// the config's absolute `[bounds]` where it has them and 0.5x-2x elsewhere.
-fn space_for(train: &Train, vars: &[Var], bounds: Option<&[f64]>) -> anyhow::Result<DesignSpace> {
+pub fn space_for(train: &Train, vars: &[Var], bounds: Option<&[f64]>) -> anyhow::Result<DesignSpace> {
     let base = train.baseline();
     if let Some(b) = bounds {
         return Ok(DesignSpace::relative(base, vars.to_vec(), b[0], b[1])?);

@@ -14,7 +14,7 @@ use rideopt::evaluate::{Scenario, ScenarioSpec};
 use rideopt::excitation::spectrum::TrackSpectrum;
 use rideopt::excitation::spectrum::WavelengthBand;
 use rideopt::optimize::{
-    self, constraints, Aggregate, DesignSpace, Objective, OptimizeOptions, OptimizeResult, Point, Problem, Var,
+    self, constraints, Aggregate, Objective, OptimizeOptions, OptimizeResult, Point, Problem, Var,
 };
 use rideopt::report::analysis::scenario_warnings;
 use rideopt::report::sweep::{heatmap_name, heatmap_svg, pareto_svg, write_best_csv, write_pareto_csv};
@@ -638,23 +638,6 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
     post.finish()
 }
 
-/// The design space of one train: `--bounds` factors when given, otherwise the config's
-/// absolute `[bounds]` where it has them and 0.5x-2x elsewhere (as `rideopt optimize`).
-fn table_space(train: &Train, vars: &[Var], bounds: Option<&[f64]>) -> anyhow::Result<DesignSpace> {
-    let base = train.baseline();
-    if let Some(b) = bounds {
-        return Ok(DesignSpace::relative(base, vars.to_vec(), b[0], b[1])?);
-    }
-    let a = base.to_array();
-    let (mut lo, mut hi) = (Vec::new(), Vec::new());
-    for v in vars {
-        let [l, h] = train.bounds.get(v.index()).unwrap_or([0.5 * a[v.index()], 2.0 * a[v.index()]]);
-        lo.push(l);
-        hi.push(h);
-    }
-    DesignSpace::new(base, vars.to_vec(), lo, hi).with_context(|| format!("bounds of train {}", train.key))
-}
-
 /// One combination of the table.
 struct Combo {
     train: usize,
@@ -715,8 +698,10 @@ pub fn run_table(args: &TableArgs) -> anyhow::Result<()> {
     } else {
         constraints::parse_constraints(&args.constrain, args.constrained)?
     };
-    let spaces =
-        trains.iter().map(|t| table_space(t, &vars, args.bounds.as_deref())).collect::<anyhow::Result<Vec<_>>>()?;
+    let spaces = trains
+        .iter()
+        .map(|t| super::optimize::space_for(t, &vars, args.bounds.as_deref()))
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let mut combos = Vec::new();
     for t in 0..trains.len() {
         for &v in &args.speeds_kmh {

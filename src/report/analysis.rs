@@ -197,16 +197,10 @@ pub fn evaluation_text(e: &Evaluation) -> String {
     s
 }
 
-/// The readable `analyze` report.
-pub fn analysis_text(train: &Train, sc: &Scenario, design: &Suspension, e: &Evaluation, modes: &Modes) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "rideopt analyze: {} ({})", train.name, train.key);
-    if let Some(n) = &train.note {
-        let _ = writeln!(s, "  note: {n}");
-    }
-    let _ = writeln!(
-        s,
-        "Scenario: {:.1} km/h, track {}, wavelengths {}-{} m, excited band {:.3}-{:.2} Hz, {} frequency nodes (box {}x-{}x)",
+/// The scenario in one line: speed, track, band, excited band, grid size and its box.
+pub fn scenario_line(sc: &Scenario) -> String {
+    format!(
+        "{:.1} km/h, track {}, wavelengths {}-{} m, excited band {:.3}-{:.2} Hz, {} frequency nodes (grid for box {:.3}x-{:.3}x)",
         sc.spec.speed * 3.6,
         sc.spec.spectrum.name(),
         sc.spec.band.min_m,
@@ -216,7 +210,17 @@ pub fn analysis_text(train: &Train, sc: &Scenario, design: &Suspension, e: &Eval
         sc.node_count(),
         sc.spec.box_lo,
         sc.spec.box_hi
-    );
+    )
+}
+
+/// The readable `analyze` report.
+pub fn analysis_text(train: &Train, sc: &Scenario, design: &Suspension, e: &Evaluation, modes: &Modes) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "rideopt analyze: {} ({})", train.name, train.key);
+    if let Some(n) = &train.note {
+        let _ = writeln!(s, "  note: {n}");
+    }
+    let _ = writeln!(s, "Scenario: {}", scenario_line(sc));
     let _ = writeln!(
         s,
         "Suspension: k1z {:.4e} N/m, c1z {:.4e} N s/m, k2z {:.4e} N/m, c2z {:.4e} N s/m",

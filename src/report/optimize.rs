@@ -7,12 +7,13 @@
 use crate::comfort::iso::{Weighting, ISO_BAND_HZ};
 use crate::comfort::sperling::{bv_squared, SPERLING_BAND_HZ};
 use crate::config::{BoundsFile, FactorsFile, Train, TrainFile, VehicleFile};
-use crate::evaluate::{Scenario, POINT_NAMES};
+use crate::evaluate::POINT_NAMES;
 use crate::model::modal::{modes, Modes};
 use crate::model::Suspension;
 use crate::optimize::{Objective, OptimizeOptions, OptimizeResult, Point, Problem};
 use crate::report::analysis::{
-    evaluation_json, evaluation_text, modes_json, params_json, scenario_json, scenario_warnings, LIMITATIONS,
+    evaluation_json, evaluation_text, modes_json, params_json, scenario_json, scenario_line, scenario_warnings,
+    LIMITATIONS,
 };
 use crate::report::svg::{render, Chart};
 use crate::response::freq::{delay_phasors, harmonic_response, structured_harmonic};
@@ -150,21 +151,6 @@ fn fmt_obj(x: f64) -> String {
     } else {
         "inf".into()
     }
-}
-
-fn scenario_line(sc: &Scenario) -> String {
-    format!(
-        "{:.1} km/h, track {}, wavelengths {}-{} m, excited band {:.3}-{:.2} Hz, {} frequency nodes (grid for box {:.3}x-{:.3}x)",
-        sc.spec.speed * 3.6,
-        sc.spec.spectrum.name(),
-        sc.spec.band.min_m,
-        sc.spec.band.max_m,
-        sc.excited_hz.0,
-        sc.excited_hz.1,
-        sc.node_count(),
-        sc.spec.box_lo,
-        sc.spec.box_hi
-    )
 }
 
 fn objective_title(p: &Problem) -> String {
