@@ -2,7 +2,7 @@
 //! the case enumeration, row formatting, the resume scan and the post-processing live in
 //! `rideopt::sweep`; this file opens and repairs the results folder, runs the batches on a
 //! rayon pool of `--jobs` threads while a writer thread appends the previous batch (flushed
-//! and `sync_data`'d per batch, so at most two batches are in memory), handles Ctrl-C (the
+//! and `sync_data`'d per batch, so at most three batches are in memory), handles Ctrl-C (the
 //! in-flight batch is finished and written, then the command says how to resume) and writes
 //! the post-processing files.
 
@@ -408,12 +408,13 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
         .append(true)
         .open(&cases_path)
         .with_context(|| format!("cannot open {}", cases_path.display()))?;
-    // Two sets of batch buffers circulate: the workers fill one while the writer thread appends
-    // the other, flushes and syncs it, feeds its outcomes to the post-processing (in id order,
-    // off the critical path) and hands it back (memory flat, buffers reused).
+    // Three sets of batch buffers circulate: the workers fill one while the writer thread
+    // appends another, flushes and syncs it, feeds its outcomes to the post-processing (in id
+    // order, off the critical path) and hands it back (memory flat, buffers reused); the third
+    // absorbs the latency of a slow sync.
     let (tx, rx) = std::sync::mpsc::channel::<Vec<BatchPart>>();
     let (back_tx, back_rx) = std::sync::mpsc::channel::<Vec<BatchPart>>();
-    for _ in 0..2 {
+    for _ in 0..3 {
         back_tx.send(Vec::new()).expect("receiver alive");
     }
     let writer_path = cases_path.clone();
