@@ -116,27 +116,8 @@ fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
     let point = Point::parse(&args.point)?;
     let aggregate = Aggregate::parse(&args.aggregate)?;
     let vars = Var::parse_list(&args.vars)?;
-    if let Some(b) = &args.bounds {
-        if b.len() != 2 {
-            bail!("--bounds needs two numbers LO,HI (multiples of the baseline), got {}", b.len());
-        }
-        let (lo, hi) = (b[0], b[1]);
-        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < hi) {
-            bail!("--bounds = {lo},{hi} is not allowed: 0 < LO < HI (multiples of the baseline)");
-        }
-    }
-    if args.starts < 1 {
-        bail!("--starts = 0 is not allowed: at least 1");
-    }
-    if args.jobs == Some(0) {
-        bail!("--jobs = 0 is not allowed: at least 1 thread");
-    }
-    let options = OptimizeOptions { starts: args.starts, seed: args.seed, ..OptimizeOptions::default() }.validated()?;
-    let constraints = if args.constrain.is_empty() && !args.constrained {
-        Vec::new()
-    } else {
-        optimize::constraints::parse_constraints(&args.constrain, args.constrained)?
-    };
+    let (options, constraints) =
+        optimizer_flags(args.bounds.as_deref(), args.starts, args.seed, args.jobs, &args.constrain, args.constrained)?;
     let trains = args.train.load()?;
     let band = args.scenario.band()?;
     let tracks = match &args.tracks {
@@ -189,6 +170,40 @@ fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
         constraints,
         time,
     })
+}
+
+/// Checks the optimiser flags shared by `optimize` and `table` (`--bounds`, `--starts`,
+/// `--seed`, `--jobs`, `--constrain`, `--constrained`) and returns the options and constraints.
+pub fn optimizer_flags(
+    bounds: Option<&[f64]>,
+    starts: usize,
+    seed: u64,
+    jobs: Option<usize>,
+    constrain: &[String],
+    constrained: bool,
+) -> anyhow::Result<(OptimizeOptions, Vec<optimize::constraints::Constraint>)> {
+    if let Some(b) = bounds {
+        if b.len() != 2 {
+            bail!("--bounds needs two numbers LO,HI (multiples of the baseline), got {}", b.len());
+        }
+        let (lo, hi) = (b[0], b[1]);
+        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < hi) {
+            bail!("--bounds = {lo},{hi} is not allowed: 0 < LO < HI (multiples of the baseline)");
+        }
+    }
+    if starts < 1 {
+        bail!("--starts = 0 is not allowed: at least 1");
+    }
+    if jobs == Some(0) {
+        bail!("--jobs = 0 is not allowed: at least 1 thread");
+    }
+    let options = OptimizeOptions { starts, seed, ..OptimizeOptions::default() }.validated()?;
+    let constraints = if constrain.is_empty() && !constrained {
+        Vec::new()
+    } else {
+        optimize::constraints::parse_constraints(constrain, constrained)?
+    };
+    Ok((options, constraints))
 }
 
 /// The speeds [m/s] of the conditions for one train.

@@ -13,9 +13,7 @@ use rideopt::config::Train;
 use rideopt::evaluate::{Scenario, ScenarioSpec};
 use rideopt::excitation::spectrum::TrackSpectrum;
 use rideopt::excitation::spectrum::WavelengthBand;
-use rideopt::optimize::{
-    self, constraints, Aggregate, Objective, OptimizeOptions, OptimizeResult, Point, Problem, Var,
-};
+use rideopt::optimize::{self, Aggregate, Objective, OptimizeResult, Point, Problem, Var};
 use rideopt::report::analysis::scenario_warnings;
 use rideopt::report::sweep::{heatmap_name, heatmap_svg, pareto_svg, write_best_csv, write_pareto_csv};
 use rideopt::report::sweep::{table_md, table_svg, write_table_csv, TableRow};
@@ -685,20 +683,14 @@ pub fn run_table(args: &TableArgs) -> anyhow::Result<()> {
         }
         objective.check_excited(v / 3.6, &band)?;
     }
-    if let Some(b) = &args.bounds {
-        if !(b[0].is_finite() && b[1].is_finite() && b[0] > 0.0 && b[0] < b[1]) {
-            bail!("--bounds = {},{} is not allowed: 0 < LO < HI (multiples of the baseline)", b[0], b[1]);
-        }
-    }
-    if args.jobs == Some(0) {
-        bail!("--jobs = 0 is not allowed: at least 1 thread");
-    }
-    let options = OptimizeOptions { starts: args.starts, seed: args.seed, ..OptimizeOptions::default() }.validated()?;
-    let constraints = if args.constrain.is_empty() && !args.constrained {
-        Vec::new()
-    } else {
-        constraints::parse_constraints(&args.constrain, args.constrained)?
-    };
+    let (options, constraints) = super::optimize::optimizer_flags(
+        args.bounds.as_deref(),
+        args.starts,
+        args.seed,
+        args.jobs,
+        &args.constrain,
+        args.constrained,
+    )?;
     let spaces = trains
         .iter()
         .map(|t| super::optimize::space_for(t, &vars, args.bounds.as_deref()))

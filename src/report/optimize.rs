@@ -70,16 +70,22 @@ fn design_json(run: &Run, s: &Suspension, objective: f64) -> Value {
     })
 }
 
-/// The `summary.json` object of one train (the shape issue 3 asks for, plus details).
-pub fn summary_json(run: &Run) -> Value {
-    let (p, r) = (run.problem, run.result);
-    let bounds: serde_json::Map<String, Value> = p
+/// The box of each design variable, `{ "k1z": [lo, hi], … }` [SI].
+fn bounds_json(p: &Problem) -> Value {
+    let m: serde_json::Map<String, Value> = p
         .space
         .vars
         .iter()
         .enumerate()
         .map(|(i, v)| (v.name().to_string(), json!([p.space.lo[i], p.space.hi[i]])))
         .collect();
+    Value::Object(m)
+}
+
+/// The `summary.json` object of one train (the shape issue 3 asks for, plus details).
+pub fn summary_json(run: &Run) -> Value {
+    let (p, r) = (run.problem, run.result);
+    let bounds = bounds_json(p);
     let sens: serde_json::Map<String, Value> =
         r.sensitivities.iter().map(|(v, d)| (v.name().to_string(), json!(d))).collect();
     let mut warnings: Vec<String> = Vec::new();
@@ -589,13 +595,7 @@ pub fn resolved_config_toml(run: &Run) -> crate::Result<String> {
             })
         })
         .collect();
-    let bounds: serde_json::Map<String, Value> = p
-        .space
-        .vars
-        .iter()
-        .enumerate()
-        .map(|(i, v)| (v.name().to_string(), json!([p.space.lo[i], p.space.hi[i]])))
-        .collect();
+    let bounds = bounds_json(p);
     let opt = json!({
         "objective": p.objective.name(),
         "weighting": match p.objective { Objective::Iso2631(w) => w.name().to_string(), _ => "none".to_string() },

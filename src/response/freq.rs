@@ -413,20 +413,10 @@ pub fn accumulate_general(vehicle: &Vehicle, chunks: &[NodeChunk]) -> Sums {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{ElementFactors, Suspension};
+    use crate::model::Suspension;
 
     fn thalys() -> Vehicle {
-        Vehicle {
-            m_c: 26721.0,
-            i_c: 1.15e6,
-            l_c: 9.35,
-            m_b: 3261.0,
-            i_b: 2870.0,
-            l_b: 1.5,
-            m_w: None,
-            suspension: Suspension { k1z: 2.09e6, c1z: 40e3, k2z: 2.45e6, c2z: 40e3 },
-            factors: ElementFactors::default(),
-        }
+        crate::config::Train::builtin("thalys").unwrap().vehicle
     }
 
     fn rel(a: Complex64, b: Complex64, scale: f64) -> f64 {
