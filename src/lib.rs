@@ -14,6 +14,10 @@
 //! * [`response`]: frequency-domain and time-domain responses.
 //! * [`comfort`]: Sperling, ISO 2631-1 / EN 12299 weightings and scales.
 //! * [`evaluate`]: `evaluate(design, scenario) -> Evaluation`, the one path every command uses.
+//! * [`optimize`]: design space, objective, bounded Nelder–Mead, constraints with the clarabel
+//!   projection step, multipliers.
+//! * [`sweep`]: plans (grid, Latin hypercube, Sobol), rows, resume and shard logic.
+//! * [`report`]: text, JSON, CSV and SVG writers.
 //!
 //! The library does no I/O: it takes values and returns values; writers take any `io::Write`.
 #![warn(missing_docs)]
