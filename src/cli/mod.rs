@@ -147,8 +147,11 @@ pub fn progress_bar(len: u64, quiet: bool, what: &str) -> ProgressBar {
         pb.set_draw_target(ProgressDrawTarget::hidden());
     }
     pb.set_style(
-        ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} {per_sec} ETA {eta}")
+        ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} {rate} ETA {eta}")
             .expect("static template")
+            .with_key("rate", |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                let _ = write!(w, "{:.0}/s", state.per_sec());
+            })
             .progress_chars("=> "),
     );
     pb.set_message(what.to_string());
