@@ -449,3 +449,35 @@ fn time_domain_flags_are_checked() {
         assert!(!out.exists() || std::fs::read_dir(&out).unwrap().next().is_none(), "{a:?} left files");
     }
 }
+
+#[test]
+fn a_design_with_its_body_bounce_below_the_excited_band_is_flagged() {
+    // SPEC §6: the report flags any design whose undamped body bounce lies below v/λ_max
+    // (ICE 3 at 300 km/h, λ_max 150 m: 83.33/150 = 0.5556 Hz).
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let o = Command::new(env!("CARGO_BIN_EXE_rideopt"))
+        .args(["--train", "ice3", "--json", "--quiet", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let p = &v["optimum"]["params"];
+    let t = Train::builtin("ice3").unwrap();
+    let s = Suspension {
+        k1z: p["k1z"].as_f64().unwrap(),
+        c1z: p["c1z"].as_f64().unwrap(),
+        k2z: p["k2z"].as_f64().unwrap(),
+        c2z: p["c2z"].as_f64().unwrap(),
+    };
+    let f = rideopt::model::modal::modes(&t.vehicle.with_suspension(s)).body_bounce_hz();
+    let edge = 300.0 / 3.6 / 150.0;
+    let flagged = v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w.as_str().unwrap().starts_with("optimum: undamped body bounce"));
+    assert_eq!(flagged, f < edge, "bounce {f} Hz, edge {edge} Hz");
+    let base_flagged = v["warnings"].as_array().unwrap().iter().any(|w| w.as_str().unwrap().starts_with("baseline:"));
+    assert!(!base_flagged, "ICE 3's baseline bounce (0.655 Hz) is above the edge");
+}

@@ -82,6 +82,14 @@ fn bounds_json(p: &Problem) -> Value {
     Value::Object(m)
 }
 
+/// SPEC §6: any reported design whose undamped body bounce lies below v/λ_max is flagged.
+fn low_bounce_flags(p: &Problem, r: &OptimizeResult) -> Vec<String> {
+    [("baseline", &r.baseline), ("optimum", &r.optimum)]
+        .iter()
+        .filter_map(|(what, d)| crate::optimize::constraints::low_bounce_flag(p, d).map(|f| format!("{what}: {f}")))
+        .collect()
+}
+
 /// The `summary.json` object of one train (the shape issue 3 asks for, plus details).
 pub fn summary_json(run: &Run) -> Value {
     let (p, r) = (run.problem, run.result);
@@ -99,6 +107,7 @@ pub fn summary_json(run: &Run) -> Value {
     if r.baseline_clipped {
         warnings.push("the box excludes the baseline: start 0 is the baseline clipped into the box".into());
     }
+    warnings.extend(low_bounce_flags(p, r));
     let unconverged = r.starts.iter().filter(|s| !s.converged).count();
     if unconverged > 0 {
         warnings.push(format!(
@@ -312,6 +321,11 @@ pub fn summary_text(run: &Run) -> String {
         }
         if let Some(f) = &c.low_bounce_flag {
             let _ = writeln!(s, "  warning: {f}");
+        }
+    }
+    if r.constrained.is_none() {
+        for f in low_bounce_flags(p, r) {
+            let _ = writeln!(s, "warning: {f}");
         }
     }
     let eb = p.evaluations_of(&r.baseline);
