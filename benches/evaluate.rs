@@ -8,8 +8,6 @@ use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
-    let t = Train::builtin("thalys").unwrap();
-    c.bench_function("modes/thalys", |b| b.iter(|| rideopt::model::modal::modes(black_box(&t.vehicle))));
     for t in Train::all_builtin() {
         for (lo, hi) in [(0.5, 2.0), (0.25, 4.0)] {
             let mut spec = ScenarioSpec::default_at(t.service_speed);

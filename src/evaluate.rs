@@ -115,6 +115,24 @@ pub struct PointIndices {
     pub aw_wb: f64,
 }
 
+impl PointIndices {
+    /// Every index NaN (not computed, or a design that cannot be evaluated).
+    pub fn nan(x_m: f64) -> Self {
+        let n = f64::NAN;
+        PointIndices { x_m, wz: n, wz_seed: n, a_rms: n, aw_sperling: n, aw_wk: n, aw_wb: n }
+    }
+}
+
+/// The largest element, NaN when any element is NaN (`f64::max` would silently skip it, and a
+/// skipped stroke would read as a satisfied constraint).
+fn largest(x: &[f64]) -> f64 {
+    if x.iter().any(|v| v.is_nan()) {
+        f64::NAN
+    } else {
+        x.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
 /// Names of the three standard points, in the order of [`Evaluation::points`].
 pub const POINT_NAMES: [&str; 3] = ["centre", "front", "rear"];
 
@@ -134,17 +152,30 @@ pub struct Evaluation {
 }
 
 impl Evaluation {
-    /// Largest rms secondary stroke [m].
+    /// Every output NaN: the result for a design that cannot be evaluated (a parameter that is
+    /// not finite or not > 0), so no stroke or load ever reads as 0 and passes a constraint.
+    pub fn nan() -> Self {
+        let n = f64::NAN;
+        Evaluation {
+            points: [PointIndices::nan(0.0); 3],
+            secondary_stroke_rms: [n; 2],
+            primary_stroke_rms: [n; 4],
+            wheel_load_rms: [n; 4],
+            wheel_load_ratio_3sigma: [n; 4],
+        }
+    }
+
+    /// Largest rms secondary stroke [m] (NaN if any element is NaN).
     pub fn max_secondary_stroke_rms(&self) -> f64 {
-        self.secondary_stroke_rms.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        largest(&self.secondary_stroke_rms)
     }
-    /// Largest rms primary stroke [m].
+    /// Largest rms primary stroke [m] (NaN if any element is NaN).
     pub fn max_primary_stroke_rms(&self) -> f64 {
-        self.primary_stroke_rms.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        largest(&self.primary_stroke_rms)
     }
-    /// Largest 3σ wheel-load ratio [-].
+    /// Largest 3σ wheel-load ratio [-] (NaN if any element is NaN).
     pub fn max_wheel_load_ratio(&self) -> f64 {
-        self.wheel_load_ratio_3sigma.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        largest(&self.wheel_load_ratio_3sigma)
     }
     /// True when every output is finite.
     pub fn is_finite(&self) -> bool {
@@ -538,15 +569,7 @@ pub fn evaluate_travel(design: &Suspension, scenario: &Scenario) -> Evaluation {
         (true, None) => scenario.finish(accumulate_general(&v, &scenario.chunks)),
     };
     for p in e.points.iter_mut() {
-        *p = PointIndices {
-            x_m: p.x_m,
-            wz: f64::NAN,
-            wz_seed: f64::NAN,
-            a_rms: f64::NAN,
-            aw_sperling: f64::NAN,
-            aw_wk: f64::NAN,
-            aw_wb: f64::NAN,
-        };
+        *p = PointIndices::nan(p.x_m);
     }
     e
 }
@@ -557,14 +580,7 @@ pub fn evaluate_travel(design: &Suspension, scenario: &Scenario) -> Evaluation {
 pub fn evaluate(design: &Suspension, scenario: &Scenario) -> Evaluation {
     let a = design.to_array();
     if !a.iter().all(|x| x.is_finite() && *x > 0.0) {
-        let nan = f64::NAN;
-        let mut e = Evaluation::default();
-        e.points.iter_mut().for_each(|p| {
-            *p =
-                PointIndices { x_m: p.x_m, wz: nan, wz_seed: nan, a_rms: nan, aw_sperling: nan, aw_wk: nan, aw_wb: nan }
-        });
-        e.secondary_stroke_rms = [nan; 2];
-        return e;
+        return Evaluation::nan();
     }
     let v = scenario.vehicle.with_suspension(*design);
     scenario.finish(sums_for(&v, &scenario.chunks))
@@ -596,6 +612,20 @@ mod tests {
             format!("{:?}", (b.secondary_stroke_rms, b.primary_stroke_rms, b.wheel_load_rms))
         );
         assert!(b.points[0].wz.is_nan());
+    }
+
+    #[test]
+    fn a_design_that_cannot_be_evaluated_gives_nan_everywhere() {
+        let t = Train::builtin("thalys").unwrap();
+        let sc = Scenario::prepare(&t.vehicle, &ScenarioSpec::default_at(t.service_speed)).unwrap();
+        let mut d = t.baseline();
+        d.c2z = 0.0;
+        for e in [evaluate(&d, &sc), evaluate_travel(&d, &sc)] {
+            assert!(!e.is_finite());
+            assert!(e.max_primary_stroke_rms().is_nan() && e.max_secondary_stroke_rms().is_nan());
+            assert!(e.max_wheel_load_ratio().is_nan());
+            assert!(e.wheel_load_ratio_3sigma.iter().chain(&e.secondary_stroke_rms).all(|x| x.is_nan()));
+        }
     }
 
     #[test]
