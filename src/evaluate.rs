@@ -10,8 +10,8 @@
 //! because the resonances move when the parameters move. One evaluation is then a single pass
 //! over the nodes with the block-structured kernel ([`crate::response::freq::accumulate`]).
 
-use crate::comfort::iso::{Weighting, ISO_BAND_HZ};
-use crate::comfort::sperling::{bv_squared, wz_from_rms, SPERLING_BAND_HZ};
+use crate::comfort::acceleration_weights_squared;
+use crate::comfort::sperling::wz_from_rms;
 use crate::error::{Error, Result};
 use crate::excitation::spectrum::{TrackSpectrum, WavelengthBand};
 use crate::model::modal::modes;
@@ -276,11 +276,9 @@ impl NodeFactory<'_> {
             let g = q * self.spec.spectrum.temporal_psd(f, self.spec.speed, &self.spec.band);
             ch.g_disp[i] = g;
             let ga = g * omega.powi(4);
-            let inside = |band: (f64, f64)| f >= band.0 && f <= band.1;
-            ch.g_acc[0][i] = ga;
-            ch.g_acc[1][i] = if inside(SPERLING_BAND_HZ) { ga * bv_squared(f) } else { 0.0 };
-            ch.g_acc[2][i] = if inside(ISO_BAND_HZ) { ga * Weighting::Wk.magnitude_squared(f) } else { 0.0 };
-            ch.g_acc[3][i] = if inside(ISO_BAND_HZ) { ga * Weighting::Wb.magnitude_squared(f) } else { 0.0 };
+            for (k, w) in acceleration_weights_squared(f).iter().enumerate() {
+                ch.g_acc[k][i] = ga * w;
+            }
         }
         // Padding lanes: valid frequencies (no division by zero), zero weights.
         let used = nodes.len() % LANES;

@@ -2,13 +2,14 @@
 //! text and the spectra behind it as CSV. Writers take any `io::Write`; nothing here touches a
 //! file.
 
-use crate::comfort::iso::{iso_comfort_label, Weighting, ISO_BAND_HZ};
-use crate::comfort::sperling::{bv_squared, ride_quality_grade, sperling_scale_label, SPERLING_BAND_HZ};
+use crate::comfort::acceleration_weights_squared;
+use crate::comfort::iso::iso_comfort_label;
+use crate::comfort::sperling::{ride_quality_grade, sperling_scale_label, SPERLING_BAND_HZ};
 use crate::config::Train;
 use crate::evaluate::{Evaluation, Scenario, POINT_NAMES};
 use crate::model::modal::Modes;
 use crate::model::{Suspension, Vehicle};
-use crate::response::freq::{delay_phasors, harmonic_response, structured_harmonic};
+use crate::response::freq::{log_frequencies, track_harmonic};
 use serde_json::{json, Value};
 use std::fmt::Write as _;
 use std::io::{self, Write};
@@ -263,24 +264,18 @@ pub fn write_psd_csv(mut w: impl Write, vehicle: &Vehicle, sc: &Scenario, n: usi
         }
     }
     writeln!(w, "{}", header.join(","))?;
-    let (f0, f1) = sc.excited_hz;
-    for i in 0..n {
-        let f = f0 * (f1 / f0).powf(i as f64 / (n.max(2) - 1) as f64);
-        let inputs = delay_phasors(vehicle, f, sc.spec.speed);
-        let h = structured_harmonic(vehicle, f, inputs).unwrap_or_else(|| harmonic_response(vehicle, f, inputs));
+    for f in log_frequencies(sc.excited_hz.0, sc.excited_hz.1, n) {
+        let h = track_harmonic(vehicle, f, sc.spec.speed);
         let g = sc.spec.spectrum.temporal_psd(f, sc.spec.speed, &sc.spec.band);
+        let weights = acceleration_weights_squared(f);
         let mut row = vec![f, g];
         row.extend(h.accel.iter().map(|x| x.norm()));
         row.extend(h.secondary_stroke.iter().map(|x| x.norm()));
         row.extend(h.primary_stroke.iter().map(|x| x.norm()));
         row.extend(h.primary_force.iter().map(|x| x.norm()));
-        let inside = |b: (f64, f64)| f >= b.0 && f <= b.1;
         for a in &h.accel {
             let ga = a.norm_sqr() * g;
-            row.push(ga);
-            row.push(if inside(SPERLING_BAND_HZ) { ga * bv_squared(f) } else { 0.0 });
-            row.push(if inside(ISO_BAND_HZ) { ga * Weighting::Wk.magnitude_squared(f) } else { 0.0 });
-            row.push(if inside(ISO_BAND_HZ) { ga * Weighting::Wb.magnitude_squared(f) } else { 0.0 });
+            row.extend(weights.map(|w| ga * w));
         }
         writeln!(w, "{}", row.iter().map(|x| format!("{x:e}")).collect::<Vec<_>>().join(","))?;
     }

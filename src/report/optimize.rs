@@ -4,8 +4,8 @@
 //! body-acceleration PSD of baseline and optimum; convergence of every start). Everything here
 //! returns values or writes into any `io::Write`; nothing touches a file.
 
-use crate::comfort::iso::{Weighting, ISO_BAND_HZ};
-use crate::comfort::sperling::{bv_squared, SPERLING_BAND_HZ};
+use crate::comfort::acceleration_weights_squared;
+use crate::comfort::iso::Weighting;
 use crate::config::{BoundsFile, FactorsFile, Train, TrainFile, VehicleFile};
 use crate::evaluate::POINT_NAMES;
 use crate::model::modal::{modes, Modes};
@@ -16,7 +16,7 @@ use crate::report::analysis::{
     LIMITATIONS,
 };
 use crate::report::svg::{render, Chart};
-use crate::response::freq::{delay_phasors, harmonic_response, structured_harmonic};
+use crate::response::freq::{log_frequencies, track_harmonic};
 use serde_json::{json, Value};
 use std::fmt::Write as _;
 use std::io::{self, Write};
@@ -471,32 +471,19 @@ fn plot_point(p: &Problem, optimum: &Suspension) -> usize {
 pub fn weighted_psd(p: &Problem, design: &Suspension, point: usize, n: usize) -> (Vec<f64>, Vec<f64>) {
     let sc = &p.scenarios[0];
     let v = sc.vehicle.with_suspension(*design);
-    let (f0, f1) = sc.excited_hz;
+    let k = match p.objective {
+        Objective::Wz => Some(1),
+        Objective::Iso2631(Weighting::Wk) => Some(2),
+        Objective::Iso2631(Weighting::Wb) => Some(3),
+        Objective::Iso2631(Weighting::Wd) => None,
+        Objective::WzSeed | Objective::ARms => Some(0),
+    };
     let mut fs = Vec::with_capacity(n);
     let mut gs = Vec::with_capacity(n);
-    for i in 0..n {
-        let f = f0 * (f1 / f0).powf(i as f64 / (n.max(2) - 1) as f64);
-        let inputs = delay_phasors(&v, f, sc.spec.speed);
-        let h = structured_harmonic(&v, f, inputs).unwrap_or_else(|| harmonic_response(&v, f, inputs));
+    for f in log_frequencies(sc.excited_hz.0, sc.excited_hz.1, n) {
+        let h = track_harmonic(&v, f, sc.spec.speed);
         let g = h.accel[point].norm_sqr() * sc.spec.spectrum.temporal_psd(f, sc.spec.speed, &sc.spec.band);
-        let inside = |b: (f64, f64)| f >= b.0 && f <= b.1;
-        let w = match p.objective {
-            Objective::Wz => {
-                if inside(SPERLING_BAND_HZ) {
-                    bv_squared(f)
-                } else {
-                    0.0
-                }
-            }
-            Objective::Iso2631(wt) => {
-                if inside(ISO_BAND_HZ) && wt != Weighting::Wd {
-                    wt.magnitude_squared(f)
-                } else {
-                    0.0
-                }
-            }
-            Objective::WzSeed | Objective::ARms => 1.0,
-        };
+        let w = k.map_or(0.0, |k| acceleration_weights_squared(f)[k]);
         fs.push(f);
         gs.push(g * w);
     }

@@ -37,6 +37,18 @@ pub fn delay_phasors(vehicle: &Vehicle, f_hz: f64, speed: f64) -> [Complex64; 4]
     vehicle.wheelset_lags().map(|d| Complex64::from_polar(1.0, -omega * d / speed))
 }
 
+/// Every output at `f_hz` for a track seen at `speed` [m/s] (wheelbase delays included): the
+/// structured path when the vehicle allows it, the general path otherwise.
+pub fn track_harmonic(vehicle: &Vehicle, f_hz: f64, speed: f64) -> Harmonic {
+    let inputs = delay_phasors(vehicle, f_hz, speed);
+    structured_harmonic(vehicle, f_hz, inputs).unwrap_or_else(|| harmonic_response(vehicle, f_hz, inputs))
+}
+
+/// `n` frequencies log-spaced from `f0` to `f1` inclusive [Hz] (for tables and plots).
+pub fn log_frequencies(f0: f64, f1: f64, n: usize) -> impl Iterator<Item = f64> {
+    (0..n).map(move |i| f0 * (f1 / f0).powf(i as f64 / (n.max(2) - 1) as f64))
+}
+
 /// Body acceleration at longitudinal position `x` [m] from a harmonic solution [m/s²].
 pub fn accel_at(h: &Harmonic, f_hz: f64, x: f64) -> Complex64 {
     let omega = 2.0 * std::f64::consts::PI * f_hz;
