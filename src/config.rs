@@ -157,7 +157,7 @@ impl Train {
     /// Parses and validates a train file; `source_name` names the file in errors.
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Train> {
         let file: TrainFile = toml::from_str(text).map_err(|e| {
-            let line = e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1).unwrap_or(0);
+            let line = crate::util::toml_error_line(text, &e);
             Error::parse(source_name, line, e.message().to_string())
         })?;
         file.validate().map_err(|e| match e {

@@ -18,6 +18,7 @@
 //!   projection step, multipliers.
 //! * [`sweep`]: plans (grid, Latin hypercube, Sobol), rows, resume and shard logic.
 //! * [`report`]: text, JSON, CSV and SVG writers.
+//! * [`rng`]: the one seeded generator (SplitMix64); [`util`]: small shared helpers.
 //!
 //! The library does no I/O: it takes values and returns values; writers take any `io::Write`.
 #![warn(missing_docs)]
@@ -35,6 +36,8 @@ pub mod model;
 pub mod optimize;
 pub mod report;
 pub mod response;
+pub mod rng;
 pub mod sweep;
+pub mod util;
 
 pub use error::{Error, Result};

@@ -12,35 +12,7 @@
 
 use crate::error::{Error, Result};
 
-/// SplitMix64 (Steele, Lea and Flood 2014), exactly as SPEC §2.3 uses it: the state advances by
-/// the golden-ratio increment before each output, so the first output `x_0` is taken after one
-/// advance. Seed 0 gives `0xE220A8397B1DCDAF`, `0x6E789E6AA1B965F4`, `0x06C45D188009454F`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct SplitMix64 {
-    state: u64,
-}
-
-impl SplitMix64 {
-    /// A generator seeded with `seed`.
-    pub fn new(seed: u64) -> Self {
-        SplitMix64 { state: seed }
-    }
-
-    /// The next 64-bit output `x_k`.
-    #[allow(clippy::should_implement_trait)]
-    pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// The next uniform number `u_k = (x_k >> 11) · 2⁻⁵³` in [0, 1) [-].
-    pub fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-}
+pub use crate::rng::SplitMix64;
 
 /// Amplitude of the seed paper's test inputs [m] (SPEC §2.3: 0.01 m).
 pub const SEED_AMPLITUDE_M: f64 = 0.01;

@@ -951,19 +951,6 @@ pub fn nelder_mead(
     }
 }
 
-/// SplitMix64 generator: the seeded, platform-independent source of start points.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// The start points in log coordinates: the baseline clipped into the box, then
 /// `opts.starts − 1` points uniform in the log box from `opts.seed`. The flag is true when the
 /// box excludes the baseline (it was clipped).
@@ -972,7 +959,7 @@ pub fn start_points(space: &DesignSpace, opts: &OptimizeOptions) -> (Vec<Vec<f64
     let yc = space.clip_log(&yb);
     let clipped = yb.iter().zip(&yc).any(|(a, b)| (a - b).abs() > 0.0);
     let (llo, lhi) = space.log_bounds();
-    let mut rng = SplitMix(opts.seed ^ 0x7269_6465_6F70_7431);
+    let mut rng = crate::rng::SplitMix64::new(opts.seed ^ 0x7269_6465_6F70_7431);
     let mut out = vec![yc];
     for _ in 1..opts.starts.max(1) {
         out.push((0..space.dim()).map(|i| llo[i] + (lhi[i] - llo[i]) * rng.next_f64()).collect());

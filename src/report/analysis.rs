@@ -23,7 +23,7 @@ bump stops).";
 /// The scenario as reported in every output.
 pub fn scenario_json(sc: &Scenario) -> Value {
     json!({
-        "speed_kmh": round_sig(sc.spec.speed * 3.6, 12),
+        "speed_kmh": crate::util::round_sig(sc.spec.speed * 3.6, 12),
         "track": sc.spec.spectrum.name(),
         "wavelength_m": [sc.spec.band.min_m, sc.spec.band.max_m],
         "excited_band_hz": [sc.excited_hz.0, sc.excited_hz.1],
@@ -31,15 +31,6 @@ pub fn scenario_json(sc: &Scenario) -> Value {
         "box": [sc.spec.box_lo, sc.spec.box_hi],
         "frequency_nodes": sc.node_count(),
     })
-}
-
-/// Rounds to `digits` significant digits (to print 300 rather than 299.99999999999994).
-fn round_sig(x: f64, digits: i32) -> f64 {
-    if x == 0.0 || !x.is_finite() {
-        return x;
-    }
-    let p = 10f64.powi(digits - 1 - x.abs().log10().floor() as i32);
-    (x * p).round() / p
 }
 
 /// Modal table as JSON (SPEC §1).

@@ -21,10 +21,7 @@ use serde_json::{json, Value};
 use std::fmt::Write as _;
 use std::io::{self, Write};
 
-/// The tool name and version recorded in every output.
-pub fn tool_version() -> String {
-    format!("rideopt {}", env!("CARGO_PKG_VERSION"))
-}
+pub use crate::util::tool_version;
 
 /// The hint printed when the optimum sits on a bound (SPEC §6: soft springs look good when
 /// travel is free).

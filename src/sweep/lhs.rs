@@ -11,42 +11,8 @@ pub const GENERATOR: &str = "Latin hypercube: per dimension a Fisher-Yates permu
 from SplitMix64(seed) (draws j = floor(x * (i+1) / 2^64)), jitter inside the stratum from SplitMix64 \
 output k = dim * n + i of a second stream seeded with the first stream's next output; u = (perm + jitter) / n";
 
-const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
-
-/// The SplitMix64 output function.
-fn mix(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// SplitMix64: state advanced by the golden gamma, then mixed.
-#[derive(Debug, Clone)]
-pub struct SplitMix64 {
-    state: u64,
-}
-
-impl SplitMix64 {
-    /// A generator seeded with `seed`.
-    pub fn new(seed: u64) -> Self {
-        SplitMix64 { state: seed }
-    }
-    /// The next output.
-    pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(GAMMA);
-        mix(self.state)
-    }
-    /// Output `k` (0-based) of a generator seeded with `seed`, without stepping through the
-    /// others.
-    pub fn nth(seed: u64, k: u64) -> u64 {
-        mix(seed.wrapping_add(GAMMA.wrapping_mul(k.wrapping_add(1))))
-    }
-}
-
-/// Uniform [0, 1) with 53 bits from one output.
-fn unit(x: u64) -> f64 {
-    (x >> 11) as f64 / (1u64 << 53) as f64
-}
+use crate::rng::unit;
+pub use crate::rng::SplitMix64;
 
 /// A Latin hypercube of `n` points in `dims` dimensions.
 #[derive(Debug, Clone)]
@@ -85,18 +51,6 @@ impl LatinHypercube {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn splitmix_matches_spec_section_2_3() {
-        // SPEC §2.3: seed 0 gives x_0 = 0xE220A8397B1DCDAF, x_1 = 0x6E789E6AA1B965F4,
-        // x_2 = 0x06C45D188009454F.
-        let mut r = SplitMix64::new(0);
-        let want = [0xE220_A839_7B1D_CDAF_u64, 0x6E78_9E6A_A1B9_65F4, 0x06C4_5D18_8009_454F];
-        for (k, w) in want.iter().enumerate() {
-            assert_eq!(r.next_u64(), *w);
-            assert_eq!(SplitMix64::nth(0, k as u64), *w);
-        }
-    }
 
     #[test]
     fn each_dimension_hits_every_stratum_once() {

@@ -281,7 +281,7 @@ impl PlanFile {
     /// Parses the TOML text; `source_name` names the file in errors.
     pub fn parse(text: &str, source_name: &str) -> Result<PlanFile> {
         toml::from_str(text).map_err(|e| {
-            let line = e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1).unwrap_or(0);
+            let line = crate::util::toml_error_line(text, &e);
             Error::parse(source_name, line, e.message().to_string())
         })
     }
@@ -657,14 +657,7 @@ impl Plan {
     }
 }
 
-/// Rounds to `digits` significant digits (a service speed of 300 km/h, not 299.99999999999994).
-pub fn round_sig(x: f64, digits: i32) -> f64 {
-    if x == 0.0 || !x.is_finite() {
-        return x;
-    }
-    let p = 10f64.powi(digits - 1 - x.abs().log10().floor() as i32);
-    (x * p).round() / p
-}
+pub use crate::util::round_sig;
 
 /// A shard `I/N`: the contiguous block of case ids `[⌊(I−1)·T/N⌋, ⌊I·T/N⌋)` of a plan of T
 /// cases, so the N shards partition the plan, each is one range in id order (a merge is a

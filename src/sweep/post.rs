@@ -274,7 +274,7 @@ mod tests {
     #[test]
     fn pareto_front_matches_brute_force() {
         // Brute force: a point is on the front when no other point is ≤ in both and < in one.
-        let mut rng = super::super::lhs::SplitMix64::new(7);
+        let mut rng = crate::rng::SplitMix64::new(7);
         let pts: Vec<Candidate> = (0..400)
             .map(|i| {
                 let a = (rng.next_u64() % 50) as f64;

@@ -552,10 +552,7 @@ impl Manifest {
     }
 }
 
-/// `rideopt <version>`.
-pub fn tool_version() -> String {
-    format!("rideopt {}", env!("CARGO_PKG_VERSION"))
-}
+pub use crate::util::tool_version;
 
 #[cfg(test)]
 mod tests {

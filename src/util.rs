@@ -1,0 +1,50 @@
+//! Small helpers that several layers share: the tool version recorded in every output, rounding
+//! to significant digits for printing, and the 1-based line of a TOML parse error.
+
+/// The tool name and version recorded in every output: `rideopt <version>`.
+pub fn tool_version() -> String {
+    format!("rideopt {}", env!("CARGO_PKG_VERSION"))
+}
+
+/// Rounds to `digits` significant digits (to print a service speed of 300 km/h, not
+/// 299.99999999999994).
+pub fn round_sig(x: f64, digits: i32) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let p = 10f64.powi(digits - 1 - x.abs().log10().floor() as i32);
+    (x * p).round() / p
+}
+
+/// The 1-based line in `text` of the byte offset where a TOML error starts (line 1 when the
+/// error has no position).
+pub fn toml_error_line(text: &str, err: &toml::de::Error) -> usize {
+    err.span().map(|s| line_at(text, s.start)).unwrap_or(1)
+}
+
+/// The 1-based line of byte offset `offset` in `text`.
+pub fn line_at(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].matches('\n').count() + 1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_sig_rounds_to_significant_digits() {
+        assert_eq!(round_sig(299.99999999999994, 12).to_bits(), 300.0f64.to_bits());
+        assert_eq!(round_sig(0.0012345, 2).to_bits(), 0.0012f64.to_bits());
+        assert!(round_sig(f64::NAN, 3).is_nan());
+    }
+
+    #[test]
+    fn lines_count_from_one() {
+        assert_eq!(line_at("a\nb\nc", 0), 1);
+        assert_eq!(line_at("a\nb\nc", 2), 2);
+        assert_eq!(line_at("a\nb\nc", 99), 3);
+        let text = "x = 1\ny = \n";
+        let err = toml::from_str::<toml::Table>(text).unwrap_err();
+        assert_eq!(toml_error_line(text, &err), 2);
+    }
+}
