@@ -2,5 +2,7 @@
 
 pub mod analysis;
 pub mod optimize;
+pub mod reproduce;
+pub mod simulate;
 pub mod svg;
 pub mod sweep;
