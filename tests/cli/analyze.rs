@@ -2,29 +2,9 @@
 //! SPEC §7 reference values, every shipped config, and bad input (exit code 2, one clear
 //! message, no panic).
 
+use crate::util::{refused, rideopt, stderr};
 use serde_json::Value;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn rideopt(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rideopt")).args(args).output().expect("binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Runs and asserts exit code 2 with one `error:` line containing every `needle`.
-fn refused(args: &[&str], needles: &[&str]) {
-    let o = rideopt(args);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "args {args:?}: stderr {err}");
-    assert!(!err.contains("panicked"), "panic for {args:?}: {err}");
-    assert!(err.starts_with("error:"), "{args:?}: {err}");
-    for n in needles {
-        assert!(err.contains(n), "{args:?}: message should mention '{n}': {err}");
-    }
-}
 
 #[test]
 fn analyze_json_matches_spec_section_7_for_thalys() {

@@ -10,12 +10,11 @@
 //!   active lower bound, ≤ 0 at an active upper bound, ≈ 0 inside, checked with central
 //!   differences computed here.
 
+use crate::util::{bin, run, without_wall_time};
 use rideopt::config::Train;
 use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
 use rideopt::model::Suspension;
 use rideopt::optimize::*;
-use std::path::Path;
-use std::process::{Command, Output};
 
 fn problem(key: &str, vars: Vec<Var>, lo: f64, hi: f64) -> Problem {
     let t = Train::builtin(key).unwrap();
@@ -267,25 +266,12 @@ fn library_refuses_bad_input() {
 // Through the binary
 // ---------------------------------------------------------------------------------------------
 
-fn rideopt(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rideopt")).current_dir(dir).args(args).output().expect("the binary runs")
-}
-
-fn without_wall_time(mut v: serde_json::Value) -> serde_json::Value {
-    if let Some(m) = v.as_object_mut() {
-        m.remove("wall_s");
-    }
-    v
-}
-
 #[test]
 fn jobs_1_and_2_give_identical_summaries() {
     let d = tempfile::tempdir().unwrap();
-    let run = |jobs: &str, out: &str| {
-        let o = rideopt(
-            d.path(),
-            &["--train", "crh2", "--objective", "wz", "--jobs", jobs, "--json", "--quiet", "--out", out],
-        );
+    let summary = |jobs: &str, out: &str| {
+        let o =
+            run(&["--train", "crh2", "--objective", "wz", "--jobs", jobs, "--json", "--quiet", "--out", out], d.path());
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         let file: serde_json::Value =
@@ -293,8 +279,8 @@ fn jobs_1_and_2_give_identical_summaries() {
         assert_eq!(without_wall_time(v.clone()), without_wall_time(file));
         v
     };
-    let a = run("1", "j1");
-    let b = run("2", "j2");
+    let a = summary("1", "j1");
+    let b = summary("2", "j2");
     assert_eq!(without_wall_time(a.clone()), without_wall_time(b));
     // The shape issue 3 asks for.
     for key in [
@@ -335,7 +321,7 @@ fn absolute_bounds_from_a_config_are_used_and_recorded() {
     let d = tempfile::tempdir().unwrap();
     let text = rideopt::config::BUILTIN[0].1.to_string() + "\n[bounds]\nc2z = [30e3, 120e3]\nk2z = [2.0e6, 3.0e6]\n";
     std::fs::write(d.path().join("t.toml"), text).unwrap();
-    let o = rideopt(d.path(), &["--config", "t.toml", "--vars", "k2z,c2z", "--json", "--quiet", "--out", "o"]);
+    let o = run(&["--config", "t.toml", "--vars", "k2z,c2z", "--json", "--quiet", "--out", "o"], d.path());
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["bounds"]["c2z"], serde_json::json!([30e3, 120e3]));
@@ -353,7 +339,7 @@ fn absolute_bounds_from_a_config_are_used_and_recorded() {
 fn default_results_folder_is_created_and_never_overwritten() {
     let d = tempfile::tempdir().unwrap();
     for _ in 0..2 {
-        let o = rideopt(d.path(), &["--train", "ice3", "--vars", "c2z", "--starts", "2", "--quiet"]);
+        let o = run(&["--train", "ice3", "--vars", "c2z", "--starts", "2", "--quiet"], d.path());
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         assert!(String::from_utf8_lossy(&o.stdout).contains("Active bounds"));
     }
@@ -364,7 +350,7 @@ fn default_results_folder_is_created_and_never_overwritten() {
     assert_eq!(names.len(), 2, "{names:?}");
     assert!(names.iter().all(|n| n.starts_with("ice3-wz-")), "{names:?}");
     // An existing non-empty --out is refused.
-    let o = rideopt(d.path(), &["--train", "ice3", "--out", &format!("results/{}", names[0])]);
+    let o = run(&["--train", "ice3", "--out", &format!("results/{}", names[0])], d.path());
     assert_eq!(o.status.code(), Some(2));
 }
 
@@ -390,7 +376,7 @@ fn bad_input_exits_with_code_2_a_clear_message_and_no_results_folder() {
     for (args, want) in cases {
         let mut a = args.to_vec();
         a.push("--quiet");
-        let o = rideopt(d.path(), &a);
+        let o = run(&a, d.path());
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.starts_with("error: ") && err.contains(want), "{args:?}: {err}");
@@ -442,7 +428,7 @@ fn time_domain_flags_are_checked() {
         let out = dir.path().join("out");
         let mut a = args.clone();
         a.extend(["--out", out.to_str().unwrap(), "--quiet"]);
-        let o = Command::new(env!("CARGO_BIN_EXE_rideopt")).args(&a).output().unwrap();
+        let o = bin().args(&a).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{a:?}: {err}");
         assert!(err.contains(needle), "{a:?}: {err}");
@@ -456,10 +442,7 @@ fn a_design_with_its_body_bounce_below_the_excited_band_is_flagged() {
     // (ICE 3 at 300 km/h, λ_max 150 m: 83.33/150 = 0.5556 Hz).
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("o");
-    let o = Command::new(env!("CARGO_BIN_EXE_rideopt"))
-        .args(["--train", "ice3", "--json", "--quiet", "--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let o = bin().args(["--train", "ice3", "--json", "--quiet", "--out", out.to_str().unwrap()]).output().unwrap();
     assert!(o.status.success());
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let p = &v["optimum"]["params"];

@@ -2,6 +2,7 @@
 //! solver against the frequency domain, a synthetic track against `evaluate`, determinism, and
 //! the `simulate` / `reproduce` commands driven through the real binary (errors: exit code 2).
 
+use crate::util::{rel, rideopt};
 use num_complex::Complex64;
 use rideopt::comfort::time_domain::{step_metrics, TimeIndexer};
 use rideopt::config::Train;
@@ -11,11 +12,6 @@ use rideopt::excitation::spectrum::{TrackSpectrum, WavelengthBand};
 use rideopt::response::freq::harmonic_response;
 use rideopt::response::time::{seed_run, simulate, track_run, History, Start, TrackRun};
 use std::f64::consts::PI;
-use std::process::Command;
-
-fn rel(got: f64, want: f64) -> f64 {
-    (got / want - 1.0).abs()
-}
 
 #[test]
 fn thalys_seed_experiment_matches_spec_section_7() {
@@ -145,10 +141,6 @@ fn same_seed_gives_bit_identical_histories() {
     let x = track_run(&v, &run).unwrap();
     let y = track_run(&v, &run).unwrap();
     assert!(same_bits(&x, &y));
-}
-
-fn rideopt(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_rideopt")).args(args).output().expect("run rideopt")
 }
 
 #[test]

@@ -4,33 +4,10 @@
 //! `--jobs 2` write the same bytes, a torn last line is repaired, a changed plan is refused,
 //! and bad plans exit with code 2 without creating a results folder.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use crate::util::{bin, ok, read, run, write_file};
+use std::path::Path;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_rideopt"))
-}
-
-fn run(args: &[&str], cwd: &Path) -> Output {
-    bin().args(args).current_dir(cwd).output().expect("run rideopt")
-}
-
-fn ok(out: &Output) -> String {
-    let err = String::from_utf8_lossy(&out.stderr).to_string();
-    assert!(out.status.success(), "rideopt failed: {err}");
-    err
-}
-
-fn write_plan(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn read(p: &Path) -> Vec<u8> {
-    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
 
 /// A small plan with two trains, two speeds and three design variables (LHS).
 const SMALL: &str = r#"
@@ -75,7 +52,7 @@ fn rows(p: &Path) -> usize {
 #[test]
 fn jobs_1_and_jobs_2_write_identical_bytes() {
     let t = tempfile::tempdir().unwrap();
-    let plan = write_plan(t.path(), "small.toml", SMALL);
+    let plan = write_file(t.path(), "small.toml", SMALL);
     let plan = plan.to_str().unwrap();
     ok(&run(&["sweep", plan, "--out", "j1", "--jobs", "1", "--batch-rows", "97"], t.path()));
     ok(&run(&["sweep", plan, "--out", "j2", "--jobs", "2"], t.path()));
@@ -105,7 +82,7 @@ fn jobs_1_and_jobs_2_write_identical_bytes() {
 #[test]
 fn killed_sweep_resumes_to_the_uninterrupted_rows() {
     let t = tempfile::tempdir().unwrap();
-    let plan = write_plan(t.path(), "big.toml", BIG);
+    let plan = write_file(t.path(), "big.toml", BIG);
     let plan = plan.to_str().unwrap();
     ok(&run(&["sweep", plan, "--out", "full", "--quiet"], t.path()));
     let full = read(&t.path().join("full/cases.csv"));
@@ -144,7 +121,7 @@ fn killed_sweep_resumes_to_the_uninterrupted_rows() {
 #[test]
 fn ctrl_c_finishes_the_batch_and_says_how_to_resume() {
     let t = tempfile::tempdir().unwrap();
-    let plan = write_plan(t.path(), "big.toml", BIG);
+    let plan = write_file(t.path(), "big.toml", BIG);
     let plan = plan.to_str().unwrap();
     let cases = t.path().join("int/cases.csv");
     let child = bin()
@@ -177,7 +154,7 @@ fn ctrl_c_finishes_the_batch_and_says_how_to_resume() {
 fn shards_merge_into_the_full_sweep() {
     let t = tempfile::tempdir().unwrap();
     let text = SMALL.replace("\"lhs\"", "\"sobol\"").replace("points = 300", "points = 256");
-    let plan = write_plan(t.path(), "sobol.toml", &text);
+    let plan = write_file(t.path(), "sobol.toml", &text);
     let plan = plan.to_str().unwrap();
     ok(&run(&["sweep", plan, "--out", "full", "--quiet"], t.path()));
     for i in 1..=3 {
@@ -206,7 +183,7 @@ fn shards_merge_into_the_full_sweep() {
 #[test]
 fn torn_or_damaged_last_line_is_repaired() {
     let t = tempfile::tempdir().unwrap();
-    let plan = write_plan(t.path(), "small.toml", SMALL);
+    let plan = write_file(t.path(), "small.toml", SMALL);
     let plan = plan.to_str().unwrap();
     ok(&run(&["sweep", plan, "--out", "full", "--quiet"], t.path()));
     let full = read(&t.path().join("full/cases.csv"));
@@ -235,11 +212,11 @@ fn torn_or_damaged_last_line_is_repaired() {
 #[test]
 fn changed_plan_is_refused() {
     let t = tempfile::tempdir().unwrap();
-    let plan = write_plan(t.path(), "small.toml", SMALL);
+    let plan = write_file(t.path(), "small.toml", SMALL);
     ok(&run(&["sweep", plan.to_str().unwrap(), "--out", "o", "--quiet"], t.path()));
     let before = read(&t.path().join("o/cases.csv"));
     // Layout changes (comments, order) are the same plan …
-    let same = write_plan(
+    let same = write_file(
         t.path(),
         "same.toml",
         &format!("# a comment\n{}", SMALL.replace("seed = 3\n", "")).replace("method", "seed = 3\nmethod"),
@@ -252,7 +229,7 @@ fn changed_plan_is_refused() {
         SMALL.replace("max = 80e3", "max = 90e3"),
         SMALL.replace("[200, 300]", "[200, 301]"),
     ] {
-        let p = write_plan(t.path(), "changed.toml", &changed);
+        let p = write_file(t.path(), "changed.toml", &changed);
         let out = run(&["sweep", p.to_str().unwrap(), "--out", "o", "--quiet"], t.path());
         assert_eq!(out.status.code(), Some(2));
         let err = String::from_utf8_lossy(&out.stderr);
@@ -275,7 +252,7 @@ fn bad_plans_exit_2_and_create_no_folder() {
         (SMALL.replace("points = [\"centre\", \"max\"]", "points = [\"roof\"]"), "unknown point 'roof'"),
     ];
     for (i, (text, want)) in cases.iter().enumerate() {
-        let plan = write_plan(t.path(), &format!("bad{i}.toml"), text);
+        let plan = write_file(t.path(), &format!("bad{i}.toml"), text);
         for out_args in [vec!["--out", "o"], vec![]] {
             let mut args = vec!["sweep", plan.to_str().unwrap()];
             args.extend(out_args);
@@ -289,7 +266,7 @@ fn bad_plans_exit_2_and_create_no_folder() {
             assert!(!t.path().join("o").exists() && !t.path().join("results").exists(), "{want}: a folder was created");
         }
     }
-    let plan = write_plan(t.path(), "good.toml", SMALL);
+    let plan = write_file(t.path(), "good.toml", SMALL);
     for bad in [["--shard", "4/3"], ["--jobs", "0"], ["--batch-rows", "0"]] {
         let out = run(&["sweep", plan.to_str().unwrap(), bad[0], bad[1]], t.path());
         assert_eq!(out.status.code(), Some(2));

@@ -1,0 +1,12 @@
+//! The one integration-test binary (as ripgrep does): every test of the real `rideopt` binary
+//! and of the library's public API across modules, one module per area, with the shared
+//! helpers in `util`. One executable links faster than one per file and runs the tests in one
+//! process (each binary run is still its own process).
+
+mod analyze;
+mod constrained;
+mod grid_convergence;
+mod optimize;
+mod sweep;
+mod time_domain;
+mod util;
