@@ -316,3 +316,89 @@ fn low_bounce_is_flagged_below_the_excited_band() {
     let flag = low_bounce_flag(&p, &b.scaled([1.0, 1.0, 1.0 / 16.0, 1.0])).expect("flagged");
     assert!(flag.contains("below"), "{flag}");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Through the binary
+// ---------------------------------------------------------------------------------------------
+
+/// Runs `optimize ARGS --json --quiet --out o` in a new folder; checks exit 0 and that stdout
+/// and `summary.json` agree; returns the summary.
+fn optimize_cli(args: &[&str]) -> serde_json::Value {
+    let d = crate::util::tempdir();
+    let mut a = vec!["optimize"];
+    a.extend_from_slice(args);
+    a.extend(["--json", "--quiet", "--out", "o"]);
+    let o = crate::util::run(&a, d.path());
+    assert_eq!(o.status.code(), Some(0), "{a:?}: {}", crate::util::stderr(&o));
+    let file = crate::util::read_json(&d.path().join("o").join("summary.json"));
+    let stdout: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(crate::util::without_wall_time(stdout), crate::util::without_wall_time(file.clone()));
+    file
+}
+
+/// Every constraint of a summary is satisfied by its own reported values: `optimum` on the
+/// right side of `limit` (the operator in its name), `margin` the distance to it; and the
+/// result says feasible. Returns the constraint names.
+fn check_constraints_hold(v: &serde_json::Value) -> Vec<String> {
+    assert_eq!(v["feasible"], true, "{}", v["constrained"]);
+    assert_eq!(v["constrained"]["feasible"], true);
+    let cs = v["constraints"].as_array().expect("a constraints array");
+    assert_eq!(&v["constrained"]["constraints"], &v["constraints"]);
+    let mut names = Vec::new();
+    for c in cs {
+        let name = c["name"].as_str().unwrap().to_string();
+        let (opt, limit, margin) =
+            (c["optimum"].as_f64().unwrap(), c["limit"].as_f64().unwrap(), c["margin"].as_f64().unwrap());
+        let slack = if name.contains("<=") {
+            limit - opt
+        } else {
+            assert!(name.contains(">="), "{name}");
+            opt - limit
+        };
+        assert!(slack >= 0.0, "{name}: optimum {opt} violates limit {limit}");
+        assert!((margin - slack).abs() <= 1e-12 * limit.abs().max(1.0), "{name}: margin {margin} vs {slack}");
+        if name.starts_with("bounce-hz") {
+            // The same quantity reported for the optimum itself.
+            assert_eq!(c["optimum"], v["optimum"]["body_bounce_hz"], "{name}");
+        }
+        names.push(name);
+    }
+    names
+}
+
+#[test]
+fn cli_constrained_default_set_holds_at_the_optimum() {
+    // SPEC §6: `--constrained` = strokes and wheel load ≤ baseline, bounce-hz ≥ 0.5.
+    let v = optimize_cli(&["--train", "thalys", "--constrained"]);
+    let names = check_constraints_hold(&v);
+    assert_eq!(names, ["sec-stroke<=baseline", "pri-stroke<=baseline", "wheel-load<=baseline", "bounce-hz>=0.5"]);
+    for c in v["constraints"].as_array().unwrap() {
+        if c["name"].as_str().unwrap().ends_with("<=baseline") {
+            assert_eq!(c["limit"], c["baseline"], "{c}");
+        }
+    }
+}
+
+#[test]
+fn cli_constrain_expressions_hold_at_the_optimum_and_bad_ones_are_named() {
+    let v = optimize_cli(&["--train", "ice3", "--constrain", "sec-stroke<=0.004", "--constrain", "bounce-hz>=0.8"]);
+    assert_eq!(check_constraints_hold(&v), ["sec-stroke<=0.004", "bounce-hz>=0.8"]);
+    assert_eq!(v["constraints"][0]["limit"].as_f64(), Some(0.004));
+    assert_eq!(v["constraints"][1]["limit"].as_f64(), Some(0.8));
+    for (expr, needle) in [
+        ("sec-strok<=1", "'sec-strok'"),
+        ("sec-stroke<0.004", "'sec-stroke<0.004'"),
+        ("sec-stroke<=abc", "'sec-stroke<=abc'"),
+        ("bounce-hz>=", "'bounce-hz>='"),
+    ] {
+        let d = crate::util::tempdir();
+        let o = crate::util::run(
+            &["optimize", "--train", "thalys", "--constrain", expr, "--out", "o", "--quiet"],
+            d.path(),
+        );
+        let err = crate::util::stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{expr}: {err}");
+        assert!(err.starts_with("error:") && err.contains(needle), "{expr}: {err}");
+        assert!(!d.path().join("o").exists(), "{expr} created a results folder");
+    }
+}

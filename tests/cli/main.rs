@@ -7,6 +7,8 @@ mod analyze;
 mod constrained;
 mod grid_convergence;
 mod optimize;
+mod reproduce;
+mod simulate;
 mod sweep;
 mod time_domain;
 mod util;
