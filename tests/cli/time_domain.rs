@@ -2,7 +2,7 @@
 //! solver against the frequency domain, a synthetic track against `evaluate`, determinism, and
 //! the `simulate` / `reproduce` commands driven through the real binary (errors: exit code 2).
 
-use crate::util::{rel, rideopt};
+use crate::util::{read, rel, rideopt, run, tempdir, without_wall_time};
 use num_complex::Complex64;
 use rideopt::comfort::time_domain::{step_metrics, TimeIndexer};
 use rideopt::config::Train;
@@ -10,7 +10,7 @@ use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
 use rideopt::excitation::inputs::{SeedSignal, WheelInput};
 use rideopt::excitation::spectrum::{TrackSpectrum, WavelengthBand};
 use rideopt::response::freq::harmonic_response;
-use rideopt::response::time::{seed_run, simulate, track_run, History, Start, TrackRun};
+use rideopt::response::time::{seed_run, simulate, track_run, Start, TrackRun};
 use std::f64::consts::PI;
 
 #[test]
@@ -116,31 +116,26 @@ fn synthetic_german_low_matches_the_frequency_domain_within_3_percent() {
     }
 }
 
-fn same_bits(a: &History, b: &History) -> bool {
-    a.columns().iter().zip(b.columns()).all(|(x, y)| x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits()))
-}
-
 #[test]
-fn same_seed_gives_bit_identical_histories() {
-    let v = Train::builtin("crh2").unwrap().vehicle;
-    let a = seed_run(&v, SeedSignal::Random { seed: 42 }, 1e-3, 5.0).unwrap();
-    let b = seed_run(&v, SeedSignal::Random { seed: 42 }, 1e-3, 5.0).unwrap();
-    assert!(same_bits(&a, &b));
-    let c = seed_run(&v, SeedSignal::Random { seed: 43 }, 1e-3, 5.0).unwrap();
-    assert!(!same_bits(&a, &c));
-    let band = WavelengthBand::new(1.0, 150.0).unwrap();
-    let run = TrackRun {
-        speed: 60.0,
-        spectrum: TrackSpectrum::named("german-low").unwrap(),
-        band,
-        dt: 1e-3,
-        duration: 2.0,
-        seed: 5,
-        bins: 4096,
+fn same_seed_gives_identical_files_in_separate_processes() {
+    // STYLE.md habit 9: the same inputs give the same bytes. Two processes (so no state can be
+    // shared between the runs), the seed random input and a synthetic track; another seed
+    // gives another history.
+    let dir = tempdir();
+    let sim = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec!["simulate", "--train", "crh2", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let o = rideopt(&args);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        (read(&out.join("history.csv")), read(&out.join("indices.json")))
     };
-    let x = track_run(&v, &run).unwrap();
-    let y = track_run(&v, &run).unwrap();
-    assert!(same_bits(&x, &y));
+    let random = ["--input", "random", "--seed", "42", "--duration", "5"];
+    let a = sim("a", &random);
+    assert_eq!(a, sim("b", &random));
+    assert_ne!(a.0, sim("c", &["--input", "random", "--seed", "43", "--duration", "5"]).0);
+    let track = ["--input", "track", "--seed", "5", "--duration", "2", "--speed-kmh", "216"];
+    assert_eq!(sim("x", &track), sim("y", &track));
 }
 
 #[test]
@@ -197,16 +192,14 @@ fn simulate_writes_history_indices_and_plots() {
 }
 
 #[test]
-fn time_objective_is_deterministic_and_matches_the_seed_run() {
-    // Issue 5: the optimiser's time-domain objective is deterministic (fixed seed); on the
-    // seed sine it is the seed experiment itself, so the baseline Thalys matches SPEC §7
+fn time_objective_matches_the_seed_run() {
+    // Issue 5: the optimiser's time-domain objective is deterministic (fixed seed; checked
+    // across processes and thread counts below); on the seed sine it is the seed experiment itself, so the baseline Thalys matches SPEC §7
     // (wz_seed 2.830 at the centre, acc_rms 0.2262 m/s², to 0.5 %).
     use rideopt::response::time::{time_evaluate, TimeInput, TimeScenario, TimeStatus};
     let v = Train::builtin("thalys").unwrap().vehicle;
     let ts = TimeScenario::prepare(&v, TimeInput::Sine, 20.0, 1e-3, 0).unwrap();
     let a = time_evaluate(&v.suspension, &ts);
-    let b = time_evaluate(&v.suspension, &ts);
-    assert_eq!(a, b);
     assert_eq!(a.status, TimeStatus::Ok);
     assert!(rel(a.wz_seed[0], 2.830) < 0.005, "wz_seed {}", a.wz_seed[0]);
     assert!(rel(a.a_rms[0], 0.2262) < 0.005, "a_rms {}", a.a_rms[0]);
@@ -229,11 +222,18 @@ fn time_objective_is_deterministic_and_matches_the_seed_run() {
     let mut stiff = v.suspension;
     stiff.k1z *= 1e4;
     assert!(matches!(time_evaluate(&stiff, &ts).status, TimeStatus::StepTooLarge { .. }));
-    // Random input: same seed, same bits; another seed, another value.
+    // Random input: the scenario's seed is the seed run's (the same bits as the simulate
+    // path); another seed, another value.
     let r0 = TimeScenario::prepare(&v, TimeInput::Random, 10.0, 1e-3, 3).unwrap();
     let r1 = TimeScenario::prepare(&v, TimeInput::Random, 10.0, 1e-3, 4).unwrap();
-    assert_eq!(time_evaluate(&v.suspension, &r0), time_evaluate(&v.suspension, &r0));
-    assert!(time_evaluate(&v.suspension, &r0).wz[0] != time_evaluate(&v.suspension, &r1).wz[0]);
+    let h3 = seed_run(&v, SeedSignal::Random { seed: 3 }, 1e-3, 10.0).unwrap();
+    let t3 = TimeIndexer::new(1e-3).unwrap().indices(&h3).unwrap();
+    let e0 = time_evaluate(&v.suspension, &r0);
+    for p in 0..3 {
+        assert_eq!(e0.wz[p], t3.points[p].wz);
+        assert_eq!(e0.wz_seed[p], t3.points[p].wz_seed);
+    }
+    assert!(e0.wz[0] != time_evaluate(&v.suspension, &r1).wz[0]);
     assert!(TimeScenario::prepare(&v, TimeInput::Random, 10.0, 1.5e-3, 3).is_err());
     assert!(TimeScenario::prepare(&v, TimeInput::Sine, 0.0, 1e-3, 3).is_err());
 }
@@ -253,7 +253,6 @@ fn time_objective_on_a_track_agrees_with_the_frequency_domain() {
     assert!(ts.run_in_s() >= 20.0);
     let e = time_evaluate(&v.suspension, &ts);
     assert!(e.run_in_sufficient && e.is_finite());
-    assert_eq!(e, time_evaluate(&v.suspension, &ts));
     let sc = Scenario::prepare(v, &ScenarioSpec { speed, spectrum, band, box_lo: 0.5, box_hi: 2.0 }).unwrap();
     let ev = evaluate(&v.suspension, &sc);
     for p in 0..3 {
@@ -262,4 +261,43 @@ fn time_objective_on_a_track_agrees_with_the_frequency_domain() {
     for i in 0..2 {
         assert!(rel(e.secondary_stroke_sigma[i], ev.secondary_stroke_rms[i]) < 0.03, "secondary {i}");
     }
+}
+
+#[test]
+fn time_domain_optimum_does_not_depend_on_the_thread_count() {
+    // STYLE.md habit 9 for the time-domain objective (fixed run-in, track synthesised once):
+    // `--jobs 1` and `--jobs 2`, each in its own process, give the same summary.
+    let d = tempdir();
+    let summary = |jobs: &str| {
+        let out = format!("j{jobs}");
+        let o = run(
+            &[
+                "optimize",
+                "--train",
+                "crh2",
+                "--input",
+                "track",
+                "--duration",
+                "10",
+                "--input-seed",
+                "2",
+                "--vars",
+                "c1z,c2z",
+                "--starts",
+                "3",
+                "--jobs",
+                jobs,
+                "--json",
+                "--quiet",
+                "--out",
+                &out,
+            ],
+            d.path(),
+        );
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+        without_wall_time(serde_json::from_slice(&o.stdout).unwrap())
+    };
+    let one = summary("1");
+    assert_eq!(one["domain"].as_str().map(|s| s.starts_with("time domain")), Some(true), "{}", one["domain"]);
+    assert_eq!(one, summary("2"));
 }
