@@ -162,7 +162,11 @@ impl Train {
         })?;
         file.validate().map_err(|e| match e {
             Error::InvalidParameter { name, value, allowed } => {
-                Error::InvalidParameter { name: format!("{source_name}: {name}"), value, allowed }
+                let name = match key_line(text, &name) {
+                    Some(line) => format!("{source_name}, line {line}: {name}"),
+                    None => format!("{source_name}: {name}"),
+                };
+                Error::InvalidParameter { name, value, allowed }
             }
             other => other,
         })
@@ -182,6 +186,37 @@ impl Train {
     pub fn all_builtin() -> Vec<Train> {
         BUILTIN.iter().map(|(k, _)| Train::builtin(k).expect("shipped configs are valid (tested)")).collect()
     }
+}
+
+/// The 1-based line of the key at `path` in a TOML text — `vehicle.c2z`, or an element of an
+/// array, `bounds.c2z[1]` (the element's line) — from the spans `toml::de::DeTable` keeps;
+/// `None` when the text has no such key.
+fn key_line(text: &str, path: &str) -> Option<usize> {
+    use toml::de::{DeTable, DeValue};
+    let doc = DeTable::parse(text).ok()?;
+    let mut table = doc.get_ref();
+    let mut parts = path.split('.').peekable();
+    while let Some(part) = parts.next() {
+        let (key, index) = match part.split_once('[') {
+            Some((k, i)) => (k, Some(i.strip_suffix(']')?.parse::<usize>().ok()?)),
+            None => (part, None),
+        };
+        let (k, value) = table.iter().find(|(k, _)| k.get_ref() == key)?;
+        if parts.peek().is_some() {
+            match value.get_ref() {
+                DeValue::Table(t) => table = t,
+                _ => return None,
+            }
+            continue;
+        }
+        let span = match (index, value.get_ref()) {
+            (None, _) => k.span(),
+            (Some(i), DeValue::Array(a)) => a.get(i)?.span(),
+            (Some(_), _) => return None,
+        };
+        return Some(crate::util::line_at(text, span.start));
+    }
+    None
 }
 
 /// Keys of the compiled-in trains.
@@ -220,6 +255,17 @@ impl TrainFile {
         }
         let mut factors = ElementFactors::default();
         if let Some(f) = &self.element_factors {
+            let lists: [(&str, &[f64]); 4] = [
+                ("k1z", f.k1z.as_ref().map_or(&[][..], |x| &x[..])),
+                ("c1z", f.c1z.as_ref().map_or(&[][..], |x| &x[..])),
+                ("k2z", f.k2z.as_ref().map_or(&[][..], |x| &x[..])),
+                ("c2z", f.c2z.as_ref().map_or(&[][..], |x| &x[..])),
+            ];
+            for (name, xs) in lists {
+                for (i, x) in xs.iter().enumerate() {
+                    require_positive(&format!("element_factors.{name}[{i}]"), *x)?;
+                }
+            }
             if let Some(x) = f.k1z {
                 factors.k1z = x;
             }
@@ -306,6 +352,45 @@ mod tests {
         let text = BUILTIN[0].1.replace("c2z = 40e3", "c2z = -1.0");
         let msg = Train::from_toml_str(&text, "x.toml").unwrap_err().to_string();
         assert!(msg.contains("vehicle.c2z") && msg.contains("-1") && msg.contains("> 0"), "{msg}");
+    }
+
+    /// The 1-based line of the first line of `text` that starts with `prefix`, found here
+    /// by counting lines (independently of the spans `key_line` uses).
+    fn line_of(text: &str, prefix: &str) -> usize {
+        text.lines().position(|l| l.trim_start().starts_with(prefix)).expect("prefix in the text") + 1
+    }
+
+    #[test]
+    fn validation_errors_name_the_line_of_the_key() {
+        let text = BUILTIN[0].1.replace("c2z = 40e3", "c2z = -1.0");
+        let msg = Train::from_toml_str(&text, "x.toml").unwrap_err().to_string();
+        let want = format!("x.toml, line {}: vehicle.c2z = -1 is not allowed", line_of(&text, "c2z = -1.0"));
+        assert!(msg.starts_with(&want), "{msg}\nwant {want}");
+        // An array element: its own line, also when the array spans several lines.
+        let text = format!("{}\n[bounds]\nc2z = [\n  20e3,\n  -5.0,\n]\n", BUILTIN[0].1);
+        let msg = Train::from_toml_str(&text, "x.toml").unwrap_err().to_string();
+        let want = format!("x.toml, line {}: bounds.c2z[1] = -5 is not allowed", line_of(&text, "-5.0"));
+        assert!(msg.starts_with(&want), "{msg}\nwant {want}");
+        // A top-level key, and an element factor (refused here, before the vehicle is built).
+        let text = BUILTIN[0].1.replace("service_speed_kmh = 300.0", "service_speed_kmh = 0.0");
+        let msg = Train::from_toml_str(&text, "x.toml").unwrap_err().to_string();
+        assert!(
+            msg.starts_with(&format!("x.toml, line {}: service_speed_kmh = 0", line_of(&text, "service_speed_kmh"))),
+            "{msg}"
+        );
+        let text = format!("{}\n[element_factors]\nk1z = [1.0, 1.0, 0.0, 1.0]\n", BUILTIN[0].1);
+        let msg = Train::from_toml_str(&text, "x.toml").unwrap_err().to_string();
+        assert!(
+            msg.starts_with(&format!("x.toml, line {}: element_factors.k1z[2] = 0", line_of(&text, "k1z = [1.0"))),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn key_line_is_none_for_a_missing_key() {
+        assert_eq!(key_line("a = 1\n[b]\nc = [1]\n", "b.d"), None);
+        assert_eq!(key_line("a = 1\n[b]\nc = [1]\n", "b.c[3]"), None);
+        assert_eq!(key_line("a = 1\n[b]\nc = [1]\n", "b.c[0]"), Some(3));
     }
 
     #[test]

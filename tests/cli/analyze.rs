@@ -115,9 +115,12 @@ fn toml_errors_name_file_key_and_line() {
     refused(&["analyze", "--config", &unknown], &["unknown.toml", "m_bogie", "line"]);
     let missing = write("missing.toml", base.replace("c2z = 40e3", ""));
     refused(&["analyze", "--config", &missing], &["missing.toml", "c2z", "line"]);
+    // A value refused after parsing names the line of its key (counted here from the text).
+    let c2z_line =
+        format!(", line {}: vehicle.c2z", base.lines().position(|l| l.starts_with("c2z = 40e3")).unwrap() + 1);
     for (bad, shown) in [("0.0", "0"), ("-40e3", "-40000"), ("nan", "NaN"), ("inf", "inf")] {
         let p = write("bad.toml", base.replace("c2z = 40e3", &format!("c2z = {bad}")));
-        refused(&["analyze", "--config", &p], &["bad.toml", "vehicle.c2z", shown, "> 0"]);
+        refused(&["analyze", "--config", &p], &["bad.toml", &c2z_line, "vehicle.c2z", shown, "> 0"]);
     }
     refused(&["analyze", "--config", "/nonexistent/train.toml"], &["/nonexistent/train.toml"]);
 }
