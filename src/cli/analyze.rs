@@ -1,4 +1,5 @@
-//! `rideopt analyze` (one train, one scenario, frequency domain) and `rideopt trains`.
+//! `rideopt analyze` (one train, one scenario, frequency domain) and `rideopt trains`: the
+//! arguments, the library calls and the output; the texts come from `report::analysis`.
 
 use super::{write_atomic, ScenarioArgs, TrainArgs};
 use anyhow::Context;
@@ -6,7 +7,7 @@ use clap::Args;
 use rideopt::config::Train;
 use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
 use rideopt::model::modal::modes;
-use rideopt::report::analysis::{analysis_json, analysis_text, write_psd_csv};
+use rideopt::report::analysis::{analysis_json, analysis_text, trains_text, write_psd_csv};
 use std::path::PathBuf;
 
 /// Arguments of `rideopt analyze`.
@@ -56,38 +57,6 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
 
 /// Runs `rideopt trains`.
 pub fn run_trains() -> anyhow::Result<()> {
-    println!(
-        "{:<11} {:<42} {:>8} {:>8} {:>6} {:>9} {:>9} {:>9} {:>9} {:>8} {:>9}",
-        "key",
-        "name",
-        "m_c kg",
-        "2l_c m",
-        "2l_b m",
-        "k1z N/m",
-        "c1z Ns/m",
-        "k2z N/m",
-        "c2z Ns/m",
-        "v km/h",
-        "bounce Hz"
-    );
-    for t in Train::all_builtin() {
-        let v = &t.vehicle;
-        let s = &v.suspension;
-        println!(
-            "{:<11} {:<42} {:>8.0} {:>8.2} {:>6.2} {:>9.3e} {:>9.3e} {:>9.3e} {:>9.3e} {:>8.0} {:>9.4}",
-            t.key,
-            t.name,
-            v.m_c,
-            2.0 * v.l_c,
-            2.0 * v.l_b,
-            s.k1z,
-            s.c1z,
-            s.k2z,
-            s.c2z,
-            t.service_speed_kmh(),
-            modes(v).body_bounce_hz()
-        );
-    }
-    println!("(bounce Hz: undamped body bounce frequency; all trains are compiled in and usable with --train KEY or --train all)");
+    print!("{}", trains_text(&Train::all_builtin()));
     Ok(())
 }

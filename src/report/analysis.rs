@@ -228,6 +228,51 @@ pub fn analysis_text(train: &Train, sc: &Scenario, design: &Suspension, e: &Eval
     s
 }
 
+/// The list of `rideopt trains`: key figures of each train, one line each, with a header and a
+/// closing note.
+pub fn trains_text(trains: &[Train]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<11} {:<42} {:>8} {:>8} {:>6} {:>9} {:>9} {:>9} {:>9} {:>8} {:>9}",
+        "key",
+        "name",
+        "m_c kg",
+        "2l_c m",
+        "2l_b m",
+        "k1z N/m",
+        "c1z Ns/m",
+        "k2z N/m",
+        "c2z Ns/m",
+        "v km/h",
+        "bounce Hz"
+    );
+    for t in trains {
+        let v = &t.vehicle;
+        let p = &v.suspension;
+        let _ = writeln!(
+            s,
+            "{:<11} {:<42} {:>8.0} {:>8.2} {:>6.2} {:>9.3e} {:>9.3e} {:>9.3e} {:>9.3e} {:>8.0} {:>9.4}",
+            t.key,
+            t.name,
+            v.m_c,
+            2.0 * v.l_c,
+            2.0 * v.l_b,
+            p.k1z,
+            p.c1z,
+            p.k2z,
+            p.c2z,
+            t.service_speed_kmh(),
+            crate::model::modal::modes(v).body_bounce_hz()
+        );
+    }
+    let _ = writeln!(
+        s,
+        "(bounce Hz: undamped body bounce frequency; all trains are compiled in and usable with --train KEY or --train all)"
+    );
+    s
+}
+
 /// Writes the spectra behind an analysis as CSV: for `n` log-spaced frequencies over the
 /// excited band, the input PSD G_t, |H| of every output per unit track amplitude (with the
 /// wheelbase delays) and the response PSDs of the body acceleration at each point, unweighted
