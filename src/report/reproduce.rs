@@ -298,3 +298,26 @@ pub fn report_markdown(results: &[SeedResult], freq: &[FreqResult]) -> String {
     );
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn explanations_follow_the_papers_own_eq_1() {
+        // The paper's eq. (1) with exponent 0.3: Wz = 4.42 rms^0.3, so rms = (Wz/4.42)^(1/0.3).
+        // Sine, Thalys: (1.883/4.42)^(10/3) = exp(10/3 · ln 0.42602) = 0.0582 ≈ the printed
+        // 0.058 (0.3 %): consistent. The same Wz with rms 0.1 is not.
+        let ok = explain_table4("sine", "thalys", (Some(0.058), Some(1.883)), (0.2262, 2.830));
+        assert!(ok.contains("are consistent") && ok.contains("implied rms 0.0582"), "{ok}");
+        let bad = explain_table4("sine", "thalys", (Some(0.1), Some(1.883)), (0.2262, 2.830));
+        assert!(bad.contains("are not consistent"), "{bad}");
+        // Step, Thalys: Wz 0.013 needs rms (0.013/4.42)^(10/3) = exp(10/3 · ln 0.0029412)
+        // = 3.6e-9 m/s².
+        let step = explain_table4("step", "thalys", (None, Some(0.013)), (0.0707, 1.997));
+        assert!(step.contains("needs rms 3.6e-9 m/s²"), "{step}");
+        // Random, ICE 3: "< 0.01" with Wz 1.060: implied (1.060/4.42)^(10/3) = 8.6e-3 < 0.01.
+        let ice = explain_table4("random", "ice3", (None, Some(1.060)), (0.1, 2.0));
+        assert!(ice.contains("rms 0.0086 m/s²") && ice.contains("consistent with the printed bound"), "{ice}");
+    }
+}
