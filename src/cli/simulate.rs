@@ -69,6 +69,9 @@ enum InputKind {
     Profile(PathBuf),
 }
 
+/// `--input` stays a string for clap and is parsed here, after the train is loaded: a clap value
+/// parser would change the order of the checks and the wording of the error (`error: --input =
+/// '…' is not known; …`), which scripts and tests read.
 fn parse_input(s: &str, seed: u64) -> anyhow::Result<InputKind> {
     if let Some(file) = s.strip_prefix("profile=").filter(|f| !f.is_empty()) {
         return Ok(InputKind::Profile(PathBuf::from(file)));
