@@ -2,29 +2,9 @@
 //! SPEC §7 reference values, every shipped config, and bad input (exit code 2, one clear
 //! message, no panic).
 
+use crate::util::{refused, rideopt, stderr};
 use serde_json::Value;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn rideopt(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rideopt")).args(args).output().expect("binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Runs and asserts exit code 2 with one `error:` line containing every `needle`.
-fn refused(args: &[&str], needles: &[&str]) {
-    let o = rideopt(args);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "args {args:?}: stderr {err}");
-    assert!(!err.contains("panicked"), "panic for {args:?}: {err}");
-    assert!(err.starts_with("error:"), "{args:?}: {err}");
-    for n in needles {
-        assert!(err.contains(n), "{args:?}: message should mention '{n}': {err}");
-    }
-}
 
 #[test]
 fn analyze_json_matches_spec_section_7_for_thalys() {
@@ -135,9 +115,12 @@ fn toml_errors_name_file_key_and_line() {
     refused(&["analyze", "--config", &unknown], &["unknown.toml", "m_bogie", "line"]);
     let missing = write("missing.toml", base.replace("c2z = 40e3", ""));
     refused(&["analyze", "--config", &missing], &["missing.toml", "c2z", "line"]);
+    // A value refused after parsing names the line of its key (counted here from the text).
+    let c2z_line =
+        format!(", line {}: vehicle.c2z", base.lines().position(|l| l.starts_with("c2z = 40e3")).unwrap() + 1);
     for (bad, shown) in [("0.0", "0"), ("-40e3", "-40000"), ("nan", "NaN"), ("inf", "inf")] {
         let p = write("bad.toml", base.replace("c2z = 40e3", &format!("c2z = {bad}")));
-        refused(&["analyze", "--config", &p], &["bad.toml", "vehicle.c2z", shown, "> 0"]);
+        refused(&["analyze", "--config", &p], &["bad.toml", &c2z_line, "vehicle.c2z", shown, "> 0"]);
     }
     refused(&["analyze", "--config", "/nonexistent/train.toml"], &["/nonexistent/train.toml"]);
 }
