@@ -3,8 +3,8 @@
 //! Two paths compute the same thing:
 //! * [`harmonic_response`]: the general M-C-K path, a 6×6 complex solve of
 //!   `(K − ω²M + jωC) q = (K_w + jωC_w) z_w`, valid for any vehicle (also asymmetric ones);
-//! * [`structured_harmonic`] and the node kernel [`accumulate`] used by
-//!   [`crate::evaluate::evaluate`]: the block structure (bounce pair, pitch pair, bogie-pitch
+//! * [`structured_harmonic`] and the node kernel [`accumulate`] (which `evaluate` runs over its
+//!   prepared [`NodeChunk`]s): the block structure (bounce pair, pitch pair, bogie-pitch
 //!   scalars) solved in closed form, for symmetric vehicles. Tests hold the two together to
 //!   round-off.
 //!
@@ -12,6 +12,7 @@
 //! `Z_j = e^{−jω τ_j}` with `τ_j = d_j / v` (SPEC §2.1).
 
 use crate::model::{dof, Blocks, Vehicle};
+use crate::response::simd::{selected_kernel, Kernel};
 use nalgebra::{Complex, SMatrix, SVector};
 use num_complex::Complex64;
 
@@ -176,7 +177,8 @@ impl Sums {
 /// has none).
 ///
 /// The same code is compiled for the baseline target and, on x86-64, for AVX2 and AVX-512;
-/// the widest the CPU supports is picked at run time. No fused multiply-add is used and the
+/// [`crate::response::simd::selected_kernel`] picks one at run time (the widest the CPU
+/// supports unless forced). No fused multiply-add is used and the
 /// lanes are summed in a fixed order, so every variant gives bit-identical results.
 pub fn accumulate(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
     accumulate_select::<true>(blocks, l_c, l_b, m_w, chunks)
@@ -189,23 +191,15 @@ pub fn accumulate_travel(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: 
 }
 
 fn accumulate_select<const ACC: bool>(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports the features the function is compiled for.
-            return unsafe { accumulate_avx512::<ACC>(blocks, l_c, l_b, m_w, chunks) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: as above.
-            return unsafe { accumulate_avx2::<ACC>(blocks, l_c, l_b, m_w, chunks) };
-        }
+    match selected_kernel() {
+        // SAFETY: `selected_kernel` only returns variants the CPU supports.
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx512 => unsafe { accumulate_avx512::<ACC>(blocks, l_c, l_b, m_w, chunks) },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx2 => unsafe { accumulate_avx2::<ACC>(blocks, l_c, l_b, m_w, chunks) },
+        _ => accumulate_dispatch_mw::<ACC>(blocks, l_c, l_b, m_w, chunks),
     }
-    accumulate_dispatch_mw::<ACC>(blocks, l_c, l_b, m_w, chunks)
-}
-
-/// [`accumulate`] on the baseline target only (no AVX), for benchmarks and checks.
-pub fn accumulate_baseline(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
-    accumulate_dispatch_mw::<true>(blocks, l_c, l_b, m_w, chunks)
 }
 
 #[cfg(target_arch = "x86_64")]

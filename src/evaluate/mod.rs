@@ -9,6 +9,9 @@
 //! optimisation box the scenario is prepared for (corners, centre and seeded interior points),
 //! because the resonances move when the parameters move. One evaluation is then a single pass
 //! over the nodes with the block-structured kernel ([`crate::response::freq::accumulate`]).
+//!
+//! The time-domain objective ([`time::time_evaluate`] on a [`time::TimeScenario`]) lives beside
+//! it in [`time`].
 
 use crate::comfort::acceleration_weights_squared;
 use crate::comfort::sperling::wz_from_rms;
@@ -17,7 +20,10 @@ use crate::excitation::spectrum::{TrackSpectrum, WavelengthBand};
 use crate::model::modal::modes;
 use crate::model::{Suspension, Vehicle};
 use crate::response::freq::{accumulate, accumulate_general, NodeChunk, Sums, LANES};
+use crate::response::simd::{with_kernel, Kernel};
 use std::f64::consts::PI;
+
+pub mod time;
 
 /// What a scenario is: speed, track, band and the design box it must be accurate for.
 #[derive(Debug, Clone, PartialEq)]
@@ -508,17 +514,13 @@ impl Scenario {
     /// [`evaluate`] with the kernel compiled for the baseline target only (no AVX), for
     /// benchmarks and to check that every kernel variant gives the same bits.
     pub fn evaluate_baseline_kernel(&self, design: &Suspension) -> Evaluation {
-        let v = self.vehicle.with_suspension(*design);
-        match v.blocks() {
-            Some(b) => self.finish(crate::response::freq::accumulate_baseline(
-                &b,
-                v.l_c,
-                v.l_b,
-                v.m_w.unwrap_or(0.0),
-                &self.chunks,
-            )),
-            None => self.evaluate_general(design),
-        }
+        self.evaluate_with_kernel(design, Kernel::Baseline).1
+    }
+
+    /// [`evaluate`] on the kernel variant `kernel` (or the best available if the CPU lacks it:
+    /// the variant that ran is returned), whatever the process-wide choice.
+    pub fn evaluate_with_kernel(&self, design: &Suspension, kernel: Kernel) -> (Kernel, Evaluation) {
+        with_kernel(kernel, || evaluate(design, self))
     }
 
     fn finish(&self, s: Sums) -> Evaluation {

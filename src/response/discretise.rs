@@ -1,0 +1,212 @@
+//! Time-step limits and exact discretisation of the time-domain model (SPEC §2.3): the state
+//! `x = [q; q̇ − M⁻¹C_w z_w]` obeys `ẋ = A x + B̃ z_w` with
+//! `B̃ = [M⁻¹C_w; M⁻¹(K_w − C M⁻¹C_w)]`, which needs no input derivative and stays continuous
+//! when an input jumps (the damper impulse `q̇(t⁺) = q̇(t⁻) + M⁻¹C_w Δz_w` is then exact).
+//!
+//! Discretisation with the matrix exponential of an augmented matrix, computed once per run:
+//! zero-order hold `x_{k+1} = Φ x_k + Γ₀ u_k` for piecewise-constant inputs, first-order hold
+//! `x_{k+1} = Φ x_k + (Γ₀ − Γ₁) u_k + Γ₁ u_{k+1}` for piecewise-linear inputs, with
+//! `exp([[A h, B h, 0], [0, 0, I], [0, 0, 0]]) = [[Φ, Γ₀, Γ₁], …]`. This file holds the
+//! continuous systems (the full 12-state one and the four blocks of SPEC §1: bounce pair, pitch
+//! pair, two bogie-pitch scalars), their discretisation, and the limits `dt_max` and the step
+//! count; the steppers are in [`crate::response::step`].
+
+use crate::error::{Error, Result};
+use crate::excitation::inputs::Hold;
+use crate::model::{Block1, Block2, Vehicle};
+use nalgebra::{DMatrix, SMatrix};
+
+/// Largest eigenvalue modulus `max_i |λ_i|` of the first-order system [rad/s] and the
+/// slowest decay time `1 / min_i(−Re λ_i)` [s], from the modal analysis of SPEC §1
+/// ([`crate::model::modal::modes`]).
+pub(crate) fn eigen_limits(vehicle: &Vehicle) -> (f64, f64) {
+    let m = crate::model::modal::modes(vehicle);
+    (m.eigenvalues_max_abs(), -1.0 / m.max_real_part())
+}
+
+/// Largest allowed time step [s] (SPEC §2.3): `1 / (20 · max|λ| / 2π)`, and for track inputs at
+/// most `λ_min / (10 v)` (`track = Some((lambda_min_m, speed_m_s))`).
+pub fn dt_max(vehicle: &Vehicle, track: Option<(f64, f64)>) -> f64 {
+    let (max_abs, _) = eigen_limits(vehicle);
+    let modal = 2.0 * std::f64::consts::PI / (20.0 * max_abs);
+    match track {
+        Some((lambda_min, v)) => modal.min(lambda_min / (10.0 * v)),
+        None => modal,
+    }
+}
+
+/// Checks `dt` against (0, dt_max]; the error gives dt_max.
+pub fn check_dt(vehicle: &Vehicle, dt: f64, track: Option<(f64, f64)>) -> Result<()> {
+    let limit = dt_max(vehicle, track);
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(Error::invalid("dt", dt, format!("a time step > 0 s and at most dt_max = {limit:.6e} s")));
+    }
+    if dt > limit * (1.0 + 1e-12) {
+        let why = match track {
+            Some(_) => "1/(20 · largest modal frequency), and λ_min/(10 v) for track inputs",
+            None => "1/(20 · largest modal frequency)",
+        };
+        return Err(Error::invalid("dt", dt, format!("at most dt_max = {limit:.6e} s ({why}, SPEC §2.3)")));
+    }
+    Ok(())
+}
+
+/// Number of steps `n = duration/dt`; an error unless `duration > 0` and it is an integer
+/// multiple of `dt` (relative mismatch ≤ 1e-9).
+pub fn step_count(duration: f64, dt: f64) -> Result<usize> {
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(Error::invalid("duration", duration, "a finite duration > 0 s"));
+    }
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(Error::invalid("dt", dt, "a time step > 0 s"));
+    }
+    let n = (duration / dt).round();
+    if n < 1.0 || (n * dt - duration).abs() > 1e-9 * duration {
+        return Err(Error::invalid("duration", duration, format!("a whole multiple of dt = {dt} s")));
+    }
+    Ok(n as usize)
+}
+
+/// Discrete system `x_{k+1} = Φ x_k + G₀ u_k + G₁ u_{k+1}`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Disc<const N: usize, const M: usize> {
+    /// Φ = e^{A h}.
+    pub(crate) phi: SMatrix<f64, N, N>,
+    /// G₀ = Γ₀ − Γ₁ (ZOH: Γ₀).
+    pub(crate) g0: SMatrix<f64, N, M>,
+    /// G₁ = Γ₁ (ZOH: 0).
+    pub(crate) g1: SMatrix<f64, N, M>,
+}
+
+/// Exact discretisation of `ẋ = a x + b u` at step `h` [s] for inputs held as `hold` says.
+pub(crate) fn discretise<const N: usize, const M: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, M>,
+    h: f64,
+    hold: Hold,
+) -> Disc<N, M> {
+    let size = match hold {
+        Hold::Zero => N + M,
+        Hold::FirstOrder => N + 2 * M,
+    };
+    let mut aug = DMatrix::<f64>::zeros(size, size);
+    for i in 0..N {
+        for j in 0..N {
+            aug[(i, j)] = a[(i, j)] * h;
+        }
+        for j in 0..M {
+            aug[(i, N + j)] = b[(i, j)] * h;
+        }
+    }
+    if hold == Hold::FirstOrder {
+        for j in 0..M {
+            aug[(N + j, N + M + j)] = 1.0;
+        }
+    }
+    let e = aug.exp();
+    let mut phi = SMatrix::<f64, N, N>::zeros();
+    let mut gam0 = SMatrix::<f64, N, M>::zeros();
+    let mut gam1 = SMatrix::<f64, N, M>::zeros();
+    for i in 0..N {
+        for j in 0..N {
+            phi[(i, j)] = e[(i, j)];
+        }
+        for j in 0..M {
+            gam0[(i, j)] = e[(i, N + j)];
+            if hold == Hold::FirstOrder {
+                gam1[(i, j)] = e[(i, N + M + j)];
+            }
+        }
+    }
+    Disc { phi, g0: gam0 - gam1, g1: gam1 }
+}
+
+/// Continuous no-derivative form of a 2-DOF block: state `[q1, q2, v1, v2]`,
+/// `v = q̇ − M⁻¹C_w u`, C_w = (0, c_in).
+pub(crate) fn block2_system(b: &Block2) -> (SMatrix<f64, 4, 4>, SMatrix<f64, 4, 1>) {
+    let [m1, m2] = b.m;
+    let (k11, k12, k22) = (b.k[0], b.k[1], b.k[2]);
+    let (c11, c12, c22) = (b.c[0], b.c[1], b.c[2]);
+    let mut a = SMatrix::<f64, 4, 4>::zeros();
+    a[(0, 2)] = 1.0;
+    a[(1, 3)] = 1.0;
+    a[(2, 0)] = -k11 / m1;
+    a[(2, 1)] = -k12 / m1;
+    a[(3, 0)] = -k12 / m2;
+    a[(3, 1)] = -k22 / m2;
+    a[(2, 2)] = -c11 / m1;
+    a[(2, 3)] = -c12 / m1;
+    a[(3, 2)] = -c12 / m2;
+    a[(3, 3)] = -c22 / m2;
+    let mcw = [0.0, b.c_in / m2];
+    let mut bb = SMatrix::<f64, 4, 1>::zeros();
+    bb[0] = mcw[0];
+    bb[1] = mcw[1];
+    // M⁻¹(K_w − C M⁻¹C_w), K_w = (0, k_in)
+    bb[2] = (0.0 - (c11 * mcw[0] + c12 * mcw[1])) / m1;
+    bb[3] = (b.k_in - (c12 * mcw[0] + c22 * mcw[1])) / m2;
+    (a, bb)
+}
+
+/// Continuous no-derivative form of a bogie-pitch scalar: state `[θ, v]`, `v = θ̇ − c_in u / m`.
+pub(crate) fn block1_system(b: &Block1) -> (SMatrix<f64, 2, 2>, SMatrix<f64, 2, 1>) {
+    let mut a = SMatrix::<f64, 2, 2>::zeros();
+    a[(0, 1)] = 1.0;
+    a[(1, 0)] = -b.k / b.m;
+    a[(1, 1)] = -b.c / b.m;
+    let mcw = b.c_in / b.m;
+    let bb = SMatrix::<f64, 2, 1>::new(mcw, (b.k_in - b.c * mcw) / b.m);
+    (a, bb)
+}
+
+/// Full 12-state no-derivative form `(A, B̃, M⁻¹C_w)`.
+pub(crate) fn full_system(vehicle: &Vehicle) -> (SMatrix<f64, 12, 12>, SMatrix<f64, 12, 4>, SMatrix<f64, 6, 4>) {
+    let m = vehicle.mass_matrix();
+    let m_inv = m.try_inverse().expect("positive diagonal mass matrix");
+    let (k, c, kw, cw) = vehicle.mck();
+    let (a, _, _) = vehicle.state_space();
+    let mcw = m_inv * cw;
+    let mut b = SMatrix::<f64, 12, 4>::zeros();
+    b.fixed_view_mut::<6, 4>(0, 0).copy_from(&mcw);
+    b.fixed_view_mut::<6, 4>(6, 0).copy_from(&(m_inv * (kw - c * mcw)));
+    let _ = k;
+    (a, b, mcw)
+}
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Train;
+
+    fn thalys() -> Vehicle {
+        Train::builtin("thalys").unwrap().vehicle
+    }
+
+    #[test]
+    fn eigen_limits_from_the_modal_analysis_equal_the_full_state_space() {
+        // dt_max and the run-in come from `modal::modes` (block eigenvalues); the 12-state
+        // first-order matrix has the same spectrum (SPEC §1 structure).
+        for key in ["thalys", "ice3", "crh2"] {
+            let v = Train::builtin(key).unwrap().vehicle;
+            let (a, _, _) = v.state_space();
+            let ev = a.complex_eigenvalues();
+            let max_abs = ev.iter().map(|l| l.norm()).fold(0.0, f64::max);
+            let min_decay = ev.iter().map(|l| -l.re).fold(f64::INFINITY, f64::min);
+            let (m, decay) = eigen_limits(&v);
+            assert!((m / max_abs - 1.0).abs() < 1e-12, "{key}: {m} vs {max_abs}");
+            assert!((decay * min_decay - 1.0).abs() < 1e-12, "{key}: {decay} vs {}", 1.0 / min_decay);
+        }
+    }
+
+    #[test]
+    fn bad_steps_are_refused_with_dt_max() {
+        let v = thalys();
+        let lim = dt_max(&v, None);
+        let msg = check_dt(&v, 2.0 * lim, None).unwrap_err().to_string();
+        assert!(msg.contains(&format!("{lim:.6e}")), "{msg}");
+        assert!(check_dt(&v, 0.0, None).is_err());
+        assert!(check_dt(&v, -1e-3, None).is_err());
+        assert!(step_count(0.0, 1e-3).is_err());
+        assert!(step_count(1.0005, 1e-3).is_err());
+        assert_eq!(step_count(20.0, 1e-3).unwrap(), 20_000);
+    }
+}
