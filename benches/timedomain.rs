@@ -7,11 +7,11 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use rideopt::comfort::time_domain::TimeIndexer;
 use rideopt::config::Train;
+use rideopt::evaluate::time::{time_evaluate, TimeInput, TimeScenario};
 use rideopt::excitation::inputs::{SeedSignal, WheelInput};
 use rideopt::excitation::spectrum::{TrackSpectrum, WavelengthBand};
-use rideopt::response::time::{
-    simulate, simulate_into, synthesize_track, time_evaluate, Start, TimeInput, TimeScenario, TrackRun,
-};
+use rideopt::response::runs::{synthesize_track, TrackRun};
+use rideopt::response::step::{simulate, simulate_into, Start};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {

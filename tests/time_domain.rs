@@ -1,6 +1,7 @@
 //! Integration tests of the time domain (issue 5): the seed experiment against SPEC §7, the
 //! solver against the frequency domain, a synthetic track against `evaluate`, determinism, and
-//! the `simulate` / `reproduce` commands driven through the real binary (errors: exit code 2).
+//! the `simulate` / `reproduce` commands driven through the real binary (errors: exit code 2),
+//! and the SIMD kernel variants against each other (`RIDEOPT_KERNEL`).
 
 use num_complex::Complex64;
 use rideopt::comfort::time_domain::{step_metrics, TimeIndexer};
@@ -9,7 +10,9 @@ use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
 use rideopt::excitation::inputs::{SeedSignal, WheelInput};
 use rideopt::excitation::spectrum::{TrackSpectrum, WavelengthBand};
 use rideopt::response::freq::harmonic_response;
-use rideopt::response::time::{seed_run, simulate, track_run, History, Start, TrackRun};
+use rideopt::response::history::History;
+use rideopt::response::runs::{seed_run, track_run, TrackRun};
+use rideopt::response::step::{simulate, Start};
 use std::f64::consts::PI;
 use std::process::Command;
 
@@ -209,7 +212,7 @@ fn time_objective_is_deterministic_and_matches_the_seed_run() {
     // Issue 5: the optimiser's time-domain objective is deterministic (fixed seed); on the
     // seed sine it is the seed experiment itself, so the baseline Thalys matches SPEC §7
     // (wz_seed 2.830 at the centre, acc_rms 0.2262 m/s², to 0.5 %).
-    use rideopt::response::time::{time_evaluate, TimeInput, TimeScenario, TimeStatus};
+    use rideopt::evaluate::time::{time_evaluate, TimeInput, TimeScenario, TimeStatus};
     let v = Train::builtin("thalys").unwrap().vehicle;
     let ts = TimeScenario::prepare(&v, TimeInput::Sine, 20.0, 1e-3, 0).unwrap();
     let a = time_evaluate(&v.suspension, &ts);
@@ -250,7 +253,7 @@ fn time_objective_is_deterministic_and_matches_the_seed_run() {
 fn time_objective_on_a_track_agrees_with_the_frequency_domain() {
     // Issue 5's 3 % agreement of wz on a synthetic german-low track, here through the
     // objective's path (fixed run-in, track synthesised once): 600 s, seed 1.
-    use rideopt::response::time::{time_evaluate, TimeInput, TimeScenario};
+    use rideopt::evaluate::time::{time_evaluate, TimeInput, TimeScenario};
     let train = Train::builtin("thalys").unwrap();
     let v = &train.vehicle;
     let speed = train.service_speed;
@@ -270,4 +273,89 @@ fn time_objective_on_a_track_agrees_with_the_frequency_domain() {
     for i in 0..2 {
         assert!(rel(e.secondary_stroke_sigma[i], ev.secondary_stroke_rms[i]) < 0.03, "secondary {i}");
     }
+}
+
+#[test]
+fn every_kernel_variant_gives_the_same_bits_in_evaluate_and_the_time_domain() {
+    // The SIMD variants (response::simd) use the same operations in the same order (no FMA,
+    // fixed lane sums), so every variant the CPU supports must reproduce the baseline variant
+    // bit for bit: the frequency kernel (`evaluate`), the block stepper (`simulate`, a track
+    // run) and the filter bank (the indices, `time_evaluate`).
+    use rideopt::evaluate::time::{time_evaluate, TimeInput, TimeScenario};
+    use rideopt::response::simd::{with_kernel, Kernel};
+    let train = Train::builtin("ice3").unwrap();
+    let v = &train.vehicle;
+    let d = train.baseline().scaled([1.3, 0.7, 0.9, 1.6]);
+    let sc = Scenario::prepare(v, &ScenarioSpec::default_at(train.service_speed)).unwrap();
+    let ts = TimeScenario::prepare(v, TimeInput::Random, 20.0, 1e-3, 7).unwrap();
+    let band = WavelengthBand::new(1.0, 150.0).unwrap();
+    let spectrum = TrackSpectrum::named("german-low").unwrap();
+    let run = TrackRun { speed: train.service_speed, spectrum, band, dt: 1e-3, duration: 6.0, seed: 2, bins: 4096 };
+    let ix = TimeIndexer::new(1e-3).unwrap();
+    let results = |k: Kernel| {
+        with_kernel(k, || {
+            let h = track_run(&v.with_suspension(d), &run).unwrap();
+            let t = ix.indices(&h).unwrap();
+            (format!("{:?}", evaluate(&d, &sc)), format!("{:?}", time_evaluate(&d, &ts)), format!("{t:?}"), h)
+        })
+    };
+    let (ran, base) = results(Kernel::Baseline);
+    assert_eq!(ran, Kernel::Baseline);
+    let mut compared = 0;
+    for k in Kernel::VARIANTS.into_iter().filter(|k| k.is_supported()) {
+        let (ran, got) = results(k);
+        assert_eq!(ran, k);
+        assert_eq!((&got.0, &got.1, &got.2), (&base.0, &base.1, &base.2), "{k:?}");
+        assert!(same_bits(&got.3, &base.3) && got.3.len() == base.3.len(), "{k:?}: track history");
+        compared += 1;
+    }
+    assert!(compared >= 1);
+    // RIDEOPT_KERNEL, when set, chooses the variant of the threads without an override.
+    if let Some(k) = std::env::var("RIDEOPT_KERNEL").ok().and_then(|s| s.parse::<Kernel>().ok()) {
+        assert_eq!(rideopt::response::simd::selected_kernel(), k.resolve());
+    }
+}
+
+#[test]
+fn rideopt_kernel_forces_a_variant_in_the_binary_and_refuses_unknown_names() {
+    // Every supported variant gives the same bytes through the binary (history.csv holds every
+    // value to 17 digits, analyze --json shortest round-trip floats); an unknown name is bad
+    // input: exit code 2 and the allowed values.
+    use rideopt::response::simd::Kernel;
+    let dir = tempfile::tempdir().unwrap();
+    let run = |kernel: &str, what: &str| {
+        let o = dir.path().join(format!("{kernel}-{what}"));
+        let args: Vec<&str> = match what {
+            "simulate" => {
+                vec![
+                    "simulate",
+                    "--train",
+                    "crh2",
+                    "--input",
+                    "random",
+                    "--duration",
+                    "3",
+                    "--out",
+                    o.to_str().unwrap(),
+                ]
+            }
+            _ => vec!["analyze", "--train", "thalys", "--json"],
+        };
+        let r = Command::new(env!("CARGO_BIN_EXE_rideopt")).args(&args).env("RIDEOPT_KERNEL", kernel).output().unwrap();
+        assert!(r.status.success(), "{kernel}: {}", String::from_utf8_lossy(&r.stderr));
+        match what {
+            "simulate" => std::fs::read(o.join("history.csv")).unwrap(),
+            _ => r.stdout,
+        }
+    };
+    for what in ["simulate", "analyze"] {
+        let base = run("baseline", what);
+        for k in [Kernel::Avx2, Kernel::Avx512, Kernel::Auto].into_iter().filter(|k| k.is_supported()) {
+            assert!(run(k.name(), what) == base, "{what}: {} differs from baseline", k.name());
+        }
+    }
+    let r = Command::new(env!("CARGO_BIN_EXE_rideopt")).arg("trains").env("RIDEOPT_KERNEL", "sse4").output().unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.starts_with("error:") && err.contains("sse4") && err.contains("baseline, avx2, avx512"), "{err}");
 }

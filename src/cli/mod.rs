@@ -216,6 +216,21 @@ fn run(cli: Cli) -> anyhow::Result<()> {
 /// Entry point used by `main`: parse, run, print errors as one chain, exit code 2 on error.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    // RIDEOPT_KERNEL forces a SIMD kernel variant (rideopt::response::simd).
+    if let Ok(v) = std::env::var(rideopt::response::simd::KERNEL_ENV) {
+        match v.parse::<rideopt::response::simd::Kernel>() {
+            Ok(k) => {
+                let ran = rideopt::response::simd::set_kernel(k);
+                if !k.is_supported() {
+                    eprintln!("warning: RIDEOPT_KERNEL={v} is not supported by this CPU; using {}", ran.name());
+                }
+            }
+            Err(e) => {
+                eprintln!("error: RIDEOPT_KERNEL: {e}");
+                return ExitCode::from(2);
+            }
+        }
+    }
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

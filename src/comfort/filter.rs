@@ -508,9 +508,7 @@ mod tests {
         ] {
             let filt = DiscreteFilter::new(&h, dt).unwrap();
             let exact = h.magnitude_at_hz(f);
-            if want > 0.0 {
-                assert!((exact - want).abs() < 6e-5, "table value {want} vs {exact}");
-            }
+            assert!((exact - want).abs() < 6e-5, "table value {want} vs {exact}");
             let x = sine(f, 1.0, dt, 40.0);
             let y = filt.apply(&x);
             // Single-bin projection over a whole number of periods after 20 s.
@@ -537,6 +535,9 @@ mod tests {
         filt.apply_pair_into(&a, &b, &mut y1, &mut y2);
         assert_eq!(y1, filt.apply(&a));
         assert_eq!(y2, filt.apply(&b));
-        assert!(y1[0].abs() < 1e-18, "zero initial state: y0 = {}", y1[0]);
+        // Zero state at t_0 and Wk strictly proper (its low-pass H_l, SPEC §3.2): y(0) = 0 even
+        // for u(0) = b[0] = 1 (a[0] = 0 would give 0 whatever the initial state).
+        assert!((b[0] - 1.0).abs() < 1e-15);
+        assert!(y2[0].abs() < 1e-15, "zero initial state: y0 = {}", y2[0]);
     }
 }

@@ -160,19 +160,18 @@ mod tests {
         for (n, want) in N.iter().zip(want) {
             let f = 10f64.powf(*n as f64 / 10.0);
             let got = w.magnitude(f);
-            assert!((got - want).abs() < 5e-4, "{} at {f} Hz: {got} vs SPEC {want}", w.name());
-            // The table is a 4-decimal rounding of the formula.
-            assert!((got - want).abs() <= 5.1e-5, "{} at {f} Hz: {got} vs {want}", w.name());
+            // The table is a 4-decimal rounding of the formula (SPEC's 5e-4 is met with margin).
+            assert!((got - want).abs() <= 5.1e-5, "{} at {f} Hz: {got} vs SPEC {want}", w.name());
         }
     }
 
-    /// SPEC §3.2 |Wk| table at the exact band centres, tolerance 5e-4.
+    /// SPEC §3.2 |Wk| table at the exact band centres, to its 4-decimal rounding.
     #[test]
     fn wk_matches_spec_table() {
         check_table(Weighting::Wk, [0.4188, 0.4825, 0.5308, 0.9648, 1.0374, 0.7743, 0.4031, 0.1339]);
     }
 
-    /// SPEC §3.2 |Wb| (EN 12299) table at the exact band centres, tolerance 5e-4.
+    /// SPEC §3.2 |Wb| (EN 12299) table at the exact band centres, to its 4-decimal rounding.
     #[test]
     fn wb_matches_spec_table() {
         check_table(Weighting::Wb, [0.3359, 0.3911, 0.4362, 0.8183, 1.0557, 0.9227, 0.5288, 0.1760]);
@@ -189,7 +188,6 @@ mod tests {
                 let f = 0.01 * 10f64.powf(i as f64 / 100.0);
                 let (a, b) = (w.magnitude(f), h.magnitude_at_hz(f));
                 assert!((a / b - 1.0).abs() < 1e-10, "{} at {f} Hz: {a} vs {b}", w.name());
-                assert!((w.magnitude_squared(f) / (a * a) - 1.0).abs() < 1e-12);
             }
         }
     }

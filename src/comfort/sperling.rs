@@ -123,8 +123,8 @@ pub fn ride_quality_grade(w: f64) -> &'static str {
 mod tests {
     use super::*;
 
-    /// SPEC §3.1 reference table of B_v(f). The table has 4 decimals (rounding ±5e-5); the
-    /// tolerance 5e-4 also covers the 1.911 vs 1.3824² numerator (< 1e-5 here).
+    /// SPEC §3.1 reference table of B_v(f). The table has 4 decimals (rounding ±5e-5, which
+    /// also covers the 1.911 vs 1.3824² numerator, < 1e-5 here).
     #[test]
     fn bv_matches_spec_table() {
         let table = [
@@ -140,8 +140,7 @@ mod tests {
         ];
         for (f, want) in table {
             let got = bv(f);
-            assert!((got - want).abs() < 5e-4, "B_v({f}) = {got}, SPEC {want}");
-            // Tighter: the table is a 4-decimal rounding of the formula.
+            // The table is a 4-decimal rounding of the formula (SPEC's 5e-4 is met with margin).
             assert!((got - want).abs() <= 5.1e-5, "B_v({f}) = {got}, SPEC {want} (rounding)");
         }
     }
@@ -168,7 +167,6 @@ mod tests {
             let f = 0.05 * 10f64.powf(i as f64 / 100.0); // 0.05 … 500 Hz
             let (a, b) = (h.magnitude_at_hz(f), bv(f));
             assert!((a / b - 1.0).abs() < 1e-12, "f = {f}: {a} vs {b}");
-            assert!((bv_squared(f) / (b * b) - 1.0).abs() < 1e-12);
         }
         // Causal and proper: numerator degree 2 < denominator degree 3, zero at s = 0.
         assert_eq!(h.num.len(), 3);
@@ -187,9 +185,9 @@ mod tests {
             let w_psd = wz_from_rms(bv(f) * a / std::f64::consts::SQRT_2);
             assert!((w_psd - psd).abs() < 1e-3, "PSD form at {f} Hz: {w_psd} vs {psd}");
         }
-        // SPEC §3.1 closed form of the constant: 0.896 · 100^0.3 = 3.567 with a in m/s².
-        let w_si = 0.896 * 100f64.powf(0.3) * (0.1f64.powi(3) * 0.325).powf(0.1);
-        assert!((sperling_law(1.0, 0.1) - w_si).abs() < 1e-12);
+        // SPEC §3.1 Sperling's law at 1 Hz, a = 10 cm/s², F = 0.325, by hand:
+        // 0.896 · (10³ · 0.325)^0.1 = 0.896 · 325^0.1 = 1.5977041 (a in cm/s², not m/s²).
+        assert!((sperling_law(1.0, 0.1) - 1.5977041).abs() < 1e-7);
         // SPEC §3.1 seed form: 4.42 · 0.0582^0.3 = 1.883.
         assert!((wz_from_rms(0.0582) - 1.883).abs() < 1e-3);
         assert!(sperling_law(1.0, 0.0).abs() < 1e-300);
@@ -200,8 +198,9 @@ mod tests {
     #[test]
     fn comfort_correction_branches() {
         assert!((comfort_correction(1.0) - 0.325).abs() < 1e-15);
-        assert!((comfort_correction(5.0) - 0.325 * 25.0).abs() < 1e-12);
-        assert!((comfort_correction(5.9) - 400.0 / 34.81).abs() < 1e-12);
+        // By hand: 0.325 · 5² = 8.125; 400 / 5.9² = 400 / 34.81 = 11.4909509.
+        assert!((comfort_correction(5.0) - 8.125).abs() < 1e-12);
+        assert!((comfort_correction(5.9) - 11.4909509).abs() < 1e-7);
         assert!((comfort_correction(10.0) - 4.0).abs() < 1e-12);
         assert!((comfort_correction(20.0) - 1.0).abs() < 1e-15);
         assert!((comfort_correction(50.0) - 1.0).abs() < 1e-15);

@@ -469,14 +469,15 @@ mod tests {
 
     #[test]
     fn step_metrics_follow_the_spec_rule() {
-        // z = 1 − e^{−t} cos(πt): overshoot e^{-1}·… at t = 1; settling by the 2 % band rule.
+        // z = 1 − e^{−t} cos(πt): overshoot at the first maximum; settling by the 2 % band rule.
         let dt = 1e-3;
         let z: Vec<f64> = (0..10_000)
             .map(|k| 1.0 - (-(k as f64) * dt).exp() * (std::f64::consts::PI * k as f64 * dt).cos())
             .collect();
         let m = step_metrics(&z, dt, 1.0);
-        let max = z.iter().cloned().fold(f64::MIN, f64::max);
-        assert!((m.overshoot_m - (max - 1.0)).abs() < 1e-15);
+        // Closed form: ż = 0 at tan πt = −1/π, t* = 1 − atan(1/π)/π = 0.901907, so the overshoot
+        // is e^{−t*} π/√(1 + π²) = 0.3866784 (sampling at 1 ms moves it by < 1e-6).
+        assert!((m.overshoot_m - 0.3866784).abs() < 1e-6, "{}", m.overshoot_m);
         let s = m.settling_s.unwrap();
         // |e^{−t} cos πt| ≤ 0.02 for all later t; the envelope passes 0.02 at t = ln 50 = 3.91 s.
         assert!(s <= 50f64.ln() + 1e-3 && s > 3.0, "{s}");

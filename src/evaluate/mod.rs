@@ -597,8 +597,15 @@ mod tests {
         let t = Train::builtin("ice3").unwrap();
         let sc = Scenario::prepare(&t.vehicle, &ScenarioSpec::default_at(t.service_speed)).unwrap();
         let d = t.baseline().scaled([1.3, 0.7, 0.9, 1.6]);
-        let (a, b) = (evaluate(&d, &sc), sc.evaluate_baseline_kernel(&d));
-        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        let base = format!("{:?}", sc.evaluate_baseline_kernel(&d));
+        for k in Kernel::VARIANTS.into_iter().filter(|k| k.is_supported()) {
+            let (ran, e) = sc.evaluate_with_kernel(&d, k);
+            assert_eq!(ran, k);
+            assert_eq!(format!("{e:?}"), base, "{k:?}");
+            let (_, travel) = with_kernel(k, || evaluate_travel(&d, &sc));
+            assert_eq!(format!("{:?}", travel.primary_stroke_rms), format!("{:?}", e.primary_stroke_rms), "{k:?}");
+        }
+        assert_eq!(format!("{:?}", evaluate(&d, &sc)), base);
     }
 
     #[test]
