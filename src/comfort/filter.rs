@@ -465,13 +465,6 @@ impl FilterBank {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::comfort::iso::Weighting;
-    use crate::comfort::sperling::bv_filter;
-
-    fn sine(f: f64, amp: f64, dt: f64, t: f64) -> Vec<f64> {
-        let n = (t / dt).round() as usize;
-        (0..=n).map(|k| amp * (2.0 * std::f64::consts::PI * f * k as f64 * dt).sin()).collect()
-    }
 
     #[test]
     fn first_order_low_pass_has_its_closed_form_magnitude() {
@@ -490,54 +483,5 @@ mod tests {
         assert!((a.mul(&b).eval(s) - a.eval(s) * b.eval(s)).norm() < 1e-14);
         let c = a.scaled_variable(2.0);
         assert!((c.eval(s) - a.eval(s / 2.0)).norm() < 1e-14);
-    }
-
-    #[test]
-    fn filtered_sines_have_the_weighting_magnitude() {
-        // Steady-state gain of the discretised filter = |H(j2πf)| · (FOH gain of a sampled
-        // sine, 1 − (πf dt)²/3 to leading order): closed forms of SPEC §3.1 table and §3.2.
-        let dt = 1e-3;
-        for (h, f, want) in [
-            (bv_filter(), 1.0, 0.4892),
-            (bv_filter(), 4.0, 0.7717),
-            (bv_filter(), 10.0, 0.4922),
-            (Weighting::Wk.rational(), 1.0, 0.4825),
-            (Weighting::Wk.rational(), 10f64.powf(0.6), 0.9648),
-            (Weighting::Wb.rational(), 10f64.powf(0.6), 0.8183),
-            (Weighting::Wb.rational(), 10f64.powf(0.9), 1.0557),
-        ] {
-            let filt = DiscreteFilter::new(&h, dt).unwrap();
-            let exact = h.magnitude_at_hz(f);
-            assert!((exact - want).abs() < 6e-5, "table value {want} vs {exact}");
-            let x = sine(f, 1.0, dt, 40.0);
-            let y = filt.apply(&x);
-            // Single-bin projection over a whole number of periods after 20 s.
-            let periods = (20.0 * f).floor();
-            let len = (periods / f / dt).round() as usize;
-            let (mut c, mut sn) = (0.0, 0.0);
-            for (i, v) in y[20_000..20_000 + len].iter().enumerate() {
-                let ph = 2.0 * std::f64::consts::PI * f * (20_000 + i) as f64 * dt;
-                c += v * ph.cos();
-                sn += v * ph.sin();
-            }
-            let amp = 2.0 * (c * c + sn * sn).sqrt() / len as f64;
-            let foh = 1.0 - (std::f64::consts::PI * f * dt).powi(2) / 3.0;
-            assert!((amp / (exact * foh) - 1.0).abs() < 2e-4, "f={f}: {amp} vs {}", exact * foh);
-        }
-    }
-
-    #[test]
-    fn pair_filter_equals_single_filter() {
-        let filt = DiscreteFilter::new(&Weighting::Wk.rational(), 1e-3).unwrap();
-        let a = sine(1.3, 0.2, 1e-3, 3.0);
-        let b: Vec<f64> = a.iter().enumerate().map(|(i, v)| v * 0.5 + (i as f64 * 0.01).cos()).collect();
-        let (mut y1, mut y2) = (Vec::new(), Vec::new());
-        filt.apply_pair_into(&a, &b, &mut y1, &mut y2);
-        assert_eq!(y1, filt.apply(&a));
-        assert_eq!(y2, filt.apply(&b));
-        // Zero state at t_0 and Wk strictly proper (its low-pass H_l, SPEC §3.2): y(0) = 0 even
-        // for u(0) = b[0] = 1 (a[0] = 0 would give 0 whatever the initial state).
-        assert!((b[0] - 1.0).abs() < 1e-15);
-        assert!(y2[0].abs() < 1e-15, "zero initial state: y0 = {}", y2[0]);
     }
 }

@@ -1,9 +1,10 @@
 //! Time-domain comfort indices (SPEC §3 on sampled signals): the weightings B_v, Wk and Wb
-//! realised as state-space filters and discretised exactly (first-order hold on the samples,
-//! zero initial state, SPEC §2.3 last point); W_z from the B_v-filtered rms (`wz`), the
-//! spectral-line form (`wz-lines`: 5 s Hann windows, lines 0.6–30 Hz, Sperling's law per line),
-//! EN 12299's vertical N_MV contribution (`nmv-z`), ISO 2631-1 a_w (Wk), the seed form
-//! (`wz-seed`, unweighted rms), peaks, strokes and wheel loads, and the step metrics of SPEC §5.
+//! realised as discrete filters ([`crate::comfort::filter`]: exact first-order hold on the
+//! samples, zero initial state, SPEC §2.3 last point); W_z from the B_v-filtered rms (`wz`), the
+//! spectral-line form (`wz-lines`: 5 s Hann windows through [`crate::comfort::fft`], lines
+//! 0.6–30 Hz, Sperling's law per line), EN 12299's vertical N_MV contribution (`nmv-z`),
+//! ISO 2631-1 a_w (Wk), the seed form (`wz-seed`, unweighted rms), peaks, strokes and wheel
+//! loads, and the step metrics of SPEC §5.
 //!
 //! Every index is computed over the evaluation window of a [`History`] (after any run-in);
 //! the filters run from the first recorded sample, so the run-in also settles them.
@@ -482,5 +483,54 @@ mod tests {
         // |e^{−t} cos πt| ≤ 0.02 for all later t; the envelope passes 0.02 at t = ln 50 = 3.91 s.
         assert!(s <= 50f64.ln() + 1e-3 && s > 3.0, "{s}");
         assert!(step_metrics(&z[..100], dt, 1.0).settling_s.is_none());
+    }
+
+    #[test]
+    fn filtered_sines_have_the_weighting_magnitude() {
+        // Steady-state gain of the discretised filter = |H(j2πf)| · (FOH gain of a sampled
+        // sine, 1 − (πf dt)²/3 to leading order): closed forms of SPEC §3.1 table and §3.2.
+        let dt = 1e-3;
+        for (h, f, want) in [
+            (bv_filter(), 1.0, 0.4892),
+            (bv_filter(), 4.0, 0.7717),
+            (bv_filter(), 10.0, 0.4922),
+            (Weighting::Wk.rational(), 1.0, 0.4825),
+            (Weighting::Wk.rational(), 10f64.powf(0.6), 0.9648),
+            (Weighting::Wb.rational(), 10f64.powf(0.6), 0.8183),
+            (Weighting::Wb.rational(), 10f64.powf(0.9), 1.0557),
+        ] {
+            let filt = DiscreteFilter::new(&h, dt).unwrap();
+            let exact = h.magnitude_at_hz(f);
+            assert!((exact - want).abs() < 6e-5, "table value {want} vs {exact}");
+            let x = sine(f, 1.0, dt, 40.0);
+            let y = filt.apply(&x);
+            // Single-bin projection over a whole number of periods after 20 s.
+            let periods = (20.0 * f).floor();
+            let len = (periods / f / dt).round() as usize;
+            let (mut c, mut sn) = (0.0, 0.0);
+            for (i, v) in y[20_000..20_000 + len].iter().enumerate() {
+                let ph = 2.0 * std::f64::consts::PI * f * (20_000 + i) as f64 * dt;
+                c += v * ph.cos();
+                sn += v * ph.sin();
+            }
+            let amp = 2.0 * (c * c + sn * sn).sqrt() / len as f64;
+            let foh = 1.0 - (std::f64::consts::PI * f * dt).powi(2) / 3.0;
+            assert!((amp / (exact * foh) - 1.0).abs() < 2e-4, "f={f}: {amp} vs {}", exact * foh);
+        }
+    }
+
+    #[test]
+    fn pair_filter_equals_single_filter() {
+        let filt = DiscreteFilter::new(&Weighting::Wk.rational(), 1e-3).unwrap();
+        let a = sine(1.3, 0.2, 1e-3, 3.0);
+        let b: Vec<f64> = a.iter().enumerate().map(|(i, v)| v * 0.5 + (i as f64 * 0.01).cos()).collect();
+        let (mut y1, mut y2) = (Vec::new(), Vec::new());
+        filt.apply_pair_into(&a, &b, &mut y1, &mut y2);
+        assert_eq!(y1, filt.apply(&a));
+        assert_eq!(y2, filt.apply(&b));
+        // Zero state at t_0 and Wk strictly proper (its low-pass H_l, SPEC §3.2): y(0) = 0 even
+        // for u(0) = b[0] = 1 (a[0] = 0 would give 0 whatever the initial state).
+        assert!((b[0] - 1.0).abs() < 1e-15);
+        assert!(y2[0].abs() < 1e-15, "zero initial state: y0 = {}", y2[0]);
     }
 }

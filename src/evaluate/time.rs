@@ -1,4 +1,4 @@
-//! The time-domain objective (issue 5), beside the frequency-domain [`crate::evaluate::evaluate`]:
+//! The time-domain objective (issue 5), beside the frequency-domain `evaluate` of its parent:
 //! a [`TimeScenario`] prepared once (input samples, run-in, comfort filters and window FFT) and
 //! [`time_evaluate`], which simulates one design on it and returns its time-domain indices over
 //! the evaluation window, with a [`TimeStatus`] instead of an error for designs that cannot be

@@ -1,6 +1,6 @@
 //! Which compiled variant of the hot kernels runs: the frequency kernel
-//! ([`crate::response::freq::accumulate`]), the block time stepper
-//! ([`crate::response::step::simulate`]) and the comfort filter bank are each compiled for the
+//! (`response::freq::accumulate`), the block time stepper (`response::step::simulate`) and the
+//! comfort filter bank (`comfort::filter`) are each compiled for the
 //! baseline x86-64 target and for AVX2 and AVX-512. The variants use the same operations in the
 //! same order (no FMA, fixed lane sums), so they give the same bits; forcing each one lets tests
 //! and CI check that.
