@@ -9,6 +9,9 @@
 //! optimisation box the scenario is prepared for (corners, centre and seeded interior points),
 //! because the resonances move when the parameters move. One evaluation is then a single pass
 //! over the nodes with the block-structured kernel ([`crate::response::freq::accumulate`]).
+//!
+//! The time-domain objective ([`time::time_evaluate`] on a [`time::TimeScenario`]) lives beside
+//! it in [`time`].
 
 use crate::comfort::acceleration_weights_squared;
 use crate::comfort::sperling::wz_from_rms;
@@ -17,7 +20,10 @@ use crate::excitation::spectrum::{TrackSpectrum, WavelengthBand};
 use crate::model::modal::modes;
 use crate::model::{Suspension, Vehicle};
 use crate::response::freq::{accumulate, accumulate_general, NodeChunk, Sums, LANES};
+use crate::response::simd::{with_kernel, Kernel};
 use std::f64::consts::PI;
+
+pub mod time;
 
 /// What a scenario is: speed, track, band and the design box it must be accurate for.
 #[derive(Debug, Clone, PartialEq)]
@@ -508,17 +514,13 @@ impl Scenario {
     /// [`evaluate`] with the kernel compiled for the baseline target only (no AVX), for
     /// benchmarks and to check that every kernel variant gives the same bits.
     pub fn evaluate_baseline_kernel(&self, design: &Suspension) -> Evaluation {
-        let v = self.vehicle.with_suspension(*design);
-        match v.blocks() {
-            Some(b) => self.finish(crate::response::freq::accumulate_baseline(
-                &b,
-                v.l_c,
-                v.l_b,
-                v.m_w.unwrap_or(0.0),
-                &self.chunks,
-            )),
-            None => self.evaluate_general(design),
-        }
+        self.evaluate_with_kernel(design, Kernel::Baseline).1
+    }
+
+    /// [`evaluate`] on the kernel variant `kernel` (or the best available if the CPU lacks it:
+    /// the variant that ran is returned), whatever the process-wide choice.
+    pub fn evaluate_with_kernel(&self, design: &Suspension, kernel: Kernel) -> (Kernel, Evaluation) {
+        with_kernel(kernel, || evaluate(design, self))
     }
 
     fn finish(&self, s: Sums) -> Evaluation {
@@ -595,8 +597,15 @@ mod tests {
         let t = Train::builtin("ice3").unwrap();
         let sc = Scenario::prepare(&t.vehicle, &ScenarioSpec::default_at(t.service_speed)).unwrap();
         let d = t.baseline().scaled([1.3, 0.7, 0.9, 1.6]);
-        let (a, b) = (evaluate(&d, &sc), sc.evaluate_baseline_kernel(&d));
-        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        let base = format!("{:?}", sc.evaluate_baseline_kernel(&d));
+        for k in Kernel::VARIANTS.into_iter().filter(|k| k.is_supported()) {
+            let (ran, e) = sc.evaluate_with_kernel(&d, k);
+            assert_eq!(ran, k);
+            assert_eq!(format!("{e:?}"), base, "{k:?}");
+            let (_, travel) = with_kernel(k, || evaluate_travel(&d, &sc));
+            assert_eq!(format!("{:?}", travel.primary_stroke_rms), format!("{:?}", e.primary_stroke_rms), "{k:?}");
+        }
+        assert_eq!(format!("{:?}", evaluate(&d, &sc)), base);
     }
 
     #[test]
