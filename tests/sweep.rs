@@ -303,7 +303,8 @@ fn optimiser_matches_or_beats_the_best_point_of_a_fine_grid() {
     // evaluate) on a 61 x 61 log grid, against the optimiser on the same prepared scenario.
     use rideopt::config::Train;
     use rideopt::optimize::{optimize, Aggregate, DesignSpace, Objective, OptimizeOptions, Point, Problem, Var};
-    use rideopt::sweep::rows::{format_batch, Layout, PreparedScenario};
+    use rideopt::sweep::rows::{format_batch, PreparedScenario};
+    use rideopt::sweep::Index;
     use rideopt::sweep::Plan;
     use std::collections::HashMap;
     let n = 61;
@@ -321,11 +322,11 @@ fn optimiser_matches_or_beats_the_best_point_of_a_fine_grid() {
         let prepared: HashMap<usize, PreparedScenario> =
             [(0, PreparedScenario::prepare(&plan, 0))].into_iter().collect();
         let bytes = format_batch(&plan, &prepared, 0..plan.total(), &|_| {});
-        let l = Layout::of(&plan);
+        let l = plan.layout();
         let (mut best, mut at) = (f64::INFINITY, (0.0, 0.0));
         for line in String::from_utf8(bytes).unwrap().lines() {
             let f: Vec<&str> = line.split(',').collect();
-            let wz: f64 = f[l.index(0, 0)].parse().unwrap();
+            let wz: f64 = f[l.index(0, Index::Wz)].parse().unwrap();
             if wz < best {
                 best = wz;
                 at = (f[l.var(0)].parse().unwrap(), f[l.var(1)].parse().unwrap());

@@ -199,17 +199,29 @@ pub fn timestamp() -> String {
     format!("{y:04}{m:02}{d:02}-{:02}{:02}{:02}", rem / 3600, (rem % 3600) / 60, rem % 60)
 }
 
-fn run(cli: Cli) -> anyhow::Result<()> {
+/// Exit code of a sweep stopped by Ctrl-C (128 + SIGINT).
+pub const EXIT_INTERRUPTED: u8 = 130;
+
+/// Ends the process at once with [`EXIT_INTERRUPTED`] (a second Ctrl-C during a sweep).
+pub fn exit_interrupted() -> ! {
+    std::process::exit(EXIT_INTERRUPTED.into())
+}
+
+fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    let done = |r: anyhow::Result<()>| r.map(|()| ExitCode::SUCCESS);
     match cli.command {
-        Some(Command::Analyze(a)) => analyze::run(&a),
-        Some(Command::Trains) => analyze::run_trains(),
-        Some(Command::Simulate(a)) => simulate::run_simulate(&a),
-        Some(Command::Reproduce(a)) => simulate::run_reproduce(&a),
-        Some(Command::Optimize(a)) => optimize::run(&a),
-        Some(Command::Sweep(a)) => sweep::run_sweep(&a),
-        Some(Command::Merge(a)) => sweep::run_merge(&a),
-        Some(Command::Table(a)) => sweep::run_table(&a),
-        None => optimize::run(&cli.optimize),
+        Some(Command::Analyze(a)) => done(analyze::run(&a)),
+        Some(Command::Trains) => done(analyze::run_trains()),
+        Some(Command::Simulate(a)) => done(simulate::run_simulate(&a)),
+        Some(Command::Reproduce(a)) => done(simulate::run_reproduce(&a)),
+        Some(Command::Optimize(a)) => done(optimize::run(&a)),
+        Some(Command::Sweep(a)) => Ok(match sweep::run_sweep(&a)? {
+            sweep::SweepOutcome::Complete => ExitCode::SUCCESS,
+            sweep::SweepOutcome::Interrupted => ExitCode::from(EXIT_INTERRUPTED),
+        }),
+        Some(Command::Merge(a)) => done(sweep::run_merge(&a)),
+        Some(Command::Table(a)) => done(sweep::run_table(&a)),
+        None => done(optimize::run(&cli.optimize)),
     }
 }
 
@@ -217,7 +229,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(2)

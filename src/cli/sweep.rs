@@ -1,10 +1,11 @@
 //! `rideopt sweep`, `rideopt merge` and `rideopt table`: the file side of sweeps. The plan,
 //! the case enumeration, row formatting, the resume scan and the post-processing live in
-//! `rideopt::sweep`; this file opens and repairs the results folder, runs the batches on a
-//! rayon pool of `--jobs` threads while a writer thread appends the previous batch (flushed
-//! and `sync_data`'d per batch, so at most three batches are in memory), handles Ctrl-C (the
-//! in-flight batch is finished and written, then the command says how to resume) and writes
-//! the post-processing files.
+//! `rideopt::sweep`, and so does the pipeline ([`rideopt::sweep::run`]: batches on a rayon pool
+//! of `--jobs` threads while a writer thread hands the previous batch to a sink); this file
+//! opens, locks and repairs the results folder, is the sink (append to cases.csv, flush and
+//! `sync_data` per batch, so at most three batches are in memory), handles Ctrl-C (the
+//! in-flight batch is finished and written, then the command says how to resume and returns
+//! [`SweepOutcome::Interrupted`]), shows the progress bar and writes the post-processing files.
 
 use super::{progress_bar, read_file, track_spectrum, write_atomic};
 use anyhow::{bail, Context};
@@ -19,9 +20,8 @@ use rideopt::report::sweep::{heatmap_name, heatmap_svg, pareto_svg, write_best_c
 use rideopt::report::sweep::{table_md, table_svg, write_table_csv, TableRow};
 use rideopt::sweep::post::{Outcome, PostProcessor, ScenarioSummary};
 use rideopt::sweep::rows::tool_version;
-use rideopt::sweep::rows::{format_batch_into, header, scenarios_of, BatchPart, Manifest, PreparedScenario, RowScan};
+use rideopt::sweep::rows::{BatchPart, Manifest, PreparedScenario, RowScan};
 use rideopt::sweep::{Plan, Resolver, Shard};
-use std::collections::HashMap;
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -277,7 +277,7 @@ fn open_results(
     post: &mut Option<Post>,
 ) -> anyhow::Result<Opened> {
     let cases = dir.join("cases.csv");
-    let hdr = header(plan);
+    let hdr = plan.layout().header();
     if manifest_path(dir).exists() {
         let old = read_manifest(dir)?;
         let lock = lock_dir(dir)?;
@@ -335,8 +335,79 @@ fn resume_hint(args: &SweepArgs, dir: &Path) -> String {
     s
 }
 
+/// How `rideopt sweep` ended (errors aside); `cli/mod.rs` maps it to the exit code.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SweepOutcome {
+    /// Every case of the folder's range is written and post-processed (exit code 0).
+    Complete,
+    /// Stopped by Ctrl-C after a whole batch; the resume command was printed (exit code 130).
+    Interrupted,
+}
+
+/// The sweep's sink: appends each batch to cases.csv, flushes and `sync_data`s it (a batch is
+/// on disk before the next is written), then feeds its outcomes to the post-processing (in id
+/// order, on the writer thread, off the workers' critical path).
+struct CasesFile<'a> {
+    file: File,
+    path: PathBuf,
+    post: Option<Post<'a>>,
+}
+
+impl rideopt::sweep::Sink for CasesFile<'_> {
+    type Error = anyhow::Error;
+    fn write(&mut self, batch: &[BatchPart]) -> anyhow::Result<()> {
+        for part in batch {
+            self.file
+                .write_all(part.rows.as_bytes())
+                .with_context(|| format!("cannot write {}", self.path.display()))?;
+        }
+        self.file.flush()?;
+        self.file.sync_data().with_context(|| format!("cannot sync {}", self.path.display()))?;
+        if let Some(p) = self.post.as_mut() {
+            for o in batch.iter().flat_map(|part| &part.outcomes) {
+                p.add(o)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The sweep's progress: the bar, and a warning per scenario that could not be prepared or
+/// has a note.
+struct Bar<'a> {
+    pb: &'a indicatif::ProgressBar,
+    plan: &'a Plan,
+}
+
+impl rideopt::sweep::Progress for Bar<'_> {
+    fn cases_done(&self, n: u64) {
+        self.pb.inc(n);
+    }
+
+    fn scenario_prepared(&self, s: usize, p: &PreparedScenario) {
+        let plan = self.plan;
+        match &p.scenario {
+            Err(e) => self.pb.suspend(|| {
+                eprintln!("warning: scenario {s} could not be prepared ({e}); its cases are recorded as failed")
+            }),
+            Ok(sc) => {
+                for w in scenario_warnings(sc).iter().filter(|w| !w.contains("wheelset mass")) {
+                    self.pb.suspend(|| {
+                        eprintln!(
+                            "warning: scenario {s} ({} {} km/h {}): {w}",
+                            plan.train_of(s).key,
+                            plan.scenarios[s].speed_kmh,
+                            plan.track_of(s)
+                        )
+                    });
+                }
+            }
+        }
+    }
+}
+
 /// Runs `rideopt sweep`.
-pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
+pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     let (plan, text) = load_plan(&args.plan)?;
     let shard = match &args.shard {
         Some(s) => Shard::parse(s)?,
@@ -391,7 +462,7 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
         let _ = ctrlc::set_handler(move || {
             if presses.fetch_add(1, Ordering::SeqCst) > 0 {
                 eprintln!("\nstopped immediately; rerun the same command to resume");
-                std::process::exit(130);
+                super::exit_interrupted();
             }
             stop.store(true, Ordering::SeqCst);
             eprintln!("\nCtrl-C: finishing the current batch (Ctrl-C again to stop at once)");
@@ -406,90 +477,10 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
         .append(true)
         .open(&cases_path)
         .with_context(|| format!("cannot open {}", cases_path.display()))?;
-    // Three sets of batch buffers circulate: the workers fill one while the writer thread
-    // appends another, flushes and syncs it, feeds its outcomes to the post-processing (in id
-    // order, off the critical path) and hands it back (memory flat, buffers reused); the third
-    // absorbs the latency of a slow sync.
-    let (tx, rx) = std::sync::mpsc::channel::<Vec<BatchPart>>();
-    let (back_tx, back_rx) = std::sync::mpsc::channel::<Vec<BatchPart>>();
-    for _ in 0..3 {
-        back_tx.send(Vec::new()).expect("receiver alive");
-    }
-    let writer_path = cases_path.clone();
-    let (next, interrupted, post) = std::thread::scope(|scope| -> anyhow::Result<(u64, bool, Option<Post>)> {
-        let writer = scope.spawn(move || -> anyhow::Result<Option<Post>> {
-            let (mut file, mut post) = (file, post);
-            for set in rx {
-                for part in &set {
-                    file.write_all(part.rows.as_bytes())
-                        .with_context(|| format!("cannot write {}", writer_path.display()))?;
-                }
-                file.flush()?;
-                file.sync_data().with_context(|| format!("cannot sync {}", writer_path.display()))?;
-                if let Some(p) = post.as_mut() {
-                    for o in set.iter().flat_map(|part| &part.outcomes) {
-                        p.add(o)?;
-                    }
-                }
-                if back_tx.send(set).is_err() {
-                    break;
-                }
-            }
-            Ok(post)
-        });
-        let mut prepared: HashMap<usize, PreparedScenario> = HashMap::new();
-        let mut next = start;
-        let mut interrupted = false;
-        while next < range.end {
-            if stop.load(Ordering::SeqCst) {
-                interrupted = true;
-                break;
-            }
-            let ids = next..(next + args.batch_rows).min(range.end);
-            let need = scenarios_of(&plan, &ids);
-            prepared.retain(|s, _| need.contains(s));
-            let missing: Vec<usize> = need.clone().filter(|s| !prepared.contains_key(s)).collect();
-            if !missing.is_empty() {
-                use rayon::prelude::*;
-                let got: Vec<(usize, PreparedScenario)> =
-                    pool.install(|| missing.par_iter().map(|&s| (s, PreparedScenario::prepare(&plan, s))).collect());
-                for (s, p) in got {
-                    match &p.scenario {
-                        Err(e) => pb.suspend(|| {
-                            eprintln!(
-                                "warning: scenario {s} could not be prepared ({e}); its cases are recorded as failed"
-                            )
-                        }),
-                        Ok(sc) => {
-                            for w in scenario_warnings(sc).iter().filter(|w| !w.contains("wheelset mass")) {
-                                pb.suspend(|| {
-                                    eprintln!(
-                                        "warning: scenario {s} ({} {} km/h {}): {w}",
-                                        plan.train_of(s).key,
-                                        plan.scenarios[s].speed_kmh,
-                                        plan.track_of(s)
-                                    )
-                                });
-                            }
-                        }
-                    }
-                    prepared.insert(s, p);
-                }
-            }
-            let Ok(mut set) = back_rx.recv() else {
-                break; // the writer stopped: its error is reported below
-            };
-            let inc = |n: u64| pb.inc(n);
-            pool.install(|| format_batch_into(&plan, &prepared, ids.clone(), &mut set, &inc));
-            if tx.send(set).is_err() {
-                break;
-            }
-            next = ids.end;
-        }
-        drop(tx);
-        let post = writer.join().map_err(|_| anyhow::anyhow!("the writer thread panicked"))??;
-        Ok((next, interrupted, post))
-    })?;
+    let sink = CasesFile { file, path: cases_path.clone(), post };
+    let progress = Bar { pb: &pb, plan: &plan };
+    let run = rideopt::sweep::run(&plan, start..range.end, args.batch_rows, &pool, sink, &progress, &stop)?;
+    let (next, interrupted, post) = (run.next, run.interrupted, run.sink.post);
     pb.finish_and_clear();
     let done = next - range.start;
     manifest.completed_cases = done;
@@ -501,7 +492,7 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
             cases_path.display(),
             resume_hint(args, &dir)
         );
-        std::process::exit(130);
+        return Ok(SweepOutcome::Interrupted);
     }
     manifest.status = "complete".into();
     write_manifest(&dir, &manifest)?;
@@ -518,14 +509,14 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<()> {
         cases_path.display()
     );
     if let Some(post) = post {
-        post.finish()
+        post.finish()?;
     } else {
         eprintln!(
             "shard {}/{} done; when every shard is done: rideopt merge <all shard folders>",
             shard.index, shard.count
         );
-        Ok(())
     }
+    Ok(SweepOutcome::Complete)
 }
 
 /// Runs `rideopt merge`.
@@ -584,7 +575,7 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
         bail!("{} already holds a sweep; choose another --out", dir.display());
     }
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
-    let hdr = header(&plan);
+    let hdr = plan.layout().header();
     let tmp = dir.join("cases.csv.partial");
     let mut post = Post::new(&plan, &dir);
     let result = (|| -> anyhow::Result<()> {

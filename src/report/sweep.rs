@@ -6,7 +6,7 @@
 use crate::error::{Error, Result};
 use crate::report::svg::{render, Chart};
 
-use crate::sweep::plan::{Plan, Scale, INDEX_NAMES};
+use crate::sweep::plan::{DesignVar, Plan, Scale};
 use crate::sweep::post::{Candidate, Heat, ScenarioSummary};
 use plotters::prelude::*;
 use std::io::{self, Write};
@@ -26,11 +26,11 @@ fn candidate_fields(c: &Candidate) -> String {
 }
 
 fn head(plan: &Plan, extra: &str) -> String {
-    let vars: Vec<&str> = plan.vars.iter().map(|v| v.name).collect();
+    let vars: Vec<&str> = plan.vars.iter().map(|v| v.name()).collect();
     format!(
         "train,speed_kmh,track,point,{extra}case_id,{},{},max_sec_stroke_rms",
         vars.join(","),
-        INDEX_NAMES[plan.objective]
+        plan.objective.name()
     )
 }
 
@@ -122,7 +122,7 @@ pub fn pareto_svg(plan: &Plan, summaries: &[ScenarioSummary]) -> Result<String> 
     } else {
         String::new()
     };
-    let obj = INDEX_NAMES[plan.objective];
+    let obj = plan.objective.name();
     let title =
         format!("{}: {obj} at {} vs largest secondary stroke{more}", plan.file.name, plan.rank_points[0].name());
     let mut out = String::new();
@@ -217,12 +217,11 @@ pub fn heatmap_svg(plan: &Plan, sum: &ScenarioSummary, heat: &Heat) -> Result<St
     } else {
         (0.0, 1.0)
     };
-    let obj = INDEX_NAMES[plan.objective];
+    let obj = plan.objective.name();
     let title =
         format!("{obj} at {}: {}", plan.rank_points[0].name(), scenario_fields(plan, sum.scenario).replace(',', " "));
-    let unit = |n: &str| if n.starts_with('c') { "N s/m" } else { "N/m" };
-    let desc = |v: &crate::sweep::plan::DesignVar| {
-        format!("{} [{}]{}", v.name, unit(v.name), if v.scale == Scale::Log { ", log scale" } else { "" })
+    let desc = |v: &DesignVar| {
+        format!("{} [{}]{}", v.name(), v.var.unit(), if v.scale == Scale::Log { ", log scale" } else { "" })
     };
     let (xd, yd) = (desc(vx), desc(vy));
     let mut out = String::new();

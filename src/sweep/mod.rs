@@ -5,10 +5,15 @@
 //! values, strings and iterators; the command line (`src/cli/sweep.rs`) owns the files, the
 //! writer thread, Ctrl-C and the progress bar.
 
+pub mod layout;
 pub mod lhs;
+pub mod outcome;
 pub mod plan;
 pub mod post;
 pub mod rows;
+pub mod run;
 pub mod sobol;
 
-pub use plan::{DesignVar, Method, Plan, PlanFile, RankPoint, Resolver, Scale, Shard, VAR_NAMES};
+pub use layout::{Index, Layout};
+pub use plan::{DesignVar, Method, Plan, PlanFile, Resolver, Scale, Shard};
+pub use run::{run, Progress, RunSummary, Sink};

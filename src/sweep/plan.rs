@@ -14,19 +14,18 @@
 //! spectra to their rows), so formatting, comments and key order do not change it, but any
 //! value that changes a row does.
 
+use super::layout::{Index, Layout};
 use super::lhs::LatinHypercube;
 use super::sobol::Sobol;
 use crate::config::{builtin_keys, Train};
 use crate::error::{Error, Result};
-use crate::evaluate::{Evaluation, ScenarioSpec};
+use crate::evaluate::ScenarioSpec;
 use crate::excitation::spectrum::{TrackSpectrum, WavelengthBand};
 use crate::model::Suspension;
-use serde::{Deserialize, Serialize};
+use crate::optimize::{Point, Var};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
-
-/// Names of the design variables, in canonical order (the order of [`Suspension::to_array`]).
-pub const VAR_NAMES: [&str; 4] = ["k1z", "c1z", "k2z", "c2z"];
 
 /// Largest plan accepted (cases).
 pub const MAX_CASES: u64 = 1_000_000_000_000;
@@ -41,6 +40,17 @@ pub enum Method {
     Lhs,
     /// Sobol sequence, the first `points` designs.
     Sobol,
+}
+
+impl Method {
+    /// Name as in plans: grid, lhs, sobol.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Grid => "grid",
+            Method::Lhs => "lhs",
+            Method::Sobol => "sobol",
+        }
+    }
 }
 
 /// Spacing of a variable's points.
@@ -85,8 +95,8 @@ pub struct ScenarioFile {
     pub wavelength_m: Option<[f64; 2]>,
     /// Body points the post-processing ranks designs at: centre, front, rear, max (default
     /// centre). Every row holds the indices at all three points whatever this says.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub points: Option<Vec<String>>,
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "points_de")]
+    pub points: Option<Vec<Point>>,
 }
 
 /// A plan file as written (`deny_unknown_fields`: a typo fails).
@@ -107,7 +117,7 @@ pub struct PlanFile {
     /// Index the post-processing ranks by: wz (default), wz_seed, a_rms, aw_sperling, aw_wk,
     /// aw_wb.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub objective: Option<String>,
+    pub objective: Option<Index>,
     /// How many best designs per scenario and point go to best.csv (default 10).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub best: Option<usize>,
@@ -122,13 +132,22 @@ fn default_seed() -> u64 {
     1
 }
 
-/// A validated design variable.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// Reads `scenario.points` through [`Point::parse`] (an unknown name is refused with the
+/// allowed ones, at its line).
+fn points_de<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<Option<Vec<Point>>, D::Error> {
+    let names = Vec::<String>::deserialize(d)?;
+    names
+        .iter()
+        .map(|n| Point::parse(n).map_err(serde::de::Error::custom))
+        .collect::<std::result::Result<_, _>>()
+        .map(Some)
+}
+
+/// A validated design variable: which one, its range and spacing.
+#[derive(Debug, Clone, PartialEq)]
 pub struct DesignVar {
-    /// k1z, c1z, k2z or c2z.
-    pub name: &'static str,
-    /// Index in (k1z, c1z, k2z, c2z).
-    pub slot: usize,
+    /// The variable.
+    pub var: Var,
     /// Lower bound [SI].
     pub min: f64,
     /// Upper bound [SI].
@@ -139,7 +158,28 @@ pub struct DesignVar {
     pub points: u64,
 }
 
+/// Serialized (in the canonical plan the hash is taken of) as format 1 wrote it: name, slot
+/// (the index in k1z, c1z, k2z, c2z), min, max, scale, points.
+impl Serialize for DesignVar {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mut st = s.serialize_struct("DesignVar", 6)?;
+        st.serialize_field("name", &self.var)?;
+        st.serialize_field("slot", &self.var.index())?;
+        st.serialize_field("min", &self.min)?;
+        st.serialize_field("max", &self.max)?;
+        st.serialize_field("scale", &self.scale)?;
+        st.serialize_field("points", &self.points)?;
+        st.end()
+    }
+}
+
 impl DesignVar {
+    /// Name: k1z, c1z, k2z or c2z.
+    pub fn name(&self) -> &'static str {
+        self.var.name()
+    }
+
     /// The value at unit coordinate `u` ∈ [0, 1] (exact bounds at 0 and 1).
     pub fn at(&self, u: f64) -> f64 {
         if u <= 0.0 {
@@ -161,64 +201,6 @@ impl DesignVar {
         }
         self.at(i as f64 / (self.points - 1) as f64)
     }
-}
-
-/// A body point the post-processing ranks at.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum RankPoint {
-    /// Body centre.
-    Centre,
-    /// Above the front bogie.
-    Front,
-    /// Above the rear bogie.
-    Rear,
-    /// The largest of the three.
-    Max,
-}
-
-impl RankPoint {
-    /// Parses centre | front | rear | max.
-    pub fn parse(s: &str) -> Result<RankPoint> {
-        match s {
-            "centre" | "center" => Ok(RankPoint::Centre),
-            "front" => Ok(RankPoint::Front),
-            "rear" => Ok(RankPoint::Rear),
-            "max" => Ok(RankPoint::Max),
-            _ => Err(Error::UnknownName {
-                kind: "point".into(),
-                name: s.into(),
-                known: "centre, front, rear, max".into(),
-            }),
-        }
-    }
-    /// Name in outputs.
-    pub fn name(self) -> &'static str {
-        match self {
-            RankPoint::Centre => "centre",
-            RankPoint::Front => "front",
-            RankPoint::Rear => "rear",
-            RankPoint::Max => "max",
-        }
-    }
-    /// The point indices (into [`crate::evaluate::POINT_NAMES`]) this covers.
-    pub fn indices(self) -> &'static [usize] {
-        match self {
-            RankPoint::Centre => &[0],
-            RankPoint::Front => &[1],
-            RankPoint::Rear => &[2],
-            RankPoint::Max => &[0, 1, 2],
-        }
-    }
-}
-
-/// Comfort indices of a point, in the column order of cases.csv.
-pub const INDEX_NAMES: [&str; 6] = ["wz", "wz_seed", "a_rms", "aw_sperling", "aw_wk", "aw_wb"];
-
-/// One index of an evaluation at a point.
-pub fn index_value(e: &Evaluation, point: usize, index: usize) -> f64 {
-    let p = &e.points[point];
-    [p.wz, p.wz_seed, p.a_rms, p.aw_sperling, p.aw_wk, p.aw_wb][index]
 }
 
 /// A distinct scenario of the plan.
@@ -250,12 +232,13 @@ pub struct Plan {
     /// Designs per scenario.
     pub designs: u64,
     /// Ranking points.
-    pub rank_points: Vec<RankPoint>,
-    /// Ranking index (into [`INDEX_NAMES`]).
-    pub objective: usize,
+    pub rank_points: Vec<Point>,
+    /// Ranking index.
+    pub objective: Index,
     /// Best designs kept per scenario and point.
     pub best: usize,
     sampler: Sampler,
+    layout: Layout,
     canonical: String,
     hash: String,
 }
@@ -362,13 +345,13 @@ impl Plan {
         // Variables.
         let mut vars: Vec<DesignVar> = Vec::new();
         for name in file.vars.keys() {
-            if !VAR_NAMES.contains(&name.as_str()) {
+            if !Var::ALL.iter().any(|v| v.name() == name) {
                 return Err(err(
                     &format!("vars.{name}"),
                     Error::UnknownName {
                         kind: "design variable".into(),
                         name: name.clone(),
-                        known: VAR_NAMES.join(", "),
+                        known: Var::ALL.map(Var::name).join(", "),
                     },
                 ));
             }
@@ -379,8 +362,9 @@ impl Plan {
                 Error::invalid("vars", "none", "at least one [vars.NAME] table (k1z, c1z, k2z, c2z)"),
             ));
         }
-        for (slot, name) in VAR_NAMES.iter().enumerate() {
-            let Some(v) = file.vars.get(*name) else { continue };
+        for var in Var::ALL {
+            let name = var.name();
+            let Some(v) = file.vars.get(name) else { continue };
             let here = format!("vars.{name}");
             if !(v.min.is_finite() && v.max.is_finite() && v.min > 0.0) {
                 return Err(err(&here, Error::invalid(format!("vars.{name}.min"), v.min, "a finite value > 0 (SI)")));
@@ -405,7 +389,7 @@ impl Plan {
                 }
                 (_, None) => file.points,
             };
-            vars.push(DesignVar { name, slot, min: v.min, max: v.max, scale: v.scale, points });
+            vars.push(DesignVar { var, min: v.min, max: v.max, scale: v.scale, points });
         }
         // Designs per scenario.
         let designs = match file.method {
@@ -470,28 +454,18 @@ impl Plan {
             }
         }
         let rank_points = match &sc.points {
-            None => vec![RankPoint::Centre],
+            None => vec![Point::Centre],
             Some(p) if p.is_empty() => {
                 return Err(err("points", Error::invalid("scenario.points", "[]", "at least one point")))
             }
-            Some(p) => {
-                p.iter().map(|s| RankPoint::parse(s)).collect::<Result<Vec<_>>>().map_err(|e| err("points", e))?
-            }
+            Some(p) => p.clone(),
         };
         for (i, r) in rank_points.iter().enumerate() {
             if rank_points[..i].contains(r) {
                 return Err(err("points", Error::invalid("scenario.points", r.name(), "each point once")));
             }
         }
-        let objective = match &file.objective {
-            None => 0,
-            Some(o) => INDEX_NAMES.iter().position(|n| n == o).ok_or_else(|| {
-                err(
-                    "objective",
-                    Error::UnknownName { kind: "objective".into(), name: o.clone(), known: INDEX_NAMES.join(", ") },
-                )
-            })?,
-        };
+        let objective = file.objective.unwrap_or(Index::Wz);
         let best = file.best.unwrap_or(10);
         if best == 0 {
             return Err(err("best", Error::invalid("best", 0, "at least 1")));
@@ -509,6 +483,7 @@ impl Plan {
         if total.is_none() {
             return Err(err("points", too_big));
         }
+        let vars_of: Vec<Var> = vars.iter().map(|v| v.var).collect();
         let mut plan = Plan {
             file,
             trains,
@@ -521,6 +496,7 @@ impl Plan {
             objective,
             best,
             sampler,
+            layout: Layout::new(&vars_of),
             canonical: String::new(),
             hash: String::new(),
         };
@@ -549,7 +525,7 @@ impl Plan {
             "tracks": tracks,
             "wavelength_m": [self.band.min_m, self.band.max_m],
             "rank_points": self.rank_points,
-            "objective": INDEX_NAMES[self.objective],
+            "objective": self.objective,
             "best": self.best,
         });
         serde_json::to_string(&v).expect("plain JSON")
@@ -614,7 +590,7 @@ impl Plan {
     pub fn design(&self, s: usize, values: &[f64]) -> Suspension {
         let mut a = self.trains[self.scenarios[s].train].baseline().to_array();
         for (v, x) in self.vars.iter().zip(values) {
-            a[v.slot] = *x;
+            a[v.var.index()] = *x;
         }
         Suspension::from_array(a)
     }
@@ -626,8 +602,8 @@ impl Plan {
         let base = self.trains[sc.train].baseline().to_array();
         let (mut lo, mut hi) = (1.0f64, 1.0f64);
         for v in &self.vars {
-            lo = lo.min(v.min / base[v.slot]);
-            hi = hi.max(v.max / base[v.slot]);
+            lo = lo.min(v.min / base[v.var.index()]);
+            hi = hi.max(v.max / base[v.var.index()]);
         }
         if hi <= lo {
             hi = lo * 1.000_001;
@@ -649,6 +625,11 @@ impl Plan {
     /// The track name of scenario `s`.
     pub fn track_of(&self, s: usize) -> &str {
         &self.tracks[self.scenarios[s].track].0
+    }
+
+    /// The column table of this plan's cases.csv.
+    pub fn layout(&self) -> &Layout {
+        &self.layout
     }
 
     /// True for a grid over exactly two variables (heat maps).

@@ -5,49 +5,15 @@
 //! two-variable grids the objective on the grid (thinned to at most [`HEAT_MAX`] points per
 //! axis) for the heat map. Failed cases are counted and left out.
 
-use super::plan::{index_value, Method, Plan};
-use super::rows::Layout;
+use super::layout::{rank_value, Layout};
+pub use super::outcome::{Outcome, MAX_RANK};
+use super::plan::{Method, Plan};
 use crate::error::{Error, Result};
-use crate::evaluate::Evaluation;
 
 /// Largest heat-map resolution per axis.
 pub const HEAT_MAX: u64 = 200;
 /// Designs per scenario kept for the background of the scatter plot (about).
 pub const SAMPLE_MAX: u64 = 2000;
-
-/// Most ranking points a plan may list (centre, front, rear, max).
-pub const MAX_RANK: usize = 4;
-
-/// What the post-processing needs of one case: computed from its [`Evaluation`] by the worker
-/// that formats its row, or read back from the row (the same bits: the floats round-trip).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Outcome {
-    /// Case id.
-    pub case_id: u64,
-    /// Status `ok`.
-    pub ok: bool,
-    /// Objective at each ranking point of the plan (unused entries NaN).
-    pub objective: [f64; MAX_RANK],
-    /// Largest rms secondary stroke [m].
-    pub stroke: f64,
-}
-
-impl Outcome {
-    /// The outcome of an evaluated case (`ok` when every output is finite, as its status).
-    pub fn of(plan: &Plan, case_id: u64, e: &Evaluation) -> Outcome {
-        let mut objective = [f64::NAN; MAX_RANK];
-        for (r, rp) in plan.rank_points.iter().enumerate() {
-            objective[r] =
-                rp.indices().iter().map(|&p| index_value(e, p, plan.objective)).fold(f64::NEG_INFINITY, f64::max);
-        }
-        Outcome { case_id, ok: e.is_finite(), objective, stroke: e.max_secondary_stroke_rms() }
-    }
-
-    /// The outcome of a failed case.
-    pub fn failed(case_id: u64) -> Outcome {
-        Outcome { case_id, ok: false, objective: [f64::NAN; MAX_RANK], stroke: f64::NAN }
-    }
-}
 
 /// One design as the post-processing sees it.
 #[derive(Debug, Clone, PartialEq)]
@@ -133,7 +99,7 @@ fn best_insert(best: &mut Vec<Candidate>, c: Candidate, k: usize) {
 #[derive(Debug)]
 pub struct PostProcessor<'a> {
     plan: &'a Plan,
-    layout: Layout,
+    layout: &'a Layout,
     current: Option<ScenarioSummary>,
     heat_stride: [u64; 2],
     sample_stride: u64,
@@ -151,7 +117,7 @@ impl<'a> PostProcessor<'a> {
         };
         PostProcessor {
             plan,
-            layout: Layout::of(plan),
+            layout: plan.layout(),
             current: None,
             heat_stride,
             sample_stride: (plan.designs / SAMPLE_MAX).max(1),
@@ -196,14 +162,13 @@ impl<'a> PostProcessor<'a> {
         }
         let num = |i: usize| f[i].parse::<f64>().map_err(|_| bad("not a number"));
         let mut objective = [f64::NAN; MAX_RANK];
-        for (r, rp) in self.plan.rank_points.iter().enumerate() {
-            let mut obj = f64::NEG_INFINITY;
-            for &p in rp.indices() {
-                obj = obj.max(num(self.layout.index(p, self.plan.objective))?);
-            }
-            objective[r] = obj;
+        for (r, &rp) in self.plan.rank_points.iter().enumerate() {
+            objective[r] = rank_value(rp, |p| num(self.layout.index(p, self.plan.objective)))?;
         }
-        let stroke = num(self.layout.secondary(0))?.max(num(self.layout.secondary(1))?);
+        // The largest stroke as the workers take it (Evaluation::max_secondary_stroke_rms: NaN
+        // when either is NaN).
+        let strokes = [num(self.layout.secondary(0))?, num(self.layout.secondary(1))?];
+        let stroke = crate::optimize::Aggregate::Max.combine(&strokes);
         Ok(self.add(&Outcome { case_id: id, ok: true, objective, stroke }))
     }
 

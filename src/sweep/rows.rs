@@ -1,4 +1,4 @@
-//! The rows of `cases.csv`: the column layout, row formatting (in rayon workers, collected in
+//! The rows of `cases.csv` (columns in `layout.rs`): row formatting (in rayon workers, collected in
 //! case order, so the bytes do not depend on the thread count), the scan behind resume and
 //! merge (header check, consecutive ids, a torn or damaged last line found and cut off), and
 //! the manifest stored next to the results.
@@ -10,108 +10,16 @@
 //! dimensionless. `status` is `ok` or `failed: <reason>`; a failed case keeps its row (its
 //! index columns empty when the scenario itself could not be prepared) and the sweep goes on.
 
-use super::plan::{Plan, Shard, INDEX_NAMES};
-use super::post::Outcome;
+use super::layout::{Layout, FORMAT_VERSION};
+use super::outcome::Outcome;
+use super::plan::{Plan, Shard};
 use crate::error::{Error, Result};
-use crate::evaluate::{evaluate, Evaluation, Scenario, POINT_NAMES};
+use crate::evaluate::{evaluate, Evaluation, Scenario};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::ops::Range;
-
-/// Version of the cases.csv layout (part of the manifest).
-pub const FORMAT_VERSION: u32 = 1;
-
-/// Column positions of a plan's cases.csv.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Layout {
-    /// Number of design variables.
-    pub nv: usize,
-}
-
-impl Layout {
-    /// The layout of `plan`.
-    pub fn of(plan: &Plan) -> Layout {
-        Layout { nv: plan.vars.len() }
-    }
-    /// Column of design variable `k`.
-    pub fn var(&self, k: usize) -> usize {
-        4 + k
-    }
-    /// The `status` column.
-    pub fn status(&self) -> usize {
-        5 + self.nv
-    }
-    /// Column of index `index` (into [`INDEX_NAMES`]) at point `point` (into [`POINT_NAMES`]).
-    pub fn index(&self, point: usize, index: usize) -> usize {
-        match (point, index) {
-            (0, 0) => 4 + self.nv,
-            (0, i) => 6 + self.nv + i - 1,
-            (p, i) => 11 + self.nv + (p - 1) * 6 + i,
-        }
-    }
-    /// Column of the rms secondary stroke, `i` = 0 front, 1 rear.
-    pub fn secondary(&self, i: usize) -> usize {
-        23 + self.nv + i
-    }
-    /// Number of columns.
-    pub fn len(&self) -> usize {
-        33 + self.nv
-    }
-    /// Always false (a row has at least 33 columns).
-    pub fn is_empty(&self) -> bool {
-        false
-    }
-}
-
-/// The column names of cases.csv, in order.
-pub fn columns(plan: &Plan) -> Vec<String> {
-    let mut c: Vec<String> = ["case_id", "train", "speed_kmh", "track"].iter().map(|s| s.to_string()).collect();
-    c.extend(plan.vars.iter().map(|v| v.name.to_string()));
-    c.push("wz".into());
-    c.push("status".into());
-    for (p, pn) in POINT_NAMES.iter().enumerate() {
-        for (i, name) in INDEX_NAMES.iter().enumerate() {
-            if p == 0 && i == 0 {
-                continue;
-            }
-            c.push(format!("{name}_{pn}"));
-        }
-    }
-    c.push("sec_stroke_rms_front".into());
-    c.push("sec_stroke_rms_rear".into());
-    for j in 1..=4 {
-        c.push(format!("prim_stroke_rms_{j}"));
-    }
-    for j in 1..=4 {
-        c.push(format!("wheel_load_3sigma_ratio_{j}"));
-    }
-    debug_assert_eq!(c.len(), Layout::of(plan).len());
-    c
-}
-
-/// The header line (without the line break).
-pub fn header(plan: &Plan) -> String {
-    columns(plan).join(",")
-}
-
-/// What each column means, with units (for the manifest).
-pub fn column_units() -> serde_json::Value {
-    serde_json::json!({
-        "case_id": "stable id: scenario_index * designs_per_scenario + design_index",
-        "speed_kmh": "km/h",
-        "k1z, k2z": "N/m",
-        "c1z, c2z": "N s/m",
-        "wz": "Sperling Wz, PSD form (SPEC 3.1), body centre",
-        "wz_seed_*": "4.42 a_rms^0.3 (seed form)",
-        "a_rms_*, aw_sperling_*, aw_wk_*, aw_wb_*": "m/s^2 (unweighted, B_v, ISO 2631-1 Wk, EN 12299 Wb)",
-        "*_centre, *_front, *_rear": "body centre, above the front bogie (x = +l_c), above the rear bogie (x = -l_c)",
-        "sec_stroke_rms_*, prim_stroke_rms_*": "m (rms over the excited band)",
-        "wheel_load_3sigma_ratio_*": "3 sigma dynamic wheel load / static wheel load Q0 (suspension part unless m_w is given)",
-        "status": "ok | failed: <reason>",
-    })
-}
 
 /// A scenario of the plan, prepared (or the reason it could not be), with its row prefix.
 #[derive(Debug)]
@@ -153,20 +61,22 @@ pub fn push_f64(out: &mut String, v: f64) {
     CompactFormatter.write_f64(bytes, v).expect("writing into a Vec cannot fail");
 }
 
-/// Appends one index/stroke/load block in column order.
-fn push_outputs(out: &mut String, e: &Evaluation) {
-    for p in 0..3 {
-        let pi = &e.points[p];
-        let vals = [pi.wz, pi.wz_seed, pi.a_rms, pi.aw_sperling, pi.aw_wk, pi.aw_wb];
-        for (i, v) in vals.iter().enumerate() {
-            if p == 0 && i == 0 {
-                continue;
-            }
-            push_f64(out, *v);
-        }
+/// Appends the output columns `cols` of an evaluation.
+fn push_outputs(out: &mut String, layout: &Layout, cols: std::ops::Range<usize>, e: &Evaluation) {
+    for c in cols {
+        push_f64(out, layout.output_value(c, e));
     }
-    for v in e.secondary_stroke_rms.iter().chain(&e.primary_stroke_rms).chain(&e.wheel_load_ratio_3sigma) {
-        push_f64(out, *v);
+}
+
+/// Appends the empty outputs and the status of a failed case.
+fn push_failed(out: &mut String, layout: &Layout, status: &str) {
+    for _ in 0..layout.failed_before_status() {
+        out.push(',');
+    }
+    out.push(',');
+    out.push_str(status);
+    for _ in 0..layout.failed_after_status() {
+        out.push(',');
     }
 }
 
@@ -179,6 +89,7 @@ pub fn format_row(
     prepared: &PreparedScenario,
     values: &mut [f64],
 ) -> Outcome {
+    let layout = plan.layout();
     let (s, d) = plan.split_id(case_id);
     plan.design_values(d, values);
     let _ = write!(out, "{case_id},{}", prepared.prefix);
@@ -187,8 +98,7 @@ pub fn format_row(
     }
     let outcome = match &prepared.scenario {
         Err(reason) => {
-            let _ = write!(out, ",,failed: scenario not prepared: {}", sanitize(reason));
-            out.push_str(&",".repeat(27));
+            push_failed(out, layout, &format!("failed: scenario not prepared: {}", sanitize(reason)));
             Outcome::failed(case_id)
         }
         Ok(sc) => {
@@ -197,10 +107,10 @@ pub fn format_row(
             match e {
                 Ok(e) => {
                     let status = if e.is_finite() { "ok" } else { "failed: non-finite output" };
-                    push_f64(out, e.points[0].wz);
+                    push_outputs(out, layout, layout.outputs_before_status(), &e);
                     out.push(',');
                     out.push_str(status);
-                    push_outputs(out, &e);
+                    push_outputs(out, layout, layout.outputs_after_status(), &e);
                     Outcome::of(plan, case_id, &e)
                 }
                 Err(panic) => {
@@ -209,8 +119,7 @@ pub fn format_row(
                         .map(|s| s.to_string())
                         .or_else(|| panic.downcast_ref::<String>().cloned())
                         .unwrap_or_else(|| "unknown".into());
-                    let _ = write!(out, ",,failed: evaluation panicked: {}", sanitize(&msg));
-                    out.push_str(&",".repeat(27));
+                    push_failed(out, layout, &format!("failed: evaluation panicked: {}", sanitize(&msg)));
                     Outcome::failed(case_id)
                 }
             }
@@ -512,7 +421,7 @@ impl Manifest {
             plan_name: plan.file.name.clone(),
             plan_hash: plan.hash().to_string(),
             plan: serde_json::from_str(plan.canonical()).expect("canonical plan is JSON"),
-            method: format!("{:?}", plan.file.method).to_lowercase(),
+            method: plan.file.method.name().into(),
             generator: plan.generator(),
             total_cases: plan.total(),
             designs_per_scenario: plan.designs,
@@ -520,8 +429,8 @@ impl Manifest {
             shard,
             shard_rule: SHARD_RULE.into(),
             cases: [r.start, r.end],
-            columns: columns(plan),
-            units: column_units(),
+            columns: plan.layout().names(),
+            units: Layout::units_json(),
             float_format: "shortest round-trip decimal (Ryu via serde_json: 300.0, 0.0012, 1.5e-7; NaN/inf for failed outputs), SI units".into(),
             status: "running".into(),
             completed_cases: 0,
@@ -557,6 +466,7 @@ pub use crate::util::tool_version;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sweep::layout::Index;
 
     fn plan() -> Plan {
         Plan::from_toml_str(
@@ -574,18 +484,17 @@ mod tests {
         let mut v = [0.0];
         format_row(&mut s, &p, 2, &prep, &mut v);
         let fields: Vec<&str> = s.trim_end().split(',').collect();
-        assert_eq!(fields.len(), Layout::of(&p).len());
+        assert_eq!(fields.len(), p.layout().len());
         assert_eq!(fields[0], "2");
-        assert_eq!(fields[Layout::of(&p).status()], "ok");
-        assert_eq!(fields[4], "80000.0");
+        assert_eq!(fields[p.layout().status()], "ok");
+        let l = p.layout();
+        assert_eq!(fields[l.var(0)], "80000.0");
         // The wz column reads back to exactly the evaluated value.
         let sc = prep.scenario.as_ref().unwrap();
         let e = evaluate(&p.design(0, &[80e3]), sc);
-        assert_eq!(fields[5].parse::<f64>().unwrap().to_bits(), e.points[0].wz.to_bits());
-        let l = Layout::of(&p);
-        assert_eq!(fields[l.index(2, 5)].parse::<f64>().unwrap().to_bits(), e.points[2].aw_wb.to_bits());
+        assert_eq!(fields[l.index(0, Index::Wz)].parse::<f64>().unwrap().to_bits(), e.points[0].wz.to_bits());
+        assert_eq!(fields[l.index(2, Index::AwWb)].parse::<f64>().unwrap().to_bits(), e.points[2].aw_wb.to_bits());
         assert_eq!(fields[l.secondary(1)].parse::<f64>().unwrap().to_bits(), e.secondary_stroke_rms[1].to_bits());
-        assert_eq!(columns(&p)[l.index(1, 0)], "wz_front");
     }
 
     #[test]
@@ -595,8 +504,16 @@ mod tests {
         let mut s = String::new();
         format_row(&mut s, &p, 1, &prep, &mut [0.0]);
         let fields: Vec<&str> = s.trim_end().split(',').collect();
-        assert_eq!(fields.len(), Layout::of(&p).len());
-        assert!(fields[Layout::of(&p).status()].starts_with("failed: scenario not prepared: bad  very"));
+        assert_eq!(fields.len(), p.layout().len());
+        assert!(fields[p.layout().status()].starts_with("failed: scenario not prepared: bad  very"));
+        // Format 1 by hand: id, scenario, c2z (design 1 of 3 on 20e3..80e3 log: sqrt(20e3 · 80e3)
+        // = 40e3 up to rounding), an empty wz, the status, then 27 empty outputs (18 indices,
+        // 2 + 4 strokes, 4 wheel loads).
+        let c2z = fields[4];
+        assert!((c2z.parse::<f64>().unwrap() / 40e3 - 1.0).abs() < 1e-14, "{c2z}");
+        let want =
+            format!("1,thalys,300,german-low,{c2z},,failed: scenario not prepared: bad  very{}\n", ",".repeat(27));
+        assert_eq!(s, want);
     }
 
     fn scan(text: &str, range: Range<u64>) -> Result<ScanResult> {

@@ -109,6 +109,27 @@ mod tests {
     }
 
     #[test]
+    fn first_points_match_the_published_sequence_in_dimensions_3_and_4() {
+        // The published sequence: SciPy 1.17 `qmc.Sobol(d=4, scramble=False).random(16)`,
+        // columns 3 and 4 (SciPy ships Joe & Kuo's new-joe-kuo-6.21201 direction numbers,
+        // unscrambled, Gray-code order, point 0 = origin, so its first points are Joe & Kuo's
+        // sequence). Exact binary fractions.
+        let want3 = [
+            0.0, 0.5, 0.25, 0.75, 0.625, 0.125, 0.875, 0.375, 0.9375, 0.4375, 0.6875, 0.1875, 0.3125, 0.8125, 0.0625,
+            0.5625,
+        ];
+        let want4 = [
+            0.0, 0.5, 0.25, 0.75, 0.875, 0.375, 0.625, 0.125, 0.4375, 0.9375, 0.1875, 0.6875, 0.5625, 0.0625, 0.8125,
+            0.3125,
+        ];
+        let s = Sobol::new(4);
+        for i in 0..16 {
+            assert_eq!(s.coordinate(i as u64, 2).to_bits(), want3[i].to_bits(), "point {i} dim 3");
+            assert_eq!(s.coordinate(i as u64, 3).to_bits(), want4[i].to_bits(), "point {i} dim 4");
+        }
+    }
+
+    #[test]
     fn every_dimension_stratifies_each_power_of_two_prefix() {
         // Property of every Sobol dimension (each is a (0,1)-sequence in base 2): the first
         // 2^m points hit each interval [k/2^m, (k+1)/2^m) exactly once.

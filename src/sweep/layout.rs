@@ -1,0 +1,421 @@
+//! The column table of `cases.csv`: every column's name, unit and kind in one place, from
+//! which the header, the column positions the post-processing and the resume scan read, the
+//! unit notes of the manifest and the empty fields of a failed row are all generated. Also the
+//! comfort indices a row holds at each body point ([`Index`], the plan's `objective`
+//! vocabulary) and how a ranking [`Point`] reads them.
+//!
+//! Column order (format 1): `case_id, train, speed_kmh, track`, the design variables
+//! (canonical order k1z, c1z, k2z, c2z, only those the plan varies), `wz` (centre), `status`,
+//! then every other index at every point (points centre, front, rear; indices in [`Index::ALL`]
+//! order; `wz` at the centre already placed), the two rms secondary strokes, the four rms
+//! primary strokes and the four 3σ wheel-load ratios.
+
+use crate::error::{Error, Result};
+use crate::evaluate::{Evaluation, PointIndices, POINT_NAMES};
+use crate::optimize::{Aggregate, Point, Var};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+/// Version of the cases.csv layout (part of the manifest).
+pub const FORMAT_VERSION: u32 = 1;
+
+/// A comfort index of one body point, as a cases.csv column and as a plan's `objective`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Index {
+    /// Sperling W_z, PSD form (SPEC §3.1) [-].
+    Wz,
+    /// Seed form 4.42 · a_rms^0.3 [-].
+    WzSeed,
+    /// Unweighted rms acceleration [m/s²].
+    ARms,
+    /// B_v-weighted rms [m/s²].
+    AwSperling,
+    /// ISO 2631-1 Wk-weighted rms [m/s²].
+    AwWk,
+    /// EN 12299 Wb-weighted rms [m/s²].
+    AwWb,
+}
+
+impl Index {
+    /// All six, in column order.
+    pub const ALL: [Index; 6] = [Index::Wz, Index::WzSeed, Index::ARms, Index::AwSperling, Index::AwWk, Index::AwWb];
+
+    /// Name in plans and column names: wz, wz_seed, a_rms, aw_sperling, aw_wk, aw_wb.
+    pub fn name(self) -> &'static str {
+        match self {
+            Index::Wz => "wz",
+            Index::WzSeed => "wz_seed",
+            Index::ARms => "a_rms",
+            Index::AwSperling => "aw_sperling",
+            Index::AwWk => "aw_wk",
+            Index::AwWb => "aw_wb",
+        }
+    }
+
+    /// Parses a name of [`Index::name`] (exactly as written).
+    pub fn parse(s: &str) -> Result<Index> {
+        Index::ALL.into_iter().find(|i| i.name() == s).ok_or_else(|| Error::UnknownName {
+            kind: "objective".into(),
+            name: s.into(),
+            known: Index::ALL.map(Index::name).join(", "),
+        })
+    }
+
+    /// The value of this index at one point (the mapping of
+    /// [`crate::optimize::Objective::value`], with the B_v rms as a sixth index).
+    pub fn value(self, p: &PointIndices) -> f64 {
+        match self {
+            Index::Wz => p.wz,
+            Index::WzSeed => p.wz_seed,
+            Index::ARms => p.a_rms,
+            Index::AwSperling => p.aw_sperling,
+            Index::AwWk => p.aw_wk,
+            Index::AwWb => p.aw_wb,
+        }
+    }
+}
+
+impl Serialize for Index {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Index {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Index, D::Error> {
+        let s = String::deserialize(d)?;
+        Index::parse(&s).map_err(serde::de::Error::custom)
+    }
+}
+
+/// The body points (into [`POINT_NAMES`]) a ranking point covers. (A candidate for a method
+/// `Point::indices` in `crate::optimize`.)
+pub fn point_indices(p: Point) -> &'static [usize] {
+    match p {
+        Point::Centre => &[0],
+        Point::Front => &[1],
+        Point::Rear => &[2],
+        Point::Max => &[0, 1, 2],
+    }
+}
+
+/// The ranking value at `point` from the values at the body points (`at(i)` for i in
+/// [`point_indices`]): the value itself, or for `max` the largest, NaN when any is NaN — the
+/// behaviour of [`Point::value`] and [`Aggregate::Max`], so a sweep row and an optimum never
+/// disagree on NaN.
+pub fn rank_value<E>(
+    point: Point,
+    mut at: impl FnMut(usize) -> std::result::Result<f64, E>,
+) -> std::result::Result<f64, E> {
+    let mut v = [0.0; 3];
+    let ix = point_indices(point);
+    for (k, &p) in ix.iter().enumerate() {
+        v[k] = at(p)?;
+    }
+    Ok(Aggregate::Max.combine(&v[..ix.len()]))
+}
+
+/// The ranking value of an evaluation: `index` at `point`.
+pub fn evaluation_rank_value(point: Point, index: Index, e: &Evaluation) -> f64 {
+    rank_value(point, |p| Ok::<f64, ()>(index.value(&e.points[p]))).unwrap_or(f64::NAN)
+}
+
+/// What a column holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// The case id.
+    CaseId,
+    /// The train key.
+    Train,
+    /// The speed [km/h] as written in the plan.
+    Speed,
+    /// The track name.
+    Track,
+    /// Design variable number `k` of the plan (a value of `var`).
+    Var {
+        /// Position among the plan's variables.
+        k: usize,
+        /// The variable.
+        var: Var,
+    },
+    /// `index` at body point `point` (into [`POINT_NAMES`]).
+    Index {
+        /// Body point.
+        point: usize,
+        /// Comfort index.
+        index: Index,
+    },
+    /// `ok` or `failed: <reason>`.
+    Status,
+    /// rms secondary stroke, 0 front, 1 rear [m].
+    SecondaryStroke(usize),
+    /// rms primary stroke of wheelset 1–4 (0-based) [m].
+    PrimaryStroke(usize),
+    /// 3σ dynamic wheel load / static wheel load of wheelset 1–4 (0-based) [-].
+    WheelLoad(usize),
+}
+
+/// The manifest's note on the body-point suffixes.
+const POINT_NOTE: (&str, &str) =
+    ("*_centre, *_front, *_rear", "body centre, above the front bogie (x = +l_c), above the rear bogie (x = -l_c)");
+
+impl Kind {
+    /// The manifest notes (key, meaning with units) that describe this column.
+    fn notes(self) -> Vec<(&'static str, &'static str)> {
+        match self {
+            Kind::CaseId => vec![("case_id", "stable id: scenario_index * designs_per_scenario + design_index")],
+            Kind::Train | Kind::Track => vec![],
+            Kind::Speed => vec![("speed_kmh", "km/h")],
+            Kind::Var { var: Var::K1z | Var::K2z, .. } => vec![("k1z, k2z", "N/m")],
+            Kind::Var { var: Var::C1z | Var::C2z, .. } => vec![("c1z, c2z", "N s/m")],
+            Kind::Index { point: 0, index: Index::Wz } => {
+                vec![("wz", "Sperling Wz, PSD form (SPEC 3.1), body centre")]
+            }
+            Kind::Index { index: Index::Wz, .. } => vec![POINT_NOTE],
+            Kind::Index { index: Index::WzSeed, .. } => vec![("wz_seed_*", "4.42 a_rms^0.3 (seed form)"), POINT_NOTE],
+            Kind::Index { .. } => vec![
+                ("a_rms_*, aw_sperling_*, aw_wk_*, aw_wb_*", "m/s^2 (unweighted, B_v, ISO 2631-1 Wk, EN 12299 Wb)"),
+                POINT_NOTE,
+            ],
+            Kind::Status => vec![("status", "ok | failed: <reason>")],
+            Kind::SecondaryStroke(_) | Kind::PrimaryStroke(_) => {
+                vec![("sec_stroke_rms_*, prim_stroke_rms_*", "m (rms over the excited band)")]
+            }
+            Kind::WheelLoad(_) => vec![(
+                "wheel_load_3sigma_ratio_*",
+                "3 sigma dynamic wheel load / static wheel load Q0 (suspension part unless m_w is given)",
+            )],
+        }
+    }
+
+    /// SI unit of the column's values ("" for names, ids and dimensionless values).
+    pub fn unit(self) -> &'static str {
+        match self {
+            Kind::Speed => "km/h",
+            Kind::Var { var, .. } => var.unit(),
+            Kind::Index { index: Index::Wz | Index::WzSeed, .. } => "",
+            Kind::Index { .. } => "m/s^2",
+            Kind::SecondaryStroke(_) | Kind::PrimaryStroke(_) => "m",
+            _ => "",
+        }
+    }
+
+    /// The column name.
+    fn name(self) -> String {
+        match self {
+            Kind::CaseId => "case_id".into(),
+            Kind::Train => "train".into(),
+            Kind::Speed => "speed_kmh".into(),
+            Kind::Track => "track".into(),
+            Kind::Var { var, .. } => var.name().into(),
+            Kind::Index { point: 0, index: Index::Wz } => "wz".into(),
+            Kind::Index { point, index } => format!("{}_{}", index.name(), POINT_NAMES[point]),
+            Kind::Status => "status".into(),
+            Kind::SecondaryStroke(i) => format!("sec_stroke_rms_{}", ["front", "rear"][i]),
+            Kind::PrimaryStroke(j) => format!("prim_stroke_rms_{}", j + 1),
+            Kind::WheelLoad(j) => format!("wheel_load_3sigma_ratio_{}", j + 1),
+        }
+    }
+}
+
+/// One column of cases.csv.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Column {
+    /// Header name.
+    pub name: String,
+    /// SI unit of its values ("" when none).
+    pub unit: &'static str,
+    /// What it holds.
+    pub kind: Kind,
+}
+
+/// The column table of a plan's cases.csv and the positions read from it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Layout {
+    columns: Vec<Column>,
+    vars: Vec<usize>,
+    index: [[usize; 6]; 3],
+    status: usize,
+    first_output: usize,
+    secondary: [usize; 2],
+}
+
+impl Layout {
+    /// The layout of a plan varying `vars` (canonical order).
+    pub fn new(vars: &[Var]) -> Layout {
+        let mut kinds = vec![Kind::CaseId, Kind::Train, Kind::Speed, Kind::Track];
+        kinds.extend(vars.iter().enumerate().map(|(k, &var)| Kind::Var { k, var }));
+        kinds.push(Kind::Index { point: 0, index: Index::Wz });
+        kinds.push(Kind::Status);
+        for point in 0..POINT_NAMES.len() {
+            for index in Index::ALL {
+                if (point, index) != (0, Index::Wz) {
+                    kinds.push(Kind::Index { point, index });
+                }
+            }
+        }
+        kinds.extend((0..2).map(Kind::SecondaryStroke));
+        kinds.extend((0..4).map(Kind::PrimaryStroke));
+        kinds.extend((0..4).map(Kind::WheelLoad));
+        let columns: Vec<Column> =
+            kinds.iter().map(|&kind| Column { name: kind.name(), unit: kind.unit(), kind }).collect();
+        let first_output = 4 + vars.len();
+        let mut l = Layout {
+            columns,
+            vars: vec![0; vars.len()],
+            index: [[0; 6]; 3],
+            status: 0,
+            first_output,
+            secondary: [0; 2],
+        };
+        for (c, col) in l.columns.iter().enumerate() {
+            match col.kind {
+                Kind::Var { k, .. } => l.vars[k] = c,
+                Kind::Index { point, index } => l.index[point][index as usize] = c,
+                Kind::Status => l.status = c,
+                Kind::SecondaryStroke(i) => l.secondary[i] = c,
+                _ => {}
+            }
+        }
+        l
+    }
+
+    /// The columns, in order.
+    pub fn columns(&self) -> &[Column] {
+        &self.columns
+    }
+
+    /// The column names, in order.
+    pub fn names(&self) -> Vec<String> {
+        self.columns.iter().map(|c| c.name.clone()).collect()
+    }
+
+    /// The header line (without the line break).
+    pub fn header(&self) -> String {
+        self.names().join(",")
+    }
+
+    /// Column of design variable `k` (plan order).
+    pub fn var(&self, k: usize) -> usize {
+        self.vars[k]
+    }
+
+    /// The `status` column.
+    pub fn status(&self) -> usize {
+        self.status
+    }
+
+    /// Column of `index` at body point `point` (into [`POINT_NAMES`]).
+    pub fn index(&self, point: usize, index: Index) -> usize {
+        self.index[point][index as usize]
+    }
+
+    /// Column of the rms secondary stroke, `i` = 0 front, 1 rear.
+    pub fn secondary(&self, i: usize) -> usize {
+        self.secondary[i]
+    }
+
+    /// Number of columns.
+    pub fn len(&self) -> usize {
+        self.columns.len()
+    }
+
+    /// Always false (a row has the id, scenario, status and output columns).
+    pub fn is_empty(&self) -> bool {
+        self.columns.is_empty()
+    }
+
+    /// The output columns between the variables and `status`.
+    pub fn outputs_before_status(&self) -> std::ops::Range<usize> {
+        self.first_output..self.status
+    }
+
+    /// The output columns after `status`.
+    pub fn outputs_after_status(&self) -> std::ops::Range<usize> {
+        self.status + 1..self.columns.len()
+    }
+
+    /// Empty output fields of a failed row between its variables and its status (`,` each).
+    pub fn failed_before_status(&self) -> usize {
+        self.outputs_before_status().len()
+    }
+
+    /// Empty output fields of a failed row after its status (`,` each).
+    pub fn failed_after_status(&self) -> usize {
+        self.outputs_after_status().len()
+    }
+
+    /// The value of output column `c` (an index, stroke or wheel-load column) of an evaluation.
+    pub fn output_value(&self, c: usize, e: &Evaluation) -> f64 {
+        match self.columns[c].kind {
+            Kind::Index { point, index } => index.value(&e.points[point]),
+            Kind::SecondaryStroke(i) => e.secondary_stroke_rms[i],
+            Kind::PrimaryStroke(j) => e.primary_stroke_rms[j],
+            Kind::WheelLoad(j) => e.wheel_load_ratio_3sigma[j],
+            other => panic!("column {c} ({other:?}) is not an output"),
+        }
+    }
+
+    /// The manifest's `units`: what each column means, with units. It covers every column of
+    /// the format (all four design variables), whichever variables a plan varies.
+    pub fn units_json() -> serde_json::Value {
+        let mut m = serde_json::Map::new();
+        for c in Layout::new(&Var::ALL).columns {
+            for (k, v) in c.kind.notes() {
+                m.insert(k.into(), v.into());
+            }
+        }
+        serde_json::Value::Object(m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_table_gives_the_format_1_header_and_positions() {
+        // The format-1 header as documented in the module docs and ARCHITECTURE.md, written
+        // out by hand for a plan varying c1z and c2z.
+        let l = Layout::new(&[Var::C1z, Var::C2z]);
+        let mut want = vec!["case_id,train,speed_kmh,track,c1z,c2z,wz,status".to_string()];
+        for p in ["centre", "front", "rear"] {
+            for i in ["wz", "wz_seed", "a_rms", "aw_sperling", "aw_wk", "aw_wb"] {
+                if (p, i) != ("centre", "wz") {
+                    want.push(format!("{i}_{p}"));
+                }
+            }
+        }
+        want.push("sec_stroke_rms_front,sec_stroke_rms_rear".into());
+        want.push("prim_stroke_rms_1,prim_stroke_rms_2,prim_stroke_rms_3,prim_stroke_rms_4".into());
+        want.push(
+            "wheel_load_3sigma_ratio_1,wheel_load_3sigma_ratio_2,wheel_load_3sigma_ratio_3,wheel_load_3sigma_ratio_4"
+                .into(),
+        );
+        assert_eq!(l.header(), want.join(","));
+        // Positions agree with the names (format 1 put them at 4+k, 4+nv, 5+nv, 23+nv).
+        let names = l.names();
+        assert_eq!((l.var(1), l.index(0, Index::Wz), l.status(), l.secondary(0)), (5, 6, 7, 25));
+        assert_eq!(names[l.index(2, Index::AwWb)], "aw_wb_rear");
+        assert_eq!(names[l.index(1, Index::Wz)], "wz_front");
+        assert_eq!((l.len(), l.failed_before_status(), l.failed_after_status()), (35, 1, 27));
+        assert_eq!(l.columns()[l.var(0)].unit, "N s/m");
+    }
+
+    #[test]
+    fn objective_names_parse_exactly() {
+        for i in Index::ALL {
+            assert_eq!(Index::parse(i.name()).unwrap(), i);
+        }
+        let e = Index::parse("Wz").unwrap_err().to_string();
+        assert!(e.contains("'Wz'") && e.contains("wz, wz_seed, a_rms, aw_sperling, aw_wk, aw_wb"), "{e}");
+    }
+
+    #[test]
+    fn max_is_nan_when_any_point_is_nan() {
+        let v = [1.0, f64::NAN, 3.0];
+        assert!(rank_value(Point::Max, |p| Ok::<f64, ()>(v[p])).unwrap().is_nan());
+        assert_eq!(rank_value(Point::Rear, |p| Ok::<f64, ()>(v[p])).unwrap().to_bits(), 3f64.to_bits());
+        let w = [1.0, 5.0, 3.0];
+        assert_eq!(rank_value(Point::Max, |p| Ok::<f64, ()>(w[p])).unwrap().to_bits(), 5f64.to_bits());
+    }
+}
