@@ -319,7 +319,7 @@ impl Layout {
         self.columns.len()
     }
 
-    /// Always false (a row has the id, scenario, status and output columns).
+    /// False: a row always has the id, scenario, status and output columns.
     pub fn is_empty(&self) -> bool {
         self.columns.is_empty()
     }

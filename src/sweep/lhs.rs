@@ -69,12 +69,35 @@ mod tests {
     }
 
     #[test]
-    fn seed_changes_the_sample_and_same_seed_repeats_it() {
-        let a = LatinHypercube::new(50, 2, 1);
-        let b = LatinHypercube::new(50, 2, 1);
-        let c = LatinHypercube::new(50, 2, 2);
+    fn points_follow_the_recorded_generator_with_sequential_streams() {
+        // The sample rebuilt from the words of GENERATOR (as recorded in the manifest) with
+        // plain sequential SplitMix64 streams — the jitter stream stepped through output by
+        // output instead of the random access `coordinate` uses.
+        let (n, dims, seed) = (50u64, 3usize, 7u64);
+        let l = LatinHypercube::new(n, dims, seed);
+        let mut rng = SplitMix64::new(seed);
+        let mut perms = Vec::new();
+        for _ in 0..dims {
+            let mut p: Vec<u64> = (0..n).collect();
+            for i in (1..n as usize).rev() {
+                let j = ((u128::from(rng.next_u64()) * (i as u128 + 1)) >> 64) as usize;
+                p.swap(i, j);
+            }
+            perms.push(p);
+        }
+        let mut jitter = SplitMix64::new(rng.next_u64());
+        for d in 0..dims {
+            for i in 0..n {
+                let u = (perms[d][i as usize] as f64 + jitter.next_f64()) / n as f64;
+                assert_eq!(l.coordinate(i, d).to_bits(), u.to_bits(), "point {i} dim {d}");
+            }
+        }
+    }
+
+    #[test]
+    fn seed_changes_the_sample() {
+        let (a, c) = (LatinHypercube::new(50, 2, 1), LatinHypercube::new(50, 2, 2));
         let pts = |l: &LatinHypercube| (0..50).map(|i| l.coordinate(i, 1).to_bits()).collect::<Vec<_>>();
-        assert_eq!(pts(&a), pts(&b));
         assert_ne!(pts(&a), pts(&c));
     }
 }

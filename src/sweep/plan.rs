@@ -760,6 +760,26 @@ tracks = ["german-low"]
         assert!(e.contains("unknown field") && e.contains("line 6"), "{e}");
         let e = err_of(&ISSUE_PLAN.replace("german-low", "german-lo"));
         assert!(e.contains("unknown track"), "{e}");
+        // Closed sets name the key's value, the allowed values and the line of the value.
+        let e = err_of(&ISSUE_PLAN.replace("seed = 1", "objective = \"wz2\""));
+        assert!(
+            e.contains("unknown objective 'wz2'")
+                && e.contains("wz, wz_seed, a_rms, aw_sperling, aw_wk, aw_wb")
+                && e.contains("line 6"),
+            "{e}"
+        );
+        let e = err_of(&ISSUE_PLAN.replace("tracks = [", "points = [\"centre\", \"roof\"]\ntracks = ["));
+        assert!(
+            e.contains("unknown point 'roof'") && e.contains("centre, front, rear, max") && e.contains("line 17"),
+            "{e}"
+        );
+        let e = err_of(&ISSUE_PLAN.replace("scale = \"log\"\n[vars.c2z]", "scale = \"ln\"\n[vars.c2z]"));
+        assert!(
+            e.contains("unknown variant `ln`") && e.contains("expected `log` or `linear`") && e.contains("line 10"),
+            "{e}"
+        );
+        let e = err_of(&ISSUE_PLAN.replace("[vars.c2z]", "[vars.C2z]"));
+        assert!(e.contains("unknown design variable 'C2z'"), "{e}");
     }
 
     #[test]

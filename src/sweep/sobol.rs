@@ -114,11 +114,11 @@ mod tests {
         // columns 3 and 4 (SciPy ships Joe & Kuo's new-joe-kuo-6.21201 direction numbers,
         // unscrambled, Gray-code order, point 0 = origin, so its first points are Joe & Kuo's
         // sequence). Exact binary fractions.
-        let want3 = [
+        let want3: [f64; 16] = [
             0.0, 0.5, 0.25, 0.75, 0.625, 0.125, 0.875, 0.375, 0.9375, 0.4375, 0.6875, 0.1875, 0.3125, 0.8125, 0.0625,
             0.5625,
         ];
-        let want4 = [
+        let want4: [f64; 16] = [
             0.0, 0.5, 0.25, 0.75, 0.875, 0.375, 0.625, 0.125, 0.4375, 0.9375, 0.1875, 0.6875, 0.5625, 0.0625, 0.8125,
             0.3125,
         ];
