@@ -20,7 +20,7 @@ use rideopt::report::sweep::{heatmap_name, heatmap_svg, pareto_svg, write_best_c
 use rideopt::report::sweep::{table_md, table_svg, write_table_csv, TableRow};
 use rideopt::sweep::post::{Outcome, PostProcessor, ScenarioSummary};
 use rideopt::sweep::rows::tool_version;
-use rideopt::sweep::rows::{BatchPart, Manifest, PreparedScenario, RowScan};
+use rideopt::sweep::rows::{BatchPart, Manifest, PreparedScenario, RowScan, RunStatus};
 use rideopt::sweep::{Plan, Resolver, Shard};
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, Write};
@@ -441,7 +441,7 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
         plan.total(),
         plan.scenarios.len(),
         plan.designs,
-        manifest.method,
+        manifest.method.name(),
         if shard == Shard::ALL {
             "whole plan".to_string()
         } else {
@@ -485,7 +485,7 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     let done = next - range.start;
     manifest.completed_cases = done;
     if interrupted {
-        manifest.status = "interrupted".into();
+        manifest.status = RunStatus::Interrupted;
         write_manifest(&dir, &manifest)?;
         eprintln!(
             "interrupted: {done} of {len} cases written to {}; to resume run:\n  {}",
@@ -494,7 +494,7 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
         );
         return Ok(SweepOutcome::Interrupted);
     }
-    manifest.status = "complete".into();
+    manifest.status = RunStatus::Complete;
     write_manifest(&dir, &manifest)?;
     if opened.done == len {
         eprintln!(
@@ -621,7 +621,7 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
         write_atomic(&dir.join("plan.toml"), text.as_bytes())?;
     }
     let mut manifest = Manifest::new(&plan, Shard::ALL);
-    manifest.status = "complete".into();
+    manifest.status = RunStatus::Complete;
     manifest.completed_cases = total;
     write_manifest(&dir, &manifest)?;
     eprintln!("{} folders merged: {total} cases, each once, in {}", shards.len(), dir.join("cases.csv").display());

@@ -12,7 +12,7 @@
 
 use super::layout::{Layout, FORMAT_VERSION};
 use super::outcome::Outcome;
-use super::plan::{Plan, Shard};
+use super::plan::{Method, Plan, Shard};
 use crate::error::{Error, Result};
 use crate::evaluate::{evaluate, Evaluation, Scenario};
 use rayon::prelude::*;
@@ -354,6 +354,18 @@ impl RowScan {
     }
 }
 
+/// The state of a results folder, as its manifest records it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunStatus {
+    /// A run is (or was, if it was killed) writing rows.
+    Running,
+    /// Stopped by Ctrl-C after a whole batch.
+    Interrupted,
+    /// Every case of the folder's range is written.
+    Complete,
+}
+
 /// The manifest next to the results (`manifest.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Manifest {
@@ -368,7 +380,7 @@ pub struct Manifest {
     /// The canonical plan the hash is taken of (trains resolved).
     pub plan: serde_json::Value,
     /// grid | lhs | sobol.
-    pub method: String,
+    pub method: Method,
     /// The design generator and its constants.
     pub generator: String,
     /// Cases in the whole plan.
@@ -390,7 +402,7 @@ pub struct Manifest {
     /// How floats are written.
     pub float_format: String,
     /// running | interrupted | complete.
-    pub status: String,
+    pub status: RunStatus,
     /// Rows written when the status was last recorded.
     pub completed_cases: u64,
 }
@@ -421,7 +433,7 @@ impl Manifest {
             plan_name: plan.file.name.clone(),
             plan_hash: plan.hash().to_string(),
             plan: serde_json::from_str(plan.canonical()).expect("canonical plan is JSON"),
-            method: plan.file.method.name().into(),
+            method: plan.file.method,
             generator: plan.generator(),
             total_cases: plan.total(),
             designs_per_scenario: plan.designs,
@@ -432,7 +444,7 @@ impl Manifest {
             columns: plan.layout().names(),
             units: Layout::units_json(),
             float_format: "shortest round-trip decimal (Ryu via serde_json: 300.0, 0.0012, 1.5e-7; NaN/inf for failed outputs), SI units".into(),
-            status: "running".into(),
+            status: RunStatus::Running,
             completed_cases: 0,
         }
     }
