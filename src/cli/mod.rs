@@ -6,6 +6,7 @@ pub mod analyze;
 pub mod optimize;
 pub mod simulate;
 pub mod sweep;
+pub mod table;
 
 use anyhow::{bail, Context};
 use clap::{Args, Parser, Subcommand};
@@ -44,7 +45,7 @@ enum Command {
     /// Join the results folders of a sharded sweep into one cases.csv.
     Merge(sweep::MergeArgs),
     /// Tables of optimal damping per train, speed and track.
-    Table(sweep::TableArgs),
+    Table(table::TableArgs),
 }
 
 /// Which train(s): a compiled-in key, `all`, or a TOML file.
@@ -208,7 +209,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Optimize(a)) => optimize::run(&a),
         Some(Command::Sweep(a)) => sweep::run_sweep(&a),
         Some(Command::Merge(a)) => sweep::run_merge(&a),
-        Some(Command::Table(a)) => sweep::run_table(&a),
+        Some(Command::Table(a)) => table::run_table(&a),
         None => optimize::run(&cli.optimize),
     }
 }

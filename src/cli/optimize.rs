@@ -305,13 +305,11 @@ fn compute_and_write(args: &OptimizeArgs, plan: &Plan, out_dir: &Path) -> anyhow
                 .with_context(|| format!("time-domain scenario of train {}", train.key))?;
             problem = problem.with_time_domain(ts).with_context(|| format!("train {}", train.key))?;
         }
-        if !plan.constraints.is_empty() {
-            // Bad input (e.g. a tabulated track that does not reach the extended 300 m band of
-            // the stroke and wheel-load constraints) is refused here, not silently worked around.
-            optimize::constraints::PreparedConstraints::new(&problem, &plan.constraints)
-                .with_context(|| format!("constraints of train {}", train.key))?;
-        }
-        problem.constraints = plan.constraints.clone();
+        // The constraints are prepared once, here; bad input (e.g. a tabulated track that does
+        // not reach the extended 300 m band of the stroke and wheel-load constraints) is refused.
+        let problem = problem
+            .with_constraints(plan.constraints.clone())
+            .with_context(|| format!("constraints of train {}", train.key))?;
         let pb = progress_bar(plan.options.starts as u64, args.quiet || args.json, &train.key);
         let result =
             pool.install(|| optimize::optimize(&problem, &plan.options, &|done, _| pb.set_position(done as u64)));

@@ -1,4 +1,4 @@
-//! `rideopt sweep`, `rideopt merge` and `rideopt table`: the file side of sweeps. The plan,
+//! `rideopt sweep` and `rideopt merge`: the file side of sweeps. The plan,
 //! the case enumeration, row formatting, the resume scan and the post-processing live in
 //! `rideopt::sweep`; this file opens and repairs the results folder, runs the batches on a
 //! rayon pool of `--jobs` threads while a writer thread appends the previous batch (flushed
@@ -6,19 +6,14 @@
 //! in-flight batch is finished and written, then the command says how to resume) and writes
 //! the post-processing files.
 
-use super::{progress_bar, read_file, track_spectrum, write_atomic};
+use super::{progress_bar, read_file, write_atomic};
 use anyhow::{bail, Context};
 use clap::Args;
 use rideopt::config::Train;
-use rideopt::evaluate::{Scenario, ScenarioSpec};
 use rideopt::excitation::spectrum::TrackSpectrum;
-use rideopt::excitation::spectrum::WavelengthBand;
-use rideopt::optimize::{self, Aggregate, Objective, OptimizeResult, Point, Problem, Var};
 use rideopt::report::analysis::scenario_warnings;
 use rideopt::report::sweep::{heatmap_name, heatmap_svg, pareto_svg, write_best_csv, write_pareto_csv};
-use rideopt::report::sweep::{table_md, table_svg, write_table_csv, TableRow};
 use rideopt::sweep::post::{Outcome, PostProcessor, ScenarioSummary};
-use rideopt::sweep::rows::tool_version;
 use rideopt::sweep::rows::{format_batch_into, header, scenarios_of, BatchPart, Manifest, PreparedScenario, RowScan};
 use rideopt::sweep::{Plan, Resolver, Shard};
 use std::collections::HashMap;
@@ -61,60 +56,6 @@ pub struct MergeArgs {
     /// Folder for the merged cases.csv (default results/<name>); must not hold a sweep yet.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-}
-
-/// Arguments of `rideopt table`.
-#[derive(Debug, Args)]
-pub struct TableArgs {
-    /// Trains: `all` or a comma-separated list of keys (or vehicle TOML files).
-    #[arg(long, default_value = "all", value_name = "all|K1,K2,..")]
-    pub trains: String,
-    /// Design variables, any subset of k1z,c1z,k2z,c2z.
-    #[arg(long, default_value = "c1z,c2z")]
-    pub vars: String,
-    /// Speeds [km/h].
-    #[arg(long, value_name = "V1,V2,..", value_delimiter = ',', default_values_t = [200.0, 250.0, 300.0, 350.0], allow_hyphen_values = true)]
-    pub speeds_kmh: Vec<f64>,
-    /// Track spectra (names or CSV files).
-    #[arg(long, value_name = "T1,T2,..", value_delimiter = ',', default_values_t = ["german-low".to_string(), "german-high".to_string()])]
-    pub tracks: Vec<String>,
-    /// Wavelength band [m] as MIN,MAX.
-    #[arg(long, value_name = "MIN,MAX", value_delimiter = ',', num_args = 2, default_values_t = [1.0, 150.0])]
-    pub wavelength_m: Vec<f64>,
-    /// Objective: wz, wz-seed, iso2631 (see --weighting) or a-rms.
-    #[arg(long, default_value = "wz")]
-    pub objective: String,
-    /// Weighting of --objective iso2631: wk or wb.
-    #[arg(long, value_name = "wk|wb")]
-    pub weighting: Option<String>,
-    /// Where the objective is taken: centre, front, rear or max.
-    #[arg(long, default_value = "centre")]
-    pub point: String,
-    /// Box as multiples of the baseline, LO,HI (default: a config's [bounds], else 0.5,2).
-    #[arg(long, value_name = "LO,HI", value_delimiter = ',', num_args = 2)]
-    pub bounds: Option<Vec<f64>>,
-    /// The default constraint set of SPEC §6 (strokes and wheel load no worse than the
-    /// baseline, body bounce at least 0.5 Hz).
-    #[arg(long)]
-    pub constrained: bool,
-    /// A constraint, e.g. sec-stroke<=baseline*1.2 (repeatable).
-    #[arg(long = "constrain", value_name = "EXPR")]
-    pub constrain: Vec<String>,
-    /// Starts per optimisation.
-    #[arg(long, default_value_t = 8)]
-    pub starts: usize,
-    /// Seed of the start points.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Worker threads (default: all cores); the table does not depend on it.
-    #[arg(long, value_name = "N")]
-    pub jobs: Option<usize>,
-    /// Results folder (default results/table-<objective>-<timestamp>/); never overwritten.
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
 }
 
 /// Resolves plan entries that are files, relative to the plan's folder.
@@ -635,170 +576,4 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
     write_manifest(&dir, &manifest)?;
     eprintln!("{} folders merged: {total} cases, each once, in {}", shards.len(), dir.join("cases.csv").display());
     post.finish()
-}
-
-/// One combination of the table.
-struct Combo {
-    train: usize,
-    speed_kmh: f64,
-    track: usize,
-}
-
-/// Runs `rideopt table`.
-pub fn run_table(args: &TableArgs) -> anyhow::Result<()> {
-    // Every flag is checked before any computing or folder.
-    let trains: Vec<Train> = if args.trains.trim() == "all" {
-        Train::all_builtin()
-    } else {
-        args.trains
-            .split(',')
-            .map(|k| {
-                let k = k.trim();
-                if k.ends_with(".toml") {
-                    Ok(Train::from_toml_str(&read_file(Path::new(k))?, k)?)
-                } else {
-                    Ok(Train::builtin(k)?)
-                }
-            })
-            .collect::<anyhow::Result<Vec<_>>>()?
-    };
-    let vars = Var::parse_list(&args.vars).context("--vars")?;
-    let objective = Objective::parse(&args.objective, args.weighting.as_deref())?;
-    let point = Point::parse(&args.point)?;
-    let band = WavelengthBand::new(args.wavelength_m[0], args.wavelength_m[1]).context("--wavelength-m")?;
-    let tracks: Vec<(String, TrackSpectrum)> = args
-        .tracks
-        .iter()
-        .map(|t| Ok((t.trim().to_string(), track_spectrum(t.trim())?)))
-        .collect::<anyhow::Result<_>>()?;
-    for (n, t) in &tracks {
-        t.check_band(&band).with_context(|| format!("track {n}"))?;
-    }
-    if args.speeds_kmh.is_empty() {
-        bail!("--speeds-kmh: at least one speed");
-    }
-    for &v in &args.speeds_kmh {
-        if !(v.is_finite() && v > 0.0) {
-            bail!("--speeds-kmh contains {v}: every speed must be a finite number > 0 km/h");
-        }
-        objective.check_excited(v / 3.6, &band)?;
-    }
-    let (options, constraints) = super::optimize::optimizer_flags(
-        args.bounds.as_deref(),
-        args.starts,
-        args.seed,
-        args.jobs,
-        &args.constrain,
-        args.constrained,
-    )?;
-    let spaces = trains
-        .iter()
-        .map(|t| super::optimize::space_for(t, &vars, args.bounds.as_deref()))
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    let mut combos = Vec::new();
-    for t in 0..trains.len() {
-        for &v in &args.speeds_kmh {
-            for k in 0..tracks.len() {
-                combos.push(Combo { train: t, speed_kmh: v, track: k });
-            }
-        }
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.jobs.unwrap_or(0))
-        .build()
-        .context("cannot start the worker threads")?;
-    let problem_of = |c: &Combo| -> anyhow::Result<Problem> {
-        let space = spaces[c.train].clone();
-        let (box_lo, box_hi) = space.box_factors();
-        let spec = ScenarioSpec { speed: c.speed_kmh / 3.6, spectrum: tracks[c.track].1.clone(), band, box_lo, box_hi };
-        let t = &trains[c.train];
-        let sc = Scenario::prepare(&t.vehicle, &spec)
-            .with_context(|| format!("train {} at {} km/h on {}", t.key, c.speed_kmh, tracks[c.track].0))?;
-        let mut p = Problem::new(space, objective, point, vec![sc], Aggregate::Max)?;
-        p.constraints = constraints.clone();
-        Ok(p)
-    };
-    if !constraints.is_empty() {
-        // Bad constraint input (e.g. a tabulated track that does not reach the extended band of
-        // the stroke constraints) is refused before any results folder exists.
-        let probe = problem_of(&combos[0])?;
-        optimize::constraints::PreparedConstraints::new(&probe, &constraints).context("--constrained/--constrain")?;
-    }
-    let out_dir = match &args.out {
-        Some(d) => d.clone(),
-        None => PathBuf::from("results").join(format!("table-{}-{}", objective.label(), super::timestamp())),
-    };
-    let out_dir = super::create_out_dir(&out_dir)?;
-    let pb = progress_bar(combos.len() as u64, args.quiet, "table");
-    let t0 = std::time::Instant::now();
-    let results: Vec<anyhow::Result<(Problem, OptimizeResult)>> = pool.install(|| {
-        use rayon::prelude::*;
-        combos
-            .par_iter()
-            .map(|c| {
-                let p = problem_of(c)?;
-                let r = optimize::optimize(&p, &options, &|_, _| {});
-                pb.inc(1);
-                Ok((p, r))
-            })
-            .collect()
-    });
-    pb.finish_and_clear();
-    let mut rows = Vec::new();
-    let mut details = Vec::new();
-    for (c, r) in combos.iter().zip(results) {
-        let (_p, r) = r?;
-        let t = &trains[c.train];
-        rows.push(TableRow::new(&t.key, c.speed_kmh, &tracks[c.track].0, &r, &vars));
-        details.push(serde_json::json!({
-            "train": t.key, "speed_kmh": c.speed_kmh, "track": tracks[c.track].0, "result": r,
-        }));
-    }
-    let label = objective.label();
-    let mut notes = vec![format!(
-        "Objective {label} at {}; design variables {} in log space, box {}; {} starts (seed {}), Nelder-Mead with SPEC 6 termination; {}; {} tool.",
-        point.name(),
-        vars.iter().map(|v| v.name()).collect::<Vec<_>>().join(", "),
-        match &args.bounds { Some(b) => format!("{}x-{}x the baseline", b[0], b[1]), None => "the config's [bounds] or 0.5x-2x the baseline".into() },
-        options.starts,
-        options.seed,
-        if constraints.is_empty() { "unconstrained".to_string() } else { format!("constraints {}", constraints.iter().map(|c| c.name()).collect::<Vec<_>>().join(", ")) },
-        tool_version()
-    )];
-    notes.push(format!(
-        "Wavelengths {}-{} m; improvement = 100 (baseline - optimum) / baseline, positive = better.",
-        band.min_m, band.max_m
-    ));
-    notes.push(rideopt::report::analysis::LIMITATIONS.to_string());
-    let title = format!(
-        "Optimal {} by train, speed and track ({label})",
-        vars.iter().map(|v| v.name()).collect::<Vec<_>>().join(" and ")
-    );
-    let mut csv = Vec::new();
-    write_table_csv(&mut csv, &label, &rows)?;
-    write_atomic(&out_dir.join("table.csv"), &csv)?;
-    write_atomic(&out_dir.join("table.md"), table_md(&title, &label, &rows, &notes).as_bytes())?;
-    for t in &trains {
-        write_atomic(&out_dir.join(format!("table-{}.svg", t.key)), table_svg(&t.key, &rows)?.as_bytes())?;
-    }
-    let json = serde_json::json!({
-        "tool": tool_version(),
-        "settings": {
-            "trains": trains.iter().map(|t| &t.key).collect::<Vec<_>>(), "vars": vars, "speeds_kmh": args.speeds_kmh,
-            "tracks": tracks.iter().map(|t| &t.0).collect::<Vec<_>>(), "wavelength_m": [band.min_m, band.max_m],
-            "objective": label, "point": point.name(), "bounds": args.bounds, "constraints": constraints.iter().map(|c| c.name()).collect::<Vec<_>>(),
-            "options": options,
-        },
-        "rows": rows,
-        "results": details,
-    });
-    write_atomic(&out_dir.join("table.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
-    print!("{}", table_md(&title, &label, &rows, &[]));
-    eprintln!(
-        "{} optimisations in {:.1} s; table.md, table.csv, table.json and table-<train>.svg in {}",
-        rows.len(),
-        t0.elapsed().as_secs_f64(),
-        out_dir.display()
-    );
-    Ok(())
 }

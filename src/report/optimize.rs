@@ -606,7 +606,7 @@ pub fn resolved_config_toml(run: &Run) -> crate::Result<String> {
         "max_iters": run.options.max_iters,
         "x_tol": run.options.x_tol,
         "f_tol": run.options.f_tol,
-        "constraints": p.constraints.iter().map(|c| c.name()).collect::<Vec<_>>(),
+        "constraints": p.constraints().iter().map(|c| c.name()).collect::<Vec<_>>(),
     });
     let mut doc = json!({ "tool": tool_version(), "train": file, "scenario": scen, "optimize": opt });
     drop_nulls(&mut doc);
