@@ -1,8 +1,10 @@
 //! Benchmarks of the optimisation (issue 3's speed targets): one full default optimisation of
 //! one train (8 starts, default termination) on the machine's cores, the same on one thread
 //! (the `--jobs 1` run, whose time per evaluation is compared with one `evaluate`), and the
-//! `evaluate` call itself on the same scenario. Throughput is in evaluations, so criterion
-//! prints evaluations per second. Run with `cargo bench --bench optimize`.
+//! `evaluate` call itself on the same scenario, and a back-to-back pair in one group that makes
+//! the optimiser's per-evaluation overhead measurable: a fixed-iteration Nelder–Mead start and
+//! the same number of bare `evaluate` calls. Throughput is in evaluations, so criterion prints
+//! evaluations per second. Run with `cargo bench --bench optimize`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rideopt::config::Train;
@@ -36,6 +38,28 @@ fn bench(c: &mut Criterion) {
         g.bench_function("evaluate-same-scenario", |b| b.iter(|| evaluate(black_box(&design), black_box(&sc))));
         g.bench_function("objective_value", |b| b.iter(|| problem.objective_value(black_box(&design))));
         g.finish();
+        // The optimiser's overhead per evaluation, measured against `evaluate` in one group:
+        // one start of a fixed 300 iterations (tolerances that are never met) and the same
+        // number of bare `evaluate` calls, both with throughput in evaluations, so the
+        // difference of the two per-element times is what the optimiser adds per evaluation.
+        let fixed =
+            OptimizeOptions { starts: 1, max_iters: 300, x_tol: f64::MIN_POSITIVE, f_tol: f64::MIN_POSITIVE, ..opts };
+        let y0 = problem.space.to_log(&problem.space.baseline);
+        let cost = |y: &[f64]| problem.log_cost(y);
+        let n = nelder_mead(&cost, &y0, &problem.space, &fixed).evaluations;
+        let mut g = c.benchmark_group(format!("optimize/overhead-vs-evaluate/{key}"));
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(format!("nelder_mead-300iters/{n}evals"), |b| {
+            b.iter(|| nelder_mead(&cost, black_box(&y0), &problem.space, &fixed))
+        });
+        g.bench_function(format!("evaluate-x{n}"), |b| {
+            b.iter(|| {
+                for _ in 0..n {
+                    black_box(evaluate(black_box(&design), &sc));
+                }
+            })
+        });
+        g.finish();
     }
     // Issue 4: one constrained optimisation (SPEC §6 default set, box 0.25x-4x) per train,
     // including the preparation of the extended-band constraint scenarios.
@@ -44,10 +68,13 @@ fn bench(c: &mut Criterion) {
         let (a, b) = space.box_factors();
         let spec = ScenarioSpec { box_lo: a, box_hi: b, ..ScenarioSpec::default_at(t.service_speed) };
         let sc = Scenario::prepare(&t.vehicle, &spec).unwrap();
-        let mut p = Problem::new(space, Objective::Wz, Point::Centre, vec![sc], Aggregate::Max).unwrap();
-        p.constraints = rideopt::optimize::constraints::parse_constraints(&[], true).unwrap();
+        let p = Problem::new(space, Objective::Wz, Point::Centre, vec![sc], Aggregate::Max).unwrap();
+        let set = rideopt::optimize::constraints::parse_constraints(&[], true).unwrap();
         c.bench_function(&format!("optimize_constrained/{}/box0.25-4", t.key), |bch| {
-            bch.iter(|| rideopt::optimize::constraints::optimize_constrained(black_box(&p), &opts, &|_, _| {}))
+            bch.iter(|| {
+                let q = black_box(&p).clone().with_constraints(set.clone()).unwrap();
+                rideopt::optimize::constraints::optimize_constrained(&q, &opts, &|_, _| {})
+            })
         });
     }
     // The optimiser's own cost per evaluation: one start on a 4-D quadratic (no model).

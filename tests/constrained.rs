@@ -3,8 +3,9 @@
 //! perturbed limit), `--constrained --bounds 0.25,4` on every compiled-in train against an
 //! independent constrained search written here (grid plus extreme-barrier pattern search), an
 //! infeasible problem (least-violating design), several operating conditions, determinism
-//! across thread counts, and the low-bounce flag. The QP wrapper's hand-solved projections are
-//! unit tests in `src/optimize/constraints.rs`.
+//! across thread counts, the low-bounce flag, and constraints that cannot be prepared (an
+//! error, in the library and through the binary, never a silent fallback). The QP wrapper's hand-solved projections are
+//! unit tests in `src/optimize/constrained/qp.rs`.
 
 use rideopt::config::Train;
 use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
@@ -34,9 +35,10 @@ fn problem(key: &str, vars: &[Var], lo: f64, hi: f64, speeds: &[f64], constraint
             Scenario::prepare(&t.vehicle, &spec).unwrap()
         })
         .collect();
-    let mut p = Problem::new(space, Objective::Wz, Point::Centre, scenarios, Aggregate::Max).unwrap();
-    p.constraints = constraints;
-    p
+    Problem::new(space, Objective::Wz, Point::Centre, scenarios, Aggregate::Max)
+        .unwrap()
+        .with_constraints(constraints)
+        .unwrap()
 }
 
 /// The extended scenario of SPEC §6 built here independently: λ from λ_min to 300 m.
@@ -315,4 +317,63 @@ fn low_bounce_is_flagged_below_the_excited_band() {
     assert!(low_bounce_flag(&p, &b.scaled([1.0, 1.0, 0.25, 1.0])).is_none());
     let flag = low_bounce_flag(&p, &b.scaled([1.0, 1.0, 1.0 / 16.0, 1.0])).expect("flagged");
     assert!(flag.contains("below"), "{flag}");
+}
+
+/// A tabulated track (SPEC §2.2 CSV) from 0.005 to 1.1 cycle/m: it covers the default
+/// wavelengths 1–150 m but not the extended band of SPEC §6 (λ up to 300 m = 0.0033 cycle/m).
+const SHORT_TRACK: &str = "# omega_unit = cycle/m\n# sided = one\n0.005, 1e-6\n1.1, 1e-9\n";
+
+#[test]
+fn constraints_that_cannot_be_prepared_are_an_error() {
+    use rideopt::excitation::spectrum::TrackSpectrum;
+    let t = Train::builtin("crh2").unwrap();
+    let space = DesignSpace::relative(t.baseline(), ALL_VARS.to_vec(), 0.5, 2.0).unwrap();
+    let mut spec = ScenarioSpec::default_at(t.service_speed);
+    spec.spectrum = TrackSpectrum::from_csv_str(SHORT_TRACK, "short.csv").unwrap();
+    let sc = Scenario::prepare(&t.vehicle, &spec).unwrap();
+    let p = Problem::new(space, Objective::Wz, Point::Centre, vec![sc], Aggregate::Max).unwrap();
+    // A stroke constraint needs the extended band the track does not cover: an error.
+    let stroke = p.clone().with_constraints(parse_constraints(&["sec-stroke<=0.004".into()], false).unwrap());
+    assert!(stroke.is_err(), "{stroke:?}");
+    // The body-bounce constraint needs no response: it is prepared.
+    let bounce = p.clone().with_constraints(parse_constraints(&["bounce-hz>=0.5".into()], false).unwrap()).unwrap();
+    assert_eq!(bounce.constraints().len(), 1);
+    // No constraints: unconstrained.
+    assert!(p.with_constraints(Vec::new()).unwrap().prepared_constraints().is_none());
+}
+
+#[test]
+fn the_binary_refuses_constraints_that_cannot_be_prepared_before_any_results_folder() {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::write(d.path().join("short.csv"), SHORT_TRACK).unwrap();
+    let cases: [(&[&str], &str); 2] = [
+        (&["--train", "crh2", "--track", "short.csv", "--constrained", "--out", "o"], "constraints of train crh2"),
+        (
+            &[
+                "table",
+                "--trains",
+                "crh2",
+                "--speeds-kmh",
+                "300",
+                "--tracks",
+                "short.csv",
+                "--constrained",
+                "--out",
+                "o",
+            ],
+            "--constrained/--constrain",
+        ),
+    ];
+    for (args, want) in cases {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_rideopt"))
+            .current_dir(d.path())
+            .args(args)
+            .arg("--quiet")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.starts_with("error: ") && err.contains(want) && err.contains("300 m"), "{args:?}: {err}");
+        assert!(!d.path().join("o").exists(), "{args:?} left a results folder");
+    }
 }

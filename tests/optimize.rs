@@ -191,9 +191,20 @@ fn optimum_satisfies_the_box_kkt_conditions() {
             } else {
                 assert!(d.abs() < 1e-4, "{what}");
             }
-            // The reported sensitivity is the same difference.
+            // The reported sensitivity against a different formula: the five-point stencil
+            // (−g(2k) + 8 g(k) − 8 g(−k) + g(−2k)) / 12k of g = ln f with k = 1e-3 (truncation
+            // error k⁴/30 · g⁽⁵⁾ ≈ 3e-14 for g⁽⁵⁾ of order one, round-off ≈ 1e-13), whereas
+            // the code's central difference with step 1e-4 is off by h²/6 · g''' ≈ 2e-9:
+            // agreement to 1e-8 checks the step, the factor and the logarithms.
+            let k = 1e-3;
+            let g = |t: f64| {
+                let mut z = y.clone();
+                z[i] += t;
+                wz(&p, &p.space.design_unclipped(&z)).ln()
+            };
+            let d5 = (-g(2.0 * k) + 8.0 * g(k) - 8.0 * g(-k) + g(-2.0 * k)) / (12.0 * k);
             let rep = r.sensitivities.iter().find(|(w, _)| w == v).unwrap().1;
-            assert!((rep - d).abs() < 1e-9, "{what}, reported {rep}");
+            assert!((rep - d5).abs() < 1e-8, "{what}, reported {rep}, five-point {d5}");
         }
     }
 }

@@ -373,7 +373,6 @@ pub fn nelder_mead(
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -429,7 +428,8 @@ mod tests {
         // reproduces), on costs that exercise every step: a rotated quadratic valley
         // (reflections, expansions, contractions), Rosenbrock's function, and a non-smooth
         // cost with plateaus (ties, inside contractions and shrinks).
-        let quad: fn(&[f64]) -> f64 = |x| (x[0] - 0.3).powi(2) + 10.0 * (x[0] + x[1] - 1.0).powi(2) + 0.5 * x[2].powi(2);
+        let quad: fn(&[f64]) -> f64 =
+            |x| (x[0] - 0.3).powi(2) + 10.0 * (x[0] + x[1] - 1.0).powi(2) + 0.5 * x[2].powi(2);
         let rosen: fn(&[f64]) -> f64 = |x| (1.0 - x[0]).powi(2) + 100.0 * (x[1] - x[0] * x[0]).powi(2);
         let rough: fn(&[f64]) -> f64 = |x| (x[0].abs() * 4.0).floor() + (x[1] - 0.2).abs() + x[2].abs().sqrt();
         let s3 = vec![vec![1.0, 2.0, -1.0], vec![1.25, 2.0, -1.0], vec![1.0, 2.25, -1.0], vec![1.0, 2.0, -0.75]];

@@ -270,7 +270,6 @@ impl Aggregate {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -191,4 +191,3 @@ pub fn sensitivities(problem: &Problem, s: &Suspension) -> Vec<(Var, f64)> {
         })
         .collect()
 }
-

@@ -179,4 +179,3 @@ pub fn finish_result(
         starts: runs,
     }
 }
-

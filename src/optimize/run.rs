@@ -33,4 +33,3 @@ pub fn optimize(problem: &Problem, opts: &OptimizeOptions, progress: &(dyn Fn(us
         .collect();
     finish_result(problem, runs, baseline_clipped, None, t0.elapsed().as_secs_f64())
 }
-

@@ -227,7 +227,6 @@ pub fn active_bounds(space: &DesignSpace, y: &[f64]) -> Vec<String> {
     out
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -57,4 +57,3 @@ pub fn start_points(space: &DesignSpace, opts: &OptimizeOptions) -> (Vec<Vec<f64
     }
     (out, clipped)
 }
-

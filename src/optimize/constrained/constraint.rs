@@ -8,7 +8,6 @@
 
 use crate::error::{Error, Result};
 
-
 /// The constrained quantity (SPEC §3.4, §6). Stroke and wheel-load quantities are evaluated on
 /// the extended wavelength band; the body bounce frequency is a property of the design alone.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
@@ -285,7 +284,6 @@ pub fn parse_constraints(exprs: &[String], default_set: bool) -> Result<Vec<Cons
     }
     Ok(out)
 }
-
 
 #[cfg(test)]
 mod tests {

@@ -288,4 +288,3 @@ pub fn run_prepared(
     };
     (result, stats)
 }
-

@@ -80,7 +80,6 @@ pub fn nnls(columns: &[Vec<f64>], b: &[f64]) -> Vec<f64> {
     x.iter().map(|v| v.max(0.0)).collect()
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -102,5 +101,4 @@ mod tests {
         let mu = nnls(&[vec![2.0, 1.0], vec![1.0, 3.0]], &[4.0, 7.0]);
         assert!((mu[0] - 1.0).abs() < 1e-10 && (mu[1] - 2.0).abs() < 1e-10, "{mu:?}");
     }
-
 }

@@ -56,7 +56,11 @@ impl PreparedConstraints {
     /// baseline design (the train as built, even when the box excludes it). `Err` when there is
     /// no scenario, when a tabulated spectrum does not cover the extended band, or when a
     /// relative limit's baseline value cannot be evaluated.
-    pub fn new(scenarios: &[Scenario], baseline: &Suspension, constraints: &[Constraint]) -> Result<PreparedConstraints> {
+    pub fn new(
+        scenarios: &[Scenario],
+        baseline: &Suspension,
+        constraints: &[Constraint],
+    ) -> Result<PreparedConstraints> {
         let Some(first) = scenarios.first() else {
             return Err(Error::invalid("scenarios", "(none)", "at least one operating condition"));
         };
@@ -156,4 +160,3 @@ pub const ACTIVE_CONSTRAINT_TOL: f64 = 1e-3;
 pub fn violation_measure(h: &[f64]) -> f64 {
     h.iter().map(|&v| if v.is_nan() { f64::INFINITY } else { v.max(0.0).powi(2) }).sum()
 }
-

@@ -277,4 +277,3 @@ pub(super) fn run_start(proj: &Projector<'_>, y0: &[f64], opts: &OptimizeOptions
     };
     StartResult { run, best: st.best, counters: st.counters }
 }
-

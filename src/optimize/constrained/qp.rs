@@ -332,7 +332,6 @@ impl ProjectionQp<'_> {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -440,5 +439,4 @@ mod tests {
         let out = qp(&[0.5, 0.5], &[1.0, 1.0], &[0.0, 0.0], &[1.0, 1.0], &[0.0, 0.0], &[0.2], &jac).solve();
         assert_eq!(out.status, QpStatus::NotSolved);
     }
-
 }
