@@ -6,6 +6,7 @@ pub mod analyze;
 pub mod optimize;
 pub mod simulate;
 pub mod sweep;
+pub mod table;
 
 use anyhow::{bail, Context};
 use clap::{Args, Parser, Subcommand};
@@ -44,7 +45,7 @@ enum Command {
     /// Join the results folders of a sharded sweep into one cases.csv.
     Merge(sweep::MergeArgs),
     /// Tables of optimal damping per train, speed and track.
-    Table(sweep::TableArgs),
+    Table(table::TableArgs),
 }
 
 /// Which train(s): a compiled-in key, `all`, or a TOML file.
@@ -220,7 +221,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             sweep::SweepOutcome::Interrupted => ExitCode::from(EXIT_INTERRUPTED),
         }),
         Some(Command::Merge(a)) => done(sweep::run_merge(&a)),
-        Some(Command::Table(a)) => done(sweep::run_table(&a)),
+        Some(Command::Table(a)) => done(table::run_table(&a)),
         None => done(optimize::run(&cli.optimize)),
     }
 }
