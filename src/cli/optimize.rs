@@ -9,13 +9,13 @@ use anyhow::{bail, Context};
 use clap::Args;
 use rayon::prelude::*;
 use rideopt::config::Train;
+use rideopt::evaluate::time::{TimeInput, TimeScenario};
 use rideopt::evaluate::{Scenario, ScenarioSpec};
 use rideopt::excitation::spectrum::TrackSpectrum;
 use rideopt::optimize::{
     self, Aggregate, DesignSpace, Objective, OptimizeOptions, OptimizeResult, Point, Problem, Var,
 };
 use rideopt::report::optimize as rep;
-use rideopt::response::time::{TimeInput, TimeScenario};
 use std::path::{Path, PathBuf};
 
 /// Arguments of the optimisation (also accepted without a subcommand).

@@ -16,7 +16,9 @@ use rideopt::report::reproduce::{
     figures, frequency_json, records_json, report_markdown, FreqResult, SeedResult, SEED_TRAINS,
 };
 use rideopt::report::simulate::{indices_json, plots, summary, RunInfo};
-use rideopt::response::time::{check_dt, profile_run, run_in_s, seed_run, step_count, track_run, History, TrackRun};
+use rideopt::response::discretise::{check_dt, step_count};
+use rideopt::response::history::History;
+use rideopt::response::runs::{profile_run, run_in_s, seed_run, track_run, TrackRun};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `rideopt simulate`.

@@ -214,7 +214,7 @@ impl Point {
 /// [`Point::value_at`] reads: W_z, the seed form, a_rms and a_w (Wk) as computed; the indices
 /// the time domain does not compute (the B_v-weighted rms, a_w with Wb) are NaN, and so is the
 /// position (not part of the evaluation).
-pub fn time_points(e: &crate::response::time::TimeEvaluation) -> [PointIndices; 3] {
+pub fn time_points(e: &crate::evaluate::time::TimeEvaluation) -> [PointIndices; 3] {
     std::array::from_fn(|p| PointIndices {
         x_m: f64::NAN,
         wz: e.wz[p],
@@ -297,7 +297,7 @@ mod tests {
         // fields of the time evaluation itself (read here directly): wz, wz-seed, a-rms and
         // a_w Wk at centre, front, rear, their largest for `max`, and NaN for Wb, which the
         // time domain does not compute.
-        use crate::response::time::{time_evaluate, TimeInput, TimeScenario};
+        use crate::evaluate::time::{time_evaluate, TimeInput, TimeScenario};
         let t = crate::config::Train::builtin("crh2").unwrap();
         let ts = TimeScenario::prepare(&t.vehicle, TimeInput::Sine, 5.0, 0.001, 0).unwrap();
         let e = time_evaluate(&t.baseline(), &ts);

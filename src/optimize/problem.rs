@@ -34,7 +34,7 @@ pub struct Problem {
     /// When set, the objective is taken from a deterministic time-domain run (fixed input and
     /// seed) instead of the frequency domain; `scenarios` then holds the one matching
     /// frequency-domain scenario, used for the reports' spectra and for constraints.
-    pub time_domain: Option<crate::response::time::TimeScenario>,
+    pub time_domain: Option<crate::evaluate::time::TimeScenario>,
 }
 
 impl Problem {
@@ -77,7 +77,7 @@ impl Problem {
 
     /// Uses a time-domain run for the objective (one operating condition only; `wz`,
     /// `wz-seed`, `a-rms` or `iso2631` with Wk).
-    pub fn with_time_domain(mut self, ts: crate::response::time::TimeScenario) -> Result<Problem> {
+    pub fn with_time_domain(mut self, ts: crate::evaluate::time::TimeScenario) -> Result<Problem> {
         if self.scenarios.len() != 1 {
             return Err(Error::invalid(
                 "operating conditions",
@@ -128,8 +128,8 @@ impl Problem {
         }
     }
 
-    fn time_value(&self, s: &Suspension, ts: &crate::response::time::TimeScenario) -> f64 {
-        let e = crate::response::time::time_evaluate(s, ts);
+    fn time_value(&self, s: &Suspension, ts: &crate::evaluate::time::TimeScenario) -> f64 {
+        let e = crate::evaluate::time::time_evaluate(s, ts);
         self.point.value_at(&self.objective, &time_points(&e))
     }
 

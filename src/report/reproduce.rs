@@ -1,6 +1,6 @@
 //! The seed paper's experiment (`rideopt reproduce`): its published Table 4 and step claims, the
 //! comparison of our seed runs with them, and the report as Markdown, JSON values and SVG
-//! figures. The runs themselves come from `response::time::seed_run`; nothing here touches a
+//! figures. The runs themselves come from `response::runs::seed_run`; nothing here touches a
 //! file.
 
 use crate::comfort::time_domain::{StepMetrics, TimeIndices};
@@ -8,7 +8,7 @@ use crate::config::Train;
 use crate::error::Result;
 use crate::evaluate::{Evaluation, ScenarioSpec};
 use crate::report::svg::{render, Chart};
-use crate::response::time::History;
+use crate::response::history::History;
 use serde_json::{json, Value};
 use std::fmt::Write as _;
 

@@ -9,7 +9,7 @@ use crate::error::Result;
 use crate::excitation::inputs::{SeedSignal, SEED_AMPLITUDE_M};
 use crate::excitation::spectrum::WavelengthBand;
 use crate::report::svg::{render, Chart};
-use crate::response::time::History;
+use crate::response::history::History;
 use serde_json::{json, Value};
 use std::fmt::Write as _;
 

@@ -3,7 +3,7 @@
 //!
 //! Time domain, lowest first: [`discretise`] (continuous systems, exact discretisation, dt
 //! limits) → [`history`] (the recorded outputs) → [`step`] (the steppers) → [`runs`] (seed and
-//! track runs); [`time`] re-exports them under the former paths.
+//! track runs). The time-domain objective is [`crate::evaluate::time`].
 
 pub mod discretise;
 pub mod freq;
@@ -11,4 +11,3 @@ pub mod history;
 pub mod runs;
 pub mod simd;
 pub mod step;
-pub mod time;

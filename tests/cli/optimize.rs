@@ -402,7 +402,7 @@ fn time_domain_objective_finds_the_scan_minimum() {
     // Issue 5: the optimiser accepts a deterministic time-domain scenario. Reference: a dense
     // 1-D scan of c2z (uniform in log space) with `time_evaluate` called directly here; the
     // optimiser's objective must be within 0.1 % of the scan's best and never above it by more.
-    use rideopt::response::time::{time_evaluate, TimeInput, TimeScenario};
+    use rideopt::evaluate::time::{time_evaluate, TimeInput, TimeScenario};
     let t = Train::builtin("crh2").unwrap();
     let ts = TimeScenario::prepare(&t.vehicle, TimeInput::Sine, 20.0, 0.001, 0).unwrap();
     let p = problem("crh2", vec![Var::C2z], 0.5, 2.0).with_time_domain(ts.clone()).unwrap();
