@@ -1,5 +1,6 @@
 //! Small helpers that several layers share: the tool version recorded in every output, rounding
-//! to significant digits for printing, and the 1-based line of a TOML parse error.
+//! to significant digits for printing, the 1-based line of a TOML parse error and the UTC
+//! time stamp of default folder names.
 
 /// The tool name and version recorded in every output: `rideopt <version>`.
 pub fn tool_version() -> String {
@@ -27,6 +28,24 @@ pub fn line_at(text: &str, offset: usize) -> usize {
     text[..offset.min(text.len())].matches('\n').count() + 1
 }
 
+/// `YYYYmmdd-HHMMSS` (UTC) of `secs` seconds after the Unix epoch, by H. Hinnant's
+/// civil-from-days algorithm.
+pub fn utc_stamp(secs: u64) -> String {
+    let days = secs / 86400;
+    let rem = secs % 86400;
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36524 - doe / 146_096) / 365;
+    let y = yoe + era * 400;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = if m <= 2 { y + 1 } else { y };
+    format!("{y:04}{m:02}{d:02}-{:02}{:02}{:02}", rem / 3600, (rem % 3600) / 60, rem % 60)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -46,5 +65,14 @@ mod tests {
         let text = "x = 1\ny = \n";
         let err = toml::from_str::<toml::Table>(text).unwrap_err();
         assert_eq!(toml_error_line(text, &err), 2);
+    }
+
+    #[test]
+    fn utc_stamps_of_known_instants() {
+        // Epoch seconds from the proleptic Gregorian calendar (POSIX time, no leap seconds).
+        assert_eq!(utc_stamp(0), "19700101-000000");
+        assert_eq!(utc_stamp(951_868_799), "20000229-235959");
+        assert_eq!(utc_stamp(946_598_400), "19991231-000000");
+        assert_eq!(utc_stamp(1_797_367_167), "20261215-203927");
     }
 }

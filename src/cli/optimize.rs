@@ -13,7 +13,7 @@ use rideopt::evaluate::time::{TimeInput, TimeScenario};
 use rideopt::evaluate::{Scenario, ScenarioSpec};
 use rideopt::excitation::spectrum::TrackSpectrum;
 use rideopt::optimize::{
-    self, Aggregate, DesignSpace, Objective, OptimizeOptions, OptimizeResult, Point, Problem, Var,
+    self, optimizer_settings, Aggregate, DesignSpace, Objective, OptimizeOptions, OptimizeResult, Point, Problem, Var,
 };
 use rideopt::report::optimize as rep;
 use std::path::{Path, PathBuf};
@@ -116,8 +116,14 @@ fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
     let point = Point::parse(&args.point)?;
     let aggregate = Aggregate::parse(&args.aggregate)?;
     let vars = Var::parse_list(&args.vars)?;
-    let (options, constraints) =
-        optimizer_flags(args.bounds.as_deref(), args.starts, args.seed, args.jobs, &args.constrain, args.constrained)?;
+    let (options, constraints) = optimizer_settings(
+        args.bounds.as_deref(),
+        args.starts,
+        args.seed,
+        args.jobs,
+        &args.constrain,
+        args.constrained,
+    )?;
     let trains = args.train.load()?;
     let band = args.scenario.band()?;
     let tracks = match &args.tracks {
@@ -172,40 +178,6 @@ fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
     })
 }
 
-/// Checks the optimiser flags shared by `optimize` and `table` (`--bounds`, `--starts`,
-/// `--seed`, `--jobs`, `--constrain`, `--constrained`) and returns the options and constraints.
-pub fn optimizer_flags(
-    bounds: Option<&[f64]>,
-    starts: usize,
-    seed: u64,
-    jobs: Option<usize>,
-    constrain: &[String],
-    constrained: bool,
-) -> anyhow::Result<(OptimizeOptions, Vec<optimize::constraints::Constraint>)> {
-    if let Some(b) = bounds {
-        if b.len() != 2 {
-            bail!("--bounds needs two numbers LO,HI (multiples of the baseline), got {}", b.len());
-        }
-        let (lo, hi) = (b[0], b[1]);
-        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < hi) {
-            bail!("--bounds = {lo},{hi} is not allowed: 0 < LO < HI (multiples of the baseline)");
-        }
-    }
-    if starts < 1 {
-        bail!("--starts = 0 is not allowed: at least 1");
-    }
-    if jobs == Some(0) {
-        bail!("--jobs = 0 is not allowed: at least 1 thread");
-    }
-    let options = OptimizeOptions { starts, seed, ..OptimizeOptions::default() }.validated()?;
-    let constraints = if constrain.is_empty() && !constrained {
-        Vec::new()
-    } else {
-        optimize::constraints::parse_constraints(constrain, constrained)?
-    };
-    Ok((options, constraints))
-}
-
 /// The speeds [m/s] of the conditions for one train.
 fn speeds_of(train: &Train, sc: &ScenarioArgs, list: Option<&[f64]>) -> anyhow::Result<Vec<f64>> {
     Ok(match list {
@@ -214,29 +186,12 @@ fn speeds_of(train: &Train, sc: &ScenarioArgs, list: Option<&[f64]>) -> anyhow::
     })
 }
 
-/// The design space of one train: `--bounds` factors for every variable when given, otherwise
-/// the config's absolute `[bounds]` where it has them and 0.5x-2x elsewhere.
+/// The design space of one train (`--bounds` factors, else the config's `[bounds]`, else 0.5x-2x).
 pub fn space_for(train: &Train, vars: &[Var], bounds: Option<&[f64]>) -> anyhow::Result<DesignSpace> {
-    let base = train.baseline();
-    if let Some(b) = bounds {
-        return Ok(DesignSpace::relative(base, vars.to_vec(), b[0], b[1])?);
+    match bounds {
+        Some(b) => Ok(DesignSpace::for_train(train, vars, Some((b[0], b[1])))?),
+        None => DesignSpace::for_train(train, vars, None).with_context(|| format!("bounds of train {}", train.key)),
     }
-    let a = base.to_array();
-    let mut lo = Vec::new();
-    let mut hi = Vec::new();
-    for v in vars {
-        match train.bounds.get(v.index()) {
-            Some([l, h]) => {
-                lo.push(l);
-                hi.push(h);
-            }
-            None => {
-                lo.push(0.5 * a[v.index()]);
-                hi.push(2.0 * a[v.index()]);
-            }
-        }
-    }
-    DesignSpace::new(base, vars.to_vec(), lo, hi).with_context(|| format!("bounds of train {}", train.key))
 }
 
 /// A folder name that does not exist yet: `base`, else `base-2`, `base-3`, …

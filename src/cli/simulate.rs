@@ -8,17 +8,14 @@ use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use rideopt::comfort::time_domain::{step_metrics, TimeIndexer};
 use rideopt::config::Train;
-use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
 use rideopt::excitation::inputs::{
     Profile, SeedSignal, WheelInput, MIN_SYNTHESIS_BINS, SEED_AMPLITUDE_M, SEED_DT_S, SEED_DURATION_S,
 };
-use rideopt::report::reproduce::{
-    figures, frequency_json, records_json, report_markdown, FreqResult, SeedResult, SEED_TRAINS,
-};
+use rideopt::report::reproduce::{figures, frequency_json, records_json, report_markdown};
 use rideopt::report::simulate::{indices_json, plots, summary, RunInfo};
 use rideopt::response::discretise::{check_dt, step_count};
 use rideopt::response::history::History;
-use rideopt::response::runs::{profile_run, run_in_s, seed_run, track_run, TrackRun};
+use rideopt::response::runs::{profile_duration, profile_run, seed_run, track_run, TrackRun};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `rideopt simulate`.
@@ -152,23 +149,9 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<()> {
             let band = args.scenario.band()?;
             let text = read_file(&path)?;
             let profile = Profile::from_csv_str(&text, &path.display().to_string())?;
-            let run_in = (run_in_s(v) / dt).ceil() * dt;
             let duration = match args.duration {
                 Some(d) => d,
-                None => {
-                    let (x0, x1) = profile.range();
-                    let avail = (x1 - x0 - v.wheelset_lags()[3]) / speed - run_in;
-                    let d = (avail / dt).floor() * dt;
-                    if d < dt {
-                        bail!(
-                            "{}: the profile is too short for the run-in of {run_in:.2} s at {:.1} km/h: shortfall {:.3} m",
-                            path.display(),
-                            speed * 3.6,
-                            (dt - avail) * speed
-                        );
-                    }
-                    d
-                }
+                None => profile_duration(v, &profile, speed, dt).with_context(|| path.display().to_string())?,
             };
             let h = profile_run(v, &profile, speed, band.min_m, dt, duration)
                 .with_context(|| format!("profile {}", path.display()))?;
@@ -208,27 +191,8 @@ fn finish(
 pub fn run_reproduce(args: &ReproduceArgs) -> anyhow::Result<()> {
     let out = &args.out;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create output folder {}", out.display()))?;
-    let indexer = TimeIndexer::new(SEED_DT_S)?;
-    let mut results: Vec<SeedResult> = Vec::new();
-    for key in SEED_TRAINS {
-        let train = Train::builtin(key)?;
-        for signal in [SeedSignal::Step, SeedSignal::Sine, SeedSignal::Random { seed: 0 }] {
-            let h = seed_run(&train.vehicle, signal, SEED_DT_S, SEED_DURATION_S)?;
-            let ix = indexer.indices(&h)?;
-            let step = (signal == SeedSignal::Step).then(|| step_metrics(&h.zc, h.dt, SEED_AMPLITUDE_M / 2.0));
-            results.push(SeedResult { train: train.clone(), input: signal.name(), h, ix, step });
-        }
-    }
+    let (results, freq) = rideopt::report::reproduce::run()?;
     write_atomic(&out.join("reproduce.json"), serde_json::to_string_pretty(&records_json(&results))?.as_bytes())?;
-    // Frequency domain, default scenario.
-    let mut freq = Vec::new();
-    for key in SEED_TRAINS {
-        let train = Train::builtin(key)?;
-        let spec = ScenarioSpec::default_at(train.service_speed);
-        let sc = Scenario::prepare(&train.vehicle, &spec)?;
-        let evaluation = evaluate(&train.vehicle.suspension, &sc);
-        freq.push(FreqResult { train, spec, evaluation });
-    }
     write_atomic(&out.join("frequency_domain.json"), serde_json::to_string_pretty(&frequency_json(&freq))?.as_bytes())?;
     for (name, svg) in figures(&results)? {
         write_atomic(&out.join(name), svg.as_bytes())?;

@@ -465,45 +465,12 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
     let mut shards: Vec<(PathBuf, Manifest)> = Vec::new();
     for d in &args.dirs {
         let m = read_manifest(d).with_context(|| format!("{} is not a sweep results folder", d.display()))?;
-        if let Some((d0, m0)) = shards.first() {
-            if m.plan_hash != m0.plan_hash {
-                bail!(
-                    "{} and {} hold different plans (plan hash {} and {})",
-                    d0.display(),
-                    d.display(),
-                    m0.plan_hash,
-                    m.plan_hash
-                );
-            }
-            if m.tool != m0.tool || m.format != m0.format {
-                bail!("{} was written by {}, {} by {}", d0.display(), m0.tool, d.display(), m.tool);
-            }
-        }
         shards.push((d.clone(), m));
     }
-    shards.sort_by_key(|(_, m)| m.cases);
+    let named: Vec<(String, Manifest)> = shards.iter().map(|(d, m)| (d.display().to_string(), m.clone())).collect();
+    let order = rideopt::sweep::merge::shard_order(&named)?;
+    let shards: Vec<(PathBuf, Manifest)> = order.into_iter().map(|i| shards[i].clone()).collect();
     let total = shards[0].1.total_cases;
-    let mut expected = 0u64;
-    let mut prev: Option<&Path> = None;
-    for (d, m) in &shards {
-        let [a, b] = m.cases;
-        if a > expected {
-            bail!("cases {expected}..{a} are missing: no folder holds them (add the missing shard folders)");
-        }
-        if a < expected {
-            bail!(
-                "cases {a}..{} are present twice ({} and {})",
-                expected.min(b),
-                prev.map(|p| p.display().to_string()).unwrap_or_default(),
-                d.display()
-            );
-        }
-        expected = b;
-        prev = Some(d);
-    }
-    if expected != total {
-        bail!("cases {expected}..{total} are missing: no folder holds them (add the missing shard folders)");
-    }
     let (plan, text) = load_plan(&shards[0].0.join("plan.toml"))?;
     if plan.hash() != shards[0].1.plan_hash {
         bail!(
@@ -527,27 +494,13 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
         out.write_all(format!("{hdr}\n").as_bytes())?;
         for (d, m) in &shards {
             let path = d.join("cases.csv");
-            let mut scan = RowScan::new(&path.display().to_string(), &hdr, m.cases[0]..m.cases[1]);
-            let f = File::open(&path).with_context(|| format!("cannot read {}", path.display()))?;
-            let mut r = BufReader::with_capacity(1 << 20, f);
-            let mut line = Vec::with_capacity(1024);
-            let mut first = true;
-            loop {
-                line.clear();
-                if r.read_until(b'\n', &mut line)? == 0 {
-                    break;
-                }
-                let before = scan.rows;
-                scan.feed(&line)?;
-                if !first {
-                    out.write_all(&line)?;
-                }
-                if scan.rows > before {
-                    post.row(std::str::from_utf8(&line[..line.len() - 1]).context("cases.csv is not UTF-8")?)?;
-                }
-                first = false;
-            }
-            scan.finish_complete()?;
+            let scan = RowScan::new(&path.display().to_string(), &hdr, m.cases[0]..m.cases[1]);
+            let mut on_row = |line: &str| -> anyhow::Result<()> {
+                out.write_all(line.as_bytes())?;
+                out.write_all(b"\n")?;
+                post.row(line)
+            };
+            scan_file(&path, scan, &mut on_row)?.finish_complete()?;
         }
         let f = out.into_inner().map_err(|e| e.into_error())?;
         f.sync_all()?;

@@ -11,8 +11,7 @@ use clap::Args;
 use rideopt::config::Train;
 use rideopt::excitation::spectrum::{TrackSpectrum, WavelengthBand};
 use rideopt::optimize::{Objective, Point, TableError, TableSpec, TableStage, Var};
-use rideopt::report::sweep::{table_md, table_svg, write_table_csv, TableRow};
-use rideopt::sweep::rows::tool_version;
+use rideopt::report::table::{table_md, table_svg, write_table_csv, TableReport};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `rideopt table`.
@@ -122,7 +121,7 @@ pub fn run_table(args: &TableArgs) -> anyhow::Result<()> {
         }
         objective.check_excited(v / 3.6, &band)?;
     }
-    let (options, constraints) = super::optimize::optimizer_flags(
+    let (options, constraints) = rideopt::optimize::optimizer_settings(
         args.bounds.as_deref(),
         args.starts,
         args.seed,
@@ -161,57 +160,17 @@ pub fn run_table(args: &TableArgs) -> anyhow::Result<()> {
     let pb = progress_bar(prepared.cases.len() as u64, args.quiet, "table");
     let table = pool.install(|| prepared.run(&|done, _| pb.set_position(done as u64)));
     pb.finish_and_clear();
-    let (trains, tracks, constraints, options) = (&spec.trains, &spec.tracks, &spec.constraints, spec.options);
-    let mut rows = Vec::new();
-    let mut details = Vec::new();
-    for entry in &table.entries {
-        let (c, r) = (&entry.case, &entry.result);
-        let t = &trains[c.train].0;
-        rows.push(TableRow::new(&t.key, c.speed_kmh, &tracks[c.track].0, r, &vars));
-        details.push(serde_json::json!({
-            "train": t.key, "speed_kmh": c.speed_kmh, "track": tracks[c.track].0, "result": r,
-        }));
-    }
-    let label = objective.label();
-    let mut notes = vec![format!(
-        "Objective {label} at {}; design variables {} in log space, box {}; {} starts (seed {}), Nelder-Mead with SPEC 6 termination; {}; {} tool.",
-        point.name(),
-        vars.iter().map(|v| v.name()).collect::<Vec<_>>().join(", "),
-        match &args.bounds { Some(b) => format!("{}x-{}x the baseline", b[0], b[1]), None => "the config's [bounds] or 0.5x-2x the baseline".into() },
-        options.starts,
-        options.seed,
-        if constraints.is_empty() { "unconstrained".to_string() } else { format!("constraints {}", constraints.iter().map(|c| c.name()).collect::<Vec<_>>().join(", ")) },
-        tool_version()
-    )];
-    notes.push(format!(
-        "Wavelengths {}-{} m; improvement = 100 (baseline - optimum) / baseline, positive = better.",
-        band.min_m, band.max_m
-    ));
-    notes.push(rideopt::report::analysis::LIMITATIONS.to_string());
-    let title = format!(
-        "Optimal {} by train, speed and track ({label})",
-        vars.iter().map(|v| v.name()).collect::<Vec<_>>().join(" and ")
-    );
+    let report = TableReport::new(&spec, &table, &vars, args.bounds.as_deref().map(|b| (b[0], b[1])));
+    let (title, label, rows) = (&report.title, &report.label, &report.rows);
     let mut csv = Vec::new();
-    write_table_csv(&mut csv, &label, &rows)?;
+    write_table_csv(&mut csv, label, rows)?;
     write_atomic(&out_dir.join("table.csv"), &csv)?;
-    write_atomic(&out_dir.join("table.md"), table_md(&title, &label, &rows, &notes).as_bytes())?;
-    for (t, _) in trains {
-        write_atomic(&out_dir.join(format!("table-{}.svg", t.key)), table_svg(&t.key, &rows)?.as_bytes())?;
+    write_atomic(&out_dir.join("table.md"), table_md(title, label, rows, &report.notes).as_bytes())?;
+    for (t, _) in &spec.trains {
+        write_atomic(&out_dir.join(format!("table-{}.svg", t.key)), table_svg(&t.key, rows)?.as_bytes())?;
     }
-    let json = serde_json::json!({
-        "tool": tool_version(),
-        "settings": {
-            "trains": trains.iter().map(|(t, _)| &t.key).collect::<Vec<_>>(), "vars": vars, "speeds_kmh": args.speeds_kmh,
-            "tracks": tracks.iter().map(|t| &t.0).collect::<Vec<_>>(), "wavelength_m": [band.min_m, band.max_m],
-            "objective": label, "point": point.name(), "bounds": args.bounds, "constraints": constraints.iter().map(|c| c.name()).collect::<Vec<_>>(),
-            "options": options,
-        },
-        "rows": rows,
-        "results": details,
-    });
-    write_atomic(&out_dir.join("table.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
-    print!("{}", table_md(&title, &label, &rows, &[]));
+    write_atomic(&out_dir.join("table.json"), serde_json::to_string_pretty(&report.json)?.as_bytes())?;
+    print!("{}", table_md(title, label, rows, &[]));
     eprintln!(
         "{} optimisations in {:.1} s; table.md, table.csv, table.json and table-<train>.svg in {}",
         rows.len(),

@@ -37,5 +37,5 @@ pub use problem::{sensitivities, Problem, FD_STEP};
 pub use result::{finish_result, ConditionValue, ConstrainedReport, ConstraintRow, OptimizeResult, RunOutcome};
 pub use run::optimize;
 pub use space::{active_bounds, DesignSpace, Var, ACTIVE_BOUND_TOL};
-pub use starts::{start_points, OptimizeOptions};
+pub use starts::{optimizer_settings, start_points, OptimizeOptions};
 pub use table::{table, PreparedTable, TableCase, TableEntry, TableError, TableResult, TableSpec, TableStage};

@@ -122,6 +122,24 @@ impl DesignSpace {
         Ok(DesignSpace { vars, lo, hi, baseline })
     }
 
+    /// The design space of a train: `factors` (`--bounds LO,HI`, multiples of the baseline) for
+    /// every variable when given; otherwise the train file's absolute `[bounds]` where it has
+    /// them and 0.5x–2x the baseline elsewhere.
+    pub fn for_train(train: &crate::config::Train, vars: &[Var], factors: Option<(f64, f64)>) -> Result<Self> {
+        let base = train.baseline();
+        if let Some((lo, hi)) = factors {
+            return Self::relative(base, vars.to_vec(), lo, hi);
+        }
+        let a = base.to_array();
+        let (mut lo, mut hi) = (Vec::new(), Vec::new());
+        for v in vars {
+            let [l, h] = train.bounds.get(v.index()).unwrap_or([0.5 * a[v.index()], 2.0 * a[v.index()]]);
+            lo.push(l);
+            hi.push(h);
+        }
+        Self::new(base, vars.to_vec(), lo, hi)
+    }
+
     /// A space with bounds as multiples of the baseline, `lo_factor`·x₀ … `hi_factor`·x₀
     /// (`--bounds LO,HI`, default 0.5,2); checks 0 < LO < HI.
     pub fn relative(baseline: Suspension, vars: Vec<Var>, lo_factor: f64, hi_factor: f64) -> Result<Self> {

@@ -57,3 +57,40 @@ pub fn start_points(space: &DesignSpace, opts: &OptimizeOptions) -> (Vec<Vec<f64
     }
     (out, clipped)
 }
+/// The optimiser flags shared by `optimize` and `table` (`--bounds LO,HI`, `--starts`,
+/// `--seed`, `--jobs`, `--constrain`, `--constrained`), checked once: the options and the
+/// constraints (empty when unconstrained).
+pub fn optimizer_settings(
+    bounds: Option<&[f64]>,
+    starts: usize,
+    seed: u64,
+    jobs: Option<usize>,
+    constrain: &[String],
+    constrained: bool,
+) -> Result<(OptimizeOptions, Vec<crate::optimize::constrained::constraint::Constraint>)> {
+    if let Some(b) = bounds {
+        if b.len() != 2 {
+            return Err(Error::Unsupported(format!(
+                "--bounds needs two numbers LO,HI (multiples of the baseline), got {}",
+                b.len()
+            )));
+        }
+        let (lo, hi) = (b[0], b[1]);
+        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < hi) {
+            return Err(Error::invalid("--bounds", format!("{lo},{hi}"), "0 < LO < HI (multiples of the baseline)"));
+        }
+    }
+    if starts < 1 {
+        return Err(Error::invalid("--starts", 0, "at least 1"));
+    }
+    if jobs == Some(0) {
+        return Err(Error::invalid("--jobs", 0, "at least 1 thread"));
+    }
+    let options = OptimizeOptions { starts, seed, ..OptimizeOptions::default() }.validated()?;
+    let constraints = if constrain.is_empty() && !constrained {
+        Vec::new()
+    } else {
+        crate::optimize::constrained::constraint::parse_constraints(constrain, constrained)?
+    };
+    Ok((options, constraints))
+}

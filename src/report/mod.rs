@@ -6,3 +6,4 @@ pub mod reproduce;
 pub mod simulate;
 pub mod svg;
 pub mod sweep;
+pub mod table;

@@ -56,6 +56,34 @@ fn fmt_opt(x: Option<f64>) -> String {
     x.map(|v| format!("{v}")).unwrap_or_else(|| "< 0.01".into())
 }
 
+/// Reruns the seed paper's experiment (SPEC §2.3: step, sine and random inputs on wheelsets 1
+/// and 2, 20 s at 1 ms, from rest) for the three trains of its Table 3, and the default
+/// frequency-domain scenario (SPEC §4) for each, in the order of [`SEED_TRAINS`].
+pub fn run() -> Result<(Vec<SeedResult>, Vec<FreqResult>)> {
+    use crate::comfort::time_domain::{step_metrics, TimeIndexer};
+    use crate::excitation::inputs::{SeedSignal, SEED_AMPLITUDE_M, SEED_DT_S, SEED_DURATION_S};
+    let indexer = TimeIndexer::new(SEED_DT_S)?;
+    let mut results = Vec::new();
+    for key in SEED_TRAINS {
+        let train = Train::builtin(key)?;
+        for signal in [SeedSignal::Step, SeedSignal::Sine, SeedSignal::Random { seed: 0 }] {
+            let h = crate::response::runs::seed_run(&train.vehicle, signal, SEED_DT_S, SEED_DURATION_S)?;
+            let ix = indexer.indices(&h)?;
+            let step = (signal == SeedSignal::Step).then(|| step_metrics(&h.zc, h.dt, SEED_AMPLITUDE_M / 2.0));
+            results.push(SeedResult { train: train.clone(), input: signal.name(), h, ix, step });
+        }
+    }
+    let mut freq = Vec::new();
+    for key in SEED_TRAINS {
+        let train = Train::builtin(key)?;
+        let spec = ScenarioSpec::default_at(train.service_speed);
+        let sc = crate::evaluate::Scenario::prepare(&train.vehicle, &spec)?;
+        let evaluation = crate::evaluate::evaluate(&train.vehicle.suspension, &sc);
+        freq.push(FreqResult { train, spec, evaluation });
+    }
+    Ok((results, freq))
+}
+
 /// `reproduce.json`: one record per train and input [SI].
 pub fn records_json(results: &[SeedResult]) -> Value {
     let records: Vec<Value> = results

@@ -59,6 +59,29 @@ pub fn synthesize_track(vehicle: &Vehicle, run: &TrackRun) -> Result<crate::exci
     crate::excitation::inputs::synthesize_profile(&|w| spectrum.spatial_psd(w), lo, hi, run.bins, length, dx, run.seed)
 }
 
+/// The longest duration [s] (whole steps of `dt`) a profile allows at `speed` [m/s] after the
+/// run-in of [`run_in_s`]: the last wheelset must stay on the profile. An error names the
+/// shortfall in metres when not even one step fits.
+pub fn profile_duration(
+    vehicle: &Vehicle,
+    profile: &crate::excitation::inputs::Profile,
+    speed: f64,
+    dt: f64,
+) -> Result<f64> {
+    let run_in = (run_in_s(vehicle) / dt).ceil() * dt;
+    let (x0, x1) = profile.range();
+    let avail = (x1 - x0 - vehicle.wheelset_lags()[3]) / speed - run_in;
+    let d = (avail / dt).floor() * dt;
+    if d < dt {
+        return Err(crate::error::Error::Unsupported(format!(
+            "the profile is too short for the run-in of {run_in:.2} s at {:.1} km/h: shortfall {:.3} m",
+            speed * 3.6,
+            (dt - avail) * speed
+        )));
+    }
+    Ok(d)
+}
+
 /// Runs the vehicle over a profile at `speed` [m/s] from static equilibrium: a run-in of
 /// [`run_in_s`] (rounded up to whole steps) then `duration` [s]; `lambda_min` [m] sets the
 /// track limit of dt_max. The history holds the run-in (`eval_start`, `t0 < 0`).

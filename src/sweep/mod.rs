@@ -7,6 +7,7 @@
 
 pub mod layout;
 pub mod lhs;
+pub mod merge;
 pub mod outcome;
 pub mod plan;
 pub mod post;

@@ -1,0 +1,273 @@
+//! The optimal-damping table of `rideopt table`: one row per train, speed and track, its CSV,
+//! Markdown and JSON forms, the notes that say how it was made, and one SVG per train of the
+//! optimal values against speed. Everything is built from the library's [`TableSpec`] and
+//! [`TableResult`]; nothing here touches a file.
+
+use crate::error::{Error, Result};
+use crate::optimize::{TableResult, TableSpec, Var};
+use crate::report::svg::{render, Chart};
+use crate::util::tool_version;
+use std::io::{self, Write};
+
+/// Everything `rideopt table` writes, as values.
+#[derive(Debug, Clone)]
+pub struct TableReport {
+    /// The objective's label (e.g. `wz`).
+    pub label: String,
+    /// The table's title.
+    pub title: String,
+    /// One row per case, in the table's case order.
+    pub rows: Vec<TableRow>,
+    /// How the table was made (printed under it in table.md).
+    pub notes: Vec<String>,
+    /// table.json.
+    pub json: serde_json::Value,
+}
+
+impl TableReport {
+    /// The report of `table`, computed from `spec`; `bounds` are the `--bounds` factors when
+    /// given (else the configs' `[bounds]` or 0.5x-2x were used).
+    pub fn new(spec: &TableSpec, table: &TableResult, vars: &[Var], bounds: Option<(f64, f64)>) -> TableReport {
+        let (trains, tracks, constraints, options) = (&spec.trains, &spec.tracks, &spec.constraints, spec.options);
+        let (objective, point, band) = (spec.objective, spec.point, spec.band);
+        let mut rows = Vec::new();
+        let mut details = Vec::new();
+        for entry in &table.entries {
+            let (c, r) = (&entry.case, &entry.result);
+            let t = &trains[c.train].0;
+            rows.push(TableRow::new(&t.key, c.speed_kmh, &tracks[c.track].0, r, vars));
+            details.push(serde_json::json!({
+                "train": t.key, "speed_kmh": c.speed_kmh, "track": tracks[c.track].0, "result": r,
+            }));
+        }
+        let label = objective.label();
+        let names = vars.iter().map(|v| v.name()).collect::<Vec<_>>();
+        let constraint_names = constraints.iter().map(|c| c.name()).collect::<Vec<_>>();
+        let mut notes = vec![format!(
+            "Objective {label} at {}; design variables {} in log space, box {}; {} starts (seed {}), Nelder-Mead with SPEC 6 termination; {}; {} tool.",
+            point.name(),
+            names.join(", "),
+            match bounds { Some((lo, hi)) => format!("{lo}x-{hi}x the baseline"), None => "the config's [bounds] or 0.5x-2x the baseline".into() },
+            options.starts,
+            options.seed,
+            if constraints.is_empty() { "unconstrained".to_string() } else { format!("constraints {}", constraint_names.join(", ")) },
+            tool_version()
+        )];
+        notes.push(format!(
+            "Wavelengths {}-{} m; improvement = 100 (baseline - optimum) / baseline, positive = better.",
+            band.min_m, band.max_m
+        ));
+        notes.push(crate::report::analysis::LIMITATIONS.to_string());
+        let title = format!("Optimal {} by train, speed and track ({label})", names.join(" and "));
+        let json = serde_json::json!({
+            "tool": tool_version(),
+            "settings": {
+                "trains": trains.iter().map(|(t, _)| &t.key).collect::<Vec<_>>(), "vars": vars, "speeds_kmh": spec.speeds_kmh,
+                "tracks": tracks.iter().map(|t| &t.0).collect::<Vec<_>>(), "wavelength_m": [band.min_m, band.max_m],
+                "objective": label, "point": point.name(), "bounds": bounds.map(|(lo, hi)| [lo, hi]), "constraints": constraint_names,
+                "options": options,
+            },
+            "rows": rows,
+            "results": details,
+        });
+        TableReport { label, title, rows, notes, json }
+    }
+}
+
+/// One row of the optimal-damping table (`rideopt table`): one train, speed and track.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TableRow {
+    /// Train key.
+    pub train: String,
+    /// Speed [km/h].
+    pub speed_kmh: f64,
+    /// Track name.
+    pub track: String,
+    /// Variable names, in the order of `baseline_values` / `optimal_values`.
+    pub vars: Vec<&'static str>,
+    /// Baseline values of the variables [SI].
+    pub baseline_values: Vec<f64>,
+    /// Optimal values [SI].
+    pub optimal_values: Vec<f64>,
+    /// Objective at the baseline.
+    pub baseline_objective: f64,
+    /// Objective at the optimum.
+    pub optimal_objective: f64,
+    /// 100 · (baseline − optimum) / baseline [%].
+    pub improvement_pct: f64,
+    /// Bounds the optimum sits on ("c2z:upper").
+    pub active_bounds: Vec<String>,
+    /// Active constraints (constrained tables).
+    pub active_constraints: Vec<String>,
+    /// False when no design met every constraint (constrained tables; true otherwise).
+    pub feasible: bool,
+}
+
+impl TableRow {
+    /// The row of one optimisation result.
+    pub fn new(
+        train: &str,
+        speed_kmh: f64,
+        track: &str,
+        r: &crate::optimize::OptimizeResult,
+        vars: &[crate::optimize::Var],
+    ) -> TableRow {
+        let (b, o) = (r.baseline.to_array(), r.optimum.to_array());
+        let (active_constraints, feasible) = match &r.constrained {
+            Some(c) => (c.constraints.iter().filter(|x| x.active).map(|x| x.name.clone()).collect(), c.feasible),
+            None => (Vec::new(), true),
+        };
+        TableRow {
+            train: train.to_string(),
+            speed_kmh,
+            track: track.to_string(),
+            vars: vars.iter().map(|v| v.name()).collect(),
+            baseline_values: vars.iter().map(|v| b[v.index()]).collect(),
+            optimal_values: vars.iter().map(|v| o[v.index()]).collect(),
+            baseline_objective: r.baseline_objective,
+            optimal_objective: r.optimum_objective,
+            improvement_pct: r.improvement_pct,
+            active_bounds: r.active_bounds.clone(),
+            active_constraints,
+            feasible,
+        }
+    }
+
+    fn active(&self) -> String {
+        let mut a = self.active_bounds.clone();
+        a.extend(self.active_constraints.iter().cloned());
+        if !self.feasible {
+            a.push("infeasible (least-violating design)".into());
+        }
+        a.join(" ")
+    }
+}
+
+/// Writes table.csv (SI, shortest round-trip floats; `active` lists active bounds and
+/// constraints separated by spaces).
+pub fn write_table_csv(mut w: impl Write, objective: &str, rows: &[TableRow]) -> io::Result<()> {
+    let Some(first) = rows.first() else {
+        return writeln!(w, "train,speed_kmh,track");
+    };
+    let mut head = vec!["train".to_string(), "speed_kmh".into(), "track".into()];
+    for v in &first.vars {
+        head.push(format!("{v}_baseline"));
+        head.push(format!("{v}_optimal"));
+    }
+    head.extend([
+        format!("{objective}_baseline"),
+        format!("{objective}_optimal"),
+        "improvement_pct".into(),
+        "active".into(),
+        "feasible".into(),
+    ]);
+    writeln!(w, "{}", head.join(","))?;
+    for r in rows {
+        let mut f = vec![r.train.clone(), r.speed_kmh.to_string(), r.track.clone()];
+        for (b, o) in r.baseline_values.iter().zip(&r.optimal_values) {
+            f.push(b.to_string());
+            f.push(o.to_string());
+        }
+        f.extend([
+            r.baseline_objective.to_string(),
+            r.optimal_objective.to_string(),
+            r.improvement_pct.to_string(),
+            r.active(),
+            r.feasible.to_string(),
+        ]);
+        writeln!(w, "{}", f.join(","))?;
+    }
+    Ok(())
+}
+
+/// Four significant digits, plain.
+fn sig4(x: f64) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return format!("{x}");
+    }
+    let d = (3 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.d$}")
+}
+
+/// table.md: one Markdown table per train, optimal values in kN s/m (damping) or kN/m
+/// (stiffness).
+pub fn table_md(title: &str, objective: &str, rows: &[TableRow], notes: &[String]) -> String {
+    let mut s = format!("# {title}\n\n");
+    let mut trains: Vec<&str> = Vec::new();
+    for r in rows {
+        if !trains.contains(&r.train.as_str()) {
+            trains.push(&r.train);
+        }
+    }
+    for t in trains {
+        let rs: Vec<&TableRow> = rows.iter().filter(|r| r.train == t).collect();
+        let unit = |v: &str| if v.starts_with('c') { "kN s/m" } else { "kN/m" };
+        s.push_str(&format!("## {t}\n\n| speed [km/h] | track |"));
+        for v in &rs[0].vars {
+            s.push_str(&format!(" {v} optimal [{}] (baseline) |", unit(v)));
+        }
+        s.push_str(&format!(
+            " {objective} baseline | {objective} optimal | improvement [%] | active bounds / constraints |\n|---:|---|"
+        ));
+        for _ in &rs[0].vars {
+            s.push_str("---:|");
+        }
+        s.push_str("---:|---:|---:|---|\n");
+        for r in rs {
+            s.push_str(&format!("| {} | {} |", r.speed_kmh, r.track));
+            for (b, o) in r.baseline_values.iter().zip(&r.optimal_values) {
+                s.push_str(&format!(" {} ({}) |", sig4(o / 1e3), sig4(b / 1e3)));
+            }
+            let active = r.active();
+            s.push_str(&format!(
+                " {} | {} | {:.2} | {} |\n",
+                sig4(r.baseline_objective),
+                sig4(r.optimal_objective),
+                r.improvement_pct,
+                if active.is_empty() { "none".to_string() } else { active }
+            ));
+        }
+        s.push('\n');
+    }
+    for n in notes {
+        s.push_str(&format!("{n}\n\n"));
+    }
+    s
+}
+
+/// The optimal values against speed for one train: one line per variable and track [kN s/m or
+/// kN/m].
+pub fn table_svg(train: &str, rows: &[TableRow]) -> Result<String> {
+    let rs: Vec<&TableRow> = rows.iter().filter(|r| r.train == train).collect();
+    let Some(first) = rs.first() else {
+        return Err(Error::invalid("train", train, "a train of the table"));
+    };
+    let mut tracks: Vec<&str> = Vec::new();
+    for r in &rs {
+        if !tracks.contains(&r.track.as_str()) {
+            tracks.push(&r.track);
+        }
+    }
+    let mut series: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
+    for (k, v) in first.vars.iter().enumerate() {
+        for t in &tracks {
+            let mut pts: Vec<(f64, f64)> =
+                rs.iter().filter(|r| r.track == *t).map(|r| (r.speed_kmh, r.optimal_values[k] / 1e3)).collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            series.push((
+                format!("{v} optimal, {t}"),
+                pts.iter().map(|p| p.0).collect(),
+                pts.iter().map(|p| p.1).collect(),
+            ));
+        }
+    }
+    let mut chart = Chart::new(
+        format!("{train}: optimal suspension values against speed"),
+        "speed [km/h]",
+        "optimal value [kN s/m (c), kN/m (k)]",
+    );
+    for (label, x, y) in &series {
+        chart = chart.line(label.clone(), x, y);
+    }
+    render(&chart)
+}
