@@ -299,6 +299,7 @@ impl TrainFile {
             m_w: v.m_w,
             suspension: Suspension { k1z: v.k1z, c1z: v.c1z, k2z: v.k2z, c2z: v.c2z },
             factors,
+            flex: None,
         }
         .validated()?;
         if self.key.is_empty() || !self.key.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {

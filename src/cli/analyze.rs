@@ -27,8 +27,14 @@ pub struct AnalyzeArgs {
 
 /// Builds the scenario the flags describe (default box 0.5x-2x), checking every flag first.
 pub fn scenario_for(train: &Train, args: &ScenarioArgs, box_lo: f64, box_hi: f64) -> anyhow::Result<Scenario> {
-    let spec =
-        ScenarioSpec { speed: args.speed(train)?, spectrum: args.spectrum()?, band: args.band()?, box_lo, box_hi };
+    let spec = ScenarioSpec {
+        speed: args.speed(train)?,
+        spectrum: args.spectrum()?,
+        band: args.band()?,
+        box_lo,
+        box_hi,
+        bending_hz_range: None,
+    };
     Ok(Scenario::prepare(&train.vehicle, &spec)?)
 }
 

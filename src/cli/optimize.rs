@@ -240,7 +240,14 @@ fn compute_and_write(args: &OptimizeArgs, plan: &Plan, out_dir: &Path) -> anyhow
         let mut specs = Vec::new();
         for speed in speeds_of(train, &args.scenario, plan.speeds_kmh.as_deref())? {
             for track in &plan.tracks {
-                specs.push(ScenarioSpec { speed, spectrum: track.clone(), band, box_lo, box_hi });
+                specs.push(ScenarioSpec {
+                    speed,
+                    spectrum: track.clone(),
+                    band,
+                    box_lo,
+                    box_hi,
+                    bending_hz_range: None,
+                });
             }
         }
         let scenarios = pool

@@ -38,6 +38,9 @@ pub struct ScenarioSpec {
     pub box_lo: f64,
     /// Upper box bound as a multiple of the baseline [-].
     pub box_hi: f64,
+    /// For a flexible body: the range of bending frequencies f_b [Hz] the grid must also be
+    /// accurate for (a sweep that varies `bending_hz`); `None`: the vehicle's own f_b only.
+    pub bending_hz_range: Option<(f64, f64)>,
 }
 
 impl ScenarioSpec {
@@ -49,6 +52,7 @@ impl ScenarioSpec {
             band: WavelengthBand::default_band(),
             box_lo: 0.5,
             box_hi: 2.0,
+            bending_hz_range: None,
         }
     }
 }
@@ -155,6 +159,11 @@ pub struct Evaluation {
     pub wheel_load_rms: [f64; 4],
     /// 3σ dynamic wheel load / static wheel load Q₀, wheelsets 1–4 [-].
     pub wheel_load_ratio_3sigma: [f64; 4],
+    /// Indices at the body ends, front (x = +L/2) and rear (x = −L/2), for a flexible body with
+    /// a length (SPEC §9 "Outputs": `front_end`, `rear_end`); `None` for a rigid body. Not part
+    /// of the `max` point, which stays over the three standard points.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ends: Option<[PointIndices; 2]>,
 }
 
 impl Evaluation {
@@ -168,6 +177,7 @@ impl Evaluation {
             primary_stroke_rms: [n; 4],
             wheel_load_rms: [n; 4],
             wheel_load_ratio_3sigma: [n; 4],
+            ends: None,
         }
     }
 
@@ -547,6 +557,7 @@ impl Scenario {
             primary_stroke_rms: s.primary.map(f64::sqrt),
             wheel_load_rms,
             wheel_load_ratio_3sigma: wheel_load_rms.map(|f| 3.0 * f / q0),
+            ends: None,
         }
     }
 }

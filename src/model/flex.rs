@@ -66,7 +66,7 @@ pub fn node_position() -> f64 {
 
 /// The bending mode of a car body: its length, the free–free first bending frequency of the body
 /// alone and its modal damping ratio (SPEC §9). A body without one is rigid.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BodyFlex {
     /// Body length L [m] (must exceed 2 l_c).
     pub length_m: f64,

@@ -11,6 +11,7 @@ pub mod flex;
 pub mod modal;
 
 use crate::error::{require_positive, Error, Result};
+pub use flex::BodyFlex;
 use nalgebra::{SMatrix, SVector};
 
 /// 6×6 real matrix.
@@ -23,6 +24,12 @@ pub type Mat12 = SMatrix<f64, 12, 12>;
 pub type Mat12x4 = SMatrix<f64, 12, 4>;
 /// 6-vector.
 pub type Vec6 = SVector<f64, 6>;
+/// 7×7 real matrix (the flexible-body model, SPEC §9).
+pub type Mat7 = SMatrix<f64, 7, 7>;
+/// 7×4 real matrix (wheel-input columns of the flexible-body model).
+pub type Mat7x4 = SMatrix<f64, 7, 4>;
+/// 7-vector.
+pub type Vec7 = SVector<f64, 7>;
 
 /// Index of each coordinate in `q`.
 pub mod dof {
@@ -38,6 +45,8 @@ pub mod dof {
     pub const ZB2: usize = 4;
     /// Rear bogie pitch θ_b2 [rad].
     pub const THB2: usize = 5;
+    /// Body bending q_b [m], the deflection at the body centre (SPEC §9; flexible body only).
+    pub const QB: usize = 6;
 }
 
 /// The four design parameters of the suspension (the nominal value of each element type).
@@ -117,6 +126,10 @@ pub struct Vehicle {
     pub suspension: Suspension,
     /// Per-element multipliers (default: all 1, symmetric).
     pub factors: ElementFactors,
+    /// The body's first vertical bending mode (SPEC §9); `None`: a rigid body (the 6-DOF model
+    /// of SPEC §1, every figure exactly as without it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flex: Option<BodyFlex>,
 }
 
 /// Standard gravity used for the static wheel load [m/s²] (SPEC §3.4).
@@ -181,6 +194,44 @@ pub struct Blocks {
     pub bogie_pitch: Block1,
 }
 
+/// A symmetric 3-DOF block `diag(m) q̈ + C q̇ + K q = (k_in + s c_in) u` driven on coordinate 2:
+/// the bounce triple (z_c, z̄_b, q_b) of the flexible body (SPEC §9 "Structure").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Block3 {
+    /// Diagonal masses (m_c, 2 m_b, μ m_c) [kg].
+    pub m: [f64; 3],
+    /// Symmetric stiffness matrix, upper triangle row by row: k11, k12, k13, k22, k23, k33.
+    pub k: [f64; 6],
+    /// Symmetric damping matrix, same order.
+    pub c: [f64; 6],
+    /// Input stiffness on coordinate 2 (4 k_1z).
+    pub k_in: f64,
+    /// Input damping on coordinate 2 (4 c_1z).
+    pub c_in: f64,
+}
+
+impl Block3 {
+    /// Full 3×3 matrix from the upper triangle `[a11, a12, a13, a22, a23, a33]`.
+    pub fn full(t: &[f64; 6]) -> [[f64; 3]; 3] {
+        [[t[0], t[1], t[2]], [t[1], t[3], t[4]], [t[2], t[4], t[5]]]
+    }
+}
+
+/// The block form of a symmetric vehicle with a flexible body (SPEC §9 "Structure"): the bounce
+/// triple (z_c, z̄_b, q_b) replaces the bounce pair; the pitch pair and the bogie-pitch scalars
+/// are those of [`Blocks`] (the symmetric mode does not couple with pitch).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlexBlocks {
+    /// Bounce triple, driven by w̄ = Σ z_wj / 4.
+    pub bounce: Block3,
+    /// Pitch pair.
+    pub pitch: Block2,
+    /// Bogie pitch (identical front and rear).
+    pub bogie_pitch: Block1,
+    /// φ_c = φ(l_c/L): the mode shape at the secondary suspension [-].
+    pub phi_c: f64,
+}
+
 impl Vehicle {
     /// Checks every parameter (finite, > 0) and returns the vehicle unchanged.
     pub fn validated(self) -> Result<Self> {
@@ -200,6 +251,9 @@ impl Vehicle {
                 require_positive(&format!("{name} element factor"), *x)?;
             }
         }
+        if let Some(f) = self.flex {
+            f.validated(self.l_c)?;
+        }
         if self.l_b >= self.l_c {
             return Err(Error::invalid(
                 "l_b",
@@ -216,6 +270,26 @@ impl Vehicle {
         require_positive("k2z", s.k2z)?;
         require_positive("c2z", s.c2z)?;
         Ok(())
+    }
+
+    /// The same vehicle with a flexible body (`Some`) or a rigid one (`None`); not validated.
+    pub fn with_flex(&self, flex: Option<BodyFlex>) -> Vehicle {
+        Vehicle { flex, ..self.clone() }
+    }
+
+    /// Number of coordinates: 6 (rigid body) or 7 (with the bending coordinate q_b, SPEC §9).
+    pub fn ndof(&self) -> usize {
+        if self.flex.is_some() {
+            7
+        } else {
+            6
+        }
+    }
+
+    /// φ(x/L) of the bending mode at body position `x` [m]; 0 for a rigid body (SPEC §9: a body
+    /// point moves `z_c + x θ_c + φ(x/L) q_b`).
+    pub fn bending_phi(&self, x: f64) -> f64 {
+        self.flex.map(|f| f.phi_at(x)).unwrap_or(0.0)
     }
 
     /// The same vehicle with another suspension (element factors kept).
@@ -313,11 +387,91 @@ impl Vehicle {
         (a, bk, bc)
     }
 
-    /// The block form (SPEC §1 "Structure"); `None` when the elements are not symmetric.
+    /// The block form (SPEC §1 "Structure"); `None` when the elements are not symmetric or the
+    /// body is flexible (then [`Vehicle::blocks_flex`] holds the structure).
     pub fn blocks(&self) -> Option<Blocks> {
+        if !self.is_symmetric() || self.flex.is_some() {
+            return None;
+        }
+        Some(self.rigid_blocks())
+    }
+
+    /// The block form of a symmetric vehicle with a flexible body (SPEC §9 "Structure"); `None`
+    /// when the body is rigid or the elements are not symmetric.
+    pub fn blocks_flex(&self) -> Option<FlexBlocks> {
+        let f = self.flex?;
         if !self.is_symmetric() {
             return None;
         }
+        let b = self.rigid_blocks();
+        let s = &self.suspension;
+        let (k1, c1, k2, c2) = (s.k1z, s.c1z, s.k2z, s.c2z);
+        let phi_c = f.phi_at(self.l_c);
+        let (mq, kq, cq) = (f.modal_mass(self.m_c), f.modal_stiffness(self.m_c), f.modal_damping(self.m_c));
+        let bounce = Block3 {
+            m: [self.m_c, 2.0 * self.m_b, mq],
+            k: [
+                2.0 * k2,
+                -2.0 * k2,
+                2.0 * k2 * phi_c,
+                2.0 * k2 + 4.0 * k1,
+                -2.0 * k2 * phi_c,
+                2.0 * k2 * phi_c * phi_c + kq,
+            ],
+            c: [
+                2.0 * c2,
+                -2.0 * c2,
+                2.0 * c2 * phi_c,
+                2.0 * c2 + 4.0 * c1,
+                -2.0 * c2 * phi_c,
+                2.0 * c2 * phi_c * phi_c + cq,
+            ],
+            k_in: 4.0 * k1,
+            c_in: 4.0 * c1,
+        };
+        Some(FlexBlocks { bounce, pitch: b.pitch, bogie_pitch: b.bogie_pitch, phi_c })
+    }
+
+    /// `g_e = ∂d_e/∂q` of the secondary elements (front, rear) of the flexible body (SPEC §9:
+    /// `d_2i = z_bi − (z_c ± l_c θ_c + φ_c q_b)`); `None` for a rigid body.
+    pub fn secondary_gradients7(&self) -> Option<[Vec7; 2]> {
+        let f = self.flex?;
+        let (lc, pc) = (self.l_c, f.phi_at(self.l_c));
+        Some([Vec7::from([-1.0, -lc, 1.0, 0.0, 0.0, 0.0, -pc]), Vec7::from([-1.0, lc, 0.0, 0.0, 1.0, 0.0, -pc])])
+    }
+
+    /// `(M, K, C, K_w, C_w)` of the 7-DOF flexible-body model (SPEC §9: the rigid part keeps
+    /// I_c; `M[q_b,q_b] = μ m_c`, `K[q_b,q_b] += μ m_c ω_b²`, `C[q_b,q_b] += 2 ζ_b μ m_c ω_b`;
+    /// primary elements unchanged); `None` for a rigid body.
+    pub fn mck7(&self) -> Option<(Mat7, Mat7, Mat7, Mat7x4, Mat7x4)> {
+        let f = self.flex?;
+        let e = self.elements();
+        let m6 = self.mass_matrix();
+        let mut m = Mat7::zeros();
+        m.fixed_view_mut::<6, 6>(0, 0).copy_from(&m6);
+        m[(dof::QB, dof::QB)] = f.modal_mass(self.m_c);
+        let mut k = Mat7::zeros();
+        let mut c = Mat7::zeros();
+        let mut kw = Mat7x4::zeros();
+        let mut cw = Mat7x4::zeros();
+        for (i, g) in self.secondary_gradients7()?.iter().enumerate() {
+            k += e.k2[i] * g * g.transpose();
+            c += e.c2[i] * g * g.transpose();
+        }
+        for (j, g6) in self.primary_gradients().iter().enumerate() {
+            let mut g = Vec7::zeros();
+            g.fixed_rows_mut::<6>(0).copy_from(g6);
+            k += e.k1[j] * g * g.transpose();
+            c += e.c1[j] * g * g.transpose();
+            kw.set_column(j, &(-e.k1[j] * g));
+            cw.set_column(j, &(-e.c1[j] * g));
+        }
+        k[(dof::QB, dof::QB)] += f.modal_stiffness(self.m_c);
+        c[(dof::QB, dof::QB)] += f.modal_damping(self.m_c);
+        Some((m, k, c, kw, cw))
+    }
+
+    fn rigid_blocks(&self) -> Blocks {
         let s = &self.suspension;
         let (k1, c1, k2, c2) = (s.k1z, s.c1z, s.k2z, s.c2z);
         let (lc, lb) = (self.l_c, self.l_b);
@@ -337,7 +491,7 @@ impl Vehicle {
         };
         let bogie_pitch =
             Block1 { m: self.i_b, k: 2.0 * lb * lb * k1, c: 2.0 * lb * lb * c1, k_in: lb * k1, c_in: lb * c1 };
-        Some(Blocks { bounce, pitch, bogie_pitch })
+        Blocks { bounce, pitch, bogie_pitch }
     }
 }
 
@@ -356,6 +510,7 @@ mod tests {
             m_w: None,
             suspension: Suspension { k1z: 2.09e6, c1z: 40e3, k2z: 2.45e6, c2z: 40e3 },
             factors: ElementFactors::default(),
+            flex: None,
         }
     }
 
@@ -402,5 +557,84 @@ mod tests {
         assert!((kp[(0, 0)] - b.pitch.k[0]).abs() < 1e-3);
         assert!((kp[(0, 1)] - b.pitch.k[1]).abs() < 1e-6);
         assert!((kp[(1, 1)] - b.pitch.k[2]).abs() < 1e-6);
+    }
+
+    fn thalys_flex(f_b: f64) -> Vehicle {
+        // SPEC §9 reference case: L = 25.5 m, ζ_b = 0.02.
+        thalys().with_flex(Some(BodyFlex { length_m: 25.5, bending_hz: f_b, damping_ratio: 0.02 }))
+    }
+
+    #[test]
+    fn flexible_model_matrices_are_symmetric_and_a_uniform_lift_does_not_bend_the_body() {
+        let v = thalys_flex(10.0).validated().unwrap();
+        let (m, k, c, kw, _) = v.mck7().unwrap();
+        assert!((k - k.transpose()).norm() <= 1e-12 * k.norm());
+        assert!((c - c.transpose()).norm() <= 1e-12 * c.norm());
+        assert!((m - Mat7::from_diagonal(&m.diagonal())).norm() == 0.0, "M stays diagonal (φ ⟂ 1, x)");
+        // K q = K_w h·1 has the rigid lift q = (h, 0, h, 0, h, 0, 0): the secondary deflections
+        // vanish, so the bending coordinate is not loaded (closed form).
+        let h = 0.01;
+        let q = k.lu().solve(&(kw * nalgebra::Vector4::repeat(h))).unwrap();
+        let expected = Vec7::from([h, 0.0, h, 0.0, h, 0.0, 0.0]);
+        assert!((q - expected).norm() < 1e-12, "{q}");
+        // The 6×6 rigid part of K is the rigid model's K plus the secondary φ_c couplings only.
+        let (k6, _, _, _) = v.with_flex(None).mck();
+        assert!((k.fixed_view::<6, 6>(0, 0) - k6).norm() <= 1e-9 * k6.norm());
+    }
+
+    #[test]
+    fn bounce_triple_is_the_projection_of_the_7dof_matrices() {
+        // T maps (Z, B, Q) to q (z_b1 = z_b2 = B); Tᵀ K T and Tᵀ C T must be the triple's.
+        let v = thalys_flex(10.0);
+        let (_, k, c, _, _) = v.mck7().unwrap();
+        let fb = v.blocks_flex().unwrap();
+        assert!(v.blocks().is_none(), "the rigid block form must not be used for a flexible body");
+        let mut t = SMatrix::<f64, 7, 3>::zeros();
+        t[(dof::ZC, 0)] = 1.0;
+        t[(dof::ZB1, 1)] = 1.0;
+        t[(dof::ZB2, 1)] = 1.0;
+        t[(dof::QB, 2)] = 1.0;
+        for (full, tri) in [(t.transpose() * k * t, fb.bounce.k), (t.transpose() * c * t, fb.bounce.c)] {
+            let want = Block3::full(&tri);
+            for r in 0..3 {
+                for col in 0..3 {
+                    let scale = full[(r, r)].abs().max(full[(col, col)].abs());
+                    assert!((full[(r, col)] - want[r][col]).abs() <= 1e-12 * scale, "({r},{col})");
+                }
+            }
+        }
+        // The pitch coordinates do not couple with q_b (φ symmetric): K[θ_c, q_b] = 0.
+        assert!(k[(dof::THC, dof::QB)].abs() <= 1e-9 * k[(dof::THC, dof::THC)].abs());
+        assert!((fb.phi_c - (-0.63528)).abs() < 5e-6);
+    }
+
+    #[test]
+    fn flexible_thalys_modes_match_spec_section_9() {
+        // SPEC §9 reference values (independent implementation, tolerance 0.2 %): undamped
+        // 1.6680 (body bounce), 2.3515, 7.2190, 7.4435, 9.1108, 9.1108, 10.1990 (body bending) Hz;
+        // the damped bending entry 10.0765 Hz (|λ|/2π), ζ 0.0397.
+        let m = crate::model::modal::modes(&thalys_flex(10.0));
+        let want = [1.6680, 2.3515, 7.2190, 7.4435, 9.1108, 9.1108, 10.1990];
+        assert_eq!(m.undamped.len(), 7);
+        for (u, w) in m.undamped.iter().zip(want) {
+            assert!((u.freq_hz / w - 1.0).abs() < 2e-3, "{} Hz vs {w} ({})", u.freq_hz, u.kind);
+        }
+        assert_eq!(m.undamped[0].kind, crate::model::modal::kind::BODY_BOUNCE);
+        assert_eq!(m.undamped[6].kind, crate::model::modal::kind::BODY_BENDING);
+        let bend: Vec<_> = m.damped.iter().filter(|d| d.kind == crate::model::modal::kind::BODY_BENDING).collect();
+        assert_eq!(bend.len(), 1, "{:?}", m.damped);
+        assert!((bend[0].freq_hz / 10.0765 - 1.0).abs() < 2e-3, "{}", bend[0].freq_hz);
+        assert!((bend[0].damping_ratio / 0.0397 - 1.0).abs() < 2e-3, "{}", bend[0].damping_ratio);
+    }
+
+    #[test]
+    fn a_very_stiff_body_has_the_rigid_modes() {
+        // SPEC §9: rigid limit f_b → ∞. At 1e5 Hz the six rigid-body modes move by < 1e-4.
+        let rigid = crate::model::modal::modes(&thalys());
+        let flex = crate::model::modal::modes(&thalys_flex(1e5));
+        for (r, f) in rigid.undamped.iter().zip(&flex.undamped) {
+            assert!((f.freq_hz / r.freq_hz - 1.0).abs() < 1e-4, "{} vs {}", f.freq_hz, r.freq_hz);
+            assert_eq!(f.kind, r.kind);
+        }
     }
 }

@@ -34,6 +34,9 @@ pub mod kind {
     pub const BOGIE_PITCH_FRONT: &str = "bogie pitch front";
     /// Rear bogie pitch scalar.
     pub const BOGIE_PITCH_REAR: &str = "bogie pitch rear";
+    /// The flexible body's first bending mode (SPEC §9): the bending coordinate holds the
+    /// largest share of the M-weighted |φ|².
+    pub const BODY_BENDING: &str = "body bending";
 }
 
 /// `|Im λ| ≤ OVERDAMPED_TOL·|λ|` makes an eigenvalue real (SPEC §1).
@@ -133,6 +136,9 @@ impl Modes {
 /// The modal analysis of SPEC §1 for a validated vehicle (every parameter > 0): the block path
 /// for a symmetric vehicle, [`modes_general`] otherwise.
 pub fn modes(vehicle: &Vehicle) -> Modes {
+    if vehicle.flex.is_some() {
+        return modes_general7(vehicle);
+    }
     let Some(blocks) = vehicle.blocks() else {
         return modes_general(vehicle);
     };
@@ -534,6 +540,76 @@ pub fn modes_general(vehicle: &Vehicle) -> Modes {
     Modes { undamped, damped }
 }
 
+/// The general path of the 7-DOF flexible-body model (SPEC §9), as [`modes_general`]: undamped
+/// modes from `M^{-1/2} K M^{-1/2}`, damped ones from the balanced 14×14 state matrix with
+/// eigenvectors from the null space of `λ²M + λC + K`. Labels as [`modes_general`], except that a
+/// mode whose bending coordinate holds the largest share of `Σ m_i |φ_i|²` (weights m_c, I_c,
+/// m_b, I_b, μ m_c) is [`kind::BODY_BENDING`]; its `body_share` counts bounce, pitch and bending.
+/// A rigid vehicle is passed on to [`modes_general`].
+pub fn modes_general7(vehicle: &Vehicle) -> Modes {
+    let Some((m, k, c, _, _)) = vehicle.mck7() else {
+        return modes_general(vehicle);
+    };
+    type M7 = SMatrix<f64, 7, 7>;
+    let inv_sqrt_m = m.diagonal().map(|x| 1.0 / x.sqrt());
+    let k_tilde = M7::from_fn(|i, j| k[(i, j)] * inv_sqrt_m[i] * inv_sqrt_m[j]);
+    let eig = SymmetricEigen::new(k_tilde);
+    let label = |phi: &SVector<C64, 7>| {
+        let phi6 = SVector::<C64, 6>::from_fn(|r, _| phi[r]);
+        let e6 = energy_groups(vehicle, &phi6);
+        let eq = m[(6, 6)] * phi[6].norm_sqr();
+        let total: f64 = e6.iter().sum::<f64>() + eq;
+        let share = (e6[0] + e6[1] + eq) / total;
+        if e6.iter().all(|&e| eq >= e) {
+            (kind::BODY_BENDING, share)
+        } else {
+            (label_general(e6).0, share)
+        }
+    };
+    let mut undamped = Vec::with_capacity(7);
+    for i in 0..7 {
+        let phi = SVector::<C64, 7>::from_fn(|r, _| C64::new(eig.eigenvectors[(r, i)] * inv_sqrt_m[r], 0.0));
+        let (kind, body_share) = label(&phi);
+        undamped.push(UndampedMode { kind, freq_hz: eig.eigenvalues[i].max(0.0).sqrt() / (2.0 * PI), body_share });
+    }
+    let m_inv = M7::from_diagonal(&m.diagonal().map(|x| 1.0 / x));
+    let mut a = SMatrix::<f64, 14, 14>::zeros();
+    a.fixed_view_mut::<7, 7>(0, 7).copy_from(&M7::identity());
+    a.fixed_view_mut::<7, 7>(7, 0).copy_from(&(-m_inv * k));
+    a.fixed_view_mut::<7, 7>(7, 7).copy_from(&(-m_inv * c));
+    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut a);
+    let to_c = |x: &M7| x.map(|v| C64::new(v, 0.0));
+    let (mc, cc, kc) = (to_c(&m), to_c(&c), to_c(&k));
+    let mut damped = Vec::with_capacity(14);
+    for lambda0 in a.complex_eigenvalues().iter() {
+        let Some(lambda0) = reported(*lambda0) else {
+            continue;
+        };
+        let real = lambda0.im == 0.0;
+        let d: SMatrix<C64, 7, 7> = mc * (lambda0 * lambda0) + cc * lambda0 + kc;
+        let svd = d.svd(false, true);
+        let v_t = svd.v_t.expect("requested V^T");
+        let phi: SVector<C64, 7> = v_t.row(6).transpose().map(|z| z.conj());
+        let qa = (phi.transpose() * mc * phi)[0];
+        let qb = (phi.transpose() * cc * phi)[0];
+        let qc = (phi.transpose() * kc * phi)[0];
+        let root = (qb * qb - qa * qc * 4.0).sqrt();
+        let cands = [(-qb + root) / (qa * 2.0), (-qb - root) / (qa * 2.0)];
+        let mut lambda = if (cands[0] - lambda0).norm() <= (cands[1] - lambda0).norm() { cands[0] } else { cands[1] };
+        if !(lambda.re.is_finite() && lambda.im.is_finite()) || (lambda - lambda0).norm() > 1e-6 * lambda0.norm() {
+            lambda = lambda0;
+        }
+        if real {
+            lambda.im = 0.0;
+        }
+        let (kind, share) = label(&phi);
+        damped.push(damped_mode(kind, lambda, share));
+    }
+    sort_by_freq(&mut undamped, |m| m.freq_hz);
+    sort_by_freq(&mut damped, |m| m.freq_hz);
+    Modes { undamped, damped }
+}
+
 #[cfg(test)]
 mod body_bounce_tests {
     use super::*;
@@ -570,6 +646,7 @@ mod tests {
             m_w: None,
             suspension: Suspension::from_array(s),
             factors: ElementFactors::default(),
+            flex: None,
         }
     }
 

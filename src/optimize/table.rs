@@ -139,6 +139,7 @@ impl TableSpec {
             band: self.band,
             box_lo,
             box_hi,
+            bending_hz_range: None,
         };
         let sc = Scenario::prepare(&train.vehicle, &spec).map_err(fail(TableStage::Scenario))?;
         let p = Problem::new(space.clone(), self.objective, self.point, vec![sc], Aggregate::Max)

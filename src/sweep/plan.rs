@@ -614,6 +614,7 @@ impl Plan {
             band: self.band,
             box_lo: lo,
             box_hi: hi,
+            bending_hz_range: None,
         }
     }
 
