@@ -25,9 +25,17 @@
 //! k1z = [1.0, 1.0, 1.1, 1.1]
 //! [bounds]                 # optional absolute optimisation bounds [SI]
 //! c2z = [20e3, 80e3]
+//! [body_flex]              # optional: the first vertical bending mode (SPEC §9)
+//! length_m = 25.5          # L [m] (default 2 l_c + 6.8 m); must exceed 2 l_c
+//! bending_hz = 10.0        # f_b of the body alone [Hz] (inf = rigid); or ei_nm2 [N m^2]
+//! damping_ratio = 0.02     # zeta_b [-] (default 0.02), 0 < zeta_b <= 0.2
 //! ```
+//!
+//! The flexible body can also come from the command line ([`FlexOverrides`], the flags
+//! `--bending-hz`, `--bending-zeta`, `--body-length-m`), which add to or override the table.
 
 use crate::error::{require_positive, Error, Result};
+use crate::model::flex::{BodyFlex, DEFAULT_DAMPING_RATIO};
 use crate::model::{ElementFactors, Suspension, Vehicle};
 use serde::{Deserialize, Serialize};
 
@@ -103,6 +111,186 @@ impl BoundsFile {
     }
 }
 
+/// The optional `[body_flex]` table (SPEC §9), as written in a vehicle file or a sweep plan.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, Default, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BodyFlexFile {
+    /// Body length L [m] (default 2 l_c + 6.8 m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub length_m: Option<f64>,
+    /// Free–free first bending frequency of the body alone [Hz]; `inf` = rigid.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bending_hz: Option<f64>,
+    /// Bending stiffness EI [N·m²], the alternative to `bending_hz`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ei_nm2: Option<f64>,
+    /// Modal damping ratio ζ_b [-] (default 0.02).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_ratio: Option<f64>,
+}
+
+/// A resolved bending mode: the body (or `None`, rigid) and the notes for the user (the default
+/// length, the plausibility warning of [`BodyFlex::warning`]), each starting `note:` or
+/// `warning:`.
+pub type ResolvedFlex = (Option<BodyFlex>, Vec<String>);
+
+impl BodyFlexFile {
+    /// The table that resolves to `flex` (every key written; `None` for a rigid body).
+    pub fn of(flex: Option<BodyFlex>) -> Option<BodyFlexFile> {
+        flex.map(|f| BodyFlexFile {
+            length_m: Some(f.length_m),
+            bending_hz: Some(f.bending_hz),
+            ei_nm2: None,
+            damping_ratio: Some(f.damping_ratio),
+        })
+    }
+
+    /// Resolves the table for `vehicle` (its l_c and m_c): exactly one of `bending_hz`/`ei_nm2`
+    /// (EI → f_b with [`BodyFlex::bending_hz_from_ei`]), `bending_hz = inf` a rigid body, the
+    /// length and damping defaults, then [`BodyFlex::validated`]. `frequency` (a sweep's
+    /// `[vars.bending_hz]`) stands in for a missing `bending_hz`/`ei_nm2`.
+    pub fn resolve(&self, vehicle: &Vehicle, frequency: Option<f64>) -> Result<ResolvedFlex> {
+        let mut notes = Vec::new();
+        let length = match self.length_m {
+            Some(l) => l,
+            None => {
+                let l = BodyFlex::default_length(vehicle.l_c);
+                notes.push(format!(
+                    "note: body length {} m (default 2 l_c + 6.8 m; body_flex.length_m to change)",
+                    crate::util::round_sig(l, 10)
+                ));
+                l
+            }
+        };
+        let bending_hz = match (self.bending_hz, self.ei_nm2, frequency) {
+            (Some(_), Some(ei), _) => {
+                return Err(Error::invalid("body_flex.ei_nm2", ei, "exactly one of bending_hz and ei_nm2, not both"))
+            }
+            (None, None, Some(f)) => f,
+            (None, None, None) => {
+                return Err(Error::invalid(
+                    "body_flex.bending_hz",
+                    "missing",
+                    "exactly one of bending_hz [Hz] and ei_nm2 [N m^2] in [body_flex]",
+                ))
+            }
+            (Some(f), None, _) if f == f64::INFINITY => return Ok((None, Vec::new())),
+            (Some(f), None, _) => f,
+            (None, Some(ei), _) => {
+                require_positive("body_flex.ei_nm2", ei)?;
+                require_positive("body_flex.length_m", length)?;
+                BodyFlex::bending_hz_from_ei(ei, vehicle.m_c, length)
+            }
+        };
+        let flex = BodyFlex {
+            length_m: length,
+            bending_hz,
+            damping_ratio: self.damping_ratio.unwrap_or(DEFAULT_DAMPING_RATIO),
+        }
+        .validated(vehicle.l_c)?;
+        if frequency.is_none() {
+            notes.extend(flex.warning().map(|w| format!("warning: {w}")));
+        }
+        Ok((Some(flex), notes))
+    }
+}
+
+/// The bending-mode flags of the command line (`--bending-hz`, `--bending-zeta`,
+/// `--body-length-m`), applied to every train of a run: they add a `[body_flex]` or override
+/// the keys of the train's own.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FlexOverrides {
+    /// `--bending-hz` [Hz] (`inf`: rigid).
+    pub bending_hz: Option<f64>,
+    /// `--bending-zeta` [-].
+    pub damping_ratio: Option<f64>,
+    /// `--body-length-m` [m].
+    pub length_m: Option<f64>,
+}
+
+impl FlexOverrides {
+    /// True when no flag is given.
+    pub fn is_empty(&self) -> bool {
+        *self == FlexOverrides::default()
+    }
+
+    /// The train with the flags applied, its [`Train::notes`] updated. Errors name the flag:
+    /// `--bending-zeta`/`--body-length-m` without a frequency (neither `--bending-hz` nor a
+    /// `[body_flex]` of the train), and values [`BodyFlex::validated`] refuses.
+    pub fn apply(&self, train: &Train) -> Result<Train> {
+        if self.is_empty() {
+            return Ok(train.clone());
+        }
+        let own = train.vehicle.flex;
+        let flag = |name: &str| match name {
+            "body_flex.bending_hz" => "--bending-hz".to_string(),
+            "body_flex.damping_ratio" => "--bending-zeta".to_string(),
+            "body_flex.length_m" => "--body-length-m".to_string(),
+            other => other.to_string(),
+        };
+        if let Some(f) = self.bending_hz {
+            if f.is_nan() || f <= 0.0 {
+                return Err(Error::invalid("--bending-hz", f, "a frequency > 0 Hz (inf: a rigid body)"));
+            }
+        }
+        if self.bending_hz.is_none() && own.is_none() {
+            let (name, value) = match (self.damping_ratio, self.length_m) {
+                (Some(z), _) => ("--bending-zeta", z),
+                (None, Some(l)) => ("--body-length-m", l),
+                (None, None) => unreachable!("not empty"),
+            };
+            return Err(Error::invalid(
+                name,
+                value,
+                format!(
+                    "only with a bending frequency: add --bending-hz F (or a [body_flex] table to the vehicle file of {})",
+                    train.key
+                ),
+            ));
+        }
+        let mut out = train.clone();
+        if self.bending_hz == Some(f64::INFINITY) {
+            out.vehicle.flex = None;
+            out.notes = Vec::new();
+            return Ok(out);
+        }
+        let mut notes: Vec<String> = Vec::new();
+        let length = match (self.length_m, own) {
+            (Some(l), _) => l,
+            (None, Some(f)) if self.bending_hz.is_none() => f.length_m,
+            (None, Some(f)) => {
+                notes.extend(train.notes.iter().filter(|n| n.starts_with("note: body length")).cloned());
+                f.length_m
+            }
+            (None, None) => {
+                let l = BodyFlex::default_length(train.vehicle.l_c);
+                notes.push(format!(
+                    "note: {} body length {} m (default 2 l_c + 6.8 m; --body-length-m to change)",
+                    train.key,
+                    crate::util::round_sig(l, 10)
+                ));
+                l
+            }
+        };
+        let flex = BodyFlex {
+            length_m: length,
+            bending_hz: self.bending_hz.or(own.map(|f| f.bending_hz)).expect("checked above"),
+            damping_ratio: self.damping_ratio.or(own.map(|f| f.damping_ratio)).unwrap_or(DEFAULT_DAMPING_RATIO),
+        }
+        .validated(train.vehicle.l_c)
+        .map_err(|e| match e {
+            Error::InvalidParameter { name, value, allowed } => {
+                Error::InvalidParameter { name: flag(&name), value, allowed }
+            }
+            other => other,
+        })?;
+        notes.extend(flex.warning().map(|w| format!("warning: {w}")));
+        out.vehicle.flex = Some(flex);
+        out.notes = notes;
+        Ok(out)
+    }
+}
+
 /// A train file as written.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -124,6 +312,9 @@ pub struct TrainFile {
     /// Optional absolute optimisation bounds.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bounds: Option<BoundsFile>,
+    /// Optional first vertical bending mode of the body (SPEC §9).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body_flex: Option<BodyFlexFile>,
 }
 
 /// A validated train.
@@ -141,6 +332,11 @@ pub struct Train {
     pub vehicle: Vehicle,
     /// Absolute optimisation bounds from the file, if any.
     pub bounds: BoundsFile,
+    /// Notes and warnings for the user about the input (`note: …`, `warning: …`; e.g. a
+    /// defaulted body length, an implausible bending frequency); the command line prints them
+    /// on stderr. Not part of the train's data.
+    #[serde(skip)]
+    pub notes: Vec<String>,
 }
 
 impl Train {
@@ -162,7 +358,9 @@ impl Train {
         })?;
         file.validate().map_err(|e| match e {
             Error::InvalidParameter { name, value, allowed } => {
-                let name = match key_line(text, &name) {
+                // The key's line, or its table's when the key is missing.
+                let line = key_line(text, &name).or_else(|| key_line(text, name.rsplit_once('.')?.0));
+                let name = match line {
                     Some(line) => format!("{source_name}, line {line}: {name}"),
                     None => format!("{source_name}: {name}"),
                 };
@@ -302,6 +500,11 @@ impl TrainFile {
             flex: None,
         }
         .validated()?;
+        let (flex, notes) = match &self.body_flex {
+            Some(b) => b.resolve(&vehicle, None)?,
+            None => (None, Vec::new()),
+        };
+        let vehicle = vehicle.with_flex(flex);
         if self.key.is_empty() || !self.key.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
             return Err(Error::invalid("key", &self.key, "a non-empty name of letters, digits, '-' or '_'"));
         }
@@ -312,6 +515,7 @@ impl TrainFile {
             note: self.note.clone(),
             vehicle,
             bounds,
+            notes,
         })
     }
 }

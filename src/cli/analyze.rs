@@ -1,7 +1,7 @@
 //! `rideopt analyze` (one train, one scenario, frequency domain) and `rideopt trains`: the
 //! arguments, the library calls and the output; the texts come from `report::analysis`.
 
-use super::{write_atomic, ScenarioArgs, TrainArgs};
+use super::{write_atomic, FlexArgs, ScenarioArgs, TrainArgs};
 use anyhow::Context;
 use clap::Args;
 use rideopt::config::Train;
@@ -17,6 +17,8 @@ pub struct AnalyzeArgs {
     train: TrainArgs,
     #[command(flatten)]
     scenario: ScenarioArgs,
+    #[command(flatten)]
+    flex: FlexArgs,
     /// Print one JSON object (SI units) instead of the readable report.
     #[arg(long)]
     json: bool,
@@ -40,7 +42,7 @@ pub fn scenario_for(train: &Train, args: &ScenarioArgs, box_lo: f64, box_hi: f64
 
 /// Runs `rideopt analyze`.
 pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
-    let train = args.train.load_one()?;
+    let train = args.flex.apply_one(args.train.load_one()?)?;
     let sc = scenario_for(&train, &args.scenario, 0.5, 2.0)?;
     let design = train.baseline();
     let e = evaluate(&design, &sc);

@@ -11,7 +11,7 @@ pub mod table;
 use anyhow::{bail, Context};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rideopt::config::{builtin_keys, Train};
+use rideopt::config::{builtin_keys, FlexOverrides, Train};
 use rideopt::excitation::spectrum::{TrackSpectrum, WavelengthBand};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -120,6 +120,46 @@ impl ScenarioArgs {
     /// The track spectrum (a known name, or a CSV file).
     pub fn spectrum(&self) -> anyhow::Result<TrackSpectrum> {
         track_spectrum(&self.track)
+    }
+}
+
+/// The flexible-body flags shared by analyze, optimize, table and simulate (SPEC §9); they add a
+/// `[body_flex]` to every train of the run or override its keys.
+#[derive(Debug, Clone, Args)]
+pub struct FlexArgs {
+    /// First vertical bending frequency of the car body alone [Hz] (inf: rigid); adds a
+    /// flexible body (SPEC §9) to every train.
+    #[arg(long, value_name = "F", allow_hyphen_values = true)]
+    pub bending_hz: Option<f64>,
+    /// Modal damping ratio of the bending mode [-] (default 0.02); needs a bending frequency.
+    #[arg(long, value_name = "Z", allow_hyphen_values = true)]
+    pub bending_zeta: Option<f64>,
+    /// Body length [m] (default 2 l_c + 6.8 m); needs a bending frequency.
+    #[arg(long, value_name = "L", allow_hyphen_values = true)]
+    pub body_length_m: Option<f64>,
+}
+
+impl FlexArgs {
+    /// The flags as the library's overrides.
+    pub fn overrides(&self) -> FlexOverrides {
+        FlexOverrides { bending_hz: self.bending_hz, damping_ratio: self.bending_zeta, length_m: self.body_length_m }
+    }
+
+    /// Applies the flags to every train and prints each train's notes and warnings on stderr.
+    pub fn apply(&self, trains: Vec<Train>) -> anyhow::Result<Vec<Train>> {
+        let o = self.overrides();
+        let trains = trains.iter().map(|t| o.apply(t)).collect::<rideopt::error::Result<Vec<_>>>()?;
+        for t in &trains {
+            for n in &t.notes {
+                eprintln!("{n}");
+            }
+        }
+        Ok(trains)
+    }
+
+    /// [`FlexArgs::apply`] to one train.
+    pub fn apply_one(&self, train: Train) -> anyhow::Result<Train> {
+        Ok(self.apply(vec![train])?.remove(0))
     }
 }
 

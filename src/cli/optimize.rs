@@ -4,7 +4,8 @@
 //! a rayon pool of `--jobs` threads, prints the report (or `--json`) and writes the results
 //! folder atomically.
 
-use super::{create_out_dir, progress_bar, timestamp, track_spectrum, write_atomic, ScenarioArgs, TrainArgs};
+use super::{create_out_dir, progress_bar, timestamp, track_spectrum, write_atomic, FlexArgs, ScenarioArgs, TrainArgs,
+};
 use anyhow::{bail, Context};
 use clap::Args;
 use rayon::prelude::*;
@@ -25,6 +26,8 @@ pub struct OptimizeArgs {
     train: TrainArgs,
     #[command(flatten)]
     scenario: ScenarioArgs,
+    #[command(flatten)]
+    flex: FlexArgs,
     /// Objective: wz (Sperling, PSD form), wz-seed, iso2631 (Wk; see --weighting) or a-rms.
     #[arg(long, default_value = "wz")]
     objective: String,
@@ -124,7 +127,7 @@ fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
         &args.constrain,
         args.constrained,
     )?;
-    let trains = args.train.load()?;
+    let trains = args.flex.apply(args.train.load()?)?;
     let band = args.scenario.band()?;
     let tracks = match &args.tracks {
         Some(list) => list.iter().map(|t| track_spectrum(t.trim())).collect::<anyhow::Result<Vec<_>>>()?,

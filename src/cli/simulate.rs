@@ -3,7 +3,7 @@
 //! synthetic track, measured profile), and the seed paper's experiment in `results/seed-paper/`.
 //! The texts, JSON values and plots come from `report::simulate` and `report::reproduce`.
 
-use super::{create_out_dir, read_file, timestamp, write_atomic, ScenarioArgs, TrainArgs};
+use super::{create_out_dir, read_file, timestamp, write_atomic, FlexArgs, ScenarioArgs, TrainArgs};
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use rideopt::comfort::time_domain::{step_metrics, TimeIndexer};
@@ -37,6 +37,8 @@ pub struct SimulateArgs {
     dt: f64,
     #[command(flatten)]
     scenario: ScenarioArgs,
+    #[command(flatten)]
+    flex: FlexArgs,
     /// Seed of the random input and of the track synthesis.
     #[arg(long, value_name = "N", default_value_t = 0)]
     seed: u64,
@@ -86,7 +88,7 @@ fn parse_input(s: &str, seed: u64) -> anyhow::Result<InputKind> {
 
 /// Runs `rideopt simulate`.
 pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<()> {
-    let train = args.train.load_one()?;
+    let train = args.flex.apply_one(args.train.load_one()?)?;
     let v = &train.vehicle;
     let kind = parse_input(&args.input, args.seed)?;
     let dt = args.dt;

@@ -5,7 +5,7 @@
 //! threads with a progress bar, and writes table.csv, table.md, table.json and one SVG per
 //! train.
 
-use super::{progress_bar, read_file, track_spectrum, write_atomic};
+use super::{progress_bar, read_file, track_spectrum, write_atomic, FlexArgs};
 use anyhow::{bail, Context};
 use clap::Args;
 use rideopt::config::Train;
@@ -20,6 +20,8 @@ pub struct TableArgs {
     /// Trains: `all` or a comma-separated list of keys (or vehicle TOML files).
     #[arg(long, default_value = "all", value_name = "all|K1,K2,..")]
     pub trains: String,
+    #[command(flatten)]
+    pub flex: FlexArgs,
     /// Design variables, any subset of k1z,c1z,k2z,c2z.
     #[arg(long, default_value = "c1z,c2z")]
     pub vars: String,
@@ -100,6 +102,7 @@ pub fn run_table(args: &TableArgs) -> anyhow::Result<()> {
             })
             .collect::<anyhow::Result<Vec<_>>>()?
     };
+    let trains = args.flex.apply(trains)?;
     let vars = Var::parse_list(&args.vars).context("--vars")?;
     let objective = Objective::parse(&args.objective, args.weighting.as_deref())?;
     let point = Point::parse(&args.point)?;

@@ -578,6 +578,7 @@ pub fn resolved_config_toml(run: &Run) -> crate::Result<String> {
             Some(FactorsFile { k1z: Some(f.k1z), c1z: Some(f.c1z), k2z: Some(f.k2z), c2z: Some(f.c2z) })
         },
         bounds: if t.bounds == BoundsFile::default() { None } else { Some(t.bounds) },
+        body_flex: crate::config::BodyFlexFile::of(v.flex),
     };
     let p = run.problem;
     let scen: Vec<Value> = p
