@@ -13,7 +13,9 @@ use clap::Args;
 use rideopt::config::Train;
 use rideopt::excitation::spectrum::TrackSpectrum;
 use rideopt::report::analysis::scenario_warnings;
-use rideopt::report::sweep::{heatmap_name, heatmap_svg, pareto_svg, write_best_csv, write_pareto_csv};
+use rideopt::report::sweep::{
+    heatmap_name, heatmap_svg, pareto_svg, speed_heatmap_name, speed_heatmap_svg, write_best_csv, write_pareto_csv,
+};
 use rideopt::sweep::post::{Outcome, PostProcessor, ScenarioSummary};
 use rideopt::sweep::rows::{BatchPart, Manifest, PreparedScenario, RowScan, RunStatus};
 use rideopt::sweep::{Plan, Resolver, Shard};
@@ -185,9 +187,13 @@ impl<'a> Post<'a> {
 
     /// Writes best.csv, pareto.csv and pareto.svg.
     fn finish(mut self) -> anyhow::Result<()> {
+        let speed_heat = self.pp.take_speed_heat();
         let last = std::mem::replace(&mut self.pp, PostProcessor::new(self.plan)).finish();
         self.keep(last)?;
         let (plan, dir, summaries) = (self.plan, &self.dir, &self.summaries);
+        if let Some(h) = &speed_heat {
+            write_atomic(&dir.join(speed_heatmap_name(plan)), speed_heatmap_svg(plan, h)?.as_bytes())?;
+        }
         let mut buf = Vec::new();
         write_best_csv(&mut buf, plan, summaries)?;
         write_atomic(&dir.join("best.csv"), &buf)?;
@@ -201,7 +207,13 @@ impl<'a> Post<'a> {
         }
         eprintln!(
             "best.csv, pareto.csv, pareto.svg{} written to {}",
-            if plan.is_two_variable_grid() { " and heat maps" } else { "" },
+            if plan.is_two_variable_grid() {
+                " and heat maps"
+            } else if speed_heat.is_some() {
+                " and the heat map over speed"
+            } else {
+                ""
+            },
             dir.display()
         );
         Ok(())
@@ -350,6 +362,9 @@ impl rideopt::sweep::Progress for Bar<'_> {
 /// Runs `rideopt sweep`.
 pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     let (plan, text) = load_plan(&args.plan)?;
+    for n in &plan.notes {
+        eprintln!("{n}");
+    }
     let shard = match &args.shard {
         Some(s) => Shard::parse(s)?,
         None => Shard::ALL,

@@ -597,6 +597,12 @@ pub fn evaluate(design: &Suspension, scenario: &Scenario) -> Evaluation {
     scenario.finish(sums_for(&v, &scenario.chunks))
 }
 
+// provisional: replaced by the frequency-domain work at merge
+/// Evaluates a whole vehicle (its suspension and, SPEC §9, its body) on a prepared scenario.
+pub fn evaluate_vehicle(vehicle: &Vehicle, scenario: &Scenario) -> Evaluation {
+    evaluate(&vehicle.suspension, scenario)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

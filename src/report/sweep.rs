@@ -197,15 +197,71 @@ fn edges(v: &[f64], scale: Scale) -> Vec<f64> {
 /// The heat map of the objective over a two-variable grid (one scenario), with the best grid
 /// point marked and a colour bar.
 pub fn heatmap_svg(plan: &Plan, sum: &ScenarioSummary, heat: &Heat) -> Result<String> {
-    let fail = |e: String| Error::Unsupported(format!("SVG rendering failed: {e}"));
     let (vx, vy) = (&plan.vars[0], &plan.vars[1]);
+    let obj = plan.objective.name();
+    let title =
+        format!("{obj} at {}: {}", plan.rank_points[0].name(), scenario_fields(plan, sum.scenario).replace(',', " "));
+    let desc = |v: &DesignVar| {
+        format!("{} [{}]{}", v.name(), v.var.unit(), if v.scale == Scale::Log { ", log scale" } else { "" })
+    };
+    let best = sum.best.first().and_then(|b| b.first()).map(|c| (c.values[0], c.values[1]));
+    let axes = HeatAxes { title, x: desc(vx), y: desc(vy), x_scale: vx.scale, y_scale: vy.scale, bar: obj.to_string() };
+    draw_heat(&axes, heat, best, "(x: best)")
+}
+
+/// The heat map of the objective over (the one variable × speed) of a grid plan with one train,
+/// one track and several speeds ([`Plan::is_var_speed_grid`]): `heat.x` the variable's grid
+/// values, `heat.y` the speeds [km/h] in plan order. The lowest value at each speed is marked.
+pub fn speed_heatmap_svg(plan: &Plan, heat: &Heat) -> Result<String> {
+    let v = &plan.vars[0];
+    let point = plan.rank_points[0].name();
+    let obj = plan.objective.name();
+    let label = if obj == "wz" { format!("Sperling W_z at {point} [-]") } else { format!("{obj} at {point}") };
+    let title = format!("{label}: {} on {}", plan.trains[0].key, plan.tracks[0].0);
+    let x = format!("{} [{}]{}", v.name(), v.var.unit(), if v.scale == Scale::Log { ", log scale" } else { "" });
+    let axes =
+        HeatAxes { title, x, y: "speed [km/h]".into(), x_scale: v.scale, y_scale: Scale::Linear, bar: label.clone() };
+    let mut marks = Vec::new();
+    for (j, &speed) in heat.y.iter().enumerate() {
+        let best = (0..heat.x.len())
+            .filter(|&i| heat.z[i * heat.y.len() + j].is_finite())
+            .min_by(|&a, &b| heat.z[a * heat.y.len() + j].total_cmp(&heat.z[b * heat.y.len() + j]));
+        marks.extend(best.map(|i| (heat.x[i], speed)));
+    }
+    draw_heat_marks(&axes, heat, &marks, 4, "(x: lowest per speed)")
+}
+
+/// Titles and scales of a heat map.
+struct HeatAxes {
+    title: String,
+    x: String,
+    y: String,
+    x_scale: Scale,
+    y_scale: Scale,
+    bar: String,
+}
+
+fn draw_heat(axes: &HeatAxes, heat: &Heat, best: Option<(f64, f64)>, bar_caption: &str) -> Result<String> {
+    draw_heat_marks(axes, heat, best.as_slice(), 8, bar_caption)
+}
+
+/// Draws `heat` (cells centred on its grid values, colour bar on the right), a red cross of
+/// `size` px at each of `marks`.
+fn draw_heat_marks(
+    axes: &HeatAxes,
+    heat: &Heat,
+    marks: &[(f64, f64)],
+    size: i32,
+    bar_caption: &str,
+) -> Result<String> {
+    let fail = |e: String| Error::Unsupported(format!("SVG rendering failed: {e}"));
     // Drawn in the plan's coordinates (ln x on a log scale), ticks labelled with the values.
     let to = |scale: Scale| move |x: f64| if scale == Scale::Log { x.ln() } else { x };
     let back = |scale: Scale| move |t: f64| if scale == Scale::Log { t.exp() } else { t };
-    let (tx, ty) = (to(vx.scale), to(vy.scale));
-    let (bx, by) = (back(vx.scale), back(vy.scale));
-    let ex: Vec<f64> = edges(&heat.x, vx.scale).into_iter().map(tx).collect();
-    let ey: Vec<f64> = edges(&heat.y, vy.scale).into_iter().map(ty).collect();
+    let (tx, ty) = (to(axes.x_scale), to(axes.y_scale));
+    let (bx, by) = (back(axes.x_scale), back(axes.y_scale));
+    let ex: Vec<f64> = edges(&heat.x, axes.x_scale).into_iter().map(tx).collect();
+    let ey: Vec<f64> = edges(&heat.y, axes.y_scale).into_iter().map(ty).collect();
     let finite: Vec<f64> = heat.z.iter().copied().filter(|z| z.is_finite()).collect();
     let lo = finite.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -216,28 +272,21 @@ pub fn heatmap_svg(plan: &Plan, sum: &ScenarioSummary, heat: &Heat) -> Result<St
     } else {
         (0.0, 1.0)
     };
-    let obj = plan.objective.name();
-    let title =
-        format!("{obj} at {}: {}", plan.rank_points[0].name(), scenario_fields(plan, sum.scenario).replace(',', " "));
-    let desc = |v: &DesignVar| {
-        format!("{} [{}]{}", v.name(), v.var.unit(), if v.scale == Scale::Log { ", log scale" } else { "" })
-    };
-    let (xd, yd) = (desc(vx), desc(vy));
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, (840, 640)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
         let (main, bar) = root.split_horizontally(710);
         let mut ctx = ChartBuilder::on(&main)
-            .caption(&title, ("sans-serif", 16))
+            .caption(&axes.title, ("sans-serif", 16))
             .margin(12)
             .x_label_area_size(45)
             .y_label_area_size(70)
             .build_cartesian_2d(ex[0]..ex[ex.len() - 1], ey[0]..ey[ey.len() - 1])
             .map_err(|e| fail(e.to_string()))?;
         ctx.configure_mesh()
-            .x_desc(xd.as_str())
-            .y_desc(yd.as_str())
+            .x_desc(axes.x.as_str())
+            .y_desc(axes.y.as_str())
             .x_labels(7)
             .y_labels(9)
             .x_label_formatter(&|v| tick(bx(*v)))
@@ -255,12 +304,12 @@ pub fn heatmap_svg(plan: &Plan, sum: &ScenarioSummary, heat: &Heat) -> Result<St
             }
         }
         ctx.draw_series(rects).map_err(|e| fail(e.to_string()))?;
-        if let Some(c) = sum.best.first().and_then(|b| b.first()) {
-            ctx.draw_series(std::iter::once(Cross::new((tx(c.values[0]), ty(c.values[1])), 8, RED.stroke_width(2))))
+        for &(x, y) in marks {
+            ctx.draw_series(std::iter::once(Cross::new((tx(x), ty(y)), size, RED.stroke_width(2))))
                 .map_err(|e| fail(e.to_string()))?;
         }
         let mut cb = ChartBuilder::on(&bar)
-            .caption("(x: best)", ("sans-serif", 12))
+            .caption(bar_caption, ("sans-serif", 12))
             .margin_top(14)
             .margin_bottom(57)
             .margin_right(4)
@@ -275,7 +324,7 @@ pub fn heatmap_svg(plan: &Plan, sum: &ScenarioSummary, heat: &Heat) -> Result<St
             .y_labels(8)
             .y_label_formatter(&|v| format!("{v:.3}"))
             .label_style(("sans-serif", 13))
-            .y_desc(obj)
+            .y_desc(axes.bar.as_str())
             .draw()
             .map_err(|e| fail(e.to_string()))?;
         let n = 100;
@@ -287,6 +336,14 @@ pub fn heatmap_svg(plan: &Plan, sum: &ScenarioSummary, heat: &Heat) -> Result<St
         root.present().map_err(|e| fail(e.to_string()))?;
     }
     Ok(out)
+}
+
+/// File name of the (variable × speed) heat map: `heatmap-<train>-<track>-<var>-speed.svg`.
+pub fn speed_heatmap_name(plan: &Plan) -> String {
+    let clean = |x: &str| {
+        x.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' }).collect::<String>()
+    };
+    format!("heatmap-{}-{}-{}-speed.svg", clean(&plan.trains[0].key), clean(&plan.tracks[0].0), plan.vars[0].name())
 }
 
 /// File name of a scenario's heat map.

@@ -5,7 +5,7 @@
 //! vocabulary) and how a ranking [`Point`] reads them.
 //!
 //! Column order (format 1): `case_id, train, speed_kmh, track`, the design variables
-//! (canonical order k1z, c1z, k2z, c2z, only those the plan varies), `wz` (centre), `status`,
+//! (canonical order k1z, c1z, k2z, c2z, bending_hz, only those the plan varies), `wz` (centre), `status`,
 //! then every other index at every point (points centre, front, rear; indices in [`Index::ALL`]
 //! order; `wz` at the centre already placed), the two rms secondary strokes, the four rms
 //! primary strokes and the four 3σ wheel-load ratios.
@@ -14,6 +14,69 @@ use crate::error::{Error, Result};
 use crate::evaluate::{Evaluation, PointIndices, POINT_NAMES};
 use crate::optimize::{Aggregate, Point, Var};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+/// A quantity a sweep varies: a suspension design variable or the body's bending frequency
+/// (SPEC §9, `[vars.bending_hz]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Param {
+    /// k1z, c1z, k2z or c2z.
+    Suspension(Var),
+    /// The free–free first bending frequency of the body alone f_b [Hz].
+    BendingHz,
+}
+
+impl Param {
+    /// Every parameter in canonical order: k1z, c1z, k2z, c2z, bending_hz.
+    pub const ALL: [Param; 5] = [
+        Param::Suspension(Var::K1z),
+        Param::Suspension(Var::C1z),
+        Param::Suspension(Var::K2z),
+        Param::Suspension(Var::C2z),
+        Param::BendingHz,
+    ];
+
+    /// Name as in plans and cases.csv.
+    pub fn name(self) -> &'static str {
+        match self {
+            Param::Suspension(v) => v.name(),
+            Param::BendingHz => "bending_hz",
+        }
+    }
+
+    /// SI unit.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Param::Suspension(v) => v.unit(),
+            Param::BendingHz => "Hz",
+        }
+    }
+
+    /// Position in [`Param::ALL`] (the suspension variables' own index, 4 for bending_hz).
+    pub fn slot(self) -> usize {
+        match self {
+            Param::Suspension(v) => v.index(),
+            Param::BendingHz => 4,
+        }
+    }
+
+    /// The suspension variable, if this is one.
+    pub fn suspension(self) -> Option<Var> {
+        match self {
+            Param::Suspension(v) => Some(v),
+            Param::BendingHz => None,
+        }
+    }
+}
+
+/// Serialized as its name (`k1z` … `c2z` as [`Var`] writes them, `bending_hz`).
+impl Serialize for Param {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            Param::Suspension(v) => v.serialize(s),
+            Param::BendingHz => s.serialize_str("bending_hz"),
+        }
+    }
+}
 
 /// Version of the cases.csv layout (part of the manifest).
 pub const FORMAT_VERSION: u32 = 1;
@@ -135,7 +198,7 @@ pub enum Kind {
         /// Position among the plan's variables.
         k: usize,
         /// The variable.
-        var: Var,
+        var: Param,
     },
     /// `index` at body point `point` (into [`POINT_NAMES`]).
     Index {
@@ -165,8 +228,11 @@ impl Kind {
             Kind::CaseId => vec![("case_id", "stable id: scenario_index * designs_per_scenario + design_index")],
             Kind::Train | Kind::Track => vec![],
             Kind::Speed => vec![("speed_kmh", "km/h")],
-            Kind::Var { var: Var::K1z | Var::K2z, .. } => vec![("k1z, k2z", "N/m")],
-            Kind::Var { var: Var::C1z | Var::C2z, .. } => vec![("c1z, c2z", "N s/m")],
+            Kind::Var { var: Param::Suspension(Var::K1z | Var::K2z), .. } => vec![("k1z, k2z", "N/m")],
+            Kind::Var { var: Param::Suspension(Var::C1z | Var::C2z), .. } => vec![("c1z, c2z", "N s/m")],
+            Kind::Var { var: Param::BendingHz, .. } => {
+                vec![("bending_hz", "Hz, free-free first bending frequency of the car body alone (SPEC 9)")]
+            }
             Kind::Index { point: 0, index: Index::Wz } => {
                 vec![("wz", "Sperling Wz, PSD form (SPEC 3.1), body centre")]
             }
@@ -241,7 +307,7 @@ pub struct Layout {
 
 impl Layout {
     /// The layout of a plan varying `vars` (canonical order).
-    pub fn new(vars: &[Var]) -> Layout {
+    pub fn new(vars: &[Param]) -> Layout {
         let mut kinds = vec![Kind::CaseId, Kind::Train, Kind::Speed, Kind::Track];
         kinds.extend(vars.iter().enumerate().map(|(k, &var)| Kind::Var { k, var }));
         kinds.push(Kind::Index { point: 0, index: Index::Wz });
@@ -356,10 +422,11 @@ impl Layout {
     }
 
     /// The manifest's `units`: what each column means, with units. It covers every column of
-    /// the format (all four design variables), whichever variables a plan varies.
-    pub fn units_json() -> serde_json::Value {
+    /// the format (all four design variables, and `bending_hz` when `bending` — a plan varying
+    /// it), whichever variables a plan varies.
+    pub fn units_json(bending: bool) -> serde_json::Value {
         let mut m = serde_json::Map::new();
-        for c in Layout::new(&Var::ALL).columns {
+        for c in Layout::new(&Param::ALL[..if bending { 5 } else { 4 }]).columns {
             for (k, v) in c.kind.notes() {
                 m.insert(k.into(), v.into());
             }
@@ -376,7 +443,7 @@ mod tests {
     fn the_table_gives_the_format_1_header_and_positions() {
         // The format-1 header as documented in the module docs and ARCHITECTURE.md, written
         // out by hand for a plan varying c1z and c2z.
-        let l = Layout::new(&[Var::C1z, Var::C2z]);
+        let l = Layout::new(&[Param::Suspension(Var::C1z), Param::Suspension(Var::C2z)]);
         let mut want = vec!["case_id,train,speed_kmh,track,c1z,c2z,wz,status".to_string()];
         for p in ["centre", "front", "rear"] {
             for i in ["wz", "wz_seed", "a_rms", "aw_sperling", "aw_wk", "aw_wb"] {

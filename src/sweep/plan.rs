@@ -5,24 +5,30 @@
 //! `case_id = scenario_index · designs + design_index`, scenarios ordered train, speed, track
 //! (as listed in the plan), so a run prepares each scenario once and the scenario changes only
 //! every `designs` cases. Designs: for `grid`, the full factorial with the last variable
-//! varying fastest, variables in the fixed order k1z, c1z, k2z, c2z (whatever the order in the
-//! file); for `lhs` and `sobol`, point `design_index` of the sample. The same designs are used
-//! for every scenario. Bounds are in SI; `log` spaces the points evenly in ln x.
+//! varying fastest, variables in the fixed order k1z, c1z, k2z, c2z, bending_hz (whatever the
+//! order in the file); for `lhs` and `sobol`, point `design_index` of the sample. The same
+//! designs are used for every scenario. Bounds are in SI; `log` spaces the points evenly in ln x.
+//!
+//! Flexible body (SPEC §9): a `[body_flex]` table (the keys of a vehicle file's) gives every
+//! train of the plan that body; `[vars.bending_hz]` varies its bending frequency like a design
+//! variable (then the table may leave out `bending_hz`/`ei_nm2`, and a train's own
+//! `[body_flex]` is enough). The trains' bodies are part of the canonical plan, so the hash
+//! changes with them; a rigid plan's canonical JSON is as before.
 //!
 //! The plan hash is SHA-256 of the canonical plan: the validated plan as compact JSON with the
 //! variables in canonical order and every train resolved to its parameters (and tabulated
 //! spectra to their rows), so formatting, comments and key order do not change it, but any
 //! value that changes a row does.
 
-use super::layout::{Index, Layout};
+use super::layout::{Index, Layout, Param};
 use super::lhs::LatinHypercube;
 use super::sobol::Sobol;
-use crate::config::{builtin_keys, Train};
+use crate::config::{builtin_keys, BodyFlexFile, Train};
 use crate::error::{Error, Result};
 use crate::evaluate::ScenarioSpec;
 use crate::excitation::spectrum::{TrackSpectrum, WavelengthBand};
 use crate::model::Suspension;
-use crate::optimize::{Point, Var};
+use crate::optimize::Point;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
@@ -126,6 +132,9 @@ pub struct PlanFile {
     /// Scenario variables.
     #[serde(default)]
     pub scenario: ScenarioFile,
+    /// The flexible body of every train of the plan (SPEC §9).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body_flex: Option<BodyFlexFile>,
 }
 
 fn default_seed() -> u64 {
@@ -147,7 +156,7 @@ fn points_de<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<Option<Vec<
 #[derive(Debug, Clone, PartialEq)]
 pub struct DesignVar {
     /// The variable.
-    pub var: Var,
+    pub var: Param,
     /// Lower bound [SI].
     pub min: f64,
     /// Upper bound [SI].
@@ -165,7 +174,7 @@ impl Serialize for DesignVar {
         use serde::ser::SerializeStruct;
         let mut st = s.serialize_struct("DesignVar", 6)?;
         st.serialize_field("name", &self.var)?;
-        st.serialize_field("slot", &self.var.index())?;
+        st.serialize_field("slot", &self.var.slot())?;
         st.serialize_field("min", &self.min)?;
         st.serialize_field("max", &self.max)?;
         st.serialize_field("scale", &self.scale)?;
@@ -175,7 +184,7 @@ impl Serialize for DesignVar {
 }
 
 impl DesignVar {
-    /// Name: k1z, c1z, k2z or c2z.
+    /// Name: k1z, c1z, k2z, c2z or bending_hz.
     pub fn name(&self) -> &'static str {
         self.var.name()
     }
@@ -237,6 +246,9 @@ pub struct Plan {
     pub objective: Index,
     /// Best designs kept per scenario and point.
     pub best: usize,
+    /// Notes and warnings for the user (`note: …`, `warning: …`): defaulted body lengths,
+    /// implausible bending frequencies.
+    pub notes: Vec<String>,
     sampler: Sampler,
     layout: Layout,
     canonical: String,
@@ -345,13 +357,13 @@ impl Plan {
         // Variables.
         let mut vars: Vec<DesignVar> = Vec::new();
         for name in file.vars.keys() {
-            if !Var::ALL.iter().any(|v| v.name() == name) {
+            if !Param::ALL.iter().any(|v| v.name() == name) {
                 return Err(err(
                     &format!("vars.{name}"),
                     Error::UnknownName {
                         kind: "design variable".into(),
                         name: name.clone(),
-                        known: Var::ALL.map(Var::name).join(", "),
+                        known: Param::ALL.map(Param::name).join(", "),
                     },
                 ));
             }
@@ -359,10 +371,10 @@ impl Plan {
         if file.vars.is_empty() {
             return Err(err(
                 "vars",
-                Error::invalid("vars", "none", "at least one [vars.NAME] table (k1z, c1z, k2z, c2z)"),
+                Error::invalid("vars", "none", "at least one [vars.NAME] table (k1z, c1z, k2z, c2z, bending_hz)"),
             ));
         }
-        for var in Var::ALL {
+        for var in Param::ALL {
             let name = var.name();
             let Some(v) = file.vars.get(name) else { continue };
             let here = format!("vars.{name}");
@@ -390,6 +402,53 @@ impl Plan {
                 (_, None) => file.points,
             };
             vars.push(DesignVar { var, min: v.min, max: v.max, scale: v.scale, points });
+        }
+        // The flexible body: the plan's table for every train, the bending frequency as a variable.
+        let bending = vars.iter().find(|v| v.var == Param::BendingHz).cloned();
+        let mut notes = Vec::new();
+        if let Some(b) = &file.body_flex {
+            for t in trains.iter_mut() {
+                let (flex, n) = b.resolve(&t.vehicle, bending.as_ref().map(|v| v.min)).map_err(|e| {
+                    let needle = match &e {
+                        Error::InvalidParameter { name, .. } => name.rsplit('.').next().unwrap_or("body_flex").to_string(),
+                        _ => "body_flex".to_string(),
+                    };
+                    (needle, e)
+                })?;
+                t.vehicle = t.vehicle.with_flex(flex);
+                t.notes = n;
+            }
+        }
+        if let Some(b) = &bending {
+            if let Some(t) = trains.iter().find(|t| t.vehicle.flex.is_none()) {
+                return Err(err(
+                    "vars.bending_hz",
+                    Error::invalid(
+                        "vars.bending_hz",
+                        format!("min = {}, max = {}", b.min, b.max),
+                        format!(
+                            "only for a flexible body: add a [body_flex] table to the plan (train {} is rigid)",
+                            t.key
+                        ),
+                    ),
+                ));
+            }
+            // The body at the range's lower end, so the trains' canonical data do not depend on
+            // the file's bending_hz (every case replaces it).
+            for t in trains.iter_mut() {
+                let f = t.vehicle.flex.expect("checked above");
+                t.vehicle = t.vehicle.with_flex(Some(crate::model::flex::BodyFlex { bending_hz: b.min, ..f }));
+            }
+            let probe = crate::model::flex::BodyFlex { bending_hz: b.min, length_m: 1.0, damping_ratio: 0.02 };
+            let high = crate::model::flex::BodyFlex { bending_hz: b.max, ..probe };
+            for w in [probe.warning(), high.warning()].into_iter().flatten() {
+                notes.push(format!("warning: vars.bending_hz: {w}"));
+            }
+        }
+        for t in &trains {
+            for n in &t.notes {
+                notes.push(format!("{n} [train {}]", t.key));
+            }
         }
         // Designs per scenario.
         let designs = match file.method {
@@ -483,7 +542,7 @@ impl Plan {
         if total.is_none() {
             return Err(err("points", too_big));
         }
-        let vars_of: Vec<Var> = vars.iter().map(|v| v.var).collect();
+        let vars_of: Vec<Param> = vars.iter().map(|v| v.var).collect();
         let mut plan = Plan {
             file,
             trains,
@@ -495,6 +554,7 @@ impl Plan {
             rank_points,
             objective,
             best,
+            notes,
             sampler,
             layout: Layout::new(&vars_of),
             canonical: String::new(),
@@ -590,7 +650,9 @@ impl Plan {
     pub fn design(&self, s: usize, values: &[f64]) -> Suspension {
         let mut a = self.trains[self.scenarios[s].train].baseline().to_array();
         for (v, x) in self.vars.iter().zip(values) {
-            a[v.var.index()] = *x;
+            if let Some(var) = v.var.suspension() {
+                a[var.index()] = *x;
+            }
         }
         Suspension::from_array(a)
     }
@@ -602,8 +664,10 @@ impl Plan {
         let base = self.trains[sc.train].baseline().to_array();
         let (mut lo, mut hi) = (1.0f64, 1.0f64);
         for v in &self.vars {
-            lo = lo.min(v.min / base[v.var.index()]);
-            hi = hi.max(v.max / base[v.var.index()]);
+            if let Some(var) = v.var.suspension() {
+                lo = lo.min(v.min / base[var.index()]);
+                hi = hi.max(v.max / base[var.index()]);
+            }
         }
         if hi <= lo {
             hi = lo * 1.000_001;
@@ -614,8 +678,24 @@ impl Plan {
             band: self.band,
             box_lo: lo,
             box_hi: hi,
-            bending_hz_range: None,
+            bending_hz_range: self.bending_var().map(|v| (v.min, v.max)),
         }
+    }
+
+    /// The `[vars.bending_hz]` variable, when the plan varies the bending frequency.
+    pub fn bending_var(&self) -> Option<&DesignVar> {
+        self.vars.iter().find(|v| v.var == Param::BendingHz)
+    }
+
+    /// The vehicle of case `values` on scenario `s`: the train's with the case's suspension and,
+    /// when the plan varies it, the case's bending frequency (SPEC §9).
+    pub fn vehicle(&self, s: usize, values: &[f64]) -> crate::model::Vehicle {
+        let mut v = self.train_of(s).vehicle.clone();
+        v.suspension = self.design(s, values);
+        if let Some(k) = self.vars.iter().position(|x| x.var == Param::BendingHz) {
+            v.flex = v.flex.map(|f| crate::model::flex::BodyFlex { bending_hz: values[k], ..f });
+        }
+        v
     }
 
     /// The train of scenario `s`.
@@ -631,6 +711,16 @@ impl Plan {
     /// The column table of this plan's cases.csv.
     pub fn layout(&self) -> &Layout {
         &self.layout
+    }
+
+    /// True for a grid over one variable with one train, one track and several speeds (the
+    /// heat map over variable × speed).
+    pub fn is_var_speed_grid(&self) -> bool {
+        self.file.method == Method::Grid
+            && self.vars.len() == 1
+            && self.trains.len() == 1
+            && self.tracks.len() == 1
+            && self.scenarios.len() > 1
     }
 
     /// True for a grid over exactly two variables (heat maps).

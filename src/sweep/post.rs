@@ -3,7 +3,9 @@
 //! objective, the Pareto front of the objective against the largest rms secondary stroke
 //! (both minimised), a thinned sample of all designs for the scatter plot, and for
 //! two-variable grids the objective on the grid (thinned to at most [`HEAT_MAX`] points per
-//! axis) for the heat map. Failed cases are counted and left out.
+//! axis) for the heat map; for a one-variable grid over several speeds (one train, one track)
+//! the objective over (variable × speed) for the speed heat map. Failed cases are counted and
+//! left out.
 
 use super::layout::{rank_value, Layout};
 pub use super::outcome::{Outcome, MAX_RANK};
@@ -104,6 +106,9 @@ pub struct PostProcessor<'a> {
     heat_stride: [u64; 2],
     sample_stride: u64,
     line: usize,
+    /// The (variable × speed) map of a [`Plan::is_var_speed_grid`] plan, over all scenarios.
+    speed_heat: Option<Heat>,
+    speed_stride: u64,
 }
 
 impl<'a> PostProcessor<'a> {
@@ -115,6 +120,14 @@ impl<'a> PostProcessor<'a> {
         } else {
             [1, 1]
         };
+        let speed_stride = stride(plan.vars[0].points);
+        let speed_heat = plan.is_var_speed_grid().then(|| {
+            let v = &plan.vars[0];
+            let x: Vec<f64> = (0..v.points).step_by(speed_stride as usize).map(|i| v.grid_value(i)).collect();
+            let y: Vec<f64> = plan.scenarios.iter().map(|s| s.speed_kmh).collect();
+            let z = vec![f64::NAN; x.len() * y.len()];
+            Heat { x, y, z }
+        });
         PostProcessor {
             plan,
             layout: plan.layout(),
@@ -122,6 +135,8 @@ impl<'a> PostProcessor<'a> {
             heat_stride,
             sample_stride: (plan.designs / SAMPLE_MAX).max(1),
             line: 1,
+            speed_heat,
+            speed_stride,
         }
     }
 
@@ -194,6 +209,11 @@ impl<'a> PostProcessor<'a> {
                 continue;
             }
             if r == 0 {
+                if let Some(h) = &mut self.speed_heat {
+                    if d % self.speed_stride == 0 {
+                        h.z[(d / self.speed_stride) as usize * h.y.len() + s] = obj;
+                    }
+                }
                 if d % self.sample_stride == 0 {
                     cur.sample.push((obj, o.stroke));
                 }
@@ -220,6 +240,12 @@ impl<'a> PostProcessor<'a> {
             pareto_insert(&mut cur.front[r], c);
         }
         done
+    }
+
+    /// Takes the (variable × speed) map of a [`Plan::is_var_speed_grid`] plan (`None` for
+    /// other plans, or when taken already).
+    pub fn take_speed_heat(&mut self) -> Option<Heat> {
+        self.speed_heat.take()
     }
 
     /// The last scenario's summary.

@@ -14,7 +14,7 @@ use super::layout::{Layout, FORMAT_VERSION};
 use super::outcome::Outcome;
 use super::plan::{Method, Plan, Shard};
 use crate::error::{Error, Result};
-use crate::evaluate::{evaluate, Evaluation, Scenario};
+use crate::evaluate::{evaluate, evaluate_vehicle, Evaluation, Scenario};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -102,8 +102,13 @@ pub fn format_row(
             Outcome::failed(case_id)
         }
         Ok(sc) => {
-            let design = plan.design(s, values);
-            let e = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| evaluate(&design, sc)));
+            let e = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                if plan.train_of(s).vehicle.flex.is_some() {
+                    evaluate_vehicle(&plan.vehicle(s, values), sc)
+                } else {
+                    evaluate(&plan.design(s, values), sc)
+                }
+            }));
             match e {
                 Ok(e) => {
                     let status = if e.is_finite() { "ok" } else { "failed: non-finite output" };
@@ -442,7 +447,7 @@ impl Manifest {
             shard_rule: SHARD_RULE.into(),
             cases: [r.start, r.end],
             columns: plan.layout().names(),
-            units: Layout::units_json(),
+            units: Layout::units_json(plan.bending_var().is_some()),
             float_format: "shortest round-trip decimal (Ryu via serde_json: 300.0, 0.0012, 1.5e-7; NaN/inf for failed outputs), SI units".into(),
             status: RunStatus::Running,
             completed_cases: 0,
