@@ -599,6 +599,46 @@ mod tests {
     }
 
     #[test]
+    fn body_flex_table_resolves_with_its_defaults_and_ei() {
+        let t = Train::builtin("thalys").unwrap();
+        let file = BodyFlexFile { bending_hz: Some(10.0), ..Default::default() };
+        let (f, notes) = file.resolve(&t.vehicle, None).unwrap();
+        let f = f.unwrap();
+        // SPEC §9 defaults: L = 2 l_c + 6.8 m = 25.5 m for Thalys (2 l_c = 18.7 m), ζ_b = 0.02.
+        assert!((f.length_m - 25.5).abs() < 1e-12 && f.damping_ratio == 0.02 && f.bending_hz == 10.0);
+        assert_eq!(notes.len(), 1, "{notes:?}");
+        // EI → f_b (closed form ω_b² = EI (βL)⁴ / (m_c L³)); SPEC §9 prints EI 3.4944e9 N m² for
+        // f_b = 10 Hz (5 digits: 1e-4 relative on EI, 5e-5 on f_b).
+        let file = BodyFlexFile { ei_nm2: Some(3.4944e9), length_m: Some(25.5), ..Default::default() };
+        let (f, notes) = file.resolve(&t.vehicle, None).unwrap();
+        assert!((f.unwrap().bending_hz / 10.0 - 1.0).abs() < 5e-5 && notes.is_empty());
+        // inf = rigid.
+        let file = BodyFlexFile { bending_hz: Some(f64::INFINITY), ..Default::default() };
+        assert_eq!(file.resolve(&t.vehicle, None).unwrap().0, None);
+    }
+
+    #[test]
+    fn flags_override_the_table_key_by_key() {
+        let text = format!("{}\n[body_flex]\nlength_m = 26.0\nbending_hz = 9.0\ndamping_ratio = 0.05\n", BUILTIN[0].1);
+        let t = Train::from_toml_str(&text, "x.toml").unwrap();
+        let o = FlexOverrides { bending_hz: Some(12.0), ..Default::default() };
+        let f = o.apply(&t).unwrap().vehicle.flex.unwrap();
+        assert_eq!((f.length_m, f.bending_hz, f.damping_ratio), (26.0, 12.0, 0.05));
+        let o = FlexOverrides { damping_ratio: Some(0.03), length_m: Some(27.0), ..Default::default() };
+        let f = o.apply(&t).unwrap().vehicle.flex.unwrap();
+        assert_eq!((f.length_m, f.bending_hz, f.damping_ratio), (27.0, 9.0, 0.03));
+        // A rigid train: the frequency flag is needed; the errors name the flags.
+        let rigid = Train::builtin("thalys").unwrap();
+        let e = FlexOverrides { damping_ratio: Some(0.03), ..Default::default() }.apply(&rigid).unwrap_err();
+        assert!(e.to_string().starts_with("--bending-zeta = 0.03 is not allowed"), "{e}");
+        let e = FlexOverrides { bending_hz: Some(10.0), length_m: Some(18.0), ..Default::default() }
+            .apply(&rigid)
+            .unwrap_err();
+        assert!(e.to_string().starts_with("--body-length-m = 18 is not allowed"), "{e}");
+        assert_eq!(FlexOverrides::default().apply(&rigid).unwrap(), rigid);
+    }
+
+    #[test]
     fn unknown_builtin_lists_known() {
         let msg = Train::builtin("tgv").unwrap_err().to_string();
         assert!(msg.contains("thalys") && msg.contains("manchester"), "{msg}");

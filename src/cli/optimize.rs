@@ -4,8 +4,7 @@
 //! a rayon pool of `--jobs` threads, prints the report (or `--json`) and writes the results
 //! folder atomically.
 
-use super::{create_out_dir, progress_bar, timestamp, track_spectrum, write_atomic, FlexArgs, ScenarioArgs, TrainArgs,
-};
+use super::{create_out_dir, progress_bar, timestamp, track_spectrum, write_atomic, FlexArgs, ScenarioArgs, TrainArgs};
 use anyhow::{bail, Context};
 use clap::Args;
 use rayon::prelude::*;

@@ -247,13 +247,7 @@ fn draw_heat(axes: &HeatAxes, heat: &Heat, best: Option<(f64, f64)>, bar_caption
 
 /// Draws `heat` (cells centred on its grid values, colour bar on the right), a red cross of
 /// `size` px at each of `marks`.
-fn draw_heat_marks(
-    axes: &HeatAxes,
-    heat: &Heat,
-    marks: &[(f64, f64)],
-    size: i32,
-    bar_caption: &str,
-) -> Result<String> {
+fn draw_heat_marks(axes: &HeatAxes, heat: &Heat, marks: &[(f64, f64)], size: i32, bar_caption: &str) -> Result<String> {
     let fail = |e: String| Error::Unsupported(format!("SVG rendering failed: {e}"));
     // Drawn in the plan's coordinates (ln x on a log scale), ticks labelled with the values.
     let to = |scale: Scale| move |x: f64| if scale == Scale::Log { x.ln() } else { x };

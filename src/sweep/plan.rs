@@ -410,7 +410,9 @@ impl Plan {
             for t in trains.iter_mut() {
                 let (flex, n) = b.resolve(&t.vehicle, bending.as_ref().map(|v| v.min)).map_err(|e| {
                     let needle = match &e {
-                        Error::InvalidParameter { name, .. } => name.rsplit('.').next().unwrap_or("body_flex").to_string(),
+                        Error::InvalidParameter { name, .. } => {
+                            name.rsplit('.').next().unwrap_or("body_flex").to_string()
+                        }
                         _ => "body_flex".to_string(),
                     };
                     (needle, e)

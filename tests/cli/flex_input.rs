@@ -39,7 +39,10 @@ fn the_table_and_the_flags_give_the_same_body_and_say_the_default_length() {
     assert!(err.contains("body length 25.5 m (default 2 l_c + 6.8 m"), "{err}");
     let from_flag = rideopt(&["analyze", "--train", "thalys", "--bending-hz", "10"]);
     let err = ok(&from_flag);
-    assert!(err.contains("note: thalys body length 25.5 m (default 2 l_c + 6.8 m; --body-length-m to change)"), "{err}");
+    assert!(
+        err.contains("note: thalys body length 25.5 m (default 2 l_c + 6.8 m; --body-length-m to change)"),
+        "{err}"
+    );
     // Same vehicle: the reports differ only in the train's source (none here: same name).
     assert_eq!(stdout(&from_file), stdout(&from_flag));
     // SPEC §9 reference: the coupled undamped bending mode of Thalys, L 25.5 m, f_b 10 Hz is at
@@ -156,7 +159,10 @@ fn bad_flags_are_refused_with_the_flag_and_its_value() {
     refused(&["analyze", "--train", "thalys", "--bending-hz", "-3"], &["--bending-hz = -3"]);
     refused(&["analyze", "--train", "thalys", "--bending-hz", "nan"], &["--bending-hz = NaN"]);
     refused(&["analyze", "--train", "thalys", "--bending-hz", "10", "--bending-zeta", "0"], &["--bending-zeta = 0"]);
-    refused(&["analyze", "--train", "thalys", "--bending-hz", "10", "--bending-zeta", "0.25"], &["--bending-zeta = 0.25", "0.2"]);
+    refused(
+        &["analyze", "--train", "thalys", "--bending-hz", "10", "--bending-zeta", "0.25"],
+        &["--bending-zeta = 0.25", "0.2"],
+    );
     // 2 l_c = 18.7 m for Thalys: a body of 18.7 m is refused.
     refused(
         &["analyze", "--train", "thalys", "--bending-hz", "10", "--body-length-m", "18.7"],
@@ -183,7 +189,11 @@ fn bad_tables_are_refused_at_the_line_of_the_key() {
         all.extend_from_slice(needles);
         refused(&["analyze", "--config", &cfg], &all);
     };
-    check("[body_flex]\nlength_m = 15.0\nbending_hz = 10.0\n", "length_m", &["body_flex.length_m = 15", "2 l_c = 18.7 m"]);
+    check(
+        "[body_flex]\nlength_m = 15.0\nbending_hz = 10.0\n",
+        "length_m",
+        &["body_flex.length_m = 15", "2 l_c = 18.7 m"],
+    );
     check("[body_flex]\nbending_hz = 0.0\n", "bending_hz", &["body_flex.bending_hz = 0"]);
     check("[body_flex]\nbending_hz = -2.0\n", "bending_hz", &["body_flex.bending_hz = -2"]);
     check("[body_flex]\nbending_hz = nan\n", "bending_hz", &["body_flex.bending_hz = NaN"]);
@@ -248,7 +258,8 @@ fn a_plan_varies_the_bending_frequency_and_draws_it_against_speed() {
         assert_eq!(r[4].parse::<f64>().unwrap(), want, "row {i}");
         assert_eq!(r[6], "ok");
     }
-    let m: serde_json::Value = serde_json::from_slice(&std::fs::read(d.path().join("r/manifest.json")).unwrap()).unwrap();
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.path().join("r/manifest.json")).unwrap()).unwrap();
     assert!(m["units"]["bending_hz"].as_str().unwrap().starts_with("Hz"));
     let svg = std::fs::read_to_string(d.path().join("r/heatmap-thalys-german-low-bending_hz-speed.svg")).unwrap();
     for label in ["bending_hz [Hz]", "speed [km/h]", "Sperling W_z at centre"] {
@@ -265,7 +276,8 @@ fn a_plan_varies_the_bending_frequency_and_draws_it_against_speed() {
 
 #[test]
 fn the_shipped_study_plan_is_valid() {
-    let plan = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/sweeps/bending-speed.toml")).unwrap();
+    let plan =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/sweeps/bending-speed.toml")).unwrap();
     let p = rideopt::sweep::plan::Plan::from_toml_str(&plan, "bending-speed.toml").unwrap();
     assert!(p.is_var_speed_grid());
     let v = p.bending_var().expect("bending_hz varies");
@@ -292,7 +304,11 @@ fn bad_plans_are_refused_and_write_nothing() {
     };
     let rigid = BENDING_PLAN.replace("[body_flex]\ndamping_ratio = 0.02\n", "");
     bad("rigid.toml", &rigid, &["vars.bending_hz", "min = 6, max = 16", "[body_flex]"]);
-    bad("zeta.toml", &BENDING_PLAN.replace("damping_ratio = 0.02", "damping_ratio = 0.5"), &["body_flex.damping_ratio = 0.5"]);
+    bad(
+        "zeta.toml",
+        &BENDING_PLAN.replace("damping_ratio = 0.02", "damping_ratio = 0.5"),
+        &["body_flex.damping_ratio = 0.5"],
+    );
     bad(
         "len.toml",
         &BENDING_PLAN.replace("damping_ratio = 0.02", "length_m = 10.0"),
@@ -301,7 +317,10 @@ fn bad_plans_are_refused_and_write_nothing() {
     bad("min.toml", &BENDING_PLAN.replace("min = 6.0", "min = 0.0"), &["vars.bending_hz.min = 0"]);
     bad(
         "noflex.toml",
-        &rigid.replace("[vars.bending_hz]\nmin = 6.0\nmax = 16.0", "[body_flex]\nlength_m = 25.5\n[vars.c2z]\nmin = 20e3\nmax = 80e3"),
+        &rigid.replace(
+            "[vars.bending_hz]\nmin = 6.0\nmax = 16.0",
+            "[body_flex]\nlength_m = 25.5\n[vars.c2z]\nmin = 20e3\nmax = 80e3",
+        ),
         &["body_flex.bending_hz = missing"],
     );
 }
