@@ -605,7 +605,9 @@ mod tests {
         let (f, notes) = file.resolve(&t.vehicle, None).unwrap();
         let f = f.unwrap();
         // SPEC §9 defaults: L = 2 l_c + 6.8 m = 25.5 m for Thalys (2 l_c = 18.7 m), ζ_b = 0.02.
-        assert!((f.length_m - 25.5).abs() < 1e-12 && f.damping_ratio == 0.02 && f.bending_hz == 10.0);
+        assert!((f.length_m - 25.5).abs() < 1e-12);
+        // Copied values, exactly.
+        assert_eq!((f.damping_ratio, f.bending_hz), (DEFAULT_DAMPING_RATIO, 10.0));
         assert_eq!(notes.len(), 1, "{notes:?}");
         // EI → f_b (closed form ω_b² = EI (βL)⁴ / (m_c L³)); SPEC §9 prints EI 3.4944e9 N m² for
         // f_b = 10 Hz (5 digits: 1e-4 relative on EI, 5e-5 on f_b).
