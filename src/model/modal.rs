@@ -10,14 +10,20 @@
 //! allocation beyond the two output vectors: the whole [`modes`] must cost at most 2 µs
 //! (`cargo bench --bench modal` measures about 0.6 µs).
 //!
+//! A symmetric vehicle with a flexible body (SPEC §9, [`Vehicle::blocks_flex`]) replaces the
+//! bounce pair by the bounce triple (z_c, z̄_b, q_b): its undamped modes from the 3×3 symmetric
+//! eigenproblem, its damped ones from the eigenvalues of its 6×6 first-order matrix polished by
+//! Newton steps on `det(λ²M + λC + K)`; an asymmetric flexible vehicle goes through
+//! [`modes_general7`].
+//!
 //! A vehicle whose elements differ ([`Vehicle::blocks`] is `None`) goes through
 //! [`modes_general`]: the symmetric eigenproblem of `M^{-1/2} K M^{-1/2}` for the undamped modes
 //! and the complex eigenvalues of the (balanced) 12×12 state matrix for the damped ones, with
 //! eigenvectors from the null space of `λ²M + λC + K`; modes are labelled there by their
 //! dominant kinetic-energy share.
 
-use super::{Block1, Block2, Mat6, Vehicle};
-use nalgebra::{Complex, SMatrix, SVector, SymmetricEigen};
+use super::{Block1, Block2, Block3, FlexBlocks, Mat6, Vehicle};
+use nalgebra::{Complex, Matrix3, SMatrix, SVector, SymmetricEigen};
 use std::f64::consts::PI;
 
 /// The mode labels (`kind` of [`UndampedMode`] and [`DampedMode`]), SPEC §1.
@@ -134,10 +140,14 @@ impl Modes {
 }
 
 /// The modal analysis of SPEC §1 for a validated vehicle (every parameter > 0): the block path
-/// for a symmetric vehicle, [`modes_general`] otherwise.
+/// for a symmetric vehicle, [`modes_general`] otherwise; for a flexible body (SPEC §9) the
+/// bounce-triple block path when symmetric, [`modes_general7`] otherwise.
 pub fn modes(vehicle: &Vehicle) -> Modes {
     if vehicle.flex.is_some() {
-        return modes_general7(vehicle);
+        return match vehicle.blocks_flex() {
+            Some(fb) => modes_flex(&fb),
+            None => modes_general7(vehicle),
+        };
     }
     let Some(blocks) = vehicle.blocks() else {
         return modes_general(vehicle);
@@ -145,23 +155,37 @@ pub fn modes(vehicle: &Vehicle) -> Modes {
     // 6 undamped; damped at most 4 + 4 real roots for the pairs and 2 + 2 for the scalars.
     let mut undamped = Vec::with_capacity(6);
     let mut damped = Vec::with_capacity(12);
-    let pairs = [
-        (&blocks.bounce, kind::BODY_BOUNCE, kind::BOGIE_BOUNCE_IN_PHASE),
-        (&blocks.pitch, kind::BODY_PITCH, kind::BOGIE_BOUNCE_ANTI_PHASE),
-    ];
-    for (b, body, bogie) in pairs {
-        let label = |share: f64| if share > 0.5 { body } else { bogie };
-        for (omega2, share) in undamped_pair(b) {
-            undamped.push(UndampedMode { kind: label(share), freq_hz: omega2.sqrt() / (2.0 * PI), body_share: share });
-        }
-        for lambda in pair_eigenvalues(b) {
-            if let Some(lambda) = reported(lambda) {
-                let share = pair_damped_share(b, lambda);
-                damped.push(damped_mode(label(share), lambda, share));
-            }
+    push_pair(&blocks.bounce, kind::BODY_BOUNCE, kind::BOGIE_BOUNCE_IN_PHASE, &mut undamped, &mut damped);
+    push_pair(&blocks.pitch, kind::BODY_PITCH, kind::BOGIE_BOUNCE_ANTI_PHASE, &mut undamped, &mut damped);
+    push_bogie_pitch(&blocks.bogie_pitch, &mut undamped, &mut damped);
+    sort_by_freq(&mut undamped, |m| m.freq_hz);
+    sort_by_freq(&mut damped, |m| m.freq_hz);
+    Modes { undamped, damped }
+}
+
+/// The undamped and damped entries of one 2×2 block, labelled `body` when the body share
+/// exceeds 0.5, else `bogie`.
+fn push_pair(
+    b: &Block2,
+    body: &'static str,
+    bogie: &'static str,
+    undamped: &mut Vec<UndampedMode>,
+    damped: &mut Vec<DampedMode>,
+) {
+    let label = |share: f64| if share > 0.5 { body } else { bogie };
+    for (omega2, share) in undamped_pair(b) {
+        undamped.push(UndampedMode { kind: label(share), freq_hz: omega2.sqrt() / (2.0 * PI), body_share: share });
+    }
+    for lambda in pair_eigenvalues(b) {
+        if let Some(lambda) = reported(lambda) {
+            let share = pair_damped_share(b, lambda);
+            damped.push(damped_mode(label(share), lambda, share));
         }
     }
-    let bp = &blocks.bogie_pitch;
+}
+
+/// The entries of the two (identical) bogie-pitch scalars, front before rear.
+fn push_bogie_pitch(bp: &Block1, undamped: &mut Vec<UndampedMode>, damped: &mut Vec<DampedMode>) {
     for name in [kind::BOGIE_PITCH_FRONT, kind::BOGIE_PITCH_REAR] {
         undamped.push(UndampedMode { kind: name, freq_hz: (bp.k / bp.m).sqrt() / (2.0 * PI), body_share: 0.0 });
         for lambda in scalar_eigenvalues(bp) {
@@ -170,9 +194,158 @@ pub fn modes(vehicle: &Vehicle) -> Modes {
             }
         }
     }
+}
+
+/// The block path of a symmetric vehicle with a flexible body (SPEC §9 "Structure"): the bounce
+/// triple (z_c, z̄_b, q_b) from its 3×3 symmetric eigenproblem (undamped) and the eigenvalues
+/// of its 6×6 first-order matrix, each Newton-polished on `det(λ²M + λC + K)` (damped); the
+/// pitch pair and the bogie-pitch scalars as on the rigid block path. Labels by the rule of
+/// [`modes_general7`].
+fn modes_flex(fb: &FlexBlocks) -> Modes {
+    let mut undamped = Vec::with_capacity(7);
+    let mut damped = Vec::with_capacity(14);
+    let t = &fb.bounce;
+    for (omega2, a) in undamped_triple(t) {
+        let (kind, body_share) = triple_label(t, a);
+        undamped.push(UndampedMode { kind, freq_hz: omega2.max(0.0).sqrt() / (2.0 * PI), body_share });
+    }
+    for lambda in triple_eigenvalues(t) {
+        let (kind, share) = triple_label(t, triple_damped_weights(t, lambda));
+        damped.push(damped_mode(kind, lambda, share));
+    }
+    push_pair(&fb.pitch, kind::BODY_PITCH, kind::BOGIE_BOUNCE_ANTI_PHASE, &mut undamped, &mut damped);
+    push_bogie_pitch(&fb.bogie_pitch, &mut undamped, &mut damped);
     sort_by_freq(&mut undamped, |m| m.freq_hz);
     sort_by_freq(&mut damped, |m| m.freq_hz);
     Modes { undamped, damped }
+}
+
+/// Label and body share of a bounce-triple mode from `a_i = |φ_i|²` (masses m_c, 2m_b, μm_c):
+/// "body bending" when the bending coordinate holds the largest energy share, else body bounce
+/// (body share of z_c over z_c and z̄_b > 0.5) or bogie bounce in-phase; the share counts
+/// bounce and bending, as [`modes_general7`].
+fn triple_label(t: &Block3, a: [f64; 3]) -> (&'static str, f64) {
+    let e = [t.m[0] * a[0], t.m[1] * a[1], t.m[2] * a[2]];
+    let share = (e[0] + e[2]) / (e[0] + e[1] + e[2]);
+    let kind = if e[2] >= e[0] && e[2] >= e[1] {
+        kind::BODY_BENDING
+    } else if e[0] / (e[0] + e[1]) > 0.5 {
+        kind::BODY_BOUNCE
+    } else {
+        kind::BOGIE_BOUNCE_IN_PHASE
+    };
+    (kind, share)
+}
+
+/// The three `(ω², |φ_i|²)` of `K φ = ω² M φ` for the bounce triple (symmetric eigenproblem of
+/// `M^{-1/2} K M^{-1/2}`), in nalgebra's order.
+fn undamped_triple(t: &Block3) -> [(f64, [f64; 3]); 3] {
+    let s = t.m.map(|m| 1.0 / m.sqrt());
+    let k = Block3::full(&t.k);
+    let kt = Matrix3::from_fn(|i, j| k[i][j] * s[i] * s[j]);
+    let eig = SymmetricEigen::new(kt);
+    [0, 1, 2].map(|c| (eig.eigenvalues[c], [0, 1, 2].map(|r| (eig.eigenvectors[(r, c)] * s[r]).powi(2))))
+}
+
+/// `D(λ) = λ²M + λC + K` of the bounce triple and its derivative `2λM + C`.
+fn triple_dynamic(t: &Block3, lambda: C64) -> ([[C64; 3]; 3], [[C64; 3]; 3]) {
+    let (k, c) = (Block3::full(&t.k), Block3::full(&t.c));
+    let mut d = [[C64::new(0.0, 0.0); 3]; 3];
+    let mut dd = d;
+    for i in 0..3 {
+        for j in 0..3 {
+            let m = if i == j { t.m[i] } else { 0.0 };
+            d[i][j] = lambda * lambda * m + lambda * c[i][j] + k[i][j];
+            dd[i][j] = lambda * (2.0 * m) + c[i][j];
+        }
+    }
+    (d, dd)
+}
+
+/// The cofactor matrix of a 3×3 complex matrix (its transpose is the adjugate).
+fn cofactors(d: &[[C64; 3]; 3]) -> [[C64; 3]; 3] {
+    let mut cof = [[C64::new(0.0, 0.0); 3]; 3];
+    for (i, row) in cof.iter_mut().enumerate() {
+        let (i1, i2) = ((i + 1) % 3, (i + 2) % 3);
+        for (j, x) in row.iter_mut().enumerate() {
+            let (j1, j2) = ((j + 1) % 3, (j + 2) % 3);
+            *x = d[i1][j1] * d[i2][j2] - d[i1][j2] * d[i2][j1];
+        }
+    }
+    cof
+}
+
+/// `det D(λ)` and its derivative `Σ cof_ij D'_ij` (Jacobi's formula).
+fn triple_det(t: &Block3, lambda: C64) -> (C64, C64) {
+    let (d, dd) = triple_dynamic(t, lambda);
+    let cof = cofactors(&d);
+    let det = d[0][0] * cof[0][0] + d[0][1] * cof[0][1] + d[0][2] * cof[0][2];
+    let mut ddet = C64::new(0.0, 0.0);
+    for i in 0..3 {
+        for j in 0..3 {
+            ddet += cof[i][j] * dd[i][j];
+        }
+    }
+    (det, ddet)
+}
+
+/// The reported damped eigenvalues of the bounce triple: the eigenvalues of its balanced 6×6
+/// first-order matrix `[[0, I], [−M⁻¹K, −M⁻¹C]]` (pairs once with Im λ > 0, real roots with
+/// Im = 0), each polished by Newton steps on `det(λ²M + λC + K)` (a step kept only when it
+/// reduces |det|; the Schur value kept when the polish would move it by more than 1e-6 |λ|).
+fn triple_eigenvalues(t: &Block3) -> Vec<C64> {
+    let (k, c) = (Block3::full(&t.k), Block3::full(&t.c));
+    let mut a = SMatrix::<f64, 6, 6>::zeros();
+    for i in 0..3 {
+        a[(i, i + 3)] = 1.0;
+        for j in 0..3 {
+            a[(i + 3, j)] = -k[i][j] / t.m[i];
+            a[(i + 3, j + 3)] = -c[i][j] / t.m[i];
+        }
+    }
+    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut a);
+    let mut out = Vec::with_capacity(6);
+    for lambda0 in a.complex_eigenvalues().iter() {
+        let Some(lambda0) = reported(*lambda0) else {
+            continue;
+        };
+        let real = lambda0.im == 0.0;
+        let mut x = lambda0;
+        let (mut f, mut df) = triple_det(t, x);
+        for _ in 0..MAX_POLISH {
+            if f.norm_sqr() == 0.0 || df.norm_sqr() == 0.0 {
+                break;
+            }
+            let step = f / df;
+            let next = if real { C64::new(x.re - step.re, 0.0) } else { x - step };
+            let (f_next, df_next) = triple_det(t, next);
+            if !(f_next.norm_sqr() < f.norm_sqr()) {
+                break;
+            }
+            (x, f, df) = (next, f_next, df_next);
+            if step.norm_sqr() <= 1e-30 * x.norm_sqr() {
+                break;
+            }
+        }
+        if !(x.re.is_finite() && x.im.is_finite()) || (x - lambda0).norm() > 1e-6 * lambda0.norm() {
+            x = lambda0;
+        }
+        out.push(x);
+    }
+    out
+}
+
+/// `|φ_i|²` of the damped bounce-triple mode at λ: φ spans the null space of the complex
+/// symmetric `D(λ)`, the (bilinear) cross product of its two rows with the largest such product.
+fn triple_damped_weights(t: &Block3, lambda: C64) -> [f64; 3] {
+    let (d, _) = triple_dynamic(t, lambda);
+    let cross = |a: &[C64; 3], b: &[C64; 3]| {
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    };
+    let norm = |v: &[C64; 3]| v.iter().map(|z| z.norm_sqr()).sum::<f64>();
+    let cands = [cross(&d[0], &d[1]), cross(&d[0], &d[2]), cross(&d[1], &d[2])];
+    let best = cands.iter().max_by(|a, b| norm(a).total_cmp(&norm(b))).expect("three candidates");
+    best.map(|z| z.norm_sqr())
 }
 
 /// Stable insertion sort by ascending key (the vectors hold at most a dozen entries; no
@@ -220,9 +393,22 @@ fn share(m: [f64; 2], a1: f64, a2: f64) -> f64 {
 
 /// The undamped body-bounce frequency [Hz] alone, without the rest of the modal table: the
 /// same number as `modes(vehicle).body_bounce_hz()` (the bounce-pair entry with the larger
-/// body share), from the bounce block's closed-form quadratic when the vehicle is symmetric.
-/// Used by the bounce-frequency constraint, which is evaluated thousands of times per run.
+/// body share), from the bounce block's closed-form quadratic when the vehicle is symmetric,
+/// from the bounce triple's 3×3 eigenproblem for a symmetric flexible body (SPEC §9). Used by the bounce-frequency constraint, which is evaluated thousands of times per run.
 pub fn body_bounce_hz(vehicle: &Vehicle) -> f64 {
+    if vehicle.flex.is_some() {
+        // The undamped bounce-kind entry of the bounce triple with the largest body share
+        // (the same entries and the same rule as `modes(vehicle).body_bounce_hz()`).
+        return match vehicle.blocks_flex() {
+            Some(fb) => undamped_triple(&fb.bounce)
+                .into_iter()
+                .map(|(omega2, a)| (omega2, triple_label(&fb.bounce, a)))
+                .filter(|(_, (k, _))| is_bounce_kind(k))
+                .max_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
+                .map_or(f64::NAN, |(omega2, _)| omega2.max(0.0).sqrt() / (2.0 * PI)),
+            None => modes(vehicle).body_bounce_hz(),
+        };
+    }
     match vehicle.blocks() {
         Some(b) => {
             let [lo, hi] = undamped_pair(&b.bounce);
@@ -1002,6 +1188,142 @@ mod tests {
             for (a, b) in fast.undamped.iter().zip(&general.undamped) {
                 prop_assert!(rel(b.freq_hz, a.freq_hz) < 1e-7, "{:?} vs {:?}", a, b);
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod flex_tests {
+    //! The bounce-triple block path (SPEC §9 "Structure") against the general 7-DOF path
+    //! [`modes_general7`] and against the 7×7 `det(λ²M + λC + K)`.
+    use super::*;
+    use crate::config::Train;
+    use crate::model::{BodyFlex, Suspension};
+    use proptest::prelude::*;
+
+    fn rel(a: f64, b: f64) -> f64 {
+        (a - b).abs() / b.abs()
+    }
+
+    fn flexible(key: &str, design: [f64; 4], f_b: f64, zeta_b: f64, extra_length: f64) -> Vehicle {
+        let v = Train::builtin(key).unwrap().vehicle;
+        let s = v.suspension.to_array();
+        let v = v.with_suspension(Suspension::from_array([0, 1, 2, 3].map(|i| s[i] * design[i])));
+        let length_m = 2.0 * v.l_c + extra_length;
+        v.with_flex(Some(BodyFlex { length_m, bending_hz: f_b, damping_ratio: zeta_b }))
+    }
+
+    /// Fast and general paths agree: undamped frequencies and labels one to one (the front/rear
+    /// label of the double bogie-pitch root is arbitrary on the general path), each damped entry
+    /// has a general entry with |λ|, ζ within `tol` (relative) and the same label.
+    fn agree(v: &Vehicle, tol: f64) -> std::result::Result<(), String> {
+        assert!(v.blocks_flex().is_some());
+        let (fast, general) = (modes(v), modes_general7(v));
+        if fast.undamped.len() != 7 || general.undamped.len() != 7 || fast.damped.len() != general.damped.len() {
+            return Err(format!("sizes differ\n{fast:?}\n{general:?}"));
+        }
+        for (a, b) in fast.undamped.iter().zip(&general.undamped) {
+            let same_kind = a.kind == b.kind || (a.kind.starts_with("bogie pitch") && b.kind.starts_with("bogie pitch"));
+            if rel(a.freq_hz, b.freq_hz) > tol || !same_kind || (a.body_share - b.body_share).abs() > 1e-8 {
+                return Err(format!("undamped {a:?} vs {b:?}"));
+            }
+        }
+        for a in &fast.damped {
+            let b = general
+                .damped
+                .iter()
+                .min_by(|p, q| {
+                    (p.eigenvalue() - a.eigenvalue()).norm().total_cmp(&(q.eigenvalue() - a.eigenvalue()).norm())
+                })
+                .expect("non-empty");
+            let same_kind = a.kind == b.kind || (a.kind.starts_with("bogie pitch") && b.kind.starts_with("bogie pitch"));
+            if rel(a.freq_hz, b.freq_hz) > tol
+                || rel(a.damping_ratio, b.damping_ratio) > tol
+                || !same_kind
+                || a.overdamped != b.overdamped
+            {
+                return Err(format!("damped {a:?} vs {b:?}"));
+            }
+        }
+        Ok(())
+    }
+
+    /// `σ_min / σ_max` of the 7×7 `λ²M + λC + K` at each damped entry's λ.
+    fn worst_singular_ratio(v: &Vehicle) -> f64 {
+        let (m, k, c, _, _) = v.mck7().unwrap();
+        let to_c = |x: &crate::model::Mat7| x.map(|r| C64::new(r, 0.0));
+        let (mc, cc, kc) = (to_c(&m), to_c(&c), to_c(&k));
+        modes(v)
+            .damped
+            .iter()
+            .map(|d| {
+                let l = d.eigenvalue();
+                let sv = (mc * (l * l) + cc * l + kc).singular_values();
+                sv.min() / sv.max()
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn thalys_bending_case_fast_equals_general_and_meets_spec_9() {
+        // SPEC §9 reference case (L 25.5 m, f_b 10 Hz, ζ_b 0.02; tolerance 0.2 %): damped
+        // bending entry 10.0765 Hz, ζ 0.0397; fast = general7 to 1e-9.
+        let v = flexible("thalys", [1.0; 4], 10.0, 0.02, 25.5 - 18.7);
+        agree(&v, 1e-9).unwrap();
+        let m = modes(&v);
+        let bend: Vec<_> = m.damped.iter().filter(|d| d.kind == kind::BODY_BENDING).collect();
+        assert_eq!(bend.len(), 1);
+        assert!(rel(bend[0].freq_hz, 10.0765) < 2e-3 && rel(bend[0].damping_ratio, 0.0397) < 2e-3, "{:?}", bend[0]);
+        assert_eq!(m.undamped[6].kind, kind::BODY_BENDING);
+        assert!(rel(m.undamped[6].freq_hz, 10.1990) < 2e-3);
+        assert!(worst_singular_ratio(&v) <= 1e-10);
+    }
+
+    #[test]
+    fn closed_form_body_bounce_is_the_flexible_modal_tables_value() {
+        // Same eigenproblem, same selection rule as the modal table: identical to the bit, and
+        // within 1e-9 of the general 7-DOF path; SPEC §9: 1.6680 Hz for the reference case.
+        for key in ["thalys", "ice3", "crh2"] {
+            for f_b in [6.0, 10.0, 20.0] {
+                let v = flexible(key, [1.0; 4], f_b, 0.02, 6.8);
+                let f = body_bounce_hz(&v);
+                assert_eq!(f.to_bits(), modes(&v).body_bounce_hz().to_bits(), "{key} {f_b}");
+                assert!(rel(f, modes_general7(&v).body_bounce_hz()) < 1e-9);
+            }
+        }
+        let v = flexible("thalys", [1.0; 4], 10.0, 0.02, 25.5 - 18.7);
+        assert!(rel(body_bounce_hz(&v), 1.6680) < 2e-3);
+    }
+
+    #[test]
+    fn an_asymmetric_flexible_vehicle_uses_the_general_path() {
+        let mut v = flexible("thalys", [1.0; 4], 10.0, 0.02, 6.8);
+        v.factors.c2z[0] = 1.3;
+        assert!(v.blocks_flex().is_none());
+        assert_eq!(modes(&v), modes_general7(&v));
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { failure_persistence: None, cases: 64, ..ProptestConfig::default() })]
+
+        #[test]
+        fn fast_flexible_path_matches_general7_on_random_designs(
+            u in proptest::array::uniform4(-1.6f64..1.6),
+            f_b in 5.0f64..25.0,
+            zeta_b in 0.005f64..0.2,
+            extra in 1.0f64..12.0,
+            t in 0usize..3,
+        ) {
+            // Designs: suspension × e^[−1.6, 1.6] of each SPEC §1.1 train, f_b over SPEC §9's
+            // plausible range, ζ_b over its valid range, L − 2l_c from 1 to 12 m. Reference: the
+            // general 7-DOF path; the damped λ are roots of the 7×7 det(λ²M + λC + K).
+            let key = ["thalys", "ice3", "crh2"][t];
+            let v = flexible(key, u.map(f64::exp), f_b, zeta_b, extra);
+            if let Err(e) = agree(&v, 1e-9) {
+                return Err(TestCaseError::fail(e));
+            }
+            let r = worst_singular_ratio(&v);
+            prop_assert!(r <= 1e-10, "σ_min/σ_max {:e}", r);
         }
     }
 }
