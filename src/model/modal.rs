@@ -127,6 +127,19 @@ impl Modes {
         best(true).or_else(|| best(false))
     }
 
+    /// The coupled bending mode of a flexible body (SPEC §9): the oscillating damped entry
+    /// labelled "body bending" (the one with the largest body share), else the real one with
+    /// the largest share; `None` for a rigid body.
+    pub fn damped_bending(&self) -> Option<&DampedMode> {
+        let best = |oscillating: bool| {
+            self.damped
+                .iter()
+                .filter(|m| m.kind == kind::BODY_BENDING && m.overdamped != oscillating)
+                .max_by(|a, b| a.body_share.total_cmp(&b.body_share))
+        };
+        best(true).or_else(|| best(false))
+    }
+
     /// The largest |λ| over all damped entries [rad/s] (0 when there are none).
     pub fn eigenvalues_max_abs(&self) -> f64 {
         self.damped.iter().map(|m| 2.0 * PI * m.freq_hz).fold(0.0, f64::max)

@@ -6,7 +6,7 @@ use crate::comfort::acceleration_weights_squared;
 use crate::comfort::iso::iso_comfort_label;
 use crate::comfort::sperling::{ride_quality_grade, sperling_scale_label, SPERLING_BAND_HZ};
 use crate::config::Train;
-use crate::evaluate::{Evaluation, Scenario, POINT_NAMES};
+use crate::evaluate::{Evaluation, PointIndices, Scenario, POINT_NAMES};
 use crate::model::modal::Modes;
 use crate::model::{Suspension, Vehicle};
 use crate::response::freq::{log_frequencies, track_harmonic};
@@ -15,10 +15,59 @@ use std::fmt::Write as _;
 use std::io::{self, Write};
 
 /// The model's known limitations (SPEC §8), in one line.
-pub const LIMITATIONS: &str = "Limitations: rigid car body (no first vertical bending mode, 8-12 Hz in long \
-high-speed car bodies, which often governs Wz); rigid track and wheelsets; vertical plane only (no lateral \
-dynamics, so N_MV,z only); linear suspension (no damper end stiffness, air-spring frequency dependence or \
-bump stops).";
+pub const LIMITATIONS: &str = "Limitations: rigid track and wheelsets; vertical plane only (no lateral dynamics, \
+so N_MV,z only); one (symmetric) car-body bending mode at most; linear suspension (no damper end stiffness, \
+air-spring frequency dependence or bump stops). Without [body_flex] the car body is rigid: its first vertical \
+bending mode (6-12 Hz in long light high-speed car bodies) often governs Wz at the centre, so rigid-body results \
+there are a lower bound.";
+
+/// The flexible body's data as reported (SPEC §9 "Outputs"): L, f_b, ζ_b, EI, φ_c, the modal
+/// mass μ m_c and the coupled (damped) bending entry's |λ|/2π and ζ from `modes` (the modal
+/// analysis of the design being reported); `null` for a rigid body.
+pub fn body_flex_json(vehicle: &Vehicle, modes: &Modes) -> Value {
+    let Some(f) = vehicle.flex else {
+        return Value::Null;
+    };
+    let coupled = modes.damped_bending();
+    json!({
+        "length_m": f.length_m,
+        "bending_hz": f.bending_hz,
+        "damping_ratio": f.damping_ratio,
+        "ei_nm2": f.ei(vehicle.m_c),
+        "phi_pivot": f.phi_at(vehicle.l_c),
+        "modal_mass_kg": f.modal_mass(vehicle.m_c),
+        "coupled_freq_hz": coupled.map(|d| d.freq_hz),
+        "coupled_damping_ratio": coupled.map(|d| d.damping_ratio),
+    })
+}
+
+/// [`body_text`] with the vehicle's own modal analysis (run only for a flexible body).
+pub fn vehicle_body_text(vehicle: &Vehicle) -> String {
+    if vehicle.flex.is_some() {
+        body_text(vehicle, &crate::model::modal::modes(vehicle))
+    } else {
+        body_text(vehicle, &Modes { undamped: Vec::new(), damped: Vec::new() })
+    }
+}
+
+/// The car body in words for the scenario lines (SPEC §9): "rigid body", or "flexible body:"
+/// with f_b, the coupled bending entry of `modes` (|λ|/2π and ζ), ζ_b, L and EI.
+pub fn body_text(vehicle: &Vehicle, modes: &Modes) -> String {
+    let Some(f) = vehicle.flex else {
+        return "rigid body".into();
+    };
+    let coupled = match modes.damped_bending() {
+        Some(d) => format!(" (coupled {:.2} Hz, zeta {:.3})", d.freq_hz, d.damping_ratio),
+        None => String::new(),
+    };
+    format!(
+        "flexible body: f_b {} Hz{coupled}, zeta_b {}, L {} m, EI {:.2e} N m^2",
+        crate::util::round_sig(f.bending_hz, 6),
+        crate::util::round_sig(f.damping_ratio, 6),
+        crate::util::round_sig(f.length_m, 6),
+        f.ei(vehicle.m_c)
+    )
+}
 
 /// The scenario as reported in every output.
 pub fn scenario_json(sc: &Scenario) -> Value {
@@ -35,14 +84,19 @@ pub fn scenario_json(sc: &Scenario) -> Value {
 
 /// Modal table as JSON (SPEC §1).
 pub fn modes_json(m: &Modes) -> Value {
-    json!({
+    let mut v = json!({
         "undamped_hz": m.undamped.iter().map(|u| u.freq_hz).collect::<Vec<_>>(),
         "undamped": m.undamped.iter().map(|u| json!({"kind": u.kind, "freq_hz": u.freq_hz, "body_share": u.body_share})).collect::<Vec<_>>(),
         "damped": m.damped.iter().map(|d| json!({
             "kind": d.kind, "freq_hz": d.freq_hz, "damped_freq_hz": d.damped_freq_hz,
             "damping_ratio": d.damping_ratio, "overdamped": d.overdamped, "body_share": d.body_share,
         })).collect::<Vec<_>>(),
-    })
+    });
+    // SPEC §9: the coupled bending entry of a flexible body (absent for a rigid body).
+    if let (Some(d), Value::Object(o)) = (m.damped_bending(), &mut v) {
+        o.insert("coupled_bending".into(), json!({"freq_hz": d.freq_hz, "damping_ratio": d.damping_ratio}));
+    }
+    v
 }
 
 /// Suspension parameters as JSON [SI].
@@ -50,11 +104,23 @@ pub fn params_json(s: &Suspension) -> Value {
     json!({ "k1z": s.k1z, "c1z": s.c1z, "k2z": s.k2z, "c2z": s.c2z })
 }
 
+/// Names of the body-end points of a flexible body (SPEC §9 "Outputs": x = +L/2, −L/2).
+pub const END_POINT_NAMES: [&str; 2] = ["front_end", "rear_end"];
+
+/// The reported points of an evaluation: centre, front, rear, then the body ends when
+/// `Evaluation::ends` holds them.
+pub fn named_points(e: &Evaluation) -> Vec<(&'static str, &PointIndices)> {
+    let mut v: Vec<_> = POINT_NAMES.iter().copied().zip(e.points.iter()).collect();
+    if let Some(ends) = &e.ends {
+        v.extend(END_POINT_NAMES.iter().copied().zip(ends.iter()));
+    }
+    v
+}
+
 /// The evaluation as JSON, SI units (the shape of `analyze --json`).
 pub fn evaluation_json(e: &Evaluation) -> Value {
     let mut points = serde_json::Map::new();
-    for (p, name) in POINT_NAMES.iter().enumerate() {
-        let pi = &e.points[p];
+    for (name, pi) in named_points(e) {
         points.insert(
             name.to_string(),
             json!({
@@ -109,6 +175,7 @@ pub fn analysis_json(train: &Train, sc: &Scenario, design: &Suspension, e: &Eval
         "scenario": scenario_json(sc),
         "params": params_json(design),
         "modes": modes_json(modes),
+        "body_flex": body_flex_json(&sc.vehicle, modes),
         "static_wheel_load_n": sc.static_wheel_load(),
         "warnings": scenario_warnings(sc),
         "limitations": LIMITATIONS,
@@ -139,22 +206,30 @@ pub fn modes_text(m: &Modes) -> String {
             if d.overdamped { "  (real root, overdamped)" } else { "" }
         );
     }
+    if let Some(d) = m.damped_bending() {
+        let _ = writeln!(
+            s,
+            "  coupled body bending (SPEC 9): {:.4} Hz (|l|/2pi), zeta {:.4}",
+            d.freq_hz, d.damping_ratio
+        );
+    }
     s
 }
 
 /// Indices, strokes and wheel loads as text.
 pub fn evaluation_text(e: &Evaluation) -> String {
     let mut s = String::new();
+    // The point column fits "front_end" when the body ends are listed.
+    let w = if e.ends.is_some() { 9 } else { 7 };
     let _ = writeln!(
         s,
-        "  {:<7} {:>7} {:>7} {:>9} {:>9} {:>9} {:>9}  Sperling scale / ride quality (GB 5599) / ISO 2631",
+        "  {:<w$} {:>7} {:>7} {:>9} {:>9} {:>9} {:>9}  Sperling scale / ride quality (GB 5599) / ISO 2631",
         "point", "Wz", "Wz-seed", "a_rms", "aw_Bv", "aw_Wk", "aw_Wb"
     );
-    for (p, name) in POINT_NAMES.iter().enumerate() {
-        let pi = &e.points[p];
+    for (name, pi) in named_points(e) {
         let _ = writeln!(
             s,
-            "  {:<7} {:>7.4} {:>7.4} {:>9.5} {:>9.5} {:>9.5} {:>9.5}  {} / {} / {}",
+            "  {:<w$} {:>7.4} {:>7.4} {:>9.5} {:>9.5} {:>9.5} {:>9.5}  {} / {} / {}",
             name,
             pi.wz,
             pi.wz_seed,
@@ -189,10 +264,16 @@ pub fn evaluation_text(e: &Evaluation) -> String {
     s
 }
 
-/// The scenario in one line: speed, track, band, excited band, grid size and its box.
+/// The scenario in one line: speed, track, band, excited band, grid size and its box, and the car
+/// body ([`body_text`], its coupled bending entry for the scenario's own suspension).
 pub fn scenario_line(sc: &Scenario) -> String {
+    scenario_line_body(sc, &vehicle_body_text(&sc.vehicle))
+}
+
+/// [`scenario_line`] with the car body given in words.
+fn scenario_line_body(sc: &Scenario, body: &str) -> String {
     format!(
-        "{:.1} km/h, track {}, wavelengths {}-{} m, excited band {:.3}-{:.2} Hz, {} frequency nodes (grid for box {:.3}x-{:.3}x)",
+        "{:.1} km/h, track {}, wavelengths {}-{} m, excited band {:.3}-{:.2} Hz, {} frequency nodes (grid for box {:.3}x-{:.3}x), {body}",
         sc.spec.speed * 3.6,
         sc.spec.spectrum.name(),
         sc.spec.band.min_m,
@@ -212,7 +293,7 @@ pub fn analysis_text(train: &Train, sc: &Scenario, design: &Suspension, e: &Eval
     if let Some(n) = &train.note {
         let _ = writeln!(s, "  note: {n}");
     }
-    let _ = writeln!(s, "Scenario: {}", scenario_line(sc));
+    let _ = writeln!(s, "Scenario: {}", scenario_line_body(sc, &body_text(&sc.vehicle, modes)));
     let _ = writeln!(
         s,
         "Suspension: k1z {:.4e} N/m, c1z {:.4e} N s/m, k2z {:.4e} N/m, c2z {:.4e} N s/m",
@@ -316,4 +397,114 @@ pub fn write_psd_csv(mut w: impl Write, vehicle: &Vehicle, sc: &Scenario, n: usi
         writeln!(w, "{}", row.iter().map(|x| format!("{x:e}")).collect::<Vec<_>>().join(","))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    //! The flexible-body additions of SPEC §9 "Outputs": the `body_flex` object against closed
+    //! forms and SPEC §9's reference values, the body-end points, the modal-table lines.
+    use super::*;
+    use crate::model::flex::{modal_mass_factor, BETA_L};
+    use crate::model::modal::modes;
+    use crate::model::BodyFlex;
+    use std::f64::consts::PI;
+
+    fn thalys() -> Vehicle {
+        Train::builtin("thalys").unwrap().vehicle
+    }
+
+    /// SPEC §9 reference case: Thalys, L 25.5 m, f_b 10 Hz, ζ_b 0.02.
+    fn thalys_flex() -> Vehicle {
+        thalys().with_flex(Some(BodyFlex { length_m: 25.5, bending_hz: 10.0, damping_ratio: 0.02 }))
+    }
+
+    fn rel(a: f64, b: f64) -> f64 {
+        (a - b).abs() / b.abs()
+    }
+
+    #[test]
+    fn body_flex_object_meets_the_closed_forms_and_spec_9() {
+        let v = thalys_flex();
+        let j = body_flex_json(&v, &modes(&v));
+        let get = |k: &str| j[k].as_f64().unwrap_or_else(|| panic!("{k} missing in {j}"));
+        assert_eq!(get("length_m"), 25.5);
+        assert_eq!(get("bending_hz"), 10.0);
+        assert_eq!(get("damping_ratio"), 0.02);
+        // EI = ω_b² m_c L³ / (βL)⁴ (SPEC §9), to round-off; SPEC §9 gives 3.4944e9 N m² (0.2 %).
+        let ei = (2.0 * PI * 10.0f64).powi(2) * v.m_c * 25.5f64.powi(3) / BETA_L.powi(4);
+        assert!(rel(get("ei_nm2"), ei) < 1e-12 && rel(get("ei_nm2"), 3.4944e9) < 2e-3, "{j}");
+        // φ_c = φ(l_c/L) = −0.63528 (SPEC §9, 5 digits).
+        assert!((get("phi_pivot") + 0.63528).abs() < 5e-6, "{j}");
+        // μ m_c with μ = 0.676685 (SPEC §9, 6 digits) and the quadrature's μ to round-off.
+        assert!(rel(get("modal_mass_kg"), 0.676685 * v.m_c) < 1e-5);
+        assert!(rel(get("modal_mass_kg"), modal_mass_factor() * v.m_c) < 1e-12);
+        // Coupled (damped) bending entry: 10.0765 Hz, ζ 0.0397 (SPEC §9, 0.2 %).
+        assert!(rel(get("coupled_freq_hz"), 10.0765) < 2e-3, "{j}");
+        assert!(rel(get("coupled_damping_ratio"), 0.0397) < 2e-3, "{j}");
+        assert_eq!(j.as_object().unwrap().len(), 8);
+        assert!(body_flex_json(&thalys(), &modes(&thalys())).is_null());
+    }
+
+    #[test]
+    fn body_text_says_rigid_or_gives_the_bending_data() {
+        assert_eq!(vehicle_body_text(&thalys()), "rigid body");
+        let t = vehicle_body_text(&thalys_flex());
+        // SPEC §9: coupled 10.0765 Hz, ζ 0.0397, EI 3.4944e9 N m² at the text's precision.
+        assert_eq!(
+            t,
+            "flexible body: f_b 10 Hz (coupled 10.08 Hz, zeta 0.040), zeta_b 0.02, L 25.5 m, EI 3.49e9 N m^2"
+        );
+    }
+
+    #[test]
+    fn modal_tables_list_seven_undamped_entries_and_the_coupled_bending_mode() {
+        let m = modes(&thalys_flex());
+        let j = modes_json(&m);
+        assert_eq!(j["undamped"].as_array().unwrap().len(), 7);
+        assert!(j["undamped"].as_array().unwrap().iter().any(|u| u["kind"] == "body bending"));
+        assert!(rel(j["coupled_bending"]["freq_hz"].as_f64().unwrap(), 10.0765) < 2e-3);
+        assert!(rel(j["coupled_bending"]["damping_ratio"].as_f64().unwrap(), 0.0397) < 2e-3);
+        let t = modes_text(&m);
+        assert_eq!(t.matches("body bending").count(), 3, "undamped, damped and the coupled line:\n{t}");
+        assert!(t.contains("coupled body bending (SPEC 9): 10.07"), "{t}");
+        let rigid = modes(&thalys());
+        assert!(modes_json(&rigid).get("coupled_bending").is_none());
+        assert!(!modes_text(&rigid).contains("bending"));
+    }
+
+    #[test]
+    fn body_ends_are_reported_beside_the_standard_points() {
+        // Evaluation built by hand (as the flexible evaluate fills it): x = ±L/2 at the ends.
+        let mut e = Evaluation::default();
+        for (p, x) in e.points.iter_mut().zip([0.0, 9.35, -9.35]) {
+            p.x_m = x;
+        }
+        let rigid = evaluation_json(&e);
+        assert_eq!(rigid["points"].as_object().unwrap().len(), 3);
+        assert!(!evaluation_text(&e).contains("front_end"));
+        let mut ends = [PointIndices::default(); 2];
+        ends[0].x_m = 12.75;
+        ends[0].wz = 4.0;
+        ends[1].x_m = -12.75;
+        ends[1].wz = 4.5;
+        e.ends = Some(ends);
+        let j = evaluation_json(&e);
+        let pts = j["points"].as_object().unwrap();
+        assert_eq!(pts.len(), 5);
+        assert_eq!(pts["front_end"]["x_m"].as_f64(), Some(12.75));
+        assert_eq!(pts["rear_end"]["x_m"].as_f64(), Some(-12.75));
+        assert_eq!(pts["rear_end"]["wz"].as_f64(), Some(4.5));
+        assert_eq!(pts["front"]["x_m"].as_f64(), Some(9.35));
+        let t = evaluation_text(&e);
+        assert!(t.lines().any(|l| l.trim_start().starts_with("front_end") && l.contains("4.0000")), "{t}");
+        assert!(t.lines().any(|l| l.trim_start().starts_with("rear_end") && l.contains("4.5000")), "{t}");
+    }
+
+    #[test]
+    fn limitations_say_the_rigid_body_is_a_lower_bound() {
+        // SPEC §8's wording.
+        assert!(LIMITATIONS.contains("Without [body_flex] the car body is rigid"));
+        assert!(LIMITATIONS.contains("lower bound"));
+        assert!(LIMITATIONS.contains("one (symmetric) car-body bending mode at most"));
+    }
 }

@@ -12,7 +12,7 @@ use crate::model::modal::{modes, Modes};
 use crate::model::Suspension;
 use crate::optimize::{Objective, OptimizeOptions, OptimizeResult, Point, Problem};
 use crate::report::analysis::{
-    evaluation_json, evaluation_text, modes_json, params_json, scenario_json, scenario_line, scenario_warnings,
+    body_flex_json, evaluation_json, evaluation_text, modes_json, params_json, scenario_json, scenario_line, scenario_warnings,
     LIMITATIONS,
 };
 use crate::report::svg::{render, Chart};
@@ -63,6 +63,7 @@ fn design_json(run: &Run, s: &Suspension, objective: f64) -> Value {
         "evaluation": evaluation_json(&evals[0]),
         "evaluations_per_condition": if evals.len() > 1 { Value::Array(evals.iter().map(evaluation_json).collect()) } else { Value::Null },
         "modes": modes_json(&m),
+        "body_flex": body_flex_json(&p.scenarios[0].vehicle, &m),
         "body_bounce_hz": m.body_bounce_hz(),
     })
 }
@@ -123,6 +124,7 @@ pub fn summary_json(run: &Run) -> Value {
         "point": p.point.name(),
         "aggregate": p.aggregate.name(),
         "scenario": scenario_json(&p.scenarios[0]),
+        "body_flex": body_flex_json(&p.scenarios[0].vehicle, &modes(&p.scenarios[0].vehicle.with_suspension(r.optimum))),
         "scenarios": p.scenarios.iter().map(scenario_json).collect::<Vec<_>>(),
         "vars": p.space.vars.iter().map(|v| v.name()).collect::<Vec<_>>(),
         "bounds": bounds,

@@ -145,8 +145,12 @@ pub fn summary(train: &Train, info: &RunInfo, ix: &TimeIndices, step: Option<&St
     let _ = writeln!(s, "{} — time domain, {}", train.name, info.input);
     let _ = writeln!(
         s,
-        "  {} s evaluated (run-in {:.2} s discarded), start: {}, hold: {}",
-        info.duration, info.run_in_s, info.start, info.hold
+        "  {} s evaluated (run-in {:.2} s discarded), start: {}, hold: {}, {}",
+        info.duration,
+        info.run_in_s,
+        info.start,
+        info.hold,
+        crate::report::analysis::vehicle_body_text(&train.vehicle)
     );
     let _ = writeln!(
         s,

@@ -57,6 +57,7 @@ impl TableReport {
             "Wavelengths {}-{} m; improvement = 100 (baseline - optimum) / baseline, positive = better.",
             band.min_m, band.max_m
         ));
+        notes.push(body_note(trains.iter().map(|(t, _)| t)));
         notes.push(crate::report::analysis::LIMITATIONS.to_string());
         let title = format!("Optimal {} by train, speed and track ({label})", names.join(" and "));
         let json = serde_json::json!({
@@ -72,6 +73,21 @@ impl TableReport {
         });
         TableReport { label, title, rows, notes, json }
     }
+}
+
+/// The car body of the table's trains (SPEC §9): "Car body: rigid body" when every train is
+/// rigid, else one entry per train (its key and [`crate::report::analysis::vehicle_body_text`]
+/// at its baseline suspension).
+fn body_note<'a>(trains: impl Iterator<Item = &'a crate::config::Train>) -> String {
+    let trains: Vec<_> = trains.collect();
+    if trains.iter().all(|t| t.vehicle.flex.is_none()) {
+        return "Car body: rigid body.".into();
+    }
+    let each = trains
+        .iter()
+        .map(|t| format!("{} {}", t.key, crate::report::analysis::vehicle_body_text(&t.vehicle)))
+        .collect::<Vec<_>>();
+    format!("Car body (coupled bending at the baseline suspension): {}.", each.join("; "))
 }
 
 /// One row of the optimal-damping table (`rideopt table`): one train, speed and track.
