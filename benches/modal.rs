@@ -15,10 +15,11 @@ fn bench_modes(c: &mut Criterion) {
         let v = Train::builtin(key).unwrap().vehicle;
         c.bench_function(&format!("modes/{key}"), |b| b.iter(|| modes(black_box(&v))));
     }
-    let flex = Train::builtin("thalys")
-        .unwrap()
-        .vehicle
-        .with_flex(Some(BodyFlex { length_m: 25.5, bending_hz: 10.0, damping_ratio: 0.02 }));
+    let flex = Train::builtin("thalys").unwrap().vehicle.with_flex(Some(BodyFlex {
+        length_m: 25.5,
+        bending_hz: 10.0,
+        damping_ratio: 0.02,
+    }));
     c.bench_function("modes/thalys-flex", |b| b.iter(|| modes(black_box(&flex))));
     c.bench_function("modes_general7/thalys-flex", |b| b.iter(|| modes_general7(black_box(&flex))));
 }

@@ -352,9 +352,8 @@ fn triple_eigenvalues(t: &Block3) -> Vec<C64> {
 /// symmetric `D(λ)`, the (bilinear) cross product of its two rows with the largest such product.
 fn triple_damped_weights(t: &Block3, lambda: C64) -> [f64; 3] {
     let (d, _) = triple_dynamic(t, lambda);
-    let cross = |a: &[C64; 3], b: &[C64; 3]| {
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    };
+    let cross =
+        |a: &[C64; 3], b: &[C64; 3]| [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
     let norm = |v: &[C64; 3]| v.iter().map(|z| z.norm_sqr()).sum::<f64>();
     let cands = [cross(&d[0], &d[1]), cross(&d[0], &d[2]), cross(&d[1], &d[2])];
     let best = cands.iter().max_by(|a, b| norm(a).total_cmp(&norm(b))).expect("three candidates");
@@ -1236,7 +1235,8 @@ mod flex_tests {
             return Err(format!("sizes differ\n{fast:?}\n{general:?}"));
         }
         for (a, b) in fast.undamped.iter().zip(&general.undamped) {
-            let same_kind = a.kind == b.kind || (a.kind.starts_with("bogie pitch") && b.kind.starts_with("bogie pitch"));
+            let same_kind =
+                a.kind == b.kind || (a.kind.starts_with("bogie pitch") && b.kind.starts_with("bogie pitch"));
             if rel(a.freq_hz, b.freq_hz) > tol || !same_kind || (a.body_share - b.body_share).abs() > 1e-8 {
                 return Err(format!("undamped {a:?} vs {b:?}"));
             }
@@ -1249,7 +1249,8 @@ mod flex_tests {
                     (p.eigenvalue() - a.eigenvalue()).norm().total_cmp(&(q.eigenvalue() - a.eigenvalue()).norm())
                 })
                 .expect("non-empty");
-            let same_kind = a.kind == b.kind || (a.kind.starts_with("bogie pitch") && b.kind.starts_with("bogie pitch"));
+            let same_kind =
+                a.kind == b.kind || (a.kind.starts_with("bogie pitch") && b.kind.starts_with("bogie pitch"));
             if rel(a.freq_hz, b.freq_hz) > tol
                 || rel(a.damping_ratio, b.damping_ratio) > tol
                 || !same_kind

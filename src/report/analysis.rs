@@ -207,11 +207,8 @@ pub fn modes_text(m: &Modes) -> String {
         );
     }
     if let Some(d) = m.damped_bending() {
-        let _ = writeln!(
-            s,
-            "  coupled body bending (SPEC 9): {:.4} Hz (|l|/2pi), zeta {:.4}",
-            d.freq_hz, d.damping_ratio
-        );
+        let _ =
+            writeln!(s, "  coupled body bending (SPEC 9): {:.4} Hz (|l|/2pi), zeta {:.4}", d.freq_hz, d.damping_ratio);
     }
     s
 }

@@ -12,8 +12,8 @@ use crate::model::modal::{modes, Modes};
 use crate::model::Suspension;
 use crate::optimize::{Objective, OptimizeOptions, OptimizeResult, Point, Problem};
 use crate::report::analysis::{
-    body_flex_json, evaluation_json, evaluation_text, modes_json, params_json, scenario_json, scenario_line, scenario_warnings,
-    LIMITATIONS,
+    body_flex_json, evaluation_json, evaluation_text, modes_json, params_json, scenario_json, scenario_line,
+    scenario_warnings, LIMITATIONS,
 };
 use crate::report::svg::{render, Chart};
 use crate::response::freq::{log_frequencies, track_harmonic};
