@@ -332,7 +332,9 @@ fn triple_eigenvalues(t: &Block3) -> Vec<C64> {
             let step = f / df;
             let next = if real { C64::new(x.re - step.re, 0.0) } else { x - step };
             let (f_next, df_next) = triple_det(t, next);
-            if !(f_next.norm_sqr() < f.norm_sqr()) {
+            // Keep the step only when it reduces |det| (a NaN never does).
+            let improves = f_next.norm_sqr() < f.norm_sqr();
+            if !improves {
                 break;
             }
             (x, f, df) = (next, f_next, df_next);

@@ -424,9 +424,9 @@ mod tests {
         let v = thalys_flex();
         let j = body_flex_json(&v, &modes(&v));
         let get = |k: &str| j[k].as_f64().unwrap_or_else(|| panic!("{k} missing in {j}"));
-        assert_eq!(get("length_m"), 25.5);
-        assert_eq!(get("bending_hz"), 10.0);
-        assert_eq!(get("damping_ratio"), 0.02);
+        assert_eq!(get("length_m").to_bits(), 25.5f64.to_bits());
+        assert_eq!(get("bending_hz").to_bits(), 10.0f64.to_bits());
+        assert_eq!(get("damping_ratio").to_bits(), 0.02f64.to_bits());
         // EI = ω_b² m_c L³ / (βL)⁴ (SPEC §9), to round-off; SPEC §9 gives 3.4944e9 N m² (0.2 %).
         let ei = (2.0 * PI * 10.0f64).powi(2) * v.m_c * 25.5f64.powi(3) / BETA_L.powi(4);
         assert!(rel(get("ei_nm2"), ei) < 1e-12 && rel(get("ei_nm2"), 3.4944e9) < 2e-3, "{j}");
