@@ -6,6 +6,7 @@
 mod analyze;
 mod constrained;
 mod flex_input;
+mod flex_reports;
 mod grid_convergence;
 mod optimize;
 mod reproduce;
