@@ -8,12 +8,14 @@
 //! `x_{k+1} = Φ x_k + (Γ₀ − Γ₁) u_k + Γ₁ u_{k+1}` for piecewise-linear inputs, with
 //! `exp([[A h, B h, 0], [0, 0, I], [0, 0, 0]]) = [[Φ, Γ₀, Γ₁], …]`. This file holds the
 //! continuous systems (the full 12-state one and the four blocks of SPEC §1: bounce pair, pitch
-//! pair, two bogie-pitch scalars), their discretisation, and the limits `dt_max` and the step
-//! count; the steppers are in [`crate::response::step`].
+//! pair, two bogie-pitch scalars; for a flexible body, SPEC §9, the full 14-state one and the
+//! bounce triple (z_c, z̄_b, q_b) in place of the bounce pair), their discretisation, and the
+//! limits `dt_max` and the step count (the modal analysis includes the bending eigenvalue, so
+//! dt_max covers it); the steppers are in [`crate::response::step`].
 
 use crate::error::{Error, Result};
 use crate::excitation::inputs::Hold;
-use crate::model::{Block1, Block2, Vehicle};
+use crate::model::{Block1, Block2, Block3, Vehicle};
 use nalgebra::{DMatrix, SMatrix};
 
 /// Largest eigenvalue modulus `max_i |λ_i|` of the first-order system [rad/s] and the
@@ -172,6 +174,49 @@ pub(crate) fn full_system(vehicle: &Vehicle) -> (SMatrix<f64, 12, 12>, SMatrix<f
     let _ = k;
     (a, b, mcw)
 }
+
+/// Continuous no-derivative form of the bounce triple of a flexible body (SPEC §9): state
+/// `[Z, B̄, Q, v_Z, v_B, v_Q]`, `v = q̇ − M⁻¹C_w u`, C_w = (0, c_in, 0), K_w = (0, k_in, 0).
+pub(crate) fn block3_system(b: &Block3) -> (SMatrix<f64, 6, 6>, SMatrix<f64, 6, 1>) {
+    let m = b.m;
+    let k = Block3::full(&b.k);
+    let c = Block3::full(&b.c);
+    let mut a = SMatrix::<f64, 6, 6>::zeros();
+    for i in 0..3 {
+        a[(i, 3 + i)] = 1.0;
+        for j in 0..3 {
+            a[(3 + i, j)] = -k[i][j] / m[i];
+            a[(3 + i, 3 + j)] = -c[i][j] / m[i];
+        }
+    }
+    let mcw = [0.0, b.c_in / m[1], 0.0];
+    let kw = [0.0, b.k_in, 0.0];
+    let mut bb = SMatrix::<f64, 6, 1>::zeros();
+    for i in 0..3 {
+        bb[i] = mcw[i];
+        bb[3 + i] = (kw[i] - (c[i][0] * mcw[0] + c[i][1] * mcw[1] + c[i][2] * mcw[2])) / m[i];
+    }
+    (a, bb)
+}
+
+/// Full 14-state no-derivative form `(A, B̃, M⁻¹C_w)` of a flexible body (SPEC §9, from
+/// [`Vehicle::mck7`]); `None` for a rigid body.
+#[allow(clippy::type_complexity)]
+pub(crate) fn full_system7(
+    vehicle: &Vehicle,
+) -> Option<(SMatrix<f64, 14, 14>, SMatrix<f64, 14, 4>, SMatrix<f64, 7, 4>)> {
+    let (m, k, c, kw, cw) = vehicle.mck7()?;
+    let m_inv = m.try_inverse().expect("positive diagonal mass matrix");
+    let mcw = m_inv * cw;
+    let mut a = SMatrix::<f64, 14, 14>::zeros();
+    a.fixed_view_mut::<7, 7>(0, 7).copy_from(&SMatrix::<f64, 7, 7>::identity());
+    a.fixed_view_mut::<7, 7>(7, 0).copy_from(&(-m_inv * k));
+    a.fixed_view_mut::<7, 7>(7, 7).copy_from(&(-m_inv * c));
+    let mut b = SMatrix::<f64, 14, 4>::zeros();
+    b.fixed_view_mut::<7, 4>(0, 0).copy_from(&mcw);
+    b.fixed_view_mut::<7, 4>(7, 0).copy_from(&(m_inv * (kw - c * mcw)));
+    Some((a, b, mcw))
+}
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -194,6 +239,33 @@ mod tests {
             let (m, decay) = eigen_limits(&v);
             assert!((m / max_abs - 1.0).abs() < 1e-12, "{key}: {m} vs {max_abs}");
             assert!((decay * min_decay - 1.0).abs() < 1e-12, "{key}: {decay} vs {}", 1.0 / min_decay);
+        }
+    }
+
+    #[test]
+    fn flexible_eigen_limits_cover_the_bending_eigenvalue() {
+        // SPEC §9 "Numerics": dt_max must cover the bending eigenvalue. The 14-state first-order
+        // matrix of the 7-DOF model (an independent path from `mck7`) has the same spectrum as
+        // the modal analysis, and its largest |λ| is above the rigid one (the coupled bending
+        // mode at ≈ 10.08 Hz damped, SPEC §9 reference, lies above the rigid 9.11 Hz bogie pitch).
+        for f_b in [6.0, 10.0, 16.0, 30.0] {
+            let v = thalys().with_flex(Some(crate::model::BodyFlex {
+                length_m: 25.5,
+                bending_hz: f_b,
+                damping_ratio: 0.02,
+            }));
+            let (a, _, _) = full_system7(&v).unwrap();
+            let ev = a.complex_eigenvalues();
+            let max_abs = ev.iter().map(|l| l.norm()).fold(0.0, f64::max);
+            let min_decay = ev.iter().map(|l| -l.re).fold(f64::INFINITY, f64::min);
+            let (m, decay) = eigen_limits(&v);
+            assert!((m / max_abs - 1.0).abs() < 1e-9, "f_b {f_b}: {m} vs {max_abs}");
+            assert!((decay * min_decay - 1.0).abs() < 1e-9, "f_b {f_b}: {decay} vs {}", 1.0 / min_decay);
+            let want = 2.0 * std::f64::consts::PI / (20.0 * max_abs);
+            assert!((dt_max(&v, None) / want - 1.0).abs() < 1e-9);
+            if f_b >= 10.0 {
+                assert!(dt_max(&v, None) < dt_max(&thalys(), None), "f_b {f_b}");
+            }
         }
     }
 

@@ -6,8 +6,14 @@
 //! comparisons). Both paths give the same history to round-off, and the block recorder is bit for
 //! bit the sample-by-sample block path kept as a test oracle (tested).
 //!
-//! Outputs (SPEC §1): body bounce and pitch, body acceleration at the centre, front (x = +l_c)
-//! and rear (x = −l_c), secondary and primary strokes (positive in compression) and primary
+//! A flexible body (SPEC §9) adds the bending coordinate q_b: a symmetric vehicle steps the
+//! bounce triple (z_c, z̄_b, q_b; 6 states) as one 6-wide operation, the pitch pair as one
+//! 4-wide and the two bogie-pitch scalars as one 4-wide ([`Vehicle::blocks_flex`]); others step
+//! the full 14-state system of [`Vehicle::mck7`]. The rigid path is untouched by this.
+//!
+//! Outputs (SPEC §1, §9): body bounce and pitch, body acceleration
+//! `z̈_c + x θ̈_c + φ(x/L) q̈_b` at the centre, front (x = +l_c) and rear (x = −l_c) (for a
+//! flexible body also at the ends ±L/2, and q_b), secondary (with `−φ_c q_b`) and primary strokes (positive in compression) and primary
 //! element forces `k_1z d + c_1z ḋ` (the suspension part of the dynamic wheel load; ż_w analytic
 //! for sines, central differences for sampled profiles, 0 for held inputs). Samples are taken at
 //! `t_k = k·dt`, k = 0 … n; at t_0 the inputs already hold their t ≥ 0 values.
@@ -15,7 +21,9 @@
 use crate::error::Result;
 use crate::excitation::inputs::{Hold, InputStream, WheelInput};
 use crate::model::Vehicle;
-use crate::response::discretise::{block1_system, block2_system, check_dt, discretise, full_system};
+use crate::response::discretise::{
+    block1_system, block2_system, block3_system, check_dt, discretise, full_system, full_system7,
+};
 use crate::response::history::History;
 use crate::response::simd::{selected_kernel, Kernel};
 use nalgebra::{SMatrix, SVector};
@@ -45,12 +53,32 @@ pub struct Sample {
     pub zw: [f64; 4],
     /// Their derivative ż_w as used in the primary forces [m/s].
     pub zw_d: [f64; 4],
+    /// Bending coordinate q_b [m], its rate [m/s] and acceleration [m/s²] (SPEC §9; 0 for a
+    /// rigid body).
+    pub qb: [f64; 3],
 }
 
-/// Initial state `(q, v = q̇ − M⁻¹C_w z_w)` in physical coordinates.
-fn initial_state(vehicle: &Vehicle, start: Start, zw0: [f64; 4]) -> ([f64; 6], [f64; 6]) {
+/// Initial state `(q, v = q̇ − M⁻¹C_w z_w)` in physical coordinates (q_b last; 0 for a rigid
+/// body).
+fn initial_state(vehicle: &Vehicle, start: Start, zw0: [f64; 4]) -> ([f64; 7], [f64; 7]) {
+    let (q, v) = initial_state6(vehicle, start, zw0);
+    let ext = |a: [f64; 6]| [a[0], a[1], a[2], a[3], a[4], a[5], 0.0];
+    match (start, vehicle.mck7(), full_system7(vehicle)) {
+        (Start::Equilibrium, Some((_, k, _, kw, _)), Some((_, _, mcw))) => {
+            let u = nalgebra::Vector4::from(zw0);
+            let q = k.lu().solve(&(kw * u)).expect("K is positive definite");
+            let v = -(mcw * u);
+            (q.into(), v.into())
+        }
+        _ => (ext(q), ext(v)),
+    }
+}
+
+/// [`initial_state`] of the rigid 6-DOF model.
+fn initial_state6(vehicle: &Vehicle, start: Start, zw0: [f64; 4]) -> ([f64; 6], [f64; 6]) {
     match start {
         Start::Rest => ([0.0; 6], [0.0; 6]),
+        Start::Equilibrium if vehicle.flex.is_some() => ([0.0; 6], [0.0; 6]),
         Start::Equilibrium => {
             let (k, _, kw, _) = vehicle.mck();
             let (_, _, mcw) = full_system(vehicle);
@@ -68,10 +96,10 @@ fn block_inputs(z: &[f64; 4]) -> (f64, f64, f64, f64) {
     (0.25 * (z[0] + z[1] + z[2] + z[3]), 0.25 * (z[0] + z[1] - z[2] - z[3]), z[0] - z[1], z[2] - z[3])
 }
 
-/// Runs the model on `input` for `n` steps of `dt` [s] from `start` on the general 12-state
-/// path (any vehicle, also asymmetric ones) and calls `sink(k, &s)` for every sample
-/// k = 0 … n. Checks `dt` against dt_max (without the track limit: callers with track inputs
-/// check that first with [`check_dt`]).
+/// Runs the model on `input` for `n` steps of `dt` [s] from `start` on the general path (the
+/// full 12-state system, or 14 states for a flexible body; any vehicle, also asymmetric ones)
+/// and calls `sink(k, &s)` for every sample k = 0 … n. Checks `dt` against dt_max (without the
+/// track limit: callers with track inputs check that first with [`check_dt`]).
 pub fn simulate_with(
     vehicle: &Vehicle,
     input: &WheelInput,
@@ -83,27 +111,52 @@ pub fn simulate_with(
     check_dt(vehicle, dt, None)?;
     let hold = input.hold();
     let mut stream = InputStream::new(input, dt, n)?;
-    let (a, b, mcw) = full_system(vehicle);
-    let (d, a, b, mcw) = (Box::new(discretise(&a, &b, dt, hold)), Box::new(a), Box::new(b), Box::new(mcw));
+    let init = |z| initial_state(vehicle, start, z);
+    match full_system7(vehicle) {
+        Some((a, b, mcw)) => general_run::<7, 14>(&a, &b, &mcw, hold, dt, n, init, &mut stream, &mut sink),
+        None => {
+            let (a, b, mcw) = full_system(vehicle);
+            general_run::<6, 12>(&a, &b, &mcw, hold, dt, n, init, &mut stream, &mut sink)
+        }
+    }
+    Ok(())
+}
+
+/// The general stepper on `D` coordinates (`S = 2D` states; `D = 7`: q_b is coordinate 6).
+#[allow(clippy::too_many_arguments)]
+fn general_run<const D: usize, const S: usize>(
+    a: &SMatrix<f64, S, S>,
+    b: &SMatrix<f64, S, 4>,
+    mcw: &SMatrix<f64, D, 4>,
+    hold: Hold,
+    dt: f64,
+    n: usize,
+    init: impl FnOnce([f64; 4]) -> ([f64; 7], [f64; 7]),
+    stream: &mut InputStream<'_>,
+    sink: &mut impl FnMut(usize, &Sample),
+) {
+    let (d, a, b, mcw) = (Box::new(discretise(a, b, dt, hold)), Box::new(*a), Box::new(*b), Box::new(*mcw));
     let (mut z, mut zd) = stream.at(0);
-    let (q0, v0) = initial_state(vehicle, start, z);
-    let mut x = SVector::<f64, 12>::zeros();
-    for i in 0..6 {
+    let (q0, v0) = init(z);
+    let mut x = SVector::<f64, S>::zeros();
+    for i in 0..D {
         x[i] = q0[i];
-        x[6 + i] = v0[i];
+        x[D + i] = v0[i];
     }
     let mut u = nalgebra::Vector4::from(z);
-    let emit = |x: &SVector<f64, 12>, u: &nalgebra::Vector4<f64>, zd: [f64; 4]| {
-        let qd = x.fixed_rows::<6>(6) + *mcw * u;
-        let acc0 = a.row(6) * x + b.row(6) * u;
-        let acc1 = a.row(7) * x + b.row(7) * u;
+    let emit = |x: &SVector<f64, S>, u: &nalgebra::Vector4<f64>, zd: [f64; 4]| {
+        let qd = x.fixed_rows::<D>(D) + *mcw * u;
+        let acc0 = a.row(D) * x + b.row(D) * u;
+        let acc1 = a.row(D + 1) * x + b.row(D + 1) * u;
+        let qb = if D > 6 { [x[6], qd[6], (a.row(D + 6) * x + b.row(D + 6) * u)[0]] } else { [0.0; 3] };
         Sample {
             q: [x[0], x[1], x[2], x[3], x[4], x[5]],
-            qd: qd.into(),
+            qd: [qd[0], qd[1], qd[2], qd[3], qd[4], qd[5]],
             zc_dd: acc0[0],
             thc_dd: acc1[0],
             zw: (*u).into(),
             zw_d: zd,
+            qb,
         }
     };
     sink(0, &emit(&x, &u, zd));
@@ -114,7 +167,6 @@ pub fn simulate_with(
         u = un;
         sink(k, &emit(&x, &u, zd));
     }
-    Ok(())
 }
 
 /// Simulates `n` steps of `dt` and records every output column (preallocated; no allocation
@@ -142,9 +194,18 @@ pub fn simulate_into(
     std::mem::swap(&mut fresh.secondary_stroke, &mut h.secondary_stroke);
     std::mem::swap(&mut fresh.primary_stroke, &mut h.primary_stroke);
     std::mem::swap(&mut fresh.primary_force, &mut h.primary_force);
+    let flexible = fresh.is_flexible();
+    std::mem::swap(&mut fresh.acc_ends, &mut h.acc_ends);
+    std::mem::swap(&mut fresh.qb, &mut h.qb);
     for c in fresh.columns_mut() {
         c.clear();
         c.reserve(n + 1);
+    }
+    for c in fresh.extra_columns_mut() {
+        c.clear();
+        if flexible {
+            c.reserve(n + 1);
+        }
     }
     *h = simulate_into_history(vehicle, input, dt, n, start, false, fresh)?;
     Ok(())
@@ -184,6 +245,13 @@ fn simulate_into_history(
             stream.visit(BlockRun { kernel: &kernel, vehicle, start, n, h: &mut h });
             return Ok(h);
         }
+        if let Some(fb) = vehicle.blocks_flex() {
+            check_dt(vehicle, dt, None)?;
+            let stream = InputStream::new(input, dt, n)?;
+            let kernel = FlexKernel::new(vehicle, &fb, dt, input.hold());
+            stream.visit(FlexRun { kernel: &kernel, vehicle, start, n, h: &mut h });
+            return Ok(h);
+        }
     }
     record_samples(vehicle, input, dt, n, start, h)
 }
@@ -208,12 +276,30 @@ struct SampleRecorder {
     lb: f64,
     k1: [f64; 4],
     c1: [f64; 4],
+    flex: Option<FlexPoints>,
+}
+
+/// Output coefficients of a flexible body (SPEC §9): φ_c = φ(l_c/L) at ±l_c, φ_e = φ(±1/2) at
+/// the ends, and L/2 [m].
+#[derive(Debug, Clone, Copy)]
+struct FlexPoints {
+    phi_c: f64,
+    phi_e: f64,
+    half_l: f64,
+}
+
+impl FlexPoints {
+    fn new(vehicle: &Vehicle) -> Option<FlexPoints> {
+        let f = vehicle.flex?;
+        let half_l = 0.5 * f.length_m;
+        Some(FlexPoints { phi_c: f.phi_at(vehicle.l_c), phi_e: f.phi_at(half_l), half_l })
+    }
 }
 
 impl SampleRecorder {
     fn new(vehicle: &Vehicle) -> SampleRecorder {
         let e = vehicle.elements();
-        SampleRecorder { lc: vehicle.l_c, lb: vehicle.l_b, k1: e.k1, c1: e.c1 }
+        SampleRecorder { lc: vehicle.l_c, lb: vehicle.l_b, k1: e.k1, c1: e.c1, flex: FlexPoints::new(vehicle) }
     }
 
     fn push(&self, h: &mut History, s: &Sample) {
@@ -222,11 +308,24 @@ impl SampleRecorder {
         let qd = &s.qd;
         h.zc.push(q[0]);
         h.thc.push(q[1]);
-        h.acc[0].push(s.zc_dd);
-        h.acc[1].push(s.zc_dd + lc * s.thc_dd);
-        h.acc[2].push(s.zc_dd - lc * s.thc_dd);
-        h.secondary_stroke[0].push(q[2] - q[0] - lc * q[1]);
-        h.secondary_stroke[1].push(q[4] - q[0] + lc * q[1]);
+        if let Some(f) = self.flex {
+            // SPEC §9: a(x) = z̈_c + x θ̈_c + φ(x/L) q̈_b (φ(0) = 1), d_2 gains −φ_c q_b.
+            let (qb, qb_dd) = (s.qb[0], s.qb[2]);
+            h.acc[0].push(s.zc_dd + qb_dd);
+            h.acc[1].push((s.zc_dd + lc * s.thc_dd) + f.phi_c * qb_dd);
+            h.acc[2].push((s.zc_dd - lc * s.thc_dd) + f.phi_c * qb_dd);
+            h.secondary_stroke[0].push((q[2] - q[0] - lc * q[1]) - f.phi_c * qb);
+            h.secondary_stroke[1].push((q[4] - q[0] + lc * q[1]) - f.phi_c * qb);
+            h.acc_ends[0].push((s.zc_dd + f.half_l * s.thc_dd) + f.phi_e * qb_dd);
+            h.acc_ends[1].push((s.zc_dd - f.half_l * s.thc_dd) + f.phi_e * qb_dd);
+            h.qb.push(qb);
+        } else {
+            h.acc[0].push(s.zc_dd);
+            h.acc[1].push(s.zc_dd + lc * s.thc_dd);
+            h.acc[2].push(s.zc_dd - lc * s.thc_dd);
+            h.secondary_stroke[0].push(q[2] - q[0] - lc * q[1]);
+            h.secondary_stroke[1].push(q[4] - q[0] + lc * q[1]);
+        }
         let d = [
             s.zw[0] - q[2] - lb * q[3],
             s.zw[1] - q[2] + lb * q[3],
@@ -519,6 +618,305 @@ fn record_chunk(kn: &BlockKernel, b: &[[f64; CHUNK]; rec::N], len: usize, h: &mu
     }
 }
 
+// ---------------------------------------------------------------------------------------------
+// Fast block path of a flexible body (SPEC §9): the bounce triple (z_c, z̄_b, q_b; 6 states)
+// stepped as one 6-wide operation, the pitch pair as one 4-wide and the two bogie-pitch scalars
+// as one 4-wide, on plain arrays (column-major Φ), buffered per chunk and recorded as the rigid
+// block path does; the same code in every kernel variant (no FMA), so they give the same bits.
+// The rigid [`BlockKernel`] path above is not touched by it.
+
+/// Indices of the buffered per-step values of the flexible block path.
+mod recf {
+    pub const XB: usize = 0; // 6: z_c, z̄_b, q_b, v_c, v̄_b, v_q
+    pub const XP: usize = 6; // 4: θ_c, δ, v_θ, v_δ
+    pub const XF: usize = 10; // 2: θ_b1, v_θb1
+    pub const XR: usize = 12; // 2: θ_b2, v_θb2
+    pub const U: usize = 14; // 4: block inputs (w̄, w_d, z1 − z2, z3 − z4)
+    pub const Z: usize = 18; // 4: z_w
+    pub const ZD: usize = 22; // 4: ż_w
+    pub const N: usize = 26;
+}
+
+/// The discretised blocks and output coefficients of a symmetric vehicle with a flexible body.
+#[derive(Debug, Clone, Copy)]
+struct FlexKernel {
+    /// Φ columns, G₀, G₁ of the bounce triple.
+    b_phi: [[f64; 6]; 6],
+    b_g0: [f64; 6],
+    b_g1: [f64; 6],
+    /// Φ columns, G₀, G₁ of the pitch pair.
+    p_phi: [[f64; 4]; 4],
+    p_g0: [f64; 4],
+    p_g1: [f64; 4],
+    /// Φ columns, G₀, G₁ of the bogie-pitch scalar.
+    t_phi: [[f64; 2]; 2],
+    t_g0: [f64; 2],
+    t_g1: [f64; 2],
+    /// Rows 3 (z̈_c) and 5 (q̈_b) of the triple's A and B̃; row 2 (θ̈_c) of the pitch pair's.
+    a_z: [f64; 6],
+    b_z: f64,
+    a_q: [f64; 6],
+    b_q: f64,
+    a_p2: [f64; 4],
+    bp2: f64,
+    mcw_b: f64,
+    mcw_p: f64,
+    mcw_t: f64,
+    lc: f64,
+    lb: f64,
+    k1: [f64; 4],
+    c1: [f64; 4],
+    pts: FlexPoints,
+}
+
+impl FlexKernel {
+    fn new(vehicle: &Vehicle, bl: &crate::model::FlexBlocks, dt: f64, hold: Hold) -> FlexKernel {
+        let (a_b, b_b) = block3_system(&bl.bounce);
+        let (a_p, b_p) = block2_system(&bl.pitch);
+        let (a_t, b_t) = block1_system(&bl.bogie_pitch);
+        let db = discretise(&a_b, &b_b, dt, hold);
+        let dp = discretise(&a_p, &b_p, dt, hold);
+        let dtp = discretise(&a_t, &b_t, dt, hold);
+        let e = vehicle.elements();
+        let row6 = |r: usize| [0, 1, 2, 3, 4, 5].map(|j| a_b[(r, j)]);
+        FlexKernel {
+            b_phi: [0, 1, 2, 3, 4, 5].map(|j| [0, 1, 2, 3, 4, 5].map(|i| db.phi[(i, j)])),
+            b_g0: db.g0.into(),
+            b_g1: db.g1.into(),
+            p_phi: cols4(&dp.phi),
+            p_g0: dp.g0.into(),
+            p_g1: dp.g1.into(),
+            t_phi: [[dtp.phi[(0, 0)], dtp.phi[(1, 0)]], [dtp.phi[(0, 1)], dtp.phi[(1, 1)]]],
+            t_g0: dtp.g0.into(),
+            t_g1: dtp.g1.into(),
+            a_z: row6(3),
+            b_z: b_b[3],
+            a_q: row6(5),
+            b_q: b_b[5],
+            a_p2: [a_p[(2, 0)], a_p[(2, 1)], a_p[(2, 2)], a_p[(2, 3)]],
+            bp2: b_p[2],
+            mcw_b: bl.bounce.c_in / bl.bounce.m[1],
+            mcw_p: bl.pitch.c_in / bl.pitch.m[1],
+            mcw_t: bl.bogie_pitch.c_in / bl.bogie_pitch.m,
+            lc: vehicle.l_c,
+            lb: vehicle.l_b,
+            k1: e.k1,
+            c1: e.c1,
+            pts: FlexPoints::new(vehicle).expect("a flexible body"),
+        }
+    }
+}
+
+/// The visitor that runs a [`FlexKernel`] on one concrete input source.
+struct FlexRun<'a> {
+    kernel: &'a FlexKernel,
+    vehicle: &'a Vehicle,
+    start: Start,
+    n: usize,
+    h: &'a mut History,
+}
+
+impl crate::excitation::inputs::SampleVisitor for FlexRun<'_> {
+    type Out = ();
+    fn visit<S: crate::excitation::inputs::SampleSource>(self, source: S) {
+        match selected_kernel() {
+            // SAFETY: `selected_kernel` only returns variants the CPU supports.
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx512 => unsafe { flex_run_avx512(self, source) },
+            // SAFETY: as above.
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => unsafe { flex_run_avx2(self, source) },
+            _ => flex_run(self, source),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn flex_run_avx512<S: crate::excitation::inputs::SampleSource>(r: FlexRun<'_>, source: S) {
+    flex_run(r, source)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn flex_run_avx2<S: crate::excitation::inputs::SampleSource>(r: FlexRun<'_>, source: S) {
+    flex_run(r, source)
+}
+
+#[inline(always)]
+fn flex_run<S: crate::excitation::inputs::SampleSource>(r: FlexRun<'_>, mut source: S) {
+    let FlexRun { kernel: kn, vehicle, start, n, h } = r;
+    let (mut z, mut zd) = source.at(0);
+    let (q0, v0) = initial_state(vehicle, start, z);
+    let mut xb = [q0[0], 0.5 * (q0[2] + q0[4]), q0[6], v0[0], 0.5 * (v0[2] + v0[4]), v0[6]];
+    let mut xp = [q0[1], 0.5 * (q0[2] - q0[4]), v0[1], 0.5 * (v0[2] - v0[4])];
+    let mut xf = [q0[3], v0[3]];
+    let mut xr = [q0[5], v0[5]];
+    let mut u = block_inputs(&z);
+    let mut buf = [[0.0f64; CHUNK]; recf::N];
+    let mut k = 0usize; // next sample to record
+    while k <= n {
+        let len = CHUNK.min(n + 1 - k);
+        for i in 0..len {
+            if k + i > 0 {
+                (z, zd) = source.at(k + i);
+                let un = block_inputs(&z);
+                // `Φ x + G₀ u₀ + G₁ u₁` as `((Σ_j Φ_{:,j} x_j) + G₀u₀) + G₁u₁`, j in order.
+                let mut y6 = [0.0f64; 6];
+                for i in 0..6 {
+                    y6[i] = kn.b_phi[0][i] * xb[0];
+                }
+                for j in 1..6 {
+                    for i in 0..6 {
+                        y6[i] += kn.b_phi[j][i] * xb[j];
+                    }
+                }
+                for i in 0..6 {
+                    xb[i] = (y6[i] + kn.b_g0[i] * u.0) + kn.b_g1[i] * un.0;
+                }
+                let mut y4 = [0.0f64; 4];
+                for i in 0..4 {
+                    y4[i] = kn.p_phi[0][i] * xp[0];
+                }
+                for j in 1..4 {
+                    for i in 0..4 {
+                        y4[i] += kn.p_phi[j][i] * xp[j];
+                    }
+                }
+                for i in 0..4 {
+                    xp[i] = (y4[i] + kn.p_g0[i] * u.1) + kn.p_g1[i] * un.1;
+                }
+                let mut y4 = [0.0f64; 4];
+                for i in 0..2 {
+                    y4[i] = kn.t_phi[0][i] * xf[0];
+                    y4[2 + i] = kn.t_phi[0][i] * xr[0];
+                }
+                for i in 0..2 {
+                    y4[i] += kn.t_phi[1][i] * xf[1];
+                    y4[2 + i] += kn.t_phi[1][i] * xr[1];
+                }
+                for i in 0..2 {
+                    xf[i] = (y4[i] + kn.t_g0[i] * u.2) + kn.t_g1[i] * un.2;
+                    xr[i] = (y4[2 + i] + kn.t_g0[i] * u.3) + kn.t_g1[i] * un.3;
+                }
+                u = un;
+            }
+            for j in 0..6 {
+                buf[recf::XB + j][i] = xb[j];
+            }
+            for j in 0..4 {
+                buf[recf::XP + j][i] = xp[j];
+                buf[recf::Z + j][i] = z[j];
+                buf[recf::ZD + j][i] = zd[j];
+            }
+            for j in 0..2 {
+                buf[recf::XF + j][i] = xf[j];
+                buf[recf::XR + j][i] = xr[j];
+            }
+            buf[recf::U][i] = u.0;
+            buf[recf::U + 1][i] = u.1;
+            buf[recf::U + 2][i] = u.2;
+            buf[recf::U + 3][i] = u.3;
+        }
+        record_chunk_flex(kn, &buf, len, h);
+        k += len;
+    }
+}
+
+/// Appends the output columns of `len` buffered steps of the flexible block path to `h` (the
+/// formulas of [`SampleRecorder::push`] for a flexible body).
+#[inline(always)]
+fn record_chunk_flex(kn: &FlexKernel, b: &[[f64; CHUNK]; recf::N], len: usize, h: &mut History) {
+    let (lc, lb) = (kn.lc, kn.lb);
+    let FlexPoints { phi_c, phi_e, half_l } = kn.pts;
+    let mut out = [0.0f64; CHUNK];
+    h.zc.extend_from_slice(&b[recf::XB][..len]);
+    h.thc.extend_from_slice(&b[recf::XP][..len]);
+    h.qb.extend_from_slice(&b[recf::XB + 2][..len]);
+    // z̈_c = a_z·x_b + b_z w̄, q̈_b = a_q·x_b + b_q w̄, θ̈_c = a_p2·x_p + bp2 w_d.
+    let mut zdd = [0.0f64; CHUNK];
+    let mut qdd = [0.0f64; CHUNK];
+    let mut tdd = [0.0f64; CHUNK];
+    for i in 0..len {
+        let x = [0, 1, 2, 3, 4, 5].map(|j| b[recf::XB + j][i]);
+        let y = [b[recf::XP][i], b[recf::XP + 1][i], b[recf::XP + 2][i], b[recf::XP + 3][i]];
+        let mut sz = kn.a_z[0] * x[0];
+        let mut sq = kn.a_q[0] * x[0];
+        for j in 1..6 {
+            sz += kn.a_z[j] * x[j];
+            sq += kn.a_q[j] * x[j];
+        }
+        zdd[i] = sz + kn.b_z * b[recf::U][i];
+        qdd[i] = sq + kn.b_q * b[recf::U][i];
+        tdd[i] = (((kn.a_p2[0] * y[0] + kn.a_p2[1] * y[1]) + kn.a_p2[2] * y[2]) + kn.a_p2[3] * y[3])
+            + kn.bp2 * b[recf::U + 1][i];
+    }
+    for i in 0..len {
+        out[i] = zdd[i] + qdd[i];
+    }
+    h.acc[0].extend_from_slice(&out[..len]);
+    for i in 0..len {
+        out[i] = (zdd[i] + lc * tdd[i]) + phi_c * qdd[i];
+    }
+    h.acc[1].extend_from_slice(&out[..len]);
+    for i in 0..len {
+        out[i] = (zdd[i] - lc * tdd[i]) + phi_c * qdd[i];
+    }
+    h.acc[2].extend_from_slice(&out[..len]);
+    for i in 0..len {
+        out[i] = (zdd[i] + half_l * tdd[i]) + phi_e * qdd[i];
+    }
+    h.acc_ends[0].extend_from_slice(&out[..len]);
+    for i in 0..len {
+        out[i] = (zdd[i] - half_l * tdd[i]) + phi_e * qdd[i];
+    }
+    h.acc_ends[1].extend_from_slice(&out[..len]);
+    // Bogie bounce q2 = z̄ + δ, q4 = z̄ − δ and their rates.
+    let mut q2 = [0.0f64; CHUNK];
+    let mut q4 = [0.0f64; CHUNK];
+    let mut qd2 = [0.0f64; CHUNK];
+    let mut qd4 = [0.0f64; CHUNK];
+    for i in 0..len {
+        q2[i] = b[recf::XB + 1][i] + b[recf::XP + 1][i];
+        q4[i] = b[recf::XB + 1][i] - b[recf::XP + 1][i];
+        let zbar_d = b[recf::XB + 4][i] + kn.mcw_b * b[recf::U][i];
+        let delta_d = b[recf::XP + 3][i] + kn.mcw_p * b[recf::U + 1][i];
+        qd2[i] = zbar_d + delta_d;
+        qd4[i] = zbar_d - delta_d;
+    }
+    // Secondary strokes d_2i = z_bi − (z_c ± l_c θ_c + φ_c q_b) (SPEC §9).
+    for i in 0..len {
+        out[i] = (q2[i] - b[recf::XB][i] - lc * b[recf::XP][i]) - phi_c * b[recf::XB + 2][i];
+    }
+    h.secondary_stroke[0].extend_from_slice(&out[..len]);
+    for i in 0..len {
+        out[i] = (q4[i] - b[recf::XB][i] + lc * b[recf::XP][i]) - phi_c * b[recf::XB + 2][i];
+    }
+    h.secondary_stroke[1].extend_from_slice(&out[..len]);
+    // Primary strokes and forces: wheelsets 1, 2 on the front bogie, 3, 4 on the rear.
+    let mut frc = [0.0f64; CHUNK];
+    for j in 0..4 {
+        let (qb, qdb, xt) = if j < 2 { (&q2, &qd2, recf::XF) } else { (&q4, &qd4, recf::XR) };
+        let sg = if j % 2 == 0 { -1.0 } else { 1.0 };
+        let (k1, c1) = (kn.k1[j], kn.c1[j]);
+        let (zj, zdj) = (&b[recf::Z + j], &b[recf::ZD + j]);
+        let (th, thd_v) = (&b[xt], &b[xt + 1]);
+        let u_t = &b[recf::U + 2 + j / 2];
+        for i in 0..len {
+            let thd = thd_v[i] + kn.mcw_t * u_t[i];
+            let (d, dd) = if sg < 0.0 {
+                (zj[i] - qb[i] - lb * th[i], zdj[i] - qdb[i] - lb * thd)
+            } else {
+                (zj[i] - qb[i] + lb * th[i], zdj[i] - qdb[i] + lb * thd)
+            };
+            out[i] = d;
+            frc[i] = k1 * d + c1 * dd;
+        }
+        h.primary_stroke[j].extend_from_slice(&out[..len]);
+        h.primary_force[j].extend_from_slice(&frc[..len]);
+    }
+}
+
 /// The block path on [`Sample`]s with nalgebra's fixed-size products: the reference the fast
 /// block recorder ([`BlockKernel`]) is tested against bit for bit (tests only; production runs
 /// the fast recorder on symmetric vehicles and [`simulate_with`] on the others).
@@ -599,6 +997,7 @@ mod oracle {
                     thc_dd: (a_p2 * xp)[0] + bp2 * u.1,
                     zw: z,
                     zw_d: zd,
+                    qb: [0.0; 3],
                 }
             };
             sink(0, &emit(&xb, &xp, &xf, &xr, u, z, zd));
@@ -753,6 +1152,154 @@ mod tests {
             assert!((h4.zc.last().unwrap() - 0.01).abs() < 1e-6 * 0.01, "{key}");
             assert!(h4.thc.last().unwrap().abs() < 1e-9);
             assert!((h2.acc[0][0].abs() - a0).abs() < 0.0006, "{key}: {}", h2.acc[0][0]);
+        }
+    }
+    fn flex(v: &Vehicle, length_m: f64, bending_hz: f64, damping_ratio: f64) -> Vehicle {
+        v.with_flex(Some(crate::model::BodyFlex { length_m, bending_hz, damping_ratio })).validated().unwrap()
+    }
+
+    /// Every column, the extra ones included, of `a` within `tol` × its largest |value| of `b`.
+    fn assert_close(a: &History, b: &History, tol: f64, what: &str) {
+        assert_eq!(a.extra_column_names(), b.extra_column_names());
+        let (ea, eb) = (a.extra_columns(), b.extra_columns());
+        let names = HISTORY_COLUMNS.iter().chain(a.extra_column_names());
+        let ca = a.columns().into_iter().chain(ea);
+        let cb = b.columns().into_iter().chain(eb);
+        for ((name, ca), cb) in names.zip(ca).zip(cb) {
+            assert_eq!(ca.len(), cb.len(), "{what}: {name}");
+            let scale = ca.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let diff = ca.iter().zip(cb).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+            assert!(diff <= tol * scale, "{what}: {name}: {diff} vs {scale}");
+        }
+    }
+
+    #[test]
+    fn flexible_block_path_equals_the_general_14_state_path_to_1e_9() {
+        // SPEC §9 "Structure": the bounce triple (z_c, z̄_b, q_b), the pitch pair and the bogie
+        // pitch must reproduce the general 7-DOF model (`mck7`, 14 states) to round-off, over
+        // random designs and bending data, for held (ZOH) and sampled (FOH) inputs.
+        let base = thalys();
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for case in 0..6 {
+            let f = [0, 1, 2, 3].map(|_| 0.5 * 4f64.powf(rnd()));
+            let v0 = base.with_suspension(base.suspension.scaled(f));
+            let length = 2.0 * v0.l_c + 1.0 + 9.0 * rnd();
+            let v = flex(&v0, length, 6.0 + 14.0 * rnd(), 0.01 + 0.09 * rnd());
+            assert!(v.blocks_flex().is_some());
+            let delays = v.wheelset_lags().map(|d| d / 80.0);
+            let z: [Vec<f64>; 4] =
+                [0.0, 0.4, 1.3, 2.1].map(|p| (0..=3000).map(|k| 0.004 * (0.021 * k as f64 + p).sin()).collect());
+            let inputs = [
+                (WheelInput::seed(SeedSignal::Random { seed: case }), Start::Rest),
+                (WheelInput::Seed { signal: SeedSignal::Step, wheelsets: [true, true, false, false] }, Start::Rest),
+                (
+                    WheelInput::Sine { amplitude_m: [0.01, 0.008, 0.006, 0.004], freq_hz: 9.0, delay_s: delays },
+                    Start::Equilibrium,
+                ),
+                (WheelInput::Sampled { z }, Start::Equilibrium),
+            ];
+            for (input, start) in &inputs {
+                let a = simulate(&v, input, 1e-3, 3000, *start).unwrap();
+                let b = simulate_full(&v, input, 1e-3, 3000, *start).unwrap();
+                assert!(a.is_flexible() && a.qb.len() == 3001);
+                assert_close(&a, &b, 1e-9, &format!("case {case} {input:?}"));
+            }
+        }
+    }
+
+    #[test]
+    fn flexible_kernel_variants_are_bit_identical_and_rigid_columns_are_unchanged() {
+        // `response::simd`: the three compiled variants use the same operations in the same
+        // order, so they give the same bits (also on the flexible block path); a rigid history
+        // keeps exactly its 15 columns.
+        use crate::response::simd::{with_kernel, Kernel};
+        let v = flex(&thalys(), 25.5, 10.0, 0.02);
+        let delays = v.wheelset_lags().map(|d| d / 83.3);
+        let inputs = [
+            (WheelInput::seed(SeedSignal::Sine), Start::Rest),
+            (WheelInput::seed(SeedSignal::Random { seed: 5 }), Start::Rest),
+            (WheelInput::Sine { amplitude_m: [0.003; 4], freq_hz: 10.0, delay_s: delays }, Start::Equilibrium),
+        ];
+        for (input, start) in &inputs {
+            let runs = Kernel::VARIANTS.map(|k| with_kernel(k, || simulate(&v, input, 1e-3, 4000, *start).unwrap()).1);
+            for r in &runs[1..] {
+                let all = |h: &History| {
+                    h.columns()
+                        .iter()
+                        .chain(&h.extra_columns())
+                        .flat_map(|c| c.iter().map(|x| x.to_bits()))
+                        .collect::<Vec<_>>()
+                };
+                assert_eq!(all(r), all(&runs[0]), "{input:?}");
+            }
+            let mut reused = simulate(&thalys(), input, 1e-3, 10, *start).unwrap();
+            simulate_into(&v, input, 1e-3, 4000, *start, &mut reused).unwrap();
+            assert_eq!(reused, runs[0]);
+        }
+        let rigid = simulate(&thalys(), &WheelInput::seed(SeedSignal::Sine), 1e-3, 100, Start::Rest).unwrap();
+        assert!(!rigid.is_flexible() && rigid.extra_columns().is_empty() && rigid.qb.is_empty());
+        let mut csv = Vec::new();
+        rigid.write_csv(&mut csv).unwrap();
+        let header = String::from_utf8(csv).unwrap().lines().next().unwrap().to_string();
+        assert_eq!(header.split(',').count(), 16);
+        let fl = simulate(&v, &WheelInput::seed(SeedSignal::Sine), 1e-3, 100, Start::Rest).unwrap();
+        let mut csv = Vec::new();
+        fl.write_csv(&mut csv).unwrap();
+        let text = String::from_utf8(csv).unwrap();
+        let header = text.lines().next().unwrap();
+        assert!(header.ends_with(",acc_front_end_m_s2,acc_rear_end_m_s2,qb_m"), "{header}");
+        assert!(text.lines().skip(1).all(|l| l.split(',').count() == 19));
+    }
+
+    #[test]
+    fn flexible_step_on_all_wheelsets_settles_at_h_without_bending() {
+        // Closed form: a uniform lift h of the four wheelsets has the static solution
+        // q = (h, 0, h, 0, h, 0, 0) (the secondary deflections vanish, so the body does not bend:
+        // SPEC §9 matrices); after 60 s every transient has decayed (slowest decay < 1 s).
+        for f_b in [6.0, 10.0, 16.0] {
+            let v = flex(&thalys(), 25.5, f_b, 0.02);
+            let all = WheelInput::Seed { signal: SeedSignal::Step, wheelsets: [true; 4] };
+            let h = simulate(&v, &all, 1e-3, 60_000, Start::Rest).unwrap();
+            let h_full = simulate_full(&v, &all, 1e-3, 60_000, Start::Rest).unwrap();
+            for r in [&h, &h_full] {
+                assert!((r.zc.last().unwrap() - 0.01).abs() < 1e-6 * 0.01, "f_b {f_b}");
+                assert!(r.thc.last().unwrap().abs() < 1e-9);
+                assert!(r.qb.last().unwrap().abs() < 1e-9 * 0.01, "f_b {f_b}: q_b {}", r.qb.last().unwrap());
+                assert!(r.secondary_stroke[0].last().unwrap().abs() < 1e-9 * 0.01);
+                // The body is bent during the transient (the mode is excited through φ_c).
+                assert!(r.qb.iter().fold(0.0f64, |m, x| m.max(x.abs())) > 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn flexible_equilibrium_start_has_no_body_acceleration() {
+        // SPEC §2.3: track runs start in static equilibrium q = K⁻¹K_w z_w(0); the body
+        // coordinates carry no C_w term (M⁻¹C_w is zero in the z_c, θ_c, q_b rows), so the body
+        // accelerations at t = 0 vanish (closed form), at every point including the ends.
+        // The inputs are uneven (pitch and bogie pitch loaded) and then ramp.
+        let v = flex(&thalys(), 25.5, 10.0, 0.02);
+        let z: [Vec<f64>; 4] =
+            [0.011, -0.004, 0.007, 0.002].map(|z0| (0..=200).map(|k| z0 + 1e-5 * k as f64).collect());
+        for full in [false, true] {
+            let input = WheelInput::Sampled { z: z.clone() };
+            let h = if full {
+                simulate_full(&v, &input, 1e-3, 200, Start::Equilibrium)
+            } else {
+                simulate(&v, &input, 1e-3, 200, Start::Equilibrium)
+            }
+            .unwrap();
+            for c in h.acc.iter().chain(&h.acc_ends) {
+                assert!(c[0].abs() < 1e-9, "full={full}: {}", c[0]);
+            }
+            // Static equilibrium does not bend the body either: the body's vertical balance
+            // makes the two pivot forces cancel, so the modal force φ_c (F_1 + F_2) is zero.
+            assert!(h.qb[0].abs() < 1e-12, "full={full}: q_b(0) = {}", h.qb[0]);
+            assert!(h.qb.iter().any(|x| x.abs() > 1e-9), "the ramp excites the mode");
         }
     }
 }
