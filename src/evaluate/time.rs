@@ -2,7 +2,8 @@
 //! a [`TimeScenario`] prepared once (input samples, run-in, comfort filters and window FFT) and
 //! [`time_evaluate`], which simulates one design on it and returns its time-domain indices over
 //! the evaluation window, with a [`TimeStatus`] instead of an error for designs that cannot be
-//! evaluated.
+//! evaluated. A vehicle with a flexible body (SPEC §9) is evaluated on the 7-DOF model (the
+//! indices at the centre and ±l_c include the bending, dt_max covers the bending mode).
 
 use crate::comfort::time_domain::TimeIndexer;
 use crate::error::Result;

@@ -1,6 +1,8 @@
 //! The prepared runs of SPEC §2.3 that the `simulate` and `reproduce` commands make: the seed
 //! experiment (a seed signal on wheelsets 1 and 2 from rest) and runs over a synthetic or
-//! measured track profile (from static equilibrium, after the run-in of [`run_in_s`]).
+//! measured track profile (from static equilibrium, after the run-in of [`run_in_s`]). A
+//! flexible body (SPEC §9) runs on the 7-DOF model: its run-in and dt_max come from the modal
+//! analysis with the bending entry, and its histories carry the bending columns.
 
 use crate::error::Result;
 use crate::excitation::inputs::WheelInput;
