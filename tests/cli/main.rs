@@ -7,6 +7,7 @@ mod analyze;
 mod constrained;
 mod flex_input;
 mod flex_reports;
+mod flex_time;
 mod grid_convergence;
 mod optimize;
 mod reproduce;
