@@ -17,9 +17,13 @@ use crate::comfort::acceleration_weights_squared;
 use crate::comfort::sperling::wz_from_rms;
 use crate::error::{Error, Result};
 use crate::excitation::spectrum::{TrackSpectrum, WavelengthBand};
+use crate::model::flex::BodyFlex;
 use crate::model::modal::modes;
 use crate::model::{Suspension, Vehicle};
-use crate::response::freq::{accumulate, accumulate_general, NodeChunk, Sums, LANES};
+use crate::response::freq::{
+    accumulate, accumulate_flex, accumulate_flex_travel, accumulate_general, accumulate_travel, BodyEnds, NodeChunk,
+    Sums, FLAT_SUMS, LANES,
+};
 use crate::response::simd::{with_kernel, Kernel};
 use std::f64::consts::PI;
 
@@ -244,8 +248,9 @@ pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
     (x, w)
 }
 
-/// Per test design, the 22 sums of a panel with its own rule and with the rule on its halves.
-type PanelSums = (Vec<[f64; 22]>, Vec<[f64; 22]>);
+/// Per test design, the sums of a panel ([`Sums::flat`]) with its own rule and with the rule on
+/// its halves.
+type PanelSums = (Vec<[f64; FLAT_SUMS]>, Vec<[f64; FLAT_SUMS]>);
 
 /// Node data builder for one scenario (speed, spectrum, band, geometry).
 struct NodeFactory<'a> {
@@ -308,11 +313,40 @@ impl NodeFactory<'_> {
     }
 }
 
-/// Sums of one design over a node set, on the structured path when the vehicle allows it.
-fn sums_for(vehicle: &Vehicle, chunks: &[NodeChunk]) -> Sums {
+/// Sums of one design over a node set, on the structured path when the vehicle allows it (the
+/// rigid kernel, or the flexible-body kernel when `vehicle.flex` is set), the general path
+/// otherwise. `ACC = false`: strokes and wheel loads only.
+fn sums_for_select<const ACC: bool>(vehicle: &Vehicle, chunks: &[NodeChunk]) -> Sums {
+    let m_w = vehicle.m_w.unwrap_or(0.0);
+    if let Some(ends) = BodyEnds::of(vehicle) {
+        return match vehicle.blocks_flex() {
+            Some(fb) if ACC => accumulate_flex(&fb, vehicle.l_c, vehicle.l_b, m_w, ends, chunks),
+            Some(fb) => accumulate_flex_travel(&fb, vehicle.l_c, vehicle.l_b, m_w, ends, chunks),
+            None => accumulate_general(vehicle, chunks),
+        };
+    }
     match vehicle.blocks() {
-        Some(b) => accumulate(&b, vehicle.l_c, vehicle.l_b, vehicle.m_w.unwrap_or(0.0), chunks),
+        Some(b) if ACC => accumulate(&b, vehicle.l_c, vehicle.l_b, m_w, chunks),
+        Some(b) => accumulate_travel(&b, vehicle.l_c, vehicle.l_b, m_w, chunks),
         None => accumulate_general(vehicle, chunks),
+    }
+}
+
+/// Sums of one design over a node set (every output).
+fn sums_for(vehicle: &Vehicle, chunks: &[NodeChunk]) -> Sums {
+    sums_for_select::<true>(vehicle, chunks)
+}
+
+/// The bodies the grid must be accurate for: the vehicle's own and, for a flexible body with a
+/// `bending_hz_range` (lo, hi), bodies with f_b at lo, hi and three log-spaced interior values
+/// (same length and damping ratio). Empty extra set for a rigid body.
+fn extra_bodies(vehicle: &Vehicle, spec: &ScenarioSpec) -> Vec<BodyFlex> {
+    match (vehicle.flex, spec.bending_hz_range) {
+        (Some(f), Some((lo, hi))) if lo.is_finite() && hi.is_finite() && lo > 0.0 && hi >= lo => {
+            const N: usize = 5;
+            (0..N).map(|i| BodyFlex { bending_hz: lo * (hi / lo).powf(i as f64 / (N - 1) as f64), ..f }).collect()
+        }
+        _ => Vec::new(),
     }
 }
 
@@ -387,11 +421,26 @@ impl Scenario {
                 panels.push((a, b));
             }
         }
-        // Poles of sampled designs over the box: (f, σ) in Hz, f = Im λ/2π, σ = −Re λ/2π.
-        let poles: Vec<(f64, f64)> = test_designs(&vehicle.suspension, spec.box_lo, spec.box_hi, opts.pole_designs)
-            .into_iter()
-            .flat_map(|s| {
-                modes(&vehicle.with_suspension(s))
+        // Poles of sampled designs over the box: (f, σ) in Hz, f = Im λ/2π, σ = −Re λ/2π (for a
+        // flexible body the bending pole too, and for every body of `bending_hz_range`).
+        let extra = extra_bodies(vehicle, spec);
+        let mut pole_vehicles: Vec<Vehicle> =
+            test_designs(&vehicle.suspension, spec.box_lo, spec.box_hi, opts.pole_designs)
+                .into_iter()
+                .map(|s| vehicle.with_suspension(s))
+                .collect();
+        for body in &extra {
+            let v = vehicle.with_flex(Some(*body));
+            pole_vehicles.extend(
+                test_designs(&vehicle.suspension, spec.box_lo, spec.box_hi, opts.pole_designs / 4)
+                    .into_iter()
+                    .map(|s| v.with_suspension(s)),
+            );
+        }
+        let poles: Vec<(f64, f64)> = pole_vehicles
+            .iter()
+            .flat_map(|v| {
+                modes(v)
                     .damped
                     .iter()
                     .map(|m| {
@@ -433,10 +482,19 @@ impl Scenario {
                 break;
             }
         }
-        let designs: Vec<Vehicle> = test_designs(&vehicle.suspension, spec.box_lo, spec.box_hi, opts.interior_designs)
-            .into_iter()
-            .map(|s| vehicle.with_suspension(s))
-            .collect();
+        let mut designs: Vec<Vehicle> =
+            test_designs(&vehicle.suspension, spec.box_lo, spec.box_hi, opts.interior_designs)
+                .into_iter()
+                .map(|s| vehicle.with_suspension(s))
+                .collect();
+        for body in &extra {
+            let v = vehicle.with_flex(Some(*body));
+            designs.extend(
+                test_designs(&vehicle.suspension, spec.box_lo, spec.box_hi, opts.interior_designs / 4)
+                    .into_iter()
+                    .map(|s| v.with_suspension(s)),
+            );
+        }
         // Per panel: coarse sums per design (None = not yet computed) and whether it passed.
         let panel_sums = |a: f64, b: f64| -> PanelSums {
             let mut coarse = Vec::new();
@@ -446,17 +504,17 @@ impl Scenario {
             factory.panel_nodes(a, m, &mut fine);
             factory.panel_nodes(m, b, &mut fine);
             let (cc, fc) = (factory.chunks(&coarse), factory.chunks(&fine));
-            let c: Vec<[f64; 22]> = designs.iter().map(|v| sums_for(v, &cc).flat()).collect();
-            let f: Vec<[f64; 22]> = designs.iter().map(|v| sums_for(v, &fc).flat()).collect();
+            let c: Vec<[f64; FLAT_SUMS]> = designs.iter().map(|v| sums_for(v, &cc).flat()).collect();
+            let f: Vec<[f64; FLAT_SUMS]> = designs.iter().map(|v| sums_for(v, &fc).flat()).collect();
             (c, f)
         };
         let mut state: Vec<(f64, f64, PanelSums)> = panels.iter().map(|&(a, b)| (a, b, panel_sums(a, b))).collect();
         for _iteration in 0..40 {
             // Totals per design and output on the current (fine) estimate.
-            let mut totals = vec![[0.0f64; 22]; designs.len()];
+            let mut totals = vec![[0.0f64; FLAT_SUMS]; designs.len()];
             for p in &state {
                 for (t, f) in totals.iter_mut().zip(&p.2 .1) {
-                    for k in 0..22 {
+                    for k in 0..FLAT_SUMS {
                         t[k] += f[k];
                     }
                 }
@@ -464,16 +522,17 @@ impl Scenario {
             let mut next = Vec::with_capacity(state.len() * 2);
             let mut split_any = false;
             for p in state {
-                let err = p
-                    .2
-                     .0
-                    .iter()
-                    .zip(&p.2 .1)
-                    .zip(&totals)
-                    .map(|((c, f), t)| {
-                        (0..22).map(|k| if t[k] > 0.0 { (c[k] - f[k]).abs() / t[k] } else { 0.0 }).fold(0.0, f64::max)
-                    })
-                    .fold(0.0, f64::max);
+                let err =
+                    p.2 .0
+                        .iter()
+                        .zip(&p.2 .1)
+                        .zip(&totals)
+                        .map(|((c, f), t)| {
+                            (0..FLAT_SUMS)
+                                .map(|k| if t[k] > 0.0 { (c[k] - f[k]).abs() / t[k] } else { 0.0 })
+                                .fold(0.0, f64::max)
+                        })
+                        .fold(0.0, f64::max);
                 if err > opts.panel_tol && p.1 / p.0 > 1.0 + 1e-9 {
                     split_any = true;
                     let m = (p.0 * p.1).sqrt();
@@ -518,7 +577,7 @@ impl Scenario {
     /// The same scenario on the general M-C-K path (for checks; much slower).
     pub fn evaluate_general(&self, design: &Suspension) -> Evaluation {
         let v = self.vehicle.with_suspension(*design);
-        self.finish(accumulate_general(&v, &self.chunks))
+        self.finish(&v, accumulate_general(&v, &self.chunks))
     }
 
     /// [`evaluate`] with the kernel compiled for the baseline target only (no AVX), for
@@ -533,23 +592,28 @@ impl Scenario {
         with_kernel(kernel, || evaluate(design, self))
     }
 
-    fn finish(&self, s: Sums) -> Evaluation {
-        let lc = self.vehicle.l_c;
+    /// The evaluation of `v` (a vehicle of this scenario's geometry) from its sums.
+    fn finish(&self, v: &Vehicle, s: Sums) -> Evaluation {
+        let lc = v.l_c;
         let xs = [0.0, lc, -lc];
-        let mut points = [PointIndices::default(); 3];
-        for p in 0..3 {
-            let [a, bv, wk, wb] = s.acc[p].map(f64::sqrt);
-            points[p] = PointIndices {
-                x_m: xs[p],
+        let indices = |x_m: f64, acc: &[f64; 4]| {
+            let [a, bv, wk, wb] = acc.map(f64::sqrt);
+            PointIndices {
+                x_m,
                 wz: wz_from_rms(bv),
                 wz_seed: wz_from_rms(a),
                 a_rms: a,
                 aw_sperling: bv,
                 aw_wk: wk,
                 aw_wb: wb,
-            };
+            }
+        };
+        let mut points = [PointIndices::default(); 3];
+        for p in 0..3 {
+            points[p] = indices(xs[p], &s.acc[p]);
         }
-        let q0 = self.static_wheel_load();
+        let ends = BodyEnds::of(v).map(|e| [indices(e.half_length, &s.ends[0]), indices(-e.half_length, &s.ends[1])]);
+        let q0 = v.static_wheel_load();
         let wheel_load_rms = s.force.map(f64::sqrt);
         Evaluation {
             points,
@@ -557,7 +621,7 @@ impl Scenario {
             primary_stroke_rms: s.primary.map(f64::sqrt),
             wheel_load_rms,
             wheel_load_ratio_3sigma: wheel_load_rms.map(|f| 3.0 * f / q0),
-            ends: None,
+            ends,
         }
     }
 }
@@ -568,18 +632,11 @@ impl Scenario {
 pub fn evaluate_travel(design: &Suspension, scenario: &Scenario) -> Evaluation {
     let v = scenario.vehicle.with_suspension(*design);
     let valid = design.to_array().iter().all(|x| x.is_finite() && *x > 0.0);
-    let mut e = match (valid, v.blocks()) {
-        (false, _) => return evaluate(design, scenario),
-        (true, Some(b)) => scenario.finish(crate::response::freq::accumulate_travel(
-            &b,
-            v.l_c,
-            v.l_b,
-            v.m_w.unwrap_or(0.0),
-            &scenario.chunks,
-        )),
-        (true, None) => scenario.finish(accumulate_general(&v, &scenario.chunks)),
-    };
-    for p in e.points.iter_mut() {
+    if !valid {
+        return evaluate(design, scenario);
+    }
+    let mut e = scenario.finish(&v, sums_for_select::<false>(&v, &scenario.chunks));
+    for p in e.points.iter_mut().chain(e.ends.iter_mut().flatten()) {
         *p = PointIndices::nan(p.x_m);
     }
     e
@@ -594,7 +651,24 @@ pub fn evaluate(design: &Suspension, scenario: &Scenario) -> Evaluation {
         return Evaluation::nan();
     }
     let v = scenario.vehicle.with_suspension(*design);
-    scenario.finish(sums_for(&v, &scenario.chunks))
+    scenario.finish(&v, sums_for(&v, &scenario.chunks))
+}
+
+/// Every output of a full vehicle: its suspension AND its body (`vehicle.flex`, whose
+/// `bending_hz` and damping ratio may differ from the scenario's nominal body, e.g. in a sweep
+/// that varies `bending_hz`), on a scenario prepared for the same geometry (masses, inertias,
+/// l_c, l_b, wheelset mass and, for a flexible body, the length L). The grid is only guaranteed
+/// to meet SPEC §4's 0.1 % for a suspension inside the prepared box and for f_b inside the
+/// prepared range (the scenario body's f_b and `ScenarioSpec::bending_hz_range`). A vehicle with
+/// a suspension parameter that is not finite or not > 0, or an invalid body, gives
+/// [`Evaluation::nan`].
+pub fn evaluate_vehicle(vehicle: &Vehicle, scenario: &Scenario) -> Evaluation {
+    let suspension_ok = vehicle.suspension.to_array().iter().all(|x| x.is_finite() && *x > 0.0);
+    let body_ok = vehicle.flex.is_none_or(|f| f.validated(vehicle.l_c).is_ok());
+    if !(suspension_ok && body_ok) {
+        return Evaluation::nan();
+    }
+    scenario.finish(vehicle, sums_for(vehicle, &scenario.chunks))
 }
 
 #[cfg(test)]
@@ -688,5 +762,116 @@ mod tests {
         for (j, want) in [0.13731, 0.15065, 0.15150, 0.16387].iter().enumerate() {
             close(e.wheel_load_ratio_3sigma[j], *want, "wheel load");
         }
+    }
+
+    /// Thalys with the flexible body of SPEC §9's reference case (L 25.5 m, ζ_b 0.02) at `f_b`.
+    fn flexible_thalys(f_b: f64) -> (Train, Vehicle) {
+        let t = Train::builtin("thalys").unwrap();
+        let body = BodyFlex { length_m: 25.5, bending_hz: f_b, damping_ratio: 0.02 };
+        let v = t.vehicle.with_flex(Some(body.validated(t.vehicle.l_c).unwrap()));
+        (t, v)
+    }
+
+    #[test]
+    fn flexible_thalys_matches_spec_section_9() {
+        // SPEC §9 "Reference values", tolerance 0.2 %: Thalys, default scenario, L 25.5 m,
+        // f_b 10 Hz, ζ_b 0.02.
+        let (t, v) = flexible_thalys(10.0);
+        let sc = Scenario::prepare(&v, &ScenarioSpec::default_at(t.service_speed)).unwrap();
+        let e = evaluate(&t.baseline(), &sc);
+        let close = |got: f64, want: f64, what: &str| {
+            assert!((got / want - 1.0).abs() < 2e-3, "{what}: got {got}, SPEC §9 {want}");
+        };
+        close(e.points[0].wz, 2.7150, "W_z centre");
+        close(e.points[1].wz, 3.6330, "W_z front");
+        close(e.points[2].wz, 3.6706, "W_z rear");
+        close(e.points[0].aw_wb, 0.23056, "aw_wb centre");
+        close(e.secondary_stroke_rms[0] * 1e3, 2.3161, "secondary front");
+        close(e.secondary_stroke_rms[1] * 1e3, 2.5464, "secondary rear");
+        let ends = e.ends.expect("a flexible body reports its ends");
+        assert_eq!((ends[0].x_m, ends[1].x_m), (12.75, -12.75));
+        assert!(ends.iter().all(|p| p.wz.is_finite() && p.wz > 0.0));
+    }
+
+    #[test]
+    fn very_stiff_body_gives_the_rigid_values_of_spec_section_7() {
+        // SPEC §9: "Rigid limit (f_b → ∞) = §7". At f_b = 1e5 Hz the bending term is
+        // O((f/f_b)²) ≈ 1e-7 relative over the excited band.
+        let (t, v) = flexible_thalys(1e5);
+        let spec = ScenarioSpec::default_at(t.service_speed);
+        let sc = Scenario::prepare(&v, &spec).unwrap();
+        let e = evaluate(&t.baseline(), &sc);
+        let table = [
+            [2.5573, 2.9442, 0.25813, 0.16139, 0.17162, 0.14770],
+            [3.6373, 4.1269, 0.79554, 0.52224, 0.53276, 0.44340],
+            [3.6749, 4.1971, 0.84155, 0.54044, 0.53772, 0.44893],
+        ];
+        // SPEC §7's printed values (5 significant figures) within 1e-4 relative.
+        let close = |got: f64, want: f64, what: &str| {
+            assert!((got / want - 1.0).abs() < 1e-4, "{what}: got {got}, SPEC §7 {want}");
+        };
+        for (p, row) in table.iter().enumerate() {
+            let pi = &e.points[p];
+            let got = [pi.wz, pi.wz_seed, pi.a_rms, pi.aw_sperling, pi.aw_wk, pi.aw_wb];
+            for k in 0..6 {
+                close(got[k], row[k], &format!("{} column {k}", POINT_NAMES[p]));
+            }
+        }
+        close(e.secondary_stroke_rms[0] * 1e3, 2.3105, "secondary front");
+        close(e.secondary_stroke_rms[1] * 1e3, 2.5382, "secondary rear");
+        for (j, want) in [1.5250, 1.6592, 1.7340, 1.8555].iter().enumerate() {
+            close(e.primary_stroke_rms[j] * 1e3, *want, "primary");
+        }
+        for (j, want) in [0.13731, 0.15065, 0.15150, 0.16387].iter().enumerate() {
+            close(e.wheel_load_ratio_3sigma[j], *want, "wheel load");
+        }
+    }
+
+    #[test]
+    fn every_kernel_variant_gives_the_same_bits_for_a_flexible_body() {
+        // As for the rigid body: same operations in the same order on every variant.
+        let (t, v) = flexible_thalys(8.0);
+        let sc = Scenario::prepare(&v, &ScenarioSpec::default_at(t.service_speed)).unwrap();
+        let d = t.baseline().scaled([1.3, 0.7, 0.9, 1.6]);
+        let base = format!("{:?}", sc.evaluate_baseline_kernel(&d));
+        for k in Kernel::VARIANTS.into_iter().filter(|k| k.is_supported()) {
+            let (ran, e) = sc.evaluate_with_kernel(&d, k);
+            assert_eq!(ran, k);
+            assert_eq!(format!("{e:?}"), base, "{k:?}");
+            let (_, travel) = with_kernel(k, || evaluate_travel(&d, &sc));
+            assert_eq!(format!("{:?}", travel.secondary_stroke_rms), format!("{:?}", e.secondary_stroke_rms), "{k:?}");
+            assert_eq!(format!("{:?}", travel.wheel_load_rms), format!("{:?}", e.wheel_load_rms), "{k:?}");
+            assert!(travel.ends.unwrap()[0].wz.is_nan());
+        }
+        assert_eq!(format!("{:?}", evaluate(&d, &sc)), base);
+        let (_, g) = sc.evaluate_with_kernel(&d, Kernel::Baseline);
+        assert!(g.ends.is_some());
+    }
+
+    #[test]
+    fn evaluate_vehicle_follows_the_body_of_the_vehicle() {
+        // The scenario's own body gives `evaluate` to the bit; another f_b gives what a scenario
+        // prepared for that body gives (within SPEC §4's 0.1 % when f_b is in the prepared
+        // range); a rigid vehicle on a rigid scenario is `evaluate`; an invalid body is NaN.
+        let (t, v) = flexible_thalys(10.0);
+        let mut spec = ScenarioSpec::default_at(t.service_speed);
+        spec.bending_hz_range = Some((7.0, 14.0));
+        let sc = Scenario::prepare(&v, &spec).unwrap();
+        let d = t.baseline().scaled([0.8, 1.2, 1.1, 0.9]);
+        assert_eq!(format!("{:?}", evaluate_vehicle(&v.with_suspension(d), &sc)), format!("{:?}", evaluate(&d, &sc)));
+        let (_, v12) = flexible_thalys(12.0);
+        let own = Scenario::prepare(&v12, &ScenarioSpec::default_at(t.service_speed)).unwrap();
+        let (a, b) = (evaluate_vehicle(&v12.with_suspension(d), &sc), evaluate(&d, &own));
+        for (x, y) in [(a.points[0].wz, b.points[0].wz), (a.ends.unwrap()[1].aw_wb, b.ends.unwrap()[1].aw_wb)] {
+            assert!((x / y - 1.0).abs() < 1e-3, "{x} vs {y}");
+        }
+        assert!((a.points[0].wz - evaluate(&d, &sc).points[0].wz).abs() > 1e-3, "f_b must matter");
+        let rigid = Scenario::prepare(&t.vehicle, &ScenarioSpec::default_at(t.service_speed)).unwrap();
+        let r = evaluate_vehicle(&t.vehicle.with_suspension(d), &rigid);
+        assert_eq!(format!("{r:?}"), format!("{:?}", evaluate(&d, &rigid)));
+        assert!(r.ends.is_none());
+        let mut bad = v12.with_suspension(d);
+        bad.flex.as_mut().unwrap().damping_ratio = 0.0;
+        assert!(!evaluate_vehicle(&bad, &sc).is_finite());
     }
 }

@@ -1,17 +1,20 @@
-//! Frequency-domain response of the 6-DOF model to harmonic wheelset inputs (SPEC §1, §2.1).
+//! Frequency-domain response of the 6-DOF model and of the 7-DOF flexible-body model (SPEC §1,
+//! §2.1, §9) to harmonic wheelset inputs.
 //!
 //! Two paths compute the same thing:
-//! * [`harmonic_response`]: the general M-C-K path, a 6×6 complex solve of
-//!   `(K − ω²M + jωC) q = (K_w + jωC_w) z_w`, valid for any vehicle (also asymmetric ones);
-//! * [`structured_harmonic`] and the node kernel [`accumulate`] (which `evaluate` runs over its
-//!   prepared [`NodeChunk`]s): the block structure (bounce pair, pitch pair, bogie-pitch
-//!   scalars) solved in closed form, for symmetric vehicles. Tests hold the two together to
-//!   round-off.
+//! * [`harmonic_response`]: the general M-C-K path, a 6×6 (rigid) or 7×7 (flexible body,
+//!   `mck7`) complex solve of `(K − ω²M + jωC) q = (K_w + jωC_w) z_w`, valid for any vehicle
+//!   (also asymmetric ones);
+//! * [`structured_harmonic`] and the node kernels [`accumulate`] (rigid) and
+//!   [`accumulate_flex`] (flexible body; which `evaluate` runs over its prepared
+//!   [`NodeChunk`]s): the block structure (bounce pair or bounce triple, pitch pair,
+//!   bogie-pitch scalars) solved in closed form, for symmetric vehicles. Tests hold the two
+//!   together to round-off.
 //!
 //! Inputs are complex amplitudes: `z_wj(t) = Re(Z_j e^{jωt})`. For a track seen at speed v,
 //! `Z_j = e^{−jω τ_j}` with `τ_j = d_j / v` (SPEC §2.1).
 
-use crate::model::{dof, Blocks, Vehicle};
+use crate::model::{dof, Blocks, FlexBlocks, Vehicle};
 use crate::response::simd::{selected_kernel, Kernel};
 use nalgebra::{Complex, SMatrix, SVector};
 use num_complex::Complex64;
@@ -19,10 +22,16 @@ use num_complex::Complex64;
 /// Complex amplitudes of every output for one harmonic input set.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Harmonic {
-    /// Generalised coordinates `q` [m, rad].
+    /// Generalised coordinates `q` [m, rad] of the rigid part.
     pub q: [Complex64; 6],
-    /// Body vertical acceleration at centre, front (x = +l_c), rear (x = −l_c) [m/s²].
+    /// Bending coordinate q_b [m] of a flexible body (0 for a rigid one).
+    pub q_b: Complex64,
+    /// Body vertical acceleration at centre, front (x = +l_c), rear (x = −l_c) [m/s²]
+    /// (SPEC §9: `a(x) = z̈_c + x θ̈_c + φ(x/L) q̈_b`).
     pub accel: [Complex64; 3],
+    /// Body vertical acceleration at the ends x = +L/2, −L/2 of a flexible body (0 for a rigid
+    /// one) [m/s²].
+    pub accel_ends: [Complex64; 2],
     /// Secondary deflections front, rear (positive in compression) [m].
     pub secondary_stroke: [Complex64; 2],
     /// Primary deflections, wheelsets 1–4 [m].
@@ -50,10 +59,18 @@ pub fn log_frequencies(f0: f64, f1: f64, n: usize) -> impl Iterator<Item = f64> 
     (0..n).map(move |i| f0 * (f1 / f0).powf(i as f64 / (n.max(2) - 1) as f64))
 }
 
-/// Body acceleration at longitudinal position `x` [m] from a harmonic solution [m/s²].
+/// Body acceleration at longitudinal position `x` [m] from a harmonic solution [m/s²] of a
+/// rigid body (the bending term is not included: use [`accel_at_on`] for a flexible one).
 pub fn accel_at(h: &Harmonic, f_hz: f64, x: f64) -> Complex64 {
     let omega = 2.0 * std::f64::consts::PI * f_hz;
     -(h.q[dof::ZC] + h.q[dof::THC] * x) * (omega * omega)
+}
+
+/// Body acceleration at `x` [m] of `vehicle` (SPEC §9: `a(x) = z̈_c + x θ̈_c + φ(x/L) q̈_b`;
+/// the bending term is 0 for a rigid body) [m/s²].
+pub fn accel_at_on(vehicle: &Vehicle, h: &Harmonic, f_hz: f64, x: f64) -> Complex64 {
+    let omega = 2.0 * std::f64::consts::PI * f_hz;
+    -(h.q[dof::ZC] + h.q[dof::THC] * x + h.q_b * vehicle.bending_phi(x)) * (omega * omega)
 }
 
 fn outputs_from_q(vehicle: &Vehicle, omega: f64, q: [Complex64; 6], inputs: [Complex64; 4]) -> Harmonic {
@@ -72,12 +89,52 @@ fn outputs_from_q(vehicle: &Vehicle, omega: f64, q: [Complex64; 6], inputs: [Com
         primary_stroke[j] = d;
         primary_force[j] = d * Complex64::new(e.k1[j], omega * e.c1[j]) - inputs[j] * (w2 * vehicle.m_w.unwrap_or(0.0));
     }
-    Harmonic { q, accel, secondary_stroke, primary_stroke, primary_force }
+    let zero = Complex64::new(0.0, 0.0);
+    Harmonic { q, q_b: zero, accel, secondary_stroke, primary_stroke, primary_force, accel_ends: [zero; 2] }
 }
 
-/// The general M-C-K path: solves `(K − ω²M + jωC) q = (K_w + jωC_w) z_w` for any vehicle.
+/// The outputs of a flexible-body solution `q` (7 coordinates, q_b last; SPEC §9).
+fn outputs_from_q7(vehicle: &Vehicle, omega: f64, q7: &[Complex64; 7], inputs: [Complex64; 4]) -> Harmonic {
+    let mut q = [Complex64::new(0.0, 0.0); 6];
+    q.copy_from_slice(&q7[..6]);
+    let mut h = outputs_from_q(vehicle, omega, q, inputs);
+    let w2 = omega * omega;
+    let qb = q7[dof::QB];
+    let at = |x: f64| -(q[dof::ZC] + q[dof::THC] * x + qb * vehicle.bending_phi(x)) * w2;
+    let (lc, half) = (vehicle.l_c, vehicle.flex.map_or(0.0, |f| 0.5 * f.length_m));
+    h.q_b = qb;
+    h.accel = [at(0.0), at(lc), at(-lc)];
+    h.accel_ends = [at(half), at(-half)];
+    if let Some(sg) = vehicle.secondary_gradients7() {
+        let dot = |g: &nalgebra::SVector<f64, 7>| (0..7).map(|i| q7[i] * g[i]).sum::<Complex64>();
+        h.secondary_stroke = [dot(&sg[0]), dot(&sg[1])];
+    }
+    h
+}
+
+/// The general 7-DOF path of a flexible body (SPEC §9): `(K − ω²M + jωC) q = (K_w + jωC_w) z_w`
+/// with the matrices of [`Vehicle::mck7`], any vehicle (also asymmetric, with element factors).
+fn harmonic_response7(vehicle: &Vehicle, omega: f64, inputs: [Complex64; 4]) -> Option<Harmonic> {
+    let (m, k, c, kw, cw) = vehicle.mck7()?;
+    let a: SMatrix<Complex<f64>, 7, 7> =
+        SMatrix::from_fn(|i, j| Complex::new(k[(i, j)] - omega * omega * m[(i, j)], omega * c[(i, j)]));
+    let z = SVector::<Complex<f64>, 4>::from_fn(|j, _| inputs[j]);
+    let bw: SMatrix<Complex<f64>, 7, 4> = SMatrix::from_fn(|i, j| Complex::new(kw[(i, j)], omega * cw[(i, j)]));
+    let rhs = bw * z;
+    let sol = a.lu().solve(&rhs).unwrap_or_else(|| SVector::from_element(Complex::new(f64::NAN, f64::NAN)));
+    let q7: [Complex64; 7] = std::array::from_fn(|i| sol[i]);
+    Some(outputs_from_q7(vehicle, omega, &q7, inputs))
+}
+
+/// The general M-C-K path: solves `(K − ω²M + jωC) q = (K_w + jωC_w) z_w` for any vehicle, on
+/// the 7-DOF matrices for a flexible body (SPEC §9).
 pub fn harmonic_response(vehicle: &Vehicle, f_hz: f64, inputs: [Complex64; 4]) -> Harmonic {
     let omega = 2.0 * std::f64::consts::PI * f_hz;
+    if vehicle.flex.is_some() {
+        if let Some(h) = harmonic_response7(vehicle, omega, inputs) {
+            return h;
+        }
+    }
     let (k, c, kw, cw) = vehicle.mck();
     let m = vehicle.mass_matrix();
     let a: SMatrix<Complex<f64>, 6, 6> =
@@ -154,18 +211,27 @@ pub struct Sums {
     pub primary: [f64; 4],
     /// Dynamic wheel load mean squares, wheelsets 1–4 [N²].
     pub force: [f64; 4],
+    /// Acceleration mean squares at the body ends `[front end, rear end][weighting]` of a
+    /// flexible body (x = ±L/2; zero for a rigid body) [(m/s²)²].
+    pub ends: [[f64; 4]; 2],
 }
 
+/// Number of values in [`Sums::flat`].
+pub const FLAT_SUMS: usize = 30;
+
 impl Sums {
-    /// Every sum as one flat array (for convergence checks): 12 + 2 + 4 + 4 values.
-    pub fn flat(&self) -> [f64; 22] {
-        let mut out = [0.0; 22];
+    /// Every sum as one flat array (for convergence checks): 12 + 2 + 4 + 4 values, then the 8
+    /// body-end values (zero for a rigid body).
+    pub fn flat(&self) -> [f64; FLAT_SUMS] {
+        let mut out = [0.0; FLAT_SUMS];
         for p in 0..3 {
             out[4 * p..4 * p + 4].copy_from_slice(&self.acc[p]);
         }
         out[12..14].copy_from_slice(&self.secondary);
         out[14..18].copy_from_slice(&self.primary);
         out[18..22].copy_from_slice(&self.force);
+        out[22..26].copy_from_slice(&self.ends[0]);
+        out[26..30].copy_from_slice(&self.ends[1]);
         out
     }
 }
@@ -384,8 +450,279 @@ fn accumulate_impl<const WITH_MW: bool, const ACC: bool>(
     out
 }
 
-/// The general path over a node set: [`harmonic_response`] per node, same weights and sums as
-/// [`accumulate`]. Used for asymmetric vehicles and to check the structured kernel.
+/// Positions of the body ends of a flexible body for [`accumulate_flex`]: `half_length` = L/2
+/// [m] and `phi_end` = φ(±½) [-] (the mode is symmetric).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyEnds {
+    /// L/2 [m].
+    pub half_length: f64,
+    /// φ(±½) [-].
+    pub phi_end: f64,
+}
+
+impl BodyEnds {
+    /// The ends of `vehicle`'s flexible body; `None` for a rigid body.
+    pub fn of(vehicle: &Vehicle) -> Option<BodyEnds> {
+        let f = vehicle.flex?;
+        let half_length = 0.5 * f.length_m;
+        Some(BodyEnds { half_length, phi_end: f.phi_at(half_length) })
+    }
+}
+
+/// The structured kernel of the flexible body (SPEC §9 "Structure"): as [`accumulate`], with the
+/// bounce triple (z_c, z̄_b, q_b) solved in closed form per node (3×3 complex symmetric, input
+/// on coordinate 2: `x = (k_in + jω c_in) w̄ adj(A)[:, 2] / det A`), the pitch pair and the
+/// bogie pitch as for the rigid body. Outputs: `a(x) = z̈_c + x θ̈_c + φ(x/L) q̈_b` at the
+/// centre (φ = 1), at x = ±l_c (φ_c) and at the ends x = ±L/2 ([`Sums::ends`]); secondary
+/// strokes `d_2i = z̄_b ± δ − z_c ∓ l_c θ_c − φ_c q_b`; primary strokes and wheel loads from
+/// z̄_b as for the rigid body. Same SIMD variants, no FMA, fixed lane sums: bit-identical
+/// across variants.
+pub fn accumulate_flex(fb: &FlexBlocks, l_c: f64, l_b: f64, m_w: f64, ends: BodyEnds, chunks: &[NodeChunk]) -> Sums {
+    accumulate_flex_select::<true>(fb, l_c, l_b, m_w, ends, chunks)
+}
+
+/// [`accumulate_flex`] without the body accelerations (`Sums::acc` and `Sums::ends` stay zero).
+pub fn accumulate_flex_travel(
+    fb: &FlexBlocks,
+    l_c: f64,
+    l_b: f64,
+    m_w: f64,
+    ends: BodyEnds,
+    chunks: &[NodeChunk],
+) -> Sums {
+    accumulate_flex_select::<false>(fb, l_c, l_b, m_w, ends, chunks)
+}
+
+fn accumulate_flex_select<const ACC: bool>(
+    fb: &FlexBlocks,
+    l_c: f64,
+    l_b: f64,
+    m_w: f64,
+    ends: BodyEnds,
+    chunks: &[NodeChunk],
+) -> Sums {
+    match selected_kernel() {
+        // SAFETY: `selected_kernel` only returns variants the CPU supports.
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx512 => unsafe { accumulate_flex_avx512::<ACC>(fb, l_c, l_b, m_w, ends, chunks) },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx2 => unsafe { accumulate_flex_avx2::<ACC>(fb, l_c, l_b, m_w, ends, chunks) },
+        _ => accumulate_flex_dispatch_mw::<ACC>(fb, l_c, l_b, m_w, ends, chunks),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn accumulate_flex_avx512<const ACC: bool>(
+    fb: &FlexBlocks,
+    l_c: f64,
+    l_b: f64,
+    m_w: f64,
+    ends: BodyEnds,
+    chunks: &[NodeChunk],
+) -> Sums {
+    accumulate_flex_dispatch_mw::<ACC>(fb, l_c, l_b, m_w, ends, chunks)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn accumulate_flex_avx2<const ACC: bool>(
+    fb: &FlexBlocks,
+    l_c: f64,
+    l_b: f64,
+    m_w: f64,
+    ends: BodyEnds,
+    chunks: &[NodeChunk],
+) -> Sums {
+    accumulate_flex_dispatch_mw::<ACC>(fb, l_c, l_b, m_w, ends, chunks)
+}
+
+#[inline(always)]
+fn accumulate_flex_dispatch_mw<const ACC: bool>(
+    fb: &FlexBlocks,
+    l_c: f64,
+    l_b: f64,
+    m_w: f64,
+    ends: BodyEnds,
+    chunks: &[NodeChunk],
+) -> Sums {
+    if m_w > 0.0 {
+        accumulate_flex_impl::<true, ACC>(fb, l_c, l_b, m_w, ends, chunks)
+    } else {
+        accumulate_flex_impl::<false, ACC>(fb, l_c, l_b, 0.0, ends, chunks)
+    }
+}
+
+/// Complex product of (re, im) pairs (no FMA: the same bits on every kernel variant).
+#[inline(always)]
+fn cmul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
+}
+
+/// The bounce triple for the lanes of a chunk: (Z, B̄, Q) re/im, from
+/// `x = (k_in + jω c_in) w̄ adj(A)[:, 2] / det A`, `det A` expanded along column 2.
+#[inline(always)]
+fn block3_lanes(b: &crate::model::Block3, w: &Lanes, w2: &Lanes, u: &[Lanes; 2]) -> [Lanes; 6] {
+    let mut out = [[0.0; LANES]; 6];
+    for i in 0..LANES {
+        let a11 = (b.k[0] - w2[i] * b.m[0], w[i] * b.c[0]);
+        let a12 = (b.k[1], w[i] * b.c[1]);
+        let a13 = (b.k[2], w[i] * b.c[2]);
+        let a22 = (b.k[3] - w2[i] * b.m[1], w[i] * b.c[3]);
+        let a23 = (b.k[4], w[i] * b.c[4]);
+        let a33 = (b.k[5] - w2[i] * b.m[2], w[i] * b.c[5]);
+        // adj(A)[:, 2] of the symmetric A.
+        let (p, q) = (cmul(a13, a23), cmul(a12, a33));
+        let c0 = (p.0 - q.0, p.1 - q.1);
+        let (p, q) = (cmul(a11, a33), cmul(a13, a13));
+        let c1 = (p.0 - q.0, p.1 - q.1);
+        let (p, q) = (cmul(a12, a13), cmul(a11, a23));
+        let c2 = (p.0 - q.0, p.1 - q.1);
+        let (d0, d1, d2) = (cmul(a12, c0), cmul(a22, c1), cmul(a23, c2));
+        let det = (d0.0 + d1.0 + d2.0, d0.1 + d1.1 + d2.1);
+        let inv = 1.0 / (det.0 * det.0 + det.1 * det.1);
+        let n = cmul((b.k_in, w[i] * b.c_in), (u[0][i], u[1][i]));
+        let g = ((n.0 * det.0 + n.1 * det.1) * inv, (n.1 * det.0 - n.0 * det.1) * inv);
+        let (z, bb, qq) = (cmul(c0, g), cmul(c1, g), cmul(c2, g));
+        out[0][i] = z.0;
+        out[1][i] = z.1;
+        out[2][i] = bb.0;
+        out[3][i] = bb.1;
+        out[4][i] = qq.0;
+        out[5][i] = qq.1;
+    }
+    out
+}
+
+#[inline(always)]
+fn accumulate_flex_impl<const WITH_MW: bool, const ACC: bool>(
+    fb: &FlexBlocks,
+    lc: f64,
+    lb: f64,
+    mw: f64,
+    ends: BodyEnds,
+    chunks: &[NodeChunk],
+) -> Sums {
+    const L: usize = LANES;
+    let pb = &fb.bogie_pitch;
+    let (pc, he, pe) = (fb.phi_c, ends.half_length, ends.phi_end);
+    // k1 and c1 per wheelset recovered from the bounce block input (k_in = 4 k1).
+    let k1 = fb.bounce.k_in * 0.25;
+    let c1 = fb.bounce.c_in * 0.25;
+    let mut acc = [[[0.0f64; L]; 4]; 5];
+    let mut sec = [[0.0f64; L]; 2];
+    let mut pri = [[0.0f64; L]; 4];
+    let mut frc = [[0.0f64; L]; 4];
+    for ch in chunks {
+        let (w, w2) = (&ch.omega, &ch.omega2);
+        // Bounce triple (Z, B̄, Q) and pitch pair (θ_c, δ).
+        let [zr, zi, br, bi, qr_, qi_] = block3_lanes(&fb.bounce, w, w2, &ch.wbar);
+        let [tr, ti, dr, di] = block2_lanes(&fb.pitch, w, w2, &ch.wd);
+        // Bogie pitch l_b θ_bi = l_b h_p u_i.
+        let mut p = [[0.0f64; L]; 4];
+        for i in 0..L {
+            let denr = pb.k - w2[i] * pb.m;
+            let deni = w[i] * pb.c;
+            let inv = lb / (denr * denr + deni * deni);
+            let nr = pb.k_in;
+            let ni = w[i] * pb.c_in;
+            let hr = (nr * denr + ni * deni) * inv;
+            let hi = (ni * denr - nr * deni) * inv;
+            let u = &ch.u;
+            p[0][i] = hr * u[0][0][i] - hi * u[0][1][i];
+            p[1][i] = hr * u[0][1][i] + hi * u[0][0][i];
+            p[2][i] = hr * u[1][0][i] - hi * u[1][1][i];
+            p[3][i] = hr * u[1][1][i] + hi * u[1][0][i];
+        }
+        // Accelerations (ω⁴ is folded into the weights) and secondary strokes
+        // d_21 = (B̄ − Z − φ_c Q) + (δ − l_c θ_c), d_22 = (B̄ − Z − φ_c Q) − (δ − l_c θ_c).
+        for i in 0..L {
+            let ltr = lc * tr[i];
+            let lti = lc * ti[i];
+            if ACC {
+                let (cr, ci) = (zr[i] + qr_[i], zi[i] + qi_[i]);
+                let (sr, si) = (zr[i] + pc * qr_[i], zi[i] + pc * qi_[i]);
+                let (er, ei) = (zr[i] + pe * qr_[i], zi[i] + pe * qi_[i]);
+                let (hr, hi) = (he * tr[i], he * ti[i]);
+                let a = [
+                    cr * cr + ci * ci,
+                    (sr + ltr) * (sr + ltr) + (si + lti) * (si + lti),
+                    (sr - ltr) * (sr - ltr) + (si - lti) * (si - lti),
+                    (er + hr) * (er + hr) + (ei + hi) * (ei + hi),
+                    (er - hr) * (er - hr) + (ei - hi) * (ei - hi),
+                ];
+                for k in 0..4 {
+                    let g = ch.g_acc[k][i];
+                    for (pt, &ap) in a.iter().enumerate() {
+                        acc[pt][k][i] += g * ap;
+                    }
+                }
+            }
+            let gd = ch.g_disp[i];
+            let sr = br[i] - zr[i] - pc * qr_[i];
+            let si = bi[i] - zi[i] - pc * qi_[i];
+            let qr = dr[i] - ltr;
+            let qi = di[i] - lti;
+            sec[0][i] += gd * ((sr + qr) * (sr + qr) + (si + qi) * (si + qi));
+            sec[1][i] += gd * ((sr - qr) * (sr - qr) + (si - qi) * (si - qi));
+        }
+        // Primary strokes d_1j = E_j − z_bi ∓ l_b θ_bi and wheel loads.
+        let e = &ch.e;
+        for i in 0..L {
+            let b1r = br[i] + dr[i];
+            let b1i = bi[i] + di[i];
+            let b2r = br[i] - dr[i];
+            let b2i = bi[i] - di[i];
+            let d = [
+                (e[0][0][i] - b1r - p[0][i], e[0][1][i] - b1i - p[1][i]),
+                (e[1][0][i] - b1r + p[0][i], e[1][1][i] - b1i + p[1][i]),
+                (e[2][0][i] - b2r - p[2][i], e[2][1][i] - b2i - p[3][i]),
+                (e[3][0][i] - b2r + p[2][i], e[3][1][i] - b2i + p[3][i]),
+            ];
+            let gd = ch.g_disp[i];
+            if WITH_MW {
+                let cw = w[i] * c1;
+                let mw2 = mw * w2[i];
+                for (j, &(xr, xi)) in d.iter().enumerate() {
+                    pri[j][i] += gd * (xr * xr + xi * xi);
+                    let fr = k1 * xr - cw * xi - mw2 * e[j][0][i];
+                    let fi = k1 * xi + cw * xr - mw2 * e[j][1][i];
+                    frc[j][i] += gd * (fr * fr + fi * fi);
+                }
+            } else {
+                let gf = gd * (k1 * k1 + w2[i] * c1 * c1);
+                for (j, &(xr, xi)) in d.iter().enumerate() {
+                    let m2 = xr * xr + xi * xi;
+                    pri[j][i] += gd * m2;
+                    frc[j][i] += gf * m2;
+                }
+            }
+        }
+    }
+    let sum = |a: &[f64; L]| a.iter().sum::<f64>();
+    let mut out = Sums::default();
+    for k in 0..4 {
+        for p in 0..3 {
+            out.acc[p][k] = sum(&acc[p][k]);
+        }
+        for p in 0..2 {
+            out.ends[p][k] = sum(&acc[3 + p][k]);
+        }
+    }
+    for j in 0..2 {
+        out.secondary[j] = sum(&sec[j]);
+    }
+    for j in 0..4 {
+        out.primary[j] = sum(&pri[j]);
+        out.force[j] = sum(&frc[j]);
+    }
+    out
+}
+
+/// The general path over a node set: [`harmonic_response`] per node (6×6, or 7×7 for a flexible
+/// body), same weights and sums as [`accumulate`] / [`accumulate_flex`]. Used for asymmetric
+/// vehicles and to check the structured kernels.
 pub fn accumulate_general(vehicle: &Vehicle, chunks: &[NodeChunk]) -> Sums {
     let mut out = Sums::default();
     for ch in chunks {
@@ -402,6 +739,14 @@ pub fn accumulate_general(vehicle: &Vehicle, chunks: &[NodeChunk]) -> Sums {
                 let a2 = h.accel[p].norm_sqr() / w4;
                 for k in 0..4 {
                     out.acc[p][k] += ch.g_acc[k][i] * a2;
+                }
+            }
+            if vehicle.flex.is_some() {
+                for p in 0..2 {
+                    let a2 = h.accel_ends[p].norm_sqr() / w4;
+                    for k in 0..4 {
+                        out.ends[p][k] += ch.g_acc[k][i] * a2;
+                    }
                 }
             }
             for j in 0..2 {
