@@ -34,8 +34,14 @@ pub fn phi(s: f64) -> f64 {
 }
 
 /// μ = ∫ φ(s)² ds over [−½, ½] [-], by composite Simpson quadrature (4096 panels on [0, ½],
-/// doubled by symmetry; the integrand is entire, so the error is far below 1e-12).
+/// doubled by symmetry; the integrand is entire, so the error is far below 1e-12). Computed once
+/// per process (the quadrature costs ~0.1 ms and every evaluation of a flexible body needs μ).
 pub fn modal_mass_factor() -> f64 {
+    static MU: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
+    *MU.get_or_init(modal_mass_quadrature)
+}
+
+fn modal_mass_quadrature() -> f64 {
     const N: usize = 4096;
     let h = 0.5 / N as f64;
     let f = |s: f64| phi(s).powi(2);

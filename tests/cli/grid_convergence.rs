@@ -2,14 +2,18 @@
 //! inside the box the scenario was prepared for — checked at the baseline, the 16 corners and
 //! seeded random interior points (different from the ones the grid was refined on), for the
 //! default 0.5×–2× box and for 0.25×–4×, against a much finer grid (8-point panels, four
-//! times tighter pole spacing, 10⁴ times tighter panel tolerance).
+//! times tighter pole spacing, 10⁴ times tighter panel tolerance). The same for the flexible
+//! body of SPEC §9 (whose coupled bending resonance is sharp): Thalys and ICE 3 at f_b = 6, 10
+//! and 16 Hz, and a scenario prepared for a `bending_hz_range` evaluated at f_b inside it.
 
 use rideopt::config::Train;
-use rideopt::evaluate::{evaluate, Evaluation, GridOptions, Scenario, ScenarioSpec};
+use rideopt::evaluate::{evaluate, evaluate_vehicle, Evaluation, GridOptions, Scenario, ScenarioSpec};
+use rideopt::model::flex::{BodyFlex, DEFAULT_DAMPING_RATIO};
+use rideopt::model::Vehicle;
 
 fn outputs(e: &Evaluation) -> Vec<f64> {
     let mut v = Vec::new();
-    for p in &e.points {
+    for p in e.points.iter().chain(e.ends.iter().flatten()) {
         v.extend([p.wz, p.wz_seed, p.a_rms, p.aw_sperling, p.aw_wk, p.aw_wb]);
     }
     v.extend(e.secondary_stroke_rms);
@@ -18,15 +22,12 @@ fn outputs(e: &Evaluation) -> Vec<f64> {
     v
 }
 
+/// The much finer reference grid.
+const REFERENCE: GridOptions =
+    GridOptions { order: 8, panel_tol: 1e-8, max_ratio: 1.2, interior_designs: 48, pole_kappa: 0.5, pole_designs: 400 };
+
 fn check_box(lo: f64, hi: f64) {
-    let reference = GridOptions {
-        order: 8,
-        panel_tol: 1e-8,
-        max_ratio: 1.2,
-        interior_designs: 48,
-        pole_kappa: 0.5,
-        pole_designs: 400,
-    };
+    let reference = REFERENCE;
     for t in Train::all_builtin() {
         let mut spec = ScenarioSpec::default_at(t.service_speed);
         spec.box_lo = lo;
@@ -106,5 +107,94 @@ fn asymmetric_vehicle_uses_the_general_path_and_stays_consistent() {
     let (a, b) = (outputs(&evaluate(&t.baseline(), &sym)), outputs(&evaluate(&t.baseline(), &asym)));
     for (x, y) in a.iter().zip(&b) {
         assert!((x / y - 1.0).abs() < 1e-4, "{x} vs {y}");
+    }
+}
+
+/// Test designs over the box [lo, hi]: baseline, the 16 corners and `interior` seeded random
+/// points (uniform in log space).
+fn box_designs(lo: f64, hi: f64, interior: usize, seed: u64) -> Vec<[f64; 4]> {
+    let mut state: u64 = seed;
+    let mut uniform = || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut designs = vec![[1.0; 4]];
+    for mask in 0..16 {
+        designs.push([0, 1, 2, 3].map(|i| if mask & (1 << i) != 0 { hi } else { lo }));
+    }
+    for _ in 0..interior {
+        designs.push([0, 1, 2, 3].map(|_| (lo.ln() + (hi.ln() - lo.ln()) * uniform()).exp()));
+    }
+    designs
+}
+
+fn flexible(t: &Train, f_b: f64) -> Vehicle {
+    let body = BodyFlex {
+        length_m: BodyFlex::default_length(t.vehicle.l_c),
+        bending_hz: f_b,
+        damping_ratio: DEFAULT_DAMPING_RATIO,
+    };
+    t.vehicle.with_flex(Some(body.validated(t.vehicle.l_c).unwrap()))
+}
+
+fn assert_converged(a: &Evaluation, b: &Evaluation, what: &str) {
+    let (a, b) = (outputs(a), outputs(b));
+    assert_eq!(a.len(), b.len());
+    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert!((x / y - 1.0).abs() < 1e-3, "{what} output {k}: {x} vs converged {y}");
+    }
+}
+
+/// SPEC §4 and §9 "Numerics": the 0.1 % rule for every design in the box and for the f_b, ζ_b
+/// in use. Fewer random interior points than the rigid check (8 per box and body, besides the
+/// baseline and the 16 corners) to keep the run time modest.
+fn check_flexible_box(lo: f64, hi: f64) {
+    for key in ["thalys", "ice3"] {
+        let t = Train::builtin(key).unwrap();
+        for f_b in [6.0, 10.0, 16.0] {
+            let v = flexible(&t, f_b);
+            let mut spec = ScenarioSpec::default_at(t.service_speed);
+            spec.box_lo = lo;
+            spec.box_hi = hi;
+            let sc = Scenario::prepare(&v, &spec).unwrap();
+            let fine = Scenario::prepare_with(&v, &spec, &REFERENCE).unwrap();
+            assert!(fine.node_count() > 3 * sc.node_count());
+            for f in box_designs(lo, hi, 8, 0xF1E3 ^ f_b.to_bits()) {
+                let d = t.baseline().scaled(f);
+                let what = format!("{key} f_b {f_b} box {lo}-{hi} factors {f:?}");
+                assert_converged(&evaluate(&d, &sc), &evaluate(&d, &fine), &what);
+            }
+        }
+    }
+}
+
+#[test]
+fn flexible_body_default_box_grid_is_converged_everywhere_in_the_box() {
+    check_flexible_box(0.5, 2.0);
+}
+
+#[test]
+fn flexible_body_wide_box_grid_is_converged_everywhere_in_the_box() {
+    check_flexible_box(0.25, 4.0);
+}
+
+#[test]
+fn grid_prepared_for_a_bending_range_is_converged_over_that_range() {
+    // A scenario prepared with `bending_hz_range` (a sweep over f_b) must meet the 0.1 % rule
+    // for bodies inside the range, not only for its nominal body: `evaluate_vehicle` at f_b
+    // between the sampled values against a fine grid prepared for that very body.
+    let t = Train::builtin("thalys").unwrap();
+    let mut spec = ScenarioSpec::default_at(t.service_speed);
+    spec.bending_hz_range = Some((6.0, 16.0));
+    let sc = Scenario::prepare(&flexible(&t, 10.0), &spec).unwrap();
+    let own = ScenarioSpec::default_at(t.service_speed);
+    for f_b in [6.9, 8.3, 13.7] {
+        let v = flexible(&t, f_b);
+        let fine = Scenario::prepare_with(&v, &own, &REFERENCE).unwrap();
+        for f in box_designs(0.5, 2.0, 4, 0xB0D1 ^ f_b.to_bits()) {
+            let d = t.baseline().scaled(f);
+            let what = format!("range 6-16 Hz, f_b {f_b}, factors {f:?}");
+            assert_converged(&evaluate_vehicle(&v.with_suspension(d), &sc), &evaluate(&d, &fine), &what);
+        }
     }
 }

@@ -5,6 +5,7 @@
 
 mod analyze;
 mod constrained;
+mod flex_freq;
 mod grid_convergence;
 mod optimize;
 mod reproduce;
