@@ -1,10 +1,13 @@
 //! Benchmarks of the evaluation hot path: one `evaluate` (every output of SPEC §3.4 at three
 //! points) on scenarios prepared for the default 0.5×–2× box and for 0.25×–4×, and the cost of
-//! preparing a scenario. Run with `cargo bench --bench evaluate`.
+//! preparing a scenario; and the 7-DOF flexible body of SPEC §9 (Thalys, default box, f_b 10
+//! Hz, ζ_b 0.02, L 25.5 m; target ≤ 2.0 µs per `evaluate`) on the structured kernel and on the
+//! general 7×7 path. Run with `cargo bench --bench evaluate`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rideopt::config::Train;
 use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
+use rideopt::model::flex::BodyFlex;
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
@@ -28,6 +31,20 @@ fn bench(c: &mut Criterion) {
             }
         }
     }
+    let t = Train::builtin("thalys").unwrap();
+    let v = t.vehicle.with_flex(Some(BodyFlex { length_m: 25.5, bending_hz: 10.0, damping_ratio: 0.02 }));
+    let spec = ScenarioSpec::default_at(t.service_speed);
+    let sc = Scenario::prepare(&v, &spec).unwrap();
+    let design = t.baseline().scaled([1.1, 0.9, 1.2, 0.8]);
+    c.bench_function(&format!("evaluate-flex/thalys/box0.5-2/fb10/{}nodes", sc.node_count()), |b| {
+        b.iter(|| evaluate(black_box(&design), black_box(&sc)))
+    });
+    c.bench_function("evaluate-flex-general-7x7/thalys/box0.5-2/fb10", |b| {
+        b.iter(|| sc.evaluate_general(black_box(&design)))
+    });
+    c.bench_function("prepare-flex/thalys/box0.5-2/fb10", |b| {
+        b.iter(|| Scenario::prepare(black_box(&v), black_box(&spec)).unwrap())
+    });
 }
 
 criterion_group! {

@@ -817,4 +817,53 @@ mod tests {
         assert!(h.q[dof::ZC].norm() < 1e-12 * h.q[dof::THC].norm() * v.l_c);
         assert!(h.q[dof::THB1].norm() < 1e-12);
     }
+
+    fn flexible_thalys() -> Vehicle {
+        thalys().with_flex(Some(crate::model::flex::BodyFlex { length_m: 25.5, bending_hz: 10.0, damping_ratio: 0.02 }))
+    }
+
+    #[test]
+    fn flexible_body_quasi_static_limit_follows_the_track() {
+        // Closed form: as ω → 0 with equal inputs the whole vehicle follows the track; the body
+        // does not bend (q_b → 0) and every deflection vanishes.
+        let v = flexible_thalys();
+        let h = harmonic_response(&v, 1e-6, [Complex64::new(1.0, 0.0); 4]);
+        assert!((h.q[dof::ZC] - 1.0).norm() < 1e-9);
+        assert!(h.q_b.norm() < 1e-9);
+        assert!(h.secondary_stroke.iter().chain(&h.primary_stroke).all(|d| d.norm() < 1e-9));
+    }
+
+    #[test]
+    fn pure_pitch_input_does_not_bend_the_body() {
+        // SPEC §9 "Structure": q_b couples only with z_c and z̄_b, so an antisymmetric input
+        // (front/rear opposite) leaves the bending coordinate and the centre at rest.
+        let v = flexible_thalys();
+        let one = Complex64::new(1.0, 0.0);
+        let h = harmonic_response(&v, 9.0, [one, one, -one, -one]);
+        assert!(h.q_b.norm() < 1e-12 * h.q[dof::THC].norm() * v.l_c);
+        assert!(h.accel[0].norm() < 1e-12 * h.accel[1].norm());
+        // The ends see the pitch only: a(±L/2) = ∓ω² (L/2) θ_c.
+        let w2 = (2.0 * std::f64::consts::PI * 9.0f64).powi(2);
+        let want = -h.q[dof::THC] * (12.75 * w2);
+        assert!((h.accel_ends[0] - want).norm() < 1e-9 * want.norm());
+        assert!((accel_at_on(&v, &h, 9.0, 12.75) - want).norm() < 1e-9 * want.norm());
+    }
+
+    #[test]
+    fn a_very_stiff_body_gives_the_rigid_response() {
+        // SPEC §9: rigid limit f_b → ∞. At f_b = 1e6 Hz the bending coordinate is O((f/f_b)²).
+        let mut v = flexible_thalys();
+        v.flex.as_mut().unwrap().bending_hz = 1e6;
+        for &f in &[0.7, 1.7, 9.1, 40.0] {
+            let inputs = delay_phasors(&v, f, 83.33);
+            let (r, g) = (harmonic_response(&thalys(), f, inputs), harmonic_response(&v, f, inputs));
+            for p in 0..3 {
+                assert!(rel(r.accel[p], g.accel[p], r.accel[p].norm()) < 1e-6, "accel {p} at {f} Hz");
+            }
+            for j in 0..2 {
+                let n = r.secondary_stroke[j].norm();
+                assert!(rel(r.secondary_stroke[j], g.secondary_stroke[j], n) < 1e-6, "stroke {j} at {f} Hz");
+            }
+        }
+    }
 }
