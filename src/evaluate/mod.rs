@@ -10,6 +10,12 @@
 //! because the resonances move when the parameters move. One evaluation is then a single pass
 //! over the nodes with the block-structured kernel ([`crate::response::freq::accumulate`]).
 //!
+//! For a flexible body (SPEC §9, `vehicle.flex`) the same pass runs the flexible-body kernel
+//! ([`crate::response::freq::accumulate_flex`]), fills [`Evaluation::ends`], and the grid is
+//! refined for the coupled bending pole of every sampled design and, with
+//! [`ScenarioSpec::bending_hz_range`], for bodies spread over that f_b range;
+//! [`evaluate_vehicle`] evaluates a full vehicle (suspension and body) on such a scenario.
+//!
 //! The time-domain objective ([`time::time_evaluate`] on a [`time::TimeScenario`]) lives beside
 //! it in [`time`].
 
@@ -642,7 +648,8 @@ pub fn evaluate_travel(design: &Suspension, scenario: &Scenario) -> Evaluation {
     e
 }
 
-/// Evaluates one design on a prepared scenario: every output of SPEC §3.4 at the three points.
+/// Evaluates one design on a prepared scenario: every output of SPEC §3.4 at the three points
+/// (and at the body ends for a flexible body, SPEC §9).
 /// A design with a non-positive or non-finite parameter gives non-finite outputs (callers such
 /// as the optimiser map that to +∞).
 pub fn evaluate(design: &Suspension, scenario: &Scenario) -> Evaluation {
