@@ -5,6 +5,7 @@
 
 mod analyze;
 mod constrained;
+mod flex_freq;
 mod flex_input;
 mod flex_reports;
 mod flex_time;
