@@ -16,6 +16,23 @@ use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
     let opts = OptimizeOptions::default();
+    // The 7-DOF model (SPEC §9): flexible Thalys, L = 25.5 m, f_b = 10 Hz, ζ_b = 0.02, the same
+    // default optimisation (issue 9's target: ≤ 12 ms for 8 starts).
+    {
+        let t = Train::builtin("thalys").unwrap();
+        let body = rideopt::model::BodyFlex { length_m: 25.5, bending_hz: 10.0, damping_ratio: 0.02 };
+        let v = t.vehicle.with_flex(Some(body));
+        let space = DesignSpace::relative(t.baseline(), Var::ALL.to_vec(), 0.5, 2.0).unwrap();
+        let sc = Scenario::prepare(&v, &ScenarioSpec::default_at(t.service_speed)).unwrap();
+        let problem = Problem::new(space, Objective::Wz, Point::Centre, vec![sc], Aggregate::Max).unwrap();
+        let evals = optimize(&problem, &opts, &|_, _| {}).evaluations as u64;
+        let mut g = c.benchmark_group("optimize/thalys-flex-10hz");
+        g.throughput(Throughput::Elements(evals));
+        g.bench_function(format!("default-8-starts/{}threads/{evals}evals", rayon::current_num_threads()), |b| {
+            b.iter(|| optimize(black_box(&problem), &opts, &|_, _| {}))
+        });
+        g.finish();
+    }
     for key in ["thalys", "crh2"] {
         let t = Train::builtin(key).unwrap();
         let space = DesignSpace::relative(t.baseline(), Var::ALL.to_vec(), 0.5, 2.0).unwrap();

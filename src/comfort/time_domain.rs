@@ -300,12 +300,13 @@ impl TimeIndexer {
         self.three_points_with(h, true)
     }
 
-    fn three_points_with(&self, h: &History, with_lines: bool) -> [TimePointIndices; 3] {
-        let s = h.eval_start;
-        let (af, ar) = (&h.acc[1], &h.acc[2]);
+    /// Weighted mean squares (B_v, Wk, Wb) and N_MV,z of two body signals `af`, `ar` and of
+    /// their mean, in the order (first, second, mean), over the samples from `s` on.
+    #[allow(clippy::type_complexity)]
+    fn weighted_pair(&self, af: &[f64], ar: &[f64], s: usize) -> ([f64; 3], [f64; 3], [f64; 3], [Option<NmvZ>; 3]) {
         let nn = (af.len() - s) as f64;
         let ms3 = |sff: f64, srr: f64, sfr: f64| [sff / nn, srr / nn, (sff + 2.0 * sfr + srr) / (4.0 * nn)];
-        let (bv, wk, wb, nmv) = match &self.bank {
+        match &self.bank {
             Some(bank) => {
                 let sums = bank.run(af, ar, s, self.window_n);
                 let [b, k, w] = sums.ss;
@@ -333,8 +334,25 @@ impl TimeIndexer {
                 let wb = [mean_square(&y1[s..]), mean_square(&y2[s..]), mean_square(&yc)];
                 (bv, wk, wb, nmv)
             }
-        };
-        let (lf, lr, lc) = if with_lines { self.wz_lines_pair(&af[s..], &ar[s..]) } else { (None, None, None) };
+        }
+    }
+
+    fn three_points_with(&self, h: &History, with_lines: bool) -> [TimePointIndices; 3] {
+        let s = h.eval_start;
+        let (af, ar) = (&h.acc[1], &h.acc[2]);
+        let (mut bv, mut wk, mut wb, mut nmv) = self.weighted_pair(af, ar, s);
+        let (lf, lr, mut lc) = if with_lines { self.wz_lines_pair(&af[s..], &ar[s..]) } else { (None, None, None) };
+        if h.is_flexible() {
+            // The centre is the mean of front and rear only on a rigid body (a point moves
+            // z_c + x θ_c); the bending mode adds φ(x/L) q̈_b with φ(0) = 1 but φ(±l_c) = φ_c
+            // (SPEC §9), so the centre signal is weighted on its own.
+            let ac = &h.acc[0];
+            let (cb, ck, cw, cn) = self.weighted_pair(ac, ac, s);
+            (bv[2], wk[2], wb[2], nmv[2]) = (cb[0], ck[0], cw[0], cn[0]);
+            if with_lines {
+                lc = self.wz_lines_pair(&ac[s..], &ac[s..]).0;
+            }
+        }
         let lines = [lf, lr, lc];
         // Output order: centre, front, rear; internal order: front, rear, centre.
         let map = [2usize, 0, 1];

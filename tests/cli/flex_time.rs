@@ -75,6 +75,20 @@ fn sine_track_near_the_coupled_bending_frequency_matches_the_7x7_harmonic_respon
         let want = reference(y);
         assert!((got / want - 1.0).abs() < 1e-3, "{name}: {got} vs harmonic {want}");
     }
+    // The time-domain comfort indices at the centre weight the centre's own signal: for one
+    // harmonic the weighted rms is |W(f)| times the rms (B_v of SPEC §3.1, Wb of §3.2). On a
+    // flexible body the centre is not the mean of front and rear (φ(0) = 1, φ(±l_c) = φ_c), so
+    // weighting that mean would give a value far off. Tolerance 2e-3 (filter discretisation at
+    // dt = 0.5 ms, start-up of the filters inside the 20 s run-in).
+    let mut hw = h.clone();
+    hw.eval_start = n_run;
+    let ix = TimeIndexer::new(dt).unwrap().indices(&hw).unwrap();
+    let centre_rms = rms(&h.acc[0][n_run..]);
+    let c = &ix.points[0];
+    let bv = rideopt::comfort::sperling::bv(f);
+    let wb = rideopt::comfort::iso::Weighting::Wb.magnitude(f);
+    assert!((c.aw_sperling / (bv * centre_rms) - 1.0).abs() < 2e-3, "B_v: {} vs {}", c.aw_sperling, bv * centre_rms);
+    assert!((c.aw_wb / (wb * centre_rms) - 1.0).abs() < 2e-3, "Wb: {} vs {}", c.aw_wb, wb * centre_rms);
     // The bending matters here: the rigid body's centre acceleration at this frequency is
     // far smaller (the coupled resonance is sharp), so this test would fail if q_b were lost.
     let rigid = simulate(&v.with_flex(None), &input, dt, n_run + n_eval, Start::Equilibrium).unwrap();
