@@ -103,3 +103,36 @@ fn a_rigid_body_says_so_in_the_binary_reports() {
     assert!(scenario.ends_with(", rigid body"), "{scenario}");
     assert!(text.contains("lower bound"));
 }
+
+#[test]
+fn spec_section_9_reference_values_through_the_binary() {
+    // SPEC §9 reference values (independent implementation, tolerance 0.2 %): Thalys, default
+    // scenario, L 25.5 m (the default 2 l_c + 6.8 m), f_b 10 Hz, ζ_b 0.02 (the default).
+    let o = crate::util::rideopt(&["analyze", "--train", "thalys", "--bending-hz", "10", "--json"]);
+    let err = crate::util::ok(&o);
+    assert!(err.contains("body length 25.5 m"), "{err}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let near = |got: &serde_json::Value, want: f64, what: &str| {
+        let g = got.as_f64().unwrap_or_else(|| panic!("{what}: {got}"));
+        assert!((g / want - 1.0).abs() < 2e-3, "{what}: {g} vs SPEC §9 {want}");
+    };
+    let p = &v["points"];
+    near(&p["centre"]["wz"], 2.7150, "W_z centre");
+    near(&p["front"]["wz"], 3.6330, "W_z front");
+    near(&p["rear"]["wz"], 3.6706, "W_z rear");
+    near(&p["centre"]["aw_wb"], 0.23056, "aw_wb centre");
+    near(&v["secondary_stroke_rms_m"][0], 2.3161e-3, "secondary stroke front");
+    near(&v["secondary_stroke_rms_m"][1], 2.5464e-3, "secondary stroke rear");
+    let want_hz = [1.6680, 2.3515, 7.2190, 7.4435, 9.1108, 9.1108, 10.1990];
+    let hz = v["modes"]["undamped_hz"].as_array().unwrap();
+    assert_eq!(hz.len(), 7);
+    for (g, w) in hz.iter().zip(want_hz) {
+        near(g, w, "undamped frequency");
+    }
+    let bf = &v["body_flex"];
+    near(&bf["coupled_freq_hz"], 10.0765, "coupled bending |λ|/2π");
+    near(&bf["coupled_damping_ratio"], 0.0397, "coupled bending ζ");
+    near(&bf["ei_nm2"], 3.4944e9, "EI");
+    near(&bf["phi_pivot"], -0.63528, "φ_c");
+    assert!(p["front_end"]["x_m"].as_f64() == Some(12.75) && p["rear_end"]["x_m"].as_f64() == Some(-12.75), "{p}");
+}
