@@ -561,36 +561,41 @@ fn cmul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
 }
 
 /// The bounce triple for the lanes of a chunk: (Z, B̄, Q) re/im, from
-/// `x = (k_in + jω c_in) w̄ adj(A)[:, 2] / det A`, `det A` expanded along column 2.
+/// `x = (k_in + jω c_in) w̄ adj(A)[:, 2] / det A`, using the structure of the triple
+/// (SPEC §9): `A = D + a g gᵀ` with `a = k_11 + jω c_11` (both secondary elements),
+/// `g = (−1, 1, −φ_c)` and `D = diag(d1, d2, d3)`, `d1 = −ω² m_c` (real), `d2` the bogie's
+/// primary part, `d3` the body mode's own part. Then (cofactors of row 2, written out)
+/// `adj(A)[:, 2] = (a d3, d1 d3 + a (d3 + φ_c² d1), a φ_c d1)` and
+/// `det A = d2 · adj_22 + a d1 d3`: seven complex products and one division per node.
 #[inline(always)]
-fn block3_lanes(b: &crate::model::Block3, w: &Lanes, w2: &Lanes, u: &[Lanes; 2]) -> [Lanes; 6] {
+fn block3_lanes(b: &crate::model::Block3, phi: f64, w: &Lanes, w2: &Lanes, u: &[Lanes; 2]) -> [Lanes; 6] {
     let mut out = [[0.0; LANES]; 6];
+    let phi2 = phi * phi;
+    let (k2d, c2d) = (b.k[3] - b.k[0], b.c[3] - b.c[0]);
+    let (k3d, c3d) = (b.k[5] - b.k[0] * phi2, b.c[5] - b.c[0] * phi2);
     for i in 0..LANES {
-        let a11 = (b.k[0] - w2[i] * b.m[0], w[i] * b.c[0]);
-        let a12 = (b.k[1], w[i] * b.c[1]);
-        let a13 = (b.k[2], w[i] * b.c[2]);
-        let a22 = (b.k[3] - w2[i] * b.m[1], w[i] * b.c[3]);
-        let a23 = (b.k[4], w[i] * b.c[4]);
-        let a33 = (b.k[5] - w2[i] * b.m[2], w[i] * b.c[5]);
-        // adj(A)[:, 2] of the symmetric A.
-        let (p, q) = (cmul(a13, a23), cmul(a12, a33));
-        let c0 = (p.0 - q.0, p.1 - q.1);
-        let (p, q) = (cmul(a11, a33), cmul(a13, a13));
-        let c1 = (p.0 - q.0, p.1 - q.1);
-        let (p, q) = (cmul(a12, a13), cmul(a11, a23));
-        let c2 = (p.0 - q.0, p.1 - q.1);
-        let (d0, d1, d2) = (cmul(a12, c0), cmul(a22, c1), cmul(a23, c2));
-        let det = (d0.0 + d1.0 + d2.0, d0.1 + d1.1 + d2.1);
+        let a = (b.k[0], w[i] * b.c[0]);
+        let d1 = -w2[i] * b.m[0];
+        let d2 = (k2d - w2[i] * b.m[1], w[i] * c2d);
+        let d3 = (k3d - w2[i] * b.m[2], w[i] * c3d);
+        let p = cmul(a, d3);
+        let r = cmul(a, (d3.0 + phi2 * d1, d3.1));
+        let bb = (d1 * d3.0 + r.0, d1 * d3.1 + r.1);
+        let e = cmul(d2, bb);
+        let det = (e.0 + d1 * p.0, e.1 + d1 * p.1);
         let inv = 1.0 / (det.0 * det.0 + det.1 * det.1);
         let n = cmul((b.k_in, w[i] * b.c_in), (u[0][i], u[1][i]));
         let g = ((n.0 * det.0 + n.1 * det.1) * inv, (n.1 * det.0 - n.0 * det.1) * inv);
-        let (z, bb, qq) = (cmul(c0, g), cmul(c1, g), cmul(c2, g));
+        let z = cmul(p, g);
+        let x2 = cmul(bb, g);
+        let ag = cmul(a, g);
+        let s = phi * d1;
         out[0][i] = z.0;
         out[1][i] = z.1;
-        out[2][i] = bb.0;
-        out[3][i] = bb.1;
-        out[4][i] = qq.0;
-        out[5][i] = qq.1;
+        out[2][i] = x2.0;
+        out[3][i] = x2.1;
+        out[4][i] = s * ag.0;
+        out[5][i] = s * ag.1;
     }
     out
 }
@@ -617,7 +622,7 @@ fn accumulate_flex_impl<const WITH_MW: bool, const ACC: bool>(
     for ch in chunks {
         let (w, w2) = (&ch.omega, &ch.omega2);
         // Bounce triple (Z, B̄, Q) and pitch pair (θ_c, δ).
-        let [zr, zi, br, bi, qr_, qi_] = block3_lanes(&fb.bounce, w, w2, &ch.wbar);
+        let [zr, zi, br, bi, qr_, qi_] = block3_lanes(&fb.bounce, fb.phi_c, w, w2, &ch.wbar);
         let [tr, ti, dr, di] = block2_lanes(&fb.pitch, w, w2, &ch.wd);
         // Bogie pitch l_b θ_bi = l_b h_p u_i.
         let mut p = [[0.0f64; L]; 4];
