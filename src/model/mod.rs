@@ -7,6 +7,7 @@
 //! nose-up (a point at x on a body moves `z + x·θ`). Front bogie at `x = +l_c`, rear at `−l_c`;
 //! wheelsets at `l_c + l_b`, `l_c − l_b`, `−l_c + l_b`, `−l_c − l_b` (wheelset 1 leads).
 
+pub mod elements;
 pub mod flex;
 pub mod modal;
 
