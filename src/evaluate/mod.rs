@@ -364,17 +364,10 @@ fn test_designs(base: &Suspension, lo: f64, hi: f64, interior: usize) -> Vec<Sus
         let f = [0, 1, 2, 3].map(|i| if mask & (1 << i) != 0 { hi } else { lo });
         out.push(base.scaled(f));
     }
-    let mut state: u64 = 0x5EED_0F5C_E7A2_1000;
-    let mut next = || {
-        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = crate::rng::SplitMix64::new(0x5EED_0F5C_E7A2_1000);
     let (llo, lhi) = (lo.ln(), hi.ln());
     for _ in 0..interior {
-        let f = [0, 1, 2, 3].map(|_| (llo + (lhi - llo) * next()).exp());
+        let f = [0, 1, 2, 3].map(|_| (llo + (lhi - llo) * rng.next_f64()).exp());
         out.push(base.scaled(f));
     }
     out
