@@ -1179,11 +1179,8 @@ mod tests {
         // pitch must reproduce the general 7-DOF model (`mck7`, 14 states) to round-off, over
         // random designs and bending data, for held (ZOH) and sampled (FOH) inputs.
         let base = thalys();
-        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
-        let mut rnd = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::rng::SplitMix64::new(11);
+        let mut rnd = move || rng.next_f64();
         for case in 0..6 {
             let f = [0, 1, 2, 3].map(|_| 0.5 * 4f64.powf(rnd()));
             let v0 = base.with_suspension(base.suspension.scaled(f));
