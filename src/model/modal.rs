@@ -685,6 +685,23 @@ fn label_general(e: [f64; 6]) -> (&'static str, f64) {
     (names[best], body)
 }
 
+/// An eigenvalue `lambda0` of the first-order system refined with its eigenvector φ: D(λ) is
+/// complex symmetric, so the two-sided Rayleigh functional φᵀ D(μ) φ = qa μ² + qb μ + qc = 0
+/// has a root μ within O(|δφ|²) of λ; the root nearer `lambda0` is taken unless it is not finite
+/// or moved by more than 1e-6 |λ| (then `lambda0` stays). A real `lambda0` stays real.
+fn rayleigh_refined(lambda0: C64, qa: C64, qb: C64, qc: C64) -> C64 {
+    let root = (qb * qb - qa * qc * 4.0).sqrt();
+    let cands = [(-qb + root) / (qa * 2.0), (-qb - root) / (qa * 2.0)];
+    let mut lambda = if (cands[0] - lambda0).norm() <= (cands[1] - lambda0).norm() { cands[0] } else { cands[1] };
+    if !(lambda.re.is_finite() && lambda.im.is_finite()) || (lambda - lambda0).norm() > 1e-6 * lambda0.norm() {
+        lambda = lambda0;
+    }
+    if lambda0.im == 0.0 {
+        lambda.im = 0.0;
+    }
+    lambda
+}
+
 /// The general M-C-K path (used by [`modes`] when the vehicle is not symmetric; public so the
 /// block path can be checked against it). Undamped modes from the symmetric eigenproblem
 /// `M^{-1/2} K M^{-1/2}`, damped ones from the complex eigenvalues of the balanced 12×12 state
@@ -714,24 +731,12 @@ pub fn modes_general(vehicle: &Vehicle) -> Modes {
         let Some(lambda0) = reported(*lambda0) else {
             continue;
         };
-        let real = lambda0.im == 0.0;
         let d: SMatrix<C64, 6, 6> = mc * (lambda0 * lambda0) + cc * lambda0 + kc;
         let svd = d.svd(false, true);
         let v_t = svd.v_t.expect("requested V^T");
         let phi: SVector<C64, 6> = v_t.row(5).transpose().map(|z| z.conj());
-        // D(λ) is complex symmetric, so φᵀ D(μ) φ = 0 has a root μ within O(|δφ|²) of λ.
-        let qa = (phi.transpose() * mc * phi)[0];
-        let qb = (phi.transpose() * cc * phi)[0];
-        let qc = (phi.transpose() * kc * phi)[0];
-        let root = (qb * qb - qa * qc * 4.0).sqrt();
-        let cands = [(-qb + root) / (qa * 2.0), (-qb - root) / (qa * 2.0)];
-        let mut lambda = if (cands[0] - lambda0).norm() <= (cands[1] - lambda0).norm() { cands[0] } else { cands[1] };
-        if !(lambda.re.is_finite() && lambda.im.is_finite()) || (lambda - lambda0).norm() > 1e-6 * lambda0.norm() {
-            lambda = lambda0;
-        }
-        if real {
-            lambda.im = 0.0;
-        }
+        let q = |x: &SMatrix<C64, 6, 6>| (phi.transpose() * x * phi)[0];
+        let lambda = rayleigh_refined(lambda0, q(&mc), q(&cc), q(&kc));
         let (kind, share) = label_general(energy_groups(vehicle, &phi));
         damped.push(damped_mode(kind, lambda, share));
     }
@@ -785,23 +790,12 @@ pub fn modes_general7(vehicle: &Vehicle) -> Modes {
         let Some(lambda0) = reported(*lambda0) else {
             continue;
         };
-        let real = lambda0.im == 0.0;
         let d: SMatrix<C64, 7, 7> = mc * (lambda0 * lambda0) + cc * lambda0 + kc;
         let svd = d.svd(false, true);
         let v_t = svd.v_t.expect("requested V^T");
         let phi: SVector<C64, 7> = v_t.row(6).transpose().map(|z| z.conj());
-        let qa = (phi.transpose() * mc * phi)[0];
-        let qb = (phi.transpose() * cc * phi)[0];
-        let qc = (phi.transpose() * kc * phi)[0];
-        let root = (qb * qb - qa * qc * 4.0).sqrt();
-        let cands = [(-qb + root) / (qa * 2.0), (-qb - root) / (qa * 2.0)];
-        let mut lambda = if (cands[0] - lambda0).norm() <= (cands[1] - lambda0).norm() { cands[0] } else { cands[1] };
-        if !(lambda.re.is_finite() && lambda.im.is_finite()) || (lambda - lambda0).norm() > 1e-6 * lambda0.norm() {
-            lambda = lambda0;
-        }
-        if real {
-            lambda.im = 0.0;
-        }
+        let q = |x: &SMatrix<C64, 7, 7>| (phi.transpose() * x * phi)[0];
+        let lambda = rayleigh_refined(lambda0, q(&mc), q(&cc), q(&kc));
         let (kind, share) = label(&phi);
         damped.push(damped_mode(kind, lambda, share));
     }
