@@ -4,22 +4,10 @@
 //! train; and the general path of an asymmetric flexible vehicle (element factors) against the
 //! symmetric fast path.
 
+use crate::util::outputs;
 use rideopt::config::Train;
-use rideopt::evaluate::{evaluate, Evaluation, Scenario, ScenarioSpec};
+use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
 use rideopt::model::flex::BodyFlex;
-
-/// Every output, the body ends included.
-fn outputs(e: &Evaluation) -> Vec<f64> {
-    let mut v = Vec::new();
-    for p in e.points.iter().chain(e.ends.iter().flatten()) {
-        v.extend([p.wz, p.wz_seed, p.a_rms, p.aw_sperling, p.aw_wk, p.aw_wb]);
-    }
-    v.extend(e.secondary_stroke_rms);
-    v.extend(e.primary_stroke_rms);
-    v.extend(e.wheel_load_rms);
-    v.extend(e.wheel_load_ratio_3sigma);
-    v
-}
 
 fn uniform_from(seed: u64) -> impl FnMut() -> f64 {
     let mut state = seed;

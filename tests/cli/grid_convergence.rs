@@ -6,21 +6,11 @@
 //! body of SPEC §9 (whose coupled bending resonance is sharp): Thalys and ICE 3 at f_b = 6, 10
 //! and 16 Hz, and a scenario prepared for a `bending_hz_range` evaluated at f_b inside it.
 
+use crate::util::outputs;
 use rideopt::config::Train;
 use rideopt::evaluate::{evaluate, evaluate_vehicle, Evaluation, GridOptions, Scenario, ScenarioSpec};
 use rideopt::model::flex::{BodyFlex, DEFAULT_DAMPING_RATIO};
 use rideopt::model::Vehicle;
-
-fn outputs(e: &Evaluation) -> Vec<f64> {
-    let mut v = Vec::new();
-    for p in e.points.iter().chain(e.ends.iter().flatten()) {
-        v.extend([p.wz, p.wz_seed, p.a_rms, p.aw_sperling, p.aw_wk, p.aw_wb]);
-    }
-    v.extend(e.secondary_stroke_rms);
-    v.extend(e.primary_stroke_rms);
-    v.extend(e.wheel_load_ratio_3sigma);
-    v
-}
 
 /// The much finer reference grid.
 const REFERENCE: GridOptions =
@@ -35,28 +25,11 @@ fn check_box(lo: f64, hi: f64) {
         let sc = Scenario::prepare(&t.vehicle, &spec).unwrap();
         let fine = Scenario::prepare_with(&t.vehicle, &spec, &reference).unwrap();
         assert!(fine.node_count() > 3 * sc.node_count());
-        let mut state: u64 = 0xC0FFEE ^ (lo.to_bits() >> 12);
-        let mut uniform = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let mut designs = vec![[1.0; 4]];
-        for mask in 0..16 {
-            designs.push([0, 1, 2, 3].map(|i| if mask & (1 << i) != 0 { hi } else { lo }));
-        }
-        for _ in 0..40 {
-            designs.push([0, 1, 2, 3].map(|_| (lo.ln() + (hi.ln() - lo.ln()) * uniform()).exp()));
-        }
+        let designs = box_designs(lo, hi, 40, 0xC0FFEE ^ (lo.to_bits() >> 12));
         for f in designs {
             let d = t.baseline().scaled(f);
-            let (a, b) = (outputs(&evaluate(&d, &sc)), outputs(&evaluate(&d, &fine)));
-            for (k, (x, y)) in a.iter().zip(&b).enumerate() {
-                assert!(
-                    (x / y - 1.0).abs() < 1e-3,
-                    "{} box {lo}-{hi} factors {f:?} output {k}: {x} vs converged {y}",
-                    t.key
-                );
-            }
+            let what = format!("{} box {lo}-{hi} factors {f:?}", t.key);
+            assert_converged(&evaluate(&d, &sc), &evaluate(&d, &fine), &what);
         }
     }
 }

@@ -78,3 +78,17 @@ pub fn without_wall_time(mut v: Value) -> Value {
     }
     v
 }
+
+/// Every frequency-domain output of an evaluation as one list (indices at every point, the body
+/// ends included when present, strokes, wheel loads), for output-by-output comparisons.
+pub fn outputs(e: &rideopt::evaluate::Evaluation) -> Vec<f64> {
+    let mut v = Vec::new();
+    for p in e.points.iter().chain(e.ends.iter().flatten()) {
+        v.extend([p.wz, p.wz_seed, p.a_rms, p.aw_sperling, p.aw_wk, p.aw_wb]);
+    }
+    v.extend(e.secondary_stroke_rms);
+    v.extend(e.primary_stroke_rms);
+    v.extend(e.wheel_load_rms);
+    v.extend(e.wheel_load_ratio_3sigma);
+    v
+}
