@@ -733,14 +733,10 @@ mod tests {
         assert!((i5 - 2.0 / 9.0).abs() < 1e-14);
     }
 
-    #[test]
-    fn thalys_default_scenario_matches_spec_section_7() {
-        // SPEC §7, "Published reference values (Thalys, default scenario)", tolerance 0.2 %.
-        let t = Train::builtin("thalys").unwrap();
-        let sc = Scenario::prepare(&t.vehicle, &ScenarioSpec::default_at(t.service_speed)).unwrap();
-        let e = evaluate(&t.baseline(), &sc);
+    /// Asserts SPEC §7's "Published reference values (Thalys, default scenario)" within `rel`.
+    fn assert_spec7_thalys(e: &Evaluation, rel: f64) {
         let close = |got: f64, want: f64, what: &str| {
-            assert!((got / want - 1.0).abs() < 2e-3, "{what}: got {got}, SPEC §7 {want}");
+            assert!((got / want - 1.0).abs() < rel, "{what}: got {got}, SPEC §7 {want}");
         };
         let table = [
             [2.5573, 2.9442, 0.25813, 0.16139, 0.17162, 0.14770],
@@ -762,6 +758,15 @@ mod tests {
         for (j, want) in [0.13731, 0.15065, 0.15150, 0.16387].iter().enumerate() {
             close(e.wheel_load_ratio_3sigma[j], *want, "wheel load");
         }
+    }
+
+    #[test]
+    fn thalys_default_scenario_matches_spec_section_7() {
+        // SPEC §7, "Published reference values (Thalys, default scenario)", tolerance 0.2 %.
+        let t = Train::builtin("thalys").unwrap();
+        let sc = Scenario::prepare(&t.vehicle, &ScenarioSpec::default_at(t.service_speed)).unwrap();
+        let e = evaluate(&t.baseline(), &sc);
+        assert_spec7_thalys(&e, 2e-3);
     }
 
     /// Thalys with the flexible body of SPEC §9's reference case (L 25.5 m, ζ_b 0.02) at `f_b`.
@@ -801,30 +806,8 @@ mod tests {
         let spec = ScenarioSpec::default_at(t.service_speed);
         let sc = Scenario::prepare(&v, &spec).unwrap();
         let e = evaluate(&t.baseline(), &sc);
-        let table = [
-            [2.5573, 2.9442, 0.25813, 0.16139, 0.17162, 0.14770],
-            [3.6373, 4.1269, 0.79554, 0.52224, 0.53276, 0.44340],
-            [3.6749, 4.1971, 0.84155, 0.54044, 0.53772, 0.44893],
-        ];
         // SPEC §7's printed values (5 significant figures) within 1e-4 relative.
-        let close = |got: f64, want: f64, what: &str| {
-            assert!((got / want - 1.0).abs() < 1e-4, "{what}: got {got}, SPEC §7 {want}");
-        };
-        for (p, row) in table.iter().enumerate() {
-            let pi = &e.points[p];
-            let got = [pi.wz, pi.wz_seed, pi.a_rms, pi.aw_sperling, pi.aw_wk, pi.aw_wb];
-            for k in 0..6 {
-                close(got[k], row[k], &format!("{} column {k}", POINT_NAMES[p]));
-            }
-        }
-        close(e.secondary_stroke_rms[0] * 1e3, 2.3105, "secondary front");
-        close(e.secondary_stroke_rms[1] * 1e3, 2.5382, "secondary rear");
-        for (j, want) in [1.5250, 1.6592, 1.7340, 1.8555].iter().enumerate() {
-            close(e.primary_stroke_rms[j] * 1e3, *want, "primary");
-        }
-        for (j, want) in [0.13731, 0.15065, 0.15150, 0.16387].iter().enumerate() {
-            close(e.wheel_load_ratio_3sigma[j], *want, "wheel load");
-        }
+        assert_spec7_thalys(&e, 1e-4);
     }
 
     #[test]
