@@ -207,6 +207,7 @@ impl Evaluation {
     pub fn is_finite(&self) -> bool {
         self.points
             .iter()
+            .chain(self.ends.iter().flatten())
             .all(|p| p.wz.is_finite() && p.a_rms.is_finite() && p.aw_wk.is_finite() && p.aw_wb.is_finite())
             && self
                 .secondary_stroke_rms
@@ -611,7 +612,7 @@ impl Scenario {
         for p in 0..3 {
             points[p] = indices(xs[p], &s.acc[p]);
         }
-        let ends = BodyEnds::of(v).map(|e| [indices(e.half_length, &s.ends[0]), indices(-e.half_length, &s.ends[1])]);
+        let ends = v.flex.map(|f| 0.5 * f.length_m).map(|h| [indices(h, &s.ends[0]), indices(-h, &s.ends[1])]);
         let q0 = v.static_wheel_load();
         let wheel_load_rms = s.force.map(f64::sqrt);
         Evaluation {
