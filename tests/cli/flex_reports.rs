@@ -47,15 +47,12 @@ fn analyze_of_a_flexible_body_reports_its_bending_data() {
     let j = analysis_json(&t, &sc, &design, &e, &m);
     check_body_flex(&j["body_flex"]);
     assert_eq!(j["modes"]["undamped"].as_array().unwrap().len(), 7);
-    // The body ends are listed exactly when the evaluation holds them, at x = ±L/2.
+    // A flexible body's evaluation holds its ends, listed at x = ±L/2 beside the three points.
+    assert!(e.ends.is_some());
     let pts = j["points"].as_object().unwrap();
-    match e.ends {
-        Some(_) => {
-            assert_eq!(pts["front_end"]["x_m"].as_f64(), Some(12.75));
-            assert_eq!(pts["rear_end"]["x_m"].as_f64(), Some(-12.75));
-        }
-        None => assert_eq!(pts.len(), 3),
-    }
+    assert_eq!(pts.len(), 5);
+    assert_eq!(pts["front_end"]["x_m"].as_f64(), Some(12.75));
+    assert_eq!(pts["rear_end"]["x_m"].as_f64(), Some(-12.75));
     let text = analysis_text(&t, &sc, &design, &e, &m);
     let scenario = text.lines().find(|l| l.starts_with("Scenario:")).unwrap();
     assert!(
