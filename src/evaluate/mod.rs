@@ -374,6 +374,23 @@ fn test_designs(base: &Suspension, lo: f64, hi: f64, interior: usize) -> Vec<Sus
     out
 }
 
+/// The vehicles a grid is refined for: [`test_designs`] with `interior` seeded points on the
+/// vehicle's own body, then a quarter as many on each body of [`extra_bodies`] (a sweep's
+/// `bending_hz_range`).
+fn box_vehicles(vehicle: &Vehicle, spec: &ScenarioSpec, interior: usize) -> Vec<Vehicle> {
+    let on = |v: &Vehicle, n: usize| {
+        test_designs(&vehicle.suspension, spec.box_lo, spec.box_hi, n)
+            .into_iter()
+            .map(|s| v.with_suspension(s))
+            .collect::<Vec<_>>()
+    };
+    let mut out = on(vehicle, interior);
+    for body in extra_bodies(vehicle, spec) {
+        out.extend(on(&vehicle.with_flex(Some(body)), interior / 4));
+    }
+    out
+}
+
 impl Scenario {
     /// Prepares a scenario with the default grid options.
     pub fn prepare(vehicle: &Vehicle, spec: &ScenarioSpec) -> Result<Scenario> {
@@ -423,20 +440,7 @@ impl Scenario {
         }
         // Poles of sampled designs over the box: (f, σ) in Hz, f = Im λ/2π, σ = −Re λ/2π (for a
         // flexible body the bending pole too, and for every body of `bending_hz_range`).
-        let extra = extra_bodies(vehicle, spec);
-        let mut pole_vehicles: Vec<Vehicle> =
-            test_designs(&vehicle.suspension, spec.box_lo, spec.box_hi, opts.pole_designs)
-                .into_iter()
-                .map(|s| vehicle.with_suspension(s))
-                .collect();
-        for body in &extra {
-            let v = vehicle.with_flex(Some(*body));
-            pole_vehicles.extend(
-                test_designs(&vehicle.suspension, spec.box_lo, spec.box_hi, opts.pole_designs / 4)
-                    .into_iter()
-                    .map(|s| v.with_suspension(s)),
-            );
-        }
+        let pole_vehicles = box_vehicles(vehicle, spec, opts.pole_designs);
         let poles: Vec<(f64, f64)> = pole_vehicles
             .iter()
             .flat_map(|v| {
@@ -482,19 +486,7 @@ impl Scenario {
                 break;
             }
         }
-        let mut designs: Vec<Vehicle> =
-            test_designs(&vehicle.suspension, spec.box_lo, spec.box_hi, opts.interior_designs)
-                .into_iter()
-                .map(|s| vehicle.with_suspension(s))
-                .collect();
-        for body in &extra {
-            let v = vehicle.with_flex(Some(*body));
-            designs.extend(
-                test_designs(&vehicle.suspension, spec.box_lo, spec.box_hi, opts.interior_designs / 4)
-                    .into_iter()
-                    .map(|s| v.with_suspension(s)),
-            );
-        }
+        let designs = box_vehicles(vehicle, spec, opts.interior_designs);
         // Per panel: coarse sums per design (None = not yet computed) and whether it passed.
         let panel_sums = |a: f64, b: f64| -> PanelSums {
             let mut coarse = Vec::new();
