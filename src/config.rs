@@ -498,6 +498,7 @@ impl TrainFile {
             suspension: Suspension { k1z: v.k1z, c1z: v.c1z, k2z: v.k2z, c2z: v.c2z },
             factors,
             flex: None,
+            elements: Default::default(),
         }
         .validated()?;
         let (flex, notes) = match &self.body_flex {

@@ -27,7 +27,9 @@ use crate::model::flex::BodyFlex;
 use crate::model::modal::modes;
 use crate::model::{Suspension, Vehicle};
 use crate::response::freq::{
-    accumulate, accumulate_flex, accumulate_flex_travel, accumulate_general, accumulate_travel, BodyEnds, NodeChunk,
+    accumulate, accumulate_elements, accumulate_elements_travel, accumulate_flex, accumulate_flex_elements,
+    accumulate_flex_elements_travel, accumulate_flex_travel, accumulate_general, accumulate_travel, BodyEnds, Equivalent,
+    NodeChunk,
     Sums, FLAT_SUMS, LANES,
 };
 use crate::response::simd::{with_kernel, Kernel};
@@ -321,10 +323,18 @@ impl NodeFactory<'_> {
 }
 
 /// Sums of one design over a node set, on the structured path when the vehicle allows it (the
-/// rigid kernel, or the flexible-body kernel when `vehicle.flex` is set), the general path
-/// otherwise. `ACC = false`: strokes and wheel loads only.
+/// rigid kernel, or the flexible-body kernel when `vehicle.flex` is set; with SPEC §10's
+/// elements the same kernels with per-node block coefficients), the general path otherwise. `ACC = false`: strokes and wheel loads only.
 fn sums_for_select<const ACC: bool>(vehicle: &Vehicle, chunks: &[NodeChunk]) -> Sums {
     let m_w = vehicle.m_w.unwrap_or(0.0);
+    if let Some(eq) = Equivalent::of(vehicle) {
+        return match (BodyEnds::of(vehicle), ACC) {
+            (Some(ends), true) => accumulate_flex_elements(&eq, m_w, ends, chunks),
+            (Some(ends), false) => accumulate_flex_elements_travel(&eq, m_w, ends, chunks),
+            (None, true) => accumulate_elements(&eq, m_w, chunks),
+            (None, false) => accumulate_elements_travel(&eq, m_w, chunks),
+        };
+    }
     if let Some(ends) = BodyEnds::of(vehicle) {
         return match vehicle.blocks_flex() {
             Some(fb) if ACC => accumulate_flex(&fb, vehicle.l_c, vehicle.l_b, m_w, ends, chunks),
@@ -668,6 +678,7 @@ pub fn evaluate_vehicle(vehicle: &Vehicle, scenario: &Scenario) -> Evaluation {
 mod tests {
     use super::*;
     use crate::config::Train;
+    use crate::model::ElementOptions;
 
     #[test]
     fn every_kernel_variant_gives_the_same_bits() {
@@ -849,5 +860,93 @@ mod tests {
         let mut bad = v12.with_suspension(d);
         bad.flex.as_mut().unwrap().damping_ratio = 0.0;
         assert!(!evaluate_vehicle(&bad, &sc).is_finite());
+    }
+
+    /// Every reported number of an evaluation, flat (for path comparisons).
+    fn flat(e: &Evaluation) -> Vec<f64> {
+        let mut out = Vec::new();
+        let ends = e.ends.map(|x| x.to_vec()).unwrap_or_default();
+        for p in e.points.iter().chain(&ends) {
+            out.extend([p.wz, p.wz_seed, p.a_rms, p.aw_sperling, p.aw_wk, p.aw_wb]);
+        }
+        out.extend(e.secondary_stroke_rms.iter().chain(&e.primary_stroke_rms).chain(&e.wheel_load_rms));
+        out.extend(e.wheel_load_ratio_3sigma);
+        out
+    }
+
+    fn assert_close(a: &Evaluation, b: &Evaluation, rel: f64, what: &str) {
+        let (x, y) = (flat(a), flat(b));
+        assert_eq!(x.len(), y.len(), "{what}");
+        for (i, (p, q)) in x.iter().zip(&y).enumerate() {
+            assert!((p - q).abs() <= rel * q.abs(), "{what}: output {i}: {p} vs {q} (rel {rel})");
+        }
+    }
+
+    /// `key` with every SPEC §10 element (the README's air spring and end bushes) and optionally
+    /// the flexible body of SPEC §9 at 9 Hz.
+    fn with_elements(key: &str, flex: bool) -> (Train, Vehicle) {
+        let t = Train::builtin(key).unwrap();
+        let mut v = t.vehicle.clone();
+        v.elements = ElementOptions { k1s: Some(3e7), k2s: Some(5e6), k2r: Some(1.5e6), c2r: Some(60e3) };
+        if flex {
+            let body = BodyFlex { length_m: 2.0 * v.l_c + 6.8, bending_hz: 9.0, damping_ratio: 0.02 };
+            v.flex = Some(body.validated(v.l_c).unwrap());
+        }
+        (t, v.validated().unwrap())
+    }
+
+    #[test]
+    fn elements_fast_path_equals_the_general_path() {
+        // SPEC §10: "The block structure and the fast path hold unchanged"; issue 10: fast =
+        // general path to 1e-9, on every train, rigid and flexible, at the baseline and off it.
+        for key in ["thalys", "ice3", "crh2", "manchester"] {
+            for flex in [false, true] {
+                let (t, v) = with_elements(key, flex);
+                let sc = Scenario::prepare(&v, &ScenarioSpec::default_at(t.service_speed)).unwrap();
+                for d in [t.baseline(), t.baseline().scaled([0.6, 1.7, 1.3, 0.5])] {
+                    let (fast, general) = (evaluate(&d, &sc), sc.evaluate_general(&d));
+                    assert!(fast.is_finite(), "{key}");
+                    assert_close(&fast, &general, 1e-9, &format!("{key} flex={flex}"));
+                    assert_eq!(fast.ends.is_some(), flex);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn very_stiff_bushes_and_no_orifice_damping_give_the_ideal_model() {
+        // Issue 10: k_s → ∞ (1e15) equals the ideal model to 1e-6; c2r → 0 removes the branch.
+        for (key, flex) in [("thalys", false), ("ice3", true)] {
+            let (t, mut v) = with_elements(key, flex);
+            let ideal = Vehicle { elements: ElementOptions::default(), ..v.clone() };
+            let spec = ScenarioSpec::default_at(t.service_speed);
+            let sc_ideal = Scenario::prepare(&ideal, &spec).unwrap();
+            let d = t.baseline().scaled([1.2, 0.8, 0.9, 1.4]);
+            let want = evaluate(&d, &sc_ideal);
+            v.elements = ElementOptions { k1s: Some(1e15), k2s: Some(1e15), k2r: None, c2r: None };
+            assert_close(&evaluate_vehicle(&v.with_suspension(d), &sc_ideal), &want, 1e-6, "k_s = 1e15");
+            v.elements = ElementOptions { k1s: None, k2s: None, k2r: Some(1.5e6), c2r: Some(1e-9) };
+            assert_close(&evaluate_vehicle(&v.with_suspension(d), &sc_ideal), &want, 1e-9, "c2r = 1e-9");
+            // and the elements matter at the README's values
+            v.elements = ElementOptions { k1s: None, k2s: Some(5e6), k2r: None, c2r: None };
+            let soft = evaluate_vehicle(&v.with_suspension(d), &sc_ideal);
+            assert!((soft.points[0].wz / want.points[0].wz - 1.0).abs() > 1e-3, "k2s = 5e6 must change W_z");
+        }
+    }
+
+    #[test]
+    fn every_kernel_variant_gives_the_same_bits_with_elements() {
+        for flex in [false, true] {
+            let (t, v) = with_elements("crh2", flex);
+            let sc = Scenario::prepare(&v, &ScenarioSpec::default_at(t.service_speed)).unwrap();
+            let d = t.baseline().scaled([1.3, 0.7, 0.9, 1.6]);
+            let base = format!("{:?}", sc.evaluate_baseline_kernel(&d));
+            for k in Kernel::VARIANTS.into_iter().filter(|k| k.is_supported()) {
+                let (_, e) = sc.evaluate_with_kernel(&d, k);
+                assert_eq!(format!("{e:?}"), base, "{k:?}");
+                let (_, travel) = with_kernel(k, || evaluate_travel(&d, &sc));
+                assert_eq!(format!("{:?}", travel.wheel_load_rms), format!("{:?}", e.wheel_load_rms), "{k:?}");
+            }
+        }
     }
 }

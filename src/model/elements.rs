@@ -85,6 +85,53 @@ pub fn maxwell(c: f64, ks: Option<f64>, omega: f64) -> Complex64 {
     }
 }
 
+/// The Maxwell branch as an equivalent parallel stiffness and damping at ω,
+/// `M(c, k_s; ω) = k_eq + jω c_eq` with `t = ω c / k_s`: `k_eq = ω c t / (1 + t²)`,
+/// `c_eq = c / (1 + t²)`. `inv_ks` = 1/k_s (0: no series stiffness, the ideal dashpot: exactly
+/// `(0, c)`). Written without branches or overflow (no k_s²), so it also runs per frequency node.
+#[inline(always)]
+pub fn maxwell_equivalent(c: f64, inv_ks: f64, omega: f64) -> (f64, f64) {
+    let a = omega * c;
+    let t = a * inv_ks;
+    let r = 1.0 / (1.0 + t * t);
+    (a * t * r, c * r)
+}
+
+/// 1/k_s of an optional series stiffness (0 when absent).
+pub fn inverse(ks: Option<f64>) -> f64 {
+    ks.map_or(0.0, |k| 1.0 / k)
+}
+
+impl ElementOptions {
+    /// The equivalent stage values `[k_1, c_1, k_2, c_2]` at ω of elements with parallel values
+    /// `(k1z, c1z, k2z, c2z)`: `z_1(ω) = k_1 + jω c_1`, `z_2(ω) = k_2 + jω c_2` (SPEC §10).
+    pub fn stage_values(&self, k1z: f64, c1z: f64, k2z: f64, c2z: f64, omega: f64) -> [f64; 4] {
+        let (k1b, c1) = maxwell_equivalent(c1z, inverse(self.k1s), omega);
+        let (k2b, c2b) = maxwell_equivalent(c2z, inverse(self.k2s), omega);
+        let (krb, crb) = self.reservoir(omega);
+        [k1z + k1b, c1, k2z + k2b + krb, c2b + crb]
+    }
+
+    /// The reservoir branch `M(c_2r, k_2r)` as (k_eq, c_eq) at ω; (0, 0) without an air spring.
+    pub fn reservoir(&self, omega: f64) -> (f64, f64) {
+        match (self.k2r, self.c2r) {
+            (Some(k), Some(c)) => maxwell_equivalent(c, 1.0 / k, omega),
+            _ => (0.0, 0.0),
+        }
+    }
+
+    /// The series branches present, as (name of the damping, name of the series stiffness).
+    pub fn present(&self) -> Vec<&'static str> {
+        let mut out = Vec::new();
+        for (name, v) in [("k1s", self.k1s), ("k2s", self.k2s), ("k2r", self.k2r), ("c2r", self.c2r)] {
+            if v.is_some() {
+                out.push(name);
+            }
+        }
+        out
+    }
+}
+
 /// Complex stiffness of one primary element, `z_1(ω) = k_1z + M(c_1z, k_1s)` [N/m].
 pub fn primary_stiffness(k1z: f64, c1z: f64, e: &ElementOptions, omega: f64) -> Complex64 {
     maxwell(c1z, e.k1s, omega) + k1z
@@ -128,6 +175,21 @@ mod tests {
         let lo = maxwell(c, Some(ks), 1e-4 * wc);
         let jwc = Complex64::new(0.0, 1e-4 * wc * c);
         assert!((lo - jwc).norm() < 2e-4 * jwc.norm());
+    }
+
+    #[test]
+    fn equivalent_values_are_the_complex_branch() {
+        // k_eq + jω c_eq = M(c, k_s; ω) (closed form of the branch), and exactly (0, c) without
+        // a series stiffness.
+        for (c, ks) in [(40e3, 5e6), (60e3, 1.5e6), (4e3, 3e7)] {
+            for f_hz in [0.3, 2.0, 8.0, 12.0, 40.0] {
+                let w = 2.0 * std::f64::consts::PI * f_hz;
+                let (k, ce) = maxwell_equivalent(c, 1.0 / ks, w);
+                let m = maxwell(c, Some(ks), w);
+                assert!((Complex64::new(k, w * ce) - m).norm() <= 1e-13 * m.norm(), "{c} {ks} {f_hz}");
+            }
+        }
+        assert_eq!(maxwell_equivalent(40e3, 0.0, 50.0), (0.0, 40e3));
     }
 
     #[test]

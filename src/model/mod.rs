@@ -8,12 +8,15 @@
 //! wheelsets at `l_c + l_b`, `l_c − l_b`, `−l_c + l_b`, `−l_c − l_b` (wheelset 1 leads).
 
 pub mod elements;
+pub mod first_order;
 pub mod flex;
 pub mod modal;
 
 use crate::error::{require_positive, Error, Result};
 pub use flex::BodyFlex;
 use nalgebra::{SMatrix, SVector};
+use std::ops::{Add, Mul, Neg};
+pub use elements::ElementOptions;
 
 /// 6×6 real matrix.
 pub type Mat6 = SMatrix<f64, 6, 6>;
@@ -131,6 +134,10 @@ pub struct Vehicle {
     /// of SPEC §1, every figure exactly as without it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub flex: Option<BodyFlex>,
+    /// Damper end stiffnesses and the air-spring reservoir (SPEC §10); all `None` (the default):
+    /// ideal dashpots and no reservoir, every figure exactly as without them.
+    #[serde(default, skip_serializing_if = "ElementOptions::is_ideal")]
+    pub elements: ElementOptions,
 }
 
 /// Standard gravity used for the static wheel load [m/s²] (SPEC §3.4).
@@ -138,7 +145,7 @@ pub const G: f64 = 9.81;
 
 /// Per-element suspension values.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Elements {
+pub struct ElementValues {
     /// Primary stiffness per wheelset [N/m].
     pub k1: [f64; 4],
     /// Primary damping per wheelset [N·s/m].
@@ -149,34 +156,92 @@ pub struct Elements {
     pub c2: [f64; 2],
 }
 
+/// A block coefficient: one number for every frequency node (ideal elements, SPEC §1) or one
+/// per node of a chunk ([`PerNode`]: frequency-dependent element stiffnesses, SPEC §10). The
+/// block formulas are written once over this trait, so both give the same arithmetic.
+pub trait Coef: Copy + Add<Output = Self> + Add<f64, Output = Self> + Mul<f64, Output = Self> + Neg<Output = Self> {
+    /// The value at node `i` of a chunk.
+    fn at(&self, i: usize) -> f64;
+}
+
+impl Coef for f64 {
+    #[inline(always)]
+    fn at(&self, _: usize) -> f64 {
+        *self
+    }
+}
+
+/// One value per node of a chunk of `N` frequency nodes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PerNode<const N: usize>(pub [f64; N]);
+
+impl<const N: usize> Coef for PerNode<N> {
+    #[inline(always)]
+    fn at(&self, i: usize) -> f64 {
+        self.0[i]
+    }
+}
+
+impl<const N: usize> Add for PerNode<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        PerNode(std::array::from_fn(|i| self.0[i] + o.0[i]))
+    }
+}
+
+impl<const N: usize> Add<f64> for PerNode<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: f64) -> Self {
+        PerNode(self.0.map(|x| x + o))
+    }
+}
+
+impl<const N: usize> Mul<f64> for PerNode<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, o: f64) -> Self {
+        PerNode(self.0.map(|x| x * o))
+    }
+}
+
+impl<const N: usize> Neg for PerNode<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        PerNode(self.0.map(|x| -x))
+    }
+}
+
 /// A symmetric 2-DOF block `diag(m) q̈ + C q̇ + K q = (k_in + s c_in) u` of the structured model.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Block2 {
+pub struct Block2<T = f64> {
     /// Diagonal masses (or inertias) of the two coordinates.
     pub m: [f64; 2],
     /// Symmetric stiffness matrix (row-major: k11, k12, k22).
-    pub k: [f64; 3],
+    pub k: [T; 3],
     /// Symmetric damping matrix (c11, c12, c22).
-    pub c: [f64; 3],
+    pub c: [T; 3],
     /// Input stiffness on coordinate 2 (coordinate 1 is not driven directly).
-    pub k_in: f64,
+    pub k_in: T,
     /// Input damping on coordinate 2.
-    pub c_in: f64,
+    pub c_in: T,
 }
 
 /// A scalar block `m q̈ + c q̇ + k q = (k_in + s c_in) u` (bogie pitch).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Block1 {
+pub struct Block1<T = f64> {
     /// Inertia [kg·m²].
     pub m: f64,
     /// Stiffness [N·m/rad].
-    pub k: f64,
+    pub k: T,
     /// Damping [N·m·s/rad].
-    pub c: f64,
+    pub c: T,
     /// Input stiffness [N·m/m] per unit of the input difference.
-    pub k_in: f64,
+    pub k_in: T,
     /// Input damping.
-    pub c_in: f64,
+    pub c_in: T,
 }
 
 /// The block form of a symmetric vehicle (SPEC §1 "Structure").
@@ -186,29 +251,29 @@ pub struct Block1 {
 ///   `w_d = (z_w1 + z_w2 − z_w3 − z_w4)/4`;
 /// * bogie pitch `θ_bi`, driven by `z_w1 − z_w2` (front) or `z_w3 − z_w4` (rear).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Blocks {
+pub struct Blocks<T = f64> {
     /// Bounce pair.
-    pub bounce: Block2,
+    pub bounce: Block2<T>,
     /// Pitch pair.
-    pub pitch: Block2,
+    pub pitch: Block2<T>,
     /// Bogie pitch (identical front and rear).
-    pub bogie_pitch: Block1,
+    pub bogie_pitch: Block1<T>,
 }
 
 /// A symmetric 3-DOF block `diag(m) q̈ + C q̇ + K q = (k_in + s c_in) u` driven on coordinate 2:
 /// the bounce triple (z_c, z̄_b, q_b) of the flexible body (SPEC §9 "Structure").
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Block3 {
+pub struct Block3<T = f64> {
     /// Diagonal masses (m_c, 2 m_b, μ m_c) [kg].
     pub m: [f64; 3],
     /// Symmetric stiffness matrix, upper triangle row by row: k11, k12, k13, k22, k23, k33.
-    pub k: [f64; 6],
+    pub k: [T; 6],
     /// Symmetric damping matrix, same order.
-    pub c: [f64; 6],
+    pub c: [T; 6],
     /// Input stiffness on coordinate 2 (4 k_1z).
-    pub k_in: f64,
+    pub k_in: T,
     /// Input damping on coordinate 2 (4 c_1z).
-    pub c_in: f64,
+    pub c_in: T,
 }
 
 impl Block3 {
@@ -222,13 +287,13 @@ impl Block3 {
 /// triple (z_c, z̄_b, q_b) replaces the bounce pair; the pitch pair and the bogie-pitch scalars
 /// are those of [`Blocks`] (the symmetric mode does not couple with pitch).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FlexBlocks {
+pub struct FlexBlocks<T = f64> {
     /// Bounce triple, driven by w̄ = Σ z_wj / 4.
-    pub bounce: Block3,
+    pub bounce: Block3<T>,
     /// Pitch pair.
-    pub pitch: Block2,
+    pub pitch: Block2<T>,
     /// Bogie pitch (identical front and rear).
-    pub bogie_pitch: Block1,
+    pub bogie_pitch: Block1<T>,
     /// φ_c = φ(l_c/L): the mode shape at the secondary suspension [-].
     pub phi_c: f64,
 }
@@ -255,6 +320,7 @@ impl Vehicle {
         if let Some(f) = self.flex {
             f.validated(self.l_c)?;
         }
+        self.elements.validated()?;
         if self.l_b >= self.l_c {
             return Err(Error::invalid(
                 "l_b",
@@ -304,15 +370,48 @@ impl Vehicle {
     }
 
     /// Per-element values.
-    pub fn elements(&self) -> Elements {
+    pub fn element_values(&self) -> ElementValues {
         let s = &self.suspension;
         let f = &self.factors;
-        Elements {
+        ElementValues {
             k1: f.k1z.map(|x| x * s.k1z),
             c1: f.c1z.map(|x| x * s.c1z),
             k2: f.k2z.map(|x| x * s.k2z),
             c2: f.c2z.map(|x| x * s.c2z),
         }
+    }
+
+    /// Per-element equivalent values at ω [rad/s] (SPEC §10): each element's complex stiffness
+    /// `z_e(ω) = k + jω c` with the Maxwell branches folded in; without elements exactly
+    /// [`Vehicle::element_values`].
+    pub fn element_values_at(&self, omega: f64) -> ElementValues {
+        let mut e = self.element_values();
+        if self.elements.is_ideal() {
+            return e;
+        }
+        let o = &self.elements;
+        let (inv1, inv2) = (elements::inverse(o.k1s), elements::inverse(o.k2s));
+        let (kr, cr) = o.reservoir(omega);
+        for j in 0..4 {
+            let (kb, c) = elements::maxwell_equivalent(e.c1[j], inv1, omega);
+            e.k1[j] += kb;
+            e.c1[j] = c;
+        }
+        for i in 0..2 {
+            let (kb, c) = elements::maxwell_equivalent(e.c2[i], inv2, omega);
+            e.k2[i] += kb + kr;
+            e.c2[i] = c + cr;
+        }
+        e
+    }
+
+    /// The vehicle with SPEC §10's elements folded into its suspension at ω: the ideal-element
+    /// vehicle whose `k + jω c` equal the elements' `z(ω)` (symmetric vehicles; the block
+    /// structure then holds at that frequency).
+    pub fn equivalent_at(&self, omega: f64) -> Vehicle {
+        let s = &self.suspension;
+        let [k1z, c1z, k2z, c2z] = self.elements.stage_values(s.k1z, s.c1z, s.k2z, s.c2z, omega);
+        Vehicle { suspension: Suspension { k1z, c1z, k2z, c2z }, elements: ElementOptions::default(), ..self.clone() }
     }
 
     /// Longitudinal wheelset positions [m] (wheelset 1 leads).
@@ -355,7 +454,12 @@ impl Vehicle {
 
     /// `(K, C, K_w, C_w)` of `M q̈ + C q̇ + K q = K_w z_w + C_w ż_w` (SPEC §1).
     pub fn mck(&self) -> (Mat6, Mat6, Mat6x4, Mat6x4) {
-        let e = self.elements();
+        self.mck_of(&self.element_values())
+    }
+
+    /// [`Vehicle::mck`] for per-element values `e` (e.g. the equivalent values of SPEC §10's
+    /// elements at one frequency, [`Vehicle::element_values_at`]).
+    pub fn mck_of(&self, e: &ElementValues) -> (Mat6, Mat6, Mat6x4, Mat6x4) {
         let mut k = Mat6::zeros();
         let mut c = Mat6::zeros();
         let mut kw = Mat6x4::zeros();
@@ -373,7 +477,8 @@ impl Vehicle {
         (k, c, kw, cw)
     }
 
-    /// First-order system `ẋ = A x + B_k z_w + B_c ż_w` with `x = [q; q̇]`.
+    /// First-order system `ẋ = A x + B_k z_w + B_c ż_w` with `x = [q; q̇]` (ideal elements; SPEC
+    /// §10's branch states: [`Vehicle::first_order`]).
     pub fn state_space(&self) -> (Mat12, Mat12x4, Mat12x4) {
         let m_inv = self.mass_matrix().try_inverse().expect("diagonal positive mass matrix");
         let (k, c, kw, cw) = self.mck();
@@ -388,47 +493,82 @@ impl Vehicle {
         (a, bk, bc)
     }
 
-    /// The block form (SPEC §1 "Structure"); `None` when the elements are not symmetric or the
-    /// body is flexible (then [`Vehicle::blocks_flex`] holds the structure).
+    /// The block form (SPEC §1 "Structure"); `None` when the elements are not symmetric, the
+    /// body is flexible (then [`Vehicle::blocks_flex`] holds the structure) or SPEC §10's
+    /// elements are present (their stiffness depends on frequency: [`Vehicle::blocks_of`] with
+    /// the values of [`Vehicle::stage_values_at`]), so no consumer can silently drop them.
     pub fn blocks(&self) -> Option<Blocks> {
-        if !self.is_symmetric() || self.flex.is_some() {
+        if !self.is_symmetric() || self.flex.is_some() || !self.elements.is_ideal() {
             return None;
         }
-        Some(self.rigid_blocks())
+        let s = &self.suspension;
+        Some(self.blocks_of(s.k1z, s.c1z, s.k2z, s.c2z))
     }
 
     /// The block form of a symmetric vehicle with a flexible body (SPEC §9 "Structure"); `None`
-    /// when the body is rigid or the elements are not symmetric.
+    /// when the body is rigid, the elements are not symmetric or SPEC §10's elements are present.
     pub fn blocks_flex(&self) -> Option<FlexBlocks> {
+        if !self.elements.is_ideal() {
+            return None;
+        }
+        let s = &self.suspension;
+        self.flex_blocks_of(s.k1z, s.c1z, s.k2z, s.c2z)
+    }
+
+    /// The block form of a symmetric rigid-body vehicle for stage values (k1, c1) per wheelset
+    /// and (k2, c2) per bogie, which may differ per frequency node (the equivalent stiffness and
+    /// damping `z(ω) = k(ω) + jω c(ω)` of SPEC §10's elements); ignores `flex` and `elements`.
+    pub fn blocks_of<T: Coef>(&self, k1: T, c1: T, k2: T, c2: T) -> Blocks<T> {
+        let (lc, lb) = (self.l_c, self.l_b);
+        let bounce = Block2 {
+            m: [self.m_c, 2.0 * self.m_b],
+            k: [k2 * 2.0, -(k2 * 2.0), k2 * 2.0 + k1 * 4.0],
+            c: [c2 * 2.0, -(c2 * 2.0), c2 * 2.0 + c1 * 4.0],
+            k_in: k1 * 4.0,
+            c_in: c1 * 4.0,
+        };
+        let pitch = Block2 {
+            m: [self.i_c, 2.0 * self.m_b],
+            k: [k2 * (2.0 * lc * lc), k2 * (-2.0 * lc), k2 * 2.0 + k1 * 4.0],
+            c: [c2 * (2.0 * lc * lc), c2 * (-2.0 * lc), c2 * 2.0 + c1 * 4.0],
+            k_in: k1 * 4.0,
+            c_in: c1 * 4.0,
+        };
+        let bogie_pitch =
+            Block1 { m: self.i_b, k: k1 * (2.0 * lb * lb), c: c1 * (2.0 * lb * lb), k_in: k1 * lb, c_in: c1 * lb };
+        Blocks { bounce, pitch, bogie_pitch }
+    }
+
+    /// The block form of a symmetric flexible-body vehicle for stage values as in
+    /// [`Vehicle::blocks_of`]; `None` for a rigid body or an asymmetric vehicle.
+    pub fn flex_blocks_of<T: Coef>(&self, k1: T, c1: T, k2: T, c2: T) -> Option<FlexBlocks<T>> {
         let f = self.flex?;
         if !self.is_symmetric() {
             return None;
         }
-        let b = self.rigid_blocks();
-        let s = &self.suspension;
-        let (k1, c1, k2, c2) = (s.k1z, s.c1z, s.k2z, s.c2z);
+        let b = self.blocks_of(k1, c1, k2, c2);
         let phi_c = f.phi_at(self.l_c);
         let (mq, kq, cq) = (f.modal_mass(self.m_c), f.modal_stiffness(self.m_c), f.modal_damping(self.m_c));
         let bounce = Block3 {
             m: [self.m_c, 2.0 * self.m_b, mq],
             k: [
-                2.0 * k2,
-                -2.0 * k2,
-                2.0 * k2 * phi_c,
-                2.0 * k2 + 4.0 * k1,
-                -2.0 * k2 * phi_c,
-                2.0 * k2 * phi_c * phi_c + kq,
+                k2 * 2.0,
+                -(k2 * 2.0),
+                k2 * 2.0 * phi_c,
+                k2 * 2.0 + k1 * 4.0,
+                -(k2 * 2.0) * phi_c,
+                k2 * 2.0 * phi_c * phi_c + kq,
             ],
             c: [
-                2.0 * c2,
-                -2.0 * c2,
-                2.0 * c2 * phi_c,
-                2.0 * c2 + 4.0 * c1,
-                -2.0 * c2 * phi_c,
-                2.0 * c2 * phi_c * phi_c + cq,
+                c2 * 2.0,
+                -(c2 * 2.0),
+                c2 * 2.0 * phi_c,
+                c2 * 2.0 + c1 * 4.0,
+                -(c2 * 2.0) * phi_c,
+                c2 * 2.0 * phi_c * phi_c + cq,
             ],
-            k_in: 4.0 * k1,
-            c_in: 4.0 * c1,
+            k_in: k1 * 4.0,
+            c_in: c1 * 4.0,
         };
         Some(FlexBlocks { bounce, pitch: b.pitch, bogie_pitch: b.bogie_pitch, phi_c })
     }
@@ -445,8 +585,12 @@ impl Vehicle {
     /// I_c; `M[q_b,q_b] = μ m_c`, `K[q_b,q_b] += μ m_c ω_b²`, `C[q_b,q_b] += 2 ζ_b μ m_c ω_b`;
     /// primary elements unchanged); `None` for a rigid body.
     pub fn mck7(&self) -> Option<(Mat7, Mat7, Mat7, Mat7x4, Mat7x4)> {
+        self.mck7_of(&self.element_values())
+    }
+
+    /// [`Vehicle::mck7`] for per-element values `e` (as [`Vehicle::mck_of`]).
+    pub fn mck7_of(&self, e: &ElementValues) -> Option<(Mat7, Mat7, Mat7, Mat7x4, Mat7x4)> {
         let f = self.flex?;
-        let e = self.elements();
         let m6 = self.mass_matrix();
         let mut m = Mat7::zeros();
         m.fixed_view_mut::<6, 6>(0, 0).copy_from(&m6);
@@ -471,29 +615,6 @@ impl Vehicle {
         c[(dof::QB, dof::QB)] += f.modal_damping(self.m_c);
         Some((m, k, c, kw, cw))
     }
-
-    fn rigid_blocks(&self) -> Blocks {
-        let s = &self.suspension;
-        let (k1, c1, k2, c2) = (s.k1z, s.c1z, s.k2z, s.c2z);
-        let (lc, lb) = (self.l_c, self.l_b);
-        let bounce = Block2 {
-            m: [self.m_c, 2.0 * self.m_b],
-            k: [2.0 * k2, -2.0 * k2, 2.0 * k2 + 4.0 * k1],
-            c: [2.0 * c2, -2.0 * c2, 2.0 * c2 + 4.0 * c1],
-            k_in: 4.0 * k1,
-            c_in: 4.0 * c1,
-        };
-        let pitch = Block2 {
-            m: [self.i_c, 2.0 * self.m_b],
-            k: [2.0 * lc * lc * k2, -2.0 * lc * k2, 2.0 * k2 + 4.0 * k1],
-            c: [2.0 * lc * lc * c2, -2.0 * lc * c2, 2.0 * c2 + 4.0 * c1],
-            k_in: 4.0 * k1,
-            c_in: 4.0 * c1,
-        };
-        let bogie_pitch =
-            Block1 { m: self.i_b, k: 2.0 * lb * lb * k1, c: 2.0 * lb * lb * c1, k_in: lb * k1, c_in: lb * c1 };
-        Blocks { bounce, pitch, bogie_pitch }
-    }
 }
 
 #[cfg(test)]
@@ -512,6 +633,7 @@ mod tests {
             suspension: Suspension { k1z: 2.09e6, c1z: 40e3, k2z: 2.45e6, c2z: 40e3 },
             factors: ElementFactors::default(),
             flex: None,
+            elements: Default::default(),
         }
     }
 

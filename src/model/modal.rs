@@ -841,6 +841,7 @@ mod tests {
             suspension: Suspension::from_array(s),
             factors: ElementFactors::default(),
             flex: None,
+            elements: Default::default(),
         }
     }
 

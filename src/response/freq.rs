@@ -14,7 +14,8 @@
 //! Inputs are complex amplitudes: `z_wj(t) = Re(Z_j e^{jωt})`. For a track seen at speed v,
 //! `Z_j = e^{−jω τ_j}` with `τ_j = d_j / v` (SPEC §2.1).
 
-use crate::model::{dof, Blocks, FlexBlocks, Vehicle};
+use crate::model::{dof, Block2, Block3, Blocks, Coef, FlexBlocks, PerNode, Vehicle};
+use crate::model::elements::{inverse, maxwell_equivalent};
 use crate::response::simd::{selected_kernel, Kernel};
 use nalgebra::{Complex, SMatrix, SVector};
 use num_complex::Complex64;
@@ -81,7 +82,7 @@ fn outputs_from_q(vehicle: &Vehicle, omega: f64, q: [Complex64; 6], inputs: [Com
     let sg = vehicle.secondary_gradients();
     let secondary_stroke = [dot(&sg[0]), dot(&sg[1])];
     let pg = vehicle.primary_gradients();
-    let e = vehicle.elements();
+    let e = vehicle.element_values_at(omega);
     let mut primary_stroke = [Complex64::new(0.0, 0.0); 4];
     let mut primary_force = [Complex64::new(0.0, 0.0); 4];
     for j in 0..4 {
@@ -115,7 +116,7 @@ fn outputs_from_q7(vehicle: &Vehicle, omega: f64, q7: &[Complex64; 7], inputs: [
 /// The general 7-DOF path of a flexible body (SPEC §9): `(K − ω²M + jωC) q = (K_w + jωC_w) z_w`
 /// with the matrices of [`Vehicle::mck7`], any vehicle (also asymmetric, with element factors).
 fn harmonic_response7(vehicle: &Vehicle, omega: f64, inputs: [Complex64; 4]) -> Option<Harmonic> {
-    let (m, k, c, kw, cw) = vehicle.mck7()?;
+    let (m, k, c, kw, cw) = vehicle.mck7_of(&vehicle.element_values_at(omega))?;
     let a: SMatrix<Complex<f64>, 7, 7> =
         SMatrix::from_fn(|i, j| Complex::new(k[(i, j)] - omega * omega * m[(i, j)], omega * c[(i, j)]));
     let z = SVector::<Complex<f64>, 4>::from_fn(|j, _| inputs[j]);
@@ -127,7 +128,8 @@ fn harmonic_response7(vehicle: &Vehicle, omega: f64, inputs: [Complex64; 4]) -> 
 }
 
 /// The general M-C-K path: solves `(K − ω²M + jωC) q = (K_w + jωC_w) z_w` for any vehicle, on
-/// the 7-DOF matrices for a flexible body (SPEC §9).
+/// the 7-DOF matrices for a flexible body (SPEC §9), with each element's `k + jωc` its complex
+/// stiffness `z_e(ω)` when SPEC §10's elements are present (`D(ω) q = R(ω) z_w`).
 pub fn harmonic_response(vehicle: &Vehicle, f_hz: f64, inputs: [Complex64; 4]) -> Harmonic {
     let omega = 2.0 * std::f64::consts::PI * f_hz;
     if vehicle.flex.is_some() {
@@ -135,7 +137,7 @@ pub fn harmonic_response(vehicle: &Vehicle, f_hz: f64, inputs: [Complex64; 4]) -
             return h;
         }
     }
-    let (k, c, kw, cw) = vehicle.mck();
+    let (k, c, kw, cw) = vehicle.mck_of(&vehicle.element_values_at(omega));
     let m = vehicle.mass_matrix();
     let a: SMatrix<Complex<f64>, 6, 6> =
         SMatrix::from_fn(|i, j| Complex::new(k[(i, j)] - omega * omega * m[(i, j)], omega * c[(i, j)]));
@@ -160,8 +162,13 @@ fn block2_transfer(b: &crate::model::Block2, omega: f64) -> (Complex64, Complex6
 
 /// The structured path for one frequency (symmetric vehicles only; `None` otherwise).
 pub fn structured_harmonic(vehicle: &Vehicle, f_hz: f64, inputs: [Complex64; 4]) -> Option<Harmonic> {
-    let blocks = vehicle.blocks()?;
     let omega = 2.0 * std::f64::consts::PI * f_hz;
+    if !vehicle.elements.is_ideal() && vehicle.flex.is_none() && vehicle.is_symmetric() {
+        // SPEC §10: the elements of a stage are identical, so at one frequency the vehicle is the
+        // ideal-element vehicle with the equivalent stage values.
+        return structured_harmonic(&vehicle.equivalent_at(omega), f_hz, inputs);
+    }
+    let blocks = vehicle.blocks()?;
     let wbar = (inputs[0] + inputs[1] + inputs[2] + inputs[3]) * 0.25;
     let wd = (inputs[0] + inputs[1] - inputs[2] - inputs[3]) * 0.25;
     let (hz, hb) = block2_transfer(&blocks.bounce, omega);
@@ -247,64 +254,186 @@ impl Sums {
 /// supports unless forced). No fused multiply-add is used and the
 /// lanes are summed in a fixed order, so every variant gives bit-identical results.
 pub fn accumulate(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
-    accumulate_select::<true>(blocks, l_c, l_b, m_w, chunks)
+    accumulate_select::<f64, Blocks, true>(blocks, l_c, l_b, m_w, chunks)
 }
 
 /// [`accumulate`] without the body accelerations (`Sums::acc` stays zero): strokes and wheel
 /// loads only, for constraint evaluations.
 pub fn accumulate_travel(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
-    accumulate_select::<false>(blocks, l_c, l_b, m_w, chunks)
+    accumulate_select::<f64, Blocks, false>(blocks, l_c, l_b, m_w, chunks)
 }
 
-fn accumulate_select<const ACC: bool>(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: &[NodeChunk]) -> Sums {
+fn accumulate_select<C: Coef, S: Source<Blocks<C>>, const ACC: bool>(
+    src: &S,
+    l_c: f64,
+    l_b: f64,
+    m_w: f64,
+    chunks: &[NodeChunk],
+) -> Sums {
     match selected_kernel() {
         // SAFETY: `selected_kernel` only returns variants the CPU supports.
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512 => unsafe { accumulate_avx512::<ACC>(blocks, l_c, l_b, m_w, chunks) },
+        Kernel::Avx512 => unsafe { accumulate_avx512::<C, S, ACC>(src, l_c, l_b, m_w, chunks) },
         // SAFETY: as above.
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx2 => unsafe { accumulate_avx2::<ACC>(blocks, l_c, l_b, m_w, chunks) },
-        _ => accumulate_dispatch_mw::<ACC>(blocks, l_c, l_b, m_w, chunks),
+        Kernel::Avx2 => unsafe { accumulate_avx2::<C, S, ACC>(src, l_c, l_b, m_w, chunks) },
+        _ => accumulate_dispatch_mw::<C, S, ACC>(src, l_c, l_b, m_w, chunks),
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn accumulate_avx512<const ACC: bool>(
-    blocks: &Blocks,
+unsafe fn accumulate_avx512<C: Coef, S: Source<Blocks<C>>, const ACC: bool>(
+    src: &S,
     l_c: f64,
     l_b: f64,
     m_w: f64,
     chunks: &[NodeChunk],
 ) -> Sums {
-    accumulate_dispatch_mw::<ACC>(blocks, l_c, l_b, m_w, chunks)
+    accumulate_dispatch_mw::<C, S, ACC>(src, l_c, l_b, m_w, chunks)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn accumulate_avx2<const ACC: bool>(
-    blocks: &Blocks,
+unsafe fn accumulate_avx2<C: Coef, S: Source<Blocks<C>>, const ACC: bool>(
+    src: &S,
     l_c: f64,
     l_b: f64,
     m_w: f64,
     chunks: &[NodeChunk],
 ) -> Sums {
-    accumulate_dispatch_mw::<ACC>(blocks, l_c, l_b, m_w, chunks)
+    accumulate_dispatch_mw::<C, S, ACC>(src, l_c, l_b, m_w, chunks)
 }
 
 #[inline(always)]
-fn accumulate_dispatch_mw<const ACC: bool>(
-    blocks: &Blocks,
+fn accumulate_dispatch_mw<C: Coef, S: Source<Blocks<C>>, const ACC: bool>(
+    src: &S,
     l_c: f64,
     l_b: f64,
     m_w: f64,
     chunks: &[NodeChunk],
 ) -> Sums {
     if m_w > 0.0 {
-        accumulate_impl::<true, ACC>(blocks, l_c, l_b, m_w, chunks)
+        accumulate_impl::<C, S, true, ACC>(src, l_c, l_b, m_w, chunks)
     } else {
-        accumulate_impl::<false, ACC>(blocks, l_c, l_b, 0.0, chunks)
+        accumulate_impl::<C, S, false, ACC>(src, l_c, l_b, 0.0, chunks)
     }
+}
+
+/// Where a kernel takes its block coefficients from, chunk by chunk: a block form fixed for every
+/// node (ideal elements: the block itself) or one computed per node from SPEC §10's elements
+/// ([`Equivalent`]).
+pub trait Source<B> {
+    /// The blocks of chunk `ch`.
+    fn at(&self, ch: &NodeChunk) -> B;
+}
+
+impl Source<Blocks> for Blocks {
+    #[inline(always)]
+    fn at(&self, _: &NodeChunk) -> Blocks {
+        *self
+    }
+}
+
+impl Source<FlexBlocks> for FlexBlocks {
+    #[inline(always)]
+    fn at(&self, _: &NodeChunk) -> FlexBlocks {
+        *self
+    }
+}
+
+/// Per-node coefficients of a chunk.
+pub type Lanes8 = PerNode<LANES>;
+
+/// The block form of a symmetric vehicle with SPEC §10's elements, per node: the elements of a
+/// stage are identical, so at each ω the vehicle is the ideal-element one with the equivalent
+/// stage values `z_1(ω) = k_1 + jω c_1`, `z_2(ω) = k_2 + jω c_2` (branch-free per lane).
+#[derive(Debug, Clone)]
+pub struct Equivalent {
+    vehicle: Vehicle,
+    /// (k1z, c1z, k2z, c2z) of the design.
+    s: [f64; 4],
+    /// 1/k1s, 1/k2s (0 when absent), 1/k2r (0 when absent), c2r (0 when absent).
+    inv: [f64; 3],
+    c2r: f64,
+}
+
+impl Equivalent {
+    /// The source for `vehicle` (symmetric, with elements; `None` otherwise).
+    pub fn of(vehicle: &Vehicle) -> Option<Equivalent> {
+        if vehicle.elements.is_ideal() || !vehicle.is_symmetric() {
+            return None;
+        }
+        let o = &vehicle.elements;
+        let (inv_r, c2r) = match (o.k2r, o.c2r) {
+            (Some(k), Some(c)) => (1.0 / k, c),
+            _ => (0.0, 0.0),
+        };
+        Some(Equivalent {
+            vehicle: vehicle.clone(),
+            s: vehicle.suspension.to_array(),
+            inv: [inverse(o.k1s), inverse(o.k2s), inv_r],
+            c2r,
+        })
+    }
+
+    #[inline(always)]
+    fn stages(&self, ch: &NodeChunk) -> [Lanes8; 4] {
+        let [k1z, c1z, k2z, c2z] = self.s;
+        let mut out = [PerNode([0.0; LANES]); 4];
+        for i in 0..LANES {
+            let w = ch.omega[i];
+            let (k1b, c1) = maxwell_equivalent(c1z, self.inv[0], w);
+            let (k2b, c2b) = maxwell_equivalent(c2z, self.inv[1], w);
+            let (krb, crb) = maxwell_equivalent(self.c2r, self.inv[2], w);
+            out[0].0[i] = k1z + k1b;
+            out[1].0[i] = c1;
+            out[2].0[i] = k2z + k2b + krb;
+            out[3].0[i] = c2b + crb;
+        }
+        out
+    }
+}
+
+impl Source<Blocks<Lanes8>> for Equivalent {
+    #[inline(always)]
+    fn at(&self, ch: &NodeChunk) -> Blocks<Lanes8> {
+        let [k1, c1, k2, c2] = self.stages(ch);
+        self.vehicle.blocks_of(k1, c1, k2, c2)
+    }
+}
+
+impl Source<FlexBlocks<Lanes8>> for Equivalent {
+    #[inline(always)]
+    fn at(&self, ch: &NodeChunk) -> FlexBlocks<Lanes8> {
+        let [k1, c1, k2, c2] = self.stages(ch);
+        self.vehicle.flex_blocks_of(k1, c1, k2, c2).expect("a flexible body (checked by the caller)")
+    }
+}
+
+/// [`accumulate`] for a symmetric rigid-body vehicle with SPEC §10's elements (the block
+/// structure per node, [`Equivalent`]).
+pub fn accumulate_elements(eq: &Equivalent, m_w: f64, chunks: &[NodeChunk]) -> Sums {
+    let v = &eq.vehicle;
+    accumulate_select::<Lanes8, Equivalent, true>(eq, v.l_c, v.l_b, m_w, chunks)
+}
+
+/// [`accumulate_travel`] with SPEC §10's elements.
+pub fn accumulate_elements_travel(eq: &Equivalent, m_w: f64, chunks: &[NodeChunk]) -> Sums {
+    let v = &eq.vehicle;
+    accumulate_select::<Lanes8, Equivalent, false>(eq, v.l_c, v.l_b, m_w, chunks)
+}
+
+/// [`accumulate_flex`] with SPEC §10's elements.
+pub fn accumulate_flex_elements(eq: &Equivalent, m_w: f64, ends: BodyEnds, chunks: &[NodeChunk]) -> Sums {
+    let v = &eq.vehicle;
+    accumulate_flex_select::<Lanes8, Equivalent, true>(eq, v.l_c, v.l_b, m_w, ends, chunks)
+}
+
+/// [`accumulate_flex_travel`] with SPEC §10's elements.
+pub fn accumulate_flex_elements_travel(eq: &Equivalent, m_w: f64, ends: BodyEnds, chunks: &[NodeChunk]) -> Sums {
+    let v = &eq.vehicle;
+    accumulate_flex_select::<Lanes8, Equivalent, false>(eq, v.l_c, v.l_b, m_w, ends, chunks)
 }
 
 type Lanes = [f64; LANES];
@@ -312,20 +441,20 @@ type Lanes = [f64; LANES];
 /// One 2-DOF block for the lanes of a chunk: returns (x1, x2) = (−a12 h u, a11 h u) with
 /// h = (k_in + jω c_in) / det(A), A = K − ω²M + jωC, u the block's input phasor.
 #[inline(always)]
-fn block2_lanes(b: &crate::model::Block2, w: &Lanes, w2: &Lanes, u: &[Lanes; 2]) -> [Lanes; 4] {
+fn block2_lanes<T: Coef>(b: &Block2<T>, w: &Lanes, w2: &Lanes, u: &[Lanes; 2]) -> [Lanes; 4] {
     let mut out = [[0.0; LANES]; 4];
     for i in 0..LANES {
-        let a11r = b.k[0] - w2[i] * b.m[0];
-        let a11i = w[i] * b.c[0];
-        let a12r = b.k[1];
-        let a12i = w[i] * b.c[1];
-        let a22r = b.k[2] - w2[i] * b.m[1];
-        let a22i = w[i] * b.c[2];
+        let a11r = b.k[0].at(i) - w2[i] * b.m[0];
+        let a11i = w[i] * b.c[0].at(i);
+        let a12r = b.k[1].at(i);
+        let a12i = w[i] * b.c[1].at(i);
+        let a22r = b.k[2].at(i) - w2[i] * b.m[1];
+        let a22i = w[i] * b.c[2].at(i);
         let detr = a11r * a22r - a11i * a22i - (a12r * a12r - a12i * a12i);
         let deti = a11r * a22i + a11i * a22r - 2.0 * a12r * a12i;
         let inv = 1.0 / (detr * detr + deti * deti);
-        let rr = b.k_in;
-        let ri = w[i] * b.c_in;
+        let rr = b.k_in.at(i);
+        let ri = w[i] * b.c_in.at(i);
         let hr = (rr * detr + ri * deti) * inv;
         let hi = (ri * detr - rr * deti) * inv;
         let gr = hr * u[0][i] - hi * u[1][i];
@@ -339,23 +468,22 @@ fn block2_lanes(b: &crate::model::Block2, w: &Lanes, w2: &Lanes, u: &[Lanes; 2])
 }
 
 #[inline(always)]
-fn accumulate_impl<const WITH_MW: bool, const ACC: bool>(
-    blocks: &Blocks,
+fn accumulate_impl<C: Coef, S: Source<Blocks<C>>, const WITH_MW: bool, const ACC: bool>(
+    src: &S,
     lc: f64,
     lb: f64,
     mw: f64,
     chunks: &[NodeChunk],
 ) -> Sums {
     const L: usize = LANES;
-    let pb = &blocks.bogie_pitch;
-    // k1 and c1 per wheelset recovered from the bounce block input (k_in = 4 k1).
-    let k1 = blocks.bounce.k_in * 0.25;
-    let c1 = blocks.bounce.c_in * 0.25;
     let mut acc = [[[0.0f64; L]; 4]; 3];
     let mut sec = [[0.0f64; L]; 2];
     let mut pri = [[0.0f64; L]; 4];
     let mut frc = [[0.0f64; L]; 4];
     for ch in chunks {
+        let blocks = src.at(ch);
+        let pb = &blocks.bogie_pitch;
+        let bounce_in = (blocks.bounce.k_in, blocks.bounce.c_in);
         let (w, w2) = (&ch.omega, &ch.omega2);
         // Bounce pair (Z, B) and pitch pair (θ_c, δ).
         let [zr, zi, br, bi] = block2_lanes(&blocks.bounce, w, w2, &ch.wbar);
@@ -363,11 +491,11 @@ fn accumulate_impl<const WITH_MW: bool, const ACC: bool>(
         // Bogie pitch l_b θ_bi = l_b h_p u_i.
         let mut p = [[0.0f64; L]; 4];
         for i in 0..L {
-            let denr = pb.k - w2[i] * pb.m;
-            let deni = w[i] * pb.c;
+            let denr = pb.k.at(i) - w2[i] * pb.m;
+            let deni = w[i] * pb.c.at(i);
             let inv = lb / (denr * denr + deni * deni);
-            let nr = pb.k_in;
-            let ni = w[i] * pb.c_in;
+            let nr = pb.k_in.at(i);
+            let ni = w[i] * pb.c_in.at(i);
             let hr = (nr * denr + ni * deni) * inv;
             let hi = (ni * denr - nr * deni) * inv;
             let u = &ch.u;
@@ -414,6 +542,9 @@ fn accumulate_impl<const WITH_MW: bool, const ACC: bool>(
                 (e[3][0][i] - b2r + p[2][i], e[3][1][i] - b2i + p[3][i]),
             ];
             let gd = ch.g_disp[i];
+            // k1 and c1 per wheelset recovered from the bounce block input (k_in = 4 k1).
+            let k1 = bounce_in.0.at(i) * 0.25;
+            let c1 = bounce_in.1.at(i) * 0.25;
             if WITH_MW {
                 let cw = w[i] * c1;
                 let mw2 = mw * w2[i];
@@ -478,7 +609,7 @@ impl BodyEnds {
 /// z̄_b as for the rigid body. Same SIMD variants, no FMA, fixed lane sums: bit-identical
 /// across variants.
 pub fn accumulate_flex(fb: &FlexBlocks, l_c: f64, l_b: f64, m_w: f64, ends: BodyEnds, chunks: &[NodeChunk]) -> Sums {
-    accumulate_flex_select::<true>(fb, l_c, l_b, m_w, ends, chunks)
+    accumulate_flex_select::<f64, FlexBlocks, true>(fb, l_c, l_b, m_w, ends, chunks)
 }
 
 /// [`accumulate_flex`] without the body accelerations (`Sums::acc` and `Sums::ends` stay zero).
@@ -490,11 +621,11 @@ pub fn accumulate_flex_travel(
     ends: BodyEnds,
     chunks: &[NodeChunk],
 ) -> Sums {
-    accumulate_flex_select::<false>(fb, l_c, l_b, m_w, ends, chunks)
+    accumulate_flex_select::<f64, FlexBlocks, false>(fb, l_c, l_b, m_w, ends, chunks)
 }
 
-fn accumulate_flex_select<const ACC: bool>(
-    fb: &FlexBlocks,
+fn accumulate_flex_select<C: Coef, S: Source<FlexBlocks<C>>, const ACC: bool>(
+    src: &S,
     l_c: f64,
     l_b: f64,
     m_w: f64,
@@ -504,43 +635,43 @@ fn accumulate_flex_select<const ACC: bool>(
     match selected_kernel() {
         // SAFETY: `selected_kernel` only returns variants the CPU supports.
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512 => unsafe { accumulate_flex_avx512::<ACC>(fb, l_c, l_b, m_w, ends, chunks) },
+        Kernel::Avx512 => unsafe { accumulate_flex_avx512::<C, S, ACC>(src, l_c, l_b, m_w, ends, chunks) },
         // SAFETY: as above.
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx2 => unsafe { accumulate_flex_avx2::<ACC>(fb, l_c, l_b, m_w, ends, chunks) },
-        _ => accumulate_flex_dispatch_mw::<ACC>(fb, l_c, l_b, m_w, ends, chunks),
+        Kernel::Avx2 => unsafe { accumulate_flex_avx2::<C, S, ACC>(src, l_c, l_b, m_w, ends, chunks) },
+        _ => accumulate_flex_dispatch_mw::<C, S, ACC>(src, l_c, l_b, m_w, ends, chunks),
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn accumulate_flex_avx512<const ACC: bool>(
-    fb: &FlexBlocks,
+unsafe fn accumulate_flex_avx512<C: Coef, S: Source<FlexBlocks<C>>, const ACC: bool>(
+    src: &S,
     l_c: f64,
     l_b: f64,
     m_w: f64,
     ends: BodyEnds,
     chunks: &[NodeChunk],
 ) -> Sums {
-    accumulate_flex_dispatch_mw::<ACC>(fb, l_c, l_b, m_w, ends, chunks)
+    accumulate_flex_dispatch_mw::<C, S, ACC>(src, l_c, l_b, m_w, ends, chunks)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn accumulate_flex_avx2<const ACC: bool>(
-    fb: &FlexBlocks,
+unsafe fn accumulate_flex_avx2<C: Coef, S: Source<FlexBlocks<C>>, const ACC: bool>(
+    src: &S,
     l_c: f64,
     l_b: f64,
     m_w: f64,
     ends: BodyEnds,
     chunks: &[NodeChunk],
 ) -> Sums {
-    accumulate_flex_dispatch_mw::<ACC>(fb, l_c, l_b, m_w, ends, chunks)
+    accumulate_flex_dispatch_mw::<C, S, ACC>(src, l_c, l_b, m_w, ends, chunks)
 }
 
 #[inline(always)]
-fn accumulate_flex_dispatch_mw<const ACC: bool>(
-    fb: &FlexBlocks,
+fn accumulate_flex_dispatch_mw<C: Coef, S: Source<FlexBlocks<C>>, const ACC: bool>(
+    src: &S,
     l_c: f64,
     l_b: f64,
     m_w: f64,
@@ -548,9 +679,9 @@ fn accumulate_flex_dispatch_mw<const ACC: bool>(
     chunks: &[NodeChunk],
 ) -> Sums {
     if m_w > 0.0 {
-        accumulate_flex_impl::<true, ACC>(fb, l_c, l_b, m_w, ends, chunks)
+        accumulate_flex_impl::<C, S, true, ACC>(src, l_c, l_b, m_w, ends, chunks)
     } else {
-        accumulate_flex_impl::<false, ACC>(fb, l_c, l_b, 0.0, ends, chunks)
+        accumulate_flex_impl::<C, S, false, ACC>(src, l_c, l_b, 0.0, ends, chunks)
     }
 }
 
@@ -568,13 +699,13 @@ fn cmul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
 /// `adj(A)[:, 2] = (a d3, d1 d3 + a (d3 + φ_c² d1), a φ_c d1)` and
 /// `det A = d2 · adj_22 + a d1 d3`: seven complex products and one division per node.
 #[inline(always)]
-fn block3_lanes(b: &crate::model::Block3, phi: f64, w: &Lanes, w2: &Lanes, u: &[Lanes; 2]) -> [Lanes; 6] {
+fn block3_lanes<T: Coef>(b: &Block3<T>, phi: f64, w: &Lanes, w2: &Lanes, u: &[Lanes; 2]) -> [Lanes; 6] {
     let mut out = [[0.0; LANES]; 6];
     let phi2 = phi * phi;
-    let (k2d, c2d) = (b.k[3] - b.k[0], b.c[3] - b.c[0]);
-    let (k3d, c3d) = (b.k[5] - b.k[0] * phi2, b.c[5] - b.c[0] * phi2);
     for i in 0..LANES {
-        let a = (b.k[0], w[i] * b.c[0]);
+        let (k2d, c2d) = (b.k[3].at(i) - b.k[0].at(i), b.c[3].at(i) - b.c[0].at(i));
+        let (k3d, c3d) = (b.k[5].at(i) - b.k[0].at(i) * phi2, b.c[5].at(i) - b.c[0].at(i) * phi2);
+        let a = (b.k[0].at(i), w[i] * b.c[0].at(i));
         let d1 = -w2[i] * b.m[0];
         let d2 = (k2d - w2[i] * b.m[1], w[i] * c2d);
         let d3 = (k3d - w2[i] * b.m[2], w[i] * c3d);
@@ -584,7 +715,7 @@ fn block3_lanes(b: &crate::model::Block3, phi: f64, w: &Lanes, w2: &Lanes, u: &[
         let e = cmul(d2, bb);
         let det = (e.0 + d1 * p.0, e.1 + d1 * p.1);
         let inv = 1.0 / (det.0 * det.0 + det.1 * det.1);
-        let n = cmul((b.k_in, w[i] * b.c_in), (u[0][i], u[1][i]));
+        let n = cmul((b.k_in.at(i), w[i] * b.c_in.at(i)), (u[0][i], u[1][i]));
         let g = ((n.0 * det.0 + n.1 * det.1) * inv, (n.1 * det.0 - n.0 * det.1) * inv);
         let z = cmul(p, g);
         let x2 = cmul(bb, g);
@@ -601,8 +732,8 @@ fn block3_lanes(b: &crate::model::Block3, phi: f64, w: &Lanes, w2: &Lanes, u: &[
 }
 
 #[inline(always)]
-fn accumulate_flex_impl<const WITH_MW: bool, const ACC: bool>(
-    fb: &FlexBlocks,
+fn accumulate_flex_impl<C: Coef, S: Source<FlexBlocks<C>>, const WITH_MW: bool, const ACC: bool>(
+    src: &S,
     lc: f64,
     lb: f64,
     mw: f64,
@@ -610,16 +741,16 @@ fn accumulate_flex_impl<const WITH_MW: bool, const ACC: bool>(
     chunks: &[NodeChunk],
 ) -> Sums {
     const L: usize = LANES;
-    let pb = &fb.bogie_pitch;
-    let (pc, he, pe) = (fb.phi_c, ends.half_length, ends.phi_end);
-    // k1 and c1 per wheelset recovered from the bounce block input (k_in = 4 k1).
-    let k1 = fb.bounce.k_in * 0.25;
-    let c1 = fb.bounce.c_in * 0.25;
+    let (he, pe) = (ends.half_length, ends.phi_end);
     let mut acc = [[[0.0f64; L]; 4]; 5];
     let mut sec = [[0.0f64; L]; 2];
     let mut pri = [[0.0f64; L]; 4];
     let mut frc = [[0.0f64; L]; 4];
     for ch in chunks {
+        let fb = src.at(ch);
+        let pb = &fb.bogie_pitch;
+        let pc = fb.phi_c;
+        let bounce_in = (fb.bounce.k_in, fb.bounce.c_in);
         let (w, w2) = (&ch.omega, &ch.omega2);
         // Bounce triple (Z, B̄, Q) and pitch pair (θ_c, δ).
         let [zr, zi, br, bi, qr_, qi_] = block3_lanes(&fb.bounce, fb.phi_c, w, w2, &ch.wbar);
@@ -627,11 +758,11 @@ fn accumulate_flex_impl<const WITH_MW: bool, const ACC: bool>(
         // Bogie pitch l_b θ_bi = l_b h_p u_i.
         let mut p = [[0.0f64; L]; 4];
         for i in 0..L {
-            let denr = pb.k - w2[i] * pb.m;
-            let deni = w[i] * pb.c;
+            let denr = pb.k.at(i) - w2[i] * pb.m;
+            let deni = w[i] * pb.c.at(i);
             let inv = lb / (denr * denr + deni * deni);
-            let nr = pb.k_in;
-            let ni = w[i] * pb.c_in;
+            let nr = pb.k_in.at(i);
+            let ni = w[i] * pb.c_in.at(i);
             let hr = (nr * denr + ni * deni) * inv;
             let hi = (ni * denr - nr * deni) * inv;
             let u = &ch.u;
@@ -686,6 +817,9 @@ fn accumulate_flex_impl<const WITH_MW: bool, const ACC: bool>(
                 (e[3][0][i] - b2r + p[2][i], e[3][1][i] - b2i + p[3][i]),
             ];
             let gd = ch.g_disp[i];
+            // k1 and c1 per wheelset recovered from the bounce block input (k_in = 4 k1).
+            let k1 = bounce_in.0.at(i) * 0.25;
+            let c1 = bounce_in.1.at(i) * 0.25;
             if WITH_MW {
                 let cw = w[i] * c1;
                 let mw2 = mw * w2[i];

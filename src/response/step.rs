@@ -298,7 +298,7 @@ impl FlexPoints {
 
 impl SampleRecorder {
     fn new(vehicle: &Vehicle) -> SampleRecorder {
-        let e = vehicle.elements();
+        let e = vehicle.element_values();
         SampleRecorder { lc: vehicle.l_c, lb: vehicle.l_b, k1: e.k1, c1: e.c1, flex: FlexPoints::new(vehicle) }
     }
 
@@ -409,7 +409,7 @@ impl BlockKernel {
         let db = discretise(&a_b, &b_b, dt, hold);
         let dp = discretise(&a_p, &b_p, dt, hold);
         let dtp = discretise(&a_t, &b_t, dt, hold);
-        let e = vehicle.elements();
+        let e = vehicle.element_values();
         BlockKernel {
             b_phi: cols4(&db.phi),
             b_g0: db.g0.into(),
@@ -677,7 +677,7 @@ impl FlexKernel {
         let db = discretise(&a_b, &b_b, dt, hold);
         let dp = discretise(&a_p, &b_p, dt, hold);
         let dtp = discretise(&a_t, &b_t, dt, hold);
-        let e = vehicle.elements();
+        let e = vehicle.element_values();
         let row6 = |r: usize| [0, 1, 2, 3, 4, 5].map(|j| a_b[(r, j)]);
         FlexKernel {
             b_phi: [0, 1, 2, 3, 4, 5].map(|j| [0, 1, 2, 3, 4, 5].map(|i| db.phi[(i, j)])),
