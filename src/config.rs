@@ -36,7 +36,7 @@
 
 use crate::error::{require_positive, Error, Result};
 use crate::model::flex::{BodyFlex, DEFAULT_DAMPING_RATIO};
-use crate::model::{ElementFactors, Suspension, Vehicle};
+use crate::model::{ElementFactors, ElementOptions, Suspension, Vehicle};
 use serde::{Deserialize, Serialize};
 
 /// The shipped train files, compiled in so `--train KEY` works from any directory.
@@ -48,7 +48,7 @@ pub const BUILTIN: &[(&str, &str)] = &[
 ];
 
 /// The `[vehicle]` table as written in the file.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct VehicleFile {
     /// Car-body mass [kg].
@@ -74,10 +74,22 @@ pub struct VehicleFile {
     /// Optional wheelset mass [kg].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub m_w: Option<f64>,
+    /// Optional series (end-bush) stiffness of each primary damper [N/m] (SPEC §10).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k1s: Option<f64>,
+    /// Optional series (end-bush) stiffness of each secondary damper [N/m] (SPEC §10).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k2s: Option<f64>,
+    /// Optional air-spring reservoir stiffness per bogie [N/m], with `c2r` (SPEC §10).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k2r: Option<f64>,
+    /// Optional air-spring orifice damping per bogie [N s/m], with `k2r` (SPEC §10).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c2r: Option<f64>,
 }
 
 /// Optional per-element multipliers.
-#[derive(Debug, Clone, Deserialize, Serialize, Default)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq, Default)]
 #[serde(deny_unknown_fields)]
 pub struct FactorsFile {
     /// Multipliers of k1z per wheelset.
@@ -251,7 +263,7 @@ impl FlexOverrides {
         let mut out = train.clone();
         if self.bending_hz == Some(f64::INFINITY) {
             out.vehicle.flex = None;
-            out.notes = Vec::new();
+            out.notes = element_notes(&out.vehicle);
             return Ok(out);
         }
         let mut notes: Vec<String> = Vec::new();
@@ -286,13 +298,20 @@ impl FlexOverrides {
         })?;
         notes.extend(flex.warning().map(|w| format!("warning: {w}")));
         out.vehicle.flex = Some(flex);
+        notes.extend(element_notes(&out.vehicle));
         out.notes = notes;
         Ok(out)
     }
 }
 
+/// The warnings of SPEC §10's elements for `vehicle` (a soft end bush), as train notes.
+pub fn element_notes(vehicle: &Vehicle) -> Vec<String> {
+    let s = &vehicle.suspension;
+    vehicle.elements.warnings(s.k1z, s.k2z).into_iter().map(|w| format!("warning: {w}")).collect()
+}
+
 /// A train file as written.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct TrainFile {
     /// Short key used on the command line.
@@ -337,6 +356,9 @@ pub struct Train {
     /// on stderr. Not part of the train's data.
     #[serde(skip)]
     pub notes: Vec<String>,
+    /// The file as written (for [`Train::with_settings`]).
+    #[serde(skip)]
+    pub file: TrainFile,
 }
 
 impl Train {
@@ -498,13 +520,19 @@ impl TrainFile {
             suspension: Suspension { k1z: v.k1z, c1z: v.c1z, k2z: v.k2z, c2z: v.c2z },
             factors,
             flex: None,
-            elements: Default::default(),
+            elements: ElementOptions { k1s: v.k1s, k2s: v.k2s, k2r: v.k2r, c2r: v.c2r }.validated().map_err(|e| match e {
+                Error::InvalidParameter { name, value, allowed } => {
+                    Error::InvalidParameter { name: format!("vehicle.{name}"), value, allowed }
+                }
+                other => other,
+            })?,
         }
         .validated()?;
-        let (flex, notes) = match &self.body_flex {
+        let (flex, mut notes) = match &self.body_flex {
             Some(b) => b.resolve(&vehicle, None)?,
             None => (None, Vec::new()),
         };
+        notes.extend(element_notes(&vehicle));
         let vehicle = vehicle.with_flex(flex);
         if self.key.is_empty() || !self.key.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
             return Err(Error::invalid("key", &self.key, "a non-empty name of letters, digits, '-' or '_'"));
@@ -517,6 +545,7 @@ impl TrainFile {
             vehicle,
             bounds,
             notes,
+            file: self.clone(),
         })
     }
 }

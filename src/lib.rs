@@ -37,6 +37,7 @@ pub mod optimize;
 pub mod report;
 pub mod response;
 pub mod rng;
+pub mod settings;
 pub mod sweep;
 pub mod util;
 

@@ -137,6 +137,10 @@ pub struct FlexArgs {
     /// Body length [m] (default 2 l_c + 6.8 m); needs a bending frequency.
     #[arg(long, value_name = "L", allow_hyphen_values = true)]
     pub body_length_m: Option<f64>,
+    /// Set a [vehicle] or [body_flex] key of every train, e.g. `--set k2s=5e6` (damper end
+    /// stiffness, SPEC §10) or `--set body_flex.bending_hz=10`; repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE", allow_hyphen_values = true)]
+    pub set: Vec<String>,
 }
 
 impl FlexArgs {
@@ -148,7 +152,9 @@ impl FlexArgs {
     /// Applies the flags to every train and prints each train's notes and warnings on stderr.
     pub fn apply(&self, trains: Vec<Train>) -> anyhow::Result<Vec<Train>> {
         let o = self.overrides();
-        let trains = trains.iter().map(|t| o.apply(t)).collect::<rideopt::error::Result<Vec<_>>>()?;
+        let sets = rideopt::settings::parse_all(&self.set)?;
+        let trains =
+            trains.iter().map(|t| o.apply(&t.with_settings(&sets)?)).collect::<rideopt::error::Result<Vec<_>>>()?;
         for t in &trains {
             for n in &t.notes {
                 eprintln!("{n}");

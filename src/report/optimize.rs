@@ -573,6 +573,10 @@ pub fn resolved_config_toml(run: &Run) -> crate::Result<String> {
             k2z: s.k2z,
             c2z: s.c2z,
             m_w: v.m_w,
+            k1s: v.elements.k1s,
+            k2s: v.elements.k2s,
+            k2r: v.elements.k2r,
+            c2r: v.elements.c2r,
         },
         element_factors: if f.is_unity() {
             None

@@ -23,7 +23,8 @@
 use super::layout::{Index, Layout, Param};
 use super::lhs::LatinHypercube;
 use super::sobol::Sobol;
-use crate::config::{builtin_keys, BodyFlexFile, Train};
+use crate::config::{builtin_keys, element_notes, BodyFlexFile, Train};
+use crate::settings::Setting;
 use crate::error::{Error, Result};
 use crate::evaluate::ScenarioSpec;
 use crate::excitation::spectrum::{TrackSpectrum, WavelengthBand};
@@ -135,6 +136,10 @@ pub struct PlanFile {
     /// The flexible body of every train of the plan (SPEC §9).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub body_flex: Option<BodyFlexFile>,
+    /// `[vehicle]` keys set for every train of the plan, as `--set` does (e.g. `k2s = 5e6`,
+    /// SPEC §10).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub vehicle: BTreeMap<String, f64>,
 }
 
 fn default_seed() -> u64 {
@@ -354,6 +359,19 @@ impl Plan {
                 trains.push(tr);
             }
         }
+        // `[vehicle]` settings (SPEC §10), applied to every train as `--set` does.
+        let mut settings = Vec::new();
+        for (key, value) in &file.vehicle {
+            let s = Setting::new(&format!("vehicle.{key}"), *value, "the plan's [vehicle] table").map_err(|e| err(key, e))?;
+            settings.push(s);
+        }
+        for t in trains.iter_mut() {
+            *t = t.with_settings(&settings).map_err(|e| {
+                let msg = e.to_string();
+                let key = settings.iter().find(|s| msg.starts_with(&s.path())).map_or("[vehicle]", |s| &s.key);
+                err(key, e)
+            })?;
+        }
         // Variables.
         let mut vars: Vec<DesignVar> = Vec::new();
         for name in file.vars.keys() {
@@ -419,6 +437,7 @@ impl Plan {
                 })?;
                 t.vehicle = t.vehicle.with_flex(flex);
                 t.notes = n;
+                t.notes.extend(element_notes(&t.vehicle));
             }
         }
         if let Some(b) = &bending {
@@ -828,6 +847,20 @@ tracks = ["german-low"]
         assert_eq!(a.hash(), b.hash());
         let c = Plan::from_toml_str(&ISSUE_PLAN.replace("points = 40", "points = 41"), "c").unwrap();
         assert_ne!(a.hash(), c.hash());
+    }
+
+    #[test]
+    fn a_vehicle_table_sets_keys_of_every_train() {
+        // Issue 10: a plan's [vehicle] table does what --set does, for every train; the hash sees it.
+        let text = format!("{ISSUE_PLAN}[vehicle]\nk2s = 5e6\nk2r = 1.5e6\nc2r = 60e3\n");
+        let p = Plan::from_toml_str(&text, "v.toml").unwrap();
+        let e = p.trains[0].vehicle.elements;
+        assert_eq!((e.k1s, e.k2s, e.k2r, e.c2r), (None, Some(5e6), Some(1.5e6), Some(60e3)));
+        assert_ne!(p.hash(), Plan::from_toml_str(ISSUE_PLAN, "a").unwrap().hash());
+        let bad = err_of(&format!("{ISSUE_PLAN}[vehicle]\nk2r = 1.5e6\n"));
+        assert!(bad.contains("vehicle.k2r") && bad.contains("together with c2r") && bad.contains("line 19"), "{bad}");
+        let unknown = err_of(&format!("{ISSUE_PLAN}[vehicle]\nk9s = 1.0\n"));
+        assert!(unknown.contains("k9s") && unknown.contains("vehicle.k1s"), "{unknown}");
     }
 
     fn err_of(text: &str) -> String {
