@@ -16,8 +16,9 @@ use std::io::{self, Write};
 
 /// The model's known limitations (SPEC §8), in one line.
 pub const LIMITATIONS: &str = "Limitations: rigid track and wheelsets; vertical plane only (no lateral dynamics, \
-so N_MV,z only); one (symmetric) car-body bending mode at most; linear suspension (no damper end stiffness, \
-air-spring frequency dependence or bump stops). Without [body_flex] the car body is rigid: its first vertical \
+so N_MV,z only); one (symmetric) car-body bending mode at most; linear suspension (no bump stops, no \
+amplitude-dependent friction; damper end stiffness and the air spring's frequency dependence only when given: \
+k1s, k2s, k2r, c2r). Without [body_flex] the car body is rigid: its first vertical \
 bending mode (6-12 Hz in long light high-speed car bodies) often governs Wz at the centre, so rigid-body results \
 there are a lower bound.";
 
@@ -39,6 +40,32 @@ pub fn body_flex_json(vehicle: &Vehicle, modes: &Modes) -> Value {
         "coupled_freq_hz": coupled.map(|d| d.freq_hz),
         "coupled_damping_ratio": coupled.map(|d| d.damping_ratio),
     })
+}
+
+/// SPEC §10's suspension elements as reported: `{k1s, k2s, k2r, c2r}` [SI], `null` for each
+/// element absent (ideal dashpots, no air-spring reservoir).
+pub fn elements_json(vehicle: &Vehicle) -> Value {
+    let e = &vehicle.elements;
+    json!({ "k1s": e.k1s, "k2s": e.k2s, "k2r": e.k2r, "c2r": e.c2r })
+}
+
+/// SPEC §10's suspension elements in words: "ideal dampers", or what is present.
+pub fn elements_text(vehicle: &Vehicle) -> String {
+    let e = &vehicle.elements;
+    if e.is_ideal() {
+        return "ideal dampers".into();
+    }
+    let mut parts = Vec::new();
+    if let Some(k) = e.k1s {
+        parts.push(format!("primary damper end stiffness k1s {k:.3e} N/m"));
+    }
+    if let Some(k) = e.k2s {
+        parts.push(format!("secondary damper end stiffness k2s {k:.3e} N/m"));
+    }
+    if let (Some(k), Some(c)) = (e.k2r, e.c2r) {
+        parts.push(format!("air-spring reservoir k2r {k:.3e} N/m with orifice c2r {c:.3e} N s/m"));
+    }
+    format!("suspension elements: {}", parts.join(", "))
 }
 
 /// [`body_text`] with the vehicle's own modal analysis (run only for a flexible body).
@@ -176,6 +203,7 @@ pub fn analysis_json(train: &Train, sc: &Scenario, design: &Suspension, e: &Eval
         "params": params_json(design),
         "modes": modes_json(modes),
         "body_flex": body_flex_json(&sc.vehicle, modes),
+        "elements": elements_json(&sc.vehicle),
         "static_wheel_load_n": sc.static_wheel_load(),
         "warnings": scenario_warnings(sc),
         "limitations": LIMITATIONS,
@@ -267,10 +295,11 @@ pub fn scenario_line(sc: &Scenario) -> String {
     scenario_line_body(sc, &vehicle_body_text(&sc.vehicle))
 }
 
-/// [`scenario_line`] with the car body given in words.
+/// [`scenario_line`] with the car body given in words; the suspension elements follow it
+/// ([`elements_text`]).
 fn scenario_line_body(sc: &Scenario, body: &str) -> String {
     format!(
-        "{:.1} km/h, track {}, wavelengths {}-{} m, excited band {:.3}-{:.2} Hz, {} frequency nodes (grid for box {:.3}x-{:.3}x), {body}",
+        "{:.1} km/h, track {}, wavelengths {}-{} m, excited band {:.3}-{:.2} Hz, {} frequency nodes (grid for box {:.3}x-{:.3}x), {body}, {}",
         sc.spec.speed * 3.6,
         sc.spec.spectrum.name(),
         sc.spec.band.min_m,
@@ -279,7 +308,8 @@ fn scenario_line_body(sc: &Scenario, body: &str) -> String {
         sc.excited_hz.1,
         sc.node_count(),
         sc.spec.box_lo,
-        sc.spec.box_hi
+        sc.spec.box_hi,
+        elements_text(&sc.vehicle)
     )
 }
 

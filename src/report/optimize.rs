@@ -12,7 +12,7 @@ use crate::model::modal::{modes, Modes};
 use crate::model::Suspension;
 use crate::optimize::{Objective, OptimizeOptions, OptimizeResult, Point, Problem};
 use crate::report::analysis::{
-    body_flex_json, evaluation_json, evaluation_text, modes_json, params_json, scenario_json, scenario_line,
+    body_flex_json, elements_json, evaluation_json, evaluation_text, modes_json, params_json, scenario_json, scenario_line,
     scenario_warnings, LIMITATIONS,
 };
 use crate::report::svg::{render, Chart};
@@ -64,6 +64,7 @@ fn design_json(run: &Run, s: &Suspension, objective: f64) -> Value {
         "evaluations_per_condition": if evals.len() > 1 { Value::Array(evals.iter().map(evaluation_json).collect()) } else { Value::Null },
         "modes": modes_json(&m),
         "body_flex": body_flex_json(&p.scenarios[0].vehicle, &m),
+        "elements": elements_json(&p.scenarios[0].vehicle),
         "body_bounce_hz": m.body_bounce_hz(),
     })
 }
@@ -125,6 +126,7 @@ pub fn summary_json(run: &Run) -> Value {
         "aggregate": p.aggregate.name(),
         "scenario": scenario_json(&p.scenarios[0]),
         "body_flex": body_flex_json(&p.scenarios[0].vehicle, &modes(&p.scenarios[0].vehicle.with_suspension(r.optimum))),
+        "elements": elements_json(&p.scenarios[0].vehicle),
         "scenarios": p.scenarios.iter().map(scenario_json).collect::<Vec<_>>(),
         "vars": p.space.vars.iter().map(|v| v.name()).collect::<Vec<_>>(),
         "bounds": bounds,

@@ -103,6 +103,7 @@ pub fn indices_json(train: &Train, h: &History, info: &RunInfo, ix: &TimeIndices
         "version": env!("CARGO_PKG_VERSION"),
         "domain": "time",
         "train": { "key": train.key, "name": train.name, "vehicle": train.vehicle },
+        "elements": crate::report::analysis::elements_json(&train.vehicle),
         "input": info.input,
         "hold": info.hold,
         "start": info.start,
@@ -145,12 +146,13 @@ pub fn summary(train: &Train, info: &RunInfo, ix: &TimeIndices, step: Option<&St
     let _ = writeln!(s, "{} — time domain, {}", train.name, info.input);
     let _ = writeln!(
         s,
-        "  {} s evaluated (run-in {:.2} s discarded), start: {}, hold: {}, {}",
+        "  {} s evaluated (run-in {:.2} s discarded), start: {}, hold: {}, {}, {}",
         info.duration,
         info.run_in_s,
         info.start,
         info.hold,
-        crate::report::analysis::vehicle_body_text(&train.vehicle)
+        crate::report::analysis::vehicle_body_text(&train.vehicle),
+        crate::report::analysis::elements_text(&train.vehicle)
     );
     let _ = writeln!(
         s,

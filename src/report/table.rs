@@ -58,6 +58,7 @@ impl TableReport {
             band.min_m, band.max_m
         ));
         notes.push(body_note(trains.iter().map(|(t, _)| t)));
+        notes.push(elements_note(trains.iter().map(|(t, _)| t)));
         notes.push(crate::report::analysis::LIMITATIONS.to_string());
         let title = format!("Optimal {} by train, speed and track ({label})", names.join(" and "));
         let json = serde_json::json!({
@@ -67,6 +68,7 @@ impl TableReport {
                 "tracks": tracks.iter().map(|t| &t.0).collect::<Vec<_>>(), "wavelength_m": [band.min_m, band.max_m],
                 "objective": label, "point": point.name(), "bounds": bounds.map(|(lo, hi)| [lo, hi]), "constraints": constraint_names,
                 "options": options,
+                "elements": trains.iter().map(|(t, _)| (t.key.clone(), crate::report::analysis::elements_json(&t.vehicle))).collect::<serde_json::Map<_, _>>(),
             },
             "rows": rows,
             "results": details,
@@ -88,6 +90,20 @@ fn body_note<'a>(trains: impl Iterator<Item = &'a crate::config::Train>) -> Stri
         .map(|t| format!("{} {}", t.key, crate::report::analysis::vehicle_body_text(&t.vehicle)))
         .collect::<Vec<_>>();
     format!("Car body (coupled bending at the baseline suspension): {}.", each.join("; "))
+}
+
+/// SPEC §10's suspension elements of the table's trains: "Suspension elements: ideal dampers."
+/// when no train has any, else one entry per train.
+fn elements_note<'a>(trains: impl Iterator<Item = &'a crate::config::Train>) -> String {
+    let trains: Vec<_> = trains.collect();
+    if trains.iter().all(|t| t.vehicle.elements.is_ideal()) {
+        return "Suspension elements: ideal dampers (no end stiffness, no air-spring reservoir).".into();
+    }
+    let each = trains
+        .iter()
+        .map(|t| format!("{} {}", t.key, crate::report::analysis::elements_text(&t.vehicle)))
+        .collect::<Vec<_>>();
+    format!("Suspension elements: {}.", each.join("; "))
 }
 
 /// One row of the optimal-damping table (`rideopt table`): one train, speed and track.
