@@ -10,7 +10,7 @@ use crate::util::outputs;
 use rideopt::config::Train;
 use rideopt::evaluate::{evaluate, evaluate_vehicle, Evaluation, GridOptions, Scenario, ScenarioSpec};
 use rideopt::model::flex::{BodyFlex, DEFAULT_DAMPING_RATIO};
-use rideopt::model::Vehicle;
+use rideopt::model::{ElementOptions, Vehicle};
 
 /// The much finer reference grid.
 const REFERENCE: GridOptions =
@@ -169,5 +169,48 @@ fn grid_prepared_for_a_bending_range_is_converged_over_that_range() {
             let what = format!("range 6-16 Hz, f_b {f_b}, factors {f:?}");
             assert_converged(&evaluate_vehicle(&v.with_suspension(d), &sc), &evaluate(&d, &fine), &what);
         }
+    }
+}
+
+/// `t` with SPEC §10's elements (the README's end bushes and air spring), optionally with the
+/// flexible body at 10 Hz.
+fn with_elements(t: &Train, flex: bool) -> Vehicle {
+    let mut v = if flex { flexible(t, 10.0) } else { t.vehicle.clone() };
+    v.elements = ElementOptions { k1s: Some(3e7), k2s: Some(5e6), k2r: Some(1.5e6), c2r: Some(60e3) };
+    v.validated().unwrap()
+}
+
+#[test]
+fn grid_with_suspension_elements_is_converged_everywhere_in_the_box() {
+    // Issue 10: SPEC §4's 0.1 % rule with every element of SPEC §10 present, on every train,
+    // rigid and combined with the flexible body (baseline, 16 corners, 8 random interior points).
+    for t in Train::all_builtin() {
+        for flex in [false, true] {
+            let v = with_elements(&t, flex);
+            let spec = ScenarioSpec::default_at(t.service_speed);
+            let sc = Scenario::prepare(&v, &spec).unwrap();
+            let fine = Scenario::prepare_with(&v, &spec, &REFERENCE).unwrap();
+            for f in box_designs(0.5, 2.0, 8, 0xE1E ^ u64::from(flex)) {
+                let d = t.baseline().scaled(f);
+                let what = format!("{} elements flex={flex} factors {f:?}", t.key);
+                assert_converged(&evaluate(&d, &sc), &evaluate(&d, &fine), &what);
+            }
+        }
+    }
+}
+
+#[test]
+fn asymmetric_vehicle_with_elements_stays_consistent_with_the_symmetric_one() {
+    // Element factors send a vehicle with elements to the general path; a factor 1 + 1e-7 must
+    // move every output continuously from the structured (per-node) kernel's values.
+    let t = Train::builtin("ice3").unwrap();
+    let v = with_elements(&t, false);
+    let mut w = v.clone();
+    w.factors.c2z = [1.0, 1.0 + 1e-7];
+    let spec = ScenarioSpec::default_at(t.service_speed);
+    let sym = Scenario::prepare(&v, &spec).unwrap();
+    let (a, b) = (outputs(&evaluate(&t.baseline(), &sym)), outputs(&evaluate_vehicle(&w, &sym)));
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x / y - 1.0).abs() < 1e-6, "{x} vs {y}");
     }
 }
