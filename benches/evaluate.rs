@@ -2,12 +2,13 @@
 //! points) on scenarios prepared for the default 0.5×–2× box and for 0.25×–4×, and the cost of
 //! preparing a scenario; and the 7-DOF flexible body of SPEC §9 (Thalys, default box, f_b 10
 //! Hz, ζ_b 0.02, L 25.5 m; target ≤ 2.0 µs per `evaluate`) on the structured kernel and on the
-//! general 7×7 path. Run with `cargo bench --bench evaluate`.
+//! general 7×7 path; and SPEC §10's elements (all present, target ≤ 2.5 µs). Run with `cargo bench --bench evaluate`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rideopt::config::Train;
 use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
 use rideopt::model::flex::BodyFlex;
+use rideopt::model::ElementOptions;
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
@@ -45,6 +46,17 @@ fn bench(c: &mut Criterion) {
     c.bench_function("prepare-flex/thalys/box0.5-2/fb10", |b| {
         b.iter(|| Scenario::prepare(black_box(&v), black_box(&spec)).unwrap())
     });
+    // SPEC §10: every element present (damper end stiffness primary and secondary, air-spring
+    // reservoir; the README's values), rigid and with the flexible body; target ≤ 2.5 µs.
+    let all = ElementOptions { k1s: Some(3e7), k2s: Some(5e6), k2r: Some(1.5e6), c2r: Some(60e3) };
+    for (name, body) in [("rigid", None), ("fb10", v.flex)] {
+        let mut w = t.vehicle.with_flex(body);
+        w.elements = all;
+        let sc = Scenario::prepare(&w, &spec).unwrap();
+        c.bench_function(&format!("evaluate-elements/thalys/box0.5-2/{name}/{}nodes", sc.node_count()), |b| {
+            b.iter(|| evaluate(black_box(&design), black_box(&sc)))
+        });
+    }
 }
 
 criterion_group! {

@@ -114,12 +114,15 @@ pub struct BoundsFile {
     pub k2z: Option<[f64; 2]>,
     /// [N s/m]
     pub c2z: Option<[f64; 2]>,
+    /// [N s/m] (air-spring orifice damping, SPEC §10)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c2r: Option<[f64; 2]>,
 }
 
 impl BoundsFile {
-    /// The bounds of variable `i` in (k1z, c1z, k2z, c2z) order.
+    /// The bounds of variable `i` in (k1z, c1z, k2z, c2z, c2r) order.
     pub fn get(&self, i: usize) -> Option<[f64; 2]> {
-        [self.k1z, self.c1z, self.k2z, self.c2z][i]
+        [self.k1z, self.c1z, self.k2z, self.c2z, self.c2r].get(i).copied().flatten()
     }
 }
 
@@ -500,7 +503,7 @@ impl TrainFile {
             }
         }
         let bounds = self.bounds.unwrap_or_default();
-        for (i, name) in ["k1z", "c1z", "k2z", "c2z"].iter().enumerate() {
+        for (i, name) in ["k1z", "c1z", "k2z", "c2z", "c2r"].iter().enumerate() {
             if let Some([lo, hi]) = bounds.get(i) {
                 require_positive(&format!("bounds.{name}[0]"), lo)?;
                 require_positive(&format!("bounds.{name}[1]"), hi)?;
@@ -517,15 +520,17 @@ impl TrainFile {
             i_b: v.i_b,
             l_b: wheelbase / 2.0,
             m_w: v.m_w,
-            suspension: Suspension { k1z: v.k1z, c1z: v.c1z, k2z: v.k2z, c2z: v.c2z },
+            suspension: Suspension { k1z: v.k1z, c1z: v.c1z, k2z: v.k2z, c2z: v.c2z, c2r: v.c2r },
             factors,
             flex: None,
-            elements: ElementOptions { k1s: v.k1s, k2s: v.k2s, k2r: v.k2r, c2r: v.c2r }.validated().map_err(|e| match e {
-                Error::InvalidParameter { name, value, allowed } => {
-                    Error::InvalidParameter { name: format!("vehicle.{name}"), value, allowed }
-                }
-                other => other,
-            })?,
+            elements: ElementOptions { k1s: v.k1s, k2s: v.k2s, k2r: v.k2r, c2r: v.c2r }.validated().map_err(
+                |e| match e {
+                    Error::InvalidParameter { name, value, allowed } => {
+                        Error::InvalidParameter { name: format!("vehicle.{name}"), value, allowed }
+                    }
+                    other => other,
+                },
+            )?,
         }
         .validated()?;
         let (flex, mut notes) = match &self.body_flex {
@@ -558,7 +563,7 @@ mod tests {
     fn every_shipped_config_parses_and_matches_spec_table() {
         // SPEC §1.1 Table (seed Table 3) and the foundation issue's Manchester values.
         let t = Train::builtin("thalys").unwrap();
-        assert_eq!(t.vehicle.suspension, Suspension { k1z: 2.09e6, c1z: 40e3, k2z: 2.45e6, c2z: 40e3 });
+        assert_eq!(t.vehicle.suspension, Suspension { k1z: 2.09e6, c1z: 40e3, k2z: 2.45e6, c2z: 40e3, c2r: None });
         assert!((t.vehicle.l_c - 9.35).abs() < 1e-12 && (t.vehicle.l_b - 1.5).abs() < 1e-12);
         assert!((t.service_speed_kmh() - 300.0).abs() < 1e-9);
         let c = Train::builtin("crh2").unwrap();

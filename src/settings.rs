@@ -66,8 +66,7 @@ impl Setting {
 
     /// Parses `KEY=VALUE` (VALUE a number; `inf` allowed where the file allows it).
     pub fn parse(text: &str) -> Result<Setting> {
-        let malformed =
-            || Error::invalid("--set", text, "KEY=VALUE with a known key and a number, e.g. --set k2s=5e6");
+        let malformed = || Error::invalid("--set", text, "KEY=VALUE with a known key and a number, e.g. --set k2s=5e6");
         let (key, value) = text.split_once('=').ok_or_else(malformed)?;
         if key.trim().is_empty() {
             return Err(malformed());
@@ -143,7 +142,10 @@ impl Train {
             Error::InvalidParameter { name, value, allowed } => {
                 let name = match settings.iter().find(|s| name == s.path() || name.ends_with(&format!(".{}", s.key))) {
                     Some(s) => format!("{} (from {})", name, s.given),
-                    None => format!("{name} (with {})", settings.iter().map(|s| s.given.as_str()).collect::<Vec<_>>().join(", ")),
+                    None => format!(
+                        "{name} (with {})",
+                        settings.iter().map(|s| s.given.as_str()).collect::<Vec<_>>().join(", ")
+                    ),
                 };
                 Error::InvalidParameter { name, value, allowed }
             }
@@ -177,7 +179,10 @@ mod tests {
     fn bad_settings_name_the_key_and_value() {
         let t = Train::builtin("thalys").unwrap();
         let unknown = Setting::parse("k3s=1").unwrap_err().to_string();
-        assert!(unknown.contains("k3s") && unknown.contains("vehicle.k2s") && unknown.contains("body_flex.bending_hz"), "{unknown}");
+        assert!(
+            unknown.contains("k3s") && unknown.contains("vehicle.k2s") && unknown.contains("body_flex.bending_hz"),
+            "{unknown}"
+        );
         for bad in ["k2s", "=5", "k2s=abc", "k2s="] {
             let e = Setting::parse(bad).unwrap_err().to_string();
             assert!(e.starts_with(&format!("--set = {bad} is not allowed")), "{e}");

@@ -28,9 +28,8 @@ use crate::model::modal::modes;
 use crate::model::{Suspension, Vehicle};
 use crate::response::freq::{
     accumulate, accumulate_elements, accumulate_elements_travel, accumulate_flex, accumulate_flex_elements,
-    accumulate_flex_elements_travel, accumulate_flex_travel, accumulate_general, accumulate_travel, BodyEnds, Equivalent,
-    NodeChunk,
-    Sums, FLAT_SUMS, LANES,
+    accumulate_flex_elements_travel, accumulate_flex_travel, accumulate_general, accumulate_travel, BodyEnds,
+    Equivalent, NodeChunk, Sums, FLAT_SUMS, LANES,
 };
 use crate::response::simd::{with_kernel, Kernel};
 use std::f64::consts::PI;
@@ -370,16 +369,20 @@ fn extra_bodies(vehicle: &Vehicle, spec: &ScenarioSpec) -> Vec<BodyFlex> {
 /// Deterministic test designs over the box: the 16 corners, the centre and seeded interior
 /// points (factors on the baseline, uniform in log space).
 fn test_designs(base: &Suspension, lo: f64, hi: f64, interior: usize) -> Vec<Suspension> {
+    // A design variable c2r (SPEC §10) is a fifth box dimension: 32 corners, five factors.
+    let c2r = base.c2r;
+    let with_c2r = |s: Suspension, f: f64| Suspension { c2r: c2r.map(|c| c * f), ..s };
     let mut out = vec![*base];
-    for mask in 0..16u32 {
+    for mask in 0..if c2r.is_some() { 32u32 } else { 16 } {
         let f = [0, 1, 2, 3].map(|i| if mask & (1 << i) != 0 { hi } else { lo });
-        out.push(base.scaled(f));
+        out.push(with_c2r(base.scaled(f), if mask & 16 != 0 { hi } else { lo }));
     }
     let mut rng = crate::rng::SplitMix64::new(0x5EED_0F5C_E7A2_1000);
     let (llo, lhi) = (lo.ln(), hi.ln());
     for _ in 0..interior {
         let f = [0, 1, 2, 3].map(|_| (llo + (lhi - llo) * rng.next_f64()).exp());
-        out.push(base.scaled(f));
+        let f5 = if c2r.is_some() { (llo + (lhi - llo) * rng.next_f64()).exp() } else { 1.0 };
+        out.push(with_c2r(base.scaled(f), f5));
     }
     out
 }
@@ -633,8 +636,7 @@ impl Scenario {
 /// stroke and wheel-load outputs are identical to the bit; for constraint evaluations.
 pub fn evaluate_travel(design: &Suspension, scenario: &Scenario) -> Evaluation {
     let v = scenario.vehicle.with_suspension(*design);
-    let valid = design.to_array().iter().all(|x| x.is_finite() && *x > 0.0);
-    if !valid {
+    if !design.is_valid() {
         return evaluate(design, scenario);
     }
     let mut e = scenario.finish(&v, sums_for_select::<false>(&v, &scenario.chunks));
@@ -649,8 +651,7 @@ pub fn evaluate_travel(design: &Suspension, scenario: &Scenario) -> Evaluation {
 /// A design with a non-positive or non-finite parameter gives non-finite outputs (callers such
 /// as the optimiser map that to +∞).
 pub fn evaluate(design: &Suspension, scenario: &Scenario) -> Evaluation {
-    let a = design.to_array();
-    if !a.iter().all(|x| x.is_finite() && *x > 0.0) {
+    if !design.is_valid() {
         return Evaluation::nan();
     }
     let v = scenario.vehicle.with_suspension(*design);
@@ -666,7 +667,7 @@ pub fn evaluate(design: &Suspension, scenario: &Scenario) -> Evaluation {
 /// a suspension parameter that is not finite or not > 0, or an invalid body, gives
 /// [`Evaluation::nan`].
 pub fn evaluate_vehicle(vehicle: &Vehicle, scenario: &Scenario) -> Evaluation {
-    let suspension_ok = vehicle.suspension.to_array().iter().all(|x| x.is_finite() && *x > 0.0);
+    let suspension_ok = vehicle.suspension.is_valid();
     let body_ok = vehicle.flex.is_none_or(|f| f.validated(vehicle.l_c).is_ok());
     if !(suspension_ok && body_ok) {
         return Evaluation::nan();

@@ -92,7 +92,13 @@ impl Vehicle {
         let mut out = Vec::new();
         if let Some(ks) = o.k1s {
             for (j, g) in primary.iter().enumerate() {
-                out.push(Branch { of: BranchOf::PrimaryDamper(j), c: e.c1[j], ks, g: pad(g.as_slice()), wheelset: Some(j) });
+                out.push(Branch {
+                    of: BranchOf::PrimaryDamper(j),
+                    c: e.c1[j],
+                    ks,
+                    g: pad(g.as_slice()),
+                    wheelset: Some(j),
+                });
             }
         }
         if let Some(ks) = o.k2s {
@@ -207,7 +213,8 @@ mod tests {
                     let d = if i == j { s } else { Complex64::new(0.0, 0.0) };
                     d - fo.a[(i, j)]
                 });
-                let rhs = DVector::from_fn(ns, |i, _| (0..4).map(|j| (s * fo.b_zdot[(i, j)] + fo.b_z[(i, j)]) * z[j]).sum());
+                let rhs =
+                    DVector::from_fn(ns, |i, _| (0..4).map(|j| (s * fo.b_zdot[(i, j)] + fo.b_z[(i, j)]) * z[j]).sum());
                 let x = lhs.lu().solve(&rhs).unwrap();
                 let h = harmonic_response(&v, f_hz, z);
                 let scale = h.q.iter().map(|q| q.norm()).fold(0.0, f64::max);

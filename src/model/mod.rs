@@ -13,10 +13,10 @@ pub mod flex;
 pub mod modal;
 
 use crate::error::{require_positive, Error, Result};
+pub use elements::ElementOptions;
 pub use flex::BodyFlex;
 use nalgebra::{SMatrix, SVector};
 use std::ops::{Add, Mul, Neg};
-pub use elements::ElementOptions;
 
 /// 6×6 real matrix.
 pub type Mat6 = SMatrix<f64, 6, 6>;
@@ -64,21 +64,53 @@ pub struct Suspension {
     pub k2z: f64,
     /// Secondary vertical damping per bogie [N·s/m].
     pub c2z: f64,
+    /// Air-spring orifice damping per bogie [N·s/m] (SPEC §10), a design value like c2z when the
+    /// vehicle has an air-spring reservoir (`None` without one). [`Vehicle::with_suspension`]
+    /// carries it into [`Vehicle::elements`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c2r: Option<f64>,
 }
 
 impl Suspension {
+    /// The value of design variable `i` in (k1z, c1z, k2z, c2z, c2r) order (c2r: NaN when absent).
+    pub fn value(&self, i: usize) -> f64 {
+        match i {
+            0..=3 => self.to_array()[i],
+            _ => self.c2r.unwrap_or(f64::NAN),
+        }
+    }
+
+    /// The design with variable `i` (as in [`Suspension::value`]) set to `x`.
+    pub fn with_value(&self, i: usize, x: f64) -> Suspension {
+        let mut out = *self;
+        match i {
+            0 => out.k1z = x,
+            1 => out.c1z = x,
+            2 => out.k2z = x,
+            3 => out.c2z = x,
+            _ => out.c2r = Some(x),
+        }
+        out
+    }
+
+    /// True when every value is finite and > 0 (the design can be evaluated).
+    pub fn is_valid(&self) -> bool {
+        self.to_array().iter().chain(&self.c2r).all(|x| x.is_finite() && *x > 0.0)
+    }
+
     /// The values in the order (k1z, c1z, k2z, c2z).
     pub fn to_array(&self) -> [f64; 4] {
         [self.k1z, self.c1z, self.k2z, self.c2z]
     }
     /// Builds from (k1z, c1z, k2z, c2z).
     pub fn from_array(a: [f64; 4]) -> Self {
-        Suspension { k1z: a[0], c1z: a[1], k2z: a[2], c2z: a[3] }
+        Suspension { k1z: a[0], c1z: a[1], k2z: a[2], c2z: a[3], c2r: None }
     }
-    /// Each value multiplied by `factor`.
+    /// Each value multiplied by `factor` (c2r kept).
     pub fn scaled(&self, factors: [f64; 4]) -> Self {
         let a = self.to_array();
-        Self::from_array([a[0] * factors[0], a[1] * factors[1], a[2] * factors[2], a[3] * factors[3]])
+        let s = Self::from_array([a[0] * factors[0], a[1] * factors[1], a[2] * factors[2], a[3] * factors[3]]);
+        Suspension { c2r: self.c2r, ..s }
     }
 }
 
@@ -159,7 +191,9 @@ pub struct ElementValues {
 /// A block coefficient: one number for every frequency node (ideal elements, SPEC §1) or one
 /// per node of a chunk ([`PerNode`]: frequency-dependent element stiffnesses, SPEC §10). The
 /// block formulas are written once over this trait, so both give the same arithmetic.
-pub trait Coef: Copy + Add<Output = Self> + Add<f64, Output = Self> + Mul<f64, Output = Self> + Neg<Output = Self> {
+pub trait Coef:
+    Copy + Add<Output = Self> + Add<f64, Output = Self> + Mul<f64, Output = Self> + Neg<Output = Self>
+{
     /// The value at node `i` of a chunk.
     fn at(&self, i: usize) -> f64;
 }
@@ -336,6 +370,13 @@ impl Vehicle {
         require_positive("c1z", s.c1z)?;
         require_positive("k2z", s.k2z)?;
         require_positive("c2z", s.c2z)?;
+        if s.c2r != self.elements.c2r {
+            return Err(Error::invalid(
+                "c2r",
+                format!("{:?} in the design, {:?} in the elements", s.c2r, self.elements.c2r),
+                "the same value (Vehicle::with_suspension keeps them together)",
+            ));
+        }
         Ok(())
     }
 
@@ -361,7 +402,11 @@ impl Vehicle {
 
     /// The same vehicle with another suspension (element factors kept).
     pub fn with_suspension(&self, s: Suspension) -> Vehicle {
-        Vehicle { suspension: s, ..self.clone() }
+        let mut v = Vehicle { suspension: s, ..self.clone() };
+        if s.c2r.is_some() {
+            v.elements.c2r = s.c2r;
+        }
+        v
     }
 
     /// True when all elements of a type are equal, so the block structure holds.
@@ -411,7 +456,11 @@ impl Vehicle {
     pub fn equivalent_at(&self, omega: f64) -> Vehicle {
         let s = &self.suspension;
         let [k1z, c1z, k2z, c2z] = self.elements.stage_values(s.k1z, s.c1z, s.k2z, s.c2z, omega);
-        Vehicle { suspension: Suspension { k1z, c1z, k2z, c2z }, elements: ElementOptions::default(), ..self.clone() }
+        Vehicle {
+            suspension: Suspension { k1z, c1z, k2z, c2z, c2r: None },
+            elements: ElementOptions::default(),
+            ..self.clone()
+        }
     }
 
     /// Longitudinal wheelset positions [m] (wheelset 1 leads).
@@ -630,7 +679,7 @@ mod tests {
             i_b: 2870.0,
             l_b: 1.5,
             m_w: None,
-            suspension: Suspension { k1z: 2.09e6, c1z: 40e3, k2z: 2.45e6, c2z: 40e3 },
+            suspension: Suspension { k1z: 2.09e6, c1z: 40e3, k2z: 2.45e6, c2z: 40e3, c2r: None },
             factors: ElementFactors::default(),
             flex: None,
             elements: Default::default(),

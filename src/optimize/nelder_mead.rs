@@ -383,7 +383,7 @@ mod tests {
     use std::sync::Mutex;
 
     fn space2() -> DesignSpace {
-        let b = Suspension { k1z: 1.0, c1z: 2.0, k2z: 3.0, c2z: 4.0 };
+        let b = Suspension { k1z: 1.0, c1z: 2.0, k2z: 3.0, c2z: 4.0, c2r: None };
         DesignSpace::relative(b, vec![Var::C1z, Var::C2z], 0.5, 2.0).unwrap()
     }
 

@@ -19,19 +19,34 @@ pub enum Var {
     K2z,
     /// Secondary vertical damping per bogie c2z [N·s/m].
     C2z,
+    /// Air-spring orifice damping per bogie c2r [N·s/m] (SPEC §10; only with an air-spring
+    /// reservoir).
+    C2r,
 }
 
 impl Var {
-    /// All four, in the order (k1z, c1z, k2z, c2z) of [`Suspension::to_array`].
+    /// The four of every vehicle, in the order (k1z, c1z, k2z, c2z) of [`Suspension::to_array`].
     pub const ALL: [Var; 4] = [Var::K1z, Var::C1z, Var::K2z, Var::C2z];
 
-    /// Parses "k1z", "c1z", "k2z" or "c2z" (case-insensitive, surrounding blanks ignored).
+    /// The four and c2r (SPEC §10), in [`Suspension::value`] order.
+    pub const EVERY: [Var; 5] = [Var::K1z, Var::C1z, Var::K2z, Var::C2z, Var::C2r];
+
+    /// The variables of a design: the four, and c2r when it has an air-spring reservoir.
+    pub fn of(s: &Suspension) -> &'static [Var] {
+        if s.c2r.is_some() {
+            &Var::EVERY
+        } else {
+            &Var::ALL
+        }
+    }
+
+    /// Parses "k1z", "c1z", "k2z", "c2z" or "c2r" (case-insensitive, surrounding blanks ignored).
     pub fn parse(name: &str) -> Result<Var> {
         let n = name.trim().to_ascii_lowercase();
-        Var::ALL.into_iter().find(|v| v.name() == n).ok_or_else(|| Error::UnknownName {
+        Var::EVERY.into_iter().find(|v| v.name() == n).ok_or_else(|| Error::UnknownName {
             kind: "design variable".into(),
             name: name.trim().into(),
-            known: "k1z, c1z, k2z, c2z".into(),
+            known: "k1z, c1z, k2z, c2z (c2r with an air spring)".into(),
         })
     }
 
@@ -48,27 +63,45 @@ impl Var {
         Ok(out)
     }
 
-    /// Position in (k1z, c1z, k2z, c2z).
+    /// Position in (k1z, c1z, k2z, c2z, c2r) ([`Suspension::value`]).
     pub fn index(self) -> usize {
         match self {
             Var::K1z => 0,
             Var::C1z => 1,
             Var::K2z => 2,
             Var::C2z => 3,
+            Var::C2r => 4,
         }
     }
 
-    /// Lower-case name: "k1z", "c1z", "k2z", "c2z".
+    /// Lower-case name: "k1z", "c1z", "k2z", "c2z", "c2r".
     pub fn name(self) -> &'static str {
-        ["k1z", "c1z", "k2z", "c2z"][self.index()]
+        ["k1z", "c1z", "k2z", "c2z", "c2r"][self.index()]
     }
 
     /// SI unit of the variable: "N/m" or "N s/m".
     pub fn unit(self) -> &'static str {
         match self {
             Var::K1z | Var::K2z => "N/m",
-            Var::C1z | Var::C2z => "N s/m",
+            Var::C1z | Var::C2z | Var::C2r => "N s/m",
         }
+    }
+
+    /// The value of this variable in design `s` (c2r: NaN when absent).
+    pub fn of_design(self, s: &Suspension) -> f64 {
+        s.value(self.index())
+    }
+
+    /// Refuses c2r for a design without an air-spring reservoir (SPEC §10).
+    pub fn check_for(self, s: &Suspension) -> Result<Var> {
+        if self == Var::C2r && s.c2r.is_none() {
+            return Err(Error::invalid(
+                "design variable c2r",
+                "requested",
+                "only for a vehicle with an air-spring reservoir: give k2r and c2r in [vehicle] (or --set k2r=... --set c2r=...)",
+            ));
+        }
+        Ok(self)
     }
 }
 
@@ -94,6 +127,7 @@ impl DesignSpace {
             return Err(Error::invalid("--vars", "(none)", "at least one of k1z, c1z, k2z, c2z"));
         }
         for (i, v) in vars.iter().enumerate() {
+            v.check_for(&baseline)?;
             if vars[..i].contains(v) {
                 return Err(Error::invalid("--vars", v.name(), "each of k1z, c1z, k2z, c2z at most once"));
             }
@@ -130,10 +164,10 @@ impl DesignSpace {
         if let Some((lo, hi)) = factors {
             return Self::relative(base, vars.to_vec(), lo, hi);
         }
-        let a = base.to_array();
         let (mut lo, mut hi) = (Vec::new(), Vec::new());
         for v in vars {
-            let [l, h] = train.bounds.get(v.index()).unwrap_or([0.5 * a[v.index()], 2.0 * a[v.index()]]);
+            let x = v.of_design(&base);
+            let [l, h] = train.bounds.get(v.index()).unwrap_or([0.5 * x, 2.0 * x]);
             lo.push(l);
             hi.push(h);
         }
@@ -150,9 +184,8 @@ impl DesignSpace {
                 "0 < LO < HI (multiples of the baseline)",
             ));
         }
-        let b = baseline.to_array();
-        let lo = vars.iter().map(|v| b[v.index()] * lo_factor).collect();
-        let hi = vars.iter().map(|v| b[v.index()] * hi_factor).collect();
+        let lo = vars.iter().map(|v| v.of_design(&baseline) * lo_factor).collect();
+        let hi = vars.iter().map(|v| v.of_design(&baseline) * hi_factor).collect();
         Self::new(baseline, vars, lo, hi)
     }
 
@@ -163,8 +196,7 @@ impl DesignSpace {
 
     /// The log coordinates (ln of each chosen variable in SI) of a design.
     pub fn to_log(&self, s: &Suspension) -> Vec<f64> {
-        let a = s.to_array();
-        self.vars.iter().map(|v| a[v.index()].ln()).collect()
+        self.vars.iter().map(|v| v.of_design(s).ln()).collect()
     }
 
     /// The design at log coordinates `y`, clipped into the box; unchosen variables at baseline.
@@ -176,11 +208,11 @@ impl DesignSpace {
 
     /// The design at log coordinates `y` without clipping (for finite differences at a bound).
     pub fn design_unclipped(&self, y: &[f64]) -> Suspension {
-        let mut a = self.baseline.to_array();
+        let mut s = self.baseline;
         for (v, &yi) in self.vars.iter().zip(y) {
-            a[v.index()] = yi.exp();
+            s = s.with_value(v.index(), yi.exp());
         }
-        Suspension::from_array(a)
+        s
     }
 
     /// (ln LO, ln HI) of each chosen variable.
@@ -208,12 +240,11 @@ impl DesignSpace {
     /// The box as multiples of the baseline for [`crate::evaluate::ScenarioSpec`]: the smallest
     /// lower and the largest upper factor over the chosen variables, widened to include 1.
     pub fn box_factors(&self) -> (f64, f64) {
-        let b = self.baseline.to_array();
         let mut lo = 1.0f64;
         let mut hi = 1.0f64;
         for (i, v) in self.vars.iter().enumerate() {
-            lo = lo.min(self.lo[i] / b[v.index()]);
-            hi = hi.max(self.hi[i] / b[v.index()]);
+            lo = lo.min(self.lo[i] / v.of_design(&self.baseline));
+            hi = hi.max(self.hi[i] / v.of_design(&self.baseline));
         }
         (lo, hi)
     }
@@ -254,7 +285,7 @@ mod tests {
         assert!(matches!(Var::parse("k3z"), Err(Error::UnknownName { .. })));
         assert_eq!(Var::parse_list(" C1Z,c2z").unwrap(), vec![Var::C1z, Var::C2z]);
         assert!(Var::parse_list("c1z,c1z").is_err());
-        let one = Suspension { k1z: 1.0, c1z: 1.0, k2z: 1.0, c2z: 1.0 };
+        let one = Suspension { k1z: 1.0, c1z: 1.0, k2z: 1.0, c2z: 1.0, c2r: None };
         assert!(DesignSpace::relative(one, vec![Var::K1z], 2.0, 2.0).is_err());
         assert!(DesignSpace::relative(one, vec![Var::K1z], 0.0, 2.0).is_err());
     }

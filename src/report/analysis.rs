@@ -128,7 +128,10 @@ pub fn modes_json(m: &Modes) -> Value {
 
 /// Suspension parameters as JSON [SI].
 pub fn params_json(s: &Suspension) -> Value {
-    json!({ "k1z": s.k1z, "c1z": s.c1z, "k2z": s.k2z, "c2z": s.c2z })
+    match s.c2r {
+        None => json!({ "k1z": s.k1z, "c1z": s.c1z, "k2z": s.k2z, "c2z": s.c2z }),
+        Some(c2r) => json!({ "k1z": s.k1z, "c1z": s.c1z, "k2z": s.k2z, "c2z": s.c2z, "c2r": c2r }),
+    }
 }
 
 /// Names of the body-end points of a flexible body (SPEC §9 "Outputs": x = +L/2, −L/2).

@@ -12,8 +12,8 @@ use crate::model::modal::{modes, Modes};
 use crate::model::Suspension;
 use crate::optimize::{Objective, OptimizeOptions, OptimizeResult, Point, Problem};
 use crate::report::analysis::{
-    body_flex_json, elements_json, evaluation_json, evaluation_text, modes_json, params_json, scenario_json, scenario_line,
-    scenario_warnings, LIMITATIONS,
+    body_flex_json, elements_json, evaluation_json, evaluation_text, modes_json, params_json, scenario_json,
+    scenario_line, scenario_warnings, LIMITATIONS,
 };
 use crate::report::svg::{render, Chart};
 use crate::response::freq::{log_frequencies, track_harmonic};
@@ -52,9 +52,9 @@ fn design_json(run: &Run, s: &Suspension, objective: f64) -> Value {
     let p = run.problem;
     let evals = p.evaluations_of(s);
     let m = modes(&p.scenarios[0].vehicle.with_suspension(*s));
-    let ratio: serde_json::Map<String, Value> = crate::optimize::Var::ALL
+    let ratio: serde_json::Map<String, Value> = crate::optimize::Var::of(&p.space.baseline)
         .iter()
-        .map(|v| (v.name().to_string(), json!(s.to_array()[v.index()] / p.space.baseline.to_array()[v.index()])))
+        .map(|v| (v.name().to_string(), json!(v.of_design(s) / v.of_design(&p.space.baseline))))
         .collect();
     json!({
         "params": params_json(s),
@@ -224,15 +224,13 @@ pub fn summary_text(run: &Run) -> String {
         let _ = writeln!(s, "Scenario: {}", scenario_line(sc));
     }
     let _ = writeln!(s);
-    let base = p.space.baseline.to_array();
-    let opt = r.optimum.to_array();
     let _ = writeln!(
         s,
         "  {:<5} {:<6} {:>12} {:>12} {:>8}   {:<27} {:>11}",
         "var", "unit", "baseline", "optimum", "ratio", "box", "dln f/dln x"
     );
-    for v in crate::optimize::Var::ALL {
-        let i = v.index();
+    for &v in crate::optimize::Var::of(&p.space.baseline) {
+        let (base_v, opt_v) = (v.of_design(&p.space.baseline), v.of_design(&r.optimum));
         let (boxs, sens) = match p.space.vars.iter().position(|w| *w == v) {
             Some(k) => {
                 let flag = r.active_bounds.iter().find(|a| a.starts_with(v.name())).map_or("", |a| {
@@ -254,9 +252,9 @@ pub fn summary_text(run: &Run) -> String {
             "  {:<5} {:<6} {:>12.5e} {:>12.5e} {:>8.4}   {:<27} {:>11}",
             v.name(),
             v.unit(),
-            base[i],
-            opt[i],
-            opt[i] / base[i],
+            base_v,
+            opt_v,
+            opt_v / base_v,
             boxs,
             sens
         );

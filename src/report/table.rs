@@ -144,7 +144,6 @@ impl TableRow {
         r: &crate::optimize::OptimizeResult,
         vars: &[crate::optimize::Var],
     ) -> TableRow {
-        let (b, o) = (r.baseline.to_array(), r.optimum.to_array());
         let (active_constraints, feasible) = match &r.constrained {
             Some(c) => (c.constraints.iter().filter(|x| x.active).map(|x| x.name.clone()).collect(), c.feasible),
             None => (Vec::new(), true),
@@ -154,8 +153,8 @@ impl TableRow {
             speed_kmh,
             track: track.to_string(),
             vars: vars.iter().map(|v| v.name()).collect(),
-            baseline_values: vars.iter().map(|v| b[v.index()]).collect(),
-            optimal_values: vars.iter().map(|v| o[v.index()]).collect(),
+            baseline_values: vars.iter().map(|v| v.of_design(&r.baseline)).collect(),
+            optimal_values: vars.iter().map(|v| v.of_design(&r.optimum)).collect(),
             baseline_objective: r.baseline_objective,
             optimal_objective: r.optimum_objective,
             improvement_pct: r.improvement_pct,

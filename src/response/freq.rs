@@ -14,8 +14,8 @@
 //! Inputs are complex amplitudes: `z_wj(t) = Re(Z_j e^{jωt})`. For a track seen at speed v,
 //! `Z_j = e^{−jω τ_j}` with `τ_j = d_j / v` (SPEC §2.1).
 
-use crate::model::{dof, Block2, Block3, Blocks, Coef, FlexBlocks, PerNode, Vehicle};
 use crate::model::elements::{inverse, maxwell_equivalent};
+use crate::model::{dof, Block2, Block3, Blocks, Coef, FlexBlocks, PerNode, Vehicle};
 use crate::response::simd::{selected_kernel, Kernel};
 use nalgebra::{Complex, SMatrix, SVector};
 use num_complex::Complex64;
@@ -916,7 +916,9 @@ mod tests {
     #[test]
     fn structured_path_equals_general_path_to_round_off() {
         // SPEC §1: "A general M-C-K path must agree with any specialised fast path to round-off".
-        for v in [thalys(), thalys().with_suspension(Suspension { k1z: 1.1e6, c1z: 77e3, k2z: 4.4e6, c2z: 21e3 })] {
+        for v in
+            [thalys(), thalys().with_suspension(Suspension { k1z: 1.1e6, c1z: 77e3, k2z: 4.4e6, c2z: 21e3, c2r: None })]
+        {
             for &f in &[0.3, 1.0, 1.7, 4.2, 9.1, 33.0, 80.0] {
                 let inputs = delay_phasors(&v, f, 83.33);
                 let g = harmonic_response(&v, f, inputs);

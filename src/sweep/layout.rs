@@ -26,13 +26,14 @@ pub enum Param {
 }
 
 impl Param {
-    /// Every parameter in canonical order: k1z, c1z, k2z, c2z, bending_hz.
-    pub const ALL: [Param; 5] = [
+    /// Every parameter in canonical order: k1z, c1z, k2z, c2z, bending_hz, c2r.
+    pub const ALL: [Param; 6] = [
         Param::Suspension(Var::K1z),
         Param::Suspension(Var::C1z),
         Param::Suspension(Var::K2z),
         Param::Suspension(Var::C2z),
         Param::BendingHz,
+        Param::Suspension(Var::C2r),
     ];
 
     /// Name as in plans and cases.csv.
@@ -51,9 +52,10 @@ impl Param {
         }
     }
 
-    /// Position in [`Param::ALL`] (the suspension variables' own index, 4 for bending_hz).
+    /// Position in [`Param::ALL`] (k1z … c2z their own index, 4 for bending_hz, 5 for c2r).
     pub fn slot(self) -> usize {
         match self {
+            Param::Suspension(Var::C2r) => 5,
             Param::Suspension(v) => v.index(),
             Param::BendingHz => 4,
         }
@@ -230,6 +232,9 @@ impl Kind {
             Kind::Speed => vec![("speed_kmh", "km/h")],
             Kind::Var { var: Param::Suspension(Var::K1z | Var::K2z), .. } => vec![("k1z, k2z", "N/m")],
             Kind::Var { var: Param::Suspension(Var::C1z | Var::C2z), .. } => vec![("c1z, c2z", "N s/m")],
+            Kind::Var { var: Param::Suspension(Var::C2r), .. } => {
+                vec![("c2r", "N s/m, air-spring orifice damping (SPEC 10)")]
+            }
             Kind::Var { var: Param::BendingHz, .. } => {
                 vec![("bending_hz", "Hz, free-free first bending frequency of the car body alone (SPEC 9)")]
             }

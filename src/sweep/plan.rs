@@ -24,12 +24,12 @@ use super::layout::{Index, Layout, Param};
 use super::lhs::LatinHypercube;
 use super::sobol::Sobol;
 use crate::config::{builtin_keys, element_notes, BodyFlexFile, Train};
-use crate::settings::Setting;
 use crate::error::{Error, Result};
 use crate::evaluate::ScenarioSpec;
 use crate::excitation::spectrum::{TrackSpectrum, WavelengthBand};
 use crate::model::Suspension;
 use crate::optimize::Point;
+use crate::settings::Setting;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
@@ -362,7 +362,8 @@ impl Plan {
         // `[vehicle]` settings (SPEC §10), applied to every train as `--set` does.
         let mut settings = Vec::new();
         for (key, value) in &file.vehicle {
-            let s = Setting::new(&format!("vehicle.{key}"), *value, "the plan's [vehicle] table").map_err(|e| err(key, e))?;
+            let s = Setting::new(&format!("vehicle.{key}"), *value, "the plan's [vehicle] table")
+                .map_err(|e| err(key, e))?;
             settings.push(s);
         }
         for t in trains.iter_mut() {
@@ -422,6 +423,16 @@ impl Plan {
             vars.push(DesignVar { var, min: v.min, max: v.max, scale: v.scale, points });
         }
         // The flexible body: the plan's table for every train, the bending frequency as a variable.
+        if let Some(v) = vars.iter().find(|v| v.var == Param::Suspension(crate::optimize::Var::C2r)) {
+            if let Some(t) = trains.iter().find(|t| t.baseline().c2r.is_none()) {
+                let range = format!("min = {}, max = {}", v.min, v.max);
+                let why = format!(
+                    "only with an air-spring reservoir: add k2r and c2r to a [vehicle] table of the plan (train {} has none)",
+                    t.key
+                );
+                return Err(err("vars.c2r", Error::invalid("vars.c2r", range, why)));
+            }
+        }
         let bending = vars.iter().find(|v| v.var == Param::BendingHz).cloned();
         let mut notes = Vec::new();
         if let Some(b) = &file.body_flex {
@@ -669,25 +680,25 @@ impl Plan {
     /// The suspension of case design `d` on scenario `s`: the variables set, the others at the
     /// train's baseline.
     pub fn design(&self, s: usize, values: &[f64]) -> Suspension {
-        let mut a = self.trains[self.scenarios[s].train].baseline().to_array();
+        let mut d = self.trains[self.scenarios[s].train].baseline();
         for (v, x) in self.vars.iter().zip(values) {
             if let Some(var) = v.var.suspension() {
-                a[var.index()] = *x;
+                d = d.with_value(var.index(), *x);
             }
         }
-        Suspension::from_array(a)
+        d
     }
 
     /// The specification to prepare scenario `s` with: its box (as multiples of the baseline)
     /// covers every variable's range and the baseline.
     pub fn scenario_spec(&self, s: usize) -> ScenarioSpec {
         let sc = &self.scenarios[s];
-        let base = self.trains[sc.train].baseline().to_array();
+        let base = self.trains[sc.train].baseline();
         let (mut lo, mut hi) = (1.0f64, 1.0f64);
         for v in &self.vars {
             if let Some(var) = v.var.suspension() {
-                lo = lo.min(v.min / base[var.index()]);
-                hi = hi.max(v.max / base[var.index()]);
+                lo = lo.min(v.min / var.of_design(&base));
+                hi = hi.max(v.max / var.of_design(&base));
             }
         }
         if hi <= lo {
@@ -859,6 +870,14 @@ tracks = ["german-low"]
         assert_ne!(p.hash(), Plan::from_toml_str(ISSUE_PLAN, "a").unwrap().hash());
         let bad = err_of(&format!("{ISSUE_PLAN}[vehicle]\nk2r = 1.5e6\n"));
         assert!(bad.contains("vehicle.k2r") && bad.contains("together with c2r") && bad.contains("line 19"), "{bad}");
+        // c2r as a variable: with the air spring, and refused without it.
+        let c2r = format!("{ISSUE_PLAN}[vars.c2r]\nmin = 30e3\nmax = 90e3\n[vehicle]\nk2r = 1.5e6\nc2r = 60e3\n");
+        let p = Plan::from_toml_str(&c2r, "c.toml").unwrap();
+        let mut v = vec![0.0; p.vars.len()];
+        p.design_values(p.designs - 1, &mut v);
+        assert_eq!(p.design(0, &v).c2r, Some(90e3));
+        let no = err_of(&format!("{ISSUE_PLAN}[vars.c2r]\nmin = 30e3\nmax = 90e3\n"));
+        assert!(no.contains("vars.c2r") && no.contains("air-spring reservoir"), "{no}");
         let unknown = err_of(&format!("{ISSUE_PLAN}[vehicle]\nk9s = 1.0\n"));
         assert!(unknown.contains("k9s") && unknown.contains("vehicle.k1s"), "{unknown}");
     }

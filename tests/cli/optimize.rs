@@ -463,6 +463,7 @@ fn a_design_with_its_body_bounce_below_the_excited_band_is_flagged() {
         c1z: p["c1z"].as_f64().unwrap(),
         k2z: p["k2z"].as_f64().unwrap(),
         c2z: p["c2z"].as_f64().unwrap(),
+        c2r: None,
     };
     let f = rideopt::model::modal::modes(&t.vehicle.with_suspension(s)).body_bounce_hz();
     let edge = 300.0 / 3.6 / 150.0;
