@@ -333,8 +333,13 @@ pub struct FlexBlocks<T = f64> {
 }
 
 impl Vehicle {
-    /// Checks every parameter (finite, > 0) and returns the vehicle unchanged.
-    pub fn validated(self) -> Result<Self> {
+    /// Checks every parameter (finite, > 0) and returns the vehicle (the design's c2r taken from the
+    /// elements when not given, SPEC §10).
+    pub fn validated(mut self) -> Result<Self> {
+        // The orifice damping of the elements is also the design's (SPEC §10: a design value).
+        if self.suspension.c2r.is_none() {
+            self.suspension.c2r = self.elements.c2r;
+        }
         require_positive("m_c", self.m_c)?;
         require_positive("i_c", self.i_c)?;
         require_positive("l_c", self.l_c)?;
@@ -370,7 +375,7 @@ impl Vehicle {
         require_positive("c1z", s.c1z)?;
         require_positive("k2z", s.k2z)?;
         require_positive("c2z", s.c2z)?;
-        if s.c2r != self.elements.c2r {
+        if s.c2r.is_some() && s.c2r != self.elements.c2r {
             return Err(Error::invalid(
                 "c2r",
                 format!("{:?} in the design, {:?} in the elements", s.c2r, self.elements.c2r),

@@ -97,7 +97,7 @@ fn a_rigid_body_says_so_in_the_binary_reports() {
     let o = rideopt(&["analyze", "--train", "thalys"]);
     let text = String::from_utf8_lossy(&o.stdout);
     let scenario = text.lines().find(|l| l.starts_with("Scenario:")).unwrap();
-    assert!(scenario.ends_with(", rigid body"), "{scenario}");
+    assert!(scenario.ends_with(", rigid body, ideal dampers"), "{scenario}");
     assert!(text.contains("lower bound"));
 }
 
