@@ -5,6 +5,7 @@
 
 mod analyze;
 mod constrained;
+mod elements_input;
 mod flex_freq;
 mod flex_input;
 mod flex_reports;

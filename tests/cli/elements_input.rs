@@ -1,0 +1,104 @@
+//! SPEC §10's suspension elements through the binary: the `[vehicle]` keys k1s, k2s, k2r, c2r
+//! and `--set KEY=VALUE`, their reports (`elements` in JSON with nulls, the "suspension
+//! elements" text), c2r as a design variable, and the bad inputs of issue 10 (exit 2, the key
+//! and value named).
+
+use crate::util::{ok, refused, rideopt, tempdir, write_file};
+use serde_json::Value;
+
+const THALYS: &str = include_str!("../../configs/thalys.toml");
+
+fn json_of(args: &[&str]) -> Value {
+    let o = rideopt(args);
+    ok(&o);
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+#[test]
+fn set_and_file_keys_give_the_same_vehicle_and_are_reported() {
+    let dir = tempdir();
+    let text = THALYS.replace("c2z = 40e3", "c2z = 40e3\nk2s = 5e6\nk2r = 1.5e6\nc2r = 60e3");
+    assert_ne!(text, THALYS, "the config must have the c2z line");
+    let file = write_file(dir.path(), "t.toml", &text);
+    let a = json_of(&["analyze", "--config", file.to_str().unwrap(), "--json"]);
+    let b = json_of(&[
+        "analyze",
+        "--train",
+        "thalys",
+        "--json",
+        "--set",
+        "k2s=5e6",
+        "--set",
+        "k2r=1.5e6",
+        "--set",
+        "c2r=60e3",
+    ]);
+    assert_eq!(a["elements"], serde_json::json!({"k1s": null, "k2s": 5e6, "k2r": 1.5e6, "c2r": 60e3}));
+    assert_eq!(a["elements"], b["elements"]);
+    assert_eq!(a["points"], b["points"], "the same vehicle from the file and from --set");
+    let ideal = json_of(&["analyze", "--train", "thalys", "--json"]);
+    assert_eq!(ideal["elements"], serde_json::json!({"k1s": null, "k2s": null, "k2r": null, "c2r": null}));
+    assert_ne!(ideal["points"]["centre"]["wz"], a["points"]["centre"]["wz"]);
+    // Text: the scenario line names what is present; the soft bush is warned about (SPEC §10).
+    let o = rideopt(&["analyze", "--train", "thalys", "--set", "k2s=5e6"]);
+    let err = ok(&o);
+    assert!(err.contains("warning: k2s = 5000000 N/m is below 10 x k2z"), "{err}");
+    let text = String::from_utf8_lossy(&o.stdout);
+    let line = text.lines().find(|l| l.starts_with("Scenario:")).unwrap();
+    assert!(line.ends_with("suspension elements: secondary damper end stiffness k2s 5.000e6 N/m"), "{line}");
+}
+
+#[test]
+fn bad_element_inputs_are_refused_with_the_key() {
+    for (set, needles) in [
+        ("k1s=0", &["vehicle.k1s", "k1s=0", "> 0"][..]),
+        ("k2s=-5e6", &["vehicle.k2s", "-5000000", "> 0"]),
+        ("k2s=inf", &["vehicle.k2s", "inf"]),
+        ("k2s=NaN", &["vehicle.k2s", "NaN"]),
+        ("k2r=1.5e6", &["vehicle.k2r", "together with c2r"]),
+        ("c2r=60e3", &["vehicle.c2r", "together with k2r"]),
+        ("k2x=1", &["unknown key for --set 'k2x'", "vehicle.k2s", "body_flex.bending_hz"]),
+        ("k2s", &["--set = k2s", "KEY=VALUE"]),
+        ("k2s=five", &["--set = k2s=five", "KEY=VALUE"]),
+    ] {
+        refused(&["analyze", "--train", "thalys", "--set", set], needles);
+    }
+    refused(&["analyze", "--train", "thalys", "--set", "k2s=5e6", "--set", "vehicle.k2s=6e6"], &["set twice"]);
+    // In a file: the file, the line and the key.
+    let dir = tempdir();
+    let file = write_file(dir.path(), "t.toml", &THALYS.replace("c2z = 40e3", "c2z = 40e3\nk2r = 1.5e6"));
+    refused(&["analyze", "--config", file.to_str().unwrap()], &["t.toml, line", "vehicle.k2r", "together with c2r"]);
+    let file = write_file(dir.path(), "u.toml", &THALYS.replace("c2z = 40e3", "c2z = 40e3\nk1s = -1.0"));
+    refused(&["analyze", "--config", file.to_str().unwrap()], &["u.toml, line", "vehicle.k1s = -1"]);
+    // c2r as a design variable needs the air spring.
+    refused(&["--train", "thalys", "--vars", "c2z,c2r"], &["c2r", "air-spring reservoir"]);
+}
+
+#[test]
+fn c2r_is_a_design_variable_with_the_air_spring() {
+    let dir = tempdir();
+    let out = dir.path().join("o");
+    let args = [
+        "--train",
+        "thalys",
+        "--vars",
+        "c2z,c2r",
+        "--set",
+        "k2r=1.5e6",
+        "--set",
+        "c2r=60e3",
+        "--json",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let v = json_of(&args);
+    let (base, opt) = (&v["baseline"]["params"], &v["optimum"]["params"]);
+    assert_eq!(base["c2r"], 60e3);
+    let c2r = opt["c2r"].as_f64().unwrap();
+    assert!((30e3..=120e3).contains(&c2r), "c2r inside its default box 0.5x-2x: {c2r}");
+    assert_eq!(v["optimum"]["ratio_to_baseline"]["c2r"].as_f64().unwrap(), c2r / 60e3);
+    assert!(v["vars"].as_array().unwrap().iter().any(|x| x == "c2r"));
+    let best = v["optimum"]["objective"].as_f64().unwrap();
+    assert!(best <= v["baseline"]["objective"].as_f64().unwrap());
+}
