@@ -13,9 +13,20 @@
 //! element (d = g_bᵀ q + h_bᵀ z_w, h_b the unit vector of its wheelset for a primary element).
 //! Used by the damped modes and the time domain; the frequency domain uses the equivalent
 //! complex stiffnesses directly ([`Vehicle::element_values_at`]).
+//!
+//! For the damped modes this file also gives the dynamic stiffness of the same system at a
+//! complex `s`, `D(s) = s²M + sC + K + Σ_b M_b(s) g_b g_bᵀ` with the Maxwell branch
+//! `M_b(s) = s c_b k_sb / (k_sb + s c_b)` ([`FirstOrder::dynamic_stiffness`]): the eigenvalues of
+//! `A` are the roots of `det D(s)` (eliminating `y_b = k_sb/(k_sb + s c_b) d_b`), their
+//! displacement parts the null vectors of `D(λ)` ([`FirstOrder::null_vector`]); a root is
+//! refined on `D` ([`FirstOrder::refine_eigenvalue`]) and the energy of a mode split between the
+//! masses and parallel springs and the series springs of each branch
+//! ([`FirstOrder::series_energy_shares`]).
 
 use super::Vehicle;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{Complex, DMatrix, DVector};
+
+type C64 = Complex<f64>;
 
 /// Which element a series branch belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -73,6 +84,141 @@ impl FirstOrder {
     pub fn states(&self) -> usize {
         2 * self.n + self.branches.len()
     }
+
+    /// The dynamic stiffness `D(s) = s²M + sC + K + Σ_b M_b(s) g_b g_bᵀ` (module docs; K and C
+    /// the parallel springs and ideal dashpots, with the bending diagonal of a flexible body) and
+    /// its derivative `D'(s) = 2sM + C + Σ_b c_b k_sb² / (k_sb + s c_b)² g_b g_bᵀ` (n × n, complex
+    /// symmetric).
+    pub fn dynamic_stiffness(&self, s: C64) -> (DMatrix<C64>, DMatrix<C64>) {
+        let n = self.n;
+        let mut d = DMatrix::from_fn(n, n, |i, j| s * s * self.m[(i, j)] + s * self.c[(i, j)] + self.k[(i, j)]);
+        let mut dd = DMatrix::from_fn(n, n, |i, j| s * (2.0 * self.m[(i, j)]) + self.c[(i, j)]);
+        for b in &self.branches {
+            let den = s * b.c + b.ks;
+            let z = s * (b.c * b.ks) / den;
+            let dz = C64::new(b.c * b.ks * b.ks, 0.0) / (den * den);
+            for i in 0..n {
+                for j in 0..n {
+                    let gg = b.g[i] * b.g[j];
+                    if gg != 0.0 {
+                        d[(i, j)] += z * gg;
+                        dd[(i, j)] += dz * gg;
+                    }
+                }
+            }
+        }
+        (d, dd)
+    }
+
+    /// `σ_min / σ_max` of `D(λ)` and the right singular vector of `σ_min`: the displacement part
+    /// φ of the mode at λ (unit length; `D(λ) φ ≈ 0`).
+    pub fn null_vector(&self, lambda: C64) -> (f64, DVector<C64>) {
+        let (d, _) = self.dynamic_stiffness(lambda);
+        null_vector_of(d)
+    }
+
+    /// An eigenvalue `lambda0` of [`FirstOrder::a`] refined as a root of `det D(s)`: Newton steps
+    /// on the Rayleigh functional `r(μ) = φᵀ D(μ) φ` (D is complex symmetric, so φ is its left and
+    /// right null vector, and the step converges quadratically, also at the double roots of two
+    /// identical bogies), φ renewed from the SVD after each step. A step is kept only when it
+    /// lowers `σ_min / σ_max` of `D`; the refinement never moves the root by more than
+    /// 1e-6 |λ0| (the value from the state matrix stays otherwise), and a real `lambda0` stays
+    /// real.
+    pub fn refine_eigenvalue(&self, lambda0: C64) -> C64 {
+        let real = lambda0.im == 0.0;
+        let (mut ratio, mut phi) = self.null_vector(lambda0);
+        let mut lambda = lambda0;
+        for _ in 0..MAX_REFINE {
+            if !(ratio > 1e-15) {
+                break;
+            }
+            let (d, dd) = self.dynamic_stiffness(lambda);
+            let r = bilinear(&phi, &d);
+            let dr = bilinear(&phi, &dd);
+            let mut next = lambda - r / dr;
+            if real {
+                next.im = 0.0;
+            }
+            if !(next.re.is_finite() && next.im.is_finite()) || (next - lambda0).norm() > 1e-6 * lambda0.norm() {
+                break;
+            }
+            let (ratio_next, phi_next) = self.null_vector(next);
+            if !(ratio_next < ratio) {
+                break;
+            }
+            (lambda, ratio, phi) = (next, ratio_next, phi_next);
+        }
+        lambda
+    }
+
+    /// The share of a mode's energy (λ, displacement part φ of unit length) held in the series
+    /// springs of each kind of branch: `[primary dampers, secondary dampers, reservoirs]`, each
+    /// `E_b / (T + V + Σ_b E_b)` with the kinetic energy `T = |λ|² φᴴMφ`, the parallel springs'
+    /// `V = φᴴKφ` and the series spring's `E_b = k_sb |d_b − y_b|²`, `d_b − y_b = λ/(λ + k_sb/c_b)
+    /// g_bᵀφ` (the factors ½ cancel). All 0 without branches.
+    pub fn series_energy_shares(&self, lambda: C64, phi: &DVector<C64>) -> [f64; 3] {
+        let n = self.n;
+        let kinetic: f64 = (0..n).map(|i| self.m[(i, i)] * phi[i].norm_sqr()).sum::<f64>() * lambda.norm_sqr();
+        let mut parallel = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                parallel += (phi[i].conj() * phi[j]).re * self.k[(i, j)];
+            }
+        }
+        let mut series = [0.0; 3];
+        for b in &self.branches {
+            let d: C64 = (0..n).map(|i| phi[i] * b.g[i]).sum();
+            let rel = lambda / (lambda + b.ks / b.c);
+            let e = b.ks * (rel * d).norm_sqr();
+            let kind = match b.of {
+                BranchOf::PrimaryDamper(_) => 0,
+                BranchOf::SecondaryDamper(_) => 1,
+                BranchOf::Reservoir(_) => 2,
+            };
+            series[kind] += e;
+        }
+        let total = kinetic + parallel + series.iter().sum::<f64>();
+        if total.is_finite() {
+            series.map(|e| e / total)
+        } else {
+            // λ = −k_s/c exactly: all the energy is in that branch's spring.
+            series.map(|e| if e.is_finite() { 0.0 } else { 1.0 })
+        }
+    }
+}
+
+/// At most this many refinement steps per eigenvalue (they stop earlier once converged).
+const MAX_REFINE: usize = 8;
+
+/// `φᵀ D φ` (bilinear, no conjugate: D is complex symmetric).
+fn bilinear(phi: &DVector<C64>, d: &DMatrix<C64>) -> C64 {
+    (phi.transpose() * d * phi)[0]
+}
+
+/// `σ_min / σ_max` of `d` and the right singular vector of `σ_min`; `(NaN, 0)` when `d` is not
+/// finite (λ on a branch pole `−k_s/c`) or the SVD does not converge.
+fn null_vector_of(d: DMatrix<C64>) -> (f64, DVector<C64>) {
+    let n = d.nrows();
+    let failed = || (f64::NAN, DVector::zeros(n));
+    if !d.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+        return failed();
+    }
+    let Some(svd) = d.try_svd(false, true, f64::EPSILON, 1000) else {
+        return failed();
+    };
+    let v_t = svd.v_t.expect("requested V^T");
+    let sv = &svd.singular_values;
+    let (mut lo, mut hi) = (0, 0);
+    for i in 1..sv.len() {
+        if sv[i] < sv[lo] {
+            lo = i;
+        }
+        if sv[i] > sv[hi] {
+            hi = i;
+        }
+    }
+    let phi = v_t.row(lo).transpose().map(|z| z.conj());
+    (sv[lo] / sv[hi], phi)
 }
 
 impl Vehicle {

@@ -21,8 +21,17 @@
 //! and the complex eigenvalues of the (balanced) 12×12 state matrix for the damped ones, with
 //! eigenvectors from the null space of `λ²M + λC + K`; modes are labelled there by their
 //! dominant kinetic-energy share.
+//!
+//! With SPEC §10's suspension elements (damper end stiffness, air-spring reservoir) the damped
+//! table comes from the first-order system with one state per series branch
+//! ([`Vehicle::first_order`]): the eigenvalues of its balanced state matrix, each refined as a
+//! root of `det D(s)`, `D(s) = s²M + Σ_e z_e(s) g_e g_eᵀ` (+ the bending diagonal), and labelled
+//! by the displacement part of its eigenvector (the null vector of `D(λ)`) with the labels
+//! above; a mode whose energy sits mostly in the series springs also names that branch
+//! ([`DampedMode::branch`]). The undamped table keeps the static stiffnesses k_1z, k_2z (the
+//! ideal vehicle's table, [`Modes::undamped_static`]).
 
-use super::{Block1, Block2, Block3, FlexBlocks, Mat6, Vehicle};
+use super::{Block1, Block2, Block3, ElementOptions, FlexBlocks, Mat6, Vehicle};
 use nalgebra::{Complex, Matrix3, SMatrix, SVector, SymmetricEigen};
 use std::f64::consts::PI;
 
@@ -43,6 +52,16 @@ pub mod kind {
     /// The flexible body's first bending mode (SPEC §9): the bending coordinate holds the
     /// largest share of the M-weighted |φ|².
     pub const BODY_BENDING: &str = "body bending";
+}
+
+/// The series branches of SPEC §10 that [`DampedMode::branch`] names.
+pub mod branch {
+    /// The primary dampers on their end bushes (`k1s` in series with `c1z`).
+    pub const PRIMARY_DAMPER: &str = "primary damper bushes (k1s)";
+    /// The secondary dampers on their end bushes (`k2s` in series with `c2z`).
+    pub const SECONDARY_DAMPER: &str = "secondary damper bushes (k2s)";
+    /// The air-spring reservoir behind its orifice (`k2r` in series with `c2r`).
+    pub const RESERVOIR: &str = "air-spring reservoir (k2r, c2r)";
 }
 
 /// `|Im λ| ≤ OVERDAMPED_TOL·|λ|` makes an eigenvalue real (SPEC §1).
@@ -78,15 +97,27 @@ pub struct DampedMode {
     /// Body share `m_1|φ_1|² / (m_1|φ_1|² + m_2|φ_2|²)` of the displacement eigenvector over
     /// the block's two coordinates (over all six on [`modes_general`]; 0 for bogie pitch) [-].
     pub body_share: f64,
+    /// With SPEC §10's elements: the series branch ([`branch`]) whose spring holds the largest
+    /// share of the mode's energy, when the series springs together hold more than half of it
+    /// (the relaxation roots of a damper on its bushes or of the reservoir behind its orifice;
+    /// the `kind` still names the coordinates that move, SPEC §10). `None` without elements and
+    /// for the modes of the masses and parallel springs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub branch: Option<&'static str>,
 }
 
 /// The modal analysis of one vehicle.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct Modes {
-    /// The six undamped modes, ascending `freq_hz`.
+    /// The undamped modes (six, seven with the bending coordinate), ascending `freq_hz`.
     pub undamped: Vec<UndampedMode>,
     /// Every damped eigenvalue (complex pairs once, real roots each), ascending `freq_hz`.
     pub damped: Vec<DampedMode>,
+    /// True with SPEC §10's elements: the undamped table uses the static stiffnesses k_1z, k_2z
+    /// (the series branches are not in `K φ = ω² M φ`), the damped one the full first-order
+    /// system ([`Modes::undamped_note`] says so in words). Not serialised when false.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub undamped_static: bool,
 }
 
 fn is_bounce_kind(k: &str) -> bool {
@@ -140,6 +171,15 @@ impl Modes {
         best(true).or_else(|| best(false))
     }
 
+    /// The note reports print beside the undamped table with SPEC §10's elements (`None`
+    /// without them).
+    pub fn undamped_note(&self) -> Option<&'static str> {
+        self.undamped_static.then_some(
+            "undamped frequencies with the static stiffnesses k1z, k2z (SPEC 10); the damper end \
+             stiffnesses and the air-spring reservoir act in the damped table",
+        )
+    }
+
     /// The largest |λ| over all damped entries [rad/s] (0 when there are none).
     pub fn eigenvalues_max_abs(&self) -> f64 {
         self.damped.iter().map(|m| 2.0 * PI * m.freq_hz).fold(0.0, f64::max)
@@ -156,6 +196,9 @@ impl Modes {
 /// for a symmetric vehicle, [`modes_general`] otherwise; for a flexible body (SPEC §9) the
 /// bounce-triple block path when symmetric, [`modes_general7`] otherwise.
 pub fn modes(vehicle: &Vehicle) -> Modes {
+    if !vehicle.elements.is_ideal() {
+        return modes_elements(vehicle);
+    }
     if vehicle.flex.is_some() {
         return match vehicle.blocks_flex() {
             Some(fb) => modes_flex(&fb),
@@ -173,7 +216,7 @@ pub fn modes(vehicle: &Vehicle) -> Modes {
     push_bogie_pitch(&blocks.bogie_pitch, &mut undamped, &mut damped);
     sort_by_freq(&mut undamped, |m| m.freq_hz);
     sort_by_freq(&mut damped, |m| m.freq_hz);
-    Modes { undamped, damped }
+    Modes { undamped, damped, undamped_static: false }
 }
 
 /// The undamped and damped entries of one 2×2 block, labelled `body` when the body share
@@ -230,7 +273,7 @@ fn modes_flex(fb: &FlexBlocks) -> Modes {
     push_bogie_pitch(&fb.bogie_pitch, &mut undamped, &mut damped);
     sort_by_freq(&mut undamped, |m| m.freq_hz);
     sort_by_freq(&mut damped, |m| m.freq_hz);
-    Modes { undamped, damped }
+    Modes { undamped, damped, undamped_static: false }
 }
 
 /// Label and body share of a bounce-triple mode from `a_i = |φ_i|²` (masses m_c, 2m_b, μm_c):
@@ -396,6 +439,7 @@ fn damped_mode(kind: &'static str, lambda: C64, body_share: f64) -> DampedMode {
         damping_ratio: -lambda.re / abs,
         overdamped: lambda.im.abs() <= OVERDAMPED_TOL * abs,
         body_share,
+        branch: None,
     }
 }
 
@@ -410,6 +454,10 @@ fn share(m: [f64; 2], a1: f64, a2: f64) -> f64 {
 /// body share), from the bounce block's closed-form quadratic when the vehicle is symmetric,
 /// from the bounce triple's 3×3 eigenproblem for a symmetric flexible body (SPEC §9). Used by the bounce-frequency constraint, which is evaluated thousands of times per run.
 pub fn body_bounce_hz(vehicle: &Vehicle) -> f64 {
+    if !vehicle.elements.is_ideal() {
+        // SPEC §10: the undamped table uses the static stiffnesses (the ideal vehicle's).
+        return body_bounce_hz(&without_elements(vehicle));
+    }
     if vehicle.flex.is_some() {
         // The undamped bounce-kind entry of the bounce triple with the largest body share
         // (the same entries and the same rule as `modes(vehicle).body_bounce_hz()`).
@@ -742,7 +790,81 @@ pub fn modes_general(vehicle: &Vehicle) -> Modes {
     }
     sort_by_freq(&mut undamped, |m| m.freq_hz);
     sort_by_freq(&mut damped, |m| m.freq_hz);
-    Modes { undamped, damped }
+    Modes { undamped, damped, undamped_static: false }
+}
+
+/// Label and share of a 7-DOF displacement vector `φ` (q_b last, modal mass `m_qb`): as
+/// [`label_general`], except that a mode whose bending coordinate holds the largest share of
+/// `Σ m_i |φ_i|²` is [`kind::BODY_BENDING`]; the share counts bounce, pitch and bending.
+fn label_flex(vehicle: &Vehicle, m_qb: f64, phi: &[C64]) -> (&'static str, f64) {
+    let phi6 = SVector::<C64, 6>::from_fn(|r, _| phi[r]);
+    let e6 = energy_groups(vehicle, &phi6);
+    let eq = m_qb * phi[6].norm_sqr();
+    let total: f64 = e6.iter().sum::<f64>() + eq;
+    let share = (e6[0] + e6[1] + eq) / total;
+    if e6.iter().all(|&e| eq >= e) {
+        (kind::BODY_BENDING, share)
+    } else {
+        (label_general(e6).0, share)
+    }
+}
+
+/// The same vehicle with ideal elements (the static stiffnesses and ideal dashpots of SPEC §1).
+fn without_elements(vehicle: &Vehicle) -> Vehicle {
+    Vehicle { elements: ElementOptions::default(), ..vehicle.clone() }
+}
+
+/// The modal analysis with SPEC §10's elements (module docs): the undamped table of the ideal
+/// vehicle (static stiffnesses, [`Modes::undamped_static`]); the damped table from the
+/// eigenvalues of the balanced first-order state matrix with the branch states, each refined
+/// on `det D(s)` ([`crate::model::first_order::FirstOrder::refine_eigenvalue`]), labelled by its
+/// displacement part (the rules of [`modes_general`] and [`modes_general7`]) and, when its
+/// energy sits mostly in the series springs, by that branch ([`DampedMode::branch`]).
+fn modes_elements(vehicle: &Vehicle) -> Modes {
+    let undamped = modes(&without_elements(vehicle)).undamped;
+    let fo = vehicle.first_order();
+    let mut a = fo.a.clone();
+    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut a);
+    let mut damped = Vec::with_capacity(fo.states());
+    for lambda0 in a.complex_eigenvalues().iter() {
+        let Some(lambda0) = reported(*lambda0) else {
+            continue;
+        };
+        let lambda = fo.refine_eigenvalue(lambda0);
+        let (_, phi) = fo.null_vector(lambda);
+        let (kind, share) = if fo.n == 7 {
+            label_flex(vehicle, fo.m[(6, 6)], phi.as_slice())
+        } else {
+            label_general(energy_groups(vehicle, &SVector::<C64, 6>::from_fn(|r, _| phi[r])))
+        };
+        let series = fo.series_energy_shares(lambda, &phi);
+        let (i, top) = series.iter().enumerate().fold((0, 0.0), |b, (i, &e)| if e > b.1 { (i, e) } else { b });
+        let branch = (series.iter().sum::<f64>() > 0.5 && top > 0.0)
+            .then(|| [branch::PRIMARY_DAMPER, branch::SECONDARY_DAMPER, branch::RESERVOIR][i]);
+        damped.push(DampedMode { branch, ..damped_mode(kind, lambda, share) });
+    }
+    sort_by_freq(&mut damped, |m| m.freq_hz);
+    front_then_rear(&mut damped);
+    Modes { undamped, damped, undamped_static: true }
+}
+
+/// Identical front and rear bogies give every bogie-pitch root twice, with a two-dimensional null
+/// space whose basis (and so the front/rear label from the eigenvector) is arbitrary: two
+/// neighbouring bogie-pitch entries within 1e-8 |λ| of each other are labelled front, then
+/// rear (as on the block path).
+fn front_then_rear(damped: &mut [DampedMode]) {
+    let is_bp = |k: &str| k == kind::BOGIE_PITCH_FRONT || k == kind::BOGIE_PITCH_REAR;
+    let mut i = 0;
+    while i + 1 < damped.len() {
+        let (a, b) = (damped[i].eigenvalue(), damped[i + 1].eigenvalue());
+        if is_bp(damped[i].kind) && is_bp(damped[i + 1].kind) && (a - b).norm() <= 1e-8 * a.norm() {
+            damped[i].kind = kind::BOGIE_PITCH_FRONT;
+            damped[i + 1].kind = kind::BOGIE_PITCH_REAR;
+            i += 2;
+        } else {
+            i += 1;
+        }
+    }
 }
 
 /// The general path of the 7-DOF flexible-body model (SPEC §9), as [`modes_general`]: undamped
@@ -759,18 +881,7 @@ pub fn modes_general7(vehicle: &Vehicle) -> Modes {
     let inv_sqrt_m = m.diagonal().map(|x| 1.0 / x.sqrt());
     let k_tilde = M7::from_fn(|i, j| k[(i, j)] * inv_sqrt_m[i] * inv_sqrt_m[j]);
     let eig = SymmetricEigen::new(k_tilde);
-    let label = |phi: &SVector<C64, 7>| {
-        let phi6 = SVector::<C64, 6>::from_fn(|r, _| phi[r]);
-        let e6 = energy_groups(vehicle, &phi6);
-        let eq = m[(6, 6)] * phi[6].norm_sqr();
-        let total: f64 = e6.iter().sum::<f64>() + eq;
-        let share = (e6[0] + e6[1] + eq) / total;
-        if e6.iter().all(|&e| eq >= e) {
-            (kind::BODY_BENDING, share)
-        } else {
-            (label_general(e6).0, share)
-        }
-    };
+    let label = |phi: &SVector<C64, 7>| label_flex(vehicle, m[(6, 6)], phi.as_slice());
     let mut undamped = Vec::with_capacity(7);
     for i in 0..7 {
         let phi = SVector::<C64, 7>::from_fn(|r, _| C64::new(eig.eigenvectors[(r, i)] * inv_sqrt_m[r], 0.0));
@@ -801,7 +912,7 @@ pub fn modes_general7(vehicle: &Vehicle) -> Modes {
     }
     sort_by_freq(&mut undamped, |m| m.freq_hz);
     sort_by_freq(&mut damped, |m| m.freq_hz);
-    Modes { undamped, damped }
+    Modes { undamped, damped, undamped_static: false }
 }
 
 #[cfg(test)]

@@ -73,7 +73,7 @@ pub fn vehicle_body_text(vehicle: &Vehicle) -> String {
     if vehicle.flex.is_some() {
         body_text(vehicle, &crate::model::modal::modes(vehicle))
     } else {
-        body_text(vehicle, &Modes { undamped: Vec::new(), damped: Vec::new() })
+        body_text(vehicle, &Modes::default())
     }
 }
 

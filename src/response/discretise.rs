@@ -11,7 +11,10 @@
 //! pair, two bogie-pitch scalars; for a flexible body, SPEC §9, the full 14-state one and the
 //! bounce triple (z_c, z̄_b, q_b) in place of the bounce pair), their discretisation, and the
 //! limits `dt_max` and the step count (the modal analysis includes the bending eigenvalue, so
-//! dt_max covers it); the steppers are in [`crate::response::step`].
+//! dt_max covers it); the steppers are in [`crate::response::step`]. With SPEC §10's elements
+//! the system is the first-order one with one state per series branch ([`ElementSystem`], sizes
+//! known at run time, [`discretise_dyn`]); dt_max and the run-in then come from its eigenvalues
+//! (the modal analysis with the branch states, extra real roots included).
 
 use crate::error::{Error, Result};
 use crate::excitation::inputs::Hold;
@@ -87,40 +90,79 @@ pub(crate) fn discretise<const N: usize, const M: usize>(
     h: f64,
     hold: Hold,
 ) -> Disc<N, M> {
+    let d = discretise_dyn(&DMatrix::from_fn(N, N, |i, j| a[(i, j)]), &DMatrix::from_fn(N, M, |i, j| b[(i, j)]), h, hold);
+    Disc {
+        phi: SMatrix::from_fn(|i, j| d.phi[(i, j)]),
+        g0: SMatrix::from_fn(|i, j| d.g0[(i, j)]),
+        g1: SMatrix::from_fn(|i, j| d.g1[(i, j)]),
+    }
+}
+
+/// [`Disc`] with sizes known at run time (the first-order system of SPEC §10's elements).
+#[derive(Debug, Clone)]
+pub(crate) struct DiscDyn {
+    /// Φ = e^{A h}.
+    pub(crate) phi: DMatrix<f64>,
+    /// G₀ = Γ₀ − Γ₁ (ZOH: Γ₀).
+    pub(crate) g0: DMatrix<f64>,
+    /// G₁ = Γ₁ (ZOH: 0).
+    pub(crate) g1: DMatrix<f64>,
+}
+
+/// [`discretise`] for matrices sized at run time (`a` n × n, `b` n × m).
+pub(crate) fn discretise_dyn(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64, hold: Hold) -> DiscDyn {
+    let (n, m) = (a.nrows(), b.ncols());
     let size = match hold {
-        Hold::Zero => N + M,
-        Hold::FirstOrder => N + 2 * M,
+        Hold::Zero => n + m,
+        Hold::FirstOrder => n + 2 * m,
     };
     let mut aug = DMatrix::<f64>::zeros(size, size);
-    for i in 0..N {
-        for j in 0..N {
+    for i in 0..n {
+        for j in 0..n {
             aug[(i, j)] = a[(i, j)] * h;
         }
-        for j in 0..M {
-            aug[(i, N + j)] = b[(i, j)] * h;
+        for j in 0..m {
+            aug[(i, n + j)] = b[(i, j)] * h;
         }
     }
     if hold == Hold::FirstOrder {
-        for j in 0..M {
-            aug[(N + j, N + M + j)] = 1.0;
+        for j in 0..m {
+            aug[(n + j, n + m + j)] = 1.0;
         }
     }
     let e = aug.exp();
-    let mut phi = SMatrix::<f64, N, N>::zeros();
-    let mut gam0 = SMatrix::<f64, N, M>::zeros();
-    let mut gam1 = SMatrix::<f64, N, M>::zeros();
-    for i in 0..N {
-        for j in 0..N {
-            phi[(i, j)] = e[(i, j)];
-        }
-        for j in 0..M {
-            gam0[(i, j)] = e[(i, N + j)];
-            if hold == Hold::FirstOrder {
-                gam1[(i, j)] = e[(i, N + M + j)];
-            }
-        }
-    }
-    Disc { phi, g0: gam0 - gam1, g1: gam1 }
+    let phi = e.view((0, 0), (n, n)).into_owned();
+    let gam0 = e.view((0, n), (n, m)).into_owned();
+    let gam1 = match hold {
+        Hold::FirstOrder => e.view((0, n + m), (n, m)).into_owned(),
+        Hold::Zero => DMatrix::zeros(n, m),
+    };
+    DiscDyn { phi, g0: &gam0 - &gam1, g1: gam1 }
+}
+
+/// The first-order system of SPEC §10's elements in the no-derivative form of SPEC §2.3: with
+/// `x = [q, q̇, y]` ([`Vehicle::first_order`]: `ẋ = A x + B_z z_w + B_ż z_w'`) the state
+/// `x̃ = x − E z_w`, `E = B_ż` (non-zero only in the q̇ rows of the bogies: `M⁻¹C_w` of the ideal
+/// primary dampers; zero when the primary dampers sit on bushes), obeys
+/// `x̃' = A x̃ + (A E + B_z) z_w`: no input derivative, continuous at a jump (an ideal damper's
+/// impulse is exact, a damper on bushes passes none). For the ideal model this is the
+/// `B̃ = [M⁻¹C_w; M⁻¹(K_w − C M⁻¹C_w)]` of [`full_system`].
+#[derive(Debug, Clone)]
+pub(crate) struct ElementSystem {
+    /// The first-order system (A, the branches, M, K, C, K_w).
+    pub(crate) fo: crate::model::first_order::FirstOrder,
+    /// `B̃ = A E + B_z` (states × 4).
+    pub(crate) b: DMatrix<f64>,
+    /// `E = B_ż` (states × 4): `x = x̃ + E z_w`.
+    pub(crate) e: DMatrix<f64>,
+}
+
+/// [`ElementSystem`] of a vehicle (any vehicle; meant for one with SPEC §10's elements).
+pub(crate) fn element_system(vehicle: &Vehicle) -> ElementSystem {
+    let fo = vehicle.first_order();
+    let e = fo.b_zdot.clone();
+    let b = &fo.a * &e + &fo.b_z;
+    ElementSystem { fo, b, e }
 }
 
 /// Continuous no-derivative form of a 2-DOF block: state `[q1, q2, v1, v2]`,

@@ -22,11 +22,12 @@ use crate::error::Result;
 use crate::excitation::inputs::{Hold, InputStream, WheelInput};
 use crate::model::Vehicle;
 use crate::response::discretise::{
-    block1_system, block2_system, block3_system, check_dt, discretise, full_system, full_system7,
+    block1_system, block2_system, block3_system, check_dt, discretise, discretise_dyn, element_system, full_system,
+    full_system7, ElementSystem,
 };
 use crate::response::history::History;
 use crate::response::simd::{selected_kernel, Kernel};
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{DVector, SMatrix, SVector};
 
 /// How the vehicle starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -56,6 +57,9 @@ pub struct Sample {
     /// Bending coordinate q_b [m], its rate [m/s] and acceleration [m/s²] (SPEC §9; 0 for a
     /// rigid body).
     pub qb: [f64; 3],
+    /// Branch force `k_1s (d_1j − y_j)` of each primary damper on its end bushes [N] (SPEC §10;
+    /// 0 for ideal primary dampers, whose force `c_1z ḋ` the recorder forms from `q̇`, ż_w).
+    pub primary_branch_force: [f64; 4],
 }
 
 /// Initial state `(q, v = q̇ − M⁻¹C_w z_w)` in physical coordinates (q_b last; 0 for a rigid
@@ -111,6 +115,10 @@ pub fn simulate_with(
     check_dt(vehicle, dt, None)?;
     let hold = input.hold();
     let mut stream = InputStream::new(input, dt, n)?;
+    if !vehicle.elements.is_ideal() {
+        element_run(&element_system(vehicle), hold, dt, n, start, &mut stream, &mut sink);
+        return Ok(());
+    }
     let init = |z| initial_state(vehicle, start, z);
     match full_system7(vehicle) {
         Some((a, b, mcw)) => general_run::<7, 14>(&a, &b, &mcw, hold, dt, n, init, &mut stream, &mut sink),
@@ -157,6 +165,7 @@ fn general_run<const D: usize, const S: usize>(
             zw: (*u).into(),
             zw_d: zd,
             qb,
+            primary_branch_force: [0.0; 4],
         }
     };
     sink(0, &emit(&x, &u, zd));
@@ -167,6 +176,102 @@ fn general_run<const D: usize, const S: usize>(
         u = un;
         sink(k, &emit(&x, &u, zd));
     }
+}
+
+/// The general stepper of a vehicle with SPEC §10's elements: the first-order system with one
+/// state per series branch in the no-derivative form of [`ElementSystem`] (`x = x̃ + E z_w`),
+/// discretised exactly (ZOH or FOH as the input says) and stepped with preallocated run-time
+/// sized vectors. Samples as [`general_run`]'s: q̇ = ṽ + E_v z_w, the body accelerations from
+/// the body rows of `A x̃ + B̃ z_w` (E is zero there), and the primary branch forces
+/// `k_1s (d_1j − y_j)` (z_w only, no ż_w).
+fn element_run(
+    sys: &ElementSystem,
+    hold: Hold,
+    dt: f64,
+    n_steps: usize,
+    start: Start,
+    stream: &mut InputStream<'_>,
+    sink: &mut impl FnMut(usize, &Sample),
+) {
+    let fo = &sys.fo;
+    let (n, ns) = (fo.n, fo.states());
+    let d = discretise_dyn(&fo.a, &sys.b, dt, hold);
+    let (mut z, mut zd) = stream.at(0);
+    let mut x = element_initial_state(sys, start, z);
+    let mut u = DVector::from_row_slice(&z);
+    let mut un = u.clone();
+    let mut next = DVector::zeros(ns);
+    // Body rows of A and B̃: z̈_c, θ̈_c and (flexible body) q̈_b.
+    let rows: Vec<usize> = if n == 7 { vec![n, n + 1, n + 6] } else { vec![n, n + 1] };
+    let acc_rows: Vec<(DVector<f64>, DVector<f64>)> =
+        rows.iter().map(|&r| (fo.a.row(r).transpose(), sys.b.row(r).transpose())).collect();
+    // Primary branches: (wheelset, branch index).
+    let primary: Vec<(usize, usize)> = fo
+        .branches
+        .iter()
+        .enumerate()
+        .filter_map(|(b, br)| match br.of {
+            crate::model::first_order::BranchOf::PrimaryDamper(j) => Some((j, b)),
+            _ => None,
+        })
+        .collect();
+    let emit = |x: &DVector<f64>, u: &DVector<f64>, zd: [f64; 4]| {
+        let mut qd = [0.0; 7];
+        for (i, v) in qd.iter_mut().enumerate().take(n) {
+            *v = x[n + i] + (0..4).map(|j| sys.e[(n + i, j)] * u[j]).sum::<f64>();
+        }
+        let mut acc = [0.0; 3];
+        for (v, (a, b)) in acc.iter_mut().zip(&acc_rows) {
+            *v = a.dot(x) + b.dot(u);
+        }
+        let mut branch_force = [0.0; 4];
+        for &(j, b) in &primary {
+            let br = &fo.branches[b];
+            let dj = br.g.dot(&x.rows(0, n)) + u[j];
+            branch_force[j] = br.ks * (dj - x[2 * n + b]);
+        }
+        Sample {
+            q: [x[0], x[1], x[2], x[3], x[4], x[5]],
+            qd: [qd[0], qd[1], qd[2], qd[3], qd[4], qd[5]],
+            zc_dd: acc[0],
+            thc_dd: acc[1],
+            zw: [u[0], u[1], u[2], u[3]],
+            zw_d: zd,
+            qb: if n == 7 { [x[6], qd[6], acc[2]] } else { [0.0; 3] },
+            primary_branch_force: branch_force,
+        }
+    };
+    sink(0, &emit(&x, &u, zd));
+    for k in 1..=n_steps {
+        (z, zd) = stream.at(k);
+        un.copy_from_slice(&z);
+        next.gemv(1.0, &d.phi, &x, 0.0);
+        next.gemv(1.0, &d.g0, &u, 1.0);
+        next.gemv(1.0, &d.g1, &un, 1.0);
+        std::mem::swap(&mut x, &mut next);
+        std::mem::swap(&mut u, &mut un);
+        sink(k, &emit(&x, &u, zd));
+    }
+}
+
+/// Initial state `x̃` of [`element_run`]: 0 at rest; in static equilibrium (SPEC §2.3, track
+/// runs) `q = K⁻¹K_w z_w(0)` with the parallel (static) stiffnesses, every branch relaxed
+/// (`y_b = d_b`, no branch force) and `q̇ = 0`, so `x̃ = [q, −E_v z_w(0), d]`.
+fn element_initial_state(sys: &ElementSystem, start: Start, zw0: [f64; 4]) -> DVector<f64> {
+    let fo = &sys.fo;
+    let n = fo.n;
+    let mut x = DVector::zeros(fo.states());
+    if start == Start::Rest {
+        return x;
+    }
+    let u = DVector::from_row_slice(&zw0);
+    let q = fo.k.clone().lu().solve(&(&fo.kw * &u)).expect("K is positive definite");
+    x.rows_mut(0, n).copy_from(&q);
+    x.rows_mut(n, n).copy_from(&-(sys.e.rows(n, n) * &u));
+    for (b, br) in fo.branches.iter().enumerate() {
+        x[2 * n + b] = br.g.dot(&q) + br.wheelset.map_or(0.0, |j| zw0[j]);
+    }
+    x
 }
 
 /// Simulates `n` steps of `dt` and records every output column (preallocated; no allocation
@@ -237,7 +342,9 @@ fn simulate_into_history(
     full: bool,
     mut h: History,
 ) -> Result<History> {
-    if !full {
+    // SPEC §10's elements: the block kernels are for ideal elements; the general path steps the
+    // first-order system with the branch states.
+    if !full && vehicle.elements.is_ideal() {
         if let Some(bl) = vehicle.blocks() {
             check_dt(vehicle, dt, None)?;
             let stream = InputStream::new(input, dt, n)?;
@@ -277,6 +384,9 @@ struct SampleRecorder {
     k1: [f64; 4],
     c1: [f64; 4],
     flex: Option<FlexPoints>,
+    /// The primary dampers sit on end bushes (SPEC §10): the wheel load is
+    /// `k_1z d + k_1s (d − y)` ([`Sample::primary_branch_force`]) instead of `k_1z d + c_1z ḋ`.
+    primary_branch: bool,
 }
 
 /// Output coefficients of a flexible body (SPEC §9): φ_c = φ(l_c/L) at ±l_c, φ_e = φ(±1/2) at
@@ -299,7 +409,14 @@ impl FlexPoints {
 impl SampleRecorder {
     fn new(vehicle: &Vehicle) -> SampleRecorder {
         let e = vehicle.element_values();
-        SampleRecorder { lc: vehicle.l_c, lb: vehicle.l_b, k1: e.k1, c1: e.c1, flex: FlexPoints::new(vehicle) }
+        SampleRecorder {
+            lc: vehicle.l_c,
+            lb: vehicle.l_b,
+            k1: e.k1,
+            c1: e.c1,
+            flex: FlexPoints::new(vehicle),
+            primary_branch: vehicle.elements.k1s.is_some(),
+        }
     }
 
     fn push(&self, h: &mut History, s: &Sample) {
@@ -340,7 +457,12 @@ impl SampleRecorder {
         ];
         for j in 0..4 {
             h.primary_stroke[j].push(d[j]);
-            h.primary_force[j].push(self.k1[j] * d[j] + self.c1[j] * dd[j]);
+            let force = if self.primary_branch {
+                self.k1[j] * d[j] + s.primary_branch_force[j]
+            } else {
+                self.k1[j] * d[j] + self.c1[j] * dd[j]
+            };
+            h.primary_force[j].push(force);
         }
     }
 }
@@ -998,6 +1120,7 @@ mod oracle {
                     zw: z,
                     zw_d: zd,
                     qb: [0.0; 3],
+                    primary_branch_force: [0.0; 4],
                 }
             };
             sink(0, &emit(&xb, &xp, &xf, &xr, u, z, zd));
