@@ -129,7 +129,7 @@ impl FirstOrder {
         let (mut ratio, mut phi) = self.null_vector(lambda0);
         let mut lambda = lambda0;
         for _ in 0..MAX_REFINE {
-            if !(ratio > 1e-15) {
+            if ratio.is_nan() || ratio <= 1e-15 {
                 break;
             }
             let (d, dd) = self.dynamic_stiffness(lambda);
@@ -143,7 +143,7 @@ impl FirstOrder {
                 break;
             }
             let (ratio_next, phi_next) = self.null_vector(next);
-            if !(ratio_next < ratio) {
+            if ratio_next.is_nan() || ratio_next >= ratio {
                 break;
             }
             (lambda, ratio, phi) = (next, ratio_next, phi_next);

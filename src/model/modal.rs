@@ -194,7 +194,8 @@ impl Modes {
 
 /// The modal analysis of SPEC §1 for a validated vehicle (every parameter > 0): the block path
 /// for a symmetric vehicle, [`modes_general`] otherwise; for a flexible body (SPEC §9) the
-/// bounce-triple block path when symmetric, [`modes_general7`] otherwise.
+/// bounce-triple block path when symmetric, [`modes_general7`] otherwise; with SPEC §10's
+/// elements the first-order system with the branch states (module docs; any vehicle).
 pub fn modes(vehicle: &Vehicle) -> Modes {
     if !vehicle.elements.is_ideal() {
         return modes_elements(vehicle);
@@ -452,7 +453,9 @@ fn share(m: [f64; 2], a1: f64, a2: f64) -> f64 {
 /// The undamped body-bounce frequency [Hz] alone, without the rest of the modal table: the
 /// same number as `modes(vehicle).body_bounce_hz()` (the bounce-pair entry with the larger
 /// body share), from the bounce block's closed-form quadratic when the vehicle is symmetric,
-/// from the bounce triple's 3×3 eigenproblem for a symmetric flexible body (SPEC §9). Used by the bounce-frequency constraint, which is evaluated thousands of times per run.
+/// from the bounce triple's 3×3 eigenproblem for a symmetric flexible body (SPEC §9); with SPEC
+/// §10's elements that of the ideal vehicle (the undamped table uses the static stiffnesses).
+/// Used by the bounce-frequency constraint, which is evaluated thousands of times per run.
 pub fn body_bounce_hz(vehicle: &Vehicle) -> f64 {
     if !vehicle.elements.is_ideal() {
         // SPEC §10: the undamped table uses the static stiffnesses (the ideal vehicle's).
@@ -1446,6 +1449,163 @@ mod flex_tests {
             }
             let r = worst_singular_ratio(&v);
             prop_assert!(r <= 1e-10, "σ_min/σ_max {:e}", r);
+        }
+    }
+}
+
+#[cfg(test)]
+mod elements_tests {
+    //! The damped table with SPEC §10's elements: its eigenvalues against the dynamic stiffness
+    //! `D(s) = s²M + Σ_e z_e(s) g_e g_eᵀ (+ the bending diagonal)` written here from SPEC §10's
+    //! element stiffnesses (not from the first-order system the table comes from), a closed-form
+    //! cubic for bogie pitch, and the static undamped table.
+    use super::*;
+    use crate::config::Train;
+    use crate::model::{BodyFlex, ElementOptions};
+    use nalgebra::{DMatrix, DVector};
+
+    const ALL: ElementOptions = ElementOptions { k1s: Some(3e7), k2s: Some(5e6), k2r: Some(1.5e6), c2r: Some(60e3) };
+
+    fn vehicle(key: &str, elements: ElementOptions, flex: bool) -> Vehicle {
+        let mut v = Train::builtin(key).unwrap().vehicle;
+        v.elements = elements;
+        if flex {
+            v.flex = Some(BodyFlex { length_m: 2.0 * v.l_c + 6.8, bending_hz: 9.0, damping_ratio: 0.02 });
+        }
+        v.validated().unwrap()
+    }
+
+    /// SPEC §10: `z(s) = k + Σ M(c, k_s; s)`, `M = s c k_s / (k_s + s c)` (k_s absent: s c).
+    fn maxwell(c: f64, ks: Option<f64>, s: C64) -> C64 {
+        match ks {
+            Some(k) => s * c * k / (s * c + k),
+            None => s * c,
+        }
+    }
+
+    /// `D(s)` of SPEC §10 from the element stiffnesses and the gradients of SPEC §1 / §9.
+    fn spec_dynamic_stiffness(v: &Vehicle, s: C64) -> DMatrix<C64> {
+        let n = v.ndof();
+        let e = &v.elements;
+        let p = v.suspension;
+        let z1 = maxwell(p.c1z, e.k1s, s) + p.k1z;
+        let reservoir = match (e.k2r, e.c2r) {
+            (Some(k), Some(c)) => maxwell(c, Some(k), s),
+            _ => C64::new(0.0, 0.0),
+        };
+        let z2 = maxwell(p.c2z, e.k2s, s) + reservoir + p.k2z;
+        let pad = |g: &[f64]| DVector::from_fn(n, |i, _| g.get(i).copied().unwrap_or(0.0));
+        let secondary: Vec<DVector<f64>> = match v.secondary_gradients7() {
+            Some(g) => g.iter().map(|g| pad(g.as_slice())).collect(),
+            None => v.secondary_gradients().iter().map(|g| pad(g.as_slice())).collect(),
+        };
+        let m = v.mass_matrix();
+        let mut d = DMatrix::from_fn(n, n, |i, j| if i < 6 && j < 6 { s * s * m[(i, j)] } else { C64::new(0.0, 0.0) });
+        for g in v.primary_gradients().iter().map(|g| pad(g.as_slice())) {
+            d += (&g * g.transpose()).map(|x| z1 * x);
+        }
+        for g in &secondary {
+            d += (g * g.transpose()).map(|x| z2 * x);
+        }
+        if let Some(f) = v.flex {
+            d[(6, 6)] += s * s * f.modal_mass(v.m_c) + s * f.modal_damping(v.m_c) + f.modal_stiffness(v.m_c);
+        }
+        d
+    }
+
+    fn singular_ratio(d: DMatrix<C64>) -> f64 {
+        let sv = d.singular_values();
+        sv.min() / sv.max()
+    }
+
+    #[test]
+    fn damped_eigenvalues_are_roots_of_the_spec_dynamic_stiffness() {
+        // Issue 10: every damped eigenvalue is a root of det D(s): σ_min/σ_max of D(λ) ≤ 1e-10,
+        // for every compiled-in train with all elements, rigid and flexible. The table holds every
+        // root: Σ (2 per oscillating entry, 1 per real one) = 2n + 8 branch states, all stable.
+        for t in Train::all_builtin() {
+            for flex in [false, true] {
+                let v = vehicle(&t.key, ALL, flex);
+                let m = modes(&v);
+                let states: usize = m.damped.iter().map(|d| if d.overdamped { 1 } else { 2 }).sum();
+                assert_eq!(states, 2 * v.ndof() + 8, "{} flex={flex}: {m:?}", t.key);
+                assert!(m.max_real_part() < 0.0, "{} flex={flex}", t.key);
+                for d in &m.damped {
+                    let r = singular_ratio(spec_dynamic_stiffness(&v, d.eigenvalue()));
+                    assert!(r <= 1e-10, "{} flex={flex}: {d:?}: σ_min/σ_max {r:e}", t.key);
+                }
+                // Identical front and rear bogies: each bogie-pitch root once per bogie.
+                let count = |k: &str| m.damped.iter().filter(|d| d.kind == k).count();
+                assert_eq!(count(kind::BOGIE_PITCH_FRONT), count(kind::BOGIE_PITCH_REAR), "{m:?}");
+                assert_eq!(count(kind::BODY_BENDING) > 0, flex, "{m:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn undamped_table_uses_the_static_stiffnesses_and_says_so() {
+        // SPEC §10: the undamped table is that of k_1z, k_2z (the ideal vehicle's, bit for bit);
+        // `undamped_static` marks it and is absent from the serialised ideal table.
+        for t in Train::all_builtin() {
+            for flex in [false, true] {
+                let ideal = vehicle(&t.key, ElementOptions::default(), flex);
+                let with = vehicle(&t.key, ALL, flex);
+                let (a, b) = (modes(&ideal), modes(&with));
+                assert_eq!(a.undamped, b.undamped, "{}", t.key);
+                assert!(b.undamped_static && !a.undamped_static);
+                assert!(b.undamped_note().is_some() && a.undamped_note().is_none());
+                assert_eq!(body_bounce_hz(&with).to_bits(), b.body_bounce_hz().to_bits());
+                assert_eq!(body_bounce_hz(&with).to_bits(), body_bounce_hz(&ideal).to_bits());
+                let ja = serde_json::to_string(&a).unwrap();
+                assert!(!ja.contains("undamped_static") && !ja.contains("branch"), "{ja}");
+                let jb = serde_json::to_value(&b).unwrap();
+                assert_eq!(jb["undamped_static"], true);
+            }
+        }
+    }
+
+    /// Roots of `a3 s³ + a2 s² + a1 s + a0` from the eigenvalues of the companion matrix.
+    fn cubic_roots(a3: f64, a2: f64, a1: f64, a0: f64) -> Vec<C64> {
+        let c = nalgebra::Matrix3::new(-a2 / a3, -a1 / a3, -a0 / a3, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0);
+        c.complex_eigenvalues().iter().copied().collect()
+    }
+
+    #[test]
+    fn bogie_pitch_with_damper_bushes_is_the_closed_form_cubic() {
+        // Bogie pitch alone (SPEC §1 structure, SPEC §10 primary element): I_b s² + 2 l_b² z_1(s)
+        // = 0 with z_1 = k_1z + s c k_1s/(k_1s + s c), i.e. the cubic
+        // I_b c s³ + I_b k_1s s² + 2 l_b² c (k_1z + k_1s) s + 2 l_b² k_1z k_1s = 0. Its roots are
+        // the "bogie pitch front" entries (and the same "rear" ones). The branch is named when
+        // the bush holds more than half of the energy, in closed form for θ_b = 1:
+        // E_s / (I_b |λ|² + 2 l_b² k_1z + E_s), E_s = 2 l_b² k_1s |λ / (λ + k_1s/c)|²; with
+        // k_1s ≥ 10 k_1z (a bush that is no warning) the fastest root is that relaxation.
+        for t in Train::all_builtin() {
+            for k1s in [3e6, 3e7, 3e8] {
+                let v = vehicle(&t.key, ElementOptions { k1s: Some(k1s), ..Default::default() }, false);
+                let (ib, lb, c, k) = (v.i_b, v.l_b, v.suspension.c1z, v.suspension.k1z);
+                let roots = cubic_roots(ib * c, ib * k1s, 2.0 * lb * lb * c * (k + k1s), 2.0 * lb * lb * k * k1s);
+                let m = modes(&v);
+                for k_name in [kind::BOGIE_PITCH_FRONT, kind::BOGIE_PITCH_REAR] {
+                    let got: Vec<&DampedMode> = m.damped.iter().filter(|d| d.kind == k_name).collect();
+                    let want: Vec<C64> = roots.iter().filter_map(|r| reported(*r)).collect();
+                    assert_eq!(got.len(), want.len(), "{} k1s {k1s}: {got:?} vs {want:?}", t.key);
+                    for w in &want {
+                        let d = got
+                            .iter()
+                            .min_by(|a, b| (a.eigenvalue() - w).norm().total_cmp(&(b.eigenvalue() - w).norm()))
+                            .unwrap();
+                        assert!((d.eigenvalue() - w).norm() <= 1e-9 * w.norm(), "{} k1s {k1s}: {d:?} vs {w}", t.key);
+                        let e_s = 2.0 * lb * lb * k1s * (w / (w + k1s / c)).norm_sqr();
+                        let share = e_s / (ib * w.norm_sqr() + 2.0 * lb * lb * k + e_s);
+                        let want = (share > 0.5).then_some(branch::PRIMARY_DAMPER);
+                        assert_eq!(d.branch, want, "{} k1s {k1s}: {d:?}, bush share {share}", t.key);
+                    }
+                    let fastest = got.iter().max_by(|a, b| a.freq_hz.total_cmp(&b.freq_hz)).unwrap();
+                    if k1s >= 10.0 * k {
+                        assert!(fastest.overdamped && fastest.branch.is_some(), "{} k1s {k1s}: {fastest:?}", t.key);
+                    }
+                }
+            }
         }
     }
 }

@@ -90,7 +90,8 @@ pub(crate) fn discretise<const N: usize, const M: usize>(
     h: f64,
     hold: Hold,
 ) -> Disc<N, M> {
-    let d = discretise_dyn(&DMatrix::from_fn(N, N, |i, j| a[(i, j)]), &DMatrix::from_fn(N, M, |i, j| b[(i, j)]), h, hold);
+    let d =
+        discretise_dyn(&DMatrix::from_fn(N, N, |i, j| a[(i, j)]), &DMatrix::from_fn(N, M, |i, j| b[(i, j)]), h, hold);
     Disc {
         phi: SMatrix::from_fn(|i, j| d.phi[(i, j)]),
         g0: SMatrix::from_fn(|i, j| d.g0[(i, j)]),
@@ -307,6 +308,52 @@ mod tests {
             assert!((dt_max(&v, None) / want - 1.0).abs() < 1e-9);
             if f_b >= 10.0 {
                 assert!(dt_max(&v, None) < dt_max(&thalys(), None), "f_b {f_b}");
+            }
+        }
+    }
+
+    #[test]
+    fn element_limits_come_from_the_first_order_system_with_the_branch_states() {
+        // SPEC §10 with §2.3: dt_max and the run-in use the eigenvalues of the extended system
+        // (nalgebra's eigenvalues of its state matrix here, unbalanced and unrefined, against
+        // the modal analysis), the branch roots included: dt_max shrinks with the bushes.
+        let all = crate::model::ElementOptions { k1s: Some(3e7), k2s: Some(5e6), k2r: Some(1.5e6), c2r: Some(60e3) };
+        for t in Train::all_builtin() {
+            for flex in [
+                None,
+                Some(crate::model::BodyFlex {
+                    length_m: 2.0 * t.vehicle.l_c + 6.8,
+                    bending_hz: 9.0,
+                    damping_ratio: 0.02,
+                }),
+            ] {
+                let ideal = t.vehicle.with_flex(flex);
+                let v = Vehicle { elements: all, ..ideal.clone() };
+                let ev = v.first_order().a.complex_eigenvalues();
+                let max_abs = ev.iter().map(|l| l.norm()).fold(0.0, f64::max);
+                let min_decay = ev.iter().map(|l| -l.re).fold(f64::INFINITY, f64::min);
+                let (m, decay) = eigen_limits(&v);
+                assert!((m / max_abs - 1.0).abs() < 1e-9, "{}: {m} vs {max_abs}", t.key);
+                assert!((decay * min_decay - 1.0).abs() < 1e-9, "{}: {decay} vs {}", t.key, 1.0 / min_decay);
+                assert!(dt_max(&v, None) < dt_max(&ideal, None));
+            }
+        }
+    }
+
+    #[test]
+    fn the_no_derivative_form_of_the_first_order_system_is_spec_2_3s() {
+        // Without branches x̃ = x − E z_w with E = B_ż gives B̃ = A E + B_z = [M⁻¹C_w;
+        // M⁻¹(K_w − C M⁻¹C_w)] (SPEC §2.3), the matrix of the ideal paths.
+        for key in ["thalys", "crh2"] {
+            let v = Train::builtin(key).unwrap().vehicle;
+            let sys = element_system(&v);
+            let (_, b, _) = full_system(&v);
+            let scale = b.abs().max();
+            assert_eq!(sys.b.shape(), (12, 4));
+            for i in 0..12 {
+                for j in 0..4 {
+                    assert!((sys.b[(i, j)] - b[(i, j)]).abs() <= 1e-12 * scale, "{key} ({i},{j})");
+                }
             }
         }
     }

@@ -5,7 +5,9 @@
 //! For a flexible body (SPEC §9) the standard columns hold the bending part (accelerations
 //! `z̈_c + x θ̈_c + φ(x/L) q̈_b`, secondary strokes with `−φ_c q_b`) and three extra columns
 //! follow them ([`HISTORY_FLEX_COLUMNS`]: the body-end accelerations at x = ±L/2 and q_b); a
-//! rigid history has exactly the 15 columns of [`HISTORY_COLUMNS`].
+//! rigid history has exactly the 15 columns of [`HISTORY_COLUMNS`]. SPEC §10's suspension
+//! elements add no column: the strokes stay the element deflections, the primary forces include
+//! the branch forces of dampers on bushes.
 
 use crate::model::Vehicle;
 
@@ -57,7 +59,8 @@ pub struct History {
     /// Primary strokes of wheelsets 1–4 [m] (positive in compression).
     pub primary_stroke: [Vec<f64>; 4],
     /// Primary element forces `k_1z d + c_1z ḋ` of wheelsets 1–4 [N] (dynamic wheel load,
-    /// suspension part only).
+    /// suspension part only); with damper end bushes (SPEC §10) `k_1z d + k_1s (d − y)`, y the
+    /// damper's own deflection.
     pub primary_force: [Vec<f64>; 4],
     /// Body length L [m] of a flexible body (SPEC §9); `None` for a rigid body, whose
     /// [`History::acc_ends`] and [`History::qb`] stay empty.

@@ -2,7 +2,9 @@
 //! experiment (a seed signal on wheelsets 1 and 2 from rest) and runs over a synthetic or
 //! measured track profile (from static equilibrium, after the run-in of [`run_in_s`]). A
 //! flexible body (SPEC §9) runs on the 7-DOF model: its run-in and dt_max come from the modal
-//! analysis with the bending entry, and its histories carry the bending columns.
+//! analysis with the bending entry, and its histories carry the bending columns. With SPEC §10's
+//! suspension elements the runs step the first-order system with the branch states (run-in and
+//! dt_max from its eigenvalues; a track run starts with every branch relaxed).
 
 use crate::error::Result;
 use crate::excitation::inputs::WheelInput;

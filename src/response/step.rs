@@ -11,6 +11,13 @@
 //! 4-wide and the two bogie-pitch scalars as one 4-wide ([`Vehicle::blocks_flex`]); others step
 //! the full 14-state system of [`Vehicle::mck7`]. The rigid path is untouched by this.
 //!
+//! SPEC §10's suspension elements (damper end bushes, air-spring reservoir) add one first-order
+//! state per series branch, the damper's own deflection y: every such vehicle, symmetric or not,
+//! rigid or flexible, steps the first-order system of [`Vehicle::first_order`] on the general
+//! path (exact ZOH/FOH of the no-derivative form, sizes known at run time; the block kernels are
+//! for ideal elements). Strokes stay the element deflections; a primary damper on bushes gives
+//! the wheel load `k_1z d + k_1s (d − y)` (z_w only, no ż_w) and passes no impulse at a jump.
+//!
 //! Outputs (SPEC §1, §9): body bounce and pitch, body acceleration
 //! `z̈_c + x θ̈_c + φ(x/L) q̈_b` at the centre, front (x = +l_c) and rear (x = −l_c) (for a
 //! flexible body also at the ends ±L/2, and q_b), secondary (with `−φ_c q_b`) and primary strokes (positive in compression) and primary

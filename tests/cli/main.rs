@@ -6,6 +6,7 @@
 mod analyze;
 mod constrained;
 mod elements_input;
+mod elements_time;
 mod flex_freq;
 mod flex_input;
 mod flex_reports;
