@@ -264,26 +264,20 @@ impl TimeEvaluation {
 /// design that is not valid or whose dt_max is below the scenario's dt gives NaN outputs and a
 /// [`TimeStatus`] saying why.
 pub fn time_evaluate(design: &Suspension, ts: &TimeScenario) -> TimeEvaluation {
-    time_evaluate_vehicle(&ts.vehicle.with_suspension(*design), ts)
-}
-
-/// [`time_evaluate`] of a whole vehicle in place of the scenario's (same geometry; another
-/// suspension or other SPEC §10 element values, e.g. the orifice damping `c2r` as a design
-/// variable): NaN outputs and [`TimeStatus::InvalidDesign`] when a suspension value or an
-/// element value is not finite and > 0 (or `k2r` without `c2r`).
-pub fn time_evaluate_vehicle(v: &Vehicle, ts: &TimeScenario) -> TimeEvaluation {
-    if !v.suspension.to_array().iter().all(|x| x.is_finite() && *x > 0.0) || v.elements.validated().is_err() {
+    // The design's c2r (SPEC §10, a design variable with an air spring) goes into the elements.
+    let v = ts.vehicle.with_suspension(*design);
+    if !design.is_valid() || v.elements.validated().is_err() {
         return TimeEvaluation::nan(TimeStatus::InvalidDesign);
     }
     let limit = match &ts.input {
-        TimeInput::Track { speed, band, .. } => dt_max(v, Some((band.min_m, *speed))),
-        _ => dt_max(v, None),
+        TimeInput::Track { speed, band, .. } => dt_max(&v, Some((band.min_m, *speed))),
+        _ => dt_max(&v, None),
     };
     if limit.is_nan() || ts.dt > limit * (1.0 + 1e-12) {
         return TimeEvaluation::nan(TimeStatus::StepTooLarge { dt_max: limit });
     }
     let n = ts.n_run + ts.n_eval;
-    let mut h = match simulate(v, &ts.wheel_input, ts.dt, n, ts.start) {
+    let mut h = match simulate(&v, &ts.wheel_input, ts.dt, n, ts.start) {
         Ok(h) => h,
         Err(_) => return TimeEvaluation::nan(TimeStatus::StepTooLarge { dt_max: limit }),
     };
@@ -293,7 +287,7 @@ pub fn time_evaluate_vehicle(v: &Vehicle, ts: &TimeScenario) -> TimeEvaluation {
         return TimeEvaluation::nan(TimeStatus::InvalidDesign);
     };
     let run_in_sufficient = match ts.input {
-        TimeInput::Track { .. } => run_in_s(v) <= ts.run_in_s() + 1e-12,
+        TimeInput::Track { .. } => run_in_s(&v) <= ts.run_in_s() + 1e-12,
         _ => true,
     };
     TimeEvaluation {

@@ -31,7 +31,7 @@
 //! ([`DampedMode::branch`]). The undamped table keeps the static stiffnesses k_1z, k_2z (the
 //! ideal vehicle's table, [`Modes::undamped_static`]).
 
-use super::{Block1, Block2, Block3, ElementOptions, FlexBlocks, Mat6, Vehicle};
+use super::{Block1, Block2, Block3, ElementOptions, FlexBlocks, Mat6, Suspension, Vehicle};
 use nalgebra::{Complex, Matrix3, SMatrix, SVector, SymmetricEigen};
 use std::f64::consts::PI;
 
@@ -812,9 +812,11 @@ fn label_flex(vehicle: &Vehicle, m_qb: f64, phi: &[C64]) -> (&'static str, f64) 
     }
 }
 
-/// The same vehicle with ideal elements (the static stiffnesses and ideal dashpots of SPEC §1).
+/// The same vehicle with ideal elements (the static stiffnesses and ideal dashpots of SPEC §1;
+/// no reservoir, so no design c2r either).
 fn without_elements(vehicle: &Vehicle) -> Vehicle {
-    Vehicle { elements: ElementOptions::default(), ..vehicle.clone() }
+    let suspension = Suspension { c2r: None, ..vehicle.suspension };
+    Vehicle { elements: ElementOptions::default(), suspension, ..vehicle.clone() }
 }
 
 /// The modal analysis with SPEC §10's elements (module docs): the undamped table of the ideal
