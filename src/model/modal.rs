@@ -1485,17 +1485,18 @@ mod elements_tests {
         }
     }
 
-    /// `D(s)` of SPEC §10 from the element stiffnesses and the gradients of SPEC §1 / §9.
+    /// `D(s)` of SPEC §10 from the element stiffnesses (per element: the `[element_factors]`
+    /// multiply k and c) and the gradients of SPEC §1 / §9.
     fn spec_dynamic_stiffness(v: &Vehicle, s: C64) -> DMatrix<C64> {
         let n = v.ndof();
         let e = &v.elements;
-        let p = v.suspension;
-        let z1 = maxwell(p.c1z, e.k1s, s) + p.k1z;
+        let p = v.element_values();
+        let z1 = |j: usize| maxwell(p.c1[j], e.k1s, s) + p.k1[j];
         let reservoir = match (e.k2r, e.c2r) {
             (Some(k), Some(c)) => maxwell(c, Some(k), s),
             _ => C64::new(0.0, 0.0),
         };
-        let z2 = maxwell(p.c2z, e.k2s, s) + reservoir + p.k2z;
+        let z2 = |i: usize| maxwell(p.c2[i], e.k2s, s) + reservoir + p.k2[i];
         let pad = |g: &[f64]| DVector::from_fn(n, |i, _| g.get(i).copied().unwrap_or(0.0));
         let secondary: Vec<DVector<f64>> = match v.secondary_gradients7() {
             Some(g) => g.iter().map(|g| pad(g.as_slice())).collect(),
@@ -1503,11 +1504,11 @@ mod elements_tests {
         };
         let m = v.mass_matrix();
         let mut d = DMatrix::from_fn(n, n, |i, j| if i < 6 && j < 6 { s * s * m[(i, j)] } else { C64::new(0.0, 0.0) });
-        for g in v.primary_gradients().iter().map(|g| pad(g.as_slice())) {
-            d += (&g * g.transpose()).map(|x| z1 * x);
+        for (j, g) in v.primary_gradients().iter().map(|g| pad(g.as_slice())).enumerate() {
+            d += (&g * g.transpose()).map(|x| z1(j) * x);
         }
-        for g in &secondary {
-            d += (g * g.transpose()).map(|x| z2 * x);
+        for (i, g) in secondary.iter().enumerate() {
+            d += (g * g.transpose()).map(|x| z2(i) * x);
         }
         if let Some(f) = v.flex {
             d[(6, 6)] += s * s * f.modal_mass(v.m_c) + s * f.modal_damping(v.m_c) + f.modal_stiffness(v.m_c);
@@ -1540,6 +1541,17 @@ mod elements_tests {
                 let count = |k: &str| m.damped.iter().filter(|d| d.kind == k).count();
                 assert_eq!(count(kind::BOGIE_PITCH_FRONT), count(kind::BOGIE_PITCH_REAR), "{m:?}");
                 assert_eq!(count(kind::BODY_BENDING) > 0, flex, "{m:?}");
+            }
+        }
+        // An asymmetric vehicle (no block structure) with elements, rigid and flexible.
+        for flex in [false, true] {
+            let mut v = vehicle("thalys", ALL, flex);
+            v.factors.k1z[0] = 1.3;
+            v.factors.c1z[3] = 0.6;
+            v.factors.c2z[0] = 1.4;
+            for d in &modes(&v).damped {
+                let r = singular_ratio(spec_dynamic_stiffness(&v, d.eigenvalue()));
+                assert!(r <= 1e-10, "asymmetric flex={flex}: {d:?}: σ_min/σ_max {r:e}");
             }
         }
     }

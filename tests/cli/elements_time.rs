@@ -47,80 +47,98 @@ fn phasor(y: &[f64], k0: usize, n: usize, omega: f64, dt: f64) -> C {
 #[test]
 fn sine_inputs_reach_the_frequency_domain_steady_state() {
     // Issue 10: the time domain matches the frequency domain for sines at 2, 8 and 12 Hz with
-    // every element present, rigid and flexible body, all four compiled-in trains. Input
-    // z_j = a sin(ω(t − τ_j)) = Re(Z_j e^{jωt}), Z_j = −j a e^{−jωτ_j} (τ_j = d_j / 70 m/s),
-    // from static equilibrium; after 15 slowest decay times (transient ≤ e^{-15} ≈ 3e-7) the
-    // amplitude and phase are fitted over the next second (whole periods).
-    // Tolerance from dt: the first-order hold of the sampled sine is exact for the
-    // piecewise-linear input through the samples, whose spectrum is the sine's at ω with weight
-    // sinc²(ωh/2) and its images at ω + kω_s (same phasors Z_j) with weights sin²(ωh/2)/(ωh/2 +
-    // kπ)²; the weights sum to 1, those of the images to 1 − sinc²(ωh/2) ≈ (ωh)²/12. So each
-    // sampled output is off by at most (ωh)²/12 · (|H(ω)| + max_k |H(ω + kω_s)|), the images
-    // far above every mode (ω_s ≥ 2π · 10 kHz), where |H| is its level at ω_s ± ω (e.g. the
-    // wheel load's k_1z + k_1s, the body accelerations' → 0). Limit: 1.5 × that bound
-    // (+ 1e-6 of the group's largest amplitude for the fit and the transient's remainder).
-    // h = 0.1 ms: (ωh)²/12 = 4.7e-6 at 12 Hz. (The Manchester coach's soft primary dampers,
-    // c_1z = 8 kN s/m, put the bush relaxation at k_1s/c_1z ≈ 3750 rad/s: dt_max < 0.1 ms, so it
-    // runs at h = 0.05 ms.)
-    let speed = 70.0;
-    let a = 0.005;
+    // every element present, rigid and flexible body, all four compiled-in trains; also with
+    // ideal dampers beside branches (their impulse term E z_w and the c_1z ż_w wheel load) on an
+    // asymmetric vehicle and on a symmetric one.
     for t in Train::all_builtin() {
         for flex in [false, true] {
-            let v = vehicle(&t.key, ALL, flex);
-            let dt = if dt_max(&v, None) >= 1e-4 { 1e-4 } else { 5e-5 };
-            assert!(v.m_w.is_none(), "the time domain has no m_w term (SPEC §1)");
-            let decay = -1.0 / modes(&v).max_real_part();
-            let k0 = (15.0 * decay / dt).ceil() as usize;
-            let n = (1.0 / dt).round() as usize;
-            let tau = v.wheelset_lags().map(|d| d / speed);
-            for f in [2.0, 8.0, 12.0] {
-                let omega = 2.0 * PI * f;
-                let input = WheelInput::Sine { amplitude_m: [a; 4], freq_hz: f, delay_s: tau };
-                let h = simulate(&v, &input, dt, k0 + n, Start::Equilibrium).unwrap();
-                let z = tau.map(|tj| C::new(0.0, -a) * C::from_polar(1.0, -omega * tj));
-                let r = harmonic_response(&v, f, z);
-                // The first images: ω_s + ω with Z, and ω − ω_s (< 0) as the conjugate of the
-                // response at ω_s − ω to conj(Z).
-                let fs = 1.0 / dt;
-                let (up, down) = (harmonic_response(&v, fs + f, z), harmonic_response(&v, fs - f, z.map(|x| x.conj())));
-                let outputs = |r: &rideopt::response::freq::Harmonic| {
-                    let mut g = vec![r.accel.to_vec(), r.secondary_stroke.to_vec(), r.primary_stroke.to_vec()];
-                    g.push(r.primary_force.to_vec());
-                    if flex {
-                        g.push(r.accel_ends.to_vec());
-                    }
-                    g
-                };
-                let mut cols: Vec<Vec<&Vec<f64>>> = vec![
-                    h.acc.iter().collect(),
-                    h.secondary_stroke.iter().collect(),
-                    h.primary_stroke.iter().collect(),
-                    h.primary_force.iter().collect(),
-                ];
-                if flex {
-                    cols.push(h.acc_ends.iter().collect());
-                }
-                let names =
-                    ["body acceleration", "secondary stroke", "primary stroke", "wheel load", "body-end acceleration"];
-                let (want, up, down) = (outputs(&r), outputs(&up), outputs(&down));
-                let hold = (omega * dt).powi(2) / 12.0;
-                for (g, cols) in cols.iter().enumerate() {
-                    let scale = want[g].iter().map(|w| w.norm()).fold(0.0, f64::max);
-                    assert!(scale > 0.0);
-                    for (i, col) in cols.iter().enumerate() {
-                        let got = phasor(col, k0, n, omega, dt);
-                        let w = want[g][i];
-                        let image = up[g][i].norm().max(down[g][i].norm());
-                        let limit = 1.5 * hold * (w.norm() + image) + 1e-6 * scale;
-                        let err = (got - w).norm();
-                        assert!(
-                            err <= limit,
-                            "{} flex={flex} {f} Hz {} {i}: {got} vs {w} ({err:e} > {limit:e})",
-                            t.key,
-                            names[g]
-                        );
-                    }
-                }
+            steady_state_matches(&vehicle(&t.key, ALL, flex), &format!("{} flex={flex}", t.key));
+        }
+    }
+    let reservoir = ElementOptions { k2s: Some(5e6), k2r: Some(1.5e6), c2r: Some(60e3), ..Default::default() };
+    let mut v = vehicle("thalys", reservoir, true);
+    v.factors.k1z[0] = 1.3;
+    v.factors.c1z[3] = 0.6;
+    v.factors.k2z[1] = 0.8;
+    v.factors.c2z[0] = 1.4;
+    steady_state_matches(&v.validated().unwrap(), "asymmetric thalys, ideal primary dampers");
+    let primary = ElementOptions { k1s: Some(2e7), ..Default::default() };
+    steady_state_matches(&vehicle("ice3", primary, false), "ice3, ideal secondary dampers");
+}
+
+/// The steady state of sine inputs against `harmonic_response` (see the test above). Input
+/// z_j = a sin(ω(t − τ_j)) = Re(Z_j e^{jωt}), Z_j = −j a e^{−jωτ_j} (τ_j = d_j / 70 m/s), from
+/// static equilibrium; after 15 slowest decay times (transient ≤ e^{-15} ≈ 3e-7) the amplitude
+/// and phase are fitted over the next second (whole periods).
+/// Tolerance from dt: the first-order hold of the sampled sine is exact for the piecewise-linear
+/// input through the samples, whose spectrum is the sine's at ω with weight sinc²(ωh/2) and its
+/// images at ω + kω_s (same phasors Z_j) with weights sin²(ωh/2)/(ωh/2 + kπ)²; the weights sum
+/// to 1, those of the images to 1 − sinc²(ωh/2) ≈ (ωh)²/12. So each sampled output is off by at
+/// most (ωh)²/12 · (|H(ω)| + max_k |H(ω + kω_s)|), the images far above every mode (ω_s ≥ 2π ·
+/// 10 kHz), where |H| is its level at ω_s ± ω (e.g. the wheel load's k_1z + k_1s, the body
+/// accelerations' → 0). Limit: 1.5 × that bound (+ 1e-6 of the group's largest amplitude for the
+/// fit and the transient's remainder). h = 0.1 ms: (ωh)²/12 = 4.7e-6 at 12 Hz. (The Manchester
+/// coach's soft primary dampers, c_1z = 8 kN s/m, put the bush relaxation at k_1s/c_1z ≈
+/// 3750 rad/s: dt_max < 0.1 ms, so it runs at h = 0.05 ms.)
+fn steady_state_matches(v: &Vehicle, what: &str) {
+    let speed = 70.0;
+    let a = 0.005;
+    let flex = v.flex.is_some();
+    let dt = if dt_max(v, None) >= 1e-4 { 1e-4 } else { 5e-5 };
+    assert!(v.m_w.is_none(), "the time domain has no m_w term (SPEC §1)");
+    let decay = -1.0 / modes(v).max_real_part();
+    let k0 = (15.0 * decay / dt).ceil() as usize;
+    let n = (1.0 / dt).round() as usize;
+    let tau = v.wheelset_lags().map(|d| d / speed);
+    for f in [2.0, 8.0, 12.0] {
+        let omega = 2.0 * PI * f;
+        let input = WheelInput::Sine { amplitude_m: [a; 4], freq_hz: f, delay_s: tau };
+        let h = simulate(v, &input, dt, k0 + n, Start::Equilibrium).unwrap();
+        let z = tau.map(|tj| C::new(0.0, -a) * C::from_polar(1.0, -omega * tj));
+        let r = harmonic_response(v, f, z);
+        // The first images: ω_s + ω with Z, and ω − ω_s (< 0) as the conjugate of the response
+        // at ω_s − ω to conj(Z).
+        let fs = 1.0 / dt;
+        let (mut up, mut down) = (harmonic_response(v, fs + f, z), harmonic_response(v, fs - f, z.map(|x| x.conj())));
+        // An ideal primary damper's force takes the analytic ż_w (SPEC §1), not the held input:
+        // its images are not in the samples, so that term, jν c_1z Z_j, leaves the image level.
+        if v.elements.k1s.is_none() {
+            let c1 = v.element_values().c1;
+            for j in 0..4 {
+                up.primary_force[j] -= C::new(0.0, 2.0 * PI * (fs + f) * c1[j]) * z[j];
+                down.primary_force[j] -= C::new(0.0, 2.0 * PI * (fs - f) * c1[j]) * z[j].conj();
+            }
+        }
+        let outputs = |r: &rideopt::response::freq::Harmonic| {
+            let mut g = vec![r.accel.to_vec(), r.secondary_stroke.to_vec(), r.primary_stroke.to_vec()];
+            g.push(r.primary_force.to_vec());
+            if flex {
+                g.push(r.accel_ends.to_vec());
+            }
+            g
+        };
+        let mut cols: Vec<Vec<&Vec<f64>>> = vec![
+            h.acc.iter().collect(),
+            h.secondary_stroke.iter().collect(),
+            h.primary_stroke.iter().collect(),
+            h.primary_force.iter().collect(),
+        ];
+        if flex {
+            cols.push(h.acc_ends.iter().collect());
+        }
+        let names = ["body acceleration", "secondary stroke", "primary stroke", "wheel load", "body-end acceleration"];
+        let (want, up, down) = (outputs(&r), outputs(&up), outputs(&down));
+        let hold = (omega * dt).powi(2) / 12.0;
+        for (g, cols) in cols.iter().enumerate() {
+            let scale = want[g].iter().map(|w| w.norm()).fold(0.0, f64::max);
+            assert!(scale > 0.0);
+            for (i, col) in cols.iter().enumerate() {
+                let got = phasor(col, k0, n, omega, dt);
+                let w = want[g][i];
+                let image = up[g][i].norm().max(down[g][i].norm());
+                let limit = 1.5 * hold * (w.norm() + image) + 1e-6 * scale;
+                let err = (got - w).norm();
+                assert!(err <= limit, "{what} {f} Hz {} {i}: {got} vs {w} ({err:e} > {limit:e})", names[g]);
             }
         }
     }
