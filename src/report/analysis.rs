@@ -224,6 +224,9 @@ pub fn modes_text(m: &Modes) -> String {
     for u in &m.undamped {
         let _ = writeln!(s, "  {:<26} {:>8.4} Hz   body share {:>5.3}", u.kind, u.freq_hz, u.body_share);
     }
+    if let Some(note) = m.undamped_note() {
+        let _ = writeln!(s, "  ({note})");
+    }
     let _ = writeln!(s, "Damped modes (eigenvalues of the first-order system):");
     let _ = writeln!(s, "  {:<26} {:>9} {:>11} {:>8}", "mode", "|l|/2pi Hz", "Im l/2pi Hz", "zeta");
     for d in &m.damped {
