@@ -114,11 +114,22 @@ pub fn modes_json(m: &Modes) -> Value {
     let mut v = json!({
         "undamped_hz": m.undamped.iter().map(|u| u.freq_hz).collect::<Vec<_>>(),
         "undamped": m.undamped.iter().map(|u| json!({"kind": u.kind, "freq_hz": u.freq_hz, "body_share": u.body_share})).collect::<Vec<_>>(),
-        "damped": m.damped.iter().map(|d| json!({
-            "kind": d.kind, "freq_hz": d.freq_hz, "damped_freq_hz": d.damped_freq_hz,
-            "damping_ratio": d.damping_ratio, "overdamped": d.overdamped, "body_share": d.body_share,
-        })).collect::<Vec<_>>(),
+        "damped": m.damped.iter().map(|d| {
+            let mut e = json!({
+                "kind": d.kind, "freq_hz": d.freq_hz, "damped_freq_hz": d.damped_freq_hz,
+                "damping_ratio": d.damping_ratio, "overdamped": d.overdamped, "body_share": d.body_share,
+            });
+            // SPEC §10: a root whose energy sits mostly in a series branch names it.
+            if let (Some(b), Value::Object(o)) = (d.branch, &mut e) {
+                o.insert("branch".into(), json!(b));
+            }
+            e
+        }).collect::<Vec<_>>(),
     });
+    // SPEC §10: with suspension elements the undamped table uses the static stiffnesses.
+    if let (Some(note), Value::Object(o)) = (m.undamped_note(), &mut v) {
+        o.insert("undamped_note".into(), json!(note));
+    }
     // SPEC §9: the coupled bending entry of a flexible body (absent for a rigid body).
     if let (Some(d), Value::Object(o)) = (m.damped_bending(), &mut v) {
         o.insert("coupled_bending".into(), json!({"freq_hz": d.freq_hz, "damping_ratio": d.damping_ratio}));
@@ -237,8 +248,11 @@ pub fn modes_text(m: &Modes) -> String {
             d.freq_hz,
             d.damped_freq_hz,
             d.damping_ratio,
-            if d.overdamped { "  (real root, overdamped)" } else { "" }
+            if d.overdamped { "  (real root, overdamped)" } else { "" },
         );
+        if let Some(b) = d.branch {
+            let _ = writeln!(s, "    (energy mostly in the {b})");
+        }
     }
     if let Some(d) = m.damped_bending() {
         let _ =

@@ -46,6 +46,17 @@ fn set_and_file_keys_give_the_same_vehicle_and_are_reported() {
     let text = String::from_utf8_lossy(&o.stdout);
     let line = text.lines().find(|l| l.starts_with("Scenario:")).unwrap();
     assert!(line.ends_with("suspension elements: secondary damper end stiffness k2s 5.000e6 N/m"), "{line}");
+    // SPEC §10: the undamped table keeps the static stiffnesses and says so; the damped table
+    // holds every root of the first-order system: 12 states for the 6 DOF, one more per series
+    // branch (two secondary dampers on bushes, two reservoirs: 16), a real root counted once.
+    assert!(text.contains("static stiffnesses k1z, k2z"), "{text}");
+    assert!(a["modes"]["undamped_note"].as_str().unwrap().contains("static stiffnesses k1z, k2z"));
+    assert!(ideal["modes"].get("undamped_note").is_none(), "no note with ideal dampers");
+    let roots = |j: &Value| -> usize {
+        let d = j["modes"]["damped"].as_array().unwrap();
+        d.iter().map(|m| if m["overdamped"].as_bool().unwrap() { 1 } else { 2 }).sum()
+    };
+    assert_eq!((roots(&ideal), roots(&a)), (12, 16));
 }
 
 #[test]
