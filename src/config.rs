@@ -93,12 +93,16 @@ pub struct VehicleFile {
 #[serde(deny_unknown_fields)]
 pub struct FactorsFile {
     /// Multipliers of k1z per wheelset.
+    #[serde(default, deserialize_with = "crate::util::exact_array")]
     pub k1z: Option<[f64; 4]>,
     /// Multipliers of c1z per wheelset.
+    #[serde(default, deserialize_with = "crate::util::exact_array")]
     pub c1z: Option<[f64; 4]>,
     /// Multipliers of k2z front, rear.
+    #[serde(default, deserialize_with = "crate::util::exact_array")]
     pub k2z: Option<[f64; 2]>,
     /// Multipliers of c2z front, rear.
+    #[serde(default, deserialize_with = "crate::util::exact_array")]
     pub c2z: Option<[f64; 2]>,
 }
 
@@ -107,12 +111,16 @@ pub struct FactorsFile {
 #[serde(deny_unknown_fields)]
 pub struct BoundsFile {
     /// [N/m]
+    #[serde(default, deserialize_with = "crate::util::exact_array")]
     pub k1z: Option<[f64; 2]>,
     /// [N s/m]
+    #[serde(default, deserialize_with = "crate::util::exact_array")]
     pub c1z: Option<[f64; 2]>,
     /// [N/m]
+    #[serde(default, deserialize_with = "crate::util::exact_array")]
     pub k2z: Option<[f64; 2]>,
     /// [N s/m]
+    #[serde(default, deserialize_with = "crate::util::exact_array")]
     pub c2z: Option<[f64; 2]>,
     /// [N s/m] (air-spring orifice damping, SPEC §10)
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -451,7 +459,7 @@ impl TrainFile {
     /// Validates into a [`Train`]: every physical parameter finite and > 0.
     pub fn validate(&self) -> Result<Train> {
         let v = &self.vehicle;
-        let speed_kmh = require_positive("service_speed_kmh", self.service_speed_kmh)?;
+        let speed_kmh = crate::limits::speed_kmh("service_speed_kmh", self.service_speed_kmh)?;
         let spacing = require_positive("vehicle.bogie_spacing_m", v.bogie_spacing_m)?;
         let wheelbase = require_positive("vehicle.wheelbase_m", v.wheelbase_m)?;
         for (name, x) in [
@@ -486,7 +494,7 @@ impl TrainFile {
             ];
             for (name, xs) in lists {
                 for (i, x) in xs.iter().enumerate() {
-                    require_positive(&format!("element_factors.{name}[{i}]"), *x)?;
+                    crate::limits::element_factor(&format!("element_factors.{name}[{i}]"), *x)?;
                 }
             }
             if let Some(x) = f.k1z {

@@ -19,6 +19,8 @@
 //! * [`sweep`]: plans (grid, Latin hypercube, Sobol), rows, resume and shard logic.
 //! * [`report`]: text, JSON, CSV and SVG writers.
 //! * [`rng`]: the one seeded generator (SplitMix64); [`util`]: small shared helpers.
+//! * [`limits`]: the documented input ranges; [`budget`]: memory and disk estimates of a run
+//!   from its inputs, so the command line can refuse an oversized run before any work.
 //!
 //! The library does no I/O: it takes values and returns values; writers take any `io::Write`.
 #![warn(missing_docs)]
@@ -27,11 +29,13 @@
 // Units are written in brackets in doc comments (`/// [m/s²]`), not links.
 #![allow(rustdoc::broken_intra_doc_links)]
 
+pub mod budget;
 pub mod comfort;
 pub mod config;
 pub mod error;
 pub mod evaluate;
 pub mod excitation;
+pub mod limits;
 pub mod model;
 pub mod optimize;
 pub mod report;

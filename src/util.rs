@@ -1,6 +1,6 @@
 //! Small helpers that several layers share: the tool version recorded in every output, rounding
-//! to significant digits for printing, the 1-based line of a TOML parse error and the UTC
-//! time stamp of default folder names.
+//! to significant digits for printing, the 1-based line of a TOML parse error, the UTC
+//! time stamp of default folder names and the reader of fixed-length TOML arrays.
 
 /// The tool name and version recorded in every output: `rideopt <version>`.
 pub fn tool_version() -> String {
@@ -14,7 +14,26 @@ pub fn round_sig(x: f64, digits: i32) -> f64 {
         return x;
     }
     let p = 10f64.powi(digits - 1 - x.abs().log10().floor() as i32);
-    (x * p).round() / p
+    let r = (x * p).round() / p;
+    // Near the ends of the f64 range the scale overflows: the value is then returned as is.
+    if r.is_finite() && p.is_finite() && p > 0.0 {
+        r
+    } else {
+        x
+    }
+}
+
+/// Reads an optional array of exactly `N` numbers (serde's fixed-size arrays would silently
+/// ignore extra elements in TOML): `[20e3, 40e3, 80e3]` for a pair is refused with both
+/// lengths, at the array's line.
+pub fn exact_array<'de, D, const N: usize>(d: D) -> std::result::Result<Option<[f64; N]>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    use serde::Deserialize;
+    let v = Vec::<f64>::deserialize(d)?;
+    let n = v.len();
+    v.try_into().map(Some).map_err(|_| serde::de::Error::custom(format!("{n} values given, exactly {N} expected")))
 }
 
 /// The 1-based line in `text` of the byte offset where a TOML error starts (line 1 when the
@@ -55,6 +74,9 @@ mod tests {
         assert_eq!(round_sig(299.99999999999994, 12).to_bits(), 300.0f64.to_bits());
         assert_eq!(round_sig(0.0012345, 2).to_bits(), 0.0012f64.to_bits());
         assert!(round_sig(f64::NAN, 3).is_nan());
+        // The scale 10^311 of a tiny value overflows: the value itself, not NaN.
+        assert_eq!(round_sig(1e-300, 12).to_bits(), 1e-300f64.to_bits());
+        assert_eq!(round_sig(5e-324, 12).to_bits(), 5e-324f64.to_bits());
     }
 
     #[test]

@@ -1,8 +1,9 @@
 //! `rideopt analyze` (one train, one scenario, frequency domain) and `rideopt trains`: the
 //! arguments, the library calls and the output; the texts come from `report::analysis`.
 
-use super::{write_atomic, FlexArgs, ScenarioArgs, TrainArgs};
-use anyhow::Context;
+use super::output::{out, outln, write_file};
+use super::{FlexArgs, ScenarioArgs, TrainArgs};
+use anyhow::{bail, Context};
 use clap::Args;
 use rideopt::config::Train;
 use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
@@ -46,18 +47,24 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
     let sc = scenario_for(&train, &args.scenario, 0.5, 2.0)?;
     let design = train.baseline();
     let e = evaluate(&design, &sc);
+    if let Some((name, x)) = e.first_non_finite() {
+        bail!(
+            "the {name} of train {} is {x}: not finite; an input (vehicle parameter, speed or track spectrum) lies beyond the model's numerical range",
+            train.key
+        );
+    }
     let m = modes(&train.vehicle);
     if let Some(path) = &args.psd_csv {
         let mut buf = Vec::new();
         write_psd_csv(&mut buf, &train.vehicle, &sc, 400).context("formatting the PSD table")?;
-        write_atomic(path, &buf)?;
+        write_file(path, &buf)?;
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&analysis_json(&train, &sc, &design, &e, &m))?);
+        outln!("{}", serde_json::to_string_pretty(&analysis_json(&train, &sc, &design, &e, &m))?)?;
     } else {
-        print!("{}", analysis_text(&train, &sc, &design, &e, &m));
+        out!("{}", analysis_text(&train, &sc, &design, &e, &m))?;
         if let Some(path) = &args.psd_csv {
-            println!("spectra written to {}", path.display());
+            outln!("spectra written to {}", path.display())?;
         }
     }
     Ok(())
@@ -65,6 +72,5 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
 
 /// Runs `rideopt trains`.
 pub fn run_trains() -> anyhow::Result<()> {
-    print!("{}", trains_text(&Train::all_builtin()));
-    Ok(())
+    out!("{}", trains_text(&Train::all_builtin()))
 }

@@ -1,12 +1,18 @@
 //! The command line: the only place that touches files, the terminal, clap, indicatif and exit
 //! codes. Each subcommand lives in its own file; this one holds the argument types they share
-//! (train selection, scenario flags), the progress-bar factory and the results-folder helper.
+//! (train selection, scenario flags), the progress-bar factory and the exit codes; `output`
+//! holds the one way every command writes files, folders, stdout and stderr, `budget` the
+//! resource limits.
 
 pub mod analyze;
+pub mod budget;
 pub mod optimize;
+pub mod output;
 pub mod simulate;
 pub mod sweep;
 pub mod table;
+
+use output::errln;
 
 use anyhow::{bail, Context};
 use clap::{Args, Parser, Subcommand};
@@ -104,8 +110,8 @@ impl ScenarioArgs {
     pub fn speed(&self, train: &Train) -> anyhow::Result<f64> {
         match self.speed_kmh {
             None => Ok(train.service_speed),
-            Some(v) if v.is_finite() && v > 0.0 => Ok(v / 3.6),
-            Some(v) => bail!("--speed-kmh = {v} is not allowed: a finite speed > 0 km/h"),
+            Some(v) if v.is_finite() && v > 0.0 => Ok(rideopt::limits::speed_kmh("--speed-kmh", v)? / 3.6),
+            Some(v) => bail!("--speed-kmh = {} is not allowed: a finite speed > 0 km/h", rideopt::limits::num(v)),
         }
     }
 
@@ -157,7 +163,7 @@ impl FlexArgs {
             trains.iter().map(|t| o.apply(&t.with_settings(&sets)?)).collect::<rideopt::error::Result<Vec<_>>>()?;
         for t in &trains {
             for n in &t.notes {
-                eprintln!("{n}");
+                errln!("{n}");
             }
         }
         Ok(trains)
@@ -182,9 +188,36 @@ pub fn track_spectrum(name: &str) -> anyhow::Result<TrackSpectrum> {
     Ok(TrackSpectrum::named(name)?)
 }
 
-/// Reads a text file with the file name in the error.
+/// Reads a text file with the file name in the error; a leading byte-order mark is dropped.
 pub fn read_file(path: &Path) -> anyhow::Result<String> {
-    std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_string(),
+        None => text,
+    })
+}
+
+/// Refuses a repeated entry in a list flag (`--speeds-kmh 200,200`, `--trains thalys,thalys`).
+pub fn refuse_repeats<T: PartialEq + std::fmt::Display>(flag: &str, list: &[T]) -> anyhow::Result<()> {
+    for (i, x) in list.iter().enumerate() {
+        if list[..i].contains(x) {
+            bail!("{flag} lists {x} twice: each entry once");
+        }
+    }
+    Ok(())
+}
+
+/// A progress spinner for a long single run without countable steps (a simulation): the phase
+/// and the elapsed time, hidden like [`progress_bar`].
+pub fn spinner(quiet: bool, what: &str) -> ProgressBar {
+    let pb = ProgressBar::new_spinner();
+    if quiet || !std::io::stderr().is_terminal() {
+        pb.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    pb.set_style(ProgressStyle::with_template("{spinner} {msg} {elapsed}").expect("static template"));
+    pb.set_message(what.to_string());
+    pb.enable_steady_tick(std::time::Duration::from_millis(200));
+    pb
 }
 
 /// The one progress-bar factory: hidden when stderr is not a terminal or with `--quiet`.
@@ -203,28 +236,6 @@ pub fn progress_bar(len: u64, quiet: bool, what: &str) -> ProgressBar {
     );
     pb.set_message(what.to_string());
     pb
-}
-
-/// Creates a new results folder (never overwriting an existing non-empty one) and checks it is
-/// writable, before any computing.
-pub fn create_out_dir(dir: &Path) -> anyhow::Result<PathBuf> {
-    if dir.exists() && std::fs::read_dir(dir).map(|mut d| d.next().is_some()).unwrap_or(false) {
-        bail!("output folder {} exists and is not empty; choose another --out", dir.display());
-    }
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
-    let probe = dir.join(".write-test");
-    std::fs::write(&probe, b"").with_context(|| format!("output folder {} is not writable", dir.display()))?;
-    std::fs::remove_file(&probe).ok();
-    Ok(dir.to_path_buf())
-}
-
-/// Writes a file atomically (temporary name, then rename), so no partial file is ever
-/// presented as complete.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let tmp = path.with_extension("partial");
-    std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
 }
 
 /// A timestamp for folder names, `YYYYmmdd-HHMMSS` (UTC, now).
@@ -259,7 +270,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     }
 }
 
-/// Entry point used by `main`: parse, run, print errors as one chain, exit code 2 on error.
+/// Entry point used by `main`: parse, run, print errors as one chain, exit code 2 on error
+/// (141, quietly, when stdout is a closed pipe).
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     // RIDEOPT_KERNEL forces a SIMD kernel variant (rideopt::response::simd).
@@ -268,20 +280,17 @@ pub fn main() -> ExitCode {
             Ok(k) => {
                 let ran = rideopt::response::simd::set_kernel(k);
                 if !k.is_supported() {
-                    eprintln!("warning: RIDEOPT_KERNEL={v} is not supported by this CPU; using {}", ran.name());
+                    errln!("warning: RIDEOPT_KERNEL={v} is not supported by this CPU; using {}", ran.name());
                 }
             }
             Err(e) => {
-                eprintln!("error: RIDEOPT_KERNEL: {e}");
+                errln!("error: RIDEOPT_KERNEL: {e}");
                 return ExitCode::from(2);
             }
         }
     }
-    match run(cli) {
+    match run(cli).and_then(|code| output::flush_stdout().map(|()| code)) {
         Ok(code) => code,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(2)
-        }
+        Err(e) => output::exit_code(&e),
     }
 }

@@ -4,7 +4,9 @@
 //! a rayon pool of `--jobs` threads, prints the report (or `--json`) and writes the results
 //! folder atomically.
 
-use super::{create_out_dir, progress_bar, timestamp, track_spectrum, write_atomic, FlexArgs, ScenarioArgs, TrainArgs};
+use super::budget::BudgetArgs;
+use super::output::{out, OutDir};
+use super::{progress_bar, refuse_repeats, timestamp, track_spectrum, FlexArgs, ScenarioArgs, TrainArgs};
 use anyhow::{bail, Context};
 use clap::Args;
 use rayon::prelude::*;
@@ -96,6 +98,8 @@ pub struct OptimizeArgs {
     /// Seed of the time-domain input (random input, synthetic track).
     #[arg(long, default_value_t = 0)]
     input_seed: u64,
+    #[command(flatten)]
+    budget: BudgetArgs,
 }
 
 /// Everything checked from the flags before any computing.
@@ -129,18 +133,17 @@ fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
     let trains = args.flex.apply(args.train.load()?)?;
     let band = args.scenario.band()?;
     let tracks = match &args.tracks {
-        Some(list) => list.iter().map(|t| track_spectrum(t.trim())).collect::<anyhow::Result<Vec<_>>>()?,
+        Some(list) => {
+            refuse_repeats("--tracks", &list.iter().map(|t| t.trim()).collect::<Vec<_>>())?;
+            list.iter().map(|t| track_spectrum(t.trim())).collect::<anyhow::Result<Vec<_>>>()?
+        }
         None => vec![args.scenario.spectrum()?],
     };
     for t in &tracks {
         t.check_band(&band).with_context(|| format!("track {}", t.name()))?;
     }
     if let Some(list) = &args.speeds_kmh {
-        for v in list {
-            if !(v.is_finite() && *v > 0.0) {
-                bail!("--speeds-kmh contains {v}: every speed must be a finite number > 0 km/h");
-            }
-        }
+        check_speeds(list)?;
     }
     // The excited band must reach the objective's band at every condition.
     for t in &trains {
@@ -180,6 +183,49 @@ fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
     })
 }
 
+/// Checks a `--speeds-kmh` list: each speed finite, > 0, in the documented range, once.
+pub fn check_speeds(list: &[f64]) -> anyhow::Result<()> {
+    for &v in list {
+        if !(v.is_finite() && v > 0.0) {
+            bail!("--speeds-kmh contains {}: every speed must be a finite number > 0 km/h", rideopt::limits::num(v));
+        }
+        rideopt::limits::speed_kmh("--speeds-kmh", v)?;
+    }
+    refuse_repeats("--speeds-kmh", list)
+}
+
+/// The up-front estimate of the whole run (every train's starts, histories and files; the
+/// time-domain inputs and one history per worker thread), checked against the limits.
+fn check_budget(args: &OptimizeArgs, plan: &Plan) -> anyhow::Result<()> {
+    let dims = plan.vars.len();
+    let constrained = !plan.constraints.is_empty();
+    let mut e = rideopt::budget::optimisation(plan.trains.len(), dims, &plan.options, constrained, true);
+    if let Some((kind, duration)) = &plan.time {
+        let threads = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        for train in &plan.trains {
+            let input = time_input(kind, train, args, plan)?;
+            let t = rideopt::budget::time_objective(&train.vehicle, &input, *duration, args.dt, threads);
+            e.memory = e.memory.saturating_add(t.memory);
+            e.basis = format!("{}; {}", e.basis, t.basis);
+        }
+    }
+    args.budget.check(&e, "this optimisation")
+}
+
+/// The time-domain input of `--input KIND` for one train (its first operating condition).
+fn time_input(kind: &str, train: &Train, args: &OptimizeArgs, plan: &Plan) -> anyhow::Result<TimeInput> {
+    Ok(match kind {
+        "sine" => TimeInput::Sine,
+        "random" => TimeInput::Random,
+        _ => TimeInput::Track {
+            speed: speeds_of(train, &args.scenario, plan.speeds_kmh.as_deref())?[0],
+            spectrum: plan.tracks[0].clone(),
+            band: args.scenario.band()?,
+            bins: 4096,
+        },
+    })
+}
+
 /// The speeds [m/s] of the conditions for one train.
 fn speeds_of(train: &Train, sc: &ScenarioArgs, list: Option<&[f64]>) -> anyhow::Result<Vec<f64>> {
     Ok(match list {
@@ -196,39 +242,34 @@ pub fn space_for(train: &Train, vars: &[Var], bounds: Option<&[f64]>) -> anyhow:
     }
 }
 
-/// A folder name that does not exist yet: `base`, else `base-2`, `base-3`, …
-fn fresh_dir(base: PathBuf) -> PathBuf {
-    if !base.exists() {
-        return base;
-    }
-    (2..).map(|i| PathBuf::from(format!("{}-{i}", base.display()))).find(|p| !p.exists()).expect("an unused name")
-}
-
 /// Runs the optimisation.
 pub fn run(args: &OptimizeArgs) -> anyhow::Result<()> {
     let plan = plan(args)?;
+    check_budget(args, &plan)?;
     let multi = plan.trains.len() > 1;
-    // The results folder is created and checked writable before any computing.
-    let out_dir = match &args.out {
-        Some(d) => d.clone(),
-        None => {
-            let who = if multi { "all".to_string() } else { plan.trains[0].key.clone() };
-            fresh_dir(Path::new("results").join(format!("{who}-{}-{}", plan.objective.label(), timestamp())))
+    // The results folder is created and locked before any computing.
+    let out = OutDir::open(args.out.as_deref(), || {
+        let who = if multi { "all".to_string() } else { plan.trains[0].key.clone() };
+        Path::new("results").join(format!("{who}-{}-{}", plan.objective.label(), timestamp()))
+    })?;
+    match compute_and_write(args, &plan, &out) {
+        Ok(terminal) => {
+            out.finish()?;
+            out!("{terminal}")
         }
-    };
-    let out_dir = create_out_dir(&out_dir)?;
-    let outcome = compute_and_write(args, &plan, &out_dir);
-    if outcome.is_err() {
-        // Leave no empty results folder behind for a run that failed (remove_dir only removes
-        // an empty folder, so nothing written is ever deleted).
-        let _ = std::fs::remove_dir(&out_dir);
+        Err(e) => {
+            // A run that failed leaves no empty results folder behind (nothing written is ever
+            // deleted; a folder with files stays, marked incomplete).
+            out.abandon();
+            Err(e)
+        }
     }
-    outcome
 }
 
-fn compute_and_write(args: &OptimizeArgs, plan: &Plan, out_dir: &Path) -> anyhow::Result<()> {
+/// Computes every train, writes the results folder and returns what the terminal shows.
+fn compute_and_write(args: &OptimizeArgs, plan: &Plan, out: &OutDir) -> anyhow::Result<String> {
     let multi = plan.trains.len() > 1;
-    let out_dir = out_dir.to_path_buf();
+    let out_dir = out.path().to_path_buf();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.jobs.unwrap_or(0))
         .build()
@@ -260,11 +301,7 @@ fn compute_and_write(args: &OptimizeArgs, plan: &Plan, out_dir: &Path) -> anyhow
         let mut problem = Problem::new(space, plan.objective, plan.point, scenarios, plan.aggregate)
             .with_context(|| format!("train {}", train.key))?;
         if let Some((kind, duration)) = &plan.time {
-            let input = match kind.as_str() {
-                "sine" => TimeInput::Sine,
-                "random" => TimeInput::Random,
-                _ => TimeInput::Track { speed: specs[0].speed, spectrum: specs[0].spectrum.clone(), band, bins: 4096 },
-            };
+            let input = time_input(kind, train, args, plan)?;
             let ts = TimeScenario::prepare(&train.vehicle, input, *duration, args.dt, args.input_seed)
                 .with_context(|| format!("time-domain scenario of train {}", train.key))?;
             problem = problem.with_time_domain(ts).with_context(|| format!("train {}", train.key))?;
@@ -274,10 +311,12 @@ fn compute_and_write(args: &OptimizeArgs, plan: &Plan, out_dir: &Path) -> anyhow
         let problem = problem
             .with_constraints(plan.constraints.clone())
             .with_context(|| format!("constraints of train {}", train.key))?;
+        problem.check_finite(&problem.space.baseline, "baseline").with_context(|| format!("train {}", train.key))?;
         let pb = progress_bar(plan.options.starts as u64, args.quiet || args.json, &train.key);
         let result =
             pool.install(|| optimize::optimize(&problem, &plan.options, &|done, _| pb.set_position(done as u64)));
         pb.finish_and_clear();
+        problem.check_finite(&result.optimum, "optimum").with_context(|| format!("train {}", train.key))?;
         problems.push(problem);
         results.push(result);
     }
@@ -290,35 +329,35 @@ fn compute_and_write(args: &OptimizeArgs, plan: &Plan, out_dir: &Path) -> anyhow
     // Files.
     let mut summaries = Vec::new();
     for run in &runs {
-        let dir = if multi { out_dir.join(&run.train.key) } else { out_dir.clone() };
-        std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        let dir = if multi { PathBuf::from(&run.train.key) } else { PathBuf::new() };
         let summary = rep::summary_json(run);
-        write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
-        write_atomic(&dir.join("summary.md"), rep::summary_md(run).as_bytes())?;
+        out.write(dir.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
+        out.write(dir.join("summary.md"), rep::summary_md(run).as_bytes())?;
         let mut csv = Vec::new();
         rep::write_convergence_csv(&mut csv, run.result).context("formatting convergence.csv")?;
-        write_atomic(&dir.join("convergence.csv"), &csv)?;
-        write_atomic(&dir.join("resolved-config.toml"), rep::resolved_config_toml(run)?.as_bytes())?;
-        write_atomic(&dir.join("psd.svg"), rep::psd_svg(run.problem, run.result)?.as_bytes())?;
-        write_atomic(&dir.join("convergence.svg"), rep::convergence_svg(run.problem, run.result)?.as_bytes())?;
+        out.write(dir.join("convergence.csv"), &csv)?;
+        out.write(dir.join("resolved-config.toml"), rep::resolved_config_toml(run)?.as_bytes())?;
+        out.write(dir.join("psd.svg"), rep::psd_svg(run.problem, run.result)?.as_bytes())?;
+        out.write(dir.join("convergence.svg"), rep::convergence_svg(run.problem, run.result)?.as_bytes())?;
         summaries.push(summary);
     }
     if multi {
-        write_atomic(&out_dir.join("summary.json"), serde_json::to_string_pretty(&summaries)?.as_bytes())?;
-        write_atomic(&out_dir.join("summary.md"), rep::comparison_md(&runs).as_bytes())?;
+        out.write("summary.json", serde_json::to_string_pretty(&summaries)?.as_bytes())?;
+        out.write("summary.md", rep::comparison_md(&runs).as_bytes())?;
     }
     // Terminal.
+    let mut terminal = String::new();
     if args.json {
         let v = if multi { serde_json::Value::Array(summaries) } else { summaries.remove(0) };
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        terminal.push_str(&format!("{}\n", serde_json::to_string_pretty(&v)?));
     } else {
         for run in &runs {
-            println!("{}", rep::summary_text(run));
+            terminal.push_str(&format!("{}\n", rep::summary_text(run)));
         }
         if multi {
-            println!("{}", rep::comparison_text(&runs));
+            terminal.push_str(&format!("{}\n", rep::comparison_text(&runs)));
         }
-        println!("Results written to {}", out_dir.display());
+        terminal.push_str(&format!("Results written to {}\n", out_dir.display()));
     }
-    Ok(())
+    Ok(terminal)
 }

@@ -3,7 +3,9 @@
 //! synthetic track, measured profile), and the seed paper's experiment in `results/seed-paper/`.
 //! The texts, JSON values and plots come from `report::simulate` and `report::reproduce`.
 
-use super::{create_out_dir, read_file, timestamp, write_atomic, FlexArgs, ScenarioArgs, TrainArgs};
+use super::budget::BudgetArgs;
+use super::output::{errln, out, outln, OutDir};
+use super::{read_file, spinner, timestamp, FlexArgs, ScenarioArgs, TrainArgs};
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use rideopt::comfort::time_domain::{step_metrics, TimeIndexer};
@@ -16,7 +18,7 @@ use rideopt::report::simulate::{indices_json, plots, summary, RunInfo};
 use rideopt::response::discretise::{check_dt, step_count};
 use rideopt::response::history::History;
 use rideopt::response::runs::{profile_duration, profile_run, seed_run, track_run, TrackRun};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Arguments of `rideopt simulate`.
 #[derive(Debug, Args)]
@@ -45,6 +47,8 @@ pub struct SimulateArgs {
     /// Output folder (default results/simulate-TRAIN-INPUT-TIMESTAMP).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    budget: BudgetArgs,
 }
 
 /// Arguments of `rideopt reproduce`.
@@ -102,16 +106,14 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<()> {
             timestamp()
         ))
     };
-    let (history, info, out, step_final) = match kind {
+    // Every flag is checked and the run estimated before the folder: a run that would not
+    // fit is refused.
+    let run = match kind {
         InputKind::Seed(signal) => {
             let duration = args.duration.unwrap_or(SEED_DURATION_S);
             WheelInput::seed(signal).check_grid(dt, 1).context("--dt")?;
             step_count(duration, dt).context("--duration / --dt")?;
-            let out = args.out.clone().unwrap_or_else(out_default);
-            create_out_dir(&out)?;
-            let h = seed_run(v, signal, dt, duration)?;
-            let step_final = matches!(signal, SeedSignal::Step).then_some(SEED_AMPLITUDE_M / 2.0);
-            (h, RunInfo::seed(signal, duration), out, step_final)
+            Run::Seed(signal, duration)
         }
         InputKind::Track => {
             let speed = args.scenario.speed(&train)?;
@@ -123,28 +125,15 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<()> {
             check_dt(v, dt, Some((band.min_m, speed))).context("--dt")?;
             if let Some(max) = spectrum.max_speed_kmh() {
                 if speed * 3.6 > max {
-                    eprintln!(
+                    errln!(
                         "warning: {} is defined up to {max} km/h; running at {:.1} km/h",
                         spectrum.name(),
                         speed * 3.6
                     );
                 }
             }
-            let out = args.out.clone().unwrap_or_else(out_default);
-            create_out_dir(&out)?;
-            let run = TrackRun {
-                speed,
-                spectrum: spectrum.clone(),
-                band,
-                dt,
-                duration,
-                seed: args.seed,
-                bins: MIN_SYNTHESIS_BINS,
-            };
-            let h = track_run(v, &run)?;
-            let run_in = h.eval_start as f64 * dt;
-            let info = RunInfo::track(spectrum.name(), band, MIN_SYNTHESIS_BINS, args.seed, speed, run_in, duration);
-            (h, info, out, None)
+            let bins = MIN_SYNTHESIS_BINS;
+            Run::Track(TrackRun { speed, spectrum, band, dt, duration, seed: args.seed, bins })
         }
         InputKind::Profile(path) => {
             let speed = args.scenario.speed(&train)?;
@@ -155,53 +144,118 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<()> {
                 Some(d) => d,
                 None => profile_duration(v, &profile, speed, dt).with_context(|| path.display().to_string())?,
             };
-            let h = profile_run(v, &profile, speed, band.min_m, dt, duration)
-                .with_context(|| format!("profile {}", path.display()))?;
-            let out = args.out.clone().unwrap_or_else(out_default);
-            create_out_dir(&out)?;
-            let run_in = h.eval_start as f64 * dt;
-            (h, RunInfo::profile(path.display().to_string(), band, speed, run_in, duration), out, None)
+            step_count(duration, dt).context("--duration / --dt")?;
+            Run::Profile { path, profile, speed, band, duration }
         }
     };
-    finish(&train, &history, &info, &indexer, &out, step_final)
+    let estimate = match &run {
+        Run::Seed(_, duration) => rideopt::budget::seed_run(v, dt, *duration),
+        Run::Track(r) => rideopt::budget::track_run(v, r),
+        Run::Profile { profile, duration, .. } => rideopt::budget::profile_run(v, dt, *duration, profile.points()),
+    };
+    args.budget.check(&estimate, "this simulation")?;
+    let out = OutDir::open(args.out.as_deref(), out_default)?;
+    let pb = spinner(false, &format!("simulating {}", estimate.basis));
+    let written = run.history(v, dt).and_then(|(h, info, step_final)| {
+        pb.set_message("writing history.csv, indices.json and plots");
+        finish(&train, &h, &info, &indexer, &out, step_final)
+    });
+    pb.finish_and_clear();
+    match written {
+        Ok(text) => {
+            let dir = out.path().display().to_string();
+            out.finish()?;
+            out!("{text}")?;
+            outln!("wrote {dir}")
+        }
+        Err(e) => {
+            out.abandon();
+            Err(e)
+        }
+    }
 }
 
+/// One checked simulation, before it runs.
+enum Run {
+    Seed(SeedSignal, f64),
+    Track(TrackRun),
+    Profile {
+        path: PathBuf,
+        profile: Profile,
+        speed: f64,
+        band: rideopt::excitation::spectrum::WavelengthBand,
+        duration: f64,
+    },
+}
+
+impl Run {
+    /// Runs it: the history, the run's description and the step's final value (step input).
+    fn history(&self, v: &rideopt::model::Vehicle, dt: f64) -> anyhow::Result<(History, RunInfo, Option<f64>)> {
+        Ok(match self {
+            Run::Seed(signal, duration) => {
+                let h = seed_run(v, *signal, dt, *duration)?;
+                let step_final = matches!(signal, SeedSignal::Step).then_some(SEED_AMPLITUDE_M / 2.0);
+                (h, RunInfo::seed(*signal, *duration), step_final)
+            }
+            Run::Track(run) => {
+                let h = track_run(v, run)?;
+                let run_in = h.eval_start as f64 * dt;
+                let info =
+                    RunInfo::track(run.spectrum.name(), run.band, run.bins, run.seed, run.speed, run_in, run.duration);
+                (h, info, None)
+            }
+            Run::Profile { path, profile, speed, band, duration } => {
+                let h = profile_run(v, profile, *speed, band.min_m, dt, *duration)
+                    .with_context(|| format!("profile {}", path.display()))?;
+                let run_in = h.eval_start as f64 * dt;
+                (h, RunInfo::profile(path.display().to_string(), *band, *speed, run_in, *duration), None)
+            }
+        })
+    }
+}
+
+/// The indices (checked finite), the files of one run, and the summary to print.
 fn finish(
     train: &Train,
     h: &History,
     info: &RunInfo,
     indexer: &TimeIndexer,
-    out: &Path,
+    out: &OutDir,
     step_final: Option<f64>,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<String> {
     let ix = indexer.indices(h)?;
-    let step = step_final.map(|f| step_metrics(&h.zc[h.eval_start..], h.dt, f));
-    let mut csv = Vec::with_capacity(h.len() * 260);
-    h.write_csv(&mut csv).context("history.csv")?;
-    write_atomic(&out.join("history.csv"), &csv)?;
-    let doc = indices_json(train, h, info, &ix, step.as_ref());
-    write_atomic(&out.join("indices.json"), serde_json::to_string_pretty(&doc)?.as_bytes())?;
-    for (name, svg) in plots(h)? {
-        write_atomic(&out.join(name), svg.as_bytes())?;
+    if let Some((name, x)) = ix.first_non_finite() {
+        bail!(
+            "the {name} of train {} is {x}: not finite; an input (vehicle parameter, speed or track spectrum) lies beyond the model's numerical range",
+            train.key
+        );
     }
-    print!("{}", summary(train, info, &ix, step.as_ref()));
-    println!("wrote {}", out.display());
-    Ok(())
+    let step = step_final.map(|f| step_metrics(&h.zc[h.eval_start..], h.dt, f));
+    let mut csv = Vec::new();
+    let cap = h.len().saturating_mul(24 * (h.columns().len() + h.extra_column_names().len() + 1));
+    csv.try_reserve(cap).map_err(|_| anyhow::anyhow!("cannot allocate {cap} bytes for history.csv"))?;
+    h.write_csv(&mut csv).context("history.csv")?;
+    out.write("history.csv", &csv)?;
+    let doc = indices_json(train, h, info, &ix, step.as_ref());
+    out.write("indices.json", serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    for (name, svg) in plots(h)? {
+        out.write(name, svg.as_bytes())?;
+    }
+    Ok(summary(train, info, &ix, step.as_ref()))
 }
 
 /// Runs `rideopt reproduce`.
 pub fn run_reproduce(args: &ReproduceArgs) -> anyhow::Result<()> {
-    let out = &args.out;
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create output folder {}", out.display()))?;
+    let out = OutDir::reuse(&args.out)?;
     let (results, freq) = rideopt::report::reproduce::run()?;
-    write_atomic(&out.join("reproduce.json"), serde_json::to_string_pretty(&records_json(&results))?.as_bytes())?;
-    write_atomic(&out.join("frequency_domain.json"), serde_json::to_string_pretty(&frequency_json(&freq))?.as_bytes())?;
+    out.write("reproduce.json", serde_json::to_string_pretty(&records_json(&results))?.as_bytes())?;
+    out.write("frequency_domain.json", serde_json::to_string_pretty(&frequency_json(&freq))?.as_bytes())?;
     for (name, svg) in figures(&results)? {
-        write_atomic(&out.join(name), svg.as_bytes())?;
+        out.write(name, svg.as_bytes())?;
     }
     let report = report_markdown(&results, &freq);
-    write_atomic(&out.join("report.md"), report.as_bytes())?;
-    print!("{report}");
-    println!("\nwrote {}", out.display());
-    Ok(())
+    out.write("report.md", report.as_bytes())?;
+    out.finish()?;
+    out!("{report}")?;
+    outln!("\nwrote {}", args.out.display())
 }

@@ -7,7 +7,9 @@
 //! in-flight batch is finished and written, then the command says how to resume and returns
 //! [`SweepOutcome::Interrupted`]), shows the progress bar and writes the post-processing files.
 
-use super::{progress_bar, read_file, write_atomic};
+use super::budget::BudgetArgs;
+use super::output::{self, errln, write_file};
+use super::{progress_bar, read_file};
 use anyhow::{bail, Context};
 use clap::Args;
 use rideopt::config::Train;
@@ -47,6 +49,8 @@ pub struct SweepArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub budget: BudgetArgs,
 }
 
 /// Arguments of `rideopt merge`.
@@ -60,10 +64,15 @@ pub struct MergeArgs {
     pub out: Option<PathBuf>,
 }
 
-/// Resolves plan entries that are files, relative to the plan's folder.
+/// Reads and validates a plan; entries that are files resolve relative to the plan's folder.
 fn load_plan(path: &Path) -> anyhow::Result<(Plan, String)> {
     let text = read_file(path)?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    Ok((parse_plan(&text, path, base)?, text))
+}
+
+/// Validates plan `text` (read from `path`); entries that are files resolve relative to `base`.
+fn parse_plan(text: &str, path: &Path, base: PathBuf) -> anyhow::Result<Plan> {
     let locate = move |name: &str| -> PathBuf {
         let p = PathBuf::from(name);
         if p.is_absolute() || p.exists() {
@@ -73,9 +82,7 @@ fn load_plan(path: &Path) -> anyhow::Result<(Plan, String)> {
         }
     };
     let locate2 = locate.clone();
-    let read = |p: &Path| {
-        std::fs::read_to_string(p).map_err(|e| rideopt::Error::Unsupported(format!("cannot read {}: {e}", p.display())))
-    };
+    let read = |p: &Path| read_file(p).map_err(|e| rideopt::Error::Unsupported(format!("{e:#}")));
     let train = move |name: &str| -> rideopt::Result<Train> {
         let p = locate(name);
         Train::from_toml_str(&read(&p)?, &p.display().to_string())
@@ -84,9 +91,8 @@ fn load_plan(path: &Path) -> anyhow::Result<(Plan, String)> {
         let p = locate2(name);
         TrackSpectrum::from_csv_str(&read(&p)?, &p.display().to_string())
     };
-    let plan = Plan::from_toml_str_with(&text, &path.display().to_string(), &Resolver { train: &train, track: &track })
-        .with_context(|| format!("plan {}", path.display()))?;
-    Ok((plan, text))
+    Plan::from_toml_str_with(text, &path.display().to_string(), &Resolver { train: &train, track: &track })
+        .with_context(|| format!("plan {}", path.display()))
 }
 
 /// What the results folder holds before this run.
@@ -97,18 +103,6 @@ struct Opened {
     _lock: File,
 }
 
-/// One run per folder: an advisory lock held until this process ends, so a requeued job whose
-/// previous copy still runs is refused instead of interleaving rows (and the torn-line repair
-/// never cuts a file another process is appending to).
-fn lock_dir(dir: &Path) -> anyhow::Result<File> {
-    let p = dir.join(".lock");
-    let f = File::create(&p).with_context(|| format!("cannot create {}", p.display()))?;
-    if f.try_lock().is_err() {
-        bail!("another rideopt sweep is running in {} (its lock {} is held)", dir.display(), p.display());
-    }
-    Ok(f)
-}
-
 fn manifest_path(dir: &Path) -> PathBuf {
     dir.join("manifest.json")
 }
@@ -116,7 +110,7 @@ fn manifest_path(dir: &Path) -> PathBuf {
 fn write_manifest(dir: &Path, m: &Manifest) -> anyhow::Result<()> {
     let mut text = serde_json::to_string_pretty(m)?;
     text.push('\n');
-    write_atomic(&manifest_path(dir), text.as_bytes())
+    write_file(&manifest_path(dir), text.as_bytes())
 }
 
 fn read_manifest(dir: &Path) -> anyhow::Result<Manifest> {
@@ -168,7 +162,7 @@ impl<'a> Post<'a> {
         if let Some(mut s) = done {
             if let Some(h) = s.heat.take() {
                 let svg = heatmap_svg(self.plan, &s, &h)?;
-                write_atomic(&self.dir.join(heatmap_name(self.plan, s.scenario)), svg.as_bytes())?;
+                write_file(&self.dir.join(heatmap_name(self.plan, s.scenario)), svg.as_bytes())?;
             }
             self.summaries.push(s);
         }
@@ -192,20 +186,20 @@ impl<'a> Post<'a> {
         self.keep(last)?;
         let (plan, dir, summaries) = (self.plan, &self.dir, &self.summaries);
         if let Some(h) = &speed_heat {
-            write_atomic(&dir.join(speed_heatmap_name(plan)), speed_heatmap_svg(plan, h)?.as_bytes())?;
+            write_file(&dir.join(speed_heatmap_name(plan)), speed_heatmap_svg(plan, h)?.as_bytes())?;
         }
         let mut buf = Vec::new();
         write_best_csv(&mut buf, plan, summaries)?;
-        write_atomic(&dir.join("best.csv"), &buf)?;
+        write_file(&dir.join("best.csv"), &buf)?;
         buf.clear();
         write_pareto_csv(&mut buf, plan, summaries)?;
-        write_atomic(&dir.join("pareto.csv"), &buf)?;
-        write_atomic(&dir.join("pareto.svg"), pareto_svg(plan, summaries)?.as_bytes())?;
+        write_file(&dir.join("pareto.csv"), &buf)?;
+        write_file(&dir.join("pareto.svg"), pareto_svg(plan, summaries)?.as_bytes())?;
         let failed: u64 = summaries.iter().map(|s| s.failed).sum();
         if failed > 0 {
-            eprintln!("warning: {failed} cases failed (see their status in cases.csv)");
+            errln!("warning: {failed} cases failed (see their status in cases.csv)");
         }
-        eprintln!(
+        errln!(
             "best.csv, pareto.csv, pareto.svg{} written to {}",
             if plan.is_two_variable_grid() {
                 " and heat maps"
@@ -220,63 +214,136 @@ impl<'a> Post<'a> {
     }
 }
 
-/// Creates the folder, or checks and repairs an existing one for resuming.
+/// The plan as given and where it came from, for the checks of an existing folder.
+struct GivenPlan<'a> {
+    plan: &'a Plan,
+    text: &'a str,
+    path: &'a Path,
+}
+
+/// Creates and locks the folder (`create_dir`, then the lock, then the checks: never
+/// check-then-create), or checks and repairs an existing one for resuming.
 fn open_results(
     dir: &Path,
-    plan: &Plan,
+    given: &GivenPlan,
     shard: Shard,
-    plan_text: &str,
     manifest: &Manifest,
     post: &mut Option<Post>,
 ) -> anyhow::Result<Opened> {
-    let cases = dir.join("cases.csv");
-    let hdr = plan.layout().header();
+    output::make_dir(dir)?;
+    let (lock, lock_existed) = output::lock(dir)?;
     if manifest_path(dir).exists() {
-        let old = read_manifest(dir)?;
-        let lock = lock_dir(dir)?;
-        if let Some(why) = old.mismatch(manifest) {
-            bail!(
-                "{why}; refusing to mix results in {}. Use another --out, or restore the plan this folder was started with (saved as {})",
-                dir.display(),
-                dir.join("plan.toml").display()
-            );
+        let done = resume(dir, given, shard, manifest, post)?;
+        return Ok(Opened { done, _lock: lock });
+    }
+    // Empty, or only the plan of a start that was killed before its manifest.
+    let names = output::contents(dir)?;
+    if !names.iter().all(|n| lock_existed && n == "plan.toml") {
+        if !lock_existed {
+            let _ = std::fs::remove_file(dir.join(output::LOCK));
         }
-        if !cases.exists() {
-            File::create(&cases).with_context(|| format!("cannot create {}", cases.display()))?;
-        }
-        let range = shard.range(plan.total());
-        let mut on_row = |line: &str| match post.as_mut() {
-            Some(p) => p.row(line),
-            None => Ok(()),
+        bail!("output folder {} exists, is not empty and holds no sweep manifest; choose another --out", dir.display());
+    }
+    write_file(&dir.join("plan.toml"), given.text.as_bytes())?;
+    write_manifest(dir, manifest)?;
+    let cases = dir.join("cases.csv");
+    let mut f = File::create(&cases).with_context(|| format!("cannot create {}", cases.display()))?;
+    let mut header = || -> std::io::Result<()> {
+        f.write_all(format!("{}\n", given.plan.layout().header()).as_bytes())?;
+        f.sync_data()
+    };
+    header().with_context(|| format!("cannot write {}", cases.display()))?;
+    Ok(Opened { done: 0, _lock: lock })
+}
+
+/// Checks an existing sweep folder against the plan (the manifest's hash is the authority:
+/// the plan given and the folder's own plan.toml must both resolve to it), repairs a torn last
+/// line of cases.csv, feeds the rows to the post-processing and returns how many are done.
+fn resume(
+    dir: &Path,
+    given: &GivenPlan,
+    shard: Shard,
+    manifest: &Manifest,
+    post: &mut Option<Post>,
+) -> anyhow::Result<u64> {
+    let old = read_manifest(dir)?;
+    let saved = dir.join("plan.toml");
+    if let Some(why) = old.mismatch(manifest) {
+        bail!(
+            "{why}; refusing to mix results in {}. Use another --out, or restore the plan this folder was started with (saved as {})",
+            dir.display(),
+            saved.display()
+        );
+    }
+    if !saved.exists() {
+        bail!(
+            "{} is missing: the folder's plan cannot be checked against its manifest; restore it (the plan given, {}, has the manifest's hash {})",
+            saved.display(),
+            given.path.display(),
+            old.plan_hash
+        );
+    }
+    let base = given.path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let hash = parse_plan(&read_file(&saved)?, &saved, base).map(|p| p.hash().to_string());
+    if hash.as_deref().ok() != Some(old.plan_hash.as_str()) {
+        let why = match hash {
+            Ok(h) => format!("it resolves to plan hash {h}"),
+            Err(e) => format!("it is not a valid plan ({e:#})"),
         };
-        let res = scan_file(&cases, RowScan::new(&cases.display().to_string(), &hdr, range), &mut on_row)?.finish();
-        let f =
-            OpenOptions::new().write(true).open(&cases).with_context(|| format!("cannot open {}", cases.display()))?;
-        if let Some(t) = &res.torn {
-            eprintln!("note: {}: cut off {t}; those cases run again", cases.display());
-        }
+        bail!(
+            "{} was changed after the sweep started: {why}, the manifest says {}; restore it (the plan given, {}, has the manifest's hash)",
+            saved.display(),
+            old.plan_hash,
+            given.path.display()
+        );
+    }
+    let cases = dir.join("cases.csv");
+    if !cases.exists() {
+        File::create(&cases).with_context(|| format!("cannot create {}", cases.display()))?;
+    }
+    let hdr = given.plan.layout().header();
+    let range = shard.range(given.plan.total());
+    let mut on_row = |line: &str| match post.as_mut() {
+        Some(p) => p.row(line),
+        None => Ok(()),
+    };
+    let res = scan_file(&cases, RowScan::new(&cases.display().to_string(), &hdr, range), &mut on_row)?.finish();
+    let mut f =
+        OpenOptions::new().write(true).open(&cases).with_context(|| format!("cannot open {}", cases.display()))?;
+    if let Some(t) = &res.torn {
+        errln!("note: {}: cut off {t}; those cases run again", cases.display());
+    }
+    let mut repair = || -> std::io::Result<()> {
         if !res.header_ok {
             f.set_len(0)?;
-            let mut f = f;
             f.write_all(format!("{hdr}\n").as_bytes())?;
             f.sync_data()?;
         } else if res.torn.is_some() {
             f.set_len(res.valid_bytes)?;
             f.sync_data()?;
         }
-        return Ok(Opened { done: res.rows, _lock: lock });
-    }
-    if dir.exists() && std::fs::read_dir(dir).map(|mut d| d.next().is_some()).unwrap_or(false) {
-        bail!("output folder {} exists, is not empty and holds no sweep manifest; choose another --out", dir.display());
-    }
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
-    let lock = lock_dir(dir)?;
-    write_atomic(&dir.join("plan.toml"), plan_text.as_bytes())?;
-    write_manifest(dir, manifest)?;
-    let mut f = File::create(&cases).with_context(|| format!("cannot create {}", cases.display()))?;
-    f.write_all(format!("{hdr}\n").as_bytes())?;
-    f.sync_data()?;
-    Ok(Opened { done: 0, _lock: lock })
+        Ok(())
+    };
+    repair().with_context(|| format!("cannot repair {}", cases.display()))?;
+    Ok(res.rows)
+}
+
+/// The default folder: `results/<name>` (or its shard folder), else the first of
+/// `results/<name>-2`, `-3`, … that is new, empty or holds this same sweep (to resume), so a
+/// different plan of the same name never meets another's results.
+fn default_dir(plan: &Plan, shard: Shard, manifest: &Manifest) -> PathBuf {
+    let base = PathBuf::from("results").join(&plan.file.name);
+    let leaf = |c: PathBuf| if shard == Shard::ALL { c } else { c.join(format!("shard-{}", shard.label())) };
+    let usable = |d: &PathBuf| {
+        let ok = !d.exists()
+            || output::contents(d).is_ok_and(|n| n.is_empty())
+            || read_manifest(d).is_ok_and(|m| m.mismatch(manifest).is_none());
+        if !ok {
+            errln!("note: {} holds another sweep; trying the next name", d.display());
+        }
+        ok
+    };
+    output::candidates(&base).map(leaf).find(usable).unwrap_or(base)
 }
 
 /// The resume command to print.
@@ -341,12 +408,12 @@ impl rideopt::sweep::Progress for Bar<'_> {
         let plan = self.plan;
         match &p.scenario {
             Err(e) => self.pb.suspend(|| {
-                eprintln!("warning: scenario {s} could not be prepared ({e}); its cases are recorded as failed")
+                errln!("warning: scenario {s} could not be prepared ({e}); its cases are recorded as failed")
             }),
             Ok(sc) => {
                 for w in scenario_warnings(sc).iter().filter(|w| !w.contains("wheelset mass")) {
                     self.pb.suspend(|| {
-                        eprintln!(
+                        errln!(
                             "warning: scenario {s} ({} {} km/h {}): {w}",
                             plan.train_of(s).key,
                             plan.scenarios[s].speed_kmh,
@@ -363,7 +430,7 @@ impl rideopt::sweep::Progress for Bar<'_> {
 pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     let (plan, text) = load_plan(&args.plan)?;
     for n in &plan.notes {
-        eprintln!("{n}");
+        errln!("{n}");
     }
     let shard = match &args.shard {
         Some(s) => Shard::parse(s)?,
@@ -379,19 +446,21 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
         .num_threads(args.jobs.unwrap_or(0))
         .build()
         .context("cannot start the worker threads")?;
+    let range = shard.range(plan.total());
+    args.budget.check(&rideopt::budget::sweep(&plan, range.end - range.start, args.batch_rows), "this sweep")?;
+    plan.prepare_designs()?;
+    let mut manifest = Manifest::new(&plan, shard);
     let dir = match &args.out {
         Some(d) => d.clone(),
-        None if shard == Shard::ALL => PathBuf::from("results").join(&plan.file.name),
-        None => PathBuf::from("results").join(&plan.file.name).join(format!("shard-{}", shard.label())),
+        None => default_dir(&plan, shard, &manifest),
     };
-    let mut manifest = Manifest::new(&plan, shard);
     // Shards are post-processed by `rideopt merge`.
     let mut post = (shard == Shard::ALL).then(|| Post::new(&plan, &dir));
-    let opened = open_results(&dir, &plan, shard, &text, &manifest, &mut post)?;
-    let range = shard.range(plan.total());
+    let given = GivenPlan { plan: &plan, text: &text, path: &args.plan };
+    let opened = open_results(&dir, &given, shard, &manifest, &mut post)?;
     let len = range.end - range.start;
     let start = range.start + opened.done;
-    eprintln!(
+    errln!(
         "sweep {}: {} cases ({} scenarios x {} designs, {}), {}{}; results in {}",
         plan.file.name,
         plan.total(),
@@ -408,7 +477,7 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     );
 
     if plan.file.method == rideopt::sweep::Method::Sobol && !plan.designs.is_power_of_two() {
-        eprintln!("note: {} Sobol points is not a power of two; 2^k points are balanced best", plan.designs);
+        errln!("note: {} Sobol points is not a power of two; 2^k points are balanced best", plan.designs);
     }
     let stop = Arc::new(AtomicBool::new(false));
     {
@@ -417,11 +486,11 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
         // A second Ctrl-C stops at once (the resume repairs a torn last line).
         let _ = ctrlc::set_handler(move || {
             if presses.fetch_add(1, Ordering::SeqCst) > 0 {
-                eprintln!("\nstopped immediately; rerun the same command to resume");
+                errln!("\nstopped immediately; rerun the same command to resume");
                 super::exit_interrupted();
             }
             stop.store(true, Ordering::SeqCst);
-            eprintln!("\nCtrl-C: finishing the current batch (Ctrl-C again to stop at once)");
+            errln!("\nCtrl-C: finishing the current batch (Ctrl-C again to stop at once)");
         });
     }
 
@@ -443,33 +512,34 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     if interrupted {
         manifest.status = RunStatus::Interrupted;
         write_manifest(&dir, &manifest)?;
-        eprintln!(
+        errln!(
             "interrupted: {done} of {len} cases written to {}; to resume run:\n  {}",
             cases_path.display(),
             resume_hint(args, &dir)
         );
         return Ok(SweepOutcome::Interrupted);
     }
-    manifest.status = RunStatus::Complete;
-    write_manifest(&dir, &manifest)?;
     if opened.done == len {
-        eprintln!(
-            "nothing to do: all {len} cases were already in {} (post-processing rewritten)",
-            cases_path.display()
-        );
+        errln!("nothing to do: all {len} cases were already in {} (post-processing rewritten)", cases_path.display());
     }
-    eprintln!(
+    errln!(
         "{} cases computed and written in {:.2} s; all {len} in {}",
         done - opened.done,
         t0.elapsed().as_secs_f64(),
         cases_path.display()
     );
+    // The manifest's "complete" is the folder's completion marker: written last.
     if let Some(post) = post {
         post.finish()?;
+        manifest.status = RunStatus::Complete;
+        write_manifest(&dir, &manifest)?;
     } else {
-        eprintln!(
+        manifest.status = RunStatus::Complete;
+        write_manifest(&dir, &manifest)?;
+        errln!(
             "shard {}/{} done; when every shard is done: rideopt merge <all shard folders>",
-            shard.index, shard.count
+            shard.index,
+            shard.count
         );
     }
     Ok(SweepOutcome::Complete)
@@ -493,46 +563,58 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
             shards[0].0.display()
         );
     }
-    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results").join(&plan.file.name));
-    if manifest_path(&dir).exists() || dir.join("cases.csv").exists() {
+    // A manifest marks a sweep (running, or done); cases.csv alone is a merge that was killed.
+    let holds_sweep = |d: &Path| manifest_path(d).exists();
+    let dir = match &args.out {
+        Some(d) => d.clone(),
+        None => {
+            let base = PathBuf::from("results").join(&plan.file.name);
+            output::candidates(&base).find(|d| !holds_sweep(d)).unwrap_or(base)
+        }
+    };
+    output::make_dir(&dir)?;
+    let (_lock, _) = output::lock(&dir)?;
+    if holds_sweep(&dir) {
         bail!("{} already holds a sweep; choose another --out", dir.display());
     }
-    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
+    output::remove_temporaries(&dir);
     let hdr = plan.layout().header();
-    let tmp = dir.join("cases.csv.partial");
+    let cases = dir.join("cases.csv");
+    let tmp = output::temp_path(&cases).expect("a file name");
     let mut post = Post::new(&plan, &dir);
     let result = (|| -> anyhow::Result<()> {
+        let io = |e: std::io::Error| anyhow::Error::new(e).context(format!("cannot write {}", cases.display()));
         let mut out = std::io::BufWriter::with_capacity(
             1 << 20,
             File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?,
         );
-        out.write_all(format!("{hdr}\n").as_bytes())?;
+        out.write_all(format!("{hdr}\n").as_bytes()).map_err(io)?;
         for (d, m) in &shards {
             let path = d.join("cases.csv");
             let scan = RowScan::new(&path.display().to_string(), &hdr, m.cases[0]..m.cases[1]);
             let mut on_row = |line: &str| -> anyhow::Result<()> {
-                out.write_all(line.as_bytes())?;
-                out.write_all(b"\n")?;
+                out.write_all(line.as_bytes()).map_err(io)?;
+                out.write_all(b"\n").map_err(io)?;
                 post.row(line)
             };
             scan_file(&path, scan, &mut on_row)?.finish_complete()?;
         }
-        let f = out.into_inner().map_err(|e| e.into_error())?;
-        f.sync_all()?;
-        Ok(())
+        let f = out.into_inner().map_err(|e| io(e.into_error()))?;
+        f.sync_all().map_err(io)?;
+        std::fs::rename(&tmp, &cases).map_err(io)
     })();
     if let Err(e) = result {
         std::fs::remove_file(&tmp).ok();
         return Err(e);
     }
-    std::fs::rename(&tmp, dir.join("cases.csv"))?;
     if !dir.join("plan.toml").exists() {
-        write_atomic(&dir.join("plan.toml"), text.as_bytes())?;
+        write_file(&dir.join("plan.toml"), text.as_bytes())?;
     }
+    errln!("{} folders merged: {total} cases, each once, in {}", shards.len(), cases.display());
+    post.finish()?;
+    // The manifest, written last, marks the merged folder complete.
     let mut manifest = Manifest::new(&plan, Shard::ALL);
     manifest.status = RunStatus::Complete;
     manifest.completed_cases = total;
-    write_manifest(&dir, &manifest)?;
-    eprintln!("{} folders merged: {total} cases, each once, in {}", shards.len(), dir.join("cases.csv").display());
-    post.finish()
+    write_manifest(&dir, &manifest)
 }

@@ -5,7 +5,9 @@
 //! threads with a progress bar, and writes table.csv, table.md, table.json and one SVG per
 //! train.
 
-use super::{progress_bar, read_file, track_spectrum, write_atomic, FlexArgs};
+use super::budget::BudgetArgs;
+use super::output::{errln, out, OutDir};
+use super::{progress_bar, read_file, refuse_repeats, track_spectrum, FlexArgs};
 use anyhow::{bail, Context};
 use clap::Args;
 use rideopt::config::Train;
@@ -68,6 +70,8 @@ pub struct TableArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub budget: BudgetArgs,
 }
 
 /// The CLI's words for a case that could not be built.
@@ -90,6 +94,7 @@ pub fn run_table(args: &TableArgs) -> anyhow::Result<()> {
     let trains: Vec<Train> = if args.trains.trim() == "all" {
         Train::all_builtin()
     } else {
+        refuse_repeats("--trains", &args.trains.split(',').map(str::trim).collect::<Vec<_>>())?;
         args.trains
             .split(',')
             .map(|k| {
@@ -102,11 +107,13 @@ pub fn run_table(args: &TableArgs) -> anyhow::Result<()> {
             })
             .collect::<anyhow::Result<Vec<_>>>()?
     };
+    refuse_repeats("--trains", &trains.iter().map(|t| t.key.as_str()).collect::<Vec<_>>())?;
     let trains = args.flex.apply(trains)?;
     let vars = Var::parse_list(&args.vars).context("--vars")?;
     let objective = Objective::parse(&args.objective, args.weighting.as_deref())?;
     let point = Point::parse(&args.point)?;
     let band = WavelengthBand::new(args.wavelength_m[0], args.wavelength_m[1]).context("--wavelength-m")?;
+    refuse_repeats("--tracks", &args.tracks.iter().map(|t| t.trim()).collect::<Vec<_>>())?;
     let tracks: Vec<(String, TrackSpectrum)> = args
         .tracks
         .iter()
@@ -118,10 +125,8 @@ pub fn run_table(args: &TableArgs) -> anyhow::Result<()> {
     if args.speeds_kmh.is_empty() {
         bail!("--speeds-kmh: at least one speed");
     }
+    super::optimize::check_speeds(&args.speeds_kmh)?;
     for &v in &args.speeds_kmh {
-        if !(v.is_finite() && v > 0.0) {
-            bail!("--speeds-kmh contains {v}: every speed must be a finite number > 0 km/h");
-        }
         objective.check_excited(v / 3.6, &band)?;
     }
     let (options, constraints) = rideopt::optimize::optimizer_settings(
@@ -136,6 +141,9 @@ pub fn run_table(args: &TableArgs) -> anyhow::Result<()> {
         .iter()
         .map(|t| super::optimize::space_for(t, &vars, args.bounds.as_deref()))
         .collect::<anyhow::Result<Vec<_>>>()?;
+    let cases = trains.len() * args.speeds_kmh.len() * tracks.len();
+    let e = rideopt::budget::optimisation(cases, vars.len(), &options, !constraints.is_empty(), false);
+    args.budget.check(&e, "this table")?;
     let spec = TableSpec {
         trains: trains.into_iter().zip(spaces).collect(),
         speeds_kmh: args.speeds_kmh.clone(),
@@ -155,30 +163,54 @@ pub fn run_table(args: &TableArgs) -> anyhow::Result<()> {
     // that does not reach the extended band of the stroke constraints) is refused before any
     // results folder exists.
     let prepared = pool.install(|| spec.prepare()).map_err(|e| case_error(&spec, e))?;
-    let out_dir = match &args.out {
-        Some(d) => d.clone(),
-        None => PathBuf::from("results").join(format!("table-{}-{}", objective.label(), super::timestamp())),
-    };
-    let out_dir = super::create_out_dir(&out_dir)?;
+    let out = OutDir::open(args.out.as_deref(), || {
+        PathBuf::from("results").join(format!("table-{}-{}", objective.label(), super::timestamp()))
+    })?;
     let pb = progress_bar(prepared.cases.len() as u64, args.quiet, "table");
     let table = pool.install(|| prepared.run(&|done, _| pb.set_position(done as u64)));
     pb.finish_and_clear();
-    let report = TableReport::new(&spec, &table, &vars, args.bounds.as_deref().map(|b| (b[0], b[1])));
+    match write_table(args, &spec, &table, &vars, &out) {
+        Ok((terminal, rows)) => {
+            let dir = out.path().display().to_string();
+            out.finish()?;
+            out!("{terminal}")?;
+            errln!(
+                "{rows} optimisations in {:.1} s; table.md, table.csv, table.json and table-<train>.svg in {dir}",
+                t0.elapsed().as_secs_f64()
+            );
+            Ok(())
+        }
+        Err(e) => {
+            out.abandon();
+            Err(e)
+        }
+    }
+}
+
+/// Checks every cell finite, writes the table's files and returns the text to print and the
+/// number of rows.
+fn write_table(
+    args: &TableArgs,
+    spec: &TableSpec,
+    table: &rideopt::optimize::TableResult,
+    vars: &[Var],
+    out: &OutDir,
+) -> anyhow::Result<(String, usize)> {
+    for entry in &table.entries {
+        entry
+            .problem
+            .check_finite(&entry.result.optimum, "optimum")
+            .map_err(|error| case_error(spec, TableError { case: entry.case, stage: TableStage::Scenario, error }))?;
+    }
+    let report = TableReport::new(spec, table, vars, args.bounds.as_deref().map(|b| (b[0], b[1])));
     let (title, label, rows) = (&report.title, &report.label, &report.rows);
     let mut csv = Vec::new();
     write_table_csv(&mut csv, label, rows)?;
-    write_atomic(&out_dir.join("table.csv"), &csv)?;
-    write_atomic(&out_dir.join("table.md"), table_md(title, label, rows, &report.notes).as_bytes())?;
+    out.write("table.csv", &csv)?;
+    out.write("table.md", table_md(title, label, rows, &report.notes).as_bytes())?;
     for (t, _) in &spec.trains {
-        write_atomic(&out_dir.join(format!("table-{}.svg", t.key)), table_svg(&t.key, rows)?.as_bytes())?;
+        out.write(format!("table-{}.svg", t.key), table_svg(&t.key, rows)?.as_bytes())?;
     }
-    write_atomic(&out_dir.join("table.json"), serde_json::to_string_pretty(&report.json)?.as_bytes())?;
-    print!("{}", table_md(title, label, rows, &[]));
-    eprintln!(
-        "{} optimisations in {:.1} s; table.md, table.csv, table.json and table-<train>.svg in {}",
-        rows.len(),
-        t0.elapsed().as_secs_f64(),
-        out_dir.display()
-    );
-    Ok(())
+    out.write("table.json", serde_json::to_string_pretty(&report.json)?.as_bytes())?;
+    Ok((table_md(title, label, rows, &[]), rows.len()))
 }

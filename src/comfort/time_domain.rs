@@ -110,6 +110,39 @@ pub struct TimeIndices {
     pub wheel_load_ratio_3sigma: [f64; 4],
 }
 
+impl TimeIndices {
+    /// The first index that is not finite, named as in `indices.json` (`centre wz`,
+    /// `secondary_stroke_sigma 1`), with its value; `None` when every index is finite.
+    pub fn first_non_finite(&self) -> Option<(String, f64)> {
+        for (p, name) in self.points.iter().zip(["centre", "front", "rear"]) {
+            let values = [
+                ("wz", p.wz),
+                ("aw_sperling", p.aw_sperling),
+                ("wz_seed", p.wz_seed),
+                ("a_rms", p.a_rms),
+                ("acc_peak", p.acc_peak),
+                ("aw_wk", p.aw_wk),
+                ("aw_wb", p.aw_wb),
+            ];
+            if let Some((what, x)) = values.into_iter().find(|(_, x)| !x.is_finite()) {
+                return Some((format!("{name} {what}"), x));
+            }
+        }
+        let peaks = [self.zc_peak_m, self.thc_peak_rad];
+        let groups: [(&str, &[f64]); 6] = [
+            ("zc_peak_m", &peaks[..1]),
+            ("thc_peak_rad", &peaks[1..]),
+            ("secondary_stroke_sigma", &self.secondary_stroke_sigma),
+            ("primary_stroke_sigma", &self.primary_stroke_sigma),
+            ("wheel_load_sigma", &self.wheel_load_sigma),
+            ("wheel_load_ratio_3sigma", &self.wheel_load_ratio_3sigma),
+        ];
+        let found =
+            groups.iter().find_map(|(what, xs)| xs.iter().position(|x| !x.is_finite()).map(|i| (*what, i, xs[i])));
+        found.map(|(what, i, x)| (format!("{what} {}", i + 1), x))
+    }
+}
+
 /// Prepared filters and FFT for one time step: build once, evaluate many histories.
 #[derive(Debug, Clone)]
 pub struct TimeIndexer {

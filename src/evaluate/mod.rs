@@ -85,6 +85,9 @@ pub struct GridOptions {
     pub pole_kappa: f64,
     /// Number of seeded designs whose poles are sampled (besides corners and centre).
     pub pole_designs: usize,
+    /// Largest number of quadrature nodes the refinement may reach; a box (or element factors)
+    /// that would need more is refused as not converging ([`Scenario::prepare_with`]).
+    pub max_nodes: usize,
 }
 
 impl Default for GridOptions {
@@ -96,6 +99,7 @@ impl Default for GridOptions {
             interior_designs: 24,
             pole_kappa: 2.0,
             pole_designs: 200,
+            max_nodes: 200_000,
         }
     }
 }
@@ -204,6 +208,33 @@ impl Evaluation {
     pub fn max_wheel_load_ratio(&self) -> f64 {
         largest(&self.wheel_load_ratio_3sigma)
     }
+    /// The first output that is not finite, named as in the reports (`centre wz`, `secondary
+    /// stroke rms 1`), with its value; `None` when every output is finite.
+    pub fn first_non_finite(&self) -> Option<(String, f64)> {
+        let names = POINT_NAMES.iter().chain(["front_end", "rear_end"].iter());
+        for (p, name) in self.points.iter().chain(self.ends.iter().flatten()).zip(names) {
+            for (what, x) in
+                [("wz", p.wz), ("wz_seed", p.wz_seed), ("a_rms", p.a_rms), ("aw_wk", p.aw_wk), ("aw_wb", p.aw_wb)]
+            {
+                if !x.is_finite() {
+                    return Some((format!("{name} {what}"), x));
+                }
+            }
+        }
+        let groups: [(&str, &[f64]); 4] = [
+            ("secondary stroke rms", &self.secondary_stroke_rms),
+            ("primary stroke rms", &self.primary_stroke_rms),
+            ("wheel load rms", &self.wheel_load_rms),
+            ("wheel load ratio 3 sigma", &self.wheel_load_ratio_3sigma),
+        ];
+        for (what, xs) in groups {
+            if let Some((i, x)) = xs.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+                return Some((format!("{what} {}", i + 1), *x));
+            }
+        }
+        None
+    }
+
     /// True when every output is finite.
     pub fn is_finite(&self) -> bool {
         self.points
@@ -404,6 +435,27 @@ fn box_vehicles(vehicle: &Vehicle, spec: &ScenarioSpec, interior: usize) -> Vec<
     out
 }
 
+/// Rounds of the error-driven refinement (each may split every panel).
+const MAX_ROUNDS: usize = 40;
+
+/// The error for a grid that does not converge within [`GridOptions::max_nodes`] (or
+/// [`MAX_ROUNDS`]): it names the box and any element factors, the usual causes.
+fn not_converging(vehicle: &Vehicle, spec: &ScenarioSpec, opts: &GridOptions, where_: &str) -> Error {
+    use crate::limits::num;
+    let f = &vehicle.factors;
+    let factors = if *f == crate::model::ElementFactors::default() {
+        String::new()
+    } else {
+        format!(" with element factors k1z {:?}, c1z {:?}, k2z {:?}, c2z {:?}", f.k1z, f.c1z, f.k2z, f.c2z)
+    };
+    Error::Unsupported(format!(
+        "the frequency grid does not converge for the box {}x-{}x of the baseline{factors}: more than {} nodes          (or {MAX_ROUNDS} rounds) would be needed {where_}; narrow the box (--bounds, [bounds], a sweep's ranges)          or the element factors",
+        num(spec.box_lo),
+        num(spec.box_hi),
+        opts.max_nodes
+    ))
+}
+
 impl Scenario {
     /// Prepares a scenario with the default grid options.
     pub fn prepare(vehicle: &Vehicle, spec: &ScenarioSpec) -> Result<Scenario> {
@@ -415,6 +467,7 @@ impl Scenario {
         if !(spec.speed.is_finite() && spec.speed > 0.0) {
             return Err(Error::invalid("speed", format!("{} km/h", spec.speed * 3.6), "a finite speed > 0"));
         }
+        crate::limits::speed_kmh("speed", spec.speed * 3.6)?;
         if !(spec.box_lo.is_finite() && spec.box_lo > 0.0 && spec.box_hi.is_finite() && spec.box_hi > spec.box_lo) {
             return Err(Error::invalid(
                 "bounds",
@@ -422,6 +475,7 @@ impl Scenario {
                 "0 < LO < HI (multiples of the baseline)",
             ));
         }
+        crate::limits::box_factors("bounds", spec.box_lo, spec.box_hi)?;
         if opts.order < 1
             || opts.panel_tol.is_nan()
             || opts.panel_tol <= 0.0
@@ -482,7 +536,11 @@ impl Scenario {
                 })
                 .fold(f64::INFINITY, f64::min)
         };
+        let too_many = |panels: usize| panels.saturating_mul(opts.order) > opts.max_nodes;
         loop {
+            if too_many(panels.len()) {
+                return Err(not_converging(vehicle, spec, opts, "near the poles of the box's designs"));
+            }
             let mut next = Vec::with_capacity(panels.len());
             for &(a, b) in &panels {
                 if b - a > opts.pole_kappa * pole_distance(a, b) {
@@ -514,7 +572,15 @@ impl Scenario {
             (c, f)
         };
         let mut state: Vec<(f64, f64, PanelSums)> = panels.iter().map(|&(a, b)| (a, b, panel_sums(a, b))).collect();
-        for _iteration in 0..40 {
+        for iteration in 0.. {
+            if iteration == MAX_ROUNDS || too_many(state.len()) {
+                return Err(not_converging(
+                    vehicle,
+                    spec,
+                    opts,
+                    "where the outputs of the box's designs are not converged",
+                ));
+            }
             // Totals per design and output on the current (fine) estimate.
             let mut totals = vec![[0.0f64; FLAT_SUMS]; designs.len()];
             for p in &state {

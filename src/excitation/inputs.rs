@@ -91,6 +91,13 @@ pub enum Profile {
 }
 
 impl Profile {
+    /// Number of points (tabulated or on the grid).
+    pub fn points(&self) -> usize {
+        match self {
+            Profile::Grid { z, .. } | Profile::Points { z, .. } => z.len(),
+        }
+    }
+
     /// First and last distance covered [m].
     pub fn range(&self) -> (f64, f64) {
         match self {
@@ -99,45 +106,48 @@ impl Profile {
         }
     }
 
-    /// Parses a measured profile: CSV rows `distance [m], elevation [m]`; lines starting with
-    /// `#` and a first line that is not numeric (a header) are skipped. Distances must be
-    /// strictly increasing and at least two rows are needed. Errors name `source_name` and the
-    /// 1-based line.
+    /// Parses a measured profile: CSV rows `distance [m], elevation [m]` (exactly two columns);
+    /// blank lines and lines starting with `#` are skipped, a leading byte-order mark is
+    /// ignored. The first row is a header only when it is not numeric, and then it must name
+    /// the columns `distance_m,elevation_m`. Distances must be finite and strictly increasing
+    /// and at least two rows are needed. Errors name `source_name` and the 1-based line.
     pub fn from_csv_str(text: &str, source_name: &str) -> Result<Profile> {
+        const HEADER: [&str; 2] = ["distance_m", "elevation_m"];
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut x: Vec<f64> = Vec::new();
         let mut z: Vec<f64> = Vec::new();
-        let mut seen_data = false;
+        let mut first = true;
+        let mut last_line = 1;
         for (i, line) in text.lines().enumerate() {
             let line_no = i + 1;
+            last_line = line_no;
             let s = line.trim();
             if s.is_empty() || s.starts_with('#') {
                 continue;
             }
             let fields: Vec<&str> = s.split(',').map(str::trim).collect();
-            let parsed: Option<(f64, f64)> = if fields.len() >= 2 {
-                match (fields[0].parse::<f64>(), fields[1].parse::<f64>()) {
-                    (Ok(a), Ok(b)) => Some((a, b)),
-                    _ => None,
-                }
-            } else {
-                None
-            };
-            let (xi, zi) = match parsed {
-                Some(p) => p,
-                None if !seen_data && x.is_empty() => {
-                    // The first non-comment line may be a header.
-                    seen_data = true;
+            let numbers: Option<Vec<f64>> = fields.iter().map(|f| f.parse::<f64>().ok()).collect();
+            let is_first = std::mem::replace(&mut first, false);
+            let Some(nums) = numbers else {
+                let header = fields.len() == 2 && fields.iter().zip(HEADER).all(|(f, h)| f.eq_ignore_ascii_case(h));
+                if is_first && header {
                     continue;
                 }
-                None => {
-                    return Err(Error::parse(
-                        source_name,
-                        line_no,
-                        format!("expected 'distance_m, elevation_m' (two numbers), found '{s}'"),
-                    ))
-                }
+                let what = if is_first { "the header 'distance_m,elevation_m' or two numbers" } else { "two numbers" };
+                return Err(Error::parse(
+                    source_name,
+                    line_no,
+                    format!("expected {what} 'distance_m, elevation_m', found '{s}'"),
+                ));
             };
-            seen_data = true;
+            if nums.len() != 2 {
+                return Err(Error::parse(
+                    source_name,
+                    line_no,
+                    format!("expected two numbers 'distance_m, elevation_m', found {} columns: '{s}'", nums.len()),
+                ));
+            }
+            let (xi, zi) = (nums[0], nums[1]);
             if !xi.is_finite() || !zi.is_finite() {
                 return Err(Error::parse(source_name, line_no, "distance and elevation must be finite numbers"));
             }
@@ -154,7 +164,11 @@ impl Profile {
             z.push(zi);
         }
         if x.len() < 2 {
-            return Err(Error::parse(source_name, 0, "a profile needs at least two rows (distance_m, elevation_m)"));
+            return Err(Error::parse(
+                source_name,
+                last_line,
+                format!("{} data row(s); a profile needs at least two rows (distance_m, elevation_m)", x.len()),
+            ));
         }
         Ok(Profile::Points { x, z })
     }
@@ -645,6 +659,33 @@ mod tests {
             other => panic!("{other:?}"),
         }
         assert!(Profile::from_csv_str("0,0\nabc\n", "p.csv").is_err());
+    }
+
+    fn line_of_err(text: &str) -> (usize, String) {
+        match Profile::from_csv_str(text, "p.csv").unwrap_err() {
+            Error::Parse { line, message, .. } => (line, message),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn profile_header_rule_columns_and_bom() {
+        // A byte-order mark before the header (or the first row) is not part of it.
+        let p = Profile::from_csv_str("\u{feff}distance_m,elevation_m\n0,0\n1,0\n", "p.csv").unwrap();
+        assert_eq!(p.range(), (0.0, 1.0));
+        let p = Profile::from_csv_str("\u{feff}0,0.5\n1,0\n", "p.csv").unwrap();
+        assert_eq!(p.range(), (0.0, 1.0));
+        // A first row that is not numeric must be the header; one that is numeric is data.
+        let (line, msg) = line_of_err("0,zero\n1,0\n2,0\n");
+        assert!(line == 1 && msg.contains("found '0,zero'"), "{line} {msg}");
+        let (line, msg) = line_of_err("x,y\n1,0\n2,0\n");
+        assert!(line == 1 && msg.contains("distance_m,elevation_m"), "{line} {msg}");
+        // Extra columns are refused, as in spectra; too few rows name a real line.
+        let (line, msg) = line_of_err("distance_m,elevation_m\n0,0,7\n1,0\n");
+        assert!(line == 2 && msg.contains("3 columns"), "{line} {msg}");
+        let (line, msg) = line_of_err("distance_m,elevation_m\n0,0\n");
+        assert!(line == 2 && msg.contains("1 data row"), "{line} {msg}");
+        assert_eq!(line_of_err("").0, 1);
     }
 
     #[test]

@@ -29,10 +29,12 @@ pub struct WavelengthBand {
 }
 
 impl WavelengthBand {
-    /// A band from λ_min to λ_max [m]; both finite and > 0 with λ_min < λ_max.
+    /// A band from λ_min to λ_max [m]; both finite and > 0 with λ_min < λ_max, inside
+    /// [`crate::limits::WAVELENGTH_M`].
     pub fn new(min_m: f64, max_m: f64) -> Result<Self> {
         let ok = min_m.is_finite() && max_m.is_finite() && min_m > 0.0 && min_m < max_m;
         if ok {
+            crate::limits::wavelengths("wavelength band", min_m, max_m)?;
             Ok(WavelengthBand { min_m, max_m })
         } else {
             Err(Error::invalid(

@@ -156,6 +156,30 @@ impl Problem {
         self.scenarios.iter().map(|sc| evaluate(s, sc)).collect()
     }
 
+    /// Bad input that shows only in the numbers: `Err` when an output of design `s` (the
+    /// `what`: "baseline", "optimum") is not finite on some condition, or its objective is not
+    /// — a parameter or a spectrum beyond the model's numerical range. The message names the
+    /// output, its value and the condition, so no report presents inf or NaN as a result.
+    pub fn check_finite(&self, s: &Suspension, what: &str) -> Result<()> {
+        let beyond = "an input (vehicle parameter, speed or track spectrum) lies beyond the model's numerical range";
+        for (sc, e) in self.scenarios.iter().zip(self.evaluations_of(s)) {
+            if let Some((name, x)) = e.first_non_finite() {
+                return Err(Error::Unsupported(format!(
+                    "the {what}'s {name} is {x} at {} km/h on {}: not finite; {beyond}",
+                    crate::util::round_sig(sc.spec.speed * 3.6, 12),
+                    sc.spec.spectrum.name()
+                )));
+            }
+        }
+        if !self.objective_value(s).is_finite() {
+            return Err(Error::Unsupported(format!(
+                "the {what}'s objective {} is not finite; {beyond}",
+                self.objective.label()
+            )));
+        }
+        Ok(())
+    }
+
     /// The objective as a function of the log coordinates (clipped into the box).
     pub fn log_cost(&self, y: &[f64]) -> f64 {
         self.objective_value(&self.space.design(y))

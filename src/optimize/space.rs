@@ -153,6 +153,24 @@ impl DesignSpace {
         crate::error::require_positive("baseline c1z", baseline.c1z)?;
         crate::error::require_positive("baseline k2z", baseline.k2z)?;
         crate::error::require_positive("baseline c2z", baseline.c2z)?;
+        let b = baseline.to_array();
+        for (i, v) in vars.iter().enumerate() {
+            let base = b[v.index()];
+            if !crate::limits::box_ok(lo[i] / base, hi[i] / base) {
+                let (f0, f1) = crate::limits::BOX_FACTOR;
+                return Err(Error::invalid(
+                    format!("bounds of {}", v.name()),
+                    format!("[{}, {}] {}", crate::limits::num(lo[i]), crate::limits::num(hi[i]), v.unit()),
+                    format!(
+                        "bounds within {}x-{}x the baseline {} {}",
+                        crate::limits::num(f0),
+                        crate::limits::num(f1),
+                        crate::limits::num(base),
+                        v.unit()
+                    ),
+                ));
+            }
+        }
         Ok(DesignSpace { vars, lo, hi, baseline })
     }
 
@@ -184,6 +202,7 @@ impl DesignSpace {
                 "0 < LO < HI (multiples of the baseline)",
             ));
         }
+        crate::limits::box_factors("--bounds", lo_factor, hi_factor)?;
         let lo = vars.iter().map(|v| v.of_design(&baseline) * lo_factor).collect();
         let hi = vars.iter().map(|v| v.of_design(&baseline) * hi_factor).collect();
         Self::new(baseline, vars, lo, hi)

@@ -79,6 +79,7 @@ pub fn optimizer_settings(
         if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < hi) {
             return Err(Error::invalid("--bounds", format!("{lo},{hi}"), "0 < LO < HI (multiples of the baseline)"));
         }
+        crate::limits::box_factors("--bounds", lo, hi)?;
     }
     if starts < 1 {
         return Err(Error::invalid("--starts", 0, "at least 1"));

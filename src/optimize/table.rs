@@ -144,6 +144,7 @@ impl TableSpec {
         let sc = Scenario::prepare(&train.vehicle, &spec).map_err(fail(TableStage::Scenario))?;
         let p = Problem::new(space.clone(), self.objective, self.point, vec![sc], Aggregate::Max)
             .map_err(fail(TableStage::Problem))?;
+        p.check_finite(&space.baseline, "baseline").map_err(fail(TableStage::Scenario))?;
         p.with_constraints(self.constraints.clone()).map_err(fail(TableStage::Constraints))
     }
 

@@ -25,11 +25,29 @@ pub struct LatinHypercube {
 impl LatinHypercube {
     /// Draws the permutations (n ≤ 2^32 − 1 points; plans validate first).
     pub fn new(n: u64, dims: usize, seed: u64) -> Self {
-        assert!(n <= u64::from(u32::MAX), "LHS: too many points");
+        match Self::try_new(n, dims, seed) {
+            Ok(l) => l,
+            Err(e) => panic!("LHS: {e}"),
+        }
+    }
+
+    /// [`LatinHypercube::new`], with the point count and the permutations' memory (4 bytes per
+    /// point and dimension) checked: an error instead of a panic or an abort.
+    pub fn try_new(n: u64, dims: usize, seed: u64) -> crate::Result<Self> {
+        if n > u64::from(u32::MAX) {
+            return Err(crate::Error::invalid("points", n, "at most 2^32 - 1 for lhs"));
+        }
         let mut rng = SplitMix64::new(seed);
         let mut perms = Vec::with_capacity(dims);
         for _ in 0..dims {
-            let mut p: Vec<u32> = (0..n as u32).collect();
+            let mut p: Vec<u32> = Vec::new();
+            p.try_reserve_exact(n as usize).map_err(|_| {
+                crate::Error::Unsupported(format!(
+                    "cannot allocate the Latin hypercube of {n} points x {dims} variables ({} bytes)",
+                    n * dims as u64 * 4
+                ))
+            })?;
+            p.extend(0..n as u32);
             for i in (1..p.len()).rev() {
                 let j = ((u128::from(rng.next_u64()) * (i as u128 + 1)) >> 64) as usize;
                 p.swap(i, j);
@@ -37,7 +55,7 @@ impl LatinHypercube {
             perms.push(p);
         }
         let jitter_seed = rng.next_u64();
-        LatinHypercube { n, perms, jitter_seed }
+        Ok(LatinHypercube { n, perms, jitter_seed })
     }
 
     /// Coordinate `dim` of point `index` (< n), in [0, 1).

@@ -98,7 +98,7 @@ pub struct ScenarioFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tracks: Option<Vec<String>>,
     /// Wavelength band [m] as [min, max] (default [1, 150]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "crate::util::exact_array")]
     pub wavelength_m: Option<[f64; 2]>,
     /// Body points the post-processing ranks designs at: centre, front, rear, max (default
     /// centre). Every row holds the indices at all three points whatever this says.
@@ -260,16 +260,20 @@ pub struct Plan {
     hash: String,
 }
 
+/// The designs' generator. The Latin hypercube's permutations (4 bytes per point and
+/// variable) are drawn on first use ([`Plan::prepare_designs`]), not while the plan is
+/// validated: a plan is checked, hashed and merged without them, and the command line can
+/// refuse an oversized plan before the memory is taken.
 #[derive(Debug, Clone)]
 enum Sampler {
     Grid,
-    Lhs(LatinHypercube),
+    Lhs(std::sync::OnceLock<LatinHypercube>),
     Sobol(Sobol),
 }
 
-/// The 1-based line of the first line of `text` containing `needle` (0 if none).
-fn line_of(text: &str, needle: &str) -> usize {
-    text.lines().position(|l| l.contains(needle)).map(|i| i + 1).unwrap_or(0)
+/// The 1-based line of the first line of `text` containing `needle`.
+fn line_of(text: &str, needle: &str) -> Option<usize> {
+    text.lines().position(|l| l.contains(needle)).map(|i| i + 1)
 }
 
 /// True when a name can go into a CSV field unquoted.
@@ -313,10 +317,10 @@ impl Plan {
     pub fn from_toml_str_with(text: &str, source_name: &str, resolve: &Resolver) -> Result<Plan> {
         let file = PlanFile::parse(text, source_name)?;
         let at = |needle: &str, e: Error| -> Error {
-            let line = line_of(text, needle);
-            match e {
-                Error::Parse { .. } => e,
-                other => Error::parse(source_name, line, other.to_string()),
+            match (e, line_of(text, needle)) {
+                (e @ Error::Parse { .. }, _) => e,
+                (other, Some(line)) => Error::parse(source_name, line, other.to_string()),
+                (other, None) => Error::Unsupported(format!("{source_name}: {other}")),
             }
         };
         Plan::from_file(file, resolve).map_err(|(needle, e)| at(&needle, e))
@@ -397,8 +401,11 @@ impl Plan {
             let name = var.name();
             let Some(v) = file.vars.get(name) else { continue };
             let here = format!("vars.{name}");
-            if !(v.min.is_finite() && v.max.is_finite() && v.min > 0.0) {
+            if !(v.min.is_finite() && v.min > 0.0) {
                 return Err(err(&here, Error::invalid(format!("vars.{name}.min"), v.min, "a finite value > 0 (SI)")));
+            }
+            if !(v.max.is_finite() && v.max > 0.0) {
+                return Err(err(&here, Error::invalid(format!("vars.{name}.max"), v.max, "a finite value > 0 (SI)")));
             }
             if v.min >= v.max {
                 return Err(err(
@@ -421,6 +428,31 @@ impl Plan {
                 (_, None) => file.points,
             };
             vars.push(DesignVar { var, min: v.min, max: v.max, scale: v.scale, points });
+        }
+        // Every suspension range inside the documented box around each train's baseline.
+        for v in &vars {
+            let Some(var) = v.var.suspension() else { continue };
+            for t in &trains {
+                let base = t.baseline().to_array()[var.index()];
+                if !crate::limits::box_ok(v.min / base, v.max / base) {
+                    let (f0, f1) = crate::limits::BOX_FACTOR;
+                    return Err(err(
+                        &format!("vars.{}", v.name()),
+                        Error::invalid(
+                            format!("vars.{}", v.name()),
+                            format!("min = {}, max = {}", crate::limits::num(v.min), crate::limits::num(v.max)),
+                            format!(
+                                "a range within {}x-{}x the baseline of train {} ({} {})",
+                                crate::limits::num(f0),
+                                crate::limits::num(f1),
+                                t.key,
+                                crate::limits::num(base),
+                                v.var.unit()
+                            ),
+                        ),
+                    ));
+                }
+            }
         }
         // The flexible body: the plan's table for every train, the bending frequency as a variable.
         if let Some(v) = vars.iter().find(|v| v.var == Param::Suspension(crate::optimize::Var::C2r)) {
@@ -495,7 +527,7 @@ impl Plan {
                 if designs > u64::from(u32::MAX) {
                     return Err(err("points", Error::invalid("points", designs, "at most 2^32 − 1 for lhs")));
                 }
-                Sampler::Lhs(LatinHypercube::new(designs, vars.len(), file.seed))
+                Sampler::Lhs(std::sync::OnceLock::new())
             }
             Method::Sobol => {
                 if designs > 1u64 << super::sobol::BITS {
@@ -539,6 +571,7 @@ impl Plan {
                 if !(v.is_finite() && v > 0.0) {
                     return Err(err("speeds_kmh", Error::invalid("scenario.speeds_kmh", v, "finite speeds > 0 km/h")));
                 }
+                crate::limits::speed_kmh("scenario.speeds_kmh", v).map_err(|e| err("speeds_kmh", e))?;
                 if speeds[..i].iter().any(|w| w.to_bits() == v.to_bits()) {
                     return Err(err("speeds_kmh", Error::invalid("scenario.speeds_kmh", v, "each speed once")));
                 }
@@ -664,7 +697,8 @@ impl Plan {
                     rest /= v.points;
                 }
             }
-            Sampler::Lhs(l) => {
+            Sampler::Lhs(cell) => {
+                let l = cell.get_or_init(|| LatinHypercube::new(self.designs, self.vars.len(), self.file.seed));
                 for (k, v) in self.vars.iter().enumerate() {
                     out[k] = v.at(l.coordinate(d, k));
                 }
@@ -675,6 +709,18 @@ impl Plan {
                 }
             }
         }
+    }
+
+    /// Draws what the designs need before the first [`Plan::design_values`] (the Latin
+    /// hypercube's permutations), with the allocation checked: an error instead of an abort
+    /// when the memory is not there. Idempotent; nothing to do for grid and Sobol plans.
+    pub fn prepare_designs(&self) -> Result<()> {
+        if let Sampler::Lhs(cell) = &self.sampler {
+            if cell.get().is_none() {
+                let _ = cell.set(LatinHypercube::try_new(self.designs, self.vars.len(), self.file.seed)?);
+            }
+        }
+        Ok(())
     }
 
     /// The suspension of case design `d` on scenario `s`: the variables set, the others at the

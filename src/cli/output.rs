@@ -1,0 +1,366 @@
+//! One output discipline for every command: how files and results folders are written, and
+//! how stdout and stderr fail.
+//!
+//! * **Files** ([`write_file`]): a regular file (or a name that does not exist yet) is written
+//!   to a temporary file of its own in the same folder (`.rideopt-tmp-PID-N-NAME`, unique per
+//!   process and write) and renamed over the name, so a reader never sees half a file and two
+//!   writers never share a temporary. A symbolic link is followed and its target replaced (the
+//!   link stays); stdout and stderr (`/dev/stdout`, `/dev/fd/1`, …) go through the process's own
+//!   streams; devices, FIFOs and sockets are written directly, never replaced by a regular file.
+//!   Every error names the file.
+//! * **Results folders** ([`OutDir`]): created with `create_dir` (never check-then-create), then
+//!   locked ([`LOCK`], an advisory lock held until the process ends), so of two runs into one
+//!   folder exactly one writes and the other is refused. A run writes [`COMPLETE`] after its
+//!   last file; a folder with a lock file but no marker is an incomplete earlier run (killed,
+//!   crashed, disk full) and a rerun writes into it again, with a note. Default folder names
+//!   take the first free of `BASE`, `BASE-2`, `BASE-3`, … ([`candidates`]), each claimed by
+//!   `create_dir`, so concurrent runs get distinct folders.
+//! * **stdout and stderr** ([`outln!`], [`errln!`]): a broken pipe ends the program quietly with
+//!   status 141 (128 + SIGPIPE, what a shell reports for `yes | head`); any other failure (a
+//!   full disk) ends it with status 2 and a message when stderr still works. Never a panic.
+
+use anyhow::{bail, Context};
+use std::fs::{File, OpenOptions};
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// The lock file of a results folder, held while a run writes the folder (and left behind).
+pub const LOCK: &str = ".lock";
+
+/// The completion marker of a results folder, written after the run's last file.
+pub const COMPLETE: &str = ".complete";
+
+/// Prefix of temporary files; an incomplete folder's leftovers are removed on a rerun.
+const TMP_PREFIX: &str = ".rideopt-tmp-";
+
+/// Exit status after a broken pipe on stdout or stderr (128 + SIGPIPE).
+pub const EXIT_BROKEN_PIPE: u8 = 141;
+
+/// Numbers the temporary files of this process.
+static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// A failed write to stdout or stderr; [`exit_code`] maps it to the exit status.
+#[derive(Debug)]
+pub struct StreamError {
+    /// "stdout" or "stderr".
+    pub stream: &'static str,
+    /// What the operating system said.
+    pub error: io::Error,
+}
+
+impl std::fmt::Display for StreamError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "cannot write to {}: {}", self.stream, self.error)
+    }
+}
+
+impl std::error::Error for StreamError {}
+
+/// Writes to stdout; a failure is a [`StreamError`].
+pub fn write_stdout(args: std::fmt::Arguments) -> anyhow::Result<()> {
+    io::stdout().lock().write_fmt(args).map_err(|error| StreamError { stream: "stdout", error }.into())
+}
+
+/// Writes raw bytes to stdout; a failure is a [`StreamError`].
+pub fn out_bytes(bytes: &[u8]) -> anyhow::Result<()> {
+    io::stdout().lock().write_all(bytes).map_err(|error| StreamError { stream: "stdout", error }.into())
+}
+
+/// Flushes stdout (the last buffered line of a report); a failure is a [`StreamError`].
+pub fn flush_stdout() -> anyhow::Result<()> {
+    io::stdout().lock().flush().map_err(|error| StreamError { stream: "stdout", error }.into())
+}
+
+/// Writes to stderr (notes, warnings, errors). When stderr itself fails there is nowhere left
+/// to report: the process ends at once, status 141 for a broken pipe and 2 otherwise.
+pub fn write_stderr(args: std::fmt::Arguments) {
+    if let Err(e) = io::stderr().lock().write_fmt(args) {
+        std::process::exit(if e.kind() == io::ErrorKind::BrokenPipe { EXIT_BROKEN_PIPE.into() } else { 2 });
+    }
+}
+
+/// `println!` to stdout through [`write_stdout`]: evaluates to `anyhow::Result<()>`.
+macro_rules! outln {
+    ($($t:tt)*) => { $crate::cli::output::write_stdout(format_args!("{}\n", format_args!($($t)*))) };
+}
+
+/// `print!` to stdout through [`write_stdout`]: evaluates to `anyhow::Result<()>`.
+macro_rules! out {
+    ($($t:tt)*) => { $crate::cli::output::write_stdout(format_args!($($t)*)) };
+}
+
+/// `eprintln!` through [`write_stderr`] (never panics).
+macro_rules! errln {
+    ($($t:tt)*) => { $crate::cli::output::write_stderr(format_args!("{}\n", format_args!($($t)*))) };
+}
+
+pub(crate) use {errln, out, outln};
+
+/// The exit status of a failed command: quietly 141 after a broken pipe on stdout, otherwise 2
+/// with the error (one `error:` chain) on stderr.
+pub fn exit_code(e: &anyhow::Error) -> std::process::ExitCode {
+    if let Some(s) = e.chain().find_map(|c| c.downcast_ref::<StreamError>()) {
+        if s.error.kind() == io::ErrorKind::BrokenPipe {
+            return std::process::ExitCode::from(EXIT_BROKEN_PIPE);
+        }
+        errln!("error: {s}");
+    } else {
+        errln!("error: {e:#}");
+    }
+    std::process::ExitCode::from(2)
+}
+
+/// Which of the process's own streams a path names, if any.
+fn std_stream(path: &Path) -> Option<&'static str> {
+    match path.to_str()? {
+        "/dev/stdout" | "/dev/fd/1" | "/proc/self/fd/1" => Some("stdout"),
+        "/dev/stderr" | "/dev/fd/2" | "/proc/self/fd/2" => Some("stderr"),
+        _ => None,
+    }
+}
+
+/// Writes `bytes` to `path` as described in the module docs (replace a regular file through a
+/// temporary of its own; follow links; write streams, devices and FIFOs directly).
+pub fn write_file(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    match std_stream(path) {
+        Some("stdout") => return out_bytes(bytes),
+        Some(_) => {
+            return io::stderr().lock().write_all(bytes).with_context(|| format!("cannot write {}", path.display()))
+        }
+        None => {}
+    }
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => bail!("cannot write {}: it is a folder", path.display()),
+        Ok(m) if !m.is_file() => {
+            let direct = || -> io::Result<()> {
+                let mut f = OpenOptions::new().write(true).open(path)?;
+                f.write_all(bytes)?;
+                f.flush()
+            };
+            direct().with_context(|| format!("cannot write {}", path.display()))
+        }
+        Ok(_) => replace(&resolve_links(path)?, bytes, path),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => replace(&resolve_links(path)?, bytes, path),
+        Err(e) => Err(e).with_context(|| format!("cannot write {}", path.display())),
+    }
+}
+
+/// The file a chain of symbolic links ends at (the path itself when it is no link; a dangling
+/// link's missing target).
+fn resolve_links(path: &Path) -> anyhow::Result<PathBuf> {
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let target = std::fs::read_link(&p).with_context(|| format!("cannot write {}", path.display()))?;
+                p = match p.parent() {
+                    Some(dir) if target.is_relative() => dir.join(target),
+                    _ => target,
+                };
+            }
+            _ => return Ok(p),
+        }
+    }
+    bail!("cannot write {}: too many levels of symbolic links", path.display())
+}
+
+/// A temporary name of its own for writing `real` (same folder, unique per process and call);
+/// `None` when `real` has no file name.
+pub fn temp_path(real: &Path) -> Option<PathBuf> {
+    let name = real.file_name()?;
+    let dir = real.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let n = TMP_COUNTER.fetch_add(1, Ordering::Relaxed);
+    Some(dir.join(format!("{TMP_PREFIX}{}-{n}-{}", std::process::id(), name.to_string_lossy())))
+}
+
+/// Writes `real` through a temporary file of its own in the same folder, renamed over it;
+/// `shown` is the name the user gave (for errors).
+fn replace(real: &Path, bytes: &[u8], shown: &Path) -> anyhow::Result<()> {
+    let tmp = temp_path(real).with_context(|| format!("cannot write {}: not a file name", shown.display()))?;
+    let write = || -> io::Result<()> {
+        let mut f = OpenOptions::new().write(true).create_new(true).open(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_data()?;
+        if let Ok(m) = std::fs::metadata(real) {
+            f.set_permissions(m.permissions())?;
+        }
+        std::fs::rename(&tmp, real)
+    };
+    write().map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        anyhow::Error::new(e).context(format!("cannot write {}", shown.display()))
+    })
+}
+
+/// Names of a default results folder: `base`, then `base-2`, `base-3`, …
+pub fn candidates(base: &Path) -> impl Iterator<Item = PathBuf> {
+    let stem = base.display().to_string();
+    std::iter::once(base.to_path_buf()).chain((2..).map(move |i| PathBuf::from(format!("{stem}-{i}"))))
+}
+
+/// Creates `dir` (its parents as needed): true when this call created it, false when it
+/// already was a folder.
+pub fn make_dir(dir: &Path) -> anyhow::Result<bool> {
+    let fail = || format!("cannot create output folder {}", dir.display());
+    if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).with_context(fail)?;
+    }
+    match std::fs::create_dir(dir) {
+        Ok(()) => Ok(true),
+        Err(e) if e.kind() == io::ErrorKind::AlreadyExists && dir.is_dir() => Ok(false),
+        Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {
+            bail!("output folder {} exists and is not a folder; choose another --out", dir.display())
+        }
+        Err(e) => Err(e).with_context(fail),
+    }
+}
+
+/// Takes the lock of folder `dir`; also says whether the lock file was there before (a folder
+/// some rideopt run has written). Refused while another process holds it.
+pub fn lock(dir: &Path) -> anyhow::Result<(File, bool)> {
+    let p = dir.join(LOCK);
+    let existed = p.exists();
+    let f = OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&p)
+        .with_context(|| format!("output folder {} is not writable", dir.display()))?;
+    if f.try_lock().is_err() {
+        bail!(
+            "another rideopt run is writing to {} (its lock {} is held); choose another --out",
+            dir.display(),
+            p.display()
+        );
+    }
+    Ok((f, existed))
+}
+
+/// The entries of `dir` other than its lock file and temporaries.
+pub fn contents(dir: &Path) -> anyhow::Result<Vec<String>> {
+    let rd = std::fs::read_dir(dir).with_context(|| format!("cannot read output folder {}", dir.display()))?;
+    let mut names = Vec::new();
+    for e in rd {
+        let name = e.with_context(|| format!("cannot read output folder {}", dir.display()))?.file_name();
+        let name = name.to_string_lossy().into_owned();
+        if name != LOCK && !name.starts_with(TMP_PREFIX) {
+            names.push(name);
+        }
+    }
+    Ok(names)
+}
+
+/// Removes the temporaries a killed run left in `dir` (the caller holds its lock).
+pub fn remove_temporaries(dir: &Path) {
+    if let Ok(rd) = std::fs::read_dir(dir) {
+        for e in rd.flatten() {
+            if e.file_name().to_string_lossy().starts_with(TMP_PREFIX) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
+/// A results folder this process holds the lock of (see the module docs).
+#[derive(Debug)]
+pub struct OutDir {
+    path: PathBuf,
+    _lock: File,
+}
+
+impl OutDir {
+    /// The folder of `--out DIR`: created, or an existing one that is empty or holds an
+    /// incomplete earlier run (rerun into, with a note); refused when it holds a complete run,
+    /// foreign files, or another run is writing it.
+    pub fn given(dir: &Path) -> anyhow::Result<OutDir> {
+        let created = make_dir(dir)?;
+        let (lock, existed) = lock(dir)?;
+        if !created {
+            let names = contents(dir)?;
+            let refuse = |why: &str| {
+                if !existed {
+                    let _ = std::fs::remove_file(dir.join(LOCK));
+                }
+                anyhow::anyhow!("output folder {} exists and is not empty{why}; choose another --out", dir.display())
+            };
+            if names.iter().any(|n| n == COMPLETE) {
+                return Err(refuse(" (it holds a complete earlier run)"));
+            }
+            if !names.is_empty() && !existed {
+                return Err(refuse(""));
+            }
+            if existed {
+                remove_temporaries(dir);
+                if !names.is_empty() {
+                    errln!(
+                        "note: {} holds an incomplete earlier run (no {COMPLETE} marker); writing into it again",
+                        dir.display()
+                    );
+                }
+            }
+        }
+        Ok(OutDir { path: dir.to_path_buf(), _lock: lock })
+    }
+
+    /// A new default folder: the first of [`candidates`] of `base` this call creates.
+    pub fn fresh(base: &Path) -> anyhow::Result<OutDir> {
+        for p in candidates(base).take(100_000) {
+            if make_dir(&p)? {
+                let (lock, _) = lock(&p)?;
+                return Ok(OutDir { path: p, _lock: lock });
+            }
+        }
+        bail!("no free folder name {}-N; choose --out", base.display())
+    }
+
+    /// `given` when `dir` is named, else [`OutDir::fresh`] of `default()`.
+    pub fn open(dir: Option<&Path>, default: impl FnOnce() -> PathBuf) -> anyhow::Result<OutDir> {
+        match dir {
+            Some(d) => OutDir::given(d),
+            None => OutDir::fresh(&default()),
+        }
+    }
+
+    /// A folder whose files each run replaces (`rideopt reproduce`): created or reused
+    /// whatever it holds, its completion marker removed until this run finishes.
+    pub fn reuse(dir: &Path) -> anyhow::Result<OutDir> {
+        make_dir(dir)?;
+        let (lock, _) = lock(dir)?;
+        remove_temporaries(dir);
+        let marker = dir.join(COMPLETE);
+        if marker.exists() {
+            std::fs::remove_file(&marker).with_context(|| format!("cannot remove {}", marker.display()))?;
+        }
+        Ok(OutDir { path: dir.to_path_buf(), _lock: lock })
+    }
+
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Writes file `name` (a relative path; its subfolders are created) with [`write_file`].
+    pub fn write(&self, name: impl AsRef<Path>, bytes: &[u8]) -> anyhow::Result<()> {
+        let p = self.path.join(name);
+        if let Some(parent) = p.parent() {
+            std::fs::create_dir_all(parent).with_context(|| format!("cannot create {}", parent.display()))?;
+        }
+        write_file(&p, bytes)
+    }
+
+    /// Marks the folder complete (after its last file).
+    pub fn finish(self) -> anyhow::Result<()> {
+        self.write(COMPLETE, format!("{}\n", rideopt::util::tool_version()).as_bytes())
+    }
+
+    /// After a failed run: removes the folder when nothing but its lock is in it (so bad input
+    /// leaves no empty folder behind); otherwise it stays, recognisably incomplete.
+    pub fn abandon(self) {
+        if contents(&self.path).is_ok_and(|n| n.is_empty()) {
+            remove_temporaries(&self.path);
+            let _ = std::fs::remove_file(self.path.join(LOCK));
+            let _ = std::fs::remove_dir(&self.path);
+        }
+    }
+}

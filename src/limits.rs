@@ -1,0 +1,128 @@
+//! The documented ranges of the inputs every command checks, so that no value the model cannot
+//! represent reaches it: speeds, wavelength bands, design boxes (multiples of the baseline) and
+//! element factors. A value outside its range is refused with its name, the value (written so
+//! that 5e-324 does not read as 0) and the range. The ranges are generous for railway vehicles;
+//! they exist so that results stay finite and the frequency grid stays bounded
+//! ([`crate::evaluate::GridOptions::max_nodes`]).
+
+use crate::error::{Error, Result};
+
+/// Speeds [km/h]: from walking pace to well above any railway.
+pub const SPEED_KMH: (f64, f64) = (0.1, 1000.0);
+
+/// Wavelengths of a band [m] (both ends).
+pub const WAVELENGTH_M: (f64, f64) = (0.01, 10_000.0);
+
+/// Box bounds and sweep ranges as multiples of a train's baseline value [-]: LO ≥ 1e-3,
+/// HI ≤ 1e3.
+pub const BOX_FACTOR: (f64, f64) = (1e-3, 1e3);
+
+/// Per-element multipliers of `[element_factors]` [-].
+pub const ELEMENT_FACTOR: (f64, f64) = (1e-3, 1e3);
+
+/// A number for messages: plain for ordinary magnitudes (`-1`, `0.5`, `300`), in exponent form
+/// for very large or small ones (`1e300`, `5e-324`, never `0` for a value that is not 0).
+pub fn num(x: f64) -> String {
+    let a = x.abs();
+    if x.is_finite() && a != 0.0 && !(1e-4..1e16).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// The words for a range: `between 0.1 and 1000 km/h`.
+pub fn range_words(range: (f64, f64), unit: &str) -> String {
+    let unit = if unit.is_empty() { String::new() } else { format!(" {unit}") };
+    format!("between {} and {}{unit}", num(range.0), num(range.1))
+}
+
+/// `x` when it lies in `range` (inclusive), else an [`Error::InvalidParameter`] naming `name`,
+/// the value and the range, `what` describing the quantity ("a speed", "a factor").
+pub fn in_range(name: &str, x: f64, range: (f64, f64), what: &str, unit: &str) -> Result<f64> {
+    if x >= range.0 && x <= range.1 {
+        Ok(x)
+    } else {
+        Err(Error::invalid(name, format_unit(x, unit), format!("{what} {}", range_words(range, unit))))
+    }
+}
+
+fn format_unit(x: f64, unit: &str) -> String {
+    if unit.is_empty() {
+        num(x)
+    } else {
+        format!("{} {unit}", num(x))
+    }
+}
+
+/// A speed [km/h] in [`SPEED_KMH`].
+pub fn speed_kmh(name: &str, v: f64) -> Result<f64> {
+    in_range(name, v, SPEED_KMH, "a speed", "km/h")
+}
+
+/// Both ends of a wavelength band [m] in [`WAVELENGTH_M`].
+pub fn wavelengths(name: &str, min_m: f64, max_m: f64) -> Result<()> {
+    for x in [min_m, max_m] {
+        if !(x >= WAVELENGTH_M.0 && x <= WAVELENGTH_M.1) {
+            return Err(Error::invalid(
+                name,
+                format!("[{}, {}] m", num(min_m), num(max_m)),
+                format!("wavelengths {} with min < max", range_words(WAVELENGTH_M, "m")),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// True when LO,HI (multiples of the baseline) lie inside [`BOX_FACTOR`] with LO < HI.
+pub fn box_ok(lo: f64, hi: f64) -> bool {
+    lo >= BOX_FACTOR.0 && hi <= BOX_FACTOR.1 && lo < hi
+}
+
+/// A box LO,HI (multiples of the baseline) inside [`BOX_FACTOR`] with LO < HI.
+pub fn box_factors(name: &str, lo: f64, hi: f64) -> Result<()> {
+    if box_ok(lo, hi) {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            name,
+            format!("{},{}", num(lo), num(hi)),
+            format!("0 < LO < HI (multiples of the baseline), both {}", range_words(BOX_FACTOR, "")),
+        ))
+    }
+}
+
+/// An element factor in [`ELEMENT_FACTOR`].
+pub fn element_factor(name: &str, x: f64) -> Result<f64> {
+    in_range(name, x, ELEMENT_FACTOR, "a factor", "")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_in_messages_never_hide_their_magnitude() {
+        assert_eq!(num(-1.0), "-1");
+        assert_eq!(num(0.5), "0.5");
+        assert_eq!(num(300.0), "300");
+        assert_eq!(num(0.0), "0");
+        assert_eq!(num(5e-324), "5e-324");
+        assert_eq!(num(1e300), "1e300");
+        assert_eq!(num(f64::INFINITY), "inf");
+    }
+
+    #[test]
+    fn ranges_are_inclusive_and_name_the_value() {
+        assert!(speed_kmh("v", 0.1).is_ok() && speed_kmh("v", 1000.0).is_ok());
+        let e = speed_kmh("--speed-kmh", 5e-324).unwrap_err().to_string();
+        assert_eq!(e, "--speed-kmh = 5e-324 km/h is not allowed: a speed between 0.1 and 1000 km/h");
+        assert!(speed_kmh("v", f64::NAN).is_err());
+        assert!(box_factors("b", 1e-3, 1e3).is_ok());
+        let e = box_factors("--bounds", 1e-20, 1e20).unwrap_err().to_string();
+        assert!(e.starts_with("--bounds = 1e-20,1e20 is not allowed"), "{e}");
+        assert!(box_factors("b", 2.0, 1.0).is_err() && box_factors("b", f64::NAN, 1.0).is_err());
+        assert!(wavelengths("w", 1.0, 150.0).is_ok() && wavelengths("w", 1e-300, 1e300).is_err());
+        assert!(element_factor("f", 1e20).is_err() && element_factor("f", 1.1).is_ok());
+    }
+}
