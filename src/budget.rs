@@ -21,6 +21,9 @@ const SVG_POINT: f64 = 20.0;
 const PLOT_POINTS: f64 = 4000.0;
 /// Series in the plots of a time history (report::simulate::plots), and the columns they copy.
 const HISTORY_PLOT_SERIES: f64 = 16.0;
+/// Bytes per sample of the 5 s comfort window of [`crate::comfort::time_domain::TimeIndexer`]
+/// (Hann weights, FFT twiddles and work buffers).
+const WINDOW_SAMPLE: f64 = 64.0;
 
 /// Memory and disk of a run, and what they were counted from.
 #[derive(Debug, Clone, PartialEq)]
@@ -57,13 +60,18 @@ pub fn history_columns(vehicle: &Vehicle) -> usize {
 /// A recorded run of `samples` samples of which `eval` are written (history.csv, plots), over
 /// `profile_points` synthesised or read profile points: the history, the four sampled wheelset
 /// inputs, the CSV text and the plots' copies.
-fn time_history(vehicle: &Vehicle, samples: f64, eval: f64, profile_points: f64) -> Estimate {
+fn time_history(vehicle: &Vehicle, dt: f64, samples: f64, eval: f64, profile_points: f64) -> Estimate {
     let cols = history_columns(vehicle) as f64;
     let csv = eval * (cols + 1.0) * CSV_NUMBER;
     let plots = HISTORY_PLOT_SERIES * (eval * 8.0 + PLOT_POINTS * SVG_POINT);
-    let memory = samples * (cols + 4.0) * 8.0 + profile_points * 8.0 + csv + plots;
+    let memory = samples * (cols + 4.0) * 8.0 + profile_points * 8.0 + csv + plots + comfort_window(dt);
     let disk = csv + HISTORY_PLOT_SERIES * PLOT_POINTS * SVG_POINT;
     Estimate::new(memory, disk, format!("{} samples x {cols} columns", count(samples)))
+}
+
+/// The comfort indexer's 5 s window at step `dt` [s].
+fn comfort_window(dt: f64) -> f64 {
+    5.0 / dt * WINDOW_SAMPLE
 }
 
 /// Samples of `duration` [s] at `dt` [s], plus the initial one.
@@ -74,7 +82,7 @@ fn samples_of(duration: f64, dt: f64) -> f64 {
 /// `rideopt simulate` with a seed input (SPEC §2.3): `duration` [s] at `dt` [s].
 pub fn seed_run(vehicle: &Vehicle, dt: f64, duration: f64) -> Estimate {
     let n = samples_of(duration, dt);
-    time_history(vehicle, n, n, 0.0)
+    time_history(vehicle, dt, n, n, 0.0)
 }
 
 /// `rideopt simulate` on a synthetic track: the profile (spacing λ_min/20 over the run-in and
@@ -84,13 +92,13 @@ pub fn track_run(vehicle: &Vehicle, run: &TrackRun) -> Estimate {
     let length = vehicle.wheelset_lags()[3] + run.speed * (run_in + run.duration);
     let points = length / (run.band.min_m / 20.0);
     let eval = samples_of(run.duration, run.dt);
-    time_history(vehicle, eval + (run_in / run.dt).ceil(), eval, points)
+    time_history(vehicle, run.dt, eval + (run_in / run.dt).ceil(), eval, points)
 }
 
 /// `rideopt simulate` on a measured profile of `profile_points` points at `speed` [m/s].
 pub fn profile_run(vehicle: &Vehicle, dt: f64, duration: f64, profile_points: usize) -> Estimate {
     let eval = samples_of(duration, dt);
-    time_history(vehicle, eval + (run_in_s(vehicle) / dt).ceil(), eval, profile_points as f64)
+    time_history(vehicle, dt, eval + (run_in_s(vehicle) / dt).ceil(), eval, profile_points as f64)
 }
 
 /// A time-domain objective (`optimize --input`): the input samples (and the synthesised track)
@@ -106,7 +114,8 @@ pub fn time_objective(vehicle: &Vehicle, input: &TimeInput, duration: f64, dt: f
         }
     };
     let cols = history_columns(vehicle) as f64;
-    let memory = samples * 4.0 * 8.0 + points * 8.0 + threads as f64 * samples * cols * 8.0;
+    let memory =
+        samples * 4.0 * 8.0 + points * 8.0 + threads as f64 * samples * cols * 8.0 + comfort_window(dt);
     Estimate::new(memory, 0.0, format!("{} samples x {cols} columns x {threads} threads", count(samples)))
 }
 

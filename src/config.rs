@@ -385,10 +385,7 @@ impl Train {
 
     /// Parses and validates a train file; `source_name` names the file in errors.
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Train> {
-        let file: TrainFile = toml::from_str(text).map_err(|e| {
-            let line = crate::util::toml_error_line(text, &e);
-            Error::parse(source_name, line, e.message().to_string())
-        })?;
+        let file: TrainFile = toml::from_str(text).map_err(|e| crate::util::toml_error(text, source_name, &e))?;
         file.validate().map_err(|e| match e {
             Error::InvalidParameter { name, value, allowed } => {
                 // The key's line, or its table's when the key is missing.

@@ -42,6 +42,42 @@ pub fn toml_error_line(text: &str, err: &toml::de::Error) -> usize {
     err.span().map(|s| line_at(text, s.start)).unwrap_or(1)
 }
 
+/// The library error for a TOML text that serde refused: its 1-based line and message, the
+/// message prefixed with the dotted key whose value is at fault (`bounds.c2z: 3 values given,
+/// exactly 2 expected`) when the error points into a value.
+pub fn toml_error(text: &str, source_name: &str, err: &toml::de::Error) -> crate::error::Error {
+    let line = toml_error_line(text, err);
+    let message = match err.span().and_then(|s| toml_key_at(text, s.start)) {
+        Some(key) => format!("{key}: {}", err.message()),
+        None => err.message().to_string(),
+    };
+    crate::error::Error::parse(source_name, line, message)
+}
+
+/// The dotted key (`vehicle.c2z`, `scenario.wavelength_m`) whose value holds byte `offset` of a
+/// TOML text, the innermost one; `None` when the offset is in no value (a key, a comment) or
+/// the text is not TOML.
+pub fn toml_key_at(text: &str, offset: usize) -> Option<String> {
+    use toml::de::{DeTable, DeValue};
+    fn walk(table: &DeTable, offset: usize, path: &str) -> Option<String> {
+        for (k, v) in table.iter() {
+            let here = if path.is_empty() { k.get_ref().to_string() } else { format!("{path}.{}", k.get_ref()) };
+            if let DeValue::Table(t) = v.get_ref() {
+                if let Some(inner) = walk(t, offset, &here) {
+                    return Some(inner);
+                }
+                continue;
+            }
+            if v.span().contains(&offset) {
+                return Some(here);
+            }
+        }
+        None
+    }
+    let doc = DeTable::parse(text).ok()?;
+    walk(doc.get_ref(), offset, "")
+}
+
 /// The 1-based line of byte offset `offset` in `text`.
 pub fn line_at(text: &str, offset: usize) -> usize {
     text[..offset.min(text.len())].matches('\n').count() + 1
@@ -87,6 +123,27 @@ mod tests {
         let text = "x = 1\ny = \n";
         let err = toml::from_str::<toml::Table>(text).unwrap_err();
         assert_eq!(toml_error_line(text, &err), 2);
+    }
+
+    #[test]
+    fn fixed_length_arrays_refuse_other_lengths_naming_the_key() {
+        #[derive(serde::Deserialize, Debug)]
+        struct T {
+            #[serde(default, deserialize_with = "exact_array")]
+            pair: Option<[f64; 2]>,
+        }
+        #[derive(serde::Deserialize, Debug)]
+        struct Doc {
+            t: T,
+        }
+        let ok: Doc = toml::from_str("[t]\npair = [1, 2]\n").unwrap();
+        assert_eq!(ok.t.pair.map(|p| p.map(f64::to_bits)), Some([1f64.to_bits(), 2f64.to_bits()]));
+        for (text, n) in [("[t]\npair = [1, 2, 3]\n", 3), ("[t]\npair = [1]\n", 1)] {
+            let err = toml::from_str::<Doc>(text).unwrap_err();
+            let e = toml_error(text, "x.toml", &err).to_string();
+            assert_eq!(e, format!("x.toml, line 2: t.pair: {n} values given, exactly 2 expected"));
+        }
+        assert_eq!(toml_key_at("a = 1\n# c\n", 7), None);
     }
 
     #[test]

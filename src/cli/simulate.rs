@@ -97,7 +97,6 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<()> {
     let kind = parse_input(&args.input, args.seed)?;
     let dt = args.dt;
     check_dt(v, dt, None).context("--dt")?;
-    let indexer = TimeIndexer::new(dt).context("--dt")?;
     let out_default = || {
         PathBuf::from(format!(
             "results/simulate-{}-{}-{}",
@@ -154,6 +153,7 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<()> {
         Run::Profile { profile, duration, .. } => rideopt::budget::profile_run(v, dt, *duration, profile.points()),
     };
     args.budget.check(&estimate, "this simulation")?;
+    let indexer = TimeIndexer::new(dt).context("--dt")?;
     let out = OutDir::open(args.out.as_deref(), out_default)?;
     let pb = spinner(false, &format!("simulating {}", estimate.basis));
     let written = run.history(v, dt).and_then(|(h, info, step_final)| {

@@ -349,6 +349,8 @@ impl Vehicle {
         if let Some(mw) = self.m_w {
             require_positive("m_w", mw)?;
         }
+        // Masses near the end of the f64 range overflow Q₀ (every wheel-load ratio would read 0).
+        require_positive("static wheel load (m_c/4 + m_b/2) g", self.static_wheel_load())?;
         self.suspension_checked(&self.suspension)?;
         let f = &self.factors;
         for (name, v) in [("k1z", &f.k1z[..]), ("c1z", &f.c1z[..]), ("k2z", &f.k2z[..]), ("c2z", &f.c2z[..])] {

@@ -284,10 +284,7 @@ fn csv_safe(s: &str) -> bool {
 impl PlanFile {
     /// Parses the TOML text; `source_name` names the file in errors.
     pub fn parse(text: &str, source_name: &str) -> Result<PlanFile> {
-        toml::from_str(text).map_err(|e| {
-            let line = crate::util::toml_error_line(text, &e);
-            Error::parse(source_name, line, e.message().to_string())
-        })
+        toml::from_str(text).map_err(|e| crate::util::toml_error(text, source_name, &e))
     }
 }
 
