@@ -114,8 +114,7 @@ pub fn time_objective(vehicle: &Vehicle, input: &TimeInput, duration: f64, dt: f
         }
     };
     let cols = history_columns(vehicle) as f64;
-    let memory =
-        samples * 4.0 * 8.0 + points * 8.0 + threads as f64 * samples * cols * 8.0 + comfort_window(dt);
+    let memory = samples * 4.0 * 8.0 + points * 8.0 + threads as f64 * samples * cols * 8.0 + comfort_window(dt);
     Estimate::new(memory, 0.0, format!("{} samples x {cols} columns x {threads} threads", count(samples)))
 }
 

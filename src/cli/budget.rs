@@ -79,12 +79,14 @@ fn flag_size(bytes: u64) -> String {
 impl BudgetArgs {
     /// Refuses `what` (e.g. "this simulation") when its estimate exceeds a limit.
     pub fn check(&self, e: &Estimate, what: &str) -> anyhow::Result<()> {
-        for (need, limit, flag, kind) in
-            [(e.memory, self.max_memory, "--max-memory", "memory"), (e.disk, self.max_disk, "--max-disk", "files")]
-        {
+        let limits = [
+            (e.memory, self.max_memory, "--max-memory", "need", "of memory"),
+            (e.disk, self.max_disk, "--max-disk", "write", "of files"),
+        ];
+        for (need, limit, flag, verb, noun) in limits {
             if need > limit {
                 bail!(
-                    "{what} would need about {} of {kind} ({}), more than the limit of {}: make it smaller, or raise the limit with {flag} {}",
+                    "{what} would {verb} about {} {noun} ({}), more than the limit of {}: make it smaller, or raise the limit with {flag} {}",
                     human(need),
                     e.basis,
                     human(limit),

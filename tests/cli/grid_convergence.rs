@@ -13,8 +13,15 @@ use rideopt::model::flex::{BodyFlex, DEFAULT_DAMPING_RATIO};
 use rideopt::model::{ElementOptions, Vehicle};
 
 /// The much finer reference grid.
-const REFERENCE: GridOptions =
-    GridOptions { order: 8, panel_tol: 1e-8, max_ratio: 1.2, interior_designs: 48, pole_kappa: 0.5, pole_designs: 400 };
+const REFERENCE: GridOptions = GridOptions {
+    order: 8,
+    panel_tol: 1e-8,
+    max_ratio: 1.2,
+    interior_designs: 48,
+    pole_kappa: 0.5,
+    pole_designs: 400,
+    max_nodes: 2_000_000,
+};
 
 fn check_box(lo: f64, hi: f64) {
     let reference = REFERENCE;

@@ -1,0 +1,552 @@
+//! Issue 11 through the real binary: nothing lost, nothing hung, no panic. One test (or a few)
+//! per finding of the adversarial probe: output paths written, not replaced; concurrent runs;
+//! killed runs rerun; broken pipes and full disks; unbounded work refused up front; non-finite
+//! results refused; strict input; messages that name the real key, value, line and file.
+
+use crate::util::{bin, ok, read, refused, run, stderr, tempdir, write_file};
+use std::os::unix::fs::FileTypeExt;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// The shipped Thalys file with `from` replaced by `to` (checked present).
+fn thalys_with(from: &str, to: &str) -> String {
+    let base = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/thalys.toml")).unwrap();
+    assert!(base.contains(from), "{from}");
+    base.replacen(from, to, 1)
+}
+
+/// A small grid plan over c2z (3 cases).
+const PLAN: &str =
+    "name = \"h\"\ntrains = [\"thalys\"]\nmethod = \"grid\"\npoints = 3\n[vars.c2z]\nmin = 10e3\nmax = 100e3\n";
+
+/// Asserts exit code 2 with one `error:` line containing every needle, no panic, and that
+/// nothing was printed on stdout.
+fn refused_in(args: &[&str], cwd: &Path, needles: &[&str]) {
+    let o = run(args, cwd);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert!(err.starts_with("error: ") && !err.contains("panicked"), "{args:?}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: message should mention '{n}': {err}");
+    }
+    assert!(o.stdout.is_empty(), "{args:?} printed a report");
+}
+
+/// A folder written completely by a run: the marker, and no temporary left.
+fn assert_complete(dir: &Path) {
+    assert!(dir.join(".complete").is_file(), "{} has no .complete", dir.display());
+    for e in std::fs::read_dir(dir).unwrap() {
+        let n = e.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(!n.starts_with(".rideopt-tmp-"), "{}: temporary {n} left", dir.display());
+    }
+}
+
+// --- Output paths are written, not replaced ---------------------------------------------------
+
+#[test]
+fn psd_csv_to_stdout_a_link_a_fifo_and_a_full_device() {
+    let t = tempdir();
+    // /dev/stdout: the table goes to the process's stdout, before the report.
+    let o = run(&["analyze", "--train", "thalys", "--psd-csv", "/dev/stdout"], t.path());
+    ok(&o);
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.starts_with("# rideopt") && text.contains("rideopt analyze:"), "{}", &text[..200]);
+    assert_eq!(text.lines().filter(|l| l.starts_with(|c: char| c.is_ascii_digit())).count(), 400);
+    // A symbolic link (dangling at first): its target is written, the link stays a link.
+    std::os::unix::fs::symlink("target.csv", t.path().join("link.csv")).unwrap();
+    for _ in 0..2 {
+        ok(&run(&["analyze", "--train", "thalys", "--psd-csv", "link.csv"], t.path()));
+        let link = std::fs::symlink_metadata(t.path().join("link.csv")).unwrap();
+        assert!(link.file_type().is_symlink(), "the link was replaced");
+        let target = String::from_utf8(read(&t.path().join("target.csv"))).unwrap();
+        assert!(target.starts_with("# rideopt") && target.lines().count() > 400);
+    }
+    // A FIFO: written into (a reader gets the table), still a FIFO afterwards.
+    let fifo = t.path().join("fifo");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read(&fifo).unwrap())
+    };
+    ok(&run(&["analyze", "--train", "thalys", "--psd-csv", fifo.to_str().unwrap()], t.path()));
+    let got = reader.join().unwrap();
+    assert!(got.starts_with(b"# rideopt") && got.len() > 100_000, "{} bytes", got.len());
+    assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo(), "the FIFO was replaced");
+    // A full device: an error naming it, exit 2, no panic.
+    let o = run(&["analyze", "--train", "thalys", "--psd-csv", "/dev/full"], t.path());
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert!(err.contains("cannot write /dev/full") && err.contains("No space left"), "{err}");
+    assert!(Path::new("/dev/full").metadata().unwrap().file_type().is_char_device());
+}
+
+// --- Concurrent runs --------------------------------------------------------------------------
+
+#[test]
+fn two_runs_into_one_out_give_one_refusal_and_one_complete_folder() {
+    let t = tempdir();
+    for trial in 0..3 {
+        let out = format!("same{trial}");
+        let spawn = || {
+            bin()
+                .args(["--train", "thalys", "--starts", "3", "--quiet", "--out", &out])
+                .current_dir(t.path())
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        };
+        let (a, b) = (spawn(), spawn());
+        let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+        let mut codes = [a.status.code(), b.status.code()];
+        codes.sort();
+        assert_eq!(codes, [Some(0), Some(2)], "{} / {}", stderr(&a), stderr(&b));
+        let loser = if a.status.success() { &b } else { &a };
+        let err = stderr(loser);
+        assert!(err.contains("another rideopt run is writing") || err.contains("complete earlier run"), "{err}");
+        let dir = t.path().join(&out);
+        assert_complete(&dir);
+        let s: serde_json::Value = serde_json::from_slice(&read(&dir.join("summary.json"))).unwrap();
+        assert_eq!(s["train"], "thalys");
+    }
+}
+
+#[test]
+fn six_concurrent_default_folder_runs_get_six_complete_folders() {
+    let t = tempdir();
+    let children: Vec<_> = (0..6)
+        .map(|_| {
+            bin()
+                .args(["--train", "thalys", "--starts", "2", "--quiet"])
+                .current_dir(t.path())
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for c in children {
+        let o = c.wait_with_output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let mut dirs: Vec<_> = std::fs::read_dir(t.path().join("results")).unwrap().map(|e| e.unwrap().path()).collect();
+    dirs.sort();
+    assert_eq!(dirs.len(), 6, "{dirs:?}");
+    for d in &dirs {
+        assert_complete(d);
+        // Each file holds its own kind of content (no shared temporaries).
+        let s: serde_json::Value = serde_json::from_slice(&read(&d.join("summary.json"))).unwrap();
+        assert_eq!(s["train"], "thalys", "{}", d.display());
+        assert!(read(&d.join("summary.md")).starts_with(b"# "), "{}", d.display());
+        assert!(read(&d.join("convergence.csv")).starts_with(b"start,evaluation,best_objective\n"));
+        assert!(String::from_utf8(read(&d.join("convergence.svg"))).unwrap().contains("<svg"));
+    }
+    // The same rule for every command: concurrent tables and simulations in default folders.
+    let args: [&[&str]; 2] = [
+        &["table", "--trains", "thalys", "--speeds-kmh", "300", "--tracks", "german-low", "--starts", "1", "--quiet"],
+        &["simulate", "--train", "thalys", "--input", "step", "--duration", "2"],
+    ];
+    for a in args {
+        let children: Vec<_> = (0..3)
+            .map(|_| bin().args(a).current_dir(t.path()).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap())
+            .collect();
+        for c in children {
+            let o = c.wait_with_output().unwrap();
+            assert!(o.status.success(), "{a:?}: {}", stderr(&o));
+        }
+    }
+    for prefix in ["table-wz-", "simulate-thalys-step-"] {
+        let dirs: Vec<_> = std::fs::read_dir(t.path().join("results"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with(prefix))
+            .collect();
+        assert_eq!(dirs.len(), 3, "{prefix}: {dirs:?}");
+        dirs.iter().for_each(|d| assert_complete(d));
+    }
+}
+
+// --- Killed runs are rerun ----------------------------------------------------------------------
+
+#[test]
+fn a_killed_run_is_rerun_into_its_folder() {
+    let t = tempdir();
+    let args = ["table", "--trains", "thalys,ice3", "--speeds-kmh", "250,300", "--tracks", "german-low"];
+    // kill -9 while it computes (its folder exists and is locked).
+    let mut child = bin()
+        .args(args)
+        .args(["--starts", "400", "--quiet", "--out", "k"])
+        .current_dir(t.path())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !t.path().join("k/.lock").exists() {
+        assert!(start.elapsed() < Duration::from_secs(60), "the table did not open its folder");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    assert!(child.try_wait().unwrap().is_none(), "the run ended before the kill: give it more work");
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!t.path().join("k/.complete").exists());
+    ok(&run(&[&args[..], &["--starts", "2", "--quiet", "--out", "k"]].concat(), t.path()));
+    assert_complete(&t.path().join("k"));
+    // Killed while writing its files: some there, table.json missing, no marker. The rerun
+    // writes into it again, with a note, and completes it.
+    let d = t.path().join("partial");
+    std::fs::create_dir(&d).unwrap();
+    std::fs::write(d.join(".lock"), b"").unwrap();
+    std::fs::write(d.join("table.csv"), b"train,speed_kmh\nthal").unwrap();
+    std::fs::write(d.join(".rideopt-tmp-1-0-table.md"), b"half").unwrap();
+    let err = ok(&run(&[&args[..], &["--starts", "2", "--quiet", "--out", "partial"]].concat(), t.path()));
+    assert!(err.contains("incomplete earlier run"), "{err}");
+    assert_complete(&d);
+    assert!(t.path().join("partial/table.json").exists());
+    assert_eq!(read(&d.join("table.csv")), read(&t.path().join("k/table.csv")));
+    // A complete folder, or one with foreign files, is still refused.
+    refused_in(&[&args[..], &["--starts", "2", "--quiet", "--out", "k"]].concat(), t.path(), &["complete earlier run"]);
+    std::fs::create_dir(t.path().join("mine")).unwrap();
+    std::fs::write(t.path().join("mine/notes.txt"), b"x").unwrap();
+    refused_in(&["--train", "thalys", "--quiet", "--out", "mine"], t.path(), &["exists and is not empty"]);
+    assert!(!t.path().join("mine/.lock").exists(), "a lock file was left in a foreign folder");
+}
+
+// --- Broken pipe and full stdout ---------------------------------------------------------------
+
+#[test]
+fn a_closed_pipe_ends_quietly_and_a_full_stdout_is_an_error() {
+    // More than a pipe buffer of output and nobody reading: a broken pipe, for certain.
+    let mut child = bin()
+        .args(["analyze", "--train", "thalys", "--psd-csv", "/dev/stdout"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(141), "{}", stderr(&o));
+    assert!(o.stderr.is_empty(), "{}", stderr(&o));
+    for args in [&["analyze", "--train", "thalys"][..], &["trains"][..], &["analyze", "--train", "ice3", "--json"][..]]
+    {
+        let full = std::fs::File::create("/dev/full").unwrap();
+        let o = bin().args(args).stdout(full).output().unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.starts_with("error: cannot write to stdout") && err.contains("No space left"), "{err}");
+    }
+}
+
+// --- Unbounded work is refused before it starts ------------------------------------------------
+
+#[test]
+fn oversized_runs_are_refused_up_front_with_their_estimate() {
+    let t = tempdir();
+    let started = Instant::now();
+    // 10^15 time steps.
+    refused_in(
+        &["simulate", "--train", "thalys", "--input", "step", "--dt", "1e-9", "--duration", "1e6", "--out", "s"],
+        t.path(),
+        &["this simulation would need about", "samples x 15 columns", "--max-memory"],
+    );
+    // 10^5 s of track (10^8 steps).
+    refused_in(
+        &["simulate", "--train", "thalys", "--input", "track", "--duration", "1e5", "--out", "s"],
+        t.path(),
+        &["--max-memory"],
+    );
+    // 100 000 starts.
+    refused_in(
+        &["--train", "thalys", "--starts", "100000", "--out", "o"],
+        t.path(),
+        &["100000 starts", "--max-memory"],
+    );
+    // A Latin hypercube of 2^32 - 1 points.
+    let lhs = PLAN.replace("\"grid\"", "\"lhs\"").replace("points = 3", "points = 4294967295");
+    let plan = write_file(t.path(), "lhs.toml", &lhs);
+    refused_in(&["sweep", plan.to_str().unwrap(), "--out", "w"], t.path(), &["this sweep", "--max-memory"]);
+    // A plan of 10^12 cases fits the plan limit but not the default disk limit.
+    let big = PLAN
+        .replace("points = 3", "points = 1000000")
+        .replace("[vars.c2z]", "[vars.c1z]\nmin = 10e3\nmax = 100e3\n[vars.c2z]");
+    let plan = write_file(t.path(), "big.toml", &big);
+    refused_in(&["sweep", plan.to_str().unwrap(), "--out", "w"], t.path(), &["of files", "--max-disk"]);
+    assert!(started.elapsed() < Duration::from_secs(30), "refusals must be quick: {:?}", started.elapsed());
+    for d in ["s", "o", "w", "results"] {
+        assert!(!t.path().join(d).exists(), "{d} was created");
+    }
+    // The limits can be raised (a small run under a tiny limit is refused, then allowed).
+    refused_in(
+        &["simulate", "--train", "thalys", "--input", "step", "--max-memory", "1M", "--out", "s"],
+        t.path(),
+        &["1.0 MiB"],
+    );
+    ok(&run(
+        &["simulate", "--train", "thalys", "--input", "step", "--duration", "1", "--max-memory", "1G", "--out", "s"],
+        t.path(),
+    ));
+    assert_complete(&t.path().join("s"));
+}
+
+#[test]
+fn boxes_and_element_factors_outside_their_ranges_are_refused() {
+    let t = tempdir();
+    refused_in(
+        &["--train", "thalys", "--bounds", "1e-20,1e20", "--out", "o"],
+        t.path(),
+        &["--bounds = 1e-20,1e20", "between 0.001 and 1000"],
+    );
+    refused_in(&["table", "--trains", "thalys", "--bounds", "0.0001,2", "--out", "o"], t.path(), &["--bounds"]);
+    let cfg = write_file(
+        t.path(),
+        "f.toml",
+        &format!("{}\n[element_factors]\nk1z = [1e20, 1.0, 1.0, 1.0]\n", thalys_with("", "")),
+    );
+    refused_in(
+        &["analyze", "--config", cfg.to_str().unwrap()],
+        t.path(),
+        &["element_factors.k1z[0] = 1e20", "between 0.001 and 1000"],
+    );
+    let cfg = write_file(t.path(), "b.toml", &format!("{}\n[bounds]\nk1z = [1.0, 1e20]\n", thalys_with("", "")));
+    refused_in(&["--config", cfg.to_str().unwrap(), "--out", "o"], t.path(), &["bounds of k1z", "0.001x-1000x"]);
+    let plan = write_file(t.path(), "p.toml", &PLAN.replace("max = 100e3", "max = 1e20"));
+    refused_in(
+        &["sweep", plan.to_str().unwrap(), "--out", "o"],
+        t.path(),
+        &["p.toml, line 5", "vars.c2z", "0.001x-1000x", "thalys"],
+    );
+    assert!(!t.path().join("o").exists());
+}
+
+#[test]
+fn the_grid_refinement_is_capped_with_an_error_naming_the_box() {
+    use rideopt::evaluate::{GridOptions, Scenario, ScenarioSpec};
+    let t = rideopt::config::Train::builtin("thalys").unwrap();
+    let spec = ScenarioSpec::default_at(t.service_speed);
+    // The default grid has 185 nodes (README); a cap of 100 must refuse it, with the box.
+    let capped = GridOptions { max_nodes: 100, ..GridOptions::default() };
+    let e = Scenario::prepare_with(&t.vehicle, &spec, &capped).unwrap_err().to_string();
+    assert!(e.contains("does not converge for the box 0.5x-2x") && e.contains("100 nodes"), "{e}");
+    let sc = Scenario::prepare(&t.vehicle, &spec).unwrap();
+    assert!(sc.node_count() <= GridOptions::default().max_nodes);
+    // The widest documented box still prepares, within the cap.
+    let wide = ScenarioSpec { box_lo: 1e-3, box_hi: 1e3, ..spec };
+    let sc = Scenario::prepare(&t.vehicle, &wide).unwrap();
+    assert!(sc.node_count() <= GridOptions::default().max_nodes);
+}
+
+#[test]
+fn a_long_simulation_shows_progress_on_a_terminal() {
+    // `script` runs the command on a pseudo-terminal (util-linux), so the spinner draws.
+    let t = tempdir();
+    let cmd = format!("{} simulate --train thalys --input track --duration 120 --out s", env!("CARGO_BIN_EXE_rideopt"));
+    let o = Command::new("script").args(["-qec", &cmd, "/dev/null"]).current_dir(t.path()).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{text}");
+    assert!(text.contains("simulating") && text.contains("samples x 15 columns"), "{text}");
+    assert_complete(&t.path().join("s"));
+}
+
+// --- Finite or failed -------------------------------------------------------------------------
+
+#[test]
+fn non_finite_results_are_errors_not_reports() {
+    let t = tempdir();
+    let huge_mass = write_file(t.path(), "m.toml", &thalys_with("m_c = 26721.0", "m_c = 1e308"));
+    let stiff = write_file(t.path(), "k.toml", &thalys_with("k1z = 2.09e6", "k1z = 1e300"));
+    for cfg in [&huge_mass, &stiff] {
+        let c = cfg.to_str().unwrap();
+        refused_in(&["analyze", "--config", c], t.path(), &[]);
+        refused_in(&["--config", c, "--starts", "2", "--quiet", "--out", "o"], t.path(), &[]);
+        refused_in(
+            &["table", "--trains", c, "--speeds-kmh", "300", "--tracks", "german-low", "--out", "o"],
+            t.path(),
+            &[],
+        );
+        refused_in(&["simulate", "--config", c, "--input", "step", "--out", "o"], t.path(), &[]);
+        assert!(!t.path().join("o").exists(), "{c}: a results folder was left");
+    }
+    refused_in(&["analyze", "--config", huge_mass.to_str().unwrap()], t.path(), &["static wheel load", "inf"]);
+    refused_in(&["analyze", "--config", stiff.to_str().unwrap()], t.path(), &["not finite", "wz"]);
+    // A spectrum of 1e308 m²/(rad/m).
+    let s = write_file(t.path(), "s.csv", "# omega_unit = rad/m\n# sided = one\n0.01,1e308\n100,1e308\n");
+    refused_in(&["analyze", "--train", "thalys", "--track", s.to_str().unwrap()], t.path(), &["not finite"]);
+    refused_in(
+        &["--train", "thalys", "--track", s.to_str().unwrap(), "--quiet", "--out", "o"],
+        t.path(),
+        &["baseline", "not finite"],
+    );
+    // Speeds and bands beyond the documented ranges, named with their magnitude.
+    refused_in(
+        &["analyze", "--train", "thalys", "--speed-kmh", "1e308"],
+        t.path(),
+        &["--speed-kmh = 1e308 km/h", "between 0.1 and 1000 km/h"],
+    );
+    refused_in(&["analyze", "--train", "thalys", "--speed-kmh", "1e-300", "--json"], t.path(), &["1e-300"]);
+    refused_in(&["analyze", "--train", "thalys", "--speed-kmh", "5e-324"], t.path(), &["--speed-kmh = 5e-324 km/h"]);
+    refused_in(
+        &["analyze", "--train", "thalys", "--wavelength-m", "1e-300,1e300"],
+        t.path(),
+        &["[1e-300, 1e300] m", "between 0.01 and 10000 m"],
+    );
+    refused_in(&["table", "--trains", "thalys", "--speeds-kmh", "1e308", "--out", "o"], t.path(), &["--speeds-kmh"]);
+    let plan = write_file(t.path(), "v.toml", &format!("{PLAN}[scenario]\nspeeds_kmh = [1e308]\n"));
+    refused_in(&["sweep", plan.to_str().unwrap(), "--out", "o"], t.path(), &["scenario.speeds_kmh = 1e308 km/h"]);
+    assert!(!t.path().join("o").exists());
+}
+
+// --- Strict input -----------------------------------------------------------------------------
+
+#[test]
+fn arrays_of_the_wrong_length_are_refused_naming_key_and_line() {
+    let t = tempdir();
+    let b = write_file(t.path(), "b.toml", &format!("{}\n[bounds]\nc2z = [20e3, 40e3, 80e3]\n", thalys_with("", "")));
+    let line = read(&b).iter().filter(|&&c| c == b'\n').count();
+    refused_in(
+        &["analyze", "--config", b.to_str().unwrap()],
+        t.path(),
+        &[&format!("b.toml, line {line}: bounds.c2z: 3 values given, exactly 2 expected")],
+    );
+    let f =
+        write_file(t.path(), "f.toml", &format!("{}\n[element_factors]\nk1z = [1, 1, 1, 1, 1]\n", thalys_with("", "")));
+    refused_in(
+        &["analyze", "--config", f.to_str().unwrap()],
+        t.path(),
+        &["element_factors.k1z: 5 values given, exactly 4 expected"],
+    );
+    let f = write_file(t.path(), "g.toml", &format!("{}\n[element_factors]\nc2z = [1]\n", thalys_with("", "")));
+    refused_in(
+        &["analyze", "--config", f.to_str().unwrap()],
+        t.path(),
+        &["element_factors.c2z: 1 values given, exactly 2 expected"],
+    );
+    let plan = write_file(t.path(), "w.toml", &format!("{PLAN}[scenario]\nwavelength_m = [1, 150, 9999]\n"));
+    refused_in(
+        &["sweep", plan.to_str().unwrap(), "--out", "o"],
+        t.path(),
+        &["w.toml, line 9: scenario.wavelength_m: 3 values"],
+    );
+    assert!(!t.path().join("o").exists());
+}
+
+#[test]
+fn profiles_follow_the_header_rule_and_refuse_extra_columns() {
+    let t = tempdir();
+    let sim = |name: &str, text: &str| {
+        let p = write_file(t.path(), name, text);
+        run(
+            &[
+                "simulate",
+                "--train",
+                "thalys",
+                "--input",
+                &format!("profile={}", p.display()),
+                "--speed-kmh",
+                "36",
+                "--duration",
+                "1",
+                "--out",
+                &format!("{name}.out"),
+            ],
+            t.path(),
+        )
+    };
+    // 10 m/s for 1 s after a run-in of at most 25 s: 300 m of profile after the wheelbase.
+    let rows =
+        |from: usize| (from..=60).map(|i| format!("{},{}\n", i * 10, 0.001 * (i % 3) as f64)).collect::<String>();
+    // An unparsable first row is no longer dropped as a header.
+    let o = sim("bad.csv", &format!("0,zero\n{}", rows(1)));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("bad.csv, line 1") && stderr(&o).contains("'0,zero'"), "{}", stderr(&o));
+    // A header must name its columns.
+    let o = sim("named.csv", &format!("x,z\n{}", rows(0)));
+    assert!(
+        stderr(&o).contains("named.csv, line 1") && stderr(&o).contains("distance_m,elevation_m"),
+        "{}",
+        stderr(&o)
+    );
+    // A third column is refused, as in spectra.
+    let o = sim("three.csv", &format!("distance_m,elevation_m\n0,0,1\n{}", rows(1)));
+    assert!(stderr(&o).contains("three.csv, line 2") && stderr(&o).contains("3 columns"), "{}", stderr(&o));
+    // A byte-order mark is not part of the header, and a numeric first row is data: with the
+    // mark the file parses the same as without it.
+    ok(&sim("bom.csv", &format!("\u{feff}distance_m,elevation_m\n{}", rows(0))));
+    ok(&sim("plain.csv", &format!("distance_m,elevation_m\n{}", rows(0))));
+    assert_eq!(read(&t.path().join("bom.csv.out/history.csv")), read(&t.path().join("plain.csv.out/history.csv")));
+    ok(&sim("bomdata.csv", &format!("\u{feff}{}", rows(0))));
+    assert_eq!(read(&t.path().join("bomdata.csv.out/history.csv")), read(&t.path().join("plain.csv.out/history.csv")));
+    // Too few rows name a real line, never line 0.
+    let o = sim("short.csv", "distance_m,elevation_m\n0,0\n");
+    assert!(stderr(&o).contains("short.csv, line 2") && !stderr(&o).contains("line 0"), "{}", stderr(&o));
+}
+
+#[test]
+fn repeated_list_entries_are_refused() {
+    refused(&["table", "--speeds-kmh", "200,200", "--out", "/nonexistent/x"], &["--speeds-kmh lists 200 twice"]);
+    refused(&["table", "--trains", "thalys,thalys", "--out", "/nonexistent/x"], &["--trains lists thalys twice"]);
+    refused(
+        &["table", "--tracks", "german-low,german-low", "--out", "/nonexistent/x"],
+        &["--tracks lists german-low twice"],
+    );
+    refused(
+        &["--train", "thalys", "--speeds-kmh", "250,250", "--out", "/nonexistent/x"],
+        &["--speeds-kmh lists 250 twice"],
+    );
+    refused(
+        &["--train", "thalys", "--tracks", "fra-5,fra-5", "--out", "/nonexistent/x"],
+        &["--tracks lists fra-5 twice"],
+    );
+}
+
+// --- Messages name the real key, value, line and file ----------------------------------------
+
+#[test]
+fn messages_name_the_offending_key_value_and_file() {
+    let t = tempdir();
+    let plan = write_file(t.path(), "m.toml", &PLAN.replace("max = 100e3", "max = inf"));
+    refused_in(&["sweep", plan.to_str().unwrap(), "--out", "o"], t.path(), &["m.toml, line 5", "vars.c2z.max = inf"]);
+    let plan = write_file(t.path(), "n.toml", &PLAN.replace("min = 10e3", "min = nan"));
+    refused_in(&["sweep", plan.to_str().unwrap(), "--out", "o"], t.path(), &["vars.c2z.min = NaN"]);
+    // merge: a file it cannot write is named (best.csv is a link to a full device).
+    write_file(t.path(), "p.toml", PLAN);
+    for i in 1..=2 {
+        ok(&run(&["sweep", "p.toml", "--shard", &format!("{i}/2"), "--quiet"], t.path()));
+    }
+    std::fs::create_dir(t.path().join("m")).unwrap();
+    std::os::unix::fs::symlink("/dev/full", t.path().join("m/best.csv")).unwrap();
+    let o = run(&["merge", "results/h/shard-1-of-2", "results/h/shard-2-of-2", "--out", "m"], t.path());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("cannot write m/best.csv: No space left"), "{}", stderr(&o));
+    assert!(!t.path().join("m/manifest.json").exists(), "a failed merge was marked complete");
+    // A shard whose cases.csv cannot be read is named.
+    std::fs::remove_file(t.path().join("results/h/shard-2-of-2/cases.csv")).unwrap();
+    std::fs::create_dir(t.path().join("results/h/shard-2-of-2/cases.csv")).unwrap();
+    let o = run(&["merge", "results/h/shard-1-of-2", "results/h/shard-2-of-2", "--out", "m2"], t.path());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("results/h/shard-2-of-2/cases.csv"), "{}", stderr(&o));
+}
+
+#[test]
+fn an_edited_or_removed_plan_toml_is_refused_on_resume() {
+    let t = tempdir();
+    let plan = write_file(t.path(), "p.toml", PLAN);
+    let p = plan.to_str().unwrap();
+    ok(&run(&["sweep", p, "--out", "o", "--quiet"], t.path()));
+    let saved = t.path().join("o/plan.toml");
+    // Edited: a different plan hash than the manifest's.
+    std::fs::write(&saved, PLAN.replace("points = 3", "points = 4")).unwrap();
+    refused_in(&["sweep", p, "--out", "o", "--quiet"], t.path(), &["o/plan.toml was changed", "plan hash"]);
+    // Comments only: the same plan, accepted.
+    std::fs::write(&saved, format!("# a note\n{PLAN}")).unwrap();
+    assert!(ok(&run(&["sweep", p, "--out", "o", "--quiet"], t.path())).contains("0 cases computed"));
+    // Removed.
+    std::fs::remove_file(&saved).unwrap();
+    refused_in(&["sweep", p, "--out", "o", "--quiet"], t.path(), &["o/plan.toml is missing"]);
+    // A different plan of the same name in the default folder goes to the next name.
+    ok(&run(&["sweep", p, "--quiet"], t.path()));
+    let other = write_file(t.path(), "q.toml", &PLAN.replace("points = 3", "points = 2"));
+    let err = ok(&run(&["sweep", other.to_str().unwrap(), "--quiet"], t.path()));
+    assert!(err.contains("results/h holds another sweep") && err.contains("results/h-2"), "{err}");
+    assert!(ok(&run(&["sweep", p, "--quiet"], t.path())).contains("0 cases computed"));
+}
