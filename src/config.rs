@@ -308,7 +308,7 @@ impl FlexOverrides {
             other => other,
         })?;
         notes.extend(flex.warning().map(|w| format!("warning: {w}")));
-        out.vehicle.flex = Some(flex);
+        out.vehicle = out.vehicle.with_flex(Some(flex)).validated()?;
         notes.extend(element_notes(&out.vehicle));
         out.notes = notes;
         Ok(out)
@@ -543,7 +543,7 @@ impl TrainFile {
             None => (None, Vec::new()),
         };
         notes.extend(element_notes(&vehicle));
-        let vehicle = vehicle.with_flex(flex);
+        let vehicle = if flex.is_some() { vehicle.with_flex(flex).validated()? } else { vehicle };
         if self.key.is_empty() || !self.key.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
             return Err(Error::invalid("key", &self.key, "a non-empty name of letters, digits, '-' or '_'"));
         }

@@ -60,6 +60,16 @@ pub fn speed_kmh(name: &str, v: f64) -> Result<f64> {
     in_range(name, v, SPEED_KMH, "a speed", "km/h")
 }
 
+/// A speed [m/s] in [`SPEED_KMH`] (1e-9 relative slack for the km/h conversion).
+pub fn speed_m_s(name: &str, v: f64) -> Result<f64> {
+    let (lo, hi) = (SPEED_KMH.0 / 3.6 * (1.0 - 1e-9), SPEED_KMH.1 / 3.6 * (1.0 + 1e-9));
+    if v >= lo && v <= hi {
+        Ok(v)
+    } else {
+        Err(Error::invalid(name, format!("{} km/h", num(v * 3.6)), format!("a speed {}", range_words(SPEED_KMH, "km/h"))))
+    }
+}
+
 /// Both ends of a wavelength band [m] in [`WAVELENGTH_M`].
 pub fn wavelengths(name: &str, min_m: f64, max_m: f64) -> Result<()> {
     for x in [min_m, max_m] {
@@ -118,6 +128,9 @@ mod tests {
         let e = speed_kmh("--speed-kmh", 5e-324).unwrap_err().to_string();
         assert_eq!(e, "--speed-kmh = 5e-324 km/h is not allowed: a speed between 0.1 and 1000 km/h");
         assert!(speed_kmh("v", f64::NAN).is_err());
+        // m/s at the ends of the range, after the conversion's rounding.
+        assert!(speed_m_s("v", 1000.0 / 3.6).is_ok() && speed_m_s("v", 0.1 / 3.6).is_ok());
+        assert!(speed_m_s("v", 1000.1 / 3.6).is_err());
         assert!(box_factors("b", 1e-3, 1e3).is_ok());
         let e = box_factors("--bounds", 1e-20, 1e20).unwrap_err().to_string();
         assert!(e.starts_with("--bounds = 1e-20,1e20 is not allowed"), "{e}");

@@ -122,6 +122,7 @@ fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
     let point = Point::parse(&args.point)?;
     let aggregate = Aggregate::parse(&args.aggregate)?;
     let vars = Var::parse_list(&args.vars)?;
+    refuse_repeats("--constrain", &args.constrain)?;
     let (options, constraints) = optimizer_settings(
         args.bounds.as_deref(),
         args.starts,

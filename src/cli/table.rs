@@ -129,6 +129,7 @@ pub fn run_table(args: &TableArgs) -> anyhow::Result<()> {
     for &v in &args.speeds_kmh {
         objective.check_excited(v / 3.6, &band)?;
     }
+    refuse_repeats("--constrain", &args.constrain)?;
     let (options, constraints) = rideopt::optimize::optimizer_settings(
         args.bounds.as_deref(),
         args.starts,

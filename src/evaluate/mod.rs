@@ -467,7 +467,7 @@ impl Scenario {
         if !(spec.speed.is_finite() && spec.speed > 0.0) {
             return Err(Error::invalid("speed", format!("{} km/h", spec.speed * 3.6), "a finite speed > 0"));
         }
-        crate::limits::speed_kmh("speed", spec.speed * 3.6)?;
+        crate::limits::speed_m_s("speed", spec.speed)?;
         if !(spec.box_lo.is_finite() && spec.box_lo > 0.0 && spec.box_hi.is_finite() && spec.box_hi > spec.box_lo) {
             return Err(Error::invalid(
                 "bounds",

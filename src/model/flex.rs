@@ -123,7 +123,7 @@ impl BodyFlex {
         (self.bending_hz < lo || self.bending_hz > hi).then(|| {
             format!(
                 "body bending frequency {} Hz lies outside the usual {lo}-{hi} Hz of railway car bodies",
-                self.bending_hz
+                crate::limits::num(self.bending_hz)
             )
         })
     }

@@ -114,6 +114,10 @@ impl Suspension {
     }
 }
 
+/// Largest |k/m| or |c/m| entry of a validated vehicle's model [1/s², 1/s]
+/// ([`Vehicle::validated`]).
+pub const MODEL_RATE_LIMIT: f64 = 1e100;
+
 /// Per-element multipliers of the nominal suspension values, for vehicles whose elements differ
 /// (this breaks the block structure; the general M-C-K path is then used). All 1 = symmetric.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -369,8 +373,45 @@ impl Vehicle {
                 format!("less than l_c = {} m (the bogies would overlap)", self.l_c),
             ));
         }
+        self.check_model_range()?;
         Ok(self)
     }
+
+    /// Refuses parameters whose model would overflow: every stiffness and damping entry over
+    /// its mass (the rates of the first-order system) must stay within [`MODEL_RATE_LIMIT`],
+    /// so that the box and element factors (up to 1e3 each) keep it far from the end of the f64
+    /// range; the eigen-solvers of the modal analysis never converge on non-finite matrices.
+    fn check_model_range(&self) -> Result<()> {
+        let largest = |n: usize, x: &dyn Fn(usize, usize) -> f64| {
+            (0..n).flat_map(|i| (0..n).map(move |j| (i, j))).map(|(i, j)| x(i, j).abs()).fold(0.0, |a: f64, b| {
+                if b.is_nan() {
+                    f64::INFINITY
+                } else {
+                    a.max(b)
+                }
+            })
+        };
+        let (k_rate, c_rate) = match self.mck7() {
+            Some((m, k, c, _, _)) => {
+                (largest(7, &|i, j| k[(i, j)] / m[(i, i)]), largest(7, &|i, j| c[(i, j)] / m[(i, i)]))
+            }
+            None => {
+                let (m, (k, c, _, _)) = (self.mass_matrix(), self.mck());
+                (largest(6, &|i, j| k[(i, j)] / m[(i, i)]), largest(6, &|i, j| c[(i, j)] / m[(i, i)]))
+            }
+        };
+        for (name, rate, unit) in [("stiffness over mass", k_rate, "1/s^2"), ("damping over mass", c_rate, "1/s")] {
+            if rate > MODEL_RATE_LIMIT {
+                return Err(Error::invalid(
+                    format!("vehicle {name}"),
+                    format!("{} {unit}", crate::limits::num(rate)),
+                    "at most 1e100: the model would overflow; check the masses, inertias, stiffnesses and dampings (and the bending frequency)",
+                ));
+            }
+        }
+        Ok(())
+    }
+
 
     fn suspension_checked(&self, s: &Suspension) -> Result<()> {
         require_positive("k1z", s.k1z)?;

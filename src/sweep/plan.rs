@@ -475,7 +475,7 @@ impl Plan {
                     };
                     (needle, e)
                 })?;
-                t.vehicle = t.vehicle.with_flex(flex);
+                t.vehicle = t.vehicle.with_flex(flex).validated().map_err(|e| ("body_flex".to_string(), e))?;
                 t.notes = n;
                 t.notes.extend(element_notes(&t.vehicle));
             }
@@ -498,7 +498,13 @@ impl Plan {
             // the file's bending_hz (every case replaces it).
             for t in trains.iter_mut() {
                 let f = t.vehicle.flex.expect("checked above");
-                t.vehicle = t.vehicle.with_flex(Some(crate::model::flex::BodyFlex { bending_hz: b.min, ..f }));
+                for hz in [b.max, b.min] {
+                    let body = crate::model::flex::BodyFlex { bending_hz: hz, ..f };
+                    t.vehicle = t.vehicle.with_flex(Some(body)).validated().map_err(|e| {
+                        let e = Error::Unsupported(format!("vars.bending_hz at {} Hz: {e}", crate::limits::num(hz)));
+                        err("vars.bending_hz", e)
+                    })?;
+                }
             }
             let probe = crate::model::flex::BodyFlex { bending_hz: b.min, length_m: 1.0, damping_ratio: 0.02 };
             let high = crate::model::flex::BodyFlex { bending_hz: b.max, ..probe };

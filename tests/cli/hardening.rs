@@ -310,6 +310,13 @@ fn boxes_and_element_factors_outside_their_ranges_are_refused() {
     );
     let cfg = write_file(t.path(), "b.toml", &format!("{}\n[bounds]\nk1z = [1.0, 1e20]\n", thalys_with("", "")));
     refused_in(&["--config", cfg.to_str().unwrap(), "--out", "o"], t.path(), &["bounds of k1z", "0.001x-1000x"]);
+    // A model that would overflow (the eigen-solvers would never return) is refused at once.
+    let started = Instant::now();
+    refused_in(&["analyze", "--train", "thalys", "--bending-hz", "1e300"], t.path(), &["vehicle stiffness over mass = inf"]);
+    let flex = format!("{PLAN}[body_flex]\nlength_m = 25.5\n[vars.bending_hz]\nmin = 8\nmax = 1e300\n");
+    let plan = write_file(t.path(), "f.toml", &flex);
+    refused_in(&["sweep", plan.to_str().unwrap(), "--out", "o"], t.path(), &["vars.bending_hz", "stiffness over mass"]);
+    assert!(started.elapsed() < Duration::from_secs(20), "{:?}", started.elapsed());
     let plan = write_file(t.path(), "p.toml", &PLAN.replace("max = 100e3", "max = 1e20"));
     refused_in(
         &["sweep", plan.to_str().unwrap(), "--out", "o"],
@@ -368,7 +375,7 @@ fn non_finite_results_are_errors_not_reports() {
         assert!(!t.path().join("o").exists(), "{c}: a results folder was left");
     }
     refused_in(&["analyze", "--config", huge_mass.to_str().unwrap()], t.path(), &["static wheel load", "inf"]);
-    refused_in(&["analyze", "--config", stiff.to_str().unwrap()], t.path(), &["not finite", "wz"]);
+    refused_in(&["analyze", "--config", stiff.to_str().unwrap()], t.path(), &["k.toml", "vehicle stiffness over mass", "at most 1e100"]);
     // A spectrum of 1e308 m²/(rad/m).
     let s = write_file(t.path(), "s.csv", "# omega_unit = rad/m\n# sided = one\n0.01,1e308\n100,1e308\n");
     refused_in(&["analyze", "--train", "thalys", "--track", s.to_str().unwrap()], t.path(), &["not finite"]);
