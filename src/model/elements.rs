@@ -65,8 +65,9 @@ impl ElementOptions {
             if let Some(ks) = ks {
                 if ks < SOFT_BUSH_RATIO * k {
                     out.push(format!(
-                        "{name} = {ks} N/m is below {SOFT_BUSH_RATIO} x {stage} = {} N/m: the end bushes make the damper ineffective",
-                        SOFT_BUSH_RATIO * k
+                        "{name} = {} N/m is below {SOFT_BUSH_RATIO} x {stage} = {} N/m: the end bushes make the damper ineffective",
+                        crate::limits::num(ks),
+                        crate::limits::num(SOFT_BUSH_RATIO * k)
                     ));
                 }
             }

@@ -378,40 +378,73 @@ impl Vehicle {
     }
 
     /// Refuses parameters whose model would overflow: every stiffness and damping entry over
-    /// its mass (the rates of the first-order system) must stay within [`MODEL_RATE_LIMIT`],
-    /// so that the box and element factors (up to 1e3 each) keep it far from the end of the f64
-    /// range; the eigen-solvers of the modal analysis never converge on non-finite matrices.
+    /// its mass (the rates of the first-order system; a series damper counts as if it were
+    /// ideal) must stay within [`MODEL_RATE_LIMIT`], and with suspension elements (SPEC §10)
+    /// every series branch's rate k_s/c within 1/[`MODEL_RATE_LIMIT`] … [`MODEL_RATE_LIMIT`], so
+    /// that the box and element factors (up to 1e3 each) and the highest frequencies keep every
+    /// product far from the ends of the f64 range; the eigen-solvers of the modal analysis never
+    /// converge on non-finite matrices, and the Maxwell branches' ω c / k_s stay representable.
     fn check_model_range(&self) -> Result<()> {
-        let largest = |n: usize, x: &dyn Fn(usize, usize) -> f64| {
-            (0..n).flat_map(|i| (0..n).map(move |j| (i, j))).map(|(i, j)| x(i, j).abs()).fold(0.0, |a: f64, b| {
-                if b.is_nan() {
-                    f64::INFINITY
-                } else {
-                    a.max(b)
-                }
-            })
+        // Largest magnitude, NaN counted as infinite.
+        let largest = |xs: &mut dyn Iterator<Item = f64>| {
+            xs.map(f64::abs).fold(0.0, |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) })
         };
+        let pairs = |r: std::ops::Range<usize>, c: Vec<usize>| r.flat_map(move |i| c.clone().into_iter().map(move |j| (i, j)));
         let (k_rate, c_rate) = match self.mck7() {
-            Some((m, k, c, _, _)) => {
-                (largest(7, &|i, j| k[(i, j)] / m[(i, i)]), largest(7, &|i, j| c[(i, j)] / m[(i, i)]))
-            }
+            Some((m, k, c, _, _)) => (
+                largest(&mut pairs(0..7, (0..7).collect()).map(|(i, j)| k[(i, j)] / m[(i, i)])),
+                largest(&mut pairs(0..7, (0..7).collect()).map(|(i, j)| c[(i, j)] / m[(i, i)])),
+            ),
             None => {
                 let (m, (k, c, _, _)) = (self.mass_matrix(), self.mck());
-                (largest(6, &|i, j| k[(i, j)] / m[(i, i)]), largest(6, &|i, j| c[(i, j)] / m[(i, i)]))
+                (
+                    largest(&mut pairs(0..6, (0..6).collect()).map(|(i, j)| k[(i, j)] / m[(i, i)])),
+                    largest(&mut pairs(0..6, (0..6).collect()).map(|(i, j)| c[(i, j)] / m[(i, i)])),
+                )
             }
         };
-        for (name, rate, unit) in [("stiffness over mass", k_rate, "1/s^2"), ("damping over mass", c_rate, "1/s")] {
+        let mut checks = vec![("stiffness over mass", k_rate, "1/s^2"), ("damping over mass", c_rate, "1/s")];
+        if !self.elements.is_ideal() {
+            // The first-order system (states [q, q̇, y]): rows n..2n hold M⁻¹K and the branch
+            // forces k_s g / m; each series damper also counts as the ideal c g gᵀ / m.
+            let fo = self.first_order();
+            let (n, ns) = (fo.n, fo.states());
+            let m = fo.m.diagonal();
+            let stiff: Vec<usize> = (0..n).chain(2 * n..ns).collect();
+            let branch_k = largest(&mut pairs(n..2 * n, stiff).map(|(i, j)| fo.a[(i, j)]));
+            let branch_c = largest(&mut fo.branches.iter().flat_map(|b| {
+                let m = &m;
+                pairs(0..n, (0..n).collect()).map(move |(i, j)| b.c * b.g[i] * b.g[j] / m[i])
+            }));
+            checks.push(("stiffness over mass", branch_k, "1/s^2"));
+            checks.push(("damping over mass (series dampers included)", branch_c, "1/s"));
+        }
+        for (name, rate, unit) in checks {
             if rate > MODEL_RATE_LIMIT {
                 return Err(Error::invalid(
                     format!("vehicle {name}"),
                     format!("{} {unit}", crate::limits::num(rate)),
-                    "at most 1e100: the model would overflow; check the masses, inertias, stiffnesses and dampings (and the bending frequency)",
+                    "at most 1e100: the model would overflow; check the masses, inertias, stiffnesses and dampings (and the bending frequency, the suspension elements)",
+                ));
+            }
+        }
+        for b in self.branches() {
+            let rate = b.ks / b.c;
+            if !(rate >= 1.0 / MODEL_RATE_LIMIT && rate <= MODEL_RATE_LIMIT) {
+                let (ks, c) = match b.of {
+                    first_order::BranchOf::PrimaryDamper(_) => ("k1s", "c1z"),
+                    first_order::BranchOf::SecondaryDamper(_) => ("k2s", "c2z"),
+                    first_order::BranchOf::Reservoir(_) => ("k2r", "c2r"),
+                };
+                return Err(Error::invalid(
+                    format!("vehicle {ks}/{c}"),
+                    format!("{} 1/s", crate::limits::num(rate)),
+                    "a series stiffness over its damping between 1e-100 and 1e100 1/s: the model would overflow",
                 ));
             }
         }
         Ok(())
     }
-
 
     fn suspension_checked(&self, s: &Suspension) -> Result<()> {
         require_positive("k1z", s.k1z)?;

@@ -153,9 +153,8 @@ impl DesignSpace {
         crate::error::require_positive("baseline c1z", baseline.c1z)?;
         crate::error::require_positive("baseline k2z", baseline.k2z)?;
         crate::error::require_positive("baseline c2z", baseline.c2z)?;
-        let b = baseline.to_array();
         for (i, v) in vars.iter().enumerate() {
-            let base = b[v.index()];
+            let base = v.of_design(&baseline);
             if !crate::limits::box_ok(lo[i] / base, hi[i] / base) {
                 let (f0, f1) = crate::limits::BOX_FACTOR;
                 return Err(Error::invalid(

@@ -426,11 +426,22 @@ impl Plan {
             };
             vars.push(DesignVar { var, min: v.min, max: v.max, scale: v.scale, points });
         }
+        // c2r only where every train has an air-spring reservoir.
+        if let Some(v) = vars.iter().find(|v| v.var == Param::Suspension(crate::optimize::Var::C2r)) {
+            if let Some(t) = trains.iter().find(|t| t.baseline().c2r.is_none()) {
+                let range = format!("min = {}, max = {}", v.min, v.max);
+                let why = format!(
+                    "only with an air-spring reservoir: add k2r and c2r to a [vehicle] table of the plan (train {} has none)",
+                    t.key
+                );
+                return Err(err("vars.c2r", Error::invalid("vars.c2r", range, why)));
+            }
+        }
         // Every suspension range inside the documented box around each train's baseline.
         for v in &vars {
             let Some(var) = v.var.suspension() else { continue };
             for t in &trains {
-                let base = t.baseline().to_array()[var.index()];
+                let base = var.of_design(&t.baseline());
                 if !crate::limits::box_ok(v.min / base, v.max / base) {
                     let (f0, f1) = crate::limits::BOX_FACTOR;
                     return Err(err(
@@ -452,16 +463,6 @@ impl Plan {
             }
         }
         // The flexible body: the plan's table for every train, the bending frequency as a variable.
-        if let Some(v) = vars.iter().find(|v| v.var == Param::Suspension(crate::optimize::Var::C2r)) {
-            if let Some(t) = trains.iter().find(|t| t.baseline().c2r.is_none()) {
-                let range = format!("min = {}, max = {}", v.min, v.max);
-                let why = format!(
-                    "only with an air-spring reservoir: add k2r and c2r to a [vehicle] table of the plan (train {} has none)",
-                    t.key
-                );
-                return Err(err("vars.c2r", Error::invalid("vars.c2r", range, why)));
-            }
-        }
         let bending = vars.iter().find(|v| v.var == Param::BendingHz).cloned();
         let mut notes = Vec::new();
         if let Some(b) = &file.body_flex {
