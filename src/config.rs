@@ -419,7 +419,7 @@ impl Train {
 /// The 1-based line of the key at `path` in a TOML text — `vehicle.c2z`, or an element of an
 /// array, `bounds.c2z[1]` (the element's line) — from the spans `toml::de::DeTable` keeps;
 /// `None` when the text has no such key.
-fn key_line(text: &str, path: &str) -> Option<usize> {
+pub(crate) fn key_line(text: &str, path: &str) -> Option<usize> {
     use toml::de::{DeTable, DeValue};
     let doc = DeTable::parse(text).ok()?;
     let mut table = doc.get_ref();

@@ -66,7 +66,11 @@ pub fn speed_m_s(name: &str, v: f64) -> Result<f64> {
     if v >= lo && v <= hi {
         Ok(v)
     } else {
-        Err(Error::invalid(name, format!("{} km/h", num(v * 3.6)), format!("a speed {}", range_words(SPEED_KMH, "km/h"))))
+        Err(Error::invalid(
+            name,
+            format!("{} km/h", num(v * 3.6)),
+            format!("a speed {}", range_words(SPEED_KMH, "km/h")),
+        ))
     }
 }
 

@@ -216,8 +216,33 @@ pub fn make_dir(dir: &Path) -> anyhow::Result<bool> {
     }
 }
 
+/// The lock of a results folder is held by another process: that run is writing it.
+#[derive(Debug)]
+pub struct Busy {
+    /// The folder.
+    pub dir: PathBuf,
+}
+
+impl std::fmt::Display for Busy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "another rideopt run is writing to {} (its lock {} is held); choose another --out",
+            self.dir.display(),
+            self.dir.join(LOCK).display()
+        )
+    }
+}
+
+impl std::error::Error for Busy {}
+
+/// True when `e` is a [`Busy`] folder (a default folder then moves on to the next name).
+pub fn is_busy(e: &anyhow::Error) -> bool {
+    e.downcast_ref::<Busy>().is_some()
+}
+
 /// Takes the lock of folder `dir`; also says whether the lock file was there before (a folder
-/// some rideopt run has written). Refused while another process holds it.
+/// some rideopt run has written). Refused with [`Busy`] while another process holds it.
 pub fn lock(dir: &Path) -> anyhow::Result<(File, bool)> {
     let p = dir.join(LOCK);
     let existed = p.exists();
@@ -227,14 +252,13 @@ pub fn lock(dir: &Path) -> anyhow::Result<(File, bool)> {
         .write(true)
         .open(&p)
         .with_context(|| format!("output folder {} is not writable", dir.display()))?;
-    if f.try_lock().is_err() {
-        bail!(
-            "another rideopt run is writing to {} (its lock {} is held); choose another --out",
-            dir.display(),
-            p.display()
-        );
+    match f.try_lock() {
+        Ok(()) => Ok((f, existed)),
+        Err(std::fs::TryLockError::WouldBlock) => Err(Busy { dir: dir.to_path_buf() }.into()),
+        Err(std::fs::TryLockError::Error(e)) => {
+            Err(anyhow::Error::new(e).context(format!("cannot lock output folder {}", dir.display())))
+        }
     }
-    Ok((f, existed))
 }
 
 /// The entries of `dir` other than its lock file and temporaries.
@@ -292,12 +316,10 @@ impl OutDir {
             }
             if existed {
                 remove_temporaries(dir);
-                if !names.is_empty() {
-                    errln!(
-                        "note: {} holds an incomplete earlier run (no {COMPLETE} marker); writing into it again",
-                        dir.display()
-                    );
-                }
+                errln!(
+                    "note: {} holds an incomplete earlier run (no {COMPLETE} marker); writing into it again",
+                    dir.display()
+                );
             }
         }
         Ok(OutDir { path: dir.to_path_buf(), _lock: lock })

@@ -222,25 +222,42 @@ struct GivenPlan<'a> {
 }
 
 /// Creates and locks the folder (`create_dir`, then the lock, then the checks: never
-/// check-then-create), or checks and repairs an existing one for resuming.
+/// check-then-create), or checks and repairs an existing one for resuming. With `--out`
+/// (`default = false`) a folder in use or holding something else is an error; a default folder
+/// is then passed over (`None`, with a note) for the next name.
 fn open_results(
     dir: &Path,
     given: &GivenPlan,
     shard: Shard,
     manifest: &Manifest,
     post: &mut Option<Post>,
-) -> anyhow::Result<Opened> {
+    default: bool,
+) -> anyhow::Result<Option<Opened>> {
     output::make_dir(dir)?;
-    let (lock, lock_existed) = output::lock(dir)?;
+    let (lock, lock_existed) = match output::lock(dir) {
+        Err(e) if default && output::is_busy(&e) => {
+            errln!("note: {} is in use by another run; trying the next name", dir.display());
+            return Ok(None);
+        }
+        r => r?,
+    };
     if manifest_path(dir).exists() {
+        if default && !read_manifest(dir).is_ok_and(|m| m.mismatch(manifest).is_none()) {
+            errln!("note: {} holds another sweep; trying the next name", dir.display());
+            return Ok(None);
+        }
         let done = resume(dir, given, shard, manifest, post)?;
-        return Ok(Opened { done, _lock: lock });
+        return Ok(Some(Opened { done, _lock: lock }));
     }
     // Empty, or only the plan of a start that was killed before its manifest.
     let names = output::contents(dir)?;
     if !names.iter().all(|n| lock_existed && n == "plan.toml") {
         if !lock_existed {
             let _ = std::fs::remove_file(dir.join(output::LOCK));
+        }
+        if default {
+            errln!("note: {} holds other files; trying the next name", dir.display());
+            return Ok(None);
         }
         bail!("output folder {} exists, is not empty and holds no sweep manifest; choose another --out", dir.display());
     }
@@ -253,7 +270,7 @@ fn open_results(
         f.sync_data()
     };
     header().with_context(|| format!("cannot write {}", cases.display()))?;
-    Ok(Opened { done: 0, _lock: lock })
+    Ok(Some(Opened { done: 0, _lock: lock }))
 }
 
 /// Checks an existing sweep folder against the plan (the manifest's hash is the authority:
@@ -328,22 +345,15 @@ fn resume(
     Ok(res.rows)
 }
 
-/// The default folder: `results/<name>` (or its shard folder), else the first of
-/// `results/<name>-2`, `-3`, … that is new, empty or holds this same sweep (to resume), so a
-/// different plan of the same name never meets another's results.
-fn default_dir(plan: &Plan, shard: Shard, manifest: &Manifest) -> PathBuf {
+/// The candidates of the default folder: `results/<name>` (or its shard folder), then
+/// `results/<name>-2`, `-3`, … ([`output::candidates`], the rule of every command); the first
+/// that is new, empty or holds this same sweep (to resume) and is not in use is taken
+/// ([`open_results`]), so a different plan of the same name, or a concurrent run, never meets
+/// another's results.
+fn default_dirs(plan: &Plan, shard: Shard) -> impl Iterator<Item = PathBuf> {
     let base = PathBuf::from("results").join(&plan.file.name);
-    let leaf = |c: PathBuf| if shard == Shard::ALL { c } else { c.join(format!("shard-{}", shard.label())) };
-    let usable = |d: &PathBuf| {
-        let ok = !d.exists()
-            || output::contents(d).is_ok_and(|n| n.is_empty())
-            || read_manifest(d).is_ok_and(|m| m.mismatch(manifest).is_none());
-        if !ok {
-            errln!("note: {} holds another sweep; trying the next name", d.display());
-        }
-        ok
-    };
-    output::candidates(&base).map(leaf).find(usable).unwrap_or(base)
+    let leaf = move |c: PathBuf| if shard == Shard::ALL { c } else { c.join(format!("shard-{}", shard.label())) };
+    output::candidates(&base).map(leaf).take(10_000)
 }
 
 /// The resume command to print.
@@ -450,14 +460,23 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     args.budget.check(&rideopt::budget::sweep(&plan, range.end - range.start, args.batch_rows), "this sweep")?;
     plan.prepare_designs()?;
     let mut manifest = Manifest::new(&plan, shard);
-    let dir = match &args.out {
-        Some(d) => d.clone(),
-        None => default_dir(&plan, shard, &manifest),
-    };
-    // Shards are post-processed by `rideopt merge`.
-    let mut post = (shard == Shard::ALL).then(|| Post::new(&plan, &dir));
     let given = GivenPlan { plan: &plan, text: &text, path: &args.plan };
-    let opened = open_results(&dir, &given, shard, &manifest, &mut post)?;
+    let candidates: Box<dyn Iterator<Item = PathBuf>> = match &args.out {
+        Some(d) => Box::new(std::iter::once(d.clone())),
+        None => Box::new(default_dirs(&plan, shard)),
+    };
+    let mut found = None;
+    for dir in candidates {
+        // Shards are post-processed by `rideopt merge`.
+        let mut post = (shard == Shard::ALL).then(|| Post::new(&plan, &dir));
+        if let Some(opened) = open_results(&dir, &given, shard, &manifest, &mut post, args.out.is_none())? {
+            found = Some((dir, opened, post));
+            break;
+        }
+    }
+    let Some((dir, opened, post)) = found else {
+        bail!("no free results folder results/{}-N; choose --out", plan.file.name)
+    };
     let len = range.end - range.start;
     let start = range.start + opened.done;
     errln!(
@@ -564,18 +583,39 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
         );
     }
     // A manifest marks a sweep (running, or done); cases.csv alone is a merge that was killed.
+    // The default folder is the first of results/<name>, results/<name>-2, … that holds no
+    // sweep and is not in use (the rule of every command).
     let holds_sweep = |d: &Path| manifest_path(d).exists();
-    let dir = match &args.out {
-        Some(d) => d.clone(),
-        None => {
-            let base = PathBuf::from("results").join(&plan.file.name);
-            output::candidates(&base).find(|d| !holds_sweep(d)).unwrap_or(base)
-        }
+    let candidates: Box<dyn Iterator<Item = PathBuf>> = match &args.out {
+        Some(d) => Box::new(std::iter::once(d.clone())),
+        None => Box::new(output::candidates(&PathBuf::from("results").join(&plan.file.name)).take(10_000)),
     };
-    output::make_dir(&dir)?;
-    let (_lock, _) = output::lock(&dir)?;
+    let mut found = None;
+    for d in candidates {
+        if args.out.is_none() && holds_sweep(&d) {
+            continue;
+        }
+        output::make_dir(&d)?;
+        match output::lock(&d) {
+            Err(e) if args.out.is_none() && output::is_busy(&e) => {
+                errln!("note: {} is in use by another run; trying the next name", d.display());
+            }
+            Err(e) => return Err(e),
+            Ok(_) if args.out.is_none() && holds_sweep(&d) => {}
+            Ok((lock, existed)) => {
+                found = Some((d, lock, existed));
+                break;
+            }
+        }
+    }
+    let Some((dir, _lock, existed)) = found else {
+        bail!("no free results folder results/{}-N; choose --out", plan.file.name)
+    };
     if holds_sweep(&dir) {
         bail!("{} already holds a sweep; choose another --out", dir.display());
+    }
+    if existed {
+        errln!("note: {} holds an incomplete earlier merge (no manifest); writing into it again", dir.display());
     }
     output::remove_temporaries(&dir);
     let hdr = plan.layout().header();

@@ -389,7 +389,8 @@ impl Vehicle {
         let largest = |xs: &mut dyn Iterator<Item = f64>| {
             xs.map(f64::abs).fold(0.0, |a: f64, b| if b.is_nan() { f64::INFINITY } else { a.max(b) })
         };
-        let pairs = |r: std::ops::Range<usize>, c: Vec<usize>| r.flat_map(move |i| c.clone().into_iter().map(move |j| (i, j)));
+        let pairs =
+            |r: std::ops::Range<usize>, c: Vec<usize>| r.flat_map(move |i| c.clone().into_iter().map(move |j| (i, j)));
         let (k_rate, c_rate) = match self.mck7() {
             Some((m, k, c, _, _)) => (
                 largest(&mut pairs(0..7, (0..7).collect()).map(|(i, j)| k[(i, j)] / m[(i, i)])),

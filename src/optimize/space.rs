@@ -56,7 +56,7 @@ impl Var {
         for part in list.split(',') {
             let v = Var::parse(part)?;
             if out.contains(&v) {
-                return Err(Error::invalid("--vars", list, "each of k1z, c1z, k2z, c2z at most once"));
+                return Err(Error::invalid("--vars", list, "each of k1z, c1z, k2z, c2z, c2r at most once"));
             }
             out.push(v);
         }
@@ -129,7 +129,7 @@ impl DesignSpace {
         for (i, v) in vars.iter().enumerate() {
             v.check_for(&baseline)?;
             if vars[..i].contains(v) {
-                return Err(Error::invalid("--vars", v.name(), "each of k1z, c1z, k2z, c2z at most once"));
+                return Err(Error::invalid("--vars", v.name(), "each of k1z, c1z, k2z, c2z, c2r at most once"));
             }
         }
         if lo.len() != vars.len() || hi.len() != vars.len() {

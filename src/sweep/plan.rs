@@ -271,8 +271,20 @@ enum Sampler {
     Sobol(Sobol),
 }
 
-/// The 1-based line of the first line of `text` containing `needle`.
+/// The 1-based line of `needle` in `text`: the key at that TOML path (`scenario.points`,
+/// `trains[1]`, `vars.c2z.max`) or, when the text lacks it, at the nearest enclosing path
+/// (`vars.c2z`); else the first line containing `needle`.
 fn line_of(text: &str, needle: &str) -> Option<usize> {
+    let mut path = needle;
+    loop {
+        if let Some(line) = crate::config::key_line(text, path) {
+            return Some(line);
+        }
+        match path.rsplit_once('.') {
+            Some((parent, _)) => path = parent,
+            None => break,
+        }
+    }
     text.lines().position(|l| l.contains(needle)).map(|i| i + 1)
 }
 
@@ -340,22 +352,24 @@ impl Plan {
             return Err(err("trains", Error::invalid("trains", "[]", "at least one train")));
         }
         let mut trains: Vec<Train> = Vec::new();
-        for t in &file.trains {
+        for (i, t) in file.trains.iter().enumerate() {
+            let here = format!("trains[{i}]");
+            let t_at = |e: Error| err(&here, e);
             let got = if t == "all" {
                 Train::all_builtin()
             } else if builtin_keys().contains(&t.as_str()) {
-                vec![Train::builtin(t).map_err(|e| err(t, e))?]
+                vec![Train::builtin(t).map_err(t_at)?]
             } else if t.ends_with(".toml") {
-                vec![(resolve.train)(t).map_err(|e| err(t, e))?]
+                vec![(resolve.train)(t).map_err(t_at)?]
             } else {
-                return Err(err(t, Train::builtin(t).expect_err("not a built-in key")));
+                return Err(t_at(Train::builtin(t).expect_err("not a built-in key")));
             };
             for tr in got {
                 if !csv_safe(&tr.key) {
-                    return Err(err(t, Error::invalid("train key", &tr.key, "a key without , \" or line breaks")));
+                    return Err(t_at(Error::invalid("train key", &tr.key, "a key without , \" or line breaks")));
                 }
                 if trains.iter().any(|x| x.key == tr.key) {
-                    return Err(err(t, Error::invalid("trains", &tr.key, "each train once")));
+                    return Err(t_at(Error::invalid("trains", &tr.key, "each train once")));
                 }
                 trains.push(tr);
             }
@@ -364,14 +378,22 @@ impl Plan {
         let mut settings = Vec::new();
         for (key, value) in &file.vehicle {
             let s = Setting::new(&format!("vehicle.{key}"), *value, "the plan's [vehicle] table")
-                .map_err(|e| err(key, e))?;
+                .map_err(|e| err(&format!("vehicle.{key}"), e))?;
             settings.push(s);
         }
         for t in trains.iter_mut() {
             *t = t.with_settings(&settings).map_err(|e| {
                 let msg = e.to_string();
-                let key = settings.iter().find(|s| msg.starts_with(&s.path())).map_or("[vehicle]", |s| &s.key);
-                err(key, e)
+                // The setting the message names (`vehicle.k2s = …`, `vehicle k1s/c1z = …`).
+                let name = msg.split(" = ").next().unwrap_or("");
+                let named =
+                    |s: &&Setting| name.split(|c: char| !c.is_ascii_alphanumeric() && c != '_').any(|w| w == s.key);
+                let key = settings
+                    .iter()
+                    .find(|s| msg.starts_with(&s.path()))
+                    .or_else(|| settings.iter().find(named))
+                    .map_or("[vehicle]".to_string(), |s| s.path());
+                err(&key, e)
             })?;
         }
         // Variables.
@@ -399,10 +421,16 @@ impl Plan {
             let Some(v) = file.vars.get(name) else { continue };
             let here = format!("vars.{name}");
             if !(v.min.is_finite() && v.min > 0.0) {
-                return Err(err(&here, Error::invalid(format!("vars.{name}.min"), v.min, "a finite value > 0 (SI)")));
+                return Err(err(
+                    &format!("{here}.min"),
+                    Error::invalid(format!("vars.{name}.min"), v.min, "a finite value > 0 (SI)"),
+                ));
             }
             if !(v.max.is_finite() && v.max > 0.0) {
-                return Err(err(&here, Error::invalid(format!("vars.{name}.max"), v.max, "a finite value > 0 (SI)")));
+                return Err(err(
+                    &format!("{here}.max"),
+                    Error::invalid(format!("vars.{name}.max"), v.max, "a finite value > 0 (SI)"),
+                ));
             }
             if v.min >= v.max {
                 return Err(err(
@@ -543,15 +571,17 @@ impl Plan {
         // Scenario.
         let sc = &file.scenario;
         let band = match sc.wavelength_m {
-            Some([a, b]) => WavelengthBand::new(a, b).map_err(|e| err("wavelength_m", e))?,
+            Some([a, b]) => WavelengthBand::new(a, b).map_err(|e| err("scenario.wavelength_m", e))?,
             None => WavelengthBand::default_band(),
         };
         let track_names = sc.tracks.clone().unwrap_or_else(|| vec!["german-low".to_string()]);
         if track_names.is_empty() {
-            return Err(err("tracks", Error::invalid("scenario.tracks", "[]", "at least one track")));
+            return Err(err("scenario.tracks", Error::invalid("scenario.tracks", "[]", "at least one track")));
         }
         let mut tracks = Vec::new();
-        for t in &track_names {
+        for (i, t) in track_names.iter().enumerate() {
+            let here = format!("scenario.tracks[{i}]");
+            let err = |_: &str, e: Error| err(&here, e);
             if !csv_safe(t) {
                 return Err(err(t, Error::invalid("scenario.tracks", t, "a name without , \" or line breaks")));
             }
@@ -569,9 +599,14 @@ impl Plan {
         }
         if let Some(speeds) = &sc.speeds_kmh {
             if speeds.is_empty() {
-                return Err(err("speeds_kmh", Error::invalid("scenario.speeds_kmh", "[]", "at least one speed")));
+                return Err(err(
+                    "scenario.speeds_kmh",
+                    Error::invalid("scenario.speeds_kmh", "[]", "at least one speed"),
+                ));
             }
             for (i, &v) in speeds.iter().enumerate() {
+                let here = format!("scenario.speeds_kmh[{i}]");
+                let err = |_: &str, e: Error| err(&here, e);
                 if !(v.is_finite() && v > 0.0) {
                     return Err(err("speeds_kmh", Error::invalid("scenario.speeds_kmh", v, "finite speeds > 0 km/h")));
                 }
@@ -584,13 +619,16 @@ impl Plan {
         let rank_points = match &sc.points {
             None => vec![Point::Centre],
             Some(p) if p.is_empty() => {
-                return Err(err("points", Error::invalid("scenario.points", "[]", "at least one point")))
+                return Err(err("scenario.points", Error::invalid("scenario.points", "[]", "at least one point")))
             }
             Some(p) => p.clone(),
         };
         for (i, r) in rank_points.iter().enumerate() {
             if rank_points[..i].contains(r) {
-                return Err(err("points", Error::invalid("scenario.points", r.name(), "each point once")));
+                return Err(err(
+                    &format!("scenario.points[{i}]"),
+                    Error::invalid("scenario.points", r.name(), "each point once"),
+                ));
             }
         }
         let objective = file.objective.unwrap_or(Index::Wz);

@@ -1,7 +1,8 @@
 //! Fuzzing the text parsers (issue 11) with proptest, on a fixed budget inside `cargo test`:
-//! vehicle TOML ([`Train::from_toml_str`]), sweep plans ([`Plan::from_toml_str`]), tabulated
-//! spectra ([`TrackSpectrum::from_csv_str`]) and measured profiles ([`Profile::from_csv_str`])
-//! get mutated valid files and arbitrary text. None may panic, and whatever they accept must
+//! vehicle TOML ([`Train::from_toml_str`], also with suspension elements), sweep plans
+//! ([`Plan::from_toml_str`], also with a `[vehicle]` table and c2r as a variable), `--set`
+//! settings, tabulated spectra ([`TrackSpectrum::from_csv_str`]) and measured profiles
+//! ([`Profile::from_csv_str`]) get mutated valid files and arbitrary text. None may panic, and whatever they accept must
 //! satisfy what validation promises (finite, positive, ordered, within the documented ranges).
 //! The seed is fixed, so a run is reproducible and CI time is bounded.
 
@@ -40,6 +41,23 @@ wavelength_m = [1, 150]
 points = ["centre", "max"]
 "#;
 
+/// A plan with suspension elements (SPEC §10) in its `[vehicle]` table and c2r as a variable.
+const ELEMENT_PLAN: &str = r#"name = "e"
+trains = ["thalys"]
+method = "grid"
+points = 3
+[vehicle]
+k2s = 5e6
+k2r = 1.5e6
+c2r = 60e3
+[vars.c2r]
+min = 30e3
+max = 120e3
+[vars.c2z]
+min = 10e3
+max = 160e3
+"#;
+
 const SPECTRUM: &str = "# omega_unit = rad/m\n# sided = one\n0.01,1e-3\n0.1,1e-5\n1,1e-7\n10,1e-9\n";
 
 const PROFILE: &str = "distance_m,elevation_m\n0,0\n10,0.001\n20,-0.002\n30,0.0005\n";
@@ -74,6 +92,14 @@ const PIECES: &[&str] = &[
     "#",
     "\u{feff}",
     "[vars.k1z]",
+    "[vars.c2r]",
+    "[vehicle]",
+    "k1s",
+    "k2s",
+    "k2r = 1.5e6",
+    "c2r",
+    "c2r = 60e3",
+    "c2r = [1, 1e20]",
     "[element_factors]",
     "[bounds]",
     "[body_flex]",
@@ -117,6 +143,13 @@ fn arbitrary_text() -> impl Strategy<Value = String> {
 
 fn check_train(text: &str) {
     if let Ok(t) = Train::from_toml_str(text, "fuzz.toml") {
+        check_valid(&t);
+    }
+}
+
+/// What validation promises of a train: finite, positive, ordered, within the ranges.
+fn check_valid(t: &Train) {
+    {
         let v = &t.vehicle;
         for x in [v.m_c, v.i_c, v.m_b, v.i_b, v.l_c, v.l_b, t.service_speed] {
             assert!(x.is_finite() && x > 0.0, "{x}");
@@ -127,7 +160,18 @@ fn check_train(text: &str) {
         for x in f.k1z.iter().chain(&f.c1z).chain(&f.k2z).chain(&f.c2z) {
             assert!((1e-3..=1e3).contains(x), "{x}");
         }
+        let e = &v.elements;
+        for x in [e.k1s, e.k2s, e.k2r, e.c2r].into_iter().flatten() {
+            assert!(x.is_finite() && x > 0.0, "{x}");
+        }
+        assert_eq!(e.k2r.is_some(), e.c2r.is_some());
     }
+}
+
+/// The train file with its elements (SPEC §10), the text the vehicle fuzz mutates.
+fn thalys_with_elements() -> &'static str {
+    static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    TEXT.get_or_init(|| THALYS.replacen("[vehicle]\n", "[vehicle]\nk1s = 5e7\nk2s = 5e6\nk2r = 1.5e6\nc2r = 60e3\n", 1))
 }
 
 fn check_plan(text: &str) {
@@ -178,8 +222,27 @@ proptest! {
     }
 
     #[test]
+    fn mutated_train_files_with_elements_never_panic(text in mutated(thalys_with_elements())) {
+        check_train(&text);
+    }
+
+    #[test]
     fn mutated_plans_never_panic(text in mutated(PLAN)) {
         check_plan(&text);
+    }
+
+    #[test]
+    fn mutated_element_plans_never_panic(text in mutated(ELEMENT_PLAN)) {
+        check_plan(&text);
+    }
+
+    #[test]
+    fn settings_never_panic(text in arbitrary_text()) {
+        if let Ok(s) = rideopt::settings::Setting::parse(&text) {
+            if let Ok(t) = Train::builtin("thalys").unwrap().with_settings(&[s]) {
+                check_valid(&t);
+            }
+        }
     }
 
     #[test]

@@ -83,33 +83,109 @@ fn psd_csv_to_stdout_a_link_a_fifo_and_a_full_device() {
 
 // --- Concurrent runs --------------------------------------------------------------------------
 
+/// Starts two runs of `args` at once into `--out out` (in `cwd`) and asserts that one exits 0
+/// and the other 2 (the folder is being written, or already complete), and that the folder is
+/// complete.
+fn two_at_once(args: &[&str], out: &str, cwd: &Path) {
+    let spawn = || {
+        bin()
+            .args(args)
+            .args(["--out", out])
+            .current_dir(cwd)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (a, b) = (spawn(), spawn());
+    let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    let mut codes = [a.status.code(), b.status.code()];
+    codes.sort();
+    assert_eq!(codes, [Some(0), Some(2)], "{args:?}: {} / {}", stderr(&a), stderr(&b));
+    let loser = if a.status.success() { &b } else { &a };
+    let err = stderr(loser);
+    assert!(err.contains("another rideopt run is writing") || err.contains("complete earlier run"), "{args:?}: {err}");
+}
+
 #[test]
 fn two_runs_into_one_out_give_one_refusal_and_one_complete_folder() {
     let t = tempdir();
     for trial in 0..3 {
         let out = format!("same{trial}");
-        let spawn = || {
-            bin()
-                .args(["--train", "thalys", "--starts", "3", "--quiet", "--out", &out])
-                .current_dir(t.path())
-                .stdout(Stdio::null())
-                .stderr(Stdio::piped())
-                .spawn()
-                .unwrap()
-        };
-        let (a, b) = (spawn(), spawn());
-        let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
-        let mut codes = [a.status.code(), b.status.code()];
-        codes.sort();
-        assert_eq!(codes, [Some(0), Some(2)], "{} / {}", stderr(&a), stderr(&b));
-        let loser = if a.status.success() { &b } else { &a };
-        let err = stderr(loser);
-        assert!(err.contains("another rideopt run is writing") || err.contains("complete earlier run"), "{err}");
+        two_at_once(&["--train", "thalys", "--starts", "3", "--quiet"], &out, t.path());
         let dir = t.path().join(&out);
         assert_complete(&dir);
         let s: serde_json::Value = serde_json::from_slice(&read(&dir.join("summary.json"))).unwrap();
         assert_eq!(s["train"], "thalys");
     }
+    // The same for a table and a simulation.
+    let table = ["table", "--trains", "thalys", "--speeds-kmh", "300", "--tracks", "german-low", "--starts", "2"];
+    two_at_once(&[&table[..], &["--quiet"]].concat(), "table", t.path());
+    assert_complete(&t.path().join("table"));
+    assert!(read(&t.path().join("table/table.json")).starts_with(b"{"));
+    two_at_once(&["simulate", "--train", "thalys", "--input", "step", "--duration", "5"], "sim", t.path());
+    assert_complete(&t.path().join("sim"));
+    assert!(read(&t.path().join("sim/history.csv")).starts_with(b"t_s,"));
+}
+
+#[test]
+fn a_running_sweep_refuses_a_second_run_and_two_merges_give_one_folder() {
+    let t = tempdir();
+    // 200 x 200 cases in small batches: seconds of work, so the second run meets the first.
+    let big = PLAN
+        .replace("points = 3", "points = 200")
+        .replace("[vars.c2z]", "[vars.c1z]\nmin = 10e3\nmax = 100e3\n[vars.c2z]");
+    let plan = write_file(t.path(), "big.toml", &big);
+    let p = plan.to_str().unwrap();
+    let mut child = bin()
+        .args(["sweep", p, "--out", "w", "--quiet", "--jobs", "1", "--batch-rows", "200"])
+        .current_dir(t.path())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let cases = t.path().join("w/cases.csv");
+    let start = Instant::now();
+    while std::fs::metadata(&cases).map_or(0, |m| m.len()) < 10_000 {
+        assert!(start.elapsed() < Duration::from_secs(60), "the sweep did not start writing");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    refused_in(&["sweep", p, "--out", "w", "--quiet"], t.path(), &["another rideopt run is writing to w"]);
+    assert!(child.try_wait().unwrap().is_none(), "the sweep ended before the second run: give it more work");
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    // The rerun resumes, with a note, and completes the folder.
+    let err = ok(&run(&["sweep", p, "--out", "w", "--quiet"], t.path()));
+    assert!(err.contains("resuming after"), "{err}");
+    assert!(String::from_utf8(read(&t.path().join("w/manifest.json"))).unwrap().contains("\"status\": \"complete\""));
+    // Two merges of the same shards into one folder: one writes it, the other is refused.
+    write_file(t.path(), "p.toml", PLAN);
+    for i in 1..=2 {
+        ok(&run(&["sweep", "p.toml", "--shard", &format!("{i}/2"), "--quiet"], t.path()));
+    }
+    let merge = ["merge", "results/h/shard-1-of-2", "results/h/shard-2-of-2"];
+    let spawn = || {
+        bin()
+            .args(merge)
+            .args(["--out", "m"])
+            .current_dir(t.path())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (a, b) = (spawn(), spawn());
+    let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    let mut codes = [a.status.code(), b.status.code()];
+    codes.sort();
+    assert_eq!(codes, [Some(0), Some(2)], "{} / {}", stderr(&a), stderr(&b));
+    let loser = stderr(if a.status.success() { &b } else { &a });
+    assert!(
+        loser.contains("another rideopt run is writing to m") || loser.contains("m already holds a sweep"),
+        "{loser}"
+    );
+    assert_eq!(String::from_utf8(read(&t.path().join("m/cases.csv"))).unwrap().lines().count(), 4);
+    assert!(String::from_utf8(read(&t.path().join("m/manifest.json"))).unwrap().contains("\"status\": \"complete\""));
 }
 
 #[test]
@@ -156,6 +232,37 @@ fn six_concurrent_default_folder_runs_get_six_complete_folders() {
             assert!(o.status.success(), "{a:?}: {}", stderr(&o));
         }
     }
+    // Sweeps of one plan: each concurrent run takes the next free name (the rule of every
+    // command); a later rerun resumes the first.
+    let grid = PLAN
+        .replace("points = 3", "points = 150")
+        .replace("[vars.c2z]", "[vars.c1z]\nmin = 10e3\nmax = 100e3\n[vars.c2z]");
+    write_file(t.path(), "g.toml", &grid);
+    let children: Vec<_> = (0..6)
+        .map(|_| {
+            bin()
+                .args(["sweep", "g.toml", "--quiet", "--jobs", "1"])
+                .current_dir(t.path())
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for c in children {
+        let o = c.wait_with_output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let first = read(&t.path().join("results/h/cases.csv"));
+    assert_eq!(String::from_utf8_lossy(&first).lines().count(), 150 * 150 + 1);
+    for d in ["h", "h-2", "h-3", "h-4", "h-5", "h-6"] {
+        let d = t.path().join("results").join(d);
+        let m = String::from_utf8(read(&d.join("manifest.json"))).unwrap();
+        assert!(m.contains("\"status\": \"complete\""), "{}", d.display());
+        assert_eq!(read(&d.join("cases.csv")), first, "{}", d.display());
+    }
+    let err = ok(&run(&["sweep", "g.toml", "--quiet"], t.path()));
+    assert!(err.contains("0 cases computed") && err.contains("results/h/cases.csv"), "{err}");
     for prefix in ["table-wz-", "simulate-thalys-step-"] {
         let dirs: Vec<_> = std::fs::read_dir(t.path().join("results"))
             .unwrap()
@@ -173,10 +280,13 @@ fn six_concurrent_default_folder_runs_get_six_complete_folders() {
 fn a_killed_run_is_rerun_into_its_folder() {
     let t = tempdir();
     let args = ["table", "--trains", "thalys,ice3", "--speeds-kmh", "250,300", "--tracks", "german-low"];
-    // kill -9 while it computes (its folder exists and is locked).
+    fn table<'a>(args: &[&'a str], out: &'a str) -> Vec<&'a str> {
+        [args, &["--starts", "200", "--quiet", "--out", out]].concat()
+    }
+    // kill -9 while it writes its files: table.json, the last file, is a FIFO nobody reads
+    // (made while the table computes), so the run blocks there with the other files written.
     let mut child = bin()
-        .args(args)
-        .args(["--starts", "400", "--quiet", "--out", "k"])
+        .args(table(&args, "k"))
         .current_dir(t.path())
         .stdout(Stdio::null())
         .stderr(Stdio::null())
@@ -185,28 +295,39 @@ fn a_killed_run_is_rerun_into_its_folder() {
     let start = Instant::now();
     while !t.path().join("k/.lock").exists() {
         assert!(start.elapsed() < Duration::from_secs(60), "the table did not open its folder");
-        std::thread::sleep(Duration::from_millis(2));
+        std::thread::sleep(Duration::from_millis(1));
     }
-    assert!(child.try_wait().unwrap().is_none(), "the run ended before the kill: give it more work");
-    child.kill().unwrap();
+    let fifo = t.path().join("k/table.json");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    assert!(!t.path().join("k/table.csv").exists(), "the table was written before the FIFO: give it more work");
+    while !t.path().join("k/table-ice3.svg").exists() {
+        assert!(start.elapsed() < Duration::from_secs(120), "the table did not write its files");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    std::thread::sleep(Duration::from_millis(200));
+    assert!(child.try_wait().unwrap().is_none(), "the run ended although table.json could not be written");
+    child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
-    assert!(!t.path().join("k/.complete").exists());
-    ok(&run(&[&args[..], &["--starts", "2", "--quiet", "--out", "k"]].concat(), t.path()));
+    std::fs::remove_file(&fifo).unwrap();
+    let killed_csv = read(&t.path().join("k/table.csv"));
+    assert!(!t.path().join("k/.complete").exists() && !t.path().join("k/table.json").exists());
+    // The rerun writes into the folder again, with a note, and completes it (same table).
+    let err = ok(&run(&table(&args, "k"), t.path()));
+    assert!(err.contains("note: k holds an incomplete earlier run"), "{err}");
     assert_complete(&t.path().join("k"));
-    // Killed while writing its files: some there, table.json missing, no marker. The rerun
-    // writes into it again, with a note, and completes it.
-    let d = t.path().join("partial");
+    assert!(read(&t.path().join("k/table.json")).starts_with(b"{"));
+    assert_eq!(read(&t.path().join("k/table.csv")), killed_csv);
+    // Killed before any file: only the lock is left; the rerun notes it too.
+    let d = t.path().join("early");
     std::fs::create_dir(&d).unwrap();
     std::fs::write(d.join(".lock"), b"").unwrap();
-    std::fs::write(d.join("table.csv"), b"train,speed_kmh\nthal").unwrap();
     std::fs::write(d.join(".rideopt-tmp-1-0-table.md"), b"half").unwrap();
-    let err = ok(&run(&[&args[..], &["--starts", "2", "--quiet", "--out", "partial"]].concat(), t.path()));
+    let quick = [&args[..], &["--starts", "2", "--quiet", "--out", "early"]].concat();
+    let err = ok(&run(&quick, t.path()));
     assert!(err.contains("incomplete earlier run"), "{err}");
     assert_complete(&d);
-    assert!(t.path().join("partial/table.json").exists());
-    assert_eq!(read(&d.join("table.csv")), read(&t.path().join("k/table.csv")));
     // A complete folder, or one with foreign files, is still refused.
-    refused_in(&[&args[..], &["--starts", "2", "--quiet", "--out", "k"]].concat(), t.path(), &["complete earlier run"]);
+    refused_in(&table(&args, "k"), t.path(), &["complete earlier run"]);
     std::fs::create_dir(t.path().join("mine")).unwrap();
     std::fs::write(t.path().join("mine/notes.txt"), b"x").unwrap();
     refused_in(&["--train", "thalys", "--quiet", "--out", "mine"], t.path(), &["exists and is not empty"]);
@@ -228,14 +349,52 @@ fn a_closed_pipe_ends_quietly_and_a_full_stdout_is_an_error() {
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(141), "{}", stderr(&o));
     assert!(o.stderr.is_empty(), "{}", stderr(&o));
-    for args in [&["analyze", "--train", "thalys"][..], &["trains"][..], &["analyze", "--train", "ice3", "--json"][..]]
-    {
+    let t = tempdir();
+    let commands: [&[&str]; 6] = [
+        &["analyze", "--train", "thalys"],
+        &["trains"],
+        &["analyze", "--train", "ice3", "--json"],
+        &["--train", "thalys", "--starts", "1", "--quiet", "--json", "--out", "o"],
+        &[
+            "table",
+            "--trains",
+            "thalys",
+            "--speeds-kmh",
+            "300",
+            "--tracks",
+            "german-low",
+            "--starts",
+            "1",
+            "--out",
+            "t",
+        ],
+        &["simulate", "--train", "thalys", "--input", "step", "--duration", "1", "--out", "s"],
+    ];
+    for args in commands {
         let full = std::fs::File::create("/dev/full").unwrap();
-        let o = bin().args(args).stdout(full).output().unwrap();
+        let o = bin().args(args).current_dir(t.path()).stdout(full).output().unwrap();
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.starts_with("error: cannot write to stdout") && err.contains("No space left"), "{err}");
+        assert!(!err.contains("panicked"), "{err}");
     }
+    // The results were written before the report: the folders are complete.
+    for d in ["o", "t", "s"] {
+        assert_complete(&t.path().join(d));
+    }
+    // A closed pipe after a results folder: quiet, 141, and the folder complete.
+    let mut child = bin()
+        .args(["--train", "thalys", "--starts", "1", "--quiet", "--json", "--out", "p"])
+        .current_dir(t.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(141), "{}", stderr(&o));
+    assert!(o.stderr.is_empty(), "{}", stderr(&o));
+    assert_complete(&t.path().join("p"));
 }
 
 // --- Unbounded work is refused before it starts ------------------------------------------------
@@ -312,7 +471,11 @@ fn boxes_and_element_factors_outside_their_ranges_are_refused() {
     refused_in(&["--config", cfg.to_str().unwrap(), "--out", "o"], t.path(), &["bounds of k1z", "0.001x-1000x"]);
     // A model that would overflow (the eigen-solvers would never return) is refused at once.
     let started = Instant::now();
-    refused_in(&["analyze", "--train", "thalys", "--bending-hz", "1e300"], t.path(), &["vehicle stiffness over mass = inf"]);
+    refused_in(
+        &["analyze", "--train", "thalys", "--bending-hz", "1e300"],
+        t.path(),
+        &["vehicle stiffness over mass = inf"],
+    );
     let flex = format!("{PLAN}[body_flex]\nlength_m = 25.5\n[vars.bending_hz]\nmin = 8\nmax = 1e300\n");
     let plan = write_file(t.path(), "f.toml", &flex);
     refused_in(&["sweep", plan.to_str().unwrap(), "--out", "o"], t.path(), &["vars.bending_hz", "stiffness over mass"]);
@@ -323,6 +486,59 @@ fn boxes_and_element_factors_outside_their_ranges_are_refused() {
         t.path(),
         &["p.toml, line 5", "vars.c2z", "0.001x-1000x", "thalys"],
     );
+    assert!(!t.path().join("o").exists());
+}
+
+#[test]
+fn suspension_elements_and_c2r_bounds_outside_their_ranges_are_refused() {
+    let t = tempdir();
+    let started = Instant::now();
+    // Element keys (SPEC §10) whose model would overflow, from --set and from a file.
+    for (sets, needles) in [
+        (&["k1s=1e300"][..], &["(with k1s=1e300)", "stiffness over mass", "at most 1e100"][..]),
+        (&["k2r=1e6", "c2r=1e300"], &["damping over mass (series dampers included)", "at most 1e100"]),
+        (&["k2r=1e6", "c2r=1e-300"], &["vehicle k2r/c2r", "1e306 1/s", "between 1e-100 and 1e100"]),
+        (&["k1s=1e-300"], &["vehicle k1s/c1z", "2.5e-305 1/s"]),
+        (&["k2s=inf"], &["vehicle.k2s (from k2s=inf) = inf", "a finite number > 0"]),
+        (&["k2r=nan", "c2r=1"], &["vehicle.k2r", "NaN"]),
+    ] {
+        let mut args = vec!["analyze", "--train", "thalys"];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        refused_in(&args, t.path(), needles);
+        let mut sim = vec!["simulate", "--train", "thalys", "--input", "step", "--out", "o"];
+        sim.extend(args[3..].iter().copied());
+        refused_in(&sim, t.path(), &needles[..1]);
+    }
+    let cfg = write_file(t.path(), "e.toml", &thalys_with("[vehicle]\n", "[vehicle]\nk2r = 1e300\nc2r = 60e3\n"));
+    refused_in(&["analyze", "--config", cfg.to_str().unwrap()], t.path(), &["e.toml", "stiffness over mass"]);
+    let plan = write_file(t.path(), "v.toml", &format!("{PLAN}[vehicle]\nk1s = 1e-300\n"));
+    refused_in(&["sweep", plan.to_str().unwrap(), "--out", "o"], t.path(), &["v.toml, line 9", "k1s/c1z"]);
+    // The bounds of c2r (a design variable of an air spring) within 1e-3x-1e3x its baseline.
+    let air = thalys_with("[vehicle]\n", "[vehicle]\nk2r = 1.5e6\nc2r = 60e3\n");
+    let cfg = write_file(t.path(), "b.toml", &format!("{air}\n[bounds]\nc2r = [1.0, 1e20]\n"));
+    refused_in(
+        &["--config", cfg.to_str().unwrap(), "--vars", "c2z,c2r", "--out", "o"],
+        t.path(),
+        &["bounds of c2r = [1, 1e20] N s/m", "0.001x-1000x the baseline 60000 N s/m"],
+    );
+    refused_in(
+        &["--train", "thalys", "--set", "k2r=1.5e6", "--set", "c2r=60e3", "--vars", "c2r", "--bounds", "1e-4,2"],
+        t.path(),
+        &["--bounds = 0.0001,2"],
+    );
+    let c2r = format!("{PLAN}[vehicle]\nk2r = 1.5e6\nc2r = 60e3\n[vars.c2r]\nmin = 1e3\nmax = 1e20\n");
+    let plan = write_file(t.path(), "c.toml", &c2r);
+    refused_in(
+        &["sweep", plan.to_str().unwrap(), "--out", "o"],
+        t.path(),
+        &["c.toml, line 11", "vars.c2r = min = 1000, max = 1e20", "baseline of train thalys (60000 N s/m)"],
+    );
+    // Within the ranges the same inputs run.
+    let plan = write_file(t.path(), "c.toml", &c2r.replace("max = 1e20", "max = 1e5"));
+    ok(&run(&["sweep", plan.to_str().unwrap(), "--out", "ok", "--quiet"], t.path()));
+    assert!(started.elapsed() < Duration::from_secs(30), "refusals must be quick: {:?}", started.elapsed());
     assert!(!t.path().join("o").exists());
 }
 
@@ -375,7 +591,11 @@ fn non_finite_results_are_errors_not_reports() {
         assert!(!t.path().join("o").exists(), "{c}: a results folder was left");
     }
     refused_in(&["analyze", "--config", huge_mass.to_str().unwrap()], t.path(), &["static wheel load", "inf"]);
-    refused_in(&["analyze", "--config", stiff.to_str().unwrap()], t.path(), &["k.toml", "vehicle stiffness over mass", "at most 1e100"]);
+    refused_in(
+        &["analyze", "--config", stiff.to_str().unwrap()],
+        t.path(),
+        &["k.toml", "vehicle stiffness over mass", "at most 1e100"],
+    );
     // A spectrum of 1e308 m²/(rad/m).
     let s = write_file(t.path(), "s.csv", "# omega_unit = rad/m\n# sided = one\n0.01,1e308\n100,1e308\n");
     refused_in(&["analyze", "--train", "thalys", "--track", s.to_str().unwrap()], t.path(), &["not finite"]);
@@ -489,6 +709,87 @@ fn profiles_follow_the_header_rule_and_refuse_extra_columns() {
 }
 
 #[test]
+fn a_byte_order_mark_is_dropped_from_every_file_read() {
+    let t = tempdir();
+    let cfg = thalys_with("", "");
+    let spectrum = "# omega_unit = rad/m\n# sided = one\n0.001,1e-3\n0.1,1e-5\n10,1e-9\n";
+    write_file(t.path(), "plain.toml", &cfg);
+    write_file(t.path(), "bom.toml", &format!("\u{feff}{cfg}"));
+    write_file(t.path(), "plain.csv", spectrum);
+    write_file(t.path(), "bom.csv", &format!("\u{feff}{spectrum}"));
+    let json = |c: &str, s: &str| {
+        let o = run(&["analyze", "--config", c, "--track", s, "--json"], t.path());
+        ok(&o);
+        let mut v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        // Only the file name of the track differs.
+        v["scenario"]["track"] = serde_json::Value::Null;
+        v
+    };
+    assert_eq!(json("bom.toml", "bom.csv"), json("plain.toml", "plain.csv"));
+    let plan = write_file(t.path(), "p.toml", &format!("\u{feff}{PLAN}"));
+    ok(&run(&["sweep", plan.to_str().unwrap(), "--out", "w", "--quiet"], t.path()));
+}
+
+#[test]
+fn json_never_holds_null_for_a_number_that_was_given() {
+    let t = tempdir();
+    // Every optional number given (elements, wheelset mass, flexible body), at the corners of
+    // the documented speed and wavelength ranges: each is reported as a number, none as null.
+    let sets = ["k1s=5e7", "k2s=5e6", "k2r=1.5e6", "c2r=60e3", "m_w=1500"];
+    let nulls = |v: &serde_json::Value| {
+        fn walk(v: &serde_json::Value, at: String, out: &mut Vec<String>) {
+            match v {
+                serde_json::Value::Null => out.push(at),
+                serde_json::Value::Object(m) => m.iter().for_each(|(k, x)| walk(x, format!("{at}.{k}"), out)),
+                serde_json::Value::Array(a) => {
+                    a.iter().enumerate().for_each(|(i, x)| walk(x, format!("{at}[{i}]"), out))
+                }
+                _ => {}
+            }
+        }
+        let mut out = Vec::new();
+        walk(v, String::new(), &mut out);
+        out
+    };
+    for (speed, band) in [("0.1", "0.01,10000"), ("1000", "0.01,0.02"), ("0.1", "9000,10000"), ("1000", "1,150")] {
+        let mut args = vec!["analyze", "--train", "thalys", "--json", "--speed-kmh", speed, "--wavelength-m", band];
+        args.extend(["--bending-hz", "10"]);
+        for s in &sets {
+            args.extend(["--set", s]);
+        }
+        let o = run(&args, t.path());
+        ok(&o);
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(nulls(&v), Vec::<String>::new(), "{speed} km/h, {band} m");
+        assert_eq!(v["scenario"]["speed_kmh"].as_f64(), Some(speed.parse().unwrap()));
+        assert_eq!(v["elements"]["c2r"].as_f64(), Some(60e3));
+        assert_eq!(v["body_flex"]["bending_hz"].as_f64(), Some(10.0), "{}", v["body_flex"]);
+    }
+    // The speed that gave "speed_kmh": null is refused with its value.
+    refused_in(&["analyze", "--train", "thalys", "--speed-kmh", "1e-300", "--json"], t.path(), &["1e-300 km/h"]);
+}
+
+#[test]
+fn plan_messages_name_the_line_of_the_offending_key() {
+    let t = tempdir();
+    let cases = [
+        (
+            PLAN.replace("trains = [\"thalys\"]", "trains = [\n  \"thalys\",\n  \"thalys\",\n]"),
+            "line 4",
+            "each train once",
+        ),
+        (format!("{PLAN}[scenario]\npoints = [\"centre\", \"centre\"]\n"), "line 9", "each point once"),
+        (format!("{PLAN}[scenario]\ntracks = [\"fra-5\", \"fra-5\"]\n"), "line 9", "each track once"),
+        (format!("{PLAN}[scenario]\nspeeds_kmh = [\n200,\n200,\n]\n"), "line 11", "each speed once"),
+        (PLAN.replace("max = 100e3", "max = inf"), "line 7", "vars.c2z.max = inf"),
+    ];
+    for (text, line, what) in cases {
+        let p = write_file(t.path(), "l.toml", &text);
+        refused_in(&["sweep", p.to_str().unwrap(), "--out", "o"], t.path(), &[&format!("l.toml, {line}"), what]);
+    }
+}
+
+#[test]
 fn repeated_list_entries_are_refused() {
     refused(&["table", "--speeds-kmh", "200,200", "--out", "/nonexistent/x"], &["--speeds-kmh lists 200 twice"]);
     refused(&["table", "--trains", "thalys,thalys", "--out", "/nonexistent/x"], &["--trains lists thalys twice"]);
@@ -512,7 +813,7 @@ fn repeated_list_entries_are_refused() {
 fn messages_name_the_offending_key_value_and_file() {
     let t = tempdir();
     let plan = write_file(t.path(), "m.toml", &PLAN.replace("max = 100e3", "max = inf"));
-    refused_in(&["sweep", plan.to_str().unwrap(), "--out", "o"], t.path(), &["m.toml, line 5", "vars.c2z.max = inf"]);
+    refused_in(&["sweep", plan.to_str().unwrap(), "--out", "o"], t.path(), &["m.toml, line 7", "vars.c2z.max = inf"]);
     let plan = write_file(t.path(), "n.toml", &PLAN.replace("min = 10e3", "min = nan"));
     refused_in(&["sweep", plan.to_str().unwrap(), "--out", "o"], t.path(), &["vars.c2z.min = NaN"]);
     // merge: a file it cannot write is named (best.csv is a link to a full device).
