@@ -169,10 +169,10 @@ mod tests {
         assert!(u.notes.iter().any(|n| n.starts_with("warning: k2s")), "{:?}", u.notes);
         // A [body_flex] key adds the table.
         let f = t.with_settings(&parse_all(&["bending_hz=10".into()]).unwrap()).unwrap();
-        assert_eq!(f.vehicle.flex.unwrap().bending_hz, 10.0);
+        assert_eq!(f.vehicle.flex.unwrap().bending_hz.to_bits(), 10f64.to_bits());
         // A design value, checked as in the file.
         let c = t.with_settings(&parse_all(&["c2z=55e3".into()]).unwrap()).unwrap();
-        assert_eq!(c.vehicle.suspension.c2z, 55e3);
+        assert_eq!(c.vehicle.suspension.c2z.to_bits(), 55e3f64.to_bits());
     }
 
     #[test]

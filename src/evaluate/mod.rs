@@ -449,7 +449,7 @@ fn not_converging(vehicle: &Vehicle, spec: &ScenarioSpec, opts: &GridOptions, wh
         format!(" with element factors k1z {:?}, c1z {:?}, k2z {:?}, c2z {:?}", f.k1z, f.c1z, f.k2z, f.c2z)
     };
     Error::Unsupported(format!(
-        "the frequency grid does not converge for the box {}x-{}x of the baseline{factors}: more than {} nodes          (or {MAX_ROUNDS} rounds) would be needed {where_}; narrow the box (--bounds, [bounds], a sweep's ranges)          or the element factors",
+        "the frequency grid does not converge for the box {}x-{}x of the baseline{factors}: more than {} nodes (or {MAX_ROUNDS} rounds) would be needed {where_}; narrow the box (--bounds, [bounds], a sweep's ranges) or the element factors",
         num(spec.box_lo),
         num(spec.box_hi),
         opts.max_nodes

@@ -431,7 +431,7 @@ impl Vehicle {
         }
         for b in self.branches() {
             let rate = b.ks / b.c;
-            if !(rate >= 1.0 / MODEL_RATE_LIMIT && rate <= MODEL_RATE_LIMIT) {
+            if !(1.0 / MODEL_RATE_LIMIT..=MODEL_RATE_LIMIT).contains(&rate) {
                 let (ks, c) = match b.of {
                     first_order::BranchOf::PrimaryDamper(_) => ("k1s", "c1z"),
                     first_order::BranchOf::SecondaryDamper(_) => ("k2s", "c2z"),
