@@ -2,7 +2,7 @@
 //! arguments, the library calls and the output; the texts come from `report::analysis`.
 
 use super::output::{out, outln, write_file};
-use super::{FlexArgs, ScenarioArgs, TrainArgs};
+use super::{FlexArgs, OneTrainArgs, ScenarioArgs};
 use anyhow::{bail, Context};
 use clap::Args;
 use rideopt::config::Train;
@@ -15,7 +15,7 @@ use std::path::PathBuf;
 #[derive(Debug, Args)]
 pub struct AnalyzeArgs {
     #[command(flatten)]
-    train: TrainArgs,
+    train: OneTrainArgs,
     #[command(flatten)]
     scenario: ScenarioArgs,
     #[command(flatten)]

@@ -5,6 +5,7 @@
 //! resource limits.
 
 pub mod analyze;
+pub mod args;
 pub mod budget;
 pub mod optimize;
 pub mod output;
@@ -54,11 +55,20 @@ enum Command {
     Table(table::TableArgs),
 }
 
-/// Which train(s): a compiled-in key, `all`, or a TOML file.
+/// The compiled-in train keys, for `--train`'s possible values; with `all` when `with_all`.
+fn train_keys(with_all: bool) -> clap::builder::PossibleValuesParser {
+    let mut keys = builtin_keys();
+    if with_all {
+        keys.push("all");
+    }
+    clap::builder::PossibleValuesParser::new(keys)
+}
+
+/// Which trains: a compiled-in key, `all`, or a TOML file (the optimiser).
 #[derive(Debug, Clone, Args)]
 pub struct TrainArgs {
-    /// Train key (thalys, ice3, crh2, manchester) or `all`.
-    #[arg(long, conflicts_with = "config")]
+    /// Train key, or `all` for every compiled-in train.
+    #[arg(long, conflicts_with = "config", value_parser = train_keys(true), ignore_case = true)]
     pub train: Option<String>,
     /// A vehicle file in the format of configs/*.toml.
     #[arg(long, value_name = "FILE")]
@@ -68,26 +78,41 @@ pub struct TrainArgs {
 impl TrainArgs {
     /// Loads the selected trains (in the order of the compiled-in list for `all`).
     pub fn load(&self) -> anyhow::Result<Vec<Train>> {
-        match (&self.train, &self.config) {
-            (_, Some(path)) => {
-                let text = read_file(path)?;
-                Ok(vec![Train::from_toml_str(&text, &path.display().to_string())?])
-            }
-            (Some(key), None) if key == "all" => Ok(Train::all_builtin()),
-            (Some(key), None) => Ok(vec![Train::builtin(key)?]),
-            (None, None) => {
-                bail!("no train given: use --train KEY (one of {}, all) or --config FILE", builtin_keys().join(", "))
-            }
-        }
+        load_trains(self.train.as_deref(), self.config.as_deref(), true)
     }
+}
 
-    /// Loads exactly one train (`all` is refused).
+/// Which train: a compiled-in key or a TOML file (commands that take one train).
+#[derive(Debug, Clone, Args)]
+pub struct OneTrainArgs {
+    /// Train key.
+    #[arg(long, conflicts_with = "config", value_parser = train_keys(false), ignore_case = true)]
+    pub train: Option<String>,
+    /// A vehicle file in the format of configs/*.toml.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+}
+
+impl OneTrainArgs {
+    /// Loads the train.
     pub fn load_one(&self) -> anyhow::Result<Train> {
-        let mut trains = self.load()?;
-        if trains.len() != 1 {
-            bail!("this command takes one train, not 'all'");
+        Ok(load_trains(self.train.as_deref(), self.config.as_deref(), false)?.remove(0))
+    }
+}
+
+fn load_trains(key: Option<&str>, config: Option<&Path>, with_all: bool) -> anyhow::Result<Vec<Train>> {
+    match (key, config) {
+        (_, Some(path)) => {
+            let text = read_file(path)?;
+            Ok(vec![Train::from_toml_str(&text, &path.display().to_string())?])
         }
-        Ok(trains.remove(0))
+        (Some(key), None) if key.eq_ignore_ascii_case("all") => Ok(Train::all_builtin()),
+        (Some(key), None) => Ok(vec![Train::builtin(&key.to_ascii_lowercase())?]),
+        (None, None) => bail!(
+            "no train given: use --train KEY (one of {}{}) or --config FILE",
+            builtin_keys().join(", "),
+            if with_all { ", all" } else { "" }
+        ),
     }
 }
 
@@ -95,13 +120,13 @@ impl TrainArgs {
 #[derive(Debug, Clone, Args)]
 pub struct ScenarioArgs {
     /// Speed [km/h] (default: the train's service speed).
-    #[arg(long, value_name = "V")]
+    #[arg(long, value_name = "V", allow_negative_numbers = true)]
     pub speed_kmh: Option<f64>,
     /// Track spectrum: german-low, german-high, fra-1 … fra-6, or a CSV file (SPEC §2.2 format).
     #[arg(long, value_name = "NAME|FILE", default_value = "german-low")]
     pub track: String,
-    /// Wavelength band [m] as MIN,MAX.
-    #[arg(long, value_name = "MIN,MAX", value_delimiter = ',', allow_negative_numbers = true, default_values_t = [1.0, 150.0])]
+    /// Wavelength band [m] as LO,HI.
+    #[arg(long, value_name = "LO,HI", value_delimiter = ',', allow_negative_numbers = true, default_value = "1,150")]
     pub wavelength_m: Vec<f64>,
 }
 
@@ -117,10 +142,7 @@ impl ScenarioArgs {
 
     /// The wavelength band.
     pub fn band(&self) -> anyhow::Result<WavelengthBand> {
-        if self.wavelength_m.len() != 2 {
-            bail!("--wavelength-m takes two values MIN,MAX in m (e.g. 1,150), not {:?}", self.wavelength_m);
-        }
-        WavelengthBand::new(self.wavelength_m[0], self.wavelength_m[1]).context("--wavelength-m")
+        wavelength_band(&self.wavelength_m)
     }
 
     /// The track spectrum (a known name, or a CSV file).
@@ -129,19 +151,25 @@ impl ScenarioArgs {
     }
 }
 
+/// The band of `--wavelength-m LO,HI`.
+pub fn wavelength_band(values: &[f64]) -> anyhow::Result<WavelengthBand> {
+    let (lo, hi) = args::pair("--wavelength-m", values)?;
+    WavelengthBand::new(lo, hi).context("--wavelength-m")
+}
+
 /// The flexible-body flags shared by analyze, optimize, table and simulate (SPEC §9); they add a
 /// `[body_flex]` to every train of the run or override its keys.
 #[derive(Debug, Clone, Args)]
 pub struct FlexArgs {
     /// First vertical bending frequency of the car body alone [Hz] (inf: rigid); adds a
     /// flexible body (SPEC §9) to every train.
-    #[arg(long, value_name = "F", allow_hyphen_values = true)]
+    #[arg(long, value_name = "F", allow_negative_numbers = true)]
     pub bending_hz: Option<f64>,
     /// Modal damping ratio of the bending mode [-] (default 0.02); needs a bending frequency.
-    #[arg(long, value_name = "Z", allow_hyphen_values = true)]
+    #[arg(long, value_name = "Z", allow_negative_numbers = true)]
     pub bending_zeta: Option<f64>,
     /// Body length [m] (default 2 l_c + 6.8 m); needs a bending frequency.
-    #[arg(long, value_name = "L", allow_hyphen_values = true)]
+    #[arg(long, value_name = "L", allow_negative_numbers = true)]
     pub body_length_m: Option<f64>,
     /// Set a [vehicle] or [body_flex] key of every train, e.g. `--set k2s=5e6` (damper end
     /// stiffness, SPEC §10) or `--set body_flex.bending_hz=10`; repeatable.

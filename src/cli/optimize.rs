@@ -4,6 +4,7 @@
 //! a rayon pool of `--jobs` threads, prints the report (or `--json`) and writes the results
 //! folder atomically.
 
+use super::args::{self, AggregateArg, ObjectiveArg, PointArg, TimeInputArg, VarArg, WeightingArg};
 use super::budget::BudgetArgs;
 use super::output::{out, OutDir};
 use super::{progress_bar, refuse_repeats, timestamp, track_spectrum, FlexArgs, ScenarioArgs, TrainArgs};
@@ -29,44 +30,45 @@ pub struct OptimizeArgs {
     scenario: ScenarioArgs,
     #[command(flatten)]
     flex: FlexArgs,
-    /// Objective: wz (Sperling, PSD form), wz-seed, iso2631 (Wk; see --weighting) or a-rms.
-    #[arg(long, default_value = "wz")]
-    objective: String,
-    /// Weighting of --objective iso2631: wk (ISO 2631-1, default) or wb (EN 12299).
-    #[arg(long, value_name = "wk|wb")]
-    weighting: Option<String>,
+    /// Objective: Sperling W_z (PSD form), its seed form, ISO 2631 (see --weighting) or the
+    /// unweighted rms.
+    #[arg(long, value_enum, default_value = "wz", ignore_case = true)]
+    objective: ObjectiveArg,
+    /// Weighting of --objective iso2631 (default wk: ISO 2631-1; wb: EN 12299).
+    #[arg(long, value_enum, ignore_case = true)]
+    weighting: Option<WeightingArg>,
     /// Design variables, any subset of k1z,c1z,k2z,c2z.
-    #[arg(long, default_value = "k1z,c1z,k2z,c2z")]
-    vars: String,
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "k1z,c1z,k2z,c2z", ignore_case = true)]
+    vars: Vec<VarArg>,
     /// Box as multiples of the baseline, LO,HI (default 0.5,2; overrides a config's [bounds]).
-    #[arg(long, value_name = "LO,HI", value_delimiter = ',', allow_hyphen_values = true)]
+    #[arg(long, value_name = "LO,HI", value_delimiter = ',', allow_negative_numbers = true)]
     bounds: Option<Vec<f64>>,
-    /// Where the objective is taken: centre, front, rear or max (of the three).
-    #[arg(long, default_value = "centre")]
-    point: String,
+    /// Where the objective is taken (max: the largest of the three points).
+    #[arg(long, value_enum, default_value = "centre", ignore_case = true)]
+    point: PointArg,
     /// Several speeds [km/h] optimised with one design (instead of --speed-kmh).
     #[arg(
         long,
         value_name = "V1,V2,..",
         value_delimiter = ',',
         conflicts_with = "speed_kmh",
-        allow_hyphen_values = true
+        allow_negative_numbers = true
     )]
     speeds_kmh: Option<Vec<f64>>,
-    /// Several tracks optimised with one design (instead of --track).
-    #[arg(long, value_name = "T1,T2,..", value_delimiter = ',')]
+    /// Several tracks optimised with one design (instead of --track): names or CSV files.
+    #[arg(long, value_name = "T1,T2,..", value_delimiter = ',', conflicts_with = "track")]
     tracks: Option<Vec<String>>,
-    /// How the conditions of --speeds-kmh/--tracks are combined: max or mean.
-    #[arg(long, default_value = "max")]
-    aggregate: String,
+    /// How the conditions of --speeds-kmh/--tracks are combined.
+    #[arg(long, value_enum, default_value = "max", ignore_case = true)]
+    aggregate: AggregateArg,
     /// Number of starts (the baseline plus seeded points).
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, value_name = "N", default_value_t = 8, allow_negative_numbers = true)]
     starts: usize,
-    /// Seed of the start points.
-    #[arg(long, default_value_t = 0)]
+    /// Seed of the start points (`--seed` is an older name).
+    #[arg(long = "start-seed", alias = "seed", value_name = "N", default_value_t = 0, allow_negative_numbers = true)]
     seed: u64,
     /// Worker threads (default: all cores); the result does not depend on it.
-    #[arg(long)]
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
     jobs: Option<usize>,
     /// Results folder (default results/<train>-<objective>-<timestamp>/); never overwritten.
     #[arg(long, value_name = "DIR")]
@@ -87,16 +89,16 @@ pub struct OptimizeArgs {
     /// Take the objective from a time-domain run instead of the frequency domain: the seed
     /// sine or random input (wheelsets 1-2, from rest) or a synthetic track of --track at the
     /// speed (after a run-in). Deterministic: fixed --input-seed.
-    #[arg(long, value_name = "sine|random|track")]
-    input: Option<String>,
+    #[arg(long, value_enum, ignore_case = true)]
+    input: Option<TimeInputArg>,
     /// Duration of the time-domain run [s] (default 20 for sine/random, 60 for track).
-    #[arg(long, value_name = "S", requires = "input", allow_hyphen_values = true)]
+    #[arg(long, value_name = "S", requires = "input", allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Time step of the time-domain run [s].
-    #[arg(long, value_name = "S", default_value_t = 0.001, allow_hyphen_values = true)]
+    #[arg(long, value_name = "S", default_value_t = 0.001, allow_negative_numbers = true)]
     dt: f64,
     /// Seed of the time-domain input (random input, synthetic track).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, value_name = "N", default_value_t = 0, allow_negative_numbers = true)]
     input_seed: u64,
     #[command(flatten)]
     budget: BudgetArgs,
@@ -114,14 +116,14 @@ struct Plan {
     tracks: Vec<TrackSpectrum>,
     constraints: Vec<optimize::constraints::Constraint>,
     /// Time-domain input kind and duration [s], when the objective comes from a time run.
-    time: Option<(String, f64)>,
+    time: Option<(TimeInputArg, f64)>,
 }
 
 fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
-    let objective = Objective::parse(&args.objective, args.weighting.as_deref())?;
-    let point = Point::parse(&args.point)?;
-    let aggregate = Aggregate::parse(&args.aggregate)?;
-    let vars = Var::parse_list(&args.vars)?;
+    let objective = args::objective(args.objective, args.weighting)?;
+    let point = args.point.point();
+    let aggregate = args.aggregate.aggregate();
+    let vars = args::vars(&args.vars)?;
     refuse_repeats("--constrain", &args.constrain)?;
     let (options, constraints) = optimizer_settings(
         args.bounds.as_deref(),
@@ -155,10 +157,9 @@ fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
     let time = match &args.input {
         None => None,
         Some(kind) => {
-            let default = match kind.as_str() {
-                "sine" | "random" => 20.0,
-                "track" => 60.0,
-                other => bail!("--input = {other} is not allowed: sine, random or track"),
+            let default = match kind {
+                TimeInputArg::Sine | TimeInputArg::Random => 20.0,
+                TimeInputArg::Track => 60.0,
             };
             if args.speeds_kmh.as_ref().is_some_and(|l| l.len() > 1) || tracks.len() > 1 {
                 bail!("--input takes one operating condition: give --speed-kmh and --track, not lists");
@@ -167,7 +168,7 @@ fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
             if !(duration.is_finite() && duration > 0.0) {
                 bail!("--duration = {duration} is not allowed: a finite duration > 0 s");
             }
-            Some((kind.clone(), duration))
+            Some((*kind, duration))
         }
     };
     Ok(Plan {
@@ -214,11 +215,11 @@ fn check_budget(args: &OptimizeArgs, plan: &Plan) -> anyhow::Result<()> {
 }
 
 /// The time-domain input of `--input KIND` for one train (its first operating condition).
-fn time_input(kind: &str, train: &Train, args: &OptimizeArgs, plan: &Plan) -> anyhow::Result<TimeInput> {
+fn time_input(kind: &TimeInputArg, train: &Train, args: &OptimizeArgs, plan: &Plan) -> anyhow::Result<TimeInput> {
     Ok(match kind {
-        "sine" => TimeInput::Sine,
-        "random" => TimeInput::Random,
-        _ => TimeInput::Track {
+        TimeInputArg::Sine => TimeInput::Sine,
+        TimeInputArg::Random => TimeInput::Random,
+        TimeInputArg::Track => TimeInput::Track {
             speed: speeds_of(train, &args.scenario, plan.speeds_kmh.as_deref())?[0],
             spectrum: plan.tracks[0].clone(),
             band: args.scenario.band()?,

@@ -5,7 +5,7 @@
 
 use super::budget::BudgetArgs;
 use super::output::{errln, out, outln, OutDir};
-use super::{read_file, spinner, timestamp, FlexArgs, ScenarioArgs, TrainArgs};
+use super::{read_file, spinner, timestamp, FlexArgs, OneTrainArgs, ScenarioArgs};
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use rideopt::comfort::time_domain::{step_metrics, TimeIndexer};
@@ -24,7 +24,7 @@ use std::path::PathBuf;
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
     #[command(flatten)]
-    train: TrainArgs,
+    train: OneTrainArgs,
     /// Input: step, sine, random (the seed paper's signals on wheelsets 1 and 2), track (synthetic
     /// profile from --track over --wavelength-m at the speed), or profile=FILE (measured CSV:
     /// distance_m, elevation_m).
@@ -32,17 +32,17 @@ pub struct SimulateArgs {
     input: String,
     /// Simulated time [s] (seed inputs: 20 s; track: 300 s; profile: as long as the file allows),
     /// after the run-in of track runs.
-    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Time step [s].
-    #[arg(long, value_name = "S", default_value_t = SEED_DT_S, allow_hyphen_values = true)]
+    #[arg(long, value_name = "S", default_value_t = SEED_DT_S, allow_negative_numbers = true)]
     dt: f64,
     #[command(flatten)]
     scenario: ScenarioArgs,
     #[command(flatten)]
     flex: FlexArgs,
-    /// Seed of the random input and of the track synthesis.
-    #[arg(long, value_name = "N", default_value_t = 0)]
+    /// Seed of the random input and of the track synthesis (`--seed` is an older name).
+    #[arg(long = "input-seed", alias = "seed", value_name = "N", default_value_t = 0, allow_negative_numbers = true)]
     seed: u64,
     /// Output folder (default results/simulate-TRAIN-INPUT-TIMESTAMP).
     #[arg(long, value_name = "DIR")]

@@ -37,14 +37,14 @@ pub struct SweepArgs {
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Worker threads (default: all cores). The rows do not depend on it.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub jobs: Option<usize>,
     /// Run only shard I of N: the contiguous block of case ids [(I-1)T/N, IT/N) (e.g. one
     /// Slurm array task each; join the folders with `rideopt merge`).
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
     /// Rows per batch; each batch is written, flushed and synced as a unit.
-    #[arg(long, value_name = "N", default_value_t = 10_000)]
+    #[arg(long, value_name = "N", default_value_t = 10_000, allow_negative_numbers = true)]
     pub batch_rows: u64,
     /// No progress bar.
     #[arg(long)]

@@ -5,14 +5,15 @@
 //! threads with a progress bar, and writes table.csv, table.md, table.json and one SVG per
 //! train.
 
+use super::args::{self, ObjectiveArg, PointArg, VarArg, WeightingArg};
 use super::budget::BudgetArgs;
 use super::output::{errln, out, OutDir};
 use super::{progress_bar, read_file, refuse_repeats, track_spectrum, FlexArgs};
 use anyhow::{bail, Context};
 use clap::Args;
 use rideopt::config::Train;
-use rideopt::excitation::spectrum::{TrackSpectrum, WavelengthBand};
-use rideopt::optimize::{Objective, Point, TableError, TableSpec, TableStage, Var};
+use rideopt::excitation::spectrum::TrackSpectrum;
+use rideopt::optimize::{TableError, TableSpec, TableStage, Var};
 use rideopt::report::table::{table_md, table_svg, write_table_csv, TableReport};
 use std::path::{Path, PathBuf};
 
@@ -25,28 +26,35 @@ pub struct TableArgs {
     #[command(flatten)]
     pub flex: FlexArgs,
     /// Design variables, any subset of k1z,c1z,k2z,c2z.
-    #[arg(long, default_value = "c1z,c2z")]
-    pub vars: String,
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "c1z,c2z", ignore_case = true)]
+    pub vars: Vec<VarArg>,
     /// Speeds [km/h].
-    #[arg(long, value_name = "V1,V2,..", value_delimiter = ',', default_values_t = [200.0, 250.0, 300.0, 350.0], allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "V1,V2,..",
+        value_delimiter = ',',
+        default_value = "200,250,300,350",
+        allow_negative_numbers = true
+    )]
     pub speeds_kmh: Vec<f64>,
-    /// Track spectra (names or CSV files).
-    #[arg(long, value_name = "T1,T2,..", value_delimiter = ',', default_values_t = ["german-low".to_string(), "german-high".to_string()])]
+    /// Tracks: names or CSV files.
+    #[arg(long, value_name = "T1,T2,..", value_delimiter = ',', default_value = "german-low,german-high")]
     pub tracks: Vec<String>,
-    /// Wavelength band [m] as MIN,MAX.
-    #[arg(long, value_name = "MIN,MAX", value_delimiter = ',', num_args = 2, default_values_t = [1.0, 150.0])]
+    /// Wavelength band [m] as LO,HI.
+    #[arg(long, value_name = "LO,HI", value_delimiter = ',', allow_negative_numbers = true, default_value = "1,150")]
     pub wavelength_m: Vec<f64>,
-    /// Objective: wz, wz-seed, iso2631 (see --weighting) or a-rms.
-    #[arg(long, default_value = "wz")]
-    pub objective: String,
-    /// Weighting of --objective iso2631: wk or wb.
-    #[arg(long, value_name = "wk|wb")]
-    pub weighting: Option<String>,
-    /// Where the objective is taken: centre, front, rear or max.
-    #[arg(long, default_value = "centre")]
-    pub point: String,
+    /// Objective: Sperling W_z (PSD form), its seed form, ISO 2631 (see --weighting) or the
+    /// unweighted rms.
+    #[arg(long, value_enum, default_value = "wz", ignore_case = true)]
+    pub objective: ObjectiveArg,
+    /// Weighting of --objective iso2631 (default wk: ISO 2631-1; wb: EN 12299).
+    #[arg(long, value_enum, ignore_case = true)]
+    pub weighting: Option<WeightingArg>,
+    /// Where the objective is taken (max: the largest of the three points).
+    #[arg(long, value_enum, default_value = "centre", ignore_case = true)]
+    pub point: PointArg,
     /// Box as multiples of the baseline, LO,HI (default: a config's [bounds], else 0.5,2).
-    #[arg(long, value_name = "LO,HI", value_delimiter = ',', num_args = 2)]
+    #[arg(long, value_name = "LO,HI", value_delimiter = ',', allow_negative_numbers = true)]
     pub bounds: Option<Vec<f64>>,
     /// The default constraint set of SPEC §6 (strokes and wheel load no worse than the
     /// baseline, body bounce at least 0.5 Hz).
@@ -56,13 +64,13 @@ pub struct TableArgs {
     #[arg(long = "constrain", value_name = "EXPR")]
     pub constrain: Vec<String>,
     /// Starts per optimisation.
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, value_name = "N", default_value_t = 8, allow_negative_numbers = true)]
     pub starts: usize,
-    /// Seed of the start points.
-    #[arg(long, default_value_t = 0)]
+    /// Seed of the start points (`--seed` is an older name).
+    #[arg(long = "start-seed", alias = "seed", value_name = "N", default_value_t = 0, allow_negative_numbers = true)]
     pub seed: u64,
     /// Worker threads (default: all cores); the table does not depend on it.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub jobs: Option<usize>,
     /// Results folder (default results/table-<objective>-<timestamp>/); never overwritten.
     #[arg(long, value_name = "DIR")]
@@ -109,10 +117,10 @@ pub fn run_table(args: &TableArgs) -> anyhow::Result<()> {
     };
     refuse_repeats("--trains", &trains.iter().map(|t| t.key.as_str()).collect::<Vec<_>>())?;
     let trains = args.flex.apply(trains)?;
-    let vars = Var::parse_list(&args.vars).context("--vars")?;
-    let objective = Objective::parse(&args.objective, args.weighting.as_deref())?;
-    let point = Point::parse(&args.point)?;
-    let band = WavelengthBand::new(args.wavelength_m[0], args.wavelength_m[1]).context("--wavelength-m")?;
+    let vars = args::vars(&args.vars).context("--vars")?;
+    let objective = args::objective(args.objective, args.weighting)?;
+    let point = args.point.point();
+    let band = super::wavelength_band(&args.wavelength_m)?;
     refuse_repeats("--tracks", &args.tracks.iter().map(|t| t.trim()).collect::<Vec<_>>())?;
     let tracks: Vec<(String, TrackSpectrum)> = args
         .tracks

@@ -370,8 +370,8 @@ fn bad_input_exits_with_code_2_a_clear_message_and_no_results_folder() {
     let d = tempfile::tempdir().unwrap();
     std::fs::write(d.path().join("a-file"), b"x").unwrap();
     let cases: &[(&[&str], &str)] = &[
-        (&["--train", "thalys", "--vars", "k1z,k3z"], "unknown design variable 'k3z'"),
-        (&["--train", "thalys", "--objective", "comfort"], "unknown objective 'comfort'"),
+        (&["--train", "thalys", "--vars", "k1z,k3z"], "invalid value 'k3z' for '--vars"),
+        (&["--train", "thalys", "--objective", "comfort"], "invalid value 'comfort' for '--objective"),
         (&["--train", "thalys", "--bounds", "2,1"], "0 < LO < HI"),
         (&["--train", "thalys", "--bounds", "0,2"], "0 < LO < HI"),
         (&["--train", "thalys", "--bounds", "-1,2"], "0 < LO < HI"),
@@ -380,8 +380,8 @@ fn bad_input_exits_with_code_2_a_clear_message_and_no_results_folder() {
             &["--train", "thalys", "--objective", "iso2631", "--speed-kmh", "1"],
             "0.4-100 Hz band of objective iso2631-wk",
         ),
-        (&["--train", "tgv"], "unknown train 'tgv'"),
-        (&["--train", "thalys", "--point", "roof"], "unknown point 'roof'"),
+        (&["--train", "tgv"], "invalid value 'tgv' for '--train"),
+        (&["--train", "thalys", "--point", "roof"], "invalid value 'roof' for '--point"),
         (&["--train", "thalys", "--out", "a-file/sub"], "cannot create output folder"),
     ];
     for (args, want) in cases {
