@@ -126,7 +126,7 @@ pub struct ScenarioArgs {
     #[arg(long, value_name = "NAME|FILE", default_value = "german-low")]
     pub track: String,
     /// Wavelength band [m] as LO,HI.
-    #[arg(long, value_name = "LO,HI", value_delimiter = ',', allow_negative_numbers = true, default_value = "1,150")]
+    #[arg(long, value_name = "LO,HI", value_delimiter = ',', allow_hyphen_values = true, default_value = "1,150")]
     pub wavelength_m: Vec<f64>,
 }
 

@@ -41,7 +41,7 @@ pub struct OptimizeArgs {
     #[arg(long, value_enum, value_delimiter = ',', default_value = "k1z,c1z,k2z,c2z", ignore_case = true)]
     vars: Vec<VarArg>,
     /// Box as multiples of the baseline, LO,HI (default 0.5,2; overrides a config's [bounds]).
-    #[arg(long, value_name = "LO,HI", value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(long, value_name = "LO,HI", value_delimiter = ',', allow_hyphen_values = true)]
     bounds: Option<Vec<f64>>,
     /// Where the objective is taken (max: the largest of the three points).
     #[arg(long, value_enum, default_value = "centre", ignore_case = true)]
@@ -52,7 +52,7 @@ pub struct OptimizeArgs {
         value_name = "V1,V2,..",
         value_delimiter = ',',
         conflicts_with = "speed_kmh",
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     speeds_kmh: Option<Vec<f64>>,
     /// Several tracks optimised with one design (instead of --track): names or CSV files.
@@ -64,7 +64,7 @@ pub struct OptimizeArgs {
     /// Number of starts (the baseline plus seeded points).
     #[arg(long, value_name = "N", default_value_t = 8, allow_negative_numbers = true)]
     starts: usize,
-    /// Seed of the start points (`--seed` is an older name).
+    /// Seed of the start points.
     #[arg(long = "start-seed", alias = "seed", value_name = "N", default_value_t = 0, allow_negative_numbers = true)]
     seed: u64,
     /// Worker threads (default: all cores); the result does not depend on it.

@@ -41,7 +41,7 @@ pub struct SimulateArgs {
     scenario: ScenarioArgs,
     #[command(flatten)]
     flex: FlexArgs,
-    /// Seed of the random input and of the track synthesis (`--seed` is an older name).
+    /// Seed of the random input and of the track synthesis.
     #[arg(long = "input-seed", alias = "seed", value_name = "N", default_value_t = 0, allow_negative_numbers = true)]
     seed: u64,
     /// Output folder (default results/simulate-TRAIN-INPUT-TIMESTAMP).

@@ -34,14 +34,14 @@ pub struct TableArgs {
         value_name = "V1,V2,..",
         value_delimiter = ',',
         default_value = "200,250,300,350",
-        allow_negative_numbers = true
+        allow_hyphen_values = true
     )]
     pub speeds_kmh: Vec<f64>,
     /// Tracks: names or CSV files.
     #[arg(long, value_name = "T1,T2,..", value_delimiter = ',', default_value = "german-low,german-high")]
     pub tracks: Vec<String>,
     /// Wavelength band [m] as LO,HI.
-    #[arg(long, value_name = "LO,HI", value_delimiter = ',', allow_negative_numbers = true, default_value = "1,150")]
+    #[arg(long, value_name = "LO,HI", value_delimiter = ',', allow_hyphen_values = true, default_value = "1,150")]
     pub wavelength_m: Vec<f64>,
     /// Objective: Sperling W_z (PSD form), its seed form, ISO 2631 (see --weighting) or the
     /// unweighted rms.
@@ -54,7 +54,7 @@ pub struct TableArgs {
     #[arg(long, value_enum, default_value = "centre", ignore_case = true)]
     pub point: PointArg,
     /// Box as multiples of the baseline, LO,HI (default: a config's [bounds], else 0.5,2).
-    #[arg(long, value_name = "LO,HI", value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(long, value_name = "LO,HI", value_delimiter = ',', allow_hyphen_values = true)]
     pub bounds: Option<Vec<f64>>,
     /// The default constraint set of SPEC §6 (strokes and wheel load no worse than the
     /// baseline, body bounce at least 0.5 Hz).
@@ -66,7 +66,7 @@ pub struct TableArgs {
     /// Starts per optimisation.
     #[arg(long, value_name = "N", default_value_t = 8, allow_negative_numbers = true)]
     pub starts: usize,
-    /// Seed of the start points (`--seed` is an older name).
+    /// Seed of the start points.
     #[arg(long = "start-seed", alias = "seed", value_name = "N", default_value_t = 0, allow_negative_numbers = true)]
     pub seed: u64,
     /// Worker threads (default: all cores); the table does not depend on it.

@@ -12,6 +12,7 @@ mod flex_input;
 mod flex_reports;
 mod flex_time;
 mod fuzz;
+mod grammar;
 mod grid_convergence;
 mod hardening;
 mod optimize;

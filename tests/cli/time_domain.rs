@@ -136,11 +136,11 @@ fn same_seed_gives_identical_files_in_separate_processes() {
         assert_eq!(o.status.code(), Some(0), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
         (read(&out.join("history.csv")), read(&out.join("indices.json")))
     };
-    let random = ["--input", "random", "--seed", "42", "--duration", "5"];
+    let random = ["--input", "random", "--input-seed", "42", "--duration", "5"];
     let a = sim("a", &random);
     assert_eq!(a, sim("b", &random));
-    assert_ne!(a.0, sim("c", &["--input", "random", "--seed", "43", "--duration", "5"]).0);
-    let track = ["--input", "track", "--seed", "5", "--duration", "2", "--speed-kmh", "216"];
+    assert_ne!(a.0, sim("c", &["--input", "random", "--input-seed", "43", "--duration", "5"]).0);
+    let track = ["--input", "track", "--input-seed", "5", "--duration", "2", "--speed-kmh", "216"];
     assert_eq!(sim("x", &track), sim("y", &track));
 }
 
