@@ -17,7 +17,7 @@
 //! * [`optimize`]: design space, objective, bounded Nelder–Mead, constraints with the clarabel
 //!   projection step, multipliers.
 //! * [`sweep`]: plans (grid, Latin hypercube, Sobol), rows, resume and shard logic.
-//! * [`report`]: text, JSON, CSV and SVG writers.
+//! * [`report`]: text, JSON, CSV and SVG writers; [`check`]: plausibility checks of the inputs.
 //! * [`rng`]: the one seeded generator (SplitMix64); [`util`]: small shared helpers.
 //! * [`limits`]: the documented input ranges; [`budget`]: memory and disk estimates of a run
 //!   from its inputs, so the command line can refuse an oversized run before any work.
@@ -30,6 +30,7 @@
 #![allow(rustdoc::broken_intra_doc_links)]
 
 pub mod budget;
+pub mod check;
 pub mod comfort;
 pub mod config;
 pub mod error;

@@ -7,6 +7,7 @@
 pub mod analyze;
 pub mod args;
 pub mod budget;
+pub mod check;
 pub mod optimize;
 pub mod output;
 pub mod simulate;
@@ -53,6 +54,9 @@ enum Command {
     Merge(sweep::MergeArgs),
     /// Tables of optimal damping per train, speed and track.
     Table(table::TableArgs),
+    /// Check vehicle files, sweep plans and track CSVs without running them: what they hold,
+    /// what a sweep would cost, and plausibility warnings.
+    Check(check::CheckArgs),
 }
 
 /// The compiled-in train keys, for `--train`'s possible values; with `all` when `with_all`.
@@ -294,6 +298,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }),
         Some(Command::Merge(a)) => done(sweep::run_merge(&a)),
         Some(Command::Table(a)) => done(table::run_table(&a)),
+        Some(Command::Check(a)) => done(check::run_check(&a)),
         None => done(optimize::run(&cli.optimize)),
     }
 }

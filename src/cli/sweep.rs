@@ -6,15 +6,18 @@
 //! `sync_data` per batch, so at most three batches are in memory), handles Ctrl-C (the
 //! in-flight batch is finished and written, then the command says how to resume and returns
 //! [`SweepOutcome::Interrupted`]), shows the progress bar and writes the post-processing files.
+//! `--dry-run` (and `rideopt check PLAN`) time a few cases for the estimate ([`sample`]).
 
 use super::budget::BudgetArgs;
-use super::output::{self, errln, write_file};
+use super::output::{self, errln, out, outln, write_file};
 use super::{progress_bar, read_file};
 use anyhow::{bail, Context};
 use clap::Args;
+use rideopt::check::{self, FileKind, Sample};
 use rideopt::config::Train;
 use rideopt::excitation::spectrum::TrackSpectrum;
 use rideopt::report::analysis::scenario_warnings;
+use rideopt::report::check::{file_line, plan_text, plan_warning_count};
 use rideopt::report::sweep::{
     heatmap_name, heatmap_svg, pareto_svg, speed_heatmap_name, speed_heatmap_svg, write_best_csv, write_pareto_csv,
 };
@@ -26,6 +29,7 @@ use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
+use std::time::Instant;
 
 /// Arguments of `rideopt sweep`.
 #[derive(Debug, Args)]
@@ -51,6 +55,10 @@ pub struct SweepArgs {
     pub quiet: bool,
     #[command(flatten)]
     pub budget: BudgetArgs,
+    /// Check the plan and print what the sweep would run (cases, scenarios, time and disk
+    /// estimates from a few cases, plausibility warnings) without writing anything.
+    #[arg(long)]
+    pub dry_run: bool,
 }
 
 /// Arguments of `rideopt merge`.
@@ -64,8 +72,61 @@ pub struct MergeArgs {
     pub out: Option<PathBuf>,
 }
 
+/// Cases timed for a plan's estimate (the first ones, all in its first scenario or more).
+const TIMED_CASES: u64 = 1000;
+
+/// Notes when the first scenario is prepared (the clock for the cases starts there).
+struct Clock(std::sync::Mutex<Option<Instant>>);
+
+impl rideopt::sweep::Progress for Clock {
+    fn cases_done(&self, _n: u64) {}
+    fn scenario_prepared(&self, _s: usize, _p: &rideopt::sweep::rows::PreparedScenario) {
+        let mut t = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        t.get_or_insert_with(Instant::now);
+    }
+}
+
+/// Times the first cases of `plan` on one thread: the preparation of the first scenario, then
+/// up to [`TIMED_CASES`] cases (any further scenario's preparation counted with them, so the
+/// estimate errs high); the rows give the bytes per row.
+pub fn sample(plan: &Plan) -> anyhow::Result<Sample> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().context("cannot start a worker thread")?;
+    let stop = AtomicBool::new(false);
+    let n = TIMED_CASES.min(plan.total()).max(1);
+    let clock = Clock(std::sync::Mutex::new(None));
+    let t0 = Instant::now();
+    let run = match rideopt::sweep::run(plan, 0..n, n, &pool, Vec::new(), &clock, &stop) {
+        Ok(r) => r,
+        Err(never) => match never {},
+    };
+    let end = Instant::now();
+    let prepared = clock.0.into_inner().unwrap_or_else(|e| e.into_inner()).unwrap_or(t0);
+    Ok(Sample {
+        prepare_s: (prepared - t0).as_secs_f64(),
+        case_s: (end - prepared).as_secs_f64() / n as f64,
+        row_bytes: run.sink.len() as f64 / n as f64,
+    })
+}
+
+/// The threads of `--jobs` (default: all cores).
+pub fn threads(jobs: Option<usize>) -> anyhow::Result<usize> {
+    match jobs {
+        Some(0) => bail!("--jobs = 0 is not allowed: at least 1 thread"),
+        Some(n) => Ok(n),
+        None => Ok(std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)),
+    }
+}
+
+/// The report of a plan (size, estimate, warnings, trains) and its warning count.
+pub fn plan_report(name: &str, plan: &Plan, jobs: Option<usize>) -> anyhow::Result<String> {
+    let c = check::plan(plan)?;
+    let s = sample(plan)?;
+    let e = check::estimate(&s, c.scenarios, c.cases, plan.layout().header().len() + 1, threads(jobs)?);
+    Ok(format!("{}\n{}", file_line(name, FileKind::Plan.name(), plan_warning_count(&c)), plan_text(&c, Some(&e))))
+}
+
 /// Reads and validates a plan; entries that are files resolve relative to the plan's folder.
-fn load_plan(path: &Path) -> anyhow::Result<(Plan, String)> {
+pub fn load_plan(path: &Path) -> anyhow::Result<(Plan, String)> {
     let text = read_file(path)?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     Ok((parse_plan(&text, path, base)?, text))
@@ -451,6 +512,22 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     }
     if args.jobs == Some(0) {
         bail!("--jobs = 0 is not allowed: at least 1 thread");
+    }
+    if args.dry_run {
+        let dir = match &args.out {
+            Some(d) => d.clone(),
+            None => default_dirs(&plan, shard).next().unwrap_or_default(),
+        };
+        out!("{}", plan_report(&args.plan.display().to_string(), &plan, args.jobs)?)?;
+        let range = shard.range(plan.total());
+        outln!(
+            "  dry run: {} would write cases {}..{} to {}; nothing written",
+            if shard == Shard::ALL { "the sweep".to_string() } else { format!("shard {}", shard.label()) },
+            range.start,
+            range.end,
+            dir.display()
+        )?;
+        return Ok(SweepOutcome::Complete);
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.jobs.unwrap_or(0))

@@ -1,6 +1,7 @@
 //! Reports: tables, CSV/JSON writers into any `io::Write`, SVG plots.
 
 pub mod analysis;
+pub mod check;
 pub mod optimize;
 pub mod reproduce;
 pub mod simulate;

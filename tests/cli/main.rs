@@ -4,6 +4,7 @@
 //! process (each binary run is still its own process).
 
 mod analyze;
+mod check;
 mod constrained;
 mod elements_input;
 mod elements_time;

@@ -1,0 +1,541 @@
+//! Plausibility checks of the inputs, without running them (`rideopt check FILE...`,
+//! `rideopt sweep --dry-run`): what kind of file a text is, what a vehicle, a sweep plan, a
+//! tabulated track spectrum or a measured profile holds, and warnings where a value lies
+//! outside the range railway vehicles and tracks have, most often because of a unit (a mass in
+//! t typed for kg, a stiffness in kN/m for N/m). The checks are warnings, never errors: an
+//! unusual vehicle may be meant. Nothing here reads a file or a clock; the caller passes the
+//! texts and the measured costs of a few evaluations ([`Sample`]).
+//!
+//! The typical ranges (the [`RANGES`] table, [`BODY_BOUNCE_HZ`], [`BOGIE_MODE_HZ`]) bracket
+//! passenger vehicles from light regional coaches to double-deck and high-speed cars with room
+//! to spare (the compiled-in trains sit well inside them); the frequency bands are the ones
+//! suspension design aims for: body bounce 0.4–2.5 Hz (below it motion sickness, above it the
+//! ride hardens), bogie modes 3–20 Hz.
+
+use crate::config::Train;
+use crate::evaluate::{evaluate, Scenario, ScenarioSpec};
+use crate::excitation::inputs::Profile;
+use crate::excitation::spectrum::{TrackSpectrum, WavelengthBand};
+use crate::model::modal::{kind, modes};
+use crate::sweep::layout::Param;
+use crate::sweep::Plan;
+
+/// Typical undamped body-bounce frequency of a railway vehicle [Hz].
+pub const BODY_BOUNCE_HZ: (f64, f64) = (0.4, 2.5);
+/// Typical undamped bogie bounce and pitch frequencies [Hz].
+pub const BOGIE_MODE_HZ: (f64, f64) = (3.0, 20.0);
+/// Above this 3σ dynamic wheel load / static wheel load the wheel lifts off (for 0.1 % of the
+/// time under Gaussian response) [-].
+pub const WHEEL_LOAD_RATIO_MAX: f64 = 1.0;
+
+/// A typical range of one input quantity, and the larger unit it is mistaken for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Range {
+    /// The key as in vehicle files (and plan `[vars]`).
+    pub key: &'static str,
+    /// What it is.
+    pub what: &'static str,
+    /// Lowest typical value [SI].
+    pub lo: f64,
+    /// Highest typical value [SI].
+    pub hi: f64,
+    /// The SI unit.
+    pub unit: &'static str,
+    /// The unit 1000 times larger that a value below the range was probably typed in.
+    pub kilo_unit: &'static str,
+}
+
+/// The typical ranges of the vehicle parameters (per element for the suspension).
+pub const RANGES: [Range; 8] = [
+    Range { key: "m_c", what: "car-body mass", lo: 10e3, hi: 80e3, unit: "kg", kilo_unit: "t" },
+    Range { key: "m_b", what: "bogie mass", lo: 1e3, hi: 10e3, unit: "kg", kilo_unit: "t" },
+    Range { key: "m_w", what: "wheelset mass", lo: 500.0, hi: 3e3, unit: "kg", kilo_unit: "t" },
+    Range { key: "k1z", what: "primary stiffness per wheelset", lo: 1e5, hi: 1e7, unit: "N/m", kilo_unit: "kN/m" },
+    Range { key: "c1z", what: "primary damping per wheelset", lo: 1e3, hi: 2e5, unit: "N s/m", kilo_unit: "kN s/m" },
+    Range { key: "k2z", what: "secondary stiffness per bogie", lo: 5e4, hi: 5e6, unit: "N/m", kilo_unit: "kN/m" },
+    Range { key: "c2z", what: "secondary damping per bogie", lo: 1e3, hi: 2e5, unit: "N s/m", kilo_unit: "kN s/m" },
+    Range { key: "bending_hz", what: "body bending frequency", lo: 5.0, hi: 25.0, unit: "Hz", kilo_unit: "" },
+];
+
+/// Typical radius of gyration √(I/m) of the car body in pitch [m] (about a third of its
+/// length for a uniform body of 20–30 m).
+const BODY_GYRATION_M: (f64, f64) = (3.0, 12.0);
+/// Typical radius of gyration √(I/m) of a bogie in pitch [m] (about half its wheelbase).
+const BOGIE_GYRATION_M: (f64, f64) = (0.4, 2.0);
+
+/// The range of `key` in [`RANGES`].
+pub fn range(key: &str) -> Option<&'static Range> {
+    RANGES.iter().find(|r| r.key == key)
+}
+
+/// The warning for a value `[lo_v, hi_v]` (one value: `lo_v == hi_v`) of `name` outside the
+/// typical range of `r`, or `None` when it overlaps the range.
+fn range_warning(name: &str, lo_v: f64, hi_v: f64, r: &Range) -> Option<String> {
+    if hi_v >= r.lo && lo_v <= r.hi {
+        return None;
+    }
+    let shown = if lo_v.to_bits() == hi_v.to_bits() { fmt(lo_v) } else { format!("{}-{}", fmt(lo_v), fmt(hi_v)) };
+    let typical = format!("typical {} {}-{} {}", r.what, fmt(r.lo), fmt(r.hi), r.unit);
+    let kilo = !r.kilo_unit.is_empty() && hi_v < r.lo && hi_v * 1e3 >= r.lo && lo_v * 1e3 <= r.hi;
+    Some(if kilo {
+        format!(
+            "{name} = {shown} {} looks like {} typed for {} ({shown} {} = {} {}; {typical})",
+            r.unit,
+            r.kilo_unit,
+            r.unit,
+            r.kilo_unit,
+            if lo_v.to_bits() == hi_v.to_bits() {
+                fmt(lo_v * 1e3)
+            } else {
+                format!("{}-{}", fmt(lo_v * 1e3), fmt(hi_v * 1e3))
+            },
+            r.unit
+        )
+    } else {
+        format!("{name} = {shown} {} is outside the {typical}", r.unit)
+    })
+}
+
+/// Four significant digits without trailing zeros (1.5e5 → "150000", 0.0001234 → "0.0001234").
+fn fmt(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let mag = x.abs().log10().floor() as i32;
+    if !(-4..=7).contains(&mag) {
+        return format!("{x:.3e}");
+    }
+    let d = (3 - mag).max(0) as usize;
+    let s = format!("{x:.d$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// What a vehicle is and what looks wrong about it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VehicleCheck {
+    /// The undamped body-bounce frequency [Hz].
+    pub body_bounce_hz: f64,
+    /// The lowest and highest undamped bogie bounce or pitch frequency [Hz].
+    pub bogie_hz: (f64, f64),
+    /// The largest 3σ dynamic wheel load / Q₀ on the default scenario [-].
+    pub wheel_load_ratio: f64,
+    /// W_z at the body centre on the default scenario [-].
+    pub wz_centre: f64,
+    /// The default scenario in words ("300 km/h, german-low, 1-150 m").
+    pub scenario: String,
+    /// The warnings (empty: nothing implausible).
+    pub warnings: Vec<String>,
+}
+
+/// The parameter warnings of a vehicle (masses, inertias, suspension values), with `prefix`
+/// before each key (`vehicle.` in a vehicle file).
+fn parameter_warnings(train: &Train, prefix: &str) -> Vec<String> {
+    let v = &train.vehicle;
+    let s = v.suspension;
+    let mut values =
+        vec![("m_c", v.m_c), ("m_b", v.m_b), ("k1z", s.k1z), ("c1z", s.c1z), ("k2z", s.k2z), ("c2z", s.c2z)];
+    values.extend(v.m_w.map(|m| ("m_w", m)));
+    let mut out: Vec<String> =
+        values.iter().filter_map(|&(key, x)| range_warning(&format!("{prefix}{key}"), x, x, range(key)?)).collect();
+    for (key, i, m, (lo, hi), what) in
+        [("i_c", v.i_c, v.m_c, BODY_GYRATION_M, "car body"), ("i_b", v.i_b, v.m_b, BOGIE_GYRATION_M, "bogie")]
+    {
+        let r = (i / m).sqrt();
+        if !(lo..=hi).contains(&r) {
+            let hint = if r < lo && (i * 1e3 / m).sqrt() >= lo { " (I in t m^2 typed for kg m^2?)" } else { "" };
+            out.push(format!(
+                "{prefix}{key} = {} kg m^2 gives a {what} pitch radius of gyration sqrt(I/m) = {} m, outside the typical {}-{} m{hint}",
+                fmt(i),
+                fmt(r),
+                lo,
+                hi
+            ));
+        }
+    }
+    out
+}
+
+/// The frequency and wheel-load facts of a vehicle at its baseline suspension, evaluated on
+/// the default scenario (SPEC §4: service speed, german-low, wavelengths 1–150 m), with the
+/// warnings of [`parameter_warnings`] and the frequency and wheel-load ranges.
+pub fn vehicle(train: &Train, prefix: &str) -> crate::Result<VehicleCheck> {
+    let v = &train.vehicle;
+    let m = modes(v);
+    let body_bounce_hz = m.body_bounce_hz();
+    let bogie: Vec<f64> = m
+        .undamped
+        .iter()
+        .filter(|u| {
+            [
+                kind::BOGIE_BOUNCE_IN_PHASE,
+                kind::BOGIE_BOUNCE_ANTI_PHASE,
+                kind::BOGIE_PITCH_FRONT,
+                kind::BOGIE_PITCH_REAR,
+            ]
+            .contains(&u.kind)
+        })
+        .map(|u| u.freq_hz)
+        .collect();
+    let bogie_hz = (bogie.iter().copied().fold(f64::INFINITY, f64::min), bogie.iter().copied().fold(0.0, f64::max));
+    let spec = ScenarioSpec {
+        speed: train.service_speed,
+        spectrum: TrackSpectrum::named("german-low")?,
+        band: WavelengthBand::new(1.0, 150.0)?,
+        box_lo: 0.5,
+        box_hi: 2.0,
+        bending_hz_range: None,
+    };
+    let sc = Scenario::prepare(v, &spec)?;
+    let e = evaluate(&v.suspension, &sc);
+    let wheel_load_ratio = e.max_wheel_load_ratio();
+    let mut warnings = parameter_warnings(train, prefix);
+    if !(BODY_BOUNCE_HZ.0..=BODY_BOUNCE_HZ.1).contains(&body_bounce_hz) {
+        warnings.push(format!(
+            "body bounce {} Hz is outside the typical {}-{} Hz (check m_c and k2z)",
+            fmt(body_bounce_hz),
+            BODY_BOUNCE_HZ.0,
+            BODY_BOUNCE_HZ.1
+        ));
+    }
+    for u in m.undamped.iter().filter(|u| bogie.contains(&u.freq_hz)) {
+        if !(BOGIE_MODE_HZ.0..=BOGIE_MODE_HZ.1).contains(&u.freq_hz) {
+            warnings.push(format!(
+                "{} {} Hz is outside the typical {}-{} Hz of bogie modes (check m_b, i_b, k1z)",
+                u.kind,
+                fmt(u.freq_hz),
+                BOGIE_MODE_HZ.0,
+                BOGIE_MODE_HZ.1
+            ));
+        }
+    }
+    if wheel_load_ratio.is_nan() || wheel_load_ratio > WHEEL_LOAD_RATIO_MAX {
+        warnings.push(format!(
+            "3 sigma dynamic wheel load / static wheel load = {} > {WHEEL_LOAD_RATIO_MAX} on the default scenario: the wheels would lift off (check the masses)",
+            fmt(wheel_load_ratio)
+        ));
+    }
+    Ok(VehicleCheck {
+        body_bounce_hz,
+        bogie_hz,
+        wheel_load_ratio,
+        wz_centre: e.points[0].wz,
+        scenario: format!("{} km/h, german-low, 1-150 m", fmt(train.service_speed_kmh())),
+        warnings,
+    })
+}
+
+/// What a sweep plan would run and what looks wrong about it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanCheck {
+    /// The plan's name (its results folder under results/).
+    pub name: String,
+    /// Sampling method.
+    pub method: &'static str,
+    /// Trains, speeds and tracks of the plan (counts).
+    pub trains: usize,
+    /// Distinct speeds.
+    pub speeds: usize,
+    /// Tracks.
+    pub tracks: usize,
+    /// Scenarios (train × speed × track).
+    pub scenarios: usize,
+    /// Designs per scenario.
+    pub designs: u64,
+    /// Cases (scenarios × designs).
+    pub cases: u64,
+    /// Columns of cases.csv.
+    pub columns: usize,
+    /// The vehicle checks of the plan's trains (key, check).
+    pub vehicles: Vec<(String, VehicleCheck)>,
+    /// Warnings on the plan's own values (variable ranges).
+    pub warnings: Vec<String>,
+}
+
+/// Checks a plan: its size and the ranges of its variables (a range entirely outside the
+/// typical one, e.g. `c1z` 10–100 N s/m typed in kN s/m), and each train as [`vehicle`].
+pub fn plan(plan: &Plan) -> crate::Result<PlanCheck> {
+    let mut warnings = Vec::new();
+    for v in &plan.vars {
+        let key = v.var.name();
+        let r = match v.var {
+            Param::Suspension(_) => range(key),
+            Param::BendingHz => range("bending_hz"),
+        };
+        if let Some(w) = r.and_then(|r| range_warning(&format!("vars.{key}"), v.min, v.max, r)) {
+            warnings.push(w);
+        }
+    }
+    let mut speeds: Vec<u64> = plan.scenarios.iter().map(|s| s.speed_kmh.to_bits()).collect();
+    speeds.sort_unstable();
+    speeds.dedup();
+    let vehicles =
+        plan.trains.iter().map(|t| Ok((t.key.clone(), vehicle(t, "")?))).collect::<crate::Result<Vec<_>>>()?;
+    Ok(PlanCheck {
+        name: plan.file.name.clone(),
+        method: plan.file.method.name(),
+        trains: plan.trains.len(),
+        speeds: speeds.len(),
+        tracks: plan.tracks.len(),
+        scenarios: plan.scenarios.len(),
+        designs: plan.designs,
+        cases: plan.total(),
+        columns: plan.layout().len(),
+        vehicles,
+        warnings,
+    })
+}
+
+/// Costs measured on a few cases of a plan (by the caller, with a clock).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Wall time to prepare one scenario [s].
+    pub prepare_s: f64,
+    /// Wall time per case on one thread, after the scenario is prepared [s].
+    pub case_s: f64,
+    /// Bytes of one cases.csv row (with its line break).
+    pub row_bytes: f64,
+}
+
+/// What a sweep would cost.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// Wall time [s] on `threads` threads.
+    pub seconds: f64,
+    /// Size of cases.csv [bytes].
+    pub bytes: f64,
+    /// Threads assumed.
+    pub threads: usize,
+}
+
+/// The cost of `cases` cases over `scenarios` scenarios on `threads` threads from a
+/// [`Sample`]: every scenario prepared once, the cases shared by the threads (the pipeline
+/// keeps them busy), one row each plus the header.
+pub fn estimate(sample: &Sample, scenarios: usize, cases: u64, header_bytes: usize, threads: usize) -> Estimate {
+    let threads = threads.max(1);
+    let cpu = sample.prepare_s * scenarios as f64 + sample.case_s * cases as f64;
+    Estimate { seconds: cpu / threads as f64, bytes: header_bytes as f64 + sample.row_bytes * cases as f64, threads }
+}
+
+/// What a tabulated spectrum or a measured profile holds, and what looks wrong about it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackCheck {
+    /// The facts, one line each.
+    pub facts: Vec<String>,
+    /// The warnings.
+    pub warnings: Vec<String>,
+}
+
+/// Typical profile rms of a railway track over the wavelengths 1–150 m [m] (SPEC §2.2:
+/// german-low 2.9 mm … FRA class 1 about 26 mm, with room on both sides).
+const PROFILE_RMS_M: (f64, f64) = (0.5e-3, 50e-3);
+
+fn rms_warning(what: &str, rms: f64) -> Option<String> {
+    if (PROFILE_RMS_M.0..=PROFILE_RMS_M.1).contains(&rms) {
+        return None;
+    }
+    let hint = if rms > PROFILE_RMS_M.1 { " (values in mm typed for m?)" } else { "" };
+    Some(format!(
+        "{what} rms {} mm is outside the typical {}-{} mm of railway track{hint}",
+        fmt(rms * 1e3),
+        PROFILE_RMS_M.0 * 1e3,
+        PROFILE_RMS_M.1 * 1e3
+    ))
+}
+
+/// Checks a tabulated spectrum: its wavelength range, whether it covers the default band
+/// 1–150 m, and the profile rms over the band it covers.
+pub fn spectrum(ts: &TrackSpectrum) -> TrackCheck {
+    let mut facts = Vec::new();
+    let mut warnings = Vec::new();
+    if let TrackSpectrum::Tabulated { omega, .. } = ts {
+        let (lo, hi) = (omega[0], omega[omega.len() - 1]);
+        let (l_min, l_max) = (2.0 * std::f64::consts::PI / hi, 2.0 * std::f64::consts::PI / lo);
+        facts.push(format!(
+            "{} rows, Omega {}-{} rad/m (wavelengths {}-{} m)",
+            omega.len(),
+            fmt(lo),
+            fmt(hi),
+            fmt(l_min),
+            fmt(l_max)
+        ));
+        let default = WavelengthBand::new(1.0, 150.0).expect("a valid band");
+        let band = if ts.check_band(&default).is_ok() {
+            facts.push("covers the default wavelength band 1-150 m".into());
+            default
+        } else {
+            warnings.push(format!(
+                "does not cover the default wavelength band 1-150 m: give --wavelength-m inside {}-{} m",
+                fmt(l_min),
+                fmt(l_max)
+            ));
+            match WavelengthBand::new(l_min * (1.0 + 1e-9), l_max * (1.0 - 1e-9)) {
+                Ok(b) => b,
+                Err(_) => return TrackCheck { facts, warnings },
+            }
+        };
+        let rms = ts.variance(&band).sqrt();
+        facts.push(format!("profile rms {} mm over {}-{} m", fmt(rms * 1e3), fmt(band.min_m), fmt(band.max_m)));
+        warnings.extend(rms_warning("profile", rms));
+    }
+    TrackCheck { facts, warnings }
+}
+
+/// Checks a measured profile: its length, spacing and elevation rms.
+pub fn profile(p: &Profile) -> TrackCheck {
+    let (x0, x1) = p.range();
+    let (n, z): (usize, &[f64]) = match p {
+        Profile::Grid { z, .. } | Profile::Points { z, .. } => (z.len(), z),
+    };
+    let mean = z.iter().sum::<f64>() / n as f64;
+    let rms = (z.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+    let spacing = (x1 - x0) / (n - 1).max(1) as f64;
+    let facts = vec![format!(
+        "{n} points over {}-{} m ({} m, mean spacing {} m), elevation rms {} mm about the mean",
+        fmt(x0),
+        fmt(x1),
+        fmt(x1 - x0),
+        fmt(spacing),
+        fmt(rms * 1e3)
+    )];
+    let mut warnings: Vec<String> = rms_warning("elevation", rms).into_iter().collect();
+    if spacing > 0.5 {
+        warnings.push(format!(
+            "mean spacing {} m resolves wavelengths only down to about {} m (the default band starts at 1 m)",
+            fmt(spacing),
+            fmt(2.0 * spacing)
+        ));
+    }
+    TrackCheck { facts, warnings }
+}
+
+/// What kind of input a file is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileKind {
+    /// A vehicle file (TOML with a `[vehicle]` table).
+    Vehicle,
+    /// A sweep plan (TOML with `[vars]`).
+    Plan,
+    /// A tabulated track spectrum (CSV with the `# omega_unit` / `# sided` header).
+    Spectrum,
+    /// A measured profile (CSV of distance, elevation).
+    Profile,
+}
+
+impl FileKind {
+    /// The kind of `text` named `name`: by extension (.toml, .csv), then by content; `None`
+    /// when it is neither.
+    pub fn detect(name: &str, text: &str) -> Option<FileKind> {
+        let lower = name.to_ascii_lowercase();
+        if lower.ends_with(".toml") {
+            let value: toml::Table = text.parse().ok()?;
+            return if value.contains_key("vehicle") {
+                Some(FileKind::Vehicle)
+            } else if value.contains_key("vars") || value.contains_key("method") {
+                Some(FileKind::Plan)
+            } else {
+                None
+            };
+        }
+        if lower.ends_with(".csv") {
+            let header = text
+                .lines()
+                .take_while(|l| l.trim_start().starts_with('#') || l.trim().is_empty())
+                .any(|l| l.contains("omega_unit") || l.contains("sided"));
+            return Some(if header { FileKind::Spectrum } else { FileKind::Profile });
+        }
+        None
+    }
+
+    /// In words.
+    pub fn name(self) -> &'static str {
+        match self {
+            FileKind::Vehicle => "vehicle file",
+            FileKind::Plan => "sweep plan",
+            FileKind::Spectrum => "tabulated track spectrum",
+            FileKind::Profile => "measured track profile",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_compiled_in_trains_raise_no_warning() {
+        for t in Train::all_builtin() {
+            let c = vehicle(&t, "vehicle.").unwrap();
+            assert!(c.warnings.is_empty(), "{}: {:?}", t.key, c.warnings);
+        }
+    }
+
+    #[test]
+    fn a_body_mass_in_tonnes_is_named_with_its_consequences() {
+        // ICE 3 with m_c typed in t (49 for 49 000 kg): the body bounce rises far above
+        // 2.5 Hz (at least sqrt(1000) times the 0.655 Hz of SPEC's ICE 3 would be 20.7 Hz) and
+        // the pitch radius of gyration sqrt(I_c/m_c) to sqrt(2.576e6/49) = 229 m.
+        let mut t = Train::builtin("ice3").unwrap();
+        t.vehicle.m_c = 49.0;
+        let c = vehicle(&t, "vehicle.").unwrap();
+        let all = c.warnings.join("\n");
+        assert!(all.contains("vehicle.m_c = 49 kg looks like t typed for kg (49 t = 49000 kg"), "{all}");
+        assert!(c.body_bounce_hz > 20.7 && all.contains("body bounce"), "{all}");
+        assert!(all.contains("vehicle.i_c = 2576000 kg m^2") && all.contains("229.3 m"), "{all}");
+        // With the bogie mass in t as well the static wheel load Q0 = (m_c/4 + m_b/2) g is
+        // 1000 times too small and the 3-sigma ratio far above 1.
+        t.vehicle.m_b = 2.7;
+        let c = vehicle(&t, "vehicle.").unwrap();
+        assert!(c.wheel_load_ratio > 1.0, "{}", c.wheel_load_ratio);
+        assert!(c.warnings.iter().any(|w| w.contains("lift off")), "{:?}", c.warnings);
+        assert!(c.warnings.iter().any(|w| w.contains("vehicle.m_b = 2.7 kg looks like t")), "{:?}", c.warnings);
+    }
+
+    #[test]
+    fn ranges_say_kilo_units_only_when_the_thousandfold_value_fits() {
+        let c1z = range("c1z").unwrap();
+        let w = range_warning("vars.c1z", 10.0, 100.0, c1z).unwrap();
+        assert_eq!(w, "vars.c1z = 10-100 N s/m looks like kN s/m typed for N s/m (10-100 kN s/m = 10000-100000 N s/m; typical primary damping per wheelset 1000-200000 N s/m)");
+        assert!(range_warning("c1z", 1e3, 1e3, c1z).is_none());
+        assert!(range_warning("c1z", 500.0, 5e4, c1z).is_none(), "a range overlapping the typical one is fine");
+        let w = range_warning("c1z", 1e7, 1e7, c1z).unwrap();
+        assert!(w.contains("outside the typical") && !w.contains("looks like"), "{w}");
+        // 0.01 N s/m × 1000 = 10 N s/m is still far below 1000: not a unit slip.
+        assert!(!range_warning("c1z", 0.01, 0.01, c1z).unwrap().contains("looks like"));
+    }
+
+    #[test]
+    fn files_are_recognised_by_extension_and_content() {
+        assert_eq!(FileKind::detect("a.toml", "[vehicle]\nm_c = 1\n"), Some(FileKind::Vehicle));
+        assert_eq!(FileKind::detect("p.TOML", "name = \"x\"\n[vars.c1z]\nmin = 1\n"), Some(FileKind::Plan));
+        assert_eq!(
+            FileKind::detect("s.csv", "# omega_unit = rad/m\n# sided = one\n0.1, 1e-6\n"),
+            Some(FileKind::Spectrum)
+        );
+        assert_eq!(FileKind::detect("p.csv", "distance_m,elevation_m\n0,0\n"), Some(FileKind::Profile));
+        assert_eq!(FileKind::detect("x.toml", "a = 1\n"), None);
+        assert_eq!(FileKind::detect("x.txt", "a"), None);
+    }
+
+    #[test]
+    fn a_profile_in_millimetres_is_flagged() {
+        let x: Vec<f64> = (0..1001).map(|i| i as f64 * 0.25).collect();
+        // A 3 mm amplitude sine (rms 3/sqrt(2) mm) written in mm: rms 2.12 "m".
+        let z: Vec<f64> = x.iter().map(|x| 3.0 * (x * 0.5).sin()).collect();
+        let c = profile(&Profile::Points { x: x.clone(), z: z.clone() });
+        assert!(c.warnings.iter().any(|w| w.contains("mm typed for m")), "{:?}", c.warnings);
+        let c = profile(&Profile::Points { x, z: z.iter().map(|v| v * 1e-3).collect() });
+        assert!(c.warnings.is_empty(), "{:?}", c.warnings);
+    }
+
+    #[test]
+    fn the_estimate_adds_preparation_and_cases_shared_by_the_threads() {
+        let s = Sample { prepare_s: 0.01, case_s: 1e-4, row_bytes: 500.0 };
+        let e = estimate(&s, 4, 10_000, 100, 2);
+        assert!((e.seconds - (0.04 + 1.0) / 2.0).abs() < 1e-12);
+        assert!((e.bytes - (100.0 + 5e6)).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,136 @@
+//! `rideopt check FILE...` and `rideopt sweep --dry-run` through the binary (issue 12): what a
+//! vehicle file, a sweep plan, a track spectrum and a profile hold, the plausibility warnings
+//! for values in the wrong unit, nothing written, and exit code 2 only for files that cannot
+//! be read or parsed (every file is still checked).
+
+use crate::util::{run, stderr, tempdir, write_file};
+use std::process::Output;
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// The manifest's folder would be results/<name>; a check must leave `dir` as it was.
+fn files_in(dir: &std::path::Path) -> Vec<String> {
+    let mut v: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn shipped_configs_and_plans_check_clean() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let d = tempdir();
+    let mut args = vec!["check".to_string()];
+    for f in ["thalys", "ice3", "crh2", "manchester"] {
+        args.push(format!("{root}/configs/{f}.toml"));
+    }
+    for f in ["ice3-damping", "bending-speed", "thalys-lhs", "all-trains-sobol"] {
+        args.push(format!("{root}/configs/sweeps/{f}.toml"));
+    }
+    let a: Vec<&str> = args.iter().map(String::as_str).collect();
+    let o = run(&a, d.path());
+    let out = stdout(&o);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!out.contains("warning"), "{out}");
+    assert_eq!(out.matches(": vehicle file, ok").count(), 4, "{out}");
+    assert_eq!(out.matches(": sweep plan, ok").count(), 4, "{out}");
+    // The plan's size, as the README's sweep section counts it: 4 trains x 3 speeds x 2 tracks
+    // = 24 scenarios x 4096 Sobol designs.
+    assert!(out.contains("4 trains x 3 speeds x 2 tracks = 24 scenarios x 4096 designs = 98304 cases"), "{out}");
+    assert!(out.contains("estimate: ") && out.contains("cases.csv "), "{out}");
+    // SPEC §7: Thalys body bounce 1.6819 Hz, W_z centre 2.5573, wheel load 3 sigma/Q0 0.16387.
+    assert!(out.contains("body bounce 1.682 Hz") && out.contains("W_z centre 2.557"), "{out}");
+    assert!(out.contains("Q0 up to 0.164"), "{out}");
+    assert!(files_in(d.path()).is_empty(), "check wrote {:?}", files_in(d.path()));
+}
+
+#[test]
+fn a_mass_in_tonnes_and_a_damping_in_kn_are_warned() {
+    let d = tempdir();
+    let ice3 = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/ice3.toml")).unwrap();
+    let line = ice3.lines().find(|l| l.starts_with("m_c =")).unwrap();
+    let tonnes = write_file(d.path(), "ice3-t.toml", &ice3.replace(line, "m_c = 49.0"));
+    let o = run(&["check", tonnes.to_str().unwrap()], d.path());
+    let out = stdout(&o);
+    assert!(o.status.success(), "warnings are not errors: {}", stderr(&o));
+    assert!(out.contains("ice3-t.toml: vehicle file, 3 warnings"), "{out}");
+    assert!(out.contains("warning: vehicle.m_c = 49 kg looks like t typed for kg (49 t = 49000 kg"), "{out}");
+    // The body bounce of the 1000 times lighter body: sqrt(1000) x 0.655 Hz = 20.7 Hz at the
+    // least (the bogies' own stiffness raises it further).
+    let bounce: f64 = out.split("body bounce ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    assert!(bounce > 20.7, "{out}");
+    assert!(out.contains(&format!("warning: body bounce {bounce:.2} Hz is outside the typical 0.4-2.5 Hz")), "{out}");
+    let plan = "name = \"kn\"\ntrains = [\"ice3\"]\nmethod = \"grid\"\npoints = 3\n[vars.c1z]\nmin = 10\nmax = 100\n";
+    let p = write_file(d.path(), "kn.toml", plan);
+    let o = run(&["check", p.to_str().unwrap()], d.path());
+    let out = stdout(&o);
+    assert!(o.status.success());
+    assert!(out.contains("kn.toml: sweep plan, 1 warning"), "{out}");
+    assert!(out.contains("warning: vars.c1z = 10-100 N s/m looks like kN s/m typed for N s/m"), "{out}");
+    assert!(out.contains("1 train x 1 speed x 1 track = 1 scenario x 3 designs = 3 cases"), "{out}");
+}
+
+#[test]
+fn dry_run_prints_the_check_and_writes_nothing() {
+    let d = tempdir();
+    let plan = "name = \"kn\"\ntrains = [\"ice3\"]\nmethod = \"grid\"\npoints = 3\n[vars.c1z]\nmin = 10\nmax = 100\n";
+    let p = write_file(d.path(), "kn.toml", plan);
+    let check = stdout(&run(&["check", "kn.toml"], d.path()));
+    let o = run(&["sweep", "kn.toml", "--dry-run", "--shard", "2/3"], d.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let dry = stdout(&o);
+    let no_estimate = |s: &str| s.lines().filter(|l| !l.contains("estimate:")).map(str::to_string).collect::<Vec<_>>();
+    let (c, r) = (no_estimate(&check), no_estimate(&dry));
+    assert_eq!(&r[..c.len()], &c[..], "the dry run prints the check's report");
+    assert!(
+        dry.contains("dry run: shard 2-of-3 would write cases 1..2 to results/kn/shard-2-of-3; nothing written"),
+        "{dry}"
+    );
+    assert_eq!(files_in(d.path()), vec!["kn.toml".to_string()]);
+    drop(p);
+}
+
+#[test]
+fn track_files_report_their_range_and_units() {
+    let d = tempdir();
+    // A two-row tabulated spectrum S = 1e-6 m^2/(rad/m) flat over Omega 0.01-10 rad/m (wavelengths
+    // 0.628-628 m): over 1-150 m (Omega 0.0419-6.283) the variance is 1e-6 x 6.2413 = 6.24e-6 m^2,
+    // rms 2.498 mm.
+    let s = write_file(d.path(), "flat.csv", "# omega_unit = rad/m\n# sided = one\n0.01, 1e-6\n10, 1e-6\n");
+    // A measured profile written in mm (a 3 mm sine as 3.0): rms 2.12 "m".
+    let mut prof = String::from("distance_m,elevation_m\n");
+    for i in 0..2001 {
+        let x = i as f64 * 0.25;
+        prof.push_str(&format!("{x},{}\n", 3.0 * (x * 0.5).sin()));
+    }
+    let p = write_file(d.path(), "mm.csv", &prof);
+    let o = run(&["check", s.to_str().unwrap(), p.to_str().unwrap()], d.path());
+    let out = stdout(&o);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.contains("flat.csv: tabulated track spectrum, ok"), "{out}");
+    assert!(
+        out.contains("covers the default wavelength band 1-150 m") && out.contains("profile rms 2.498 mm"),
+        "{out}"
+    );
+    assert!(out.contains("mm.csv: measured track profile, 1 warning"), "{out}");
+    assert!(out.contains("2001 points over 0-500 m") && out.contains("(values in mm typed for m?)"), "{out}");
+}
+
+#[test]
+fn unreadable_files_are_errors_and_the_others_still_checked() {
+    let d = tempdir();
+    write_file(d.path(), "bad.toml", "[vehicle]\nm_c = -1\n");
+    write_file(d.path(), "notes.txt", "hello");
+    let thalys = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/thalys.toml");
+    let o = run(&["check", "missing.toml", "bad.toml", "notes.txt", thalys], d.path());
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(err.starts_with("error: cannot read missing.toml"), "{err}");
+    assert!(err.contains("error: bad.toml, line 1: missing field `i_c`"), "{err}");
+    assert!(err.contains("error: notes.txt: not a vehicle file"), "{err}");
+    assert!(err.contains("3 of 4 files could not be checked"), "{err}");
+    assert!(stdout(&o).contains("thalys.toml: vehicle file, ok"));
+}
