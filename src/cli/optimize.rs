@@ -79,7 +79,7 @@ pub struct OptimizeArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
-    /// A constraint, e.g. sec-stroke<=baseline or bounce-hz>=0.8 (repeatable).
+    /// A constraint, e.g. secondary_stroke_rms<=baseline or body_bounce_hz>=0.8 (repeatable).
     #[arg(long = "constrain", value_name = "EXPR")]
     constrain: Vec<String>,
     /// The default constraint set of SPEC §6 (strokes and wheel load no worse than the

@@ -60,7 +60,7 @@ pub struct TableArgs {
     /// baseline, body bounce at least 0.5 Hz).
     #[arg(long)]
     pub constrained: bool,
-    /// A constraint, e.g. sec-stroke<=baseline*1.2 (repeatable).
+    /// A constraint, e.g. secondary_stroke_rms<=baseline*1.2 (repeatable).
     #[arg(long = "constrain", value_name = "EXPR")]
     pub constrain: Vec<String>,
     /// Starts per optimisation.
@@ -214,7 +214,7 @@ fn write_table(
     let report = TableReport::new(spec, table, vars, args.bounds.as_deref().map(|b| (b[0], b[1])));
     let (title, label, rows) = (&report.title, &report.label, &report.rows);
     let mut csv = Vec::new();
-    write_table_csv(&mut csv, label, rows)?;
+    write_table_csv(&mut csv, &report)?;
     out.write("table.csv", &csv)?;
     out.write("table.md", table_md(title, label, rows, &report.notes).as_bytes())?;
     for (t, _) in &spec.trains {

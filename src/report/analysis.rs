@@ -401,32 +401,31 @@ pub fn trains_text(trains: &[Train]) -> String {
     s
 }
 
+/// The header of the spectra CSV (README "Output columns": `QUANTITY[_WEIGHTING]_STATISTIC_
+/// LOCATION_UNIT`, `frf` = |H| per unit track amplitude, `psd` = one-sided PSD).
+fn psd_csv_header() -> Vec<String> {
+    let mut header = vec!["f_hz".to_string(), "track_psd_m2_per_hz".to_string()];
+    for p in POINT_NAMES {
+        header.push(format!("acc_frf_{p}_m_s2_per_m"));
+    }
+    header.extend(["front", "rear"].map(|e| format!("secondary_stroke_frf_{e}_m_per_m")));
+    header.extend((1..=4).map(|j| format!("primary_stroke_frf_{j}_m_per_m")));
+    header.extend((1..=4).map(|j| format!("primary_force_frf_{j}_n_per_m")));
+    for p in POINT_NAMES {
+        for k in ["acc", "acc_bv", "acc_wk", "acc_wb"] {
+            header.push(format!("{k}_psd_{p}_m2_s4_per_hz"));
+        }
+    }
+    header
+}
+
 /// Writes the spectra behind an analysis as CSV: for `n` log-spaced frequencies over the
 /// excited band, the input PSD G_t, |H| of every output per unit track amplitude (with the
 /// wheelbase delays) and the response PSDs of the body acceleration at each point, unweighted
-/// and weighted (B_v, Wk, Wb; zero outside each weighting's band).
+/// and weighted (B_v, Wk, Wb; zero outside each weighting's band). One header line, no
+/// comments (`pd.read_csv` reads it as it is); the scenario is in the analysis report.
 pub fn write_psd_csv(mut w: impl Write, vehicle: &Vehicle, sc: &Scenario, n: usize) -> io::Result<()> {
-    writeln!(
-        w,
-        "# rideopt {} spectra; track {}, {:.3} km/h, wavelengths {}-{} m; one-sided PSDs; |H| per unit track amplitude including the wheelbase delays",
-        env!("CARGO_PKG_VERSION"),
-        sc.spec.spectrum.name(),
-        sc.spec.speed * 3.6,
-        sc.spec.band.min_m,
-        sc.spec.band.max_m
-    )?;
-    let mut header = vec!["f_hz".to_string(), "g_t_m2_per_hz".to_string()];
-    for p in POINT_NAMES {
-        header.push(format!("h_acc_{p}_m_s2_per_m"));
-    }
-    header.extend(["h_sec_stroke_front", "h_sec_stroke_rear"].map(String::from));
-    header.extend((1..=4).map(|j| format!("h_pri_stroke_{j}")));
-    header.extend((1..=4).map(|j| format!("h_wheel_load_{j}_n_per_m")));
-    for p in POINT_NAMES {
-        for k in ["unweighted", "bv", "wk", "wb"] {
-            header.push(format!("g_acc_{p}_{k}_m2_s4_per_hz"));
-        }
-    }
+    let header = psd_csv_header();
     writeln!(w, "{}", header.join(","))?;
     for f in log_frequencies(sc.excited_hz.0, sc.excited_hz.1, n) {
         let h = track_harmonic(vehicle, f, sc.spec.speed);

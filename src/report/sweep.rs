@@ -5,6 +5,7 @@
 
 use crate::error::{Error, Result};
 
+use crate::sweep::layout::with_unit;
 use crate::sweep::plan::{DesignVar, Plan, Scale};
 use crate::sweep::post::{Candidate, Heat, ScenarioSummary};
 use plotters::prelude::*;
@@ -24,18 +25,21 @@ fn candidate_fields(c: &Candidate) -> String {
     s
 }
 
+/// The header of best.csv and pareto.csv: the variables as cases.csv names them, the
+/// objective at the ranking point (`wz`, `aw_wk_m_s2`, …) and the largest rms secondary stroke.
 fn head(plan: &Plan, extra: &str) -> String {
-    let vars: Vec<&str> = plan.vars.iter().map(|v| v.name()).collect();
+    let l = plan.layout();
+    let vars: Vec<&str> = (0..plan.vars.len()).map(|k| l.columns()[l.var(k)].name.as_str()).collect();
     format!(
-        "train,speed_kmh,track,point,{extra}case_id,{},{},max_sec_stroke_rms",
+        "train,speed_kmh,track,point,{extra}case_id,{},{},secondary_stroke_rms_max_m",
         vars.join(","),
-        plan.objective.name()
+        with_unit(plan.objective.name(), plan.objective.unit())
     )
 }
 
 /// Writes best.csv: per scenario and ranking point the `best` designs, lowest objective first
 /// (columns: scenario, point, rank, case id, variables [SI], objective, largest rms secondary
-/// stroke [m]).
+/// stroke [m]; named as cases.csv names them).
 pub fn write_best_csv(mut w: impl Write, plan: &Plan, summaries: &[ScenarioSummary]) -> io::Result<()> {
     writeln!(w, "{}", head(plan, "rank,"))?;
     for sum in summaries {

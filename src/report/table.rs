@@ -6,6 +6,7 @@
 use crate::error::{Error, Result};
 use crate::optimize::{TableResult, TableSpec, Var};
 use crate::report::svg::{render, Chart};
+use crate::sweep::layout::with_unit;
 use crate::util::tool_version;
 use std::io::{self, Write};
 
@@ -14,6 +15,10 @@ use std::io::{self, Write};
 pub struct TableReport {
     /// The objective's label (e.g. `wz`).
     pub label: String,
+    /// The objective's table.csv columns without the `_baseline`/`_optimal` part: the index's
+    /// cases.csv name, the point and the unit suffix (`wz`, `centre`, ``; `aw_wk`, `max`,
+    /// `_m_s2`).
+    pub csv_objective: (String, String, String),
     /// The table's title.
     pub title: String,
     /// One row per case, in the table's case order.
@@ -73,7 +78,13 @@ impl TableReport {
             "rows": rows,
             "results": details,
         });
-        TableReport { label, title, rows, notes, json }
+        let index = crate::sweep::Index::of_objective(objective);
+        let csv_objective = (
+            index.map_or_else(|| label.replace('-', "_"), |i| i.name().to_string()),
+            point.name().to_string(),
+            index.map_or(String::new(), |i| with_unit("", i.unit())),
+        );
+        TableReport { label, csv_objective, title, rows, notes, json }
     }
 }
 
@@ -164,30 +175,39 @@ impl TableRow {
         }
     }
 
+    /// The active bounds and constraints separated by spaces, "none" when there are none (as
+    /// table.md says).
     fn active(&self) -> String {
         let mut a = self.active_bounds.clone();
         a.extend(self.active_constraints.iter().cloned());
         if !self.feasible {
             a.push("infeasible (least-violating design)".into());
         }
+        if a.is_empty() {
+            return "none".into();
+        }
         a.join(" ")
     }
 }
 
-/// Writes table.csv (SI, shortest round-trip floats; `active` lists active bounds and
-/// constraints separated by spaces).
-pub fn write_table_csv(mut w: impl Write, objective: &str, rows: &[TableRow]) -> io::Result<()> {
+/// Writes table.csv (SI, shortest round-trip floats; names by the README's scheme:
+/// `c2z_baseline_n_s_per_m`, `wz_optimal_centre`, …; `active` lists active bounds and
+/// constraints separated by spaces, or "none").
+pub fn write_table_csv(mut w: impl Write, report: &TableReport) -> io::Result<()> {
+    let rows = &report.rows;
     let Some(first) = rows.first() else {
         return writeln!(w, "train,speed_kmh,track");
     };
     let mut head = vec!["train".to_string(), "speed_kmh".into(), "track".into()];
     for v in &first.vars {
-        head.push(format!("{v}_baseline"));
-        head.push(format!("{v}_optimal"));
+        let unit = Var::parse(v).map(|v| v.unit()).unwrap_or("");
+        head.push(with_unit(&format!("{v}_baseline"), unit));
+        head.push(with_unit(&format!("{v}_optimal"), unit));
     }
+    let (index, point, unit) = &report.csv_objective;
     head.extend([
-        format!("{objective}_baseline"),
-        format!("{objective}_optimal"),
+        format!("{index}_baseline_{point}{unit}"),
+        format!("{index}_optimal_{point}{unit}"),
         "improvement_pct".into(),
         "active".into(),
         "feasible".into(),
@@ -249,13 +269,12 @@ pub fn table_md(title: &str, objective: &str, rows: &[TableRow], notes: &[String
             for (b, o) in r.baseline_values.iter().zip(&r.optimal_values) {
                 s.push_str(&format!(" {} ({}) |", sig4(o / 1e3), sig4(b / 1e3)));
             }
-            let active = r.active();
             s.push_str(&format!(
                 " {} | {} | {:.2} | {} |\n",
                 sig4(r.baseline_objective),
                 sig4(r.optimal_objective),
                 r.improvement_pct,
-                if active.is_empty() { "none".to_string() } else { active }
+                r.active()
             ));
         }
         s.push('\n');

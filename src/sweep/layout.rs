@@ -4,11 +4,18 @@
 //! comfort indices a row holds at each body point ([`Index`], the plan's `objective`
 //! vocabulary) and how a ranking [`Point`] reads them.
 //!
-//! Column order (format 1): `case_id, train, speed_kmh, track`, the design variables
-//! (canonical order k1z, c1z, k2z, c2z, bending_hz, only those the plan varies), `wz` (centre), `status`,
-//! then every other index at every point (points centre, front, rear; indices in [`Index::ALL`]
-//! order; `wz` at the centre already placed), the two rms secondary strokes, the four rms
-//! primary strokes and the four 3σ wheel-load ratios.
+//! Column order (format 2): `case_id, train, speed_kmh, track`, the design variables
+//! (canonical order k1z, c1z, k2z, c2z, bending_hz, only those the plan varies), `wz_centre`,
+//! `status`, then every other index at every point (points centre, front, rear; indices in
+//! [`Index::ALL`] order; `wz` at the centre already placed), the two rms secondary strokes, the
+//! four rms primary strokes and the four 3σ wheel-load ratios.
+//!
+//! Names follow the project's one scheme (README "Output columns"),
+//! `QUANTITY[_STATISTIC][_LOCATION][_UNIT]`: `k1z_n_per_m`, `wz_centre`, `aw_wk_front_m_s2`,
+//! `secondary_stroke_rms_front_m`, `primary_stroke_rms_1_m`, `wheel_load_ratio_3sigma_1` (the
+//! same quantities as history.csv's `secondary_stroke_front_m`, `primary_stroke_1_m` and the
+//! constraints `secondary_stroke_rms`, `wheel_load_ratio_3sigma`). Format 1 (until issue 12)
+//! wrote `k1z`, `wz`, `sec_stroke_rms_front`, `prim_stroke_rms_1`, `wheel_load_3sigma_ratio_1`.
 
 use crate::error::{Error, Result};
 use crate::evaluate::{Evaluation, PointIndices, POINT_NAMES};
@@ -80,8 +87,31 @@ impl Serialize for Param {
     }
 }
 
-/// Version of the cases.csv layout (part of the manifest).
-pub const FORMAT_VERSION: u32 = 1;
+/// Version of the cases.csv layout (part of the manifest; a folder of another format is not
+/// resumed or merged). 2: the column names of issue 12's naming scheme.
+pub const FORMAT_VERSION: u32 = 2;
+
+/// The unit of an SI unit string as a column-name suffix (`N s/m` → `n_s_per_m`, `m^2/Hz` →
+/// `m2_per_hz`, `m/s^2` → `m_s2`, `Hz` → `hz`; "" for none): lower case, factors joined by
+/// `_`, powers appended, `per` for `/` — except per second(s), written `_s…` as history.csv's
+/// accelerations (`m_s2`).
+pub fn unit_suffix(unit: &str) -> String {
+    let part =
+        |p: &str| p.replace('^', "").split(' ').filter(|x| !x.is_empty()).collect::<Vec<_>>().join("_").to_lowercase();
+    match unit.split_once('/') {
+        None => part(unit),
+        Some((num, den)) if den.starts_with('s') => format!("{}_{}", part(num), part(den)),
+        Some((num, den)) => format!("{}_per_{}", part(num), part(den)),
+    }
+}
+
+/// `name` with the suffix of `unit` (`name_unit`, or `name` alone for no unit).
+pub fn with_unit(name: &str, unit: &str) -> String {
+    match unit_suffix(unit) {
+        u if u.is_empty() => name.to_string(),
+        u => format!("{name}_{u}"),
+    }
+}
 
 /// A comfort index of one body point, as a cases.csv column and as a plan's `objective`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -103,6 +133,29 @@ pub enum Index {
 impl Index {
     /// All six, in column order.
     pub const ALL: [Index; 6] = [Index::Wz, Index::WzSeed, Index::ARms, Index::AwSperling, Index::AwWk, Index::AwWb];
+
+    /// The column of this index of an objective (`wz`, `wz_seed`, `aw_wk`, `aw_wb`, `a_rms`;
+    /// `None` for the horizontal Wd weighting, which this vertical model does not compute).
+    pub fn of_objective(o: crate::optimize::Objective) -> Option<Index> {
+        use crate::comfort::iso::Weighting;
+        use crate::optimize::Objective;
+        match o {
+            Objective::Wz => Some(Index::Wz),
+            Objective::WzSeed => Some(Index::WzSeed),
+            Objective::Iso2631(Weighting::Wk) => Some(Index::AwWk),
+            Objective::Iso2631(Weighting::Wb) => Some(Index::AwWb),
+            Objective::Iso2631(Weighting::Wd) => None,
+            Objective::ARms => Some(Index::ARms),
+        }
+    }
+
+    /// SI unit of the index: "" (W_z forms) or "m/s^2".
+    pub fn unit(self) -> &'static str {
+        match self {
+            Index::Wz | Index::WzSeed => "",
+            _ => "m/s^2",
+        }
+    }
 
     /// Name in plans and column names: wz, wz_seed, a_rms, aw_sperling, aw_wk, aw_wb.
     pub fn name(self) -> &'static str {
@@ -230,29 +283,31 @@ impl Kind {
             Kind::CaseId => vec![("case_id", "stable id: scenario_index * designs_per_scenario + design_index")],
             Kind::Train | Kind::Track => vec![],
             Kind::Speed => vec![("speed_kmh", "km/h")],
-            Kind::Var { var: Param::Suspension(Var::K1z | Var::K2z), .. } => vec![("k1z, k2z", "N/m")],
-            Kind::Var { var: Param::Suspension(Var::C1z | Var::C2z), .. } => vec![("c1z, c2z", "N s/m")],
+            Kind::Var { var: Param::Suspension(Var::K1z | Var::K2z), .. } => vec![("k1z_n_per_m, k2z_n_per_m", "N/m")],
+            Kind::Var { var: Param::Suspension(Var::C1z | Var::C2z), .. } => {
+                vec![("c1z_n_s_per_m, c2z_n_s_per_m", "N s/m")]
+            }
             Kind::Var { var: Param::Suspension(Var::C2r), .. } => {
-                vec![("c2r", "N s/m, air-spring orifice damping (SPEC 10)")]
+                vec![("c2r_n_s_per_m", "N s/m, air-spring orifice damping (SPEC 10)")]
             }
             Kind::Var { var: Param::BendingHz, .. } => {
                 vec![("bending_hz", "Hz, free-free first bending frequency of the car body alone (SPEC 9)")]
             }
-            Kind::Index { point: 0, index: Index::Wz } => {
-                vec![("wz", "Sperling Wz, PSD form (SPEC 3.1), body centre")]
-            }
-            Kind::Index { index: Index::Wz, .. } => vec![POINT_NOTE],
+            Kind::Index { index: Index::Wz, .. } => vec![("wz_*", "Sperling Wz, PSD form (SPEC 3.1)"), POINT_NOTE],
             Kind::Index { index: Index::WzSeed, .. } => vec![("wz_seed_*", "4.42 a_rms^0.3 (seed form)"), POINT_NOTE],
             Kind::Index { .. } => vec![
-                ("a_rms_*, aw_sperling_*, aw_wk_*, aw_wb_*", "m/s^2 (unweighted, B_v, ISO 2631-1 Wk, EN 12299 Wb)"),
+                (
+                    "a_rms_*_m_s2, aw_sperling_*_m_s2, aw_wk_*_m_s2, aw_wb_*_m_s2",
+                    "m/s^2 (unweighted, B_v, ISO 2631-1 Wk, EN 12299 Wb)",
+                ),
                 POINT_NOTE,
             ],
             Kind::Status => vec![("status", "ok | failed: <reason>")],
             Kind::SecondaryStroke(_) | Kind::PrimaryStroke(_) => {
-                vec![("sec_stroke_rms_*, prim_stroke_rms_*", "m (rms over the excited band)")]
+                vec![("secondary_stroke_rms_*_m, primary_stroke_rms_*_m", "m (rms over the excited band)")]
             }
             Kind::WheelLoad(_) => vec![(
-                "wheel_load_3sigma_ratio_*",
+                "wheel_load_ratio_3sigma_*",
                 "3 sigma dynamic wheel load / static wheel load Q0 (suspension part unless m_w is given)",
             )],
         }
@@ -263,8 +318,7 @@ impl Kind {
         match self {
             Kind::Speed => "km/h",
             Kind::Var { var, .. } => var.unit(),
-            Kind::Index { index: Index::Wz | Index::WzSeed, .. } => "",
-            Kind::Index { .. } => "m/s^2",
+            Kind::Index { index, .. } => index.unit(),
             Kind::SecondaryStroke(_) | Kind::PrimaryStroke(_) => "m",
             _ => "",
         }
@@ -277,13 +331,16 @@ impl Kind {
             Kind::Train => "train".into(),
             Kind::Speed => "speed_kmh".into(),
             Kind::Track => "track".into(),
-            Kind::Var { var, .. } => var.name().into(),
-            Kind::Index { point: 0, index: Index::Wz } => "wz".into(),
-            Kind::Index { point, index } => format!("{}_{}", index.name(), POINT_NAMES[point]),
+            // bending_hz carries its unit in the plan's own name.
+            Kind::Var { var: Param::BendingHz, .. } => "bending_hz".into(),
+            Kind::Var { var, .. } => with_unit(var.name(), var.unit()),
+            Kind::Index { point, index } => {
+                with_unit(&format!("{}_{}", index.name(), POINT_NAMES[point]), index.unit())
+            }
             Kind::Status => "status".into(),
-            Kind::SecondaryStroke(i) => format!("sec_stroke_rms_{}", ["front", "rear"][i]),
-            Kind::PrimaryStroke(j) => format!("prim_stroke_rms_{}", j + 1),
-            Kind::WheelLoad(j) => format!("wheel_load_3sigma_ratio_{}", j + 1),
+            Kind::SecondaryStroke(i) => format!("secondary_stroke_rms_{}_m", ["front", "rear"][i]),
+            Kind::PrimaryStroke(j) => format!("primary_stroke_rms_{}_m", j + 1),
+            Kind::WheelLoad(j) => format!("wheel_load_ratio_3sigma_{}", j + 1),
         }
     }
 }
@@ -445,32 +502,58 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_table_gives_the_format_1_header_and_positions() {
-        // The format-1 header as documented in the module docs and ARCHITECTURE.md, written
-        // out by hand for a plan varying c1z and c2z.
+    fn the_table_gives_the_format_2_header_and_positions() {
+        // The format-2 header as documented in the module docs and the README's "Output
+        // columns", written out by hand for a plan varying c1z and c2z.
         let l = Layout::new(&[Param::Suspension(Var::C1z), Param::Suspension(Var::C2z)]);
-        let mut want = vec!["case_id,train,speed_kmh,track,c1z,c2z,wz,status".to_string()];
+        let mut want = vec!["case_id,train,speed_kmh,track,c1z_n_s_per_m,c2z_n_s_per_m,wz_centre,status".to_string()];
         for p in ["centre", "front", "rear"] {
-            for i in ["wz", "wz_seed", "a_rms", "aw_sperling", "aw_wk", "aw_wb"] {
+            for (i, unit) in [
+                ("wz", ""),
+                ("wz_seed", ""),
+                ("a_rms", "_m_s2"),
+                ("aw_sperling", "_m_s2"),
+                ("aw_wk", "_m_s2"),
+                ("aw_wb", "_m_s2"),
+            ] {
                 if (p, i) != ("centre", "wz") {
-                    want.push(format!("{i}_{p}"));
+                    want.push(format!("{i}_{p}{unit}"));
                 }
             }
         }
-        want.push("sec_stroke_rms_front,sec_stroke_rms_rear".into());
-        want.push("prim_stroke_rms_1,prim_stroke_rms_2,prim_stroke_rms_3,prim_stroke_rms_4".into());
+        want.push("secondary_stroke_rms_front_m,secondary_stroke_rms_rear_m".into());
+        want.push("primary_stroke_rms_1_m,primary_stroke_rms_2_m,primary_stroke_rms_3_m,primary_stroke_rms_4_m".into());
         want.push(
-            "wheel_load_3sigma_ratio_1,wheel_load_3sigma_ratio_2,wheel_load_3sigma_ratio_3,wheel_load_3sigma_ratio_4"
+            "wheel_load_ratio_3sigma_1,wheel_load_ratio_3sigma_2,wheel_load_ratio_3sigma_3,wheel_load_ratio_3sigma_4"
                 .into(),
         );
         assert_eq!(l.header(), want.join(","));
         // Positions agree with the names (format 1 put them at 4+k, 4+nv, 5+nv, 23+nv).
         let names = l.names();
         assert_eq!((l.var(1), l.index(0, Index::Wz), l.status(), l.secondary(0)), (5, 6, 7, 25));
-        assert_eq!(names[l.index(2, Index::AwWb)], "aw_wb_rear");
+        assert_eq!(names[l.index(2, Index::AwWb)], "aw_wb_rear_m_s2");
         assert_eq!(names[l.index(1, Index::Wz)], "wz_front");
         assert_eq!((l.len(), l.failed_before_status(), l.failed_after_status()), (35, 1, 27));
         assert_eq!(l.columns()[l.var(0)].unit, "N s/m");
+        let k = Layout::new(&[Param::Suspension(Var::K2z), Param::BendingHz]);
+        assert_eq!(&k.names()[4..6], ["k2z_n_per_m", "bending_hz"]);
+    }
+
+    #[test]
+    fn unit_suffixes_are_lower_case_si() {
+        for (u, want) in [
+            ("N/m", "n_per_m"),
+            ("N s/m", "n_s_per_m"),
+            ("m/s^2", "m_s2"),
+            ("m^2/Hz", "m2_per_hz"),
+            ("Hz", "hz"),
+            ("m", "m"),
+            ("", ""),
+        ] {
+            assert_eq!(unit_suffix(u), want, "{u}");
+        }
+        assert_eq!(with_unit("k1z", "N/m"), "k1z_n_per_m");
+        assert_eq!(with_unit("wz", ""), "wz");
     }
 
     #[test]

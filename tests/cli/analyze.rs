@@ -59,9 +59,11 @@ fn analyze_text_report_and_psd_csv() {
         assert!(text.contains(needle), "report lacks '{needle}'");
     }
     let table = std::fs::read_to_string(&csv).unwrap();
-    let mut lines = table.lines().filter(|l| !l.starts_with('#'));
+    // One header line and no comment lines, so `pd.read_csv` reads the file as it is.
+    assert!(!table.contains('#'), "psd.csv holds a comment");
+    let mut lines = table.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    assert!(header.contains(&"g_t_m2_per_hz") && header.contains(&"g_acc_front_bv_m2_s4_per_hz"));
+    assert!(header.contains(&"track_psd_m2_per_hz") && header.contains(&"acc_bv_psd_front_m2_s4_per_hz"));
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 400);
     assert!(rows.iter().all(|r| r.split(',').count() == header.len()));

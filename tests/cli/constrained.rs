@@ -95,7 +95,7 @@ fn known_optimum_one_variable_lands_on_the_stroke_limit_with_the_closed_form_mul
     let c = r.constrained.as_ref().unwrap();
     assert!(c.feasible);
     let row = &c.constraints[0];
-    assert_eq!(row.name, "sec-stroke<=0.003");
+    assert_eq!(row.name, "secondary_stroke_rms<=0.003");
     assert!((r.optimum.k2z / y_star.exp() - 1.0).abs() < 1e-3, "k2z {} vs reference {}", r.optimum.k2z, y_star.exp());
     assert!(
         row.optimum <= limit && (row.optimum / limit - 1.0).abs() < 1e-3,
@@ -269,7 +269,7 @@ fn infeasible_limits_give_the_least_violating_design() {
     let r = run(&p);
     let c = r.constrained.as_ref().unwrap();
     assert!(!c.feasible);
-    assert!(c.conflicting.iter().any(|s| s == "sec-stroke<=0.0001"), "{:?}", c.conflicting);
+    assert!(c.conflicting.iter().any(|s| s == "secondary_stroke_rms<=0.0001"), "{:?}", c.conflicting);
     assert!(c.constraints[0].margin < 0.0);
     assert!(c.constraints[0].multiplier.is_none());
     // The least-violating design has a smaller stroke than the baseline.
@@ -359,7 +359,7 @@ fn check_constraints_hold(v: &serde_json::Value) -> Vec<String> {
         };
         assert!(slack >= 0.0, "{name}: optimum {opt} violates limit {limit}");
         assert!((margin - slack).abs() <= 1e-12 * limit.abs().max(1.0), "{name}: margin {margin} vs {slack}");
-        if name.starts_with("bounce-hz") {
+        if name.starts_with("body_bounce_hz") {
             // The same quantity reported for the optimum itself.
             assert_eq!(c["optimum"], v["optimum"]["body_bounce_hz"], "{name}");
         }
@@ -373,7 +373,15 @@ fn cli_constrained_default_set_holds_at_the_optimum() {
     // SPEC §6: `--constrained` = strokes and wheel load ≤ baseline, bounce-hz ≥ 0.5.
     let v = optimize_cli(&["--train", "thalys", "--constrained"]);
     let names = check_constraints_hold(&v);
-    assert_eq!(names, ["sec-stroke<=baseline", "pri-stroke<=baseline", "wheel-load<=baseline", "bounce-hz>=0.5"]);
+    assert_eq!(
+        names,
+        [
+            "secondary_stroke_rms<=baseline",
+            "primary_stroke_rms<=baseline",
+            "wheel_load_ratio_3sigma<=baseline",
+            "body_bounce_hz>=0.5"
+        ]
+    );
     for c in v["constraints"].as_array().unwrap() {
         if c["name"].as_str().unwrap().ends_with("<=baseline") {
             assert_eq!(c["limit"], c["baseline"], "{c}");
@@ -383,8 +391,10 @@ fn cli_constrained_default_set_holds_at_the_optimum() {
 
 #[test]
 fn cli_constrain_expressions_hold_at_the_optimum_and_bad_ones_are_named() {
-    let v = optimize_cli(&["--train", "ice3", "--constrain", "sec-stroke<=0.004", "--constrain", "bounce-hz>=0.8"]);
-    assert_eq!(check_constraints_hold(&v), ["sec-stroke<=0.004", "bounce-hz>=0.8"]);
+    // The names before issue 12 still parse; reports write the new ones.
+    let v =
+        optimize_cli(&["--train", "ice3", "--constrain", "sec-stroke<=0.004", "--constrain", "body_bounce_hz>=0.8"]);
+    assert_eq!(check_constraints_hold(&v), ["secondary_stroke_rms<=0.004", "body_bounce_hz>=0.8"]);
     assert_eq!(v["constraints"][0]["limit"].as_f64(), Some(0.004));
     assert_eq!(v["constraints"][1]["limit"].as_f64(), Some(0.8));
     for (expr, needle) in [

@@ -249,7 +249,7 @@ fn a_plan_varies_the_bending_frequency_and_draws_it_against_speed() {
     ok(&run(&["sweep", "plan.toml", "--out", "r", "--quiet"], d.path()));
     let cases = std::fs::read_to_string(d.path().join("r/cases.csv")).unwrap();
     let mut lines = cases.lines();
-    assert!(lines.next().unwrap().starts_with("case_id,train,speed_kmh,track,bending_hz,wz,status,"));
+    assert!(lines.next().unwrap().starts_with("case_id,train,speed_kmh,track,bending_hz,wz_centre,status,"));
     // 3 speeds × 5 frequencies 6, 8.5, 11, 13.5, 16 Hz (linear), frequency fastest.
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 15);

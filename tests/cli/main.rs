@@ -5,6 +5,7 @@
 
 mod analyze;
 mod check;
+mod columns;
 mod constrained;
 mod elements_input;
 mod elements_time;

@@ -351,13 +351,18 @@ fn table_writes_markdown_csv_and_plots() {
     ok(&out);
     let csv = String::from_utf8(read(&t.path().join("tab/table.csv"))).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
-    assert!(lines[0].starts_with("train,speed_kmh,track,c1z_baseline,c1z_optimal,c2z_baseline,c2z_optimal,wz_baseline,wz_optimal,improvement_pct,active"));
+    assert_eq!(
+        lines[0],
+        "train,speed_kmh,track,c1z_baseline_n_s_per_m,c1z_optimal_n_s_per_m,c2z_baseline_n_s_per_m,c2z_optimal_n_s_per_m,wz_baseline_centre,wz_optimal_centre,improvement_pct,active,feasible"
+    );
     assert_eq!(lines.len(), 5);
     assert!(lines[1].starts_with("thalys,250,german-low,40000,"));
     for l in &lines[1..] {
         let f: Vec<&str> = l.split(',').collect();
         let (b, o): (f64, f64) = (f[7].parse().unwrap(), f[8].parse().unwrap());
         assert!(o <= b, "the optimum is never worse than the baseline: {l}");
+        // `active` says "none" as table.md does, never an empty field.
+        assert!(f[10] == "none" || f[10].contains(":lower") || f[10].contains(":upper"), "{l}");
     }
     let md = String::from_utf8(read(&t.path().join("tab/table.md"))).unwrap();
     assert!(md.contains("## thalys") && md.contains("## ice3") && md.contains("improvement [%]"));

@@ -5,6 +5,12 @@
 //! Conventions. A constraint is `value ≤ limit` or `value ≥ limit`; g = value − limit (≤) or
 //! limit − value (≥), so g ≤ 0 is satisfied; the margin is −g (positive = satisfied, in the
 //! quantity's unit). "The secondary stroke" (primary stroke, wheel load) is the largest element.
+//!
+//! Names follow the README's output-column scheme: a constraint is named as the column of its
+//! quantity and statistic without location and unit (`secondary_stroke_rms` for cases.csv's
+//! `secondary_stroke_rms_front_m`, `wheel_load_ratio_3sigma`), the body bounce as
+//! `body_bounce_hz` (as in summary.json). The names before issue 12 (`sec-stroke`,
+//! `sec-stroke-3s`, `pri-stroke`, `pri-stroke-3s`, `wheel-load`, `bounce-hz`) still parse.
 
 use crate::error::{Error, Result};
 
@@ -12,17 +18,18 @@ use crate::error::{Error, Result};
 /// the extended wavelength band; the body bounce frequency is a property of the design alone.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
 pub enum ConstraintKind {
-    /// Largest rms secondary stroke [m] (`sec-stroke`).
+    /// Largest rms secondary stroke [m] (`secondary_stroke_rms`).
     SecStroke,
-    /// Largest 3σ secondary stroke [m] (`sec-stroke-3s`).
+    /// Largest 3σ secondary stroke [m] (`secondary_stroke_3sigma`).
     SecStroke3s,
-    /// Largest rms primary stroke [m] (`pri-stroke`).
+    /// Largest rms primary stroke [m] (`primary_stroke_rms`).
     PriStroke,
-    /// Largest 3σ primary stroke [m] (`pri-stroke-3s`).
+    /// Largest 3σ primary stroke [m] (`primary_stroke_3sigma`).
     PriStroke3s,
-    /// Largest 3σ dynamic wheel load as a ratio to the static wheel load Q₀ [-] (`wheel-load`).
+    /// Largest 3σ dynamic wheel load as a ratio to the static wheel load Q₀ [-]
+    /// (`wheel_load_ratio_3sigma`).
     WheelLoad,
-    /// Undamped body-bounce frequency [Hz] (`bounce-hz`).
+    /// Undamped body-bounce frequency [Hz] (`body_bounce_hz`).
     BounceHz,
 }
 
@@ -36,26 +43,29 @@ impl ConstraintKind {
         ConstraintKind::WheelLoad,
         ConstraintKind::BounceHz,
     ];
-    /// The names accepted by the parser.
-    pub const KNOWN: [&'static str; 6] =
+    /// The names accepted by the parser (and written in reports), in the order of
+    /// [`ConstraintKind::ALL`].
+    pub const KNOWN: [&'static str; 6] = [
+        "secondary_stroke_rms",
+        "secondary_stroke_3sigma",
+        "primary_stroke_rms",
+        "primary_stroke_3sigma",
+        "wheel_load_ratio_3sigma",
+        "body_bounce_hz",
+    ];
+    /// The names before issue 12, still accepted, in the order of [`ConstraintKind::ALL`].
+    const OLD: [&'static str; 6] =
         ["sec-stroke", "sec-stroke-3s", "pri-stroke", "pri-stroke-3s", "wheel-load", "bounce-hz"];
 
     /// The name used on the command line and in reports.
     pub fn name(self) -> &'static str {
-        match self {
-            ConstraintKind::SecStroke => "sec-stroke",
-            ConstraintKind::SecStroke3s => "sec-stroke-3s",
-            ConstraintKind::PriStroke => "pri-stroke",
-            ConstraintKind::PriStroke3s => "pri-stroke-3s",
-            ConstraintKind::WheelLoad => "wheel-load",
-            ConstraintKind::BounceHz => "bounce-hz",
-        }
+        Self::KNOWN[self as usize]
     }
 
-    /// The kind of a name (exact, case-insensitive).
+    /// The kind of a name (case-insensitive; the names before issue 12 too).
     pub fn from_name(name: &str) -> Option<ConstraintKind> {
         let lower = name.trim().to_ascii_lowercase();
-        Self::ALL.into_iter().find(|k| k.name() == lower)
+        (0..Self::ALL.len()).find(|&i| Self::KNOWN[i] == lower || Self::OLD[i] == lower).map(|i| Self::ALL[i])
     }
 
     /// The SI unit of the quantity, for reports.
@@ -130,10 +140,11 @@ pub struct Constraint {
 }
 
 /// What `--constrain` accepts, for error messages.
-const EXPR_HELP: &str = "QUANTITY<=LIMIT or QUANTITY>=LIMIT with QUANTITY one of sec-stroke, \
-    sec-stroke-3s, pri-stroke, pri-stroke-3s (m), wheel-load (3-sigma ratio), bounce-hz (Hz) and \
-    LIMIT a number > 0, `baseline` or `baseline*F` (F > 0), e.g. sec-stroke<=0.004, \
-    wheel-load<=baseline*1.1, bounce-hz>=0.8";
+const EXPR_HELP: &str = "QUANTITY<=LIMIT or QUANTITY>=LIMIT with QUANTITY one of \
+    secondary_stroke_rms, secondary_stroke_3sigma, primary_stroke_rms, primary_stroke_3sigma (m), \
+    wheel_load_ratio_3sigma (ratio), body_bounce_hz (Hz) and LIMIT a number > 0, `baseline` or \
+    `baseline*F` (F > 0), e.g. secondary_stroke_rms<=0.004, wheel_load_ratio_3sigma<=baseline*1.1, \
+    body_bounce_hz>=0.8";
 
 impl Constraint {
     /// `kind ≤ limit` with an absolute limit.
@@ -151,7 +162,7 @@ impl Constraint {
         Constraint { kind, sense: Sense::AtMost, limit: Limit::Baseline(factor) }
     }
 
-    /// The expression as the parser reads it, e.g. `sec-stroke<=baseline*1.1`.
+    /// The expression as the parser reads it, e.g. `secondary_stroke_rms<=baseline*1.1`.
     pub fn name(&self) -> String {
         let limit = match self.limit {
             Limit::Absolute(v) => format!("{v}"),
@@ -219,8 +230,8 @@ impl Constraint {
                 _ => Err(Error::invalid(
                     format!("--constrain {what}"),
                     format!("'{}' in '{expr}'", s.trim()),
-                    "a finite number > 0 (SI units: m for strokes, Hz for bounce-hz, a ratio for \
-                     wheel-load), `baseline` or `baseline*F` with F > 0",
+                    "a finite number > 0 (SI units: m for strokes, Hz for body_bounce_hz, a ratio \
+                     for wheel_load_ratio_3sigma), `baseline` or `baseline*F` with F > 0",
                 )),
             }
         };
@@ -265,7 +276,7 @@ pub fn default_constraints() -> Vec<Constraint> {
 
 /// Parses `--constrain EXPR` (repeatable) and `--constrained` (`default_set`). With the default
 /// set, an explicit expression on the same quantity and sense replaces the default one (so
-/// `--constrained --constrain sec-stroke<=baseline*1.2` relaxes the stroke limit); identical
+/// `--constrained --constrain secondary_stroke_rms<=baseline*1.2` relaxes the stroke limit); identical
 /// expressions are kept once. The order is the default set, then the explicit expressions.
 pub fn parse_constraints(exprs: &[String], default_set: bool) -> Result<Vec<Constraint>> {
     let explicit = exprs.iter().map(|e| Constraint::parse(e)).collect::<Result<Vec<_>>>()?;
@@ -295,8 +306,13 @@ mod tests {
         assert_eq!(c, Constraint::at_most(ConstraintKind::SecStroke, 0.004));
         let c = Constraint::parse(" wheel-load <= baseline * 1.1 ").unwrap();
         assert_eq!(c, Constraint::at_most_baseline(ConstraintKind::WheelLoad, 1.1));
-        assert_eq!(c.name(), "wheel-load<=baseline*1.1");
-        assert_eq!(Constraint::parse("pri-stroke<=baseline").unwrap().name(), "pri-stroke<=baseline");
+        assert_eq!(c.name(), "wheel_load_ratio_3sigma<=baseline*1.1");
+        assert_eq!(Constraint::parse("pri-stroke<=baseline").unwrap().name(), "primary_stroke_rms<=baseline");
+        assert_eq!(Constraint::parse("Secondary_Stroke_3sigma<=0.01").unwrap().kind, ConstraintKind::SecStroke3s);
+        assert_eq!(
+            Constraint::parse("body_bounce_hz>=0.5").unwrap(),
+            Constraint::at_least(ConstraintKind::BounceHz, 0.5)
+        );
         assert_eq!(Constraint::parse("bounce-hz>=0.8").unwrap(), Constraint::at_least(ConstraintKind::BounceHz, 0.8));
         assert_eq!(Constraint::parse("bounce-hz≤1.2").unwrap().sense, Sense::AtMost);
         assert_eq!(Constraint::parse("SEC-STROKE-3S<=0.012").unwrap().kind, ConstraintKind::SecStroke3s);
@@ -313,7 +329,7 @@ mod tests {
             Err(Error::UnknownName { kind, name, known }) => {
                 assert_eq!(kind, "constraint quantity");
                 assert_eq!(name, "stroke");
-                assert!(known.contains("sec-stroke") && known.contains("bounce-hz"));
+                assert!(known.contains("secondary_stroke_rms") && known.contains("body_bounce_hz"));
             }
             other => panic!("unexpected {other:?}"),
         }
@@ -339,17 +355,25 @@ mod tests {
     fn default_set_is_spec_section_6_and_explicit_overrides() {
         let d = parse_constraints(&[], true).unwrap();
         let names: Vec<String> = d.iter().map(|c| c.name()).collect();
-        assert_eq!(names, ["sec-stroke<=baseline", "pri-stroke<=baseline", "wheel-load<=baseline", "bounce-hz>=0.5"]);
+        assert_eq!(
+            names,
+            [
+                "secondary_stroke_rms<=baseline",
+                "primary_stroke_rms<=baseline",
+                "wheel_load_ratio_3sigma<=baseline",
+                "body_bounce_hz>=0.5"
+            ]
+        );
         let d = parse_constraints(&["sec-stroke<=baseline*1.2".into(), "bounce-hz<=1.2".into()], true).unwrap();
         let names: Vec<String> = d.iter().map(|c| c.name()).collect();
         assert_eq!(
             names,
             [
-                "pri-stroke<=baseline",
-                "wheel-load<=baseline",
-                "bounce-hz>=0.5",
-                "sec-stroke<=baseline*1.2",
-                "bounce-hz<=1.2"
+                "primary_stroke_rms<=baseline",
+                "wheel_load_ratio_3sigma<=baseline",
+                "body_bounce_hz>=0.5",
+                "secondary_stroke_rms<=baseline*1.2",
+                "body_bounce_hz<=1.2"
             ]
         );
         assert!(parse_constraints(&[], false).unwrap().is_empty());

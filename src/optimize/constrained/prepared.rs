@@ -40,7 +40,7 @@ pub fn extended_scenario(sc: &Scenario) -> Result<Scenario> {
 pub struct PreparedConstraints {
     /// The constraints, in the problem's order.
     pub constraints: Vec<Constraint>,
-    /// The extended scenario of each operating condition (empty when only `bounce-hz` is
+    /// The extended scenario of each operating condition (empty when only `body_bounce_hz` is
     /// constrained).
     pub extended: Vec<Scenario>,
     /// The vehicle whose body bounce frequency is constrained (inertia and geometry).
