@@ -20,6 +20,7 @@ mod hardening;
 mod optimize;
 mod reproduce;
 mod simulate;
+mod slurm;
 mod sweep;
 mod time_domain;
 mod util;
