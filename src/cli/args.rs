@@ -90,6 +90,8 @@ pub enum VarArg {
     K2z,
     /// Secondary vertical damping [N s/m].
     C2z,
+    /// Air-spring orifice damping [N s/m] (SPEC §10; needs k2r and c2r in the vehicle).
+    C2r,
 }
 
 /// The design variables of `--vars` (each at most once, in the order given).

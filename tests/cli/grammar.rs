@@ -172,3 +172,34 @@ fn value_lists_and_closed_sets_read_the_same_on_every_command() {
     let rows = std::fs::read_to_string(d.path().join("l2/table.csv")).unwrap();
     assert_eq!(rows.lines().count(), 5, "{rows}");
 }
+
+#[test]
+fn set_and_c2r_read_the_same_on_every_command() {
+    // --set KEY=VALUE on every command that builds a vehicle, shown the same way.
+    for cmd in [&["analyze"][..], &["optimize"], &["simulate"], &["table"]] {
+        let h = help(cmd);
+        assert!(h.contains("--set <KEY=VALUE>"), "{cmd:?}: {h}");
+    }
+    // A negative value is a value, refused by the key's own check (not read as a flag).
+    for cmd in [
+        &["analyze", "--train", "thalys"][..],
+        &["--train", "thalys", "--quiet"],
+        &["table", "--trains", "thalys", "--quiet"],
+    ] {
+        let o = run(&[cmd, &["--set", "k2s=-5e6"]].concat(), tempdir().path());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{cmd:?}: {err}");
+        assert!(err.contains("k2s") && !err.contains("unexpected argument"), "{cmd:?}: {err}");
+    }
+    // c2r is one of the closed set of --vars on optimize and table, and works on both.
+    for cmd in [&["optimize"][..], &["table"]] {
+        assert!(help(cmd).contains("- c2r:"), "{cmd:?}");
+    }
+    let d = tempdir();
+    let air = ["--set", "k2r=1.5e6", "--set", "c2r=60e3", "--vars", "c2z,c2r", "--starts", "1", "--quiet"];
+    ok(&run(&[&["--train", "thalys", "--out", "o"][..], &air].concat(), d.path()));
+    let table = ["table", "--trains", "thalys", "--speeds-kmh", "300", "--tracks", "german-low", "--out", "t"];
+    ok(&run(&[&table[..], &air].concat(), d.path()));
+    let csv = std::fs::read_to_string(d.path().join("t/table.csv")).unwrap();
+    assert!(csv.lines().next().unwrap().contains("c2r_optimal_n_s_per_m"), "{csv}");
+}
