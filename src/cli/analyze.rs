@@ -1,14 +1,16 @@
 //! `rideopt analyze` (one train, one scenario, frequency domain) and `rideopt trains`: the
 //! arguments, the library calls and the output; the texts come from `report::analysis`.
 
-use super::output::{out, outln, write_file};
+use super::output::{out, outln, write_file, OutDir};
 use super::{FlexArgs, OneTrainArgs, ScenarioArgs};
 use anyhow::{bail, Context};
 use clap::Args;
 use rideopt::config::Train;
 use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
 use rideopt::model::modal::modes;
+use rideopt::optimize::Objective;
 use rideopt::report::analysis::{analysis_json, analysis_text, trains_text, write_psd_csv};
+use rideopt::report::figures::{self, Design};
 use std::path::PathBuf;
 
 /// Arguments of `rideopt analyze`.
@@ -26,6 +28,11 @@ pub struct AnalyzeArgs {
     /// Also write the spectra behind the report (f, G_t, |H| of every output, G_a per point).
     #[arg(long, value_name = "FILE")]
     psd_csv: Option<PathBuf>,
+    /// Also write the design's figures into DIR (created if needed): psd.svg (body-acceleration
+    /// PSDs per point, B_v-weighted and unweighted), frf.svg (|a/z| per point), modes.svg (mode
+    /// shapes of the modal table).
+    #[arg(long, value_name = "DIR")]
+    plots: Option<PathBuf>,
 }
 
 /// Builds the scenario the flags describe (default box 0.5x-2x), checking every flag first.
@@ -59,12 +66,29 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
         write_psd_csv(&mut buf, &train.vehicle, &sc, 400).context("formatting the PSD table")?;
         write_file(path, &buf)?;
     }
+    if let Some(dir) = &args.plots {
+        // Like reproduce's folder: created or reused, the figures replaced.
+        let out = OutDir::reuse(dir)?;
+        let d = [Design { name: "baseline", suspension: design }];
+        let files = [
+            ("psd.svg", figures::psd_svg(&train, &sc, &Objective::Wz, &d)?),
+            ("frf.svg", figures::frf_svg(&train, &sc, &Objective::Wz, &d)?),
+            ("modes.svg", figures::modes_svg(&train, &train.vehicle, "baseline", None)?),
+        ];
+        for (name, svg) in files {
+            out.write(name, svg.as_bytes())?;
+        }
+        out.finish()?;
+    }
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&analysis_json(&train, &sc, &design, &e, &m))?)?;
     } else {
         out!("{}", analysis_text(&train, &sc, &design, &e, &m))?;
         if let Some(path) = &args.psd_csv {
             outln!("spectra written to {}", path.display())?;
+        }
+        if let Some(dir) = &args.plots {
+            outln!("psd.svg, frf.svg and modes.svg written to {}", dir.display())?;
         }
     }
     Ok(())

@@ -336,11 +336,12 @@ fn compute_and_write(args: &OptimizeArgs, plan: &Plan, out: &OutDir) -> anyhow::
         out.write(dir.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
         out.write(dir.join("summary.md"), rep::summary_md(run).as_bytes())?;
         let mut csv = Vec::new();
-        rep::write_convergence_csv(&mut csv, run.result).context("formatting convergence.csv")?;
+        rep::write_convergence_csv(&mut csv, run.problem, run.result).context("formatting convergence.csv")?;
         out.write(dir.join("convergence.csv"), &csv)?;
         out.write(dir.join("resolved-config.toml"), rep::resolved_config_toml(run)?.as_bytes())?;
-        out.write(dir.join("psd.svg"), rep::psd_svg(run.problem, run.result)?.as_bytes())?;
-        out.write(dir.join("convergence.svg"), rep::convergence_svg(run.problem, run.result)?.as_bytes())?;
+        for (name, svg) in rep::figures(run)? {
+            out.write(dir.join(name), svg.as_bytes())?;
+        }
         summaries.push(summary);
     }
     if multi {

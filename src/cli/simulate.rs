@@ -238,7 +238,7 @@ fn finish(
     out.write("history.csv", &csv)?;
     let doc = indices_json(train, h, info, &ix, step.as_ref());
     out.write("indices.json", serde_json::to_string_pretty(&doc)?.as_bytes())?;
-    for (name, svg) in plots(h)? {
+    for (name, svg) in plots(train, info, h)? {
         out.write(name, svg.as_bytes())?;
     }
     Ok(summary(train, info, &ix, step.as_ref()))

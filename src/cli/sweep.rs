@@ -255,7 +255,8 @@ impl<'a> Post<'a> {
         buf.clear();
         write_pareto_csv(&mut buf, plan, summaries)?;
         write_file(&dir.join("pareto.csv"), &buf)?;
-        write_file(&dir.join("pareto.svg"), pareto_svg(plan, summaries)?.as_bytes())?;
+        let baselines = rideopt::sweep::baseline::baselines(plan);
+        write_file(&dir.join("pareto.svg"), pareto_svg(plan, summaries, &baselines)?.as_bytes())?;
         let failed: u64 = summaries.iter().map(|s| s.failed).sum();
         if failed > 0 {
             errln!("warning: {failed} cases failed (see their status in cases.csv)");
@@ -626,7 +627,8 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     );
     // The manifest's "complete" is the folder's completion marker: written last.
     if let Some(post) = post {
-        post.finish()?;
+        // On the run's pool: the baselines of the Pareto plots are evaluated in parallel.
+        pool.install(|| post.finish())?;
         manifest.status = RunStatus::Complete;
         write_manifest(&dir, &manifest)?;
     } else {

@@ -218,7 +218,7 @@ fn write_table(
     out.write("table.csv", &csv)?;
     out.write("table.md", table_md(title, label, rows, &report.notes).as_bytes())?;
     for (t, _) in &spec.trains {
-        out.write(format!("table-{}.svg", t.key), table_svg(&t.key, rows)?.as_bytes())?;
+        out.write(format!("table-{}.svg", t.key), table_svg(t, &report)?.as_bytes())?;
     }
     out.write("table.json", serde_json::to_string_pretty(&report.json)?.as_bytes())?;
     Ok((table_md(title, label, rows, &[]), rows.len()))

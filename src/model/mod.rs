@@ -11,6 +11,7 @@ pub mod elements;
 pub mod first_order;
 pub mod flex;
 pub mod modal;
+pub mod shapes;
 
 use crate::error::{require_positive, Error, Result};
 pub use elements::ElementOptions;

@@ -2,9 +2,12 @@
 
 pub mod analysis;
 pub mod check;
+pub mod contour;
+pub mod figures;
 pub mod optimize;
 pub mod reproduce;
 pub mod simulate;
 pub mod svg;
 pub mod sweep;
 pub mod table;
+pub mod ticks;

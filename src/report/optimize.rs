@@ -1,22 +1,18 @@
 //! The optimisation report (`rideopt --train T --objective O`): the summary as a JSON value (the
 //! `--json` output and `summary.json`), the terminal table, `summary.md`, the comparison table of
-//! `--train all`, `convergence.csv`, `resolved-config.toml` and the two SVG plots (weighted
-//! body-acceleration PSD of baseline and optimum; convergence of every start). Everything here
+//! `--train all`, `convergence.csv`, `resolved-config.toml` and the figures (PSDs, frequency responses, mode
+//! shapes, sensitivities, convergence; drawn by [`crate::report::figures`]). Everything here
 //! returns values or writes into any `io::Write`; nothing touches a file.
 
-use crate::comfort::acceleration_weights_squared;
-use crate::comfort::iso::Weighting;
 use crate::config::{BoundsFile, FactorsFile, Train, TrainFile, VehicleFile};
-use crate::evaluate::POINT_NAMES;
 use crate::model::modal::{modes, Modes};
 use crate::model::Suspension;
-use crate::optimize::{Objective, OptimizeOptions, OptimizeResult, Point, Problem};
+use crate::optimize::{Objective, OptimizeOptions, OptimizeResult, Problem};
 use crate::report::analysis::{
     body_flex_json, elements_json, evaluation_json, evaluation_text, modes_json, params_json, scenario_json,
     scenario_line, scenario_warnings, LIMITATIONS,
 };
-use crate::report::svg::{render, Chart};
-use crate::response::freq::{log_frequencies, track_harmonic};
+use crate::report::figures::{self as fig, Design};
 use serde_json::{json, Value};
 use std::fmt::Write as _;
 use std::io::{self, Write};
@@ -417,7 +413,7 @@ pub fn summary_md(run: &Run) -> String {
     let _ = writeln!(s, "```text\n{}```\n", summary_text(run));
     let _ = writeln!(
         s,
-        "Files: `summary.json` (everything, SI units), `convergence.csv`, `resolved-config.toml`, `psd.svg`, `convergence.svg`.\n"
+        "Files: `summary.json` (everything, SI units), `convergence.csv`, `resolved-config.toml`, `psd.svg` (body-acceleration PSDs per point), `frf.svg` (|a/z| per point), `modes.svg` (mode shapes), `sensitivity.svg` (∂ln f/∂ln x at the optimum), `convergence.svg`.\n"
     );
     let _ = writeln!(s, "{LIMITATIONS}");
     s
@@ -435,10 +431,21 @@ pub fn comparison_md(runs: &[Run]) -> String {
     s
 }
 
-/// `convergence.csv`: `start,evaluation,best_objective` for every evaluation of every start
-/// (start 0 = the baseline; evaluations counted from 1 within each start).
-pub fn write_convergence_csv(mut w: impl Write, r: &OptimizeResult) -> io::Result<()> {
-    writeln!(w, "start,evaluation,best_objective")?;
+/// The column of convergence.csv: the objective's index as cases.csv names it, `best`, the
+/// point and the unit (`wz_best_centre`, `aw_wk_best_max_m_s2`), as table.csv's
+/// `wz_optimal_centre`.
+pub fn convergence_column(p: &Problem) -> String {
+    let index = crate::sweep::Index::of_objective(p.objective);
+    let name = index.map_or_else(|| p.objective.label().replace('-', "_"), |i| i.name().to_string());
+    let unit = index.map_or(String::new(), |i| crate::sweep::layout::with_unit("", i.unit()));
+    format!("{name}_best_{}{unit}", p.point.name())
+}
+
+/// `convergence.csv`: `start,evaluation,<objective>_best_<point>[_unit]` for every evaluation
+/// of every start (start 0 = the baseline; evaluations counted from 1 within each start; the
+/// best objective so far, aggregated over the operating conditions as optimised).
+pub fn write_convergence_csv(mut w: impl Write, p: &Problem, r: &OptimizeResult) -> io::Result<()> {
+    writeln!(w, "start,evaluation,{}", convergence_column(p))?;
     for (i, s) in r.starts.iter().enumerate() {
         for (k, c) in s.history.iter().enumerate() {
             writeln!(w, "{i},{},{c:e}", k + 1)?;
@@ -447,93 +454,30 @@ pub fn write_convergence_csv(mut w: impl Write, r: &OptimizeResult) -> io::Resul
     Ok(())
 }
 
-/// The point whose PSD is plotted: the objective's point, or for `max` the point where the
-/// optimum's objective is largest on the first condition.
-fn plot_point(p: &Problem, optimum: &Suspension) -> usize {
-    match p.point {
-        Point::Centre => 0,
-        Point::Front => 1,
-        Point::Rear => 2,
-        Point::Max => {
-            let e = &p.evaluations_of(optimum)[0];
-            (0..3)
-                .max_by(|&a, &b| p.objective.value(&e.points[a]).total_cmp(&p.objective.value(&e.points[b])))
-                .unwrap_or(0)
-        }
-    }
-}
-
-/// The weighted body-acceleration PSD [(m/s²)²/Hz] of a design at `n` log-spaced frequencies of
-/// the first condition's excited band, at body point `point` (0 centre, 1 front, 2 rear), with
-/// the objective's weighting (B_v for wz; Wk or Wb for iso2631; none for wz-seed and a-rms;
-/// zero outside the weighting's band). Returns (f [Hz], G_w).
-pub fn weighted_psd(p: &Problem, design: &Suspension, point: usize, n: usize) -> (Vec<f64>, Vec<f64>) {
+/// The figures of one train's optimisation as `(file name, SVG)` pairs, on the first operating
+/// condition: `psd.svg`, `frf.svg`, `modes.svg` (the optimum's modes, the baseline's
+/// frequencies in the titles), `sensitivity.svg`, `convergence.svg` (see
+/// [`crate::report::figures`]).
+pub fn figures(run: &Run) -> crate::Result<Vec<(&'static str, String)>> {
+    let (p, r, t) = (run.problem, run.result, run.train);
     let sc = &p.scenarios[0];
-    let v = sc.vehicle.with_suspension(*design);
-    let k = match p.objective {
-        Objective::Wz => Some(1),
-        Objective::Iso2631(Weighting::Wk) => Some(2),
-        Objective::Iso2631(Weighting::Wb) => Some(3),
-        Objective::Iso2631(Weighting::Wd) => None,
-        Objective::WzSeed | Objective::ARms => Some(0),
-    };
-    let mut fs = Vec::with_capacity(n);
-    let mut gs = Vec::with_capacity(n);
-    for f in log_frequencies(sc.excited_hz.0, sc.excited_hz.1, n) {
-        let h = track_harmonic(&v, f, sc.spec.speed);
-        let g = h.accel[point].norm_sqr() * sc.spec.spectrum.temporal_psd(f, sc.spec.speed, &sc.spec.band);
-        let w = k.map_or(0.0, |k| acceleration_weights_squared(f)[k]);
-        fs.push(f);
-        gs.push(g * w);
-    }
-    (fs, gs)
-}
-
-/// `psd.svg`: the weighted body-acceleration PSD of baseline and optimum (first condition).
-pub fn psd_svg(p: &Problem, r: &OptimizeResult) -> crate::Result<String> {
-    let point = plot_point(p, &r.optimum);
-    let (f, gb) = weighted_psd(p, &r.baseline, point, 600);
-    let (_, go) = weighted_psd(p, &r.optimum, point, 600);
-    let lf: Vec<f64> = f.iter().map(|x| x.log10()).collect();
-    let weighting = match p.objective {
-        Objective::Wz => "B_v-weighted",
-        Objective::Iso2631(w) => w.name(),
-        _ => "unweighted",
-    };
-    let sc = &p.scenarios[0];
-    let chart = Chart::new(
-        format!(
-            "{} body acceleration PSD at the {}, {:.0} km/h {}",
-            weighting,
-            POINT_NAMES[point],
-            sc.spec.speed * 3.6,
-            sc.spec.spectrum.name()
+    let designs =
+        [Design { name: "baseline", suspension: r.baseline }, Design { name: "optimum", suspension: r.optimum }];
+    Ok(vec![
+        ("psd.svg", fig::psd_svg(t, sc, &p.objective, &designs)?),
+        ("frf.svg", fig::frf_svg(t, sc, &p.objective, &designs)?),
+        (
+            "modes.svg",
+            fig::modes_svg(
+                t,
+                &sc.vehicle.with_suspension(r.optimum),
+                "optimum",
+                Some(&sc.vehicle.with_suspension(r.baseline)),
+            )?,
         ),
-        "log10(f / 1 Hz)",
-        "G_w [(m/s^2)^2/Hz]",
-    )
-    .line(format!("baseline ({} = {})", p.objective.label(), fmt_obj(r.baseline_objective)), &lf, &gb)
-    .line(format!("optimum ({} = {})", p.objective.label(), fmt_obj(r.optimum_objective)), &lf, &go);
-    render(&chart)
-}
-
-/// `convergence.svg`: best objective so far against the evaluation number, every start.
-pub fn convergence_svg(p: &Problem, r: &OptimizeResult) -> crate::Result<String> {
-    let xs: Vec<Vec<f64>> = r.starts.iter().map(|s| (1..=s.history.len()).map(|k| k as f64).collect()).collect();
-    let ys: Vec<Vec<f64>> = r
-        .starts
-        .iter()
-        .map(|s| s.history.iter().map(|c| if c.is_finite() { *c } else { f64::NAN }).collect())
-        .collect();
-    let mut chart = Chart::new(
-        format!("Convergence of {} starts (best: start {})", r.starts.len(), r.best_start),
-        "evaluation",
-        format!("best {} so far", p.objective.label()),
-    );
-    for (i, (x, y)) in xs.iter().zip(&ys).enumerate() {
-        chart = chart.line(if i == 0 { "start 0 (baseline)".to_string() } else { format!("start {i}") }, x, y);
-    }
-    render(&chart)
+        ("sensitivity.svg", fig::sensitivity_svg(t, sc, &p.objective, r)?),
+        ("convergence.svg", fig::convergence_svg(t, sc, &p.objective, r)?),
+    ])
 }
 
 /// Removes null members (absent optional keys, which TOML cannot write) from every object.

@@ -8,7 +8,7 @@ use crate::config::Train;
 use crate::error::Result;
 use crate::excitation::inputs::{SeedSignal, SEED_AMPLITUDE_M};
 use crate::excitation::spectrum::WavelengthBand;
-use crate::report::svg::{render, Chart};
+use crate::report::svg::{render, render_figure, Chart, Figure, Panel, Style};
 use crate::response::history::History;
 use serde_json::{json, Value};
 use std::fmt::Write as _;
@@ -204,45 +204,99 @@ pub fn summary(train: &Train, info: &RunInfo, ix: &TimeIndices, step: Option<&St
     s
 }
 
+/// "Thalys (PBKA) [thalys], 300 km/h, track german-low (λ 1–150 m), <input>": what every
+/// time-history title names.
+pub fn run_title(train: &Train, info: &RunInfo) -> String {
+    let mut s = format!("{} [{}]", train.name, train.key);
+    if let Some(v) = info.speed {
+        s += &format!(", {} km/h", crate::util::round_sig(v * 3.6, 4));
+    }
+    if let Some(t) = &info.track {
+        s += &format!(", track {t}");
+        if let Some(b) = &info.band {
+            s += &format!(" (λ {}–{} m)", b.min_m, b.max_m);
+        }
+    }
+    s + &format!(", input: {}", info.input)
+}
+
 /// The plots of a run (evaluation window only) as `(file name, SVG)` pairs: displacement,
-/// pitch, acceleration, strokes, wheel loads.
-pub fn plots(h: &History) -> Result<Vec<(&'static str, String)>> {
+/// pitch, acceleration (one panel per body point), strokes (one panel per element),
+/// wheel loads (one panel per wheelset, so traces that coincide — wheelsets 1 and 2 of the
+/// seed inputs — stay visible). Long histories are drawn as min/max envelopes
+/// ([`crate::report::svg`]); every title names the train, speed, track and input.
+pub fn plots(train: &Train, info: &RunInfo, h: &History) -> Result<Vec<(&'static str, String)>> {
     let s = h.eval_start;
     let t: Vec<f64> = (s..h.len()).map(|k| (k - s) as f64 * h.dt).collect();
     let mm = |c: &[f64]| c[s..].iter().map(|x| x * 1e3).collect::<Vec<f64>>();
-    let zc = mm(&h.zc);
-    let th = mm(&h.thc);
-    let plots = [
-        ("displacement.svg", render(&Chart::new("Body bounce", "t [s]", "z_c [mm]").line("z_c", &t, &zc))?),
-        ("pitch.svg", render(&Chart::new("Body pitch", "t [s]", "θ_c [mrad]").line("θ_c", &t, &th))?),
-        (
-            "acceleration.svg",
-            render(
-                &Chart::new("Body vertical acceleration", "t [s]", "a [m/s²]")
-                    .line("centre", &t, &h.acc[0][s..])
-                    .line("front", &t, &h.acc[1][s..])
-                    .line("rear", &t, &h.acc[2][s..]),
-            )?,
-        ),
+    let what = run_title(train, info);
+    let tl = "t [s] (evaluation window)";
+    let one = |title: &str, y: &str, label: &str, data: Vec<f64>| {
+        render(&Chart::new(format!("{title}: {what}"), tl, y).add(label, t.clone(), data, Style::Line, 0))
+    };
+    let mut files = vec![
+        ("displacement.svg", one("Body bounce", "z_c [mm]", "z_c", mm(&h.zc))?),
+        ("pitch.svg", one("Body pitch", "θ_c [mrad]", "θ_c", mm(&h.thc))?),
     ];
+    let mut acc: Vec<(String, &[f64])> = vec![
+        ("centre (x = 0)".into(), &h.acc[0][s..]),
+        ("front (x = +l_c)".into(), &h.acc[1][s..]),
+        ("rear (x = −l_c)".into(), &h.acc[2][s..]),
+    ];
+    if h.body_length_m.is_some() && h.acc_ends[0].len() == h.len() {
+        acc.push(("front end (x = +L/2)".into(), &h.acc_ends[0][s..]));
+        acc.push(("rear end (x = −L/2)".into(), &h.acc_ends[1][s..]));
+    }
+    let panels: Vec<Panel> = acc
+        .iter()
+        .enumerate()
+        .map(|(k, (name, y))| Panel::new(name.clone(), tl, "a [m/s²]").add(name.clone(), t.clone(), *y, Style::Line, k))
+        .collect();
+    let n = panels.len();
+    files.push((
+        "acceleration.svg",
+        render_figure(&Figure::grid(format!("Body vertical acceleration: {what}"), panels, if n > 3 { 2 } else { 1 }))?,
+    ));
     let sec: Vec<Vec<f64>> = h.secondary_stroke.iter().map(|c| mm(c)).collect();
     let pri: Vec<Vec<f64>> = h.primary_stroke.iter().map(|c| mm(c)).collect();
+    let mut panels = Vec::new();
+    for (i, (name, y)) in
+        ["secondary front (body to front bogie)", "secondary rear (body to rear bogie)"].iter().zip(&sec).enumerate()
+    {
+        panels.push(Panel::new(*name, tl, "stroke [mm]").add(*name, t.clone(), y.clone(), Style::Line, i));
+    }
+    for (j, y) in pri.iter().enumerate() {
+        let name = format!("primary {} (bogie to wheelset {})", j + 1, j + 1);
+        panels.push(Panel::new(name.clone(), tl, "stroke [mm]").add(name, t.clone(), y.clone(), Style::Line, 2 + j));
+    }
+    files.push((
+        "strokes.svg",
+        render_figure(&Figure::grid(format!("Suspension strokes (positive in compression): {what}"), panels, 2))?,
+    ));
     let kn: Vec<Vec<f64>> = h.primary_force.iter().map(|c| c[s..].iter().map(|x| x * 1e-3).collect()).collect();
-    let strokes = render(
-        &Chart::new("Suspension strokes (positive in compression)", "t [s]", "stroke [mm]")
-            .line("secondary front", &t, &sec[0])
-            .line("secondary rear", &t, &sec[1])
-            .line("primary 1", &t, &pri[0])
-            .line("primary 4", &t, &pri[3]),
-    )?;
-    let loads = render(
-        &Chart::new("Dynamic wheel load (primary force)", "t [s]", "force [kN]")
-            .line("wheelset 1", &t, &kn[0])
-            .line("wheelset 2", &t, &kn[1])
-            .line("wheelset 3", &t, &kn[2])
-            .line("wheelset 4", &t, &kn[3]),
-    )?;
-    let mut files = Vec::from(plots);
-    files.extend([("strokes.svg", strokes), ("wheel_loads.svg", loads)]);
+    let panels: Vec<Panel> = kn
+        .iter()
+        .enumerate()
+        .map(|(j, y)| {
+            Panel::new(format!("wheelset {}", j + 1), tl, "force [kN]").add(
+                format!("wheelset {}", j + 1),
+                t.clone(),
+                y.clone(),
+                Style::Line,
+                j,
+            )
+        })
+        .collect();
+    files.push((
+        "wheel_loads.svg",
+        render_figure(&Figure::grid(
+            format!(
+                "Dynamic wheel load (primary force, static load {:.1} kN not included): {what}",
+                h.static_wheel_load * 1e-3
+            ),
+            panels,
+            2,
+        ))?,
+    ));
     Ok(files)
 }

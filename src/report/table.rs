@@ -5,7 +5,7 @@
 
 use crate::error::{Error, Result};
 use crate::optimize::{TableResult, TableSpec, Var};
-use crate::report::svg::{render, Chart};
+use crate::report::svg::{render_figure, Figure, Marker, Panel, Style};
 use crate::sweep::layout::with_unit;
 use crate::util::tool_version;
 use std::io::{self, Write};
@@ -21,6 +21,8 @@ pub struct TableReport {
     pub csv_objective: (String, String, String),
     /// The table's title.
     pub title: String,
+    /// What the figures' titles add: objective, point and wavelength band.
+    pub subtitle: String,
     /// One row per case, in the table's case order.
     pub rows: Vec<TableRow>,
     /// How the table was made (printed under it in table.md).
@@ -40,7 +42,15 @@ impl TableReport {
         for entry in &table.entries {
             let (c, r) = (&entry.case, &entry.result);
             let t = &trains[c.train].0;
-            rows.push(TableRow::new(&t.key, c.speed_kmh, &tracks[c.track].0, r, vars));
+            let mut row = TableRow::new(&t.key, c.speed_kmh, &tracks[c.track].0, r, vars);
+            let space = &trains[c.train].1;
+            row.bounds = vars
+                .iter()
+                .map(|v| {
+                    space.vars.iter().position(|w| w == v).map_or((f64::NAN, f64::NAN), |i| (space.lo[i], space.hi[i]))
+                })
+                .collect();
+            rows.push(row);
             details.push(serde_json::json!({
                 "train": t.key, "speed_kmh": c.speed_kmh, "track": tracks[c.track].0, "result": r,
             }));
@@ -84,7 +94,8 @@ impl TableReport {
             point.name().to_string(),
             index.map_or(String::new(), |i| with_unit("", i.unit())),
         );
-        TableReport { label, csv_objective, title, rows, notes, json }
+        let subtitle = format!("{label} at {}, λ {}–{} m", point.name(), band.min_m, band.max_m);
+        TableReport { label, csv_objective, title, subtitle, rows, notes, json }
     }
 }
 
@@ -144,6 +155,9 @@ pub struct TableRow {
     pub active_constraints: Vec<String>,
     /// False when no design met every constraint (constrained tables; true otherwise).
     pub feasible: bool,
+    /// The box of each variable [SI] (for the figures; empty when not known).
+    #[serde(skip)]
+    pub bounds: Vec<(f64, f64)>,
 }
 
 impl TableRow {
@@ -172,6 +186,7 @@ impl TableRow {
             active_bounds: r.active_bounds.clone(),
             active_constraints,
             feasible,
+            bounds: Vec::new(),
         }
     }
 
@@ -285,12 +300,13 @@ pub fn table_md(title: &str, objective: &str, rows: &[TableRow], notes: &[String
     s
 }
 
-/// The optimal values against speed for one train: one line per variable and track [kN s/m or
-/// kN/m].
-pub fn table_svg(train: &str, rows: &[TableRow]) -> Result<String> {
-    let rs: Vec<&TableRow> = rows.iter().filter(|r| r.train == train).collect();
+/// `table-<train>.svg`: the optimal value of each variable against speed, one panel per
+/// variable [kN s/m or kN/m]: one line with markers per track (shapes and sizes differ, so
+/// identical optima stay visible), the baseline dotted and the box's bounds dashed.
+pub fn table_svg(train: &crate::config::Train, report: &TableReport) -> Result<String> {
+    let rs: Vec<&TableRow> = report.rows.iter().filter(|r| r.train == train.key).collect();
     let Some(first) = rs.first() else {
-        return Err(Error::invalid("train", train, "a train of the table"));
+        return Err(Error::invalid("train", &train.key, "a train of the table"));
     };
     let mut tracks: Vec<&str> = Vec::new();
     for r in &rs {
@@ -298,26 +314,45 @@ pub fn table_svg(train: &str, rows: &[TableRow]) -> Result<String> {
             tracks.push(&r.track);
         }
     }
-    let mut series: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
+    const MARKERS: [Marker; 4] = [Marker::Circle, Marker::Triangle, Marker::Square, Marker::Cross];
+    let mut speeds: Vec<f64> = rs.iter().map(|r| r.speed_kmh).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    let mut panels = Vec::new();
     for (k, v) in first.vars.iter().enumerate() {
-        for t in &tracks {
+        let unit = if v.starts_with('c') { "kN s/m" } else { "kN/m" };
+        let mut p = Panel::new(v.to_string(), "speed [km/h]", format!("{v} [{unit}]"));
+        for (n, t) in tracks.iter().enumerate() {
             let mut pts: Vec<(f64, f64)> =
                 rs.iter().filter(|r| r.track == *t).map(|r| (r.speed_kmh, r.optimal_values[k] / 1e3)).collect();
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            series.push((
-                format!("{v} optimal, {t}"),
-                pts.iter().map(|p| p.0).collect(),
-                pts.iter().map(|p| p.1).collect(),
-            ));
+            let (x, y): (Vec<f64>, Vec<f64>) = pts.into_iter().unzip();
+            p = p.add(format!("optimal, {t}"), x, y, Style::LineMarkers(MARKERS[n % MARKERS.len()]), n);
+            if let Some(s) = p.series.last_mut() {
+                s.marker_size = 7u32.saturating_sub(2 * n as u32).max(3);
+            }
         }
+        // The baseline and the box at each speed (rows of one speed share them).
+        let at_speed = |f: &dyn Fn(&TableRow) -> f64| -> Vec<f64> {
+            speeds
+                .iter()
+                .map(|s| rs.iter().find(|r| r.speed_kmh.to_bits() == s.to_bits()).map_or(f64::NAN, |r| f(r) / 1e3))
+                .collect()
+        };
+        let baseline = at_speed(&|r: &TableRow| r.baseline_values[k]);
+        let lo = at_speed(&|r: &TableRow| r.bounds.get(k).map_or(f64::NAN, |b| b.0));
+        let hi = at_speed(&|r: &TableRow| r.bounds.get(k).map_or(f64::NAN, |b| b.1));
+        p = p.add("baseline", speeds.clone(), baseline, Style::Dotted, 7);
+        p = p.add("bounds of the box", speeds.clone(), lo, Style::Dashed, 7);
+        p = p.add("bounds of the box", speeds.clone(), hi, Style::Dashed, 7);
+        panels.push(p);
     }
-    let mut chart = Chart::new(
-        format!("{train}: optimal suspension values against speed"),
-        "speed [km/h]",
-        "optimal value [kN s/m (c), kN/m (k)]",
+    let title = format!(
+        "{} [{}]: optimal values against speed ({}; tracks {})",
+        train.name,
+        train.key,
+        report.subtitle,
+        tracks.join(", ")
     );
-    for (label, x, y) in &series {
-        chart = chart.line(label.clone(), x, y);
-    }
-    render(&chart)
+    render_figure(&Figure::grid(title, panels, 2))
 }

@@ -5,6 +5,7 @@
 //! values, strings and iterators; the command line (`src/cli/sweep.rs`) owns the files, the
 //! writer thread, Ctrl-C and the progress bar.
 
+pub mod baseline;
 pub mod layout;
 pub mod lhs;
 pub mod merge;

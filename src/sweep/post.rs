@@ -2,8 +2,8 @@
 //! scenario, not per case): per scenario and ranking point the best designs by the plan's
 //! objective, the Pareto front of the objective against the largest rms secondary stroke
 //! (both minimised), a thinned sample of all designs for the scatter plot, and for
-//! two-variable grids the objective on the grid (thinned to at most [`HEAT_MAX`] points per
-//! axis) for the heat map; for a one-variable grid over several speeds (one train, one track)
+//! two-variable grids the objective on the grid (above [`HEAT_MAX`] points per axis aggregated:
+//! each cell the lowest value of its block of grid points) for the heat map; for a one-variable grid over several speeds (one train, one track)
 //! the objective over (variable × speed) for the speed heat map. Failed cases are counted and
 //! left out.
 
@@ -30,15 +30,39 @@ pub struct Candidate {
     pub stroke: f64,
 }
 
-/// The heat-map data of one scenario: objective at thinned grid points.
+/// The heat-map data of one scenario: the objective per cell, a cell being one grid point or,
+/// on a grid of more than [`HEAT_MAX`] points per axis, the lowest value of a block of them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Heat {
     /// Values of the first variable along the rows.
     pub x: Vec<f64>,
     /// Values of the second variable along the columns.
     pub y: Vec<f64>,
-    /// Objective at (x[i], y[j]) as `z[i * y.len() + j]` (NaN for a failed case).
+    /// Objective at (x[i], y[j]) as `z[i * y.len() + j]` (NaN where every case failed).
     pub z: Vec<f64>,
+    /// Grid points per cell along x and y (1, 1 without aggregation).
+    pub per_cell: [u64; 2],
+}
+
+/// The cell coordinates of a grid axis of `v` in blocks of `stride` points: the value at the
+/// middle of each block (in the variable's own scale).
+fn cell_axis(v: &super::plan::DesignVar, stride: u64) -> Vec<f64> {
+    if stride <= 1 || v.points < 2 {
+        return (0..v.points).map(|i| v.grid_value(i)).collect();
+    }
+    (0..v.points.div_ceil(stride))
+        .map(|b| {
+            let (first, last) = (b * stride, ((b + 1) * stride).min(v.points) - 1);
+            v.at((first + last) as f64 / 2.0 / (v.points - 1) as f64)
+        })
+        .collect()
+}
+
+/// Keeps the lower of a cell's value and `obj` (NaN until a case is seen).
+fn lower(z: &mut f64, obj: f64) {
+    if z.is_nan() || obj < *z {
+        *z = obj;
+    }
 }
 
 /// What one scenario's rows give.
@@ -123,10 +147,10 @@ impl<'a> PostProcessor<'a> {
         let speed_stride = stride(plan.vars[0].points);
         let speed_heat = plan.is_var_speed_grid().then(|| {
             let v = &plan.vars[0];
-            let x: Vec<f64> = (0..v.points).step_by(speed_stride as usize).map(|i| v.grid_value(i)).collect();
+            let x = cell_axis(v, speed_stride);
             let y: Vec<f64> = plan.scenarios.iter().map(|s| s.speed_kmh).collect();
             let z = vec![f64::NAN; x.len() * y.len()];
-            Heat { x, y, z }
+            Heat { x, y, z, per_cell: [speed_stride, 1] }
         });
         PostProcessor {
             plan,
@@ -143,13 +167,10 @@ impl<'a> PostProcessor<'a> {
     fn start(&self, s: usize) -> ScenarioSummary {
         let n = self.plan.rank_points.len();
         let heat = (self.plan.is_two_variable_grid() && self.plan.file.method == Method::Grid).then(|| {
-            let axis = |k: usize| {
-                let v = &self.plan.vars[k];
-                (0..v.points).step_by(self.heat_stride[k] as usize).map(|i| v.grid_value(i)).collect::<Vec<f64>>()
-            };
+            let axis = |k: usize| cell_axis(&self.plan.vars[k], self.heat_stride[k]);
             let (x, y) = (axis(0), axis(1));
             let z = vec![f64::NAN; x.len() * y.len()];
-            Heat { x, y, z }
+            Heat { x, y, z, per_cell: self.heat_stride }
         });
         ScenarioSummary {
             scenario: s,
@@ -210,9 +231,8 @@ impl<'a> PostProcessor<'a> {
             }
             if r == 0 {
                 if let Some(h) = &mut self.speed_heat {
-                    if d % self.speed_stride == 0 {
-                        h.z[(d / self.speed_stride) as usize * h.y.len() + s] = obj;
-                    }
+                    let ny = h.y.len();
+                    lower(&mut h.z[(d / self.speed_stride) as usize * ny + s], obj);
                 }
                 if d % self.sample_stride == 0 {
                     cur.sample.push((obj, o.stroke));
@@ -220,9 +240,8 @@ impl<'a> PostProcessor<'a> {
                 if let Some(h) = &mut cur.heat {
                     let (n1, st) = (plan.vars[1].points, self.heat_stride);
                     let (i, j) = (d / n1, d % n1);
-                    if i % st[0] == 0 && j % st[1] == 0 {
-                        h.z[(i / st[0]) as usize * h.y.len() + (j / st[1]) as usize] = obj;
-                    }
+                    let ny = h.y.len();
+                    lower(&mut h.z[(i / st[0]) as usize * ny + (j / st[1]) as usize], obj);
                 }
             }
             if best_rejects(&cur.best[r], obj, plan.best) && pareto_rejects(&cur.front[r], obj, o.stroke) {

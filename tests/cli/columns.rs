@@ -1,5 +1,5 @@
 //! Issue 12's naming scheme of the output columns, through the binary: every CSV the commands
-//! write (cases.csv, best.csv, pareto.csv, history.csv, psd.csv, table.csv) has one header line
+//! write (cases.csv, best.csv, pareto.csv, history.csv, psd.csv, table.csv, convergence.csv) has one header line
 //! and no comment lines (so `pd.read_csv` needs no options), every name is built as
 //! `QUANTITY[_WEIGHTING][_STATISTIC][_LOCATION][_UNIT]` with the unit in the name of every
 //! dimensioned column, and a quantity has one name in every file and in the constraints.
@@ -79,7 +79,19 @@ fn every_csv_follows_the_one_naming_scheme() {
     ok(&run(&["sweep", "plan.toml", "--out", "sw", "--quiet"], dir));
     let table = ["table", "--trains", "thalys", "--speeds-kmh", "300", "--tracks", "german-low", "--starts", "1"];
     ok(&run(&[&table[..], &["--constrained", "--quiet", "--out", "tab"]].concat(), dir));
-    let files = ["psd.csv", "sim/history.csv", "sw/cases.csv", "sw/best.csv", "sw/pareto.csv", "tab/table.csv"];
+    ok(&run(&["--train", "thalys", "--vars", "c2z", "--starts", "1", "--quiet", "--out", "opt"], dir));
+    let iso = ["--train", "thalys", "--vars", "c2z", "--starts", "1", "--objective", "iso2631", "--point", "max"];
+    ok(&run(&[&iso[..], &["--quiet", "--out", "iso"]].concat(), dir));
+    let files = [
+        "psd.csv",
+        "sim/history.csv",
+        "sw/cases.csv",
+        "sw/best.csv",
+        "sw/pareto.csv",
+        "tab/table.csv",
+        "opt/convergence.csv",
+        "iso/convergence.csv",
+    ];
     let heads: Vec<Vec<String>> = files.iter().map(|f| header(&dir.join(f))).collect();
     for (f, h) in files.iter().zip(&heads) {
         check_scheme(f, h);
@@ -108,6 +120,9 @@ fn every_csv_follows_the_one_naming_scheme() {
     has(3, "secondary_stroke_rms_max_m");
     has(5, "c1z_optimal_n_s_per_m");
     has(5, "wz_optimal_centre");
+    // convergence.csv: the objective named as table.csv names it, with its unit.
+    has(6, "wz_best_centre");
+    has(7, "aw_wk_best_max_m_s2");
     // The constraints are the same quantities, named as the columns without location and unit.
     let t = read_json(&dir.join("tab/table.json"));
     let names: Vec<&str> =

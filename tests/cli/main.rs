@@ -9,6 +9,7 @@ mod columns;
 mod constrained;
 mod elements_input;
 mod elements_time;
+mod figures;
 mod flex_freq;
 mod flex_input;
 mod flex_reports;
