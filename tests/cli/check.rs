@@ -62,20 +62,20 @@ fn a_mass_in_tonnes_and_a_damping_in_kn_are_warned() {
     let bounce: f64 = out.split("body bounce ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
     assert!(bounce > 20.7, "{out}");
     assert!(out.contains(&format!("warning: body bounce {bounce:.2} Hz is outside the typical 0.4-2.5 Hz")), "{out}");
-    let plan = "name = \"kn\"\ntrains = [\"ice3\"]\nmethod = \"grid\"\npoints = 3\n[vars.c1z]\nmin = 10\nmax = 100\n";
+    let plan = "name = \"kn\"\ntrains = [\"ice3\"]\nmethod = \"grid\"\npoints = 3\n[vars.c1z]\nmin = 60\nmax = 100\n";
     let p = write_file(d.path(), "kn.toml", plan);
     let o = run(&["check", p.to_str().unwrap()], d.path());
     let out = stdout(&o);
     assert!(o.status.success());
     assert!(out.contains("kn.toml: sweep plan, 1 warning"), "{out}");
-    assert!(out.contains("warning: vars.c1z = 10-100 N s/m looks like kN s/m typed for N s/m"), "{out}");
+    assert!(out.contains("warning: vars.c1z = 60-100 N s/m looks like kN s/m typed for N s/m"), "{out}");
     assert!(out.contains("1 train x 1 speed x 1 track = 1 scenario x 3 designs = 3 cases"), "{out}");
 }
 
 #[test]
 fn dry_run_prints_the_check_and_writes_nothing() {
     let d = tempdir();
-    let plan = "name = \"kn\"\ntrains = [\"ice3\"]\nmethod = \"grid\"\npoints = 3\n[vars.c1z]\nmin = 10\nmax = 100\n";
+    let plan = "name = \"kn\"\ntrains = [\"ice3\"]\nmethod = \"grid\"\npoints = 3\n[vars.c1z]\nmin = 60\nmax = 100\n";
     let p = write_file(d.path(), "kn.toml", plan);
     let check = stdout(&run(&["check", "kn.toml"], d.path()));
     let o = run(&["sweep", "kn.toml", "--dry-run", "--shard", "2/3"], d.path());

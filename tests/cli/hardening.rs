@@ -51,7 +51,7 @@ fn psd_csv_to_stdout_a_link_a_fifo_and_a_full_device() {
     let o = run(&["analyze", "--train", "thalys", "--psd-csv", "/dev/stdout"], t.path());
     ok(&o);
     let text = String::from_utf8(o.stdout).unwrap();
-    assert!(text.starts_with("# rideopt") && text.contains("rideopt analyze:"), "{}", &text[..200]);
+    assert!(text.starts_with("f_hz,") && text.contains("rideopt analyze:"), "{}", &text[..200]);
     assert_eq!(text.lines().filter(|l| l.starts_with(|c: char| c.is_ascii_digit())).count(), 400);
     // A symbolic link (dangling at first): its target is written, the link stays a link.
     std::os::unix::fs::symlink("target.csv", t.path().join("link.csv")).unwrap();
@@ -60,7 +60,7 @@ fn psd_csv_to_stdout_a_link_a_fifo_and_a_full_device() {
         let link = std::fs::symlink_metadata(t.path().join("link.csv")).unwrap();
         assert!(link.file_type().is_symlink(), "the link was replaced");
         let target = String::from_utf8(read(&t.path().join("target.csv"))).unwrap();
-        assert!(target.starts_with("# rideopt") && target.lines().count() > 400);
+        assert!(target.starts_with("f_hz,") && target.lines().count() > 400);
     }
     // A FIFO: written into (a reader gets the table), still a FIFO afterwards.
     let fifo = t.path().join("fifo");
@@ -71,7 +71,7 @@ fn psd_csv_to_stdout_a_link_a_fifo_and_a_full_device() {
     };
     ok(&run(&["analyze", "--train", "thalys", "--psd-csv", fifo.to_str().unwrap()], t.path()));
     let got = reader.join().unwrap();
-    assert!(got.starts_with(b"# rideopt") && got.len() > 100_000, "{} bytes", got.len());
+    assert!(got.starts_with(b"f_hz,") && got.len() > 100_000, "{} bytes", got.len());
     assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo(), "the FIFO was replaced");
     // A full device: an error naming it, exit 2, no panic.
     let o = run(&["analyze", "--train", "thalys", "--psd-csv", "/dev/full"], t.path());
@@ -215,7 +215,7 @@ fn six_concurrent_default_folder_runs_get_six_complete_folders() {
         let s: serde_json::Value = serde_json::from_slice(&read(&d.join("summary.json"))).unwrap();
         assert_eq!(s["train"], "thalys", "{}", d.display());
         assert!(read(&d.join("summary.md")).starts_with(b"# "), "{}", d.display());
-        assert!(read(&d.join("convergence.csv")).starts_with(b"start,evaluation,best_objective\n"));
+        assert!(read(&d.join("convergence.csv")).starts_with(b"start,evaluation,wz_best_centre\n"));
         assert!(String::from_utf8(read(&d.join("convergence.svg"))).unwrap().contains("<svg"));
     }
     // The same rule for every command: concurrent tables and simulations in default folders.
