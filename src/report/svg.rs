@@ -989,6 +989,11 @@ pub fn render_figure(fig: &Figure) -> Result<String> {
         }
         root.present().map_err(fail)?;
     }
+    if fig.panels.iter().any(|p| p.heat.is_some()) {
+        // Abutting cells drawn with anti-aliased edges show hairline seams in most renderers
+        // (they read as cell outlines): rectangles are drawn with crisp edges instead.
+        out = out.replace("<rect ", "<rect shape-rendering=\"crispEdges\" ");
+    }
     Ok(out)
 }
 

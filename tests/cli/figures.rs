@@ -267,6 +267,8 @@ fn a_fine_grid_gives_an_aggregated_heat_map_with_contours_ticks_baseline_and_bes
     let rects = svg.matches("<rect").count();
     assert!(rects < 105 * 105 + 200, "{rects} rectangles");
     assert!(svg.split("<rect").skip(1).all(|r| r.contains("stroke=\"none\"")), "a cell outline");
+    // Abutting cells with anti-aliased edges show hairline seams: every cell has crisp edges.
+    assert!(svg.split("<rect").skip(1).all(|r| r.contains("shape-rendering=\"crispEdges\"")), "a seam-prone cell");
     assert!(svg.matches("<polyline").count() > 5, "no contour lines");
     assert_has(
         &t,
