@@ -152,6 +152,9 @@ pub fn sweep(plan: &crate::sweep::Plan, cases: u64, batch_rows: u64) -> Estimate
     let row = plan.layout().len() as f64 * CSV_NUMBER;
     let perms = match plan.file.method {
         crate::sweep::Method::Lhs => plan.designs as f64 * plan.vars.len() as f64 * 4.0,
+        // One scenario's five sensitivity outputs per design, kept until its last case, and the
+        // centred copy the estimate makes.
+        crate::sweep::Method::Saltelli => plan.designs as f64 * 5.0 * 8.0 * 2.0,
         _ => 0.0,
     };
     let batches = 3.0 * (batch_rows.min(cases.max(1)) as f64) * row;

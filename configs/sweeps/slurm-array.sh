@@ -13,6 +13,7 @@
 # the logs go to results/ (part of every clone). merge checks that every case is present
 # exactly once (same plan hash in every folder) and writes one cases.csv plus best.csv,
 # pareto.csv and the plots. tests/slurm/one-task.sh runs one task as Slurm would.
+# FORMAT=parquet writes Parquet datasets (cases/ folders) instead of cases.csv.
 #SBATCH --job-name=rideopt-sweep
 #SBATCH --array=1-16
 #SBATCH --cpus-per-task=8
@@ -33,4 +34,4 @@ PLAN=${PLAN:-configs/sweeps/all-trains-sobol.toml}
 N=${SLURM_ARRAY_TASK_COUNT:?run as a job array: sbatch --array=1-N}
 I=$((SLURM_ARRAY_TASK_ID - ${SLURM_ARRAY_TASK_MIN:-1} + 1))
 
-exec "$RIDEOPT" sweep "$PLAN" --shard "$I/$N" --jobs "${SLURM_CPUS_PER_TASK:-1}" --quiet
+exec "$RIDEOPT" sweep "$PLAN" --shard "$I/$N" --jobs "${SLURM_CPUS_PER_TASK:-1}" --format "${FORMAT:-csv}" --quiet

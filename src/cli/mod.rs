@@ -12,6 +12,7 @@ pub mod optimize;
 pub mod output;
 pub mod simulate;
 pub mod sweep;
+mod sweep_parquet;
 pub mod table;
 
 use output::errln;

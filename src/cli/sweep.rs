@@ -3,27 +3,32 @@
 //! `rideopt::sweep`, and so does the pipeline ([`rideopt::sweep::run`]: batches on a rayon pool
 //! of `--jobs` threads while a writer thread hands the previous batch to a sink); this file
 //! opens, locks and repairs the results folder, is the sink (append to cases.csv, flush and
-//! `sync_data` per batch, so at most three batches are in memory), handles Ctrl-C (the
+//! `sync_data` per batch, so at most three batches are in memory; or one Parquet part per batch,
+//! `sweep_parquet.rs`), handles Ctrl-C (the
 //! in-flight batch is finished and written, then the command says how to resume and returns
 //! [`SweepOutcome::Interrupted`]), shows the progress bar and writes the post-processing files.
 //! `--dry-run` (and `rideopt check PLAN`) time a few cases for the estimate ([`sample`]).
 
 use super::budget::BudgetArgs;
 use super::output::{self, errln, out, outln, write_file};
+use super::sweep_parquet::{self, PartsDir};
 use super::{progress_bar, read_file};
 use anyhow::{bail, Context};
-use clap::Args;
+use clap::{Args, ValueEnum};
 use rideopt::check::{self, FileKind, Sample};
 use rideopt::config::Train;
 use rideopt::excitation::spectrum::TrackSpectrum;
 use rideopt::report::analysis::scenario_warnings;
 use rideopt::report::check::{file_line, plan_text, plan_warning_count};
+use rideopt::report::sensitivity::{sensitivity_svg, write_sensitivity_csv};
 use rideopt::report::sweep::{
     heatmap_name, heatmap_svg, pareto_svg, speed_heatmap_name, speed_heatmap_svg, write_best_csv, write_pareto_csv,
 };
+use rideopt::sweep::dataset::PartEncoder;
 use rideopt::sweep::post::{Outcome, PostProcessor, ScenarioSummary};
-use rideopt::sweep::rows::{BatchPart, Manifest, PreparedScenario, RowScan, RunStatus};
-use rideopt::sweep::{Plan, Resolver, Shard};
+use rideopt::sweep::rows::{CasesFormat, Manifest, PreparedScenario, RowScan, RunStatus};
+use rideopt::sweep::run::{Batch, Output};
+use rideopt::sweep::{Layout, Method, Plan, Resolver, Shard};
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -47,9 +52,21 @@ pub struct SweepArgs {
     /// Slurm array task each; join the folders with `rideopt merge`).
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
-    /// Rows per batch; each batch is written, flushed and synced as a unit.
+    /// Rows per batch; each batch is written, flushed and synced as a unit (one part file of
+    /// the Parquet dataset).
     #[arg(long, value_name = "N", default_value_t = 10_000, allow_negative_numbers = true)]
     pub batch_rows: u64,
+    /// How the cases are stored: csv (one cases.csv) or parquet (a dataset folder cases/ of
+    /// part files, one per batch, typed columns; read with pandas, polars or DuckDB).
+    #[arg(long, value_enum, default_value_t = FormatArg::Csv)]
+    pub format: FormatArg,
+    /// Keep only these output columns (comma separated, names as in cases.csv, e.g.
+    /// wz,wz_front,aw_wk_centre). The id, scenario, variable and status columns are always
+    /// kept, and so are the outputs best.csv, pareto.csv and the sensitivity indices read back
+    /// on resume and merge (the objective, the secondary strokes; for saltelli also wz_front,
+    /// wz_rear and the wheel loads).
+    #[arg(long, value_name = "A,B,...", value_delimiter = ',')]
+    pub columns: Option<Vec<String>>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -59,6 +76,15 @@ pub struct SweepArgs {
     /// estimates from a few cases, plausibility warnings) without writing anything.
     #[arg(long)]
     pub dry_run: bool,
+}
+
+/// `--format`: how the cases are stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    /// One cases.csv.
+    Csv,
+    /// A Parquet dataset folder cases/.
+    Parquet,
 }
 
 /// Arguments of `rideopt merge`.
@@ -95,7 +121,8 @@ pub fn sample(plan: &Plan) -> anyhow::Result<Sample> {
     let n = TIMED_CASES.min(plan.total()).max(1);
     let clock = Clock(std::sync::Mutex::new(None));
     let t0 = Instant::now();
-    let run = match rideopt::sweep::run(plan, 0..n, n, &pool, Vec::new(), &clock, &stop) {
+    let csv = Output::Csv(plan.layout().clone());
+    let run = match rideopt::sweep::run(plan, &csv, 0..n, n, &pool, Vec::new(), &clock, &stop) {
         Ok(r) => r,
         Err(never) => match never {},
     };
@@ -209,14 +236,15 @@ fn scan_file(
 /// outcomes from the workers); each scenario's heat map is written when its last case is seen.
 struct Post<'a> {
     plan: &'a Plan,
+    layout: &'a Layout,
     dir: PathBuf,
     pp: PostProcessor<'a>,
     summaries: Vec<ScenarioSummary>,
 }
 
 impl<'a> Post<'a> {
-    fn new(plan: &'a Plan, dir: &Path) -> Self {
-        Post { plan, dir: dir.to_path_buf(), pp: PostProcessor::new(plan), summaries: Vec::new() }
+    fn new(plan: &'a Plan, layout: &'a Layout, dir: &Path) -> Self {
+        Post { plan, layout, dir: dir.to_path_buf(), pp: PostProcessor::new(plan, layout), summaries: Vec::new() }
     }
 
     fn keep(&mut self, done: Option<ScenarioSummary>) -> anyhow::Result<()> {
@@ -240,10 +268,11 @@ impl<'a> Post<'a> {
         self.keep(done)
     }
 
-    /// Writes best.csv, pareto.csv and pareto.svg.
+    /// Writes best.csv, pareto.csv, pareto.svg and, for a Saltelli plan, sensitivity.csv and
+    /// sensitivity.svg.
     fn finish(mut self) -> anyhow::Result<()> {
         let speed_heat = self.pp.take_speed_heat();
-        let last = std::mem::replace(&mut self.pp, PostProcessor::new(self.plan)).finish();
+        let last = std::mem::replace(&mut self.pp, PostProcessor::new(self.plan, self.layout)).finish();
         self.keep(last)?;
         let (plan, dir, summaries) = (self.plan, &self.dir, &self.summaries);
         if let Some(h) = &speed_heat {
@@ -257,12 +286,20 @@ impl<'a> Post<'a> {
         write_file(&dir.join("pareto.csv"), &buf)?;
         let baselines = rideopt::sweep::baseline::baselines(plan);
         write_file(&dir.join("pareto.svg"), pareto_svg(plan, summaries, &baselines)?.as_bytes())?;
+        let saltelli = plan.file.method == Method::Saltelli;
+        if saltelli {
+            buf.clear();
+            write_sensitivity_csv(&mut buf, plan, summaries)?;
+            write_file(&dir.join("sensitivity.csv"), &buf)?;
+            write_file(&dir.join("sensitivity.svg"), sensitivity_svg(plan, summaries)?.as_bytes())?;
+        }
         let failed: u64 = summaries.iter().map(|s| s.failed).sum();
         if failed > 0 {
             errln!("warning: {failed} cases failed (see their status in cases.csv)");
         }
         errln!(
-            "best.csv, pareto.csv, pareto.svg{} written to {}",
+            "best.csv, pareto.csv, pareto.svg{}{} written to {}",
+            if saltelli { ", sensitivity.csv, sensitivity.svg" } else { "" },
             if plan.is_two_variable_grid() {
                 " and heat maps"
             } else if speed_heat.is_some() {
@@ -276,11 +313,13 @@ impl<'a> Post<'a> {
     }
 }
 
-/// The plan as given and where it came from, for the checks of an existing folder.
+/// The plan as given and where it came from, for the checks of an existing folder, and the
+/// columns this run writes.
 struct GivenPlan<'a> {
     plan: &'a Plan,
     text: &'a str,
     path: &'a Path,
+    layout: &'a Layout,
 }
 
 /// Creates and locks the folder (`create_dir`, then the lock, then the checks: never
@@ -325,19 +364,25 @@ fn open_results(
     }
     write_file(&dir.join("plan.toml"), given.text.as_bytes())?;
     write_manifest(dir, manifest)?;
-    let cases = dir.join("cases.csv");
-    let mut f = File::create(&cases).with_context(|| format!("cannot create {}", cases.display()))?;
-    let mut header = || -> std::io::Result<()> {
-        f.write_all(format!("{}\n", given.plan.layout().header()).as_bytes())?;
-        f.sync_data()
-    };
-    header().with_context(|| format!("cannot write {}", cases.display()))?;
+    match manifest.cases_format {
+        CasesFormat::Csv => {
+            let cases = dir.join("cases.csv");
+            let mut f = File::create(&cases).with_context(|| format!("cannot create {}", cases.display()))?;
+            let mut header = || -> std::io::Result<()> {
+                f.write_all(format!("{}\n", given.layout.header()).as_bytes())?;
+                f.sync_data()
+            };
+            header().with_context(|| format!("cannot write {}", cases.display()))?;
+        }
+        CasesFormat::Parquet => sweep_parquet::create(dir)?,
+    }
     Ok(Some(Opened { done: 0, _lock: lock }))
 }
 
 /// Checks an existing sweep folder against the plan (the manifest's hash is the authority:
 /// the plan given and the folder's own plan.toml must both resolve to it), repairs a torn last
-/// line of cases.csv, feeds the rows to the post-processing and returns how many are done.
+/// line of cases.csv (or removes the temporary part a killed Parquet run left), feeds the rows
+/// to the post-processing and returns how many are done.
 fn resume(
     dir: &Path,
     given: &GivenPlan,
@@ -376,12 +421,30 @@ fn resume(
             given.path.display()
         );
     }
+    let range = shard.range(given.plan.total());
+    match manifest.cases_format {
+        CasesFormat::Csv => resume_csv(dir, given.layout, range, post),
+        CasesFormat::Parquet => {
+            let mut add = post.as_mut().map(|p| move |o: &Outcome| p.add(o));
+            let add = add.as_mut().map(|f| f as sweep_parquet::OnOutcome);
+            sweep_parquet::resume(dir, given.plan, given.layout, range, add)
+        }
+    }
+}
+
+/// Checks and repairs cases.csv for resuming (a torn last line cut off, a torn header
+/// rewritten); its rows go to the post-processing. Returns the rows done.
+fn resume_csv(
+    dir: &Path,
+    layout: &Layout,
+    range: std::ops::Range<u64>,
+    post: &mut Option<Post>,
+) -> anyhow::Result<u64> {
     let cases = dir.join("cases.csv");
     if !cases.exists() {
         File::create(&cases).with_context(|| format!("cannot create {}", cases.display()))?;
     }
-    let hdr = given.plan.layout().header();
-    let range = shard.range(given.plan.total());
+    let hdr = layout.header();
     let mut on_row = |line: &str| match post.as_mut() {
         Some(p) => p.row(line),
         None => Ok(()),
@@ -424,6 +487,12 @@ fn resume_hint(args: &SweepArgs, dir: &Path) -> String {
     if let Some(sh) = &args.shard {
         s.push_str(&format!(" --shard {sh}"));
     }
+    if args.format == FormatArg::Parquet {
+        s.push_str(" --format parquet");
+    }
+    if let Some(c) = &args.columns {
+        s.push_str(&format!(" --columns {}", c.join(",")));
+    }
     s
 }
 
@@ -436,27 +505,38 @@ pub enum SweepOutcome {
     Interrupted,
 }
 
+/// Where the sweep's sink puts the rows.
+enum Target<'a> {
+    /// Appends to cases.csv.
+    Csv { file: File, path: PathBuf },
+    /// One part file per batch.
+    Parquet(PartsDir<'a>),
+}
+
 /// The sweep's sink: appends each batch to cases.csv, flushes and `sync_data`s it (a batch is
-/// on disk before the next is written), then feeds its outcomes to the post-processing (in id
-/// order, on the writer thread, off the workers' critical path).
-struct CasesFile<'a> {
-    file: File,
-    path: PathBuf,
+/// on disk before the next is written), or writes it as one Parquet part; then feeds its
+/// outcomes to the post-processing (in id order, on the writer thread, off the workers'
+/// critical path).
+struct CasesSink<'a> {
+    target: Target<'a>,
     post: Option<Post<'a>>,
 }
 
-impl rideopt::sweep::Sink for CasesFile<'_> {
+impl rideopt::sweep::Sink for CasesSink<'_> {
     type Error = anyhow::Error;
-    fn write(&mut self, batch: &[BatchPart]) -> anyhow::Result<()> {
-        for part in batch {
-            self.file
-                .write_all(part.rows.as_bytes())
-                .with_context(|| format!("cannot write {}", self.path.display()))?;
+    fn write(&mut self, batch: &Batch) -> anyhow::Result<()> {
+        match &mut self.target {
+            Target::Csv { file, path } => {
+                for part in &batch.parts {
+                    file.write_all(part.rows.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
+                }
+                file.flush()?;
+                file.sync_data().with_context(|| format!("cannot sync {}", path.display()))?;
+            }
+            Target::Parquet(parts) => parts.write(batch)?,
         }
-        self.file.flush()?;
-        self.file.sync_data().with_context(|| format!("cannot sync {}", self.path.display()))?;
         if let Some(p) = self.post.as_mut() {
-            for o in batch.iter().flat_map(|part| &part.outcomes) {
+            for o in batch.parts.iter().flat_map(|part| &part.outcomes) {
                 p.add(o)?;
             }
         }
@@ -498,6 +578,29 @@ impl rideopt::sweep::Progress for Bar<'_> {
     }
 }
 
+/// The output of a sweep: its format and the columns `--columns` keeps.
+fn output_of(plan: &Plan, args: &SweepArgs) -> anyhow::Result<Output> {
+    let layout = match &args.columns {
+        None => plan.layout().clone(),
+        Some(names) => {
+            let names: Vec<&str> = names.iter().map(|n| n.trim()).collect();
+            let (layout, added) = Layout::select(&plan.params(), &names, &Outcome::columns(plan))?;
+            if !added.is_empty() {
+                let sens = if plan.file.method == Method::Saltelli { ", sensitivity.csv" } else { "" };
+                errln!(
+                    "note: --columns: also keeping {} (best.csv, pareto.csv{sens} read them back on resume and merge)",
+                    added.join(", ")
+                );
+            }
+            layout
+        }
+    };
+    Ok(match args.format {
+        FormatArg::Csv => Output::Csv(layout),
+        FormatArg::Parquet => Output::Parquet(PartEncoder::new(plan, &layout)?),
+    })
+}
+
 /// Runs `rideopt sweep`.
 pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     let (plan, text) = load_plan(&args.plan)?;
@@ -537,8 +640,14 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     let range = shard.range(plan.total());
     args.budget.check(&rideopt::budget::sweep(&plan, range.end - range.start, args.batch_rows), "this sweep")?;
     plan.prepare_designs()?;
-    let mut manifest = Manifest::new(&plan, shard);
-    let given = GivenPlan { plan: &plan, text: &text, path: &args.plan };
+    let output = output_of(&plan, args)?;
+    let format = match output {
+        Output::Csv(_) => CasesFormat::Csv,
+        Output::Parquet(_) => CasesFormat::Parquet,
+    };
+    let layout = output.layout();
+    let mut manifest = Manifest::new(&plan, shard, layout, format);
+    let given = GivenPlan { plan: &plan, text: &text, path: &args.plan, layout };
     let candidates: Box<dyn Iterator<Item = PathBuf>> = match &args.out {
         Some(d) => Box::new(std::iter::once(d.clone())),
         None => Box::new(default_dirs(&plan, shard)),
@@ -546,7 +655,7 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     let mut found = None;
     for dir in candidates {
         // Shards are post-processed by `rideopt merge`.
-        let mut post = (shard == Shard::ALL).then(|| Post::new(&plan, &dir));
+        let mut post = (shard == Shard::ALL).then(|| Post::new(&plan, layout, &dir));
         if let Some(opened) = open_results(&dir, &given, shard, &manifest, &mut post, args.out.is_none())? {
             found = Some((dir, opened, post));
             break;
@@ -573,7 +682,7 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
         dir.display()
     );
 
-    if plan.file.method == rideopt::sweep::Method::Sobol && !plan.designs.is_power_of_two() {
+    if plan.file.method == Method::Sobol && !plan.designs.is_power_of_two() {
         errln!("note: {} Sobol points is not a power of two; 2^k points are balanced best", plan.designs);
     }
     let stop = Arc::new(AtomicBool::new(false));
@@ -594,15 +703,29 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     let t0 = std::time::Instant::now();
     let pb = progress_bar(len, args.quiet, "sweep");
     pb.set_position(opened.done);
-    let cases_path = dir.join("cases.csv");
-    let file = OpenOptions::new()
-        .append(true)
-        .open(&cases_path)
-        .with_context(|| format!("cannot open {}", cases_path.display()))?;
-    let sink = CasesFile { file, path: cases_path.clone(), post };
+    let (target, cases_path) = match &output {
+        Output::Csv(_) => {
+            let path = dir.join("cases.csv");
+            let file = OpenOptions::new()
+                .append(true)
+                .open(&path)
+                .with_context(|| format!("cannot open {}", path.display()))?;
+            (Target::Csv { file, path: path.clone() }, path)
+        }
+        Output::Parquet(encoder) => {
+            let parts = PartsDir::new(&dir, encoder);
+            let path = parts.dir().to_path_buf();
+            (Target::Parquet(parts), path)
+        }
+    };
+    let sink = CasesSink { target, post };
     let progress = Bar { pb: &pb, plan: &plan };
-    let run = rideopt::sweep::run(&plan, start..range.end, args.batch_rows, &pool, sink, &progress, &stop)?;
-    let (next, interrupted, post) = (run.next, run.interrupted, run.sink.post);
+    let run = rideopt::sweep::run(&plan, &output, start..range.end, args.batch_rows, &pool, sink, &progress, &stop)?;
+    let (next, interrupted, sink) = (run.next, run.interrupted, run.sink);
+    if let Target::Parquet(parts) = &sink.target {
+        parts.sync()?;
+    }
+    let post = sink.post;
     pb.finish_and_clear();
     let done = next - range.start;
     manifest.completed_cases = done;
@@ -697,10 +820,42 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
         errln!("note: {} holds an incomplete earlier merge (no manifest); writing into it again", dir.display());
     }
     output::remove_temporaries(&dir);
-    let hdr = plan.layout().header();
+    let layout = manifest_layout(&shards[0].1, &plan)?;
+    let format = shards[0].1.cases_format;
+    let mut post = Post::new(&plan, &layout, &dir);
+    let merged = match format {
+        CasesFormat::Csv => merge_csv(&shards, &layout, &dir, &mut post)?,
+        CasesFormat::Parquet => sweep_parquet::merge(&shards, &plan, &layout, &dir, &mut |o| post.add(o))?,
+    };
+    if !dir.join("plan.toml").exists() {
+        write_file(&dir.join("plan.toml"), text.as_bytes())?;
+    }
+    errln!("{} folders merged: {total} cases, each once, in {}", shards.len(), merged.display());
+    post.finish()?;
+    // The manifest, written last, marks the merged folder complete.
+    let mut manifest = Manifest::new(&plan, Shard::ALL, &layout, format);
+    manifest.status = RunStatus::Complete;
+    manifest.completed_cases = total;
+    write_manifest(&dir, &manifest)
+}
+
+/// The layout of a manifest's columns (checked against the plan).
+fn manifest_layout(manifest: &Manifest, plan: &Plan) -> anyhow::Result<Layout> {
+    let names: Vec<&str> = manifest.columns.iter().map(String::as_str).collect();
+    let (layout, _) = Layout::select(&plan.params(), &names, &[])?;
+    if layout.names() != manifest.columns {
+        bail!("the manifest's columns {} are not those of this plan", manifest.columns.join(","));
+    }
+    Ok(layout)
+}
+
+/// Joins the shards' cases.csv files (each checked complete) into `dir`/cases.csv (written
+/// under a temporary name, renamed when complete), feeding the rows to the post-processing;
+/// returns the file's path.
+fn merge_csv(shards: &[(PathBuf, Manifest)], layout: &Layout, dir: &Path, post: &mut Post) -> anyhow::Result<PathBuf> {
+    let hdr = layout.header();
     let cases = dir.join("cases.csv");
     let tmp = output::temp_path(&cases).expect("a file name");
-    let mut post = Post::new(&plan, &dir);
     let result = (|| -> anyhow::Result<()> {
         let io = |e: std::io::Error| anyhow::Error::new(e).context(format!("cannot write {}", cases.display()));
         let mut out = std::io::BufWriter::with_capacity(
@@ -708,7 +863,7 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
             File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?,
         );
         out.write_all(format!("{hdr}\n").as_bytes()).map_err(io)?;
-        for (d, m) in &shards {
+        for (d, m) in shards {
             let path = d.join("cases.csv");
             let scan = RowScan::new(&path.display().to_string(), &hdr, m.cases[0]..m.cases[1]);
             let mut on_row = |line: &str| -> anyhow::Result<()> {
@@ -726,14 +881,5 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
         std::fs::remove_file(&tmp).ok();
         return Err(e);
     }
-    if !dir.join("plan.toml").exists() {
-        write_file(&dir.join("plan.toml"), text.as_bytes())?;
-    }
-    errln!("{} folders merged: {total} cases, each once, in {}", shards.len(), cases.display());
-    post.finish()?;
-    // The manifest, written last, marks the merged folder complete.
-    let mut manifest = Manifest::new(&plan, Shard::ALL);
-    manifest.status = RunStatus::Complete;
-    manifest.completed_cases = total;
-    write_manifest(&dir, &manifest)
+    Ok(cases)
 }

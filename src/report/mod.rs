@@ -6,6 +6,7 @@ pub mod contour;
 pub mod figures;
 pub mod optimize;
 pub mod reproduce;
+pub mod sensitivity;
 pub mod simulate;
 pub mod svg;
 pub mod sweep;

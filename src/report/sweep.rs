@@ -13,7 +13,7 @@ use crate::sweep::post::{Candidate, Heat, ScenarioSummary};
 use std::io::{self, Write};
 
 /// `train,speed_kmh,track` of scenario `s`.
-fn scenario_fields(plan: &Plan, s: usize) -> String {
+pub fn scenario_fields(plan: &Plan, s: usize) -> String {
     format!("{},{},{}", plan.train_of(s).key, plan.scenarios[s].speed_kmh, plan.track_of(s))
 }
 
@@ -308,7 +308,7 @@ mod tests {
     #[test]
     fn heat_maps_and_pareto_plots_are_svg_with_their_marks() {
         let plan = plan();
-        let mut pp = PostProcessor::new(&plan);
+        let mut pp = PostProcessor::new(&plan, plan.layout());
         // A bowl with its minimum at the grid's centre (case 4); strokes rising with the id.
         for id in 0..9u64 {
             let (i, j) = ((id / 3) as f64 - 1.0, (id % 3) as f64 - 1.0);
@@ -317,6 +317,7 @@ mod tests {
                 ok: true,
                 objective: [2.0 + i * i + j * j, f64::NAN, f64::NAN, f64::NAN],
                 stroke: 1e-3 * (1.0 + id as f64),
+                sensitivity: [f64::NAN; 5],
             };
             assert!(pp.add(&o).is_none());
         }

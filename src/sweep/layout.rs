@@ -232,11 +232,6 @@ pub fn rank_value<E>(
     Ok(Aggregate::Max.combine(&v[..ix.len()]))
 }
 
-/// The ranking value of an evaluation: `index` at `point`.
-pub fn evaluation_rank_value(point: Point, index: Index, e: &Evaluation) -> f64 {
-    rank_value(point, |p| Ok::<f64, ()>(index.value(&e.points[p]))).unwrap_or(f64::NAN)
-}
-
 /// What a column holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
@@ -325,7 +320,7 @@ impl Kind {
     }
 
     /// The column name.
-    fn name(self) -> String {
+    pub fn name(self) -> String {
         match self {
             Kind::CaseId => "case_id".into(),
             Kind::Train => "train".into(),
@@ -356,24 +351,42 @@ pub struct Column {
     pub kind: Kind,
 }
 
-/// The column table of a plan's cases.csv and the positions read from it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Layout {
-    columns: Vec<Column>,
-    vars: Vec<usize>,
-    index: [[usize; 6]; 3],
-    status: usize,
-    first_output: usize,
-    secondary: [usize; 2],
+/// Output columns a format can hold: 18 indices (3 points × 6), 2 secondary strokes, 4 primary
+/// strokes, 4 wheel loads.
+pub const OUTPUT_SLOTS: usize = 28;
+
+/// Every output of an evaluation by output slot ([`Kind::output_slot`]: index `i` at point `p`
+/// in slot 6p + i, then the secondary strokes, the primary strokes, the wheel loads), so a row
+/// reads its columns from one array.
+pub fn output_values(e: &Evaluation) -> [f64; OUTPUT_SLOTS] {
+    let mut v = [0.0; OUTPUT_SLOTS];
+    for (p, q) in e.points.iter().enumerate() {
+        for i in Index::ALL {
+            v[p * 6 + i as usize] = i.value(q);
+        }
+    }
+    v[18..20].copy_from_slice(&e.secondary_stroke_rms);
+    v[20..24].copy_from_slice(&e.primary_stroke_rms);
+    v[24..28].copy_from_slice(&e.wheel_load_ratio_3sigma);
+    v
 }
 
-impl Layout {
-    /// The layout of a plan varying `vars` (canonical order).
-    pub fn new(vars: &[Param]) -> Layout {
-        let mut kinds = vec![Kind::CaseId, Kind::Train, Kind::Speed, Kind::Track];
-        kinds.extend(vars.iter().enumerate().map(|(k, &var)| Kind::Var { k, var }));
-        kinds.push(Kind::Index { point: 0, index: Index::Wz });
-        kinds.push(Kind::Status);
+impl Kind {
+    /// The output slot (0 … 27) of an output column, `None` for the id, scenario, variable and
+    /// status columns.
+    fn output_slot(self) -> Option<usize> {
+        match self {
+            Kind::Index { point, index } => Some(point * 6 + index as usize),
+            Kind::SecondaryStroke(i) => Some(18 + i),
+            Kind::PrimaryStroke(j) => Some(20 + j),
+            Kind::WheelLoad(j) => Some(24 + j),
+            _ => None,
+        }
+    }
+
+    /// Every output column of the format, in column order (`wz` at the centre first).
+    fn outputs() -> Vec<Kind> {
+        let mut kinds = vec![Kind::Index { point: 0, index: Index::Wz }];
         for point in 0..POINT_NAMES.len() {
             for index in Index::ALL {
                 if (point, index) != (0, Index::Wz) {
@@ -384,27 +397,77 @@ impl Layout {
         kinds.extend((0..2).map(Kind::SecondaryStroke));
         kinds.extend((0..4).map(Kind::PrimaryStroke));
         kinds.extend((0..4).map(Kind::WheelLoad));
+        kinds
+    }
+}
+
+/// The column table of a plan's cases.csv (all outputs, or those `--columns` keeps) and the
+/// positions read from it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Layout {
+    columns: Vec<Column>,
+    nvars: usize,
+    status: usize,
+    outputs: [Option<usize>; OUTPUT_SLOTS],
+    slots: Vec<usize>,
+}
+
+impl Layout {
+    /// The layout of a plan varying `vars` (canonical order), every output kept.
+    pub fn new(vars: &[Param]) -> Layout {
+        Layout::with_outputs(vars, |_| true)
+    }
+
+    /// The layout of a plan varying `vars` keeping the output columns `keep` accepts (in the
+    /// format's order; the id, scenario, variable and status columns are always there).
+    pub fn with_outputs(vars: &[Param], keep: impl Fn(Kind) -> bool) -> Layout {
+        let mut kinds = vec![Kind::CaseId, Kind::Train, Kind::Speed, Kind::Track];
+        kinds.extend(vars.iter().enumerate().map(|(k, &var)| Kind::Var { k, var }));
+        let outputs: Vec<Kind> = Kind::outputs().into_iter().filter(|&k| keep(k)).collect();
+        let wz = outputs.first() == Some(&Kind::Index { point: 0, index: Index::Wz });
+        kinds.extend(&outputs[..usize::from(wz)]);
+        kinds.push(Kind::Status);
+        kinds.extend(&outputs[usize::from(wz)..]);
         let columns: Vec<Column> =
             kinds.iter().map(|&kind| Column { name: kind.name(), unit: kind.unit(), kind }).collect();
-        let first_output = 4 + vars.len();
-        let mut l = Layout {
-            columns,
-            vars: vec![0; vars.len()],
-            index: [[0; 6]; 3],
-            status: 0,
-            first_output,
-            secondary: [0; 2],
-        };
-        for (c, col) in l.columns.iter().enumerate() {
-            match col.kind {
-                Kind::Var { k, .. } => l.vars[k] = c,
-                Kind::Index { point, index } => l.index[point][index as usize] = c,
-                Kind::Status => l.status = c,
-                Kind::SecondaryStroke(i) => l.secondary[i] = c,
-                _ => {}
+        let mut positions = [None; OUTPUT_SLOTS];
+        let mut slots = Vec::new();
+        for (c, col) in columns.iter().enumerate() {
+            if let Some(s) = col.kind.output_slot() {
+                positions[s] = Some(c);
+                slots.push(s);
             }
         }
-        l
+        Layout { nvars: vars.len(), status: 4 + vars.len() + usize::from(wz), columns, outputs: positions, slots }
+    }
+
+    /// The layout keeping the outputs named in `names` (the id, scenario, variable and status
+    /// columns may be named too and are always kept) and those in `required`. Returns the
+    /// layout and the names of the required columns `names` left out (added back).
+    pub fn select(vars: &[Param], names: &[&str], required: &[Kind]) -> Result<(Layout, Vec<String>)> {
+        let all = Layout::new(vars);
+        let mut keep = Vec::new();
+        for &n in names {
+            match all.columns.iter().find(|c| c.name == n) {
+                Some(c) => keep.push(c.kind),
+                None => {
+                    let known: Vec<&str> = all
+                        .columns
+                        .iter()
+                        .filter(|c| c.kind.output_slot().is_some())
+                        .map(|c| c.name.as_str())
+                        .collect();
+                    return Err(Error::UnknownName {
+                        kind: "--columns output".into(),
+                        name: n.into(),
+                        known: known.join(", "),
+                    });
+                }
+            }
+        }
+        let added: Vec<String> = required.iter().filter(|k| !keep.contains(k)).map(|k| k.name()).collect();
+        let layout = Layout::with_outputs(vars, |k| keep.contains(&k) || required.contains(&k));
+        Ok((layout, added))
     }
 
     /// The columns, in order.
@@ -422,9 +485,14 @@ impl Layout {
         self.names().join(",")
     }
 
+    /// Number of design variables.
+    pub fn nvars(&self) -> usize {
+        self.nvars
+    }
+
     /// Column of design variable `k` (plan order).
     pub fn var(&self, k: usize) -> usize {
-        self.vars[k]
+        4 + k
     }
 
     /// The `status` column.
@@ -432,14 +500,19 @@ impl Layout {
         self.status
     }
 
-    /// Column of `index` at body point `point` (into [`POINT_NAMES`]).
-    pub fn index(&self, point: usize, index: Index) -> usize {
-        self.index[point][index as usize]
+    /// Column of an output, if this layout keeps it (`None` for the other kinds).
+    pub fn position(&self, kind: Kind) -> Option<usize> {
+        self.outputs[kind.output_slot()?]
     }
 
-    /// Column of the rms secondary stroke, `i` = 0 front, 1 rear.
-    pub fn secondary(&self, i: usize) -> usize {
-        self.secondary[i]
+    /// Column of `index` at body point `point` (into [`POINT_NAMES`]), if kept.
+    pub fn index(&self, point: usize, index: Index) -> Option<usize> {
+        self.position(Kind::Index { point, index })
+    }
+
+    /// Column of the rms secondary stroke, `i` = 0 front, 1 rear, if kept.
+    pub fn secondary(&self, i: usize) -> Option<usize> {
+        self.position(Kind::SecondaryStroke(i))
     }
 
     /// Number of columns.
@@ -447,19 +520,30 @@ impl Layout {
         self.columns.len()
     }
 
-    /// False: a row always has the id, scenario, status and output columns.
+    /// False: a row always has the id, scenario and status columns.
     pub fn is_empty(&self) -> bool {
         self.columns.is_empty()
     }
 
     /// The output columns between the variables and `status`.
     pub fn outputs_before_status(&self) -> std::ops::Range<usize> {
-        self.first_output..self.status
+        4 + self.nvars..self.status
     }
 
     /// The output columns after `status`.
     pub fn outputs_after_status(&self) -> std::ops::Range<usize> {
         self.status + 1..self.columns.len()
+    }
+
+    /// Every output column, in order (those before `status`, then those after).
+    pub fn output_columns(&self) -> impl Iterator<Item = usize> {
+        self.outputs_before_status().chain(self.outputs_after_status())
+    }
+
+    /// The output slot ([`output_values`]) of every output column, in column order; the first
+    /// [`Layout::failed_before_status`] come before `status`.
+    pub fn output_slots(&self) -> &[usize] {
+        &self.slots
     }
 
     /// Empty output fields of a failed row between its variables and its status (`,` each).
@@ -474,26 +558,33 @@ impl Layout {
 
     /// The value of output column `c` (an index, stroke or wheel-load column) of an evaluation.
     pub fn output_value(&self, c: usize, e: &Evaluation) -> f64 {
-        match self.columns[c].kind {
-            Kind::Index { point, index } => index.value(&e.points[point]),
-            Kind::SecondaryStroke(i) => e.secondary_stroke_rms[i],
-            Kind::PrimaryStroke(j) => e.primary_stroke_rms[j],
-            Kind::WheelLoad(j) => e.wheel_load_ratio_3sigma[j],
-            other => panic!("column {c} ({other:?}) is not an output"),
-        }
+        kind_value(self.columns[c].kind, e)
     }
 
     /// The manifest's `units`: what each column means, with units. It covers every column of
-    /// the format (all four design variables, and `bending_hz` when `bending` — a plan varying
-    /// it), whichever variables a plan varies.
-    pub fn units_json(bending: bool) -> serde_json::Value {
+    /// the format (all four suspension variables, and `bending_hz` and `c2r` when the plan's
+    /// variables `vars` include them), whichever variables a plan varies.
+    pub fn units_json(vars: &[Param]) -> serde_json::Value {
         let mut m = serde_json::Map::new();
-        for c in Layout::new(&Param::ALL[..if bending { 5 } else { 4 }]).columns {
+        let noted: Vec<Param> = Param::ALL.into_iter().filter(|p| p.slot() < 4 || vars.contains(p)).collect();
+        for c in Layout::new(&noted).columns {
             for (k, v) in c.kind.notes() {
                 m.insert(k.into(), v.into());
             }
         }
         serde_json::Value::Object(m)
+    }
+}
+
+/// The value of an output column of an evaluation (panics for the id, scenario, variable and
+/// status columns, which are not outputs).
+pub fn kind_value(kind: Kind, e: &Evaluation) -> f64 {
+    match kind {
+        Kind::Index { point, index } => index.value(&e.points[point]),
+        Kind::SecondaryStroke(i) => e.secondary_stroke_rms[i],
+        Kind::PrimaryStroke(j) => e.primary_stroke_rms[j],
+        Kind::WheelLoad(j) => e.wheel_load_ratio_3sigma[j],
+        other => panic!("{other:?} is not an output column"),
     }
 }
 
@@ -530,9 +621,9 @@ mod tests {
         assert_eq!(l.header(), want.join(","));
         // Positions agree with the names (format 1 put them at 4+k, 4+nv, 5+nv, 23+nv).
         let names = l.names();
-        assert_eq!((l.var(1), l.index(0, Index::Wz), l.status(), l.secondary(0)), (5, 6, 7, 25));
-        assert_eq!(names[l.index(2, Index::AwWb)], "aw_wb_rear_m_s2");
-        assert_eq!(names[l.index(1, Index::Wz)], "wz_front");
+        assert_eq!((l.var(1), l.index(0, Index::Wz), l.status(), l.secondary(0)), (5, Some(6), 7, Some(25)));
+        assert_eq!(names[l.index(2, Index::AwWb).unwrap()], "aw_wb_rear_m_s2");
+        assert_eq!(names[l.index(1, Index::Wz).unwrap()], "wz_front");
         assert_eq!((l.len(), l.failed_before_status(), l.failed_after_status()), (35, 1, 27));
         assert_eq!(l.columns()[l.var(0)].unit, "N s/m");
         let k = Layout::new(&[Param::Suspension(Var::K2z), Param::BendingHz]);
@@ -554,6 +645,50 @@ mod tests {
         }
         assert_eq!(with_unit("k1z", "N/m"), "k1z_n_per_m");
         assert_eq!(with_unit("wz", ""), "wz");
+    }
+
+    #[test]
+    fn selected_columns_keep_ids_variables_status_and_the_required_outputs() {
+        let vars = [Param::Suspension(Var::C2z)];
+        let (l, added) =
+            Layout::select(&vars, &["case_id", "aw_wk_front_m_s2", "c2z_n_s_per_m"], &[Kind::SecondaryStroke(1)])
+                .unwrap();
+        assert_eq!(
+            l.header(),
+            "case_id,train,speed_kmh,track,c2z_n_s_per_m,status,aw_wk_front_m_s2,secondary_stroke_rms_rear_m"
+        );
+        assert_eq!(added, ["secondary_stroke_rms_rear_m"]);
+        assert_eq!(
+            (l.status(), l.index(1, Index::AwWk), l.index(0, Index::Wz), l.secondary(1)),
+            (5, Some(6), None, Some(7))
+        );
+        assert_eq!((l.failed_before_status(), l.failed_after_status()), (0, 2));
+        // wz stays before status; the user's order does not matter.
+        let (l, added) = Layout::select(&vars, &["wheel_load_ratio_3sigma_2", "wz_centre"], &[]).unwrap();
+        assert_eq!(
+            l.header(),
+            "case_id,train,speed_kmh,track,c2z_n_s_per_m,wz_centre,status,wheel_load_ratio_3sigma_2"
+        );
+        assert!(added.is_empty());
+        let e = Layout::select(&vars, &["wz_centre", "wz_roof"], &[]).unwrap_err().to_string();
+        assert!(
+            e.contains("unknown --columns output 'wz_roof'")
+                && e.contains("wz_centre, wz_seed_centre")
+                && !e.contains("case_id"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_unit_notes_name_c2r_and_bending_hz_only_when_varied() {
+        let keys =
+            |vars: &[Param]| -> Vec<String> { Layout::units_json(vars).as_object().unwrap().keys().cloned().collect() };
+        let four = keys(&[Param::Suspension(Var::C1z)]);
+        assert!(four.contains(&"k1z_n_per_m, k2z_n_per_m".to_string()), "{four:?}");
+        assert!(!four.iter().any(|k| k == "c2r_n_s_per_m" || k == "bending_hz"), "{four:?}");
+        let both = keys(&[Param::BendingHz, Param::Suspension(Var::C2r)]);
+        assert!(both.contains(&"c2r_n_s_per_m".to_string()) && both.contains(&"bending_hz".to_string()), "{both:?}");
+        assert_eq!(both.len(), four.len() + 2);
     }
 
     #[test]

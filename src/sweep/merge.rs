@@ -23,6 +23,15 @@ pub fn shard_order(shards: &[(String, Manifest)]) -> Result<Vec<usize>> {
         if m.tool != m0.tool || m.format != m0.format {
             return Err(Error::Unsupported(format!("{name0} was written by {}, {name} by {}", m0.tool, m.tool)));
         }
+        if m.cases_format != m0.cases_format || m.columns != m0.columns {
+            return Err(Error::Unsupported(format!(
+                "{name0} holds {} with the columns {}, {name} holds {} with the columns {}",
+                m0.cases_format.describe(),
+                m0.columns.join(","),
+                m.cases_format.describe(),
+                m.columns.join(",")
+            )));
+        }
     }
     let mut order: Vec<usize> = (0..shards.len()).collect();
     order.sort_by_key(|&i| shards[i].1.cases);

@@ -6,6 +6,8 @@
 //! writer thread, Ctrl-C and the progress bar.
 
 pub mod baseline;
+pub mod columns;
+pub mod dataset;
 pub mod layout;
 pub mod lhs;
 pub mod merge;
@@ -14,6 +16,7 @@ pub mod plan;
 pub mod post;
 pub mod rows;
 pub mod run;
+pub mod saltelli;
 pub mod sobol;
 
 pub use layout::{Index, Layout};

@@ -22,6 +22,7 @@
 
 use super::layout::{Index, Layout, Param};
 use super::lhs::LatinHypercube;
+use super::saltelli::{self, Saltelli};
 use super::sobol::Sobol;
 use crate::config::{builtin_keys, element_notes, BodyFlexFile, Train};
 use crate::error::{Error, Result};
@@ -47,6 +48,9 @@ pub enum Method {
     Lhs,
     /// Sobol sequence, the first `points` designs.
     Sobol,
+    /// Saltelli's scheme for variance-based sensitivity: N = `points` (a power of two) Sobol
+    /// points give N·(d+2) designs ([`super::saltelli`]).
+    Saltelli,
 }
 
 impl Method {
@@ -56,6 +60,7 @@ impl Method {
             Method::Grid => "grid",
             Method::Lhs => "lhs",
             Method::Sobol => "sobol",
+            Method::Saltelli => "saltelli",
         }
     }
 }
@@ -114,11 +119,13 @@ pub struct PlanFile {
     pub name: String,
     /// Train keys (or `all`, or vehicle TOML files when run from the command line).
     pub trains: Vec<String>,
-    /// `grid`, `lhs` or `sobol`.
+    /// `grid`, `lhs`, `sobol` or `saltelli`.
     pub method: Method,
-    /// Points per variable (grid) or in total (lhs, sobol).
+    /// Points per variable (grid), in total (lhs, sobol) or the Sobol points N of a Saltelli
+    /// design (N·(d+2) designs).
     pub points: u64,
-    /// Seed of the Latin hypercube (ignored by grid and sobol; default 1).
+    /// Seed of the Latin hypercube and of the Saltelli bootstrap (ignored by grid and sobol;
+    /// default 1).
     #[serde(default = "default_seed")]
     pub seed: u64,
     /// Index the post-processing ranks by: wz (default), wz_seed, a_rms, aw_sperling, aw_wk,
@@ -269,6 +276,33 @@ enum Sampler {
     Grid,
     Lhs(std::sync::OnceLock<LatinHypercube>),
     Sobol(Sobol),
+    Saltelli(Saltelli),
+}
+
+/// A Saltelli plan's N and variables: N a power of two in 2 … [`saltelli::MAX_POINTS`], at
+/// least two variables. Errors carry a text to locate the line by.
+fn check_saltelli(points: u64, vars: &[DesignVar]) -> std::result::Result<(), (&'static str, Error)> {
+    if !points.is_power_of_two() || !(2..=saltelli::MAX_POINTS).contains(&points) {
+        return Err((
+            "points",
+            Error::invalid(
+                "points",
+                points,
+                format!(
+                    "a power of two from 2 to 2^18 = {} for method = \"saltelli\" (e.g. 1024, 16384)",
+                    saltelli::MAX_POINTS
+                ),
+            ),
+        ));
+    }
+    if vars.len() < 2 {
+        let names: Vec<&str> = vars.iter().map(|v| v.name()).collect();
+        return Err((
+            "vars",
+            Error::invalid("vars", names.join(", "), "at least two [vars.NAME] tables for method = \"saltelli\""),
+        ));
+    }
+    Ok(())
 }
 
 /// The 1-based line of `needle` in `text`: the key at that TOML path (`scenario.points`,
@@ -547,8 +581,12 @@ impl Plan {
             }
         }
         // Designs per scenario.
+        if file.method == Method::Saltelli {
+            check_saltelli(file.points, &vars).map_err(|(needle, e)| err(needle, e))?;
+        }
         let designs = match file.method {
             Method::Grid => vars.iter().try_fold(1u64, |acc, v| acc.checked_mul(v.points)),
+            Method::Saltelli => Some(file.points * (vars.len() as u64 + 2)),
             _ => Some(file.points),
         };
         let too_big = Error::invalid("points", file.points, format!("a plan of at most {MAX_CASES} cases"));
@@ -567,6 +605,7 @@ impl Plan {
                 }
                 Sampler::Sobol(Sobol::new(vars.len()))
             }
+            Method::Saltelli => Sampler::Saltelli(Saltelli::new(vars.len())),
         };
         // Scenario.
         let sc = &file.scenario;
@@ -720,13 +759,19 @@ impl Plan {
                 "full factorial grid, last variable fastest, variables in the order k1z, c1z, k2z, c2z".into()
             }
             Method::Lhs => format!("{} (seed {})", super::lhs::GENERATOR, self.file.seed),
-            Method::Sobol => super::sobol::GENERATOR.to_string(),
+            Method::Sobol => super::sobol::generator(self.vars.len()),
+            Method::Saltelli => saltelli::generator(self.vars.len()),
         }
     }
 
     /// Splits a case id into (scenario index, design index).
     pub fn split_id(&self, case_id: u64) -> (usize, u64) {
         ((case_id / self.designs) as usize, case_id % self.designs)
+    }
+
+    /// The quantities the plan varies, in the order of [`Plan::vars`].
+    pub fn params(&self) -> Vec<Param> {
+        self.vars.iter().map(|v| v.var).collect()
     }
 
     /// Variable values [SI] of design `d`, in the order of [`Plan::vars`].
@@ -746,6 +791,11 @@ impl Plan {
                 }
             }
             Sampler::Sobol(s) => {
+                for (k, v) in self.vars.iter().enumerate() {
+                    out[k] = v.at(s.coordinate(d, k));
+                }
+            }
+            Sampler::Saltelli(s) => {
                 for (k, v) in self.vars.iter().enumerate() {
                     out[k] = v.at(s.coordinate(d, k));
                 }
@@ -1030,6 +1080,62 @@ tracks = ["german-low"]
         }
         assert!(Shard::parse("0/3").is_err() && Shard::parse("4/3").is_err() && Shard::parse("x").is_err());
         assert_eq!(Shard::parse("2/3").unwrap(), Shard { index: 2, count: 3 });
+    }
+
+    #[test]
+    fn a_saltelli_plan_takes_all_six_variables_and_carries_c2r() {
+        // Every sweep variable (c2r with an air spring, bending_hz with a flexible body): the
+        // scheme needs 2 x 6 = 12 Sobol dimensions. A_B^(i) differs from A_j in variable i only,
+        // taken from B_j; c2r reaches the design as the other variables do.
+        let text = r#"
+name = "six"
+trains = ["thalys"]
+method = "saltelli"
+points = 8
+[body_flex]
+damping_ratio = 0.02
+[vehicle]
+k2r = 1.5e6
+c2r = 60e3
+[vars.k1z]
+min = 1e6
+max = 3e6
+[vars.c1z]
+min = 20e3
+max = 80e3
+[vars.k2z]
+min = 1e6
+max = 4e6
+[vars.c2z]
+min = 20e3
+max = 80e3
+[vars.bending_hz]
+min = 8.0
+max = 14.0
+scale = "linear"
+[vars.c2r]
+min = 30e3
+max = 90e3
+"#;
+        let p = Plan::from_toml_str(text, "six.toml").unwrap();
+        let names: Vec<&str> = p.vars.iter().map(|v| v.name()).collect();
+        assert_eq!(names, ["k1z", "c1z", "k2z", "c2z", "bending_hz", "c2r"]);
+        assert_eq!((p.designs, p.layout().var(5)), (8 * 8, 9));
+        assert_eq!(p.layout().names()[9], "c2r_n_s_per_m");
+        let (mut a, mut b, mut ab) = ([0.0; 6], [0.0; 6], [0.0; 6]);
+        for j in 0..8u64 {
+            p.design_values(j * 8, &mut a);
+            p.design_values(j * 8 + 1, &mut b);
+            for i in 0..6 {
+                p.design_values(j * 8 + 2 + i as u64, &mut ab);
+                for m in 0..6 {
+                    let want = if m == i { b[m] } else { a[m] };
+                    assert_eq!(ab[m].to_bits(), want.to_bits(), "j {j} i {i} m {m}");
+                }
+            }
+            assert_eq!(p.design(0, &b).c2r, Some(b[5]));
+            assert!((30e3..=90e3).contains(&b[5]) && (8.0..=14.0).contains(&b[4]), "{b:?}");
+        }
     }
 
     #[test]

@@ -4,12 +4,14 @@
 //! (both minimised), a thinned sample of all designs for the scatter plot, and for
 //! two-variable grids the objective on the grid (above [`HEAT_MAX`] points per axis aggregated:
 //! each cell the lowest value of its block of grid points) for the heat map; for a one-variable grid over several speeds (one train, one track)
-//! the objective over (variable × speed) for the speed heat map. Failed cases are counted and
-//! left out.
+//! the objective over (variable × speed) for the speed heat map; for a Saltelli plan the
+//! sensitivity indices of each scenario (its N·(d+2) outputs are kept until its last case).
+//! Failed cases are counted and left out.
 
-use super::layout::{rank_value, Layout};
-pub use super::outcome::{Outcome, MAX_RANK};
+use super::layout::Layout;
+pub use super::outcome::{Outcome, MAX_RANK, SENSITIVITY_OUTPUTS};
 use super::plan::{Method, Plan};
+use super::saltelli::{self, Indices};
 use crate::error::{Error, Result};
 
 /// Largest heat-map resolution per axis.
@@ -78,6 +80,9 @@ pub struct ScenarioSummary {
     pub sample: Vec<(f64, f64)>,
     /// Heat-map data (two-variable grids, first ranking point).
     pub heat: Option<Heat>,
+    /// Saltelli plans: the indices of every [`SENSITIVITY_OUTPUTS`] output (outer) and variable
+    /// (inner, plan order).
+    pub sensitivity: Option<Vec<Vec<Indices>>>,
     /// Cases seen.
     pub cases: u64,
     /// Failed cases.
@@ -133,11 +138,14 @@ pub struct PostProcessor<'a> {
     /// The (variable × speed) map of a [`Plan::is_var_speed_grid`] plan, over all scenarios.
     speed_heat: Option<Heat>,
     speed_stride: u64,
+    /// Saltelli plans: the current scenario's sensitivity outputs, `[design * 5 + output]`.
+    sens_values: Vec<f64>,
 }
 
 impl<'a> PostProcessor<'a> {
-    /// A post-processor for `plan`'s rows.
-    pub fn new(plan: &'a Plan) -> Self {
+    /// A post-processor for `plan`'s rows in `layout` (the plan's, or one `--columns` chose,
+    /// holding at least [`Outcome::columns`]).
+    pub fn new(plan: &'a Plan, layout: &'a Layout) -> Self {
         let stride = |n: u64| n.div_ceil(HEAT_MAX).max(1);
         let heat_stride = if plan.is_two_variable_grid() {
             [stride(plan.vars[0].points), stride(plan.vars[1].points)]
@@ -154,13 +162,14 @@ impl<'a> PostProcessor<'a> {
         });
         PostProcessor {
             plan,
-            layout: plan.layout(),
+            layout,
             current: None,
             heat_stride,
             sample_stride: (plan.designs / SAMPLE_MAX).max(1),
             line: 1,
             speed_heat,
             speed_stride,
+            sens_values: Vec::new(),
         }
     }
 
@@ -178,9 +187,22 @@ impl<'a> PostProcessor<'a> {
             front: vec![Vec::new(); n],
             sample: Vec::new(),
             heat,
+            sensitivity: None,
             cases: 0,
             failed: 0,
         }
+    }
+
+    /// Ends the current scenario: its summary, with the sensitivity indices of a Saltelli plan.
+    fn close(&mut self) -> Option<ScenarioSummary> {
+        let mut done = self.current.take()?;
+        if self.plan.file.method == Method::Saltelli {
+            let k = SENSITIVITY_OUTPUTS.len();
+            let d = self.plan.vars.len();
+            done.sensitivity =
+                Some(saltelli::estimate(&self.sens_values, d, k, self.plan.file.seed, saltelli::RESAMPLES));
+        }
+        Some(done)
     }
 
     /// Feeds one row of cases.csv (without its line break); returns the summary of the previous
@@ -196,16 +218,12 @@ impl<'a> PostProcessor<'a> {
         if f[self.layout.status()] != "ok" {
             return Ok(self.add(&Outcome::failed(id)));
         }
-        let num = |i: usize| f[i].parse::<f64>().map_err(|_| bad("not a number"));
-        let mut objective = [f64::NAN; MAX_RANK];
-        for (r, &rp) in self.plan.rank_points.iter().enumerate() {
-            objective[r] = rank_value(rp, |p| num(self.layout.index(p, self.plan.objective)))?;
-        }
-        // The largest stroke as the workers take it (Evaluation::max_secondary_stroke_rms: NaN
-        // when either is NaN).
-        let strokes = [num(self.layout.secondary(0))?, num(self.layout.secondary(1))?];
-        let stroke = crate::optimize::Aggregate::Max.combine(&strokes);
-        Ok(self.add(&Outcome { case_id: id, ok: true, objective, stroke }))
+        let layout = self.layout;
+        let o = Outcome::read(self.plan, id, true, |k| match layout.position(k) {
+            Some(c) => f[c].parse::<f64>().map_err(|_| bad(&format!("{} is not a number", k.name()))),
+            None => Err(bad(&format!("no {} column", k.name()))),
+        })?;
+        Ok(self.add(&o))
     }
 
     /// Adds one case (in id order); returns the summary of the previous scenario when this case
@@ -214,7 +232,12 @@ impl<'a> PostProcessor<'a> {
         let (s, d) = self.plan.split_id(o.case_id);
         let mut done = None;
         if self.current.as_ref().map(|c| c.scenario) != Some(s) {
-            done = self.current.replace(self.start(s));
+            done = self.close();
+            self.current = Some(self.start(s));
+            if self.plan.file.method == Method::Saltelli {
+                self.sens_values.clear();
+                self.sens_values.resize(self.plan.designs as usize * SENSITIVITY_OUTPUTS.len(), f64::NAN);
+            }
         }
         let plan = self.plan;
         let cur = self.current.as_mut().expect("set above");
@@ -222,6 +245,10 @@ impl<'a> PostProcessor<'a> {
         if !o.ok {
             cur.failed += 1;
             return done;
+        }
+        if plan.file.method == Method::Saltelli {
+            let k = SENSITIVITY_OUTPUTS.len();
+            self.sens_values[d as usize * k..(d as usize + 1) * k].copy_from_slice(&o.sensitivity);
         }
         let mut values: Option<Vec<f64>> = None;
         for r in 0..plan.rank_points.len() {
@@ -268,8 +295,8 @@ impl<'a> PostProcessor<'a> {
     }
 
     /// The last scenario's summary.
-    pub fn finish(self) -> Option<ScenarioSummary> {
-        self.current
+    pub fn finish(mut self) -> Option<ScenarioSummary> {
+        self.close()
     }
 }
 
@@ -317,7 +344,7 @@ mod tests {
     fn outcomes_from_the_workers_and_rows_read_back_give_the_same_summaries() {
         // The sweep post-processes the workers' outcomes; resume and merge read rows back. The
         // floats round-trip, so both must agree bit for bit.
-        use crate::sweep::rows::{format_batch_into, PreparedScenario};
+        use crate::sweep::rows::{format_batch_into, PreparedScenario, RowForm};
         let plan = crate::sweep::Plan::from_toml_str(
             "name='p'\ntrains=['crh2','ice3']\nmethod='grid'\npoints=9\nbest=3\n[scenario]\npoints=['max','centre']\n\
              [vars.k2z]\nmin=0.1e6\nmax=1e6\n[vars.c2z]\nmin=20e3\nmax=200e3\nscale='linear'\n",
@@ -326,8 +353,8 @@ mod tests {
         .unwrap();
         let prepared = (0..2).map(|s| (s, PreparedScenario::prepare(&plan, s))).collect();
         let mut parts = Vec::new();
-        format_batch_into(&plan, &prepared, 0..plan.total(), &mut parts, &|_| {});
-        let (mut a, mut b) = (PostProcessor::new(&plan), PostProcessor::new(&plan));
+        format_batch_into(&plan, plan.layout(), RowForm::Text, &prepared, 0..plan.total(), &mut parts, &|_| {});
+        let (mut a, mut b) = (PostProcessor::new(&plan, plan.layout()), PostProcessor::new(&plan, plan.layout()));
         let (mut sa, mut sb) = (Vec::new(), Vec::new());
         for part in &parts {
             for o in &part.outcomes {

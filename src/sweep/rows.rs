@@ -10,7 +10,8 @@
 //! dimensionless. `status` is `ok` or `failed: <reason>`; a failed case keeps its row (its
 //! index columns empty when the scenario itself could not be prepared) and the sweep goes on.
 
-use super::layout::{Layout, FORMAT_VERSION};
+use super::columns::ColumnPart;
+use super::layout::{output_values, Layout, FORMAT_VERSION};
 use super::outcome::Outcome;
 use super::plan::{Method, Plan, Shard};
 use crate::error::{Error, Result};
@@ -26,7 +27,7 @@ use std::ops::Range;
 pub struct PreparedScenario {
     /// The prepared scenario, or why preparing it failed.
     pub scenario: std::result::Result<Scenario, String>,
-    /// `train,speed_kmh,track,` of its rows.
+    /// `train,speed_kmh,track` of its rows.
     prefix: String,
 }
 
@@ -45,93 +46,117 @@ fn sanitize(reason: &str) -> String {
     reason.replace([',', '"', '\n', '\r'], " ")
 }
 
-/// Appends `,` and `v` in shortest round-trip form: the Ryū algorithm (through serde_json's
-/// formatter; the same shortest digits as Rust's `{}` Display, about three times faster, in
-/// Ryū's layout: `300.0`, `0.0012`, `1.5e-7`); `NaN`, `inf`, `-inf` for non-finite values.
+/// Appends `,` and `v` in shortest round-trip form: the shortest decimal that reads back to the
+/// same bits, in the layout of Ryū and of serde_json (whose formatter, the `zmij` crate, this
+/// calls directly): `300.0`, `0.0012`, `1.5e-7`; `NaN`, `inf`, `-inf` for non-finite values.
 pub fn push_f64(out: &mut String, v: f64) {
-    use serde_json::ser::{CompactFormatter, Formatter};
     out.push(',');
-    if !v.is_finite() {
+    if v.is_finite() {
+        out.push_str(zmij::Buffer::new().format_finite(v));
+    } else {
         let _ = write!(out, "{v}");
-        return;
-    }
-    // SAFETY: the formatter appends only ASCII digits, '.', 'e' and '-', so the String stays
-    // valid UTF-8; writing into a Vec<u8> cannot fail.
-    let bytes = unsafe { out.as_mut_vec() };
-    CompactFormatter.write_f64(bytes, v).expect("writing into a Vec cannot fail");
-}
-
-/// Appends the output columns `cols` of an evaluation.
-fn push_outputs(out: &mut String, layout: &Layout, cols: std::ops::Range<usize>, e: &Evaluation) {
-    for c in cols {
-        push_f64(out, layout.output_value(c, e));
     }
 }
 
-/// Appends the empty outputs and the status of a failed case.
-fn push_failed(out: &mut String, layout: &Layout, status: &str) {
-    for _ in 0..layout.failed_before_status() {
-        out.push(',');
+/// What evaluating one case gave: its evaluation, or the status of a case without outputs.
+pub type CaseResult = std::result::Result<Evaluation, String>;
+
+/// Evaluates case `case_id` (its variable values go to `values`): the evaluation, or the
+/// status of a case whose scenario could not be prepared or whose evaluation panicked.
+pub fn evaluate_case(plan: &Plan, case_id: u64, prepared: &PreparedScenario, values: &mut [f64]) -> CaseResult {
+    let (s, d) = plan.split_id(case_id);
+    plan.design_values(d, values);
+    let sc = match &prepared.scenario {
+        Err(reason) => return Err(format!("failed: scenario not prepared: {}", sanitize(reason))),
+        Ok(sc) => sc,
+    };
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        if plan.train_of(s).vehicle.flex.is_some() {
+            evaluate_vehicle(&plan.vehicle(s, values), sc)
+        } else {
+            evaluate(&plan.design(s, values), sc)
+        }
+    }))
+    .map_err(|panic| {
+        let msg = panic
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown".into());
+        format!("failed: evaluation panicked: {}", sanitize(&msg))
+    })
+}
+
+/// The status of an evaluated case: `ok`, or `failed: non-finite output`.
+fn evaluated_status(e: &Evaluation) -> &'static str {
+    if e.is_finite() {
+        "ok"
+    } else {
+        "failed: non-finite output"
     }
+}
+
+/// Appends the CSV row (with its line break) of case `case_id` of scenario `prepared`: id,
+/// train, speed, track, variables, then `layout`'s outputs around the status (empty fields for
+/// a case without outputs).
+pub fn push_csv_row(
+    out: &mut String,
+    layout: &Layout,
+    case_id: u64,
+    prepared: &PreparedScenario,
+    values: &[f64],
+    r: &CaseResult,
+) {
+    out.push_str(itoa::Buffer::new().format(case_id));
     out.push(',');
-    out.push_str(status);
-    for _ in 0..layout.failed_after_status() {
-        out.push(',');
+    out.push_str(&prepared.prefix);
+    for v in values {
+        push_f64(out, *v);
+    }
+    match r {
+        Ok(e) => {
+            let v = output_values(e);
+            let (before, after) = layout.output_slots().split_at(layout.failed_before_status());
+            for &s in before {
+                push_f64(out, v[s]);
+            }
+            out.push(',');
+            out.push_str(evaluated_status(e));
+            for &s in after {
+                push_f64(out, v[s]);
+            }
+        }
+        Err(status) => {
+            (0..layout.failed_before_status()).for_each(|_| out.push(','));
+            out.push(',');
+            out.push_str(status);
+            (0..layout.failed_after_status()).for_each(|_| out.push(','));
+        }
+    }
+    out.push('\n');
+}
+
+/// The outcome of an evaluated (or failed) case.
+fn outcome_of(plan: &Plan, case_id: u64, r: &CaseResult) -> Outcome {
+    match r {
+        Ok(e) => Outcome::of(plan, case_id, e),
+        Err(_) => Outcome::failed(case_id),
     }
 }
 
-/// Evaluates one case, appends its row (with the line break) to `out` and returns what the
-/// post-processing needs of it.
+/// Evaluates one case, appends its CSV row in `layout` (with the line break) to `out` and
+/// returns what the post-processing needs of it.
 pub fn format_row(
     out: &mut String,
     plan: &Plan,
+    layout: &Layout,
     case_id: u64,
     prepared: &PreparedScenario,
     values: &mut [f64],
 ) -> Outcome {
-    let layout = plan.layout();
-    let (s, d) = plan.split_id(case_id);
-    plan.design_values(d, values);
-    let _ = write!(out, "{case_id},{}", prepared.prefix);
-    for v in values.iter() {
-        push_f64(out, *v);
-    }
-    let outcome = match &prepared.scenario {
-        Err(reason) => {
-            push_failed(out, layout, &format!("failed: scenario not prepared: {}", sanitize(reason)));
-            Outcome::failed(case_id)
-        }
-        Ok(sc) => {
-            let e = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                if plan.train_of(s).vehicle.flex.is_some() {
-                    evaluate_vehicle(&plan.vehicle(s, values), sc)
-                } else {
-                    evaluate(&plan.design(s, values), sc)
-                }
-            }));
-            match e {
-                Ok(e) => {
-                    let status = if e.is_finite() { "ok" } else { "failed: non-finite output" };
-                    push_outputs(out, layout, layout.outputs_before_status(), &e);
-                    out.push(',');
-                    out.push_str(status);
-                    push_outputs(out, layout, layout.outputs_after_status(), &e);
-                    Outcome::of(plan, case_id, &e)
-                }
-                Err(panic) => {
-                    let msg = panic
-                        .downcast_ref::<&str>()
-                        .map(|s| s.to_string())
-                        .or_else(|| panic.downcast_ref::<String>().cloned())
-                        .unwrap_or_else(|| "unknown".into());
-                    push_failed(out, layout, &format!("failed: evaluation panicked: {}", sanitize(&msg)));
-                    Outcome::failed(case_id)
-                }
-            }
-        }
-    };
-    out.push('\n');
-    outcome
+    let r = evaluate_case(plan, case_id, prepared, values);
+    push_csv_row(out, layout, case_id, prepared, values, &r);
+    outcome_of(plan, case_id, &r)
 }
 
 /// Cases per rayon task when formatting a batch.
@@ -141,18 +166,31 @@ pub const CHUNK: u64 = 256;
 /// their capacity, so memory is allocated once and not faulted in again for every batch).
 #[derive(Debug, Default, Clone)]
 pub struct BatchPart {
-    /// Rows with their line breaks, in id order.
+    /// CSV rows with their line breaks, in id order (empty for a columnar batch).
     pub rows: String,
+    /// The rows as typed columns (empty for a CSV batch).
+    pub cols: ColumnPart,
     /// One outcome per row.
     pub outcomes: Vec<Outcome>,
 }
 
-/// Evaluates and formats the cases `ids` in parallel (in the current rayon pool) into `parts`
-/// (resized to one part per [`CHUNK`] cases, each cleared first; concatenated in order they are
-/// the rows in id order). `prepared` must hold every scenario the ids touch; `progress` is
-/// called with the number of cases finished by each task.
+/// How the workers record the rows of a batch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RowForm {
+    /// CSV text ([`BatchPart::rows`]).
+    Text,
+    /// Typed columns ([`BatchPart::cols`]).
+    Columns,
+}
+
+/// Evaluates the cases `ids` in parallel (in the current rayon pool) into `parts` (resized to
+/// one part per [`CHUNK`] cases, each cleared first; concatenated in order they are the rows in
+/// id order) in `layout`, as text or columns. `prepared` must hold every scenario the ids
+/// touch; `progress` is called with the number of cases finished by each task.
 pub fn format_batch_into(
     plan: &Plan,
+    layout: &Layout,
+    form: RowForm,
     prepared: &HashMap<usize, PreparedScenario>,
     ids: Range<u64>,
     parts: &mut Vec<BatchPart>,
@@ -164,18 +202,31 @@ pub fn format_batch_into(
         let a = ids.start + k as u64 * CHUNK;
         let b = (a + CHUNK).min(ids.end);
         part.rows.clear();
+        part.cols.clear(layout);
         part.outcomes.clear();
         let mut values = vec![0.0; plan.vars.len()];
         for id in a..b {
             let s = plan.split_id(id).0;
-            let o = format_row(&mut part.rows, plan, id, &prepared[&s], &mut values);
-            part.outcomes.push(o);
+            let p = &prepared[&s];
+            let r = evaluate_case(plan, id, p, &mut values);
+            match form {
+                RowForm::Text => push_csv_row(&mut part.rows, layout, id, p, &values, &r),
+                RowForm::Columns => {
+                    let status = match &r {
+                        Ok(e) if e.is_finite() => None,
+                        Ok(e) => Some(evaluated_status(e).to_string()),
+                        Err(st) => Some(st.clone()),
+                    };
+                    part.cols.push(layout, id, s, &values, r.as_ref().ok(), status);
+                }
+            }
+            part.outcomes.push(outcome_of(plan, id, &r));
         }
         progress(b - a);
     });
 }
 
-/// [`format_batch_into`] returning the rows as one buffer.
+/// [`format_batch_into`] returning the CSV rows (all outputs) as one buffer.
 pub fn format_batch(
     plan: &Plan,
     prepared: &HashMap<usize, PreparedScenario>,
@@ -183,7 +234,7 @@ pub fn format_batch(
     progress: &(dyn Fn(u64) + Sync),
 ) -> Vec<u8> {
     let mut parts = Vec::new();
-    format_batch_into(plan, prepared, ids, &mut parts, progress);
+    format_batch_into(plan, plan.layout(), RowForm::Text, prepared, ids, &mut parts, progress);
     let mut bytes = Vec::with_capacity(parts.iter().map(|p| p.rows.len()).sum());
     for p in parts {
         bytes.extend_from_slice(p.rows.as_bytes());
@@ -371,6 +422,31 @@ pub enum RunStatus {
     Complete,
 }
 
+/// How the cases of a results folder are stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum CasesFormat {
+    /// One `cases.csv` (the default).
+    #[default]
+    Csv,
+    /// A Parquet dataset folder `cases/` (`dataset.rs`).
+    Parquet,
+}
+
+impl CasesFormat {
+    /// What the folder holds, in words.
+    pub fn describe(self) -> &'static str {
+        match self {
+            CasesFormat::Csv => "cases.csv",
+            CasesFormat::Parquet => "a Parquet dataset cases/",
+        }
+    }
+
+    fn is_csv(&self) -> bool {
+        *self == CasesFormat::Csv
+    }
+}
+
 /// The manifest next to the results (`manifest.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Manifest {
@@ -402,6 +478,9 @@ pub struct Manifest {
     pub cases: [u64; 2],
     /// Column names.
     pub columns: Vec<String>,
+    /// `parquet` for a dataset folder (absent for cases.csv).
+    #[serde(default, skip_serializing_if = "CasesFormat::is_csv")]
+    pub cases_format: CasesFormat,
     /// Column meanings and units.
     pub units: serde_json::Value,
     /// How floats are written.
@@ -417,8 +496,9 @@ pub const SHARD_RULE: &str =
     "shard I/N holds the contiguous case ids [floor((I-1)*T/N), floor(I*T/N)) of a plan of T cases";
 
 impl Manifest {
-    /// The manifest of `plan` for `shard`, status `running`.
-    pub fn new(plan: &Plan, shard: Shard) -> Manifest {
+    /// The manifest of `plan` for `shard`, its cases in `layout` stored as `format`, status
+    /// `running`.
+    pub fn new(plan: &Plan, shard: Shard, layout: &Layout, format: CasesFormat) -> Manifest {
         let r = shard.range(plan.total());
         let scenarios = plan
             .scenarios
@@ -446,9 +526,14 @@ impl Manifest {
             shard,
             shard_rule: SHARD_RULE.into(),
             cases: [r.start, r.end],
-            columns: plan.layout().names(),
-            units: Layout::units_json(plan.bending_var().is_some()),
-            float_format: "shortest round-trip decimal (Ryu via serde_json: 300.0, 0.0012, 1.5e-7; NaN/inf for failed outputs), SI units".into(),
+            columns: layout.names(),
+            cases_format: format,
+            units: Layout::units_json(&plan.params()),
+            float_format: match format {
+                CasesFormat::Csv => "shortest round-trip decimal (Ryu via serde_json: 300.0, 0.0012, 1.5e-7; NaN/inf for failed outputs), SI units",
+                CasesFormat::Parquet => "IEEE 754 binary64 (Parquet DOUBLE, BYTE_STREAM_SPLIT, zstd); NaN/inf for failed outputs, null where cases.csv has an empty field; SI units",
+            }
+            .into(),
             status: RunStatus::Running,
             completed_cases: 0,
         }
@@ -466,6 +551,15 @@ impl Manifest {
             return Some(format!(
                 "this folder was written by {} (format {}), this is {} (format {})",
                 self.tool, self.format, other.tool, other.format
+            ));
+        }
+        if self.cases_format != other.cases_format || self.columns != other.columns {
+            return Some(format!(
+                "this folder holds {} with the columns {}; this run writes {} with the columns {} (--format and --columns must stay as they were)",
+                self.cases_format.describe(),
+                self.columns.join(","),
+                other.cases_format.describe(),
+                other.columns.join(",")
             ));
         }
         if self.shard != other.shard {
@@ -499,7 +593,7 @@ mod tests {
         let prep = PreparedScenario::prepare(&p, 0);
         let mut s = String::new();
         let mut v = [0.0];
-        format_row(&mut s, &p, 2, &prep, &mut v);
+        format_row(&mut s, &p, p.layout(), 2, &prep, &mut v);
         let fields: Vec<&str> = s.trim_end().split(',').collect();
         assert_eq!(fields.len(), p.layout().len());
         assert_eq!(fields[0], "2");
@@ -509,9 +603,10 @@ mod tests {
         // The wz column reads back to exactly the evaluated value.
         let sc = prep.scenario.as_ref().unwrap();
         let e = evaluate(&p.design(0, &[80e3]), sc);
-        assert_eq!(fields[l.index(0, Index::Wz)].parse::<f64>().unwrap().to_bits(), e.points[0].wz.to_bits());
-        assert_eq!(fields[l.index(2, Index::AwWb)].parse::<f64>().unwrap().to_bits(), e.points[2].aw_wb.to_bits());
-        assert_eq!(fields[l.secondary(1)].parse::<f64>().unwrap().to_bits(), e.secondary_stroke_rms[1].to_bits());
+        let at = |c: Option<usize>| fields[c.unwrap()].parse::<f64>().unwrap().to_bits();
+        assert_eq!(at(l.index(0, Index::Wz)), e.points[0].wz.to_bits());
+        assert_eq!(at(l.index(2, Index::AwWb)), e.points[2].aw_wb.to_bits());
+        assert_eq!(at(l.secondary(1)), e.secondary_stroke_rms[1].to_bits());
     }
 
     #[test]
@@ -519,7 +614,7 @@ mod tests {
         let p = plan();
         let prep = PreparedScenario { scenario: Err("bad, very".into()), prefix: "thalys,300,german-low".into() };
         let mut s = String::new();
-        format_row(&mut s, &p, 1, &prep, &mut [0.0]);
+        format_row(&mut s, &p, p.layout(), 1, &prep, &mut [0.0]);
         let fields: Vec<&str> = s.trim_end().split(',').collect();
         assert_eq!(fields.len(), p.layout().len());
         assert!(fields[p.layout().status()].starts_with("failed: scenario not prepared: bad  very"));

@@ -1,7 +1,8 @@
 //! The sweep pipeline: [`run`] evaluates a range of case ids batch by batch on a rayon pool,
 //! formats their rows (in case order, so the bytes do not depend on the thread count or the
-//! batch size) and hands each batch to a [`Sink`] on a writer thread while the workers fill the
-//! next one. Three sets of batch buffers circulate: the workers fill one while the writer
+//! batch size) as CSV text or, for a Parquet dataset, as typed columns that the same pool then
+//! encodes column by column ([`Output`]), and hands each batch to a [`Sink`] on a writer thread
+//! while the workers fill the next one. Three sets of batch buffers circulate: the workers fill one while the writer
 //! thread hands another to the sink and gives it back (memory flat, buffers reused); the third
 //! absorbs the latency of a slow sink (e.g. a `sync_data`). Scenarios are prepared once, when
 //! the first batch that touches them starts, and dropped when no batch needs them any more.
@@ -9,27 +10,73 @@
 //! is checked between batches, so a stopped run has written a whole number of batches.
 //! Nothing here touches a file: the sink decides where the rows go.
 
+use super::dataset::{EncodedColumn, PartEncoder};
+use super::layout::Layout;
 use super::plan::Plan;
-use super::rows::{format_batch_into, scenarios_of, BatchPart, PreparedScenario};
+use super::rows::{format_batch_into, scenarios_of, BatchPart, PreparedScenario, RowForm};
 use rayon::prelude::*;
 use std::collections::HashMap;
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+/// What the rows are written as.
+#[derive(Debug)]
+pub enum Output {
+    /// CSV text in a layout.
+    Csv(Layout),
+    /// Parquet parts: typed columns, encoded by the workers.
+    Parquet(PartEncoder),
+}
+
+impl Output {
+    /// The columns written.
+    pub fn layout(&self) -> &Layout {
+        match self {
+            Output::Csv(l) => l,
+            Output::Parquet(e) => e.layout(),
+        }
+    }
+
+    fn form(&self) -> RowForm {
+        match self {
+            Output::Csv(_) => RowForm::Text,
+            Output::Parquet(_) => RowForm::Columns,
+        }
+    }
+}
+
+/// One batch of consecutive case ids, as the sink gets it.
+#[derive(Debug)]
+pub struct Batch {
+    /// The case ids.
+    pub ids: Range<u64>,
+    /// The parts (one per rayon task) in id order: CSV rows (with their line breaks)
+    /// concatenated in order, or typed columns; each part with the outcomes of its rows.
+    pub parts: Vec<BatchPart>,
+    /// For [`Output::Parquet`]: the encoded column chunks of the part file (or why encoding
+    /// failed); empty for CSV.
+    pub encoded: crate::Result<Vec<EncodedColumn>>,
+}
+
+impl Default for Batch {
+    fn default() -> Self {
+        Batch { ids: 0..0, parts: Vec::new(), encoded: Ok(Vec::new()) }
+    }
+}
+
 /// Where the batches go, in id order, on the writer thread.
 pub trait Sink: Send {
     /// The sink's error; it ends the run.
     type Error: Send;
-    /// Takes one batch: its parts concatenated in order are the rows (with their line breaks)
-    /// of consecutive case ids, each part with the outcomes of its rows.
-    fn write(&mut self, batch: &[BatchPart]) -> Result<(), Self::Error>;
+    /// Takes one batch.
+    fn write(&mut self, batch: &Batch) -> Result<(), Self::Error>;
 }
 
-/// Collects the rows in memory.
+/// Collects the CSV rows in memory.
 impl Sink for Vec<u8> {
     type Error = std::convert::Infallible;
-    fn write(&mut self, batch: &[BatchPart]) -> Result<(), Self::Error> {
-        for part in batch {
+    fn write(&mut self, batch: &Batch) -> Result<(), Self::Error> {
+        for part in &batch.parts {
             self.extend_from_slice(part.rows.as_bytes());
         }
         Ok(())
@@ -63,12 +110,14 @@ pub struct RunSummary<S> {
     pub sink: S,
 }
 
-/// Runs the cases `ids` of `plan` on `pool`, `batch_rows` cases per batch (at least 1), handing
-/// every batch to `sink` in id order. `stop` is checked before each batch. Returns the sink's
+/// Runs the cases `ids` of `plan` on `pool`, `batch_rows` cases per batch (at least 1), writing
+/// the rows as `output` says and handing every batch to `sink` in id order. `stop` is checked before each batch. Returns the sink's
 /// first error, if any (the batches before it were handed over; none after it). A panic of
 /// the sink is resumed on the calling thread.
+#[allow(clippy::too_many_arguments)]
 pub fn run<S: Sink>(
     plan: &Plan,
+    output: &Output,
     ids: Range<u64>,
     batch_rows: u64,
     pool: &rayon::ThreadPool,
@@ -77,10 +126,10 @@ pub fn run<S: Sink>(
     stop: &AtomicBool,
 ) -> Result<RunSummary<S>, S::Error> {
     let batch_rows = batch_rows.max(1);
-    let (tx, rx) = std::sync::mpsc::channel::<Vec<BatchPart>>();
-    let (back_tx, back_rx) = std::sync::mpsc::channel::<Vec<BatchPart>>();
+    let (tx, rx) = std::sync::mpsc::channel::<Batch>();
+    let (back_tx, back_rx) = std::sync::mpsc::channel::<Batch>();
     for _ in 0..3 {
-        back_tx.send(Vec::new()).expect("receiver alive");
+        back_tx.send(Batch::default()).expect("receiver alive");
     }
     std::thread::scope(|scope| {
         let writer = scope.spawn(move || -> Result<S, S::Error> {
@@ -117,7 +166,15 @@ pub fn run<S: Sink>(
                 break; // the writer stopped: its error is returned below
             };
             let done = |n: u64| progress.cases_done(n);
-            pool.install(|| format_batch_into(plan, &prepared, batch.clone(), &mut set, &done));
+            set.ids = batch.clone();
+            pool.install(|| {
+                let (layout, form) = (output.layout(), output.form());
+                format_batch_into(plan, layout, form, &prepared, batch.clone(), &mut set.parts, &done);
+                set.encoded = match output {
+                    Output::Csv(_) => Ok(Vec::new()),
+                    Output::Parquet(e) => e.encode(&set.parts),
+                };
+            });
             if tx.send(set).is_err() {
                 break;
             }
@@ -153,17 +210,18 @@ mod tests {
             (0..plan.scenarios.len()).map(|s| (s, PreparedScenario::prepare(&plan, s))).collect();
         let want = pool(1).install(|| format_batch(&plan, &prepared, all.clone(), &|_| {}));
         let go = AtomicBool::new(false);
+        let csv = Output::Csv(plan.layout().clone());
         for (threads, batch) in [(1, 1000), (2, 7), (2, 64), (3, 1)] {
-            let r = run(&plan, all.clone(), batch, &pool(threads), Vec::new(), &NoProgress, &go).unwrap();
+            let r = run(&plan, &csv, all.clone(), batch, &pool(threads), Vec::new(), &NoProgress, &go).unwrap();
             assert_eq!((r.next, r.interrupted), (plan.total(), false));
             assert!(r.sink == want, "{threads} threads, batches of {batch}");
         }
         // Stopped before the first batch, then resumed from where it stopped: the same bytes.
         let stop = AtomicBool::new(true);
-        let r = run(&plan, all.clone(), 50, &pool(2), Vec::new(), &NoProgress, &stop).unwrap();
+        let r = run(&plan, &csv, all.clone(), 50, &pool(2), Vec::new(), &NoProgress, &stop).unwrap();
         assert_eq!((r.next, r.interrupted, r.sink.len()), (0, true, 0));
-        let first = run(&plan, 0..100, 33, &pool(2), Vec::new(), &NoProgress, &go).unwrap();
-        let rest = run(&plan, 100..plan.total(), 41, &pool(1), first.sink, &NoProgress, &go).unwrap();
+        let first = run(&plan, &csv, 0..100, 33, &pool(2), Vec::new(), &NoProgress, &go).unwrap();
+        let rest = run(&plan, &csv, 100..plan.total(), 41, &pool(1), first.sink, &NoProgress, &go).unwrap();
         assert!(rest.sink == want);
     }
 
@@ -177,11 +235,15 @@ mod tests {
 
     impl Sink for Counting<'_> {
         type Error = String;
-        fn write(&mut self, batch: &[BatchPart]) -> Result<(), String> {
+        fn write(&mut self, batch: &Batch) -> Result<(), String> {
             if self.fail {
                 return Err("disk full".into());
             }
-            self.cases += batch.iter().map(|p| p.outcomes.len() as u64).sum::<u64>();
+            assert_eq!(
+                batch.parts.iter().map(|p| p.outcomes.len() as u64).sum::<u64>(),
+                batch.ids.end - batch.ids.start
+            );
+            self.cases += batch.ids.end - batch.ids.start;
             self.stop.store(true, Ordering::SeqCst);
             Ok(())
         }
@@ -192,14 +254,15 @@ mod tests {
         let plan = crate::sweep::Plan::from_toml_str(PLAN, "r").unwrap();
         let stop = AtomicBool::new(false);
         let sink = Counting { stop: &stop, cases: 0, fail: false };
-        let r = run(&plan, 0..plan.total(), 20, &pool(1), sink, &NoProgress, &stop).unwrap();
+        let csv = Output::Csv(plan.layout().clone());
+        let r = run(&plan, &csv, 0..plan.total(), 20, &pool(1), sink, &NoProgress, &stop).unwrap();
         // Up to three buffer sets are out when the writer raises the flag, and the loop may be
         // waiting for one (past its check): at most four whole batches of 20, every one written.
         assert!(r.interrupted && r.next % 20 == 0 && (20..=80).contains(&r.next), "{}", r.next);
         assert_eq!(r.sink.cases, r.next);
         let go = AtomicBool::new(false);
         let sink = Counting { stop: &go, cases: 0, fail: true };
-        let e = run(&plan, 0..plan.total(), 41, &pool(1), sink, &NoProgress, &go);
+        let e = run(&plan, &csv, 0..plan.total(), 41, &pool(1), sink, &NoProgress, &go);
         assert_eq!(e.unwrap_err(), "disk full");
     }
 }

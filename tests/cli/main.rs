@@ -23,5 +23,6 @@ mod reproduce;
 mod simulate;
 mod slurm;
 mod sweep;
+mod sweep_parquet;
 mod time_domain;
 mod util;

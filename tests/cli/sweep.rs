@@ -303,7 +303,7 @@ fn optimiser_matches_or_beats_the_best_point_of_a_fine_grid() {
         let (mut best, mut at) = (f64::INFINITY, (0.0, 0.0));
         for line in String::from_utf8(bytes).unwrap().lines() {
             let f: Vec<&str> = line.split(',').collect();
-            let wz: f64 = f[l.index(0, Index::Wz)].parse().unwrap();
+            let wz: f64 = f[l.index(0, Index::Wz).unwrap()].parse().unwrap();
             if wz < best {
                 best = wz;
                 at = (f[l.var(0)].parse().unwrap(), f[l.var(1)].parse().unwrap());

@@ -1,0 +1,77 @@
+//! The rows of a sweep as typed columns ([`ColumnPart`]), the form a Parquet part is encoded
+//! from (`dataset.rs`): filled by the rayon workers case by case, in id order, one part per
+//! task, next to the text rows of `rows.rs`. Holds the same values as a CSV row: the id, the
+//! scenario (as its index, resolved to train, speed and track names when encoded), the
+//! variables, the layout's output columns and the status.
+
+use super::layout::{output_values, Layout};
+use crate::evaluate::Evaluation;
+
+/// The columns of consecutive cases. The outputs of a case are all present or all absent (a
+/// case whose scenario could not be prepared, or whose evaluation panicked: empty fields in
+/// cases.csv, nulls in Parquet); a non-finite output is present (NaN or ±inf).
+#[derive(Debug, Default, Clone)]
+pub struct ColumnPart {
+    /// Case ids.
+    pub ids: Vec<i64>,
+    /// Scenario index of each case.
+    pub scenarios: Vec<u32>,
+    /// `vars[k]`: design variable k of each case [SI].
+    pub vars: Vec<Vec<f64>>,
+    /// Per case 1 when its outputs are present, 0 when not (Parquet definition levels).
+    pub defined: Vec<i16>,
+    /// `outputs[m]`: output column m of the layout ([`Layout::output_columns`] order) of each
+    /// case whose outputs are present.
+    pub outputs: Vec<Vec<f64>>,
+    /// The status of each case: `None` for `ok`, else the status text.
+    pub status: Vec<Option<String>>,
+}
+
+impl ColumnPart {
+    /// Empties the part for `layout`'s columns (keeping the buffers' capacity).
+    pub fn clear(&mut self, layout: &Layout) {
+        self.ids.clear();
+        self.scenarios.clear();
+        self.vars.resize_with(layout.nvars(), Vec::new);
+        self.vars.iter_mut().for_each(Vec::clear);
+        self.defined.clear();
+        self.outputs.resize_with(layout.output_slots().len(), Vec::new);
+        self.outputs.iter_mut().for_each(Vec::clear);
+        self.status.clear();
+    }
+
+    /// Appends one case: its outputs from `e` (or none), its status (`None` = `ok`).
+    pub fn push(
+        &mut self,
+        layout: &Layout,
+        case_id: u64,
+        scenario: usize,
+        values: &[f64],
+        e: Option<&Evaluation>,
+        status: Option<String>,
+    ) {
+        self.ids.push(case_id as i64);
+        self.scenarios.push(scenario as u32);
+        for (col, &v) in self.vars.iter_mut().zip(values) {
+            col.push(v);
+        }
+        self.defined.push(i16::from(e.is_some()));
+        if let Some(e) = e {
+            let v = output_values(e);
+            for (col, &s) in self.outputs.iter_mut().zip(layout.output_slots()) {
+                col.push(v[s]);
+            }
+        }
+        self.status.push(status);
+    }
+
+    /// Number of cases.
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    /// True when the part holds no case.
+    pub fn is_empty(&self) -> bool {
+        self.ids.is_empty()
+    }
+}

@@ -1,0 +1,352 @@
+//! Integration tests of Parquet sweeps, `--columns`, Saltelli plans and the cluster examples
+//! through the real binary: a Parquet sweep killed with SIGKILL at random moments and resumed
+//! gives exactly the dataset of an uninterrupted run; shards merge into the full sweep; the
+//! Parquet rows are the CSV rows; `--columns` keeps the named outputs in both formats; a
+//! Saltelli plan writes sensitivity.csv and survives shards, merge and resume; changed plans and
+//! bad plans are refused with exit code 2; the cluster examples run one shard each.
+
+use crate::util::{bin, ok, read, run, stderr, write_file};
+use rideopt::sweep::dataset::{read_part, Values};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::Stdio;
+use std::time::Instant;
+
+/// About 4·10^4 cases (200 x 200 grid), written in parts of 1000.
+const BIG: &str = r#"
+name = "big"
+trains = ["ice3"]
+method = "grid"
+points = 200
+[vars.c1z]
+min = 10e3
+max = 100e3
+[vars.c2z]
+min = 10e3
+max = 100e3
+"#;
+
+/// Two trains, two speeds, three variables (Sobol).
+const SMALL: &str = r#"
+name = "small"
+trains = ["thalys", "crh2"]
+method = "sobol"
+points = 128
+[vars.k2z]
+min = 0.15e6
+max = 3e6
+[vars.c1z]
+min = 10e3
+max = 80e3
+scale = "linear"
+[vars.c2z]
+min = 10e3
+max = 150e3
+[scenario]
+speeds_kmh = [200, 300]
+points = ["centre", "max"]
+"#;
+
+/// A Saltelli plan: N = 64 over three variables, two scenarios (2 x 64 x 5 cases).
+const SALTELLI: &str = r#"
+name = "sens"
+trains = ["thalys"]
+method = "saltelli"
+points = 64
+seed = 5
+[vars.k2z]
+min = 0.3e6
+max = 2e6
+[vars.c2z]
+min = 10e3
+max = 150e3
+[vars.k1z]
+min = 0.5e6
+max = 3e6
+[scenario]
+speeds_kmh = [250, 300]
+"#;
+
+/// The part files of a dataset folder, sorted.
+fn part_files(cases: &Path) -> Vec<String> {
+    let mut v: Vec<String> =
+        std::fs::read_dir(cases).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    v.sort();
+    v
+}
+
+/// A column's values as comparable text: floats by their bits (NaN-safe), nulls as "null".
+fn cells(v: &Values) -> Vec<String> {
+    match v {
+        Values::Int64(x) => x.iter().map(|i| i.to_string()).collect(),
+        Values::Double(x) => x.iter().map(|f| f.map_or("null".into(), |f| format!("{:x}", f.to_bits()))).collect(),
+        Values::Text(x) => x.clone(),
+    }
+}
+
+/// Every row of a dataset folder by case id (each id once: a repeated id fails), as the
+/// column names and the cells of each row.
+fn dataset_rows(cases: &Path) -> (Vec<String>, BTreeMap<i64, Vec<String>>) {
+    let mut names = Vec::new();
+    let mut rows = BTreeMap::new();
+    for f in part_files(cases) {
+        assert!(f.starts_with("part-") && f.ends_with(".parquet"), "{f} left in {}", cases.display());
+        let p = read_part(std::fs::File::open(cases.join(&f)).unwrap(), None, &f).unwrap();
+        names = p.columns.clone();
+        let cols: Vec<Vec<String>> = p.values.iter().map(|(_, v)| cells(v)).collect();
+        let Some(Values::Int64(ids)) = p.get("case_id") else { panic!("{f}: no case_id") };
+        assert_eq!((ids[0] as u64, *ids.last().unwrap() as u64 + 1), (p.cases.start, p.cases.end), "{f}");
+        for (i, &id) in ids.iter().enumerate() {
+            let row = cols.iter().map(|c| c[i].clone()).collect();
+            assert!(rows.insert(id, row).is_none(), "case {id} twice");
+        }
+    }
+    (names, rows)
+}
+
+/// The rows of a cases.csv in the form of [`dataset_rows`] (floats parsed, empty fields null).
+fn csv_rows(path: &Path) -> (Vec<String>, BTreeMap<i64, Vec<String>>) {
+    let text = String::from_utf8(read(path)).unwrap();
+    let mut lines = text.lines();
+    let names: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let text_cols = ["train", "track", "status"];
+    let rows = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let cells = f
+                .iter()
+                .zip(&names)
+                .map(|(x, n)| match (n.as_str(), *x) {
+                    ("case_id", x) => x.to_string(),
+                    (n, x) if text_cols.contains(&n) => x.to_string(),
+                    (_, "") => "null".to_string(),
+                    (_, x) => format!("{:x}", x.parse::<f64>().unwrap().to_bits()),
+                })
+                .collect();
+            (f[0].parse().unwrap(), cells)
+        })
+        .collect();
+    (names, rows)
+}
+
+#[test]
+fn killed_parquet_sweep_resumes_to_the_uninterrupted_dataset() {
+    let t = tempfile::tempdir().unwrap();
+    let plan = write_file(t.path(), "big.toml", BIG);
+    let plan = plan.to_str().unwrap();
+    let args = |out: &str| {
+        ["sweep", plan, "--out", out, "--quiet", "--format", "parquet", "--batch-rows", "1000"].map(String::from)
+    };
+    let start = Instant::now();
+    ok(&run(&args("full").each_ref().map(String::as_str), t.path()));
+    let full_time = start.elapsed();
+    let full = t.path().join("full/cases");
+    let names = part_files(&full);
+    assert_eq!(names.len(), 40);
+    // Kill at random moments (seeded) within the time a whole run takes, resuming each time.
+    let mut rng = rideopt::rng::SplitMix64::new(14);
+    let cases = t.path().join("killed/cases");
+    let mut kills = 0;
+    for _ in 0..4 {
+        let mut child = bin().args(args("killed")).current_dir(t.path()).stderr(Stdio::null()).spawn().unwrap();
+        let wait = full_time.mul_f64(0.15 + 0.5 * rng.next_f64());
+        std::thread::sleep(wait);
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+        kills += 1;
+        // Only whole parts (and at most one temporary file) are left.
+        let left = part_files(&cases);
+        assert!(left.iter().filter(|n| n.ends_with(".tmp")).count() <= 1, "{left:?}");
+        for n in left.iter().filter(|n| n.ends_with(".parquet")) {
+            assert_eq!(read(&cases.join(n)), read(&full.join(n)), "{n} differs from the uninterrupted run's");
+        }
+    }
+    assert_eq!(kills, 4);
+    let err = ok(&run(&args("killed").each_ref().map(String::as_str), t.path()));
+    assert!(err.contains("resuming after") || err.contains("nothing to do"), "{err}");
+    assert_eq!(part_files(&cases), names, "the same parts");
+    for n in &names {
+        assert_eq!(read(&cases.join(n)), read(&full.join(n)), "{n}");
+    }
+    let (_, a) = dataset_rows(&full);
+    let (_, b) = dataset_rows(&cases);
+    assert_eq!(a.len(), 200 * 200);
+    assert!(a.keys().copied().eq(0..200 * 200), "every id once");
+    assert_eq!(a, b, "same rows by case id");
+    for f in ["best.csv", "pareto.csv"] {
+        assert_eq!(read(&t.path().join("killed").join(f)), read(&t.path().join("full").join(f)), "{f}");
+    }
+}
+
+#[test]
+fn parquet_shards_merge_into_the_full_sweep_and_hold_the_csv_rows() {
+    let t = tempfile::tempdir().unwrap();
+    let plan = write_file(t.path(), "small.toml", SMALL);
+    let plan = plan.to_str().unwrap();
+    ok(&run(&["sweep", plan, "--out", "csv", "--quiet"], t.path()));
+    ok(&run(&["sweep", plan, "--out", "full", "--quiet", "--format", "parquet", "--batch-rows", "100"], t.path()));
+    for i in 1..=3 {
+        let sh = format!("{i}/3");
+        ok(&run(&["sweep", plan, "--shard", &sh, "--quiet", "--format", "parquet", "--batch-rows", "77"], t.path()));
+    }
+    let shard = |i: u32| format!("results/small/shard-{i}-of-3");
+    let out = run(&["merge", &shard(1), &shard(3), "--out", "m"], t.path());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("missing") && !t.path().join("m/cases").exists());
+    // A CSV shard does not join Parquet shards.
+    ok(&run(&["sweep", plan, "--shard", "2/3", "--out", "csv2", "--quiet"], t.path()));
+    let out = run(&["merge", &shard(1), "csv2", &shard(3), "--out", "m"], t.path());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("Parquet dataset"), "{}", stderr(&out));
+    ok(&run(&["merge", &shard(3), &shard(1), &shard(2)], t.path()));
+    let merged = t.path().join("results/small");
+    let (names, rows) = dataset_rows(&merged.join("cases"));
+    assert_eq!(rows.len(), 4 * 128);
+    assert_eq!(dataset_rows(&t.path().join("full/cases")), (names.clone(), rows.clone()), "merged = full");
+    assert_eq!(csv_rows(&t.path().join("csv/cases.csv")), (names, rows), "the Parquet rows are the CSV rows");
+    for f in ["best.csv", "pareto.csv"] {
+        assert_eq!(read(&merged.join(f)), read(&t.path().join("csv").join(f)), "{f}");
+    }
+    let manifest = String::from_utf8(read(&merged.join("manifest.json"))).unwrap();
+    assert!(manifest.contains("\"cases_format\": \"parquet\"") && manifest.contains("\"status\": \"complete\""));
+    // The merged folder is a complete sweep: rerunning it finds nothing to do.
+    let err = ok(&run(&["sweep", plan, "--quiet", "--format", "parquet"], t.path()));
+    assert!(err.contains("0 cases computed"), "{err}");
+}
+
+#[test]
+fn columns_keeps_the_named_outputs_in_both_formats() {
+    let t = tempfile::tempdir().unwrap();
+    let plan = write_file(t.path(), "small.toml", SMALL);
+    let plan = plan.to_str().unwrap();
+    ok(&run(&["sweep", plan, "--out", "all", "--quiet"], t.path()));
+    let keep = "aw_wk_centre_m_s2,wz_front,status";
+    let err = ok(&run(&["sweep", plan, "--out", "c", "--quiet", "--columns", keep], t.path()));
+    // The objective at centre and max (wz at all three points) and the strokes stay.
+    assert!(
+        err.contains("also keeping wz_centre, wz_rear, secondary_stroke_rms_front_m, secondary_stroke_rms_rear_m"),
+        "{err}"
+    );
+    ok(&run(&["sweep", plan, "--out", "p", "--quiet", "--columns", keep, "--format", "parquet"], t.path()));
+    let want = "case_id,train,speed_kmh,track,c1z_n_s_per_m,k2z_n_per_m,c2z_n_s_per_m,wz_centre,status,\
+                aw_wk_centre_m_s2,wz_front,wz_rear,secondary_stroke_rms_front_m,secondary_stroke_rms_rear_m";
+    let (names, rows) = csv_rows(&t.path().join("c/cases.csv"));
+    assert_eq!(names.join(","), want);
+    assert_eq!(dataset_rows(&t.path().join("p/cases")), (names.clone(), rows.clone()));
+    // The kept columns hold the full run's values.
+    let (all_names, all_rows) = csv_rows(&t.path().join("all/cases.csv"));
+    let pick: Vec<usize> = names.iter().map(|n| all_names.iter().position(|a| a == n).unwrap()).collect();
+    for (id, row) in &rows {
+        let full: Vec<String> = pick.iter().map(|&k| all_rows[id][k].clone()).collect();
+        assert_eq!(row, &full, "case {id}");
+    }
+    for f in ["best.csv", "pareto.csv"] {
+        assert_eq!(read(&t.path().join("c").join(f)), read(&t.path().join("all").join(f)), "{f}");
+    }
+    // Resuming with other columns or another format is refused.
+    for extra in [vec!["--columns", "wz_centre"], vec!["--format", "parquet", "--columns", keep]] {
+        let mut a = vec!["sweep", plan, "--out", "c", "--quiet"];
+        a.extend(extra);
+        let out = run(&a, t.path());
+        assert_eq!(out.status.code(), Some(2));
+        assert!(stderr(&out).contains("--format and --columns must stay as they were"), "{}", stderr(&out));
+    }
+}
+
+#[test]
+fn saltelli_sweeps_write_sensitivity_indices_and_merge_and_resume() {
+    let t = tempfile::tempdir().unwrap();
+    let plan = write_file(t.path(), "sens.toml", SALTELLI);
+    let plan = plan.to_str().unwrap();
+    let err = ok(&run(&["sweep", plan, "--out", "full", "--quiet"], t.path()));
+    assert!(err.contains("640 cases (2 scenarios x 320 designs, saltelli)"), "{err}");
+    let sens = String::from_utf8(read(&t.path().join("full/sensitivity.csv"))).unwrap();
+    let lines: Vec<&str> = sens.lines().collect();
+    assert_eq!(lines[0], "train,speed_kmh,track,output,var,s1,s1_lo,s1_hi,st,st_lo,st_hi");
+    assert_eq!(lines.len(), 1 + 2 * 5 * 3);
+    let outputs: Vec<&str> = lines[1..].iter().step_by(3).take(5).map(|l| l.split(',').nth(3).unwrap()).collect();
+    assert_eq!(outputs, ["wz_centre", "wz_front", "wz_rear", "sec_stroke_max", "wheel_load_max"]);
+    for l in &lines[1..] {
+        let f: Vec<&str> = l.split(',').collect();
+        assert!(f[0] == "thalys" && (f[1] == "250" || f[1] == "300") && ["k1z", "k2z", "c2z"].contains(&f[4]), "{l}");
+        let x: Vec<f64> = f[5..].iter().map(|v| v.parse().unwrap()).collect();
+        // Each index inside its interval, the total index at least about the first-order one.
+        assert!(x[1] <= x[0] && x[0] <= x[2] && x[4] <= x[3] && x[3] <= x[5], "{l}");
+        assert!(x[3] >= x[0] - 0.1 && (-0.2..1.2).contains(&x[0]), "{l}");
+    }
+    assert!(t.path().join("full/sensitivity.svg").exists());
+    // Shards (Parquet) merged, and a killed CSV run (cut mid-row) resumed, give the same indices.
+    for i in 1..=2 {
+        let sh = format!("{i}/2");
+        ok(&run(&["sweep", plan, "--shard", &sh, "--quiet", "--format", "parquet"], t.path()));
+    }
+    ok(&run(&["merge", "results/sens/shard-1-of-2", "results/sens/shard-2-of-2", "--out", "m"], t.path()));
+    let full_csv = read(&t.path().join("full/cases.csv"));
+    let dir = t.path().join("torn");
+    std::fs::create_dir(&dir).unwrap();
+    for f in ["manifest.json", "plan.toml"] {
+        std::fs::copy(t.path().join("full").join(f), dir.join(f)).unwrap();
+    }
+    std::fs::write(dir.join("cases.csv"), &full_csv[..full_csv.len() * 3 / 5]).unwrap();
+    ok(&run(&["sweep", plan, "--out", "torn", "--quiet"], t.path()));
+    for f in ["sensitivity.csv", "best.csv", "pareto.csv"] {
+        let want = read(&t.path().join("full").join(f));
+        assert_eq!(read(&t.path().join("m").join(f)), want, "merged {f}");
+        assert_eq!(read(&dir.join(f)), want, "resumed {f}");
+    }
+}
+
+#[test]
+fn changed_plans_and_bad_plans_exit_2_with_the_key() {
+    let t = tempfile::tempdir().unwrap();
+    let plan = write_file(t.path(), "small.toml", SMALL);
+    ok(&run(&["sweep", plan.to_str().unwrap(), "--out", "o", "--quiet", "--format", "parquet"], t.path()));
+    let before = part_files(&t.path().join("o/cases"));
+    let changed = write_file(t.path(), "changed.toml", &SMALL.replace("max = 80e3", "max = 90e3"));
+    let out = run(&["sweep", changed.to_str().unwrap(), "--out", "o", "--quiet", "--format", "parquet"], t.path());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("the plan has changed") && stderr(&out).contains("plan hash"), "{}", stderr(&out));
+    assert_eq!(part_files(&t.path().join("o/cases")), before);
+    let cases = [
+        (SALTELLI.replace("points = 64", "points = 1000"), vec!["points = 1000", "a power of two"]),
+        (SALTELLI.replace("points = 64", "points = 1"), vec!["points = 1", "a power of two"]),
+        (
+            SALTELLI.replace("[vars.c2z]\nmin = 10e3\nmax = 150e3\n[vars.k1z]\nmin = 0.5e6\nmax = 3e6\n", ""),
+            vec!["vars = k2z", "at least two"],
+        ),
+    ];
+    for (i, (text, want)) in cases.iter().enumerate() {
+        let p = write_file(t.path(), &format!("bad{i}.toml"), text);
+        let out = run(&["sweep", p.to_str().unwrap(), "--out", "bad"], t.path());
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.starts_with("error: ") && want.iter().all(|w| err.contains(w)), "{want:?}: {err}");
+        assert!(!t.path().join("bad").exists());
+    }
+    let out = run(&["sweep", plan.to_str().unwrap(), "--out", "bad", "--columns", "wz_centre,wz_roof"], t.path());
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.starts_with("error: unknown --columns output 'wz_roof'") && err.contains("aw_wb_rear"), "{err}");
+    assert!(!t.path().join("bad").exists());
+}
+
+#[test]
+fn cluster_examples_run_one_shard_each() {
+    // configs/sweeps/smoke-test.sh fakes each scheduler's index variable (Slurm, Kubernetes
+    // Indexed Job, xargs -P) and runs one shard of a tiny plan with the rideopt on PATH.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let exe = Path::new(env!("CARGO_BIN_EXE_rideopt"));
+    let path = format!("{}:{}", exe.parent().unwrap().display(), std::env::var("PATH").unwrap_or_default());
+    let t = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new("bash")
+        .arg(root.join("configs/sweeps/smoke-test.sh"))
+        .env("PATH", path)
+        .current_dir(t.path())
+        .output()
+        .unwrap();
+    let (o, e) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "{o}\n{e}");
+    for example in ["slurm", "kubernetes", "xargs"] {
+        assert!(o.contains(&format!("ok: {example}")), "{o}\n{e}");
+    }
+}
