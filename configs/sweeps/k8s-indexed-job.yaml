@@ -26,7 +26,7 @@ spec:
       containers:
         - name: sweep
           image: rideopt:latest
-          workingDir: /work
+          workingDir: /opt/rideopt
           env:
             - name: PLAN
               value: configs/sweeps/all-trains-sobol.toml
@@ -43,7 +43,7 @@ spec:
               memory: 1Gi
           volumeMounts:
             - name: results
-              mountPath: /work/results
+              mountPath: /opt/rideopt/results
       volumes:
         - name: results
           persistentVolumeClaim:
