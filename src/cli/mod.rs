@@ -125,7 +125,7 @@ fn load_trains(key: Option<&str>, config: Option<&Path>, with_all: bool) -> anyh
 #[derive(Debug, Clone, Args)]
 pub struct ScenarioArgs {
     /// Speed [km/h] (default: the train's service speed).
-    #[arg(long, value_name = "V", allow_negative_numbers = true)]
+    #[arg(long, value_name = "V", allow_hyphen_values = true)]
     pub speed_kmh: Option<f64>,
     /// Track spectrum: german-low, german-high, fra-1 … fra-6, or a CSV file (SPEC §2.2 format).
     #[arg(long, value_name = "NAME|FILE", default_value = "german-low")]
@@ -168,13 +168,13 @@ pub fn wavelength_band(values: &[f64]) -> anyhow::Result<WavelengthBand> {
 pub struct FlexArgs {
     /// First vertical bending frequency of the car body alone [Hz] (inf: rigid); adds a
     /// flexible body (SPEC §9) to every train.
-    #[arg(long, value_name = "F", allow_negative_numbers = true)]
+    #[arg(long, value_name = "F", allow_hyphen_values = true)]
     pub bending_hz: Option<f64>,
     /// Modal damping ratio of the bending mode [-] (default 0.02); needs a bending frequency.
-    #[arg(long, value_name = "Z", allow_negative_numbers = true)]
+    #[arg(long, value_name = "Z", allow_hyphen_values = true)]
     pub bending_zeta: Option<f64>,
     /// Body length [m] (default 2 l_c + 6.8 m); needs a bending frequency.
-    #[arg(long, value_name = "L", allow_negative_numbers = true)]
+    #[arg(long, value_name = "L", allow_hyphen_values = true)]
     pub body_length_m: Option<f64>,
     /// Set a [vehicle] or [body_flex] key of every train, e.g. `--set k2s=5e6` (damper end
     /// stiffness, SPEC §10) or `--set body_flex.bending_hz=10`; repeatable.

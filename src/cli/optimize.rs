@@ -92,10 +92,10 @@ pub struct OptimizeArgs {
     #[arg(long, value_enum, ignore_case = true)]
     input: Option<TimeInputArg>,
     /// Duration of the time-domain run [s] (default 20 for sine/random, 60 for track).
-    #[arg(long, value_name = "S", requires = "input", allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", requires = "input", allow_hyphen_values = true)]
     duration: Option<f64>,
     /// Time step of the time-domain run [s].
-    #[arg(long, value_name = "S", default_value_t = 0.001, allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", default_value_t = 0.001, allow_hyphen_values = true)]
     dt: f64,
     /// Seed of the time-domain input (random input, synthetic track).
     #[arg(long, value_name = "N", default_value_t = 0, allow_negative_numbers = true)]

@@ -32,10 +32,10 @@ pub struct SimulateArgs {
     input: String,
     /// Simulated time [s] (seed inputs: 20 s; track: 300 s; profile: as long as the file allows),
     /// after the run-in of track runs.
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
     duration: Option<f64>,
     /// Time step [s].
-    #[arg(long, value_name = "S", default_value_t = SEED_DT_S, allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", default_value_t = SEED_DT_S, allow_hyphen_values = true)]
     dt: f64,
     #[command(flatten)]
     scenario: ScenarioArgs,

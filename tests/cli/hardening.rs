@@ -858,3 +858,36 @@ fn an_edited_or_removed_plan_toml_is_refused_on_resume() {
     assert!(err.contains("results/h holds another sweep") && err.contains("results/h-2"), "{err}");
     assert!(ok(&run(&["sweep", p, "--quiet"], t.path())).contains("0 cases computed"));
 }
+
+#[test]
+fn minus_inf_and_minus_nan_are_values_of_every_float_option_refused_as_not_finite() {
+    // clap reads "-inf" as the short flags -i -n -f unless the option takes hyphen values: every
+    // float option does, so the value reaches the check that names the option.
+    let t = tempdir();
+    let analyze = ["analyze", "--train", "thalys"];
+    for (flag, value, needle) in [
+        ("--speed-kmh", "-inf", "--speed-kmh = -inf"),
+        ("--speed-kmh", "-nan", "--speed-kmh = NaN"),
+        ("--bending-hz", "-inf", "--bending-hz = -inf"),
+        ("--bending-hz", "-nan", "--bending-hz = NaN"),
+        ("--wavelength-m", "-inf,150", "--wavelength-m: wavelength band = [-inf, 150] m"),
+    ] {
+        refused_in(&[&analyze[..], &[flag, value]].concat(), t.path(), &[needle]);
+    }
+    let flexible = [&analyze[..], &["--bending-hz", "10"]].concat();
+    refused_in(&[&flexible[..], &["--bending-zeta", "-inf"]].concat(), t.path(), &["--bending-zeta", "-inf"]);
+    refused_in(&[&flexible[..], &["--body-length-m", "-inf"]].concat(), t.path(), &["--body-length-m", "-inf"]);
+    let optimize = ["--train", "thalys", "--quiet", "--out", "o"];
+    refused_in(&[&optimize[..], &["--speeds-kmh", "250,-inf"]].concat(), t.path(), &["--speeds-kmh contains -inf"]);
+    refused_in(&[&optimize[..], &["--bounds", "-inf,2"]].concat(), t.path(), &["--bounds = -inf,2"]);
+    let timed = [&optimize[..], &["--input", "sine"]].concat();
+    refused_in(&[&timed[..], &["--duration", "-inf"]].concat(), t.path(), &["--duration = -inf"]);
+    refused_in(&[&timed[..], &["--dt", "-nan"]].concat(), t.path(), &["dt = NaN"]);
+    let simulate = ["simulate", "--train", "thalys", "--input", "sine"];
+    refused_in(&[&simulate[..], &["--duration", "-inf"]].concat(), t.path(), &["--duration", "duration = -inf"]);
+    refused_in(&[&simulate[..], &["--dt", "-inf"]].concat(), t.path(), &["--dt: dt = -inf"]);
+    let table = ["table", "--trains", "thalys", "--quiet", "--out", "t"];
+    refused_in(&[&table[..], &["--speeds-kmh", "-nan"]].concat(), t.path(), &["--speeds-kmh contains NaN"]);
+    refused_in(&[&table[..], &["--wavelength-m", "1,-nan"]].concat(), t.path(), &["--wavelength-m", "NaN"]);
+    assert!(!t.path().join("o").exists() && !t.path().join("t").exists());
+}
