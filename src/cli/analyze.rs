@@ -71,8 +71,8 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
         let out = OutDir::reuse(dir)?;
         let d = [Design { name: "baseline", suspension: design }];
         let files = [
-            ("psd.svg", figures::psd_svg(&train, &sc, &Objective::Wz, &d)?),
-            ("frf.svg", figures::frf_svg(&train, &sc, &Objective::Wz, &d)?),
+            ("psd.svg", figures::psd_svg(&train, &sc, &Objective::Wz, &d, None)?),
+            ("frf.svg", figures::frf_svg(&train, &sc, &Objective::Wz, &d, None)?),
             ("modes.svg", figures::modes_svg(&train, &train.vehicle, "baseline", None)?),
         ];
         for (name, svg) in files {

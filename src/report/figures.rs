@@ -15,7 +15,7 @@ use crate::evaluate::Scenario;
 use crate::model::flex::BodyFlex;
 use crate::model::shapes::undamped_shapes;
 use crate::model::{dof, Suspension, Vehicle};
-use crate::optimize::{Objective, OptimizeResult};
+use crate::optimize::{Aggregate, Objective, OptimizeResult};
 use crate::report::svg::{render, render_figure, Chart, Figure, Mark, Marker, Panel, Scale, Style};
 use crate::response::freq::{log_frequencies, track_harmonic};
 use num_complex::Complex64;
@@ -41,6 +41,44 @@ pub fn scenario_title(train: &Train, sc: &Scenario) -> String {
         sc.spec.spectrum.name(),
         b.min_m,
         b.max_m
+    )
+}
+
+/// ", condition 2 of 4" after a [`scenario_title`]: which of an optimisation's operating
+/// conditions (speed × track, in the order of the summary's `scenarios`) a figure shows;
+/// nothing for `None` (one condition).
+fn condition_words(condition: Option<(usize, usize)>) -> String {
+    condition.map_or(String::new(), |(k, n)| format!(", condition {k} of {n}"))
+}
+
+/// "Thalys (PBKA) [thalys], max over 4 conditions: 250, 300 km/h × tracks german-low,
+/// german-high (λ 1–150 m)": the conditions an optimisation's aggregate combines, for the
+/// figures of the objective as optimised (sensitivities, convergence); the one condition's
+/// [`scenario_title`] when there is one.
+pub fn conditions_title(train: &Train, scenarios: &[Scenario], aggregate: Aggregate) -> String {
+    if let [sc] = scenarios {
+        return scenario_title(train, sc);
+    }
+    fn distinct(items: impl Iterator<Item = String>) -> String {
+        let mut seen: Vec<String> = Vec::new();
+        for i in items {
+            if !seen.contains(&i) {
+                seen.push(i);
+            }
+        }
+        seen.join(", ")
+    }
+    let speeds = distinct(scenarios.iter().map(|sc| crate::util::round_sig(sc.spec.speed * 3.6, 4).to_string()));
+    let tracks = distinct(scenarios.iter().map(|sc| sc.spec.spectrum.name()));
+    let bands = distinct(scenarios.iter().map(|sc| format!("λ {}–{} m", sc.spec.band.min_m, sc.spec.band.max_m)));
+    let several_tracks = tracks.contains(", ");
+    format!(
+        "{} [{}], {} over {} conditions: {speeds} km/h × track{} {tracks} ({bands})",
+        train.name,
+        train.key,
+        aggregate.name(),
+        scenarios.len(),
+        if several_tracks { "s" } else { "" }
     )
 }
 
@@ -116,8 +154,15 @@ fn peak_at_edge(f: &[f64], g: &[f64]) -> Option<(usize, f64)> {
 /// log–log axes: weighted (solid, what the objective integrates) and unweighted (dashed; solid
 /// for an unweighted objective); the
 /// excited band shaded, the weighting's band limits dashed, a last panel with the weighting
-/// |W(f)|; a panel's title notes a design whose largest value sits on a band edge.
-pub fn psd_svg(train: &Train, sc: &Scenario, objective: &Objective, designs: &[Design]) -> Result<String> {
+/// |W(f)|; a panel's title notes a design whose largest value sits on a band edge. With
+/// `condition = Some((k, n))` the title says which of an optimisation's `n` conditions it is.
+pub fn psd_svg(
+    train: &Train,
+    sc: &Scenario,
+    objective: &Objective,
+    designs: &[Design],
+    condition: Option<(usize, usize)>,
+) -> Result<String> {
     let n = 500;
     let f: Vec<f64> = log_frequencies(sc.excited_hz.0, sc.excited_hz.1, n).collect();
     let w = weighting(objective);
@@ -207,7 +252,7 @@ pub fn psd_svg(train: &Train, sc: &Scenario, objective: &Objective, designs: &[D
         p.x_range = Some(x_range);
         panels.push(p);
     }
-    let title = format!("Body vertical acceleration PSD: {}", scenario_title(train, sc));
+    let title = format!("Body vertical acceleration PSD: {}{}", scenario_title(train, sc), condition_words(condition));
     let mut fig = Figure::grid(title, panels, 2);
     if !edge_notes.is_empty() {
         fig.notes.push(format!(
@@ -222,8 +267,15 @@ pub fn psd_svg(train: &Train, sc: &Scenario, objective: &Objective, designs: &[D
 }
 
 /// `frf.svg`: |a/z|, the body acceleration per unit track elevation [(m/s²)/m] at every body
-/// point with the four wheelsets' delays at the scenario's speed, each design, log–log.
-pub fn frf_svg(train: &Train, sc: &Scenario, objective: &Objective, designs: &[Design]) -> Result<String> {
+/// point with the four wheelsets' delays at the scenario's speed, each design, log–log;
+/// `condition` as in [`psd_svg`].
+pub fn frf_svg(
+    train: &Train,
+    sc: &Scenario,
+    objective: &Objective,
+    designs: &[Design],
+    condition: Option<(usize, usize)>,
+) -> Result<String> {
     let x_range = axis_hz(sc, objective);
     let f: Vec<f64> = log_frequencies(x_range.0, x_range.1, 800).collect();
     let pts = points(&sc.vehicle);
@@ -251,8 +303,9 @@ pub fn frf_svg(train: &Train, sc: &Scenario, objective: &Objective, designs: &[D
         panels.push(p);
     }
     let title = format!(
-        "Frequency response |a/z| of the body to the track (4 wheelsets, delays at the speed): {}",
-        scenario_title(train, sc)
+        "Frequency response |a/z| of the body to the track (4 wheelsets, delays at the speed): {}{}",
+        scenario_title(train, sc),
+        condition_words(condition)
     );
     render_figure(&Figure::grid(title, panels, 2))
 }
@@ -350,8 +403,10 @@ fn fmt_hz(f: f64) -> String {
 
 /// `sensitivity.svg`: ∂ln f/∂ln x of the objective at the optimum per design variable as
 /// bars; a variable on a bound is drawn in its bound's colour (a bound that stops the descent:
-/// the sign says the objective would fall further beyond it).
-pub fn sensitivity_svg(train: &Train, sc: &Scenario, objective: &Objective, r: &OptimizeResult) -> Result<String> {
+/// the sign says the objective would fall further beyond it). `f` is the objective as
+/// optimised ([`OptimizeResult::sensitivities`]: over several conditions their aggregate);
+/// `conditions` is what the title names ([`conditions_title`]).
+pub fn sensitivity_svg(conditions: &str, objective: &Objective, r: &OptimizeResult) -> Result<String> {
     let n = r.sensitivities.len();
     let mut p = Panel::new(String::new(), "∂ln f/∂ln x at the optimum [-]", "");
     let mut names = Vec::new();
@@ -377,7 +432,7 @@ pub fn sensitivity_svg(train: &Train, sc: &Scenario, objective: &Objective, r: &
         "Sensitivity of {} at the optimum ({} % better than the baseline): {}",
         objective.label(),
         crate::util::round_sig(r.improvement_pct, 3),
-        scenario_title(train, sc)
+        conditions
     );
     let mut fig = Figure::grid(title, vec![p], 1);
     fig.size = (1000, 140 + 70 * n.max(2) as u32);
@@ -385,10 +440,12 @@ pub fn sensitivity_svg(train: &Train, sc: &Scenario, objective: &Objective, r: &
 }
 
 /// `convergence.svg`: the best objective so far against the evaluation number for every start,
-/// each in its own colour; start 0 is the baseline, the best start is named.
-pub fn convergence_svg(train: &Train, sc: &Scenario, objective: &Objective, r: &OptimizeResult) -> Result<String> {
+/// each in its own colour; start 0 is the baseline, the best start is named. The objective is
+/// the one optimised (over several conditions their aggregate); `conditions` is what the title
+/// names ([`conditions_title`]).
+pub fn convergence_svg(conditions: &str, objective: &Objective, r: &OptimizeResult) -> Result<String> {
     let mut chart = Chart::new(
-        format!("Convergence of {} starts: {}", r.starts.len(), scenario_title(train, sc)),
+        format!("Convergence of {} starts: {conditions}", r.starts.len()),
         "evaluation (log scale)",
         format!("best {} so far{}", objective.label(), unit_suffix(objective.unit())),
     );

@@ -413,7 +413,8 @@ pub fn summary_md(run: &Run) -> String {
     let _ = writeln!(s, "```text\n{}```\n", summary_text(run));
     let _ = writeln!(
         s,
-        "Files: `summary.json` (everything, SI units), `convergence.csv`, `resolved-config.toml`, `psd.svg` (body-acceleration PSDs per point), `frf.svg` (|a/z| per point), `modes.svg` (mode shapes), `sensitivity.svg` (∂ln f/∂ln x at the optimum), `convergence.svg`.\n"
+        "Files: `summary.json` (everything, SI units), `convergence.csv`, `resolved-config.toml`, `psd.svg` (body-acceleration PSDs per point), `frf.svg` (|a/z| per point), `modes.svg` (mode shapes), `sensitivity.svg` (∂ln f/∂ln x at the optimum), `convergence.svg`{}.\n",
+        if run.problem.scenarios.len() > 1 { "; psd.svg and frf.svg show the first condition, `psd-<V>kmh-<TRACK>.svg` and `frf-<V>kmh-<TRACK>.svg` each further one" } else { "" }
     );
     let _ = writeln!(s, "{LIMITATIONS}");
     s
@@ -454,20 +455,40 @@ pub fn write_convergence_csv(mut w: impl Write, p: &Problem, r: &OptimizeResult)
     Ok(())
 }
 
-/// The figures of one train's optimisation as `(file name, SVG)` pairs, on the first operating
-/// condition: `psd.svg`, `frf.svg`, `modes.svg` (the optimum's modes, the baseline's
-/// frequencies in the titles), `sensitivity.svg`, `convergence.svg` (see
-/// [`crate::report::figures`]).
-pub fn figures(run: &Run) -> crate::Result<Vec<(&'static str, String)>> {
+/// The file name of condition `sc`'s figure `what` (`psd`, `frf`) after the first condition:
+/// `psd-250kmh-german-high.svg` (the track's name made file-safe: anything but ASCII letters,
+/// digits, `-` and `.` becomes `_`).
+pub fn condition_figure_name(what: &str, sc: &crate::evaluate::Scenario) -> String {
+    let track: String = sc
+        .spec
+        .spectrum
+        .name()
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' })
+        .collect();
+    format!("{what}-{}kmh-{track}.svg", crate::util::round_sig(sc.spec.speed * 3.6, 6))
+}
+
+/// The figures of one train's optimisation as `(file name, SVG)` pairs: `psd.svg`, `frf.svg`
+/// (the first operating condition), `modes.svg` (the optimum's modes, the baseline's
+/// frequencies in the titles), `sensitivity.svg` and `convergence.svg` (the objective as
+/// optimised: over several conditions their aggregate), and with several conditions
+/// (`--speeds-kmh`, `--tracks`) `psd-<V>kmh-<TRACK>.svg` and `frf-<V>kmh-<TRACK>.svg` for
+/// every further condition ([`condition_figure_name`]; the titles say "condition k of n"). See
+/// [`crate::report::figures`].
+pub fn figures(run: &Run) -> crate::Result<Vec<(String, String)>> {
     let (p, r, t) = (run.problem, run.result, run.train);
     let sc = &p.scenarios[0];
     let designs =
         [Design { name: "baseline", suspension: r.baseline }, Design { name: "optimum", suspension: r.optimum }];
-    Ok(vec![
-        ("psd.svg", fig::psd_svg(t, sc, &p.objective, &designs)?),
-        ("frf.svg", fig::frf_svg(t, sc, &p.objective, &designs)?),
+    let n = p.scenarios.len();
+    let of = |k: usize| (n > 1).then_some((k + 1, n));
+    let conditions = fig::conditions_title(t, &p.scenarios, p.aggregate);
+    let mut files = vec![
+        ("psd.svg".to_string(), fig::psd_svg(t, sc, &p.objective, &designs, of(0))?),
+        ("frf.svg".to_string(), fig::frf_svg(t, sc, &p.objective, &designs, of(0))?),
         (
-            "modes.svg",
+            "modes.svg".to_string(),
             fig::modes_svg(
                 t,
                 &sc.vehicle.with_suspension(r.optimum),
@@ -475,9 +496,23 @@ pub fn figures(run: &Run) -> crate::Result<Vec<(&'static str, String)>> {
                 Some(&sc.vehicle.with_suspension(r.baseline)),
             )?,
         ),
-        ("sensitivity.svg", fig::sensitivity_svg(t, sc, &p.objective, r)?),
-        ("convergence.svg", fig::convergence_svg(t, sc, &p.objective, r)?),
-    ])
+        ("sensitivity.svg".to_string(), fig::sensitivity_svg(&conditions, &p.objective, r)?),
+        ("convergence.svg".to_string(), fig::convergence_svg(&conditions, &p.objective, r)?),
+    ];
+    for (k, sc) in p.scenarios.iter().enumerate().skip(1) {
+        for (what, svg) in [
+            ("psd", fig::psd_svg(t, sc, &p.objective, &designs, of(k))?),
+            ("frf", fig::frf_svg(t, sc, &p.objective, &designs, of(k))?),
+        ] {
+            let mut name = condition_figure_name(what, sc);
+            if files.iter().any(|(f, _)| *f == name) {
+                // Two tracks whose names differ only in characters made file-safe.
+                name = format!("{}-{}.svg", name.trim_end_matches(".svg"), k + 1);
+            }
+            files.push((name, svg));
+        }
+    }
+    Ok(files)
 }
 
 /// Removes null members (absent optional keys, which TOML cannot write) from every object.

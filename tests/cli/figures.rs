@@ -150,6 +150,49 @@ fn optimize_draws_psds_per_point_on_log_axes_frf_modes_sensitivity_and_convergen
 }
 
 #[test]
+fn optimize_over_several_conditions_draws_every_condition_and_the_aggregate_sensitivity() {
+    let d = tempdir();
+    let args = ["--train", "thalys", "--speeds-kmh", "250,300", "--tracks", "german-low,german-high"];
+    ok(&run(&[&args[..], &["--vars", "c1z,c2z", "--starts", "2", "--quiet", "--out", "m"]].concat(), d.path()));
+    let m = d.path().join("m");
+    // psd.svg and frf.svg on the first condition, one pair per further condition.
+    assert_eq!(all_figures(&m), 5 + 2 * 3);
+    let conditions = [(250, "german-low"), (250, "german-high"), (300, "german-low"), (300, "german-high")];
+    for (k, (v, track)) in conditions.iter().enumerate() {
+        let (psd, frf) = if k == 0 {
+            ("psd.svg".to_string(), "frf.svg".to_string())
+        } else {
+            (format!("psd-{v}kmh-{track}.svg"), format!("frf-{v}kmh-{track}.svg"))
+        };
+        let scenario =
+            format!("French Thalys (PBKA) [thalys], {v} km/h, track {track} (λ 1–150 m), condition {} of 4", k + 1);
+        let (_, t) = figure(&m.join(&psd));
+        assert_has(
+            &t,
+            &["Body vertical acceleration PSD: ", &scenario, "baseline B_v-weighted", "optimum unweighted"],
+            &psd,
+        );
+        let (_, t) = figure(&m.join(&frf));
+        assert_has(&t, &["Frequency response |a/z|", &scenario, "|a/z| [(m/s²)/m]"], &frf);
+    }
+    // The sensitivities and the convergence are those of the objective as optimised: the
+    // aggregate over the four conditions.
+    let over = "French Thalys (PBKA) [thalys], max over 4 conditions: 250, 300 km/h × tracks german-low, german-high (λ 1–150 m)";
+    let (_, t) = figure(&m.join("sensitivity.svg"));
+    assert_has(&t, &["Sensitivity of wz at the optimum", over, "c1z [N s/m]", "c2z [N s/m]"], "sensitivity");
+    let (_, t) = figure(&m.join("convergence.svg"));
+    assert_has(&t, &["Convergence of 2 starts: ", over], "convergence");
+    let md = std::fs::read_to_string(m.join("summary.md")).unwrap();
+    assert!(md.contains("`psd-<V>kmh-<TRACK>.svg`"), "{md}");
+    // One condition: the files and titles as before (no "condition" words, no further files).
+    ok(&run(&["--train", "thalys", "--vars", "c2z", "--starts", "2", "--quiet", "--out", "one"], d.path()));
+    assert_eq!(all_figures(&d.path().join("one")), 5);
+    let (_, t) = figure(&d.path().join("one/sensitivity.svg"));
+    assert_has(&t, &["French Thalys (PBKA) [thalys], 300 km/h, track german-low (λ 1–150 m)"], "one");
+    assert!(!has(&t, "condition"), "{t:?}");
+}
+
+#[test]
 fn analyze_draws_the_mode_shapes_of_its_modal_table_rigid_and_flexible() {
     let d = tempdir();
     ok(&run(&["analyze", "--train", "thalys", "--plots", "p"], d.path()));
