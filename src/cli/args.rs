@@ -1,10 +1,11 @@
 //! The command line's shared vocabulary: the closed sets as `clap::ValueEnum`s (objective,
 //! weighting, point, aggregate, design variable, time-domain input of the optimiser), the
 //! `LO,HI` pairs and the numeric lists. Every command uses these, so one grammar holds
-//! everywhere: pairs as `LO,HI`, lists as `A,B,..`, negative numbers, `-inf` and `-nan` read as values of every
-//! float option (`allow_hyphen_values`; refused by the checks that name the flag), names matched without regard to case; a renamed
-//! flag keeps its old name as a hidden alias (`--seed`). The names are the library's own: each enum is turned into the
-//! library type through the library's parser, so the two never disagree.
+//! everywhere: pairs as `LO,HI`, lists as `A,B,..`, negative numbers, `-inf` and `-nan` read as
+//! values of every float option (`allow_hyphen_values`; refused by the checks that name the
+//! flag), names matched without regard to case; a renamed flag keeps its old name as a hidden
+//! alias (`--seed`). The names are the library's own: each enum is turned into the library type
+//! through the library's parser, so the two never disagree.
 
 use anyhow::bail;
 use clap::ValueEnum;
