@@ -88,11 +88,21 @@ fn objective_axis(plan: &Plan) -> String {
     )
 }
 
+/// The baseline (the train as built) as the figures mark it: a black ring of `size`.
+fn baseline_mark(x: f64, y: f64, size: u32, label: impl Into<String>) -> Mark {
+    Mark::Point { x, y, marker: Marker::Ring, size, rgb: (0, 0, 0), label: label.into() }
+}
+
 /// The Pareto plots (first ranking point), one panel per scenario: a thinned sample of all
 /// designs (grey), the Pareto front of the objective against the largest rms secondary stroke,
-/// the baseline and the chosen design (lowest objective) marked. Strokes in mm.
+/// the baseline and the chosen design (lowest objective) marked. Strokes in mm. In a plan that
+/// varies `bending_hz` the baseline is the train with its body as built (its f_b in the
+/// legend); a panel without a baseline says so in its title, and a note under the panels says
+/// why ([`crate::sweep::baseline::absent`], or that its evaluation failed).
 pub fn pareto_svg(plan: &Plan, summaries: &[ScenarioSummary], baselines: &Baselines) -> Result<String> {
     let mut panels = Vec::new();
+    let mut reasons: Vec<(String, Vec<String>)> = Vec::new(); // why, the trains it applies to
+    let mut failed: Vec<String> = Vec::new();
     for sum in summaries {
         let s = sum.scenario;
         let mut p = Panel::new(scenario_words(plan, s), "largest rms secondary stroke [mm]", objective_axis(plan));
@@ -105,14 +115,24 @@ pub fn pareto_svg(plan: &Plan, summaries: &[ScenarioSummary], baselines: &Baseli
         let (fx, fy): (Vec<f64>, Vec<f64>) = sum.front[0].iter().map(|c| (c.stroke * 1e3, c.objective)).unzip();
         p = p.add("Pareto front", fx, fy, Style::LineMarkers(Marker::Circle), 1);
         if let Some(&Some((o, st))) = baselines.get(s) {
-            p = p.mark(Mark::Point {
-                x: st * 1e3,
-                y: o,
-                marker: Marker::Ring,
-                size: 6,
-                rgb: (0, 0, 0),
-                label: "baseline".into(),
-            });
+            let label = match (plan.bending_var(), plan.built_bodies[plan.scenarios[s].train]) {
+                (Some(_), Some(f)) => {
+                    format!("baseline (body as built, f_b = {} Hz)", crate::util::round_sig(f.bending_hz, 4))
+                }
+                _ => "baseline".to_string(),
+            };
+            p = p.mark(baseline_mark(st * 1e3, o, 6, label));
+        } else {
+            p.title.push_str(", no baseline");
+            let key = &plan.train_of(s).key;
+            match crate::sweep::baseline::absent(plan, s) {
+                Some(why) => match reasons.iter_mut().find(|(w, _)| *w == why) {
+                    Some((_, keys)) if !keys.contains(key) => keys.push(key.clone()),
+                    Some(_) => {}
+                    None => reasons.push((why, vec![key.clone()])),
+                },
+                None => failed.push(scenario_words(plan, s)),
+            }
         }
         if let Some(c) = sum.best.first().and_then(|b| b.first()) {
             p = p.mark(Mark::Point {
@@ -139,7 +159,14 @@ pub fn pareto_svg(plan: &Plan, summaries: &[ScenarioSummary], baselines: &Baseli
         n,
         if n == 1 { "" } else { "s" }
     );
-    render_figure(&Figure::grid(title, panels, cols))
+    let mut fig = Figure::grid(title, panels, cols);
+    for (why, keys) in reasons {
+        fig.notes.push(format!("No baseline marked ({}): {why}.", keys.join(", ")));
+    }
+    if !failed.is_empty() {
+        fig.notes.push(format!("No baseline marked: its evaluation failed or is not finite in {}.", failed.join(", ")));
+    }
+    render_figure(&fig)
 }
 
 /// A variable's axis label ("c2z [N s/m], log scale").
@@ -163,8 +190,18 @@ fn cell_note(heat: &Heat) -> String {
     }
 }
 
+/// The baseline's value of variable `v` in scenario `s`: the train's suspension value, or for
+/// `bending_hz` its body's frequency as built (`None` for a body rigid as built).
+fn baseline_value(plan: &Plan, v: &DesignVar, s: usize) -> Option<f64> {
+    match v.var.suspension() {
+        Some(var) => Some(var.of_design(&plan.train_of(s).baseline())),
+        None => plan.built_bodies[plan.scenarios[s].train].map(|f| f.bending_hz),
+    }
+}
+
 /// The heat map of the objective over a two-variable grid (one scenario): cells without
-/// outlines, contour lines at the colour bar's levels, the baseline and the best design marked.
+/// outlines, contour lines at the colour bar's levels, the baseline (with `bending_hz`: the
+/// body as built, when it has a frequency of its own) and the best design marked.
 pub fn heatmap_svg(plan: &Plan, sum: &ScenarioSummary, heat: &Heat) -> Result<String> {
     let (vx, vy) = (&plan.vars[0], &plan.vars[1]);
     let s = sum.scenario;
@@ -179,16 +216,8 @@ pub fn heatmap_svg(plan: &Plan, sum: &ScenarioSummary, heat: &Heat) -> Result<St
         label: objective_axis(plan),
         missing: "failed cases".into(),
     });
-    let base = train.baseline();
-    if let (Some(a), Some(b)) = (vx.var.suspension(), vy.var.suspension()) {
-        p = p.mark(Mark::Point {
-            x: a.of_design(&base),
-            y: b.of_design(&base),
-            marker: Marker::Ring,
-            size: 7,
-            rgb: (0, 0, 0),
-            label: "baseline".into(),
-        });
+    if let (Some(a), Some(b)) = (baseline_value(plan, vx, s), baseline_value(plan, vy, s)) {
+        p = p.mark(baseline_mark(a, b, 7, "baseline"));
     }
     if let Some(c) = sum.best.first().and_then(|b| b.first()) {
         p = p.mark(Mark::Point {
@@ -220,7 +249,8 @@ pub fn heatmap_svg(plan: &Plan, sum: &ScenarioSummary, heat: &Heat) -> Result<St
 /// The heat map of the objective over (the one variable × speed) of a grid plan with one train,
 /// one track and several speeds ([`Plan::is_var_speed_grid`]): `heat.x` the variable's grid
 /// values, `heat.y` the speeds [km/h] in plan order. The lowest value at each speed is marked,
-/// the train's service speed drawn dashed.
+/// the train's service speed drawn dashed; with `bending_hz` the body's frequency as built
+/// (when it has one of its own) drawn dashed.
 pub fn speed_heatmap_svg(plan: &Plan, heat: &Heat) -> Result<String> {
     let v = &plan.vars[0];
     let train = &plan.trains[0];
@@ -249,6 +279,10 @@ pub fn speed_heatmap_svg(plan: &Plan, heat: &Heat) -> Result<String> {
                 label: format!("lowest {} at each speed", plan.objective.name()),
             });
         }
+    }
+    if let Some(f) = baseline_value(plan, v, 0).filter(|_| v.var.suspension().is_none()) {
+        let f = crate::util::round_sig(f, 4);
+        p = p.mark(Mark::VLine { x: f, label: format!("body as built, f_b = {f} Hz"), rgb: (0, 0, 0), dashed: true });
     }
     let service = train.service_speed_kmh();
     let (lo, hi) = heat.y.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &y| (a.min(y), b.max(y)));

@@ -261,6 +261,13 @@ pub struct Plan {
     /// Notes and warnings for the user (`note: …`, `warning: …`): defaulted body lengths,
     /// implausible bending frequencies.
     pub notes: Vec<String>,
+    /// Per train (plan order): its flexible body as built, the baseline's body; in a plan that
+    /// varies `bending_hz` (where every train's body in [`Plan::trains`] carries the range's
+    /// lower end) the body before the variable replaced its frequency: the plan's `[body_flex]`
+    /// with its own `bending_hz` or `ei_nm2`, else the train file's; `None` for a body rigid as
+    /// built or one whose only frequency is the variable's. Not part of the plan hash (no row
+    /// depends on it).
+    pub built_bodies: Vec<Option<crate::model::flex::BodyFlex>>,
     sampler: Sampler,
     layout: Layout,
     canonical: String,
@@ -543,6 +550,10 @@ impl Plan {
                 t.notes.extend(element_notes(&t.vehicle));
             }
         }
+        // A plan table without a frequency of its own takes the variable's: no body as built.
+        let stand_in = file.body_flex.as_ref().is_some_and(|b| b.bending_hz.is_none() && b.ei_nm2.is_none());
+        let built_bodies: Vec<_> =
+            trains.iter().map(|t| if bending.is_some() && stand_in { None } else { t.vehicle.flex }).collect();
         if let Some(b) = &bending {
             if let Some(t) = trains.iter().find(|t| t.vehicle.flex.is_none()) {
                 return Err(err(
@@ -701,6 +712,7 @@ impl Plan {
             objective,
             best,
             notes,
+            built_bodies,
             sampler,
             layout: Layout::new(&vars_of),
             canonical: String::new(),

@@ -369,6 +369,62 @@ fn the_pareto_plot_shows_every_scenario_with_baseline_and_chosen_design() {
     assert_has(&t, &["baseline", "chosen design (lowest wz)", "Pareto front", "24 scenarios"], "pareto");
 }
 
+const BENDING: &str = r#"
+name = "built"
+trains = ["thalys", "ice3"]
+method = "grid"
+points = 5
+[body_flex]
+bending_hz = 9.0
+[vars.bending_hz]
+min = 6.0
+max = 16.0
+scale = "linear"
+[vars.c2z]
+min = 10e3
+max = 100e3
+scale = "log"
+[scenario]
+speeds_kmh = [300]
+tracks = ["german-low"]
+points = ["centre"]
+"#;
+
+#[test]
+fn bending_plans_mark_the_body_as_built_or_say_that_there_is_no_baseline() {
+    let d = tempdir();
+    // The plan's body has a frequency of its own (9 Hz): that is the baseline's body.
+    write_file(d.path(), "built.toml", BENDING);
+    ok(&run(&["sweep", "built.toml", "--out", "b", "--quiet"], d.path()));
+    let (_, t) = figure(&d.path().join("b/pareto.svg"));
+    assert_has(&t, &["baseline (body as built, f_b = 9 Hz)", "thalys 300 km/h german-low"], "built pareto");
+    assert!(!has(&t, "no baseline") && !has(&t, "No baseline"), "{t:?}");
+    let (_, t) = figure(&d.path().join("b/heatmap-thalys-300kmh-german-low.svg"));
+    assert_has(&t, &["baseline", "best design (lowest wz)"], "built heat map");
+    // Without it the bodies' only frequency is the variable's: no baseline, and the figure says why.
+    write_file(d.path(), "rigid.toml", &BENDING.replace("bending_hz = 9.0\n", ""));
+    ok(&run(&["sweep", "rigid.toml", "--out", "r", "--quiet"], d.path()));
+    let (_, t) = figure(&d.path().join("r/pareto.svg"));
+    assert_has(
+        &t,
+        &[
+            "thalys 300 km/h german-low, no baseline",
+            "ice3 300 km/h german-low, no baseline",
+            "No baseline marked (thalys, ice3): the body as built has no bending frequency of its own",
+            "not comparable with the flexible bodies of bending_hz",
+        ],
+        "rigid pareto",
+    );
+    // One variable over speed: the body's frequency as built drawn dashed.
+    let speed = BENDING
+        .replace("[vars.c2z]\nmin = 10e3\nmax = 100e3\nscale = \"log\"\n", "")
+        .replace("speeds_kmh = [300]", "speeds_kmh = [250, 300]");
+    write_file(d.path(), "speed.toml", &speed.replace("trains = [\"thalys\", \"ice3\"]", "trains = [\"thalys\"]"));
+    ok(&run(&["sweep", "speed.toml", "--out", "s", "--quiet"], d.path()));
+    let (_, t) = figure(&d.path().join("s/heatmap-thalys-german-low-bending_hz-speed.svg"));
+    assert_has(&t, &["body as built, f_b = 9 Hz", "lowest wz at each speed"], "speed heat map");
+}
+
 /// The README's figures: `RIDEOPT_WRITE_DOCS=1` writes them into docs/ from the binary's
 /// runs; otherwise the committed files are checked as every other figure.
 #[test]
