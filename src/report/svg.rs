@@ -4,7 +4,7 @@
 //! line, dashed and marker [`Series`] and annotations ([`Mark`]: shaded bands, dashed
 //! reference lines, marked points, rectangles, text) and an optional colour-mapped field
 //! ([`Heat`]: cells without outlines, equal neighbours merged, contour lines at the colour
-//! bar's 1-2-5 levels, the colour bar in the legend column). [`Chart`] is the one-panel
+//! bar's 1-2-5 levels labelled with their values, the colour bar in the legend column). [`Chart`] is the one-panel
 //! shorthand. No I/O: the caller writes the string.
 //!
 //! A line series with more points than three per horizontal pixel is drawn as its min/max
@@ -734,7 +734,16 @@ fn draw_panel(area: &Area, p: &Panel) -> Result<()> {
         .map_err(fail)?;
     let (xs, ys) = (p.x_scale, p.y_scale);
     if let Some(h) = &p.heat {
-        draw_heat(&mut ctx, h, xs, ys)?;
+        // The contour labels keep clear of the marked points (baseline, best design).
+        let points: Vec<(f64, f64)> = p
+            .marks
+            .iter()
+            .filter_map(|m| match m {
+                Mark::Point { x, y, .. } => Some((to(xs, *x), to(ys, *y))),
+                _ => None,
+            })
+            .collect();
+        draw_heat(&mut ctx, h, xs, ys, &points)?;
     }
     for m in &p.marks {
         match m {
@@ -811,9 +820,45 @@ fn draw_panel(area: &Area, p: &Panel) -> Result<()> {
     Ok(())
 }
 
+/// Pixel size of a contour label's font and the width of one of its characters.
+const CONTOUR_FONT: u32 = 12;
+const CONTOUR_CHAR_PX: i32 = 6;
+
+/// Where to label a contour line: the pixel points `px` of the line, the label's half width and
+/// height, the boxes already taken (x0, y0, x1, y1) and the plot's pixel box. The point at
+/// the middle of the line's length, else at 1/3, 2/3, 1/6, 5/6 of it, whose label box lies
+/// inside the plot and clear of every taken box; `None` for a line shorter than three labels.
+fn contour_label_at(
+    px: &[(i32, i32)],
+    half: (i32, i32),
+    taken: &[(i32, i32, i32, i32)],
+    plot: (i32, i32, i32, i32),
+) -> Option<(usize, (i32, i32, i32, i32))> {
+    let mut along = vec![0.0f64];
+    for w in px.windows(2) {
+        let (dx, dy) = (f64::from(w[1].0 - w[0].0), f64::from(w[1].1 - w[0].1));
+        along.push(along.last().copied().unwrap_or(0.0) + dx.hypot(dy));
+    }
+    let total = *along.last()?;
+    if total < f64::from(6 * half.0) {
+        return None;
+    }
+    [0.5, 1.0 / 3.0, 2.0 / 3.0, 1.0 / 6.0, 5.0 / 6.0].into_iter().find_map(|f| {
+        let k = along.iter().position(|a| *a >= f * total)?;
+        let (x, y) = px[k];
+        let b = (x - half.0, y - half.1, x + half.0, y + half.1);
+        let inside = b.0 >= plot.0 && b.1 >= plot.1 && b.2 <= plot.2 && b.3 <= plot.3;
+        let clear = taken.iter().all(|t| b.2 < t.0 || b.0 > t.2 || b.3 < t.1 || b.1 > t.3);
+        (inside && clear).then_some((k, b))
+    })
+}
+
 /// Draws a heat layer: cells (neighbours of one colour step merged, no outlines, grey where
-/// missing), then its contour lines.
-fn draw_heat(ctx: &mut Ctx, h: &Heat, xs: Scale, ys: Scale) -> Result<()> {
+/// missing), then its contour lines, each labelled with its level in the colour bar's number
+/// format (small text on the line, dark on the light part of the ramp and white on the dark;
+/// at most one label a line, none where it would overlap another label, a marked `point` or
+/// the plot's edge, or on a line too short for it).
+fn draw_heat(ctx: &mut Ctx, h: &Heat, xs: Scale, ys: Scale, points: &[(f64, f64)]) -> Result<()> {
     let cx: Vec<f64> = h.x.iter().map(|v| to(xs, *v)).collect();
     let cy: Vec<f64> = h.y.iter().map(|v| to(ys, *v)).collect();
     let (ex, ey) = (cell_edges(&cx), cell_edges(&cy));
@@ -843,11 +888,47 @@ fn draw_heat(ctx: &mut Ctx, h: &Heat, xs: Scale, ys: Scale) -> Result<()> {
         }
     }
     ctx.draw_series(rects).map_err(fail)?;
-    for level in h.levels().0 {
+    let (levels, step) = h.levels();
+    let mut lines = Vec::new();
+    for &level in &levels {
         for l in crate::report::contour::lines(&cx, &cy, &h.z, level) {
-            ctx.draw_series(std::iter::once(PathElement::new(l, RGBColor(20, 20, 20).mix(0.6).stroke_width(1))))
-                .map_err(fail)?;
+            ctx.draw_series(std::iter::once(PathElement::new(
+                l.clone(),
+                RGBColor(20, 20, 20).mix(0.6).stroke_width(1),
+            )))
+            .map_err(fail)?;
+            lines.push((level, l));
         }
+    }
+    // Labels: the longest lines first, so a crowded level keeps its main line's label.
+    let px = |p: &(f64, f64)| ctx.backend_coord(p);
+    let (a, b) = (px(&(ex[0], ey[0])), px(&(ex[nx], ey[ny])));
+    let plot = (a.0.min(b.0) + 2, a.1.min(b.1) + 2, a.0.max(b.0) - 2, a.1.max(b.1) - 2);
+    let mut taken: Vec<(i32, i32, i32, i32)> = points
+        .iter()
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .map(|p| {
+            let (x, y) = px(p);
+            (x - 10, y - 10, x + 10, y + 10)
+        })
+        .collect();
+    let mut labelled: Vec<(f64, &Vec<(f64, f64)>, Vec<(i32, i32)>)> =
+        lines.iter().map(|(v, l)| (*v, l, l.iter().map(px).collect())).collect();
+    let length = |p: &[(i32, i32)]| {
+        p.windows(2).map(|w| f64::from(w[1].0 - w[0].0).hypot(f64::from(w[1].1 - w[0].1))).sum::<f64>()
+    };
+    labelled.sort_by(|p, q| length(&q.2).total_cmp(&length(&p.2)));
+    let (lo, hi) = h.range().unwrap_or((0.0, 1.0));
+    let centred = Pos::new(HPos::Center, VPos::Center);
+    for (level, line, p) in labelled {
+        let text = ticks::label_linear(level, step);
+        let half = (CONTOUR_CHAR_PX * text.chars().count() as i32 / 2 + 2, CONTOUR_FONT as i32 / 2 + 1);
+        let Some((k, bx)) = contour_label_at(&p, half, &taken, plot) else { continue };
+        taken.push(bx);
+        let light = hi > lo && (level - lo) / (hi - lo) > 0.55;
+        let colour = if light { RGBColor(20, 20, 20) } else { WHITE };
+        let font = ("sans-serif", CONTOUR_FONT).into_font().color(&colour).pos(centred);
+        ctx.draw_series(std::iter::once(Text::new(text, line[k], font))).map_err(fail)?;
     }
     Ok(())
 }

@@ -66,6 +66,40 @@ fn assert_has(t: &[String], want: &[&str], what: &str) {
     }
 }
 
+/// The contour labels of a heat map (`<text>` centred on its point, `dy="0.5ex"`): position
+/// [px] and text.
+fn contour_labels(svg: &str) -> Vec<((f64, f64), String)> {
+    svg.split("<text ")
+        .skip(1)
+        .filter(|t| t.contains("dy=\"0.5ex\" text-anchor=\"middle\""))
+        .map(|t| {
+            let attr = |name: &str| -> f64 {
+                t.split(&format!("{name}=\"")).nth(1).and_then(|r| r.split('"').next()).unwrap().parse().unwrap()
+            };
+            let text = t.split('>').nth(1).unwrap().split('<').next().unwrap().trim().to_string();
+            ((attr("x"), attr("y")), text)
+        })
+        .collect()
+}
+
+/// Asserts that a heat map labels its contour lines with the colour bar's level labels and
+/// that no two labels overlap (boxes of 6 px a character, 12 px high).
+fn assert_contour_labels(svg: &str, t: &[String], at_least: usize) {
+    let labels = contour_labels(svg);
+    assert!(labels.len() >= at_least, "{} contour labels: {labels:?}", labels.len());
+    for (_, l) in &labels {
+        assert!(l.parse::<f64>().is_ok(), "label {l:?}");
+        // The colour bar shows the same level in the same format.
+        assert!(t.iter().filter(|x| *x == l).count() >= 2, "{l} is not a colour-bar level: {t:?}");
+    }
+    for (i, ((x0, y0), a)) in labels.iter().enumerate() {
+        for ((x1, y1), b) in &labels[i + 1..] {
+            let w = 3.0 * (a.len() + b.len()) as f64;
+            assert!((x0 - x1).abs() > w || (y0 - y1).abs() > 12.0, "labels {a} and {b} overlap");
+        }
+    }
+}
+
 /// Distinct `stroke="#rrggbb"` colours of the polylines of a document.
 fn line_colours(svg: &str) -> std::collections::BTreeSet<String> {
     svg.split("<polyline")
@@ -313,6 +347,7 @@ fn a_fine_grid_gives_an_aggregated_heat_map_with_contours_ticks_baseline_and_bes
     // Abutting cells with anti-aliased edges show hairline seams: every cell has crisp edges.
     assert!(svg.split("<rect").skip(1).all(|r| r.contains("shape-rendering=\"crispEdges\"")), "a seam-prone cell");
     assert!(svg.matches("<polyline").count() > 5, "no contour lines");
+    assert_contour_labels(&svg, &t, 3);
     assert_has(
         &t,
         &[
@@ -421,8 +456,9 @@ fn bending_plans_mark_the_body_as_built_or_say_that_there_is_no_baseline() {
         .replace("speeds_kmh = [300]", "speeds_kmh = [250, 300]");
     write_file(d.path(), "speed.toml", &speed.replace("trains = [\"thalys\", \"ice3\"]", "trains = [\"thalys\"]"));
     ok(&run(&["sweep", "speed.toml", "--out", "s", "--quiet"], d.path()));
-    let (_, t) = figure(&d.path().join("s/heatmap-thalys-german-low-bending_hz-speed.svg"));
+    let (svg, t) = figure(&d.path().join("s/heatmap-thalys-german-low-bending_hz-speed.svg"));
     assert_has(&t, &["body as built, f_b = 9 Hz", "lowest wz at each speed"], "speed heat map");
+    assert_contour_labels(&svg, &t, 1);
 }
 
 /// The README's figures: `RIDEOPT_WRITE_DOCS=1` writes them into docs/ from the binary's
@@ -451,6 +487,9 @@ fn docs_figures() {
         }
     }
     for n in names {
-        figure(&docs.join(n));
+        let (svg, t) = figure(&docs.join(n));
+        if n.contains("heatmap") {
+            assert_contour_labels(&svg, &t, 3);
+        }
     }
 }
