@@ -4,8 +4,8 @@
 //! line, dashed and marker [`Series`] and annotations ([`Mark`]: shaded bands, dashed
 //! reference lines, marked points, rectangles, text) and an optional colour-mapped field
 //! ([`Heat`]: cells without outlines, equal neighbours merged, contour lines at the colour
-//! bar's 1-2-5 levels labelled with their values, the colour bar in the legend column). [`Chart`] is the one-panel
-//! shorthand. No I/O: the caller writes the string.
+//! bar's 1-2-5 levels labelled with their values, the colour bar in the legend column).
+//! [`Chart`] is the one-panel shorthand. No I/O: the caller writes the string.
 //!
 //! A line series with more points than three per horizontal pixel is drawn as its min/max
 //! envelope per pixel column (a filled band), so a 300 s history reads as a band, not a solid
