@@ -313,9 +313,13 @@ pub fn frf_svg(
 /// `modes.svg`: the undamped mode shapes of `vehicle` (static stiffnesses), one panel per mode:
 /// the car body and the bogies as bars displaced from their rest lines (dashed), the
 /// suspension as thin links, the wheelsets on the track (they follow it; fixed here).
-/// Amplitudes are normalised per mode (the largest displacement drawn the same size).
+/// Amplitudes are normalised per mode (the largest displacement drawn the same size). Each
+/// title adds the damping ratio ζ and the damped frequency Im λ/2π of the damped modal
+/// table's root of the same mode ([`damped_of`]) where the match is clear.
 pub fn modes_svg(train: &Train, vehicle: &Vehicle, design: &str, compare: Option<&Vehicle>) -> Result<String> {
     let shapes = undamped_shapes(vehicle);
+    let damped = crate::model::modal::modes(vehicle).damped;
+    let matched = damped_of(&shapes, &damped);
     let other = compare.map(undamped_shapes);
     let (lc, lb) = (vehicle.l_c, vehicle.l_b);
     let length = vehicle.flex.map_or(BodyFlex::default_length(lc), |f| f.length_m);
@@ -337,10 +341,17 @@ pub fn modes_svg(train: &Train, vehicle: &Vehicle, design: &str, compare: Option
             .fold(0.0, f64::max)
             .max(f64::MIN_POSITIVE);
         let s = amp / big;
-        let title = match other.as_ref().and_then(|o| o.get(m)) {
+        let mut title = match other.as_ref().and_then(|o| o.get(m)) {
             Some(o) => format!("{}: {} Hz {} (baseline {} Hz)", m + 1, fmt_hz(sh.freq_hz), sh.kind, fmt_hz(o.freq_hz)),
             None => format!("{}: {} Hz {}", m + 1, fmt_hz(sh.freq_hz), sh.kind),
         };
+        match matched[m] {
+            Damped::Root(d) => {
+                title.push_str(&format!(", ζ {:.3}, damped {} Hz", d.damping_ratio, fmt_hz(d.damped_freq_hz)))
+            }
+            Damped::Overdamped => title.push_str(", overdamped (real roots)"),
+            Damped::Unclear => {}
+        }
         let mut p = Panel::new(title, "x [m] (front to the right)", "");
         p.y_names = Some(vec![(0.0, "track".into()), (y_bogie, "bogies".into()), (y_body, "body".into())]);
         p.y_range = Some((-0.35, 2.6));
@@ -392,9 +403,56 @@ pub fn modes_svg(train: &Train, vehicle: &Vehicle, design: &str, compare: Option
         "Undamped mode shapes of the {design}: {} [{}] (static stiffnesses; amplitudes normalised per mode)",
         train.name, train.key
     );
-    let mut fig = Figure::grid(title, panels, 3);
-    fig.size.1 = fig.size.1.min(60 + 290 * shapes.len().div_ceil(3) as u32);
+    // Three panels a row while every title fits a third of the width (about 68 characters),
+    // else two wider ones (about 95 characters).
+    let cols = if panels.iter().any(|p| p.title.chars().count() > 68) { 2 } else { 3 };
+    let mut fig = Figure::grid(title, panels, cols);
+    if cols == 2 {
+        fig.size.0 = 2 * 640 + 240;
+    }
+    fig.size.1 = fig.size.1.min(60 + 290 * shapes.len().div_ceil(cols) as u32);
     render_figure(&fig)
+}
+
+/// What the damped modal table says of an undamped shape.
+enum Damped<'d> {
+    /// Its complex root.
+    Root(&'d crate::model::modal::DampedMode),
+    /// Every root of its label is real: the mode does not oscillate.
+    Overdamped,
+    /// No clear match (see [`damped_of`]).
+    Unclear,
+}
+
+/// The damped modal table's root of each undamped shape, where the match is clear: the shapes
+/// and the complex roots (series-branch relaxation roots and real roots left out) of one
+/// label, paired in frequency order when there are as many of each; a label whose roots are
+/// all real is overdamped. Otherwise the match is ambiguous and left out: the damped table
+/// labels each root by its own body share, so heavy damping can give two oscillating roots
+/// one label and none the other (a label on two shapes but one complex root, or on one shape
+/// and two), and pairing by frequency alone could then give a mode another mode's ζ.
+fn damped_of<'d>(
+    shapes: &[crate::model::shapes::ModeShape],
+    damped: &'d [crate::model::modal::DampedMode],
+) -> Vec<Damped<'d>> {
+    shapes
+        .iter()
+        .enumerate()
+        .map(|(m, sh)| {
+            let same: Vec<usize> = (0..shapes.len()).filter(|&k| shapes[k].kind == sh.kind).collect();
+            let roots: Vec<&crate::model::modal::DampedMode> =
+                damped.iter().filter(|d| d.kind == sh.kind && d.branch.is_none()).collect();
+            let complex: Vec<&crate::model::modal::DampedMode> =
+                roots.iter().copied().filter(|d| !d.overdamped).collect();
+            if !roots.is_empty() && complex.is_empty() {
+                Damped::Overdamped
+            } else if same.len() == complex.len() {
+                Damped::Root(complex[same.iter().position(|&k| k == m).expect("m is in same")])
+            } else {
+                Damped::Unclear
+            }
+        })
+        .collect()
 }
 
 fn fmt_hz(f: f64) -> String {

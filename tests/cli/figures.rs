@@ -158,7 +158,7 @@ fn optimize_draws_psds_per_point_on_log_axes_frf_modes_sensitivity_and_convergen
     assert_has(&t, &["body bounce", "body pitch", "bogie bounce in-phase", "bogie bounce anti-phase"], "modes");
     assert_has(
         &t,
-        &["bogie pitch front", "bogie pitch rear", "car body", "bogies", "at rest", "(baseline 1.682 Hz)"],
+        &["bogie pitch front", "bogie pitch rear", "car body", "bogies", "at rest", "(baseline 1.682 Hz), ζ 0."],
         "modes",
     );
     let (_, t) = figure(&o.join("sensitivity.svg"));
@@ -240,13 +240,24 @@ fn analyze_draws_the_mode_shapes_of_its_modal_table_rigid_and_flexible() {
         assert!(has(&t, f), "{f}: {t:?}");
     }
     assert!(has(&t, "9.111 Hz bogie pitch rear"));
+    // Each title carries the damped table's root of the same mode (SPEC §7: body bounce
+    // Im λ/2π 1.6749 Hz, ζ 0.0924; bogie pitch 7.6222 Hz, ζ 0.5478).
+    assert_has(
+        &t,
+        &["1: 1.682 Hz body bounce, ζ 0.092, damped 1.675 Hz", "9.111 Hz bogie pitch front, ζ 0.548, damped 7.622 Hz"],
+        "damped modes",
+    );
+    // Stiff primary dampers make the bogie modes overdamped: real roots, no damped frequency.
+    ok(&run(&["analyze", "--train", "thalys", "--set", "vehicle.c1z=4e5", "--plots", "h"], d.path()));
+    let (_, t) = figure(&d.path().join("h/modes.svg"));
+    assert_has(&t, &["9.111 Hz bogie pitch rear, overdamped (real roots)", "body bounce, ζ 0.205"], "overdamped");
     ok(&run(
         &["analyze", "--train", "thalys", "--bending-hz", "10", "--body-length-m", "25.5", "--plots", "f"],
         d.path(),
     ));
     let (_, t) = figure(&d.path().join("f/modes.svg"));
     // SPEC §9: the coupled bending mode at 10.1990 Hz.
-    assert!(has(&t, "7: 10.199 Hz body bending"), "{t:?}");
+    assert!(has(&t, "7: 10.199 Hz body bending, ζ 0.040, damped 10.069 Hz"), "{t:?}");
     let (_, t) = figure(&d.path().join("f/psd.svg"));
     assert_has(&t, &["front end (x = +L/2 = 12.75 m)", "rear end (x = −L/2 = −12.75 m)"], "flexible psd");
 }
