@@ -912,8 +912,8 @@ fn draw_heat(ctx: &mut Ctx, h: &Heat, xs: Scale, ys: Scale, points: &[(f64, f64)
             (x - 10, y - 10, x + 10, y + 10)
         })
         .collect();
-    let mut labelled: Vec<(f64, &Vec<(f64, f64)>, Vec<(i32, i32)>)> =
-        lines.iter().map(|(v, l)| (*v, l, l.iter().map(px).collect())).collect();
+    // (level, the line, its pixel points)
+    let mut labelled: Vec<_> = lines.iter().map(|(v, l)| (*v, l, l.iter().map(px).collect::<Vec<_>>())).collect();
     let length = |p: &[(i32, i32)]| {
         p.windows(2).map(|w| f64::from(w[1].0 - w[0].0).hypot(f64::from(w[1].1 - w[0].1))).sum::<f64>()
     };
