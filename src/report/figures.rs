@@ -15,7 +15,7 @@ use crate::evaluate::Scenario;
 use crate::model::flex::BodyFlex;
 use crate::model::shapes::undamped_shapes;
 use crate::model::{dof, Suspension, Vehicle};
-use crate::optimize::{Objective, OptimizeResult};
+use crate::optimize::{Aggregate, Objective, OptimizeResult};
 use crate::report::svg::{render, render_figure, Chart, Figure, Mark, Marker, Panel, Scale, Style};
 use crate::response::freq::{log_frequencies, track_harmonic};
 use num_complex::Complex64;
@@ -41,6 +41,44 @@ pub fn scenario_title(train: &Train, sc: &Scenario) -> String {
         sc.spec.spectrum.name(),
         b.min_m,
         b.max_m
+    )
+}
+
+/// ", condition 2 of 4" after a [`scenario_title`]: which of an optimisation's operating
+/// conditions (speed × track, in the order of the summary's `scenarios`) a figure shows;
+/// nothing for `None` (one condition).
+fn condition_words(condition: Option<(usize, usize)>) -> String {
+    condition.map_or(String::new(), |(k, n)| format!(", condition {k} of {n}"))
+}
+
+/// "Thalys (PBKA) [thalys], max over 4 conditions: 250, 300 km/h × tracks german-low,
+/// german-high (λ 1–150 m)": the conditions an optimisation's aggregate combines, for the
+/// figures of the objective as optimised (sensitivities, convergence); the one condition's
+/// [`scenario_title`] when there is one.
+pub fn conditions_title(train: &Train, scenarios: &[Scenario], aggregate: Aggregate) -> String {
+    if let [sc] = scenarios {
+        return scenario_title(train, sc);
+    }
+    fn distinct(items: impl Iterator<Item = String>) -> String {
+        let mut seen: Vec<String> = Vec::new();
+        for i in items {
+            if !seen.contains(&i) {
+                seen.push(i);
+            }
+        }
+        seen.join(", ")
+    }
+    let speeds = distinct(scenarios.iter().map(|sc| crate::util::round_sig(sc.spec.speed * 3.6, 4).to_string()));
+    let tracks = distinct(scenarios.iter().map(|sc| sc.spec.spectrum.name()));
+    let bands = distinct(scenarios.iter().map(|sc| format!("λ {}–{} m", sc.spec.band.min_m, sc.spec.band.max_m)));
+    let several_tracks = tracks.contains(", ");
+    format!(
+        "{} [{}], {} over {} conditions: {speeds} km/h × track{} {tracks} ({bands})",
+        train.name,
+        train.key,
+        aggregate.name(),
+        scenarios.len(),
+        if several_tracks { "s" } else { "" }
     )
 }
 
@@ -116,8 +154,15 @@ fn peak_at_edge(f: &[f64], g: &[f64]) -> Option<(usize, f64)> {
 /// log–log axes: weighted (solid, what the objective integrates) and unweighted (dashed; solid
 /// for an unweighted objective); the
 /// excited band shaded, the weighting's band limits dashed, a last panel with the weighting
-/// |W(f)|; a panel's title notes a design whose largest value sits on a band edge.
-pub fn psd_svg(train: &Train, sc: &Scenario, objective: &Objective, designs: &[Design]) -> Result<String> {
+/// |W(f)|; a panel's title notes a design whose largest value sits on a band edge. With
+/// `condition = Some((k, n))` the title says which of an optimisation's `n` conditions it is.
+pub fn psd_svg(
+    train: &Train,
+    sc: &Scenario,
+    objective: &Objective,
+    designs: &[Design],
+    condition: Option<(usize, usize)>,
+) -> Result<String> {
     let n = 500;
     let f: Vec<f64> = log_frequencies(sc.excited_hz.0, sc.excited_hz.1, n).collect();
     let w = weighting(objective);
@@ -207,7 +252,7 @@ pub fn psd_svg(train: &Train, sc: &Scenario, objective: &Objective, designs: &[D
         p.x_range = Some(x_range);
         panels.push(p);
     }
-    let title = format!("Body vertical acceleration PSD: {}", scenario_title(train, sc));
+    let title = format!("Body vertical acceleration PSD: {}{}", scenario_title(train, sc), condition_words(condition));
     let mut fig = Figure::grid(title, panels, 2);
     if !edge_notes.is_empty() {
         fig.notes.push(format!(
@@ -222,8 +267,15 @@ pub fn psd_svg(train: &Train, sc: &Scenario, objective: &Objective, designs: &[D
 }
 
 /// `frf.svg`: |a/z|, the body acceleration per unit track elevation [(m/s²)/m] at every body
-/// point with the four wheelsets' delays at the scenario's speed, each design, log–log.
-pub fn frf_svg(train: &Train, sc: &Scenario, objective: &Objective, designs: &[Design]) -> Result<String> {
+/// point with the four wheelsets' delays at the scenario's speed, each design, log–log;
+/// `condition` as in [`psd_svg`].
+pub fn frf_svg(
+    train: &Train,
+    sc: &Scenario,
+    objective: &Objective,
+    designs: &[Design],
+    condition: Option<(usize, usize)>,
+) -> Result<String> {
     let x_range = axis_hz(sc, objective);
     let f: Vec<f64> = log_frequencies(x_range.0, x_range.1, 800).collect();
     let pts = points(&sc.vehicle);
@@ -251,8 +303,9 @@ pub fn frf_svg(train: &Train, sc: &Scenario, objective: &Objective, designs: &[D
         panels.push(p);
     }
     let title = format!(
-        "Frequency response |a/z| of the body to the track (4 wheelsets, delays at the speed): {}",
-        scenario_title(train, sc)
+        "Frequency response |a/z| of the body to the track (4 wheelsets, delays at the speed): {}{}",
+        scenario_title(train, sc),
+        condition_words(condition)
     );
     render_figure(&Figure::grid(title, panels, 2))
 }
@@ -260,9 +313,13 @@ pub fn frf_svg(train: &Train, sc: &Scenario, objective: &Objective, designs: &[D
 /// `modes.svg`: the undamped mode shapes of `vehicle` (static stiffnesses), one panel per mode:
 /// the car body and the bogies as bars displaced from their rest lines (dashed), the
 /// suspension as thin links, the wheelsets on the track (they follow it; fixed here).
-/// Amplitudes are normalised per mode (the largest displacement drawn the same size).
+/// Amplitudes are normalised per mode (the largest displacement drawn the same size). Each
+/// title adds the damping ratio ζ and the damped frequency Im λ/2π of the damped modal
+/// table's root of the same mode ([`damped_of`]) where the match is clear.
 pub fn modes_svg(train: &Train, vehicle: &Vehicle, design: &str, compare: Option<&Vehicle>) -> Result<String> {
     let shapes = undamped_shapes(vehicle);
+    let damped = crate::model::modal::modes(vehicle).damped;
+    let matched = damped_of(&shapes, &damped);
     let other = compare.map(undamped_shapes);
     let (lc, lb) = (vehicle.l_c, vehicle.l_b);
     let length = vehicle.flex.map_or(BodyFlex::default_length(lc), |f| f.length_m);
@@ -284,10 +341,17 @@ pub fn modes_svg(train: &Train, vehicle: &Vehicle, design: &str, compare: Option
             .fold(0.0, f64::max)
             .max(f64::MIN_POSITIVE);
         let s = amp / big;
-        let title = match other.as_ref().and_then(|o| o.get(m)) {
+        let mut title = match other.as_ref().and_then(|o| o.get(m)) {
             Some(o) => format!("{}: {} Hz {} (baseline {} Hz)", m + 1, fmt_hz(sh.freq_hz), sh.kind, fmt_hz(o.freq_hz)),
             None => format!("{}: {} Hz {}", m + 1, fmt_hz(sh.freq_hz), sh.kind),
         };
+        match matched[m] {
+            Damped::Root(d) => {
+                title.push_str(&format!(", ζ {:.3}, damped {} Hz", d.damping_ratio, fmt_hz(d.damped_freq_hz)))
+            }
+            Damped::Overdamped => title.push_str(", overdamped (real roots)"),
+            Damped::Unclear => {}
+        }
         let mut p = Panel::new(title, "x [m] (front to the right)", "");
         p.y_names = Some(vec![(0.0, "track".into()), (y_bogie, "bogies".into()), (y_body, "body".into())]);
         p.y_range = Some((-0.35, 2.6));
@@ -339,9 +403,56 @@ pub fn modes_svg(train: &Train, vehicle: &Vehicle, design: &str, compare: Option
         "Undamped mode shapes of the {design}: {} [{}] (static stiffnesses; amplitudes normalised per mode)",
         train.name, train.key
     );
-    let mut fig = Figure::grid(title, panels, 3);
-    fig.size.1 = fig.size.1.min(60 + 290 * shapes.len().div_ceil(3) as u32);
+    // Three panels a row while every title fits a third of the width (about 68 characters),
+    // else two wider ones (about 95 characters).
+    let cols = if panels.iter().any(|p| p.title.chars().count() > 68) { 2 } else { 3 };
+    let mut fig = Figure::grid(title, panels, cols);
+    if cols == 2 {
+        fig.size.0 = 2 * 640 + 240;
+    }
+    fig.size.1 = fig.size.1.min(60 + 290 * shapes.len().div_ceil(cols) as u32);
     render_figure(&fig)
+}
+
+/// What the damped modal table says of an undamped shape.
+enum Damped<'d> {
+    /// Its complex root.
+    Root(&'d crate::model::modal::DampedMode),
+    /// Every root of its label is real: the mode does not oscillate.
+    Overdamped,
+    /// No clear match (see [`damped_of`]).
+    Unclear,
+}
+
+/// The damped modal table's root of each undamped shape, where the match is clear: the shapes
+/// and the complex roots (series-branch relaxation roots and real roots left out) of one
+/// label, paired in frequency order when there are as many of each; a label whose roots are
+/// all real is overdamped. Otherwise the match is ambiguous and left out: the damped table
+/// labels each root by its own body share, so heavy damping can give two oscillating roots
+/// one label and none the other (a label on two shapes but one complex root, or on one shape
+/// and two), and pairing by frequency alone could then give a mode another mode's ζ.
+fn damped_of<'d>(
+    shapes: &[crate::model::shapes::ModeShape],
+    damped: &'d [crate::model::modal::DampedMode],
+) -> Vec<Damped<'d>> {
+    shapes
+        .iter()
+        .enumerate()
+        .map(|(m, sh)| {
+            let same: Vec<usize> = (0..shapes.len()).filter(|&k| shapes[k].kind == sh.kind).collect();
+            let roots: Vec<&crate::model::modal::DampedMode> =
+                damped.iter().filter(|d| d.kind == sh.kind && d.branch.is_none()).collect();
+            let complex: Vec<&crate::model::modal::DampedMode> =
+                roots.iter().copied().filter(|d| !d.overdamped).collect();
+            if !roots.is_empty() && complex.is_empty() {
+                Damped::Overdamped
+            } else if same.len() == complex.len() {
+                Damped::Root(complex[same.iter().position(|&k| k == m).expect("m is in same")])
+            } else {
+                Damped::Unclear
+            }
+        })
+        .collect()
 }
 
 fn fmt_hz(f: f64) -> String {
@@ -350,8 +461,10 @@ fn fmt_hz(f: f64) -> String {
 
 /// `sensitivity.svg`: ∂ln f/∂ln x of the objective at the optimum per design variable as
 /// bars; a variable on a bound is drawn in its bound's colour (a bound that stops the descent:
-/// the sign says the objective would fall further beyond it).
-pub fn sensitivity_svg(train: &Train, sc: &Scenario, objective: &Objective, r: &OptimizeResult) -> Result<String> {
+/// the sign says the objective would fall further beyond it). `f` is the objective as
+/// optimised ([`OptimizeResult::sensitivities`]: over several conditions their aggregate);
+/// `conditions` is what the title names ([`conditions_title`]).
+pub fn sensitivity_svg(conditions: &str, objective: &Objective, r: &OptimizeResult) -> Result<String> {
     let n = r.sensitivities.len();
     let mut p = Panel::new(String::new(), "∂ln f/∂ln x at the optimum [-]", "");
     let mut names = Vec::new();
@@ -377,7 +490,7 @@ pub fn sensitivity_svg(train: &Train, sc: &Scenario, objective: &Objective, r: &
         "Sensitivity of {} at the optimum ({} % better than the baseline): {}",
         objective.label(),
         crate::util::round_sig(r.improvement_pct, 3),
-        scenario_title(train, sc)
+        conditions
     );
     let mut fig = Figure::grid(title, vec![p], 1);
     fig.size = (1000, 140 + 70 * n.max(2) as u32);
@@ -385,10 +498,12 @@ pub fn sensitivity_svg(train: &Train, sc: &Scenario, objective: &Objective, r: &
 }
 
 /// `convergence.svg`: the best objective so far against the evaluation number for every start,
-/// each in its own colour; start 0 is the baseline, the best start is named.
-pub fn convergence_svg(train: &Train, sc: &Scenario, objective: &Objective, r: &OptimizeResult) -> Result<String> {
+/// each in its own colour; start 0 is the baseline, the best start is named. The objective is
+/// the one optimised (over several conditions their aggregate); `conditions` is what the title
+/// names ([`conditions_title`]).
+pub fn convergence_svg(conditions: &str, objective: &Objective, r: &OptimizeResult) -> Result<String> {
     let mut chart = Chart::new(
-        format!("Convergence of {} starts: {}", r.starts.len(), scenario_title(train, sc)),
+        format!("Convergence of {} starts: {conditions}", r.starts.len()),
         "evaluation (log scale)",
         format!("best {} so far{}", objective.label(), unit_suffix(objective.unit())),
     );

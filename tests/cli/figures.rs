@@ -66,6 +66,40 @@ fn assert_has(t: &[String], want: &[&str], what: &str) {
     }
 }
 
+/// The contour labels of a heat map (`<text>` centred on its point, `dy="0.5ex"`): position
+/// [px] and text.
+fn contour_labels(svg: &str) -> Vec<((f64, f64), String)> {
+    svg.split("<text ")
+        .skip(1)
+        .filter(|t| t.contains("dy=\"0.5ex\" text-anchor=\"middle\""))
+        .map(|t| {
+            let attr = |name: &str| -> f64 {
+                t.split(&format!("{name}=\"")).nth(1).and_then(|r| r.split('"').next()).unwrap().parse().unwrap()
+            };
+            let text = t.split('>').nth(1).unwrap().split('<').next().unwrap().trim().to_string();
+            ((attr("x"), attr("y")), text)
+        })
+        .collect()
+}
+
+/// Asserts that a heat map labels its contour lines with the colour bar's level labels and
+/// that no two labels overlap (boxes of 6 px a character, 12 px high).
+fn assert_contour_labels(svg: &str, t: &[String], at_least: usize) {
+    let labels = contour_labels(svg);
+    assert!(labels.len() >= at_least, "{} contour labels: {labels:?}", labels.len());
+    for (_, l) in &labels {
+        assert!(l.parse::<f64>().is_ok(), "label {l:?}");
+        // The colour bar shows the same level in the same format.
+        assert!(t.iter().filter(|x| *x == l).count() >= 2, "{l} is not a colour-bar level: {t:?}");
+    }
+    for (i, ((x0, y0), a)) in labels.iter().enumerate() {
+        for ((x1, y1), b) in &labels[i + 1..] {
+            let w = 3.0 * (a.len() + b.len()) as f64;
+            assert!((x0 - x1).abs() > w || (y0 - y1).abs() > 12.0, "labels {a} and {b} overlap");
+        }
+    }
+}
+
 /// Distinct `stroke="#rrggbb"` colours of the polylines of a document.
 fn line_colours(svg: &str) -> std::collections::BTreeSet<String> {
     svg.split("<polyline")
@@ -124,7 +158,7 @@ fn optimize_draws_psds_per_point_on_log_axes_frf_modes_sensitivity_and_convergen
     assert_has(&t, &["body bounce", "body pitch", "bogie bounce in-phase", "bogie bounce anti-phase"], "modes");
     assert_has(
         &t,
-        &["bogie pitch front", "bogie pitch rear", "car body", "bogies", "at rest", "(baseline 1.682 Hz)"],
+        &["bogie pitch front", "bogie pitch rear", "car body", "bogies", "at rest", "(baseline 1.682 Hz), ζ 0."],
         "modes",
     );
     let (_, t) = figure(&o.join("sensitivity.svg"));
@@ -150,6 +184,49 @@ fn optimize_draws_psds_per_point_on_log_axes_frf_modes_sensitivity_and_convergen
 }
 
 #[test]
+fn optimize_over_several_conditions_draws_every_condition_and_the_aggregate_sensitivity() {
+    let d = tempdir();
+    let args = ["--train", "thalys", "--speeds-kmh", "250,300", "--tracks", "german-low,german-high"];
+    ok(&run(&[&args[..], &["--vars", "c1z,c2z", "--starts", "2", "--quiet", "--out", "m"]].concat(), d.path()));
+    let m = d.path().join("m");
+    // psd.svg and frf.svg on the first condition, one pair per further condition.
+    assert_eq!(all_figures(&m), 5 + 2 * 3);
+    let conditions = [(250, "german-low"), (250, "german-high"), (300, "german-low"), (300, "german-high")];
+    for (k, (v, track)) in conditions.iter().enumerate() {
+        let (psd, frf) = if k == 0 {
+            ("psd.svg".to_string(), "frf.svg".to_string())
+        } else {
+            (format!("psd-{v}kmh-{track}.svg"), format!("frf-{v}kmh-{track}.svg"))
+        };
+        let scenario =
+            format!("French Thalys (PBKA) [thalys], {v} km/h, track {track} (λ 1–150 m), condition {} of 4", k + 1);
+        let (_, t) = figure(&m.join(&psd));
+        assert_has(
+            &t,
+            &["Body vertical acceleration PSD: ", &scenario, "baseline B_v-weighted", "optimum unweighted"],
+            &psd,
+        );
+        let (_, t) = figure(&m.join(&frf));
+        assert_has(&t, &["Frequency response |a/z|", &scenario, "|a/z| [(m/s²)/m]"], &frf);
+    }
+    // The sensitivities and the convergence are those of the objective as optimised: the
+    // aggregate over the four conditions.
+    let over = "French Thalys (PBKA) [thalys], max over 4 conditions: 250, 300 km/h × tracks german-low, german-high (λ 1–150 m)";
+    let (_, t) = figure(&m.join("sensitivity.svg"));
+    assert_has(&t, &["Sensitivity of wz at the optimum", over, "c1z [N s/m]", "c2z [N s/m]"], "sensitivity");
+    let (_, t) = figure(&m.join("convergence.svg"));
+    assert_has(&t, &["Convergence of 2 starts: ", over], "convergence");
+    let md = std::fs::read_to_string(m.join("summary.md")).unwrap();
+    assert!(md.contains("`psd-<V>kmh-<TRACK>.svg`"), "{md}");
+    // One condition: the files and titles as before (no "condition" words, no further files).
+    ok(&run(&["--train", "thalys", "--vars", "c2z", "--starts", "2", "--quiet", "--out", "one"], d.path()));
+    assert_eq!(all_figures(&d.path().join("one")), 5);
+    let (_, t) = figure(&d.path().join("one/sensitivity.svg"));
+    assert_has(&t, &["French Thalys (PBKA) [thalys], 300 km/h, track german-low (λ 1–150 m)"], "one");
+    assert!(!has(&t, "condition"), "{t:?}");
+}
+
+#[test]
 fn analyze_draws_the_mode_shapes_of_its_modal_table_rigid_and_flexible() {
     let d = tempdir();
     ok(&run(&["analyze", "--train", "thalys", "--plots", "p"], d.path()));
@@ -163,13 +240,24 @@ fn analyze_draws_the_mode_shapes_of_its_modal_table_rigid_and_flexible() {
         assert!(has(&t, f), "{f}: {t:?}");
     }
     assert!(has(&t, "9.111 Hz bogie pitch rear"));
+    // Each title carries the damped table's root of the same mode (SPEC §7: body bounce
+    // Im λ/2π 1.6749 Hz, ζ 0.0924; bogie pitch 7.6222 Hz, ζ 0.5478).
+    assert_has(
+        &t,
+        &["1: 1.682 Hz body bounce, ζ 0.092, damped 1.675 Hz", "9.111 Hz bogie pitch front, ζ 0.548, damped 7.622 Hz"],
+        "damped modes",
+    );
+    // Stiff primary dampers make the bogie modes overdamped: real roots, no damped frequency.
+    ok(&run(&["analyze", "--train", "thalys", "--set", "vehicle.c1z=4e5", "--plots", "h"], d.path()));
+    let (_, t) = figure(&d.path().join("h/modes.svg"));
+    assert_has(&t, &["9.111 Hz bogie pitch rear, overdamped (real roots)", "body bounce, ζ 0.205"], "overdamped");
     ok(&run(
         &["analyze", "--train", "thalys", "--bending-hz", "10", "--body-length-m", "25.5", "--plots", "f"],
         d.path(),
     ));
     let (_, t) = figure(&d.path().join("f/modes.svg"));
     // SPEC §9: the coupled bending mode at 10.1990 Hz.
-    assert!(has(&t, "7: 10.199 Hz body bending"), "{t:?}");
+    assert!(has(&t, "7: 10.199 Hz body bending, ζ 0.040, damped 10.069 Hz"), "{t:?}");
     let (_, t) = figure(&d.path().join("f/psd.svg"));
     assert_has(&t, &["front end (x = +L/2 = 12.75 m)", "rear end (x = −L/2 = −12.75 m)"], "flexible psd");
 }
@@ -270,6 +358,7 @@ fn a_fine_grid_gives_an_aggregated_heat_map_with_contours_ticks_baseline_and_bes
     // Abutting cells with anti-aliased edges show hairline seams: every cell has crisp edges.
     assert!(svg.split("<rect").skip(1).all(|r| r.contains("shape-rendering=\"crispEdges\"")), "a seam-prone cell");
     assert!(svg.matches("<polyline").count() > 5, "no contour lines");
+    assert_contour_labels(&svg, &t, 3);
     assert_has(
         &t,
         &[
@@ -326,6 +415,63 @@ fn the_pareto_plot_shows_every_scenario_with_baseline_and_chosen_design() {
     assert_has(&t, &["baseline", "chosen design (lowest wz)", "Pareto front", "24 scenarios"], "pareto");
 }
 
+const BENDING: &str = r#"
+name = "built"
+trains = ["thalys", "ice3"]
+method = "grid"
+points = 5
+[body_flex]
+bending_hz = 9.0
+[vars.bending_hz]
+min = 6.0
+max = 16.0
+scale = "linear"
+[vars.c2z]
+min = 10e3
+max = 100e3
+scale = "log"
+[scenario]
+speeds_kmh = [300]
+tracks = ["german-low"]
+points = ["centre"]
+"#;
+
+#[test]
+fn bending_plans_mark_the_body_as_built_or_say_that_there_is_no_baseline() {
+    let d = tempdir();
+    // The plan's body has a frequency of its own (9 Hz): that is the baseline's body.
+    write_file(d.path(), "built.toml", BENDING);
+    ok(&run(&["sweep", "built.toml", "--out", "b", "--quiet"], d.path()));
+    let (_, t) = figure(&d.path().join("b/pareto.svg"));
+    assert_has(&t, &["baseline (body as built, f_b = 9 Hz)", "thalys 300 km/h german-low"], "built pareto");
+    assert!(!has(&t, "no baseline") && !has(&t, "No baseline"), "{t:?}");
+    let (_, t) = figure(&d.path().join("b/heatmap-thalys-300kmh-german-low.svg"));
+    assert_has(&t, &["baseline", "best design (lowest wz)"], "built heat map");
+    // Without it the bodies' only frequency is the variable's: no baseline, and the figure says why.
+    write_file(d.path(), "rigid.toml", &BENDING.replace("bending_hz = 9.0\n", ""));
+    ok(&run(&["sweep", "rigid.toml", "--out", "r", "--quiet"], d.path()));
+    let (_, t) = figure(&d.path().join("r/pareto.svg"));
+    assert_has(
+        &t,
+        &[
+            "thalys 300 km/h german-low, no baseline",
+            "ice3 300 km/h german-low, no baseline",
+            "No baseline marked (thalys, ice3): the body as built has no bending frequency of its own",
+            "not comparable with the flexible bodies of bending_hz",
+        ],
+        "rigid pareto",
+    );
+    // One variable over speed: the body's frequency as built drawn dashed.
+    let speed = BENDING
+        .replace("[vars.c2z]\nmin = 10e3\nmax = 100e3\nscale = \"log\"\n", "")
+        .replace("speeds_kmh = [300]", "speeds_kmh = [250, 300]");
+    write_file(d.path(), "speed.toml", &speed.replace("trains = [\"thalys\", \"ice3\"]", "trains = [\"thalys\"]"));
+    ok(&run(&["sweep", "speed.toml", "--out", "s", "--quiet"], d.path()));
+    let (svg, t) = figure(&d.path().join("s/heatmap-thalys-german-low-bending_hz-speed.svg"));
+    assert_has(&t, &["body as built, f_b = 9 Hz", "lowest wz at each speed"], "speed heat map");
+    assert_contour_labels(&svg, &t, 1);
+}
+
 /// The README's figures: `RIDEOPT_WRITE_DOCS=1` writes them into docs/ from the binary's
 /// runs; otherwise the committed files are checked as every other figure.
 #[test]
@@ -352,6 +498,9 @@ fn docs_figures() {
         }
     }
     for n in names {
-        figure(&docs.join(n));
+        let (svg, t) = figure(&docs.join(n));
+        if n.contains("heatmap") {
+            assert_contour_labels(&svg, &t, 3);
+        }
     }
 }
