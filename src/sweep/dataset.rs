@@ -24,14 +24,16 @@ use super::rows::{tool_version, BatchPart};
 use crate::error::{Error, Result};
 use bytes::Bytes;
 use parquet::basic::{Compression, Encoding, LogicalType, Repetition, Type as Physical, ZstdLevel};
+use parquet::column::page::{CompressedPage, Page, PageWriter};
 use parquet::column::reader::{get_typed_column_reader, ColumnReader};
 use parquet::column::writer::{
     get_column_writer, get_typed_column_writer_mut, ColumnCloseResult, ColumnWriter, ColumnWriterImpl,
 };
 use parquet::data_type::{ByteArray, ByteArrayType, DataType, DoubleType, Int64Type};
-use parquet::file::metadata::KeyValue;
+use parquet::file::metadata::{ColumnChunkMetaData, KeyValue, PageEncodingStats};
 use parquet::file::properties::{EnabledStatistics, WriterProperties, WriterPropertiesPtr};
 use parquet::file::reader::{ChunkReader, FileReader, SerializedFileReader};
+use parquet::file::statistics::{Statistics, ValueStatistics};
 use parquet::file::writer::{SerializedFileWriter, SerializedPageWriter, TrackedWrite};
 use parquet::schema::types::{ColumnPath, SchemaDescPtr, SchemaDescriptor, Type, TypePtr};
 use rayon::prelude::*;
@@ -196,11 +198,12 @@ impl PartEncoder {
     /// The encoder of `plan`'s rows in `layout`.
     pub fn new(plan: &Plan, layout: &Layout) -> Result<PartEncoder> {
         let mut fields = Vec::new();
-        let zstd = Compression::ZSTD(ZstdLevel::try_new(1).map_err(|e| parquet_error("zstd level", e))?);
+        let zstd = Compression::ZSTD(ZstdLevel::try_new(ZSTD_LEVEL).map_err(|e| parquet_error("zstd level", e))?);
         let mut props = WriterProperties::builder()
             .set_compression(zstd)
             .set_dictionary_enabled(false)
             .set_statistics_enabled(EnabledStatistics::Chunk)
+            .set_offset_index_disabled(true)
             .set_key_value_metadata(Some(metadata(plan, layout)));
         for c in layout.columns() {
             let path = ColumnPath::from(c.name.as_str());
@@ -248,6 +251,14 @@ impl PartEncoder {
     }
 
     fn encode_column(&self, c: usize, parts: &[BatchPart]) -> Result<EncodedColumn> {
+        if let Some(doubles) = self.doubles(c, parts) {
+            return self.encode_doubles(c, doubles).map_err(|e| parquet_error("encoding", e));
+        }
+        self.encode_column_generic(c, parts)
+    }
+
+    /// Encodes column `c` with the parquet crate's column writer.
+    fn encode_column_generic(&self, c: usize, parts: &[BatchPart]) -> Result<EncodedColumn> {
         let mut sink = TrackedWrite::new(Vec::new());
         let close = {
             let pages = SerializedPageWriter::new(&mut sink);
@@ -258,6 +269,105 @@ impl PartEncoder {
             w.close().map_err(|e| parquet_error("encoding", e))?
         };
         let bytes = sink.into_inner().map_err(|e| parquet_error("encoding", e))?;
+        Ok(EncodedColumn { bytes: Bytes::from(bytes), close })
+    }
+
+    /// The values of column `c` when it is a DOUBLE column: the values per part and, for an
+    /// optional (output) column, each part's definition levels; `None` for other columns.
+    fn doubles<'p>(&self, c: usize, parts: &'p [BatchPart]) -> Option<Doubles<'p>> {
+        let l = &self.layout;
+        let mut d = Doubles { speeds: Vec::new(), values: Vec::new(), defined: None };
+        match l.columns()[c].kind {
+            Kind::Speed => {
+                d.speeds =
+                    parts.iter().flat_map(|p| p.cols.scenarios.iter().map(|&s| self.scenarios[s as usize].2)).collect();
+            }
+            Kind::Var { k, .. } => d.values = parts.iter().map(|p| &p.cols.vars[k][..]).collect(),
+            Kind::CaseId | Kind::Train | Kind::Track | Kind::Status => return None,
+            _ => {
+                let m = l.output_columns().position(|x| x == c).expect("an output column");
+                d.values = parts.iter().map(|p| &p.cols.outputs[m][..]).collect();
+                d.defined = Some(parts.iter().map(|p| &p.cols.defined[..]).collect());
+            }
+        }
+        Some(d)
+    }
+
+    /// Encodes a DOUBLE column chunk directly (the parquet crate's generic column writer costs
+    /// several times more per value): one data page (v1) holding the definition levels (RLE,
+    /// for an optional column) and the values in BYTE_STREAM_SPLIT, zstd-compressed (level 1,
+    /// one compression context per worker thread, reused), chunk statistics (min and max
+    /// ignoring NaN, a zero minimum written as -0 and a zero maximum as +0, the null count) as
+    /// the crate writes them. Tested equal, value for value and statistic for statistic, to
+    /// the crate's writer.
+    fn encode_doubles(&self, c: usize, d: Doubles<'_>) -> parquet::errors::Result<EncodedColumn> {
+        let descr = self.schema.column(c);
+        let speeds = [&d.speeds[..]];
+        let values: &[&[f64]] = if d.values.is_empty() { &speeds } else { &d.values };
+        let n_values: usize = values.iter().map(|v| v.len()).sum();
+        let mut page = Vec::with_capacity(8 * n_values + 64);
+        let mut nulls = 0u64;
+        let n_levels = match &d.defined {
+            Some(defined) => {
+                let levels = rle_levels(defined);
+                nulls = defined.iter().map(|p| p.iter().filter(|&&x| x == 0).count() as u64).sum();
+                page.extend_from_slice(&(levels.len() as u32).to_le_bytes());
+                page.extend_from_slice(&levels);
+                defined.iter().map(|p| p.len()).sum()
+            }
+            None => n_values,
+        };
+        byte_stream_split(values, n_values, &mut page);
+        let (min, max) = min_max(values);
+        let uncompressed = page.len();
+        let compressed = ZSTD.with(|z| -> parquet::errors::Result<Vec<u8>> {
+            let mut z = z.borrow_mut();
+            if z.is_none() {
+                *z = Some(zstd::bulk::Compressor::new(ZSTD_LEVEL).map_err(io_error)?);
+            }
+            z.as_mut().expect("set above").compress(&page).map_err(io_error)
+        })?;
+        let data = Page::DataPage {
+            buf: Bytes::from(compressed),
+            num_values: n_levels as u32,
+            encoding: Encoding::BYTE_STREAM_SPLIT,
+            def_level_encoding: Encoding::RLE,
+            rep_level_encoding: Encoding::RLE,
+            statistics: None,
+        };
+        let mut sink = TrackedWrite::new(Vec::with_capacity(uncompressed / 2 + 64));
+        let spec = {
+            let mut pages = SerializedPageWriter::new(&mut sink);
+            let spec = pages.write_page(CompressedPage::new(data, uncompressed))?;
+            pages.close()?;
+            spec
+        };
+        let stats: Statistics = ValueStatistics::<f64>::new(min, max, None, Some(nulls), false)
+            .with_backwards_compatible_min_max(true)
+            .into();
+        let metadata = ColumnChunkMetaData::builder(descr.clone())
+            .set_compression(self.props.compression(descr.path()))
+            .set_encodings(vec![Encoding::RLE, Encoding::BYTE_STREAM_SPLIT])
+            .set_page_encoding_stats(vec![PageEncodingStats {
+                page_type: spec.page_type,
+                encoding: Encoding::BYTE_STREAM_SPLIT,
+                count: 1,
+            }])
+            .set_total_compressed_size(spec.compressed_size as i64)
+            .set_total_uncompressed_size(spec.uncompressed_size as i64)
+            .set_num_values(n_levels as i64)
+            .set_data_page_offset(spec.offset as i64)
+            .set_statistics(stats)
+            .build()?;
+        let bytes = sink.into_inner()?;
+        let close = ColumnCloseResult {
+            bytes_written: bytes.len() as u64,
+            rows_written: n_levels as u64,
+            metadata,
+            bloom_filter: None,
+            column_index: None,
+            offset_index: None,
+        };
         Ok(EncodedColumn { bytes: Bytes::from(bytes), close })
     }
 
@@ -316,6 +426,140 @@ impl PartEncoder {
 
 fn typed<'a, 'b, T: DataType>(w: &'a mut ColumnWriter<'b>) -> &'a mut ColumnWriterImpl<'b, T> {
     get_typed_column_writer_mut::<T>(w)
+}
+
+/// The zstd level of every column.
+const ZSTD_LEVEL: i32 = 1;
+
+thread_local! {
+    /// The zstd compression context of this worker thread (made once, reused per chunk).
+    static ZSTD: std::cell::RefCell<Option<zstd::bulk::Compressor<'static>>> = const { std::cell::RefCell::new(None) };
+}
+
+fn io_error(e: std::io::Error) -> parquet::errors::ParquetError {
+    parquet::errors::ParquetError::External(Box::new(e))
+}
+
+/// A DOUBLE column chunk's values: the speeds (computed per row) or slices of the parts'
+/// columns, and for an optional column the parts' definition levels.
+struct Doubles<'p> {
+    speeds: Vec<f64>,
+    values: Vec<&'p [f64]>,
+    defined: Option<Vec<&'p [i16]>>,
+}
+
+/// Definition levels (0 or 1, bit width 1) in Parquet's RLE / bit-packed hybrid encoding, as
+/// RLE runs only: per run of equal levels its length shifted left by one (ULEB128) and the
+/// level as one byte.
+fn rle_levels(parts: &[&[i16]]) -> Vec<u8> {
+    fn flush(out: &mut Vec<u8>, level: i16, n: u64) {
+        let mut h = n << 1;
+        while h >= 0x80 {
+            out.push((h as u8) | 0x80);
+            h >>= 7;
+        }
+        out.push(h as u8);
+        out.push(level as u8);
+    }
+    let mut out = Vec::new();
+    let (mut level, mut n) = (0i16, 0u64);
+    for p in parts {
+        let mut rest = &p[..];
+        while let Some(&l) = rest.first() {
+            let run = rest.iter().position(|&x| x != l).unwrap_or(rest.len());
+            if l == level || n == 0 {
+                n += run as u64;
+            } else {
+                flush(&mut out, level, n);
+                n = run as u64;
+            }
+            level = l;
+            rest = &rest[run..];
+        }
+    }
+    if n > 0 {
+        flush(&mut out, level, n);
+    }
+    out
+}
+
+/// The smallest and largest value ignoring NaN (`None` when every value is NaN or there is
+/// none), a zero minimum as -0 and a zero maximum as +0 (the parquet crate's statistics).
+fn min_max(values: &[&[f64]]) -> (Option<f64>, Option<f64>) {
+    // Four lanes of compare-and-select (a NaN never compares less or greater, so it is skipped).
+    let (mut lo, mut hi) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
+    let mut seen = false;
+    for v in values {
+        let mut quads = v.chunks_exact(4);
+        for q in &mut quads {
+            for l in 0..4 {
+                lo[l] = if q[l] < lo[l] { q[l] } else { lo[l] };
+                hi[l] = if q[l] > hi[l] { q[l] } else { hi[l] };
+            }
+        }
+        for &x in quads.remainder() {
+            lo[0] = if x < lo[0] { x } else { lo[0] };
+            hi[0] = if x > hi[0] { x } else { hi[0] };
+        }
+        // ±inf alone leave a lane where it started: whether anything but NaN was seen.
+        seen = seen || v.iter().any(|x| !x.is_nan());
+    }
+    if !seen {
+        return (None, None);
+    }
+    let lo = lo.into_iter().fold(f64::INFINITY, |a, b| if b < a { b } else { a });
+    let hi = hi.into_iter().fold(f64::NEG_INFINITY, |a, b| if b > a { b } else { a });
+    (Some(if lo == 0.0 { -0.0 } else { lo }), Some(if hi == 0.0 { 0.0 } else { hi }))
+}
+
+/// Transposes an 8 × 8 byte matrix held as eight little-endian words (row j = word j, column
+/// k = byte k): afterwards word k holds byte k of every input word, word j's byte at j.
+fn transpose8(w: &mut [u64; 8]) {
+    for j in [0, 2, 4, 6] {
+        let t = ((w[j] >> 8) ^ w[j + 1]) & 0x00FF_00FF_00FF_00FF;
+        w[j + 1] ^= t;
+        w[j] ^= t << 8;
+    }
+    for j in [0, 1, 4, 5] {
+        let t = ((w[j] >> 16) ^ w[j + 2]) & 0x0000_FFFF_0000_FFFF;
+        w[j + 2] ^= t;
+        w[j] ^= t << 16;
+    }
+    for j in [0, 1, 2, 3] {
+        let t = ((w[j] >> 32) ^ w[j + 4]) & 0x0000_0000_FFFF_FFFF;
+        w[j + 4] ^= t;
+        w[j] ^= t << 32;
+    }
+}
+
+/// Appends the BYTE_STREAM_SPLIT encoding of `n` doubles (the slices in order) to `out`: byte
+/// k of every value, little-endian, for k = 0 … 7 in turn (eight values at a time by a byte
+/// transpose).
+fn byte_stream_split(values: &[&[f64]], n: usize, out: &mut Vec<u8>) {
+    let start = out.len();
+    out.resize(start + 8 * n, 0);
+    let s = &mut out[start..];
+    let mut i = 0;
+    for v in values {
+        let mut octets = v.chunks_exact(8);
+        for q in &mut octets {
+            let mut w = [0u64; 8];
+            for (w, x) in w.iter_mut().zip(q) {
+                *w = x.to_bits();
+            }
+            transpose8(&mut w);
+            for (k, w) in w.iter().enumerate() {
+                s[k * n + i..k * n + i + 8].copy_from_slice(&w.to_le_bytes());
+            }
+            i += 8;
+        }
+        for x in octets.remainder() {
+            for (k, b) in x.to_le_bytes().into_iter().enumerate() {
+                s[k * n + i] = b;
+            }
+            i += 1;
+        }
+    }
 }
 
 /// The values of one column of a part.
@@ -462,6 +706,122 @@ pub fn outcomes(plan: &Plan, part: &Part, source: &str) -> Result<Vec<Outcome>> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two parts of columns (256 + 44 rows): outputs with NaN, ±inf, ±0 and rows without
+    /// outputs (`defined` 0), or (`all_failed`) no outputs at all.
+    fn columns(plan: &Plan, all_failed: bool) -> Vec<BatchPart> {
+        let layout = plan.layout();
+        let mut parts = vec![BatchPart::default(), BatchPart::default()];
+        for (k, part) in parts.iter_mut().enumerate() {
+            part.cols.clear(layout);
+            let ids = if k == 0 { 0..256u64 } else { 256..300 };
+            for id in ids {
+                let c = &mut part.cols;
+                c.ids.push(id as i64);
+                c.scenarios.push((id % 2) as u32);
+                for (j, v) in c.vars.iter_mut().enumerate() {
+                    v.push(1e3 * (id as f64 + 1.0) * (j as f64 + 0.5));
+                }
+                let defined = !all_failed && id % 7 != 3;
+                c.defined.push(i16::from(defined));
+                c.status.push((!defined).then(|| "failed: scenario not prepared: test".to_string()));
+                if defined {
+                    for (m, col) in c.outputs.iter_mut().enumerate() {
+                        let x = match (id + m as u64) % 11 {
+                            0 => f64::NAN,
+                            1 => f64::INFINITY,
+                            2 => -0.0,
+                            3 => 0.0,
+                            4 => f64::NEG_INFINITY,
+                            _ => (id as f64 * 0.37 + m as f64).sin() * 10f64.powi((id % 5) as i32 - 2),
+                        };
+                        col.push(x);
+                    }
+                }
+            }
+        }
+        parts
+    }
+
+    /// Bit patterns of the values read back (NaN compares equal to itself).
+    fn bits(p: &Part) -> Vec<(String, Vec<Option<u64>>)> {
+        p.values
+            .iter()
+            .map(|(n, v)| {
+                let b = match v {
+                    Values::Double(d) => d.iter().map(|x| x.map(f64::to_bits)).collect(),
+                    Values::Int64(i) => i.iter().map(|&x| Some(x as u64)).collect(),
+                    Values::Text(t) => t.iter().map(|x| Some(x.len() as u64)).collect(),
+                };
+                (n.clone(), b)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_double_fast_path_writes_what_the_crates_column_writer_writes() {
+        let text = "name='d'\ntrains=['thalys']\nmethod='grid'\npoints=3\n[scenario]\nspeeds_kmh=[200,300]\n\
+                    [vars.c1z]\nmin=20e3\nmax=80e3\n[vars.c2z]\nmin=20e3\nmax=80e3\n";
+        let plan = Plan::from_toml_str(text, "d.toml").unwrap();
+        let enc = PartEncoder::new(&plan, plan.layout()).unwrap();
+        for all_failed in [false, true] {
+            let parts = columns(&plan, all_failed);
+            let n = enc.layout().len();
+            let fast: Vec<EncodedColumn> = (0..n).map(|c| enc.encode_column(c, &parts).unwrap()).collect();
+            let generic: Vec<EncodedColumn> = (0..n).map(|c| enc.encode_column_generic(c, &parts).unwrap()).collect();
+            let ids = 0..300;
+            let a = Bytes::from(enc.write(Vec::new(), &fast, &ids).unwrap());
+            let b = Bytes::from(enc.write(Vec::new(), &generic, &ids).unwrap());
+            let (pa, pb) =
+                (read_part(a.clone(), None, "fast").unwrap(), read_part(b.clone(), None, "generic").unwrap());
+            assert_eq!(pa.rows, 300);
+            assert_eq!(bits(&pa), bits(&pb), "values (all failed: {all_failed})");
+            let (ma, mb) = (SerializedFileReader::new(a).unwrap(), SerializedFileReader::new(b).unwrap());
+            let (ra, rb) = (ma.metadata().row_group(0), mb.metadata().row_group(0));
+            for c in 0..n {
+                let (sa, sb) = (ra.column(c).statistics(), rb.column(c).statistics());
+                // Debug shows -0 and +0 apart.
+                assert_eq!(format!("{sa:?}"), format!("{sb:?}"), "statistics of {}", enc.layout().columns()[c].name);
+                assert_eq!(ra.column(c).num_values(), rb.column(c).num_values());
+            }
+            if !all_failed {
+                // The doubles' chunks are the fast path's (one page, zstd): smaller than plain.
+                let c = enc.layout().output_columns().next().unwrap();
+                assert!(ra.column(c).compressed_size() < 300 * 8, "{}", ra.column(c).compressed_size());
+            }
+        }
+    }
+
+    #[test]
+    fn definition_levels_are_rle_runs() {
+        // Runs 3 × 1, 1 × 0, 200 × 1: headers 3<<1, 1<<1, 200<<1 = 400 (ULEB128 0x90 0x03).
+        let ones = vec![1i16; 197];
+        assert_eq!(rle_levels(&[&[1, 1, 1, 0, 1], &[1, 1], &ones]), vec![6, 1, 2, 0, 0x90, 0x03, 1]);
+        assert_eq!(rle_levels(&[&[0], &[0, 0]]), vec![6, 0]);
+        // Byte k of every value in turn.
+        let mut out = Vec::new();
+        byte_stream_split(&[&[f64::from_bits(0x0102030405060708)], &[f64::from_bits(0x1112131415161718)]], 2, &mut out);
+        assert_eq!(out, vec![8, 0x18, 7, 0x17, 6, 0x16, 5, 0x15, 4, 0x14, 3, 0x13, 2, 0x12, 1, 0x11]);
+        // Eight at a time (the transpose) and one at a time agree, for slices of any length.
+        let x: Vec<f64> = (0..61).map(|i| f64::from_bits(0x0123_4567_89ab_cdef_u64.wrapping_mul(i + 1))).collect();
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        byte_stream_split(&[&x[..29], &x[29..37], &x[37..]], 61, &mut a);
+        let singles: Vec<&[f64]> = x.chunks(1).collect();
+        byte_stream_split(&singles, 61, &mut b);
+        assert_eq!(a, b);
+        for (k, stream) in a.chunks(61).enumerate() {
+            assert!(stream.iter().zip(&x).all(|(&s, v)| s == v.to_le_bytes()[k]));
+        }
+        assert_eq!(min_max(&[&[f64::INFINITY]]), (Some(f64::INFINITY), Some(f64::INFINITY)));
+        assert_eq!(
+            min_max(&[&[f64::NEG_INFINITY, f64::NAN, 1.0, 2.0, 3.0, -5.0]]),
+            (Some(f64::NEG_INFINITY), Some(3.0))
+        );
+        assert_eq!(min_max(&[&[f64::NAN, 0.0, 2.0], &[-1.0, f64::NAN]]), (Some(-1.0), Some(2.0)));
+        let (lo, hi) = min_max(&[&[0.0, -0.0]]);
+        assert!(lo.unwrap().is_sign_negative() && hi.unwrap().is_sign_positive());
+        assert_eq!(min_max(&[&[f64::NAN]]), (None, None));
+    }
 
     #[test]
     fn part_names_sort_in_id_order_and_parse_back() {
