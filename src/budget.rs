@@ -145,11 +145,16 @@ pub fn optimisation(runs: usize, dims: usize, opts: &OptimizeOptions, constraine
     Estimate::new(memory, csv + svg, format!("{} starts x up to {} evaluations each", count(starts), count(evals)))
 }
 
-/// A sweep of `cases` cases of `plan` in batches of `batch_rows`: the Latin hypercube's
-/// permutations (4 bytes per point and variable), three batches of rows in flight, and the rows
-/// in cases.csv.
-pub fn sweep(plan: &crate::sweep::Plan, cases: u64, batch_rows: u64) -> Estimate {
-    let row = plan.layout().len() as f64 * CSV_NUMBER;
+/// Bytes of one value of a Parquet part on disk, at most (a double uncompressed; zstd and
+/// BYTE_STREAM_SPLIT only make it smaller).
+const PARQUET_VALUE: f64 = 8.0;
+
+/// A sweep of `cases` cases of `plan` in batches of `batch_rows`, writing the `columns` columns
+/// as CSV text or (`parquet`) Parquet parts: the Latin hypercube's permutations (4 bytes per
+/// point and variable), three batches of rows in flight, and the rows on disk.
+pub fn sweep(plan: &crate::sweep::Plan, columns: usize, cases: u64, batch_rows: u64, parquet: bool) -> Estimate {
+    let value = if parquet { PARQUET_VALUE } else { CSV_NUMBER };
+    let row = columns as f64 * value;
     let perms = match plan.file.method {
         crate::sweep::Method::Lhs => plan.designs as f64 * plan.vars.len() as f64 * 4.0,
         // One scenario's five sensitivity outputs per design, kept until its last case, and the
@@ -162,12 +167,7 @@ pub fn sweep(plan: &crate::sweep::Plan, cases: u64, batch_rows: u64) -> Estimate
     Estimate::new(
         perms + batches,
         disk,
-        format!(
-            "{} cases x {} columns, {} designs",
-            count(cases as f64),
-            plan.layout().len(),
-            count(plan.designs as f64)
-        ),
+        format!("{} cases x {} columns, {} designs", count(cases as f64), columns, count(plan.designs as f64)),
     )
 }
 

@@ -296,8 +296,10 @@ pub struct Sample {
     pub prepare_s: f64,
     /// Wall time per case on one thread, after the scenario is prepared [s].
     pub case_s: f64,
-    /// Bytes of one cases.csv row (with its line break).
+    /// Bytes of one row (a cases.csv line with its break, or a Parquet part's bytes per row).
     pub row_bytes: f64,
+    /// Bytes of each file besides its rows (cases.csv's header, a part's footer and headers).
+    pub file_bytes: f64,
 }
 
 /// What a sweep would cost.
@@ -305,19 +307,28 @@ pub struct Sample {
 pub struct Estimate {
     /// Wall time [s] on `threads` threads.
     pub seconds: f64,
-    /// Size of cases.csv [bytes].
+    /// Size of the rows on disk [bytes].
     pub bytes: f64,
+    /// Files the rows go to: `None` for cases.csv, the number of Parquet parts.
+    pub parts: Option<u64>,
     /// Threads assumed.
     pub threads: usize,
 }
 
 /// The cost of `cases` cases over `scenarios` scenarios on `threads` threads from a
 /// [`Sample`]: every scenario prepared once, the cases shared by the threads (the pipeline
-/// keeps them busy), one row each plus the header.
-pub fn estimate(sample: &Sample, scenarios: usize, cases: u64, header_bytes: usize, threads: usize) -> Estimate {
+/// keeps them busy), one row each plus each file's own bytes, into cases.csv (`parts` `None`)
+/// or that many Parquet parts.
+pub fn estimate(sample: &Sample, scenarios: usize, cases: u64, parts: Option<u64>, threads: usize) -> Estimate {
     let threads = threads.max(1);
     let cpu = sample.prepare_s * scenarios as f64 + sample.case_s * cases as f64;
-    Estimate { seconds: cpu / threads as f64, bytes: header_bytes as f64 + sample.row_bytes * cases as f64, threads }
+    let files = parts.unwrap_or(1) as f64;
+    Estimate {
+        seconds: cpu / threads as f64,
+        bytes: sample.file_bytes * files + sample.row_bytes * cases as f64,
+        parts,
+        threads,
+    }
 }
 
 /// What a tabulated spectrum or a measured profile holds, and what looks wrong about it.
@@ -533,9 +544,12 @@ mod tests {
 
     #[test]
     fn the_estimate_adds_preparation_and_cases_shared_by_the_threads() {
-        let s = Sample { prepare_s: 0.01, case_s: 1e-4, row_bytes: 500.0 };
-        let e = estimate(&s, 4, 10_000, 100, 2);
+        let s = Sample { prepare_s: 0.01, case_s: 1e-4, row_bytes: 500.0, file_bytes: 100.0 };
+        let e = estimate(&s, 4, 10_000, None, 2);
         assert!((e.seconds - (0.04 + 1.0) / 2.0).abs() < 1e-12);
         assert!((e.bytes - (100.0 + 5e6)).abs() < 1e-6);
+        // Parquet: each part's own bytes once per part.
+        let e = estimate(&s, 4, 10_000, Some(5), 2);
+        assert!((e.bytes - (500.0 + 5e6)).abs() < 1e-6 && e.parts == Some(5));
     }
 }

@@ -14,6 +14,7 @@ use rideopt::config::Train;
 use rideopt::excitation::inputs::Profile;
 use rideopt::excitation::spectrum::TrackSpectrum;
 use rideopt::report::check::{file_line, track_text, vehicle_text};
+use rideopt::sweep::run::Output;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `rideopt check`.
@@ -47,7 +48,7 @@ fn check_file(path: &Path, jobs: Option<usize>) -> anyhow::Result<String> {
         }
         FileKind::Plan => {
             let (plan, _) = load_plan(path)?;
-            let mut s = plan_report(&name, &plan, jobs)?;
+            let mut s = plan_report(&name, &plan, jobs, &Output::Csv(plan.layout().clone()), 1)?;
             for n in &plan.notes {
                 s += &format!("  {n}\n");
             }

@@ -112,26 +112,55 @@ impl rideopt::sweep::Progress for Clock {
     }
 }
 
-/// Times the first cases of `plan` on one thread: the preparation of the first scenario, then
-/// up to [`TIMED_CASES`] cases (any further scenario's preparation counted with them, so the
-/// estimate errs high); the rows give the bytes per row.
-pub fn sample(plan: &Plan) -> anyhow::Result<Sample> {
+/// What the timed cases were written as: CSV rows (the bytes), or the bytes of each Parquet
+/// part assembled in memory.
+struct SampleSink<'a>(Option<&'a PartEncoder>, Vec<u8>);
+
+impl rideopt::sweep::Sink for SampleSink<'_> {
+    type Error = rideopt::Error;
+    fn write(&mut self, batch: &Batch) -> Result<(), rideopt::Error> {
+        match self.0 {
+            None => batch.parts.iter().for_each(|p| self.1.extend_from_slice(p.rows.as_bytes())),
+            Some(e) => {
+                let part = e.write(Vec::new(), batch.encoded.as_ref().map_err(Clone::clone)?, &batch.ids)?;
+                self.1.extend_from_slice(&part);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Times the first cases of `plan` on one thread, written as `output` writes them: the
+/// preparation of the first scenario, then up to [`TIMED_CASES`] cases (any further scenario's
+/// preparation counted with them, so the estimate errs high); the bytes written give the bytes
+/// per row and per file (cases.csv's header; for Parquet, the bytes of a part without rows:
+/// footer, metadata and chunk headers).
+pub fn sample(plan: &Plan, output: &Output) -> anyhow::Result<Sample> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().context("cannot start a worker thread")?;
     let stop = AtomicBool::new(false);
     let n = TIMED_CASES.min(plan.total()).max(1);
     let clock = Clock(std::sync::Mutex::new(None));
-    let t0 = Instant::now();
-    let csv = Output::Csv(plan.layout().clone());
-    let run = match rideopt::sweep::run(plan, &csv, 0..n, n, &pool, Vec::new(), &clock, &stop) {
-        Ok(r) => r,
-        Err(never) => match never {},
+    let encoder = match output {
+        Output::Csv(_) => None,
+        Output::Parquet(e) => Some(e),
     };
+    let file_bytes = match encoder {
+        None => (output.layout().header().len() + 1) as f64,
+        Some(e) => e.write(Vec::new(), &pool.install(|| e.encode(&[]))?, &(0..0))?.len() as f64,
+    };
+    let t0 = Instant::now();
+    let run = rideopt::sweep::run(plan, output, 0..n, n, &pool, SampleSink(encoder, Vec::new()), &clock, &stop)?;
     let end = Instant::now();
     let prepared = clock.0.into_inner().unwrap_or_else(|e| e.into_inner()).unwrap_or(t0);
+    let rows = match encoder {
+        None => run.sink.1.len() as f64,
+        Some(_) => (run.sink.1.len() as f64 - file_bytes).max(0.0),
+    };
     Ok(Sample {
         prepare_s: (prepared - t0).as_secs_f64(),
         case_s: (end - prepared).as_secs_f64() / n as f64,
-        row_bytes: run.sink.len() as f64 / n as f64,
+        row_bytes: rows / n as f64,
+        file_bytes,
     })
 }
 
@@ -144,11 +173,22 @@ pub fn threads(jobs: Option<usize>) -> anyhow::Result<usize> {
     }
 }
 
-/// The report of a plan (size, estimate, warnings, trains) and its warning count.
-pub fn plan_report(name: &str, plan: &Plan, jobs: Option<usize>) -> anyhow::Result<String> {
+/// The report of a plan (size, estimate, warnings, trains) and its warning count; the
+/// estimate for `output` in batches of `batch_rows` (`check`: cases.csv with every column).
+pub fn plan_report(
+    name: &str,
+    plan: &Plan,
+    jobs: Option<usize>,
+    output: &Output,
+    batch_rows: u64,
+) -> anyhow::Result<String> {
     let c = check::plan(plan)?;
-    let s = sample(plan)?;
-    let e = check::estimate(&s, c.scenarios, c.cases, plan.layout().header().len() + 1, threads(jobs)?);
+    let s = sample(plan, output)?;
+    let parts = match output {
+        Output::Csv(_) => None,
+        Output::Parquet(_) => Some(c.cases.div_ceil(batch_rows.max(1))),
+    };
+    let e = check::estimate(&s, c.scenarios, c.cases, parts, threads(jobs)?);
     Ok(format!("{}\n{}", file_line(name, FileKind::Plan.name(), plan_warning_count(&c)), plan_text(&c, Some(&e))))
 }
 
@@ -622,7 +662,8 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
             Some(d) => d.clone(),
             None => default_dirs(&plan, shard).next().unwrap_or_default(),
         };
-        out!("{}", plan_report(&args.plan.display().to_string(), &plan, args.jobs)?)?;
+        let output = output_of(&plan, args)?;
+        out!("{}", plan_report(&args.plan.display().to_string(), &plan, args.jobs, &output, args.batch_rows)?)?;
         let range = shard.range(plan.total());
         outln!(
             "  dry run: {} would write cases {}..{} to {}; nothing written",
@@ -638,9 +679,14 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
         .build()
         .context("cannot start the worker threads")?;
     let range = shard.range(plan.total());
-    args.budget.check(&rideopt::budget::sweep(&plan, range.end - range.start, args.batch_rows), "this sweep")?;
-    plan.prepare_designs()?;
     let output = output_of(&plan, args)?;
+    let parquet = matches!(output, Output::Parquet(_));
+    let columns = output.layout().len();
+    args.budget.check(
+        &rideopt::budget::sweep(&plan, columns, range.end - range.start, args.batch_rows, parquet),
+        "this sweep",
+    )?;
+    plan.prepare_designs()?;
     let format = match output {
         Output::Csv(_) => CasesFormat::Csv,
         Output::Parquet(_) => CasesFormat::Parquet,

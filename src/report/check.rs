@@ -76,10 +76,13 @@ pub fn plan_text(c: &PlanCheck, estimate: Option<&Estimate>) -> String {
     if let Some(e) = estimate {
         let _ = writeln!(
             s,
-            "  estimate: {} on {}, cases.csv {} (from a few cases evaluated now)",
+            "  estimate: {} on {}, {} (from a few cases evaluated now)",
             duration(e.seconds),
             count(e.threads as u64, "thread"),
-            bytes(e.bytes)
+            match e.parts {
+                None => format!("cases.csv {}", bytes(e.bytes)),
+                Some(n) => format!("cases/ {} in {}", bytes(e.bytes), count(n, "Parquet part")),
+            }
         );
     }
     warnings(&mut s, &c.warnings);

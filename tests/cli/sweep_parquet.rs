@@ -350,3 +350,56 @@ fn cluster_examples_run_one_shard_each() {
         assert!(o.contains(&format!("ok: {example}")), "{o}\n{e}");
     }
 }
+
+/// "12.3 kB" / "1.2 MB" / "512 B" in `text` after `key`, in bytes.
+fn size_after(text: &str, key: &str) -> f64 {
+    let rest = &text[text.find(key).unwrap_or_else(|| panic!("no '{key}' in {text}")) + key.len()..];
+    let mut words = rest.split_whitespace();
+    let v: f64 = words.next().unwrap().parse().unwrap();
+    v * match words.next().unwrap() {
+        "B" => 1.0,
+        "kB" => 1e3,
+        "MB" => 1e6,
+        "GB" => 1e9,
+        u => panic!("unit {u}"),
+    }
+}
+
+#[test]
+fn the_dry_run_estimates_the_dataset_it_would_write() {
+    // The estimate comes from the first 1000 cases written the same way (format, columns, part
+    // size); a dataset of 4·10^4 cases in 40 parts is within 25 % of it, and so is the CSV.
+    let t = tempfile::tempdir().unwrap();
+    let plan = write_file(t.path(), "big.toml", BIG);
+    let plan = plan.to_str().unwrap();
+    let size = |dir: &str| -> f64 {
+        std::fs::read_dir(t.path().join(dir)).unwrap().map(|e| e.unwrap().metadata().unwrap().len() as f64).sum()
+    };
+    for (format, batch, columns) in
+        [("parquet", "1000", None), ("parquet", "20000", Some("wz_centre")), ("csv", "1000", None)]
+    {
+        let mut args = vec!["sweep", plan, "--out", "o", "--quiet", "--format", format, "--batch-rows", batch];
+        if let Some(c) = columns {
+            args.extend(["--columns", c]);
+        }
+        let mut dry = args.clone();
+        dry.push("--dry-run");
+        let out = run(&dry, t.path());
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(out.status.success(), "{}", stderr(&out));
+        let (estimate, actual) = if format == "parquet" {
+            let parts = 40_000 / batch.parse::<usize>().unwrap();
+            assert!(text.contains(&format!("in {parts} Parquet parts")), "{text}");
+            ok(&run(&args, t.path()));
+            (size_after(&text, ", cases/ "), size("o/cases"))
+        } else {
+            ok(&run(&args, t.path()));
+            (size_after(&text, ", cases.csv "), std::fs::metadata(t.path().join("o/cases.csv")).unwrap().len() as f64)
+        };
+        assert!(
+            (estimate / actual - 1.0).abs() < 0.25,
+            "{format} {columns:?}: estimate {estimate} B, wrote {actual} B"
+        );
+        std::fs::remove_dir_all(t.path().join("o")).unwrap();
+    }
+}
