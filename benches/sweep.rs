@@ -103,7 +103,7 @@ fn bench(c: &mut Criterion) {
         let mut r = String::new();
         push_csv_row(&mut r, layout, 424_242, &prepared[&0], &v, &e);
         r.pop();
-        r.split(',').filter(|f| f.contains(['.', 'e'])).map(|f| f.parse().unwrap()).collect()
+        r.split(',').filter(|f| f.contains(['.', 'e'])).filter_map(|f| f.parse().ok()).collect()
     };
     c.bench_function(&format!("csv-row/{}-floats-only", floats.len()), |b| {
         b.iter(|| {
