@@ -218,6 +218,7 @@ pub fn analysis_json(train: &Train, sc: &Scenario, design: &Suspension, e: &Eval
         "modes": modes_json(modes),
         "body_flex": body_flex_json(&sc.vehicle, modes),
         "elements": elements_json(&sc.vehicle),
+        "wheelset_mass_kg": sc.vehicle.m_w,
         "static_wheel_load_n": sc.static_wheel_load(),
         "warnings": scenario_warnings(sc),
         "limitations": LIMITATIONS,

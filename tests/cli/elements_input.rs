@@ -38,6 +38,12 @@ fn set_and_file_keys_give_the_same_vehicle_and_are_reported() {
     assert_eq!(a["points"], b["points"], "the same vehicle from the file and from --set");
     let ideal = json_of(&["analyze", "--train", "thalys", "--json"]);
     assert_eq!(ideal["elements"], serde_json::json!({"k1s": null, "k2s": null, "k2r": null, "c2r": null}));
+    // The wheelset mass is reported when given, null when not; SPEC §1, §3.4: the static wheel
+    // load Q0 = (m_c/4 + m_b/2 + m_w) g then includes m_w g.
+    let heavy = json_of(&["analyze", "--train", "thalys", "--json", "--set", "m_w=1500"]);
+    assert_eq!((heavy["wheelset_mass_kg"].as_f64(), ideal["wheelset_mass_kg"].is_null()), (Some(1500.0), true));
+    let q0 = |j: &Value| j["static_wheel_load_n"].as_f64().unwrap();
+    assert!((q0(&heavy) - q0(&ideal) - 1500.0 * 9.81).abs() < 1e-6 * q0(&heavy), "{} {}", q0(&heavy), q0(&ideal));
     assert_ne!(ideal["points"]["centre"]["wz"], a["points"]["centre"]["wz"]);
     // Text: the scenario line names what is present; the soft bush is warned about (SPEC §10).
     let o = rideopt(&["analyze", "--train", "thalys", "--set", "k2s=5e6"]);
