@@ -188,24 +188,21 @@ fn a_running_sweep_refuses_a_second_run_and_two_merges_give_one_folder() {
     assert!(String::from_utf8(read(&t.path().join("m/manifest.json"))).unwrap().contains("\"status\": \"complete\""));
 }
 
-#[test]
-fn six_concurrent_default_folder_runs_get_six_complete_folders() {
-    let t = tempdir();
-    let children: Vec<_> = (0..6)
-        .map(|_| {
-            bin()
-                .args(["--train", "thalys", "--starts", "2", "--quiet"])
-                .current_dir(t.path())
-                .stdout(Stdio::null())
-                .stderr(Stdio::piped())
-                .spawn()
-                .unwrap()
-        })
+/// Starts `n` runs of `args` in `dir` at once and requires every one to succeed.
+fn run_concurrently(args: &[&str], n: usize, dir: &Path) {
+    let children: Vec<_> = (0..n)
+        .map(|_| bin().args(args).current_dir(dir).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap())
         .collect();
     for c in children {
         let o = c.wait_with_output().unwrap();
-        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
     }
+}
+
+#[test]
+fn six_concurrent_default_folder_runs_get_six_complete_folders() {
+    let t = tempdir();
+    run_concurrently(&["--train", "thalys", "--starts", "2", "--quiet"], 6, t.path());
     let mut dirs: Vec<_> = std::fs::read_dir(t.path().join("results")).unwrap().map(|e| e.unwrap().path()).collect();
     dirs.sort();
     assert_eq!(dirs.len(), 6, "{dirs:?}");
@@ -224,13 +221,7 @@ fn six_concurrent_default_folder_runs_get_six_complete_folders() {
         &["simulate", "--train", "thalys", "--input", "step", "--duration", "2"],
     ];
     for a in args {
-        let children: Vec<_> = (0..3)
-            .map(|_| bin().args(a).current_dir(t.path()).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap())
-            .collect();
-        for c in children {
-            let o = c.wait_with_output().unwrap();
-            assert!(o.status.success(), "{a:?}: {}", stderr(&o));
-        }
+        run_concurrently(a, 3, t.path());
     }
     // Sweeps of one plan: each concurrent run takes the next free name (the rule of every
     // command); a later rerun resumes the first.
@@ -238,21 +229,7 @@ fn six_concurrent_default_folder_runs_get_six_complete_folders() {
         .replace("points = 3", "points = 150")
         .replace("[vars.c2z]", "[vars.c1z]\nmin = 10e3\nmax = 100e3\n[vars.c2z]");
     write_file(t.path(), "g.toml", &grid);
-    let children: Vec<_> = (0..6)
-        .map(|_| {
-            bin()
-                .args(["sweep", "g.toml", "--quiet", "--jobs", "1"])
-                .current_dir(t.path())
-                .stdout(Stdio::null())
-                .stderr(Stdio::piped())
-                .spawn()
-                .unwrap()
-        })
-        .collect();
-    for c in children {
-        let o = c.wait_with_output().unwrap();
-        assert!(o.status.success(), "{}", stderr(&o));
-    }
+    run_concurrently(&["sweep", "g.toml", "--quiet", "--jobs", "1"], 6, t.path());
     let first = read(&t.path().join("results/h/cases.csv"));
     assert_eq!(String::from_utf8_lossy(&first).lines().count(), 150 * 150 + 1);
     for d in ["h", "h-2", "h-3", "h-4", "h-5", "h-6"] {
