@@ -1,10 +1,17 @@
 //! Small helpers that several layers share: the tool version recorded in every output, rounding
 //! to significant digits for printing, the 1-based line of a TOML parse error, the UTC
-//! time stamp of default folder names and the reader of fixed-length TOML arrays.
+//! time stamp of default folder names, the file-safe form of a name in a figure's file name
+//! and the reader of fixed-length TOML arrays.
 
 /// The tool name and version recorded in every output: `rideopt <version>`.
 pub fn tool_version() -> String {
     format!("rideopt {}", env!("CARGO_PKG_VERSION"))
+}
+
+/// `name` for a file name: every character but ASCII letters, digits, `-` and `.` made `_`
+/// (track names in figure names, e.g. `psd-250kmh-german-high.svg`).
+pub fn file_safe(name: &str) -> String {
+    name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' }).collect()
 }
 
 /// Rounds to `digits` significant digits (to print a service speed of 300 km/h, not

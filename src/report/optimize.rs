@@ -459,13 +459,7 @@ pub fn write_convergence_csv(mut w: impl Write, p: &Problem, r: &OptimizeResult)
 /// `psd-250kmh-german-high.svg` (the track's name made file-safe: anything but ASCII letters,
 /// digits, `-` and `.` becomes `_`).
 pub fn condition_figure_name(what: &str, sc: &crate::evaluate::Scenario) -> String {
-    let track: String = sc
-        .spec
-        .spectrum
-        .name()
-        .chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' })
-        .collect();
+    let track = crate::util::file_safe(&sc.spec.spectrum.name());
     format!("{what}-{}kmh-{track}.svg", crate::util::round_sig(sc.spec.speed * 3.6, 6))
 }
 

@@ -182,6 +182,17 @@ fn axis_scale(v: &DesignVar) -> svg::Scale {
     }
 }
 
+/// The cells of a heat map as the figure draws them, labelled with the objective.
+fn svg_heat(plan: &Plan, heat: &Heat) -> svg::Heat {
+    svg::Heat {
+        x: heat.x.clone(),
+        y: heat.y.clone(),
+        z: heat.z.clone(),
+        label: objective_axis(plan),
+        missing: "failed cases".into(),
+    }
+}
+
 /// "(each cell the lowest of 5 × 5 grid points)" for an aggregated map, else "".
 fn cell_note(heat: &Heat) -> String {
     match heat.per_cell {
@@ -209,13 +220,7 @@ pub fn heatmap_svg(plan: &Plan, sum: &ScenarioSummary, heat: &Heat) -> Result<St
     let mut p = Panel::new(cell_note(heat).trim().to_string(), var_axis(vx), var_axis(vy));
     (p.x_scale, p.y_scale) = (axis_scale(vx), axis_scale(vy));
     (p.x_si, p.y_si) = (true, true);
-    p.heat = Some(svg::Heat {
-        x: heat.x.clone(),
-        y: heat.y.clone(),
-        z: heat.z.clone(),
-        label: objective_axis(plan),
-        missing: "failed cases".into(),
-    });
+    p.heat = Some(svg_heat(plan, heat));
     if let (Some(a), Some(b)) = (baseline_value(plan, vx, s), baseline_value(plan, vy, s)) {
         p = p.mark(baseline_mark(a, b, 7, "baseline"));
     }
@@ -257,13 +262,7 @@ pub fn speed_heatmap_svg(plan: &Plan, heat: &Heat) -> Result<String> {
     let mut p = Panel::new(cell_note(heat).trim().to_string(), var_axis(v), "speed [km/h]");
     p.x_scale = axis_scale(v);
     p.x_si = v.var.suspension().is_some();
-    p.heat = Some(svg::Heat {
-        x: heat.x.clone(),
-        y: heat.y.clone(),
-        z: heat.z.clone(),
-        label: objective_axis(plan),
-        missing: "failed cases".into(),
-    });
+    p.heat = Some(svg_heat(plan, heat));
     let ny = heat.y.len();
     for (j, &speed) in heat.y.iter().enumerate() {
         let best = (0..heat.x.len())
@@ -306,17 +305,13 @@ pub fn speed_heatmap_svg(plan: &Plan, heat: &Heat) -> Result<String> {
 
 /// File name of the (variable × speed) heat map: `heatmap-<train>-<track>-<var>-speed.svg`.
 pub fn speed_heatmap_name(plan: &Plan) -> String {
-    let clean = |x: &str| {
-        x.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' }).collect::<String>()
-    };
+    let clean = crate::util::file_safe;
     format!("heatmap-{}-{}-{}-speed.svg", clean(&plan.trains[0].key), clean(&plan.tracks[0].0), plan.vars[0].name())
 }
 
 /// File name of a scenario's heat map.
 pub fn heatmap_name(plan: &Plan, s: usize) -> String {
-    let clean = |x: &str| {
-        x.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' }).collect::<String>()
-    };
+    let clean = crate::util::file_safe;
     format!(
         "heatmap-{}-{}kmh-{}.svg",
         clean(&plan.train_of(s).key),
