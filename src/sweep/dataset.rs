@@ -39,6 +39,7 @@ use parquet::file::statistics::{Statistics, ValueStatistics};
 use parquet::file::writer::{SerializedFileWriter, SerializedPageWriter, TrackedWrite};
 use parquet::schema::types::{ColumnPath, SchemaDescPtr, SchemaDescriptor, Type, TypePtr};
 use rayon::prelude::*;
+use std::borrow::Cow;
 use std::io::Write;
 use std::ops::Range;
 use std::sync::Arc;
@@ -259,7 +260,8 @@ impl PartEncoder {
         self.encode_column_generic(c, parts)
     }
 
-    /// Encodes column `c` with the parquet crate's column writer.
+    /// Encodes column `c` with the parquet crate's column writer (the id and string columns;
+    /// for a DOUBLE column the reference the fast path is tested against).
     fn encode_column_generic(&self, c: usize, parts: &[BatchPart]) -> Result<EncodedColumn> {
         let mut sink = TrackedWrite::new(Vec::new());
         let close = {
@@ -278,17 +280,17 @@ impl PartEncoder {
     /// optional (output) column, each part's definition levels; `None` for other columns.
     fn doubles<'p>(&self, c: usize, parts: &'p [BatchPart]) -> Option<Doubles<'p>> {
         let l = &self.layout;
-        let mut d = Doubles { speeds: Vec::new(), values: Vec::new(), defined: None };
+        let mut d = Doubles { values: Vec::new(), defined: None };
         match l.columns()[c].kind {
             Kind::Speed => {
-                d.speeds =
-                    parts.iter().flat_map(|p| p.cols.scenarios.iter().map(|&s| self.scenarios[s as usize].2)).collect();
+                let speeds = |p: &BatchPart| p.cols.scenarios.iter().map(|&s| self.scenarios[s as usize].2).collect();
+                d.values = parts.iter().map(|p| Cow::Owned(speeds(p))).collect();
             }
-            Kind::Var { k, .. } => d.values = parts.iter().map(|p| &p.cols.vars[k][..]).collect(),
+            Kind::Var { k, .. } => d.values = parts.iter().map(|p| Cow::Borrowed(&p.cols.vars[k][..])).collect(),
             Kind::CaseId | Kind::Train | Kind::Track | Kind::Status => return None,
             _ => {
                 let m = l.output_columns().position(|x| x == c).expect("an output column");
-                d.values = parts.iter().map(|p| &p.cols.outputs[m][..]).collect();
+                d.values = parts.iter().map(|p| Cow::Borrowed(&p.cols.outputs[m][..])).collect();
                 d.defined = Some(parts.iter().map(|p| &p.cols.defined[..]).collect());
             }
         }
@@ -304,22 +306,21 @@ impl PartEncoder {
     /// the crate's writer.
     fn encode_doubles(&self, c: usize, d: Doubles<'_>) -> parquet::errors::Result<EncodedColumn> {
         let descr = self.schema.column(c);
-        let speeds = [&d.speeds[..]];
-        let values: &[&[f64]] = if d.values.is_empty() { &speeds } else { &d.values };
+        let values = &d.values[..];
         let n_values: usize = values.iter().map(|v| v.len()).sum();
         let mut page = Vec::with_capacity(8 * n_values + 64);
-        let mut nulls = 0u64;
         let n_levels = match &d.defined {
             Some(defined) => {
                 let levels = rle_levels(defined);
-                nulls = defined.iter().map(|p| p.iter().filter(|&&x| x == 0).count() as u64).sum();
                 page.extend_from_slice(&(levels.len() as u32).to_le_bytes());
                 page.extend_from_slice(&levels);
                 defined.iter().map(|p| p.len()).sum()
             }
             None => n_values,
         };
-        byte_stream_split(values, n_values, &mut page);
+        // A row without outputs has a level 0 and no value.
+        let nulls = (n_levels - n_values) as u64;
+        byte_stream_split(values, &mut page);
         let (min, max) = min_max(values);
         let uncompressed = page.len();
         let compressed = ZSTD.with(|z| -> parquet::errors::Result<Vec<u8>> {
@@ -442,11 +443,10 @@ fn io_error(e: std::io::Error) -> parquet::errors::ParquetError {
     parquet::errors::ParquetError::External(Box::new(e))
 }
 
-/// A DOUBLE column chunk's values: the speeds (computed per row) or slices of the parts'
-/// columns, and for an optional column the parts' definition levels.
+/// A DOUBLE column chunk's values per part (the speeds computed per row, the other columns the
+/// parts' own), and for an optional column the parts' definition levels.
 struct Doubles<'p> {
-    speeds: Vec<f64>,
-    values: Vec<&'p [f64]>,
+    values: Vec<Cow<'p, [f64]>>,
     defined: Option<Vec<&'p [i16]>>,
 }
 
@@ -487,11 +487,11 @@ fn rle_levels(parts: &[&[i16]]) -> Vec<u8> {
 
 /// The smallest and largest value ignoring NaN (`None` when every value is NaN or there is
 /// none), a zero minimum as -0 and a zero maximum as +0 (the parquet crate's statistics).
-fn min_max(values: &[&[f64]]) -> (Option<f64>, Option<f64>) {
+fn min_max<V: AsRef<[f64]>>(values: &[V]) -> (Option<f64>, Option<f64>) {
     // Four lanes of compare-and-select (a NaN never compares less or greater, so it is skipped).
     let (mut lo, mut hi) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
     let mut seen = false;
-    for v in values {
+    for v in values.iter().map(AsRef::as_ref) {
         let mut quads = v.chunks_exact(4);
         for q in &mut quads {
             for l in 0..4 {
@@ -534,15 +534,16 @@ fn transpose8(w: &mut [u64; 8]) {
     }
 }
 
-/// Appends the BYTE_STREAM_SPLIT encoding of `n` doubles (the slices in order) to `out`: byte
+/// Appends the BYTE_STREAM_SPLIT encoding of the doubles (the slices in order, n in all) to `out`: byte
 /// k of every value, little-endian, for k = 0 … 7 in turn (eight values at a time by a byte
 /// transpose).
-fn byte_stream_split(values: &[&[f64]], n: usize, out: &mut Vec<u8>) {
+fn byte_stream_split<V: AsRef<[f64]>>(values: &[V], out: &mut Vec<u8>) {
+    let n: usize = values.iter().map(|v| v.as_ref().len()).sum();
     let start = out.len();
     out.resize(start + 8 * n, 0);
     let s = &mut out[start..];
     let mut i = 0;
-    for v in values {
+    for v in values.iter().map(AsRef::as_ref) {
         let mut octets = v.chunks_exact(8);
         for q in &mut octets {
             let mut w = [0u64; 8];
@@ -802,14 +803,14 @@ mod tests {
         assert_eq!(rle_levels(&[&[0], &[0, 0]]), vec![6, 0]);
         // Byte k of every value in turn.
         let mut out = Vec::new();
-        byte_stream_split(&[&[f64::from_bits(0x0102030405060708)], &[f64::from_bits(0x1112131415161718)]], 2, &mut out);
+        byte_stream_split(&[&[f64::from_bits(0x0102030405060708)], &[f64::from_bits(0x1112131415161718)]], &mut out);
         assert_eq!(out, vec![8, 0x18, 7, 0x17, 6, 0x16, 5, 0x15, 4, 0x14, 3, 0x13, 2, 0x12, 1, 0x11]);
         // Eight at a time (the transpose) and one at a time agree, for slices of any length.
         let x: Vec<f64> = (0..61).map(|i| f64::from_bits(0x0123_4567_89ab_cdef_u64.wrapping_mul(i + 1))).collect();
         let (mut a, mut b) = (Vec::new(), Vec::new());
-        byte_stream_split(&[&x[..29], &x[29..37], &x[37..]], 61, &mut a);
+        byte_stream_split(&[&x[..29], &x[29..37], &x[37..]], &mut a);
         let singles: Vec<&[f64]> = x.chunks(1).collect();
-        byte_stream_split(&singles, 61, &mut b);
+        byte_stream_split(&singles, &mut b);
         assert_eq!(a, b);
         for (k, stream) in a.chunks(61).enumerate() {
             assert!(stream.iter().zip(&x).all(|(&s, v)| s == v.to_le_bytes()[k]));
@@ -819,7 +820,7 @@ mod tests {
             min_max(&[&[f64::NEG_INFINITY, f64::NAN, 1.0, 2.0, 3.0, -5.0]]),
             (Some(f64::NEG_INFINITY), Some(3.0))
         );
-        assert_eq!(min_max(&[&[f64::NAN, 0.0, 2.0], &[-1.0, f64::NAN]]), (Some(-1.0), Some(2.0)));
+        assert_eq!(min_max(&[&[f64::NAN, 0.0, 2.0][..], &[-1.0, f64::NAN]]), (Some(-1.0), Some(2.0)));
         let (lo, hi) = min_max(&[&[0.0, -0.0]]);
         assert!(lo.unwrap().is_sign_negative() && hi.unwrap().is_sign_positive());
         assert_eq!(min_max(&[&[f64::NAN]]), (None, None));
