@@ -8,6 +8,7 @@ pub mod analyze;
 pub mod args;
 pub mod budget;
 pub mod check;
+pub mod merge;
 pub mod optimize;
 pub mod output;
 pub mod simulate;
@@ -52,7 +53,7 @@ enum Command {
     /// Run a design sweep from a plan file (grid, Latin hypercube, Sobol), resumable and shardable.
     Sweep(sweep::SweepArgs),
     /// Join the results folders of a sharded sweep into one cases.csv.
-    Merge(sweep::MergeArgs),
+    Merge(merge::MergeArgs),
     /// Tables of optimal damping per train, speed and track.
     Table(table::TableArgs),
     /// Check vehicle files, sweep plans and track CSVs without running them: what they hold,
@@ -297,7 +298,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             sweep::SweepOutcome::Complete => ExitCode::SUCCESS,
             sweep::SweepOutcome::Interrupted => ExitCode::from(EXIT_INTERRUPTED),
         }),
-        Some(Command::Merge(a)) => done(sweep::run_merge(&a)),
+        Some(Command::Merge(a)) => done(merge::run_merge(&a)),
         Some(Command::Table(a)) => done(table::run_table(&a)),
         Some(Command::Check(a)) => done(check::run_check(&a)),
         None => done(optimize::run(&cli.optimize)),

@@ -2,7 +2,7 @@
 //! ids, the case rows of `cases.csv` formatted in parallel workers, the checks behind resume
 //! (torn last line, finished ids), shards and merge, and the post-processing (best designs,
 //! Pareto front, heat-map data) computed from the rows as a stream. Everything here works on
-//! values, strings and iterators; the command line (`src/cli/sweep.rs`) owns the files, the
+//! values, strings and iterators; the command line (`src/cli/sweep.rs`, `merge.rs`) owns the files, the
 //! writer thread, Ctrl-C and the progress bar.
 
 pub mod baseline;

@@ -1,0 +1,145 @@
+//! `rideopt merge`: joins the results folders of a sharded sweep (any order, each checked
+//! complete and of the same plan, [`rideopt::sweep::merge::shard_order`]) into one folder, in
+//! either format: cases.csv rows concatenated under a temporary name and renamed, or the Parquet
+//! parts linked ([`super::sweep_parquet::merge`]); the post-processing is fed the rows as a sweep
+//! feeds it, and the manifest, written last, marks the folder complete.
+
+use super::output::{self, errln, write_file};
+use super::sweep::{load_plan, manifest_path, read_manifest, scan_file, write_manifest, Post};
+use super::sweep_parquet;
+use anyhow::{bail, Context};
+use clap::Args;
+use rideopt::sweep::rows::{CasesFormat, Manifest, RowScan, RunStatus};
+use rideopt::sweep::{Layout, Plan, Shard};
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `rideopt merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The shard folders of one sweep (any order), e.g. results/NAME/shard-*.
+    #[arg(required = true, value_name = "DIR")]
+    pub dirs: Vec<PathBuf>,
+    /// Folder for the merged cases.csv (default results/<name>); must not hold a sweep yet.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// Runs `rideopt merge`.
+pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
+    let mut shards: Vec<(PathBuf, Manifest)> = Vec::new();
+    for d in &args.dirs {
+        let m = read_manifest(d).with_context(|| format!("{} is not a sweep results folder", d.display()))?;
+        shards.push((d.clone(), m));
+    }
+    let named: Vec<(String, Manifest)> = shards.iter().map(|(d, m)| (d.display().to_string(), m.clone())).collect();
+    let order = rideopt::sweep::merge::shard_order(&named)?;
+    let shards: Vec<(PathBuf, Manifest)> = order.into_iter().map(|i| shards[i].clone()).collect();
+    let total = shards[0].1.total_cases;
+    let (plan, text) = load_plan(&shards[0].0.join("plan.toml"))?;
+    if plan.hash() != shards[0].1.plan_hash {
+        bail!(
+            "the plan saved in {} no longer resolves to the same plan hash (a train or track file it names changed)",
+            shards[0].0.display()
+        );
+    }
+    // A manifest marks a sweep (running, or done); cases.csv alone is a merge that was killed.
+    // The default folder is the first of results/<name>, results/<name>-2, … that holds no
+    // sweep and is not in use (the rule of every command).
+    let holds_sweep = |d: &Path| manifest_path(d).exists();
+    let candidates: Box<dyn Iterator<Item = PathBuf>> = match &args.out {
+        Some(d) => Box::new(std::iter::once(d.clone())),
+        None => Box::new(output::candidates(&PathBuf::from("results").join(&plan.file.name)).take(10_000)),
+    };
+    let mut found = None;
+    for d in candidates {
+        if args.out.is_none() && holds_sweep(&d) {
+            continue;
+        }
+        output::make_dir(&d)?;
+        match output::lock(&d) {
+            Err(e) if args.out.is_none() && output::is_busy(&e) => {
+                errln!("note: {} is in use by another run; trying the next name", d.display());
+            }
+            Err(e) => return Err(e),
+            Ok(_) if args.out.is_none() && holds_sweep(&d) => {}
+            Ok((lock, existed)) => {
+                found = Some((d, lock, existed));
+                break;
+            }
+        }
+    }
+    let Some((dir, _lock, existed)) = found else {
+        bail!("no free results folder results/{}-N; choose --out", plan.file.name)
+    };
+    if holds_sweep(&dir) {
+        bail!("{} already holds a sweep; choose another --out", dir.display());
+    }
+    if existed {
+        errln!("note: {} holds an incomplete earlier merge (no manifest); writing into it again", dir.display());
+    }
+    output::remove_temporaries(&dir);
+    let layout = manifest_layout(&shards[0].1, &plan)?;
+    let format = shards[0].1.cases_format;
+    let mut post = Post::new(&plan, &layout, &dir);
+    let merged = match format {
+        CasesFormat::Csv => merge_csv(&shards, &layout, &dir, &mut post)?,
+        CasesFormat::Parquet => sweep_parquet::merge(&shards, &plan, &layout, &dir, &mut |o| post.add(o))?,
+    };
+    if !dir.join("plan.toml").exists() {
+        write_file(&dir.join("plan.toml"), text.as_bytes())?;
+    }
+    errln!("{} folders merged: {total} cases, each once, in {}", shards.len(), merged.display());
+    post.finish()?;
+    // The manifest, written last, marks the merged folder complete.
+    let mut manifest = Manifest::new(&plan, Shard::ALL, &layout, format);
+    manifest.status = RunStatus::Complete;
+    manifest.completed_cases = total;
+    write_manifest(&dir, &manifest)
+}
+
+/// The layout of a manifest's columns (checked against the plan).
+fn manifest_layout(manifest: &Manifest, plan: &Plan) -> anyhow::Result<Layout> {
+    let names: Vec<&str> = manifest.columns.iter().map(String::as_str).collect();
+    let (layout, _) = Layout::select(&plan.params(), &names, &[])?;
+    if layout.names() != manifest.columns {
+        bail!("the manifest's columns {} are not those of this plan", manifest.columns.join(","));
+    }
+    Ok(layout)
+}
+
+/// Joins the shards' cases.csv files (each checked complete) into `dir`/cases.csv (written
+/// under a temporary name, renamed when complete), feeding the rows to the post-processing;
+/// returns the file's path.
+fn merge_csv(shards: &[(PathBuf, Manifest)], layout: &Layout, dir: &Path, post: &mut Post) -> anyhow::Result<PathBuf> {
+    let hdr = layout.header();
+    let cases = dir.join("cases.csv");
+    let tmp = output::temp_path(&cases).expect("a file name");
+    let result = (|| -> anyhow::Result<()> {
+        let io = |e: std::io::Error| anyhow::Error::new(e).context(format!("cannot write {}", cases.display()));
+        let mut out = std::io::BufWriter::with_capacity(
+            1 << 20,
+            File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?,
+        );
+        out.write_all(format!("{hdr}\n").as_bytes()).map_err(io)?;
+        for (d, m) in shards {
+            let path = d.join("cases.csv");
+            let scan = RowScan::new(&path.display().to_string(), &hdr, m.cases[0]..m.cases[1]);
+            let mut on_row = |line: &str| -> anyhow::Result<()> {
+                out.write_all(line.as_bytes()).map_err(io)?;
+                out.write_all(b"\n").map_err(io)?;
+                post.row(line)
+            };
+            scan_file(&path, scan, &mut on_row)?.finish_complete()?;
+        }
+        let f = out.into_inner().map_err(|e| io(e.into_error()))?;
+        f.sync_all().map_err(io)?;
+        std::fs::rename(&tmp, &cases).map_err(io)
+    })();
+    if let Err(e) = result {
+        std::fs::remove_file(&tmp).ok();
+        return Err(e);
+    }
+    Ok(cases)
+}
