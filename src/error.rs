@@ -27,8 +27,9 @@ pub enum Error {
         /// The accepted names, comma separated.
         known: String,
     },
-    /// A text input (CSV, TOML) that cannot be read, with its source and line.
-    #[error("{source_name}, line {line}: {message}")]
+    /// An input (CSV, TOML, a Parquet part) that cannot be read, with its source and line
+    /// ("file, line N: …", or "file: …" where no line applies).
+    #[error("{source_name}{}: {message}", at_line(*.line))]
     Parse {
         /// File name or other description of the source.
         source_name: String,
@@ -40,6 +41,15 @@ pub enum Error {
     /// A request that is well-formed but cannot be carried out on this scenario.
     #[error("{0}")]
     Unsupported(String),
+}
+
+/// ", line N" for a 1-based line, nothing for 0 (no line applies, e.g. a binary file).
+fn at_line(line: usize) -> String {
+    if line == 0 {
+        String::new()
+    } else {
+        format!(", line {line}")
+    }
 }
 
 /// Result alias for the library.
@@ -62,5 +72,16 @@ pub fn require_positive(name: &str, value: f64) -> Result<f64> {
         Ok(value)
     } else {
         Err(Error::invalid(name, value, "a finite number > 0"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_parse_error_names_its_line_only_when_there_is_one() {
+        assert_eq!(Error::parse("a.csv", 3, "bad").to_string(), "a.csv, line 3: bad");
+        assert_eq!(Error::parse("cases/part-1.parquet", 0, "corrupt").to_string(), "cases/part-1.parquet: corrupt");
     }
 }

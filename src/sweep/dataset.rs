@@ -109,7 +109,11 @@ pub fn scan_listing(names: &[String], range: &Range<u64>, source: &str) -> Resul
             } else {
                 format!("{n} overlaps another part or lies outside this folder's cases {}..{}", range.start, range.end)
             };
-            return Err(Error::parse(source, 0, format!("{why}; the dataset was changed by hand")));
+            return Err(Error::parse(
+                source,
+                0,
+                format!("{why}; the dataset was changed by hand (remove {n} and the parts after it, then rerun to compute them again)"),
+            ));
         }
         done = r.end;
     }
@@ -604,7 +608,12 @@ impl Part {
 /// `source` names the file in errors.
 pub fn read_part<R: ChunkReader + 'static>(r: R, read: Option<&[String]>, source: &str) -> Result<Part> {
     let bad = |m: String| Error::parse(source, 0, m);
-    let f = SerializedFileReader::new(r).map_err(|e| bad(format!("not a complete Parquet file ({e})")))?;
+    let f = SerializedFileReader::new(r).map_err(|e| {
+        bad(format!(
+            "not a complete Parquet file ({e}); a kill leaves only whole parts, so it was damaged after it was \
+             written (remove it and the parts after it, then rerun to compute them again)"
+        ))
+    })?;
     let meta = f.metadata().file_metadata();
     let kv = |k: &str| -> Result<String> {
         meta.key_value_metadata()

@@ -3,7 +3,8 @@
 //! gives exactly the dataset of an uninterrupted run; shards merge into the full sweep; the
 //! Parquet rows are the CSV rows; `--columns` keeps the named outputs in both formats; a
 //! Saltelli plan writes sensitivity.csv and survives shards, merge and resume; changed plans and
-//! bad plans are refused with exit code 2; the cluster examples run one shard each.
+//! bad plans are refused with exit code 2; a damaged dataset is refused and recovers once its
+//! damaged parts are removed; the cluster examples run one shard each.
 
 use crate::util::{bin, ok, read, run, stderr, write_file};
 use rideopt::sweep::dataset::{read_part, Values};
@@ -328,6 +329,58 @@ fn changed_plans_and_bad_plans_exit_2_with_the_key() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.starts_with("error: unknown --columns output 'wz_roof'") && err.contains("aw_wb_rear"), "{err}");
     assert!(!t.path().join("bad").exists());
+}
+
+#[test]
+fn a_damaged_dataset_is_refused_with_the_part_named_and_computed_again_once_its_parts_are_removed() {
+    // A kill leaves only whole parts, so a part that does not read, a gap or a foreign file is
+    // damage: exit 2, the file named (no "line 0"), nothing removed; after removing the damaged
+    // part and those after it, rerunning computes them again into the uninterrupted dataset.
+    let t = tempfile::tempdir().unwrap();
+    let plan = write_file(t.path(), "small.toml", SMALL);
+    let plan = plan.to_str().unwrap();
+    let args =
+        |out: &'static str| ["sweep", plan, "--out", out, "--quiet", "--format", "parquet", "--batch-rows", "100"];
+    ok(&run(&args("full"), t.path()));
+    ok(&run(&args("d"), t.path()));
+    let (full, cases) = (t.path().join("full/cases"), t.path().join("d/cases"));
+    let names = part_files(&full);
+    assert_eq!(names.len(), 6, "{names:?}");
+    let refused = |want: &[&str]| {
+        let before: Vec<(String, Vec<u8>)> =
+            part_files(&cases).into_iter().map(|n| (n.clone(), read(&cases.join(&n)))).collect();
+        let out = run(&args("d"), t.path());
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(
+            err.starts_with("error: ") && want.iter().all(|w| err.contains(w)) && !err.contains("line 0"),
+            "{want:?}: {err}"
+        );
+        let after: Vec<(String, Vec<u8>)> =
+            part_files(&cases).into_iter().map(|n| (n.clone(), read(&cases.join(&n)))).collect();
+        assert!(before == after, "a refused run changes nothing");
+    };
+    let third = cases.join(&names[2]);
+    let bytes = read(&third);
+    std::fs::write(&third, &bytes[..bytes.len() / 2]).unwrap();
+    refused(&[&names[2], "not a complete Parquet file", "remove it and the parts after it"]);
+    std::fs::remove_file(&third).unwrap();
+    refused(&["cases 200..300 are missing before", &names[3], "changed by hand"]);
+    std::fs::write(cases.join("notes.txt"), "mine").unwrap();
+    refused(&["'notes.txt' is not a part of this dataset"]);
+    std::fs::remove_file(cases.join("notes.txt")).unwrap();
+    for n in &names[3..] {
+        std::fs::remove_file(cases.join(n)).unwrap();
+    }
+    let err = ok(&run(&args("d"), t.path()));
+    assert!(err.contains("312 cases computed"), "{err}");
+    assert_eq!(part_files(&cases), names);
+    for n in &names {
+        assert_eq!(read(&cases.join(n)), read(&full.join(n)), "{n}");
+    }
+    for f in ["best.csv", "pareto.csv"] {
+        assert_eq!(read(&t.path().join("d").join(f)), read(&t.path().join("full").join(f)), "{f}");
+    }
 }
 
 #[test]
