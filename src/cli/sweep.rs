@@ -372,7 +372,7 @@ fn open_results(
         r => r?,
     };
     if manifest_path(dir).exists() {
-        if default && !read_manifest(dir).is_ok_and(|m| m.mismatch(manifest).is_none()) {
+        if default && !read_manifest(dir).is_ok_and(|m| m.mismatch(manifest, given.plan).is_none()) {
             errln!("note: {} holds another sweep; trying the next name", dir.display());
             return Ok(None);
         }
@@ -421,12 +421,18 @@ fn resume(
 ) -> anyhow::Result<u64> {
     let old = read_manifest(dir)?;
     let saved = dir.join("plan.toml");
-    if let Some(why) = old.mismatch(manifest) {
-        bail!(
-            "{why}; refusing to mix results in {}. Use another --out, or restore the plan this folder was started with (saved as {})",
-            dir.display(),
-            saved.display()
-        );
+    if let Some(why) = old.mismatch(manifest, given.plan) {
+        let remedy = if old.plan_hash != manifest.plan_hash {
+            format!(
+                "Use another --out, or restore the plan this folder was started with (saved as {})",
+                saved.display()
+            )
+        } else if old.cases_format != manifest.cases_format || old.columns != manifest.columns {
+            format!("Use another --out, or continue it with {}", old.continue_flags(given.plan))
+        } else {
+            "Use another --out".to_string()
+        };
+        bail!("{why}; refusing to mix results in {}. {remedy}", dir.display());
     }
     if !saved.exists() {
         bail!(

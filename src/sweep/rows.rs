@@ -434,6 +434,14 @@ pub enum CasesFormat {
 }
 
 impl CasesFormat {
+    /// The value of `--format` that writes it.
+    pub fn flag(self) -> &'static str {
+        match self {
+            CasesFormat::Csv => "csv",
+            CasesFormat::Parquet => "parquet",
+        }
+    }
+
     /// What the folder holds, in words.
     pub fn describe(self) -> &'static str {
         match self {
@@ -539,8 +547,9 @@ impl Manifest {
         }
     }
 
-    /// Why an existing folder's manifest does not fit this run (None: it fits).
-    pub fn mismatch(&self, other: &Manifest) -> Option<String> {
+    /// Why an existing folder's manifest does not fit this run (None: it fits); `plan` is the
+    /// run's plan (it names the output columns).
+    pub fn mismatch(&self, other: &Manifest, plan: &Plan) -> Option<String> {
         if self.plan_hash != other.plan_hash {
             return Some(format!(
                 "the plan has changed since this folder was started (plan hash {} there, {} now)",
@@ -554,13 +563,7 @@ impl Manifest {
             ));
         }
         if self.cases_format != other.cases_format || self.columns != other.columns {
-            return Some(format!(
-                "this folder holds {} with the columns {}; this run writes {} with the columns {} (--format and --columns must stay as they were)",
-                self.cases_format.describe(),
-                self.columns.join(","),
-                other.cases_format.describe(),
-                other.columns.join(",")
-            ));
+            return Some(self.layout_mismatch(other, plan));
         }
         if self.shard != other.shard {
             return Some(format!(
@@ -570,6 +573,58 @@ impl Manifest {
         }
         None
     }
+
+    /// The format/columns part of [`Manifest::mismatch`]: what each holds and the outputs only
+    /// one of them has.
+    fn layout_mismatch(&self, other: &Manifest, plan: &Plan) -> String {
+        let all = output_names(plan);
+        let (was, now) = (self.outputs(plan), other.outputs(plan));
+        let holds = |m: &Manifest, o: &[String]| {
+            format!("{} with {} of the {} outputs", m.cases_format.describe(), o.len(), all.len())
+        };
+        let mut why = format!("this folder holds {}, this run would write {}", holds(self, &was), holds(other, &now));
+        let listed = |names: Vec<&String>| {
+            let shown: Vec<&str> = names.iter().take(6).map(|n| n.as_str()).collect();
+            let more = names.len().saturating_sub(shown.len());
+            if more > 0 {
+                format!("{} and {more} more", shown.join(", "))
+            } else {
+                shown.join(", ")
+            }
+        };
+        fn only<'a>(a: &'a [String], b: &[String]) -> Vec<&'a String> {
+            a.iter().filter(|n| !b.contains(n)).collect()
+        }
+        let (gone, added) = (only(&was, &now), only(&now, &was));
+        if !gone.is_empty() {
+            why += &format!("; only the folder has {}", listed(gone));
+        }
+        if !added.is_empty() {
+            why += &format!("; only this run has {}", listed(added));
+        }
+        why + " (--format and --columns must stay as the folder was started)"
+    }
+
+    /// The output columns of this folder, in column order.
+    fn outputs(&self, plan: &Plan) -> Vec<String> {
+        let all = output_names(plan);
+        self.columns.iter().filter(|n| all.contains(n)).cloned().collect()
+    }
+
+    /// The `--format` and `--columns` flags that write this folder's columns (`--columns`
+    /// left out when it keeps every output).
+    pub fn continue_flags(&self, plan: &Plan) -> String {
+        let was = self.outputs(plan);
+        let columns =
+            if was.len() == output_names(plan).len() { String::new() } else { format!(" --columns {}", was.join(",")) };
+        format!("--format {}{columns}", self.cases_format.flag())
+    }
+}
+
+/// Every output column name of `plan`'s full layout, in column order.
+fn output_names(plan: &Plan) -> Vec<String> {
+    let full = Layout::new(&plan.params());
+    full.output_columns().map(|c| full.columns()[c].name.clone()).collect()
 }
 
 pub use crate::util::tool_version;

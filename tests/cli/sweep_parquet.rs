@@ -244,14 +244,32 @@ fn columns_keeps_the_named_outputs_in_both_formats() {
     for f in ["best.csv", "pareto.csv"] {
         assert_eq!(read(&t.path().join("c").join(f)), read(&t.path().join("all").join(f)), "{f}");
     }
-    // Resuming with other columns or another format is refused.
-    for extra in [vec!["--columns", "wz_centre"], vec!["--format", "parquet", "--columns", keep]] {
+    // Resuming with other columns or another format is refused, naming the flags that continue
+    // the folder; those flags do continue it.
+    let flags = "--format csv --columns wz_centre,aw_wk_centre_m_s2,wz_front,wz_rear,\
+                 secondary_stroke_rms_front_m,secondary_stroke_rms_rear_m";
+    for (extra, differs) in [
+        (vec!["--columns", "wz_centre"], "with 5 of the 28 outputs; only the folder has aw_wk_centre_m_s2 ("),
+        (
+            vec!["--format", "parquet", "--columns", keep],
+            "this run would write a Parquet dataset cases/ with 6 of the 28",
+        ),
+    ] {
         let mut a = vec!["sweep", plan, "--out", "c", "--quiet"];
         a.extend(extra);
         let out = run(&a, t.path());
-        assert_eq!(out.status.code(), Some(2));
-        assert!(stderr(&out).contains("--format and --columns must stay as they were"), "{}", stderr(&out));
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains("--format and --columns must stay as the folder was started") && err.contains(differs),
+            "{err}"
+        );
+        assert!(err.contains(&format!("continue it with {flags}")), "{err}");
     }
+    let mut a = vec!["sweep", plan, "--out", "c", "--quiet"];
+    a.extend(flags.split(' '));
+    let err = ok(&run(&a, t.path()));
+    assert!(err.contains("0 cases computed"), "{err}");
 }
 
 #[test]
