@@ -372,7 +372,7 @@ fn open_results(
         r => r?,
     };
     if manifest_path(dir).exists() {
-        if default && !read_manifest(dir).is_ok_and(|m| m.mismatch(manifest, given.plan).is_none()) {
+        if default && !read_manifest(dir).is_ok_and(|m| m.mismatch(manifest).is_none()) {
             errln!("note: {} holds another sweep; trying the next name", dir.display());
             return Ok(None);
         }
@@ -421,7 +421,7 @@ fn resume(
 ) -> anyhow::Result<u64> {
     let old = read_manifest(dir)?;
     let saved = dir.join("plan.toml");
-    if let Some(why) = old.mismatch(manifest, given.plan) {
+    if let Some(why) = old.mismatch(manifest) {
         let remedy = if old.plan_hash != manifest.plan_hash {
             format!(
                 "Use another --out, or restore the plan this folder was started with (saved as {})",

@@ -24,12 +24,9 @@ pub fn shard_order(shards: &[(String, Manifest)]) -> Result<Vec<usize>> {
             return Err(Error::Unsupported(format!("{name0} was written by {}, {name} by {}", m0.tool, m.tool)));
         }
         if m.cases_format != m0.cases_format || m.columns != m0.columns {
+            let differ = m0.layout_difference((name0, "holds"), m, (name, "holds"));
             return Err(Error::Unsupported(format!(
-                "{name0} holds {} with the columns {}, {name} holds {} with the columns {}",
-                m0.cases_format.describe(),
-                m0.columns.join(","),
-                m.cases_format.describe(),
-                m.columns.join(",")
+                "{differ} (the shards of one sweep have one --format and --columns)"
             )));
         }
     }

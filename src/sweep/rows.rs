@@ -547,9 +547,8 @@ impl Manifest {
         }
     }
 
-    /// Why an existing folder's manifest does not fit this run (None: it fits); `plan` is the
-    /// run's plan (it names the output columns).
-    pub fn mismatch(&self, other: &Manifest, plan: &Plan) -> Option<String> {
+    /// Why an existing folder's manifest does not fit this run (None: it fits).
+    pub fn mismatch(&self, other: &Manifest) -> Option<String> {
         if self.plan_hash != other.plan_hash {
             return Some(format!(
                 "the plan has changed since this folder was started (plan hash {} there, {} now)",
@@ -563,7 +562,8 @@ impl Manifest {
             ));
         }
         if self.cases_format != other.cases_format || self.columns != other.columns {
-            return Some(self.layout_mismatch(other, plan));
+            let differ = self.layout_difference(("this folder", "holds"), other, ("this run", "would write"));
+            return Some(format!("{differ} (--format and --columns must stay as the folder was started)"));
         }
         if self.shard != other.shard {
             return Some(format!(
@@ -574,35 +574,31 @@ impl Manifest {
         None
     }
 
-    /// The format/columns part of [`Manifest::mismatch`]: what each holds and the outputs only
-    /// one of them has.
-    fn layout_mismatch(&self, other: &Manifest, plan: &Plan) -> String {
-        let all = output_names(plan);
-        let (was, now) = (self.outputs(plan), other.outputs(plan));
-        let holds = |m: &Manifest, o: &[String]| {
-            format!("{} with {} of the {} outputs", m.cases_format.describe(), o.len(), all.len())
+    /// How this folder's cases and `other`'s differ in format or columns, each named by a
+    /// subject and a verb (`("this folder", "holds")`): the format and column count of each, then
+    /// the columns only one of them has.
+    pub fn layout_difference(&self, this: (&str, &str), other: &Manifest, that: (&str, &str)) -> String {
+        let holds = |m: &Manifest, (who, verb): (&str, &str)| {
+            format!("{who} {verb} {} with {} columns", m.cases_format.describe(), m.columns.len())
         };
-        let mut why = format!("this folder holds {}, this run would write {}", holds(self, &was), holds(other, &now));
-        let listed = |names: Vec<&String>| {
-            let shown: Vec<&str> = names.iter().take(6).map(|n| n.as_str()).collect();
-            let more = names.len().saturating_sub(shown.len());
+        let mut why = format!("{}, {}", holds(self, this), holds(other, that));
+        let only = |a: &Manifest, b: &Manifest| -> String {
+            let names: Vec<&str> = a.columns.iter().filter(|n| !b.columns.contains(n)).map(String::as_str).collect();
+            let more = names.len().saturating_sub(6);
+            let shown = names[..names.len().min(6)].join(", ");
             if more > 0 {
-                format!("{} and {more} more", shown.join(", "))
+                format!("{shown} and {more} more")
             } else {
-                shown.join(", ")
+                shown
             }
         };
-        fn only<'a>(a: &'a [String], b: &[String]) -> Vec<&'a String> {
-            a.iter().filter(|n| !b.contains(n)).collect()
+        for (a, b, who) in [(self, other, this.0), (other, self, that.0)] {
+            let names = only(a, b);
+            if !names.is_empty() {
+                why += &format!("; only {who} has {names}");
+            }
         }
-        let (gone, added) = (only(&was, &now), only(&now, &was));
-        if !gone.is_empty() {
-            why += &format!("; only the folder has {}", listed(gone));
-        }
-        if !added.is_empty() {
-            why += &format!("; only this run has {}", listed(added));
-        }
-        why + " (--format and --columns must stay as the folder was started)"
+        why
     }
 
     /// The output columns of this folder, in column order.

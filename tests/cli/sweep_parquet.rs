@@ -198,7 +198,9 @@ fn parquet_shards_merge_into_the_full_sweep_and_hold_the_csv_rows() {
     ok(&run(&["sweep", plan, "--shard", "2/3", "--out", "csv2", "--quiet"], t.path()));
     let out = run(&["merge", &shard(1), "csv2", &shard(3), "--out", "m"], t.path());
     assert_eq!(out.status.code(), Some(2));
-    assert!(stderr(&out).contains("Parquet dataset"), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(err.contains("csv2 holds cases.csv with 36 columns") && err.contains("Parquet dataset"), "{err}");
+    assert!(err.contains("(the shards of one sweep have one --format and --columns)"), "{err}");
     ok(&run(&["merge", &shard(3), &shard(1), &shard(2)], t.path()));
     let merged = t.path().join("results/small");
     let (names, rows) = dataset_rows(&merged.join("cases"));
@@ -249,10 +251,10 @@ fn columns_keeps_the_named_outputs_in_both_formats() {
     let flags = "--format csv --columns wz_centre,aw_wk_centre_m_s2,wz_front,wz_rear,\
                  secondary_stroke_rms_front_m,secondary_stroke_rms_rear_m";
     for (extra, differs) in [
-        (vec!["--columns", "wz_centre"], "with 5 of the 28 outputs; only the folder has aw_wk_centre_m_s2 ("),
+        (vec!["--columns", "wz_centre"], "holds cases.csv with 14 columns, this run would write cases.csv with 13 columns; only this folder has aw_wk_centre_m_s2 ("),
         (
             vec!["--format", "parquet", "--columns", keep],
-            "this run would write a Parquet dataset cases/ with 6 of the 28",
+            "this run would write a Parquet dataset cases/ with 14 columns (",
         ),
     ] {
         let mut a = vec!["sweep", plan, "--out", "c", "--quiet"];
