@@ -88,45 +88,16 @@ impl FlexKernel {
     }
 }
 
-/// The visitor that runs a [`FlexKernel`] on one concrete input source.
-pub(super) struct FlexRun<'a> {
-    pub(super) kernel: &'a FlexKernel,
-    pub(super) vehicle: &'a Vehicle,
-    pub(super) start: Start,
-    pub(super) n: usize,
-    pub(super) h: &'a mut History,
-}
-
-impl crate::excitation::inputs::SampleVisitor for FlexRun<'_> {
-    type Out = ();
-    fn visit<S: crate::excitation::inputs::SampleSource>(self, source: S) {
-        match selected_kernel() {
-            // SAFETY: `selected_kernel` only returns variants the CPU supports.
-            #[cfg(target_arch = "x86_64")]
-            Kernel::Avx512 => unsafe { flex_run_avx512(self, source) },
-            // SAFETY: as above.
-            #[cfg(target_arch = "x86_64")]
-            Kernel::Avx2 => unsafe { flex_run_avx2(self, source) },
-            _ => flex_run(self, source),
-        }
+impl BlockStepper for FlexKernel {
+    #[inline(always)]
+    fn run<S: SampleSource>(r: Run<'_, Self>, source: S) {
+        flex_run(r, source)
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn flex_run_avx512<S: crate::excitation::inputs::SampleSource>(r: FlexRun<'_>, source: S) {
-    flex_run(r, source)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn flex_run_avx2<S: crate::excitation::inputs::SampleSource>(r: FlexRun<'_>, source: S) {
-    flex_run(r, source)
-}
-
 #[inline(always)]
-fn flex_run<S: crate::excitation::inputs::SampleSource>(r: FlexRun<'_>, mut source: S) {
-    let FlexRun { kernel: kn, vehicle, start, n, h } = r;
+fn flex_run<S: SampleSource>(r: Run<'_, FlexKernel>, mut source: S) {
+    let Run { kernel: kn, vehicle, start, n, h } = r;
     let (mut z, mut zd) = source.at(0);
     let (q0, v0) = initial_state(vehicle, start, z);
     let mut xb = [q0[0], 0.5 * (q0[2] + q0[4]), q0[6], v0[0], 0.5 * (v0[2] + v0[4]), v0[6]];

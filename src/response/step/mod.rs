@@ -26,7 +26,7 @@
 //! `t_k = k·dt`, k = 0 … n; at t_0 the inputs already hold their t ≥ 0 values.
 
 use crate::error::Result;
-use crate::excitation::inputs::{Hold, InputStream, WheelInput};
+use crate::excitation::inputs::{Hold, InputStream, SampleSource, WheelInput};
 use crate::model::Vehicle;
 use crate::response::discretise::{
     block1_system, block2_system, block3_system, check_dt, discretise, discretise_dyn, element_system, full_system,
@@ -38,7 +38,7 @@ use nalgebra::{DVector, SMatrix, SVector};
 
 mod flex;
 
-use flex::{FlexKernel, FlexRun};
+use flex::FlexKernel;
 
 /// How the vehicle starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -360,14 +360,14 @@ fn simulate_into_history(
             check_dt(vehicle, dt, None)?;
             let stream = InputStream::new(input, dt, n)?;
             let kernel = BlockKernel::new(vehicle, &bl, dt, input.hold());
-            stream.visit(BlockRun { kernel: &kernel, vehicle, start, n, h: &mut h });
+            stream.visit(Run { kernel: &kernel, vehicle, start, n, h: &mut h });
             return Ok(h);
         }
         if let Some(fb) = vehicle.blocks_flex() {
             check_dt(vehicle, dt, None)?;
             let stream = InputStream::new(input, dt, n)?;
             let kernel = FlexKernel::new(vehicle, &fb, dt, input.hold());
-            stream.visit(FlexRun { kernel: &kernel, vehicle, start, n, h: &mut h });
+            stream.visit(Run { kernel: &kernel, vehicle, start, n, h: &mut h });
             return Ok(h);
         }
     }
@@ -568,45 +568,60 @@ impl BlockKernel {
     }
 }
 
-/// The visitor that runs a [`BlockKernel`] on one concrete input source.
-struct BlockRun<'a> {
-    kernel: &'a BlockKernel,
+/// A block stepper: records a history from one concrete input source (the rigid
+/// [`BlockKernel`], the flexible body's [`FlexKernel`]).
+trait BlockStepper: Sized {
+    /// Steps `r.n` samples of `source` into `r.h`.
+    fn run<S: SampleSource>(r: Run<'_, Self>, source: S);
+}
+
+/// The visitor that runs the block stepper `K` on one concrete input source, compiled for the
+/// kernel variant selected at run time (the same code in each, so the same bits).
+struct Run<'a, K> {
+    kernel: &'a K,
     vehicle: &'a Vehicle,
     start: Start,
     n: usize,
     h: &'a mut History,
 }
 
-impl crate::excitation::inputs::SampleVisitor for BlockRun<'_> {
+impl<K: BlockStepper> crate::excitation::inputs::SampleVisitor for Run<'_, K> {
     type Out = ();
-    fn visit<S: crate::excitation::inputs::SampleSource>(self, source: S) {
+    fn visit<S: SampleSource>(self, source: S) {
         match selected_kernel() {
             // SAFETY: `selected_kernel` only returns variants the CPU supports.
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx512 => unsafe { block_run_avx512(self, source) },
+            Kernel::Avx512 => unsafe { run_avx512(self, source) },
             // SAFETY: as above.
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx2 => unsafe { block_run_avx2(self, source) },
-            _ => block_run(self, source),
+            Kernel::Avx2 => unsafe { run_avx2(self, source) },
+            _ => K::run(self, source),
         }
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn block_run_avx512<S: crate::excitation::inputs::SampleSource>(r: BlockRun<'_>, source: S) {
-    block_run(r, source)
+unsafe fn run_avx512<K: BlockStepper, S: SampleSource>(r: Run<'_, K>, source: S) {
+    K::run(r, source)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn block_run_avx2<S: crate::excitation::inputs::SampleSource>(r: BlockRun<'_>, source: S) {
-    block_run(r, source)
+unsafe fn run_avx2<K: BlockStepper, S: SampleSource>(r: Run<'_, K>, source: S) {
+    K::run(r, source)
+}
+
+impl BlockStepper for BlockKernel {
+    #[inline(always)]
+    fn run<S: SampleSource>(r: Run<'_, Self>, source: S) {
+        block_run(r, source)
+    }
 }
 
 #[inline(always)]
-fn block_run<S: crate::excitation::inputs::SampleSource>(r: BlockRun<'_>, mut source: S) {
-    let BlockRun { kernel: kn, vehicle, start, n, h } = r;
+fn block_run<S: SampleSource>(r: Run<'_, BlockKernel>, mut source: S) {
+    let Run { kernel: kn, vehicle, start, n, h } = r;
     let (mut z, mut zd) = source.at(0);
     let (q0, v0) = initial_state(vehicle, start, z);
     let mut xb = [q0[0], 0.5 * (q0[2] + q0[4]), v0[0], 0.5 * (v0[2] + v0[4])];
