@@ -15,7 +15,7 @@
 //! `Z_j = e^{−jω τ_j}` with `τ_j = d_j / v` (SPEC §2.1).
 
 use crate::model::elements::{inverse, maxwell_equivalent};
-use crate::model::{dof, Block2, Block3, Blocks, Coef, FlexBlocks, PerNode, Vehicle};
+use crate::model::{dof, Block1, Block2, Block3, Blocks, Coef, FlexBlocks, PerNode, Vehicle};
 use crate::response::simd::{selected_kernel, Kernel};
 use nalgebra::{Complex, SMatrix, SVector};
 use num_complex::Complex64;
@@ -467,6 +467,76 @@ fn block2_lanes<T: Coef>(b: &Block2<T>, w: &Lanes, w2: &Lanes, u: &[Lanes; 2]) -
     out
 }
 
+/// The bogie pitch of the lanes of a chunk: `l_b θ_bi = l_b h_p u_i` for the front and rear
+/// bogie (re, im of each), `h_p = (k_in + jω c_in) / (k − ω² m + jω c)`.
+#[inline(always)]
+fn bogie_pitch_lanes<T: Coef>(pb: &Block1<T>, lb: f64, w: &Lanes, w2: &Lanes, u: &[[Lanes; 2]; 2]) -> [Lanes; 4] {
+    let mut p = [[0.0f64; LANES]; 4];
+    for i in 0..LANES {
+        let denr = pb.k.at(i) - w2[i] * pb.m;
+        let deni = w[i] * pb.c.at(i);
+        let inv = lb / (denr * denr + deni * deni);
+        let nr = pb.k_in.at(i);
+        let ni = w[i] * pb.c_in.at(i);
+        let hr = (nr * denr + ni * deni) * inv;
+        let hi = (ni * denr - nr * deni) * inv;
+        p[0][i] = hr * u[0][0][i] - hi * u[0][1][i];
+        p[1][i] = hr * u[0][1][i] + hi * u[0][0][i];
+        p[2][i] = hr * u[1][0][i] - hi * u[1][1][i];
+        p[3][i] = hr * u[1][1][i] + hi * u[1][0][i];
+    }
+    p
+}
+
+/// Adds the lanes of a chunk to the primary-stroke and wheel-load sums: strokes
+/// `d_1j = E_j − z_bi ∓ l_b θ_bi` from the mean bogie bounce B̄ and δ (`b` = re/im of each) and
+/// the bogie pitch `p`, wheel loads `(k1 + jω c1) d_1j` (minus `m_w ω² E_j` with a wheelset mass),
+/// k1 and c1 per wheelset recovered from the bounce block input (`k_in` = 4 k1, `c_in` = 4 c1).
+#[inline(always)]
+fn primary_lanes<T: Coef, const WITH_MW: bool>(
+    ch: &NodeChunk,
+    (k_in, c_in): (T, T),
+    mw: f64,
+    [br, bi, dr, di]: [Lanes; 4],
+    p: &[Lanes; 4],
+    pri: &mut [Lanes; 4],
+    frc: &mut [Lanes; 4],
+) {
+    let (w, w2, e) = (&ch.omega, &ch.omega2, &ch.e);
+    for i in 0..LANES {
+        let b1r = br[i] + dr[i];
+        let b1i = bi[i] + di[i];
+        let b2r = br[i] - dr[i];
+        let b2i = bi[i] - di[i];
+        let d = [
+            (e[0][0][i] - b1r - p[0][i], e[0][1][i] - b1i - p[1][i]),
+            (e[1][0][i] - b1r + p[0][i], e[1][1][i] - b1i + p[1][i]),
+            (e[2][0][i] - b2r - p[2][i], e[2][1][i] - b2i - p[3][i]),
+            (e[3][0][i] - b2r + p[2][i], e[3][1][i] - b2i + p[3][i]),
+        ];
+        let gd = ch.g_disp[i];
+        let k1 = k_in.at(i) * 0.25;
+        let c1 = c_in.at(i) * 0.25;
+        if WITH_MW {
+            let cw = w[i] * c1;
+            let mw2 = mw * w2[i];
+            for (j, &(xr, xi)) in d.iter().enumerate() {
+                pri[j][i] += gd * (xr * xr + xi * xi);
+                let fr = k1 * xr - cw * xi - mw2 * e[j][0][i];
+                let fi = k1 * xi + cw * xr - mw2 * e[j][1][i];
+                frc[j][i] += gd * (fr * fr + fi * fi);
+            }
+        } else {
+            let gf = gd * (k1 * k1 + w2[i] * c1 * c1);
+            for (j, &(xr, xi)) in d.iter().enumerate() {
+                let m2 = xr * xr + xi * xi;
+                pri[j][i] += gd * m2;
+                frc[j][i] += gf * m2;
+            }
+        }
+    }
+}
+
 #[inline(always)]
 fn accumulate_impl<C: Coef, S: Source<Blocks<C>>, const WITH_MW: bool, const ACC: bool>(
     src: &S,
@@ -489,21 +559,7 @@ fn accumulate_impl<C: Coef, S: Source<Blocks<C>>, const WITH_MW: bool, const ACC
         let [zr, zi, br, bi] = block2_lanes(&blocks.bounce, w, w2, &ch.wbar);
         let [tr, ti, dr, di] = block2_lanes(&blocks.pitch, w, w2, &ch.wd);
         // Bogie pitch l_b θ_bi = l_b h_p u_i.
-        let mut p = [[0.0f64; L]; 4];
-        for i in 0..L {
-            let denr = pb.k.at(i) - w2[i] * pb.m;
-            let deni = w[i] * pb.c.at(i);
-            let inv = lb / (denr * denr + deni * deni);
-            let nr = pb.k_in.at(i);
-            let ni = w[i] * pb.c_in.at(i);
-            let hr = (nr * denr + ni * deni) * inv;
-            let hi = (ni * denr - nr * deni) * inv;
-            let u = &ch.u;
-            p[0][i] = hr * u[0][0][i] - hi * u[0][1][i];
-            p[1][i] = hr * u[0][1][i] + hi * u[0][0][i];
-            p[2][i] = hr * u[1][0][i] - hi * u[1][1][i];
-            p[3][i] = hr * u[1][1][i] + hi * u[1][0][i];
-        }
+        let p = bogie_pitch_lanes(pb, lb, w, w2, &ch.u);
         // Accelerations (ω⁴ is folded into the weights) and secondary strokes
         // d_21 = (B − Z) + (δ − l_c θ_c), d_22 = (B − Z) − (δ − l_c θ_c).
         for i in 0..L {
@@ -529,40 +585,7 @@ fn accumulate_impl<C: Coef, S: Source<Blocks<C>>, const WITH_MW: bool, const ACC
             sec[1][i] += gd * ((sr - qr) * (sr - qr) + (si - qi) * (si - qi));
         }
         // Primary strokes d_1j = E_j − z_bi ∓ l_b θ_bi and wheel loads.
-        let e = &ch.e;
-        for i in 0..L {
-            let b1r = br[i] + dr[i];
-            let b1i = bi[i] + di[i];
-            let b2r = br[i] - dr[i];
-            let b2i = bi[i] - di[i];
-            let d = [
-                (e[0][0][i] - b1r - p[0][i], e[0][1][i] - b1i - p[1][i]),
-                (e[1][0][i] - b1r + p[0][i], e[1][1][i] - b1i + p[1][i]),
-                (e[2][0][i] - b2r - p[2][i], e[2][1][i] - b2i - p[3][i]),
-                (e[3][0][i] - b2r + p[2][i], e[3][1][i] - b2i + p[3][i]),
-            ];
-            let gd = ch.g_disp[i];
-            // k1 and c1 per wheelset recovered from the bounce block input (k_in = 4 k1).
-            let k1 = bounce_in.0.at(i) * 0.25;
-            let c1 = bounce_in.1.at(i) * 0.25;
-            if WITH_MW {
-                let cw = w[i] * c1;
-                let mw2 = mw * w2[i];
-                for (j, &(xr, xi)) in d.iter().enumerate() {
-                    pri[j][i] += gd * (xr * xr + xi * xi);
-                    let fr = k1 * xr - cw * xi - mw2 * e[j][0][i];
-                    let fi = k1 * xi + cw * xr - mw2 * e[j][1][i];
-                    frc[j][i] += gd * (fr * fr + fi * fi);
-                }
-            } else {
-                let gf = gd * (k1 * k1 + w2[i] * c1 * c1);
-                for (j, &(xr, xi)) in d.iter().enumerate() {
-                    let m2 = xr * xr + xi * xi;
-                    pri[j][i] += gd * m2;
-                    frc[j][i] += gf * m2;
-                }
-            }
-        }
+        primary_lanes::<C, WITH_MW>(ch, bounce_in, mw, [br, bi, dr, di], &p, &mut pri, &mut frc);
     }
     let sum = |a: &[f64; L]| a.iter().sum::<f64>();
     let mut out = Sums::default();
@@ -756,21 +779,7 @@ fn accumulate_flex_impl<C: Coef, S: Source<FlexBlocks<C>>, const WITH_MW: bool, 
         let [zr, zi, br, bi, qr_, qi_] = block3_lanes(&fb.bounce, fb.phi_c, w, w2, &ch.wbar);
         let [tr, ti, dr, di] = block2_lanes(&fb.pitch, w, w2, &ch.wd);
         // Bogie pitch l_b θ_bi = l_b h_p u_i.
-        let mut p = [[0.0f64; L]; 4];
-        for i in 0..L {
-            let denr = pb.k.at(i) - w2[i] * pb.m;
-            let deni = w[i] * pb.c.at(i);
-            let inv = lb / (denr * denr + deni * deni);
-            let nr = pb.k_in.at(i);
-            let ni = w[i] * pb.c_in.at(i);
-            let hr = (nr * denr + ni * deni) * inv;
-            let hi = (ni * denr - nr * deni) * inv;
-            let u = &ch.u;
-            p[0][i] = hr * u[0][0][i] - hi * u[0][1][i];
-            p[1][i] = hr * u[0][1][i] + hi * u[0][0][i];
-            p[2][i] = hr * u[1][0][i] - hi * u[1][1][i];
-            p[3][i] = hr * u[1][1][i] + hi * u[1][0][i];
-        }
+        let p = bogie_pitch_lanes(pb, lb, w, w2, &ch.u);
         // Accelerations (ω⁴ is folded into the weights) and secondary strokes
         // d_21 = (B̄ − Z − φ_c Q) + (δ − l_c θ_c), d_22 = (B̄ − Z − φ_c Q) − (δ − l_c θ_c).
         for i in 0..L {
@@ -804,40 +813,7 @@ fn accumulate_flex_impl<C: Coef, S: Source<FlexBlocks<C>>, const WITH_MW: bool, 
             sec[1][i] += gd * ((sr - qr) * (sr - qr) + (si - qi) * (si - qi));
         }
         // Primary strokes d_1j = E_j − z_bi ∓ l_b θ_bi and wheel loads.
-        let e = &ch.e;
-        for i in 0..L {
-            let b1r = br[i] + dr[i];
-            let b1i = bi[i] + di[i];
-            let b2r = br[i] - dr[i];
-            let b2i = bi[i] - di[i];
-            let d = [
-                (e[0][0][i] - b1r - p[0][i], e[0][1][i] - b1i - p[1][i]),
-                (e[1][0][i] - b1r + p[0][i], e[1][1][i] - b1i + p[1][i]),
-                (e[2][0][i] - b2r - p[2][i], e[2][1][i] - b2i - p[3][i]),
-                (e[3][0][i] - b2r + p[2][i], e[3][1][i] - b2i + p[3][i]),
-            ];
-            let gd = ch.g_disp[i];
-            // k1 and c1 per wheelset recovered from the bounce block input (k_in = 4 k1).
-            let k1 = bounce_in.0.at(i) * 0.25;
-            let c1 = bounce_in.1.at(i) * 0.25;
-            if WITH_MW {
-                let cw = w[i] * c1;
-                let mw2 = mw * w2[i];
-                for (j, &(xr, xi)) in d.iter().enumerate() {
-                    pri[j][i] += gd * (xr * xr + xi * xi);
-                    let fr = k1 * xr - cw * xi - mw2 * e[j][0][i];
-                    let fi = k1 * xi + cw * xr - mw2 * e[j][1][i];
-                    frc[j][i] += gd * (fr * fr + fi * fi);
-                }
-            } else {
-                let gf = gd * (k1 * k1 + w2[i] * c1 * c1);
-                for (j, &(xr, xi)) in d.iter().enumerate() {
-                    let m2 = xr * xr + xi * xi;
-                    pri[j][i] += gd * m2;
-                    frc[j][i] += gf * m2;
-                }
-            }
-        }
+        primary_lanes::<C, WITH_MW>(ch, bounce_in, mw, [br, bi, dr, di], &p, &mut pri, &mut frc);
     }
     let sum = |a: &[f64; L]| a.iter().sum::<f64>();
     let mut out = Sums::default();
