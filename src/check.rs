@@ -161,7 +161,7 @@ fn parameter_warnings(train: &Train, prefix: &str) -> Vec<String> {
 
 /// The frequency and wheel-load facts of a vehicle at its baseline suspension, evaluated on
 /// the default scenario (SPEC §4: service speed, german-low, wavelengths 1–150 m), with the
-/// warnings of [`parameter_warnings`] and the frequency and wheel-load ranges.
+/// warnings of `parameter_warnings` and the frequency and wheel-load ranges.
 pub fn vehicle(train: &Train, prefix: &str) -> crate::Result<VehicleCheck> {
     let v = &train.vehicle;
     let m = modes(v);

@@ -315,7 +315,7 @@ pub fn frf_svg(
 /// suspension as thin links, the wheelsets on the track (they follow it; fixed here).
 /// Amplitudes are normalised per mode (the largest displacement drawn the same size). Each
 /// title adds the damping ratio ζ and the damped frequency Im λ/2π of the damped modal
-/// table's root of the same mode ([`damped_of`]) where the match is clear.
+/// table's root of the same mode (`damped_of`) where the match is clear.
 pub fn modes_svg(train: &Train, vehicle: &Vehicle, design: &str, compare: Option<&Vehicle>) -> Result<String> {
     let shapes = undamped_shapes(vehicle);
     let damped = crate::model::modal::modes(vehicle).damped;

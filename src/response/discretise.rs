@@ -12,8 +12,8 @@
 //! bounce triple (z_c, z̄_b, q_b) in place of the bounce pair), their discretisation, and the
 //! limits `dt_max` and the step count (the modal analysis includes the bending eigenvalue, so
 //! dt_max covers it); the steppers are in [`crate::response::step`]. With SPEC §10's elements
-//! the system is the first-order one with one state per series branch ([`ElementSystem`], sizes
-//! known at run time, [`discretise_dyn`]); dt_max and the run-in then come from its eigenvalues
+//! the system is the first-order one with one state per series branch (`ElementSystem`, sizes
+//! known at run time, `discretise_dyn`); dt_max and the run-in then come from its eigenvalues
 //! (the modal analysis with the branch states, extra real roots included).
 
 use crate::error::{Error, Result};

@@ -11,7 +11,7 @@
 //! `rideopt.plan_name`, `rideopt.plan_hash`, `rideopt.cases` (`first..end`), `rideopt.units`
 //! (column → SI unit) and `rideopt.notes` (the manifest's column notes).
 //!
-//! The DOUBLE chunks are encoded here ([`PartEncoder::encode_doubles`]: one page, the crate's
+//! The DOUBLE chunks are encoded here (`PartEncoder::encode_doubles`: one page, the crate's
 //! page writer and metadata builder), the id and string chunks by the crate's column writer.
 //! The column chunks of a part are encoded in parallel on the sweep's rayon pool
 //! ([`PartEncoder::encode`], into memory) and spliced into the file by the writer

@@ -355,7 +355,7 @@ pub struct Column {
 /// strokes, 4 wheel loads.
 pub const OUTPUT_SLOTS: usize = 28;
 
-/// Every output of an evaluation by output slot ([`Kind::output_slot`]: index `i` at point `p`
+/// Every output of an evaluation by output slot (`Kind::output_slot`: index `i` at point `p`
 /// in slot 6p + i, then the secondary strokes, the primary strokes, the wheel loads), so a row
 /// reads its columns from one array.
 pub fn output_values(e: &Evaluation) -> [f64; OUTPUT_SLOTS] {
