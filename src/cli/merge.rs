@@ -7,8 +7,10 @@
 use super::output::{self, errln, write_file};
 use super::sweep::{load_plan, manifest_path, read_manifest, scan_file, write_manifest, Post};
 use super::sweep_parquet;
+use super::{progress_bar, progress_bytes};
 use anyhow::{bail, Context};
 use clap::Args;
+use indicatif::ProgressBar;
 use rideopt::sweep::rows::{CasesFormat, Manifest, RowScan, RunStatus};
 use rideopt::sweep::{Layout, Plan, Shard};
 use std::fs::File;
@@ -24,6 +26,9 @@ pub struct MergeArgs {
     /// Folder for the merged cases.csv (default results/<name>); must not hold a sweep yet.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Runs `rideopt merge`.
@@ -84,8 +89,19 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
     let format = shards[0].1.cases_format;
     let mut post = Post::new(&plan, &layout, &dir);
     let merged = match format {
-        CasesFormat::Csv => merge_csv(&shards, &layout, &dir, &mut post)?,
-        CasesFormat::Parquet => sweep_parquet::merge(&shards, &plan, &layout, &dir, &mut |o| post.add(o))?,
+        CasesFormat::Csv => {
+            let size = shards.iter().map(|(d, _)| std::fs::metadata(d.join("cases.csv")).map_or(0, |m| m.len())).sum();
+            let pb = progress_bytes(size, args.quiet, "merge");
+            let merged = merge_csv(&shards, &layout, &dir, &mut post, &pb)?;
+            pb.finish_and_clear();
+            merged
+        }
+        CasesFormat::Parquet => {
+            let pb = progress_bar(total, args.quiet, "merge");
+            let merged = sweep_parquet::merge(&shards, &plan, &layout, &dir, &mut |o| post.add(o), &pb)?;
+            pb.finish_and_clear();
+            merged
+        }
     };
     if !dir.join("plan.toml").exists() {
         write_file(&dir.join("plan.toml"), text.as_bytes())?;
@@ -112,7 +128,13 @@ fn manifest_layout(manifest: &Manifest, plan: &Plan) -> anyhow::Result<Layout> {
 /// Joins the shards' cases.csv files (each checked complete) into `dir`/cases.csv (written
 /// under a temporary name, renamed when complete), feeding the rows to the post-processing;
 /// returns the file's path.
-fn merge_csv(shards: &[(PathBuf, Manifest)], layout: &Layout, dir: &Path, post: &mut Post) -> anyhow::Result<PathBuf> {
+fn merge_csv(
+    shards: &[(PathBuf, Manifest)],
+    layout: &Layout,
+    dir: &Path,
+    post: &mut Post,
+    pb: &ProgressBar,
+) -> anyhow::Result<PathBuf> {
     let hdr = layout.header();
     let cases = dir.join("cases.csv");
     let tmp = output::temp_path(&cases).expect("a file name");
@@ -131,7 +153,7 @@ fn merge_csv(shards: &[(PathBuf, Manifest)], layout: &Layout, dir: &Path, post: 
                 out.write_all(b"\n").map_err(io)?;
                 post.row(line)
             };
-            scan_file(&path, scan, &mut on_row)?.finish_complete()?;
+            scan_file(&path, scan, &mut on_row, pb)?.finish_complete()?;
         }
         let f = out.into_inner().map_err(|e| io(e.into_error()))?;
         f.sync_all().map_err(io)?;

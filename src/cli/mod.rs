@@ -256,12 +256,20 @@ pub fn spinner(quiet: bool, what: &str) -> ProgressBar {
 
 /// The one progress-bar factory: hidden when stderr is not a terminal or with `--quiet`.
 pub fn progress_bar(len: u64, quiet: bool, what: &str) -> ProgressBar {
-    let pb = ProgressBar::new(len);
+    styled(ProgressBar::new(len), quiet, what, "{msg:>12} [{bar:40}] {pos}/{len} {rate} ETA {eta}")
+}
+
+/// [`progress_bar`] counting bytes (a file read back), hidden the same way.
+pub fn progress_bytes(len: u64, quiet: bool, what: &str) -> ProgressBar {
+    styled(ProgressBar::new(len), quiet, what, "{msg:>12} [{bar:40}] {bytes}/{total_bytes} {bytes_per_sec} ETA {eta}")
+}
+
+fn styled(pb: ProgressBar, quiet: bool, what: &str, template: &str) -> ProgressBar {
     if quiet || !std::io::stderr().is_terminal() {
         pb.set_draw_target(ProgressDrawTarget::hidden());
     }
     pb.set_style(
-        ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} {rate} ETA {eta}")
+        ProgressStyle::with_template(template)
             .expect("static template")
             .with_key("rate", |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
                 let _ = write!(w, "{:.0}/s", state.per_sec());

@@ -12,9 +12,10 @@
 use super::budget::BudgetArgs;
 use super::output::{self, errln, out, outln, write_file};
 use super::sweep_parquet::{self, PartsDir};
-use super::{progress_bar, read_file};
+use super::{progress_bar, progress_bytes, read_file};
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
+use indicatif::ProgressBar;
 use rideopt::check::{self, FileKind, Sample};
 use rideopt::config::Train;
 use rideopt::excitation::spectrum::TrackSpectrum;
@@ -237,20 +238,27 @@ pub(super) fn read_manifest(dir: &Path) -> anyhow::Result<Manifest> {
 }
 
 /// Scans `path` with `scan`, line by line (memory flat); `on_row` sees each accepted row
-/// (without its line break).
+/// (without its line break); `pb` counts the bytes read.
 pub(super) fn scan_file(
     path: &Path,
     mut scan: RowScan,
     on_row: &mut dyn FnMut(&str) -> anyhow::Result<()>,
+    pb: &ProgressBar,
 ) -> anyhow::Result<RowScan> {
     let f = File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut r = BufReader::with_capacity(1 << 20, f);
     let mut line = Vec::with_capacity(1024);
+    // Bytes read since the bar last moved (it moves once per MiB).
+    let mut unshown = 0u64;
     loop {
         line.clear();
         let n = r.read_until(b'\n', &mut line).with_context(|| format!("cannot read {}", path.display()))?;
         if n == 0 {
             break;
+        }
+        unshown += n as u64;
+        if unshown >= 1 << 20 {
+            pb.inc(std::mem::take(&mut unshown));
         }
         let before = scan.rows;
         scan.feed(&line)?;
@@ -258,6 +266,7 @@ pub(super) fn scan_file(
             on_row(std::str::from_utf8(&line[..line.len() - 1]).context("cases.csv is not UTF-8")?)?;
         }
     }
+    pb.inc(unshown);
     Ok(scan)
 }
 
@@ -362,6 +371,7 @@ fn open_results(
     manifest: &Manifest,
     post: &mut Option<Post>,
     default: bool,
+    quiet: bool,
 ) -> anyhow::Result<Option<Opened>> {
     output::make_dir(dir)?;
     let (lock, lock_existed) = match output::lock(dir) {
@@ -376,7 +386,7 @@ fn open_results(
             errln!("note: {} holds another sweep; trying the next name", dir.display());
             return Ok(None);
         }
-        let done = resume(dir, given, shard, manifest, post)?;
+        let done = resume(dir, given, shard, manifest, post, quiet)?;
         return Ok(Some(Opened { done, _lock: lock }));
     }
     // Empty, or only the plan of a start that was killed before its manifest.
@@ -418,6 +428,7 @@ fn resume(
     shard: Shard,
     manifest: &Manifest,
     post: &mut Option<Post>,
+    quiet: bool,
 ) -> anyhow::Result<u64> {
     let old = read_manifest(dir)?;
     let saved = dir.join("plan.toml");
@@ -457,12 +468,23 @@ fn resume(
         );
     }
     let range = shard.range(given.plan.total());
+    // The rows done are read back (checked, and fed to the post-processing): a bar, since that
+    // takes seconds per 10^6 rows of cases.csv.
     match manifest.cases_format {
-        CasesFormat::Csv => resume_csv(dir, given.layout, range, post),
+        CasesFormat::Csv => {
+            let size = std::fs::metadata(dir.join("cases.csv")).map_or(0, |m| m.len());
+            let pb = progress_bytes(size, quiet, "reading back");
+            let done = resume_csv(dir, given.layout, range, post, &pb);
+            pb.finish_and_clear();
+            done
+        }
         CasesFormat::Parquet => {
+            let pb = progress_bar(0, quiet, "reading back");
             let mut add = post.as_mut().map(|p| move |o: &Outcome| p.add(o));
             let add = add.as_mut().map(|f| f as sweep_parquet::OnOutcome);
-            sweep_parquet::resume(dir, given.plan, given.layout, range, add)
+            let done = sweep_parquet::resume(dir, given.plan, given.layout, range, add, &pb);
+            pb.finish_and_clear();
+            done
         }
     }
 }
@@ -474,6 +496,7 @@ fn resume_csv(
     layout: &Layout,
     range: std::ops::Range<u64>,
     post: &mut Option<Post>,
+    pb: &ProgressBar,
 ) -> anyhow::Result<u64> {
     let cases = dir.join("cases.csv");
     if !cases.exists() {
@@ -484,7 +507,7 @@ fn resume_csv(
         Some(p) => p.row(line),
         None => Ok(()),
     };
-    let res = scan_file(&cases, RowScan::new(&cases.display().to_string(), &hdr, range), &mut on_row)?.finish();
+    let res = scan_file(&cases, RowScan::new(&cases.display().to_string(), &hdr, range), &mut on_row, pb)?.finish();
     let mut f =
         OpenOptions::new().write(true).open(&cases).with_context(|| format!("cannot open {}", cases.display()))?;
     if let Some(t) = &res.torn {
@@ -697,7 +720,7 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     for dir in candidates {
         // Shards are post-processed by `rideopt merge`.
         let mut post = (shard == Shard::ALL).then(|| Post::new(&plan, layout, &dir));
-        if let Some(opened) = open_results(&dir, &given, shard, &manifest, &mut post, args.out.is_none())? {
+        if let Some(opened) = open_results(&dir, &given, shard, &manifest, &mut post, args.out.is_none(), args.quiet)? {
             found = Some((dir, opened, post));
             break;
         }

@@ -7,6 +7,7 @@
 
 use super::output::errln;
 use anyhow::{bail, Context};
+use indicatif::ProgressBar;
 use rideopt::sweep::dataset::{
     outcome_columns, outcomes, part_name, read_part, scan_listing, temp_name, Listing, Part, PartEncoder, DATASET_DIR,
 };
@@ -88,6 +89,7 @@ pub fn resume(
     layout: &Layout,
     range: Range<u64>,
     mut post: Option<OnOutcome>,
+    pb: &ProgressBar,
 ) -> anyhow::Result<u64> {
     let cases = dir.join(DATASET_DIR);
     create(dir)?;
@@ -98,6 +100,7 @@ pub fn resume(
         errln!("note: {}: removed {t}, a part cut off before it was complete; its cases run again", cases.display());
     }
     let read = to_read(plan, layout, post.is_some());
+    pb.set_length(l.done - range.start);
     for (name, ids) in &l.parts {
         let part = checked_part(&cases, name, ids, plan, layout, &read)?;
         if let Some(p) = post.as_mut() {
@@ -105,6 +108,7 @@ pub fn resume(
                 p(&o)?;
             }
         }
+        pb.inc(ids.end - ids.start);
     }
     Ok(l.done - range.start)
 }
@@ -153,6 +157,7 @@ pub fn merge(
     layout: &Layout,
     dir: &Path,
     post: OnOutcome,
+    pb: &ProgressBar,
 ) -> anyhow::Result<PathBuf> {
     let tmp = dir.join(".cases.partial");
     if tmp.exists() {
@@ -180,6 +185,7 @@ pub fn merge(
                 for o in outcomes(plan, &part, name)? {
                     post(&o)?;
                 }
+                pb.inc(ids.end - ids.start);
                 let (from, to) = (cases.join(name), tmp.join(name));
                 if std::fs::hard_link(&from, &to).is_err() {
                     std::fs::copy(&from, &to)

@@ -201,7 +201,7 @@ fn parquet_shards_merge_into_the_full_sweep_and_hold_the_csv_rows() {
     let err = stderr(&out);
     assert!(err.contains("csv2 holds cases.csv with 36 columns") && err.contains("Parquet dataset"), "{err}");
     assert!(err.contains("(the shards of one sweep have one --format and --columns)"), "{err}");
-    ok(&run(&["merge", &shard(3), &shard(1), &shard(2)], t.path()));
+    ok(&run(&["merge", &shard(3), &shard(1), &shard(2), "--quiet"], t.path()));
     let merged = t.path().join("results/small");
     let (names, rows) = dataset_rows(&merged.join("cases"));
     assert_eq!(rows.len(), 4 * 128);
