@@ -23,7 +23,7 @@ pub struct MergeArgs {
     /// The shard folders of one sweep (any order), e.g. results/NAME/shard-*.
     #[arg(required = true, value_name = "DIR")]
     pub dirs: Vec<PathBuf>,
-    /// Folder for the merged cases.csv (default results/<name>); must not hold a sweep yet.
+    /// Folder for the merged sweep (default results/<name>); must not hold a sweep yet.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// No progress bar.

@@ -52,7 +52,7 @@ enum Command {
     Optimize(optimize::OptimizeArgs),
     /// Run a design sweep from a plan file (grid, Latin hypercube, Sobol), resumable and shardable.
     Sweep(sweep::SweepArgs),
-    /// Join the results folders of a sharded sweep into one cases.csv.
+    /// Join the results folders of a sharded sweep into one (cases.csv, or the Parquet dataset cases/).
     Merge(merge::MergeArgs),
     /// Tables of optimal damping per train, speed and track.
     Table(table::TableArgs),
