@@ -62,7 +62,7 @@ pub struct SweepArgs {
     #[arg(long, value_enum, default_value_t = FormatArg::Csv)]
     pub format: FormatArg,
     /// Keep only these output columns (comma separated, names as in cases.csv, e.g.
-    /// wz,wz_front,aw_wk_centre). The id, scenario, variable and status columns are always
+    /// wz_front,aw_wk_centre_m_s2). The id, scenario, variable and status columns are always
     /// kept, and so are the outputs best.csv, pareto.csv and the sensitivity indices read back
     /// on resume and merge (the objective, the secondary strokes; for saltelli also wz_front,
     /// wz_rear and the wheel loads).
@@ -642,6 +642,10 @@ fn output_of(plan: &Plan, args: &SweepArgs) -> anyhow::Result<Output> {
         None => plan.layout().clone(),
         Some(names) => {
             let names: Vec<&str> = names.iter().map(|n| n.trim()).collect();
+            if names.iter().any(|n| n.is_empty()) {
+                bail!("--columns = '{}' has an empty entry: name each output once, comma separated (e.g. wz_front,aw_wk_centre_m_s2)", names.join(","));
+            }
+            super::refuse_repeats("--columns", &names)?;
             let (layout, added) = Layout::select(&plan.params(), &names, &Outcome::columns(plan))?;
             if !added.is_empty() {
                 let sens = if plan.file.method == Method::Saltelli { ", sensitivity.csv" } else { "" };

@@ -349,6 +349,22 @@ fn changed_plans_and_bad_plans_exit_2_with_the_key() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.starts_with("error: unknown --columns output 'wz_roof'") && err.contains("aw_wb_rear"), "{err}");
     assert!(!t.path().join("bad").exists());
+    // An empty entry (a trailing comma) and a repeated name are refused as such; spaces after
+    // the commas are allowed.
+    for (list, want) in [
+        ("wz_front,", "--columns = 'wz_front,' has an empty entry"),
+        ("wz_front,wz_front", "--columns lists wz_front twice"),
+    ] {
+        let out = run(&["sweep", plan.to_str().unwrap(), "--out", "bad", "--columns", list], t.path());
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.starts_with(&format!("error: {want}")), "{err}");
+        assert!(!t.path().join("bad").exists());
+    }
+    ok(&run(
+        &["sweep", plan.to_str().unwrap(), "--out", "spaced", "--quiet", "--columns", "wz_front, aw_wk_centre_m_s2"],
+        t.path(),
+    ));
 }
 
 #[test]
