@@ -192,16 +192,7 @@ mod tests {
             ],
         ];
         let s = Sobol::new(10);
-        for (k, col) in want.iter().enumerate() {
-            for (i, &w) in col.iter().enumerate() {
-                assert_eq!(
-                    s.coordinate(i as u64, k + 4).to_bits(),
-                    (f64::from(w) / 32.0).to_bits(),
-                    "point {i} dim {}",
-                    k + 5
-                );
-            }
-        }
+        assert_first_32(&s, 4, &want);
         let far: [(u64, [u32; 10]); 3] = [
             (
                 1000,
@@ -226,14 +217,7 @@ mod tests {
             ),
         ];
         for (i, w) in far {
-            for (d, &x) in w.iter().enumerate() {
-                assert_eq!(
-                    s.coordinate(i, d).to_bits(),
-                    (f64::from(x) / 4_294_967_296.0).to_bits(),
-                    "point {i} dim {}",
-                    d + 1
-                );
-            }
+            assert_point_32_bits(&s, 0, i, &w);
         }
     }
 
@@ -253,21 +237,33 @@ mod tests {
             ],
         ];
         let s = Sobol::new(12);
-        for (k, col) in want.iter().enumerate() {
-            for (i, &w) in col.iter().enumerate() {
-                let got = s.coordinate(i as u64, k + 10).to_bits();
-                assert_eq!(got, (f64::from(w) / 32.0).to_bits(), "point {i} dim {}", k + 11);
-            }
-        }
+        assert_first_32(&s, 10, &want);
         for (i, w) in [
             (1000u64, [364904448u32, 1094713344]),
             (12345, [319029248, 2571894784]),
             (131071, [1041072128, 1846771712]),
         ] {
-            for (k, &x) in w.iter().enumerate() {
-                let got = s.coordinate(i, k + 10).to_bits();
-                assert_eq!(got, (f64::from(x) / 4_294_967_296.0).to_bits(), "point {i} dim {}", k + 11);
+            assert_point_32_bits(&s, 10, i, &w);
+        }
+    }
+
+    /// Points 0–31 of the dimensions `first`, `first + 1`, … (0-based) equal the published
+    /// columns `cols` (times 32: exact binary fractions).
+    fn assert_first_32(s: &Sobol, first: usize, cols: &[[u32; 32]]) {
+        for (k, col) in cols.iter().enumerate() {
+            for (i, &w) in col.iter().enumerate() {
+                let got = s.coordinate(i as u64, first + k).to_bits();
+                assert_eq!(got, (f64::from(w) / 32.0).to_bits(), "point {i} dim {}", first + k + 1);
             }
+        }
+    }
+
+    /// Point `i`'s coordinates from dimension `first` (0-based) on equal the published 32-bit
+    /// values `w` (times 2^32).
+    fn assert_point_32_bits(s: &Sobol, first: usize, i: u64, w: &[u32]) {
+        for (k, &x) in w.iter().enumerate() {
+            let got = s.coordinate(i, first + k).to_bits();
+            assert_eq!(got, (f64::from(x) / 4_294_967_296.0).to_bits(), "point {i} dim {}", first + k + 1);
         }
     }
 
