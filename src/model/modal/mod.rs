@@ -37,7 +37,7 @@ use std::f64::consts::PI;
 
 mod roots;
 
-use roots::{quadratic, quartic_roots, MAX_POLISH};
+use roots::{newton_complex, quadratic, quartic_roots};
 
 /// The mode labels (`kind` of [`UndampedMode`] and [`DampedMode`]), SPEC §1.
 pub mod kind {
@@ -370,26 +370,7 @@ fn triple_eigenvalues(t: &Block3) -> Vec<C64> {
         let Some(lambda0) = reported(*lambda0) else {
             continue;
         };
-        let real = lambda0.im == 0.0;
-        let mut x = lambda0;
-        let (mut f, mut df) = triple_det(t, x);
-        for _ in 0..MAX_POLISH {
-            if f.norm_sqr() == 0.0 || df.norm_sqr() == 0.0 {
-                break;
-            }
-            let step = f / df;
-            let next = if real { C64::new(x.re - step.re, 0.0) } else { x - step };
-            let (f_next, df_next) = triple_det(t, next);
-            // Keep the step only when it reduces |det| (a NaN never does).
-            let improves = f_next.norm_sqr() < f.norm_sqr();
-            if !improves {
-                break;
-            }
-            (x, f, df) = (next, f_next, df_next);
-            if step.norm_sqr() <= 1e-30 * x.norm_sqr() {
-                break;
-            }
-        }
+        let mut x = newton_complex(lambda0, lambda0.im == 0.0, |x| triple_det(t, x));
         if !(x.re.is_finite() && x.im.is_finite()) || (x - lambda0).norm() > 1e-6 * lambda0.norm() {
             x = lambda0;
         }

@@ -119,7 +119,7 @@ fn ferrari(a: f64, b: f64, c: f64, d: f64) -> ([C64; 4], [bool; 2]) {
 }
 
 /// At most this many Newton steps polish a root (they stop earlier once converged).
-pub(super) const MAX_POLISH: usize = 8;
+const MAX_POLISH: usize = 8;
 
 /// Newton steps on the monic quartic μ⁴ + a μ³ + b μ² + c μ + d at a real root; a step is kept
 /// only when it reduces |p|, and the iteration stops at a relative step of 1e-15.
@@ -147,15 +147,21 @@ fn polish_real(mut x: f64, a: f64, b: f64, c: f64, d: f64) -> f64 {
 }
 
 /// [`polish_real`] for a complex root.
-fn polish_complex(mut x: C64, a: f64, b: f64, c: f64, d: f64) -> C64 {
-    let eval = |x: C64| ((((x + a) * x + b) * x + c) * x + d, ((x * 4.0 + 3.0 * a) * x + 2.0 * b) * x + c);
+fn polish_complex(x: C64, a: f64, b: f64, c: f64, d: f64) -> C64 {
+    newton_complex(x, false, |x| ((((x + a) * x + b) * x + c) * x + d, ((x * 4.0 + 3.0 * a) * x + 2.0 * b) * x + c))
+}
+
+/// Newton steps `x ← x − f/f'` on `eval` (f and f' at x) from `x`: at most [`MAX_POLISH`], a step
+/// kept only when it reduces |f| (a NaN never does), stopping at a relative step of 1e-15; with
+/// `real` the iterate stays on the real axis.
+pub(super) fn newton_complex(mut x: C64, real: bool, eval: impl Fn(C64) -> (C64, C64)) -> C64 {
     let (mut f, mut df) = eval(x);
     for _ in 0..MAX_POLISH {
         if f.norm_sqr() == 0.0 || df.norm_sqr() == 0.0 {
             break;
         }
         let step = f / df;
-        let next = x - step;
+        let next = if real { C64::new(x.re - step.re, 0.0) } else { x - step };
         let (f_next, df_next) = eval(next);
         let improves = f_next.norm_sqr() < f.norm_sqr();
         if !improves {
