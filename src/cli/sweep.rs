@@ -27,7 +27,7 @@ use rideopt::report::sweep::{
 };
 use rideopt::sweep::dataset::PartEncoder;
 use rideopt::sweep::post::{Outcome, PostProcessor, ScenarioSummary};
-use rideopt::sweep::rows::{CasesFormat, Manifest, PreparedScenario, RowScan, RunStatus};
+use rideopt::sweep::rows::{CasesFormat, Manifest, Mismatch, PreparedScenario, RowScan, RunStatus};
 use rideopt::sweep::run::{Batch, Output};
 use rideopt::sweep::{Layout, Method, Plan, Resolver, Shard};
 use std::fs::{File, OpenOptions};
@@ -432,16 +432,14 @@ fn resume(
 ) -> anyhow::Result<u64> {
     let old = read_manifest(dir)?;
     let saved = dir.join("plan.toml");
-    if let Some(why) = old.mismatch(manifest) {
-        let remedy = if old.plan_hash != manifest.plan_hash {
-            format!(
+    if let Some((kind, why)) = old.mismatch(manifest) {
+        let remedy = match kind {
+            Mismatch::Plan => format!(
                 "Use another --out, or restore the plan this folder was started with (saved as {})",
                 saved.display()
-            )
-        } else if old.cases_format != manifest.cases_format || old.columns != manifest.columns {
-            format!("Use another --out, or continue it with {}", old.continue_flags(given.plan))
-        } else {
-            "Use another --out".to_string()
+            ),
+            Mismatch::Layout => format!("Use another --out, or continue it with {}", old.continue_flags(given.plan)),
+            Mismatch::Tool | Mismatch::Shard => "Use another --out".to_string(),
         };
         bail!("{why}; refusing to mix results in {}. {remedy}", dir.display());
     }

@@ -422,6 +422,19 @@ pub enum RunStatus {
     Complete,
 }
 
+/// What differs between a results folder and a run ([`Manifest::mismatch`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mismatch {
+    /// The plan hash.
+    Plan,
+    /// The tool version or the manifest format.
+    Tool,
+    /// The cases' format (`--format`) or columns (`--columns`).
+    Layout,
+    /// The shard.
+    Shard,
+}
+
 /// How the cases of a results folder are stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
@@ -547,29 +560,36 @@ impl Manifest {
         }
     }
 
-    /// Why an existing folder's manifest does not fit this run (None: it fits).
-    pub fn mismatch(&self, other: &Manifest) -> Option<String> {
+    /// What in an existing folder's manifest does not fit this run, and why in words (None: it
+    /// fits).
+    pub fn mismatch(&self, other: &Manifest) -> Option<(Mismatch, String)> {
         if self.plan_hash != other.plan_hash {
-            return Some(format!(
+            let why = format!(
                 "the plan has changed since this folder was started (plan hash {} there, {} now)",
                 self.plan_hash, other.plan_hash
-            ));
+            );
+            return Some((Mismatch::Plan, why));
         }
         if self.tool != other.tool || self.format != other.format {
-            return Some(format!(
+            let why = format!(
                 "this folder was written by {} (format {}), this is {} (format {})",
                 self.tool, self.format, other.tool, other.format
-            ));
+            );
+            return Some((Mismatch::Tool, why));
         }
         if self.cases_format != other.cases_format || self.columns != other.columns {
             let differ = self.layout_difference(("this folder", "holds"), other, ("this run", "would write"));
-            return Some(format!("{differ} (--format and --columns must stay as the folder was started)"));
+            return Some((
+                Mismatch::Layout,
+                format!("{differ} (--format and --columns must stay as the folder was started)"),
+            ));
         }
         if self.shard != other.shard {
-            return Some(format!(
+            let why = format!(
                 "this folder holds shard {}/{}, not {}/{}",
                 self.shard.index, self.shard.count, other.shard.index, other.shard.count
-            ));
+            );
+            return Some((Mismatch::Shard, why));
         }
         None
     }
@@ -601,26 +621,15 @@ impl Manifest {
         why
     }
 
-    /// The output columns of this folder, in column order.
-    fn outputs(&self, plan: &Plan) -> Vec<String> {
-        let all = output_names(plan);
-        self.columns.iter().filter(|n| all.contains(n)).cloned().collect()
-    }
-
     /// The `--format` and `--columns` flags that write this folder's columns (`--columns`
     /// left out when it keeps every output).
     pub fn continue_flags(&self, plan: &Plan) -> String {
-        let was = self.outputs(plan);
-        let columns =
-            if was.len() == output_names(plan).len() { String::new() } else { format!(" --columns {}", was.join(",")) };
+        let full = plan.layout();
+        let all: Vec<&str> = full.output_columns().map(|c| full.columns()[c].name.as_str()).collect();
+        let kept: Vec<&str> = self.columns.iter().map(String::as_str).filter(|n| all.contains(n)).collect();
+        let columns = if kept.len() == all.len() { String::new() } else { format!(" --columns {}", kept.join(",")) };
         format!("--format {}{columns}", self.cases_format.flag())
     }
-}
-
-/// Every output column name of `plan`'s full layout, in column order.
-fn output_names(plan: &Plan) -> Vec<String> {
-    let full = Layout::new(&plan.params());
-    full.output_columns().map(|c| full.columns()[c].name.clone()).collect()
 }
 
 pub use crate::util::tool_version;
