@@ -34,7 +34,7 @@ pub use constrained as constraints;
 pub use nelder_mead::{nelder_mead, BoundedNelderMead};
 pub use objective::{time_points, Aggregate, Objective, Point};
 pub use problem::{sensitivities, Problem, FD_STEP};
-pub use result::{finish_result, ConditionValue, ConstrainedReport, ConstraintRow, OptimizeResult, RunOutcome};
+pub use result::{finish_result, ConditionValue, ConstrainedReport, ConstraintRow, OptimizeResult, Phases, RunOutcome};
 pub use run::optimize;
 pub use space::{active_bounds, DesignSpace, Var, ACTIVE_BOUND_TOL};
 pub use starts::{optimizer_settings, start_points, OptimizeOptions};

@@ -64,6 +64,26 @@ pub struct ConstrainedReport {
     pub conflicting: Vec<String>,
     /// Set when the optimum's undamped body-bounce frequency lies below v/λ_max (SPEC §6).
     pub low_bounce_flag: Option<String>,
+    /// The two phases the starts ran in, with the limits each applied.
+    pub phases: Phases,
+}
+
+/// The two phases of a constrained run (see [`crate::optimize::constraints`]): every start
+/// explores with loose tolerances and few iterations, then the best distinct starts are
+/// polished with the run's own tolerances. A start that was not polished reports
+/// `converged: false` when exploring stopped at its iteration limit.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Phases {
+    /// Exploration: iterations per start, at most the run's `max_iters`.
+    pub explore_max_iters: usize,
+    /// Exploration: simplex-spread tolerance [-] (at least the run's).
+    pub explore_x_tol: f64,
+    /// Exploration: relative objective-spread tolerance [-] (at least the run's).
+    pub explore_f_tol: f64,
+    /// Polish: iterations per polished start, at most the run's `max_iters`.
+    pub polish_max_iters: usize,
+    /// The starts that were polished, in the order chosen (best first).
+    pub polished: Vec<usize>,
 }
 
 /// The objective at one operating condition, at the baseline and at the optimum.

@@ -19,10 +19,34 @@ use std::io::{self, Write};
 
 pub use crate::util::tool_version;
 
-/// The hint printed when the optimum sits on a bound (SPEC §6: soft springs look good when
-/// travel is free).
-pub const BOUND_HINT: &str = "the optimum sits on the box: soft springs and stiff dampers look good while suspension \
-travel is free; rerun with --constrained to keep strokes and wheel loads no worse than the baseline (or widen --bounds)";
+/// The hint printed when an unconstrained optimum sits on the box (SPEC §6: soft springs look
+/// good while travel is free): the bounds it sits on, and whether the default `--constrained`
+/// set would move it (it breaks a constraint: rerun with `--constrained`) or not (it meets them
+/// all: only the box holds it, so widen `--bounds`).
+pub fn bound_hint(p: &Problem, r: &OptimizeResult) -> String {
+    let on = r.active_bounds.iter().map(|b| b.replacen(':', " ", 1)).collect::<Vec<_>>().join(", ");
+    let band = p
+        .scenarios
+        .iter()
+        .map(|sc| sc.spec.band.max_m)
+        .fold(crate::optimize::constraints::EXTENDED_LAMBDA_MAX_M, f64::max);
+    match crate::optimize::constraints::default_set_broken(&p.scenarios, &r.baseline, &r.optimum) {
+        Ok(broken) if broken.is_empty() => format!(
+            "the optimum sits on the box ({on}) and already meets --constrained (strokes and wheel loads no \
+worse than the baseline over wavelengths up to {band} m, body bounce at least 0.5 Hz), so --constrained gives the \
+same design: widen --bounds to look beyond the box"
+        ),
+        Ok(broken) => format!(
+            "the optimum sits on the box ({on}) and breaks --constrained's {} (strokes and wheel loads over \
+wavelengths up to {band} m, SPEC 6): rerun with --constrained to hold them (or widen --bounds)",
+            broken.join(", ")
+        ),
+        Err(_) => format!(
+            "the optimum sits on the box ({on}): widen --bounds to look beyond it, or rerun with --constrained to \
+keep strokes and wheel loads no worse than the baseline"
+        ),
+    }
+}
 
 /// One train's optimisation, as the report sees it.
 #[derive(Debug, Clone, Copy)]
@@ -85,6 +109,38 @@ fn low_bounce_flags(p: &Problem, r: &OptimizeResult) -> Vec<String> {
         .collect()
 }
 
+/// The starts that ran with the run's own tolerances and iteration limit: every start, or in a
+/// constrained run the polished ones.
+fn final_starts(r: &OptimizeResult) -> Vec<usize> {
+    match &r.constrained {
+        Some(c) => c.phases.polished.clone(),
+        None => (0..r.starts.len()).collect(),
+    }
+}
+
+/// The warning for starts that stopped at the iteration limit (of those that ran with the
+/// run's tolerances), if any.
+fn unconverged_warning(r: &OptimizeResult) -> Option<String> {
+    let finals = final_starts(r);
+    let unconverged = finals.iter().filter(|&&i| !r.starts[i].converged).count();
+    (unconverged > 0).then(|| match &r.constrained {
+        Some(c) => format!(
+            "{unconverged} of {} polished starts stopped at the iteration limit ({}) without meeting the termination test",
+            finals.len(),
+            c.phases.polish_max_iters
+        ),
+        None => format!(
+            "{unconverged} of {} starts stopped at the iteration limit without meeting the termination test",
+            finals.len()
+        ),
+    })
+}
+
+/// The unit of a constraint row's values (`m`, `Hz`, `-`).
+fn constraint_unit(name: &str) -> &'static str {
+    crate::optimize::constraints::Constraint::parse(name).map_or("", |c| c.kind.unit())
+}
+
 /// The `summary.json` object of one train (the shape issue 3 asks for, plus details).
 pub fn summary_json(run: &Run) -> Value {
     let (p, r) = (run.problem, run.result);
@@ -103,12 +159,8 @@ pub fn summary_json(run: &Run) -> Value {
         warnings.push("the box excludes the baseline: start 0 is the baseline clipped into the box".into());
     }
     warnings.extend(low_bounce_flags(p, r));
-    let unconverged = r.starts.iter().filter(|s| !s.converged).count();
-    if unconverged > 0 {
-        warnings.push(format!(
-            "{unconverged} of {} starts stopped at the iteration limit without meeting the termination test",
-            r.starts.len()
-        ));
+    if let Some(w) = unconverged_warning(r) {
+        warnings.push(w);
     }
     json!({
         "train": run.train.key,
@@ -287,7 +339,7 @@ pub fn summary_text(run: &Run) -> String {
     } else {
         let _ = writeln!(s, "Active bounds: {}", r.active_bounds.join(", "));
         if r.constrained.is_none() {
-            let _ = writeln!(s, "  hint: {BOUND_HINT}");
+            let _ = writeln!(s, "  hint: {}", bound_hint(p, r));
         }
     }
     if let Some(c) = &r.constrained {
@@ -298,20 +350,31 @@ pub fn summary_text(run: &Run) -> String {
         );
         let _ = writeln!(
             s,
-            "  {:<36} {:>11} {:>11} {:>11} {:>11} {:>7} {:>11}",
-            "constraint", "limit", "baseline", "optimum", "margin", "active", "multiplier"
+            "  {:<36} {:<4} {:>11} {:>11} {:>11} {:>11} {:>7} {:>11}",
+            "constraint", "unit", "limit", "baseline", "optimum", "margin", "active", "multiplier"
         );
         for row in &c.constraints {
             let _ = writeln!(
                 s,
-                "  {:<36} {:>11.4e} {:>11.4e} {:>11.4e} {:>11.3e} {:>7} {:>11}",
+                "  {:<36} {:<4} {:>11.4e} {:>11.4e} {:>11.4e} {:>11.3e} {:>7} {:>11}",
                 row.name,
+                constraint_unit(&row.name),
                 row.limit,
                 row.baseline,
                 row.optimum,
                 row.margin,
                 if row.active { "yes" } else { "" },
                 row.multiplier.map_or(String::new(), |m| format!("{m:.4e}"))
+            );
+        }
+        if c.constraints.iter().any(|row| constraint_unit(&row.name) != "Hz") {
+            let band = &p.scenarios[0].spec.band;
+            let _ = writeln!(
+                s,
+                "  (strokes and wheel loads over wavelengths {}-{} m (SPEC 6), so a body mode below the comfort band \
+counts; the tables below are on the scenario's band; multipliers in objective units per constraint unit)",
+                band.min_m,
+                band.max_m.max(crate::optimize::constraints::EXTENDED_LAMBDA_MAX_M)
             );
         }
         if let Some(f) = &c.low_bounce_flag {
@@ -325,25 +388,57 @@ pub fn summary_text(run: &Run) -> String {
     }
     let eb = p.evaluations_of(&r.baseline);
     let eo = p.evaluations_of(&r.optimum);
-    let _ = writeln!(s, "\nComfort indices, baseline (first condition):");
+    // A time-domain objective: the tables are the frequency-domain evaluation of both designs
+    // on the scenario, which the objective did not see; say so.
+    let cond = if p.time_domain.is_some() {
+        "frequency domain on the scenario above, not the objective's time-domain input"
+    } else {
+        "first condition"
+    };
+    let _ = writeln!(s, "\nComfort indices, baseline ({cond}):");
     s += &evaluation_text(&eb[0]);
-    let _ = writeln!(s, "Comfort indices, optimum (first condition):");
+    let _ = writeln!(s, "Comfort indices, optimum ({cond}):");
     s += &evaluation_text(&eo[0]);
     let mb = modes(&p.scenarios[0].vehicle.with_suspension(r.baseline));
     let mo = modes(&p.scenarios[0].vehicle.with_suspension(r.optimum));
     let _ = writeln!(s, "Modes:");
     s += &modes_side_by_side(&mb, &mo);
-    let conv = r.starts.iter().filter(|x| x.converged).count();
-    let _ = writeln!(
-        s,
-        "Starts: {} (best: start {}{}), converged {}/{}, spread of the starts' best objectives {:.3e}",
-        r.starts.len(),
-        r.best_start,
-        if r.best_start == 0 { " = the baseline" } else { "" },
-        conv,
-        r.starts.len(),
-        r.starts_spread
-    );
+    let best = format!("best: start {}{}", r.best_start, if r.best_start == 0 { " = the baseline" } else { "" });
+    let finals = final_starts(r);
+    let conv = finals.iter().filter(|&&i| r.starts[i].converged).count();
+    match &r.constrained {
+        None => {
+            let _ = writeln!(
+                s,
+                "Starts: {} ({best}), converged {conv}/{}, spread of the starts' best objectives {:.3e}",
+                r.starts.len(),
+                r.starts.len(),
+                r.starts_spread
+            );
+        }
+        Some(c) => {
+            let ph = &c.phases;
+            let _ = writeln!(
+                s,
+                "Starts: {} explored (at most {} iterations, x_tol {:.0e}, f_tol {:.0e}), {} polished with the run's \
+tolerances (at most {} iterations: start{} {}), converged {conv}/{} polished ({best}), spread of the starts' best \
+objectives {:.3e}",
+                r.starts.len(),
+                ph.explore_max_iters,
+                ph.explore_x_tol,
+                ph.explore_f_tol,
+                ph.polished.len(),
+                ph.polish_max_iters,
+                if ph.polished.len() == 1 { "" } else { "s" },
+                ph.polished.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(", "),
+                ph.polished.len(),
+                r.starts_spread
+            );
+        }
+    }
+    if let Some(w) = unconverged_warning(r) {
+        let _ = writeln!(s, "  warning: {w}");
+    }
     if r.baseline_clipped {
         let _ = writeln!(s, "  note: the box excludes the baseline; start 0 is the baseline clipped into the box");
     }

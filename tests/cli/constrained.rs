@@ -473,3 +473,49 @@ fn the_binary_refuses_constraints_that_cannot_be_prepared_before_any_results_fol
         assert!(!d.path().join("o").exists(), "{args:?} left a results folder");
     }
 }
+
+#[test]
+fn the_default_set_check_behind_the_bound_hint_agrees_with_the_constrained_run() {
+    // The hint of an unconstrained optimum on the box says which constraints of the default
+    // `--constrained` set (SPEC §6) it breaks. Checked here against the set evaluated
+    // independently (this file's extended band, the train's baseline) and against what the
+    // constrained run then does: nothing broken → the same optimum; something broken → a
+    // worse objective. On the default box (0.5x-2x) the Thalys optimum has less travel and
+    // lower wheel loads than the baseline; the ICE 3 and CRH2 optima do not.
+    use rideopt::optimize::constraints::default_set_broken;
+    for key in ["thalys", "ice3", "crh2", "manchester"] {
+        let free = problem(key, &ALL_VARS, 0.5, 2.0, &[], Vec::new());
+        let r = rideopt::optimize::optimize(&free, &OptimizeOptions::default(), &quiet);
+        let broken = default_set_broken(&free.scenarios, &r.baseline, &r.optimum).unwrap();
+        let ext = extended(&free.scenarios[0]);
+        let (eb, eo) = (evaluate(&r.baseline, &ext), evaluate(&r.optimum, &ext));
+        let t = Train::builtin(key).unwrap();
+        let mut expected = Vec::new();
+        if eo.max_secondary_stroke_rms() > eb.max_secondary_stroke_rms() * (1.0 + 1e-3) {
+            expected.push("secondary_stroke_rms<=baseline");
+        }
+        if eo.max_primary_stroke_rms() > eb.max_primary_stroke_rms() * (1.0 + 1e-3) {
+            expected.push("primary_stroke_rms<=baseline");
+        }
+        if eo.max_wheel_load_ratio() > eb.max_wheel_load_ratio() * (1.0 + 1e-3) {
+            expected.push("wheel_load_ratio_3sigma<=baseline");
+        }
+        if modes(&t.vehicle.with_suspension(r.optimum)).body_bounce_hz() < 0.5 * (1.0 - 1e-3) {
+            expected.push("body_bounce_hz>=0.5");
+        }
+        assert_eq!(broken, expected, "{key}");
+        let constrained = run(&problem(key, &ALL_VARS, 0.5, 2.0, &[], parse_constraints(&[], true).unwrap()));
+        if broken.is_empty() {
+            let rel = (constrained.optimum_objective - r.optimum_objective).abs() / r.optimum_objective;
+            assert!(rel < 1e-6, "{key}: {} against {}", constrained.optimum_objective, r.optimum_objective);
+        } else {
+            assert!(constrained.optimum_objective > r.optimum_objective * (1.0 + 1e-4), "{key}");
+        }
+        if key == "thalys" {
+            assert!(broken.is_empty(), "{broken:?}");
+        }
+        if key == "ice3" || key == "crh2" {
+            assert!(broken.contains(&"secondary_stroke_rms<=baseline".to_string()), "{key}: {broken:?}");
+        }
+    }
+}

@@ -10,7 +10,7 @@
 //!   active lower bound, ≤ 0 at an active upper bound, ≈ 0 inside, checked with central
 //!   differences computed here.
 
-use crate::util::{bin, run, without_wall_time};
+use crate::util::{bin, ok, read_json, run, tempdir, without_wall_time};
 use rideopt::config::Train;
 use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
 use rideopt::model::Suspension;
@@ -475,4 +475,46 @@ fn a_design_with_its_body_bounce_below_the_excited_band_is_flagged() {
     assert_eq!(flagged, f < edge, "bounce {f} Hz, edge {edge} Hz");
     let base_flagged = v["warnings"].as_array().unwrap().iter().any(|w| w.as_str().unwrap().starts_with("baseline:"));
     assert!(!base_flagged, "ICE 3's baseline bounce (0.655 Hz) is above the edge");
+}
+
+#[test]
+fn reports_say_what_the_hint_the_constraints_and_the_starts_rest_on() {
+    let dir = tempdir();
+    let stdout = |args: &[&str]| {
+        let o = run(args, dir.path());
+        ok(&o);
+        String::from_utf8(o.stdout).unwrap()
+    };
+    // Thalys on the default box: the optimum already meets --constrained (see
+    // constrained.rs), so the hint sends the user to --bounds.
+    let free = stdout(&["--train", "thalys", "--out", "free"]);
+    assert!(free.contains("and already meets --constrained"), "{free}");
+    assert!(free.contains("widen --bounds"), "{free}");
+    // ICE 3: the soft corner breaks the stroke constraints, and the hint names them.
+    let ice = stdout(&["--train", "ice3", "--out", "ice"]);
+    assert!(ice.contains("breaks --constrained's secondary_stroke_rms<=baseline"), "{ice}");
+    // Constrained: a unit column, the band the constraints are evaluated on, and the two
+    // phases of the starts with the limits they ran at (also in summary.json).
+    let con = stdout(&["--train", "ice3", "--constrained", "--out", "con"]);
+    assert!(con.contains("constraint                           unit       limit"), "{con}");
+    assert!(con.contains("secondary_stroke_rms<=baseline       m "), "{con}");
+    assert!(con.contains("body_bounce_hz>=0.5                  Hz "), "{con}");
+    assert!(con.contains("over wavelengths 1-300 m (SPEC 6)"), "{con}");
+    assert!(con.contains("Starts: 8 explored (at most 100 iterations, x_tol 1e-3, f_tol 1e-6)"), "{con}");
+    let j = read_json(&dir.path().join("con/summary.json"));
+    let phases = &j["constrained"]["phases"];
+    assert_eq!(phases["explore_max_iters"], 100);
+    assert_eq!(phases["polish_max_iters"], 300);
+    let polished: Vec<usize> =
+        phases["polished"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap() as usize).collect();
+    assert!(!polished.is_empty() && polished.len() <= 2, "{polished:?}");
+    for s in j["starts"].as_array().unwrap() {
+        let i = s["start"].as_u64().unwrap() as usize;
+        let cap = if polished.contains(&i) { 400 } else { 100 };
+        assert!(s["iterations"].as_u64().unwrap() <= cap, "{s}");
+    }
+    // A time-domain objective: the comfort tables are frequency-domain and say so.
+    let td = stdout(&["--train", "thalys", "--input", "sine", "--vars", "c2z", "--out", "td"]);
+    assert!(td.contains("Comfort indices, baseline (frequency domain on the scenario above"), "{td}");
+    assert!(!free.contains("not the objective's time-domain input"), "{free}");
 }

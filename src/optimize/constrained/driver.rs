@@ -9,7 +9,7 @@ use super::projector::{run_start, Counters, ProjectionSettings, Projector, Start
 use crate::model::Suspension;
 use crate::optimize::nelder_mead::nelder_mead;
 use crate::optimize::problem::{Problem, FD_STEP};
-use crate::optimize::result::{finish_result, ConstrainedReport, ConstraintRow, OptimizeResult, RunOutcome};
+use crate::optimize::result::{finish_result, ConstrainedReport, ConstraintRow, OptimizeResult, Phases, RunOutcome};
 use crate::optimize::space::{active_bounds, ACTIVE_BOUND_TOL};
 use crate::optimize::starts::{start_points, OptimizeOptions};
 use rayon::prelude::*;
@@ -279,6 +279,13 @@ pub fn run_prepared(
         infeasible_candidates: counters.infeasible,
         conflicting,
         low_bounce_flag: low_bounce_flag(problem, &result.optimum),
+        phases: Phases {
+            explore_max_iters: explore.max_iters,
+            explore_x_tol: explore.x_tol,
+            explore_f_tol: explore.f_tol,
+            polish_max_iters: polish.max_iters,
+            polished: chosen,
+        },
     });
     result.wall_s = t0.elapsed().as_secs_f64();
     let stats = ConstrainedStats {

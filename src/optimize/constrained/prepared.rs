@@ -160,3 +160,23 @@ pub const ACTIVE_CONSTRAINT_TOL: f64 = 1e-3;
 pub fn violation_measure(h: &[f64]) -> f64 {
     h.iter().map(|&v| if v.is_nan() { f64::INFINITY } else { v.max(0.0).powi(2) }).sum()
 }
+
+/// The constraints of the default `--constrained` set (SPEC §6, [`super::default_constraints`])
+/// that design `s` breaks, by name, for a problem's `scenarios` and its `baseline` train (strokes
+/// and wheel loads on the extended band): what an unconstrained optimum on the box would lose
+/// under `--constrained`. A constraint within the active tolerance counts as met. `Err` when the
+/// extended band cannot be prepared or a value cannot be evaluated.
+pub fn default_set_broken(scenarios: &[Scenario], baseline: &Suspension, s: &Suspension) -> Result<Vec<String>> {
+    let p = PreparedConstraints::new(scenarios, baseline, &super::default_constraints())?;
+    let margins = p.margins(&p.values(s));
+    if let Some(i) = margins.iter().position(|m| !m.is_finite()) {
+        return Err(Error::invalid(p.constraints[i].name(), margins[i], "a finite value at the design"));
+    }
+    Ok(p.constraints
+        .iter()
+        .zip(&margins)
+        .enumerate()
+        .filter(|&(i, (_, &m))| m < 0.0 && !p.is_active(i, m))
+        .map(|(_, (c, _))| c.name())
+        .collect())
+}
