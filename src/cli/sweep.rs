@@ -7,7 +7,7 @@
 //! `sweep_parquet.rs`), handles Ctrl-C (the
 //! in-flight batch is finished and written, then the command says how to resume and returns
 //! [`SweepOutcome::Interrupted`]), shows the progress bar and writes the post-processing files.
-//! `--dry-run` (and `rideopt check PLAN`) time a few cases for the estimate ([`sample`]).
+//! `--dry-run` (and `rideopt check PLAN`) time the first cases (up to 1000) for the estimate ([`sample`]).
 
 use super::budget::BudgetArgs;
 use super::output::{self, errln, out, outln, write_file};
@@ -74,7 +74,7 @@ pub struct SweepArgs {
     #[command(flatten)]
     pub budget: BudgetArgs,
     /// Check the plan and print what the sweep would run (cases, scenarios, time and disk
-    /// estimates from a few cases, plausibility warnings) without writing anything.
+    /// estimates from the first cases, up to 1000, plausibility warnings) without writing anything.
     #[arg(long)]
     pub dry_run: bool,
 }
@@ -91,14 +91,31 @@ pub enum FormatArg {
 /// Cases timed for a plan's estimate (the first ones, all in its first scenario or more).
 const TIMED_CASES: u64 = 1000;
 
-/// Notes when the first scenario is prepared (the clock for the cases starts there).
-struct Clock(std::sync::Mutex<Option<Instant>>);
+/// Notes when the scenarios of the first batch are prepared (they are prepared together before
+/// its cases: the clock for the cases starts there) and how many they are.
+#[derive(Default)]
+struct Clock(std::sync::Mutex<ClockState>);
+
+#[derive(Default)]
+struct ClockState {
+    /// When the last scenario before the first case was prepared.
+    prepared: Option<Instant>,
+    /// How many scenarios were prepared before the first case.
+    scenarios: usize,
+    /// Set by the first finished cases.
+    cases_started: bool,
+}
 
 impl rideopt::sweep::Progress for Clock {
-    fn cases_done(&self, _n: u64) {}
+    fn cases_done(&self, _n: u64) {
+        self.0.lock().unwrap_or_else(|e| e.into_inner()).cases_started = true;
+    }
     fn scenario_prepared(&self, _s: usize, _p: &rideopt::sweep::rows::PreparedScenario) {
         let mut t = self.0.lock().unwrap_or_else(|e| e.into_inner());
-        t.get_or_insert_with(Instant::now);
+        if !t.cases_started {
+            t.prepared = Some(Instant::now());
+            t.scenarios += 1;
+        }
     }
 }
 
@@ -121,15 +138,16 @@ impl rideopt::sweep::Sink for SampleSink<'_> {
 }
 
 /// Times the first cases of `plan` on one thread, written as `output` writes them: the
-/// preparation of the first scenario, then up to [`TIMED_CASES`] cases (any further scenario's
-/// preparation counted with them, so the estimate errs high); the bytes written give the bytes
+/// preparation of the first batch's scenarios (their mean is the time per scenario), then up
+/// to [`TIMED_CASES`] cases (a scenario prepared for a later batch counted with them, so the
+/// estimate errs high); the bytes written give the bytes
 /// per row and per file (cases.csv's header; for Parquet, the bytes of a part without rows:
 /// footer, metadata and chunk headers).
 pub fn sample(plan: &Plan, output: &Output) -> anyhow::Result<Sample> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().context("cannot start a worker thread")?;
     let stop = AtomicBool::new(false);
     let n = TIMED_CASES.min(plan.total()).max(1);
-    let clock = Clock(std::sync::Mutex::new(None));
+    let clock = Clock::default();
     let encoder = match output {
         Output::Csv(_) => None,
         Output::Parquet(e) => Some(e),
@@ -141,13 +159,14 @@ pub fn sample(plan: &Plan, output: &Output) -> anyhow::Result<Sample> {
     let t0 = Instant::now();
     let run = rideopt::sweep::run(plan, output, 0..n, n, &pool, SampleSink(encoder, Vec::new()), &clock, &stop)?;
     let end = Instant::now();
-    let prepared = clock.0.into_inner().unwrap_or_else(|e| e.into_inner()).unwrap_or(t0);
+    let state = clock.0.into_inner().unwrap_or_else(|e| e.into_inner());
+    let prepared = state.prepared.unwrap_or(t0);
     let rows = match encoder {
         None => run.sink.1.len() as f64,
         Some(_) => (run.sink.1.len() as f64 - file_bytes).max(0.0),
     };
     Ok(Sample {
-        prepare_s: (prepared - t0).as_secs_f64(),
+        prepare_s: (prepared - t0).as_secs_f64() / state.scenarios.max(1) as f64,
         case_s: (end - prepared).as_secs_f64() / n as f64,
         row_bytes: rows / n as f64,
         file_bytes,

@@ -76,7 +76,7 @@ pub fn plan_text(c: &PlanCheck, estimate: Option<&Estimate>) -> String {
     if let Some(e) = estimate {
         let _ = writeln!(
             s,
-            "  estimate: {} on {}, {} (from a few cases evaluated now)",
+            "  estimate: {} on {}, {} (from up to the first 1000 cases, evaluated now)",
             duration(e.seconds),
             count(e.threads as u64, "thread"),
             match e.parts {
