@@ -399,7 +399,7 @@ fn extra_bodies(vehicle: &Vehicle, spec: &ScenarioSpec) -> Vec<BodyFlex> {
 
 /// Deterministic test designs over the box: the 16 corners, the centre and seeded interior
 /// points (factors on the baseline, uniform in log space).
-fn test_designs(base: &Suspension, lo: f64, hi: f64, interior: usize) -> Vec<Suspension> {
+pub(crate) fn test_designs(base: &Suspension, lo: f64, hi: f64, interior: usize) -> Vec<Suspension> {
     // A design variable c2r (SPEC §10) is a fifth box dimension: 32 corners, five factors.
     let c2r = base.c2r;
     let with_c2r = |s: Suspension, f: f64| Suspension { c2r: c2r.map(|c| c * f), ..s };

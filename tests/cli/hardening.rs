@@ -868,3 +868,48 @@ fn minus_inf_and_minus_nan_are_values_of_every_float_option_refused_as_not_finit
     refused_in(&[&table[..], &["--wavelength-m", "1,-nan"]].concat(), t.path(), &["--wavelength-m", "NaN"]);
     assert!(!t.path().join("o").exists() && !t.path().join("t").exists());
 }
+
+/// Runs `args` and waits at most `limit` for it (a guard against a command that never returns,
+/// not a measure of speed): its output, or a failure naming the command.
+fn finishes_within(args: &[&str], limit: Duration) -> std::process::Output {
+    let mut child = bin().args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    let t0 = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t0.elapsed() > limit {
+            child.kill().unwrap();
+            panic!("rideopt {} did not return within {limit:?}", args.join(" "));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+#[test]
+fn the_modal_analysis_returns_for_end_bushes_far_stiffer_or_softer_than_their_dampers() {
+    // SPEC §10 end stiffness: a bush stiff against its damper puts four equal roots at
+    // −k1s/c1z far above the body modes, a soft one makes the damper ineffective; the QR
+    // iteration of the modal analysis (every scenario samples the modes over its box) cycled
+    // forever on such state matrices. Each run must finish and give a finite W_z: the stiff
+    // bush on a near-zero damper and the soft bush both leave the primary stage undamped.
+    for set in [
+        &["--set", "k1s=1e8", "--set", "c1z=100"][..],
+        &["--set", "k1s=1e13"],
+        &["--set", "k1s=1e3"],
+        &["--set", "k1s=1e5", "--set", "c1z=4e6"],
+    ] {
+        let mut args = vec!["analyze", "--train", "thalys"];
+        args.extend_from_slice(set);
+        let o = finishes_within(&args, Duration::from_secs(300));
+        ok(&o);
+        let text = String::from_utf8(o.stdout).unwrap();
+        let wz: f64 = text
+            .lines()
+            .find(|l| l.trim_start().starts_with("centre "))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|w| w.parse().ok())
+            .unwrap_or_else(|| panic!("{set:?}: no centre row in {text}"));
+        assert!(wz.is_finite() && wz > 1.0 && wz < 5.0, "{set:?}: W_z {wz}");
+    }
+    let o = finishes_within(&["analyze", "--train", "ice3", "--set", "k1s=1e12"], Duration::from_secs(300));
+    ok(&o);
+}
