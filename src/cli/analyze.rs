@@ -67,8 +67,9 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
         write_file(path, &buf)?;
     }
     if let Some(dir) = &args.plots {
-        // Like reproduce's folder: created or reused, the figures replaced.
-        let out = OutDir::reuse(dir)?;
+        // Like reproduce's folder: created or reused, the figures replaced (a folder holding
+        // anything else is refused).
+        let out = OutDir::reuse(dir, "--plots", |n| matches!(n, "psd.svg" | "frf.svg" | "modes.svg"))?;
         let d = [Design { name: "baseline", suspension: design }];
         let files = [
             ("psd.svg", figures::psd_svg(&train, &sc, &Objective::Wz, &d, None)?),

@@ -81,6 +81,28 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
     if holds_sweep(&dir) {
         bail!("{} already holds a sweep; choose another --out", dir.display());
     }
+    // Anything but what a merge writes (a killed merge leaves its lock and some of these) and
+    // the shard folders a sharded sweep puts beside them (results/<name>/shard-I-of-N) is
+    // another run's or the user's: refused, never replaced.
+    let names = output::contents(&dir)?;
+    let merge_writes = |n: &str| {
+        matches!(n, "cases.csv" | "cases" | "plan.toml" | "best.csv" | "pareto.csv" | "sensitivity.csv")
+            || n.ends_with(".svg")
+    };
+    let shard_dir = |n: &str| n.starts_with("shard-") && dir.join(n).is_dir();
+    let foreign: Vec<String> = names.iter().filter(|n| !merge_writes(n) && !shard_dir(n)).cloned().collect();
+    let files: Vec<String> = names.iter().filter(|n| !shard_dir(n)).cloned().collect();
+    if !foreign.is_empty() || (!existed && !files.is_empty()) {
+        if !existed {
+            let _ = std::fs::remove_file(dir.join(output::LOCK));
+        }
+        let what = if foreign.is_empty() { files } else { foreign };
+        bail!(
+            "output folder {} exists and holds files that are not an earlier merge's ({}); choose another --out",
+            dir.display(),
+            output::list_some(&what)
+        );
+    }
     if existed {
         errln!("note: {} holds an incomplete earlier merge (no manifest); writing into it again", dir.display());
     }

@@ -261,6 +261,20 @@ pub fn lock(dir: &Path) -> anyhow::Result<(File, bool)> {
     }
 }
 
+/// The manifest that marks a folder as a sweep's or a merge's (`rideopt sweep`, `merge`).
+pub const SWEEP_MANIFEST: &str = "manifest.json";
+
+/// At most four of `names`, comma-separated, "…" after them when there are more.
+pub fn list_some(names: &[String]) -> String {
+    let mut sorted = names.to_vec();
+    sorted.sort();
+    let mut s = sorted.iter().take(4).cloned().collect::<Vec<_>>().join(", ");
+    if sorted.len() > 4 {
+        s.push_str(", …");
+    }
+    s
+}
+
 /// The entries of `dir` other than its lock file and temporaries.
 pub fn contents(dir: &Path) -> anyhow::Result<Vec<String>> {
     let rd = std::fs::read_dir(dir).with_context(|| format!("cannot read output folder {}", dir.display()))?;
@@ -311,6 +325,9 @@ impl OutDir {
             if names.iter().any(|n| n == COMPLETE) {
                 return Err(refuse(" (it holds a complete earlier run)"));
             }
+            if names.iter().any(|n| n == SWEEP_MANIFEST) {
+                return Err(refuse(" (it holds a sweep: manifest.json)"));
+            }
             if !names.is_empty() && !existed {
                 return Err(refuse(""));
             }
@@ -344,11 +361,26 @@ impl OutDir {
         }
     }
 
-    /// A folder whose files each run replaces (`rideopt reproduce`): created or reused
-    /// whatever it holds, its completion marker removed until this run finishes.
-    pub fn reuse(dir: &Path) -> anyhow::Result<OutDir> {
-        make_dir(dir)?;
-        let (lock, _) = lock(dir)?;
+    /// A folder whose files each run replaces (`rideopt reproduce`, `analyze --plots`): created,
+    /// or reused when it holds nothing but files of the command's own (`own(name)`) and the
+    /// completion marker, which is removed until this run finishes; refused (`flag` named) when
+    /// it holds anything else, so another run's results are never replaced.
+    pub fn reuse(dir: &Path, flag: &str, own: impl Fn(&str) -> bool) -> anyhow::Result<OutDir> {
+        let created = make_dir(dir)?;
+        let (lock, existed) = lock(dir)?;
+        if !created {
+            let foreign: Vec<String> = contents(dir)?.into_iter().filter(|n| n != COMPLETE && !own(n)).collect();
+            if !foreign.is_empty() {
+                if !existed {
+                    let _ = std::fs::remove_file(dir.join(LOCK));
+                }
+                bail!(
+                    "{} holds files this command does not write ({}): it replaces only its own; choose another {flag}",
+                    dir.display(),
+                    list_some(&foreign)
+                );
+            }
+        }
         remove_temporaries(dir);
         let marker = dir.join(COMPLETE);
         if marker.exists() {

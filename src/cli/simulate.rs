@@ -246,7 +246,11 @@ fn finish(
 
 /// Runs `rideopt reproduce`.
 pub fn run_reproduce(args: &ReproduceArgs) -> anyhow::Result<()> {
-    let out = OutDir::reuse(&args.out)?;
+    let own = |n: &str| {
+        matches!(n, "report.md" | "reproduce.json" | "frequency_domain.json")
+            || (n.starts_with("fig") && n.ends_with(".svg"))
+    };
+    let out = OutDir::reuse(&args.out, "--out", own)?;
     let (results, freq) = rideopt::report::reproduce::run()?;
     out.write("reproduce.json", serde_json::to_string_pretty(&records_json(&results))?.as_bytes())?;
     out.write("frequency_domain.json", serde_json::to_string_pretty(&frequency_json(&freq))?.as_bytes())?;

@@ -793,12 +793,14 @@ fn messages_name_the_offending_key_value_and_file() {
     refused_in(&["sweep", plan.to_str().unwrap(), "--out", "o"], t.path(), &["m.toml, line 7", "vars.c2z.max = inf"]);
     let plan = write_file(t.path(), "n.toml", &PLAN.replace("min = 10e3", "min = nan"));
     refused_in(&["sweep", plan.to_str().unwrap(), "--out", "o"], t.path(), &["vars.c2z.min = NaN"]);
-    // merge: a file it cannot write is named (best.csv is a link to a full device).
+    // merge: a file it cannot write is named (best.csv is a link to a full device, in the
+    // folder of a merge that was killed: its lock, no manifest).
     write_file(t.path(), "p.toml", PLAN);
     for i in 1..=2 {
         ok(&run(&["sweep", "p.toml", "--shard", &format!("{i}/2"), "--quiet"], t.path()));
     }
     std::fs::create_dir(t.path().join("m")).unwrap();
+    write_file(&t.path().join("m"), ".lock", "");
     std::os::unix::fs::symlink("/dev/full", t.path().join("m/best.csv")).unwrap();
     let o = run(&["merge", "results/h/shard-1-of-2", "results/h/shard-2-of-2", "--out", "m"], t.path());
     assert_eq!(o.status.code(), Some(2));
@@ -912,4 +914,59 @@ fn the_modal_analysis_returns_for_end_bushes_far_stiffer_or_softer_than_their_da
     }
     let o = finishes_within(&["analyze", "--train", "ice3", "--set", "k1s=1e12"], Duration::from_secs(300));
     ok(&o);
+}
+
+#[test]
+fn folders_of_other_runs_and_of_the_user_are_refused_by_every_writer_and_left_as_they_were() {
+    let dir = tempdir();
+    let d = dir.path();
+    let snapshot = |p: &Path| {
+        let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(p)
+            .unwrap()
+            .map(|e| e.unwrap())
+            .filter(|e| e.file_type().unwrap().is_file())
+            .map(|e| (e.file_name().to_string_lossy().into_owned(), read(&e.path())))
+            .collect();
+        v.sort();
+        v
+    };
+    // A complete optimisation: analyze --plots would replace its figures with another train's.
+    ok(&run(&["--train", "thalys", "--vars", "c2z", "--quiet", "--out", "opt"], d));
+    let before = snapshot(&d.join("opt"));
+    refused_in(&["analyze", "--train", "ice3", "--plots", "opt"], d, &["opt", "does not write", "--plots"]);
+    assert_eq!(snapshot(&d.join("opt")), before);
+    // analyze --plots into its own folder again: replaced, as documented.
+    ok(&run(&["analyze", "--train", "ice3", "--plots", "figs"], d));
+    ok(&run(&["analyze", "--train", "thalys", "--plots", "figs"], d));
+    // reproduce into a folder holding the user's notes.
+    std::fs::create_dir(d.join("mine")).unwrap();
+    write_file(&d.join("mine"), "report.md", "my own report\n");
+    write_file(&d.join("mine"), "notes.txt", "keep me\n");
+    let mine = snapshot(&d.join("mine"));
+    refused_in(&["reproduce", "--out", "mine"], d, &["mine", "notes.txt", "--out"]);
+    assert_eq!(snapshot(&d.join("mine")), mine);
+    // A finished sweep: optimize, simulate and merge do not write into it.
+    write_file(
+        d,
+        "p.toml",
+        "name = \"p\"\ntrains = [\"thalys\"]\nmethod = \"sobol\"\npoints = 16\n[vars.c2z]\nmin = 10e3\nmax = 100e3\n",
+    );
+    ok(&run(&["sweep", "p.toml", "--out", "sw", "--quiet"], d));
+    let sw = snapshot(&d.join("sw"));
+    refused_in(&["--train", "thalys", "--quiet", "--out", "sw"], d, &["sw", "manifest.json"]);
+    refused_in(&["simulate", "--train", "thalys", "--input", "step", "--out", "sw"], d, &["sw", "manifest.json"]);
+    assert_eq!(snapshot(&d.join("sw")), sw);
+    // merge into the user's folder and into a complete optimisation.
+    for i in 1..=2 {
+        ok(&run(&["sweep", "p.toml", "--shard", &format!("{i}/2"), "--out", &format!("s{i}"), "--quiet"], d));
+    }
+    std::fs::create_dir(d.join("user")).unwrap();
+    write_file(&d.join("user"), "cases.csv", "my measured cases\n");
+    let user = snapshot(&d.join("user"));
+    refused_in(&["merge", "s1", "s2", "--out", "user", "--quiet"], d, &["user", "not an earlier merge"]);
+    assert_eq!(snapshot(&d.join("user")), user);
+    assert!(!d.join("user").join(".lock").exists());
+    refused_in(&["merge", "s1", "s2", "--out", "opt", "--quiet"], d, &["opt", "not an earlier merge"]);
+    assert_eq!(snapshot(&d.join("opt")), before);
+    ok(&run(&["merge", "s1", "s2", "--out", "merged", "--quiet"], d));
 }
