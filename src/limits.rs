@@ -17,6 +17,13 @@ pub const WAVELENGTH_M: (f64, f64) = (0.01, 10_000.0);
 /// HI ≤ 1e3.
 pub const BOX_FACTOR: (f64, f64) = (1e-3, 1e3);
 
+/// Time steps of one time-domain run (duration / dt): a history of 1e9 steps is tens of GB.
+pub const TIME_STEPS: f64 = 1e9;
+
+/// Worker threads of `--jobs`: far more than any machine's cores (starting tens of thousands of
+/// threads takes minutes and ends in a resource error).
+pub const MAX_JOBS: usize = 1024;
+
 /// Per-element multipliers of `[element_factors]` [-].
 pub const ELEMENT_FACTOR: (f64, f64) = (1e-3, 1e3);
 

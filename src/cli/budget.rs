@@ -17,10 +17,10 @@ pub const DEFAULT_MAX_DISK: &str = "64G";
 pub struct BudgetArgs {
     /// Largest memory a run may need by its up-front estimate (e.g. 512M, 16G); a larger run is
     /// refused before it starts.
-    #[arg(long, value_name = "SIZE", default_value = DEFAULT_MAX_MEMORY, value_parser = parse_size)]
+    #[arg(long, value_name = "SIZE", default_value = DEFAULT_MAX_MEMORY, value_parser = parse_size, allow_hyphen_values = true)]
     pub max_memory: u64,
     /// Largest size of the files a run may write by its up-front estimate (e.g. 100G).
-    #[arg(long, value_name = "SIZE", default_value = DEFAULT_MAX_DISK, value_parser = parse_size)]
+    #[arg(long, value_name = "SIZE", default_value = DEFAULT_MAX_DISK, value_parser = parse_size, allow_hyphen_values = true)]
     pub max_disk: u64,
 }
 

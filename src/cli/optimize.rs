@@ -204,6 +204,8 @@ fn check_budget(args: &OptimizeArgs, plan: &Plan) -> anyhow::Result<()> {
     let mut e = rideopt::budget::optimisation(plan.trains.len(), dims, &plan.options, constrained, true);
     if let Some((kind, duration)) = &plan.time {
         let threads = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        // The step first: a zero or tiny dt is its own error, not an estimate of exabytes.
+        rideopt::response::discretise::step_count(*duration, args.dt).context("--duration / --dt")?;
         for train in &plan.trains {
             let input = time_input(kind, train, args, plan)?;
             let t = rideopt::budget::time_objective(&train.vehicle, &input, *duration, args.dt, threads);

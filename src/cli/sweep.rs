@@ -51,7 +51,7 @@ pub struct SweepArgs {
     pub jobs: Option<usize>,
     /// Run only shard I of N: the contiguous block of case ids [(I-1)T/N, IT/N) (e.g. one
     /// Slurm array task each; join the folders with `rideopt merge`).
-    #[arg(long, value_name = "I/N")]
+    #[arg(long, value_name = "I/N", allow_hyphen_values = true)]
     pub shard: Option<String>,
     /// Rows per batch; each batch is written, flushed and synced as a unit (one part file of
     /// the Parquet dataset).
@@ -176,7 +176,9 @@ pub fn sample(plan: &Plan, output: &Output) -> anyhow::Result<Sample> {
 /// The threads of `--jobs` (default: all cores).
 pub fn threads(jobs: Option<usize>) -> anyhow::Result<usize> {
     match jobs {
-        Some(0) => bail!("--jobs = 0 is not allowed: at least 1 thread"),
+        Some(n) if n == 0 || n > rideopt::limits::MAX_JOBS => {
+            bail!("--jobs = {n} is not allowed: 1 to {} threads", rideopt::limits::MAX_JOBS)
+        }
         Some(n) => Ok(n),
         None => Ok(std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)),
     }
@@ -457,7 +459,12 @@ fn resume(
                 "Use another --out, or restore the plan this folder was started with (saved as {})",
                 saved.display()
             ),
-            Mismatch::Layout => format!("Use another --out, or continue it with {}", old.continue_flags(given.plan)),
+            Mismatch::Layout => {
+                let flags = old.continue_flags(given.plan);
+                // A folder with every output: say so, as leaving --columns out is the remedy.
+                let all = if flags.contains("--columns") { "" } else { " and without --columns" };
+                format!("Use another --out, or continue it with {flags}{all}")
+            }
             Mismatch::Tool | Mismatch::Shard => "Use another --out".to_string(),
         };
         bail!("{why}; refusing to mix results in {}. {remedy}", dir.display());
@@ -690,12 +697,19 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
         Some(s) => Shard::parse(s)?,
         None => Shard::ALL,
     };
+    if shard.count > plan.total() {
+        bail!(
+            "--shard {}/{} is not allowed: the plan has {} cases, so at most {} shards (each holds at least one case)",
+            shard.index,
+            shard.count,
+            plan.total(),
+            plan.total()
+        );
+    }
     if args.batch_rows == 0 {
         bail!("--batch-rows = 0 is not allowed: at least 1");
     }
-    if args.jobs == Some(0) {
-        bail!("--jobs = 0 is not allowed: at least 1 thread");
-    }
+    threads(args.jobs)?;
     if args.dry_run {
         let dir = match &args.out {
             Some(d) => d.clone(),

@@ -84,8 +84,8 @@ pub fn optimizer_settings(
     if starts < 1 {
         return Err(Error::invalid("--starts", 0, "at least 1"));
     }
-    if jobs == Some(0) {
-        return Err(Error::invalid("--jobs", 0, "at least 1 thread"));
+    if let Some(n) = jobs.filter(|&n| n == 0 || n > crate::limits::MAX_JOBS) {
+        return Err(Error::invalid("--jobs", n, format!("1 to {} threads", crate::limits::MAX_JOBS)));
     }
     let options = OptimizeOptions { starts, seed, ..OptimizeOptions::default() }.validated()?;
     let constraints = if constrain.is_empty() && !constrained {

@@ -56,8 +56,8 @@ pub fn check_dt(vehicle: &Vehicle, dt: f64, track: Option<(f64, f64)>) -> Result
     Ok(())
 }
 
-/// Number of steps `n = duration/dt`; an error unless `duration > 0` and it is an integer
-/// multiple of `dt` (relative mismatch ≤ 1e-9).
+/// Number of steps `n = duration/dt`; an error unless `duration > 0`, it is an integer multiple
+/// of `dt` (relative mismatch ≤ 1e-9) and `n` ≤ [`crate::limits::TIME_STEPS`].
 pub fn step_count(duration: f64, dt: f64) -> Result<usize> {
     if !(duration.is_finite() && duration > 0.0) {
         return Err(Error::invalid("duration", duration, "a finite duration > 0 s"));
@@ -66,6 +66,18 @@ pub fn step_count(duration: f64, dt: f64) -> Result<usize> {
         return Err(Error::invalid("dt", dt, "a time step > 0 s"));
     }
     let n = (duration / dt).round();
+    if n > crate::limits::TIME_STEPS {
+        return Err(Error::invalid(
+            "dt",
+            crate::limits::num(dt),
+            format!(
+                "at least duration / {:e} = {} s (at most {:e} time steps per run)",
+                crate::limits::TIME_STEPS,
+                crate::limits::num(duration / crate::limits::TIME_STEPS),
+                crate::limits::TIME_STEPS
+            ),
+        ));
+    }
     if n < 1.0 || (n * dt - duration).abs() > 1e-9 * duration {
         return Err(Error::invalid("duration", duration, format!("a whole multiple of dt = {dt} s")));
     }

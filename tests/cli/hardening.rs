@@ -380,9 +380,9 @@ fn a_closed_pipe_ends_quietly_and_a_full_stdout_is_an_error() {
 fn oversized_runs_are_refused_up_front_with_their_estimate() {
     let t = tempdir();
     let started = Instant::now();
-    // 10^15 time steps.
+    // 5·10^8 time steps (more than 10^9 is refused as such: see the time-step test).
     refused_in(
-        &["simulate", "--train", "thalys", "--input", "step", "--dt", "1e-9", "--duration", "1e6", "--out", "s"],
+        &["simulate", "--train", "thalys", "--input", "step", "--dt", "1e-5", "--duration", "5000", "--out", "s"],
         t.path(),
         &["this simulation would need about", "samples x 15 columns", "--max-memory"],
     );
@@ -969,4 +969,41 @@ fn folders_of_other_runs_and_of_the_user_are_refused_by_every_writer_and_left_as
     refused_in(&["merge", "s1", "s2", "--out", "opt", "--quiet"], d, &["opt", "not an earlier merge"]);
     assert_eq!(snapshot(&d.join("opt")), before);
     ok(&run(&["merge", "s1", "s2", "--out", "merged", "--quiet"], d));
+}
+
+#[test]
+fn a_zero_or_tiny_time_step_is_refused_as_such_before_any_estimate_even_with_the_limits_raised() {
+    let t = tempdir();
+    let raised = ["--max-memory", "99999999T", "--max-disk", "99999999T"];
+    let mut a = vec!["simulate", "--train", "thalys", "--input", "step", "--dt", "1e-300", "--out", "s"];
+    a.extend(raised);
+    refused_in(&a, t.path(), &["dt = 1e-300", "at most 1e9 time steps"]);
+    let mut a = vec!["--train", "thalys", "--input", "sine", "--dt", "1e-300", "--quiet", "--out", "o"];
+    a.extend(raised);
+    refused_in(&a, t.path(), &["dt = 1e-300", "at most 1e9 time steps"]);
+    refused_in(
+        &["--train", "thalys", "--input", "sine", "--dt", "0", "--quiet", "--out", "o"],
+        t.path(),
+        &["dt = 0", "> 0 s"],
+    );
+    assert!(!t.path().join("s").exists() && !t.path().join("o").exists());
+}
+
+#[test]
+fn thread_counts_shard_counts_and_negative_sizes_are_refused_with_the_flag() {
+    let t = tempdir();
+    write_file(t.path(), "p.toml", PLAN);
+    refused_in(
+        &["--train", "thalys", "--jobs", "5000", "--quiet", "--out", "o"],
+        t.path(),
+        &["--jobs = 5000", "1 to 1024"],
+    );
+    refused_in(&["table", "--jobs", "1025", "--quiet"], t.path(), &["--jobs = 1025", "1 to 1024"]);
+    refused_in(&["sweep", "p.toml", "--jobs", "2000", "--quiet"], t.path(), &["--jobs = 2000", "1 to 1024"]);
+    refused_in(&["sweep", "p.toml", "--shard", "1/100000", "--quiet"], t.path(), &["--shard 1/100000", "at most"]);
+    refused_in(&["sweep", "p.toml", "--shard", "-1/2", "--quiet"], t.path(), &["--shard = -1/2", "1 <= I <= N"]);
+    let o = run(&["--train", "thalys", "--max-memory", "-1G", "--quiet", "--out", "o"], t.path());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("'-1G' for '--max-memory"), "{}", stderr(&o));
+    assert!(!t.path().join("o").exists() && !t.path().join("results").exists());
 }
