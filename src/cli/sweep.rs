@@ -788,14 +788,15 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     {
         let stop = stop.clone();
         let presses = AtomicUsize::new(0);
-        // A second Ctrl-C stops at once (the resume repairs a torn last line).
+        // Ctrl-C, SIGTERM (a cluster's preemption or time limit) and SIGHUP finish the batch;
+        // a second signal stops at once (the resume repairs a torn last line).
         let _ = ctrlc::set_handler(move || {
             if presses.fetch_add(1, Ordering::SeqCst) > 0 {
                 errln!("\nstopped immediately; rerun the same command to resume");
                 super::exit_interrupted();
             }
             stop.store(true, Ordering::SeqCst);
-            errln!("\nCtrl-C: finishing the current batch (Ctrl-C again to stop at once)");
+            errln!("\ninterrupted (Ctrl-C, SIGTERM or SIGHUP): finishing the current batch (again to stop at once)");
         });
     }
 

@@ -119,35 +119,40 @@ fn killed_sweep_resumes_to_the_uninterrupted_rows() {
 }
 
 #[test]
-fn ctrl_c_finishes_the_batch_and_says_how_to_resume() {
+fn ctrl_c_and_sigterm_finish_the_batch_and_say_how_to_resume() {
+    // SIGTERM is what a cluster sends on preemption or at the time limit: handled as Ctrl-C.
     let t = tempfile::tempdir().unwrap();
     let plan = write_file(t.path(), "big.toml", BIG);
     let plan = plan.to_str().unwrap();
-    let cases = t.path().join("int/cases.csv");
-    let child = bin()
-        .args(["sweep", plan, "--out", "int", "--quiet", "--batch-rows", "300", "--jobs", "1"])
-        .current_dir(t.path())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while std::fs::metadata(&cases).map(|m| m.len()).unwrap_or(0) < 1_000_000 {
-        assert!(start.elapsed() < Duration::from_secs(60), "the sweep did not start writing");
-        std::thread::sleep(Duration::from_millis(2));
+    for (signal, out_dir) in [("-INT", "int"), ("-TERM", "term")] {
+        let cases = t.path().join(out_dir).join("cases.csv");
+        let child = bin()
+            .args(["sweep", plan, "--out", out_dir, "--quiet", "--batch-rows", "300", "--jobs", "1"])
+            .current_dir(t.path())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let start = Instant::now();
+        while std::fs::metadata(&cases).map(|m| m.len()).unwrap_or(0) < 1_000_000 {
+            assert!(start.elapsed() < Duration::from_secs(60), "the sweep did not start writing");
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        let st = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
+        assert!(st.success());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(130), "{signal}: {err}");
+        assert!(err.contains("finishing the current batch"), "{signal}: {err}");
+        assert!(err.contains("to resume run:") && err.contains(&format!("--out {out_dir}")), "{signal}: {err}");
+        let n = rows(&cases);
+        assert!(n > 0 && n < 316 * 316 && n.is_multiple_of(300), "{signal}: a whole number of batches: {n}");
+        let bytes = read(&cases);
+        assert_eq!(bytes.last(), Some(&b'\n'));
+        let manifest = read(&t.path().join(out_dir).join("manifest.json"));
+        assert!(String::from_utf8_lossy(&manifest).contains("\"status\": \"interrupted\""), "{signal}");
+        ok(&run(&["sweep", plan, "--out", out_dir, "--quiet"], t.path()));
+        assert_eq!(rows(&cases), 316 * 316);
     }
-    let st = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
-    assert!(st.success());
-    let out = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(130), "{err}");
-    assert!(err.contains("to resume run:") && err.contains("--out int"), "{err}");
-    let n = rows(&cases);
-    assert!(n > 0 && n < 316 * 316 && n.is_multiple_of(300), "a whole number of batches: {n}");
-    let bytes = read(&cases);
-    assert_eq!(bytes.last(), Some(&b'\n'));
-    assert!(String::from_utf8_lossy(&read(&t.path().join("int/manifest.json"))).contains("\"status\": \"interrupted\""));
-    ok(&run(&["sweep", plan, "--out", "int", "--quiet"], t.path()));
-    assert_eq!(rows(&cases), 316 * 316);
 }
 
 #[test]
