@@ -62,6 +62,7 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
     }
     let m = modes(&train.vehicle);
     if let Some(path) = &args.psd_csv {
+        refuse_foreign_file(path)?;
         let mut buf = Vec::new();
         write_psd_csv(&mut buf, &train.vehicle, &sc, 400).context("formatting the PSD table")?;
         write_file(path, &buf)?;
@@ -98,4 +99,26 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
 /// Runs `rideopt trains`.
 pub fn run_trains() -> anyhow::Result<()> {
     out!("{}", trains_text(&Train::all_builtin()))
+}
+
+/// `--psd-csv FILE` replaces an earlier psd.csv, never another file: an existing regular file
+/// whose first line is not this table's header is refused (a slip such as `--psd-csv
+/// configs/thalys.toml` would lose the file). Streams, devices, FIFOs and new names are fine.
+fn refuse_foreign_file(path: &std::path::Path) -> anyhow::Result<()> {
+    let Ok(meta) = std::fs::metadata(path) else {
+        return Ok(());
+    };
+    if !meta.is_file() || meta.len() == 0 {
+        return Ok(());
+    }
+    let mut head = [0u8; 32];
+    let n = std::io::Read::read(&mut std::fs::File::open(path)?, &mut head).unwrap_or(0);
+    if head[..n].starts_with(b"f_hz,track_psd_m2_per_hz") {
+        return Ok(());
+    }
+    anyhow::bail!(
+        "--psd-csv {}: the file exists and is not an earlier psd.csv (its first line is not f_hz,track_psd_m2_per_hz,...); \
+choose another name or remove it",
+        path.display()
+    )
 }

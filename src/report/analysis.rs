@@ -404,7 +404,9 @@ pub fn trains_text(trains: &[Train]) -> String {
 
 /// The header of the spectra CSV (README "Output columns": `QUANTITY[_WEIGHTING]_STATISTIC_
 /// LOCATION_UNIT`, `frf` = |H| per unit track amplitude, `psd` = one-sided PSD).
-fn psd_csv_header() -> Vec<String> {
+/// The header of `psd.csv`; with `ends` (a flexible body) the body ends' columns follow the
+/// rigid ones (so a rigid table's columns keep their places).
+fn psd_csv_header(ends: bool) -> Vec<String> {
     let mut header = vec!["f_hz".to_string(), "track_psd_m2_per_hz".to_string()];
     for p in POINT_NAMES {
         header.push(format!("acc_frf_{p}_m_s2_per_m"));
@@ -412,9 +414,20 @@ fn psd_csv_header() -> Vec<String> {
     header.extend(["front", "rear"].map(|e| format!("secondary_stroke_frf_{e}_m_per_m")));
     header.extend((1..=4).map(|j| format!("primary_stroke_frf_{j}_m_per_m")));
     header.extend((1..=4).map(|j| format!("primary_force_frf_{j}_n_per_m")));
-    for p in POINT_NAMES {
+    let psd = |header: &mut Vec<String>, p: &str| {
         for k in ["acc", "acc_bv", "acc_wk", "acc_wb"] {
             header.push(format!("{k}_psd_{p}_m2_s4_per_hz"));
+        }
+    };
+    for p in POINT_NAMES {
+        psd(&mut header, p);
+    }
+    if ends {
+        for p in END_POINT_NAMES {
+            header.push(format!("acc_frf_{p}_m_s2_per_m"));
+        }
+        for p in END_POINT_NAMES {
+            psd(&mut header, p);
         }
     }
     header
@@ -423,23 +436,38 @@ fn psd_csv_header() -> Vec<String> {
 /// Writes the spectra behind an analysis as CSV: for `n` log-spaced frequencies over the
 /// excited band, the input PSD G_t, |H| of every output per unit track amplitude (with the
 /// wheelbase delays) and the response PSDs of the body acceleration at each point, unweighted
-/// and weighted (B_v, Wk, Wb; zero outside each weighting's band). One header line, no
-/// comments (`pd.read_csv` reads it as it is); the scenario is in the analysis report.
+/// and weighted (B_v, Wk, Wb; zero outside each weighting's band), and for a flexible body the
+/// same at its ends (SPEC §9). One header line, no comments (`pd.read_csv` reads it as it is);
+/// the scenario is in the analysis report. An end row of the band whose G_t comes out 0 (f =
+/// v/λ computed back from the edge fell just outside it) takes G_t 1e-12 inside the band.
 pub fn write_psd_csv(mut w: impl Write, vehicle: &Vehicle, sc: &Scenario, n: usize) -> io::Result<()> {
-    let header = psd_csv_header();
+    let ends = vehicle.flex.is_some();
+    let header = psd_csv_header(ends);
     writeln!(w, "{}", header.join(","))?;
-    for f in log_frequencies(sc.excited_hz.0, sc.excited_hz.1, n) {
+    let (lo, hi) = sc.excited_hz;
+    for f in log_frequencies(lo, hi, n) {
         let h = track_harmonic(vehicle, f, sc.spec.speed);
-        let g = sc.spec.spectrum.temporal_psd(f, sc.spec.speed, &sc.spec.band);
+        let g = match sc.spec.spectrum.temporal_psd(f, sc.spec.speed, &sc.spec.band) {
+            0.0 => {
+                let inside = f.clamp(lo * (1.0 + 1e-12), hi * (1.0 - 1e-12));
+                sc.spec.spectrum.temporal_psd(inside, sc.spec.speed, &sc.spec.band)
+            }
+            g => g,
+        };
         let weights = acceleration_weights_squared(f);
         let mut row = vec![f, g];
         row.extend(h.accel.iter().map(|x| x.norm()));
         row.extend(h.secondary_stroke.iter().map(|x| x.norm()));
         row.extend(h.primary_stroke.iter().map(|x| x.norm()));
         row.extend(h.primary_force.iter().map(|x| x.norm()));
-        for a in &h.accel {
+        let psd = |row: &mut Vec<f64>, a: &num_complex::Complex64| {
             let ga = a.norm_sqr() * g;
             row.extend(weights.map(|w| ga * w));
+        };
+        h.accel.iter().for_each(|a| psd(&mut row, a));
+        if ends {
+            row.extend(h.accel_ends.iter().map(|x| x.norm()));
+            h.accel_ends.iter().for_each(|a| psd(&mut row, a));
         }
         writeln!(w, "{}", row.iter().map(|x| format!("{x:e}")).collect::<Vec<_>>().join(","))?;
     }

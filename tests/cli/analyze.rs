@@ -177,3 +177,51 @@ fn tabulated_spectrum_reproduces_the_named_one() {
         assert!((x / y - 1.0).abs() < 1e-3, "{key}: {x} vs {y}");
     }
 }
+
+#[test]
+fn the_psd_table_covers_the_band_edges_and_a_flexible_bodys_ends_and_replaces_only_itself() {
+    let dir = crate::util::tempdir();
+    let csv = dir.path().join("p.csv");
+    let table = |args: &[&str]| {
+        let mut a = vec!["analyze", "--psd-csv", csv.to_str().unwrap()];
+        a.extend_from_slice(args);
+        let o = rideopt(&a);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let header: Vec<String> = text.lines().next().unwrap().split(',').map(str::to_string).collect();
+        let rows: Vec<Vec<f64>> =
+            text.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+        (header, rows)
+    };
+    // The rows at both ends of the excited band carry the track PSD (it was 0 at the upper
+    // edge, f = v/λ_min falling just outside the band), no larger than the next row inside
+    // (the spectra fall with frequency, SPEC §2.2).
+    for train in ["thalys", "ice3", "crh2", "manchester"] {
+        let (header, rows) = table(&["--train", train]);
+        assert_eq!(header.len(), 27, "{train}");
+        let (first, last) = (&rows[0], &rows[rows.len() - 1]);
+        assert!(first[1] > 0.0 && last[1] > 0.0, "{train}: {} {}", first[1], last[1]);
+        assert!(last[1] <= rows[rows.len() - 2][1], "{train}");
+        assert!(last.iter().skip(2).any(|&x| x > 0.0), "{train}");
+    }
+    // A flexible body: the ends' |H| and PSDs after the rigid columns, which keep their places.
+    let (rigid, _) = table(&["--train", "thalys"]);
+    let (header, rows) = table(&["--train", "thalys", "--bending-hz", "10"]);
+    assert_eq!(header[..27], rigid[..]);
+    assert_eq!(header[27], "acc_frf_front_end_m_s2_per_m");
+    assert_eq!(header[28], "acc_frf_rear_end_m_s2_per_m");
+    assert_eq!(header[29], "acc_psd_front_end_m2_s4_per_hz");
+    assert_eq!(header.len(), 37);
+    assert!(rows.iter().all(|r| r.len() == 37));
+    // At the body ends the bending mode adds to the rigid motion near f_b: |H| at the end above
+    // |H| at the pivot somewhere in 9-11 Hz.
+    let near = rows.iter().filter(|r| (9.0..11.0).contains(&r[0]));
+    assert!(near.clone().count() > 0 && near.clone().any(|r| r[27] > r[3]), "front end against front");
+    // Another file is not replaced.
+    std::fs::write(&csv, "name = \"plan\"\n").unwrap();
+    refused(
+        &["analyze", "--train", "thalys", "--psd-csv", csv.to_str().unwrap()],
+        &["--psd-csv", "not an earlier psd.csv"],
+    );
+    assert_eq!(std::fs::read_to_string(&csv).unwrap(), "name = \"plan\"\n");
+}
