@@ -13,6 +13,7 @@
 //! ride hardens), bogie modes 3–20 Hz.
 
 use crate::config::Train;
+use crate::error::{Error, Result};
 use crate::evaluate::{evaluate, Scenario, ScenarioSpec};
 use crate::excitation::inputs::Profile;
 use crate::excitation::spectrum::{TrackSpectrum, WavelengthBand};
@@ -129,6 +130,28 @@ pub struct VehicleCheck {
     pub scenario: String,
     /// The warnings (empty: nothing implausible).
     pub warnings: Vec<String>,
+    /// The first computed figure that is not finite (an output of the default scenario's
+    /// evaluation, else a mode frequency), named, with its value and unit ("inf Hz"); `None`
+    /// when all are finite.
+    pub non_finite: Option<(String, String)>,
+}
+
+/// What `check` says of a figure that is not finite: the input lies beyond the model's
+/// numerical range (the wording of `analyze`).
+const BEYOND: &str =
+    "not finite; an input (vehicle parameter, speed or track spectrum) lies beyond the model's numerical range";
+
+impl VehicleCheck {
+    /// `Err` naming the first figure that is not finite (`who`: "train thalys"), since a
+    /// check of such a vehicle would present inf or NaN as a result.
+    pub fn require_finite(&self, who: &str) -> Result<()> {
+        match &self.non_finite {
+            None => Ok(()),
+            Some((name, x)) => {
+                Err(Error::Unsupported(format!("the {name} of {who} is {x} at {}: {BEYOND}", self.scenario)))
+            }
+        }
+    }
 }
 
 /// The parameter warnings of a vehicle (masses, inertias, suspension values), with `prefix`
@@ -162,7 +185,7 @@ fn parameter_warnings(train: &Train, prefix: &str) -> Vec<String> {
 /// The frequency and wheel-load facts of a vehicle at its baseline suspension, evaluated on
 /// the default scenario (SPEC §4: service speed, german-low, wavelengths 1–150 m), with the
 /// warnings of `parameter_warnings` and the frequency and wheel-load ranges.
-pub fn vehicle(train: &Train, prefix: &str) -> crate::Result<VehicleCheck> {
+pub fn vehicle(train: &Train, prefix: &str) -> Result<VehicleCheck> {
     let v = &train.vehicle;
     let m = modes(v);
     let body_bounce_hz = m.body_bounce_hz();
@@ -218,6 +241,16 @@ pub fn vehicle(train: &Train, prefix: &str) -> crate::Result<VehicleCheck> {
             fmt(wheel_load_ratio)
         ));
     }
+    let frequencies = [("body bounce", body_bounce_hz)]
+        .into_iter()
+        .chain(m.undamped.iter().map(|u| (u.kind, u.freq_hz)))
+        .chain([("lowest bogie mode", bogie_hz.0), ("highest bogie mode", bogie_hz.1)]);
+    let non_finite = e.first_non_finite().map(|(name, x)| (name, format!("{x}"))).or_else(|| {
+        frequencies
+            .into_iter()
+            .find(|(_, x)| !x.is_finite())
+            .map(|(name, x)| (format!("{name} frequency"), format!("{x} Hz")))
+    });
     Ok(VehicleCheck {
         body_bounce_hz,
         bogie_hz,
@@ -225,6 +258,7 @@ pub fn vehicle(train: &Train, prefix: &str) -> crate::Result<VehicleCheck> {
         wz_centre: e.points[0].wz,
         scenario: format!("{} km/h, german-low, 1-150 m", fmt(train.service_speed_kmh())),
         warnings,
+        non_finite,
     })
 }
 
@@ -257,7 +291,7 @@ pub struct PlanCheck {
 
 /// Checks a plan: its size and the ranges of its variables (a range entirely outside the
 /// typical one, e.g. `c1z` 10–100 N s/m typed in kN s/m), and each train as [`vehicle`].
-pub fn plan(plan: &Plan) -> crate::Result<PlanCheck> {
+pub fn plan(plan: &Plan) -> Result<PlanCheck> {
     let mut warnings = Vec::new();
     for v in &plan.vars {
         let key = v.var.name();
@@ -272,8 +306,7 @@ pub fn plan(plan: &Plan) -> crate::Result<PlanCheck> {
     let mut speeds: Vec<u64> = plan.scenarios.iter().map(|s| s.speed_kmh.to_bits()).collect();
     speeds.sort_unstable();
     speeds.dedup();
-    let vehicles =
-        plan.trains.iter().map(|t| Ok((t.key.clone(), vehicle(t, "")?))).collect::<crate::Result<Vec<_>>>()?;
+    let vehicles = plan.trains.iter().map(|t| Ok((t.key.clone(), vehicle(t, "")?))).collect::<Result<Vec<_>>>()?;
     Ok(PlanCheck {
         name: plan.file.name.clone(),
         method: plan.file.method.name(),
@@ -287,6 +320,14 @@ pub fn plan(plan: &Plan) -> crate::Result<PlanCheck> {
         vehicles,
         warnings,
     })
+}
+
+impl PlanCheck {
+    /// `Err` naming the first train with a figure that is not finite
+    /// ([`VehicleCheck::require_finite`]).
+    pub fn require_finite(&self) -> Result<()> {
+        self.vehicles.iter().try_for_each(|(key, v)| v.require_finite(&format!("train {key}")))
+    }
 }
 
 /// Costs measured on a few cases of a plan (by the caller, with a clock).
@@ -344,6 +385,18 @@ pub struct TrackCheck {
 /// german-low 2.9 mm … FRA class 1 about 26 mm, with room on both sides).
 const PROFILE_RMS_M: (f64, f64) = (0.5e-3, 50e-3);
 
+/// `Err` when the figure `what` of a track file, `x` in `unit` (shown as `x * scale`), is
+/// not finite: one of its values (`input`) lies beyond the model's numerical range.
+fn require_finite(what: &str, x: f64, scale: f64, unit: &str, input: &str) -> Result<()> {
+    if x.is_finite() {
+        return Ok(());
+    }
+    Err(Error::Unsupported(format!(
+        "the {what} is {} {unit}: not finite; {input} lies beyond the model's numerical range",
+        x * scale
+    )))
+}
+
 fn rms_warning(what: &str, rms: f64) -> Option<String> {
     if (PROFILE_RMS_M.0..=PROFILE_RMS_M.1).contains(&rms) {
         return None;
@@ -358,13 +411,15 @@ fn rms_warning(what: &str, rms: f64) -> Option<String> {
 }
 
 /// Checks a tabulated spectrum: its wavelength range, whether it covers the default band
-/// 1–150 m, and the profile rms over the band it covers.
-pub fn spectrum(ts: &TrackSpectrum) -> TrackCheck {
+/// 1–150 m, and the profile rms over the band it covers; `Err` when one of these is not finite
+/// (a spatial frequency or a PSD value beyond the model's numerical range).
+pub fn spectrum(ts: &TrackSpectrum) -> Result<TrackCheck> {
     let mut facts = Vec::new();
     let mut warnings = Vec::new();
     if let TrackSpectrum::Tabulated { omega, .. } = ts {
         let (lo, hi) = (omega[0], omega[omega.len() - 1]);
         let (l_min, l_max) = (2.0 * std::f64::consts::PI / hi, 2.0 * std::f64::consts::PI / lo);
+        require_finite("longest wavelength", l_max, 1.0, "m", "the lowest spatial frequency")?;
         facts.push(format!(
             "{} rows, Omega {}-{} rad/m (wavelengths {}-{} m)",
             omega.len(),
@@ -385,18 +440,26 @@ pub fn spectrum(ts: &TrackSpectrum) -> TrackCheck {
             ));
             match WavelengthBand::new(l_min * (1.0 + 1e-9), l_max * (1.0 - 1e-9)) {
                 Ok(b) => b,
-                Err(_) => return TrackCheck { facts, warnings },
+                Err(_) => return Ok(TrackCheck { facts, warnings }),
             }
         };
         let rms = ts.variance(&band).sqrt();
+        require_finite(
+            &format!("profile rms over {}-{} m", fmt(band.min_m), fmt(band.max_m)),
+            rms,
+            1e3,
+            "mm",
+            "a PSD value",
+        )?;
         facts.push(format!("profile rms {} mm over {}-{} m", fmt(rms * 1e3), fmt(band.min_m), fmt(band.max_m)));
         warnings.extend(rms_warning("profile", rms));
     }
-    TrackCheck { facts, warnings }
+    Ok(TrackCheck { facts, warnings })
 }
 
-/// Checks a measured profile: its length, spacing and elevation rms.
-pub fn profile(p: &Profile) -> TrackCheck {
+/// Checks a measured profile: its length, spacing and elevation rms; `Err` when one of these
+/// is not finite (a distance or an elevation beyond the model's numerical range).
+pub fn profile(p: &Profile) -> Result<TrackCheck> {
     let (x0, x1) = p.range();
     let (n, z): (usize, &[f64]) = match p {
         Profile::Grid { z, .. } | Profile::Points { z, .. } => (z.len(), z),
@@ -404,6 +467,8 @@ pub fn profile(p: &Profile) -> TrackCheck {
     let mean = z.iter().sum::<f64>() / n as f64;
     let rms = (z.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
     let spacing = (x1 - x0) / (n - 1).max(1) as f64;
+    require_finite("length of the profile", x1 - x0, 1.0, "m", "a distance")?;
+    require_finite("elevation rms of the profile", rms, 1e3, "mm", "an elevation")?;
     let facts = vec![format!(
         "{n} points over {}-{} m ({} m, mean spacing {} m), elevation rms {} mm about the mean",
         fmt(x0),
@@ -420,15 +485,29 @@ pub fn profile(p: &Profile) -> TrackCheck {
             fmt(2.0 * spacing)
         ));
     }
-    TrackCheck { facts, warnings }
+    Ok(TrackCheck { facts, warnings })
+}
+
+/// The top-level keys only a sweep plan has.
+const PLAN_KEYS: [&str; 3] = ["vars", "method", "trains"];
+
+/// Whether a TOML line (read as text) sets or opens one of [`PLAN_KEYS`]: `method = …`,
+/// `[vars.c1z]`, `vars.c1z.min = …`, `"trains" = …`.
+fn names_plan_key(line: &str) -> bool {
+    let l = line.trim_start().trim_start_matches('[').trim_start();
+    let l = l.strip_prefix('"').unwrap_or(l);
+    PLAN_KEYS.iter().any(|k| {
+        l.strip_prefix(k)
+            .is_some_and(|rest| !rest.starts_with(|c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-'))
+    })
 }
 
 /// What kind of input a file is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FileKind {
-    /// A vehicle file (TOML with a `[vehicle]` table).
+    /// A vehicle file (TOML with a `[vehicle]` table; any TOML that is not a plan).
     Vehicle,
-    /// A sweep plan (TOML with `[vars]`).
+    /// A sweep plan (TOML with `[vars]`, `method` or `trains`; it may have a `[vehicle]` table).
     Plan,
     /// A tabulated track spectrum (CSV with the `# omega_unit` / `# sided` header).
     Spectrum,
@@ -438,18 +517,18 @@ pub enum FileKind {
 
 impl FileKind {
     /// The kind of `text` named `name`: by extension (.toml, .csv), then by content; `None`
-    /// when it is neither.
+    /// when it is neither. A .toml is a plan when it has a plan's own keys (`[vars]`, `method`,
+    /// `trains`; a plan's `[vehicle]` table does not make it a vehicle file), else a vehicle
+    /// file; one that is not valid TOML is judged by its lines, so that the parser of the kind
+    /// it was meant to be names the error with its line.
     pub fn detect(name: &str, text: &str) -> Option<FileKind> {
         let lower = name.to_ascii_lowercase();
         if lower.ends_with(".toml") {
-            let value: toml::Table = text.parse().ok()?;
-            return if value.contains_key("vehicle") {
-                Some(FileKind::Vehicle)
-            } else if value.contains_key("vars") || value.contains_key("method") {
-                Some(FileKind::Plan)
-            } else {
-                None
+            let plan = match text.parse::<toml::Table>() {
+                Ok(value) => PLAN_KEYS.iter().any(|k| value.contains_key(*k)),
+                Err(_) => text.lines().any(names_plan_key),
             };
+            return Some(if plan { FileKind::Plan } else { FileKind::Vehicle });
         }
         if lower.ends_with(".csv") {
             let header = text
@@ -527,7 +606,19 @@ mod tests {
             Some(FileKind::Spectrum)
         );
         assert_eq!(FileKind::detect("p.csv", "distance_m,elevation_m\n0,0\n"), Some(FileKind::Profile));
-        assert_eq!(FileKind::detect("x.toml", "a = 1\n"), None);
+        // A plan with a [vehicle] table is a plan.
+        let plan = "trains = [\"thalys\"]\nmethod = \"grid\"\n[vehicle]\nk2s = 5e6\n[vars.c2z]\nmin = 1\n";
+        assert_eq!(FileKind::detect("p.toml", plan), Some(FileKind::Plan));
+        assert_eq!(FileKind::detect("p.toml", "trains = [\"thalys\"]\n"), Some(FileKind::Plan));
+        // Any other TOML is read as a vehicle file (its parser names what is missing) ...
+        assert_eq!(FileKind::detect("x.toml", "a = 1\n"), Some(FileKind::Vehicle));
+        assert_eq!(FileKind::detect("x.toml", ""), Some(FileKind::Vehicle));
+        // ... also when it is not valid TOML, unless a line names a plan's key.
+        assert_eq!(FileKind::detect("v.toml", "[vehicle]\nm_c = 1\nm_c = 2\n"), Some(FileKind::Vehicle));
+        assert_eq!(FileKind::detect("v.toml", "[vehicle]\nmethods = 1 2\n"), Some(FileKind::Vehicle));
+        assert_eq!(FileKind::detect("p.toml", "name = x\n [ vars.c1z ]\nmin = 1\n"), Some(FileKind::Plan));
+        assert_eq!(FileKind::detect("p.toml", "method=\"grid\"\npoints = 3 3\n"), Some(FileKind::Plan));
+        assert_eq!(FileKind::detect("p.toml", "\"trains\" = [\"thalys\"\n"), Some(FileKind::Plan));
         assert_eq!(FileKind::detect("x.txt", "a"), None);
     }
 
@@ -536,10 +627,31 @@ mod tests {
         let x: Vec<f64> = (0..1001).map(|i| i as f64 * 0.25).collect();
         // A 3 mm amplitude sine (rms 3/sqrt(2) mm) written in mm: rms 2.12 "m".
         let z: Vec<f64> = x.iter().map(|x| 3.0 * (x * 0.5).sin()).collect();
-        let c = profile(&Profile::Points { x: x.clone(), z: z.clone() });
+        let c = profile(&Profile::Points { x: x.clone(), z: z.clone() }).unwrap();
         assert!(c.warnings.iter().any(|w| w.contains("mm typed for m")), "{:?}", c.warnings);
-        let c = profile(&Profile::Points { x, z: z.iter().map(|v| v * 1e-3).collect() });
+        let c = profile(&Profile::Points { x: x.clone(), z: z.iter().map(|v| v * 1e-3).collect() }).unwrap();
         assert!(c.warnings.is_empty(), "{:?}", c.warnings);
+        // One elevation of 1e300 m: the squared deviation overflows, the rms is not finite.
+        let mut huge = z.clone();
+        huge[7] = 1e300;
+        let e = profile(&Profile::Points { x, z: huge }).unwrap_err().to_string();
+        assert!(e.contains("elevation rms of the profile is inf mm: not finite; an elevation lies beyond"), "{e}");
+    }
+
+    #[test]
+    fn a_vehicle_beyond_the_numerical_range_is_an_error() {
+        // m_c = 1e300 kg: the body's stiffness over mass underflows, the response is NaN.
+        let mut t = Train::builtin("thalys").unwrap();
+        t.vehicle.m_c = 1e300;
+        let c = vehicle(&t, "vehicle.").unwrap();
+        let e = c.require_finite("train thalys").unwrap_err().to_string();
+        assert!(e.starts_with("the ") && e.contains(" of train thalys is "), "{e}");
+        assert!(e.contains("at 300 km/h, german-low, 1-150 m: not finite; an input"), "{e}");
+        assert!(e.ends_with("lies beyond the model's numerical range"), "{e}");
+        // The compiled-in trains are finite.
+        for t in Train::all_builtin() {
+            vehicle(&t, "").unwrap().require_finite(&t.key).unwrap();
+        }
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //! ([`rideopt::check`]; a plan's report, with its timed estimate, is the one of `sweep
 //! --dry-run`) and prints the report (`rideopt::report::check`). Nothing is written.
 //! Every file is checked even after a bad one; a file that cannot be read or parsed is an
-//! `error:` line (with the library's file, line and key) and makes the exit code 2.
+//! `error:` line (with the library's file, line and key) and makes the exit code 2, as does
+//! one whose figures are not finite (an input beyond the model's numerical range).
 
 use super::output::{errln, out};
 use super::read_file;
@@ -40,6 +41,7 @@ fn check_file(path: &Path, jobs: Option<usize>) -> anyhow::Result<String> {
         FileKind::Vehicle => {
             let train = Train::from_toml_str(&text, &name)?;
             let c = check::vehicle(&train, "vehicle.").with_context(|| name.clone())?;
+            c.require_finite(&format!("train {}", train.key)).with_context(|| name.clone())?;
             let mut s = file_line(&name, kind.name(), c.warnings.len() + train.notes.len()) + "\n";
             for n in &train.notes {
                 s += &format!("  {n}\n");
@@ -48,7 +50,9 @@ fn check_file(path: &Path, jobs: Option<usize>) -> anyhow::Result<String> {
         }
         FileKind::Plan => {
             let (plan, _) = load_plan(path)?;
-            let mut s = plan_report(&name, &plan, jobs, &Output::Csv(plan.layout().clone()), 1)?;
+            let c = check::plan(&plan).with_context(|| format!("plan {name}"))?;
+            c.require_finite().with_context(|| format!("plan {name}"))?;
+            let mut s = plan_report(&name, &plan, &c, jobs, &Output::Csv(plan.layout().clone()), 1)?;
             for n in &plan.notes {
                 s += &format!("  {n}\n");
             }
@@ -56,11 +60,11 @@ fn check_file(path: &Path, jobs: Option<usize>) -> anyhow::Result<String> {
         }
         FileKind::Spectrum => {
             let ts = TrackSpectrum::from_csv_str(&text, &name)?;
-            let c = check::spectrum(&ts);
+            let c = check::spectrum(&ts).with_context(|| name.clone())?;
             format!("{}\n{}", file_line(&name, kind.name(), c.warnings.len()), track_text(&c))
         }
         FileKind::Profile => {
-            let c = check::profile(&Profile::from_csv_str(&text, &name)?);
+            let c = check::profile(&Profile::from_csv_str(&text, &name)?).with_context(|| name.clone())?;
             format!("{}\n{}", file_line(&name, kind.name(), c.warnings.len()), track_text(&c))
         }
     })

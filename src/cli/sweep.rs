@@ -16,7 +16,7 @@ use super::{progress_bar, progress_bytes, read_file};
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use indicatif::ProgressBar;
-use rideopt::check::{self, FileKind, Sample};
+use rideopt::check::{self, FileKind, PlanCheck, Sample};
 use rideopt::config::Train;
 use rideopt::excitation::spectrum::TrackSpectrum;
 use rideopt::report::analysis::scenario_warnings;
@@ -184,23 +184,24 @@ pub fn threads(jobs: Option<usize>) -> anyhow::Result<usize> {
     }
 }
 
-/// The report of a plan (size, estimate, warnings, trains) and its warning count; the
-/// estimate for `output` in batches of `batch_rows` (`check`: cases.csv with every column).
+/// The report of a plan (size, estimate, warnings, trains: its check `c`) and its warning
+/// count; the estimate for `output` in batches of `batch_rows` (`check`: cases.csv with every
+/// column).
 pub fn plan_report(
     name: &str,
     plan: &Plan,
+    c: &PlanCheck,
     jobs: Option<usize>,
     output: &Output,
     batch_rows: u64,
 ) -> anyhow::Result<String> {
-    let c = check::plan(plan)?;
     let s = sample(plan, output)?;
     let parts = match output {
         Output::Csv(_) => None,
         Output::Parquet(_) => Some(c.cases.div_ceil(batch_rows.max(1))),
     };
     let e = check::estimate(&s, c.scenarios, c.cases, parts, threads(jobs)?);
-    Ok(format!("{}\n{}", file_line(name, FileKind::Plan.name(), plan_warning_count(&c)), plan_text(&c, Some(&e))))
+    Ok(format!("{}\n{}", file_line(name, FileKind::Plan.name(), plan_warning_count(c)), plan_text(c, Some(&e))))
 }
 
 /// Reads and validates a plan; entries that are files resolve relative to the plan's folder.
@@ -716,7 +717,8 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
             None => default_dirs(&plan, shard).next().unwrap_or_default(),
         };
         let output = output_of(&plan, args)?;
-        out!("{}", plan_report(&args.plan.display().to_string(), &plan, args.jobs, &output, args.batch_rows)?)?;
+        let c = check::plan(&plan)?;
+        out!("{}", plan_report(&args.plan.display().to_string(), &plan, &c, args.jobs, &output, args.batch_rows)?)?;
         let range = shard.range(plan.total());
         outln!(
             "  dry run: {} would write cases {}..{} to {}; nothing written",

@@ -134,3 +134,107 @@ fn unreadable_files_are_errors_and_the_others_still_checked() {
     assert!(err.contains("3 of 4 files could not be checked"), "{err}");
     assert!(stdout(&o).contains("thalys.toml: vehicle file, ok"));
 }
+
+/// Audit finding: a plan with a `[vehicle]` table (README: it applies to the plan's trains) was
+/// read as a vehicle file and refused ("unknown field `method`"); the plan's own keys decide.
+#[test]
+fn a_plan_with_a_vehicle_table_is_checked_as_a_plan() {
+    let d = tempdir();
+    let plan = "name = \"vp-ok\"\ntrains = [\"thalys\"]\nmethod = \"grid\"\npoints = 5\n[vehicle]\nk2s = 5e6\n[vars.c2z]\nmin = 10e3\nmax = 100e3\n";
+    write_file(d.path(), "vp.toml", plan);
+    let o = run(&["check", "vp.toml"], d.path());
+    let (out, err) = (stdout(&o), stderr(&o));
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(out.starts_with("vp.toml: sweep plan, "), "{out}");
+    assert!(out.contains("1 train x 1 speed x 1 track = 1 scenario x 5 designs = 5 cases"), "{out}");
+    // The [vehicle] table reached the train: its k2s = 5e6 N/m is below 10 x k2z.
+    assert!(out.contains("warning: k2s = 5000000 N/m is below 10 x k2z"), "{out}");
+    assert!(!err.contains("unknown field"), "{err}");
+    // A bad value in that table is the plan parser's error, with its line.
+    write_file(d.path(), "vb.toml", &plan.replace("k2s = 5e6", "k2s = -5"));
+    let o = run(&["check", "vb.toml"], d.path());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("error: plan vb.toml: vb.toml, line 6: vehicle.k2s"), "{}", stderr(&o));
+}
+
+/// Audit finding: a .toml that is not valid TOML (or lacks a vehicle's fields) got a generic
+/// "not a vehicle file ..." line; now the parser of the kind it was meant to be speaks, with
+/// the file and line, as `analyze --config` and `sweep` do.
+#[test]
+fn a_broken_toml_gets_its_parsers_line_precise_error() {
+    let d = tempdir();
+    let thalys = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/thalys.toml")).unwrap();
+    let k1z = thalys.lines().position(|l| l.starts_with("k1z =")).unwrap();
+    let lines: Vec<&str> = thalys.lines().collect();
+    let mut syntax = lines.clone();
+    let bad = lines[k1z].replacen("k1z = ", "k1z = 2 ", 1);
+    syntax[k1z] = &bad;
+    write_file(d.path(), "syntax.toml", &syntax.join("\n"));
+    let mc = lines.iter().position(|l| l.starts_with("m_c =")).unwrap();
+    let mut dup = lines.clone();
+    dup.insert(mc + 1, "m_c = 1.0");
+    write_file(d.path(), "dup.toml", &dup.join("\n"));
+    write_file(d.path(), "empty.toml", "");
+    let plan =
+        "name = \"p\"\ntrains = [\"thalys\"]\nmethod = \"grid\"\npoints = 3 3\n[vars.c2z]\nmin = 1e4\nmax = 1e5\n";
+    write_file(d.path(), "plan.toml", plan);
+    let o = run(&["check", "syntax.toml", "dup.toml", "empty.toml", "plan.toml"], d.path());
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert!(!err.contains("not a vehicle file"), "{err}");
+    assert!(err.contains(&format!("error: syntax.toml, line {}: ", k1z + 1)), "{err}");
+    assert!(err.contains(&format!("error: dup.toml, line {}: duplicate key", mc + 2)), "{err}");
+    assert!(err.contains("error: empty.toml, line 1: missing field `key`"), "{err}");
+    assert!(err.contains("error: plan plan.toml: plan.toml, line 4: "), "{err}");
+    assert!(err.contains("4 of 4 files could not be checked"), "{err}");
+    assert!(stdout(&o).is_empty(), "{}", stdout(&o));
+    // The same lines as analyze --config gives.
+    let a = run(&["analyze", "--config", "dup.toml"], d.path());
+    assert_eq!(a.status.code(), Some(2));
+    assert!(err.contains(stderr(&a).lines().next().unwrap()), "{err}\n{}", stderr(&a));
+}
+
+/// Audit finding: check printed "W_z centre NaN", "body bounce inf Hz" and "rms inf mm" with
+/// exit code 0 for inputs analyze and simulate refuse; a figure that is not finite makes the
+/// file an error, and the other files are still checked.
+#[test]
+fn figures_that_are_not_finite_make_the_file_an_error() {
+    let d = tempdir();
+    let thalys = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/thalys.toml")).unwrap();
+    let mc = thalys.lines().find(|l| l.starts_with("m_c =")).unwrap();
+    write_file(d.path(), "huge_mc.toml", &thalys.replace(mc, "m_c = 1e300"));
+    write_file(d.path(), "long.toml", &format!("{thalys}\n[body_flex]\nbending_hz = 10\nlength_m = 1e300\n"));
+    let mut prof = String::from("distance_m,elevation_m\n");
+    for i in 0..2001 {
+        let x = i as f64 * 0.25;
+        let z = if i == 1000 { 1e300 } else { 1e-3 * (x * 0.5).sin() };
+        prof.push_str(&format!("{x},{z}\n"));
+    }
+    write_file(d.path(), "huge_elev.csv", &prof);
+    let plan = "name = \"vp\"\ntrains = [\"thalys\"]\nmethod = \"grid\"\npoints = 3\n[vehicle]\nm_c = 1e300\n[vars.c2z]\nmin = 1e4\nmax = 1e5\n";
+    write_file(d.path(), "plan.toml", plan);
+    let good = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/thalys.toml");
+    let o = run(&["check", "huge_mc.toml", "long.toml", "huge_elev.csv", "plan.toml", good], d.path());
+    assert_eq!(o.status.code(), Some(2));
+    let (out, err) = (stdout(&o), stderr(&o));
+    assert!(!err.contains("panicked"), "{err}");
+    let beyond =
+        "not finite; an input (vehicle parameter, speed or track spectrum) lies beyond the model's numerical range";
+    for (file, what) in [
+        ("huge_mc.toml", "the centre wz of train thalys is NaN"),
+        ("long.toml", "the front_end wz of train thalys is NaN"),
+        ("plan.toml", "the centre wz of train thalys is NaN"),
+    ] {
+        let line = err.lines().find(|l| l.contains(&format!("{file}: "))).unwrap_or_else(|| panic!("{file}: {err}"));
+        assert!(line.contains(what) && line.ends_with(beyond), "{line}");
+    }
+    assert!(err.contains("error: plan plan.toml: the centre wz"), "{err}");
+    assert!(
+        err.contains("error: huge_elev.csv: the elevation rms of the profile is inf mm: not finite; an elevation lies beyond the model's numerical range"),
+        "{err}"
+    );
+    assert!(err.contains("4 of 5 files could not be checked"), "{err}");
+    // Only the good file is reported, and no figure of the others.
+    assert!(out.starts_with(&format!("{good}: vehicle file, ok")), "{out}");
+    assert!(!out.contains("NaN") && !out.contains("inf"), "{out}");
+}
