@@ -16,7 +16,7 @@
 //! * [`evaluate`]: `evaluate(design, scenario) -> Evaluation`, the one path every command uses.
 //! * [`optimize`]: design space, objective, bounded Nelder–Mead, constraints with the clarabel
 //!   projection step, multipliers.
-//! * [`sweep`]: plans (grid, Latin hypercube, Sobol), rows, resume and shard logic.
+//! * [`sweep`]: plans (grid, Latin hypercube, Sobol, Saltelli), rows, resume and shard logic.
 //! * [`report`]: text, JSON, CSV and SVG writers; [`check`]: plausibility checks of the inputs.
 //! * [`rng`]: the one seeded generator (SplitMix64); [`util`]: small shared helpers.
 //! * [`limits`]: the documented input ranges; [`budget`]: memory and disk estimates of a run

@@ -50,7 +50,7 @@ enum Command {
     Reproduce(simulate::ReproduceArgs),
     /// Optimise the suspension of one or more trains for ride comfort (the default command).
     Optimize(optimize::OptimizeArgs),
-    /// Run a design sweep from a plan file (grid, Latin hypercube, Sobol), resumable and shardable.
+    /// Run a design sweep from a plan file (grid, Latin hypercube, Sobol, Saltelli sensitivity), resumable and shardable.
     Sweep(sweep::SweepArgs),
     /// Join the results folders of a sharded sweep into one (cases.csv, or the Parquet dataset cases/).
     Merge(merge::MergeArgs),

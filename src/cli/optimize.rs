@@ -37,7 +37,7 @@ pub struct OptimizeArgs {
     /// Weighting of --objective iso2631 (default wk: ISO 2631-1; wb: EN 12299).
     #[arg(long, value_enum, ignore_case = true)]
     weighting: Option<WeightingArg>,
-    /// Design variables, any subset of k1z,c1z,k2z,c2z.
+    /// Design variables, any subset of k1z,c1z,k2z,c2z (and c2r with an air spring, SPEC §10).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "k1z,c1z,k2z,c2z", ignore_case = true)]
     vars: Vec<VarArg>,
     /// Box as multiples of the baseline, LO,HI (default 0.5,2; overrides a config's [bounds]).

@@ -366,6 +366,9 @@ impl OutDir {
     /// completion marker, which is removed until this run finishes; refused (`flag` named) when
     /// it holds anything else, so another run's results are never replaced.
     pub fn reuse(dir: &Path, flag: &str, own: impl Fn(&str) -> bool) -> anyhow::Result<OutDir> {
+        if dir.exists() && !dir.is_dir() {
+            bail!("{flag} {} exists and is not a folder; choose another {flag}", dir.display());
+        }
         let created = make_dir(dir)?;
         let (lock, existed) = lock(dir)?;
         if !created {

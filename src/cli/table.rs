@@ -25,7 +25,7 @@ pub struct TableArgs {
     pub trains: String,
     #[command(flatten)]
     pub flex: FlexArgs,
-    /// Design variables, any subset of k1z,c1z,k2z,c2z.
+    /// Design variables, any subset of k1z,c1z,k2z,c2z (and c2r with an air spring, SPEC §10).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "c1z,c2z", ignore_case = true)]
     pub vars: Vec<VarArg>,
     /// Speeds [km/h].
@@ -107,6 +107,9 @@ pub fn run_table(args: &TableArgs) -> anyhow::Result<()> {
             .split(',')
             .map(|k| {
                 let k = k.trim();
+                if k.eq_ignore_ascii_case("all") {
+                    bail!("--trains {}: 'all' stands alone (every compiled-in train); it cannot be combined with keys or files", args.trains);
+                }
                 if k.ends_with(".toml") {
                     Ok(Train::from_toml_str(&read_file(Path::new(k))?, k)?)
                 } else {

@@ -347,8 +347,17 @@ pub fn table_svg(train: &crate::config::Train, report: &TableReport) -> Result<S
         p = p.add("bounds of the box", speeds.clone(), hi, Style::Dashed, 7);
         panels.push(p);
     }
+    // A flexible body says so (a rigid title stays as it was): a copied figure must not pass
+    // for a rigid-body result.
+    let body = train.vehicle.flex.map_or(String::new(), |f| {
+        format!(
+            "; flexible body, f_b {} Hz, ζ_b {}",
+            crate::limits::num(f.bending_hz),
+            crate::limits::num(f.damping_ratio)
+        )
+    });
     let title = format!(
-        "{} [{}]: optimal values against speed ({}; tracks {})",
+        "{} [{}]: optimal values against speed ({}; tracks {}{body})",
         train.name,
         train.key,
         report.subtitle,

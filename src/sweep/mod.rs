@@ -1,4 +1,4 @@
-//! Design sweeps (`rideopt sweep`): plans (full grid, Latin hypercube, Sobol) with stable case
+//! Design sweeps (`rideopt sweep`): plans (full grid, Latin hypercube, Sobol, Saltelli) with stable case
 //! ids, the case rows of `cases.csv` formatted in parallel workers, the checks behind resume
 //! (torn last line, finished ids), shards and merge, and the post-processing (best designs,
 //! Pareto front, heat-map data) computed from the rows as a stream. Everything here works on

@@ -481,7 +481,7 @@ pub struct Manifest {
     pub plan_hash: String,
     /// The canonical plan the hash is taken of (trains resolved).
     pub plan: serde_json::Value,
-    /// grid | lhs | sobol.
+    /// grid | lhs | sobol | saltelli.
     pub method: Method,
     /// The design generator and its constants.
     pub generator: String,

@@ -777,17 +777,31 @@ fn draw_markers(ctx: &mut Ctx, pts: &[(f64, f64)], m: Marker, size: u32, c: RGBC
     r.map_err(fail)
 }
 
-/// `text` broken into lines of at most `width` characters, at ", " or ": " or spaces (a word
-/// longer than a line stays whole).
+/// `text` broken into lines of at most `width` characters, at spaces (a word longer than a line
+/// stays whole), never beside a number: "300 km/h", "wheelsets 1 and 2", "ζ_b 0.02" stay on one
+/// line (after "2," or before a number that follows ": " a break may fall).
 fn wrap(text: &str, width: usize) -> Vec<String> {
+    let numeric = |w: &str| w.trim().trim_end_matches([',', ':', ';', ')']).parse::<f64>().is_ok();
+    let punctuated = |w: &str| w.trim_end().ends_with([',', ':', ';']);
+    // Groups of words that stay on one line.
+    let mut groups: Vec<String> = Vec::new();
+    let mut last = "";
+    for word in text.split_inclusive(' ') {
+        let glued = (numeric(last) && !punctuated(last)) || (numeric(word) && !punctuated(last));
+        match groups.last_mut() {
+            Some(g) if glued => g.push_str(word),
+            _ => groups.push(word.to_string()),
+        }
+        last = word;
+    }
     let mut lines: Vec<String> = Vec::new();
     let mut cur = String::new();
-    for word in text.split_inclusive(' ') {
-        if !cur.is_empty() && cur.chars().count() + word.trim_end().chars().count() > width {
+    for g in groups {
+        if !cur.is_empty() && cur.chars().count() + g.trim_end().chars().count() > width {
             lines.push(cur.trim_end().to_string());
             cur.clear();
         }
-        cur.push_str(word);
+        cur.push_str(&g);
     }
     if !cur.trim().is_empty() {
         lines.push(cur.trim_end().to_string());
@@ -878,6 +892,21 @@ pub fn render(chart: &Chart) -> Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn titles_wrap_at_spaces_but_never_beside_a_number() {
+        // Each break the plain rule would make lands between a number and its unit or word.
+        assert_eq!(wrap("abc, def 300 km/h", 11), ["abc,", "def 300 km/h"]);
+        assert_eq!(wrap("on wheelsets 1 and 2, no delay", 22), ["on wheelsets 1 and 2,", "no delay"]);
+        assert_eq!(
+            wrap("tracks a; flexible body, f_b 10 Hz, ζ_b 0.02)", 40),
+            ["tracks a; flexible body, f_b 10 Hz,", "ζ_b 0.02)"]
+        );
+        assert_eq!(wrap("alpha beta gamma", 10), ["alpha beta", "gamma"]);
+        for line in wrap("French Thalys (PBKA) [thalys], 300 km/h, track german-low (λ 1–150 m)", 30) {
+            assert!(!line.ends_with(" 300") && !line.starts_with("km/h"), "{line}");
+        }
+    }
 
     #[test]
     fn renders_lines_and_points_with_labels() {
