@@ -256,7 +256,13 @@ pub fn vehicle(train: &Train, prefix: &str) -> Result<VehicleCheck> {
         bogie_hz,
         wheel_load_ratio,
         wz_centre: e.points[0].wz,
-        scenario: format!("{} km/h, german-low, 1-150 m", fmt(train.service_speed_kmh())),
+        // A flexible body says which f_b it was checked at (a plan varying bending_hz checks
+        // its trains at the range's lowest value).
+        scenario: format!(
+            "{} km/h, german-low, 1-150 m{}",
+            fmt(train.service_speed_kmh()),
+            v.flex.map_or(String::new(), |f| format!(", flexible body f_b {} Hz", fmt(f.bending_hz)))
+        ),
         warnings,
         non_finite,
     })

@@ -238,3 +238,15 @@ fn figures_that_are_not_finite_make_the_file_an_error() {
     assert!(out.starts_with(&format!("{good}: vehicle file, ok")), "{out}");
     assert!(!out.contains("NaN") && !out.contains("inf"), "{out}");
 }
+
+#[test]
+fn a_plan_varying_the_bending_frequency_says_which_body_its_trains_were_checked_with() {
+    // bending-speed.toml varies bending_hz over 6-16 Hz: its train is checked at the lowest.
+    let o = crate::util::rideopt(&["check", "configs/sweeps/bending-speed.toml"]);
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("1-150 m, flexible body f_b 6 Hz: W_z centre"), "{text}");
+    // A rigid train file says nothing of a body.
+    let o = crate::util::rideopt(&["check", "configs/thalys.toml"]);
+    assert!(!String::from_utf8(o.stdout).unwrap().contains("flexible body"));
+}
