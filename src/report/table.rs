@@ -74,6 +74,7 @@ impl TableReport {
         ));
         notes.push(body_note(trains.iter().map(|(t, _)| t)));
         notes.push(elements_note(trains.iter().map(|(t, _)| t)));
+        notes.extend(same_optima_note(&rows));
         notes.push(crate::report::analysis::LIMITATIONS.to_string());
         let title = format!("Optimal {} by train, speed and track ({label})", names.join(" and "));
         let json = serde_json::json!({
@@ -112,6 +113,48 @@ fn body_note<'a>(trains: impl Iterator<Item = &'a crate::config::Train>) -> Stri
         .map(|t| format!("{} {}", t.key, crate::report::analysis::vehicle_body_text(&t.vehicle)))
         .collect::<Vec<_>>();
     format!("Car body (coupled bending at the baseline suspension): {}.", each.join("; "))
+}
+
+/// Tracks whose rows give the same optima (within 1e-5, about ten times what SPEC §6's simplex
+/// tolerance leaves) and improvements (within 1e-6 percentage points) at every train and speed:
+/// said in a note, so that half a table of repeated rows does not read as a mistake. A
+/// spectrum that is a constant multiple of another (german-low and german-high, SPEC §2.2)
+/// scales every response alike in the linear model: the indices move (W_z by the factor^0.15),
+/// the optimum and the improvement do not.
+fn same_optima_note(rows: &[TableRow]) -> Option<String> {
+    let mut tracks: Vec<&str> = Vec::new();
+    for r in rows {
+        if !tracks.contains(&r.track.as_str()) {
+            tracks.push(&r.track);
+        }
+    }
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-5 * a.abs().max(b.abs()).max(1e-300);
+    let same = |a: &str, b: &str| {
+        rows.iter().filter(|r| r.track == a).all(|ra| {
+            rows.iter().any(|rb| {
+                rb.track == b
+                    && rb.train == ra.train
+                    && rb.speed_kmh.to_bits() == ra.speed_kmh.to_bits()
+                    && ra.optimal_values.iter().zip(&rb.optimal_values).all(|(x, y)| close(*x, *y))
+                    && (ra.improvement_pct - rb.improvement_pct).abs() <= 1e-6
+            })
+        })
+    };
+    let pairs: Vec<String> = tracks
+        .iter()
+        .enumerate()
+        .flat_map(|(i, a)| {
+            tracks[i + 1..].iter().filter(|b| same(a, b) && same(b, a)).map(move |b| format!("{a} and {b}"))
+        })
+        .collect();
+    (!pairs.is_empty()).then(|| {
+        format!(
+            "Tracks {} give the same optima and improvements at every train and speed, as spectra that are constant \
+multiples of each other do (german-low and german-high, SPEC 2.2): a constant factor scales every response alike in \
+this linear model, so the indices differ but the optimum does not.",
+            pairs.join("; ")
+        )
+    })
 }
 
 /// SPEC §10's suspension elements of the table's trains: "Suspension elements: ideal dampers."

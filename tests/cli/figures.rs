@@ -504,3 +504,22 @@ fn docs_figures() {
         }
     }
 }
+
+#[test]
+fn a_table_says_when_two_tracks_give_the_same_optima() {
+    // german-low and german-high differ by a constant factor (SPEC §2.2: same Ω_r, Ω_c): the
+    // same optima, and the table says why; german-low and fra-5 (another shape) do not.
+    let dir = crate::util::tempdir();
+    let table = |tracks: &str, out: &str| {
+        let o = crate::util::run(
+            &["table", "--trains", "thalys", "--speeds-kmh", "250", "--tracks", tracks, "--vars", "c2z", "--out", out],
+            dir.path(),
+        );
+        crate::util::ok(&o);
+        std::fs::read_to_string(dir.path().join(out).join("table.md")).unwrap()
+    };
+    let same = table("german-low,german-high", "a");
+    assert!(same.contains("Tracks german-low and german-high give the same optima"), "{same}");
+    let other = table("german-low,fra-5", "b");
+    assert!(!other.contains("give the same optima"), "{other}");
+}
