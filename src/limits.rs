@@ -24,6 +24,14 @@ pub const TIME_STEPS: f64 = 1e9;
 /// threads takes minutes and ends in a resource error).
 pub const MAX_JOBS: usize = 1024;
 
+/// Checks `--jobs`: 1 to [`MAX_JOBS`] threads, or not given.
+pub fn jobs(n: Option<usize>) -> Result<()> {
+    match n {
+        Some(n) if n == 0 || n > MAX_JOBS => Err(Error::invalid("--jobs", n, format!("1 to {MAX_JOBS} threads"))),
+        _ => Ok(()),
+    }
+}
+
 /// Per-element multipliers of `[element_factors]` [-].
 pub const ELEMENT_FACTOR: (f64, f64) = (1e-3, 1e3);
 

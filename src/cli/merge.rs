@@ -93,9 +93,7 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
     let foreign: Vec<String> = names.iter().filter(|n| !merge_writes(n) && !shard_dir(n)).cloned().collect();
     let files: Vec<String> = names.iter().filter(|n| !shard_dir(n)).cloned().collect();
     if !foreign.is_empty() || (!existed && !files.is_empty()) {
-        if !existed {
-            let _ = std::fs::remove_file(dir.join(output::LOCK));
-        }
+        output::unlock_refused(&dir, existed);
         let what = if foreign.is_empty() { files } else { foreign };
         bail!(
             "output folder {} exists and holds files that are not an earlier merge's ({}); choose another --out",

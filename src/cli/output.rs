@@ -261,6 +261,14 @@ pub fn lock(dir: &Path) -> anyhow::Result<(File, bool)> {
     }
 }
 
+/// Before refusing a folder: removes the lock file this run created in it (`existed` false), so
+/// a refused folder is left exactly as it was; an earlier run's lock stays.
+pub fn unlock_refused(dir: &Path, existed: bool) {
+    if !existed {
+        let _ = std::fs::remove_file(dir.join(LOCK));
+    }
+}
+
 /// The manifest that marks a folder as a sweep's or a merge's (`rideopt sweep`, `merge`).
 pub const SWEEP_MANIFEST: &str = "manifest.json";
 
@@ -317,9 +325,7 @@ impl OutDir {
         if !created {
             let names = contents(dir)?;
             let refuse = |why: &str| {
-                if !existed {
-                    let _ = std::fs::remove_file(dir.join(LOCK));
-                }
+                unlock_refused(dir, existed);
                 anyhow::anyhow!("output folder {} exists and is not empty{why}; choose another --out", dir.display())
             };
             if names.iter().any(|n| n == COMPLETE) {
@@ -374,9 +380,7 @@ impl OutDir {
         if !created {
             let foreign: Vec<String> = contents(dir)?.into_iter().filter(|n| n != COMPLETE && !own(n)).collect();
             if !foreign.is_empty() {
-                if !existed {
-                    let _ = std::fs::remove_file(dir.join(LOCK));
-                }
+                unlock_refused(dir, existed);
                 bail!(
                     "{} holds files this command does not write ({}): it replaces only its own; choose another {flag}",
                     dir.display(),

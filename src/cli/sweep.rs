@@ -175,10 +175,8 @@ pub fn sample(plan: &Plan, output: &Output) -> anyhow::Result<Sample> {
 
 /// The threads of `--jobs` (default: all cores).
 pub fn threads(jobs: Option<usize>) -> anyhow::Result<usize> {
+    rideopt::limits::jobs(jobs)?;
     match jobs {
-        Some(n) if n == 0 || n > rideopt::limits::MAX_JOBS => {
-            bail!("--jobs = {n} is not allowed: 1 to {} threads", rideopt::limits::MAX_JOBS)
-        }
         Some(n) => Ok(n),
         None => Ok(std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)),
     }
@@ -414,9 +412,7 @@ fn open_results(
     // Empty, or only the plan of a start that was killed before its manifest.
     let names = output::contents(dir)?;
     if !names.iter().all(|n| lock_existed && n == "plan.toml") {
-        if !lock_existed {
-            let _ = std::fs::remove_file(dir.join(output::LOCK));
-        }
+        output::unlock_refused(dir, lock_existed);
         if default {
             errln!("note: {} holds other files; trying the next name", dir.display());
             return Ok(None);

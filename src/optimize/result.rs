@@ -31,6 +31,10 @@ pub struct RunOutcome {
 pub struct ConstraintRow {
     /// The constraint as written ("secondary-stroke-rms <= 1.0*baseline").
     pub name: String,
+    /// The unit of its limit, values and margin (`m`, `Hz`, `-`; the text report's column,
+    /// not written to JSON).
+    #[serde(skip)]
+    pub unit: &'static str,
     /// Its limit [unit of the constrained quantity].
     pub limit: f64,
     /// Value at the baseline design.

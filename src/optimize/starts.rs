@@ -84,9 +84,7 @@ pub fn optimizer_settings(
     if starts < 1 {
         return Err(Error::invalid("--starts", 0, "at least 1"));
     }
-    if let Some(n) = jobs.filter(|&n| n == 0 || n > crate::limits::MAX_JOBS) {
-        return Err(Error::invalid("--jobs", n, format!("1 to {} threads", crate::limits::MAX_JOBS)));
-    }
+    crate::limits::jobs(jobs)?;
     let options = OptimizeOptions { starts, seed, ..OptimizeOptions::default() }.validated()?;
     let constraints = if constrain.is_empty() && !constrained {
         Vec::new()

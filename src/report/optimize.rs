@@ -25,11 +25,7 @@ pub use crate::util::tool_version;
 /// all: only the box holds it, so widen `--bounds`).
 pub fn bound_hint(p: &Problem, r: &OptimizeResult) -> String {
     let on = r.active_bounds.iter().map(|b| b.replacen(':', " ", 1)).collect::<Vec<_>>().join(", ");
-    let band = p
-        .scenarios
-        .iter()
-        .map(|sc| sc.spec.band.max_m)
-        .fold(crate::optimize::constraints::EXTENDED_LAMBDA_MAX_M, f64::max);
+    let band = p.scenarios.iter().map(crate::optimize::constraints::extended_max_m).fold(0.0, f64::max);
     match crate::optimize::constraints::default_set_broken(&p.scenarios, &r.baseline, &r.optimum) {
         Ok(broken) if broken.is_empty() => format!(
             "the optimum sits on the box ({on}) and already meets --constrained (strokes and wheel loads no \
@@ -134,11 +130,6 @@ fn unconverged_warning(r: &OptimizeResult) -> Option<String> {
             finals.len()
         ),
     })
-}
-
-/// The unit of a constraint row's values (`m`, `Hz`, `-`).
-fn constraint_unit(name: &str) -> &'static str {
-    crate::optimize::constraints::Constraint::parse(name).map_or("", |c| c.kind.unit())
 }
 
 /// The `summary.json` object of one train (the shape issue 3 asks for, plus details).
@@ -358,7 +349,7 @@ pub fn summary_text(run: &Run) -> String {
                 s,
                 "  {:<36} {:<4} {:>11.4e} {:>11.4e} {:>11.4e} {:>11.3e} {:>7} {:>11}",
                 row.name,
-                constraint_unit(&row.name),
+                row.unit,
                 row.limit,
                 row.baseline,
                 row.optimum,
@@ -367,14 +358,14 @@ pub fn summary_text(run: &Run) -> String {
                 row.multiplier.map_or(String::new(), |m| format!("{m:.4e}"))
             );
         }
-        if c.constraints.iter().any(|row| constraint_unit(&row.name) != "Hz") {
-            let band = &p.scenarios[0].spec.band;
+        if c.constraints.iter().any(|row| row.unit != "Hz") {
+            let sc = &p.scenarios[0];
             let _ = writeln!(
                 s,
                 "  (strokes and wheel loads over wavelengths {}-{} m (SPEC 6), so a body mode below the comfort band \
 counts; the tables below are on the scenario's band; multipliers in objective units per constraint unit)",
-                band.min_m,
-                band.max_m.max(crate::optimize::constraints::EXTENDED_LAMBDA_MAX_M)
+                sc.spec.band.min_m,
+                crate::optimize::constraints::extended_max_m(sc)
             );
         }
         if let Some(f) = &c.low_bounce_flag {

@@ -19,21 +19,23 @@ const ITERATIONS_PER_EIGENVALUE: usize = 30;
 
 /// The eigenvalues of `a` (in no particular order). nalgebra's Schur decomposition first (as
 /// `complex_eigenvalues`, same bits), capped at 30 iterations per eigenvalue; then EISPACK's
-/// `hqr` on a balanced copy. `None` when neither converges (not met in any model of this
-/// project: a matrix with a non-finite entry).
-pub fn eigenvalues<D>(a: &OMatrix<f64, D, D>) -> Option<Vec<C64>>
+/// `hqr` on a balanced copy. NaN for each when neither converges (not met in any model of this
+/// project: a matrix with a non-finite entry), so the modes and every result from them are
+/// reported as not finite instead of computed forever.
+pub fn eigenvalues<D>(a: &OMatrix<f64, D, D>) -> Vec<C64>
 where
     D: Dim + DimSub<U1>,
     DefaultAllocator: Allocator<D, D> + Allocator<D> + Allocator<DimDiff<D, U1>> + Allocator<D, DimDiff<D, U1>>,
 {
     let n = a.nrows();
-    if a.iter().any(|x| !x.is_finite()) {
-        return None;
-    }
-    if let Some(s) = a.clone().try_schur(f64::EPSILON, ITERATIONS_PER_EIGENVALUE * n.max(1)) {
-        return Some(s.complex_eigenvalues().iter().copied().collect());
-    }
-    balanced_hqr(DMatrix::from_fn(n, n, |i, j| a[(i, j)]))
+    let converged = if a.iter().any(|x| !x.is_finite()) {
+        None
+    } else if let Some(s) = a.clone().try_schur(f64::EPSILON, ITERATIONS_PER_EIGENVALUE * n.max(1)) {
+        Some(s.complex_eigenvalues().iter().copied().collect())
+    } else {
+        balanced_hqr(DMatrix::from_fn(n, n, |i, j| a[(i, j)]))
+    };
+    converged.unwrap_or_else(|| vec![C64::new(f64::NAN, f64::NAN); n])
 }
 
 /// EISPACK's `hqr` on the Hessenberg form of `d` balanced (Parlett–Reinsch).
@@ -287,7 +289,7 @@ mod tests {
             if a.clone().try_schur(f64::EPSILON, ITERATIONS_PER_EIGENVALUE * a.nrows()).is_none() {
                 cycled += 1;
             }
-            let ev = eigenvalues(&a).unwrap();
+            let ev = eigenvalues(&a);
             assert_eq!(ev.len(), a.nrows());
             let trace: f64 = (0..a.nrows()).map(|i| a[(i, i)]).sum();
             let sum: f64 = ev.iter().map(|z| z.re).sum();

@@ -367,7 +367,7 @@ fn triple_eigenvalues(t: &Block3) -> Vec<C64> {
     }
     nalgebra::linalg::balancing::balance_parlett_reinsch(&mut a);
     let mut out = Vec::with_capacity(6);
-    for lambda0 in state_eigenvalues(&a).iter() {
+    for lambda0 in eigen::eigenvalues(&a).iter() {
         let Some(lambda0) = reported(*lambda0) else {
             continue;
         };
@@ -402,20 +402,6 @@ fn sort_by_freq<T>(v: &mut [T], key: impl Fn(&T) -> f64) {
             j -= 1;
         }
     }
-}
-
-/// The eigenvalues of a state matrix ([`eigen::eigenvalues`]: nalgebra's, or where its QR
-/// iteration does not converge, EISPACK's `hqr`); NaN for each when neither converges, so the
-/// modes and every result from them are reported as not finite instead of computed forever.
-fn state_eigenvalues<D>(a: &nalgebra::OMatrix<f64, D, D>) -> Vec<C64>
-where
-    D: nalgebra::Dim + nalgebra::DimSub<nalgebra::U1>,
-    nalgebra::DefaultAllocator: nalgebra::allocator::Allocator<D, D>
-        + nalgebra::allocator::Allocator<D>
-        + nalgebra::allocator::Allocator<nalgebra::DimDiff<D, nalgebra::U1>>
-        + nalgebra::allocator::Allocator<D, nalgebra::DimDiff<D, nalgebra::U1>>,
-{
-    eigen::eigenvalues(a).unwrap_or_else(|| vec![C64::new(f64::NAN, f64::NAN); a.nrows()])
 }
 
 /// The eigenvalue to report for `lambda`, or `None` for the conjugate of a listed one: a pair
@@ -613,7 +599,7 @@ pub fn modes_general(vehicle: &Vehicle) -> Modes {
     let to_c = |x: &Mat6| x.map(|v| C64::new(v, 0.0));
     let (mc, cc, kc) = (to_c(&m), to_c(&c), to_c(&k));
     let mut damped = Vec::with_capacity(12);
-    for lambda0 in state_eigenvalues(&a).iter() {
+    for lambda0 in eigen::eigenvalues(&a).iter() {
         let Some(lambda0) = reported(*lambda0) else {
             continue;
         };
@@ -666,7 +652,7 @@ fn modes_elements(vehicle: &Vehicle) -> Modes {
     let mut a = fo.a.clone();
     nalgebra::linalg::balancing::balance_parlett_reinsch(&mut a);
     let mut damped = Vec::with_capacity(fo.states());
-    for lambda0 in state_eigenvalues(&a).iter() {
+    for lambda0 in eigen::eigenvalues(&a).iter() {
         let Some(lambda0) = reported(*lambda0) else {
             continue;
         };
@@ -737,7 +723,7 @@ pub fn modes_general7(vehicle: &Vehicle) -> Modes {
     let to_c = |x: &M7| x.map(|v| C64::new(v, 0.0));
     let (mc, cc, kc) = (to_c(&m), to_c(&c), to_c(&k));
     let mut damped = Vec::with_capacity(14);
-    for lambda0 in state_eigenvalues(&a).iter() {
+    for lambda0 in eigen::eigenvalues(&a).iter() {
         let Some(lambda0) = reported(*lambda0) else {
             continue;
         };

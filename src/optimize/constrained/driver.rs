@@ -263,6 +263,7 @@ pub fn run_prepared(
         .enumerate()
         .map(|(i, c)| ConstraintRow {
             name: c.name(),
+            unit: c.kind.unit(),
             limit: prepared.limits[i],
             baseline: prepared.baseline_values[i],
             optimum: opt_values[i],

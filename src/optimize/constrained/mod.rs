@@ -45,8 +45,8 @@ pub use constraint::{default_constraints, parse_constraints, Constraint, Constra
 pub use driver::{low_bounce_flag, multipliers, optimize_constrained, run_prepared, ConstrainedStats};
 pub use nnls::nnls;
 pub use prepared::{
-    default_set_broken, extended_scenario, violation_measure, PreparedConstraints, ACTIVE_CONSTRAINT_TOL,
-    EXTENDED_LAMBDA_MAX_M,
+    default_set_broken, extended_max_m, extended_scenario, violation_measure, PreparedConstraints,
+    ACTIVE_CONSTRAINT_TOL, EXTENDED_LAMBDA_MAX_M,
 };
 pub use projector::ProjectionSettings;
 pub use qp::{ProjectionQp, QpOutcome, QpStatus};

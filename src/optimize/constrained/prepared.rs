@@ -13,11 +13,16 @@ use crate::model::Suspension;
 /// (SPEC §6: λ ∈ [λ_min, max(λ_max, 300 m)]).
 pub const EXTENDED_LAMBDA_MAX_M: f64 = 300.0;
 
+/// The longest wavelength of the extended band of `sc` [m]: max(λ_max, 300 m) (SPEC §6).
+pub fn extended_max_m(sc: &Scenario) -> f64 {
+    sc.spec.band.max_m.max(EXTENDED_LAMBDA_MAX_M)
+}
+
 /// The extended scenario of SPEC §6 for one problem scenario: the same spectrum, speed and
 /// box over λ ∈ [λ_min, max(λ_max, 300 m)], prepared once. Fails only when a tabulated spectrum
 /// does not cover the extended band.
 pub fn extended_scenario(sc: &Scenario) -> Result<Scenario> {
-    let max_m = sc.spec.band.max_m.max(EXTENDED_LAMBDA_MAX_M);
+    let max_m = extended_max_m(sc);
     if max_m <= sc.spec.band.max_m {
         return Ok(sc.clone());
     }
