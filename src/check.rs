@@ -210,6 +210,7 @@ pub fn vehicle(train: &Train, prefix: &str) -> Result<VehicleCheck> {
         band: WavelengthBand::new(1.0, 150.0)?,
         box_lo: 0.5,
         box_hi: 2.0,
+        param_box: None,
         bending_hz_range: None,
     };
     let sc = Scenario::prepare(v, &spec)?;

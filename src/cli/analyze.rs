@@ -43,6 +43,7 @@ pub fn scenario_for(train: &Train, args: &ScenarioArgs, box_lo: f64, box_hi: f64
         band: args.band()?,
         box_lo,
         box_hi,
+        param_box: None,
         bending_hz_range: None,
     };
     Ok(Scenario::prepare(&train.vehicle, &spec)?)

@@ -293,6 +293,7 @@ fn compute_and_write(args: &OptimizeArgs, plan: &Plan, out: &OutDir) -> anyhow::
                     band,
                     box_lo,
                     box_hi,
+                    param_box: None,
                     bending_hz_range: None,
                 });
             }

@@ -49,12 +49,24 @@ pub struct ScenarioSpec {
     pub box_lo: f64,
     /// Upper box bound as a multiple of the baseline [-].
     pub box_hi: f64,
+    /// Per-parameter box, factors `[lo, hi]` on the baseline of k1z, c1z, k2z, c2z and c2r (in
+    /// [`crate::optimize::Var::index`] order), each inside `[box_lo, box_hi]`: a sweep's
+    /// parameters over their own ranges and the ones it does not vary at the baseline (`[1, 1]`),
+    /// so the grid is refined for the designs the sweep can produce. `None`: every parameter
+    /// over `[box_lo, box_hi]` (analyze, optimize, table).
+    pub param_box: Option<[(f64, f64); 5]>,
     /// For a flexible body: the range of bending frequencies f_b [Hz] the grid must also be
     /// accurate for (a sweep that varies `bending_hz`); `None`: the vehicle's own f_b only.
     pub bending_hz_range: Option<(f64, f64)>,
 }
 
 impl ScenarioSpec {
+    /// The factor range of each of k1z, c1z, k2z, c2z, c2r the grid is refined over:
+    /// [`ScenarioSpec::param_box`], or `[box_lo, box_hi]` for all five.
+    pub fn ranges(&self) -> [(f64, f64); 5] {
+        self.param_box.unwrap_or([(self.box_lo, self.box_hi); 5])
+    }
+
     /// The default scenario of SPEC §4 for a vehicle at `speed`: german-low, 1–150 m, 0.5×–2×.
     pub fn default_at(speed: f64) -> ScenarioSpec {
         ScenarioSpec {
@@ -63,10 +75,22 @@ impl ScenarioSpec {
             band: WavelengthBand::default_band(),
             box_lo: 0.5,
             box_hi: 2.0,
+            param_box: None,
             bending_hz_range: None,
         }
     }
 }
+
+/// Version of the rule that builds a scenario's frequency grid, recorded in a sweep's manifest
+/// so that a folder is only resumed or merged with cases of the same grids. 1: one box over all
+/// four parameters, 200 pole designs; 2: a sweep's parameters each over its own range (the
+/// others at the baseline, [`ScenarioSpec::param_box`]) and the pole designs scaled with the box
+/// ([`pole_design_count`]).
+pub const GRID_RULE: u32 = 2;
+
+/// What changed between grid rules 1 and 2, in words (for messages).
+pub const GRID_RULE_CHANGE: &str =
+    "rule 2 refines a sweep's grid for each parameter's own range and samples more designs' poles in a wide box";
 
 /// Grid-refinement settings (defaults meet SPEC §4's 0.1 % with margin).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,7 +107,9 @@ pub struct GridOptions {
     /// times its distance (in the complex frequency plane, Hz) to the nearest pole of any
     /// sampled design in the box.
     pub pole_kappa: f64,
-    /// Number of seeded designs whose poles are sampled (besides corners and centre).
+    /// Number of seeded designs whose poles are sampled (besides corners and centre) in the
+    /// default 0.5×–2× box; a wider box gets as many more as keep the same density in each
+    /// parameter ([`pole_design_count`]).
     pub pole_designs: usize,
     /// Largest number of quadrature nodes the refinement may reach; a box (or element factors)
     /// that would need more is refused as not converging ([`Scenario::prepare_with`]).
@@ -397,25 +423,52 @@ fn extra_bodies(vehicle: &Vehicle, spec: &ScenarioSpec) -> Vec<BodyFlex> {
     }
 }
 
-/// Deterministic test designs over the box: the 16 corners, the centre and seeded interior
-/// points (factors on the baseline, uniform in log space).
-pub(crate) fn test_designs(base: &Suspension, lo: f64, hi: f64, interior: usize) -> Vec<Suspension> {
+/// Deterministic test designs over the box `ranges` (factors `[lo, hi]` on the baseline of k1z,
+/// c1z, k2z, c2z, c2r): the baseline, the 16 corners and seeded interior points (factors
+/// uniform in log space). A parameter whose range is `[1, 1]` stays at the baseline.
+pub(crate) fn test_designs(base: &Suspension, ranges: &[(f64, f64); 5], interior: usize) -> Vec<Suspension> {
     // A design variable c2r (SPEC §10) is a fifth box dimension: 32 corners, five factors.
     let c2r = base.c2r;
     let with_c2r = |s: Suspension, f: f64| Suspension { c2r: c2r.map(|c| c * f), ..s };
+    let end = |i: usize, upper: bool| if upper { ranges[i].1 } else { ranges[i].0 };
     let mut out = vec![*base];
     for mask in 0..if c2r.is_some() { 32u32 } else { 16 } {
-        let f = [0, 1, 2, 3].map(|i| if mask & (1 << i) != 0 { hi } else { lo });
-        out.push(with_c2r(base.scaled(f), if mask & 16 != 0 { hi } else { lo }));
+        let f = [0, 1, 2, 3].map(|i| end(i, mask & (1 << i) != 0));
+        out.push(with_c2r(base.scaled(f), end(4, mask & 16 != 0)));
     }
     let mut rng = crate::rng::SplitMix64::new(0x5EED_0F5C_E7A2_1000);
-    let (llo, lhi) = (lo.ln(), hi.ln());
+    let logs = ranges.map(|(lo, hi)| (lo.ln(), hi.ln()));
+    let mut factor = |i: usize| {
+        let (llo, lhi) = logs[i];
+        (llo + (lhi - llo) * rng.next_f64()).exp()
+    };
     for _ in 0..interior {
-        let f = [0, 1, 2, 3].map(|_| (llo + (lhi - llo) * rng.next_f64()).exp());
-        let f5 = if c2r.is_some() { (llo + (lhi - llo) * rng.next_f64()).exp() } else { 1.0 };
+        let f = [0, 1, 2, 3].map(&mut factor);
+        let f5 = if c2r.is_some() { factor(4) } else { 1.0 };
         out.push(with_c2r(base.scaled(f), f5));
     }
     out
+}
+
+/// Most seeded pole designs a grid samples ([`pole_design_count`]).
+pub const MAX_POLE_DESIGNS: usize = 20_000;
+
+/// Seeded designs whose poles a grid samples: `per_default_box` for a box no wider than the
+/// default 0.5×–2× in each parameter, and for a wider one as many more as keep that density in
+/// each (`per_default_box · Π max(1, ln(hi/lo) / ln 4)` over k1z, c1z, k2z, c2z and, for an
+/// air spring with a reservoir, c2r), at most [`MAX_POLE_DESIGNS`]. With a fixed count a wide
+/// box left lightly damped designs between the sampled ones: a sweep over all four parameters
+/// of every train (configs/sweeps/all-trains-sobol.toml) had outputs up to 0.49 % from the
+/// converged value at 2–4 of 4 096 designs per CRH2 scenario, beyond SPEC §4's 0.1 %.
+pub fn pole_design_count(per_default_box: usize, ranges: &[(f64, f64); 5], c2r: bool) -> usize {
+    let dims = if c2r { 5 } else { 4 };
+    let widen: f64 = ranges[..dims].iter().map(|&(lo, hi)| ((hi / lo).ln() / 4f64.ln()).max(1.0)).product();
+    let n = (per_default_box as f64 * widen).round();
+    if n >= MAX_POLE_DESIGNS as f64 {
+        MAX_POLE_DESIGNS.max(per_default_box)
+    } else {
+        (n as usize).max(per_default_box)
+    }
 }
 
 /// The vehicles a grid is refined for: [`test_designs`] with `interior` seeded points on the
@@ -423,7 +476,7 @@ pub(crate) fn test_designs(base: &Suspension, lo: f64, hi: f64, interior: usize)
 /// `bending_hz_range`).
 fn box_vehicles(vehicle: &Vehicle, spec: &ScenarioSpec, interior: usize) -> Vec<Vehicle> {
     let on = |v: &Vehicle, n: usize| {
-        test_designs(&vehicle.suspension, spec.box_lo, spec.box_hi, n)
+        test_designs(&vehicle.suspension, &spec.ranges(), n)
             .into_iter()
             .map(|s| v.with_suspension(s))
             .collect::<Vec<_>>()
@@ -476,6 +529,18 @@ impl Scenario {
             ));
         }
         crate::limits::box_factors("bounds", spec.box_lo, spec.box_hi)?;
+        if let Some(ranges) = &spec.param_box {
+            let inside = |&(lo, hi): &(f64, f64)| {
+                lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi && lo >= spec.box_lo && hi <= spec.box_hi
+            };
+            if !ranges.iter().all(inside) {
+                return Err(Error::invalid(
+                    "bounds",
+                    format!("{ranges:?}"),
+                    format!("per-parameter ranges 0 < lo ≤ hi inside the box {}–{}", spec.box_lo, spec.box_hi),
+                ));
+            }
+        }
         if opts.order < 1
             || opts.panel_tol.is_nan()
             || opts.panel_tol <= 0.0
@@ -507,7 +572,11 @@ impl Scenario {
         }
         // Poles of sampled designs over the box: (f, σ) in Hz, f = Im λ/2π, σ = −Re λ/2π (for a
         // flexible body the bending pole too, and for every body of `bending_hz_range`).
-        let pole_vehicles = box_vehicles(vehicle, spec, opts.pole_designs);
+        let pole_vehicles = box_vehicles(
+            vehicle,
+            spec,
+            pole_design_count(opts.pole_designs, &spec.ranges(), vehicle.suspension.c2r.is_some()),
+        );
         let poles: Vec<(f64, f64)> = pole_vehicles
             .iter()
             .flat_map(|v| {
@@ -746,6 +815,45 @@ mod tests {
     use super::*;
     use crate::config::Train;
     use crate::model::ElementOptions;
+
+    #[test]
+    fn pole_designs_keep_the_default_box_density_in_a_wider_box() {
+        let uniform = |lo: f64, hi: f64| [(lo, hi); 5];
+        // The default 0.5×–2× box (4 or 5 parameters) and anything narrower: the base count.
+        assert_eq!(pole_design_count(200, &uniform(0.5, 2.0), false), 200);
+        assert_eq!(pole_design_count(200, &uniform(0.5, 2.0), true), 200);
+        assert_eq!(pole_design_count(200, &uniform(0.9, 1.1), false), 200);
+        // ln 16 / ln 4 = 2 per parameter: 2⁴ and 2⁵ times as many.
+        assert_eq!(pole_design_count(200, &uniform(0.25, 4.0), false), 3200);
+        assert_eq!(pole_design_count(200, &uniform(0.25, 4.0), true), 6400);
+        // Parameters a sweep does not vary ([1, 1]) count as narrow ones.
+        let two = [(1.0, 1.0), (0.25, 4.0), (1.0, 1.0), (0.25, 4.0), (1.0, 1.0)];
+        assert_eq!(pole_design_count(200, &two, false), 800);
+        assert_eq!(pole_design_count(200, &uniform(1e-3, 1e3), false), MAX_POLE_DESIGNS);
+    }
+
+    #[test]
+    fn test_designs_keep_a_fixed_parameter_at_the_baseline_and_the_uniform_box_as_before() {
+        let base = Train::builtin("thalys").unwrap().baseline();
+        let ranges = [(1.0, 1.0), (0.25, 2.5), (1.0, 1.0), (0.5, 3.0), (1.0, 1.0)];
+        let designs = test_designs(&base, &ranges, 50);
+        assert_eq!(designs.len(), 1 + 16 + 50);
+        for d in &designs {
+            assert_eq!((d.k1z, d.k2z), (base.k1z, base.k2z));
+            assert!(d.c1z >= 0.25 * base.c1z * (1.0 - 1e-12) && d.c1z <= 2.5 * base.c1z * (1.0 + 1e-12));
+            assert!(d.c2z >= 0.5 * base.c2z * (1.0 - 1e-12) && d.c2z <= 3.0 * base.c2z * (1.0 + 1e-12));
+        }
+        // The uniform box gives the designs of grid rule 1: corners at the box's ends and the
+        // seeded interior factors of the same SplitMix64 sequence, in log space.
+        let cube = test_designs(&base, &[(0.5, 2.0); 5], 3);
+        let bits = |s: &Suspension| s.to_array().map(f64::to_bits);
+        assert_eq!(bits(&cube[1]), bits(&base.scaled([0.5; 4])));
+        assert_eq!(bits(&cube[16]), bits(&base.scaled([2.0; 4])));
+        let mut rng = crate::rng::SplitMix64::new(0x5EED_0F5C_E7A2_1000);
+        let (lo, hi) = (0.5f64.ln(), 2f64.ln());
+        let f = [0, 1, 2, 3].map(|_| (lo + (hi - lo) * rng.next_f64()).exp());
+        assert_eq!(bits(&cube[17]), bits(&base.scaled(f)));
+    }
 
     #[test]
     fn every_kernel_variant_gives_the_same_bits() {

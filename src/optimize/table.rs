@@ -139,6 +139,7 @@ impl TableSpec {
             band: self.band,
             box_lo,
             box_hi,
+            param_box: None,
             bending_hz_range: None,
         };
         let sc = Scenario::prepare(&train.vehicle, &spec).map_err(fail(TableStage::Scenario))?;

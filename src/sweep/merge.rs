@@ -23,6 +23,14 @@ pub fn shard_order(shards: &[(String, Manifest)]) -> Result<Vec<usize>> {
         if m.tool != m0.tool || m.format != m0.format {
             return Err(Error::Unsupported(format!("{name0} was written by {}, {name} by {}", m0.tool, m.tool)));
         }
+        if m.grid_rule != m0.grid_rule {
+            return Err(Error::Unsupported(format!(
+                "{name0} and {name} were computed on frequency grids of rules {} and {} ({}): the outputs of two rules differ, typically in the 5th digit; rerun the older shards",
+                m0.grid_rule,
+                m.grid_rule,
+                crate::evaluate::GRID_RULE_CHANGE
+            )));
+        }
         if m.cases_format != m0.cases_format || m.columns != m0.columns {
             let differ = m0.layout_difference((name0, "holds"), m, (name, "holds"));
             return Err(Error::Unsupported(format!(

@@ -475,6 +475,10 @@ pub struct Manifest {
     pub tool: String,
     /// cases.csv layout version.
     pub format: u32,
+    /// The frequency-grid rule the cases were computed with ([`crate::evaluate::GRID_RULE`]; 1
+    /// for a folder whose manifest does not record it).
+    #[serde(default = "legacy_grid_rule")]
+    pub grid_rule: u32,
     /// Plan name.
     pub plan_name: String,
     /// `sha256:<hex>` of the canonical plan.
@@ -512,6 +516,20 @@ pub struct Manifest {
     pub completed_cases: u64,
 }
 
+/// Why cases of frequency-grid rule `there` (a folder's) and `here` (this run's or another
+/// folder's) do not belong together.
+pub fn grid_rule_difference(there: u32, here: u32) -> String {
+    format!(
+        "this folder's cases were computed on frequency grids of rule {there}, this run's would be of rule {here} ({}): the outputs of two rules differ, typically in the 5th digit",
+        crate::evaluate::GRID_RULE_CHANGE
+    )
+}
+
+/// The grid rule of a manifest written before the rule was recorded.
+fn legacy_grid_rule() -> u32 {
+    1
+}
+
 /// The rule shards follow, in words.
 pub const SHARD_RULE: &str =
     "shard I/N holds the contiguous case ids [floor((I-1)*T/N), floor(I*T/N)) of a plan of T cases";
@@ -536,6 +554,7 @@ impl Manifest {
         Manifest {
             tool: tool_version(),
             format: FORMAT_VERSION,
+            grid_rule: crate::evaluate::GRID_RULE,
             plan_name: plan.file.name.clone(),
             plan_hash: plan.hash().to_string(),
             plan: serde_json::from_str(plan.canonical()).expect("canonical plan is JSON"),
@@ -576,6 +595,9 @@ impl Manifest {
                 self.tool, self.format, other.tool, other.format
             );
             return Some((Mismatch::Tool, why));
+        }
+        if self.grid_rule != other.grid_rule {
+            return Some((Mismatch::Tool, grid_rule_difference(self.grid_rule, other.grid_rule)));
         }
         if self.cases_format != other.cases_format || self.columns != other.columns {
             let differ = self.layout_difference(("this folder", "holds"), other, ("this run", "would write"));

@@ -221,3 +221,67 @@ fn asymmetric_vehicle_with_elements_stays_consistent_with_the_symmetric_one() {
         assert!((x / y - 1.0).abs() < 1e-6, "{x} vs {y}");
     }
 }
+
+/// SPEC §4 for a sweep's grid: every design the plan produces within 0.1 % of the converged
+/// value. configs/sweeps/all-trains-sobol.toml varies all four parameters of every train over
+/// wide ranges; with 200 pole designs whatever the box (grid rule 1) its CRH2 scenarios had
+/// outputs up to 0.49 % off at 2–4 of 4 096 designs (case 63994: c1z 8.85 kN s/m, c2z 10.8 kN
+/// s/m, a_rms at the centre 0.42 % off). Checked: the CRH2 scenarios at 250 and 300 km/h and
+/// the Thalys at 300 km/h, designs 2, 6, 10, … (1 024 of 4 096: the Sobol designs a fixed 200
+/// pole designs failed on are all 2 mod 4, e.g. 78, 1074, 2554, 3870), on the grid the sweep
+/// prepares.
+#[test]
+fn a_wide_sweeps_grid_is_converged_for_the_plans_designs() {
+    use rideopt::sweep::plan::Plan;
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/sweeps/all-trains-sobol.toml");
+    let plan = Plan::from_toml_str(&std::fs::read_to_string(path).unwrap(), path).unwrap();
+    let wanted = [("crh2", 250.0), ("crh2", 300.0), ("thalys", 300.0)];
+    let mut values = vec![0.0; plan.vars.len()];
+    let mut checked = 0;
+    for s in 0..plan.scenarios.len() {
+        let sc = &plan.scenarios[s];
+        let key = plan.train_of(s).key.as_str();
+        if sc.track != 0 || !wanted.contains(&(key, sc.speed_kmh)) {
+            continue;
+        }
+        let v = &plan.train_of(s).vehicle;
+        let spec = plan.scenario_spec(s);
+        let grid = Scenario::prepare(v, &spec).unwrap();
+        let fine = Scenario::prepare_with(v, &spec, &REFERENCE).unwrap();
+        for d in (2..plan.designs).step_by(4) {
+            plan.design_values(d, &mut values);
+            let design = plan.design(s, &values);
+            let what = format!("{key} {} km/h design {d} {design:?}", sc.speed_kmh);
+            assert_converged(&evaluate(&design, &grid), &evaluate(&design, &fine), &what);
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 3 * 1024);
+}
+
+/// A sweep's grid is refined for the designs the plan produces: a plan varying c1z and c2z
+/// keeps k1z and k2z at the baseline in its box (grid rule 2), needs fewer nodes than the same
+/// ranges over all four parameters, and is still within 0.1 % of the converged value.
+#[test]
+fn a_sweeps_grid_keeps_the_parameters_it_does_not_vary_at_the_baseline() {
+    use rideopt::sweep::plan::Plan;
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/sweeps/million.toml");
+    let plan = Plan::from_toml_str(&std::fs::read_to_string(path).unwrap(), path).unwrap();
+    let spec = plan.scenario_spec(0);
+    let ranges = spec.param_box.expect("a sweep gives each parameter its range");
+    let base = plan.train_of(0).baseline();
+    assert_eq!((ranges[0], ranges[2], ranges[4]), ((1.0, 1.0), (1.0, 1.0), (1.0, 1.0)));
+    assert!((ranges[1].0 - 10e3 / base.c1z).abs() < 1e-12 && (ranges[1].1 - 100e3 / base.c1z).abs() < 1e-12);
+    assert!((ranges[3].0 - 10e3 / base.c2z).abs() < 1e-12 && (ranges[3].1 - 100e3 / base.c2z).abs() < 1e-12);
+    let v = &plan.train_of(0).vehicle;
+    let grid = Scenario::prepare(v, &spec).unwrap();
+    let cube = Scenario::prepare(v, &ScenarioSpec { param_box: None, ..spec.clone() }).unwrap();
+    assert!(grid.node_count() * 3 < cube.node_count() * 2, "{} vs {}", grid.node_count(), cube.node_count());
+    let fine = Scenario::prepare_with(v, &spec, &REFERENCE).unwrap();
+    let mut values = vec![0.0; plan.vars.len()];
+    for d in (0..plan.designs).step_by(9973) {
+        plan.design_values(d, &mut values);
+        let design = plan.design(0, &values);
+        assert_converged(&evaluate(&design, &grid), &evaluate(&design, &fine), &format!("million design {d}"));
+    }
+}

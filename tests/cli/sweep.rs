@@ -379,3 +379,38 @@ fn table_writes_markdown_csv_and_plots() {
     assert_eq!(out.status.code(), Some(2));
     assert!(!t.path().join("bad").exists());
 }
+
+/// A folder or shard whose cases were computed on frequency grids of another rule (a manifest
+/// without `grid_rule` is rule 1, before sweeps refined each parameter over its own range) is
+/// neither resumed nor merged: its outputs differ from this run's in the 5th digit.
+#[test]
+fn a_folder_of_another_grid_rule_is_neither_resumed_nor_merged() {
+    let t = tempfile::tempdir().unwrap();
+    let plan = write_file(t.path(), "small.toml", SMALL);
+    let plan = plan.to_str().unwrap();
+    for i in 1..=2 {
+        ok(&run(&["sweep", plan, "--shard", &format!("{i}/2"), "--quiet"], t.path()));
+    }
+    let shard = |i: u32| t.path().join(format!("results/small/shard-{i}-of-2"));
+    let manifest = shard(1).join("manifest.json");
+    let mut m: serde_json::Value = serde_json::from_slice(&read(&manifest)).unwrap();
+    assert_eq!(m["grid_rule"], rideopt::evaluate::GRID_RULE);
+    m.as_object_mut().unwrap().remove("grid_rule");
+    std::fs::write(&manifest, serde_json::to_vec_pretty(&m).unwrap()).unwrap();
+    let before = read(&shard(1).join("cases.csv"));
+    let s1 = shard(1);
+    let out = run(&["sweep", plan, "--shard", "1/2", "--out", s1.to_str().unwrap(), "--quiet"], t.path());
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("frequency grids of rule 1") && err.contains("rule 2") && err.contains("another --out"),
+        "{err}"
+    );
+    assert_eq!(read(&shard(1).join("cases.csv")), before);
+    let (a, b) = (shard(1), shard(2));
+    let out = run(&["merge", a.to_str().unwrap(), b.to_str().unwrap(), "--out", "m"], t.path());
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("frequency grids of rules 1 and 2") && err.contains("rerun the older shards"), "{err}");
+    assert!(!t.path().join("m/cases.csv").exists());
+}

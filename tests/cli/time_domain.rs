@@ -107,9 +107,11 @@ fn synthetic_german_low_matches_the_frequency_domain_within_3_percent() {
     let run = TrackRun { speed, spectrum: spectrum.clone(), band, dt: 1e-3, duration: 600.0, seed: 1, bins: 4096 };
     let h = track_run(v, &run).unwrap();
     let t = TimeIndexer::new(1e-3).unwrap().indices(&h).unwrap();
-    let sc =
-        Scenario::prepare(v, &ScenarioSpec { speed, spectrum, band, box_lo: 0.5, box_hi: 2.0, bending_hz_range: None })
-            .unwrap();
+    let sc = Scenario::prepare(
+        v,
+        &ScenarioSpec { speed, spectrum, band, box_lo: 0.5, box_hi: 2.0, param_box: None, bending_hz_range: None },
+    )
+    .unwrap();
     let ev = evaluate(&v.suspension, &sc);
     for p in 0..3 {
         assert!(rel(t.points[p].wz, ev.points[p].wz) < 0.03, "point {p}: wz {} vs {}", t.points[p].wz, ev.points[p].wz);
@@ -259,9 +261,11 @@ fn time_objective_on_a_track_agrees_with_the_frequency_domain() {
     assert!(ts.run_in_s() >= 20.0);
     let e = time_evaluate(&v.suspension, &ts);
     assert!(e.run_in_sufficient && e.is_finite());
-    let sc =
-        Scenario::prepare(v, &ScenarioSpec { speed, spectrum, band, box_lo: 0.5, box_hi: 2.0, bending_hz_range: None })
-            .unwrap();
+    let sc = Scenario::prepare(
+        v,
+        &ScenarioSpec { speed, spectrum, band, box_lo: 0.5, box_hi: 2.0, param_box: None, bending_hz_range: None },
+    )
+    .unwrap();
     let ev = evaluate(&v.suspension, &sc);
     for p in 0..3 {
         assert!(rel(e.wz[p], ev.points[p].wz) < 0.03, "point {p}: wz {} vs {}", e.wz[p], ev.points[p].wz);

@@ -409,18 +409,23 @@ impl Plan {
         d
     }
 
-    /// The specification to prepare scenario `s` with: its box (as multiples of the baseline)
-    /// covers every variable's range and the baseline.
+    /// The specification to prepare scenario `s` with, as multiples of the baseline: each
+    /// varied parameter over its own range and the baseline (`param_box`), the others at the
+    /// baseline, so the grid is refined for the designs the plan can produce; `box_lo`/`box_hi`
+    /// enclose them all.
     pub fn scenario_spec(&self, s: usize) -> ScenarioSpec {
         let sc = &self.scenarios[s];
         let base = self.trains[sc.train].baseline();
-        let (mut lo, mut hi) = (1.0f64, 1.0f64);
+        let mut ranges = [(1.0f64, 1.0f64); 5];
         for v in &self.vars {
             if let Some(var) = v.var.suspension() {
-                lo = lo.min(v.min / var.of_design(&base));
-                hi = hi.max(v.max / var.of_design(&base));
+                let r = &mut ranges[var.index()];
+                r.0 = r.0.min(v.min / var.of_design(&base));
+                r.1 = r.1.max(v.max / var.of_design(&base));
             }
         }
+        let lo = ranges.iter().map(|r| r.0).fold(1.0f64, f64::min);
+        let mut hi = ranges.iter().map(|r| r.1).fold(1.0f64, f64::max);
         if hi <= lo {
             hi = lo * 1.000_001;
         }
@@ -430,6 +435,7 @@ impl Plan {
             band: self.band,
             box_lo: lo,
             box_hi: hi,
+            param_box: Some(ranges),
             bending_hz_range: self.bending_var().map(|v| (v.min, v.max)),
         }
     }
