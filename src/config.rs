@@ -474,6 +474,17 @@ impl TrainFile {
         if let Some(mw) = v.m_w {
             require_positive("vehicle.m_w", mw)?;
         }
+        // Upper limits (src/limits.rs), so that no mass, inertia or length reaches the model
+        // beyond its numerical range (1e300 kg passed and every figure came out NaN).
+        for (name, x) in
+            [("vehicle.m_c", v.m_c), ("vehicle.m_b", v.m_b)].into_iter().chain(v.m_w.map(|m| ("vehicle.m_w", m)))
+        {
+            crate::limits::mass_kg(name, x)?;
+        }
+        crate::limits::inertia_kg_m2("vehicle.i_c", v.i_c)?;
+        crate::limits::inertia_kg_m2("vehicle.i_b", v.i_b)?;
+        crate::limits::length_m("vehicle.bogie_spacing_m", spacing)?;
+        crate::limits::length_m("vehicle.wheelbase_m", wheelbase)?;
         if wheelbase >= spacing {
             return Err(Error::invalid(
                 "vehicle.wheelbase_m",

@@ -1,6 +1,7 @@
 //! The documented ranges of the inputs every command checks, so that no value the model cannot
-//! represent reaches it: speeds, wavelength bands, design boxes (multiples of the baseline) and
-//! element factors. A value outside its range is refused with its name, the value (written so
+//! represent reaches it: speeds, wavelength bands, design boxes (multiples of the baseline),
+//! element factors, the vehicle's masses, inertias and lengths and a measured profile's
+//! distances and elevations. A value outside its range is refused with its name, the value (written so
 //! that 5e-324 does not read as 0) and the range. The ranges are generous for railway vehicles;
 //! they exist so that results stay finite and the frequency grid stays bounded
 //! ([`crate::evaluate::GridOptions::max_nodes`]).
@@ -34,6 +35,56 @@ pub fn jobs(n: Option<usize>) -> Result<()> {
 
 /// Per-element multipliers of `[element_factors]` [-].
 pub const ELEMENT_FACTOR: (f64, f64) = (1e-3, 1e3);
+
+/// Masses of a vehicle file (`m_c`, `m_b`, `m_w`) [kg]: at most 1e7 kg (10 000 t), beyond the
+/// heaviest rail vehicle (a loaded heavy-haul wagon is about 150 t, a multi-axle well wagon
+/// with its load about 1000 t) and still representable when squared.
+pub const MASS_KG: f64 = 1e7;
+
+/// Pitch inertias of a vehicle file (`i_c`, `i_b`) [kg m²]: at most 1e10 kg m², the inertia
+/// of a 1e7 kg body with a radius of gyration of about 30 m (a 100 m body); the seed trains'
+/// bodies hold 1e6-3e6 kg m².
+pub const INERTIA_KG_M2: f64 = 1e10;
+
+/// Lengths of a vehicle file (`bogie_spacing_m`, `wheelbase_m`, `body_flex.length_m`) [m]: at
+/// most 1000 m (a rail vehicle body is at most about 40 m, an articulated set's bogie spacing
+/// much less).
+pub const LENGTH_M: f64 = 1000.0;
+
+/// Elevations of a measured profile [m], |z| at most 1e4 m (absolute heights above sea level
+/// included: the highest railway runs at about 5000 m).
+pub const ELEVATION_M: f64 = 1e4;
+
+/// Distances of a measured profile [m], |x| at most 1e8 m (twice the Earth's circumference, so
+/// kilometre posts of any line fit; the spacing of the rows stays far above f64 resolution).
+pub const DISTANCE_M: f64 = 1e8;
+
+/// `x` when it is finite, > 0 and at most `max`, else an [`Error::InvalidParameter`] naming
+/// `name`, the value (with `unit`) and what is allowed ("a mass > 0 and at most 1e7 kg").
+pub fn positive_at_most(name: &str, x: f64, max: f64, what: &str, unit: &str) -> Result<f64> {
+    if x > 0.0 && x <= max {
+        Ok(x)
+    } else {
+        let show =
+            |x: f64| if x.abs() >= 1e6 && x.is_finite() { format!("{x:e} {unit}") } else { format_unit(x, unit) };
+        Err(Error::invalid(name, show(x), format!("{what} > 0 and at most {}", show(max))))
+    }
+}
+
+/// A mass [kg] in (0, [`MASS_KG`]].
+pub fn mass_kg(name: &str, x: f64) -> Result<f64> {
+    positive_at_most(name, x, MASS_KG, "a mass", "kg")
+}
+
+/// A pitch inertia [kg m²] in (0, [`INERTIA_KG_M2`]].
+pub fn inertia_kg_m2(name: &str, x: f64) -> Result<f64> {
+    positive_at_most(name, x, INERTIA_KG_M2, "an inertia", "kg m^2")
+}
+
+/// A length [m] in (0, [`LENGTH_M`]].
+pub fn length_m(name: &str, x: f64) -> Result<f64> {
+    positive_at_most(name, x, LENGTH_M, "a length", "m")
+}
 
 /// A number for messages: plain for ordinary magnitudes (`-1`, `0.5`, `300`), in exponent form
 /// for very large or small ones (`1e300`, `5e-324`, never `0` for a value that is not 0).
@@ -156,5 +207,19 @@ mod tests {
         assert!(box_factors("b", 2.0, 1.0).is_err() && box_factors("b", f64::NAN, 1.0).is_err());
         assert!(wavelengths("w", 1.0, 150.0).is_ok() && wavelengths("w", 1e-300, 1e300).is_err());
         assert!(element_factor("f", 1e20).is_err() && element_factor("f", 1.1).is_ok());
+    }
+
+    #[test]
+    fn vehicle_quantities_have_an_upper_limit_named_in_the_message() {
+        assert_eq!(mass_kg("m", MASS_KG), Ok(MASS_KG));
+        let e = mass_kg("vehicle.m_c", 1e300).unwrap_err().to_string();
+        assert_eq!(e, "vehicle.m_c = 1e300 kg is not allowed: a mass > 0 and at most 1e7 kg");
+        let e = inertia_kg_m2("vehicle.i_c", 2e10).unwrap_err().to_string();
+        assert_eq!(e, "vehicle.i_c = 2e10 kg m^2 is not allowed: an inertia > 0 and at most 1e10 kg m^2");
+        let e = length_m("vehicle.wheelbase_m", 1e300).unwrap_err().to_string();
+        assert_eq!(e, "vehicle.wheelbase_m = 1e300 m is not allowed: a length > 0 and at most 1000 m");
+        for x in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(mass_kg("m", x).is_err() && length_m("l", x).is_err(), "{x}");
+        }
     }
 }

@@ -109,7 +109,8 @@ impl Profile {
     /// Parses a measured profile: CSV rows `distance [m], elevation [m]` (exactly two columns);
     /// blank lines and lines starting with `#` are skipped, a leading byte-order mark is
     /// ignored. The first row is a header only when it is not numeric, and then it must name
-    /// the columns `distance_m,elevation_m`. Distances must be finite and strictly increasing
+    /// the columns `distance_m,elevation_m`. Distances must be finite and strictly increasing,
+    /// |distance| ≤ [`crate::limits::DISTANCE_M`], |elevation| ≤ [`crate::limits::ELEVATION_M`],
     /// and at least two rows are needed. Errors name `source_name` and the 1-based line.
     pub fn from_csv_str(text: &str, source_name: &str) -> Result<Profile> {
         const HEADER: [&str; 2] = ["distance_m", "elevation_m"];
@@ -150,6 +151,21 @@ impl Profile {
             let (xi, zi) = (nums[0], nums[1]);
             if !xi.is_finite() || !zi.is_finite() {
                 return Err(Error::parse(source_name, line_no, "distance and elevation must be finite numbers"));
+            }
+            for (what, v, max) in
+                [("a distance", xi, crate::limits::DISTANCE_M), ("an elevation", zi, crate::limits::ELEVATION_M)]
+            {
+                if v.abs() > max {
+                    let key = what.rsplit(' ').next().unwrap_or(what);
+                    return Err(Error::parse(
+                        source_name,
+                        line_no,
+                        format!(
+                            "{key} = {} m is not allowed: {what} between -{max:e} and {max:e} m",
+                            crate::limits::num(v)
+                        ),
+                    ));
+                }
             }
             if let Some(&last) = x.last() {
                 if xi <= last {

@@ -104,6 +104,7 @@ impl BodyFlex {
                 format!("a finite body length greater than the bogie spacing 2 l_c = {} m", 2.0 * l_c),
             ));
         }
+        crate::limits::length_m("body_flex.length_m", self.length_m)?;
         if !(self.bending_hz.is_finite() && self.bending_hz > 0.0) {
             return Err(Error::invalid("body_flex.bending_hz", self.bending_hz, "a finite frequency > 0 Hz"));
         }

@@ -354,6 +354,25 @@ impl Vehicle {
         if let Some(mw) = self.m_w {
             require_positive("m_w", mw)?;
         }
+        for (name, m) in [("m_c", self.m_c), ("m_b", self.m_b)].into_iter().chain(self.m_w.map(|m| ("m_w", m))) {
+            crate::limits::mass_kg(name, m)?;
+        }
+        crate::limits::inertia_kg_m2("i_c", self.i_c)?;
+        crate::limits::inertia_kg_m2("i_b", self.i_b)?;
+        crate::limits::length_m("l_c", 2.0 * self.l_c).map_err(|_| {
+            Error::invalid(
+                "l_c",
+                format!("{} m", crate::limits::num(self.l_c)),
+                format!("at most {} m (half the bogie spacing)", crate::limits::LENGTH_M / 2.0),
+            )
+        })?;
+        crate::limits::length_m("l_b", 2.0 * self.l_b).map_err(|_| {
+            Error::invalid(
+                "l_b",
+                format!("{} m", crate::limits::num(self.l_b)),
+                format!("at most {} m (half the wheelbase)", crate::limits::LENGTH_M / 2.0),
+            )
+        })?;
         // Masses near the end of the f64 range overflow Q₀ (every wheel-load ratio would read 0).
         require_positive("static wheel load (m_c/4 + m_b/2) g", self.static_wheel_load())?;
         self.suspension_checked(&self.suspension)?;

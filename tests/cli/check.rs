@@ -196,47 +196,130 @@ fn a_broken_toml_gets_its_parsers_line_precise_error() {
 
 /// Audit finding: check printed "W_z centre NaN", "body bounce inf Hz" and "rms inf mm" with
 /// exit code 0 for inputs analyze and simulate refuse; a figure that is not finite makes the
-/// file an error, and the other files are still checked.
+/// file an error, and the other files are still checked. (A vehicle whose every stiffness and
+/// damping is 1e100 passes the rate limit of 1e100 against its bogies' masses, yet its
+/// spectrum overflows.)
 #[test]
 fn figures_that_are_not_finite_make_the_file_an_error() {
     let d = tempdir();
     let thalys = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/thalys.toml")).unwrap();
-    let mc = thalys.lines().find(|l| l.starts_with("m_c =")).unwrap();
-    write_file(d.path(), "huge_mc.toml", &thalys.replace(mc, "m_c = 1e300"));
-    write_file(d.path(), "long.toml", &format!("{thalys}\n[body_flex]\nbending_hz = 10\nlength_m = 1e300\n"));
-    let mut prof = String::from("distance_m,elevation_m\n");
-    for i in 0..2001 {
-        let x = i as f64 * 0.25;
-        let z = if i == 1000 { 1e300 } else { 1e-3 * (x * 0.5).sin() };
-        prof.push_str(&format!("{x},{z}\n"));
+    let mut stiff = thalys.clone();
+    for key in ["k1z", "c1z", "k2z", "c2z"] {
+        let line = thalys.lines().find(|l| l.starts_with(&format!("{key} ="))).unwrap();
+        stiff = stiff.replace(line, &format!("{key} = 1e100"));
     }
-    write_file(d.path(), "huge_elev.csv", &prof);
-    let plan = "name = \"vp\"\ntrains = [\"thalys\"]\nmethod = \"grid\"\npoints = 3\n[vehicle]\nm_c = 1e300\n[vars.c2z]\nmin = 1e4\nmax = 1e5\n";
+    write_file(d.path(), "stiff.toml", &stiff);
+    let plan = "name = \"vp\"\ntrains = [\"thalys\"]\nmethod = \"grid\"\npoints = 3\n[vehicle]\nk1z = 1e100\nc1z = 1e100\nk2z = 1e100\nc2z = 1e100\n[vars.c2z]\nmin = 1e100\nmax = 2e100\n";
     write_file(d.path(), "plan.toml", plan);
     let good = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/thalys.toml");
-    let o = run(&["check", "huge_mc.toml", "long.toml", "huge_elev.csv", "plan.toml", good], d.path());
+    let o = run(&["check", "stiff.toml", "plan.toml", good], d.path());
     assert_eq!(o.status.code(), Some(2));
     let (out, err) = (stdout(&o), stderr(&o));
     assert!(!err.contains("panicked"), "{err}");
     let beyond =
         "not finite; an input (vehicle parameter, speed or track spectrum) lies beyond the model's numerical range";
-    for (file, what) in [
-        ("huge_mc.toml", "the centre wz of train thalys is NaN"),
-        ("long.toml", "the front_end wz of train thalys is NaN"),
-        ("plan.toml", "the centre wz of train thalys is NaN"),
-    ] {
+    for file in ["stiff.toml", "plan.toml"] {
         let line = err.lines().find(|l| l.contains(&format!("{file}: "))).unwrap_or_else(|| panic!("{file}: {err}"));
-        assert!(line.contains(what) && line.ends_with(beyond), "{line}");
+        assert!(line.contains("the centre wz of train thalys is NaN") && line.ends_with(beyond), "{line}");
     }
     assert!(err.contains("error: plan plan.toml: the centre wz"), "{err}");
-    assert!(
-        err.contains("error: huge_elev.csv: the elevation rms of the profile is inf mm: not finite; an elevation lies beyond the model's numerical range"),
-        "{err}"
-    );
-    assert!(err.contains("4 of 5 files could not be checked"), "{err}");
+    assert!(err.contains("2 of 3 files could not be checked"), "{err}");
     // Only the good file is reported, and no figure of the others.
     assert!(out.starts_with(&format!("{good}: vehicle file, ok")), "{out}");
     assert!(!out.contains("NaN") && !out.contains("inf"), "{out}");
+}
+
+/// Masses, inertias and lengths of 1e300 (and a profile's elevation or distance of 1e300) passed
+/// validation and came out as "the centre wz ... is NaN: ... an input lies beyond the model's
+/// numerical range", naming no key: each is now refused with its file, line, key, value and the
+/// limit of src/limits.rs, by check and by the commands alike, exit code 2.
+#[test]
+fn masses_inertias_lengths_and_profile_values_beyond_their_limits_name_the_key() {
+    let d = tempdir();
+    let thalys = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/thalys.toml")).unwrap();
+    let line_of = |text: &str, prefix: &str| text.lines().position(|l| l.starts_with(prefix)).unwrap() + 1;
+    let mut cases = Vec::new();
+    for (key, allowed) in [
+        ("m_c", "kg is not allowed: a mass > 0 and at most 1e7 kg"),
+        ("i_c", "kg m^2 is not allowed: an inertia > 0 and at most 1e10 kg m^2"),
+        ("m_b", "kg is not allowed: a mass > 0 and at most 1e7 kg"),
+        ("i_b", "kg m^2 is not allowed: an inertia > 0 and at most 1e10 kg m^2"),
+        ("bogie_spacing_m", "m is not allowed: a length > 0 and at most 1000 m"),
+        ("wheelbase_m", "m is not allowed: a length > 0 and at most 1000 m"),
+    ] {
+        let old = thalys.lines().find(|l| l.starts_with(&format!("{key} ="))).unwrap();
+        let text = thalys.replace(old, &format!("{key} = 1e300"));
+        let file = format!("{key}.toml");
+        write_file(d.path(), &file, &text);
+        cases.push((file.clone(), format!("{file}, line {}: vehicle.{key} = 1e300 {allowed}", line_of(&text, key))));
+    }
+    let text = thalys.replace("[vehicle]\n", "[vehicle]\nm_w = 1e300\n");
+    write_file(d.path(), "m_w.toml", &text);
+    cases.push((
+        "m_w.toml".into(),
+        format!(
+            "m_w.toml, line {}: vehicle.m_w = 1e300 kg is not allowed: a mass > 0 and at most 1e7 kg",
+            line_of(&text, "m_w")
+        ),
+    ));
+    let text = format!("{thalys}\n[body_flex]\nbending_hz = 10\nlength_m = 1e300\n");
+    write_file(d.path(), "long.toml", &text);
+    cases.push((
+        "long.toml".into(),
+        format!(
+            "long.toml, line {}: body_flex.length_m = 1e300 m is not allowed: a length > 0 and at most 1000 m",
+            line_of(&text, "length_m")
+        ),
+    ));
+    for (name, bad_row, what) in [
+        ("elev.csv", "250,1e300", "elevation = 1e300 m is not allowed: an elevation between -1e4 and 1e4 m"),
+        ("dist.csv", "1e300,0.001", "distance = 1e300 m is not allowed: a distance between -1e8 and 1e8 m"),
+    ] {
+        let mut prof = String::from("distance_m,elevation_m\n");
+        for i in 0..1000 {
+            prof.push_str(&format!("{},{}\n", i as f64 * 0.25, 1e-3 * (i as f64 * 0.1).sin()));
+        }
+        prof.push_str(bad_row);
+        prof.push('\n');
+        write_file(d.path(), name, &prof);
+        cases.push((name.into(), format!("{name}, line 1002: {what}")));
+    }
+    let files: Vec<&str> = cases.iter().map(|(f, _)| f.as_str()).collect();
+    let o = run(&[&["check"][..], &files].concat(), d.path());
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    for (_, want) in &cases {
+        assert!(err.contains(&format!("error: {want}\n")), "want {want}\n{err}");
+    }
+    assert!(err.contains(&format!("{n} of {n} files could not be checked", n = cases.len())), "{err}");
+    assert!(!err.contains("NaN") && !err.contains("not finite") && stdout(&o).is_empty(), "{err}");
+    // The commands refuse the same inputs the same way, also from --set and the flags.
+    for (args, want) in [
+        (&["analyze", "--config", "m_c.toml"][..], cases[0].1.as_str()),
+        (
+            &["analyze", "--train", "thalys", "--set", "m_c=1e300"],
+            "vehicle.m_c (from m_c=1e300) = 1e300 kg is not allowed: a mass > 0 and at most 1e7 kg",
+        ),
+        (
+            &["analyze", "--train", "ice3", "--set", "i_b=1e300"],
+            "vehicle.i_b (from i_b=1e300) = 1e300 kg m^2 is not allowed",
+        ),
+        (
+            &["analyze", "--train", "thalys", "--bending-hz", "10", "--body-length-m", "1e300"],
+            "--body-length-m = 1e300 m is not allowed: a length > 0 and at most 1000 m",
+        ),
+        (
+            &["simulate", "--train", "thalys", "--input", "profile=elev.csv", "--duration", "1", "--out", "s"],
+            cases[cases.len() - 2].1.as_str(),
+        ),
+    ] {
+        let o = run(args, d.path());
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want) && !err.contains("not finite"), "{args:?}: want {want}\n{err}");
+        assert!(o.stdout.is_empty(), "{args:?}");
+    }
+    assert!(!d.path().join("s").exists());
 }
 
 #[test]

@@ -567,7 +567,11 @@ fn non_finite_results_are_errors_not_reports() {
         refused_in(&["simulate", "--config", c, "--input", "step", "--out", "o"], t.path(), &[]);
         assert!(!t.path().join("o").exists(), "{c}: a results folder was left");
     }
-    refused_in(&["analyze", "--config", huge_mass.to_str().unwrap()], t.path(), &["static wheel load", "inf"]);
+    refused_in(
+        &["analyze", "--config", huge_mass.to_str().unwrap()],
+        t.path(),
+        &["m.toml, line", "vehicle.m_c = 1e308 kg", "at most 1e7 kg"],
+    );
     refused_in(
         &["analyze", "--config", stiff.to_str().unwrap()],
         t.path(),
