@@ -51,7 +51,6 @@ fn check_file(path: &Path, jobs: Option<usize>) -> anyhow::Result<String> {
         FileKind::Plan => {
             let (plan, _) = load_plan(path)?;
             let c = check::plan(&plan).with_context(|| format!("plan {name}"))?;
-            c.require_finite().with_context(|| format!("plan {name}"))?;
             let mut s = plan_report(&name, &plan, &c, jobs, &Output::Csv(plan.layout().clone()), 1)?;
             for n in &plan.notes {
                 s += &format!("  {n}\n");

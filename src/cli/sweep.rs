@@ -184,7 +184,8 @@ pub fn threads(jobs: Option<usize>) -> anyhow::Result<usize> {
 
 /// The report of a plan (size, estimate, warnings, trains: its check `c`) and its warning
 /// count; the estimate for `output` in batches of `batch_rows` (`check`: cases.csv with every
-/// column).
+/// column). `Err` when a train's figures are not finite ([`PlanCheck::require_finite`]), for
+/// `check` and `sweep --dry-run` alike: the report would print them as NaN or inf.
 pub fn plan_report(
     name: &str,
     plan: &Plan,
@@ -193,6 +194,7 @@ pub fn plan_report(
     output: &Output,
     batch_rows: u64,
 ) -> anyhow::Result<String> {
+    c.require_finite().with_context(|| format!("plan {name}"))?;
     let s = sample(plan, output)?;
     let parts = match output {
         Output::Csv(_) => None,

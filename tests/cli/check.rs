@@ -92,6 +92,45 @@ fn dry_run_prints_the_check_and_writes_nothing() {
     drop(p);
 }
 
+/// A plan whose train is beyond the model's numerical range (every stiffness and damping 1e100
+/// in its [vehicle] table, or in the train file it names): check refused it, but sweep
+/// --dry-run printed "W_z centre NaN, 3 sigma wheel load / Q0 up to NaN" and exit code 0. Both
+/// now give the same error, exit code 2, and print no report.
+#[test]
+fn dry_run_of_a_plan_whose_train_is_not_finite_is_the_checks_error() {
+    let d = tempdir();
+    let thalys = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/thalys.toml")).unwrap();
+    let mut stiff = thalys.clone();
+    for key in ["k1z", "c1z", "k2z", "c2z"] {
+        let line = thalys.lines().find(|l| l.starts_with(&format!("{key} ="))).unwrap();
+        stiff = stiff.replace(line, &format!("{key} = 1e100"));
+    }
+    write_file(d.path(), "stiff.toml", &stiff);
+    let vars = "[vars.c2z]\nmin = 1e100\nmax = 2e100\n";
+    let table = "[vehicle]\nk1z = 1e100\nc1z = 1e100\nk2z = 1e100\nc2z = 1e100\n";
+    write_file(
+        d.path(),
+        "table.toml",
+        &format!("name = \"vt\"\ntrains = [\"thalys\"]\nmethod = \"grid\"\npoints = 3\n{table}{vars}"),
+    );
+    write_file(
+        d.path(),
+        "file.toml",
+        &format!("name = \"vf\"\ntrains = [\"stiff.toml\"]\nmethod = \"grid\"\npoints = 3\n{vars}"),
+    );
+    for plan in ["table.toml", "file.toml"] {
+        let check = run(&["check", plan], d.path());
+        let dry = run(&["sweep", plan, "--dry-run"], d.path());
+        let want = format!("error: plan {plan}: the centre wz of train thalys is NaN at 300 km/h, german-low, 1-150 m: not finite; an input (vehicle parameter, speed or track spectrum) lies beyond the model's numerical range\n");
+        for o in [&check, &dry] {
+            assert_eq!(o.status.code(), Some(2), "{plan}: {}", stdout(o));
+            assert!(stderr(o).starts_with(&want), "{plan}: want {want}{}", stderr(o));
+            assert!(stdout(o).is_empty(), "{plan}: {}", stdout(o));
+        }
+    }
+    assert!(!d.path().join("results").exists());
+}
+
 #[test]
 fn track_files_report_their_range_and_units() {
     let d = tempdir();
