@@ -294,6 +294,15 @@ pub struct PlanCheck {
     pub vehicles: Vec<(String, VehicleCheck)>,
     /// Warnings on the plan's own values (variable ranges).
     pub warnings: Vec<String>,
+    /// How many of the plan's notes ([`Plan::notes`], its trains' included) are warnings
+    /// ([`warning_notes`]); the caller prints the notes themselves.
+    pub note_warnings: usize,
+}
+
+/// How many of `notes` (`note: …` or `warning: …`, as [`Train::notes`] and [`Plan::notes`]) are
+/// warnings: a summary counts these with the check's own warnings, never a `note:`.
+pub fn warning_notes(notes: &[String]) -> usize {
+    notes.iter().filter(|n| n.starts_with("warning:")).count()
 }
 
 /// Checks a plan: its size and the ranges of its variables (a range entirely outside the
@@ -326,6 +335,7 @@ pub fn plan(plan: &Plan) -> Result<PlanCheck> {
         columns: plan.layout().len(),
         vehicles,
         warnings,
+        note_warnings: warning_notes(&plan.notes),
     })
 }
 

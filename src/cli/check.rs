@@ -42,7 +42,7 @@ fn check_file(path: &Path, jobs: Option<usize>) -> anyhow::Result<String> {
             let train = Train::from_toml_str(&text, &name)?;
             let c = check::vehicle(&train, "vehicle.").with_context(|| name.clone())?;
             c.require_finite(&format!("train {}", train.key)).with_context(|| name.clone())?;
-            let mut s = file_line(&name, kind.name(), c.warnings.len() + train.notes.len()) + "\n";
+            let mut s = file_line(&name, kind.name(), c.warnings.len() + check::warning_notes(&train.notes)) + "\n";
             for n in &train.notes {
                 s += &format!("  {n}\n");
             }

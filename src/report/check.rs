@@ -102,9 +102,9 @@ pub fn track_text(c: &TrackCheck) -> String {
     s
 }
 
-/// Warnings of a plan check, its trains' included.
+/// Warnings of a plan check, its trains' and its notes' (`warning: …`) included.
 pub fn plan_warning_count(c: &PlanCheck) -> usize {
-    c.warnings.len() + c.vehicles.iter().map(|(_, v)| v.warnings.len()).sum::<usize>()
+    c.warnings.len() + c.vehicles.iter().map(|(_, v)| v.warnings.len()).sum::<usize>() + c.note_warnings
 }
 
 #[cfg(test)]

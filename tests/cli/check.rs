@@ -131,6 +131,56 @@ fn dry_run_of_a_plan_whose_train_is_not_finite_is_the_checks_error() {
     assert!(!d.path().join("results").exists());
 }
 
+/// The summary line counts what the report prints as `warning:`: a plan whose train notes
+/// hold a warning (a bending frequency of 30 Hz, outside SPEC §9's 5-25 Hz) said "ok", and a
+/// vehicle file counted its "note:" (the defaulted body length) as a warning.
+#[test]
+fn the_summary_counts_every_warning_line_and_no_note() {
+    let d = tempdir();
+    let thalys = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/thalys.toml")).unwrap();
+    write_file(d.path(), "flex30.toml", &format!("{thalys}\n[body_flex]\nbending_hz = 30\n"));
+    let vars = "[vars.c2z]\nmin = 2e4\nmax = 8e4\n";
+    write_file(
+        d.path(),
+        "file.toml",
+        &format!("name = \"fw\"\ntrains = [\"flex30.toml\"]\nmethod = \"grid\"\npoints = 3\n{vars}"),
+    );
+    let table = "[body_flex]\nbending_hz = 30\nlength_m = 25.5\n";
+    write_file(
+        d.path(),
+        "table.toml",
+        &format!("name = \"ft\"\ntrains = [\"thalys\"]\nmethod = \"grid\"\npoints = 3\n{table}{vars}"),
+    );
+    // A plan with a range warning of its own besides the train's.
+    write_file(
+        d.path(),
+        "both.toml",
+        "name = \"fb\"\ntrains = [\"flex30.toml\"]\nmethod = \"grid\"\npoints = 3\n[vars.c1z]\nmin = 60\nmax = 100\n",
+    );
+    let warning_lines = |report: &str| report.lines().filter(|l| l.trim_start().starts_with("warning:")).count();
+    for (file, kind, n) in [
+        ("flex30.toml", "vehicle file", 1),
+        ("file.toml", "sweep plan", 1),
+        ("table.toml", "sweep plan", 1),
+        ("both.toml", "sweep plan", 2),
+    ] {
+        let o = run(&["check", file], d.path());
+        assert!(o.status.success(), "{file}: {}", stderr(&o));
+        let out = stdout(&o);
+        let words = if n == 1 { "1 warning".to_string() } else { format!("{n} warnings") };
+        assert!(out.starts_with(&format!("{file}: {kind}, {words}\n")), "{file}: {out}");
+        assert_eq!(warning_lines(&out), n, "{file}: {out}");
+        assert!(out.contains("warning: body bending frequency 30 Hz lies outside the usual 5-25 Hz"), "{out}");
+        if kind == "sweep plan" {
+            // The dry run's summary says the same (its notes go to stderr).
+            let dry = run(&["sweep", file, "--dry-run"], d.path());
+            assert!(dry.status.success(), "{file}: {}", stderr(&dry));
+            assert!(stdout(&dry).starts_with(&format!("{file}: {kind}, {words}\n")), "{file}: {}", stdout(&dry));
+            assert_eq!(warning_lines(&stdout(&dry)) + warning_lines(&stderr(&dry)), n, "{file}");
+        }
+    }
+}
+
 #[test]
 fn track_files_report_their_range_and_units() {
     let d = tempdir();
