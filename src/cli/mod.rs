@@ -316,7 +316,17 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
 /// Entry point used by `main`: parse, run, print errors as one chain, exit code 2 on error
 /// (141, quietly, when stdout is a closed pipe).
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // --help and --version: stdout as for any report.
+        Err(e) if !e.use_stderr() => {
+            return match output::print_clap(&e) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(err) => output::exit_code(&err),
+            }
+        }
+        Err(e) => e.exit(),
+    };
     // RIDEOPT_KERNEL forces a SIMD kernel variant (rideopt::response::simd).
     if let Ok(v) = std::env::var(rideopt::response::simd::KERNEL_ENV) {
         match v.parse::<rideopt::response::simd::Kernel>() {

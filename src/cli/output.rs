@@ -18,6 +18,10 @@
 //! * **stdout and stderr** ([`outln!`], [`errln!`]): a broken pipe ends the program quietly with
 //!   status 141 (128 + SIGPIPE, what a shell reports for `yes | head`); any other failure (a
 //!   full disk) ends it with status 2 and a message when stderr still works. Never a panic.
+//!   A stdout closed at start (`rideopt trains >&-`) is such a failure at the first write
+//!   (`cannot write to stdout: Bad file descriptor`): Rust's runtime puts /dev/null on a
+//!   closed descriptor 0-2 before `main`, which would swallow the results silently, so
+//!   [`started`] records the descriptor's state before that (Linux).
 
 use anyhow::{bail, Context};
 use std::fs::{File, OpenOptions};
@@ -57,18 +61,79 @@ impl std::fmt::Display for StreamError {
 
 impl std::error::Error for StreamError {}
 
+/// Whether stdout was open when the process started, recorded before `main` (and before Rust's
+/// runtime reopens a closed descriptor 0-2 on /dev/null, so that no file the program opens
+/// takes its number: after that a closed stdout is indistinguishable from `> /dev/null`).
+#[cfg(target_os = "linux")]
+mod started {
+    use std::sync::atomic::{AtomicBool, Ordering};
+
+    static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
+
+    extern "C" fn record() {
+        // SAFETY: F_GETFD only reads the descriptor's flags; -1 (EBADF) when it is not open.
+        let closed = unsafe { libc::fcntl(1, libc::F_GETFD) } == -1;
+        STDOUT_CLOSED.store(closed, Ordering::Relaxed);
+    }
+
+    /// Run by the C runtime before `main` (an ELF constructor).
+    #[used]
+    #[link_section = ".init_array"]
+    static RECORD: extern "C" fn() = record;
+
+    /// True when descriptor 1 was closed at start.
+    pub fn stdout_closed() -> bool {
+        STDOUT_CLOSED.load(Ordering::Relaxed)
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+mod started {
+    /// Not known on this platform (a closed stdout reads as /dev/null).
+    pub fn stdout_closed() -> bool {
+        false
+    }
+}
+
+/// A [`StreamError`] (EBADF) when stdout was closed at start.
+pub fn check_stdout() -> anyhow::Result<()> {
+    if started::stdout_closed() {
+        // EBADF is 9 on every Unix.
+        return Err(StreamError { stream: "stdout", error: io::Error::from_raw_os_error(9) }.into());
+    }
+    Ok(())
+}
+
+/// The process's stdout, or a [`StreamError`] (EBADF) when it was closed at start.
+fn stdout() -> anyhow::Result<io::StdoutLock<'static>> {
+    check_stdout()?;
+    Ok(io::stdout().lock())
+}
+
+/// Prints clap's `--help` or `--version` text (`e` with `!e.use_stderr()`) like any report: a
+/// closed, full or broken stdout is a [`StreamError`] (clap itself ignores a failed write).
+pub fn print_clap(e: &clap::Error) -> anyhow::Result<()> {
+    check_stdout()?;
+    e.print().map_err(|error| anyhow::Error::from(StreamError { stream: "stdout", error }))?;
+    flush_stdout()
+}
+
 /// Writes to stdout; a failure is a [`StreamError`].
 pub fn write_stdout(args: std::fmt::Arguments) -> anyhow::Result<()> {
-    io::stdout().lock().write_fmt(args).map_err(|error| StreamError { stream: "stdout", error }.into())
+    stdout()?.write_fmt(args).map_err(|error| StreamError { stream: "stdout", error }.into())
 }
 
 /// Writes raw bytes to stdout; a failure is a [`StreamError`].
 pub fn out_bytes(bytes: &[u8]) -> anyhow::Result<()> {
-    io::stdout().lock().write_all(bytes).map_err(|error| StreamError { stream: "stdout", error }.into())
+    stdout()?.write_all(bytes).map_err(|error| StreamError { stream: "stdout", error }.into())
 }
 
 /// Flushes stdout (the last buffered line of a report); a failure is a [`StreamError`].
 pub fn flush_stdout() -> anyhow::Result<()> {
+    if started::stdout_closed() {
+        // Nothing was written (the first write failed), so nothing to flush.
+        return Ok(());
+    }
     io::stdout().lock().flush().map_err(|error| StreamError { stream: "stdout", error }.into())
 }
 

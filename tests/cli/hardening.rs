@@ -374,6 +374,53 @@ fn a_closed_pipe_ends_quietly_and_a_full_stdout_is_an_error() {
     assert_complete(&t.path().join("p"));
 }
 
+/// `rideopt trains >&-` exited 0 with its table lost: Rust's runtime reopens a closed stdout on
+/// /dev/null before `main`. A stdout closed at start is now an error at the first write, exit
+/// code 2, for reports and for clap's --help and --version alike (which also ignored a full
+/// stdout); `> /dev/null` is still a success.
+#[test]
+fn a_closed_stdout_is_an_error_and_dev_null_is_not() {
+    let t = tempdir();
+    let with_stdout = |redirect: &str, args: &[&str]| {
+        // The shell closes (or redirects) descriptor 1 and execs the binary with it so.
+        let script = format!("exec \"$0\" \"$@\" {redirect}");
+        Command::new("/bin/sh")
+            .arg("-c")
+            .arg(script)
+            .arg(env!("CARGO_BIN_EXE_rideopt"))
+            .args(args)
+            .current_dir(t.path())
+            .stderr(Stdio::piped())
+            .output()
+            .unwrap()
+    };
+    let commands: [&[&str]; 6] = [
+        &["trains"],
+        &["analyze", "--train", "thalys"],
+        &["check", concat!(env!("CARGO_MANIFEST_DIR"), "/configs/thalys.toml")],
+        &["simulate", "--train", "thalys", "--input", "step", "--duration", "1", "--out", "s"],
+        &["--help"],
+        &["--version"],
+    ];
+    for args in commands {
+        let o = with_stdout(">&-", args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err, "error: cannot write to stdout: Bad file descriptor (os error 9)\n", "{args:?}");
+        let args: Vec<&str> = args.iter().map(|a| if *a == "s" { "s-null" } else { a }).collect();
+        let o = with_stdout(">/dev/null", &args);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    }
+    for args in [&["--help"][..], &["trains", "--help"], &["--version"]] {
+        let o = with_stdout(">/dev/full", args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.starts_with("error: cannot write to stdout: No space left"), "{args:?}: {err}");
+    }
+    // The results folder was written before the report, as with a full stdout.
+    assert_complete(&t.path().join("s"));
+}
+
 // --- Unbounded work is refused before it starts ------------------------------------------------
 
 #[test]
