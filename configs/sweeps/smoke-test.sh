@@ -1,14 +1,18 @@
 #!/bin/bash
 # Smoke test of the cluster examples beside this script: for each one, fake its index variable
-# and run shard 1 of 4 of a tiny plan in the current folder, then check that the shard folder
-# is complete and holds the right case ids. Needs `rideopt` on PATH (the integration tests put
-# the freshly built binary there: tests/cli/sweep_parquet.rs).
+# and run shard 1 of 4 of a tiny plan in a temporary folder of its own (removed at the end; the
+# current folder and its results/ are left alone), then check that the shard folder is complete
+# and holds the right case ids. Needs `rideopt` on PATH (the integration tests put the freshly
+# built binary there: tests/cli/sweep_parquet.rs).
 #
 #   slurm       SLURM_ARRAY_TASK_ID=1 SLURM_ARRAY_TASK_COUNT=4 (and SLURM_SUBMIT_DIR, RIDEOPT) bash slurm-array.sh
 #   kubernetes  JOB_COMPLETION_INDEX=0 SHARDS=4 and the container command of k8s-indexed-job.yaml
 #   xargs       FIRST=1 LAST=1 SHARDS=4 bash xargs-shards.sh
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cd "$work"
 cat > tiny.toml <<'PLAN'
 name = "tiny"
 trains = ["crh2"]

@@ -422,11 +422,15 @@ fn a_damaged_dataset_is_refused_with_the_part_named_and_computed_again_once_its_
 #[test]
 fn cluster_examples_run_one_shard_each() {
     // configs/sweeps/smoke-test.sh fakes each scheduler's index variable (Slurm, Kubernetes
-    // Indexed Job, xargs -P) and runs one shard of a tiny plan with the rideopt on PATH.
+    // Indexed Job, xargs -P) and runs one shard of a tiny plan with the rideopt on PATH, in a
+    // folder of its own: run from the top of a clone it must leave the clone's results/ (the
+    // tracked reference results and any sweep of the user's) and the folder itself alone.
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let exe = Path::new(env!("CARGO_BIN_EXE_rideopt"));
     let path = format!("{}:{}", exe.parent().unwrap().display(), std::env::var("PATH").unwrap_or_default());
     let t = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(t.path().join("results/seed-paper")).unwrap();
+    std::fs::write(t.path().join("results/seed-paper/report.md"), "kept\n").unwrap();
     let out = std::process::Command::new("bash")
         .arg(root.join("configs/sweeps/smoke-test.sh"))
         .env("PATH", path)
@@ -438,6 +442,10 @@ fn cluster_examples_run_one_shard_each() {
     for example in ["slurm", "kubernetes", "xargs"] {
         assert!(o.contains(&format!("ok: {example}")), "{o}\n{e}");
     }
+    let kept = std::fs::read_to_string(t.path().join("results/seed-paper/report.md"));
+    assert_eq!(kept.ok().as_deref(), Some("kept\n"), "the smoke test removed the folder's results/");
+    let left: Vec<_> = std::fs::read_dir(t.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, vec![std::ffi::OsString::from("results")], "files left in the current folder");
 }
 
 /// "12.3 kB" / "1.2 MB" / "512 B" in `text` after `key`, in bytes.
