@@ -77,6 +77,15 @@ impl Saltelli {
     }
 }
 
+/// The first variable (index into the plan's variables) whose columns of A and B are the same
+/// over the first `n` Sobol points of dimension 2d: then A_B^(i) = A row by row, and S_i and S_Ti
+/// are 0 by construction whatever the model (the unscrambled sequence does this for small N,
+/// e.g. every column at N = 2 and the second of two variables at N = 4).
+pub fn coinciding_column(d: usize, n: u64) -> Option<usize> {
+    let sobol = Sobol::new(2 * d);
+    (0..d).find(|&i| (0..n).all(|j| sobol.coordinate(j, i).to_bits() == sobol.coordinate(j, i + d).to_bits()))
+}
+
 /// The first-order and total index of one variable, each with its bootstrap interval.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Indices {
@@ -189,6 +198,38 @@ pub fn estimate(values: &[f64], d: usize, k: usize, seed: u64, resamples: usize)
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    #[test]
+    fn small_n_whose_a_and_b_columns_coincide_are_found() {
+        // Point j = 0 of an unscrambled Sobol sequence is 0 and point 1 is 1/2 in every
+        // dimension, so at N = 2 every column of A equals its column of B.
+        for d in 2..=6 {
+            assert_eq!(coinciding_column(d, 2), Some(0), "d = {d}");
+        }
+        // Independently of `coinciding_column`: from N = 64 on no column pair agrees.
+        for d in 2..=6 {
+            let sob = Sobol::new(2 * d);
+            for i in 0..d {
+                assert!(
+                    (0..64).any(|j| sob.coordinate(j, i).to_bits() != sob.coordinate(j, i + d).to_bits()),
+                    "d = {d}, i = {i}"
+                );
+            }
+            assert_eq!(coinciding_column(d, 64), None, "d = {d}");
+        }
+        // Where it reports a column, that column really agrees on all N points.
+        for d in 2..=6 {
+            for n in [4u64, 8, 16, 32] {
+                if let Some(i) = coinciding_column(d, n) {
+                    let sob = Sobol::new(2 * d);
+                    assert!(
+                        (0..n).all(|j| sob.coordinate(j, i).to_bits() == sob.coordinate(j, i + d).to_bits()),
+                        "d = {d}, N = {n}"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn designs_take_their_columns_from_a_and_b() {

@@ -331,6 +331,9 @@ fn changed_plans_and_bad_plans_exit_2_with_the_key() {
     let cases = [
         (SALTELLI.replace("points = 64", "points = 1000"), vec!["points = 1000", "a power of two"]),
         (SALTELLI.replace("points = 64", "points = 1"), vec!["points = 1", "a power of two"]),
+        // N = 2: Sobol points 0 and 1 are 0 and 1/2 in every dimension, so A = B and every
+        // index would be 0 by construction.
+        (SALTELLI.replace("points = 64", "points = 2"), vec!["points = 2", "the same points", "would be 0"]),
         (
             SALTELLI.replace("[vars.c2z]\nmin = 10e3\nmax = 150e3\n[vars.k1z]\nmin = 0.5e6\nmax = 3e6\n", ""),
             vec!["vars = k2z", "at least two"],

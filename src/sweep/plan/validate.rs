@@ -6,7 +6,8 @@
 use super::*;
 
 /// A Saltelli plan's N and variables: N a power of two in 2 … [`saltelli::MAX_POINTS`], at
-/// least two variables. Errors carry a text to locate the line by.
+/// least two variables, and N large enough that no variable's columns of A and B coincide
+/// ([`saltelli::coinciding_column`]). Errors carry a text to locate the line by.
 fn check_saltelli(points: u64, vars: &[DesignVar]) -> std::result::Result<(), (&'static str, Error)> {
     if !points.is_power_of_two() || !(2..=saltelli::MAX_POINTS).contains(&points) {
         return Err((
@@ -26,6 +27,25 @@ fn check_saltelli(points: u64, vars: &[DesignVar]) -> std::result::Result<(), (&
         return Err((
             "vars",
             Error::invalid("vars", names.join(", "), "at least two [vars.NAME] tables for method = \"saltelli\""),
+        ));
+    }
+    if let Some(i) = saltelli::coinciding_column(vars.len(), points) {
+        let mut enough = points * 2;
+        while saltelli::coinciding_column(vars.len(), enough).is_some() {
+            enough *= 2;
+        }
+        return Err((
+            "points",
+            Error::invalid(
+                "points",
+                points,
+                format!(
+                    "at least {enough} for method = \"saltelli\" with {} variables: with N = {points} the Sobol \
+                     columns of A and B for {} are the same points, so its indices would be 0 whatever the model",
+                    vars.len(),
+                    vars[i].name()
+                ),
+            ),
         ));
     }
     Ok(())
