@@ -9,7 +9,10 @@
 //! BYTE_STREAM_SPLIT encoding; every column is zstd (level 1) compressed; one row group per
 //! part, chunk statistics. The footer's key-value metadata: `rideopt.tool`, `rideopt.format`,
 //! `rideopt.plan_name`, `rideopt.plan_hash`, `rideopt.cases` (`first..end`), `rideopt.units`
-//! (column → SI unit) and `rideopt.notes` (the manifest's column notes).
+//! (column → SI unit), `rideopt.notes` (the manifest's column notes) and `rideopt.xxh64`, the
+//! XXH64 (seed 0, 16 hex digits) of the column chunks' bytes in column order: the crate writes
+//! no page checksums, and a part changed after it was written (a flipped bit, an edit) would
+//! otherwise still decode, to other values; reading a part checks it.
 //!
 //! The DOUBLE chunks are encoded here (`PartEncoder::encode_doubles`: one page, the crate's
 //! page writer and metadata builder), the id and string chunks by the crate's column writer.
@@ -32,7 +35,7 @@ use parquet::column::writer::{
     get_column_writer, get_typed_column_writer_mut, ColumnCloseResult, ColumnWriter, ColumnWriterImpl,
 };
 use parquet::data_type::{ByteArray, ByteArrayType, DataType, DoubleType, Int64Type};
-use parquet::file::metadata::{ColumnChunkMetaData, KeyValue, PageEncodingStats};
+use parquet::file::metadata::{ColumnChunkMetaData, KeyValue, PageEncodingStats, ParquetMetaDataReader};
 use parquet::file::properties::{EnabledStatistics, WriterProperties, WriterPropertiesPtr};
 use parquet::file::reader::{ChunkReader, FileReader, SerializedFileReader};
 use parquet::file::statistics::{Statistics, ValueStatistics};
@@ -40,12 +43,16 @@ use parquet::file::writer::{SerializedFileWriter, SerializedPageWriter, TrackedW
 use parquet::schema::types::{ColumnPath, SchemaDescPtr, SchemaDescriptor, Type, TypePtr};
 use rayon::prelude::*;
 use std::borrow::Cow;
+use std::hash::Hasher;
 use std::io::Write;
 use std::ops::Range;
 use std::sync::Arc;
 
 /// The dataset folder inside a results folder.
 pub const DATASET_DIR: &str = "cases";
+
+/// The footer key of a part's checksum (XXH64 of its column chunks, [`PartEncoder::write`]).
+pub const CHECKSUM_KEY: &str = "rideopt.xxh64";
 
 /// Digits of the ids in part names (ids below [`super::plan::MAX_CASES`] = 10^12).
 const ID_DIGITS: usize = 13;
@@ -427,6 +434,13 @@ impl PartEncoder {
         }
         rg.close().map_err(e)?;
         f.append_key_value_metadata(KeyValue::new("rideopt.cases".into(), format!("{}..{}", cases.start, cases.end)));
+        let mut h = twox_hash::XxHash64::with_seed(0);
+        for col in columns {
+            // The bytes append_column copies into the file: the chunk's byte range.
+            let (start, len) = col.close.metadata.byte_range();
+            h.write(&col.bytes[start as usize..(start + len) as usize]);
+        }
+        f.append_key_value_metadata(KeyValue::new(CHECKSUM_KEY.into(), format!("{:016x}", h.finish())));
         f.into_inner().map_err(e)
     }
 }
@@ -608,12 +622,36 @@ impl Part {
 /// `source` names the file in errors.
 pub fn read_part<R: ChunkReader + 'static>(r: R, read: Option<&[String]>, source: &str) -> Result<Part> {
     let bad = |m: String| Error::parse(source, 0, m);
-    let f = SerializedFileReader::new(r).map_err(|e| {
+    let damaged = |what: String| {
         bad(format!(
-            "not a complete Parquet file ({e}); a kill leaves only whole parts, so it was damaged after it was \
+            "{what}; a kill leaves only whole parts, so it was damaged after it was \
              written (remove it and the parts after it, then rerun to compute them again)"
         ))
-    })?;
+    };
+    let incomplete = |e: parquet::errors::ParquetError| damaged(format!("not a complete Parquet file ({e})"));
+    let footer = ParquetMetaDataReader::new().parse_and_finish(&r).map_err(incomplete)?;
+    let stored = footer
+        .file_metadata()
+        .key_value_metadata()
+        .and_then(|m| m.iter().find(|x| x.key == CHECKSUM_KEY))
+        .and_then(|x| x.value.clone());
+    // Parts written before the checksum existed have none; they are read as before.
+    if let Some(stored) = stored {
+        let mut h = twox_hash::XxHash64::with_seed(0);
+        for rg in footer.row_groups() {
+            for c in rg.columns() {
+                let (start, len) = c.byte_range();
+                h.write(&r.get_bytes(start, len as usize).map_err(incomplete)?);
+            }
+        }
+        let found = format!("{:016x}", h.finish());
+        if found != stored {
+            return Err(damaged(format!(
+                "its data does not match its checksum ({CHECKSUM_KEY} {stored}, the data gives {found})"
+            )));
+        }
+    }
+    let f = SerializedFileReader::new(r).map_err(incomplete)?;
     let meta = f.metadata().file_metadata();
     let kv = |k: &str| -> Result<String> {
         meta.key_value_metadata()

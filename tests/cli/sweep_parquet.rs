@@ -403,6 +403,16 @@ fn a_damaged_dataset_is_refused_with_the_part_named_and_computed_again_once_its_
     let bytes = read(&third);
     std::fs::write(&third, &bytes[..bytes.len() / 2]).unwrap();
     refused(&[&names[2], "not a complete Parquet file", "remove it and the parts after it"]);
+    // One byte changed inside the column chunks (between the leading magic and the footer,
+    // whose length is the little-endian u32 before the trailing magic): the file still
+    // decodes, to other values, so only the footer's checksum tells.
+    let mut flipped = bytes.clone();
+    let n = flipped.len();
+    let footer = u32::from_le_bytes(flipped[n - 8..n - 4].try_into().unwrap()) as usize;
+    let at = 4 + (n - 8 - footer - 4) / 2;
+    flipped[at] ^= 0x5a;
+    std::fs::write(&third, &flipped).unwrap();
+    refused(&[&names[2], "does not match its checksum", "remove it and the parts after it"]);
     std::fs::remove_file(&third).unwrap();
     refused(&["cases 200..300 are missing before", &names[3], "changed by hand"]);
     std::fs::write(cases.join("notes.txt"), "mine").unwrap();
