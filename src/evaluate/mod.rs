@@ -606,13 +606,16 @@ impl Scenario {
                 .fold(f64::INFINITY, f64::min)
         };
         let too_many = |panels: usize| panels.saturating_mul(opts.order) > opts.max_nodes;
-        loop {
-            if too_many(panels.len()) {
+        // Bounded like the error-driven rounds below: a pole on the axis (σ = 0, or one that
+        // round-off puts there for extreme inputs) splits its panel every round, one panel more
+        // each time, and would otherwise take max_nodes rounds over every panel and pole.
+        for round in 0.. {
+            if round == MAX_ROUNDS || too_many(panels.len()) {
                 return Err(not_converging(vehicle, spec, opts, "near the poles of the box's designs"));
             }
             let mut next = Vec::with_capacity(panels.len());
             for &(a, b) in &panels {
-                if b - a > opts.pole_kappa * pole_distance(a, b) {
+                if b - a > opts.pole_kappa * pole_distance(a, b) && b / a > 1.0 + 1e-9 {
                     let m = (a * b).sqrt();
                     next.push((a, m));
                     next.push((m, b));

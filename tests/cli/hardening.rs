@@ -1058,3 +1058,20 @@ fn thread_counts_shard_counts_and_negative_sizes_are_refused_with_the_flag() {
     assert!(stderr(&o).contains("'-1G' for '--max-memory"), "{}", stderr(&o));
     assert!(!t.path().join("o").exists() && !t.path().join("results").exists());
 }
+
+#[test]
+fn the_grid_returns_for_a_suspension_that_puts_a_pole_on_the_axis() {
+    // Secondary stiffness and damping of 1e100 against a 1e7 kg body pass the rate limit
+    // (k/m, c/m ≤ 1e100) but leave the modal analysis only round-off for the slow modes: a
+    // pole at (or next to) σ = 0 inside the band split its panel every round, one panel more
+    // each time, and the pole-aware refinement ran for max_nodes rounds (over 10 minutes).
+    // It now stops after as many rounds as the error-driven refinement and says the grid does
+    // not converge (or, where it does, reports as usual): exit 0 or 2, never a panic or a hang.
+    let o = finishes_within(
+        &["analyze", "--train", "thalys", "--set", "m_c=1e7", "--set", "k2z=1e100", "--set", "c2z=1e100"],
+        Duration::from_secs(300),
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(matches!(o.status.code(), Some(0) | Some(2)), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
