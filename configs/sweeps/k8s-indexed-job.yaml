@@ -1,8 +1,11 @@
 # One sweep split over a Kubernetes Indexed Job: one shard per pod (not one case per pod).
 # Pod k (JOB_COMPLETION_INDEX = 0 ... completions-1) runs shard k+1 of SHARDS, the contiguous
 # block of case ids of that shard, into results/<name>/shard-<k+1>-of-<SHARDS>/ on a shared
-# volume. A pod that is evicted or fails is started again (backoffLimitPerIndex) and resumes
-# its shard where it stopped. When the Job is complete, join the shards (on any machine that
+# volume. A pod that fails is started again (at most backoffLimitPerIndex times) and resumes
+# its shard where it stopped; a pod evicted or preempted (rideopt finishes its batch on the
+# SIGTERM and exits 130) is started again without counting against that limit
+# (podFailurePolicy, condition DisruptionTarget). backoffLimitPerIndex needs Kubernetes 1.29+
+# (podFailurePolicy 1.26+). When the Job is complete, join the shards (on any machine that
 # mounts the volume):
 #
 #   kubectl apply -f configs/sweeps/k8s-indexed-job.yaml
@@ -20,6 +23,11 @@ spec:
   completions: 16
   parallelism: 16
   backoffLimitPerIndex: 3
+  podFailurePolicy:
+    rules:
+      - action: Ignore
+        onPodConditions:
+          - type: DisruptionTarget
   template:
     spec:
       restartPolicy: Never
