@@ -516,6 +516,53 @@ pub struct Manifest {
     pub completed_cases: u64,
 }
 
+/// The values that differ between two canonical plans, as `key there → now` (`vars.c1z.max
+/// 80000.0 → 90000.0`, `speeds_kmh [200.0,300.0] → [200.0,301.0]`; a key only one has:
+/// `absent`), at most six and then how many more; a variable by its name and a train by its
+/// key (`trains.thalys.vehicle.m_c …`).
+pub fn plan_changes(there: &serde_json::Value, now: &serde_json::Value) -> Vec<String> {
+    use serde_json::Value;
+    fn walk(path: &str, a: Option<&Value>, b: Option<&Value>, out: &mut Vec<String>) {
+        let join = |k: &str| if path.is_empty() { k.to_string() } else { format!("{path}.{k}") };
+        match (a, b) {
+            (Some(Value::Object(x)), Some(Value::Object(y))) => {
+                let keys: std::collections::BTreeSet<&String> = x.keys().chain(y.keys()).collect();
+                for k in keys {
+                    walk(&join(k), x.get(k), y.get(k), out);
+                }
+            }
+            // Lists of tables (the resolved trains, tracks): element by element.
+            (Some(Value::Array(x)), Some(Value::Array(y)))
+                if x.len() == y.len() && x.iter().chain(y).all(Value::is_object) =>
+            {
+                for (i, (u, v)) in x.iter().zip(y).enumerate() {
+                    // A variable by its name, a train by its key, anything else by position.
+                    let label = ["name", "key"].iter().find_map(|k| match (u.get(*k), v.get(*k)) {
+                        (Some(Value::String(p)), Some(Value::String(q))) if p == q => Some(p.clone()),
+                        _ => None,
+                    });
+                    let at = label.map_or(format!("{path}[{i}]"), |l| join(&l));
+                    walk(&at, Some(u), Some(v), out);
+                }
+            }
+            (a, b) if a != b => {
+                let text = |v: Option<&Value>| v.map_or("absent".to_string(), |v| v.to_string());
+                out.push(format!("{path} {} → {}", text(a), text(b)));
+            }
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    walk("", Some(there), Some(now), &mut out);
+    const SHOWN: usize = 6;
+    if out.len() > SHOWN {
+        let more = out.len() - SHOWN;
+        out.truncate(SHOWN);
+        out.push(format!("and {more} more"));
+    }
+    out
+}
+
 /// Why cases of frequency-grid rule `there` (a folder's) and `here` (this run's or another
 /// folder's) do not belong together.
 pub fn grid_rule_difference(there: u32, here: u32) -> String {
@@ -583,8 +630,10 @@ impl Manifest {
     /// fits).
     pub fn mismatch(&self, other: &Manifest) -> Option<(Mismatch, String)> {
         if self.plan_hash != other.plan_hash {
+            let changed = plan_changes(&self.plan, &other.plan);
+            let what = if changed.is_empty() { String::new() } else { format!(": {}", changed.join(", ")) };
             let why = format!(
-                "the plan has changed since this folder was started (plan hash {} there, {} now)",
+                "the plan has changed since this folder was started{what} (plan hash {} there, {} now)",
                 self.plan_hash, other.plan_hash
             );
             return Some((Mismatch::Plan, why));
@@ -660,6 +709,18 @@ pub use crate::util::tool_version;
 mod tests {
     use super::*;
     use crate::sweep::layout::Index;
+
+    #[test]
+    fn plan_changes_name_each_changed_value_and_stop_after_six() {
+        let a = serde_json::json!({"seed": 1, "vars": [{"name": "c1z", "max": 1.0}], "trains": [{"key": "ice3", "m_c": 2.0}]});
+        let b = serde_json::json!({"seed": 1, "vars": [{"name": "c1z", "max": 3.0}], "trains": [{"key": "ice3", "m_c": 2.0}], "best": 5});
+        assert_eq!(plan_changes(&a, &b), ["best absent → 5", "vars.c1z.max 1.0 → 3.0"]);
+        assert!(plan_changes(&a, &a).is_empty());
+        let many: serde_json::Map<String, serde_json::Value> = (0..9).map(|i| (format!("k{i}"), i.into())).collect();
+        let c = plan_changes(&serde_json::json!({}), &serde_json::Value::Object(many));
+        assert_eq!(c.len(), 7);
+        assert_eq!(c[6], "and 3 more");
+    }
 
     fn plan() -> Plan {
         Plan::from_toml_str(
