@@ -135,7 +135,10 @@ impl<'a> PartsDir<'a> {
         let columns = batch.encoded.as_ref().map_err(Clone::clone)?;
         let (tmp, done) = (self.dir.join(temp_name(&batch.ids)), self.dir.join(part_name(&batch.ids)));
         let f = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-        let w = self.encoder.write(BufWriter::with_capacity(1 << 20, f), columns, &batch.ids)?;
+        let w = self
+            .encoder
+            .write(BufWriter::with_capacity(1 << 20, f), columns, &batch.ids)
+            .with_context(|| format!("cannot write {}", tmp.display()))?;
         let f =
             w.into_inner().map_err(|e| e.into_error()).with_context(|| format!("cannot write {}", tmp.display()))?;
         f.sync_data().with_context(|| format!("cannot sync {}", tmp.display()))?;
