@@ -359,20 +359,16 @@ impl Vehicle {
         }
         crate::limits::inertia_kg_m2("i_c", self.i_c)?;
         crate::limits::inertia_kg_m2("i_b", self.i_b)?;
-        crate::limits::length_m("l_c", 2.0 * self.l_c).map_err(|_| {
-            Error::invalid(
-                "l_c",
-                format!("{} m", crate::limits::num(self.l_c)),
-                format!("at most {} m (half the bogie spacing)", crate::limits::LENGTH_M / 2.0),
-            )
-        })?;
-        crate::limits::length_m("l_b", 2.0 * self.l_b).map_err(|_| {
-            Error::invalid(
-                "l_b",
-                format!("{} m", crate::limits::num(self.l_b)),
-                format!("at most {} m (half the wheelbase)", crate::limits::LENGTH_M / 2.0),
-            )
-        })?;
+        for (name, half, what) in [("l_c", self.l_c, "half the bogie spacing"), ("l_b", self.l_b, "half the wheelbase")]
+        {
+            crate::limits::length_m(name, 2.0 * half).map_err(|_| {
+                Error::invalid(
+                    name,
+                    format!("{} m", crate::limits::num(half)),
+                    format!("at most {} m ({what})", crate::limits::LENGTH_M / 2.0),
+                )
+            })?;
+        }
         // Masses near the end of the f64 range overflow Q₀ (every wheel-load ratio would read 0).
         require_positive("static wheel load (m_c/4 + m_b/2) g", self.static_wheel_load())?;
         self.suspension_checked(&self.suspension)?;

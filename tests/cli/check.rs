@@ -99,13 +99,7 @@ fn dry_run_prints_the_check_and_writes_nothing() {
 #[test]
 fn dry_run_of_a_plan_whose_train_is_not_finite_is_the_checks_error() {
     let d = tempdir();
-    let thalys = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/thalys.toml")).unwrap();
-    let mut stiff = thalys.clone();
-    for key in ["k1z", "c1z", "k2z", "c2z"] {
-        let line = thalys.lines().find(|l| l.starts_with(&format!("{key} ="))).unwrap();
-        stiff = stiff.replace(line, &format!("{key} = 1e100"));
-    }
-    write_file(d.path(), "stiff.toml", &stiff);
+    write_file(d.path(), "stiff.toml", &stiff_thalys());
     let vars = "[vars.c2z]\nmin = 1e100\nmax = 2e100\n";
     let table = "[vehicle]\nk1z = 1e100\nc1z = 1e100\nk2z = 1e100\nc2z = 1e100\n";
     write_file(
@@ -291,13 +285,7 @@ fn a_broken_toml_gets_its_parsers_line_precise_error() {
 #[test]
 fn figures_that_are_not_finite_make_the_file_an_error() {
     let d = tempdir();
-    let thalys = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/thalys.toml")).unwrap();
-    let mut stiff = thalys.clone();
-    for key in ["k1z", "c1z", "k2z", "c2z"] {
-        let line = thalys.lines().find(|l| l.starts_with(&format!("{key} ="))).unwrap();
-        stiff = stiff.replace(line, &format!("{key} = 1e100"));
-    }
-    write_file(d.path(), "stiff.toml", &stiff);
+    write_file(d.path(), "stiff.toml", &stiff_thalys());
     let plan = "name = \"vp\"\ntrains = [\"thalys\"]\nmethod = \"grid\"\npoints = 3\n[vehicle]\nk1z = 1e100\nc1z = 1e100\nk2z = 1e100\nc2z = 1e100\n[vars.c2z]\nmin = 1e100\nmax = 2e100\n";
     write_file(d.path(), "plan.toml", plan);
     let good = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/thalys.toml");
@@ -421,4 +409,16 @@ fn a_plan_varying_the_bending_frequency_says_which_body_its_trains_were_checked_
     // A rigid train file says nothing of a body.
     let o = crate::util::rideopt(&["check", "configs/thalys.toml"]);
     assert!(!String::from_utf8(o.stdout).unwrap().contains("flexible body"));
+}
+
+/// configs/thalys.toml with every stiffness and damping 1e100: within the rate limit of 1e100
+/// against its bogies' masses, yet beyond the model's numerical range.
+fn stiff_thalys() -> String {
+    let thalys = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/thalys.toml")).unwrap();
+    let mut stiff = thalys.clone();
+    for key in ["k1z", "c1z", "k2z", "c2z"] {
+        let line = thalys.lines().find(|l| l.starts_with(&format!("{key} ="))).unwrap();
+        stiff = stiff.replace(line, &format!("{key} = 1e100"));
+    }
+    stiff
 }
