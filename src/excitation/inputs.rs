@@ -152,11 +152,11 @@ impl Profile {
             if !xi.is_finite() || !zi.is_finite() {
                 return Err(Error::parse(source_name, line_no, "distance and elevation must be finite numbers"));
             }
-            for (what, v, max) in
-                [("a distance", xi, crate::limits::DISTANCE_M), ("an elevation", zi, crate::limits::ELEVATION_M)]
-            {
+            for (key, what, v, max) in [
+                ("distance", "a distance", xi, crate::limits::DISTANCE_M),
+                ("elevation", "an elevation", zi, crate::limits::ELEVATION_M),
+            ] {
                 if v.abs() > max {
-                    let key = what.rsplit(' ').next().unwrap_or(what);
                     return Err(Error::parse(
                         source_name,
                         line_no,

@@ -359,15 +359,16 @@ impl Vehicle {
         }
         crate::limits::inertia_kg_m2("i_c", self.i_c)?;
         crate::limits::inertia_kg_m2("i_b", self.i_b)?;
+        // Half lengths (> 0 checked above) of at most half of LENGTH_M.
         for (name, half, what) in [("l_c", self.l_c, "half the bogie spacing"), ("l_b", self.l_b, "half the wheelbase")]
         {
-            crate::limits::length_m(name, 2.0 * half).map_err(|_| {
-                Error::invalid(
+            if half > crate::limits::LENGTH_M / 2.0 {
+                return Err(Error::invalid(
                     name,
                     format!("{} m", crate::limits::num(half)),
                     format!("at most {} m ({what})", crate::limits::LENGTH_M / 2.0),
-                )
-            })?;
+                ));
+            }
         }
         // Masses near the end of the f64 range overflow Q₀ (every wheel-load ratio would read 0).
         require_positive("static wheel load (m_c/4 + m_b/2) g", self.static_wheel_load())?;

@@ -25,10 +25,10 @@ pub fn shard_order(shards: &[(String, Manifest)]) -> Result<Vec<usize>> {
         }
         if m.grid_rule != m0.grid_rule {
             return Err(Error::Unsupported(format!(
-                "{name0} and {name} were computed on frequency grids of rules {} and {} ({}): the outputs of two rules differ, typically in the 5th digit; rerun the older shards",
+                "{name0} and {name} were computed on frequency grids of rules {} and {} {}; rerun the older shards",
                 m0.grid_rule,
                 m.grid_rule,
-                crate::evaluate::GRID_RULE_CHANGE
+                crate::sweep::rows::grid_rules_differ()
             )));
         }
         if m.cases_format != m0.cases_format || m.columns != m0.columns {

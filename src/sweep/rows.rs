@@ -567,9 +567,14 @@ pub fn plan_changes(there: &serde_json::Value, now: &serde_json::Value) -> Vec<S
 /// folder's) do not belong together.
 pub fn grid_rule_difference(there: u32, here: u32) -> String {
     format!(
-        "this folder's cases were computed on frequency grids of rule {there}, this run's would be of rule {here} ({}): the outputs of two rules differ, typically in the 5th digit",
-        crate::evaluate::GRID_RULE_CHANGE
+        "this folder's cases were computed on frequency grids of rule {there}, this run's would be of rule {here} {}",
+        grid_rules_differ()
     )
+}
+
+/// The end of every message about two grid rules: what changed and what it does to the outputs.
+pub fn grid_rules_differ() -> String {
+    format!("({}): the outputs of two rules differ, typically in the 5th digit", crate::evaluate::GRID_RULE_CHANGE)
 }
 
 /// The grid rule of a manifest written before the rule was recorded.

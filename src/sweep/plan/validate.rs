@@ -9,17 +9,11 @@ use super::*;
 /// least two variables, and N large enough that no variable's columns of A and B coincide
 /// ([`saltelli::coinciding_column`]). Errors carry a text to locate the line by.
 fn check_saltelli(points: u64, vars: &[DesignVar]) -> std::result::Result<(), (&'static str, Error)> {
+    let bad_points = |allowed: String| Err(("points", Error::invalid("points", points, allowed)));
     if !points.is_power_of_two() || !(2..=saltelli::MAX_POINTS).contains(&points) {
-        return Err((
-            "points",
-            Error::invalid(
-                "points",
-                points,
-                format!(
-                    "a power of two from 2 to 2^18 = {} for method = \"saltelli\" (e.g. 1024, 16384)",
-                    saltelli::MAX_POINTS
-                ),
-            ),
+        return bad_points(format!(
+            "a power of two from 2 to 2^18 = {} for method = \"saltelli\" (e.g. 1024, 16384)",
+            saltelli::MAX_POINTS
         ));
     }
     if vars.len() < 2 {
@@ -34,18 +28,11 @@ fn check_saltelli(points: u64, vars: &[DesignVar]) -> std::result::Result<(), (&
         while saltelli::coinciding_column(vars.len(), enough).is_some() {
             enough *= 2;
         }
-        return Err((
-            "points",
-            Error::invalid(
-                "points",
-                points,
-                format!(
-                    "at least {enough} for method = \"saltelli\" with {} variables: with N = {points} the Sobol \
-                     columns of A and B for {} are the same points, so its indices would be 0 whatever the model",
-                    vars.len(),
-                    vars[i].name()
-                ),
-            ),
+        return bad_points(format!(
+            "at least {enough} for method = \"saltelli\" with {} variables: with N = {points} the Sobol \
+             columns of A and B for {} are the same points, so its indices would be 0 whatever the model",
+            vars.len(),
+            vars[i].name()
         ));
     }
     Ok(())
