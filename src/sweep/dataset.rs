@@ -319,28 +319,33 @@ impl PartEncoder {
         let descr = self.schema.column(c);
         let values = &d.values[..];
         let n_values: usize = values.iter().map(|v| v.len()).sum();
-        let mut page = Vec::with_capacity(8 * n_values + 64);
-        let n_levels = match &d.defined {
-            Some(defined) => {
-                let levels = rle_levels(defined);
-                page.extend_from_slice(&(levels.len() as u32).to_le_bytes());
-                page.extend_from_slice(&levels);
-                defined.iter().map(|p| p.len()).sum()
+        let levels = d.defined.as_ref().map(|defined| rle_levels(defined));
+        let n_levels = d.defined.as_ref().map_or(n_values, |defined| defined.iter().map(|p| p.len()).sum());
+        let head = levels.as_ref().map_or(0, |l| 4 + l.len());
+        let uncompressed = head + 8 * n_values;
+        let compressed = PAGE.with(|page| -> parquet::errors::Result<Vec<u8>> {
+            // Every byte of the page is written below: the buffer only grows (zeroed once).
+            let mut buf = page.borrow_mut();
+            if buf.len() < uncompressed {
+                buf.resize(uncompressed, 0);
             }
-            None => n_values,
-        };
+            let page = &mut buf[..uncompressed];
+            if let Some(l) = &levels {
+                page[..4].copy_from_slice(&(l.len() as u32).to_le_bytes());
+                page[4..head].copy_from_slice(l);
+            }
+            byte_stream_split(values, &mut page[head..]);
+            ZSTD.with(|z| -> parquet::errors::Result<Vec<u8>> {
+                let mut z = z.borrow_mut();
+                if z.is_none() {
+                    *z = Some(zstd::bulk::Compressor::new(DOUBLES_ZSTD_LEVEL).map_err(io_error)?);
+                }
+                z.as_mut().expect("set above").compress(page).map_err(io_error)
+            })
+        })?;
         // A row without outputs has a level 0 and no value.
         let nulls = (n_levels - n_values) as u64;
-        byte_stream_split(values, &mut page);
         let (min, max) = min_max(values);
-        let uncompressed = page.len();
-        let compressed = ZSTD.with(|z| -> parquet::errors::Result<Vec<u8>> {
-            let mut z = z.borrow_mut();
-            if z.is_none() {
-                *z = Some(zstd::bulk::Compressor::new(ZSTD_LEVEL).map_err(io_error)?);
-            }
-            z.as_mut().expect("set above").compress(&page).map_err(io_error)
-        })?;
         let data = Page::DataPage {
             buf: Bytes::from(compressed),
             num_values: n_levels as u32,
@@ -449,12 +454,21 @@ fn typed<'a, 'b, T: DataType>(w: &'a mut ColumnWriter<'b>) -> &'a mut ColumnWrit
     get_typed_column_writer_mut::<T>(w)
 }
 
-/// The zstd level of every column.
+/// The zstd level of the columns the parquet crate writes (ids and strings; the crate takes 1
+/// to 22).
 const ZSTD_LEVEL: i32 = 1;
+
+/// The zstd level of the DOUBLE columns (`encode_doubles`): zstd's fastest level above -5 on these
+/// pages, whose low mantissa bytes do not compress, with the same ratio as level 1 (0.67 of
+/// the byte-stream-split bytes on million.toml's parts; BENCHMARKS.md).
+const DOUBLES_ZSTD_LEVEL: i32 = -1;
 
 thread_local! {
     /// The zstd compression context of this worker thread (made once, reused per chunk).
     static ZSTD: std::cell::RefCell<Option<zstd::bulk::Compressor<'static>>> = const { std::cell::RefCell::new(None) };
+    /// The page buffer of this worker thread's DOUBLE chunks (kept, so a page is neither
+    /// allocated nor zeroed per chunk).
+    static PAGE: std::cell::RefCell<Vec<u8>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 fn io_error(e: std::io::Error) -> parquet::errors::ParquetError {
@@ -552,14 +566,12 @@ fn transpose8(w: &mut [u64; 8]) {
     }
 }
 
-/// Appends the BYTE_STREAM_SPLIT encoding of the doubles (the slices in order, n in all) to `out`: byte
-/// k of every value, little-endian, for k = 0 … 7 in turn (eight values at a time by a byte
-/// transpose).
-fn byte_stream_split<V: AsRef<[f64]>>(values: &[V], out: &mut Vec<u8>) {
+/// Writes the BYTE_STREAM_SPLIT encoding of the doubles (the slices in order, n in all) into
+/// `s` (8n bytes, every one written): byte k of every value, little-endian, for k = 0 … 7 in
+/// turn (eight values at a time by a byte transpose).
+fn byte_stream_split<V: AsRef<[f64]>>(values: &[V], s: &mut [u8]) {
     let n: usize = values.iter().map(|v| v.as_ref().len()).sum();
-    let start = out.len();
-    out.resize(start + 8 * n, 0);
-    let s = &mut out[start..];
+    assert_eq!(s.len(), 8 * n, "a byte-stream-split page holds 8 bytes per value");
     let mut i = 0;
     for v in values.iter().map(AsRef::as_ref) {
         let mut octets = v.chunks_exact(8);
@@ -849,12 +861,13 @@ mod tests {
         assert_eq!(rle_levels(&[&[1, 1, 1, 0, 1], &[1, 1], &ones]), vec![6, 1, 2, 0, 0x90, 0x03, 1]);
         assert_eq!(rle_levels(&[&[0], &[0, 0]]), vec![6, 0]);
         // Byte k of every value in turn.
-        let mut out = Vec::new();
+        // (Buffers filled with 0xAA first: every byte is written.)
+        let mut out = vec![0xAA; 16];
         byte_stream_split(&[&[f64::from_bits(0x0102030405060708)], &[f64::from_bits(0x1112131415161718)]], &mut out);
         assert_eq!(out, vec![8, 0x18, 7, 0x17, 6, 0x16, 5, 0x15, 4, 0x14, 3, 0x13, 2, 0x12, 1, 0x11]);
         // Eight at a time (the transpose) and one at a time agree, for slices of any length.
         let x: Vec<f64> = (0..61).map(|i| f64::from_bits(0x0123_4567_89ab_cdef_u64.wrapping_mul(i + 1))).collect();
-        let (mut a, mut b) = (Vec::new(), Vec::new());
+        let (mut a, mut b) = (vec![0xAA; 8 * 61], vec![0xAA; 8 * 61]);
         byte_stream_split(&[&x[..29], &x[29..37], &x[37..]], &mut a);
         let singles: Vec<&[f64]> = x.chunks(1).collect();
         byte_stream_split(&singles, &mut b);

@@ -228,6 +228,10 @@ impl DesignVar {
     }
 }
 
+/// The most points of a grid variable whose values are tabulated when the plan is validated
+/// (8 bytes each).
+const GRID_TABLE: u64 = 1 << 16;
+
 /// A distinct scenario of the plan.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PlanScenario {
@@ -284,7 +288,9 @@ pub struct Plan {
 /// refuse an oversized plan before the memory is taken.
 #[derive(Debug, Clone)]
 enum Sampler {
-    Grid,
+    /// Each variable's grid values, index by index ([`DesignVar::grid_value`], made once; empty
+    /// for a variable of more than [`GRID_TABLE`] points, whose values are made per case).
+    Grid(Vec<Vec<f64>>),
     Lhs(std::sync::OnceLock<LatinHypercube>),
     Sobol(Sobol),
     Saltelli(Saltelli),
@@ -359,10 +365,11 @@ impl Plan {
     /// Variable values [SI] of design `d`, in the order of [`Plan::vars`].
     pub fn design_values(&self, d: u64, out: &mut [f64]) {
         match &self.sampler {
-            Sampler::Grid => {
+            Sampler::Grid(values) => {
                 let mut rest = d;
                 for (k, v) in self.vars.iter().enumerate().rev() {
-                    out[k] = v.grid_value(rest % v.points);
+                    let i = rest % v.points;
+                    out[k] = values[k].get(i as usize).copied().unwrap_or_else(|| v.grid_value(i));
                     rest /= v.points;
                 }
             }
@@ -572,6 +579,32 @@ tracks = ["german-low"]
         let spec = p.scenario_spec(1);
         assert!((spec.speed - 300.0 / 3.6).abs() < 1e-12);
         assert!(spec.box_lo <= 10e3 / 54e3 + 1e-12 && spec.box_hi >= 100e3 / 29e3 - 1e-12);
+    }
+
+    #[test]
+    fn tabulated_grid_values_are_the_computed_ones() {
+        // Every design of a two-variable grid, and a variable too long to tabulate: each value
+        // is the bits grid_value computes, variable by variable (the last one fastest).
+        let p = Plan::from_toml_str(ISSUE_PLAN, "issue.toml").unwrap();
+        let mut v = [0.0; 2];
+        for d in 0..p.designs {
+            p.design_values(d, &mut v);
+            let want = [p.vars[0].grid_value(d / 40), p.vars[1].grid_value(d % 40)];
+            assert_eq!(v.map(f64::to_bits), want.map(f64::to_bits), "design {d}");
+        }
+        let long = format!(
+            "name='g'\ntrains=['thalys']\nmethod='grid'\npoints=2\n[vars.c1z]\nmin=1e4\nmax=1e5\n\
+             [vars.c2z]\nmin=1e4\nmax=1e5\npoints={}\n",
+            GRID_TABLE + 3
+        );
+        let p = Plan::from_toml_str(&long, "g.toml").unwrap();
+        let n = GRID_TABLE + 3;
+        for d in [0, 1, GRID_TABLE - 1, GRID_TABLE, n - 1, n, n + GRID_TABLE + 1, 2 * n - 1] {
+            p.design_values(d, &mut v);
+            let want = [p.vars[0].grid_value(d / n), p.vars[1].grid_value(d % n)];
+            assert_eq!(v.map(f64::to_bits), want.map(f64::to_bits), "design {d}");
+        }
+        assert_eq!(v[1].to_bits(), 1e5f64.to_bits());
     }
 
     #[test]

@@ -329,7 +329,17 @@ impl Plan {
         let too_big = Error::invalid("points", file.points, format!("a plan of at most {MAX_CASES} cases"));
         let designs = designs.filter(|&d| d <= MAX_CASES).ok_or_else(|| err("points", too_big.clone()))?;
         let sampler = match file.method {
-            Method::Grid => Sampler::Grid,
+            Method::Grid => Sampler::Grid(
+                vars.iter()
+                    .map(|v| {
+                        if v.points <= GRID_TABLE {
+                            (0..v.points).map(|i| v.grid_value(i)).collect()
+                        } else {
+                            Vec::new()
+                        }
+                    })
+                    .collect(),
+            ),
             Method::Lhs => {
                 if designs > u64::from(u32::MAX) {
                     return Err(err("points", Error::invalid("points", designs, "at most 2^32 − 1 for lhs")));
