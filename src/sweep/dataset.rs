@@ -6,16 +6,18 @@
 //! dictionary-encoded UTF-8 strings, `speed_kmh` and the variables DOUBLE, the outputs
 //! optional DOUBLE (null where cases.csv has an empty field: a case whose scenario could not be
 //! prepared or whose evaluation panicked; NaN and ±inf stay as they are). Floats use the
-//! BYTE_STREAM_SPLIT encoding; every column is zstd (level 1) compressed; one row group per
-//! part, chunk statistics. The footer's key-value metadata: `rideopt.tool`, `rideopt.format`,
+//! BYTE_STREAM_SPLIT encoding; every column is zstd compressed; one row group per part, chunk
+//! statistics (string minima and maxima whole, not truncated). The footer's key-value metadata: `rideopt.tool`, `rideopt.format`,
 //! `rideopt.plan_name`, `rideopt.plan_hash`, `rideopt.cases` (`first..end`), `rideopt.units`
 //! (column → SI unit), `rideopt.notes` (the manifest's column notes) and `rideopt.xxh64`, the
 //! XXH64 (seed 0, 16 hex digits) of the column chunks' bytes in column order: the crate writes
 //! no page checksums, and a part changed after it was written (a flipped bit, an edit) would
 //! otherwise still decode, to other values; reading a part checks it.
 //!
-//! The DOUBLE chunks are encoded here (`PartEncoder::encode_doubles`: one page, the crate's
-//! page writer and metadata builder), the id and string chunks by the crate's column writer.
+//! The chunks are encoded here, page by page (`PartEncoder::encode_doubles`, `encode_ids`,
+//! `encode_strings`: the pages through the crate's page writer, the metadata by its builder,
+//! tested equal in values, statistics and metadata to the crate's column writer, which is
+//! kept for ids that are not consecutive).
 //! The column chunks of a part are encoded in parallel on the sweep's rayon pool
 //! ([`PartEncoder::encode`], into memory) and spliced into the file by the writer
 //! ([`PartEncoder::write`], any `io::Write`); reading takes any Parquet `ChunkReader`. Nothing
@@ -28,7 +30,7 @@ use super::plan::Plan;
 use super::rows::{tool_version, BatchPart};
 use crate::error::{Error, Result};
 use bytes::Bytes;
-use parquet::basic::{Compression, Encoding, LogicalType, Repetition, Type as Physical, ZstdLevel};
+use parquet::basic::{Compression, Encoding, LogicalType, PageType, Repetition, Type as Physical, ZstdLevel};
 use parquet::column::page::{CompressedPage, Page, PageWriter};
 use parquet::column::reader::{get_typed_column_reader, ColumnReader};
 use parquet::column::writer::{
@@ -217,6 +219,7 @@ impl PartEncoder {
             .set_compression(zstd)
             .set_dictionary_enabled(false)
             .set_statistics_enabled(EnabledStatistics::Chunk)
+            .set_statistics_truncate_length(None)
             .set_offset_index_disabled(true)
             .set_key_value_metadata(Some(metadata(plan, layout)));
         for c in layout.columns() {
@@ -265,10 +268,14 @@ impl PartEncoder {
     }
 
     fn encode_column(&self, c: usize, parts: &[BatchPart]) -> Result<EncodedColumn> {
-        if let Some(doubles) = self.doubles(c, parts) {
-            return self.encode_doubles(c, doubles).map_err(|e| parquet_error("encoding", e));
+        let fast = match self.doubles(c, parts) {
+            Some(doubles) => Some(self.encode_doubles(c, doubles)),
+            None => self.encode_ids(c, parts).or_else(|| self.encode_strings(c, parts)),
+        };
+        match fast {
+            Some(chunk) => chunk.map_err(|e| parquet_error("encoding", e)),
+            None => self.encode_column_generic(c, parts),
         }
-        self.encode_column_generic(c, parts)
     }
 
     /// Encodes column `c` with the parquet crate's column writer (the id and string columns;
@@ -316,7 +323,6 @@ impl PartEncoder {
     /// the crate writes them. Tested equal, value for value and statistic for statistic, to
     /// the crate's writer.
     fn encode_doubles(&self, c: usize, d: Doubles<'_>) -> parquet::errors::Result<EncodedColumn> {
-        let descr = self.schema.column(c);
         let values = &d.values[..];
         let n_values: usize = values.iter().map(|v| v.len()).sum();
         let levels = d.defined.as_ref().map(|defined| rle_levels(defined));
@@ -335,13 +341,7 @@ impl PartEncoder {
                 page[4..head].copy_from_slice(l);
             }
             byte_stream_split(values, &mut page[head..]);
-            ZSTD.with(|z| -> parquet::errors::Result<Vec<u8>> {
-                let mut z = z.borrow_mut();
-                if z.is_none() {
-                    *z = Some(zstd::bulk::Compressor::new(DOUBLES_ZSTD_LEVEL).map_err(io_error)?);
-                }
-                z.as_mut().expect("set above").compress(page).map_err(io_error)
-            })
+            zstd_page(page)
         })?;
         // A row without outputs has a level 0 and no value.
         let nulls = (n_levels - n_values) as u64;
@@ -354,40 +354,201 @@ impl PartEncoder {
             rep_level_encoding: Encoding::RLE,
             statistics: None,
         };
-        let mut sink = TrackedWrite::new(Vec::with_capacity(uncompressed / 2 + 64));
-        let spec = {
-            let mut pages = SerializedPageWriter::new(&mut sink);
-            let spec = pages.write_page(CompressedPage::new(data, uncompressed))?;
-            pages.close()?;
-            spec
-        };
-        let stats: Statistics = ValueStatistics::<f64>::new(min, max, None, Some(nulls), false)
+        let stats = ValueStatistics::<f64>::new(min, max, None, Some(nulls), false)
             .with_backwards_compatible_min_max(true)
             .into();
-        let metadata = ColumnChunkMetaData::builder(descr.clone())
+        let encodings = vec![Encoding::RLE, Encoding::BYTE_STREAM_SPLIT];
+        self.chunk(c, vec![CompressedPage::new(data, uncompressed)], encodings, stats, n_levels, None)
+    }
+
+    /// A column chunk of already encoded `pages` (a dictionary page first, if any): the pages
+    /// through the crate's page writer, and the chunk metadata (`encodings`, `stats`, `rows`
+    /// values, the unencoded bytes of a string column) as the crate's column writer sets them.
+    fn chunk(
+        &self,
+        c: usize,
+        pages: Vec<CompressedPage>,
+        encodings: Vec<Encoding>,
+        stats: Statistics,
+        rows: usize,
+        string_bytes: Option<i64>,
+    ) -> parquet::errors::Result<EncodedColumn> {
+        let descr = self.schema.column(c);
+        let size: usize = pages.iter().map(|p| p.data().len() + 64).sum();
+        let mut sink = TrackedWrite::new(Vec::with_capacity(size));
+        let mut meta = ColumnChunkMetaData::builder(descr.clone())
             .set_compression(self.props.compression(descr.path()))
-            .set_encodings(vec![Encoding::RLE, Encoding::BYTE_STREAM_SPLIT])
-            .set_page_encoding_stats(vec![PageEncodingStats {
-                page_type: spec.page_type,
-                encoding: Encoding::BYTE_STREAM_SPLIT,
-                count: 1,
-            }])
-            .set_total_compressed_size(spec.compressed_size as i64)
-            .set_total_uncompressed_size(spec.uncompressed_size as i64)
-            .set_num_values(n_levels as i64)
-            .set_data_page_offset(spec.offset as i64)
+            .set_encodings(encodings)
+            .set_num_values(rows as i64)
             .set_statistics(stats)
+            .set_unencoded_byte_array_data_bytes(string_bytes);
+        let (mut compressed, mut uncompressed, mut page_stats) = (0, 0, Vec::new());
+        {
+            let mut writer = SerializedPageWriter::new(&mut sink);
+            for page in pages {
+                let encoding = page.encoding();
+                let spec = writer.write_page(page)?;
+                meta = match spec.page_type {
+                    PageType::DICTIONARY_PAGE => meta.set_dictionary_page_offset(Some(spec.offset as i64)),
+                    _ => meta.set_data_page_offset(spec.offset as i64),
+                };
+                page_stats.push(PageEncodingStats { page_type: spec.page_type, encoding, count: 1 });
+                compressed += spec.compressed_size as i64;
+                uncompressed += spec.uncompressed_size as i64;
+            }
+            writer.close()?;
+        }
+        let metadata = meta
+            .set_page_encoding_stats(page_stats)
+            .set_total_compressed_size(compressed)
+            .set_total_uncompressed_size(uncompressed)
             .build()?;
         let bytes = sink.into_inner()?;
         let close = ColumnCloseResult {
             bytes_written: bytes.len() as u64,
-            rows_written: n_levels as u64,
+            rows_written: rows as u64,
             metadata,
             bloom_filter: None,
             column_index: None,
             offset_index: None,
         };
         Ok(EncodedColumn { bytes: Bytes::from(bytes), close })
+    }
+
+    /// Encodes the `case_id` column of consecutive ids directly (`None` if they are not): one
+    /// DELTA_BINARY_PACKED data page, every delta 1, so blocks of 128 (four miniblocks of
+    /// 32) whose minimum delta is 1 and whose miniblocks have bit width 0 and no bytes.
+    fn encode_ids(&self, c: usize, parts: &[BatchPart]) -> Option<parquet::errors::Result<EncodedColumn>> {
+        if self.layout.columns()[c].kind != Kind::CaseId {
+            return None;
+        }
+        let mut ids = parts.iter().flat_map(|p| &p.cols.ids);
+        let first = *ids.next()?;
+        let mut n = 1usize;
+        for &id in ids {
+            if id != first + n as i64 {
+                return None;
+            }
+            n += 1;
+        }
+        let last = first + n as i64 - 1;
+        let mut page = Vec::new();
+        uleb(&mut page, 128);
+        uleb(&mut page, 4);
+        uleb(&mut page, n as u64);
+        uleb(&mut page, ((first << 1) ^ (first >> 63)) as u64);
+        for _ in 0..(n - 1).div_ceil(128) {
+            page.extend_from_slice(&[2, 0, 0, 0, 0]); // minimum delta 1 (zigzag 2), four widths 0
+        }
+        let stats = ValueStatistics::<i64>::new(Some(first), Some(last), None, Some(0), false)
+            .with_backwards_compatible_min_max(true)
+            .into();
+        let page = self.data_page(page, n, Encoding::DELTA_BINARY_PACKED);
+        Some(
+            page.and_then(|p| {
+                self.chunk(c, vec![p], vec![Encoding::RLE, Encoding::DELTA_BINARY_PACKED], stats, n, None)
+            }),
+        )
+    }
+
+    /// Encodes a string column (train, track, status) directly: its rows as runs of equal
+    /// values, a dictionary page (PLAIN, the values in order of first appearance, as the
+    /// crate's dictionary encoder numbers them) and one RLE_DICTIONARY data page of RLE runs
+    /// only. `None` for other columns.
+    fn encode_strings(&self, c: usize, parts: &[BatchPart]) -> Option<parquet::errors::Result<EncodedColumn>> {
+        fn extend<'a>(runs: &mut Vec<(&'a [u8], u64)>, v: &'a [u8], n: u64) {
+            match runs.last_mut() {
+                Some((last, len)) if *last == v => *len += n,
+                _ => runs.push((v, n)),
+            }
+        }
+        let kind = self.layout.columns()[c].kind;
+        let mut runs: Vec<(&[u8], u64)> = Vec::new();
+        for p in parts.iter().map(|p| &p.cols) {
+            let mut i = 0;
+            while i < p.len() {
+                let (v, n) = match kind {
+                    Kind::Train | Kind::Track => {
+                        let s = p.scenarios[i];
+                        let n = p.scenarios[i..].iter().take_while(|&&x| x == s).count();
+                        let (t, k, _) = self.scenarios[s as usize];
+                        (if kind == Kind::Train { self.trains[t][0].data() } else { self.tracks[k][0].data() }, n)
+                    }
+                    Kind::Status => match &p.status[i] {
+                        None => (self.ok[0].data(), p.status[i..].iter().take_while(|x| x.is_none()).count()),
+                        Some(t) => (t.as_bytes(), 1),
+                    },
+                    _ => return None,
+                };
+                extend(&mut runs, v, n as u64);
+                i += n;
+            }
+        }
+        let rows: u64 = runs.iter().map(|r| r.1).sum();
+        let string_bytes: u64 = runs.iter().map(|(v, n)| v.len() as u64 * n).sum();
+        let mut dict: Vec<&[u8]> = Vec::new();
+        let mut index = std::collections::HashMap::new();
+        let keys: Vec<(u32, u64)> = runs
+            .iter()
+            .map(|&(v, n)| {
+                let k = *index.entry(v).or_insert_with(|| {
+                    dict.push(v);
+                    dict.len() as u32 - 1
+                });
+                (k, n)
+            })
+            .collect();
+        let (&min, &max) = (dict.iter().min()?, dict.iter().max()?);
+        let mut plain = Vec::new();
+        for v in &dict {
+            plain.extend_from_slice(&(v.len() as u32).to_le_bytes());
+            plain.extend_from_slice(v);
+        }
+        let width = (u32::BITS - (dict.len() as u32 - 1).leading_zeros()) as u8;
+        let mut data = vec![width];
+        for (k, n) in keys {
+            uleb(&mut data, n << 1);
+            data.extend_from_slice(&k.to_le_bytes()[..usize::from(width.div_ceil(8))]);
+        }
+        let descr = self.schema.column(c);
+        let stats = ValueStatistics::<ByteArray>::new(
+            Some(ByteArray::from(min.to_vec())),
+            Some(ByteArray::from(max.to_vec())),
+            None,
+            Some(0),
+            false,
+        )
+        .with_backwards_compatible_min_max(descr.sort_order().is_signed())
+        .into();
+        let pages = (|| {
+            let uncompressed = plain.len();
+            let buf = Bytes::from(zstd_page(&plain)?);
+            let dict_page = Page::DictionaryPage {
+                buf,
+                num_values: dict.len() as u32,
+                encoding: Encoding::PLAIN,
+                is_sorted: false,
+            };
+            Ok(vec![
+                CompressedPage::new(dict_page, uncompressed),
+                self.data_page(data, rows as usize, Encoding::RLE_DICTIONARY)?,
+            ])
+        })();
+        let encodings = vec![Encoding::PLAIN, Encoding::RLE, Encoding::RLE_DICTIONARY];
+        Some(pages.and_then(|p| self.chunk(c, p, encodings, stats, rows as usize, Some(string_bytes as i64))))
+    }
+
+    /// A data page of `buf` (values only: a required column), zstd-compressed.
+    fn data_page(&self, buf: Vec<u8>, values: usize, encoding: Encoding) -> parquet::errors::Result<CompressedPage> {
+        let page = Page::DataPage {
+            buf: Bytes::from(zstd_page(&buf)?),
+            num_values: values as u32,
+            encoding,
+            def_level_encoding: Encoding::RLE,
+            rep_level_encoding: Encoding::RLE,
+            statistics: None,
+        };
+        Ok(CompressedPage::new(page, buf.len()))
     }
 
     /// Writes column `c` of one part.
@@ -458,10 +619,10 @@ fn typed<'a, 'b, T: DataType>(w: &'a mut ColumnWriter<'b>) -> &'a mut ColumnWrit
 /// to 22).
 const ZSTD_LEVEL: i32 = 1;
 
-/// The zstd level of the DOUBLE columns (`encode_doubles`): zstd's fastest level above -5 on these
-/// pages, whose low mantissa bytes do not compress, with the same ratio as level 1 (0.67 of
-/// the byte-stream-split bytes on million.toml's parts; BENCHMARKS.md).
-const DOUBLES_ZSTD_LEVEL: i32 = -1;
+/// The zstd level of the pages encoded here: on the DOUBLE pages, whose low mantissa bytes do
+/// not compress, level -1 gives the ratio of level 1 (0.67 of the byte-stream-split bytes on
+/// million.toml's parts) in less time (BENCHMARKS.md).
+const PAGE_ZSTD_LEVEL: i32 = -1;
 
 thread_local! {
     /// The zstd compression context of this worker thread (made once, reused per chunk).
@@ -469,6 +630,26 @@ thread_local! {
     /// The page buffer of this worker thread's DOUBLE chunks (kept, so a page is neither
     /// allocated nor zeroed per chunk).
     static PAGE: std::cell::RefCell<Vec<u8>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// A page compressed by this worker thread's zstd context.
+fn zstd_page(page: &[u8]) -> parquet::errors::Result<Vec<u8>> {
+    ZSTD.with(|z| {
+        let mut z = z.borrow_mut();
+        if z.is_none() {
+            *z = Some(zstd::bulk::Compressor::new(PAGE_ZSTD_LEVEL).map_err(io_error)?);
+        }
+        z.as_mut().expect("set above").compress(page).map_err(io_error)
+    })
+}
+
+/// Appends the ULEB128 encoding of `v`.
+fn uleb(out: &mut Vec<u8>, mut v: u64) {
+    while v >= 0x80 {
+        out.push((v as u8) | 0x80);
+        v >>= 7;
+    }
+    out.push(v as u8);
 }
 
 fn io_error(e: std::io::Error) -> parquet::errors::ParquetError {
@@ -487,12 +668,7 @@ struct Doubles<'p> {
 /// level as one byte.
 fn rle_levels(parts: &[&[i16]]) -> Vec<u8> {
     fn flush(out: &mut Vec<u8>, level: i16, n: u64) {
-        let mut h = n << 1;
-        while h >= 0x80 {
-            out.push((h as u8) | 0x80);
-            h >>= 7;
-        }
-        out.push(h as u8);
+        uleb(out, n << 1);
         out.push(level as u8);
     }
     let mut out = Vec::new();
@@ -780,13 +956,21 @@ mod tests {
             for id in ids {
                 let c = &mut part.cols;
                 c.ids.push(id as i64);
-                c.scenarios.push((id % 2) as u32);
+                // Runs of 7 rows per scenario (crossing the parts' boundary), trains and tracks
+                // alternating.
+                c.scenarios.push(((id / 7) % 4) as u32);
                 for (j, v) in c.vars.iter_mut().enumerate() {
                     v.push(1e3 * (id as f64 + 1.0) * (j as f64 + 0.5));
                 }
                 let defined = !all_failed && id % 7 != 3;
                 c.defined.push(i16::from(defined));
-                c.status.push((!defined).then(|| "failed: scenario not prepared: test".to_string()));
+                // Two failure texts, one longer than the crate's default statistics truncation.
+                let failure = if id % 3 == 0 {
+                    "failed: scenario not prepared: test".to_string()
+                } else {
+                    format!("failed: evaluation panicked: {}", "a long message ".repeat(6))
+                };
+                c.status.push((!defined).then_some(failure));
                 if defined {
                     for (m, col) in c.outputs.iter_mut().enumerate() {
                         let x = match (id + m as u64) % 11 {
@@ -821,14 +1005,22 @@ mod tests {
     }
 
     #[test]
-    fn the_double_fast_path_writes_what_the_crates_column_writer_writes() {
-        let text = "name='d'\ntrains=['thalys']\nmethod='grid'\npoints=3\n[scenario]\nspeeds_kmh=[200,300]\n\
+    fn the_fast_paths_write_what_the_crates_column_writer_writes() {
+        let text = "name='d'\ntrains=['thalys','crh2']\nmethod='grid'\npoints=3\n[scenario]\n\
+                    tracks=['german-low','german-high']\n\
                     [vars.c1z]\nmin=20e3\nmax=80e3\n[vars.c2z]\nmin=20e3\nmax=80e3\n";
         let plan = Plan::from_toml_str(text, "d.toml").unwrap();
         let enc = PartEncoder::new(&plan, plan.layout()).unwrap();
         for all_failed in [false, true] {
             let parts = columns(&plan, all_failed);
             let n = enc.layout().len();
+            // Every column has its fast path (which the comparison below is of).
+            for c in 0..n {
+                let fast = enc.doubles(c, &parts).is_some() as u8
+                    + enc.encode_ids(c, &parts).is_some() as u8
+                    + enc.encode_strings(c, &parts).is_some() as u8;
+                assert_eq!(fast, 1, "{}", enc.layout().columns()[c].name);
+            }
             let fast: Vec<EncodedColumn> = (0..n).map(|c| enc.encode_column(c, &parts).unwrap()).collect();
             let generic: Vec<EncodedColumn> = (0..n).map(|c| enc.encode_column_generic(c, &parts).unwrap()).collect();
             let ids = 0..300;
@@ -841,11 +1033,21 @@ mod tests {
             let (ma, mb) = (SerializedFileReader::new(a).unwrap(), SerializedFileReader::new(b).unwrap());
             let (ra, rb) = (ma.metadata().row_group(0), mb.metadata().row_group(0));
             for c in 0..n {
-                let (sa, sb) = (ra.column(c).statistics(), rb.column(c).statistics());
+                let (ca, cb) = (ra.column(c), rb.column(c));
+                let name = &enc.layout().columns()[c].name;
                 // Debug shows -0 and +0 apart.
-                assert_eq!(format!("{sa:?}"), format!("{sb:?}"), "statistics of {}", enc.layout().columns()[c].name);
-                assert_eq!(ra.column(c).num_values(), rb.column(c).num_values());
+                assert_eq!(format!("{:?}", ca.statistics()), format!("{:?}", cb.statistics()), "statistics of {name}");
+                assert_eq!(ca.num_values(), cb.num_values(), "{name}");
+                assert_eq!(ca.compression(), cb.compression(), "{name}");
+                assert_eq!(ca.encodings().collect::<Vec<_>>(), cb.encodings().collect::<Vec<_>>(), "{name}");
+                assert_eq!(ca.page_encoding_stats(), cb.page_encoding_stats(), "{name}");
+                assert_eq!(ca.dictionary_page_offset().is_some(), cb.dictionary_page_offset().is_some(), "{name}");
+                assert_eq!(ca.unencoded_byte_array_data_bytes(), cb.unencoded_byte_array_data_bytes(), "{name}");
             }
+            // Ids that are not consecutive take the crate's writer.
+            let mut gap = parts.clone();
+            gap[1].cols.ids[0] += 1;
+            assert!(enc.encode_ids(0, &gap).is_none() && enc.encode_ids(0, &parts).is_some());
             if !all_failed {
                 // The doubles' chunks are the fast path's (one page, zstd): smaller than plain.
                 let c = enc.layout().output_columns().next().unwrap();
