@@ -123,6 +123,10 @@ fn bench(c: &mut Criterion) {
                 cols.clear(layout);
             }
             cols.push(layout, black_box(424_242), 0, &v, black_box(ev), None);
+            // A sweep finishes its parts every CHUNK cases.
+            if cols.len() % rideopt::sweep::rows::CHUNK as usize == 0 {
+                cols.finish();
+            }
         })
     });
     let mut s = String::with_capacity(1024);

@@ -25,6 +25,9 @@ pub struct ColumnPart {
     pub outputs: Vec<Vec<f64>>,
     /// The status of each case: `None` for `ok`, else the status text.
     pub status: Vec<Option<String>>,
+    /// The outputs of the cases pushed since the last [`ColumnPart::finish`], row by row (one
+    /// contiguous store per case; `finish` moves them into `outputs` column by column).
+    staged: Vec<f64>,
 }
 
 impl ColumnPart {
@@ -38,6 +41,7 @@ impl ColumnPart {
         self.outputs.resize_with(layout.output_slots().len(), Vec::new);
         self.outputs.iter_mut().for_each(Vec::clear);
         self.status.clear();
+        self.staged.clear();
     }
 
     /// Appends one case: its outputs from `e` (or none), its status (`None` = `ok`).
@@ -58,11 +62,26 @@ impl ColumnPart {
         self.defined.push(i16::from(e.is_some()));
         if let Some(e) = e {
             let v = output_values(e);
-            for (col, &s) in self.outputs.iter_mut().zip(layout.output_slots()) {
-                col.push(v[s]);
-            }
+            self.staged.extend(layout.output_slots().iter().map(|&s| v[s]));
         }
         self.status.push(status);
+    }
+
+    /// Moves the outputs pushed since the last call into `outputs` (column by column, from the
+    /// row-major stage: while it is in cache). Call it before the part is read.
+    pub fn finish(&mut self) {
+        let n = self.outputs.len();
+        if n > 0 {
+            for (m, col) in self.outputs.iter_mut().enumerate() {
+                col.extend(self.staged.iter().skip(m).step_by(n));
+            }
+        }
+        self.staged.clear();
+    }
+
+    /// True when every pushed output is in `outputs` ([`ColumnPart::finish`]).
+    pub fn is_finished(&self) -> bool {
+        self.staged.is_empty()
     }
 
     /// Number of cases.

@@ -264,6 +264,7 @@ impl PartEncoder {
     /// Encodes the rows of `parts` (concatenated in order) column by column, in parallel on the
     /// current rayon pool.
     pub fn encode(&self, parts: &[BatchPart]) -> Result<Vec<EncodedColumn>> {
+        assert!(parts.iter().all(|p| p.cols.is_finished()), "a part's outputs are encoded once finished");
         (0..self.layout.len()).into_par_iter().map(|c| self.encode_column(c, parts)).collect()
     }
 

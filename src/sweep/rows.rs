@@ -222,6 +222,7 @@ pub fn format_batch_into(
             }
             part.outcomes.push(outcome_of(plan, id, &r));
         }
+        part.cols.finish();
         progress(b - a);
     });
 }
