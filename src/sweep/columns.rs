@@ -7,6 +7,10 @@
 use super::layout::{output_values, Layout};
 use crate::evaluate::Evaluation;
 
+/// Cases whose outputs [`ColumnPart::push`] stages before it moves them into the columns (half a
+/// kilobyte per column: small beside the columns, long enough for contiguous stores).
+pub const STAGED_ROWS: usize = 64;
+
 /// The columns of consecutive cases. The outputs of a case are all present or all absent (a
 /// case whose scenario could not be prepared, or whose evaluation panicked: empty fields in
 /// cases.csv, nulls in Parquet); a non-finite output is present (NaN or ±inf).
@@ -26,7 +30,8 @@ pub struct ColumnPart {
     /// The status of each case: `None` for `ok`, else the status text.
     pub status: Vec<Option<String>>,
     /// The outputs of the cases pushed since the last [`ColumnPart::finish`], row by row (one
-    /// contiguous store per case; `finish` moves them into `outputs` column by column).
+    /// contiguous store per case; `finish` moves them into `outputs` column by column, a run
+    /// of up to [`STAGED_ROWS`] values each).
     staged: Vec<f64>,
 }
 
@@ -63,12 +68,16 @@ impl ColumnPart {
         if let Some(e) = e {
             let v = output_values(e);
             self.staged.extend(layout.output_slots().iter().map(|&s| v[s]));
+            if self.staged.len() >= STAGED_ROWS * self.outputs.len() {
+                self.finish();
+            }
         }
         self.status.push(status);
     }
 
     /// Moves the outputs pushed since the last call into `outputs` (column by column, from the
-    /// row-major stage: while it is in cache). Call it before the part is read.
+    /// row-major stage: while it is in cache). [`ColumnPart::push`] calls it every
+    /// [`STAGED_ROWS`] cases; call it before the part is read.
     pub fn finish(&mut self) {
         let n = self.outputs.len();
         if n > 0 {
