@@ -7,12 +7,13 @@
 //! optional DOUBLE (null where cases.csv has an empty field: a case whose scenario could not be
 //! prepared or whose evaluation panicked; NaN and ±inf stay as they are). Floats use the
 //! BYTE_STREAM_SPLIT encoding; every column is zstd compressed; one row group per part, chunk
-//! statistics (string minima and maxima whole, not truncated). The footer's key-value metadata: `rideopt.tool`, `rideopt.format`,
-//! `rideopt.plan_name`, `rideopt.plan_hash`, `rideopt.cases` (`first..end`), `rideopt.units`
-//! (column → SI unit), `rideopt.notes` (the manifest's column notes) and `rideopt.xxh64`, the
-//! XXH64 (seed 0, 16 hex digits) of the column chunks' bytes in column order: the crate writes
-//! no page checksums, and a part changed after it was written (a flipped bit, an edit) would
-//! otherwise still decode, to other values; reading a part checks it.
+//! statistics (string minima and maxima whole, not truncated). The footer's key-value
+//! metadata: `rideopt.tool`, `rideopt.format`, `rideopt.plan_name`, `rideopt.plan_hash`,
+//! `rideopt.cases` (`first..end`), `rideopt.units` (column → SI unit), `rideopt.notes` (the
+//! manifest's column notes) and `rideopt.xxh64`, the XXH64 (seed 0, 16 hex digits) of the
+//! column chunks' bytes in column order: the crate writes no page checksums, and a part
+//! changed after it was written (a flipped bit, an edit) would otherwise still decode, to
+//! other values; reading a part checks it.
 //!
 //! The chunks are encoded here, page by page (`PartEncoder::encode_doubles`, `encode_ids`,
 //! `encode_strings`: the pages through the crate's page writer, the metadata by its builder,
@@ -616,8 +617,8 @@ fn typed<'a, 'b, T: DataType>(w: &'a mut ColumnWriter<'b>) -> &'a mut ColumnWrit
     get_typed_column_writer_mut::<T>(w)
 }
 
-/// The zstd level of the columns the parquet crate writes (ids and strings; the crate takes 1
-/// to 22).
+/// The zstd level the crate's column writer is given (it writes ids that are not consecutive,
+/// and the reference chunks of the tests; it takes 1 to 22).
 const ZSTD_LEVEL: i32 = 1;
 
 /// The zstd level of the pages encoded here: on the DOUBLE pages, whose low mantissa bytes do
