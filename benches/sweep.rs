@@ -123,7 +123,7 @@ fn bench(c: &mut Criterion) {
                 cols.clear(layout);
             }
             cols.push(layout, black_box(424_242), 0, &v, black_box(ev), None);
-            // A sweep finishes its parts every CHUNK cases.
+            // As a sweep does at the end of each part of CHUNK cases.
             if cols.len() % rideopt::sweep::rows::CHUNK as usize == 0 {
                 cols.finish();
             }
