@@ -474,8 +474,9 @@ impl TrainFile {
         if let Some(mw) = v.m_w {
             require_positive("vehicle.m_w", mw)?;
         }
-        // Upper limits (src/limits.rs), so that no mass, inertia or length reaches the model
-        // beyond its numerical range (1e300 kg passed and every figure came out NaN).
+        // Upper limits (src/limits.rs), so that no mass, inertia, length, stiffness or damping
+        // reaches the model beyond its numerical range (1e300 kg passed and every figure came
+        // out NaN; k2z = 1e100 N/m passed and every W_z came out 4.43).
         for (name, x) in
             [("vehicle.m_c", v.m_c), ("vehicle.m_b", v.m_b)].into_iter().chain(v.m_w.map(|m| ("vehicle.m_w", m)))
         {
@@ -483,6 +484,12 @@ impl TrainFile {
         }
         crate::limits::inertia_kg_m2("vehicle.i_c", v.i_c)?;
         crate::limits::inertia_kg_m2("vehicle.i_b", v.i_b)?;
+        for (name, x) in [("vehicle.k1z", v.k1z), ("vehicle.k2z", v.k2z)] {
+            crate::limits::stiffness_n_m(name, x)?;
+        }
+        for (name, x) in [("vehicle.c1z", v.c1z), ("vehicle.c2z", v.c2z)] {
+            crate::limits::damping_n_s_m(name, x)?;
+        }
         crate::limits::length_m("vehicle.bogie_spacing_m", spacing)?;
         crate::limits::length_m("vehicle.wheelbase_m", wheelbase)?;
         if wheelbase >= spacing {

@@ -1,7 +1,7 @@
 //! The documented ranges of the inputs every command checks, so that no value the model cannot
 //! represent reaches it: speeds, wavelength bands, design boxes (multiples of the baseline),
-//! element factors, the vehicle's masses, inertias and lengths and a measured profile's
-//! distances and elevations. A value outside its range is refused with its name, the value (written so
+//! element factors, the vehicle's masses, inertias, lengths, stiffnesses and dampings and a
+//! measured profile's distances and elevations. A value outside its range is refused with its name, the value (written so
 //! that 5e-324 does not read as 0) and the range. The ranges are generous for railway vehicles;
 //! they exist so that results stay finite and the frequency grid stays bounded
 //! ([`crate::evaluate::GridOptions::max_nodes`]).
@@ -51,6 +51,19 @@ pub const INERTIA_KG_M2: f64 = 1e10;
 /// much less).
 pub const LENGTH_M: f64 = 1000.0;
 
+/// Stiffnesses of a vehicle (`k1z`, `k2z` and the elements' `k1s`, `k2s`, `k2r`) [N/m]: at most
+/// 1e14 N/m, 10⁷ times the stiffest suspension spring (1e5-1e7 N/m; the model is rigid in
+/// effect from about 1e9, and an end bush of 1e13 is a rigid bush). The limit is on precision,
+/// not overflow: Thalys's figures stay put up to k2z = 1e20 N/m and are wrong from 1e25-1e30
+/// (every W_z the same, no error), so the box and sweep factors (up to 1e3) keep three decades
+/// of margin.
+pub const STIFFNESS_N_M: f64 = 1e14;
+
+/// Dampings of a vehicle (`c1z`, `c2z`, `c2r`) [N s/m]: at most 1e12 N s/m, 10⁶ times the
+/// strongest suspension damper (1e4-1e6 N s/m); Thalys's figures stay put up to c2z = 1e15 and
+/// move from 1e20.
+pub const DAMPING_N_S_M: f64 = 1e12;
+
 /// Elevations of a measured profile [m], |z| at most 1e4 m (absolute heights above sea level
 /// included: the highest railway runs at about 5000 m).
 pub const ELEVATION_M: f64 = 1e4;
@@ -79,6 +92,16 @@ pub fn mass_kg(name: &str, x: f64) -> Result<f64> {
 /// A pitch inertia [kg m²] in (0, [`INERTIA_KG_M2`]].
 pub fn inertia_kg_m2(name: &str, x: f64) -> Result<f64> {
     positive_at_most(name, x, INERTIA_KG_M2, "an inertia", "kg m^2")
+}
+
+/// A stiffness [N/m] in (0, [`STIFFNESS_N_M`]].
+pub fn stiffness_n_m(name: &str, x: f64) -> Result<f64> {
+    positive_at_most(name, x, STIFFNESS_N_M, "a stiffness", "N/m")
+}
+
+/// A damping [N s/m] in (0, [`DAMPING_N_S_M`]].
+pub fn damping_n_s_m(name: &str, x: f64) -> Result<f64> {
+    positive_at_most(name, x, DAMPING_N_S_M, "a damping", "N s/m")
 }
 
 /// A length [m] in (0, [`LENGTH_M`]].

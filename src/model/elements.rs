@@ -48,6 +48,11 @@ impl ElementOptions {
                 if !(x.is_finite() && x > 0.0) {
                     return Err(Error::invalid(name, x, "a finite number > 0"));
                 }
+                if name == "c2r" {
+                    crate::limits::damping_n_s_m(name, x)?;
+                } else {
+                    crate::limits::stiffness_n_m(name, x)?;
+                }
             }
         }
         match (self.k2r, self.c2r) {

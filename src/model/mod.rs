@@ -469,6 +469,10 @@ impl Vehicle {
         require_positive("c1z", s.c1z)?;
         require_positive("k2z", s.k2z)?;
         require_positive("c2z", s.c2z)?;
+        crate::limits::stiffness_n_m("k1z", s.k1z)?;
+        crate::limits::damping_n_s_m("c1z", s.c1z)?;
+        crate::limits::stiffness_n_m("k2z", s.k2z)?;
+        crate::limits::damping_n_s_m("c2z", s.c2z)?;
         if s.c2r.is_some() && s.c2r != self.elements.c2r {
             return Err(Error::invalid(
                 "c2r",

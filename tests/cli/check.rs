@@ -95,7 +95,8 @@ fn dry_run_prints_the_check_and_writes_nothing() {
 /// A plan whose train is beyond the model's numerical range (every stiffness and damping 1e100
 /// in its [vehicle] table, or in the train file it names): check refused it, but sweep
 /// --dry-run printed "W_z centre NaN, 3 sigma wheel load / Q0 up to NaN" and exit code 0. Both
-/// now give the same error, exit code 2, and print no report.
+/// now give the same error, exit code 2, and print no report: the stiffness limit of
+/// src/limits.rs (1e14 N/m), with the file, line and key of k1z.
 #[test]
 fn dry_run_of_a_plan_whose_train_is_not_finite_is_the_checks_error() {
     let d = tempdir();
@@ -112,10 +113,15 @@ fn dry_run_of_a_plan_whose_train_is_not_finite_is_the_checks_error() {
         "file.toml",
         &format!("name = \"vf\"\ntrains = [\"stiff.toml\"]\nmethod = \"grid\"\npoints = 3\n{vars}"),
     );
-    for plan in ["table.toml", "file.toml"] {
+    let k1z = stiff_thalys().lines().position(|l| l.starts_with("k1z =")).unwrap() + 1;
+    let limit = "= 1e100 N/m is not allowed: a stiffness > 0 and at most 1e14 N/m";
+    for (plan, source) in [
+        ("table.toml", "table.toml, line 6: vehicle.k1z (from the plan's [vehicle] table)".to_string()),
+        ("file.toml", format!("file.toml, line 2: stiff.toml, line {k1z}: vehicle.k1z")),
+    ] {
         let check = run(&["check", plan], d.path());
         let dry = run(&["sweep", plan, "--dry-run"], d.path());
-        let want = format!("error: plan {plan}: the centre wz of train thalys is NaN at 300 km/h, german-low, 1-150 m: not finite; an input (vehicle parameter, speed or track spectrum) lies beyond the model's numerical range\n");
+        let want = format!("error: plan {plan}: {source} {limit}\n");
         for o in [&check, &dry] {
             assert_eq!(o.status.code(), Some(2), "{plan}: {}", stdout(o));
             assert!(stderr(o).starts_with(&want), "{plan}: want {want}{}", stderr(o));
@@ -278,10 +284,11 @@ fn a_broken_toml_gets_its_parsers_line_precise_error() {
 }
 
 /// Audit finding: check printed "W_z centre NaN", "body bounce inf Hz" and "rms inf mm" with
-/// exit code 0 for inputs analyze and simulate refuse; a figure that is not finite makes the
-/// file an error, and the other files are still checked. (A vehicle whose every stiffness and
-/// damping is 1e100 passes the rate limit of 1e100 against its bogies' masses, yet its
-/// spectrum overflows.)
+/// exit code 0 for inputs analyze and simulate refuse; such a file is an error, and the other
+/// files are still checked. (A vehicle whose every stiffness and damping is 1e100 passed the
+/// rate limit of 1e100 against its bogies' masses, yet its spectrum overflowed: check made the
+/// non-finite figure an error; since the stiffness limit, 1e14 N/m, the file is refused with
+/// the key's line before any figure is computed.)
 #[test]
 fn figures_that_are_not_finite_make_the_file_an_error() {
     let d = tempdir();
@@ -293,13 +300,14 @@ fn figures_that_are_not_finite_make_the_file_an_error() {
     assert_eq!(o.status.code(), Some(2));
     let (out, err) = (stdout(&o), stderr(&o));
     assert!(!err.contains("panicked"), "{err}");
-    let beyond =
-        "not finite; an input (vehicle parameter, speed or track spectrum) lies beyond the model's numerical range";
-    for file in ["stiff.toml", "plan.toml"] {
-        let line = err.lines().find(|l| l.contains(&format!("{file}: "))).unwrap_or_else(|| panic!("{file}: {err}"));
-        assert!(line.contains("the centre wz of train thalys is NaN") && line.ends_with(beyond), "{line}");
+    let k1z = stiff_thalys().lines().position(|l| l.starts_with("k1z =")).unwrap() + 1;
+    let limit = "= 1e100 N/m is not allowed: a stiffness > 0 and at most 1e14 N/m";
+    for want in [
+        format!("error: stiff.toml, line {k1z}: vehicle.k1z {limit}\n"),
+        format!("error: plan plan.toml: plan.toml, line 6: vehicle.k1z (from the plan's [vehicle] table) {limit}\n"),
+    ] {
+        assert!(err.contains(&want), "want {want}{err}");
     }
-    assert!(err.contains("error: plan plan.toml: the centre wz"), "{err}");
     assert!(err.contains("2 of 3 files could not be checked"), "{err}");
     // Only the good file is reported, and no figure of the others.
     assert!(out.starts_with(&format!("{good}: vehicle file, ok")), "{out}");

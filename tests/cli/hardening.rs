@@ -519,8 +519,12 @@ fn suspension_elements_and_c2r_bounds_outside_their_ranges_are_refused() {
     let started = Instant::now();
     // Element keys (SPEC §10) whose model would overflow, from --set and from a file.
     for (sets, needles) in [
-        (&["k1s=1e300"][..], &["(with k1s=1e300)", "stiffness over mass", "at most 1e100"][..]),
-        (&["k2r=1e6", "c2r=1e300"], &["damping over mass (series dampers included)", "at most 1e100"]),
+        (&["k1s=1e300"][..], &["vehicle.k1s (from k1s=1e300) = 1e300 N/m", "a stiffness > 0 and at most 1e14"][..]),
+        (&["k2r=1e6", "c2r=1e300"], &["vehicle.c2r (from c2r=1e300) = 1e300 N s/m", "a damping > 0 and at most 1e12"]),
+        // Within those limits, the rates over the masses (a bogie of 1e-300 kg, or of 1e-89 kg
+        // under a reservoir orifice of 1e12 N s/m) still overflow and are refused.
+        (&["m_b=1e-300"], &["(with m_b=1e-300)", "stiffness over mass", "at most 1e100"]),
+        (&["k2r=1e6", "c2r=1e12", "m_b=1e-89"], &["damping over mass (series dampers included)", "at most 1e100"]),
         (&["k2r=1e6", "c2r=1e-300"], &["vehicle k2r/c2r", "1e306 1/s", "between 1e-100 and 1e100"]),
         (&["k1s=1e-300"], &["vehicle k1s/c1z", "2.5e-305 1/s"]),
         (&["k2s=inf"], &["vehicle.k2s (from k2s=inf) = inf", "a finite number > 0"]),
@@ -536,7 +540,11 @@ fn suspension_elements_and_c2r_bounds_outside_their_ranges_are_refused() {
         refused_in(&sim, t.path(), &needles[..1]);
     }
     let cfg = write_file(t.path(), "e.toml", &thalys_with("[vehicle]\n", "[vehicle]\nk2r = 1e300\nc2r = 60e3\n"));
-    refused_in(&["analyze", "--config", cfg.to_str().unwrap()], t.path(), &["e.toml", "stiffness over mass"]);
+    refused_in(
+        &["analyze", "--config", cfg.to_str().unwrap()],
+        t.path(),
+        &["e.toml, line", "vehicle.k2r = 1e300 N/m", "at most 1e14 N/m"],
+    );
     let plan = write_file(t.path(), "v.toml", &format!("{PLAN}[vehicle]\nk1s = 1e-300\n"));
     refused_in(&["sweep", plan.to_str().unwrap(), "--out", "o"], t.path(), &["v.toml, line 9", "k1s/c1z"]);
     // The bounds of c2r (a design variable of an air spring) within 1e-3x-1e3x its baseline.
@@ -622,7 +630,7 @@ fn non_finite_results_are_errors_not_reports() {
     refused_in(
         &["analyze", "--config", stiff.to_str().unwrap()],
         t.path(),
-        &["k.toml", "vehicle stiffness over mass", "at most 1e100"],
+        &["k.toml, line", "vehicle.k1z = 1e300 N/m", "a stiffness > 0 and at most 1e14 N/m"],
     );
     // A spectrum of 1e308 m²/(rad/m).
     let s = write_file(t.path(), "s.csv", "# omega_unit = rad/m\n# sided = one\n0.01,1e308\n100,1e308\n");
@@ -1074,4 +1082,44 @@ fn the_grid_returns_for_a_suspension_that_puts_a_pole_on_the_axis() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(matches!(o.status.code(), Some(0) | Some(2)), "{err}");
     assert!(!err.contains("panicked"), "{err}");
+}
+
+/// `analyze --set k2z=1e100` printed W_z 4.43 at all three body points with exit code 0: the
+/// model loses precision long before it overflows (the rate limit of 1e100 against the masses
+/// let it through). Thalys's figures stay put up to k2z = 1e20 N/m and are wrong from 1e25 to
+/// 1e30. Stiffnesses above 1e14 N/m and dampings above 1e12 N s/m (src/limits.rs) are refused
+/// with their key, from --set and from a vehicle file; at the limits the figures are those of
+/// a rigid link (k2z, c2z = 1e9: the model is rigid in effect from there).
+#[test]
+fn stiffnesses_and_dampings_beyond_their_limits_are_refused_not_reported() {
+    let t = tempdir();
+    for (set, want) in [
+        ("k2z=1e100", "vehicle.k2z (from k2z=1e100) = 1e100 N/m is not allowed: a stiffness > 0 and at most 1e14 N/m"),
+        ("k1z=2e14", "vehicle.k1z (from k1z=2e14) = 2e14 N/m is not allowed: a stiffness > 0 and at most 1e14 N/m"),
+        ("c2z=1e20", "vehicle.c2z (from c2z=1e20) = 1e20 N s/m is not allowed: a damping > 0 and at most 1e12 N s/m"),
+        ("c1z=2e12", "vehicle.c1z (from c1z=2e12) = 2e12 N s/m is not allowed: a damping > 0 and at most 1e12 N s/m"),
+        ("k2s=1e15", "vehicle.k2s (from k2s=1e15) = 1e15 N/m is not allowed: a stiffness > 0 and at most 1e14 N/m"),
+    ] {
+        refused_in(&["analyze", "--train", "thalys", "--set", set], t.path(), &[want]);
+    }
+    let cfg = write_file(t.path(), "c.toml", &thalys_with("c2z = 40e3 ", "c2z = 1e20 "));
+    refused_in(
+        &["analyze", "--config", cfg.to_str().unwrap()],
+        t.path(),
+        &["c.toml, line 20: vehicle.c2z = 1e20 N s/m is not allowed: a damping > 0 and at most 1e12 N s/m"],
+    );
+    let wz = |sets: &[&str]| -> Vec<f64> {
+        let mut args = vec!["analyze", "--train", "thalys", "--json"];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let o = run(&args, t.path());
+        ok(&o);
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        ["centre", "front", "rear"].iter().map(|p| v["points"][p]["wz"].as_f64().unwrap()).collect()
+    };
+    let (rigid, limit) = (wz(&["k2z=1e9", "c2z=1e9"]), wz(&["k2z=1e14", "c2z=1e12"]));
+    for (r, l) in rigid.iter().zip(&limit) {
+        assert!((l / r - 1.0).abs() < 1e-3, "W_z at the limits {limit:?}, rigid {rigid:?}");
+    }
 }
