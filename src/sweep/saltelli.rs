@@ -23,7 +23,10 @@
 //! index t of resample r is `⌊x·N / 2^64⌋` for output `r·N + t` of SplitMix64 seeded with the
 //! plan's `seed` ([`crate::rng::SplitMix64::nth`]), the same resamples for every output and
 //! scenario; the interval is the 2.5 % and 97.5 % percentile of the resampled estimates (the 25th
-//! smallest and the 25th largest of 1000).
+//! smallest and the 25th largest of 1000). A resample without variance (every index drawn the
+//! same j, whose A and B points coincide: at N = 4, point 0 of A and of B is the box's corner,
+//! about 4 of 1000 resamples) has no indices and is left out of the percentiles (the intervals
+//! were NaN at N = 4).
 
 use super::sobol::Sobol;
 use crate::rng::SplitMix64;
@@ -42,7 +45,7 @@ pub fn generator(d: usize) -> String {
         "Saltelli (2010) scheme on a {}-dimensional Sobol set: A = dimensions 1-{d}, B = dimensions {}-{}; \
          design index j*{} + k: k = 0 A_j, k = 1 B_j, k = 2+i A_j with variable i from B_j; {}; \
          bootstrap: {RESAMPLES} resamples of j, index t of resample r = floor(x * N / 2^64) for SplitMix64(seed) \
-         output r*N + t, 2.5 % and 97.5 % percentiles",
+         output r*N + t, 2.5 % and 97.5 % percentiles of the resamples with variance",
         2 * d,
         d + 1,
         2 * d,
@@ -140,9 +143,11 @@ fn from_sums(s: &[f64], d: usize) -> Vec<(f64, f64)> {
     (0..d).map(|i| if ok { (s[3 + i] / w / v, s[3 + d + i] / (2.0 * w) / v) } else { (f64::NAN, f64::NAN) }).collect()
 }
 
-/// The 2.5 % and 97.5 % percentiles of `x` (sorted in place; NaN if any is NaN).
-fn percentiles(x: &mut [f64]) -> (f64, f64) {
-    if x.iter().any(|v| v.is_nan()) {
+/// The 2.5 % and 97.5 % percentiles of the defined values of `x` (a NaN is a resample without
+/// variance, whose indices are undefined; NaN when none is defined).
+fn percentiles(x: &mut Vec<f64>) -> (f64, f64) {
+    x.retain(|v| !v.is_nan());
+    if x.is_empty() {
         return (f64::NAN, f64::NAN);
     }
     x.sort_by(f64::total_cmp);
@@ -285,6 +290,28 @@ mod tests {
     }
 
     #[test]
+    fn resamples_without_variance_are_left_out_of_the_intervals() {
+        // At N = 4, A_0 = B_0 (Sobol point 0 is the box's corner in every dimension), so a
+        // resample that draws j = 0 four times has no variance and no indices: the intervals come
+        // from the other resamples (they were NaN).
+        let c = [1.0, 2.0, 3.0];
+        let s = Saltelli::new(3);
+        let values: Vec<f64> = (0..4 * 5).map(|d| (0..3).map(|i| c[i] * s.coordinate(d, i)).sum()).collect();
+        assert_eq!(values[0].to_bits(), values[1].to_bits(), "f(A_0) = f(B_0)");
+        let draw = |r: usize, t: usize| ((u128::from(SplitMix64::nth(1, (r * 4 + t) as u64)) * 4) >> 64) as usize;
+        let degenerate = (0..RESAMPLES).filter(|&r| (0..4).all(|t| draw(r, t) == 0)).count();
+        assert!(degenerate > 0, "seed 1 draws no resample without variance");
+        let got = estimate(&values, 3, 1, 1, RESAMPLES);
+        for g in &got[0] {
+            let ends = [g.s1_lo, g.s1_hi, g.st_lo, g.st_hi];
+            assert!(ends.iter().all(|x| x.is_finite()) && g.s1_lo <= g.s1_hi && g.st_lo <= g.st_hi, "{g:?}");
+        }
+        // Without variance anywhere (a constant output) nothing is defined.
+        let flat = estimate(&[1.0; 4 * 5], 3, 1, 1, RESAMPLES);
+        assert!(flat[0].iter().all(|g| g.s1.is_nan() && g.s1_lo.is_nan() && g.st_hi.is_nan()), "{flat:?}");
+    }
+
+    #[test]
     fn a_linear_model_gives_the_squared_weights() {
         // f = Σ c_i x_i with independent x_i ~ U(0, 1): S_i = S_Ti = c_i² / Σ c². A failed case
         // (NaN) drops its group only; an offset of 1e6 does not disturb the (centred) estimate.
@@ -318,7 +345,12 @@ mod tests {
     fn percentiles_take_the_25th_from_each_end_of_1000() {
         let mut x: Vec<f64> = (0..1000).rev().map(f64::from).collect();
         assert_eq!(percentiles(&mut x), (24.0, 975.0));
-        let mut y = vec![1.0, f64::NAN, 2.0];
-        assert!(percentiles(&mut y).0.is_nan());
+        // Undefined resamples (NaN) are left out: the percentiles of the 1000 others.
+        let mut z: Vec<f64> = (0..1000).map(f64::from).chain([f64::NAN; 5]).collect();
+        z.swap(3, 1002);
+        assert_eq!(percentiles(&mut z), (24.0, 975.0));
+        assert_eq!(percentiles(&mut vec![1.0, f64::NAN, 2.0]), (1.0, 2.0));
+        let (lo, hi) = percentiles(&mut vec![f64::NAN; 3]);
+        assert!(lo.is_nan() && hi.is_nan());
     }
 }
