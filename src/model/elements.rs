@@ -43,16 +43,20 @@ impl ElementOptions {
     /// Checks SPEC §10's rules: every key given is finite and > 0; `k2r` and `c2r` together or
     /// neither.
     pub fn validated(self) -> Result<Self> {
-        for (name, v) in [("k1s", self.k1s), ("k2s", self.k2s), ("k2r", self.k2r), ("c2r", self.c2r)] {
+        use crate::limits::{damping_n_s_m, stiffness_n_m};
+        type Limit = fn(&str, f64) -> Result<f64>;
+        let keys: [(&str, Option<f64>, Limit); 4] = [
+            ("k1s", self.k1s, stiffness_n_m),
+            ("k2s", self.k2s, stiffness_n_m),
+            ("k2r", self.k2r, stiffness_n_m),
+            ("c2r", self.c2r, damping_n_s_m),
+        ];
+        for (name, v, limit) in keys {
             if let Some(x) = v {
                 if !(x.is_finite() && x > 0.0) {
                     return Err(Error::invalid(name, x, "a finite number > 0"));
                 }
-                if name == "c2r" {
-                    crate::limits::damping_n_s_m(name, x)?;
-                } else {
-                    crate::limits::stiffness_n_m(name, x)?;
-                }
+                limit(name, x)?;
             }
         }
         match (self.k2r, self.c2r) {

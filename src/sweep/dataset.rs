@@ -465,6 +465,9 @@ impl PartEncoder {
             }
         }
         let kind = self.layout.columns()[c].kind;
+        if !matches!(kind, Kind::Train | Kind::Track | Kind::Status) {
+            return None;
+        }
         let mut runs: Vec<(&[u8], u64)> = Vec::new();
         for p in parts.iter().map(|p| &p.cols) {
             let mut i = 0;
@@ -476,11 +479,10 @@ impl PartEncoder {
                         let (t, k, _) = self.scenarios[s as usize];
                         (if kind == Kind::Train { self.trains[t][0].data() } else { self.tracks[k][0].data() }, n)
                     }
-                    Kind::Status => match &p.status[i] {
+                    _ => match &p.status[i] {
                         None => (self.ok[0].data(), p.status[i..].iter().take_while(|x| x.is_none()).count()),
                         Some(t) => (t.as_bytes(), 1),
                     },
-                    _ => return None,
                 };
                 extend(&mut runs, v, n as u64);
                 i += n;
