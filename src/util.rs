@@ -1,11 +1,22 @@
 //! Small helpers that several layers share: the tool version recorded in every output, rounding
 //! to significant digits for printing, the 1-based line of a TOML parse error, the UTC
-//! time stamp of default folder names, the file-safe form of a name in a figure's file name
-//! and the reader of fixed-length TOML arrays.
+//! time stamp of default folder names, the file-safe form of a name in a figure's file name,
+//! the reader of fixed-length TOML arrays and the wording of a range of case ids in messages.
 
 /// The tool name and version recorded in every output: `rideopt <version>`.
 pub fn tool_version() -> String {
     format!("rideopt {}", env!("CARGO_PKG_VERSION"))
+}
+
+/// Case ids `ids` (half open, as the manifests and part names hold them) in words, both ends
+/// included: "cases 100 to 199", "case 100", "no cases". Messages say it this way, so that
+/// nobody has to know whether `100..200` holds case 200.
+pub fn cases_text(ids: &std::ops::Range<u64>) -> String {
+    match ids.end.saturating_sub(ids.start) {
+        0 => "no cases".to_string(),
+        1 => format!("case {}", ids.start),
+        _ => format!("cases {} to {}", ids.start, ids.end - 1),
+    }
 }
 
 /// `name` for a file name: every character but ASCII letters, digits, `-` and `.` made `_`
@@ -111,6 +122,14 @@ pub fn utc_stamp(secs: u64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn case_ranges_read_with_both_ends_included() {
+        assert_eq!(cases_text(&(100..200)), "cases 100 to 199");
+        assert_eq!(cases_text(&(7..8)), "case 7");
+        assert_eq!(cases_text(&(5..5)), "no cases");
+        assert_eq!(cases_text(&(0..u64::MAX)), format!("cases 0 to {}", u64::MAX - 1));
+    }
 
     #[test]
     fn round_sig_rounds_to_significant_digits() {

@@ -30,6 +30,7 @@ use rideopt::sweep::post::{Outcome, PostProcessor, ScenarioSummary};
 use rideopt::sweep::rows::{CasesFormat, Manifest, Mismatch, PreparedScenario, RowScan, RunStatus};
 use rideopt::sweep::run::{Batch, Output};
 use rideopt::sweep::{Layout, Method, Plan, Resolver, Shard};
+use rideopt::util::cases_text;
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -231,8 +232,16 @@ fn parse_plan(text: &str, path: &Path, base: PathBuf) -> anyhow::Result<Plan> {
         let p = locate2(name);
         TrackSpectrum::from_csv_str(&read(&p)?, &p.display().to_string())
     };
-    Plan::from_toml_str_with(text, &path.display().to_string(), &Resolver { train: &train, track: &track })
-        .with_context(|| format!("plan {}", path.display()))
+    let name = path.display().to_string();
+    Plan::from_toml_str_with(text, &name, &Resolver { train: &train, track: &track }).map_err(|e| {
+        // A message that starts with the plan's own name says where already; one from a file
+        // the plan names (a train, a track) gets the plan it came through.
+        if e.to_string().starts_with(&name) {
+            anyhow::Error::new(e)
+        } else {
+            anyhow::Error::new(e).context(format!("plan {name}"))
+        }
+    })
 }
 
 /// What the results folder holds before this run.
@@ -719,10 +728,9 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
         out!("{}", plan_report(&args.plan.display().to_string(), &plan, &c, args.jobs, &output, args.batch_rows)?)?;
         let range = shard.range(plan.total());
         outln!(
-            "  dry run: {} would write cases {}..{} to {}; nothing written",
+            "  dry run: {} would write {} to {}; nothing written",
             if shard == Shard::ALL { "the sweep".to_string() } else { format!("shard {}", shard.label()) },
-            range.start,
-            range.end,
+            cases_text(&range),
             dir.display()
         )?;
         return Ok(SweepOutcome::Complete);
@@ -775,7 +783,7 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
         if shard == Shard::ALL {
             "whole plan".to_string()
         } else {
-            format!("shard {}/{} = cases {}..{}", shard.index, shard.count, range.start, range.end)
+            format!("shard {}/{} = {}", shard.index, shard.count, cases_text(&range))
         },
         if opened.done > 0 { format!(", resuming after {} finished cases", opened.done) } else { String::new() },
         dir.display()

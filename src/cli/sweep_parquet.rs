@@ -15,6 +15,7 @@ use rideopt::sweep::post::Outcome;
 use rideopt::sweep::rows::Manifest;
 use rideopt::sweep::run::Batch;
 use rideopt::sweep::{Layout, Plan};
+use rideopt::util::cases_text;
 use std::fs::File;
 use std::io::BufWriter;
 use std::ops::Range;
@@ -60,7 +61,7 @@ fn checked_part(
         bail!("{whose} has the columns {}, not {}", part.columns.join(","), layout.header());
     }
     if part.cases != *ids {
-        bail!("{whose} holds cases {:?} but is named for {ids:?}", part.cases);
+        bail!("{whose} holds {} but is named for {}", cases_text(&part.cases), cases_text(ids));
     }
     Ok(part)
 }
@@ -175,12 +176,11 @@ pub fn merge(
             let l = listing(&cases, &range)?;
             if l.done != range.end {
                 bail!(
-                    "{} holds {} of its {} cases (cases {}..{} missing); resume this shard first (rerun its sweep command)",
+                    "{} holds {} of its {} cases ({} missing); resume this shard first (rerun its sweep command)",
                     cases.display(),
                     l.done - range.start,
                     range.end - range.start,
-                    l.done,
-                    range.end
+                    cases_text(&(l.done..range.end))
                 );
             }
             for (name, ids) in &l.parts {

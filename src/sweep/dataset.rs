@@ -115,9 +115,9 @@ pub fn scan_listing(names: &[String], range: &Range<u64>, source: &str) -> Resul
     for (n, r) in &parts {
         if r.start != done || r.end > range.end {
             let why = if r.start > done && r.end <= range.end {
-                format!("cases {done}..{} are missing before {n}", r.start)
+                format!("{} missing before {n}", crate::util::cases_text(&(done..r.start)))
             } else {
-                format!("{n} overlaps another part or lies outside this folder's cases {}..{}", range.start, range.end)
+                format!("{n} overlaps another part or lies outside this folder's {}", crate::util::cases_text(range))
             };
             return Err(Error::parse(
                 source,
@@ -1112,7 +1112,7 @@ mod tests {
         let l = scan_listing(&n, &(10..50), "cases").unwrap();
         assert_eq!((l.done, l.parts.len(), l.temporary.len()), (30, 2, 1));
         let e = scan_listing(&names(&[10..20, 30..40]), &(10..50), "cases").unwrap_err().to_string();
-        assert!(e.contains("cases 20..30 are missing"), "{e}");
+        assert!(e.contains("cases 20 to 29 missing"), "{e}");
         let e = scan_listing(&names(&[10..20, 15..25]), &(10..50), "cases").unwrap_err().to_string();
         assert!(e.contains("overlaps"), "{e}");
         assert!(scan_listing(&["notes.txt".into()], &(0..5), "cases").is_err());

@@ -5,6 +5,7 @@
 
 use crate::error::{Error, Result};
 use crate::sweep::rows::Manifest;
+use crate::util::cases_text;
 
 /// The order (indices into `shards`) in which the folders' rows are joined, after checking that
 /// they hold one plan, were written by one tool and row format, and cover every case id of the
@@ -42,7 +43,11 @@ pub fn shard_order(shards: &[(String, Manifest)]) -> Result<Vec<usize>> {
     order.sort_by_key(|&i| shards[i].1.cases);
     let total = shards[order[0]].1.total_cases;
     let missing = |a: u64, b: u64| {
-        Error::Unsupported(format!("cases {a}..{b} are missing: no folder holds them (add the missing shard folders)"))
+        Error::Unsupported(format!(
+            "{} {} missing: no folder holds them (add the missing shard folders)",
+            cases_text(&(a..b)),
+            if b - a == 1 { "is" } else { "are" }
+        ))
     };
     let mut expected = 0u64;
     let mut prev: Option<&str> = None;
@@ -54,8 +59,9 @@ pub fn shard_order(shards: &[(String, Manifest)]) -> Result<Vec<usize>> {
         }
         if a < expected {
             return Err(Error::Unsupported(format!(
-                "cases {a}..{} are present twice ({} and {name})",
-                expected.min(b),
+                "{} {} present twice ({} and {name})",
+                cases_text(&(a..expected.min(b))),
+                if expected.min(b) - a == 1 { "is" } else { "are" },
                 prev.unwrap_or_default()
             )));
         }

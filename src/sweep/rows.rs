@@ -317,10 +317,10 @@ impl RowScan {
         match id.parse::<u64>() {
             Ok(i) if i == want && i < self.range.end => Ok(()),
             Ok(i) if i >= self.range.end || i < self.range.start => {
-                Err(format!("case {i} is outside this folder's cases {}..{}", self.range.start, self.range.end))
+                Err(format!("case {i} is outside this folder's {}", crate::util::cases_text(&self.range)))
             }
             Ok(i) if i < want => Err(format!("case {i} appears twice (or out of order)")),
-            Ok(i) => Err(format!("cases {want}..{i} are missing before case {i}")),
+            Ok(i) => Err(format!("{} missing before case {i}", crate::util::cases_text(&(want..i)))),
             Err(_) => Err(format!("case id '{id}' is not a number")),
         }
     }
@@ -400,10 +400,9 @@ impl RowScan {
                 &source,
                 0,
                 format!(
-                    "holds {} of its {want} cases (cases {}..{} missing); resume this shard first",
+                    "holds {} of its {want} cases ({} missing); resume this shard first",
                     r.rows,
-                    range.start + r.rows,
-                    range.end
+                    crate::util::cases_text(&(range.start + r.rows..range.end))
                 ),
             ));
         }

@@ -85,7 +85,7 @@ fn dry_run_prints_the_check_and_writes_nothing() {
     let (c, r) = (no_estimate(&check), no_estimate(&dry));
     assert_eq!(&r[..c.len()], &c[..], "the dry run prints the check's report");
     assert!(
-        dry.contains("dry run: shard 2-of-3 would write cases 1..2 to results/kn/shard-2-of-3; nothing written"),
+        dry.contains("dry run: shard 2-of-3 would write case 1 to results/kn/shard-2-of-3; nothing written"),
         "{dry}"
     );
     assert_eq!(files_in(d.path()), vec!["kn.toml".to_string()]);
@@ -121,7 +121,7 @@ fn dry_run_of_a_plan_whose_train_is_not_finite_is_the_checks_error() {
     ] {
         let check = run(&["check", plan], d.path());
         let dry = run(&["sweep", plan, "--dry-run"], d.path());
-        let want = format!("error: plan {plan}: {source} {limit}\n");
+        let want = format!("error: {source} {limit}\n");
         for o in [&check, &dry] {
             assert_eq!(o.status.code(), Some(2), "{plan}: {}", stdout(o));
             assert!(stderr(o).starts_with(&want), "{plan}: want {want}{}", stderr(o));
@@ -243,7 +243,7 @@ fn a_plan_with_a_vehicle_table_is_checked_as_a_plan() {
     write_file(d.path(), "vb.toml", &plan.replace("k2s = 5e6", "k2s = -5"));
     let o = run(&["check", "vb.toml"], d.path());
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("error: plan vb.toml: vb.toml, line 6: vehicle.k2s"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("error: vb.toml, line 6: vehicle.k2s"), "{}", stderr(&o));
 }
 
 /// Audit finding: a .toml that is not valid TOML (or lacks a vehicle's fields) got a generic
@@ -274,7 +274,7 @@ fn a_broken_toml_gets_its_parsers_line_precise_error() {
     assert!(err.contains(&format!("error: syntax.toml, line {}: ", k1z + 1)), "{err}");
     assert!(err.contains(&format!("error: dup.toml, line {}: duplicate key", mc + 2)), "{err}");
     assert!(err.contains("error: empty.toml, line 1: missing field `key`"), "{err}");
-    assert!(err.contains("error: plan plan.toml: plan.toml, line 4: "), "{err}");
+    assert!(err.contains("error: plan.toml, line 4: "), "{err}");
     assert!(err.contains("4 of 4 files could not be checked"), "{err}");
     assert!(stdout(&o).is_empty(), "{}", stdout(&o));
     // The same lines as analyze --config gives.
@@ -304,7 +304,7 @@ fn figures_that_are_not_finite_make_the_file_an_error() {
     let limit = "= 1e100 N/m is not allowed: a stiffness > 0 and at most 1e14 N/m";
     for want in [
         format!("error: stiff.toml, line {k1z}: vehicle.k1z {limit}\n"),
-        format!("error: plan plan.toml: plan.toml, line 6: vehicle.k1z (from the plan's [vehicle] table) {limit}\n"),
+        format!("error: plan.toml, line 6: vehicle.k1z (from the plan's [vehicle] table) {limit}\n"),
     ] {
         assert!(err.contains(&want), "want {want}{err}");
     }
@@ -429,4 +429,25 @@ fn stiff_thalys() -> String {
         stiff = stiff.replace(line, &format!("{key} = 1e100"));
     }
     stiff
+}
+
+/// A range written in kN s/m (10 to 100 for ICE 3's c1z of 54000 N s/m, SPEC §1.1) is refused with the
+/// range, its unit and what it would be in SI units; the plan's file is named once.
+#[test]
+fn a_range_in_kilo_units_is_refused_with_its_si_reading() {
+    let d = tempdir();
+    write_file(
+        d.path(),
+        "kn.toml",
+        "name = \"kn\"\ntrains = [\"ice3\"]\nmethod = \"grid\"\npoints = 3\n[vars.c1z]\nmin = 10\nmax = 100\n",
+    );
+    for args in [&["check", "kn.toml"][..], &["sweep", "kn.toml", "--dry-run"]] {
+        let o = run(args, d.path());
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let want = "error: kn.toml, line 5: vars.c1z = 10 to 100 N s/m is not allowed: a range within \
+                    0.001x-1000x the baseline of train ice3 (54000 N s/m); values are in SI units (N s/m): \
+                    10000 to 100000 N s/m would be 0.19x-1.9x\n";
+        assert!(stderr(&o).starts_with(want), "{args:?}: {}", stderr(&o));
+    }
+    assert_eq!(files_in(d.path()), vec!["kn.toml".to_string()]);
 }

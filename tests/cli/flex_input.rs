@@ -303,7 +303,7 @@ fn bad_plans_are_refused_and_write_nothing() {
         assert!(!d.path().join("r").exists(), "{name}: a results folder was created");
     };
     let rigid = BENDING_PLAN.replace("[body_flex]\ndamping_ratio = 0.02\n", "");
-    bad("rigid.toml", &rigid, &["vars.bending_hz", "min = 6, max = 16", "[body_flex]"]);
+    bad("rigid.toml", &rigid, &["vars.bending_hz", "6 to 16 Hz", "[body_flex]"]);
     bad(
         "zeta.toml",
         &BENDING_PLAN.replace("damping_ratio = 0.02", "damping_ratio = 0.5"),

@@ -565,7 +565,7 @@ fn suspension_elements_and_c2r_bounds_outside_their_ranges_are_refused() {
     refused_in(
         &["sweep", plan.to_str().unwrap(), "--out", "o"],
         t.path(),
-        &["c.toml, line 11", "vars.c2r = min = 1000, max = 1e20", "baseline of train thalys (60000 N s/m)"],
+        &["c.toml, line 11", "vars.c2r = 1000 to 1e20 N s/m", "baseline of train thalys (60000 N s/m)"],
     );
     // Within the ranges the same inputs run.
     let plan = write_file(t.path(), "c.toml", &c2r.replace("max = 1e20", "max = 1e5"));

@@ -414,7 +414,7 @@ fn a_damaged_dataset_is_refused_with_the_part_named_and_computed_again_once_its_
     std::fs::write(&third, &flipped).unwrap();
     refused(&[&names[2], "does not match its checksum", "remove it and the parts after it"]);
     std::fs::remove_file(&third).unwrap();
-    refused(&["cases 200..300 are missing before", &names[3], "changed by hand"]);
+    refused(&["cases 200 to 299 missing before", &names[3], "changed by hand"]);
     std::fs::write(cases.join("notes.txt"), "mine").unwrap();
     refused(&["'notes.txt' is not a part of this dataset"]);
     std::fs::remove_file(cases.join("notes.txt")).unwrap();

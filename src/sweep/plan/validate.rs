@@ -41,6 +41,11 @@ fn check_saltelli(points: u64, vars: &[DesignVar]) -> std::result::Result<(), (&
 /// The 1-based line of `needle` in `text`: the key at that TOML path (`scenario.points`,
 /// `trains[1]`, `vars.c2z.max`) or, when the text lacks it, at the nearest enclosing path
 /// (`vars.c2z`); else the first line containing `needle`.
+/// A variable's range in messages: "10 to 100 N s/m".
+fn range_text(min: f64, max: f64, unit: &str) -> String {
+    format!("{} to {} {unit}", crate::limits::num(min), crate::limits::num(max))
+}
+
 fn line_of(text: &str, needle: &str) -> Option<usize> {
     let mut path = needle;
     loop {
@@ -202,7 +207,7 @@ impl Plan {
             if v.min >= v.max {
                 return Err(err(
                     &here,
-                    Error::invalid(format!("vars.{name}"), format!("min = {}, max = {}", v.min, v.max), "min < max"),
+                    Error::invalid(format!("vars.{name}"), range_text(v.min, v.max, var.unit()), "min < max"),
                 ));
             }
             let points = match (file.method, v.points) {
@@ -224,7 +229,7 @@ impl Plan {
         // c2r only where every train has an air-spring reservoir.
         if let Some(v) = vars.iter().find(|v| v.var == Param::Suspension(crate::optimize::Var::C2r)) {
             if let Some(t) = trains.iter().find(|t| t.baseline().c2r.is_none()) {
-                let range = format!("min = {}, max = {}", v.min, v.max);
+                let range = range_text(v.min, v.max, v.var.unit());
                 let why = format!(
                     "only with an air-spring reservoir: add k2r and c2r to a [vehicle] table of the plan (train {} has none)",
                     t.key
@@ -239,13 +244,25 @@ impl Plan {
                 let base = var.of_design(&t.baseline());
                 if !crate::limits::box_ok(v.min / base, v.max / base) {
                     let (f0, f1) = crate::limits::BOX_FACTOR;
+                    // A range given in kN (or kN/m) instead of SI units reads 1000 times low.
+                    let kilo = crate::limits::box_ok(1e3 * v.min / base, 1e3 * v.max / base)
+                        .then(|| {
+                            format!(
+                                "; values are in SI units ({}): {} would be {}x-{}x",
+                                v.var.unit(),
+                                range_text(1e3 * v.min, 1e3 * v.max, v.var.unit()),
+                                crate::util::round_sig(1e3 * v.min / base, 2),
+                                crate::util::round_sig(1e3 * v.max / base, 2)
+                            )
+                        })
+                        .unwrap_or_default();
                     return Err(err(
                         &format!("vars.{}", v.name()),
                         Error::invalid(
                             format!("vars.{}", v.name()),
-                            format!("min = {}, max = {}", crate::limits::num(v.min), crate::limits::num(v.max)),
+                            range_text(v.min, v.max, v.var.unit()),
                             format!(
-                                "a range within {}x-{}x the baseline of train {} ({} {})",
+                                "a range within {}x-{}x the baseline of train {} ({} {}){kilo}",
                                 crate::limits::num(f0),
                                 crate::limits::num(f1),
                                 t.key,
@@ -286,7 +303,7 @@ impl Plan {
                     "vars.bending_hz",
                     Error::invalid(
                         "vars.bending_hz",
-                        format!("min = {}, max = {}", b.min, b.max),
+                        range_text(b.min, b.max, b.var.unit()),
                         format!(
                             "only for a flexible body: add a [body_flex] table to the plan (train {} is rigid)",
                             t.key
