@@ -245,17 +245,17 @@ impl Plan {
                 if !crate::limits::box_ok(v.min / base, v.max / base) {
                     let (f0, f1) = crate::limits::BOX_FACTOR;
                     // A range given in kN (or kN/m) instead of SI units reads 1000 times low.
-                    let kilo = crate::limits::box_ok(1e3 * v.min / base, 1e3 * v.max / base)
-                        .then(|| {
-                            format!(
-                                "; values are in SI units ({}): {} would be {}x-{}x",
-                                v.var.unit(),
-                                range_text(1e3 * v.min, 1e3 * v.max, v.var.unit()),
-                                crate::util::round_sig(1e3 * v.min / base, 2),
-                                crate::util::round_sig(1e3 * v.max / base, 2)
-                            )
-                        })
-                        .unwrap_or_default();
+                    let kilo = if crate::limits::box_ok(1e3 * v.min / base, 1e3 * v.max / base) {
+                        format!(
+                            "; values are in SI units ({}): {} would be {}x-{}x",
+                            v.var.unit(),
+                            range_text(1e3 * v.min, 1e3 * v.max, v.var.unit()),
+                            crate::util::round_sig(1e3 * v.min / base, 2),
+                            crate::util::round_sig(1e3 * v.max / base, 2)
+                        )
+                    } else {
+                        String::new()
+                    };
                     return Err(err(
                         &format!("vars.{}", v.name()),
                         Error::invalid(
