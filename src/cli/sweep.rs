@@ -774,11 +774,11 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     let len = range.end - range.start;
     let start = range.start + opened.done;
     errln!(
-        "sweep {}: {} cases ({} scenarios x {} designs, {}), {}{}; results in {}",
+        "sweep {}: {} cases ({} x {}, {}), {}{}; results in {}",
         plan.file.name,
         plan.total(),
-        plan.scenarios.len(),
-        plan.designs,
+        rideopt::report::check::count(plan.scenarios.len() as u64, "scenario"),
+        rideopt::report::check::count(plan.designs, "design"),
         manifest.method.name(),
         if shard == Shard::ALL {
             "whole plan".to_string()

@@ -32,7 +32,7 @@ pub fn vehicle_text(who: &str, c: &VehicleCheck) -> String {
 }
 
 /// `n thing` or `n things`.
-fn count(n: u64, thing: &str) -> String {
+pub fn count(n: u64, thing: &str) -> String {
     if n == 1 {
         format!("1 {thing}")
     } else {

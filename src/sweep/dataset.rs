@@ -266,7 +266,8 @@ impl PartEncoder {
     /// current rayon pool.
     pub fn encode(&self, parts: &[BatchPart]) -> Result<Vec<EncodedColumn>> {
         assert!(parts.iter().all(|p| p.cols.is_finished()), "a part's outputs are encoded once finished");
-        (0..self.layout.len()).into_par_iter().map(|c| self.encode_column(c, parts)).collect()
+        // One task per column, as for the chunks of `format_batch_into`.
+        (0..self.layout.len()).into_par_iter().with_max_len(1).map(|c| self.encode_column(c, parts)).collect()
     }
 
     fn encode_column(&self, c: usize, parts: &[BatchPart]) -> Result<EncodedColumn> {

@@ -198,7 +198,10 @@ pub fn format_batch_into(
 ) {
     let n = (ids.end - ids.start).div_ceil(CHUNK) as usize;
     parts.resize_with(n, BatchPart::default);
-    parts.par_iter_mut().enumerate().for_each(|(k, part)| {
+    // One rayon task per chunk (`with_max_len(1)`): rayon otherwise runs runs of several chunks
+    // as one unsplittable leaf, and at the end of a batch one worker waited for the other's
+    // leaf (up to 4 ms of 14 per batch on two threads).
+    parts.par_iter_mut().with_max_len(1).enumerate().for_each(|(k, part)| {
         let a = ids.start + k as u64 * CHUNK;
         let b = (a + CHUNK).min(ids.end);
         part.rows.clear();
