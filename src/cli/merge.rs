@@ -112,7 +112,7 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
         CasesFormat::Csv => {
             let size = shards.iter().map(|(d, _)| std::fs::metadata(d.join("cases.csv")).map_or(0, |m| m.len())).sum();
             let pb = progress_bytes(size, args.quiet, "merge");
-            let merged = merge_csv(&shards, &layout, &dir, &mut post, &pb)?;
+            let merged = merge_csv(&shards, &plan, &layout, &dir, &mut post, &pb)?;
             pb.finish_and_clear();
             merged
         }
@@ -150,6 +150,7 @@ fn manifest_layout(manifest: &Manifest, plan: &Plan) -> anyhow::Result<Layout> {
 /// returns the file's path.
 fn merge_csv(
     shards: &[(PathBuf, Manifest)],
+    plan: &Plan,
     layout: &Layout,
     dir: &Path,
     post: &mut Post,
@@ -167,7 +168,7 @@ fn merge_csv(
         out.write_all(format!("{hdr}\n").as_bytes()).map_err(io)?;
         for (d, m) in shards {
             let path = d.join("cases.csv");
-            let scan = RowScan::new(&path.display().to_string(), &hdr, m.cases[0]..m.cases[1]);
+            let scan = RowScan::for_plan(&path.display().to_string(), plan, layout, m.cases[0]..m.cases[1]);
             let mut on_row = |line: &str| -> anyhow::Result<()> {
                 out.write_all(line.as_bytes()).map_err(io)?;
                 out.write_all(b"\n").map_err(io)?;

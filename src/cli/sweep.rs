@@ -270,12 +270,12 @@ pub(super) fn read_manifest(dir: &Path) -> anyhow::Result<Manifest> {
 
 /// Scans `path` with `scan`, line by line (memory flat); `on_row` sees each accepted row
 /// (without its line break); `pb` counts the bytes read.
-pub(super) fn scan_file(
+pub(super) fn scan_file<'a>(
     path: &Path,
-    mut scan: RowScan,
+    mut scan: RowScan<'a>,
     on_row: &mut dyn FnMut(&str) -> anyhow::Result<()>,
     pb: &ProgressBar,
-) -> anyhow::Result<RowScan> {
+) -> anyhow::Result<RowScan<'a>> {
     let f = File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut r = BufReader::with_capacity(1 << 20, f);
     let mut line = Vec::with_capacity(1024);
@@ -506,7 +506,7 @@ fn resume(
         CasesFormat::Csv => {
             let size = std::fs::metadata(dir.join("cases.csv")).map_or(0, |m| m.len());
             let pb = progress_bytes(size, quiet, "reading back");
-            let done = resume_csv(dir, given.layout, range, post, &pb);
+            let done = resume_csv(dir, given.plan, given.layout, range, post, &pb);
             pb.finish_and_clear();
             done
         }
@@ -525,6 +525,7 @@ fn resume(
 /// rewritten); its rows go to the post-processing. Returns the rows done.
 fn resume_csv(
     dir: &Path,
+    plan: &Plan,
     layout: &Layout,
     range: std::ops::Range<u64>,
     post: &mut Option<Post>,
@@ -539,7 +540,8 @@ fn resume_csv(
         Some(p) => p.row(line),
         None => Ok(()),
     };
-    let res = scan_file(&cases, RowScan::new(&cases.display().to_string(), &hdr, range), &mut on_row, pb)?.finish();
+    let scan = RowScan::for_plan(&cases.display().to_string(), plan, layout, range);
+    let res = scan_file(&cases, scan, &mut on_row, pb)?.finish();
     let mut f =
         OpenOptions::new().write(true).open(&cases).with_context(|| format!("cannot open {}", cases.display()))?;
     if let Some(t) = &res.torn {

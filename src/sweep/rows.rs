@@ -11,7 +11,7 @@
 //! index columns empty when the scenario itself could not be prepared) and the sweep goes on.
 
 use super::columns::ColumnPart;
-use super::layout::{output_values, Layout, FORMAT_VERSION};
+use super::layout::{output_values, Kind, Layout, FORMAT_VERSION};
 use super::outcome::Outcome;
 use super::plan::{Method, Plan, Shard};
 use crate::error::{Error, Result};
@@ -92,7 +92,7 @@ fn evaluated_status(e: &Evaluation) -> &'static str {
     if e.is_finite() {
         "ok"
     } else {
-        "failed: non-finite output"
+        evaluated_status_failed()
     }
 }
 
@@ -255,12 +255,14 @@ pub fn scenarios_of(plan: &Plan, ids: &Range<u64>) -> Range<usize> {
 }
 
 /// Streaming check of an existing cases.csv: header, then rows whose ids are exactly the
-/// consecutive ids of the shard's range from its start. A last line without its line break
-/// (a write cut by `kill -9` or a crash) or a damaged last line is "torn": the scan reports
-/// where the valid part ends, and a resume cuts the file there. Damage before the last line is
-/// an error.
+/// consecutive ids of the shard's range from its start and, made by [`RowScan::for_plan`],
+/// whose fields are those of the plan's cases (see [`FieldCheck`]). A last line without its
+/// line break (a write cut by `kill -9` or a crash) or a damaged last line is "torn": the scan
+/// reports where the valid part ends, and a resume cuts the file there. Damage before the last
+/// line is an error.
 #[derive(Debug, Clone)]
-pub struct RowScan {
+pub struct RowScan<'a> {
+    fields_of: Option<FieldCheck<'a>>,
     source: String,
     header: String,
     fields: usize,
@@ -289,10 +291,184 @@ pub struct ScanResult {
     pub torn: Option<String>,
 }
 
-impl RowScan {
-    /// A scan expecting `header` and the ids of `range`; `source` names the file in errors.
-    pub fn new(source: &str, header: &str, range: Range<u64>) -> RowScan {
+/// The fields a row of a plan's cases.csv must hold beyond its id, as the sweep writes them:
+/// its scenario's train, speed and track; its design's variable values, reading back to the
+/// bits the plan gives; a status `ok` or `failed: <reason>`; outputs that read as numbers
+/// (finite in an `ok` row, empty where a failed case has none). A row edited by hand, or
+/// copied from another plan's file, is then refused by resume and merge instead of going
+/// into best.csv and the merged file.
+#[derive(Debug, Clone)]
+pub struct FieldCheck<'a> {
+    plan: &'a Plan,
+    layout: &'a Layout,
+    /// Train, speed and track of each scenario, as written.
+    scenarios: Vec<[String; 3]>,
+}
+
+impl<'a> FieldCheck<'a> {
+    /// The checks of the rows of `plan` in `layout`.
+    pub fn new(plan: &'a Plan, layout: &'a Layout) -> Self {
+        let scenarios = (0..plan.scenarios.len())
+            .map(|s| {
+                [plan.train_of(s).key.clone(), plan.scenarios[s].speed_kmh.to_string(), plan.track_of(s).to_string()]
+            })
+            .collect();
+        FieldCheck { plan, layout, scenarios }
+    }
+
+    /// Checks the fields of a row of case `id` (its field count checked already).
+    fn check(&self, fields: &[&str], id: u64) -> std::result::Result<(), String> {
+        let (s, d) = self.plan.split_id(id);
+        let mut values = vec![0.0; self.plan.vars.len()];
+        self.plan.design_values(d, &mut values);
+        let status = fields[self.layout.status()];
+        if status != "ok" && !status.starts_with("failed: ") {
+            return Err(format!("status '{status}' of case {id} is neither ok nor failed: <reason>"));
+        }
+        // An evaluated case keeps its outputs (finite when ok); one that could not be
+        // evaluated has none.
+        let evaluated = status == "ok" || status == evaluated_status_failed();
+        for (c, col) in self.layout.columns().iter().enumerate() {
+            let f = fields[c];
+            let name = &col.name;
+            let want = match col.kind {
+                Kind::CaseId | Kind::Status => continue,
+                Kind::Train => &self.scenarios[s][0],
+                Kind::Speed => &self.scenarios[s][1],
+                Kind::Track => &self.scenarios[s][2],
+                Kind::Var { k, .. } => {
+                    if f.parse::<f64>().map(f64::to_bits) == Ok(values[k].to_bits()) {
+                        continue;
+                    }
+                    let mut v = String::new();
+                    push_f64(&mut v, values[k]);
+                    return Err(format!("{name} of case {id} is '{f}', the plan gives {}", &v[1..]));
+                }
+                _ if !evaluated => {
+                    if f.is_empty() {
+                        continue;
+                    }
+                    return Err(format!("{name} of case {id} is '{f}', empty for a case that was not evaluated"));
+                }
+                _ if is_decimal(f) || (status != "ok" && matches!(f, "NaN" | "inf" | "-inf")) => continue,
+                _ if status == "ok" => {
+                    return Err(format!("{name} of case {id} is '{f}', not a finite number (status ok)"))
+                }
+                _ => return Err(format!("{name} of case {id} is '{f}', not a number")),
+            };
+            if f != want {
+                return Err(format!("{name} of case {id} is '{f}', the plan gives '{want}'"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Per-byte flags (0x80) of the bytes of `w` that are zero, exact (no borrow between bytes).
+fn zero_bytes(w: u64) -> u64 {
+    const LOW7: u64 = 0x7F7F_7F7F_7F7F_7F7F;
+    !(((w & LOW7).wrapping_add(LOW7)) | w | LOW7)
+}
+
+/// Splits `text` at its commas into `fields`; false if it holds a NUL byte.
+fn split_fields<'t>(text: &'t str, fields: &mut Vec<&'t str>) -> bool {
+    const COMMAS: u64 = 0x2C2C_2C2C_2C2C_2C2C;
+    let b = text.as_bytes();
+    let mut start = 0;
+    let mut i = 0;
+    while i + 8 <= b.len() {
+        let w = u64::from_le_bytes(b[i..i + 8].try_into().expect("8 bytes"));
+        if zero_bytes(w) != 0 {
+            return false;
+        }
+        let mut m = zero_bytes(w ^ COMMAS);
+        while m != 0 {
+            let at = i + (m.trailing_zeros() / 8) as usize;
+            fields.push(&text[start..at]);
+            start = at + 1;
+            m &= m - 1;
+        }
+        i += 8;
+    }
+    for (k, &c) in b[i..].iter().enumerate() {
+        match c {
+            0 => return false,
+            b',' => {
+                fields.push(&text[start..i + k]);
+                start = i + k + 1;
+            }
+            _ => {}
+        }
+    }
+    fields.push(&text[start..]);
+    true
+}
+
+/// The length of the run of ASCII digits that starts `b` (8 bytes at a time).
+fn digit_run(b: &[u8]) -> usize {
+    const HIGH: u64 = 0xF0F0_F0F0_F0F0_F0F0;
+    const ZEROS: u64 = 0x3030_3030_3030_3030;
+    let mut i = 0;
+    while i + 8 <= b.len() {
+        let w = u64::from_le_bytes(b[i..i + 8].try_into().expect("8 bytes"));
+        // Every byte 0x30..=0x39: high nibble 3, and still 3 after adding 6 to the low one.
+        if w & HIGH != ZEROS || w.wrapping_add(0x0606_0606_0606_0606) & HIGH != ZEROS {
+            break;
+        }
+        i += 8;
+    }
+    while i < b.len() && b[i].is_ascii_digit() {
+        i += 1;
+    }
+    i
+}
+
+/// Whether `f` is a finite decimal number as [`push_f64`] writes it (and `f64` parsing reads
+/// it): an optional `-`, digits with at most one `.` and at least one digit, then optionally
+/// `e` and an optional `-` and exponent digits. A byte scan: the resume check of every output
+/// of every row costs a tenth of parsing them.
+fn is_decimal(f: &str) -> bool {
+    let b = f.as_bytes();
+    let mut i = usize::from(b.first() == Some(&b'-'));
+    let whole = digit_run(&b[i..]);
+    i += whole;
+    let mut fraction = 0;
+    if b.get(i) == Some(&b'.') {
+        fraction = digit_run(&b[i + 1..]);
+        i += 1 + fraction;
+    }
+    if whole + fraction == 0 {
+        return false;
+    }
+    if matches!(b.get(i), Some(b'e' | b'E')) {
+        i += 1;
+        i += usize::from(matches!(b.get(i), Some(b'-' | b'+')));
+        let exponent = digit_run(&b[i..]);
+        if exponent == 0 {
+            return false;
+        }
+        i += exponent;
+    }
+    i == b.len()
+}
+
+/// The status of an evaluated case whose outputs are not all finite.
+fn evaluated_status_failed() -> &'static str {
+    "failed: non-finite output"
+}
+
+impl<'a> RowScan<'a> {
+    /// A scan of the rows of `plan` in `layout` with the ids of `range`: the header, the ids
+    /// and every field ([`FieldCheck`]); `source` names the file in errors.
+    pub fn for_plan(source: &str, plan: &'a Plan, layout: &'a Layout, range: Range<u64>) -> RowScan<'a> {
+        RowScan { fields_of: Some(FieldCheck::new(plan, layout)), ..RowScan::new(source, &layout.header(), range) }
+    }
+
+    /// A scan expecting `header` and the ids of `range` (ids and field counts checked, not the
+    /// fields); `source` names the file in errors.
+    pub fn new(source: &str, header: &str, range: Range<u64>) -> RowScan<'a> {
         RowScan {
+            fields_of: None,
             source: source.to_string(),
             header: header.to_string(),
             fields: header.split(',').count(),
@@ -308,17 +484,23 @@ impl RowScan {
     }
 
     fn check_row(&self, text: &str) -> std::result::Result<(), String> {
-        if text.contains('\0') {
+        // One pass over the row for its fields and NUL bytes (8 bytes at a time; `split`
+        // starts a search per field).
+        let mut fields = Vec::with_capacity(self.fields);
+        if !split_fields(text, &mut fields) {
             return Err("contains NUL bytes".into());
         }
-        let n = text.split(',').count();
+        let n = fields.len();
         if n != self.fields {
             return Err(format!("{n} fields, expected {}", self.fields));
         }
-        let id = text.split(',').next().unwrap_or("");
+        let id = fields[0];
         let want = self.range.start + self.rows;
         match id.parse::<u64>() {
-            Ok(i) if i == want && i < self.range.end => Ok(()),
+            Ok(i) if i == want && i < self.range.end => match &self.fields_of {
+                Some(check) => check.check(&fields, i),
+                None => Ok(()),
+            },
             Ok(i) if i >= self.range.end || i < self.range.start => {
                 Err(format!("case {i} is outside this folder's {}", crate::util::cases_text(&self.range)))
             }
@@ -344,7 +526,13 @@ impl RowScan {
             return Err(Error::parse(&self.source, self.line, "data after a line without a line break"));
         }
         let complete = raw.last() == Some(&b'\n');
-        let text = String::from_utf8_lossy(if complete { &raw[..raw.len() - 1] } else { raw });
+        let bytes = if complete { &raw[..raw.len() - 1] } else { raw };
+        // Valid UTF-8 (every row the sweep writes) is checked by the fast validator; only a
+        // damaged line takes the lossy one.
+        let text = match std::str::from_utf8(bytes) {
+            Ok(t) => std::borrow::Cow::Borrowed(t),
+            Err(_) => String::from_utf8_lossy(bytes),
+        };
         if !self.header_seen {
             if complete && text == self.header {
                 self.header_seen = true;
@@ -777,6 +965,82 @@ mod tests {
         let want =
             format!("1,thalys,300,german-low,{c2z},,failed: scenario not prepared: bad  very{}\n", ",".repeat(27));
         assert_eq!(s, want);
+    }
+
+    #[test]
+    fn rows_split_at_every_comma_and_nul_bytes_are_found() {
+        let mut v = Vec::new();
+        for text in ["", ",", "a", "0,thalys,300,-1.5e-7,,x", "1234567,1234567,", ",,,,,,,,,,,,,,,,,", "a,b-c,-d,,-"] {
+            v.clear();
+            assert!(split_fields(text, &mut v), "{text}");
+            assert_eq!(v, text.split(',').collect::<Vec<_>>(), "{text}");
+        }
+        for text in ["\0", "0,1234567\0,x", "01234567890123\0", "a,b,c,d,e,f,g,h\0"] {
+            assert!(!split_fields(text, &mut v), "{text:?}");
+        }
+        assert_eq!((digit_run(b"0123456789012345678x"), digit_run(b"12345678"), digit_run(b"x1")), (19, 8, 0));
+        assert_eq!((digit_run(b"1234567:"), digit_run(b"/1234567")), (7, 0));
+    }
+
+    #[test]
+    fn decimals_are_what_f64_parsing_reads_as_finite() {
+        for f in
+            ["0", "300.0", "-1.5e-7", "2.557302549409596", "1e300", "5.", ".5", "1E5", "1e+5", "0.0048416494726001924"]
+        {
+            assert!(is_decimal(f) && f.parse::<f64>().is_ok_and(f64::is_finite), "{f}");
+        }
+        // Every finite value as the sweep writes it (random bit patterns).
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        for _ in 0..20_000 {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let v = f64::from_bits(x);
+            let mut t = String::new();
+            push_f64(&mut t, v);
+            assert_eq!(is_decimal(&t[1..]), v.is_finite(), "{t}");
+        }
+        for f in ["", "-", ".", "abc", "1e", "1.2.3", "1e5x", "NaN", "inf", "-inf", "1,5", " 1", "e5", "--1"] {
+            assert!(!is_decimal(f), "{f}");
+        }
+    }
+
+    #[test]
+    fn the_field_check_takes_every_kind_of_row_the_sweep_writes() {
+        let p = plan();
+        let (good, bad) = (
+            PreparedScenario::prepare(&p, 0),
+            PreparedScenario { scenario: Err("bad".into()), ..PreparedScenario::prepare(&p, 0) },
+        );
+        let mut text = format!("{}\n", p.layout().header());
+        let mut values = [0.0];
+        // Case 0 ok, case 1 of a scenario that could not be prepared (no outputs), case 2
+        // evaluated with a non-finite output.
+        let r0 = evaluate_case(&p, 0, &good, &mut values);
+        push_csv_row(&mut text, p.layout(), 0, &good, &values, &r0);
+        let r1 = evaluate_case(&p, 1, &bad, &mut values);
+        push_csv_row(&mut text, p.layout(), 1, &bad, &values, &r1);
+        let mut e = evaluate_case(&p, 2, &good, &mut values).unwrap();
+        e.secondary_stroke_rms[1] = f64::INFINITY;
+        push_csv_row(&mut text, p.layout(), 2, &good, &values, &Ok(e));
+        assert!(text.contains(",failed: scenario not prepared: bad,") && text.contains(",failed: non-finite output,"));
+        let feed = |text: &str| -> Result<ScanResult> {
+            let mut s = RowScan::for_plan("cases.csv", &p, p.layout(), 0..3);
+            for line in text.split_inclusive('\n') {
+                s.feed(line.as_bytes())?;
+            }
+            Ok(s.finish())
+        };
+        let r = feed(&text).unwrap();
+        assert_eq!((r.rows, r.torn), (3, None));
+        // The unprepared case with an output, and the ok case with an infinite one, are not.
+        let lines: Vec<&str> = text.lines().collect();
+        let one = lines[2].replacen(",,", ",1.0,", 1);
+        let zero = lines[1].replacen(lines[1].split(',').nth(5).unwrap(), "inf", 1);
+        for (row, at, says) in [(2, one, "empty for a case that was not evaluated"), (1, zero, "not a finite number")] {
+            let mut l = lines.clone();
+            l[row] = &at;
+            let e = feed(&(l.join("\n") + "\n")).unwrap_err().to_string();
+            assert!(e.contains(&format!("line {}: damaged row", row + 1)) && e.contains(says), "{at}: {e}");
+        }
     }
 
     fn scan(text: &str, range: Range<u64>) -> Result<ScanResult> {

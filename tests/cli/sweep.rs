@@ -416,3 +416,89 @@ fn a_folder_of_another_grid_rule_is_neither_resumed_nor_merged() {
     assert!(err.contains("frequency grids of rules 1 and 2") && err.contains("rerun the older shards"), "{err}");
     assert!(!t.path().join("m/cases.csv").exists());
 }
+
+/// A row edited by hand before the last line (an output that is not a number, a variable, a
+/// train or a status changed) is refused by resume and by merge, naming the file, the line, the
+/// column and what the plan gives; the files are left as they were. Edited on the last line,
+/// the row is cut off and computed again, as a torn one.
+#[test]
+fn hand_edited_rows_are_refused_by_resume_and_merge() {
+    let t = tempfile::tempdir().unwrap();
+    let plan = write_file(t.path(), "small.toml", SMALL);
+    let plan = plan.to_str().unwrap();
+    ok(&run(&["sweep", plan, "--out", "full", "--quiet"], t.path()));
+    let full = String::from_utf8(read(&t.path().join("full/cases.csv"))).unwrap();
+    let lines: Vec<&str> = full.lines().collect();
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    // Row `row` (0-based, line row + 2) with column `name` set to `value`, the file cut after
+    // `keep` rows.
+    let edited = |row: usize, name: &str, value: &str, keep: usize| -> String {
+        let mut out = String::new();
+        for (i, l) in lines[..keep + 1].iter().enumerate() {
+            if i == row + 1 {
+                let mut f: Vec<&str> = l.split(',').collect();
+                f[col(name)] = value;
+                out.push_str(&f.join(","));
+            } else {
+                out.push_str(l);
+            }
+            out.push('\n');
+        }
+        out
+    };
+    let resume_dir = |name: &str, cases: &str| {
+        let dir = t.path().join(name);
+        std::fs::create_dir(&dir).unwrap();
+        for f in ["manifest.json", "plan.toml"] {
+            std::fs::copy(t.path().join("full").join(f), dir.join(f)).unwrap();
+        }
+        std::fs::write(dir.join("cases.csv"), cases).unwrap();
+        dir
+    };
+    let k2z = lines[100].split(',').nth(col("k2z_n_per_m")).unwrap().to_string();
+    for (n, (column, value, says)) in [
+        (
+            "a_rms_front_m_s2",
+            "abc",
+            "a_rms_front_m_s2 of case 99 is 'abc', not a finite number (status ok)".to_string(),
+        ),
+        ("k2z_n_per_m", "1000000.0", format!("k2z_n_per_m of case 99 is '1000000.0', the plan gives {k2z}")),
+        ("train", "ice3", "train of case 99 is 'ice3', the plan gives 'thalys'".to_string()),
+        ("status", "okay", "status 'okay' of case 99 is neither ok nor failed: <reason>".to_string()),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let cases = edited(99, column, value, 400);
+        let dir = resume_dir(&format!("edit{n}"), &cases);
+        let out = run(&["sweep", plan, "--out", &format!("edit{n}"), "--quiet"], t.path());
+        assert_eq!(out.status.code(), Some(2), "{column}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("cases.csv, line 101: damaged row ("), "{column}: {err}");
+        assert!(err.contains(&says), "{column}: want {says}: {err}");
+        assert_eq!(String::from_utf8(read(&dir.join("cases.csv"))).unwrap(), cases, "{column}: file changed");
+    }
+    // On the last line: cut off and computed again.
+    let dir = resume_dir("last", &edited(399, "wz_centre", "x", 400));
+    let err = ok(&run(&["sweep", plan, "--out", "last", "--quiet"], t.path()));
+    assert!(err.contains("cut off a damaged last line (line 401: wz_centre of case 399 is 'x'"), "{err}");
+    assert_eq!(String::from_utf8(read(&dir.join("cases.csv"))).unwrap(), full);
+    // Merge: an edited shard is refused, and no merged file is left.
+    for i in 1..=2 {
+        ok(&run(&["sweep", plan, "--shard", &format!("{i}/2"), "--quiet"], t.path()));
+    }
+    let second = t.path().join("results/small/shard-2-of-2/cases.csv");
+    let text = String::from_utf8(read(&second)).unwrap();
+    let mut rows: Vec<String> = text.lines().map(str::to_string).collect();
+    let mut f: Vec<&str> = rows[5].split(',').collect();
+    f[col("wz_rear")] = "";
+    rows[5] = f.join(",");
+    std::fs::write(&second, rows.join("\n") + "\n").unwrap();
+    let out = run(&["merge", "results/small/shard-1-of-2", "results/small/shard-2-of-2", "--out", "m"], t.path());
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("shard-2-of-2/cases.csv, line 6: damaged row (wz_rear of case"), "{err}");
+    assert!(err.contains("is '', not a finite number (status ok)"), "{err}");
+    assert!(!t.path().join("m/cases.csv").exists());
+}
