@@ -92,7 +92,7 @@ fn evaluated_status(e: &Evaluation) -> &'static str {
     if e.is_finite() {
         "ok"
     } else {
-        evaluated_status_failed()
+        NON_FINITE_STATUS
     }
 }
 
@@ -198,9 +198,9 @@ pub fn format_batch_into(
 ) {
     let n = (ids.end - ids.start).div_ceil(CHUNK) as usize;
     parts.resize_with(n, BatchPart::default);
-    // One rayon task per chunk (`with_max_len(1)`): rayon otherwise runs runs of several chunks
-    // as one unsplittable leaf, and at the end of a batch one worker waited for the other's
-    // leaf (up to 4 ms of 14 per batch on two threads).
+    // One rayon task per chunk (`with_max_len(1)`): rayon otherwise groups several chunks into
+    // one leaf that cannot be split once it runs, and at the end of a batch one worker waited
+    // for the other's leaf (up to 4 ms of 14 per batch on two threads).
     parts.par_iter_mut().with_max_len(1).enumerate().for_each(|(k, part)| {
         let a = ids.start + k as u64 * CHUNK;
         let b = (a + CHUNK).min(ids.end);
@@ -327,7 +327,7 @@ impl<'a> FieldCheck<'a> {
         }
         // An evaluated case keeps its outputs (finite when ok); one that could not be
         // evaluated has none.
-        let evaluated = status == "ok" || status == evaluated_status_failed();
+        let evaluated = status == "ok" || status == NON_FINITE_STATUS;
         for (c, col) in self.layout.columns().iter().enumerate() {
             let f = fields[c];
             let name = &col.name;
@@ -425,8 +425,8 @@ fn digit_run(b: &[u8]) -> usize {
 
 /// Whether `f` is a finite decimal number as [`push_f64`] writes it (and `f64` parsing reads
 /// it): an optional `-`, digits with at most one `.` and at least one digit, then optionally
-/// `e` and an optional `-` and exponent digits. A byte scan: the resume check of every output
-/// of every row costs a tenth of parsing them.
+/// `e`, an optional sign and exponent digits. A scan of the bytes (8 digits at a time), not a
+/// parse: resume and merge check every output of every row.
 fn is_decimal(f: &str) -> bool {
     let b = f.as_bytes();
     let mut i = usize::from(b.first() == Some(&b'-'));
@@ -453,9 +453,7 @@ fn is_decimal(f: &str) -> bool {
 }
 
 /// The status of an evaluated case whose outputs are not all finite.
-fn evaluated_status_failed() -> &'static str {
-    "failed: non-finite output"
-}
+const NON_FINITE_STATUS: &str = "failed: non-finite output";
 
 impl<'a> RowScan<'a> {
     /// A scan of the rows of `plan` in `layout` with the ids of `range`: the header, the ids

@@ -38,14 +38,14 @@ fn check_saltelli(points: u64, vars: &[DesignVar]) -> std::result::Result<(), (&
     Ok(())
 }
 
-/// The 1-based line of `needle` in `text`: the key at that TOML path (`scenario.points`,
-/// `trains[1]`, `vars.c2z.max`) or, when the text lacks it, at the nearest enclosing path
-/// (`vars.c2z`); else the first line containing `needle`.
 /// A variable's range in messages: "10 to 100 N s/m".
 fn range_text(min: f64, max: f64, unit: &str) -> String {
     format!("{} to {} {unit}", crate::limits::num(min), crate::limits::num(max))
 }
 
+/// The 1-based line of `needle` in `text`: the key at that TOML path (`scenario.points`,
+/// `trains[1]`, `vars.c2z.max`) or, when the text lacks it, at the nearest enclosing path
+/// (`vars.c2z`); else the first line containing `needle`.
 fn line_of(text: &str, needle: &str) -> Option<usize> {
     let mut path = needle;
     loop {
