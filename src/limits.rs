@@ -68,6 +68,12 @@ pub const DAMPING_N_S_M: f64 = 1e12;
 /// included: the highest railway runs at about 5000 m).
 pub const ELEVATION_M: f64 = 1e4;
 
+/// Profile rms of a track spectrum over the wavelength band [m]: at most 1 m. The built-in
+/// spectra stay below 0.25 m even over the widest band allowed (FRA class 1 over 0.01–10 000 m:
+/// 0.22 m), a poor track holds about 0.01 m over 1–150 m, and a table written in mm² instead of
+/// m² (10⁶ times too large) reads 1000 times too rough: 3 m for german-low's 2.9 mm.
+pub const PROFILE_RMS_M: f64 = 1.0;
+
 /// Distances of a measured profile [m], |x| at most 1e8 m (twice the Earth's circumference, so
 /// kilometre posts of any line fit; the spacing of the rows stays far above f64 resolution).
 pub const DISTANCE_M: f64 = 1e8;

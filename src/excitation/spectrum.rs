@@ -311,7 +311,9 @@ impl TrackSpectrum {
 
     /// Checks that the spectrum is defined over `band` (and that the band itself is valid).
     /// Built-in spectra are defined everywhere; a tabulated spectrum's table must cover the band
-    /// (Ω range 2π/λ_max … 2π/λ_min), otherwise the error names both ranges.
+    /// (Ω range 2π/λ_max … 2π/λ_min), otherwise the error names both ranges. The profile rms
+    /// over the band must be at most [`crate::limits::PROFILE_RMS_M`] (a table in the wrong
+    /// units, or a value like 1e308, gave comfort indices of 1e36 with no error).
     pub fn check_band(&self, band: &WavelengthBand) -> Result<()> {
         let band = WavelengthBand::new(band.min_m, band.max_m)?;
         if let TrackSpectrum::Tabulated { name, omega, s } = self {
@@ -336,6 +338,18 @@ impl TrackSpectrum {
                     ),
                 ));
             }
+        }
+        let rms = self.variance(&band).sqrt();
+        if rms.is_nan() || rms > crate::limits::PROFILE_RMS_M {
+            return Err(Error::invalid(
+                format!("profile rms of track '{}' over wavelengths {} to {} m", self.name(), band.min_m, band.max_m),
+                format!("{} m", crate::limits::num(rms)),
+                format!(
+                    "at most {} m (a poor track has about 0.01 m; is S in m² per rad/m or per cycle/m, \
+                     not mm²?)",
+                    crate::limits::PROFILE_RMS_M
+                ),
+            ));
         }
         Ok(())
     }
@@ -505,6 +519,40 @@ mod tests {
 
     fn german_low_table() -> TrackSpectrum {
         TrackSpectrum::from_csv_str(&german_low_csv(), "german-low.csv").unwrap()
+    }
+
+    /// A spectrum rougher than 1 m rms over the band is refused, naming the track, the band and
+    /// the rms: german-low tabulated in mm² (10⁶ times S) gives 2.8649 mm × 1000 = 2.86 m over
+    /// 1–150 m (SPEC §2.2); one row of 1e308 overflows. Every built-in passes over the widest
+    /// band allowed (0.01–10 000 m; FRA class 1 there: 0.22 m, closed form 0.25 A_v/Ω_lo).
+    #[test]
+    fn a_spectrum_rougher_than_a_metre_rms_is_refused() {
+        let b = WavelengthBand::default_band();
+        german_low_table().check_band(&b).unwrap();
+        let mm2 = TrackSpectrum::Tabulated {
+            name: "mm2.csv".into(),
+            omega: match german_low_table() {
+                TrackSpectrum::Tabulated { omega, .. } => omega,
+                _ => unreachable!(),
+            },
+            s: match german_low_table() {
+                TrackSpectrum::Tabulated { s, .. } => s.iter().map(|x| x * 1e6).collect(),
+                _ => unreachable!(),
+            },
+        };
+        let e = mm2.check_band(&b).unwrap_err().to_string();
+        assert!(e.starts_with("profile rms of track 'mm2.csv' over wavelengths 1 to 150 m = 2.86"), "{e}");
+        assert!(e.contains("is not allowed: at most 1 m"), "{e}");
+        let huge = "# omega_unit = rad/m\n# sided = one\n0.001,1e-3\n0.01,1e308\n10,1e-9\n100,1e-12\n";
+        let e = TrackSpectrum::from_csv_str(huge, "huge.csv").unwrap().check_band(&b).unwrap_err().to_string();
+        assert!(e.contains("track 'huge.csv'") && e.contains("at most 1 m"), "{e}");
+        let widest = band(0.01, 10_000.0);
+        for name in ["german-low", "german-high", "fra-1", "fra-2", "fra-3", "fra-4", "fra-5", "fra-6"] {
+            TrackSpectrum::named(name).unwrap().check_band(&widest).unwrap();
+        }
+        let fra1 = TrackSpectrum::named("fra-1").unwrap().variance(&widest).sqrt();
+        let lo = 2.0 * PI / 10_000.0;
+        assert!((fra1 / (0.25 * 1.2107e-4 / lo).sqrt() - 1.0).abs() < 0.01 && fra1 < 0.25, "{fra1}");
     }
 
     /// A tabulated copy of german-low (cycle/m, two-sided, dense log grid) converts back to the

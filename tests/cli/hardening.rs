@@ -632,14 +632,12 @@ fn non_finite_results_are_errors_not_reports() {
         t.path(),
         &["k.toml, line", "vehicle.k1z = 1e300 N/m", "a stiffness > 0 and at most 1e14 N/m"],
     );
-    // A spectrum of 1e308 m²/(rad/m).
+    // A spectrum of 1e308 m²/(rad/m): refused before any evaluation by the roughness limit
+    // (it was the evaluation's "not finite" error).
     let s = write_file(t.path(), "s.csv", "# omega_unit = rad/m\n# sided = one\n0.01,1e308\n100,1e308\n");
-    refused_in(&["analyze", "--train", "thalys", "--track", s.to_str().unwrap()], t.path(), &["not finite"]);
-    refused_in(
-        &["--train", "thalys", "--track", s.to_str().unwrap(), "--quiet", "--out", "o"],
-        t.path(),
-        &["baseline", "not finite"],
-    );
+    let rough = ["profile rms of track", "at most 1 m"];
+    refused_in(&["analyze", "--train", "thalys", "--track", s.to_str().unwrap()], t.path(), &rough);
+    refused_in(&["--train", "thalys", "--track", s.to_str().unwrap(), "--quiet", "--out", "o"], t.path(), &rough);
     // Speeds and bands beyond the documented ranges, named with their magnitude.
     refused_in(
         &["analyze", "--train", "thalys", "--speed-kmh", "1e308"],
@@ -1122,4 +1120,30 @@ fn stiffnesses_and_dampings_beyond_their_limits_are_refused_not_reported() {
     for (r, l) in rigid.iter().zip(&limit) {
         assert!((l / r - 1.0).abs() < 1e-3, "W_z at the limits {limit:?}, rigid {rigid:?}");
     }
+}
+
+/// A tabulated spectrum with an absurd value (one row of 1e308 m²/(rad/m)) gave W_z of 4.8e36
+/// and strokes of 1e120 mm with exit code 0. Every command that takes a track now refuses a
+/// spectrum whose profile rms over the band is above 1 m, naming the track, the band and the
+/// rms; a plan naming it is refused by check with its line.
+#[test]
+fn a_track_spectrum_of_absurd_roughness_is_refused() {
+    let d = tempdir();
+    write_file(
+        d.path(),
+        "big.csv",
+        "# omega_unit = rad/m\n# sided = one\n0.001,1e-3\n0.01,1e308\n10,1e-9\n100,1e-12\n",
+    );
+    let says = ["profile rms of track 'big.csv' over wavelengths 1 to 150 m", "is not allowed: at most 1 m"];
+    refused_in(&["analyze", "--train", "thalys", "--track", "big.csv"], d.path(), &says);
+    refused_in(&["optimize", "--train", "thalys", "--track", "big.csv"], d.path(), &says);
+    write_file(
+        d.path(),
+        "p.toml",
+        "name = \"p\"\ntrains = [\"thalys\"]\nmethod = \"grid\"\npoints = 3\n[scenario]\ntracks = [\"big.csv\"]\n\
+         [vars.c2z]\nmin = 1e4\nmax = 1e5\n",
+    );
+    refused_in(&["check", "p.toml"], d.path(), &["p.toml, line 6: ", says[0]]);
+    refused_in(&["sweep", "p.toml"], d.path(), &["p.toml, line 6: ", says[0]]);
+    assert!(!d.path().join("results").exists());
 }
