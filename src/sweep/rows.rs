@@ -159,8 +159,17 @@ pub fn format_row(
     outcome_of(plan, case_id, &r)
 }
 
-/// Cases per rayon task when formatting a batch.
+/// Cases per rayon task when formatting a batch, at most (see [`chunk_len`]).
 pub const CHUNK: u64 = 256;
+
+/// Cases per rayon task for a batch of `len` cases on `threads` workers: [`CHUNK`], or fewer so
+/// that each worker gets at least four tasks (a 10⁴-case batch holds 40 chunks of 256, so on 64
+/// threads 24 would wait for every batch), but at least 16. The rows do not depend on it: the
+/// parts are concatenated in order, and a Parquet part has one page per column whatever its
+/// chunks.
+pub fn chunk_len(len: u64, threads: usize) -> u64 {
+    (len / (4 * threads.max(1) as u64)).clamp(16, CHUNK)
+}
 
 /// The rows of one rayon task and their outcomes; reused from batch to batch (the buffers keep
 /// their capacity, so memory is allocated once and not faulted in again for every batch).
@@ -184,7 +193,7 @@ pub enum RowForm {
 }
 
 /// Evaluates the cases `ids` in parallel (in the current rayon pool) into `parts` (resized to
-/// one part per [`CHUNK`] cases, each cleared first; concatenated in order they are the rows in
+/// one part per [`chunk_len`] cases, each cleared first; concatenated in order they are the rows in
 /// id order) in `layout`, as text or columns. `prepared` must hold every scenario the ids
 /// touch; `progress` is called with the number of cases finished by each task.
 pub fn format_batch_into(
@@ -196,14 +205,15 @@ pub fn format_batch_into(
     parts: &mut Vec<BatchPart>,
     progress: &(dyn Fn(u64) + Sync),
 ) {
-    let n = (ids.end - ids.start).div_ceil(CHUNK) as usize;
+    let chunk = chunk_len(ids.end - ids.start, rayon::current_num_threads());
+    let n = (ids.end - ids.start).div_ceil(chunk) as usize;
     parts.resize_with(n, BatchPart::default);
     // One rayon task per chunk (`with_max_len(1)`): rayon otherwise groups several chunks into
     // one leaf that cannot be split once it runs, and at the end of a batch one worker waited
     // for the other's leaf (up to 4 ms of 14 per batch on two threads).
     parts.par_iter_mut().with_max_len(1).enumerate().for_each(|(k, part)| {
-        let a = ids.start + k as u64 * CHUNK;
-        let b = (a + CHUNK).min(ids.end);
+        let a = ids.start + k as u64 * chunk;
+        let b = (a + chunk).min(ids.end);
         part.rows.clear();
         part.cols.clear(layout);
         part.outcomes.clear();
@@ -978,6 +988,17 @@ mod tests {
         }
         assert_eq!((digit_run(b"0123456789012345678x"), digit_run(b"12345678"), digit_run(b"x1")), (19, 8, 0));
         assert_eq!((digit_run(b"1234567:"), digit_run(b"/1234567")), (7, 0));
+    }
+
+    #[test]
+    fn every_worker_gets_four_chunks_of_a_batch_within_16_to_256_cases() {
+        // Two threads and the default batch: 256 (40 chunks); 64 threads: 10⁴ / 256 = 39 cases
+        // (257 chunks, at least 4 per thread); tiny batches and huge pools stop at 16.
+        assert_eq!(chunk_len(10_000, 2), 256);
+        assert_eq!(chunk_len(10_000, 64), 39);
+        assert!(10_000u64.div_ceil(chunk_len(10_000, 64)) >= 4 * 64);
+        assert_eq!((chunk_len(100, 2), chunk_len(10_000, 1024), chunk_len(0, 0)), (16, 16, 16));
+        assert_eq!(chunk_len(1 << 20, 1), 256);
     }
 
     #[test]
