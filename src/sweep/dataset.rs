@@ -281,8 +281,8 @@ impl PartEncoder {
         }
     }
 
-    /// Encodes column `c` with the parquet crate's column writer (the id and string columns;
-    /// for a DOUBLE column the reference the fast path is tested against).
+    /// Encodes column `c` with the parquet crate's column writer (ids that are not
+    /// consecutive; for every other column the reference the fast paths are tested against).
     fn encode_column_generic(&self, c: usize, parts: &[BatchPart]) -> Result<EncodedColumn> {
         let mut sink = TrackedWrite::new(Vec::new());
         let close = {

@@ -43,11 +43,7 @@ pub fn shard_order(shards: &[(String, Manifest)]) -> Result<Vec<usize>> {
     order.sort_by_key(|&i| shards[i].1.cases);
     let total = shards[order[0]].1.total_cases;
     let missing = |a: u64, b: u64| {
-        Error::Unsupported(format!(
-            "{} {} missing: no folder holds them (add the missing shard folders)",
-            cases_text(&(a..b)),
-            if b - a == 1 { "is" } else { "are" }
-        ))
+        Error::Unsupported(format!("{} missing from every folder (add the missing shard folders)", cases_text(&(a..b))))
     };
     let mut expected = 0u64;
     let mut prev: Option<&str> = None;
@@ -59,9 +55,8 @@ pub fn shard_order(shards: &[(String, Manifest)]) -> Result<Vec<usize>> {
         }
         if a < expected {
             return Err(Error::Unsupported(format!(
-                "{} {} present twice ({} and {name})",
+                "{} present twice ({} and {name})",
                 cases_text(&(a..expected.min(b))),
-                if expected.min(b) - a == 1 { "is" } else { "are" },
                 prev.unwrap_or_default()
             )));
         }
