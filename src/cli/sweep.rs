@@ -24,6 +24,7 @@ use rideopt::report::check::{file_line, plan_text, plan_warning_count};
 use rideopt::report::sensitivity::{sensitivity_svg, write_sensitivity_csv};
 use rideopt::report::sweep::{
     heatmap_name, heatmap_svg, pareto_svg, speed_heatmap_name, speed_heatmap_svg, write_best_csv, write_pareto_csv,
+    writer_note, WriterTime,
 };
 use rideopt::sweep::dataset::PartEncoder;
 use rideopt::sweep::post::{Outcome, PostProcessor, ScenarioSummary};
@@ -36,7 +37,7 @@ use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// Arguments of `rideopt sweep`.
 #[derive(Debug, Args)]
@@ -612,6 +613,8 @@ enum Target<'a> {
 struct CasesSink<'a> {
     target: Target<'a>,
     post: Option<Post<'a>>,
+    /// Time spent in `sync_data` (for the note when the writer held the workers up).
+    synced: Duration,
 }
 
 impl rideopt::sweep::Sink for CasesSink<'_> {
@@ -623,9 +626,11 @@ impl rideopt::sweep::Sink for CasesSink<'_> {
                     file.write_all(part.rows.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
                 }
                 file.flush()?;
+                let t = Instant::now();
                 file.sync_data().with_context(|| format!("cannot sync {}", path.display()))?;
+                self.synced += t.elapsed();
             }
-            Target::Parquet(parts) => parts.write(batch)?,
+            Target::Parquet(parts) => self.synced += parts.write(batch)?,
         }
         if let Some(p) = self.post.as_mut() {
             for o in batch.parts.iter().flat_map(|part| &part.outcomes) {
@@ -828,15 +833,26 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
             (Target::Parquet(parts), path)
         }
     };
-    let sink = CasesSink { target, post };
+    let sink = CasesSink { target, post, synced: Duration::ZERO };
     let progress = Bar { pb: &pb, plan: &plan };
     let run = rideopt::sweep::run(&plan, &output, start..range.end, args.batch_rows, &pool, sink, &progress, &stop)?;
+    let elapsed = t0.elapsed().as_secs_f64();
     let (next, interrupted, sink) = (run.next, run.interrupted, run.sink);
+    let times = WriterTime {
+        elapsed,
+        waited: run.waited.as_secs_f64(),
+        writing: run.writing.as_secs_f64(),
+        synced: sink.synced.as_secs_f64(),
+    };
+    let writer_note = writer_note(&times, pool.current_num_threads(), args.batch_rows);
     if let Target::Parquet(parts) = &sink.target {
         parts.sync()?;
     }
     let post = sink.post;
     pb.finish_and_clear();
+    if let Some(n) = writer_note {
+        errln!("{n}");
+    }
     let done = next - range.start;
     manifest.completed_cases = done;
     if interrupted {

@@ -320,6 +320,53 @@ pub fn heatmap_name(plan: &Plan, s: usize) -> String {
     )
 }
 
+/// Where a sweep's time went besides the workers' own work, for [`writer_note`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WriterTime {
+    /// The run, from its first batch to the last written [s].
+    pub elapsed: f64,
+    /// The workers idle, waiting for the writer thread to free a set of batch buffers [s].
+    pub waited: f64,
+    /// The writer thread in the sink (writing the files, syncing them, post-processing) [s].
+    pub writing: f64,
+    /// Of `writing`, the syncs (`sync_data` of each batch) [s].
+    pub synced: f64,
+}
+
+/// Shortest wait worth a note [s] (a short run is not worth tuning).
+pub const WRITER_NOTE_MIN_S: f64 = 1.0;
+/// Smallest share of the run the workers must have waited for a note.
+pub const WRITER_NOTE_MIN_SHARE: f64 = 0.1;
+
+/// A note when the writer thread held the workers up (they waited at least
+/// [`WRITER_NOTE_MIN_S`] and [`WRITER_NOTE_MIN_SHARE`] of the run) saying why and what helps:
+/// the disk's syncs (at least half the writer's time: fewer, larger batches or a local disk), or
+/// the writer's own work (one thread per process: more shards with fewer workers each).
+pub fn writer_note(t: &WriterTime, workers: usize, batch_rows: u64) -> Option<String> {
+    if t.waited < WRITER_NOTE_MIN_S || t.waited < WRITER_NOTE_MIN_SHARE * t.elapsed {
+        return None;
+    }
+    let head = format!(
+        "note: the workers waited {:.1} s ({:.0} % of the run) for the writer thread",
+        t.waited,
+        100.0 * t.waited / t.elapsed
+    );
+    Some(if t.synced >= 0.5 * t.writing {
+        format!(
+            "{head}, which spent {:.1} of its {:.1} s waiting for the disk to sync each batch of {batch_rows} \
+             cases: fewer, larger batches (a larger --batch-rows) or a faster local disk would shorten the run",
+            t.synced, t.writing
+        )
+    } else {
+        format!(
+            "{head} ({:.1} s writing the files and post-processing; one writer per process): {workers} workers \
+             make rows faster than it takes them; on a machine with many cores run several shards (--shard I/N, \
+             as configs/sweeps/xargs-shards.sh does) with fewer --jobs each",
+            t.writing
+        )
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -364,5 +411,23 @@ mod tests {
         assert!(
             svg.contains("chosen design") && svg.contains("baseline") && svg.contains("thalys 300 km/h german-low")
         );
+    }
+
+    #[test]
+    fn the_writer_note_names_the_disk_or_the_writer_and_stays_quiet_when_it_kept_up() {
+        let t = |elapsed, waited, writing, synced| WriterTime { elapsed, waited, writing, synced };
+        // Kept up, a short wait or a small share of a long run: no note.
+        assert_eq!(writer_note(&t(100.0, 0.0, 10.0, 5.0), 8, 10_000), None);
+        assert_eq!(writer_note(&t(5.0, 0.9, 4.0, 3.0), 8, 10_000), None);
+        assert_eq!(writer_note(&t(100.0, 9.0, 60.0, 50.0), 8, 10_000), None);
+        // At the thresholds (1 s and 10 % of the run): a note.
+        assert!(writer_note(&t(10.0, 1.0, 9.0, 1.0), 8, 10_000).is_some());
+        // Mostly syncing: the disk, with the batch size.
+        let n = writer_note(&t(20.0, 12.0, 19.0, 15.0), 2, 100).unwrap();
+        assert!(n.contains("12.0 s (60 % of the run)") && n.contains("15.0 of its 19.0 s"), "{n}");
+        assert!(n.contains("each batch of 100 cases") && n.contains("--batch-rows"), "{n}");
+        // Mostly its own work: the writer thread, with the workers and the shards.
+        let n = writer_note(&t(20.0, 12.0, 19.0, 2.0), 64, 10_000).unwrap();
+        assert!(n.contains("19.0 s writing") && n.contains("64 workers") && n.contains("--shard I/N"), "{n}");
     }
 }

@@ -18,6 +18,7 @@ use rayon::prelude::*;
 use std::collections::HashMap;
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 /// What the rows are written as.
 #[derive(Debug)]
@@ -108,6 +109,11 @@ pub struct RunSummary<S> {
     pub interrupted: bool,
     /// The sink, given back.
     pub sink: S,
+    /// How long the workers stood idle waiting for a free set of batch buffers, i.e. for the
+    /// writer thread to give one back (zero when the sink keeps up).
+    pub waited: Duration,
+    /// How long the writer thread spent in the sink's `write`.
+    pub writing: Duration,
 }
 
 /// Runs the cases `ids` of `plan` on `pool`, `batch_rows` cases per batch (at least 1), writing
@@ -132,19 +138,23 @@ pub fn run<S: Sink>(
         back_tx.send(Batch::default()).expect("receiver alive");
     }
     std::thread::scope(|scope| {
-        let writer = scope.spawn(move || -> Result<S, S::Error> {
+        let writer = scope.spawn(move || -> Result<(S, Duration), S::Error> {
             let mut sink = sink;
+            let mut writing = Duration::ZERO;
             for set in rx {
+                let t = Instant::now();
                 sink.write(&set)?;
+                writing += t.elapsed();
                 if back_tx.send(set).is_err() {
                     break;
                 }
             }
-            Ok(sink)
+            Ok((sink, writing))
         });
         let mut prepared: HashMap<usize, PreparedScenario> = HashMap::new();
         let mut next = ids.start;
         let mut interrupted = false;
+        let mut waited = Duration::ZERO;
         while next < ids.end {
             if stop.load(Ordering::SeqCst) {
                 interrupted = true;
@@ -162,9 +172,12 @@ pub fn run<S: Sink>(
                     prepared.insert(s, p);
                 }
             }
+            // The pool has nothing to do until a set is free (it works only inside `install`).
+            let t = Instant::now();
             let Ok(mut set) = back_rx.recv() else {
                 break; // the writer stopped: its error is returned below
             };
+            waited += t.elapsed();
             let done = |n: u64| progress.cases_done(n);
             set.ids = batch.clone();
             pool.install(|| {
@@ -181,11 +194,11 @@ pub fn run<S: Sink>(
             next = batch.end;
         }
         drop(tx);
-        let sink = match writer.join() {
+        let (sink, writing) = match writer.join() {
             Ok(r) => r?,
             Err(panic) => std::panic::resume_unwind(panic),
         };
-        Ok(RunSummary { next, interrupted, sink })
+        Ok(RunSummary { next, interrupted, sink, waited, writing })
     })
 }
 
@@ -247,6 +260,35 @@ mod tests {
             self.stop.store(true, Ordering::SeqCst);
             Ok(())
         }
+    }
+
+    /// Takes `pause` per batch, as a slow disk would.
+    #[derive(Debug)]
+    struct Slow {
+        pause: Duration,
+    }
+
+    impl Sink for Slow {
+        type Error = String;
+        fn write(&mut self, _batch: &Batch) -> Result<(), String> {
+            std::thread::sleep(self.pause);
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn the_time_the_workers_wait_for_a_slow_sink_is_reported() {
+        let plan = crate::sweep::Plan::from_toml_str(PLAN, "r").unwrap();
+        let go = AtomicBool::new(false);
+        let csv = Output::Csv(plan.layout().clone());
+        let pause = Duration::from_millis(30);
+        // Ten batches of two cases: the workers need microseconds a batch, the sink 30 ms. Three
+        // buffer sets go out at once; every later batch waits for the sink to give one back, so
+        // the batches from the fourth on start at least 30 ms apart (seven of them: 210 ms).
+        let r = run(&plan, &csv, 0..20, 2, &pool(1), Slow { pause }, &NoProgress, &go).unwrap();
+        assert_eq!(r.next, 20);
+        assert!(r.writing >= 10 * pause, "{:?}", r.writing);
+        assert!(r.waited >= 5 * pause && r.waited <= r.writing, "{:?} of {:?}", r.waited, r.writing);
     }
 
     #[test]
