@@ -18,6 +18,7 @@ use crate::error::{Error, Result};
 use crate::evaluate::{evaluate, evaluate_vehicle, Evaluation, Scenario};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::borrow::Borrow;
 use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::ops::Range;
@@ -196,11 +197,11 @@ pub enum RowForm {
 /// one part per [`chunk_len`] cases, each cleared first; concatenated in order they are the rows in
 /// id order) in `layout`, as text or columns. `prepared` must hold every scenario the ids
 /// touch; `progress` is called with the number of cases finished by each task.
-pub fn format_batch_into(
+pub fn format_batch_into<P: Borrow<PreparedScenario> + Sync>(
     plan: &Plan,
     layout: &Layout,
     form: RowForm,
-    prepared: &HashMap<usize, PreparedScenario>,
+    prepared: &HashMap<usize, P>,
     ids: Range<u64>,
     parts: &mut Vec<BatchPart>,
     progress: &(dyn Fn(u64) + Sync),
@@ -213,31 +214,44 @@ pub fn format_batch_into(
     // for the other's leaf (up to 4 ms of 14 per batch on two threads).
     parts.par_iter_mut().with_max_len(1).enumerate().for_each(|(k, part)| {
         let a = ids.start + k as u64 * chunk;
-        let b = (a + chunk).min(ids.end);
-        part.rows.clear();
-        part.cols.clear(layout);
-        part.outcomes.clear();
-        let mut values = vec![0.0; plan.vars.len()];
-        for id in a..b {
-            let s = plan.split_id(id).0;
-            let p = &prepared[&s];
-            let r = evaluate_case(plan, id, p, &mut values);
-            match form {
-                RowForm::Text => push_csv_row(&mut part.rows, layout, id, p, &values, &r),
-                RowForm::Columns => {
-                    let status = match &r {
-                        Ok(e) if e.is_finite() => None,
-                        Ok(e) => Some(evaluated_status(e).to_string()),
-                        Err(st) => Some(st.clone()),
-                    };
-                    part.cols.push(layout, id, s, &values, r.as_ref().ok(), status);
-                }
-            }
-            part.outcomes.push(outcome_of(plan, id, &r));
-        }
-        part.cols.finish();
-        progress(b - a);
+        fill_part(plan, layout, form, prepared, a..(a + chunk).min(ids.end), part);
+        progress(part.outcomes.len() as u64);
     });
+}
+
+/// Evaluates the cases `ids` (one after the other, on this thread) into `part` (cleared
+/// first) in `layout`, as text or columns: one chunk of [`format_batch_into`]. `prepared` must
+/// hold every scenario the ids touch.
+pub fn fill_part<P: Borrow<PreparedScenario>>(
+    plan: &Plan,
+    layout: &Layout,
+    form: RowForm,
+    prepared: &HashMap<usize, P>,
+    ids: Range<u64>,
+    part: &mut BatchPart,
+) {
+    part.rows.clear();
+    part.cols.clear(layout);
+    part.outcomes.clear();
+    let mut values = vec![0.0; plan.vars.len()];
+    for id in ids {
+        let s = plan.split_id(id).0;
+        let p: &PreparedScenario = prepared[&s].borrow();
+        let r = evaluate_case(plan, id, p, &mut values);
+        match form {
+            RowForm::Text => push_csv_row(&mut part.rows, layout, id, p, &values, &r),
+            RowForm::Columns => {
+                let status = match &r {
+                    Ok(e) if e.is_finite() => None,
+                    Ok(e) => Some(evaluated_status(e).to_string()),
+                    Err(st) => Some(st.clone()),
+                };
+                part.cols.push(layout, id, s, &values, r.as_ref().ok(), status);
+            }
+        }
+        part.outcomes.push(outcome_of(plan, id, &r));
+    }
+    part.cols.finish();
 }
 
 /// [`format_batch_into`] returning the CSV rows (all outputs) as one buffer.
