@@ -613,13 +613,31 @@ enum Target<'a> {
 struct CasesSink<'a> {
     target: Target<'a>,
     post: Option<Post<'a>>,
-    /// Time spent in `sync_data` (for the note when the writer held the workers up).
+    /// Time spent in `sync_data`, and the writer thread's CPU time in `write` where the
+    /// platform tells it (for the note when the writer held the workers up).
     synced: Duration,
+    cpu: Option<Duration>,
+}
+
+/// The CPU time of the calling thread (Linux).
+#[cfg(target_os = "linux")]
+fn thread_cpu() -> Option<Duration> {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime only writes the timespec it is given.
+    let ok = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) } == 0;
+    ok.then(|| Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32))
+}
+
+/// Not told on this platform.
+#[cfg(not(target_os = "linux"))]
+fn thread_cpu() -> Option<Duration> {
+    None
 }
 
 impl rideopt::sweep::Sink for CasesSink<'_> {
     type Error = anyhow::Error;
     fn write(&mut self, batch: &Batch) -> anyhow::Result<()> {
+        let cpu = thread_cpu();
         match &mut self.target {
             Target::Csv { file, path } => {
                 for part in &batch.parts {
@@ -637,6 +655,10 @@ impl rideopt::sweep::Sink for CasesSink<'_> {
                 p.add(o)?;
             }
         }
+        self.cpu = match (self.cpu, cpu, thread_cpu()) {
+            (Some(sum), Some(a), Some(b)) => Some(sum + b.saturating_sub(a)),
+            _ => None,
+        };
         Ok(())
     }
 }
@@ -833,7 +855,7 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
             (Target::Parquet(parts), path)
         }
     };
-    let sink = CasesSink { target, post, synced: Duration::ZERO };
+    let sink = CasesSink { target, post, synced: Duration::ZERO, cpu: Some(Duration::ZERO) };
     let progress = Bar { pb: &pb, plan: &plan };
     let run = rideopt::sweep::run(&plan, &output, start..range.end, args.batch_rows, &pool, sink, &progress, &stop)?;
     let elapsed = t0.elapsed().as_secs_f64();
@@ -843,8 +865,9 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
         waited: run.waited.as_secs_f64(),
         writing: run.writing.as_secs_f64(),
         synced: sink.synced.as_secs_f64(),
+        cpu: sink.cpu.map(|c| c.as_secs_f64()),
     };
-    let writer_note = writer_note(&times, pool.current_num_threads(), args.batch_rows);
+    let writer_note = writer_note(&times, (next - start).div_ceil(args.batch_rows), args.batch_rows);
     if let Target::Parquet(parts) = &sink.target {
         parts.sync()?;
     }

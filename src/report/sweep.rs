@@ -331,6 +331,8 @@ pub struct WriterTime {
     pub writing: f64,
     /// Of `writing`, the syncs (`sync_data` of each batch) [s].
     pub synced: f64,
+    /// Of `writing`, the writer thread's CPU time [s], where the platform tells it.
+    pub cpu: Option<f64>,
 }
 
 /// Shortest wait worth a note [s] (a short run is not worth tuning).
@@ -339,32 +341,28 @@ pub const WRITER_NOTE_MIN_S: f64 = 1.0;
 pub const WRITER_NOTE_MIN_SHARE: f64 = 0.1;
 
 /// A note when the writer thread held the workers up (they waited at least
-/// [`WRITER_NOTE_MIN_S`] and [`WRITER_NOTE_MIN_SHARE`] of the run) saying why and what helps:
-/// the disk's syncs (at least half the writer's time: fewer, larger batches or a local disk), or
-/// the writer's own work (one thread per process: more shards with fewer workers each).
-pub fn writer_note(t: &WriterTime, workers: usize, batch_rows: u64) -> Option<String> {
+/// [`WRITER_NOTE_MIN_S`] and [`WRITER_NOTE_MIN_SHARE`] of the run): where its time went over
+/// the `batches` it wrote (on the CPU and waiting for the disk, where the platform tells the CPU
+/// time; else the syncs) and the three remedies: larger batches (fewer writes and syncs), a faster
+/// local disk, several shards with fewer workers each (one writer per process).
+pub fn writer_note(t: &WriterTime, batches: u64, batch_rows: u64) -> Option<String> {
     if t.waited < WRITER_NOTE_MIN_S || t.waited < WRITER_NOTE_MIN_SHARE * t.elapsed {
         return None;
     }
-    let head = format!(
-        "note: the workers waited {:.1} s ({:.0} % of the run) for the writer thread",
+    let split = match t.cpu {
+        Some(cpu) => format!("{cpu:.1} s on the CPU, {:.1} s waiting for the disk", (t.writing - cpu).max(0.0)),
+        None => format!("{:.1} s of it in sync_data", t.synced),
+    };
+    Some(format!(
+        "note: the workers waited {:.1} s ({:.0} % of the run) for the writer thread, which spent {:.1} s writing \
+         {batches} batches of up to {batch_rows} cases and post-processing ({split}). A larger --batch-rows \
+         makes fewer, larger writes and syncs; a faster local disk shortens the waits; on a machine with many cores, \
+         several shards (--shard I/N, as configs/sweeps/xargs-shards.sh runs them) with fewer --jobs each share \
+         the writing (one writer per process)",
         t.waited,
-        100.0 * t.waited / t.elapsed
-    );
-    Some(if t.synced >= 0.5 * t.writing {
-        format!(
-            "{head}, which spent {:.1} of its {:.1} s waiting for the disk to sync each batch of {batch_rows} \
-             cases: fewer, larger batches (a larger --batch-rows) or a faster local disk would shorten the run",
-            t.synced, t.writing
-        )
-    } else {
-        format!(
-            "{head} ({:.1} s writing the files and post-processing; one writer per process): {workers} workers \
-             make rows faster than it takes them; on a machine with many cores run several shards (--shard I/N, \
-             as configs/sweeps/xargs-shards.sh does) with fewer --jobs each",
-            t.writing
-        )
-    })
+        100.0 * t.waited / t.elapsed,
+        t.writing
+    ))
 }
 
 #[cfg(test)]
@@ -414,20 +412,23 @@ mod tests {
     }
 
     #[test]
-    fn the_writer_note_names_the_disk_or_the_writer_and_stays_quiet_when_it_kept_up() {
-        let t = |elapsed, waited, writing, synced| WriterTime { elapsed, waited, writing, synced };
+    fn the_writer_note_says_where_the_writers_time_went_and_stays_quiet_when_it_kept_up() {
+        let t = |elapsed, waited, writing, synced, cpu| WriterTime { elapsed, waited, writing, synced, cpu };
         // Kept up, a short wait or a small share of a long run: no note.
-        assert_eq!(writer_note(&t(100.0, 0.0, 10.0, 5.0), 8, 10_000), None);
-        assert_eq!(writer_note(&t(5.0, 0.9, 4.0, 3.0), 8, 10_000), None);
-        assert_eq!(writer_note(&t(100.0, 9.0, 60.0, 50.0), 8, 10_000), None);
+        assert_eq!(writer_note(&t(100.0, 0.0, 10.0, 5.0, None), 10, 10_000), None);
+        assert_eq!(writer_note(&t(5.0, 0.9, 4.0, 3.0, None), 10, 10_000), None);
+        assert_eq!(writer_note(&t(100.0, 9.0, 60.0, 50.0, Some(1.0)), 10, 10_000), None);
         // At the thresholds (1 s and 10 % of the run): a note.
-        assert!(writer_note(&t(10.0, 1.0, 9.0, 1.0), 8, 10_000).is_some());
-        // Mostly syncing: the disk, with the batch size.
-        let n = writer_note(&t(20.0, 12.0, 19.0, 15.0), 2, 100).unwrap();
-        assert!(n.contains("12.0 s (60 % of the run)") && n.contains("15.0 of its 19.0 s"), "{n}");
-        assert!(n.contains("each batch of 100 cases") && n.contains("--batch-rows"), "{n}");
-        // Mostly its own work: the writer thread, with the workers and the shards.
-        let n = writer_note(&t(20.0, 12.0, 19.0, 2.0), 64, 10_000).unwrap();
-        assert!(n.contains("19.0 s writing") && n.contains("64 workers") && n.contains("--shard I/N"), "{n}");
+        assert!(writer_note(&t(10.0, 1.0, 9.0, 1.0, None), 10, 10_000).is_some());
+        // The CPU time and the rest, waiting for the disk.
+        let n = writer_note(&t(20.0, 12.0, 19.0, 6.0, Some(3.0)), 2000, 50).unwrap();
+        assert!(n.contains("12.0 s (60 % of the run)") && n.contains("spent 19.0 s writing 2000 batches"), "{n}");
+        assert!(n.contains("up to 50 cases") && n.contains("(3.0 s on the CPU, 16.0 s waiting for the disk)"), "{n}");
+        for remedy in ["--batch-rows", "faster local disk", "--shard I/N", "fewer --jobs"] {
+            assert!(n.contains(remedy), "{remedy}: {n}");
+        }
+        // Without the CPU time: the syncs.
+        let n = writer_note(&t(20.0, 12.0, 19.0, 15.0, None), 2000, 50).unwrap();
+        assert!(n.contains("(15.0 s of it in sync_data)"), "{n}");
     }
 }
