@@ -613,9 +613,8 @@ enum Target<'a> {
 struct CasesSink<'a> {
     target: Target<'a>,
     post: Option<Post<'a>>,
-    /// Time spent in `sync_data`, and the writer thread's CPU time in `write` where the
-    /// platform tells it (for the note when the writer held the workers up).
-    synced: Duration,
+    /// The writer thread's CPU time in `write`, where the platform tells it (for the note when
+    /// the writer held the workers up).
     cpu: Option<Duration>,
 }
 
@@ -644,11 +643,9 @@ impl rideopt::sweep::Sink for CasesSink<'_> {
                     file.write_all(part.rows.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
                 }
                 file.flush()?;
-                let t = Instant::now();
                 file.sync_data().with_context(|| format!("cannot sync {}", path.display()))?;
-                self.synced += t.elapsed();
             }
-            Target::Parquet(parts) => self.synced += parts.write(batch)?,
+            Target::Parquet(parts) => parts.write(batch)?,
         }
         if let Some(p) = self.post.as_mut() {
             for o in batch.parts.iter().flat_map(|part| &part.outcomes) {
@@ -855,7 +852,7 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
             (Target::Parquet(parts), path)
         }
     };
-    let sink = CasesSink { target, post, synced: Duration::ZERO, cpu: Some(Duration::ZERO) };
+    let sink = CasesSink { target, post, cpu: Some(Duration::ZERO) };
     let progress = Bar { pb: &pb, plan: &plan };
     let run = rideopt::sweep::run(&plan, &output, start..range.end, args.batch_rows, &pool, sink, &progress, &stop)?;
     let elapsed = t0.elapsed().as_secs_f64();
@@ -864,7 +861,6 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
         elapsed,
         waited: run.waited.as_secs_f64(),
         writing: run.writing.as_secs_f64(),
-        synced: sink.synced.as_secs_f64(),
         cpu: sink.cpu.map(|c| c.as_secs_f64()),
     };
     let writer_note = writer_note(&times, (next - start).div_ceil(args.batch_rows), args.batch_rows);

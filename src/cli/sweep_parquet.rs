@@ -20,7 +20,6 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
 
 /// Where the rows read back go: the post-processing's `add`.
 pub type OnOutcome<'a> = &'a mut dyn FnMut(&Outcome) -> anyhow::Result<()>;
@@ -132,9 +131,8 @@ impl<'a> PartsDir<'a> {
         &self.dir
     }
 
-    /// Writes one batch as a part: under its temporary name, synced, then renamed. Returns the
-    /// time the sync took.
-    pub fn write(&mut self, batch: &Batch) -> anyhow::Result<Duration> {
+    /// Writes one batch as a part: under its temporary name, synced, then renamed.
+    pub fn write(&mut self, batch: &Batch) -> anyhow::Result<()> {
         let columns = batch.encoded.as_ref().map_err(Clone::clone)?;
         let (tmp, done) = (self.dir.join(temp_name(&batch.ids)), self.dir.join(part_name(&batch.ids)));
         let f = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
@@ -144,12 +142,8 @@ impl<'a> PartsDir<'a> {
             .with_context(|| format!("cannot write {}", tmp.display()))?;
         let f =
             w.into_inner().map_err(|e| e.into_error()).with_context(|| format!("cannot write {}", tmp.display()))?;
-        let t = Instant::now();
         f.sync_data().with_context(|| format!("cannot sync {}", tmp.display()))?;
-        let synced = t.elapsed();
-        std::fs::rename(&tmp, &done)
-            .with_context(|| format!("cannot rename {} to {}", tmp.display(), done.display()))?;
-        Ok(synced)
+        std::fs::rename(&tmp, &done).with_context(|| format!("cannot rename {} to {}", tmp.display(), done.display()))
     }
 
     /// Makes the renames durable (one `fsync` of the folder at the end of a run).

@@ -329,8 +329,6 @@ pub struct WriterTime {
     pub waited: f64,
     /// The writer thread in the sink (writing the files, syncing them, post-processing) [s].
     pub writing: f64,
-    /// Of `writing`, the syncs (`sync_data` of each batch) [s].
-    pub synced: f64,
     /// Of `writing`, the writer thread's CPU time [s], where the platform tells it.
     pub cpu: Option<f64>,
 }
@@ -343,19 +341,19 @@ pub const WRITER_NOTE_MIN_SHARE: f64 = 0.1;
 /// A note when the writer thread held the workers up (they waited at least
 /// [`WRITER_NOTE_MIN_S`] and [`WRITER_NOTE_MIN_SHARE`] of the run): where its time went over
 /// the `batches` it wrote (on the CPU and waiting for the disk, where the platform tells the CPU
-/// time; else the syncs) and the three remedies: larger batches (fewer writes and syncs), a faster
+/// time) and the three remedies: larger batches (fewer writes and syncs), a faster
 /// local disk, several shards with fewer workers each (one writer per process).
 pub fn writer_note(t: &WriterTime, batches: u64, batch_rows: u64) -> Option<String> {
     if t.waited < WRITER_NOTE_MIN_S || t.waited < WRITER_NOTE_MIN_SHARE * t.elapsed {
         return None;
     }
-    let split = match t.cpu {
-        Some(cpu) => format!("{cpu:.1} s on the CPU, {:.1} s waiting for the disk", (t.writing - cpu).max(0.0)),
-        None => format!("{:.1} s of it in sync_data", t.synced),
-    };
+    let split = t
+        .cpu
+        .map(|cpu| format!(" ({cpu:.1} s on the CPU, {:.1} s waiting for the disk)", (t.writing - cpu).max(0.0)))
+        .unwrap_or_default();
     Some(format!(
         "note: the workers waited {:.1} s ({:.0} % of the run) for the writer thread, which spent {:.1} s writing \
-         {batches} batches of up to {batch_rows} cases and post-processing ({split}). A larger --batch-rows \
+         {batches} batches of up to {batch_rows} cases and post-processing{split}. A larger --batch-rows \
          makes fewer, larger writes and syncs; a faster local disk shortens the waits; on a machine with many cores, \
          several shards (--shard I/N, as configs/sweeps/xargs-shards.sh runs them) with fewer --jobs each share \
          the writing (one writer per process)",
@@ -413,22 +411,22 @@ mod tests {
 
     #[test]
     fn the_writer_note_says_where_the_writers_time_went_and_stays_quiet_when_it_kept_up() {
-        let t = |elapsed, waited, writing, synced, cpu| WriterTime { elapsed, waited, writing, synced, cpu };
+        let t = |elapsed, waited, writing, cpu| WriterTime { elapsed, waited, writing, cpu };
         // Kept up, a short wait or a small share of a long run: no note.
-        assert_eq!(writer_note(&t(100.0, 0.0, 10.0, 5.0, None), 10, 10_000), None);
-        assert_eq!(writer_note(&t(5.0, 0.9, 4.0, 3.0, None), 10, 10_000), None);
-        assert_eq!(writer_note(&t(100.0, 9.0, 60.0, 50.0, Some(1.0)), 10, 10_000), None);
+        assert_eq!(writer_note(&t(100.0, 0.0, 10.0, None), 10, 10_000), None);
+        assert_eq!(writer_note(&t(5.0, 0.9, 4.0, None), 10, 10_000), None);
+        assert_eq!(writer_note(&t(100.0, 9.0, 60.0, Some(1.0)), 10, 10_000), None);
         // At the thresholds (1 s and 10 % of the run): a note.
-        assert!(writer_note(&t(10.0, 1.0, 9.0, 1.0, None), 10, 10_000).is_some());
+        assert!(writer_note(&t(10.0, 1.0, 9.0, None), 10, 10_000).is_some());
         // The CPU time and the rest, waiting for the disk.
-        let n = writer_note(&t(20.0, 12.0, 19.0, 6.0, Some(3.0)), 2000, 50).unwrap();
+        let n = writer_note(&t(20.0, 12.0, 19.0, Some(3.0)), 2000, 50).unwrap();
         assert!(n.contains("12.0 s (60 % of the run)") && n.contains("spent 19.0 s writing 2000 batches"), "{n}");
         assert!(n.contains("up to 50 cases") && n.contains("(3.0 s on the CPU, 16.0 s waiting for the disk)"), "{n}");
         for remedy in ["--batch-rows", "faster local disk", "--shard I/N", "fewer --jobs"] {
             assert!(n.contains(remedy), "{remedy}: {n}");
         }
-        // Without the CPU time: the syncs.
-        let n = writer_note(&t(20.0, 12.0, 19.0, 15.0, None), 2000, 50).unwrap();
-        assert!(n.contains("(15.0 s of it in sync_data)"), "{n}");
+        // Without the CPU time: the writer's time alone.
+        let n = writer_note(&t(20.0, 12.0, 19.0, None), 2000, 50).unwrap();
+        assert!(n.contains("19.0 s writing 2000 batches of up to 50 cases and post-processing. A larger"), "{n}");
     }
 }

@@ -281,6 +281,7 @@ impl Feed<'_> {
         let (layout, form, threads) = (output.layout(), output.form(), self.pool.current_num_threads());
         let busy = Mutex::new(Busy { in_flight: 0, since: Instant::now() });
         let busy = &busy;
+        // The tasks' sender (the loop borrows `self` mutably to prepare scenarios).
         let tx = self.tx.clone();
         let tx = &tx;
         self.pool.in_place_scope(|s| {
