@@ -3,7 +3,7 @@
 //! elements" text), c2r as a design variable, and the bad inputs of issue 10 (exit 2, the key
 //! and value named).
 
-use crate::util::{ok, refused, rideopt, tempdir, write_file};
+use crate::util::{ok, refused, rel, rideopt, tempdir, write_file};
 use serde_json::Value;
 
 const THALYS: &str = include_str!("../../configs/thalys.toml");
@@ -118,4 +118,55 @@ fn c2r_is_a_design_variable_with_the_air_spring() {
     assert!(v["vars"].as_array().unwrap().iter().any(|x| x == "c2r"));
     let best = v["optimum"]["objective"].as_f64().unwrap();
     assert!(best <= v["baseline"]["objective"].as_f64().unwrap());
+}
+
+#[test]
+fn a_sweep_over_c2r_evaluates_every_case_with_its_own_c2r_rigid_or_flexible() {
+    // Each row of a sweep that varies c2r is `analyze --set c2r=…` of its design (a different
+    // code path: one vehicle), with a rigid and with a flexible body (SPEC §9, §10). The rows'
+    // frequency grid is the plan's box, analyze's the default box, so they agree to the grid's
+    // accuracy (about 4e-7 here); c2r moves these outputs by 0.6-3 % over the range.
+    let dir = tempdir();
+    let text = THALYS.replace("c2z = 40e3", "c2z = 40e3\nk2r = 1.0e6\nc2r = 60e3");
+    let train = write_file(dir.path(), "air.toml", &text);
+    for (flex, extra) in [("", &[][..]), ("[body_flex]\nbending_hz = 8.0\n", &["--bending-hz", "8"][..])] {
+        let plan = format!(
+            "name = \"c2r\"\ntrains = [\"air.toml\"]\nmethod = \"grid\"\npoints = 3\n{flex}\
+             [vars.c2r]\nmin = 30e3\nmax = 120e3\n[scenario]\nspeeds_kmh = [300]\n"
+        );
+        let plan = write_file(dir.path(), "c2r.toml", &plan);
+        let out = dir.path().join(if flex.is_empty() { "rigid" } else { "flex" });
+        ok(&rideopt(&["sweep", plan.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]));
+        let csv = std::fs::read_to_string(out.join("cases.csv")).unwrap();
+        let mut lines = csv.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("{name}"));
+        let (c2r, wz, wz_front, stroke) =
+            (col("c2r_n_s_per_m"), col("wz_centre"), col("wz_front"), col("secondary_stroke_rms_front_m"));
+        let mut seen = Vec::new();
+        for line in lines {
+            let f: Vec<&str> = line.split(',').collect();
+            let num = |i: usize| f[i].parse::<f64>().unwrap();
+            let set = format!("c2r={}", f[c2r]);
+            let mut args = vec!["analyze", "--config", train.to_str().unwrap(), "--speed-kmh", "300", "--json"];
+            args.extend(extra);
+            args.extend(["--set", set.as_str()]);
+            let a = json_of(&args);
+            let want = [
+                a["points"]["centre"]["wz"].as_f64().unwrap(),
+                a["points"]["front"]["wz"].as_f64().unwrap(),
+                a["secondary_stroke_rms_m"][0].as_f64().unwrap(),
+            ];
+            for (got, want, name) in [
+                (num(wz), want[0], "wz_centre"),
+                (num(wz_front), want[1], "wz_front"),
+                (num(stroke), want[2], "stroke"),
+            ] {
+                assert!(rel(got, want) < 1e-5, "{flex:?} {set} {name}: sweep {got}, analyze {want}");
+            }
+            seen.push(num(wz));
+        }
+        assert_eq!(seen.len(), 3);
+        assert!(rel(seen[0], seen[2]) > 1e-3, "{flex:?}: c2r must move wz_centre: {seen:?}");
+    }
 }

@@ -452,11 +452,11 @@ impl Plan {
         self.vars.iter().find(|v| v.var == Param::BendingHz)
     }
 
-    /// The vehicle of case `values` on scenario `s`: the train's with the case's suspension and,
+    /// The vehicle of case `values` on scenario `s`: the train's with the case's suspension (its
+    /// c2r, when the plan varies it, reaches the air spring as in every other evaluation) and,
     /// when the plan varies it, the case's bending frequency (SPEC §9).
     pub fn vehicle(&self, s: usize, values: &[f64]) -> crate::model::Vehicle {
-        let mut v = self.train_of(s).vehicle.clone();
-        v.suspension = self.design(s, values);
+        let mut v = self.train_of(s).vehicle.with_suspension(self.design(s, values));
         if let Some(k) = self.vars.iter().position(|x| x.var == Param::BendingHz) {
             v.flex = v.flex.map(|f| crate::model::flex::BodyFlex { bending_hz: values[k], ..f });
         }
@@ -707,7 +707,8 @@ tracks = ["german-low"]
     fn a_saltelli_plan_takes_all_six_variables_and_carries_c2r() {
         // Every sweep variable (c2r with an air spring, bending_hz with a flexible body): the
         // scheme needs 2 x 6 = 12 Sobol dimensions. A_B^(i) differs from A_j in variable i only,
-        // taken from B_j; c2r reaches the design as the other variables do.
+        // taken from B_j; c2r reaches the design, and the air spring of the vehicle a flexible-body
+        // case is evaluated with, as the other variables do.
         let text = r#"
 name = "six"
 trains = ["thalys"]
@@ -755,6 +756,9 @@ max = 90e3
                 }
             }
             assert_eq!(p.design(0, &b).c2r, Some(b[5]));
+            // The vehicle a flexible-body case is evaluated with carries both to the model.
+            let v = p.vehicle(0, &b);
+            assert_eq!((v.elements.c2r, v.flex.map(|f| f.bending_hz)), (Some(b[5]), Some(b[4])), "j {j}");
             assert!((30e3..=90e3).contains(&b[5]) && (8.0..=14.0).contains(&b[4]), "{b:?}");
         }
     }
