@@ -371,13 +371,24 @@ pub struct Estimate {
     pub parts: Option<u64>,
     /// Threads assumed.
     pub threads: usize,
+    /// Cases estimated (a shard's, or the whole plan's).
+    pub cases: u64,
+    /// Columns of the rows written.
+    pub columns: usize,
 }
 
 /// The cost of `cases` cases over `scenarios` scenarios on `threads` threads from a
 /// [`Sample`]: every scenario prepared once, the cases shared by the threads (the pipeline
-/// keeps them busy), one row each plus each file's own bytes, into cases.csv (`parts` `None`)
-/// or that many Parquet parts.
-pub fn estimate(sample: &Sample, scenarios: usize, cases: u64, parts: Option<u64>, threads: usize) -> Estimate {
+/// keeps them busy), one row of `columns` columns each plus each file's own bytes, into
+/// cases.csv (`parts` `None`) or that many Parquet parts.
+pub fn estimate(
+    sample: &Sample,
+    scenarios: usize,
+    cases: u64,
+    parts: Option<u64>,
+    columns: usize,
+    threads: usize,
+) -> Estimate {
     let threads = threads.max(1);
     let cpu = sample.prepare_s * scenarios as f64 + sample.case_s * cases as f64;
     let files = parts.unwrap_or(1) as f64;
@@ -386,6 +397,8 @@ pub fn estimate(sample: &Sample, scenarios: usize, cases: u64, parts: Option<u64
         bytes: sample.file_bytes * files + sample.row_bytes * cases as f64,
         parts,
         threads,
+        cases,
+        columns,
     }
 }
 
@@ -674,11 +687,12 @@ mod tests {
     #[test]
     fn the_estimate_adds_preparation_and_cases_shared_by_the_threads() {
         let s = Sample { prepare_s: 0.01, case_s: 1e-4, row_bytes: 500.0, file_bytes: 100.0 };
-        let e = estimate(&s, 4, 10_000, None, 2);
+        let e = estimate(&s, 4, 10_000, None, 35, 2);
         assert!((e.seconds - (0.04 + 1.0) / 2.0).abs() < 1e-12);
         assert!((e.bytes - (100.0 + 5e6)).abs() < 1e-6);
         // Parquet: each part's own bytes once per part.
-        let e = estimate(&s, 4, 10_000, Some(5), 2);
+        let e = estimate(&s, 4, 10_000, Some(5), 35, 2);
         assert!((e.bytes - (500.0 + 5e6)).abs() < 1e-6 && e.parts == Some(5));
+        assert_eq!((e.cases, e.columns), (10_000, 35));
     }
 }

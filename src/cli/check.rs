@@ -51,7 +51,7 @@ fn check_file(path: &Path, jobs: Option<usize>) -> anyhow::Result<String> {
         FileKind::Plan => {
             let (plan, _) = load_plan(path)?;
             let c = check::plan(&plan).with_context(|| format!("plan {name}"))?;
-            let mut s = plan_report(&name, &plan, &c, jobs, &Output::Csv(plan.layout().clone()), 1)?;
+            let mut s = plan_report(&name, &plan, &c, jobs, &Output::Csv(plan.layout().clone()), 1, 0..plan.total())?;
             for n in &plan.notes {
                 s += &format!("  {n}\n");
             }

@@ -87,6 +87,7 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
     let names = output::contents(&dir)?;
     let merge_writes = |n: &str| {
         matches!(n, "cases.csv" | "cases" | "plan.toml" | "best.csv" | "pareto.csv" | "sensitivity.csv")
+            || n == sweep_parquet::MERGE_PARTIAL
             || n.ends_with(".svg")
     };
     let shard_dir = |n: &str| n.starts_with("shard-") && dir.join(n).is_dir();
@@ -126,7 +127,12 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
     if !dir.join("plan.toml").exists() {
         write_file(&dir.join("plan.toml"), text.as_bytes())?;
     }
-    errln!("{} folders merged: {total} cases, each once, in {}", shards.len(), merged.display());
+    errln!(
+        "{} merged: {}, each once, in {}",
+        rideopt::report::check::count(shards.len() as u64, "folder"),
+        rideopt::report::check::count(total, "case"),
+        merged.display()
+    );
     post.finish()?;
     // The manifest, written last, marks the merged folder complete.
     let mut manifest = Manifest::new(&plan, Shard::ALL, &layout, format);

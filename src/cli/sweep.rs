@@ -9,7 +9,7 @@
 //! [`SweepOutcome::Interrupted`]), shows the progress bar and writes the post-processing files.
 //! `--dry-run` (and `rideopt check PLAN`) time the first cases (up to 1000) for the estimate ([`sample`]).
 
-use super::budget::BudgetArgs;
+use super::budget::{self, BudgetArgs};
 use super::output::{self, errln, out, outln, write_file};
 use super::sweep_parquet::{self, PartsDir};
 use super::{progress_bar, progress_bytes, read_file};
@@ -185,8 +185,8 @@ pub fn threads(jobs: Option<usize>) -> anyhow::Result<usize> {
 }
 
 /// The report of a plan (size, estimate, warnings, trains: its check `c`) and its warning
-/// count; the estimate for `output` in batches of `batch_rows` (`check`: cases.csv with every
-/// column). `Err` when a train's figures are not finite ([`PlanCheck::require_finite`]), for
+/// count; the estimate for the ids `cases` (a shard's, or all) written as `output` in batches
+/// of `batch_rows` (`check`: every case to cases.csv with every column). `Err` when a train's figures are not finite ([`PlanCheck::require_finite`]), for
 /// `check` and `sweep --dry-run` alike: the report would print them as NaN or inf.
 pub fn plan_report(
     name: &str,
@@ -195,14 +195,18 @@ pub fn plan_report(
     jobs: Option<usize>,
     output: &Output,
     batch_rows: u64,
+    cases: std::ops::Range<u64>,
 ) -> anyhow::Result<String> {
     c.require_finite().with_context(|| format!("plan {name}"))?;
     let s = sample(plan, output)?;
+    let n = cases.end - cases.start;
     let parts = match output {
         Output::Csv(_) => None,
-        Output::Parquet(_) => Some(c.cases.div_ceil(batch_rows.max(1))),
+        Output::Parquet(_) => Some(n.div_ceil(batch_rows.max(1))),
     };
-    let e = check::estimate(&s, c.scenarios, c.cases, parts, threads(jobs)?);
+    // The scenarios the cases touch (ids run scenario by scenario).
+    let scenarios = if n == 0 { 0 } else { plan.split_id(cases.end - 1).0 - plan.split_id(cases.start).0 + 1 };
+    let e = check::estimate(&s, scenarios, n, parts, output.layout().len(), threads(jobs)?);
     Ok(format!("{}\n{}", file_line(name, FileKind::Plan.name(), plan_warning_count(c)), plan_text(c, Some(&e))))
 }
 
@@ -418,6 +422,8 @@ fn open_results(
             errln!("note: {} holds another sweep; trying the next name", dir.display());
             return Ok(None);
         }
+        // This process holds the lock: a temporary file here is one a killed run left.
+        output::remove_temporaries(dir);
         let done = resume(dir, given, shard, manifest, post, quiet)?;
         return Ok(Some(Opened { done, _lock: lock }));
     }
@@ -431,6 +437,7 @@ fn open_results(
         }
         bail!("output folder {} exists, is not empty and holds no sweep manifest; choose another --out", dir.display());
     }
+    output::remove_temporaries(dir);
     write_file(&dir.join("plan.toml"), given.text.as_bytes())?;
     write_manifest(dir, manifest)?;
     match manifest.cases_format {
@@ -464,6 +471,10 @@ fn resume(
     let saved = dir.join("plan.toml");
     if let Some((kind, why)) = old.mismatch(manifest) {
         let remedy = match kind {
+            // The same plan text: what changed is a train or track file the plan names.
+            Mismatch::Plan if std::fs::read(&saved).is_ok_and(|t| t == given.text.as_bytes()) => {
+                "The plan itself is unchanged, so a train or track file it names has changed since: use another --out, or restore that file as it was".to_string()
+            }
             Mismatch::Plan => format!(
                 "Use another --out, or restore the plan this folder was started with (saved as {})",
                 saved.display()
@@ -721,6 +732,18 @@ fn output_of(plan: &Plan, args: &SweepArgs) -> anyhow::Result<Output> {
     })
 }
 
+/// The up-front bound on what the sweep of ids `range` writes and holds ([`rideopt::budget::sweep`]),
+/// which the limits are checked against.
+fn sweep_bound(
+    plan: &Plan,
+    output: &Output,
+    range: &std::ops::Range<u64>,
+    batch_rows: u64,
+) -> rideopt::budget::Estimate {
+    let parquet = matches!(output, Output::Parquet(_));
+    rideopt::budget::sweep(plan, output.layout().len(), range.end - range.start, batch_rows, parquet)
+}
+
 /// Runs `rideopt sweep`.
 pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     let (plan, text) = load_plan(&args.plan)?;
@@ -750,9 +773,19 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
             None => default_dirs(&plan, shard).next().unwrap_or_default(),
         };
         let output = output_of(&plan, args)?;
-        let c = check::plan(&plan)?;
-        out!("{}", plan_report(&args.plan.display().to_string(), &plan, &c, args.jobs, &output, args.batch_rows)?)?;
         let range = shard.range(plan.total());
+        // The limits the run would be refused by refuse the dry run too.
+        let bound = sweep_bound(&plan, &output, &range, args.batch_rows);
+        args.budget.check(&bound, "this sweep")?;
+        let c = check::plan(&plan)?;
+        let name = args.plan.display().to_string();
+        out!("{}", plan_report(&name, &plan, &c, args.jobs, &output, args.batch_rows, range.clone())?)?;
+        outln!(
+            "  limits: --max-disk and --max-memory are checked against an upper bound, {} of files and {} of memory ({})",
+            budget::human(bound.disk),
+            budget::human(bound.memory),
+            bound.basis
+        )?;
         outln!(
             "  dry run: {} would write {} to {}; nothing written",
             if shard == Shard::ALL { "the sweep".to_string() } else { format!("shard {}", shard.label()) },
@@ -767,12 +800,7 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
         .context("cannot start the worker threads")?;
     let range = shard.range(plan.total());
     let output = output_of(&plan, args)?;
-    let parquet = matches!(output, Output::Parquet(_));
-    let columns = output.layout().len();
-    args.budget.check(
-        &rideopt::budget::sweep(&plan, columns, range.end - range.start, args.batch_rows, parquet),
-        "this sweep",
-    )?;
+    args.budget.check(&sweep_bound(&plan, &output, &range, args.batch_rows), "this sweep")?;
     plan.prepare_designs()?;
     let format = match output {
         Output::Csv(_) => CasesFormat::Csv,
@@ -800,9 +828,9 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     let len = range.end - range.start;
     let start = range.start + opened.done;
     errln!(
-        "sweep {}: {} cases ({} x {}, {}), {}{}; results in {}",
+        "sweep {}: {} ({} x {}, {}), {}{}; results in {}",
         plan.file.name,
-        plan.total(),
+        rideopt::report::check::count(plan.total(), "case"),
         rideopt::report::check::count(plan.scenarios.len() as u64, "scenario"),
         rideopt::report::check::count(plan.designs, "design"),
         manifest.method.name(),
@@ -886,13 +914,14 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     }
     if opened.done == len {
         errln!("nothing to do: all {len} cases were already in {} (post-processing rewritten)", cases_path.display());
+    } else {
+        errln!(
+            "{} computed and written in {:.2} s; all {len} in {}",
+            rideopt::report::check::count(done - opened.done, "case"),
+            t0.elapsed().as_secs_f64(),
+            cases_path.display()
+        );
     }
-    errln!(
-        "{} cases computed and written in {:.2} s; all {len} in {}",
-        done - opened.done,
-        t0.elapsed().as_secs_f64(),
-        cases_path.display()
-    );
     // The manifest's "complete" is the folder's completion marker: written last.
     if let Some(post) = post {
         // On the run's pool: the baselines of the Pareto plots are evaluated in parallel.

@@ -152,6 +152,10 @@ impl<'a> PartsDir<'a> {
     }
 }
 
+/// The folder a Parquet merge links the parts into, renamed to `cases/` when every part is in
+/// (a killed merge leaves it; the next merge into the folder removes it and starts again).
+pub const MERGE_PARTIAL: &str = ".cases.partial";
+
 /// Joins the dataset folders of `shards` (each checked complete, each part checked) into
 /// `dir`/cases (hard links where the file system allows, copies otherwise), feeding the rows
 /// to the post-processing; returns the merged folder.
@@ -163,7 +167,7 @@ pub fn merge(
     post: OnOutcome,
     pb: &ProgressBar,
 ) -> anyhow::Result<PathBuf> {
-    let tmp = dir.join(".cases.partial");
+    let tmp = dir.join(MERGE_PARTIAL);
     if tmp.exists() {
         std::fs::remove_dir_all(&tmp).with_context(|| format!("cannot remove {}", tmp.display()))?;
     }

@@ -60,9 +60,15 @@ fn duration(s: f64) -> String {
 /// A plan's size, the estimate of its cost (when measured) and its warnings, then each train.
 pub fn plan_text(c: &PlanCheck, estimate: Option<&Estimate>) -> String {
     let mut s = String::new();
+    // The rows as the estimated run writes them (its format and --columns), else cases.csv.
+    let (file, columns) = match estimate {
+        Some(Estimate { parts: Some(_), columns, .. }) => ("the Parquet dataset cases/", *columns),
+        Some(e) => ("cases.csv", e.columns),
+        None => ("cases.csv", c.columns),
+    };
     let _ = writeln!(
         s,
-        "  {}: {} sampling; {} x {} x {} = {} x {} = {}; cases.csv has {} columns",
+        "  {}: {} sampling; {} x {} x {} = {} x {} = {}; {file} has {columns} columns",
         c.name,
         c.method,
         count(c.trains as u64, "train"),
@@ -71,12 +77,13 @@ pub fn plan_text(c: &PlanCheck, estimate: Option<&Estimate>) -> String {
         count(c.scenarios as u64, "scenario"),
         count(c.designs, "design"),
         count(c.cases, "case"),
-        c.columns
     );
     if let Some(e) = estimate {
+        // A shard's estimate says whose cases it is for.
+        let of = if e.cases == c.cases { String::new() } else { format!(" for {}", count(e.cases, "case")) };
         let _ = writeln!(
             s,
-            "  estimate: {} on {}, {} (from up to the first 1000 cases, evaluated now)",
+            "  estimate{of}: {} on {}, {} (from up to the first 1000 cases, evaluated now)",
             duration(e.seconds),
             count(e.threads as u64, "thread"),
             match e.parts {

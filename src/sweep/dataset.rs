@@ -111,6 +111,18 @@ pub fn scan_listing(names: &[String], range: &Range<u64>, source: &str) -> Resul
         }
     }
     parts.sort_by_key(|(_, r)| r.start);
+    // A part wholly outside the range (another shard's, copied in): that one file is the damage.
+    if let Some((n, r)) = parts.iter().find(|(_, r)| r.end <= range.start || r.start >= range.end) {
+        return Err(Error::parse(
+            source,
+            0,
+            format!(
+                "{n} holds {}, outside this folder's {} (a part of another shard?); remove it",
+                crate::util::cases_text(r),
+                crate::util::cases_text(range)
+            ),
+        ));
+    }
     let mut done = range.start;
     for (n, r) in &parts {
         if r.start != done || r.end > range.end {
@@ -1117,5 +1129,10 @@ mod tests {
         let e = scan_listing(&names(&[10..20, 15..25]), &(10..50), "cases").unwrap_err().to_string();
         assert!(e.contains("overlaps"), "{e}");
         assert!(scan_listing(&["notes.txt".into()], &(0..5), "cases").is_err());
+        // Another shard's part copied in (it sorts first): that part alone is named for removal.
+        let stray = part_name(&(0..10));
+        let e = scan_listing(&names(&[0..10, 10..20, 20..30]), &(10..50), "cases").unwrap_err().to_string();
+        assert!(e.contains(&format!("{stray} holds cases 0 to 9, outside this folder's cases 10 to 49")), "{e}");
+        assert!(e.ends_with("remove it") && !e.contains("parts after it"), "{e}");
     }
 }

@@ -749,14 +749,25 @@ pub fn plan_changes(there: &serde_json::Value, now: &serde_json::Value) -> Vec<S
                 if x.len() == y.len() && x.iter().chain(y).all(Value::is_object) =>
             {
                 for (i, (u, v)) in x.iter().zip(y).enumerate() {
-                    // A variable by its name, a train by its key, anything else by position.
-                    let label = ["name", "key"].iter().find_map(|k| match (u.get(*k), v.get(*k)) {
+                    // A train by its key, a variable or a track by its name, anything else by
+                    // position.
+                    let label = ["key", "name"].iter().find_map(|k| match (u.get(*k), v.get(*k)) {
                         (Some(Value::String(p)), Some(Value::String(q))) if p == q => Some(p.clone()),
                         _ => None,
                     });
                     let at = label.map_or(format!("{path}[{i}]"), |l| join(&l));
                     walk(&at, Some(u), Some(v), out);
                 }
+            }
+            // Lists of numbers (a tabulated spectrum, a vehicle's arrays): each changed value
+            // by its position; lists of another length by their lengths when long.
+            (Some(Value::Array(x)), Some(Value::Array(y))) if x.len() == y.len() => {
+                for (i, (u, v)) in x.iter().zip(y).enumerate() {
+                    walk(&format!("{path}[{i}]"), Some(u), Some(v), out);
+                }
+            }
+            (Some(Value::Array(x)), Some(Value::Array(y))) if x.len().max(y.len()) > 8 => {
+                out.push(format!("{path}: {} values → {} values", x.len(), y.len()));
             }
             (a, b) if a != b => {
                 let text = |v: Option<&Value>| v.map_or("absent".to_string(), |v| v.to_string());
@@ -851,7 +862,7 @@ impl Manifest {
             let changed = plan_changes(&self.plan, &other.plan);
             let what = if changed.is_empty() { String::new() } else { format!(": {}", changed.join(", ")) };
             let why = format!(
-                "the plan has changed since this folder was started{what} (plan hash {} there, {} now)",
+                "the plan has changed since this folder was started (with the train and track files it names){what} (plan hash {} there, {} now)",
                 self.plan_hash, other.plan_hash
             );
             return Some((Mismatch::Plan, why));
@@ -933,6 +944,20 @@ mod tests {
         let a = serde_json::json!({"seed": 1, "vars": [{"name": "c1z", "max": 1.0}], "trains": [{"key": "ice3", "m_c": 2.0}]});
         let b = serde_json::json!({"seed": 1, "vars": [{"name": "c1z", "max": 3.0}], "trains": [{"key": "ice3", "m_c": 2.0}], "best": 5});
         assert_eq!(plan_changes(&a, &b), ["best absent → 5", "vars.c1z.max 1.0 → 3.0"]);
+        // A train by its key (not its long name); a list of numbers value by value, or by its
+        // length when it has another length and is long.
+        let t = |m_c: f64, s: Vec<f64>| serde_json::json!({"trains": [{"key": "ice3", "name": "ICE 3", "m_c": m_c}], "tracks": [{"name": "t.csv", "s": s}]});
+        let s: Vec<f64> = (0..60).map(|i| i as f64).collect();
+        let mut s2 = s.clone();
+        s2[9] = 1.5;
+        assert_eq!(
+            plan_changes(&t(2.0, s.clone()), &t(3.0, s2)),
+            ["tracks.t.csv.s[9] 9.0 → 1.5", "trains.ice3.m_c 2.0 → 3.0"]
+        );
+        assert_eq!(
+            plan_changes(&t(2.0, s.clone()), &t(2.0, s[..59].to_vec())),
+            ["tracks.t.csv.s: 60 values → 59 values"]
+        );
         assert!(plan_changes(&a, &a).is_empty());
         let many: serde_json::Map<String, serde_json::Value> = (0..9).map(|i| (format!("k{i}"), i.into())).collect();
         let c = plan_changes(&serde_json::json!({}), &serde_json::Value::Object(many));

@@ -81,7 +81,8 @@ fn dry_run_prints_the_check_and_writes_nothing() {
     let o = run(&["sweep", "kn.toml", "--dry-run", "--shard", "2/3"], d.path());
     assert!(o.status.success(), "{}", stderr(&o));
     let dry = stdout(&o);
-    let no_estimate = |s: &str| s.lines().filter(|l| !l.contains("estimate:")).map(str::to_string).collect::<Vec<_>>();
+    let no_estimate =
+        |s: &str| s.lines().filter(|l| !l.trim_start().starts_with("estimate")).map(str::to_string).collect::<Vec<_>>();
     let (c, r) = (no_estimate(&check), no_estimate(&dry));
     assert_eq!(&r[..c.len()], &c[..], "the dry run prints the check's report");
     assert!(

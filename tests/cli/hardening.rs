@@ -239,7 +239,7 @@ fn six_concurrent_default_folder_runs_get_six_complete_folders() {
         assert_eq!(read(&d.join("cases.csv")), first, "{}", d.display());
     }
     let err = ok(&run(&["sweep", "g.toml", "--quiet"], t.path()));
-    assert!(err.contains("0 cases computed") && err.contains("results/h/cases.csv"), "{err}");
+    assert!(err.contains("nothing to do: all") && err.contains("results/h/cases.csv"), "{err}");
     for prefix in ["table-wz-", "simulate-thalys-step-"] {
         let dirs: Vec<_> = std::fs::read_dir(t.path().join("results"))
             .unwrap()
@@ -883,7 +883,7 @@ fn an_edited_or_removed_plan_toml_is_refused_on_resume() {
     refused_in(&["sweep", p, "--out", "o", "--quiet"], t.path(), &["o/plan.toml was changed", "plan hash"]);
     // Comments only: the same plan, accepted.
     std::fs::write(&saved, format!("# a note\n{PLAN}")).unwrap();
-    assert!(ok(&run(&["sweep", p, "--out", "o", "--quiet"], t.path())).contains("0 cases computed"));
+    assert!(ok(&run(&["sweep", p, "--out", "o", "--quiet"], t.path())).contains("nothing to do: all"));
     // Removed.
     std::fs::remove_file(&saved).unwrap();
     refused_in(&["sweep", p, "--out", "o", "--quiet"], t.path(), &["o/plan.toml is missing"]);
@@ -892,7 +892,7 @@ fn an_edited_or_removed_plan_toml_is_refused_on_resume() {
     let other = write_file(t.path(), "q.toml", &PLAN.replace("points = 3", "points = 2"));
     let err = ok(&run(&["sweep", other.to_str().unwrap(), "--quiet"], t.path()));
     assert!(err.contains("results/h holds another sweep") && err.contains("results/h-2"), "{err}");
-    assert!(ok(&run(&["sweep", p, "--quiet"], t.path())).contains("0 cases computed"));
+    assert!(ok(&run(&["sweep", p, "--quiet"], t.path())).contains("nothing to do: all"));
 }
 
 #[test]
@@ -1146,4 +1146,88 @@ fn a_track_spectrum_of_absurd_roughness_is_refused() {
     refused_in(&["check", "p.toml"], d.path(), &["p.toml, line 6: ", says[0]]);
     refused_in(&["sweep", "p.toml"], d.path(), &["p.toml, line 6: ", says[0]]);
     assert!(!d.path().join("results").exists());
+}
+
+#[test]
+fn temporaries_a_killed_sweep_left_are_removed_when_its_folder_is_opened_again() {
+    // A kill between writing a file's temporary and renaming it leaves `.rideopt-tmp-*` (e.g.
+    // pareto.svg during the post-processing); the next run into the folder, which holds its
+    // lock, removes them: in a complete folder, in one killed mid-sweep, and in one killed
+    // before its manifest, in both formats.
+    let t = tempdir();
+    write_file(t.path(), "p.toml", PLAN);
+    let plant = |dir: &Path| {
+        for n in ["pareto.svg", "manifest.json", "cases.csv"] {
+            write_file(dir, &format!(".rideopt-tmp-99999-0-{n}"), "half a file");
+        }
+    };
+    let temporaries = |dir: &Path| -> Vec<String> {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with(".rideopt-tmp-"))
+            .collect()
+    };
+    for format in ["csv", "parquet"] {
+        let o = t.path().join(format);
+        let args = ["sweep", "p.toml", "--out", format, "--quiet", "--format", format];
+        ok(&run(&args, t.path()));
+        plant(&o);
+        ok(&run(&args, t.path()));
+        assert_eq!(temporaries(&o), Vec::<String>::new(), "{format}: complete folder");
+        // Killed mid-sweep: the manifest says running.
+        let m = std::fs::read_to_string(o.join("manifest.json")).unwrap();
+        std::fs::write(o.join("manifest.json"), m.replace("\"status\": \"complete\"", "\"status\": \"running\""))
+            .unwrap();
+        plant(&o);
+        ok(&run(&args, t.path()));
+        assert_eq!(temporaries(&o), Vec::<String>::new(), "{format}: folder of a killed sweep");
+        // Killed before its manifest: the lock, the plan and the temporaries.
+        let k = t.path().join(format!("{format}-k"));
+        std::fs::create_dir(&k).unwrap();
+        write_file(&k, ".lock", "");
+        write_file(&k, "plan.toml", PLAN);
+        plant(&k);
+        let dir = format!("{format}-k");
+        ok(&run(&["sweep", "p.toml", "--out", &dir, "--quiet", "--format", format], t.path()));
+        assert_eq!(temporaries(&k), Vec::<String>::new(), "{format}: folder killed before its manifest");
+        assert!(std::fs::read_to_string(k.join("manifest.json")).unwrap().contains("\"status\": \"complete\""));
+    }
+}
+
+#[test]
+fn a_changed_train_or_track_file_is_named_value_by_value_and_not_blamed_on_the_plan() {
+    let t = tempdir();
+    let thalys = include_str!("../../configs/thalys.toml");
+    write_file(t.path(), "car.toml", thalys);
+    let mut track = String::from("# omega_unit = rad/m\n# sided = one\n");
+    for i in 0..40 {
+        let omega = 0.01 * 1.2f64.powi(i);
+        track += &format!("{omega}, {}\n", 1e-6 / (omega * omega + 0.01));
+    }
+    write_file(t.path(), "trk.csv", &track);
+    let plan =
+        PLAN.replace("trains = [\"thalys\"]", "trains = [\"car.toml\"]") + "[scenario]\ntracks = [\"trk.csv\"]\n";
+    write_file(t.path(), "p.toml", &plan);
+    ok(&run(&["sweep", "p.toml", "--out", "o", "--quiet"], t.path()));
+    // One value of the track file changed: named by its position, the plan not blamed.
+    let lines: Vec<&str> = track.lines().collect();
+    let mut edited: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+    edited[11] = format!("{}, 2e-6", lines[11].split(',').next().unwrap());
+    write_file(t.path(), "trk.csv", &(edited.join("\n") + "\n"));
+    let o = run(&["sweep", "p.toml", "--out", "o", "--quiet"], t.path());
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains(".s[9] ") && err.contains(" → 2e-6"), "{err}");
+    assert!(err.lines().next().unwrap().len() < 600, "the message lists the changed values only: {err}");
+    assert!(err.contains("The plan itself is unchanged, so a train or track file it names has changed"), "{err}");
+    assert!(!err.contains("restore the plan"), "{err}");
+    // A vehicle value: named by the train's key.
+    write_file(t.path(), "trk.csv", &track);
+    write_file(t.path(), "car.toml", &thalys.replace("m_c = 26721.0", "m_c = 30000.0"));
+    let o = run(&["sweep", "p.toml", "--out", "o", "--quiet"], t.path());
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("trains.thalys.vehicle.m_c 26721.0 → 30000.0"), "{err}");
+    assert!(err.contains("The plan itself is unchanged"), "{err}");
 }

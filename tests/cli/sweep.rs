@@ -182,7 +182,7 @@ fn shards_merge_into_the_full_sweep() {
     assert_eq!(read(&merged.join("pareto.csv")), read(&t.path().join("full/pareto.csv")));
     // The merged folder is a complete sweep: rerunning the sweep there finds nothing to do.
     let err = ok(&run(&["sweep", plan, "--quiet"], t.path()));
-    assert!(err.contains("0 cases computed"), "{err}");
+    assert!(err.contains("nothing to do: all"), "{err}");
 }
 
 #[test]
@@ -227,20 +227,23 @@ fn changed_plan_is_refused() {
         &format!("# a comment\n{}", SMALL.replace("seed = 3\n", "")).replace("method", "seed = 3\nmethod"),
     );
     let err = ok(&run(&["sweep", same.to_str().unwrap(), "--out", "o", "--quiet"], t.path()));
-    assert!(err.contains("0 cases computed"), "{err}");
+    assert!(err.contains("nothing to do: all"), "{err}");
     // … a changed value is not.
     // The message names what changed, as it was and as it is.
     for (changed, what) in [
         (SMALL.replace("seed = 3", "seed = 4"), "seed 3 → 4"),
         (SMALL.replace("max = 80e3", "max = 90e3"), "vars.c1z.max 80000.0 → 90000.0"),
-        (SMALL.replace("[200, 300]", "[200, 301]"), "speeds_kmh [200.0,300.0] → [200.0,301.0]"),
+        (SMALL.replace("[200, 300]", "[200, 301]"), "speeds_kmh[1] 300.0 → 301.0"),
     ] {
         let p = write_file(t.path(), "changed.toml", &changed);
         let out = run(&["sweep", p.to_str().unwrap(), "--out", "o", "--quiet"], t.path());
         assert_eq!(out.status.code(), Some(2));
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains("the plan has changed") && err.contains("plan hash"), "{err}");
-        assert!(err.contains(&format!("started: {what} (plan hash")), "{err}");
+        assert!(
+            err.contains(&format!("started (with the train and track files it names): {what} (plan hash")),
+            "{err}"
+        );
         assert_eq!(read(&t.path().join("o/cases.csv")), before);
     }
 }

@@ -214,7 +214,7 @@ fn parquet_shards_merge_into_the_full_sweep_and_hold_the_csv_rows() {
     assert!(manifest.contains("\"cases_format\": \"parquet\"") && manifest.contains("\"status\": \"complete\""));
     // The merged folder is a complete sweep: rerunning it finds nothing to do.
     let err = ok(&run(&["sweep", plan, "--quiet", "--format", "parquet"], t.path()));
-    assert!(err.contains("0 cases computed"), "{err}");
+    assert!(err.contains("nothing to do: all"), "{err}");
 }
 
 #[test]
@@ -271,7 +271,7 @@ fn columns_keeps_the_named_outputs_in_both_formats() {
     let mut a = vec!["sweep", plan, "--out", "c", "--quiet"];
     a.extend(flags.split(' '));
     let err = ok(&run(&a, t.path()));
-    assert!(err.contains("0 cases computed"), "{err}");
+    assert!(err.contains("nothing to do: all"), "{err}");
 }
 
 #[test]
@@ -478,27 +478,43 @@ fn size_after(text: &str, key: &str) -> f64 {
 #[test]
 fn the_dry_run_estimates_the_dataset_it_would_write() {
     // The estimate comes from the first 1000 cases written the same way (format, columns, part
-    // size); a dataset of 4·10^4 cases in 40 parts is within 25 % of it, and so is the CSV.
+    // size); a dataset of 4·10^4 cases in 40 parts is within 25 % of it, and so are the CSV and
+    // a shard's dataset.
     let t = tempfile::tempdir().unwrap();
     let plan = write_file(t.path(), "big.toml", BIG);
     let plan = plan.to_str().unwrap();
     let size = |dir: &str| -> f64 {
         std::fs::read_dir(t.path().join(dir)).unwrap().map(|e| e.unwrap().metadata().unwrap().len() as f64).sum()
     };
-    for (format, batch, columns) in
-        [("parquet", "1000", None), ("parquet", "20000", Some("wz_centre")), ("csv", "1000", None)]
-    {
+    // A shard's estimate is for its own cases (a quarter), in its format and columns.
+    for (format, batch, columns, shard) in [
+        ("parquet", "1000", None, None),
+        ("parquet", "20000", Some("wz_centre"), None),
+        ("csv", "1000", None, None),
+        ("parquet", "1000", Some("wz_front"), Some("2/4")),
+    ] {
         let mut args = vec!["sweep", plan, "--out", "o", "--quiet", "--format", format, "--batch-rows", batch];
         if let Some(c) = columns {
             args.extend(["--columns", c]);
+        }
+        if let Some(sh) = shard {
+            args.extend(["--shard", sh]);
         }
         let mut dry = args.clone();
         dry.push("--dry-run");
         let out = run(&dry, t.path());
         let text = String::from_utf8_lossy(&out.stdout).into_owned();
         assert!(out.status.success(), "{}", stderr(&out));
+        let cases = if shard.is_some() { 10_000 } else { 40_000 };
+        assert_eq!(text.contains(&format!("estimate for {cases} cases:")), shard.is_some(), "{text}");
+        // The limits the run is refused by refuse the dry run too.
+        let mut small = dry.clone();
+        small.extend(["--max-disk", "1K"]);
+        let o = run(&small, t.path());
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("raise the limit with --max-disk"), "{}", stderr(&o));
         let (estimate, actual) = if format == "parquet" {
-            let parts = 40_000 / batch.parse::<usize>().unwrap();
+            let parts = cases / batch.parse::<usize>().unwrap();
             assert!(text.contains(&format!("in {parts} Parquet parts")), "{text}");
             ok(&run(&args, t.path()));
             (size_after(&text, ", cases/ "), size("o/cases"))
@@ -510,6 +526,38 @@ fn the_dry_run_estimates_the_dataset_it_would_write() {
             (estimate / actual - 1.0).abs() < 0.25,
             "{format} {columns:?}: estimate {estimate} B, wrote {actual} B"
         );
+        // The report names the columns this run wrote.
+        let (file, n) = if format == "parquet" {
+            ("the Parquet dataset cases/", dataset_rows(&t.path().join("o/cases")).0.len())
+        } else {
+            ("cases.csv", csv_rows(&t.path().join("o/cases.csv")).0.len())
+        };
+        assert!(text.contains(&format!("; {file} has {n} columns")), "{text}");
         std::fs::remove_dir_all(t.path().join("o")).unwrap();
     }
+}
+
+#[test]
+fn a_killed_parquet_merge_is_merged_again_into_its_folder() {
+    // A merge killed before its rename leaves its lock and the partial folder of linked parts;
+    // the next merge into that folder removes them and merges again (as a killed CSV merge).
+    let t = tempfile::tempdir().unwrap();
+    let plan = write_file(t.path(), "small.toml", SMALL);
+    let plan = plan.to_str().unwrap();
+    for i in 1..=2 {
+        let sh = format!("{i}/2");
+        ok(&run(&["sweep", plan, "--shard", &sh, "--quiet", "--format", "parquet", "--batch-rows", "100"], t.path()));
+    }
+    ok(&run(&["sweep", plan, "--out", "full", "--quiet", "--format", "parquet"], t.path()));
+    let shard = |i: u32| format!("results/small/shard-{i}-of-2");
+    let m = t.path().join("m");
+    std::fs::create_dir_all(m.join(".cases.partial")).unwrap();
+    write_file(&m, ".lock", "");
+    let first = part_files(&t.path().join(shard(1)).join("cases"))[0].clone();
+    std::fs::copy(t.path().join(shard(1)).join("cases").join(&first), m.join(".cases.partial").join(&first)).unwrap();
+    let err = ok(&run(&["merge", &shard(2), &shard(1), "--out", "m"], t.path()));
+    assert!(err.contains("holds an incomplete earlier merge"), "{err}");
+    assert!(!m.join(".cases.partial").exists(), "the partial folder is gone");
+    assert_eq!(dataset_rows(&m.join("cases")), dataset_rows(&t.path().join("full/cases")), "merged = full");
+    assert!(String::from_utf8(read(&m.join("manifest.json"))).unwrap().contains("\"status\": \"complete\""));
 }
