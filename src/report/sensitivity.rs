@@ -68,10 +68,15 @@ pub fn sensitivity_svg(plan: &Plan, summaries: &[ScenarioSummary]) -> Result<Str
     let fail = |e: String| Error::Unsupported(format!("SVG rendering failed: {e}"));
     let shown: Vec<&ScenarioSummary> =
         summaries.iter().filter(|s| s.sensitivity.is_some()).take(SVG_SCENARIOS).collect();
-    let (panel_w, panel_h, head, top) = (270u32, 250u32, 26u32, 64u32);
+    let names: Vec<&str> = plan.vars.iter().map(|v| v.name()).collect();
+    // Wide enough that the variable names under the bars never run together: the plot area
+    // (the panel less its y labels and margins, 68 px) gives each name its width at 12 px
+    // (about 7 px a character) and a gap.
+    let longest = names.iter().map(|n| n.chars().count()).max().unwrap_or(0) as u32;
+    let panel_w = 270u32.max(68 + names.len() as u32 * (7 * longest + 14));
+    let (panel_h, head, top) = (250u32, 26u32, 64u32);
     let (w, h) = (panel_w * SENSITIVITY_OUTPUTS.len() as u32, top + shown.len().max(1) as u32 * (head + panel_h));
     let (y0, y1) = y_range(&shown);
-    let names: Vec<&str> = plan.vars.iter().map(|v| v.name()).collect();
     let more = if summaries.len() > shown.len() {
         format!(" (first {} of {} scenarios)", shown.len(), summaries.len())
     } else {
@@ -82,7 +87,10 @@ pub fn sensitivity_svg(plan: &Plan, summaries: &[ScenarioSummary]) -> Result<Str
         let root = SVGBackend::with_string(&mut out, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
         let (title, body) = root.split_vertically(top);
-        let caption = format!("{}: Sobol' sensitivity indices with 95 % bootstrap intervals{more}", plan.file.name);
+        let caption = format!(
+            "{}: Sobol' sensitivity indices with 95 % bootstrap intervals, λ {}–{} m{more}",
+            plan.file.name, plan.band.min_m, plan.band.max_m
+        );
         title.draw(&Text::new(caption, (12, 8), ("sans-serif", 18).into_font())).map_err(|e| fail(e.to_string()))?;
         let legend = [(S1_COLOUR, "first order S_i", 12), (ST_COLOUR, "total S_Ti", 190)];
         for (c, label, x) in legend {
@@ -192,5 +200,43 @@ mod tests {
         assert!(lo.to_bits() == 0f64.to_bits() && (hi - 1.04).abs() < 1e-12, "{lo} {hi}");
         let (lo, hi) = y_range(&[&s(i(-0.1, 1.2))]);
         assert!((lo + 0.1 + 0.052).abs() < 1e-12 && (hi - 1.2 - 0.052).abs() < 1e-12, "{lo} {hi}");
+    }
+
+    #[test]
+    fn the_variable_names_under_the_bars_never_run_together() {
+        // Six variables, bending_hz among them: each name's text, about 7 px a character at
+        // 12 px, keeps a gap to its neighbours in every panel.
+        let text = "name = \"six\"\ntrains = [\"thalys\"]\nmethod = \"saltelli\"\npoints = 8\n[body_flex]\n\
+            [vehicle]\nk2r = 1.5e6\nc2r = 60e3\n[vars.k1z]\nmin = 1e6\nmax = 3e6\n[vars.c1z]\nmin = 2e4\nmax = 8e4\n\
+            [vars.k2z]\nmin = 1e6\nmax = 4e6\n[vars.c2z]\nmin = 2e4\nmax = 8e4\n[vars.bending_hz]\nmin = 8.0\nmax = 14.0\n\
+            [vars.c2r]\nmin = 3e4\nmax = 9e4\n";
+        let plan = Plan::from_toml_str(text, "six.toml").unwrap();
+        let x = Indices { s1: 0.3, s1_lo: 0.2, s1_hi: 0.4, st: 0.4, st_lo: 0.3, st_hi: 0.5 };
+        let sum = ScenarioSummary {
+            scenario: 0,
+            best: vec![],
+            front: vec![],
+            sample: vec![],
+            heat: None,
+            sensitivity: Some(vec![vec![x; 6]; SENSITIVITY_OUTPUTS.len()]),
+            cases: 0,
+            failed: 0,
+        };
+        let svg = sensitivity_svg(&plan, &[sum]).unwrap();
+        let names: Vec<&str> = plan.vars.iter().map(|v| v.name()).collect();
+        let mut labels: Vec<(f64, &str)> = Vec::new();
+        for t in svg.split("<text").skip(1) {
+            let body = t.split_once('>').map(|(_, b)| b.split('<').next().unwrap_or("").trim()).unwrap_or("");
+            if let Some(n) = names.iter().find(|n| **n == body) {
+                let x: f64 = t.split("x=\"").nth(1).unwrap().split('"').next().unwrap().parse().unwrap();
+                labels.push((x, n));
+            }
+        }
+        assert_eq!(labels.len(), 6 * SENSITIVITY_OUTPUTS.len(), "{svg}");
+        labels.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for w in labels.windows(2) {
+            let room = 7.0 * (w[0].1.len() + w[1].1.len()) as f64 / 2.0 + 6.0;
+            assert!(w[1].0 - w[0].0 >= room, "{:?} and {:?} run together", w[0], w[1]);
+        }
     }
 }

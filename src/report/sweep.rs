@@ -153,11 +153,13 @@ pub fn pareto_svg(plan: &Plan, summaries: &[ScenarioSummary], baselines: &Baseli
         _ => 3,
     };
     let title = format!(
-        "{}: {} against the largest rms secondary stroke, {} scenario{}",
+        "{}: {} against the largest rms secondary stroke, {} scenario{}, λ {}–{} m",
         plan.file.name,
         objective_axis(plan),
         n,
-        if n == 1 { "" } else { "s" }
+        if n == 1 { "" } else { "s" },
+        plan.band.min_m,
+        plan.band.max_m
     );
     let mut fig = Figure::grid(title, panels, cols);
     for (why, keys) in reasons {

@@ -34,7 +34,8 @@ pub fn linear(lo: f64, hi: f64, target: usize) -> (Vec<f64>, f64) {
 }
 
 /// Ticks of a logarithmic axis over `[lo, hi]` (both > 0), as (labelled ticks, minor grid
-/// values): 1, 2, 5 × 10^k when the axis spans at most three decades, else the decades (every
+/// values): 1, 1.5, 2, 3, 5, 7 × 10^k on an axis of at most about one decade, 1, 2, 5 × 10^k
+/// when it spans at most three decades, else the decades (every
 /// second or third decade beyond twelve); minor lines at 1…9 × 10^k.
 pub fn log(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
     if !(lo > 0.0 && hi > lo && hi.is_finite()) {
