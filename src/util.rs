@@ -65,11 +65,39 @@ pub fn toml_error_line(text: &str, err: &toml::de::Error) -> usize {
 /// exactly 2 expected`) when the error points into a value.
 pub fn toml_error(text: &str, source_name: &str, err: &toml::de::Error) -> crate::error::Error {
     let line = toml_error_line(text, err);
+    let said = plain_words(err.message());
     let message = match err.span().and_then(|s| toml_key_at(text, s.start)) {
-        Some(key) => format!("{key}: {}", err.message()),
-        None => err.message().to_string(),
+        Some(key) => format!("{key}: {said}"),
+        // A key given twice: the parser names the line only, so the key is read from it.
+        None if said == "duplicate key" => {
+            let key = text.lines().nth(line - 1).and_then(|l| l.split_once('=')).map(|(k, _)| k.trim());
+            match key {
+                Some(k) if !k.is_empty() => format!("duplicate key '{k}': each key once per table"),
+                _ => said,
+            }
+        }
+        None => said,
     };
     crate::error::Error::parse(source_name, line, message)
+}
+
+/// serde's type names in a TOML error said as a user reads them (`expected usize` → `expected a
+/// whole number ≥ 0`, `floating point `5.0`` → `the number 5.0`).
+fn plain_words(message: &str) -> String {
+    let mut m = message.to_string();
+    for (rust, words) in [
+        ("expected usize", "expected a whole number ≥ 0"),
+        ("expected u64", "expected a whole number ≥ 0"),
+        ("expected u32", "expected a whole number ≥ 0"),
+        ("expected i64", "expected a whole number"),
+        ("expected f64", "expected a number"),
+        ("invalid type: floating point", "invalid type: the number"),
+        ("invalid type: integer", "invalid type: the whole number"),
+        ("invalid value: integer", "invalid value:"),
+    ] {
+        m = m.replace(rust, words);
+    }
+    m
 }
 
 /// The dotted key (`vehicle.c2z`, `scenario.wavelength_m`) whose value holds byte `offset` of a
@@ -170,6 +198,19 @@ mod tests {
             assert_eq!(e, format!("x.toml, line 2: t.pair: {n} values given, exactly 2 expected"));
         }
         assert_eq!(toml_key_at("a = 1\n# c\n", 7), None);
+        // serde's type names said in words; a key given twice named from its line.
+        #[derive(serde::Deserialize, Debug)]
+        #[allow(dead_code)]
+        struct P {
+            points: u64,
+        }
+        let said = |text: &str| toml_error(text, "p.toml", &toml::from_str::<P>(text).unwrap_err()).to_string();
+        assert_eq!(said("points = -5\n"), "p.toml, line 1: points: invalid value: `-5`, expected a whole number ≥ 0");
+        assert_eq!(
+            said("points = 5.0\n"),
+            "p.toml, line 1: points: invalid type: the number `5.0`, expected a whole number ≥ 0"
+        );
+        assert_eq!(said("points = 5\npoints = 6\n"), "p.toml, line 2: duplicate key 'points': each key once per table");
     }
 
     #[test]

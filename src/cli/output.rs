@@ -269,6 +269,10 @@ pub fn candidates(base: &Path) -> impl Iterator<Item = PathBuf> {
 pub fn make_dir(dir: &Path) -> anyhow::Result<bool> {
     let fail = || format!("cannot create output folder {}", dir.display());
     if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
+        // A file on the way (`--out afile/sub`) is named, not reported as "File exists".
+        if let Some(file) = parent.ancestors().find(|a| !a.as_os_str().is_empty() && a.exists() && !a.is_dir()) {
+            bail!("{}: {} is a file, not a folder; choose another --out", fail(), file.display());
+        }
         std::fs::create_dir_all(parent).with_context(fail)?;
     }
     match std::fs::create_dir(dir) {

@@ -1231,3 +1231,25 @@ fn a_changed_train_or_track_file_is_named_value_by_value_and_not_blamed_on_the_p
     assert!(err.contains("trains.thalys.vehicle.m_c 26721.0 → 30000.0"), "{err}");
     assert!(err.contains("The plan itself is unchanged"), "{err}");
 }
+
+#[test]
+fn plan_and_folder_messages_say_what_is_wrong_in_words() {
+    let t = tempdir();
+    write_file(t.path(), "p.toml", PLAN);
+    // A file on the way to the output folder is named.
+    write_file(t.path(), "afile", "");
+    refused_in(&["sweep", "p.toml", "--out", "afile/sub"], t.path(), &["afile is a file, not a folder"]);
+    // A variable's own points outside a grid: the value and why.
+    let lhs = PLAN.replace("\"grid\"", "\"lhs\"") + "points = 3\n";
+    write_file(t.path(), "l.toml", &lhs);
+    refused_in(
+        &["sweep", "l.toml", "--dry-run"],
+        t.path(),
+        &["vars.c2z.points = 3", "method = \"lhs\" takes the plan's points"],
+    );
+    // A grid too large: the designs its points make.
+    let huge = PLAN.replace("points = 3", "points = 100000")
+        + "[vars.k2z]\nmin = 1e6\nmax = 3e6\n[vars.c1z]\nmin = 1e4\nmax = 9e4\n";
+    write_file(t.path(), "h.toml", &huge);
+    refused_in(&["sweep", "h.toml", "--dry-run"], t.path(), &["points = 100000", "here 1.000e15 designs per scenario"]);
+}

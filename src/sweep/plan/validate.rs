@@ -216,10 +216,17 @@ impl Plan {
                 }
                 (Method::Grid, Some(p)) => p,
                 (Method::Grid, None) => file.points,
-                (_, Some(_)) => {
+                (_, Some(p)) => {
                     return Err(err(
                         &here,
-                        Error::invalid(format!("vars.{name}.points"), "given", "only with method = \"grid\""),
+                        Error::invalid(
+                            format!("vars.{name}.points"),
+                            p,
+                            format!(
+                                "a variable's own points only with method = \"grid\" (method = \"{}\" takes the plan's points)",
+                                file.method.name()
+                            ),
+                        ),
                     ))
                 }
                 (_, None) => file.points,
@@ -343,7 +350,15 @@ impl Plan {
             Method::Saltelli => Some(file.points * (vars.len() as u64 + 2)),
             _ => Some(file.points),
         };
-        let too_big = Error::invalid("points", file.points, format!("a plan of at most {MAX_CASES} cases"));
+        // The designs the points make (a grid's are the product of every variable's points).
+        let made = match file.method {
+            Method::Grid if vars.len() > 1 => {
+                let product = vars.iter().map(|v| v.points as f64).product::<f64>();
+                format!(" (here {product:.3e} designs per scenario)")
+            }
+            _ => String::new(),
+        };
+        let too_big = Error::invalid("points", file.points, format!("a plan of at most {MAX_CASES} cases{made}"));
         let designs = designs.filter(|&d| d <= MAX_CASES).ok_or_else(|| err("points", too_big.clone()))?;
         let sampler = match file.method {
             Method::Grid => Sampler::Grid(
