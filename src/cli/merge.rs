@@ -41,7 +41,6 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
     let named: Vec<(String, Manifest)> = shards.iter().map(|(d, m)| (d.display().to_string(), m.clone())).collect();
     let order = rideopt::sweep::merge::shard_order(&named)?;
     let shards: Vec<(PathBuf, Manifest)> = order.into_iter().map(|i| shards[i].clone()).collect();
-    let total = shards[0].1.total_cases;
     let (plan, text) = load_plan(&shards[0].0.join("plan.toml"))?;
     if plan.hash() != shards[0].1.plan_hash {
         bail!(
@@ -49,10 +48,8 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
             shards[0].0.display()
         );
     }
-    // A manifest marks a sweep (running, or done); cases.csv alone is a merge that was killed.
     // The default folder is the first of results/<name>, results/<name>-2, … that holds no
     // sweep and is not in use (the rule of every command).
-    let holds_sweep = |d: &Path| manifest_path(d).exists();
     let candidates: Box<dyn Iterator<Item = PathBuf>> = match &args.out {
         Some(d) => Box::new(std::iter::once(d.clone())),
         None => Box::new(output::candidates(&PathBuf::from("results").join(&plan.file.name)).take(10_000)),
@@ -62,7 +59,7 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
         if args.out.is_none() && holds_sweep(&d) {
             continue;
         }
-        output::make_dir(&d)?;
+        let created = output::make_dir(&d)?;
         match output::lock(&d) {
             Err(e) if args.out.is_none() && output::is_busy(&e) => {
                 errln!("note: {} is in use by another run; trying the next name", d.display());
@@ -70,21 +67,40 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
             Err(e) => return Err(e),
             Ok(_) if args.out.is_none() && holds_sweep(&d) => {}
             Ok((lock, existed)) => {
-                found = Some((d, lock, existed));
+                found = Some((d, lock, existed, created));
                 break;
             }
         }
     }
-    let Some((dir, _lock, existed)) = found else {
+    let Some((dir, _lock, existed, created)) = found else {
         bail!("no free results folder results/{}-N; choose --out", plan.file.name)
     };
-    if holds_sweep(&dir) {
+    let merged = merge_into(&dir, existed, &shards, &plan, &text, args.quiet);
+    if merged.is_err() && created {
+        // A folder this merge made and left empty (a shard refused) is removed again.
+        let _ = std::fs::remove_file(dir.join(output::LOCK));
+        let _ = std::fs::remove_dir(&dir);
+    }
+    merged
+}
+
+/// Merges `shards` into `dir` (locked by the caller; `existed`: its lock was there before).
+fn merge_into(
+    dir: &Path,
+    existed: bool,
+    shards: &[(PathBuf, Manifest)],
+    plan: &Plan,
+    text: &str,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    let total = shards[0].1.total_cases;
+    if holds_sweep(dir) {
         bail!("{} already holds a sweep; choose another --out", dir.display());
     }
     // Anything but what a merge writes (a killed merge leaves its lock and some of these) and
     // the shard folders a sharded sweep puts beside them (results/<name>/shard-I-of-N) is
     // another run's or the user's: refused, never replaced.
-    let names = output::contents(&dir)?;
+    let names = output::contents(dir)?;
     let merge_writes = |n: &str| {
         matches!(n, "cases.csv" | "cases" | "plan.toml" | "best.csv" | "pareto.csv" | "sensitivity.csv")
             || n == sweep_parquet::MERGE_PARTIAL
@@ -94,7 +110,7 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
     let foreign: Vec<String> = names.iter().filter(|n| !merge_writes(n) && !shard_dir(n)).cloned().collect();
     let files: Vec<String> = names.iter().filter(|n| !shard_dir(n)).cloned().collect();
     if !foreign.is_empty() || (!existed && !files.is_empty()) {
-        output::unlock_refused(&dir, existed);
+        output::unlock_refused(dir, existed);
         let what = if foreign.is_empty() { files } else { foreign };
         bail!(
             "output folder {} exists and holds files that are not an earlier merge's ({}); choose another --out",
@@ -105,21 +121,21 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
     if existed {
         errln!("note: {} holds an incomplete earlier merge (no manifest); writing into it again", dir.display());
     }
-    output::remove_temporaries(&dir);
-    let layout = manifest_layout(&shards[0].1, &plan)?;
+    output::remove_temporaries(dir);
+    let layout = manifest_layout(&shards[0].1, plan)?;
     let format = shards[0].1.cases_format;
-    let mut post = Post::new(&plan, &layout, &dir);
+    let mut post = Post::new(plan, &layout, dir);
     let merged = match format {
         CasesFormat::Csv => {
             let size = shards.iter().map(|(d, _)| std::fs::metadata(d.join("cases.csv")).map_or(0, |m| m.len())).sum();
-            let pb = progress_bytes(size, args.quiet, "merge");
-            let merged = merge_csv(&shards, &plan, &layout, &dir, &mut post, &pb)?;
+            let pb = progress_bytes(size, quiet, "merge");
+            let merged = merge_csv(shards, plan, &layout, dir, &mut post, &pb)?;
             pb.finish_and_clear();
             merged
         }
         CasesFormat::Parquet => {
-            let pb = progress_bar(total, args.quiet, "merge");
-            let merged = sweep_parquet::merge(&shards, &plan, &layout, &dir, &mut |o| post.add(o), &pb)?;
+            let pb = progress_bar(total, quiet, "merge");
+            let merged = sweep_parquet::merge(shards, plan, &layout, dir, &mut |o| post.add(o), &pb)?;
             pb.finish_and_clear();
             merged
         }
@@ -135,10 +151,15 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
     );
     post.finish()?;
     // The manifest, written last, marks the merged folder complete.
-    let mut manifest = Manifest::new(&plan, Shard::ALL, &layout, format);
+    let mut manifest = Manifest::new(plan, Shard::ALL, &layout, format);
     manifest.status = RunStatus::Complete;
     manifest.completed_cases = total;
-    write_manifest(&dir, &manifest)
+    write_manifest(dir, &manifest)
+}
+
+/// A manifest marks a sweep (running, or done); cases.csv alone is a merge that was killed.
+fn holds_sweep(d: &Path) -> bool {
+    manifest_path(d).exists()
 }
 
 /// The layout of a manifest's columns (checked against the plan).

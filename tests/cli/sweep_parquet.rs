@@ -560,4 +560,16 @@ fn a_killed_parquet_merge_is_merged_again_into_its_folder() {
     assert!(!m.join(".cases.partial").exists(), "the partial folder is gone");
     assert_eq!(dataset_rows(&m.join("cases")), dataset_rows(&t.path().join("full/cases")), "merged = full");
     assert!(String::from_utf8(read(&m.join("manifest.json"))).unwrap().contains("\"status\": \"complete\""));
+    // A shard holding another shard's part is refused with that part named, and the folder
+    // the refused merge made is removed again.
+    let stray = t.path().join(shard(2)).join("cases").join(&first);
+    std::fs::copy(t.path().join(shard(1)).join("cases").join(&first), &stray).unwrap();
+    let out = run(&["merge", &shard(1), &shard(2), "--out", "m2"], t.path());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains(&format!("{first} holds cases 0 to")) && stderr(&out).ends_with("remove it\n"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(!t.path().join("m2").exists(), "the refused merge left its folder");
 }
