@@ -295,9 +295,15 @@ impl FlexOverrides {
                 l
             }
         };
+        // A body the file gives by its bending stiffness keeps that EI at another length (its
+        // f_b follows, as with `--set body_flex.length_m`); one given by f_b keeps f_b.
+        let from_ei = match (self.bending_hz, self.length_m, train.file.body_flex.as_ref().and_then(|b| b.ei_nm2)) {
+            (None, Some(l), Some(ei)) => Some(BodyFlex::bending_hz_from_ei(ei, train.vehicle.m_c, l)),
+            _ => None,
+        };
         let flex = BodyFlex {
             length_m: length,
-            bending_hz: self.bending_hz.or(own.map(|f| f.bending_hz)).expect("checked above"),
+            bending_hz: self.bending_hz.or(from_ei).or(own.map(|f| f.bending_hz)).expect("checked above"),
             damping_ratio: self.damping_ratio.or(own.map(|f| f.damping_ratio)).unwrap_or(DEFAULT_DAMPING_RATIO),
         }
         .validated(train.vehicle.l_c)

@@ -67,7 +67,9 @@ fn objective_json(o: &Objective) -> Value {
 fn design_json(run: &Run, s: &Suspension, objective: f64) -> Value {
     let p = run.problem;
     let evals = p.evaluations_of(s);
-    let m = modes(&p.scenarios[0].vehicle.with_suspension(*s));
+    // The vehicle of this design (its c2r, when a design variable, in its air spring).
+    let v = p.scenarios[0].vehicle.with_suspension(*s);
+    let m = modes(&v);
     let ratio: serde_json::Map<String, Value> = crate::optimize::Var::of(&p.space.baseline)
         .iter()
         .map(|v| (v.name().to_string(), json!(v.of_design(s) / v.of_design(&p.space.baseline))))
@@ -79,8 +81,8 @@ fn design_json(run: &Run, s: &Suspension, objective: f64) -> Value {
         "evaluation": evaluation_json(&evals[0]),
         "evaluations_per_condition": if evals.len() > 1 { Value::Array(evals.iter().map(evaluation_json).collect()) } else { Value::Null },
         "modes": modes_json(&m),
-        "body_flex": body_flex_json(&p.scenarios[0].vehicle, &m),
-        "elements": elements_json(&p.scenarios[0].vehicle),
+        "body_flex": body_flex_json(&v, &m),
+        "elements": elements_json(&v),
         "body_bounce_hz": m.body_bounce_hz(),
     })
 }

@@ -115,6 +115,9 @@ fn c2r_is_a_design_variable_with_the_air_spring() {
     let c2r = opt["c2r"].as_f64().unwrap();
     assert!((30e3..=120e3).contains(&c2r), "c2r inside its default box 0.5x-2x: {c2r}");
     assert_eq!(v["optimum"]["ratio_to_baseline"]["c2r"].as_f64().unwrap(), c2r / 60e3);
+    // Each design's elements are its own: the optimum's air spring holds the optimum's c2r.
+    assert_eq!(v["optimum"]["elements"]["c2r"].as_f64(), Some(c2r), "{}", v["optimum"]["elements"]);
+    assert_eq!(v["baseline"]["elements"]["c2r"].as_f64(), Some(60e3));
     assert!(v["vars"].as_array().unwrap().iter().any(|x| x == "c2r"));
     let best = v["optimum"]["objective"].as_f64().unwrap();
     assert!(best <= v["baseline"]["objective"].as_f64().unwrap());

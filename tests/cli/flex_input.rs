@@ -66,6 +66,16 @@ fn ei_gives_the_bending_frequency_and_the_flags_override_the_table() {
     assert!(!err.contains("body length"), "the length is given: {err}");
     let f = bending_line_hz(&stdout(&o));
     assert!((f / 10.1990 - 1.0).abs() < 2e-3, "{f}");
+    // --body-length-m keeps a body given by its EI at that EI, as the same length in the table
+    // does: f_b = (4.730²/2π) sqrt(EI/(ρA L⁴)) with ρA = m_c/L, so f_b ∝ L^(-3/2) and the body
+    // of 24 m bends at 10 · (25.5/24)^1.5 = 10.952 Hz (SPEC §9).
+    let json = |args: &[&str]| -> serde_json::Value { serde_json::from_slice(&rideopt(args).stdout).unwrap() };
+    let by_flag = json(&["analyze", "--config", &cfg, "--body-length-m", "24", "--json"]);
+    let cfg24 = thalys_with(d.path(), "[body_flex]\nlength_m = 24.0\nei_nm2 = 3.4944e9\n");
+    let by_table = json(&["analyze", "--config", &cfg24, "--json"]);
+    assert_eq!(by_flag["points"], by_table["points"], "--body-length-m must keep the table's EI");
+    let fb = by_flag["body_flex"]["bending_hz"].as_f64().unwrap();
+    assert!((fb / (10.0 * (25.5f64 / 24.0).powf(1.5)) - 1.0).abs() < 1e-4, "{fb}");
     // --bending-hz overrides the table's frequency, the table's length and damping stay: the
     // same report as a table with bending_hz = 14.
     let cfg2 = thalys_with(d.path(), "[body_flex]\nlength_m = 25.5\nbending_hz = 14.0\ndamping_ratio = 0.05\n");
