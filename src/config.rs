@@ -168,6 +168,20 @@ impl BodyFlexFile {
         })
     }
 
+    /// This table over `own` (a vehicle file's), key by key as `--set body_flex.KEY` does: each
+    /// key given here wins; a frequency given here (`bending_hz` or `ei_nm2`) replaces both of
+    /// `own`'s.
+    pub fn over(&self, own: Option<&BodyFlexFile>) -> BodyFlexFile {
+        let Some(own) = own else { return *self };
+        let frequency = self.bending_hz.is_some() || self.ei_nm2.is_some();
+        BodyFlexFile {
+            length_m: self.length_m.or(own.length_m),
+            bending_hz: if frequency { self.bending_hz } else { own.bending_hz },
+            ei_nm2: if frequency { self.ei_nm2 } else { own.ei_nm2 },
+            damping_ratio: self.damping_ratio.or(own.damping_ratio),
+        }
+    }
+
     /// Resolves the table for `vehicle` (its l_c and m_c): exactly one of `bending_hz`/`ei_nm2`
     /// (EI → f_b with [`BodyFlex::bending_hz_from_ei`]), `bending_hz = inf` a rigid body, the
     /// length and damping defaults, then [`BodyFlex::validated`]. `frequency` (a sweep's

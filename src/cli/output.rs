@@ -377,6 +377,20 @@ pub fn remove_temporaries(dir: &Path) {
     }
 }
 
+/// A file a run writes into a results folder (figures, tables, reports, the resolved
+/// configuration), or a folder of only such files (`optimize --train all` writes one per train).
+fn earlier_output(p: &Path) -> bool {
+    let written = |p: &Path| {
+        p.is_file() && matches!(p.extension().and_then(|e| e.to_str()), Some("svg" | "csv" | "json" | "md" | "toml"))
+    };
+    if p.is_dir() {
+        return std::fs::read_dir(p).is_ok_and(|rd| {
+            rd.flatten().all(|e| e.file_name().to_string_lossy().starts_with(TMP_PREFIX) || written(&e.path()))
+        });
+    }
+    written(p)
+}
+
 /// A results folder this process holds the lock of (see the module docs).
 #[derive(Debug)]
 pub struct OutDir {
@@ -407,10 +421,25 @@ impl OutDir {
                 return Err(refuse(""));
             }
             if existed {
+                // What the killed run wrote goes, so the folder this run marks complete holds
+                // only its own files; anything a run does not write is refused, never removed.
                 remove_temporaries(dir);
+                let foreign: Vec<String> = names.iter().filter(|n| !earlier_output(&dir.join(n))).cloned().collect();
+                if !foreign.is_empty() {
+                    return Err(refuse(&format!(
+                        " (besides an incomplete earlier run it holds files no run writes: {})",
+                        list_some(&foreign)
+                    )));
+                }
+                for n in &names {
+                    let p = dir.join(n);
+                    let removed = if p.is_dir() { std::fs::remove_dir_all(&p) } else { std::fs::remove_file(&p) };
+                    removed.with_context(|| format!("cannot remove {}", p.display()))?;
+                }
                 errln!(
-                    "note: {} holds an incomplete earlier run (no {COMPLETE} marker); writing into it again",
-                    dir.display()
+                    "note: {} holds an incomplete earlier run (no {COMPLETE} marker); removed the {} it left, writing into it again",
+                    dir.display(),
+                    rideopt::report::check::count(names.len() as u64, "file")
                 );
             }
         }

@@ -334,3 +334,30 @@ fn bad_plans_are_refused_and_write_nothing() {
         &["body_flex.bending_hz = missing"],
     );
 }
+
+#[test]
+fn a_plan_body_flex_overrides_a_train_files_table_key_by_key() {
+    // The plan's [body_flex] gives only a damping ratio: the train file's length and frequency
+    // stay, as with `--set body_flex.damping_ratio`. Each row is analyze of that vehicle (to the
+    // grid's accuracy; a 24 m body against the default 25.5 m moves W_z by about 2 %).
+    let d = tempdir();
+    let cfg = thalys_with(d.path(), "[body_flex]\nlength_m = 24.0\nbending_hz = 10.0\ndamping_ratio = 0.05\n");
+    let plan = "name = \"bf\"\ntrains = [\"thalys-flex.toml\"]\nmethod = \"grid\"\npoints = 2\n[body_flex]\n\
+                damping_ratio = 0.03\n[vars.c2z]\nmin = 30e3\nmax = 50e3\n";
+    write_file(d.path(), "bf.toml", plan);
+    let err = ok(&run(&["sweep", "bf.toml", "--out", "o", "--quiet"], d.path()));
+    assert!(!err.contains("body length"), "the file's length is used: {err}");
+    let csv = std::fs::read_to_string(d.path().join("o/cases.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let set = format!("c2z={}", f[col("c2z_n_s_per_m")]);
+        let o =
+            rideopt(&["analyze", "--config", &cfg, "--set", "body_flex.damping_ratio=0.03", "--set", &set, "--json"]);
+        let a: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let want = a["points"]["centre"]["wz"].as_f64().unwrap();
+        let got: f64 = f[col("wz_centre")].parse().unwrap();
+        assert!((got / want - 1.0).abs() < 1e-5, "{set}: sweep {got}, analyze {want}");
+    }
+}

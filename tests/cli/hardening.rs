@@ -288,10 +288,13 @@ fn a_killed_run_is_rerun_into_its_folder() {
     std::fs::remove_file(&fifo).unwrap();
     let killed_csv = read(&t.path().join("k/table.csv"));
     assert!(!t.path().join("k/.complete").exists() && !t.path().join("k/table.json").exists());
-    // The rerun writes into the folder again, with a note, and completes it (same table).
+    // The rerun writes into the folder again, with a note, and completes it (same table),
+    // holding only its own files: what the killed run wrote and this run does not is gone.
+    write_file(&t.path().join("k"), "table-crh2.svg", "<svg/>");
     let err = ok(&run(&table(&args, "k"), t.path()));
-    assert!(err.contains("note: k holds an incomplete earlier run"), "{err}");
+    assert!(err.contains("note: k holds an incomplete earlier run") && err.contains("removed the"), "{err}");
     assert_complete(&t.path().join("k"));
+    assert!(!t.path().join("k/table-crh2.svg").exists(), "the killed run's file was kept");
     assert!(read(&t.path().join("k/table.json")).starts_with(b"{"));
     assert_eq!(read(&t.path().join("k/table.csv")), killed_csv);
     // Killed before any file: only the lock is left; the rerun notes it too.
@@ -309,6 +312,10 @@ fn a_killed_run_is_rerun_into_its_folder() {
     std::fs::write(t.path().join("mine/notes.txt"), b"x").unwrap();
     refused_in(&["--train", "thalys", "--quiet", "--out", "mine"], t.path(), &["exists and is not empty"]);
     assert!(!t.path().join("mine/.lock").exists(), "a lock file was left in a foreign folder");
+    // An incomplete run's folder with a file no run writes is refused, the file kept.
+    std::fs::write(t.path().join("mine/.lock"), b"").unwrap();
+    refused_in(&["--train", "thalys", "--quiet", "--out", "mine"], t.path(), &["files no run writes: notes.txt"]);
+    assert!(t.path().join("mine/notes.txt").exists());
 }
 
 // --- Broken pipe and full stdout ---------------------------------------------------------------

@@ -10,7 +10,8 @@
 //! designs are used for every scenario. Bounds are in SI; `log` spaces the points evenly in ln x.
 //!
 //! Flexible body (SPEC §9): a `[body_flex]` table (the keys of a vehicle file's) gives every
-//! train of the plan that body; `[vars.bending_hz]` varies its bending frequency like a design
+//! train of the plan that body, key by key over a train file's own table
+//! ([`BodyFlexFile::over`]); `[vars.bending_hz]` varies its bending frequency like a design
 //! variable (then the table may leave out `bending_hz`/`ei_nm2`, and a train's own
 //! `[body_flex]` is enough). The trains' bodies are part of the canonical plan, so the hash
 //! changes with them; a rigid plan's canonical JSON is as before.

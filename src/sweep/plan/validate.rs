@@ -281,11 +281,17 @@ impl Plan {
                 }
             }
         }
-        // The flexible body: the plan's table for every train, the bending frequency as a variable.
+        // The flexible body: the plan's table over every train's own, key by key (as `--set
+        // body_flex.KEY`), the bending frequency as a variable.
         let bending = vars.iter().find(|v| v.var == Param::BendingHz).cloned();
         let mut notes = Vec::new();
-        if let Some(b) = &file.body_flex {
-            for t in trains.iter_mut() {
+        // Per train: whether its body has a frequency of its own (else the variable's stands in,
+        // and there is no body as built).
+        let mut own_frequency: Vec<bool> = trains.iter().map(|t| t.vehicle.flex.is_some()).collect();
+        if let Some(plan_table) = &file.body_flex {
+            for (t, own) in trains.iter_mut().zip(own_frequency.iter_mut()) {
+                let b = plan_table.over(t.file.body_flex.as_ref());
+                *own = b.bending_hz.is_some() || b.ei_nm2.is_some();
                 let (flex, n) = b.resolve(&t.vehicle, bending.as_ref().map(|v| v.min)).map_err(|e| {
                     let needle = match &e {
                         Error::InvalidParameter { name, .. } => {
@@ -300,10 +306,12 @@ impl Plan {
                 t.notes.extend(element_notes(&t.vehicle));
             }
         }
-        // A plan table without a frequency of its own takes the variable's: no body as built.
-        let stand_in = file.body_flex.as_ref().is_some_and(|b| b.bending_hz.is_none() && b.ei_nm2.is_none());
-        let built_bodies: Vec<_> =
-            trains.iter().map(|t| if bending.is_some() && stand_in { None } else { t.vehicle.flex }).collect();
+        // A body without a frequency of its own takes the variable's: no body as built.
+        let built_bodies: Vec<_> = trains
+            .iter()
+            .zip(&own_frequency)
+            .map(|(t, own)| if bending.is_some() && !own { None } else { t.vehicle.flex })
+            .collect();
         if let Some(b) = &bending {
             if let Some(t) = trains.iter().find(|t| t.vehicle.flex.is_none()) {
                 return Err(err(
