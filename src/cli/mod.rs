@@ -232,6 +232,18 @@ pub fn read_file(path: &Path) -> anyhow::Result<String> {
 }
 
 /// Refuses a repeated entry in a list flag (`--speeds-kmh 200,200`, `--trains thalys,thalys`).
+/// A `--tracks` entry as compared for repeats: a compiled-in spectrum's name in lower case
+/// (names are case-insensitive: `german-low` and `GERMAN-LOW` are one track), a file as given.
+pub fn track_key(entry: &str) -> String {
+    let t = entry.trim();
+    let lower = t.to_ascii_lowercase();
+    if rideopt::excitation::spectrum::TrackSpectrum::KNOWN.contains(&lower.as_str()) {
+        lower
+    } else {
+        t.to_string()
+    }
+}
+
 pub fn refuse_repeats<T: PartialEq + std::fmt::Display>(flag: &str, list: &[T]) -> anyhow::Result<()> {
     for (i, x) in list.iter().enumerate() {
         if list[..i].contains(x) {
@@ -316,6 +328,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
 /// Entry point used by `main`: parse, run, print errors as one chain, exit code 2 on error
 /// (141, quietly, when stdout is a closed pipe).
 pub fn main() -> ExitCode {
+    output::ignore_file_size_signal();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         // --help and --version: stdout as for any report.

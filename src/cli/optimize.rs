@@ -137,7 +137,7 @@ fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
     let band = args.scenario.band()?;
     let tracks = match &args.tracks {
         Some(list) => {
-            refuse_repeats("--tracks", &list.iter().map(|t| t.trim()).collect::<Vec<_>>())?;
+            refuse_repeats("--tracks", &list.iter().map(|t| super::track_key(t)).collect::<Vec<_>>())?;
             list.iter().map(|t| track_spectrum(t.trim())).collect::<anyhow::Result<Vec<_>>>()?
         }
         None => vec![args.scenario.spectrum()?],

@@ -95,6 +95,17 @@ mod started {
     }
 }
 
+/// Ignores SIGXFSZ, so that a write past a file-size limit (`ulimit -f`) fails with EFBIG and
+/// is reported like a full disk (the file named, exit code 2) instead of killing the process
+/// with its temporary files left behind.
+pub fn ignore_file_size_signal() {
+    #[cfg(unix)]
+    // SAFETY: sets the disposition of one signal to SIG_IGN; no handler runs.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
+}
+
 /// A [`StreamError`] (EBADF) when stdout was closed at start.
 pub fn check_stdout() -> anyhow::Result<()> {
     if started::stdout_closed() {

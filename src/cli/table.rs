@@ -113,7 +113,8 @@ pub fn run_table(args: &TableArgs) -> anyhow::Result<()> {
                 if k.ends_with(".toml") {
                     Ok(Train::from_toml_str(&read_file(Path::new(k))?, k)?)
                 } else {
-                    Ok(Train::builtin(k)?)
+                    // Keys are case-insensitive, as --train's.
+                    Ok(Train::builtin(&k.to_ascii_lowercase())?)
                 }
             })
             .collect::<anyhow::Result<Vec<_>>>()?
@@ -124,7 +125,7 @@ pub fn run_table(args: &TableArgs) -> anyhow::Result<()> {
     let objective = args::objective(args.objective, args.weighting)?;
     let point = args.point.point();
     let band = super::wavelength_band(&args.wavelength_m)?;
-    refuse_repeats("--tracks", &args.tracks.iter().map(|t| t.trim()).collect::<Vec<_>>())?;
+    refuse_repeats("--tracks", &args.tracks.iter().map(|t| super::track_key(t)).collect::<Vec<_>>())?;
     let tracks: Vec<(String, TrackSpectrum)> = args
         .tracks
         .iter()

@@ -846,6 +846,15 @@ fn repeated_list_entries_are_refused() {
         &["--train", "thalys", "--tracks", "fra-5,fra-5", "--out", "/nonexistent/x"],
         &["--tracks lists fra-5 twice"],
     );
+    // Track names are case-insensitive: one track in two spellings is a repeat too.
+    refused(
+        &["--train", "thalys", "--tracks", "german-low,GERMAN-LOW", "--out", "/nonexistent/x"],
+        &["--tracks lists german-low twice"],
+    );
+    refused(
+        &["table", "--trains", "THALYS", "--tracks", "german-low,German-Low", "--out", "/nonexistent/x"],
+        &["--tracks lists german-low twice"],
+    );
 }
 
 // --- Messages name the real key, value, line and file ----------------------------------------
@@ -1259,4 +1268,25 @@ fn plan_and_folder_messages_say_what_is_wrong_in_words() {
         + "[vars.k2z]\nmin = 1e6\nmax = 3e6\n[vars.c1z]\nmin = 1e4\nmax = 9e4\n";
     write_file(t.path(), "h.toml", &huge);
     refused_in(&["sweep", "h.toml", "--dry-run"], t.path(), &["points = 100000", "here 1.000e15 designs per scenario"]);
+}
+
+#[test]
+fn a_file_size_limit_is_an_error_naming_the_file_not_a_killed_process() {
+    // Under `ulimit -f` a write past the limit raises SIGXFSZ, which would kill the process
+    // and leave its temporary file; ignored, the write fails and is reported as a full disk is.
+    let t = tempdir();
+    let cmd = format!(
+        "ulimit -f 100; exec {} simulate --train thalys --input track --duration 20 --out uf",
+        env!("CARGO_BIN_EXE_rideopt")
+    );
+    let o = Command::new("sh").arg("-c").arg(&cmd).current_dir(t.path()).output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("uf/history.csv") && err.contains("File too large"), "{err}");
+    if let Ok(rd) = std::fs::read_dir(t.path().join("uf")) {
+        for e in rd {
+            let n = e.unwrap().file_name().to_string_lossy().into_owned();
+            assert!(!n.starts_with(".rideopt-tmp-") && n != ".complete", "{n} left");
+        }
+    }
 }
