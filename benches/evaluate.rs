@@ -2,7 +2,7 @@
 //! points) on scenarios prepared for the default 0.5×–2× box and for 0.25×–4×, and the cost of
 //! preparing a scenario; and the 7-DOF flexible body of SPEC §9 (Thalys, default box, f_b 10
 //! Hz, ζ_b 0.02, L 25.5 m; target ≤ 2.0 µs per `evaluate`) on the structured kernel and on the
-//! general 7×7 path; and SPEC §10's elements (all present, target ≤ 2.5 µs). Run with `cargo bench --bench evaluate`.
+//! general 7×7 path; and SPEC §10's elements (all present, target ≤ 2.5 µs); and preparing the widest box the limits allow. Run with `cargo bench --bench evaluate`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rideopt::config::Train;
@@ -59,9 +59,25 @@ fn bench(c: &mut Criterion) {
     }
 }
 
+/// Preparing a scenario for the widest box the limits allow (1e-3×–1e3× of the baseline):
+/// thousands of poles of the box's designs steer the grid (a scan of all of them per panel and
+/// round took about 70 s before they were searched in frequency order).
+fn wide_box(c: &mut Criterion) {
+    let t = Train::builtin("thalys").unwrap();
+    let mut spec = ScenarioSpec::default_at(t.service_speed);
+    spec.box_lo = 1e-3;
+    spec.box_hi = 1e3;
+    let mut g = c.benchmark_group("prepare-wide");
+    g.sample_size(10);
+    g.bench_function("thalys/box1e-3-1e3", |b| {
+        b.iter(|| Scenario::prepare(black_box(&t.vehicle), black_box(&spec)).unwrap())
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(2)).warm_up_time(std::time::Duration::from_millis(500));
-    targets = bench
+    targets = bench, wide_box
 }
 criterion_main!(benches);

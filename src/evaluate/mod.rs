@@ -590,20 +590,39 @@ impl Scenario {
                     .collect::<Vec<_>>()
             })
             .collect();
+        // The distance of the nearest pole to the panel [a, b]. The poles of finite frequency
+        // are sorted by it and scanned outwards from a until their frequency alone puts them
+        // farther than the nearest so far (a margin of 1e-9 keeps the result the full scan's to
+        // the bit: a rounded √(dx² + σ²) may fall an ulp below dx); a box of 1e-3×–1e3× has
+        // thousands of poles, which a scan of every pole per panel and round made minutes.
+        let distance = |a: f64, b: f64, (f, sigma): (f64, f64)| {
+            let dx = if f < a {
+                a - f
+            } else if f > b {
+                f - b
+            } else {
+                0.0
+            };
+            (dx * dx + sigma * sigma).sqrt()
+        };
+        let (mut sorted, other): (Vec<(f64, f64)>, Vec<(f64, f64)>) = poles.iter().partition(|p| p.0.is_finite());
+        sorted.sort_by(|x, y| x.0.total_cmp(&y.0));
         let pole_distance = |a: f64, b: f64| {
-            poles
-                .iter()
-                .map(|&(f, sigma)| {
-                    let dx = if f < a {
-                        a - f
-                    } else if f > b {
-                        f - b
-                    } else {
-                        0.0
-                    };
-                    (dx * dx + sigma * sigma).sqrt()
-                })
-                .fold(f64::INFINITY, f64::min)
+            let mut best = other.iter().map(|&p| distance(a, b, p)).fold(f64::INFINITY, f64::min);
+            let i = sorted.partition_point(|p| p.0 < a);
+            for &p in &sorted[i..] {
+                if p.0 - b > best * (1.0 + 1e-9) {
+                    break;
+                }
+                best = best.min(distance(a, b, p));
+            }
+            for &p in sorted[..i].iter().rev() {
+                if a - p.0 > best * (1.0 + 1e-9) {
+                    break;
+                }
+                best = best.min(distance(a, b, p));
+            }
+            best
         };
         let too_many = |panels: usize| panels.saturating_mul(opts.order) > opts.max_nodes;
         // Bounded like the error-driven rounds below: a pole on the axis (σ = 0, or one that
