@@ -605,7 +605,7 @@ impl Scenario {
             };
             (dx * dx + sigma * sigma).sqrt()
         };
-        let (mut sorted, other): (Vec<(f64, f64)>, Vec<(f64, f64)>) = poles.iter().partition(|p| p.0.is_finite());
+        let (mut sorted, other): (Vec<_>, Vec<_>) = poles.iter().copied().partition(|p: &(f64, f64)| p.0.is_finite());
         sorted.sort_by(|x, y| x.0.total_cmp(&y.0));
         let pole_distance = |a: f64, b: f64| {
             let mut best = other.iter().map(|&p| distance(a, b, p)).fold(f64::INFINITY, f64::min);
