@@ -85,6 +85,10 @@ impl TableReport {
                 "objective": label, "point": point.name(), "bounds": bounds.map(|(lo, hi)| [lo, hi]), "constraints": constraint_names,
                 "options": options,
                 "elements": trains.iter().map(|(t, _)| (t.key.clone(), crate::report::analysis::elements_json(&t.vehicle))).collect::<serde_json::Map<_, _>>(),
+                // Each train's body as run: null for a rigid one.
+                "body_flex": trains.iter().map(|(t, _)| (t.key.clone(), t.vehicle.flex.map_or(serde_json::Value::Null, |f| serde_json::json!({
+                    "length_m": f.length_m, "bending_hz": f.bending_hz, "damping_ratio": f.damping_ratio, "ei_nm2": f.ei(t.vehicle.m_c),
+                })))).collect::<serde_json::Map<_, _>>(),
             },
             "rows": rows,
             "results": details,

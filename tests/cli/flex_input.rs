@@ -139,6 +139,10 @@ fn every_command_but_reproduce_takes_the_flags() {
         t.to_str().unwrap(),
     ]);
     assert!(ok(&o).contains("body length 25.5 m"));
+    // table.json says the body each train ran with.
+    let j: serde_json::Value = serde_json::from_slice(&std::fs::read(t.join("table.json")).unwrap()).unwrap();
+    let body = &j["settings"]["body_flex"]["thalys"];
+    assert_eq!((body["bending_hz"].as_f64(), body["length_m"].as_f64()), (Some(10.0), Some(25.5)), "{body}");
     let s = d.path().join("sim");
     let o = rideopt(&[
         "simulate",
