@@ -231,7 +231,6 @@ pub fn read_file(path: &Path) -> anyhow::Result<String> {
     })
 }
 
-/// Refuses a repeated entry in a list flag (`--speeds-kmh 200,200`, `--trains thalys,thalys`).
 /// A `--tracks` entry as compared for repeats: a compiled-in spectrum's name in lower case
 /// (names are case-insensitive: `german-low` and `GERMAN-LOW` are one track), a file as given.
 pub fn track_key(entry: &str) -> String {
@@ -244,6 +243,7 @@ pub fn track_key(entry: &str) -> String {
     }
 }
 
+/// Refuses a repeated entry in a list flag (`--speeds-kmh 200,200`, `--trains thalys,thalys`).
 pub fn refuse_repeats<T: PartialEq + std::fmt::Display>(flag: &str, list: &[T]) -> anyhow::Result<()> {
     for (i, x) in list.iter().enumerate() {
         if list[..i].contains(x) {

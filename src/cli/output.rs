@@ -388,11 +388,12 @@ pub fn remove_temporaries(dir: &Path) {
     }
 }
 
-/// A file a run writes into a results folder (figures, tables, reports, the resolved
-/// configuration), or a folder of only such files (`optimize --train all` writes one per train).
+/// A file a run writes into a results folder (figures, tables, reports: svg, csv, json, md; the
+/// resolved configuration), or a folder of only such files (`optimize --train all` writes one per train).
 fn earlier_output(p: &Path) -> bool {
     let written = |p: &Path| {
-        p.is_file() && matches!(p.extension().and_then(|e| e.to_str()), Some("svg" | "csv" | "json" | "md" | "toml"))
+        let toml = p.file_name().is_some_and(|n| n == "resolved-config.toml");
+        p.is_file() && (toml || matches!(p.extension().and_then(|e| e.to_str()), Some("svg" | "csv" | "json" | "md")))
     };
     if p.is_dir() {
         return std::fs::read_dir(p).is_ok_and(|rd| {

@@ -186,8 +186,9 @@ pub fn threads(jobs: Option<usize>) -> anyhow::Result<usize> {
 
 /// The report of a plan (size, estimate, warnings, trains: its check `c`) and its warning
 /// count; the estimate for the ids `cases` (a shard's, or all) written as `output` in batches
-/// of `batch_rows` (`check`: every case to cases.csv with every column). `Err` when a train's figures are not finite ([`PlanCheck::require_finite`]), for
-/// `check` and `sweep --dry-run` alike: the report would print them as NaN or inf.
+/// of `batch_rows` (`check`: every case to cases.csv with every column). `Err` when a train's
+/// figures are not finite ([`PlanCheck::require_finite`]), for `check` and `sweep --dry-run`
+/// alike: the report would print them as NaN or inf.
 pub fn plan_report(
     name: &str,
     plan: &Plan,
