@@ -258,11 +258,13 @@ pub fn vehicle(train: &Train, prefix: &str) -> Result<VehicleCheck> {
         wheel_load_ratio,
         wz_centre: e.points[0].wz,
         // A flexible body says which f_b it was checked at (a plan varying bending_hz checks
-        // its trains at the range's lowest value).
+        // its trains at the range's lowest value); a vehicle with suspension elements (SPEC §10)
+        // names them.
         scenario: format!(
-            "{} km/h, german-low, 1-150 m{}",
+            "{} km/h, german-low, 1-150 m{}{}",
             fmt(train.service_speed_kmh()),
-            v.flex.map_or(String::new(), |f| format!(", flexible body f_b {} Hz", fmt(f.bending_hz)))
+            v.flex.map_or(String::new(), |f| format!(", flexible body f_b {} Hz", fmt(f.bending_hz))),
+            if v.elements.is_ideal() { String::new() } else { format!(", {}", v.elements.describe()) }
         ),
         warnings,
         non_finite,

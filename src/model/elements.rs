@@ -35,6 +35,25 @@ pub struct ElementOptions {
 pub const SOFT_BUSH_RATIO: f64 = 10.0;
 
 impl ElementOptions {
+    /// The elements in words: "ideal dampers", or what is present ("suspension elements:
+    /// secondary damper end stiffness k2s 5.000e6 N/m, …"), as the reports give them.
+    pub fn describe(&self) -> String {
+        if self.is_ideal() {
+            return "ideal dampers".into();
+        }
+        let mut parts = Vec::new();
+        if let Some(k) = self.k1s {
+            parts.push(format!("primary damper end stiffness k1s {k:.3e} N/m"));
+        }
+        if let Some(k) = self.k2s {
+            parts.push(format!("secondary damper end stiffness k2s {k:.3e} N/m"));
+        }
+        if let (Some(k), Some(c)) = (self.k2r, self.c2r) {
+            parts.push(format!("air-spring reservoir k2r {k:.3e} N/m with orifice c2r {c:.3e} N s/m"));
+        }
+        format!("suspension elements: {}", parts.join(", "))
+    }
+
     /// True when no element is present (the ideal model of SPEC §1).
     pub fn is_ideal(&self) -> bool {
         self.k1s.is_none() && self.k2s.is_none() && self.k2r.is_none() && self.c2r.is_none()

@@ -49,23 +49,10 @@ pub fn elements_json(vehicle: &Vehicle) -> Value {
     json!({ "k1s": e.k1s, "k2s": e.k2s, "k2r": e.k2r, "c2r": e.c2r })
 }
 
-/// SPEC §10's suspension elements in words: "ideal dampers", or what is present.
+/// SPEC §10's suspension elements in words: "ideal dampers", or what is present
+/// ([`crate::model::ElementOptions::describe`]).
 pub fn elements_text(vehicle: &Vehicle) -> String {
-    let e = &vehicle.elements;
-    if e.is_ideal() {
-        return "ideal dampers".into();
-    }
-    let mut parts = Vec::new();
-    if let Some(k) = e.k1s {
-        parts.push(format!("primary damper end stiffness k1s {k:.3e} N/m"));
-    }
-    if let Some(k) = e.k2s {
-        parts.push(format!("secondary damper end stiffness k2s {k:.3e} N/m"));
-    }
-    if let (Some(k), Some(c)) = (e.k2r, e.c2r) {
-        parts.push(format!("air-spring reservoir k2r {k:.3e} N/m with orifice c2r {c:.3e} N s/m"));
-    }
-    format!("suspension elements: {}", parts.join(", "))
+    vehicle.elements.describe()
 }
 
 /// [`body_text`] with the vehicle's own modal analysis (run only for a flexible body).
@@ -218,6 +205,8 @@ pub fn analysis_json(train: &Train, sc: &Scenario, design: &Suspension, e: &Eval
         "modes": modes_json(modes),
         "body_flex": body_flex_json(&sc.vehicle, modes),
         "elements": elements_json(&sc.vehicle),
+        // Per-element multipliers ([element_factors]; all 1 for a symmetric vehicle).
+        "element_factors": sc.vehicle.factors,
         "wheelset_mass_kg": sc.vehicle.m_w,
         "static_wheel_load_n": sc.static_wheel_load(),
         "warnings": scenario_warnings(sc),

@@ -237,8 +237,10 @@ fn a_plan_with_a_vehicle_table_is_checked_as_a_plan() {
     assert_eq!(o.status.code(), Some(0), "{err}");
     assert!(out.starts_with("vp.toml: sweep plan, "), "{out}");
     assert!(out.contains("1 train x 1 speed x 1 track = 1 scenario x 5 designs = 5 cases"), "{out}");
-    // The [vehicle] table reached the train: its k2s = 5e6 N/m is below 10 x k2z.
+    // The [vehicle] table reached the train: its k2s = 5e6 N/m is below 10 x k2z, and the
+    // train's line names the element.
     assert!(out.contains("warning: k2s = 5000000 N/m is below 10 x k2z"), "{out}");
+    assert!(out.contains("suspension elements: secondary damper end stiffness k2s 5.000e6 N/m"), "{out}");
     assert!(!err.contains("unknown field"), "{err}");
     // A bad value in that table is the plan parser's error, with its line.
     write_file(d.path(), "vb.toml", &plan.replace("k2s = 5e6", "k2s = -5"));

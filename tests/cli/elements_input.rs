@@ -173,3 +173,17 @@ fn a_sweep_over_c2r_evaluates_every_case_with_its_own_c2r_rigid_or_flexible() {
         assert!(rel(seen[0], seen[2]) > 1e-3, "{flex:?}: c2r must move wz_centre: {seen:?}");
     }
 }
+
+#[test]
+fn analyze_json_says_the_element_factors_it_ran_with() {
+    // An asymmetric vehicle's multipliers are in the JSON (they change every figure); all 1
+    // for a symmetric one.
+    let dir = tempdir();
+    let text = format!("{THALYS}\n[element_factors]\nk1z = [1.2, 1.0, 1.0, 0.8]\nc2z = [1.0, 1.5]\n");
+    let file = write_file(dir.path(), "f.toml", &text);
+    let a = json_of(&["analyze", "--config", file.to_str().unwrap(), "--json"]);
+    assert_eq!(a["element_factors"]["k1z"], serde_json::json!([1.2, 1.0, 1.0, 0.8]), "{}", a["element_factors"]);
+    assert_eq!(a["element_factors"]["c2z"], serde_json::json!([1.0, 1.5]));
+    let plain = json_of(&["analyze", "--train", "thalys", "--json"]);
+    assert_eq!(plain["element_factors"]["k1z"], serde_json::json!([1.0, 1.0, 1.0, 1.0]));
+}
