@@ -193,6 +193,16 @@ impl FlexArgs {
     pub fn apply(&self, trains: Vec<Train>) -> anyhow::Result<Vec<Train>> {
         let o = self.overrides();
         let sets = rideopt::settings::parse_all(&self.set)?;
+        // A key given both as a flag and as --set: refused, not one of them silently dropped.
+        for (flag, given, key) in [
+            ("--bending-hz", o.bending_hz.is_some(), "bending_hz"),
+            ("--bending-zeta", o.damping_ratio.is_some(), "damping_ratio"),
+            ("--body-length-m", o.length_m.is_some(), "length_m"),
+        ] {
+            if let Some(s) = sets.iter().find(|s| given && s.table == "body_flex" && s.key == key) {
+                anyhow::bail!("{flag} and --set {} give body_flex.{key} twice: give it once", s.given);
+            }
+        }
         let trains =
             trains.iter().map(|t| o.apply(&t.with_settings(&sets)?)).collect::<rideopt::error::Result<Vec<_>>>()?;
         for t in &trains {

@@ -172,6 +172,11 @@ fn bad_flags_are_refused_with_the_flag_and_its_value() {
     refused(&["analyze", "--train", "thalys", "--bending-hz", "0"], &["--bending-hz = 0", "> 0 Hz"]);
     refused(&["analyze", "--train", "thalys", "--bending-hz", "-3"], &["--bending-hz = -3"]);
     refused(&["analyze", "--train", "thalys", "--bending-hz", "nan"], &["--bending-hz = NaN"]);
+    // One key as a flag and as --set: refused (the flag used to win silently).
+    refused(
+        &["analyze", "--train", "thalys", "--bending-hz", "12", "--set", "body_flex.bending_hz=8"],
+        &["--bending-hz and --set body_flex.bending_hz=8 give body_flex.bending_hz twice"],
+    );
     refused(&["analyze", "--train", "thalys", "--bending-hz", "10", "--bending-zeta", "0"], &["--bending-zeta = 0"]);
     refused(
         &["analyze", "--train", "thalys", "--bending-hz", "10", "--bending-zeta", "0.25"],
