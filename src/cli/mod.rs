@@ -199,7 +199,10 @@ impl FlexArgs {
             ("--bending-zeta", o.damping_ratio.is_some(), "damping_ratio"),
             ("--body-length-m", o.length_m.is_some(), "length_m"),
         ] {
-            if let Some(s) = sets.iter().find(|s| given && s.table == "body_flex" && s.key == key) {
+            if !given {
+                continue;
+            }
+            if let Some(s) = sets.iter().find(|s| s.table == "body_flex" && s.key == key) {
                 anyhow::bail!("{flag} and --set {} give body_flex.{key} twice: give it once", s.given);
             }
         }

@@ -49,12 +49,6 @@ pub fn elements_json(vehicle: &Vehicle) -> Value {
     json!({ "k1s": e.k1s, "k2s": e.k2s, "k2r": e.k2r, "c2r": e.c2r })
 }
 
-/// SPEC §10's suspension elements in words: "ideal dampers", or what is present
-/// ([`crate::model::ElementOptions::describe`]).
-pub fn elements_text(vehicle: &Vehicle) -> String {
-    vehicle.elements.describe()
-}
-
 /// [`body_text`] with the vehicle's own modal analysis (run only for a flexible body).
 pub fn vehicle_body_text(vehicle: &Vehicle) -> String {
     if vehicle.flex.is_some() {
@@ -306,7 +300,7 @@ pub fn scenario_line(sc: &Scenario) -> String {
 }
 
 /// [`scenario_line`] with the car body given in words; the suspension elements follow it
-/// ([`elements_text`]).
+/// ([`crate::model::ElementOptions::describe`]).
 fn scenario_line_body(sc: &Scenario, body: &str) -> String {
     format!(
         "{:.1} km/h, track {}, wavelengths {}-{} m, excited band {:.3}-{:.2} Hz, {} frequency nodes (grid for box {:.3}x-{:.3}x), {body}, {}",
@@ -319,7 +313,7 @@ fn scenario_line_body(sc: &Scenario, body: &str) -> String {
         sc.node_count(),
         sc.spec.box_lo,
         sc.spec.box_hi,
-        elements_text(&sc.vehicle)
+        sc.vehicle.elements.describe()
     )
 }
 

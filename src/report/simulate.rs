@@ -152,7 +152,7 @@ pub fn summary(train: &Train, info: &RunInfo, ix: &TimeIndices, step: Option<&St
         info.start,
         info.hold,
         crate::report::analysis::vehicle_body_text(&train.vehicle),
-        crate::report::analysis::elements_text(&train.vehicle)
+        train.vehicle.elements.describe()
     );
     let _ = writeln!(
         s,

@@ -168,10 +168,7 @@ fn elements_note<'a>(trains: impl Iterator<Item = &'a crate::config::Train>) -> 
     if trains.iter().all(|t| t.vehicle.elements.is_ideal()) {
         return "Suspension elements: ideal dampers (no end stiffness, no air-spring reservoir).".into();
     }
-    let each = trains
-        .iter()
-        .map(|t| format!("{} {}", t.key, crate::report::analysis::elements_text(&t.vehicle)))
-        .collect::<Vec<_>>();
+    let each = trains.iter().map(|t| format!("{} {}", t.key, t.vehicle.elements.describe())).collect::<Vec<_>>();
     format!("Suspension elements: {}.", each.join("; "))
 }
 
