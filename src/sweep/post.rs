@@ -133,13 +133,60 @@ pub struct PostProcessor<'a> {
     layout: &'a Layout,
     current: Option<ScenarioSummary>,
     heat_stride: [u64; 2],
-    sample_stride: u64,
+    thinning: Thinning,
     line: usize,
     /// The (variable × speed) map of a [`Plan::is_var_speed_grid`] plan, over all scenarios.
     speed_heat: Option<Heat>,
     speed_stride: u64,
     /// Saltelli plans: the current scenario's sensitivity outputs, `[design * 5 + output]`.
     sens_values: Vec<f64>,
+}
+
+/// Which designs of a scenario go into the scatter plot's thinned sample (about
+/// [`SAMPLE_MAX`]).
+#[derive(Debug, Clone, PartialEq)]
+enum Thinning {
+    /// Every `n`-th design (sampled plans: their designs follow no grid).
+    Every(u64),
+    /// A sub-grid of a grid of two or more variables: `(points, stride)` per variable in plan
+    /// order, a design kept when each of its grid indices is a multiple of its variable's
+    /// stride, so that the sample spans every variable's range. (Every `n`-th design of a
+    /// 1000 × 1000 grid, n = 500, held only two values of the last variable.)
+    SubGrid(Vec<(u64, u64)>),
+}
+
+impl Thinning {
+    fn of(plan: &Plan) -> Thinning {
+        if plan.file.method != Method::Grid || plan.vars.len() < 2 {
+            return Thinning::Every((plan.designs / SAMPLE_MAX).max(1));
+        }
+        let mut axes: Vec<(u64, u64)> = plan.vars.iter().map(|v| (v.points, 1)).collect();
+        let kept = |axes: &[(u64, u64)]| axes.iter().map(|&(n, st)| n.div_ceil(st)).fold(1u64, u64::saturating_mul);
+        while kept(&axes) > SAMPLE_MAX {
+            // Coarsen the axis that keeps the most points (the first of equals).
+            let k = (0..axes.len())
+                .max_by_key(|&k| (axes[k].0.div_ceil(axes[k].1), std::cmp::Reverse(k)))
+                .expect("two or more variables");
+            axes[k].1 += 1;
+        }
+        Thinning::SubGrid(axes)
+    }
+
+    fn keeps(&self, d: u64) -> bool {
+        match self {
+            Thinning::Every(n) => d.is_multiple_of(*n),
+            Thinning::SubGrid(axes) => {
+                let mut rest = d;
+                for &(n, st) in axes.iter().rev() {
+                    if !(rest % n).is_multiple_of(st) {
+                        return false;
+                    }
+                    rest /= n;
+                }
+                true
+            }
+        }
+    }
 }
 
 impl<'a> PostProcessor<'a> {
@@ -165,7 +212,7 @@ impl<'a> PostProcessor<'a> {
             layout,
             current: None,
             heat_stride,
-            sample_stride: (plan.designs / SAMPLE_MAX).max(1),
+            thinning: Thinning::of(plan),
             line: 1,
             speed_heat,
             speed_stride,
@@ -261,7 +308,7 @@ impl<'a> PostProcessor<'a> {
                     let ny = h.y.len();
                     lower(&mut h.z[(d / self.speed_stride) as usize * ny + s], obj);
                 }
-                if d % self.sample_stride == 0 {
+                if self.thinning.keeps(d) {
                     cur.sample.push((obj, o.stroke));
                 }
                 if let Some(h) = &mut cur.heat {
@@ -370,6 +417,51 @@ mod tests {
         assert_eq!(format!("{sa:?}"), format!("{sb:?}"));
         assert_eq!(sa[0].best[0].len(), 3);
         assert!(sa[0].heat.as_ref().unwrap().z.iter().all(|z| z.is_finite()));
+    }
+
+    /// The distinct grid indices of each variable among the designs of the scatter sample of a
+    /// one-scenario grid plan with `points` per variable (the objective carries the design).
+    fn sampled_indices(points: &[u64]) -> (usize, Vec<usize>) {
+        let mut toml = format!("name='p'\ntrains=['thalys']\nmethod='grid'\npoints={}\n", points[0]);
+        // In the plan's (canonical) order, within 0.001x-1000x of Thalys's baseline.
+        for (k, (name, min, max)) in
+            [("k1z", 1e6, 4e6), ("c1z", 1e4, 1e5), ("k2z", 1e6, 4e6)].iter().enumerate().take(points.len())
+        {
+            toml += &format!("[vars.{name}]\nmin={min}\nmax={max}\npoints={}\n", points[k]);
+        }
+        let plan = crate::sweep::Plan::from_toml_str(&toml, "p").unwrap();
+        let mut post = PostProcessor::new(&plan, plan.layout());
+        let designs: u64 = points.iter().product();
+        for d in 0..designs {
+            let mut objective = [f64::NAN; MAX_RANK];
+            objective[0] = d as f64;
+            post.add(&Outcome { case_id: d, ok: true, objective, stroke: 1.0, sensitivity: [f64::NAN; 5] });
+        }
+        let sample = post.finish().unwrap().sample;
+        let mut distinct = vec![std::collections::BTreeSet::new(); points.len()];
+        for &(o, _) in &sample {
+            let mut rest = o as u64;
+            for k in (0..points.len()).rev() {
+                distinct[k].insert(rest % points[k]);
+                rest /= points[k];
+            }
+        }
+        (sample.len(), distinct.iter().map(|s| s.len()).collect())
+    }
+
+    #[test]
+    fn the_scatter_sample_of_a_grid_spans_every_variable() {
+        // Every 500th design of a 1000 × 1000 grid held two values of the second variable, so
+        // pareto.svg drew two lines of designs far from the front.
+        let (n, distinct) = sampled_indices(&[1000, 1000]);
+        assert!((1000..=SAMPLE_MAX as usize).contains(&n), "{n} designs sampled");
+        assert!(distinct.iter().all(|&k| k >= 40), "distinct indices per variable {distinct:?}");
+        let (n, distinct) = sampled_indices(&[60, 3, 40]);
+        assert!((1000..=SAMPLE_MAX as usize).contains(&n), "{n} designs sampled");
+        assert_eq!(distinct[1], 3, "{distinct:?}");
+        assert!(distinct[0] >= 20 && distinct[2] >= 20, "{distinct:?}");
+        // Small grids keep every design.
+        assert_eq!(sampled_indices(&[40, 50]), (2000, vec![40, 50]));
     }
 
     #[test]
