@@ -296,6 +296,31 @@ fn a_constraint_holds_at_every_operating_condition() {
 }
 
 #[test]
+fn a_box_whose_only_feasible_design_is_the_baseline_is_feasible_with_the_baseline_as_optimum() {
+    // CRH2 at 350 km/h, c1z and c2z in 0.5-2x, `--constrained`: every stroke and wheel-load
+    // limit is "no worse than the baseline" and the baseline bounces at 0.5216 Hz >= 0.5, so
+    // the baseline is feasible by SPEC §6; at it no direction improves all three relative
+    // constraints to first order (secondary and primary strokes pull c1z opposite ways), so
+    // it is the only feasible design near it. Rebuilt from its logarithms it missed the limits
+    // by about 1e-17 and was reported "no feasible design" with all three as conflicting.
+    let p = problem("crh2", &[Var::C1z, Var::C2z], 0.5, 2.0, &[350.0 / 3.6], parse_constraints(&[], true).unwrap());
+    let r = run(&p);
+    let c = r.constrained.as_ref().unwrap();
+    assert!(c.feasible, "conflicting {:?}", c.conflicting);
+    assert!(c.conflicting.is_empty());
+    let base = Train::builtin("crh2").unwrap().baseline();
+    assert!(
+        (r.optimum.c1z / base.c1z - 1.0).abs() < 1e-6 && (r.optimum.c2z / base.c2z - 1.0).abs() < 1e-6,
+        "{:?}",
+        r.optimum
+    );
+    assert!(r.improvement_pct.abs() < 1e-6, "{}", r.improvement_pct);
+    for row in &c.constraints {
+        assert!(row.margin >= -1e-12 * row.limit.abs(), "{} margin {}", row.name, row.margin);
+    }
+}
+
+#[test]
 fn results_do_not_depend_on_the_thread_count() {
     let p = problem("crh2", &ALL_VARS, 0.5, 2.0, &[], parse_constraints(&[], true).unwrap());
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run(&p));

@@ -4,7 +4,7 @@
 //! least-violating design when nothing in the box is feasible, and the low-bounce flag.
 
 use super::nnls::nnls;
-use super::prepared::{violation_measure, PreparedConstraints};
+use super::prepared::{all_met, violation_measure, PreparedConstraints};
 use super::projector::{run_start, Counters, ProjectionSettings, Projector, StartResult};
 use crate::model::Suspension;
 use crate::optimize::nelder_mead::nelder_mead;
@@ -255,7 +255,7 @@ pub fn run_prepared(
     let y_opt = result.starts[result.best_start].best_y.clone();
     let opt_values = prepared.values(&space.design(&y_opt));
     let margins = prepared.margins(&opt_values);
-    let feasible_now = feasible && margins.iter().all(|&m| m >= 0.0);
+    let feasible_now = feasible && all_met(&prepared.h(&opt_values));
     let mus = if feasible_now { multipliers(problem, prepared, &y_opt) } else { vec![None; margins.len()] };
     let rows = prepared
         .constraints

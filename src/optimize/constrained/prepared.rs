@@ -160,6 +160,18 @@ impl PreparedConstraints {
 /// A constraint is active when |margin| ≤ this × |limit| (SPEC §6).
 pub const ACTIVE_CONSTRAINT_TOL: f64 = 1e-3;
 
+/// A constraint counts as met when it is violated by at most this × |limit| (h_i ≤ this):
+/// round-off, not a violation. The baseline rebuilt from its logarithms (CRH2's c1z is
+/// 19600.000000000295 N s/m) misses a "no worse than the baseline" limit by about 1e-17, so
+/// without it a box whose only feasible design is the baseline was reported infeasible.
+pub const FEASIBLE_TOL: f64 = 1e-12;
+
+/// True when every relative violation `h` ([`PreparedConstraints::h`]) is within
+/// [`FEASIBLE_TOL`].
+pub fn all_met(h: &[f64]) -> bool {
+    h.iter().all(|&v| v <= FEASIBLE_TOL)
+}
+
 /// The least-violating measure of SPEC §6: Σ_i max(0, −margin_i / |limit_i|)² = Σ max(0, h_i)²
 /// (+∞ when a value is not finite).
 pub fn violation_measure(h: &[f64]) -> f64 {
