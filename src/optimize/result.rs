@@ -22,7 +22,9 @@ pub struct RunOutcome {
     pub iterations: usize,
     /// True when SPEC §6's termination was met; false when `max_iters` stopped the run.
     pub converged: bool,
-    /// Best cost so far after each evaluation (length `evaluations`).
+    /// Best cost so far after each evaluation (length `evaluations`; of a constrained start
+    /// that found no feasible design, the violation measure over its least-violating search
+    /// only, see [`OptimizeResult::least_violating`]).
     pub history: Vec<f64>,
 }
 
@@ -101,6 +103,15 @@ pub struct ConditionValue {
     pub baseline: f64,
     /// Objective at the optimum [objective unit].
     pub optimum: f64,
+}
+
+impl OptimizeResult {
+    /// True when a constrained run found no feasible design: the starts' costs and histories
+    /// are then SPEC §6's violation measure Σ max(0, −margin/|limit|)² of their least-violating
+    /// searches, and `starts_spread` is theirs.
+    pub fn least_violating(&self) -> bool {
+        self.constrained.as_ref().is_some_and(|c| !c.feasible)
+    }
 }
 
 /// The result of [`crate::optimize::optimize()`].

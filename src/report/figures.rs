@@ -498,15 +498,27 @@ pub fn sensitivity_svg(conditions: &str, objective: &Objective, r: &OptimizeResu
 }
 
 /// `convergence.svg`: the best objective so far against the evaluation number for every start,
-/// each in its own colour; start 0 is the baseline, the best start is named. The objective is
+/// each in its own colour; start 0 is the baseline, the best start is named. Of a constrained
+/// run with no feasible design, the least violation measure so far of each start's
+/// least-violating search (log scale). The objective is
 /// the one optimised (over several conditions their aggregate); `conditions` is what the title
 /// names ([`conditions_title`]).
 pub fn convergence_svg(conditions: &str, objective: &Objective, r: &OptimizeResult) -> Result<String> {
-    let mut chart = Chart::new(
-        format!("Convergence of {} starts: {conditions}", r.starts.len()),
-        "evaluation (log scale)",
-        format!("best {} so far{}", objective.label(), unit_suffix(objective.unit())),
-    );
+    let mut chart = if r.least_violating() {
+        let mut c = Chart::new(
+            format!("No feasible design: least-violating search of {} starts, {conditions}", r.starts.len()),
+            "evaluation (log scale)",
+            "least violation measure so far, sum of max(0, -margin/|limit|)^2 [-] (log scale)",
+        );
+        c.y_scale = Scale::Log;
+        c
+    } else {
+        Chart::new(
+            format!("Convergence of {} starts: {conditions}", r.starts.len()),
+            "evaluation (log scale)",
+            format!("best {} so far{}", objective.label(), unit_suffix(objective.unit())),
+        )
+    };
     for (i, s) in r.starts.iter().enumerate() {
         let x: Vec<f64> = (1..=s.history.len()).map(|k| k as f64).collect();
         let y: Vec<f64> = s.history.iter().map(|c| if c.is_finite() { *c } else { f64::NAN }).collect();

@@ -108,11 +108,12 @@ fn low_bounce_flags(p: &Problem, r: &OptimizeResult) -> Vec<String> {
 }
 
 /// The starts that ran with the run's own tolerances and iteration limit: every start, or in a
-/// constrained run the polished ones.
+/// constrained run the polished ones (every start again when none found a feasible design:
+/// each then ran a least-violating search).
 fn final_starts(r: &OptimizeResult) -> Vec<usize> {
     match &r.constrained {
-        Some(c) => c.phases.polished.clone(),
-        None => (0..r.starts.len()).collect(),
+        Some(c) if c.feasible => c.phases.polished.clone(),
+        _ => (0..r.starts.len()).collect(),
     }
 }
 
@@ -122,6 +123,10 @@ fn unconverged_warning(r: &OptimizeResult) -> Option<String> {
     let finals = final_starts(r);
     let unconverged = finals.iter().filter(|&&i| !r.starts[i].converged).count();
     (unconverged > 0).then(|| match &r.constrained {
+        Some(_) if r.least_violating() => format!(
+            "{unconverged} of {} least-violating searches stopped at the iteration limit without meeting the termination test",
+            finals.len()
+        ),
         Some(c) => format!(
             "{unconverged} of {} polished starts stopped at the iteration limit ({}) without meeting the termination test",
             finals.len(),
@@ -180,15 +185,22 @@ pub fn summary_json(run: &Run) -> Value {
         "starts_spread": r.starts_spread,
         "baseline_clipped": r.baseline_clipped,
         "best_start": r.best_start,
-        "starts": r.starts.iter().enumerate().map(|(i, s)| json!({
+        "start_cost": if r.least_violating() { "violation" } else { "objective" },
+        "starts": r.starts.iter().enumerate().map(|(i, s)| {
+            let mut start = json!({
             "start": i,
-            "best_objective": s.best_cost,
+            "best_objective": if r.least_violating() { p.objective_value(&p.space.design(&s.best_y)) } else { s.best_cost },
             "params": params_json(&p.space.design(&s.best_y)),
             "evaluations": s.evaluations,
             "iterations": s.iterations,
             "converged": s.converged,
             "infinite_costs": s.infinite_costs,
-        })).collect::<Vec<_>>(),
+            });
+            if r.least_violating() {
+                start["violation"] = json!(s.best_cost);
+            }
+            start
+        }).collect::<Vec<_>>(),
         "evaluations": r.evaluations,
         "infinite_costs": r.infinite_costs,
         "constraints": r.constrained.as_ref().map(|c| json!(c.constraints)).unwrap_or_else(|| json!([])),
@@ -409,6 +421,21 @@ counts; the tables below are on the scenario's band; multipliers in objective un
                 r.starts_spread
             );
         }
+        Some(c) if r.least_violating() => {
+            let ph = &c.phases;
+            let _ = writeln!(
+                s,
+                "Starts: {} explored (at most {} iterations, x_tol {:.0e}, f_tol {:.0e}), none found a feasible design; \
+each then searched the least-violating design (SPEC 6) with the run's tolerances, converged {conv}/{} ({best}), spread of \
+the starts' least violation measures {:.3e}",
+                r.starts.len(),
+                ph.explore_max_iters,
+                ph.explore_x_tol,
+                ph.explore_f_tol,
+                r.starts.len(),
+                r.starts_spread
+            );
+        }
         Some(c) => {
             let ph = &c.phases;
             let _ = writeln!(
@@ -523,7 +550,10 @@ pub fn comparison_md(runs: &[Run]) -> String {
 /// The column of convergence.csv: the objective's index as cases.csv names it, `best`, the
 /// point and the unit (`wz_best_centre`, `aw_wk_best_max_m_s2`), as table.csv's
 /// `wz_optimal_centre`.
-pub fn convergence_column(p: &Problem) -> String {
+pub fn convergence_column(p: &Problem, r: &OptimizeResult) -> String {
+    if r.least_violating() {
+        return "violation_best".into();
+    }
     let index = crate::sweep::Index::of_objective(p.objective);
     let name = index.map_or_else(|| p.objective.label().replace('-', "_"), |i| i.name().to_string());
     let unit = index.map_or(String::new(), |i| crate::sweep::layout::with_unit("", i.unit()));
@@ -532,9 +562,11 @@ pub fn convergence_column(p: &Problem) -> String {
 
 /// `convergence.csv`: `start,evaluation,<objective>_best_<point>[_unit]` for every evaluation
 /// of every start (start 0 = the baseline; evaluations counted from 1 within each start; the
-/// best objective so far, aggregated over the operating conditions as optimised).
+/// best objective so far, aggregated over the operating conditions as optimised); of a
+/// constrained run with no feasible design, `violation_best`: the least violation measure so
+/// far of each start's least-violating search.
 pub fn write_convergence_csv(mut w: impl Write, p: &Problem, r: &OptimizeResult) -> io::Result<()> {
-    writeln!(w, "start,evaluation,{}", convergence_column(p))?;
+    writeln!(w, "start,evaluation,{}", convergence_column(p, r))?;
     for (i, s) in r.starts.iter().enumerate() {
         for (k, c) in s.history.iter().enumerate() {
             writeln!(w, "{i},{},{c:e}", k + 1)?;

@@ -363,6 +363,58 @@ fn optimize_cli(args: &[&str]) -> serde_json::Value {
     file
 }
 
+#[test]
+fn a_run_with_no_feasible_design_reports_its_least_violating_searches_in_finite_numbers() {
+    // Thalys: no design in 0.5-2x has both a 2 mm rms secondary stroke and a 0.12 3-sigma
+    // wheel-load ratio. Each start's outcome is its least-violating search (SPEC §6): the
+    // starts' costs, spread and convergence used to be +inf (null in JSON, "inf" rows in
+    // convergence.csv, an empty convergence.svg, "spread … inf" in summary.md).
+    let d = crate::util::tempdir();
+    let args = [
+        "optimize",
+        "--train",
+        "thalys",
+        "--constrain",
+        "secondary_stroke_rms<=0.002",
+        "--constrain",
+        "wheel_load_ratio_3sigma<=0.12",
+        "--quiet",
+        "--out",
+        "o",
+    ];
+    let o = crate::util::run(&args, d.path());
+    assert_eq!(o.status.code(), Some(0), "{}", crate::util::stderr(&o));
+    let dir = d.path().join("o");
+    let v = crate::util::read_json(&dir.join("summary.json"));
+    assert_eq!(v["feasible"], false);
+    assert_eq!(v["start_cost"], "violation");
+    assert!(v["starts_spread"].as_f64().is_some_and(f64::is_finite), "{}", v["starts_spread"]);
+    let best = v["best_start"].as_u64().unwrap() as usize;
+    let starts = v["starts"].as_array().unwrap();
+    let violation = |s: &serde_json::Value| s["violation"].as_f64().expect("a violation measure");
+    for s in starts {
+        assert!(s["best_objective"].as_f64().is_some_and(f64::is_finite), "{s}");
+        assert!(violation(s) > 0.0 && violation(s) >= violation(&starts[best]), "{s}");
+    }
+    assert_eq!(starts[best]["best_objective"], v["optimum"]["objective"]);
+    let csv = String::from_utf8(crate::util::read(&dir.join("convergence.csv"))).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("start,evaluation,violation_best"));
+    let mut last = (usize::MAX, f64::INFINITY);
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        let (start, c): (usize, f64) = (f[0].parse().unwrap(), f[2].parse().unwrap());
+        assert!(c.is_finite() && c > 0.0, "{line}");
+        if start == last.0 {
+            assert!(c <= last.1, "the best so far rose: {line}");
+        }
+        last = (start, c);
+    }
+    let md = String::from_utf8(crate::util::read(&dir.join("summary.md"))).unwrap();
+    assert!(md.contains("none found a feasible design"), "{md}");
+    assert!(!md.contains(" inf") && !md.contains("NaN"), "{md}");
+}
+
 /// Every constraint of a summary is satisfied by its own reported values: `optimum` on the
 /// right side of `limit` (the operator in its name), `margin` the distance to it; and the
 /// result says feasible. Returns the constraint names.

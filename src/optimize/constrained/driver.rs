@@ -222,11 +222,32 @@ pub fn run_prepared(
         counters.constraint_evaluations += r.counters.constraint_evaluations;
         counters.infeasible += r.counters.infeasible;
     }
+    if results.iter().all(|r| r.best.is_none()) {
+        // The baseline meets "no worse than the baseline" limits exactly, but rebuilt from its
+        // logarithms it misses them by round-off (about 1e-17), so a box whose only feasible
+        // design is the baseline recorded none. Start 0 (the baseline, clipped into the box)
+        // is then the optimum when it meets every constraint within FEASIBLE_TOL; the search
+        // itself records only points that meet them exactly.
+        let y0 = &starts[0];
+        let d0 = space.design(y0);
+        if all_met(&prepared.h(&prepared.values(&d0))) {
+            let f = problem.objective_value(&d0);
+            let r = &mut results[0];
+            r.best = Some((f, y0.clone()));
+            r.run.best_cost = f;
+            r.run.best_y = y0.clone();
+            // Evaluated first, it was the best feasible point from the first evaluation on.
+            r.run.history.iter_mut().for_each(|h| *h = h.min(f));
+        }
+    }
     let feasible = results.iter().any(|r| r.best.is_some());
     let mut runs: Vec<RunOutcome> = results.into_iter().map(|r| r.run).collect();
     let mut conflicting = Vec::new();
     if !feasible {
         // Nothing feasible found: the least-violating design (SPEC §6).
+        // Each start's outcome is then its least-violating search: its best point, the
+        // violation measure as its cost and history (the feasible search's was +inf
+        // throughout), its evaluations and iterations added to the feasible search's.
         let lv = least_violating(problem, prepared, &starts, opts);
         let mut win = 0;
         for (i, r) in lv.iter().enumerate() {
@@ -234,9 +255,14 @@ pub fn run_prepared(
                 win = i;
             }
         }
-        for (i, (run, l)) in runs.iter_mut().zip(&lv).enumerate() {
+        for (run, l) in runs.iter_mut().zip(&lv) {
             run.best_y = l.best_y.clone();
-            run.best_cost = if i == win { problem.objective_value(&space.design(&l.best_y)) } else { f64::INFINITY };
+            run.best_cost = l.best_cost;
+            run.history = l.history.clone();
+            run.evaluations += l.evaluations;
+            run.infinite_costs += l.infinite_costs;
+            run.iterations += l.iterations;
+            run.converged = l.converged;
         }
         let y = &lv[win].best_y;
         let values = prepared.values(&space.design(y));

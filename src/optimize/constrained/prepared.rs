@@ -160,10 +160,11 @@ impl PreparedConstraints {
 /// A constraint is active when |margin| ≤ this × |limit| (SPEC §6).
 pub const ACTIVE_CONSTRAINT_TOL: f64 = 1e-3;
 
-/// A constraint counts as met when it is violated by at most this × |limit| (h_i ≤ this):
-/// round-off, not a violation. The baseline rebuilt from its logarithms (CRH2's c1z is
-/// 19600.000000000295 N s/m) misses a "no worse than the baseline" limit by about 1e-17, so
-/// without it a box whose only feasible design is the baseline was reported infeasible.
+/// A reported design counts as meeting a constraint when it violates it by at most this ×
+/// |limit| (h_i ≤ this): round-off, not a violation. The baseline rebuilt from its logarithms
+/// (CRH2's c1z is 19600.000000000295 N s/m) misses a "no worse than the baseline" limit by
+/// about 1e-17, so without it a box whose only feasible design is the baseline was reported
+/// infeasible. The search records only points that meet every constraint exactly.
 pub const FEASIBLE_TOL: f64 = 1e-12;
 
 /// True when every relative violation `h` ([`PreparedConstraints::h`]) is within

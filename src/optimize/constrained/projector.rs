@@ -5,7 +5,7 @@
 //! scaled distance. Only points that meet the true constraints are recorded, so infeasible
 //! points never win. Also the tuning ([`ProjectionSettings`]) and one start's run.
 
-use super::prepared::{all_met, PreparedConstraints};
+use super::prepared::PreparedConstraints;
 use super::qp::ProjectionQp;
 use crate::optimize::nelder_mead::nelder_mead;
 use crate::optimize::problem::Problem;
@@ -177,7 +177,7 @@ impl Projector<'_> {
         if h0.iter().any(|v| !v.is_finite()) {
             return f64::INFINITY;
         }
-        if all_met(&h0) {
+        if h0.iter().all(|&v| v <= 0.0) {
             let f = self.problem.objective_value(&self.problem.space.design_unclipped(&y));
             self.record(state, f, &y);
             return f;
@@ -231,7 +231,7 @@ impl Projector<'_> {
             if hx.iter().any(|v| !v.is_finite()) {
                 break;
             }
-            if all_met(&hx) {
+            if hx.iter().all(|&v| v <= 0.0) {
                 let f = self.problem.objective_value(&self.problem.space.design_unclipped(&x));
                 self.record(state, f, &x);
                 let d = self.problem.space.scaled_distance(&x, &y);
