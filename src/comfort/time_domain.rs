@@ -96,6 +96,11 @@ pub struct TimeIndices {
     pub window_s: f64,
     /// Indices at centre, front (+l_c) and rear (−l_c).
     pub points: [TimePointIndices; 3],
+    /// Indices at the body ends, front (+L/2) and rear (−L/2), of a flexible body with a
+    /// length (SPEC §9 "Outputs": `front_end`, `rear_end`); `None` for a rigid body and for
+    /// [`TimeIndexer::objective_indices`]. Not part of `max`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ends: Option<[TimePointIndices; 2]>,
     /// max |z_c| [m].
     pub zc_peak_m: f64,
     /// max |θ_c| [rad].
@@ -114,7 +119,8 @@ impl TimeIndices {
     /// The first index that is not finite, named as in `indices.json` (`centre wz`,
     /// `secondary_stroke_sigma 1`), with its value; `None` when every index is finite.
     pub fn first_non_finite(&self) -> Option<(String, f64)> {
-        for (p, name) in self.points.iter().zip(["centre", "front", "rear"]) {
+        let ends = self.ends.iter().flatten();
+        for (p, name) in self.points.iter().chain(ends).zip(["centre", "front", "rear", "front_end", "rear_end"]) {
             let values = [
                 ("wz", p.wz),
                 ("aw_sperling", p.aw_sperling),
@@ -390,26 +396,21 @@ impl TimeIndexer {
         // Output order: centre, front, rear; internal order: front, rear, centre.
         let map = [2usize, 0, 1];
         let xs = [0.0, h.l_c, -h.l_c];
-        let mut out = [None; 3];
-        for p in 0..3 {
+        [0, 1, 2].map(|p| {
             let i = map[p];
-            let w = &h.acc[p][s..];
-            let a_rms = mean_square(w).sqrt();
-            let aw_s = bv[i].sqrt();
-            out[p] = Some(TimePointIndices {
-                x_m: xs[p],
-                wz: wz_from_rms(aw_s),
-                aw_sperling: aw_s,
-                wz_seed: wz_from_rms(a_rms),
-                a_rms,
-                acc_peak: peak(w),
-                aw_wk: wk[i].sqrt(),
-                aw_wb: wb[i].sqrt(),
-                wz_lines: lines[i],
-                nmv_z: nmv[i],
-            });
-        }
-        out.map(|o| o.expect("filled"))
+            point_indices(xs[p], &h.acc[p][s..], [bv[i], wk[i], wb[i]], lines[i], nmv[i])
+        })
+    }
+
+    /// The indices at the body ends ±L/2 of a flexible body of length `l` (front, rear).
+    fn end_points(&self, h: &History, l: f64) -> [TimePointIndices; 2] {
+        let s = h.eval_start;
+        let (af, ar) = (&h.acc_ends[0], &h.acc_ends[1]);
+        let (bv, wk, wb, nmv) = self.weighted_pair(af, ar, s);
+        let (lf, lr, _) = self.wz_lines_pair(&af[s..], &ar[s..]);
+        let lines = [lf, lr];
+        let xs = [0.5 * l, -0.5 * l];
+        [0, 1].map(|i| point_indices(xs[i], &h.acc_ends[i][s..], [bv[i], wk[i], wb[i]], lines[i], nmv[i]))
     }
 
     /// Every time-domain output of a history over its evaluation window.
@@ -434,9 +435,14 @@ impl TimeIndexer {
         let q0 = h.static_wheel_load;
         let sig4 = |c: &[Vec<f64>; 4]| [0, 1, 2, 3].map(|j| sample_sigma(&c[j][s..]));
         let wl = sig4(&h.primary_force);
+        let ends = match h.body_length_m {
+            Some(l) if with_lines && h.acc_ends[0].len() == h.len() => Some(self.end_points(h, l)),
+            _ => None,
+        };
         Ok(TimeIndices {
             window_s: (h.len() - 1 - s) as f64 * h.dt,
             points: self.three_points_with(h, with_lines),
+            ends,
             zc_peak_m: peak(&h.zc[s..]),
             thc_peak_rad: peak(&h.thc[s..]),
             secondary_stroke_sigma: [
@@ -447,6 +453,31 @@ impl TimeIndexer {
             wheel_load_sigma: wl,
             wheel_load_ratio_3sigma: wl.map(|x| 3.0 * x / q0),
         })
+    }
+}
+
+/// The indices of one body point at `x_m` from its acceleration `w` over the evaluation window
+/// and its weighted mean squares `[B_v, Wk, Wb]`.
+fn point_indices(
+    x_m: f64,
+    w: &[f64],
+    ms: [f64; 3],
+    wz_lines: Option<WzLines>,
+    nmv_z: Option<NmvZ>,
+) -> TimePointIndices {
+    let a_rms = mean_square(w).sqrt();
+    let aw_s = ms[0].sqrt();
+    TimePointIndices {
+        x_m,
+        wz: wz_from_rms(aw_s),
+        aw_sperling: aw_s,
+        wz_seed: wz_from_rms(a_rms),
+        a_rms,
+        acc_peak: peak(w),
+        aw_wk: ms[1].sqrt(),
+        aw_wb: ms[2].sqrt(),
+        wz_lines,
+        nmv_z,
     }
 }
 

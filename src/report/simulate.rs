@@ -154,17 +154,20 @@ pub fn summary(train: &Train, info: &RunInfo, ix: &TimeIndices, step: Option<&St
         crate::report::analysis::vehicle_body_text(&train.vehicle),
         train.vehicle.elements.describe()
     );
+    // The point column fits "front_end" when the body ends are listed.
+    let pw = if ix.ends.is_some() { 9 } else { 8 };
     let _ = writeln!(
         s,
-        "  {:<8} {:>7} {:>9} {:>9} {:>8} {:>10} {:>9} {:>9} {:>7}",
+        "  {:<pw$} {:>7} {:>9} {:>9} {:>8} {:>10} {:>9} {:>9} {:>7}",
         "point", "wz", "wz-lines", "wz_seed", "a_rms", "a_peak", "aw_wk", "aw_wb", "nmv-z"
     );
-    for (name, p) in ["centre", "front", "rear"].iter().zip(&ix.points) {
+    let ends = ix.ends.iter().flatten();
+    for (name, p) in ["centre", "front", "rear", "front_end", "rear_end"].iter().zip(ix.points.iter().chain(ends)) {
         let lines = p.wz_lines.map(|l| format!("{:.3}", l.mean)).unwrap_or_else(|| "-".into());
         let nmv = p.nmv_z.map(|l| format!("{:.2}", l.value)).unwrap_or_else(|| "-".into());
         let _ = writeln!(
             s,
-            "  {:<8} {:>7.3} {:>9} {:>9.3} {:>8.4} {:>10.4} {:>9.4} {:>9.4} {:>7}",
+            "  {:<pw$} {:>7.3} {:>9} {:>9.3} {:>8.4} {:>10.4} {:>9.4} {:>9.4} {:>7}",
             name, p.wz, lines, p.wz_seed, p.a_rms, p.acc_peak, p.aw_wk, p.aw_wb, nmv
         );
     }

@@ -161,3 +161,52 @@ fn the_time_domain_objective_and_the_runs_use_the_flexible_model() {
     let e = time_evaluate(&v.suspension, &ts);
     assert!(e.is_finite() && e.run_in_sufficient);
 }
+
+#[test]
+fn simulate_reports_the_body_ends_of_a_flexible_body() {
+    // SPEC §9 "Outputs": with a length, reports add the body ends ±L/2 (front_end, rear_end);
+    // history.csv held their accelerations but indices.json and the summary had no index for
+    // them. Their unweighted rms and peak follow from the history's own columns; their W_z
+    // agrees with the frequency domain's (analyze) within the scatter of a 60 s record (the
+    // front and rear points, 9 % below the ends, are checked the same way).
+    let d = crate::util::tempdir();
+    let args = ["simulate", "--train", "thalys", "--input", "track", "--duration", "60", "--bending-hz", "10"];
+    let mut a = args.to_vec();
+    a.extend(["--out", "s"]);
+    let o = crate::util::run(&a, d.path());
+    assert_eq!(o.status.code(), Some(0), "{}", crate::util::stderr(&o));
+    let ix = crate::util::read_json(&d.path().join("s").join("indices.json"))["indices"].clone();
+    let csv = String::from_utf8(crate::util::read(&d.path().join("s").join("history.csv"))).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    let column = |name: &str| {
+        let k = header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("{name} in {header:?}"));
+        rows.iter().map(|r| r[k]).collect::<Vec<f64>>()
+    };
+    let f = crate::util::rideopt(&["analyze", "--train", "thalys", "--bending-hz", "10", "--json"]);
+    crate::util::ok(&f);
+    let freq: serde_json::Value = serde_json::from_slice(&f.stdout).unwrap();
+    for (i, (name, x)) in [("front_end", 12.75), ("rear_end", -12.75)].iter().enumerate() {
+        let e = &ix["ends"][i];
+        assert_eq!(e["x_m"].as_f64(), Some(*x), "{e}");
+        let acc = column(&format!("acc_{name}_m_s2"));
+        let a_rms = e["a_rms"].as_f64().unwrap();
+        assert!(crate::util::rel(a_rms, rms(&acc)) < 1e-12, "{name}: {a_rms} vs {}", rms(&acc));
+        let peak = acc.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert_eq!(e["acc_peak"].as_f64(), Some(peak), "{name}");
+        assert!(crate::util::rel(e["wz_seed"].as_f64().unwrap(), 4.42 * a_rms.powf(0.3)) < 1e-12);
+        let wz_f = freq["points"][name]["wz"].as_f64().unwrap();
+        let wz_t = e["wz"].as_f64().unwrap();
+        assert!(crate::util::rel(wz_t, wz_f) < 0.05, "{name}: time {wz_t} frequency {wz_f}");
+    }
+    // A rigid body has no ends.
+    let d = crate::util::tempdir();
+    let o = crate::util::run(
+        &["simulate", "--train", "thalys", "--input", "track", "--duration", "6", "--out", "s"],
+        d.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", crate::util::stderr(&o));
+    let ix = crate::util::read_json(&d.path().join("s").join("indices.json"))["indices"].clone();
+    assert!(ix.get("ends").is_none(), "{ix}");
+}
