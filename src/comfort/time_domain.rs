@@ -315,20 +315,8 @@ impl TimeIndexer {
         let yb = self.bv.apply(a);
         let yk = self.wk.apply(a);
         let yw = self.wb.apply(a);
-        let aw_s = mean_square(&yb[start..]).sqrt();
-        let a_rms = mean_square(w).sqrt();
-        TimePointIndices {
-            x_m,
-            wz: wz_from_rms(aw_s),
-            aw_sperling: aw_s,
-            wz_seed: wz_from_rms(a_rms),
-            a_rms,
-            acc_peak: peak(w),
-            aw_wk: mean_square(&yk[start..]).sqrt(),
-            aw_wb: mean_square(&yw[start..]).sqrt(),
-            wz_lines: self.wz_lines(w),
-            nmv_z: self.nmv(&yw[start..]),
-        }
+        let ms = [mean_square(&yb[start..]), mean_square(&yk[start..]), mean_square(&yw[start..])];
+        point_indices(x_m, w, ms, self.wz_lines(w), self.nmv(&yw[start..]))
     }
 
     /// The indices at the three standard points of a history. The filters and the window
