@@ -148,11 +148,24 @@ pub struct PostProcessor<'a> {
 enum Thinning {
     /// Every `n`-th design (sampled plans: their designs follow no grid).
     Every(u64),
-    /// A sub-grid of a grid of two or more variables: `(points, stride)` per variable in plan
-    /// order, a design kept when each of its grid indices is a multiple of its variable's
-    /// stride, so that the sample spans every variable's range. (Every `n`-th design of a
-    /// 1000 × 1000 grid, n = 500, held only two values of the last variable.)
+    /// A sub-grid of a grid of two or more variables: `(points, kept)` per variable in plan
+    /// order, a design kept when each of its grid indices is one of `kept` indices spread
+    /// evenly from the first to the last ([`spread_index`]), so that the sample spans every
+    /// variable's whole range. (Every `n`-th design of a 1000 × 1000 grid, n = 500, held only
+    /// two values of the last variable.)
     SubGrid(Vec<(u64, u64)>),
+}
+
+/// Whether grid index `i` of `n` is one of the `m` (1 ≤ m ≤ n) indices round(k (n−1)/(m−1)),
+/// k = 0 … m−1, spread evenly from 0 to n−1 (both ends kept; only 0 when m = 1).
+fn spread_index(i: u64, n: u64, m: u64) -> bool {
+    if m <= 1 || n <= 1 {
+        return i == 0;
+    }
+    let (a, b) = ((n - 1) as u128, (m - 1) as u128);
+    let at = |k: u128| ((2 * k * a + b) / (2 * b)) as u64;
+    let k = i as u128 * b / a;
+    at(k) == i || (k < b && at(k + 1) == i)
 }
 
 impl Thinning {
@@ -160,14 +173,15 @@ impl Thinning {
         if plan.file.method != Method::Grid || plan.vars.len() < 2 {
             return Thinning::Every((plan.designs / SAMPLE_MAX).max(1));
         }
-        let mut axes: Vec<(u64, u64)> = plan.vars.iter().map(|v| (v.points, 1)).collect();
-        let kept = |axes: &[(u64, u64)]| axes.iter().map(|&(n, st)| n.div_ceil(st)).fold(1u64, u64::saturating_mul);
+        let mut axes: Vec<(u64, u64)> = plan.vars.iter().map(|v| (v.points, v.points)).collect();
+        let kept = |axes: &[(u64, u64)]| axes.iter().map(|&(_, m)| m).fold(1u64, u64::saturating_mul);
         while kept(&axes) > SAMPLE_MAX {
-            // Coarsen the axis that keeps the most points (the first of equals).
-            let k = (0..axes.len())
-                .max_by_key(|&k| (axes[k].0.div_ceil(axes[k].1), std::cmp::Reverse(k)))
-                .expect("two or more variables");
-            axes[k].1 += 1;
+            // Thin the axis that keeps the most points (the first of equals) by one point, at
+            // once down to the next axis's count or the room the others leave, if larger.
+            let k = (0..axes.len()).max_by_key(|&k| (axes[k].1, std::cmp::Reverse(k))).expect("two or more variables");
+            let next = (0..axes.len()).filter(|&j| j != k).map(|j| axes[j].1).max().unwrap_or(1);
+            let room = SAMPLE_MAX / (kept(&axes) / axes[k].1);
+            axes[k].1 = (axes[k].1 - 1).min(next.max(room)).max(1);
         }
         Thinning::SubGrid(axes)
     }
@@ -177,8 +191,8 @@ impl Thinning {
             Thinning::Every(n) => d.is_multiple_of(*n),
             Thinning::SubGrid(axes) => {
                 let mut rest = d;
-                for &(n, st) in axes.iter().rev() {
-                    if !(rest % n).is_multiple_of(st) {
+                for &(n, m) in axes.iter().rev() {
+                    if !spread_index(rest % n, n, m) {
                         return false;
                     }
                     rest /= n;
@@ -421,11 +435,13 @@ mod tests {
 
     /// The distinct grid indices of each variable among the designs of the scatter sample of a
     /// one-scenario grid plan with `points` per variable (the objective carries the design).
-    fn sampled_indices(points: &[u64]) -> (usize, Vec<usize>) {
+    fn sampled_indices(points: &[u64]) -> (usize, Vec<std::collections::BTreeSet<u64>>) {
         let mut toml = format!("name='p'\ntrains=['thalys']\nmethod='grid'\npoints={}\n", points[0]);
         // In the plan's (canonical) order, within 0.001x-1000x of Thalys's baseline.
-        for (k, (name, min, max)) in
-            [("k1z", 1e6, 4e6), ("c1z", 1e4, 1e5), ("k2z", 1e6, 4e6)].iter().enumerate().take(points.len())
+        for (k, (name, min, max)) in [("k1z", 1e6, 4e6), ("c1z", 1e4, 1e5), ("k2z", 1e6, 4e6), ("c2z", 1e4, 1e5)]
+            .iter()
+            .enumerate()
+            .take(points.len())
         {
             toml += &format!("[vars.{name}]\nmin={min}\nmax={max}\npoints={}\n", points[k]);
         }
@@ -446,22 +462,51 @@ mod tests {
                 rest /= points[k];
             }
         }
-        (sample.len(), distinct.iter().map(|s| s.len()).collect())
+        (sample.len(), distinct)
+    }
+
+    /// The number of distinct indices per variable, checking that both ends are among them.
+    fn spans(points: &[u64], distinct: &[std::collections::BTreeSet<u64>]) -> Vec<usize> {
+        for (k, set) in distinct.iter().enumerate() {
+            assert!(set.contains(&0) && set.contains(&(points[k] - 1)), "variable {k}: {set:?}");
+        }
+        distinct.iter().map(|s| s.len()).collect()
+    }
+
+    #[test]
+    fn spread_indices_keep_both_ends_evenly_spaced() {
+        let kept = |n: u64, m: u64| (0..n).filter(|&i| spread_index(i, n, m)).collect::<Vec<_>>();
+        // round(k · 13/6), k = 0 … 6.
+        assert_eq!(kept(14, 7), vec![0, 2, 4, 7, 9, 11, 13]);
+        assert_eq!(kept(14, 14), (0..14).collect::<Vec<_>>());
+        assert_eq!(kept(14, 2), vec![0, 13]);
+        assert_eq!(kept(14, 1), vec![0]);
+        assert_eq!(kept(1, 1), vec![0]);
+        for (n, m) in [(1000, 44), (1000, 999), (3, 2), (1_000_000, 2000), (7, 6)] {
+            assert_eq!(kept(n, m).len() as u64, m, "n {n} m {m}");
+        }
     }
 
     #[test]
     fn the_scatter_sample_of_a_grid_spans_every_variable() {
         // Every 500th design of a 1000 × 1000 grid held two values of the second variable, so
         // pareto.svg drew two lines of designs far from the front.
-        let (n, distinct) = sampled_indices(&[1000, 1000]);
-        assert!((1000..=SAMPLE_MAX as usize).contains(&n), "{n} designs sampled");
-        assert!(distinct.iter().all(|&k| k >= 40), "distinct indices per variable {distinct:?}");
-        let (n, distinct) = sampled_indices(&[60, 3, 40]);
-        assert!((1000..=SAMPLE_MAX as usize).contains(&n), "{n} designs sampled");
-        assert_eq!(distinct[1], 3, "{distinct:?}");
-        assert!(distinct[0] >= 20 && distinct[2] >= 20, "{distinct:?}");
+        // Each variable's first and last value are kept (a stride had dropped the last).
+        for points in [&[1000, 1000][..], &[60, 3, 40], &[14, 14, 14, 14], &[230, 205], &[1000, 1]] {
+            let (n, distinct) = sampled_indices(points);
+            let k = spans(points, &distinct);
+            assert!(
+                (1000..=SAMPLE_MAX as usize).contains(&n) || n == points.iter().product::<u64>() as usize,
+                "{points:?}: {n} designs sampled"
+            );
+            assert_eq!(n, k.iter().product::<usize>(), "{points:?}: a sub-grid");
+            for (j, &p) in points.iter().enumerate() {
+                assert!(k[j] as u64 == p || k[j] >= 6, "{points:?}: {k:?}");
+            }
+        }
         // Small grids keep every design.
-        assert_eq!(sampled_indices(&[40, 50]), (2000, vec![40, 50]));
+        let (n, distinct) = sampled_indices(&[40, 50]);
+        assert_eq!((n, spans(&[40, 50], &distinct)), (2000, vec![40, 50]));
     }
 
     #[test]
