@@ -60,6 +60,15 @@ pub struct ConstrainedReport {
     /// False when no design in the box meets every constraint (the optimum is then the
     /// least-violating design).
     pub feasible: bool,
+    /// True when no start found a feasible design: each start's outcome (cost, history,
+    /// `starts_spread`) is then its least-violating search, in SPEC §6's violation measure.
+    pub least_violating: bool,
+    /// The objective at each start's least-violating design (empty unless `least_violating`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub start_objectives: Vec<f64>,
+    /// True when no start recorded a feasible point and the baseline itself, which meets
+    /// every constraint, is the optimum (a box whose only feasible design is the baseline).
+    pub only_baseline_feasible: bool,
     /// QP projection steps taken.
     pub qp_steps: usize,
     /// QP steps that fell back (solver status not solved).
@@ -105,15 +114,6 @@ pub struct ConditionValue {
     pub optimum: f64,
 }
 
-impl OptimizeResult {
-    /// True when a constrained run found no feasible design: the starts' costs and histories
-    /// are then SPEC §6's violation measure Σ max(0, −margin/|limit|)² of their least-violating
-    /// searches, and `starts_spread` is theirs.
-    pub fn least_violating(&self) -> bool {
-        self.constrained.as_ref().is_some_and(|c| !c.feasible)
-    }
-}
-
 /// The result of [`crate::optimize::optimize()`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct OptimizeResult {
@@ -129,8 +129,8 @@ pub struct OptimizeResult {
     pub improvement_pct: f64,
     /// Every start, in start order (start 0 = the clipped baseline).
     pub starts: Vec<RunOutcome>,
-    /// max − min of the starts' best objectives [objective unit] (+∞ if a start found nothing
-    /// finite).
+    /// max − min of the starts' best objectives [objective unit], over the starts that found a
+    /// finite one (a constrained start may find no feasible point; +∞ if none did).
     pub starts_spread: f64,
     /// True when the box excludes the baseline (start 0 was clipped into it).
     pub baseline_clipped: bool,
@@ -154,6 +154,15 @@ pub struct OptimizeResult {
     pub wall_s: f64,
 }
 
+impl OptimizeResult {
+    /// True when a constrained run found no feasible design: the starts' costs and histories
+    /// are then SPEC §6's violation measure Σ max(0, −margin/|limit|)² of their least-violating
+    /// searches, and `starts_spread` is theirs.
+    pub fn least_violating(&self) -> bool {
+        self.constrained.as_ref().is_some_and(|c| c.least_violating)
+    }
+}
+
 /// Assembles an [`OptimizeResult`] from finished starts (also used by the constrained variant):
 /// picks the winner (lowest cost, lowest index on ties), and computes the spread, the active
 /// bounds, the sensitivities and the per-condition values.
@@ -171,16 +180,17 @@ pub fn finish_result(
         }
     }
     let best = &runs[best_start];
-    let optimum = problem.space.design(&best.best_y);
+    let optimum = problem.space.reported_design(&best.best_y);
     let baseline = problem.space.baseline;
     let baseline_objective = problem.objective_value(&baseline);
     let optimum_objective = problem.objective_value(&optimum);
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for r in &runs {
+    // Over the starts that found a point (a constrained start may find no feasible one).
+    for r in runs.iter().filter(|r| r.best_cost.is_finite()) {
         lo = lo.min(r.best_cost);
         hi = hi.max(r.best_cost);
     }
-    let starts_spread = if hi.is_finite() { hi - lo } else { f64::INFINITY };
+    let starts_spread = if hi >= lo { hi - lo } else { f64::INFINITY };
     let bv = problem.condition_values(&baseline);
     let ov = problem.condition_values(&optimum);
     let per_condition = problem

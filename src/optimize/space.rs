@@ -217,6 +217,17 @@ impl DesignSpace {
         self.vars.iter().map(|v| v.of_design(s).ln()).collect()
     }
 
+    /// The design at `y` as reported: the baseline itself when `y` is exactly the baseline's
+    /// log coordinates (exp(ln x) is not always x: CRH2's c1z comes back as
+    /// 19600.000000000295 N s/m), else [`DesignSpace::design`].
+    pub fn reported_design(&self, y: &[f64]) -> Suspension {
+        if y == self.to_log(&self.baseline).as_slice() {
+            self.baseline
+        } else {
+            self.design(y)
+        }
+    }
+
     /// The design at log coordinates `y`, clipped into the box; unchosen variables at baseline.
     pub fn design(&self, y: &[f64]) -> Suspension {
         let (llo, lhi) = self.log_bounds();

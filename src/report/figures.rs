@@ -526,7 +526,9 @@ pub fn convergence_svg(conditions: &str, objective: &Objective, r: &OptimizeResu
         if i == r.best_start {
             label.push_str(", best");
         }
-        if !s.converged {
+        if !s.history.iter().any(|c| c.is_finite()) {
+            label.push_str(", no feasible point");
+        } else if !s.converged {
             label.push_str(", not converged");
         }
         chart = chart.add(label, x, y, Style::Line, i);

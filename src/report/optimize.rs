@@ -112,7 +112,7 @@ fn low_bounce_flags(p: &Problem, r: &OptimizeResult) -> Vec<String> {
 /// each then ran a least-violating search).
 fn final_starts(r: &OptimizeResult) -> Vec<usize> {
     match &r.constrained {
-        Some(c) if c.feasible => c.phases.polished.clone(),
+        Some(c) if !c.least_violating => c.phases.polished.clone(),
         _ => (0..r.starts.len()).collect(),
     }
 }
@@ -189,7 +189,10 @@ pub fn summary_json(run: &Run) -> Value {
         "starts": r.starts.iter().enumerate().map(|(i, s)| {
             let mut start = json!({
             "start": i,
-            "best_objective": if r.least_violating() { p.objective_value(&p.space.design(&s.best_y)) } else { s.best_cost },
+            "best_objective": match &r.constrained {
+                Some(c) if c.least_violating => c.start_objectives[i],
+                _ => s.best_cost,
+            },
             "params": params_json(&p.space.design(&s.best_y)),
             "evaluations": s.evaluations,
             "iterations": s.iterations,
@@ -436,6 +439,18 @@ the starts' least violation measures {:.3e}",
                 r.starts_spread
             );
         }
+        Some(c) if c.only_baseline_feasible => {
+            let ph = &c.phases;
+            let _ = writeln!(
+                s,
+                "Starts: {} explored (at most {} iterations, x_tol {:.0e}, f_tol {:.0e}), none found a feasible point; \
+the baseline itself meets every constraint and is the optimum",
+                r.starts.len(),
+                ph.explore_max_iters,
+                ph.explore_x_tol,
+                ph.explore_f_tol,
+            );
+        }
         Some(c) => {
             let ph = &c.phases;
             let _ = writeln!(
@@ -498,7 +513,7 @@ pub fn comparison_text(runs: &[Run]) -> String {
         let _ = writeln!(
             s,
             "  {:<11} {:>10} {:>10} {:>8.2}  {:>7.3} {:>7.3} {:>7.3} {:>7.3}  {:<36} {:>7} {:>8.1}",
-            run.train.key,
+            if r.least_violating() { format!("{}*", run.train.key) } else { run.train.key.clone() },
             fmt_obj(r.baseline_objective),
             fmt_obj(r.optimum_objective),
             r.improvement_pct,
@@ -509,6 +524,12 @@ pub fn comparison_text(runs: &[Run]) -> String {
             if r.active_bounds.is_empty() { "none".to_string() } else { r.active_bounds.join(",") },
             r.evaluations,
             r.wall_s * 1e3
+        );
+    }
+    if runs.iter().any(|run| run.result.least_violating()) {
+        let _ = writeln!(
+            s,
+            "  * no design in the box meets the constraints: the least-violating design (SPEC 6), its optimum and improvement are not a feasible result"
         );
     }
     s
@@ -564,11 +585,13 @@ pub fn convergence_column(p: &Problem, r: &OptimizeResult) -> String {
 /// of every start (start 0 = the baseline; evaluations counted from 1 within each start; the
 /// best objective so far, aggregated over the operating conditions as optimised); of a
 /// constrained run with no feasible design, `violation_best`: the least violation measure so
-/// far of each start's least-violating search.
+/// far of each start's least-violating search. A start has no rows before its first point (a
+/// constrained start before its first feasible one, none if it found none).
 pub fn write_convergence_csv(mut w: impl Write, p: &Problem, r: &OptimizeResult) -> io::Result<()> {
     writeln!(w, "start,evaluation,{}", convergence_column(p, r))?;
     for (i, s) in r.starts.iter().enumerate() {
-        for (k, c) in s.history.iter().enumerate() {
+        // No row before a start's first point (a constrained start's first feasible one).
+        for (k, c) in s.history.iter().enumerate().filter(|(_, c)| c.is_finite()) {
             writeln!(w, "{i},{},{c:e}", k + 1)?;
         }
     }

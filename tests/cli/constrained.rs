@@ -301,22 +301,20 @@ fn a_box_whose_only_feasible_design_is_the_baseline_is_feasible_with_the_baselin
     // limit is "no worse than the baseline" and the baseline bounces at 0.5216 Hz >= 0.5, so
     // the baseline is feasible by SPEC §6; at it no direction improves all three relative
     // constraints to first order (secondary and primary strokes pull c1z opposite ways), so
-    // it is the only feasible design near it. Rebuilt from its logarithms it missed the limits
-    // by about 1e-17 and was reported "no feasible design" with all three as conflicting.
+    // it is the only feasible design near it. The search evaluates it rebuilt from its
+    // logarithms, which missed the limits by about 1e-17: the run was reported "no feasible
+    // design" with all three as conflicting.
     let p = problem("crh2", &[Var::C1z, Var::C2z], 0.5, 2.0, &[350.0 / 3.6], parse_constraints(&[], true).unwrap());
     let r = run(&p);
     let c = r.constrained.as_ref().unwrap();
     assert!(c.feasible, "conflicting {:?}", c.conflicting);
     assert!(c.conflicting.is_empty());
-    let base = Train::builtin("crh2").unwrap().baseline();
-    assert!(
-        (r.optimum.c1z / base.c1z - 1.0).abs() < 1e-6 && (r.optimum.c2z / base.c2z - 1.0).abs() < 1e-6,
-        "{:?}",
-        r.optimum
-    );
-    assert!(r.improvement_pct.abs() < 1e-6, "{}", r.improvement_pct);
+    assert!(c.only_baseline_feasible && !c.least_violating);
+    // The baseline itself, not its value rebuilt from logarithms (c1z 19600.000000000295).
+    assert_eq!(r.optimum, Train::builtin("crh2").unwrap().baseline());
+    assert_eq!(r.improvement_pct, 0.0);
     for row in &c.constraints {
-        assert!(row.margin >= -1e-12 * row.limit.abs(), "{} margin {}", row.name, row.margin);
+        assert!(row.margin >= 0.0, "{} margin {}", row.name, row.margin);
     }
 }
 
@@ -361,6 +359,29 @@ fn optimize_cli(args: &[&str]) -> serde_json::Value {
     let stdout: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(crate::util::without_wall_time(stdout), crate::util::without_wall_time(file.clone()));
     file
+}
+
+#[test]
+fn the_baseline_as_only_feasible_design_is_reported_in_finite_numbers() {
+    // The CRH2 case above through the binary: the starts that found no feasible point have no
+    // convergence rows (they were `inf`) and no best objective, and the spread is over the
+    // start that found one (it was inf).
+    let d = crate::util::tempdir();
+    let args =
+        ["optimize", "--train", "crh2", "--speed-kmh", "350", "--vars", "c1z,c2z", "--constrained", "--out", "o"];
+    let o = crate::util::run(&args, d.path());
+    assert_eq!(o.status.code(), Some(0), "{}", crate::util::stderr(&o));
+    let dir = d.path().join("o");
+    let v = crate::util::read_json(&dir.join("summary.json"));
+    assert_eq!(v["feasible"], true);
+    assert_eq!(v["constrained"]["only_baseline_feasible"], true);
+    assert_eq!(v["starts_spread"].as_f64(), Some(0.0));
+    assert_eq!(v["improvement_pct"].as_f64(), Some(0.0));
+    let csv = String::from_utf8(crate::util::read(&dir.join("convergence.csv"))).unwrap();
+    assert!(csv.lines().skip(1).all(|l| l.starts_with("0,") && !l.contains("inf")), "{csv}");
+    let md = String::from_utf8(crate::util::read(&dir.join("summary.md"))).unwrap();
+    assert!(md.contains("none found a feasible point; the baseline itself meets every constraint"), "{md}");
+    assert!(!md.contains(" inf") && !md.contains("-0.000e0"), "{md}");
 }
 
 #[test]

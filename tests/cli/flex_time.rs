@@ -167,8 +167,8 @@ fn simulate_reports_the_body_ends_of_a_flexible_body() {
     // SPEC §9 "Outputs": with a length, reports add the body ends ±L/2 (front_end, rear_end);
     // history.csv held their accelerations but indices.json and the summary had no index for
     // them. Their unweighted rms and peak follow from the history's own columns; their W_z
-    // agrees with the frequency domain's (analyze) within the scatter of a 60 s record (the
-    // front and rear points, 9 % below the ends, are checked the same way).
+    // agrees with the frequency domain's (analyze) within the scatter of a 60 s record (5 %;
+    // the front and rear points are 9 % below the ends, so a wrong signal is caught).
     let d = crate::util::tempdir();
     let args = ["simulate", "--train", "thalys", "--input", "track", "--duration", "60", "--bending-hz", "10"];
     let mut a = args.to_vec();

@@ -4,7 +4,7 @@
 //! least-violating design when nothing in the box is feasible, and the low-bounce flag.
 
 use super::nnls::nnls;
-use super::prepared::{all_met, violation_measure, PreparedConstraints};
+use super::prepared::{violation_measure, PreparedConstraints};
 use super::projector::{run_start, Counters, ProjectionSettings, Projector, StartResult};
 use crate::model::Suspension;
 use crate::optimize::nelder_mead::nelder_mead;
@@ -222,15 +222,16 @@ pub fn run_prepared(
         counters.constraint_evaluations += r.counters.constraint_evaluations;
         counters.infeasible += r.counters.infeasible;
     }
+    let mut baseline_only = false;
     if results.iter().all(|r| r.best.is_none()) {
-        // The baseline meets "no worse than the baseline" limits exactly, but rebuilt from its
-        // logarithms it misses them by round-off (about 1e-17), so a box whose only feasible
-        // design is the baseline recorded none. Start 0 (the baseline, clipped into the box)
-        // is then the optimum when it meets every constraint within FEASIBLE_TOL; the search
-        // itself records only points that meet them exactly.
+        // The baseline meets "no worse than the baseline" limits exactly, but the search
+        // evaluates it rebuilt from its logarithms, which misses them by round-off (about
+        // 1e-17), so a box whose only feasible design is the baseline recorded none. Start 0
+        // (the baseline, when the box holds it) is then the optimum if the baseline itself
+        // meets every constraint.
         let y0 = &starts[0];
-        let d0 = space.design(y0);
-        if all_met(&prepared.h(&prepared.values(&d0))) {
+        let d0 = space.reported_design(y0);
+        if prepared.h(&prepared.values(&d0)).iter().all(|&v| v <= 0.0) {
             let f = problem.objective_value(&d0);
             let r = &mut results[0];
             r.best = Some((f, y0.clone()));
@@ -238,11 +239,13 @@ pub fn run_prepared(
             r.run.best_y = y0.clone();
             // Evaluated first, it was the best feasible point from the first evaluation on.
             r.run.history.iter_mut().for_each(|h| *h = h.min(f));
+            baseline_only = true;
         }
     }
     let feasible = results.iter().any(|r| r.best.is_some());
     let mut runs: Vec<RunOutcome> = results.into_iter().map(|r| r.run).collect();
     let mut conflicting = Vec::new();
+    let mut start_objectives = Vec::new();
     if !feasible {
         // Nothing feasible found: the least-violating design (SPEC §6).
         // Each start's outcome is then its least-violating search: its best point, the
@@ -264,6 +267,7 @@ pub fn run_prepared(
             run.iterations += l.iterations;
             run.converged = l.converged;
         }
+        start_objectives = lv.iter().map(|l| problem.objective_value(&space.design(&l.best_y))).collect();
         let y = &lv[win].best_y;
         let values = prepared.values(&space.design(y));
         let margins = prepared.margins(&values);
@@ -279,9 +283,9 @@ pub fn run_prepared(
     let wall = t0.elapsed().as_secs_f64();
     let mut result = finish_result(problem, runs, baseline_clipped, None, wall);
     let y_opt = result.starts[result.best_start].best_y.clone();
-    let opt_values = prepared.values(&space.design(&y_opt));
+    let opt_values = prepared.values(&result.optimum);
     let margins = prepared.margins(&opt_values);
-    let feasible_now = feasible && all_met(&prepared.h(&opt_values));
+    let feasible_now = feasible && prepared.h(&opt_values).iter().all(|&v| v <= 0.0);
     let mus = if feasible_now { multipliers(problem, prepared, &y_opt) } else { vec![None; margins.len()] };
     let rows = prepared
         .constraints
@@ -301,6 +305,9 @@ pub fn run_prepared(
     result.constrained = Some(ConstrainedReport {
         constraints: rows,
         feasible: feasible_now,
+        least_violating: !feasible,
+        start_objectives,
+        only_baseline_feasible: baseline_only,
         qp_steps: counters.qp_steps,
         qp_fallbacks: counters.qp_fallbacks,
         infeasible_candidates: counters.infeasible,

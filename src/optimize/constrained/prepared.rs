@@ -148,7 +148,8 @@ impl PreparedConstraints {
 
     /// Margins −g_i (positive = satisfied) [quantity unit].
     pub fn margins(&self, values: &[f64]) -> Vec<f64> {
-        self.g(values).iter().map(|g| -g).collect()
+        // 0 − g, not −g: a margin of exactly zero reads 0, not −0.
+        self.g(values).iter().map(|g| 0.0 - g).collect()
     }
 
     /// True when |margin| ≤ 1e-3 · |limit| (SPEC §6).
@@ -159,19 +160,6 @@ impl PreparedConstraints {
 
 /// A constraint is active when |margin| ≤ this × |limit| (SPEC §6).
 pub const ACTIVE_CONSTRAINT_TOL: f64 = 1e-3;
-
-/// A reported design counts as meeting a constraint when it violates it by at most this ×
-/// |limit| (h_i ≤ this): round-off, not a violation. The baseline rebuilt from its logarithms
-/// (CRH2's c1z is 19600.000000000295 N s/m) misses a "no worse than the baseline" limit by
-/// about 1e-17, so without it a box whose only feasible design is the baseline was reported
-/// infeasible. The search records only points that meet every constraint exactly.
-pub const FEASIBLE_TOL: f64 = 1e-12;
-
-/// True when every relative violation `h` ([`PreparedConstraints::h`]) is within
-/// [`FEASIBLE_TOL`].
-pub fn all_met(h: &[f64]) -> bool {
-    h.iter().all(|&v| v <= FEASIBLE_TOL)
-}
 
 /// The least-violating measure of SPEC §6: Σ_i max(0, −margin_i / |limit_i|)² = Σ max(0, h_i)²
 /// (+∞ when a value is not finite).
