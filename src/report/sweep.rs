@@ -203,6 +203,19 @@ fn cell_note(heat: &Heat) -> String {
     }
 }
 
+/// "; k2z held at 1.2e+06 N/m" for each grid variable of one point (the heat maps step through
+/// the others), else "".
+fn held_note(plan: &Plan) -> String {
+    let axes = plan.grid_axes();
+    (0..plan.vars.len())
+        .filter(|k| !axes.contains(k) && plan.file.method == crate::sweep::plan::Method::Grid)
+        .map(|k| {
+            let v = &plan.vars[k];
+            format!("; {} held at {} {}", v.name(), crate::util::round_sig(v.grid_value(0), 4), v.var.unit())
+        })
+        .collect()
+}
+
 /// The baseline's value of variable `v` in scenario `s`: the train's suspension value, or for
 /// `bending_hz` its body's frequency as built (`None` for a body rigid as built).
 fn baseline_value(plan: &Plan, v: &DesignVar, s: usize) -> Option<f64> {
@@ -216,20 +229,33 @@ fn baseline_value(plan: &Plan, v: &DesignVar, s: usize) -> Option<f64> {
 /// outlines, contour lines at the colour bar's levels, the baseline (with `bending_hz`: the
 /// body as built, when it has a frequency of its own) and the best design marked.
 pub fn heatmap_svg(plan: &Plan, sum: &ScenarioSummary, heat: &Heat) -> Result<String> {
-    let (vx, vy) = (&plan.vars[0], &plan.vars[1]);
+    let [ax, ay] = plan.heat_axes().unwrap_or([0, 1]);
+    let (vx, vy) = (&plan.vars[ax], &plan.vars[ay]);
     let s = sum.scenario;
     let train = plan.train_of(s);
-    let mut p = Panel::new(cell_note(heat).trim().to_string(), var_axis(vx), var_axis(vy));
+    let note = format!("{}{}", cell_note(heat), held_note(plan));
+    let mut p = Panel::new(note.trim().trim_start_matches("; ").to_string(), var_axis(vx), var_axis(vy));
     (p.x_scale, p.y_scale) = (axis_scale(vx), axis_scale(vy));
     (p.x_si, p.y_si) = (true, true);
     p.heat = Some(svg_heat(plan, heat));
     if let (Some(a), Some(b)) = (baseline_value(plan, vx, s), baseline_value(plan, vy, s)) {
-        p = p.mark(baseline_mark(a, b, 7, "baseline"));
+        // A baseline outside the grid is named in the panel's title, not drawn on its edge.
+        let outside: Vec<String> = [(vx, a), (vy, b)]
+            .iter()
+            .filter(|(v, x)| !(v.min * (1.0 - 1e-9)..=v.max * (1.0 + 1e-9)).contains(x))
+            .map(|(v, x)| format!("{} = {} {}", v.name(), crate::util::round_sig(*x, 4), v.var.unit()))
+            .collect();
+        if outside.is_empty() {
+            p = p.mark(baseline_mark(a, b, 7, "baseline"));
+        } else {
+            let sep = if p.title.is_empty() { "" } else { "; " };
+            p.title = format!("{}{sep}baseline outside the grid ({})", p.title, outside.join(", "));
+        }
     }
     if let Some(c) = sum.best.first().and_then(|b| b.first()) {
         p = p.mark(Mark::Point {
-            x: c.values[0],
-            y: c.values[1],
+            x: c.values[ax],
+            y: c.values[ay],
             marker: Marker::Cross,
             size: 8,
             rgb: (214, 39, 40),
@@ -259,9 +285,10 @@ pub fn heatmap_svg(plan: &Plan, sum: &ScenarioSummary, heat: &Heat) -> Result<St
 /// the train's service speed drawn dashed; with `bending_hz` the body's frequency as built
 /// (when it has one of its own) drawn dashed.
 pub fn speed_heatmap_svg(plan: &Plan, heat: &Heat) -> Result<String> {
-    let v = &plan.vars[0];
+    let v = &plan.vars[plan.speed_axis().unwrap_or(0)];
     let train = &plan.trains[0];
-    let mut p = Panel::new(cell_note(heat).trim().to_string(), var_axis(v), "speed [km/h]");
+    let note = format!("{}{}", cell_note(heat), held_note(plan));
+    let mut p = Panel::new(note.trim().trim_start_matches("; ").to_string(), var_axis(v), "speed [km/h]");
     p.x_scale = axis_scale(v);
     p.x_si = v.var.suspension().is_some();
     p.heat = Some(svg_heat(plan, heat));
@@ -308,7 +335,12 @@ pub fn speed_heatmap_svg(plan: &Plan, heat: &Heat) -> Result<String> {
 /// File name of the (variable × speed) heat map: `heatmap-<train>-<track>-<var>-speed.svg`.
 pub fn speed_heatmap_name(plan: &Plan) -> String {
     let clean = crate::util::file_safe;
-    format!("heatmap-{}-{}-{}-speed.svg", clean(&plan.trains[0].key), clean(&plan.tracks[0].0), plan.vars[0].name())
+    format!(
+        "heatmap-{}-{}-{}-speed.svg",
+        clean(&plan.trains[0].key),
+        clean(&plan.tracks[0].0),
+        plan.vars[plan.speed_axis().unwrap_or(0)].name()
+    )
 }
 
 /// File name of a scenario's heat map.
@@ -409,6 +441,36 @@ mod tests {
         assert!(
             svg.contains("chosen design") && svg.contains("baseline") && svg.contains("thalys 300 km/h german-low")
         );
+    }
+
+    #[test]
+    fn a_baseline_outside_the_grid_is_named_not_drawn_on_the_edge() {
+        // Thalys's c2z (40 kN s/m) lies below a 50-80 kN s/m grid: the ring was drawn on the
+        // map's edge as if it were a grid point.
+        let text = "name = \"t\"\ntrains = [\"thalys\"]\nmethod = \"grid\"\npoints = 3\n\
+                    [vars.c1z]\nmin = 20e3\nmax = 80e3\n[vars.c2z]\nmin = 50e3\nmax = 80e3\n";
+        let plan = Plan::from_toml_str(text, "t.toml").unwrap();
+        let mut pp = PostProcessor::new(&plan, plan.layout());
+        for id in 0..9u64 {
+            let objective = [2.0 + id as f64, f64::NAN, f64::NAN, f64::NAN];
+            let o = crate::sweep::post::Outcome {
+                case_id: id,
+                ok: true,
+                objective,
+                stroke: 1e-3,
+                sensitivity: [f64::NAN; 5],
+            };
+            pp.add(&o);
+        }
+        let sum = pp.finish().unwrap();
+        let svg = heatmap_svg(&plan, &sum, sum.heat.as_ref().unwrap()).unwrap();
+        svg::is_well_formed(&svg).unwrap();
+        assert!(svg.contains("baseline outside the grid (c2z = 40000 N s/m)"), "{svg}");
+        let legend = |svg: &str| svg.lines().any(|l| l.trim() == "baseline");
+        assert!(!legend(&svg));
+        // Inside the grid, the ring and its legend entry.
+        let svg = heatmap_svg(&self::plan(), &sum, sum.heat.as_ref().unwrap()).unwrap();
+        assert!(legend(&svg) && !svg.contains("outside the grid"));
     }
 
     #[test]

@@ -115,12 +115,18 @@ fn best_rejects(best: &[Candidate], objective: f64, k: usize) -> bool {
     best.len() == k && best[k - 1].objective <= objective
 }
 
-/// Keeps the `k` best (lowest objective; earlier case first on ties), best first.
+/// Keeps the `k` best (lowest objective; earlier case first on ties), best first. A design
+/// already kept (a Saltelli plan evaluates its first Sobol point d + 2 times) is kept once, as
+/// its first case.
 fn best_insert(best: &mut Vec<Candidate>, c: Candidate, k: usize) {
     if best_rejects(best, c.objective, k) {
         return;
     }
     let pos = best.partition_point(|q| q.objective <= c.objective);
+    let tie = best.partition_point(|q| q.objective < c.objective);
+    if best[tie..pos].iter().any(|q| q.values == c.values) {
+        return;
+    }
     best.insert(pos, c);
     best.truncate(k);
 }
@@ -133,11 +139,15 @@ pub struct PostProcessor<'a> {
     layout: &'a Layout,
     current: Option<ScenarioSummary>,
     heat_stride: [u64; 2],
+    /// [`Plan::heat_axes`].
+    heat_axes: Option<[usize; 2]>,
     thinning: Thinning,
     line: usize,
     /// The (variable × speed) map of a [`Plan::is_var_speed_grid`] plan, over all scenarios.
     speed_heat: Option<Heat>,
     speed_stride: u64,
+    /// [`Plan::speed_axis`].
+    speed_axis: Option<usize>,
     /// Saltelli plans: the current scenario's sensitivity outputs, `[design * 5 + output]`.
     sens_values: Vec<f64>,
 }
@@ -208,14 +218,13 @@ impl<'a> PostProcessor<'a> {
     /// holding at least [`Outcome::columns`]).
     pub fn new(plan: &'a Plan, layout: &'a Layout) -> Self {
         let stride = |n: u64| n.div_ceil(HEAT_MAX).max(1);
-        let heat_stride = if plan.is_two_variable_grid() {
-            [stride(plan.vars[0].points), stride(plan.vars[1].points)]
-        } else {
-            [1, 1]
+        let heat_stride = match plan.heat_axes() {
+            Some([a, b]) => [stride(plan.vars[a].points), stride(plan.vars[b].points)],
+            None => [1, 1],
         };
-        let speed_stride = stride(plan.vars[0].points);
-        let speed_heat = plan.is_var_speed_grid().then(|| {
-            let v = &plan.vars[0];
+        let speed_stride = plan.speed_axis().map_or(1, |a| stride(plan.vars[a].points));
+        let speed_heat = plan.speed_axis().map(|a| {
+            let v = &plan.vars[a];
             let x = cell_axis(v, speed_stride);
             let y: Vec<f64> = plan.scenarios.iter().map(|s| s.speed_kmh).collect();
             let z = vec![f64::NAN; x.len() * y.len()];
@@ -226,19 +235,23 @@ impl<'a> PostProcessor<'a> {
             layout,
             current: None,
             heat_stride,
+            heat_axes: plan.heat_axes(),
             thinning: Thinning::of(plan),
             line: 1,
             speed_heat,
             speed_stride,
+            speed_axis: plan.speed_axis(),
             sens_values: Vec::new(),
         }
     }
 
     fn start(&self, s: usize) -> ScenarioSummary {
         let n = self.plan.rank_points.len();
-        let heat = (self.plan.is_two_variable_grid() && self.plan.file.method == Method::Grid).then(|| {
-            let axis = |k: usize| cell_axis(&self.plan.vars[k], self.heat_stride[k]);
-            let (x, y) = (axis(0), axis(1));
+        let heat = self.plan.heat_axes().map(|[a, b]| {
+            let (x, y) = (
+                cell_axis(&self.plan.vars[a], self.heat_stride[0]),
+                cell_axis(&self.plan.vars[b], self.heat_stride[1]),
+            );
             let z = vec![f64::NAN; x.len() * y.len()];
             Heat { x, y, z, per_cell: self.heat_stride }
         });
@@ -320,14 +333,15 @@ impl<'a> PostProcessor<'a> {
             if r == 0 {
                 if let Some(h) = &mut self.speed_heat {
                     let ny = h.y.len();
-                    lower(&mut h.z[(d / self.speed_stride) as usize * ny + s], obj);
+                    let i = self.speed_axis.map_or(d, |a| plan.grid_index(d, a));
+                    lower(&mut h.z[(i / self.speed_stride) as usize * ny + s], obj);
                 }
                 if self.thinning.keeps(d) {
                     cur.sample.push((obj, o.stroke));
                 }
-                if let Some(h) = &mut cur.heat {
-                    let (n1, st) = (plan.vars[1].points, self.heat_stride);
-                    let (i, j) = (d / n1, d % n1);
+                if let (Some(h), Some([a, b])) = (&mut cur.heat, self.heat_axes) {
+                    let st = self.heat_stride;
+                    let (i, j) = (plan.grid_index(d, a), plan.grid_index(d, b));
                     let ny = h.y.len();
                     lower(&mut h.z[(i / st[0]) as usize * ny + (j / st[1]) as usize], obj);
                 }
@@ -366,7 +380,7 @@ mod tests {
     use super::*;
 
     fn c(id: u64, o: f64, s: f64) -> Candidate {
-        Candidate { case_id: id, values: vec![], objective: o, stroke: s }
+        Candidate { case_id: id, values: vec![id as f64], objective: o, stroke: s }
     }
 
     #[test]
@@ -516,5 +530,70 @@ mod tests {
             best_insert(&mut b, c(i as u64, *o, 0.0), 3);
         }
         assert_eq!(b.iter().map(|x| x.case_id).collect::<Vec<_>>(), vec![4, 1, 2]);
+    }
+
+    #[test]
+    fn best_lists_a_repeated_design_once() {
+        // A Saltelli plan evaluates its first Sobol point d + 2 times (A, B and every A_B^(i)
+        // share it): best.csv listed the same design d + 2 times. Equal objectives of distinct
+        // designs are all kept.
+        let mut b = Vec::new();
+        let with = |id: u64, o: f64, v: f64| Candidate { case_id: id, values: vec![v, 2.0], objective: o, stroke: 0.0 };
+        for (id, o, v) in [(0, 1.0, 7.0), (5, 1.0, 7.0), (9, 1.0, 8.0), (12, 2.0, 7.5), (20, 1.0, 7.0), (31, 0.5, 1.0)]
+        {
+            best_insert(&mut b, with(id, o, v), 4);
+        }
+        assert_eq!(b.iter().map(|x| x.case_id).collect::<Vec<_>>(), vec![31, 0, 9, 12]);
+    }
+
+    #[test]
+    fn a_grid_variable_of_one_point_is_held_and_the_heat_map_steps_through_the_others() {
+        // A grid over c1z (3 points), k2z (1 point) and c2z (4 points) steps through two
+        // variables: its heat map is c1z × c2z, each cell the design with those grid indices
+        // (the one-point variable had made it a three-variable grid: no heat map; and a
+        // two-variable grid with one point on a variable painted one column).
+        let plan = crate::sweep::Plan::from_toml_str(
+            "name='p'\ntrains=['thalys']\nmethod='grid'\npoints=3\n[vars.c1z]\nmin=1e4\nmax=1e5\n\
+             [vars.k2z]\nmin=1e5\nmax=1e6\npoints=1\n[vars.c2z]\nmin=1e4\nmax=1e5\npoints=4\n",
+            "p",
+        )
+        .unwrap();
+        assert_eq!((plan.grid_axes(), plan.heat_axes(), plan.speed_axis()), (vec![0, 2], Some([0, 2]), None));
+        assert!(plan.is_two_variable_grid());
+        let mut post = PostProcessor::new(&plan, plan.layout());
+        for d in 0..12 {
+            let mut objective = [f64::NAN; MAX_RANK];
+            objective[0] = d as f64;
+            post.add(&Outcome { case_id: d, ok: true, objective, stroke: 1.0, sensitivity: [f64::NAN; 5] });
+        }
+        let heat = post.finish().unwrap().heat.unwrap();
+        assert_eq!((heat.x.len(), heat.y.len()), (3, 4));
+        // Design d = 4 i + j (k2z's one index is 0): cell (i, j) holds d.
+        assert_eq!(heat.z, (0..12).map(|d| d as f64).collect::<Vec<_>>());
+        let mut v = [0.0; 3];
+        plan.design_values(6, &mut v);
+        assert_eq!((v[0], v[2]), (heat.x[1], heat.y[2]));
+        assert!((v[1] - (1e5_f64 * 1e6).sqrt()).abs() < 1e-6 * v[1], "k2z held at the middle of its log range");
+
+        // A two-variable grid with one point on a variable is a one-variable grid: over several
+        // speeds it gets the variable × speed map, and no two-variable heat map.
+        let plan = crate::sweep::Plan::from_toml_str(
+            "name='p'\ntrains=['thalys']\nmethod='grid'\npoints=5\n[vars.c1z]\nmin=1e4\nmax=1e5\npoints=1\n\
+             [vars.c2z]\nmin=1e4\nmax=1e5\n[scenario]\nspeeds_kmh=[250,300]\n",
+            "p",
+        )
+        .unwrap();
+        assert_eq!((plan.heat_axes(), plan.speed_axis()), (None, Some(1)));
+        let mut post = PostProcessor::new(&plan, plan.layout());
+        for id in 0..10 {
+            let mut objective = [f64::NAN; MAX_RANK];
+            objective[0] = id as f64;
+            let o = Outcome { case_id: id, ok: true, objective, stroke: 1.0, sensitivity: [f64::NAN; 5] };
+            assert!(post.add(&o).is_none_or(|s| s.heat.is_none()));
+        }
+        let h = post.take_speed_heat().unwrap();
+        assert!(post.finish().unwrap().heat.is_none());
+        // Cell (design j, speed s) holds case 5 s + j.
+        assert_eq!(h.z, vec![0.0, 5.0, 1.0, 6.0, 2.0, 7.0, 3.0, 8.0, 4.0, 9.0]);
     }
 }

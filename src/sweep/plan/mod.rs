@@ -479,19 +479,50 @@ impl Plan {
         &self.layout
     }
 
-    /// True for a grid over one variable with one train, one track and several speeds (the
-    /// heat map over variable × speed).
+    /// True for a grid that steps through one variable with one train, one track and several
+    /// speeds (the heat map over variable × speed; [`Plan::speed_axis`]).
     pub fn is_var_speed_grid(&self) -> bool {
-        self.file.method == Method::Grid
-            && self.vars.len() == 1
-            && self.trains.len() == 1
-            && self.tracks.len() == 1
-            && self.scenarios.len() > 1
+        self.speed_axis().is_some()
     }
 
-    /// True for a grid over exactly two variables (heat maps).
+    /// True for a grid that steps through exactly two variables (heat maps; [`Plan::heat_axes`]).
     pub fn is_two_variable_grid(&self) -> bool {
-        self.file.method == Method::Grid && self.vars.len() == 2
+        self.heat_axes().is_some()
+    }
+
+    /// The variables a grid plan steps through: those of two or more points, in the order of
+    /// [`Plan::vars`] (a variable of one point is held at the middle of its range). Empty for
+    /// the other methods.
+    pub fn grid_axes(&self) -> Vec<usize> {
+        if self.file.method != Method::Grid {
+            return Vec::new();
+        }
+        (0..self.vars.len()).filter(|&k| self.vars[k].points >= 2).collect()
+    }
+
+    /// The two variables of a grid that steps through exactly two (the heat maps' x and y).
+    pub fn heat_axes(&self) -> Option<[usize; 2]> {
+        match self.grid_axes()[..] {
+            [a, b] => Some([a, b]),
+            _ => None,
+        }
+    }
+
+    /// The variable of a grid that steps through exactly one, with one train, one track and
+    /// several speeds (the heat map over variable × speed).
+    pub fn speed_axis(&self) -> Option<usize> {
+        let one = self.trains.len() == 1 && self.tracks.len() == 1 && self.scenarios.len() > 1;
+        match self.grid_axes()[..] {
+            [a] if one => Some(a),
+            _ => None,
+        }
+    }
+
+    /// The grid index of variable `k` in design `d` of a grid plan (the last variable varies
+    /// fastest).
+    pub fn grid_index(&self, d: u64, k: usize) -> u64 {
+        let inner: u64 = self.vars[k + 1..].iter().map(|v| v.points).product();
+        (d / inner) % self.vars[k].points
     }
 }
 
