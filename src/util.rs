@@ -66,6 +66,16 @@ pub fn toml_error_line(text: &str, err: &toml::de::Error) -> usize {
 pub fn toml_error(text: &str, source_name: &str, err: &toml::de::Error) -> crate::error::Error {
     let line = toml_error_line(text, err);
     let said = plain_words(err.message());
+    // A key missing from the top level: the parser points at offset 0 of the document (an empty
+    // span), whose first line has nothing to do with it. (In a table it points at the table.)
+    if said.starts_with("missing field") && err.span().is_some_and(|s| s == (0..0)) {
+        let key = said.trim_start_matches("missing field").trim();
+        return crate::error::Error::parse(
+            source_name,
+            0,
+            format!("missing key {key} at the top level (before any [table])"),
+        );
+    }
     let message = match err.span().and_then(|s| toml_key_at(text, s.start)) {
         Some(key) => format!("{key}: {said}"),
         // A key given twice: the parser names the line only, so the key is read from it.
@@ -220,5 +230,32 @@ mod tests {
         assert_eq!(utc_stamp(951_868_799), "20000229-235959");
         assert_eq!(utc_stamp(946_598_400), "19991231-000000");
         assert_eq!(utc_stamp(1_797_367_167), "20261215-203927");
+    }
+
+    #[test]
+    fn a_key_missing_from_the_top_level_names_no_line() {
+        // It was reported at line 1, wherever that line pointed; a key missing from a table
+        // keeps the table's line.
+        #[derive(serde::Deserialize, Debug)]
+        #[allow(dead_code)]
+        struct Inner {
+            max: f64,
+        }
+        #[derive(serde::Deserialize, Debug)]
+        #[allow(dead_code)]
+        struct Doc {
+            name: String,
+            points: u64,
+            vars: Option<Inner>,
+        }
+        let text = "# a plan\nname = \"x\"\n";
+        let e = toml::from_str::<Doc>(text).unwrap_err();
+        assert_eq!(
+            toml_error(text, "p.toml", &e).to_string(),
+            "p.toml: missing key `points` at the top level (before any [table])"
+        );
+        let text = "name = \"x\"\npoints = 3\n[vars]\nmin = 1\n";
+        let e = toml::from_str::<Doc>(text).unwrap_err();
+        assert_eq!(toml_error(text, "p.toml", &e).to_string(), "p.toml, line 3: missing field `max`");
     }
 }

@@ -108,7 +108,8 @@ pub fn pareto_svg(plan: &Plan, summaries: &[ScenarioSummary], baselines: &Baseli
         let mut p = Panel::new(scenario_words(plan, s), "largest rms secondary stroke [mm]", objective_axis(plan));
         let (sx, sy): (Vec<f64>, Vec<f64>) =
             sum.sample.iter().filter(|(o, st)| o.is_finite() && st.is_finite()).map(|&(o, st)| (st * 1e3, o)).unzip();
-        p = p.add("designs (thinned sample)", sx, sy, Style::Markers(Marker::Circle), 7);
+        let designs = if sum.thinned { "designs (thinned sample)" } else { "designs" };
+        p = p.add(designs, sx, sy, Style::Markers(Marker::Circle), 7);
         if let Some(last) = p.series.last_mut() {
             last.marker_size = 2;
         }

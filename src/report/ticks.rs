@@ -1,7 +1,7 @@
 //! Axis ticks and their labels for the plots: linear axes in 1-2-5 steps, logarithmic axes at
 //! 1-2-5 × 10^k (or decades when the axis spans many), minor grid lines at every integer
 //! multiple of a decade, and labels without float noise ("0.3", never "0.30000000000000004"),
-//! without "-0" and with a k/M suffix for large design values ("20k", "1.5M").
+//! without "-0" and with a k/M/G suffix for large design values ("20k", "1.5M", "1G").
 
 /// A step of 1, 2 or 5 × 10^k near `span / target`.
 fn nice_step(span: f64, target: usize) -> f64 {
@@ -72,8 +72,8 @@ pub fn log(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
             bold.extend(mantissas.iter().map(|m| m * d).filter(|v| inside(*v)));
         }
     }
-    if bold.len() < 2 {
-        // A narrow axis inside one decade: linear ticks read better.
+    if bold.len() < 3 {
+        // A narrow axis (60k-100k held only 70k and 100k): linear ticks read better.
         bold = linear(lo, hi, 5).0;
     }
     (bold, light)
@@ -124,10 +124,12 @@ pub fn label_log(v: f64) -> String {
     }
 }
 
-/// A design value with a k/M suffix and up to three significant digits (98 716 → "98.7k",
-/// 1.5e6 → "1.5M", 5.5 → "5.5").
+/// A design value with a k/M/G suffix and up to three significant digits (98 716 → "98.7k",
+/// 1.5e6 → "1.5M", 1e9 → "1G", 5.5 → "5.5").
 pub fn label_si(v: f64) -> String {
-    let (x, suffix) = if v.abs() >= 1e6 {
+    let (x, suffix) = if v.abs() >= 1e9 {
+        (v / 1e9, "G")
+    } else if v.abs() >= 1e6 {
         (v / 1e6, "M")
     } else if v.abs() >= 1e3 {
         (v / 1e3, "k")
@@ -174,6 +176,9 @@ mod tests {
             ["10k", "15k", "20k", "30k", "50k", "70k", "100k"]
         );
         assert_eq!(light.len(), 10);
+        // A narrow axis gets linear ticks (60k-100k had only 70k and 100k).
+        let (bold, _) = log(60e3, 100e3);
+        assert_eq!(bold.iter().map(|v| label_si(*v)).collect::<Vec<_>>(), ["60k", "70k", "80k", "90k", "100k"]);
         let (bold, _) = log(0.3, 80.0);
         assert_eq!(bold.iter().map(|v| label_log(*v)).collect::<Vec<_>>(), ["0.5", "1", "2", "5", "10", "20", "50"]);
         let (bold, _) = log(1e-9, 1e-1);
@@ -190,6 +195,9 @@ mod tests {
         assert_eq!(label_si(98_716.0), "98.7k");
         assert_eq!(label_si(2.45e6), "2.45M");
         assert_eq!(label_si(5.5), "5.5");
+        assert_eq!(label_si(1e9), "1G");
+        assert_eq!(label_si(2.5e10), "25G");
+        assert_eq!(label_si(999e6), "999M");
         assert_eq!(label_linear(-1e-17, 0.1), "0");
     }
 }

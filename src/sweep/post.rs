@@ -78,6 +78,8 @@ pub struct ScenarioSummary {
     pub front: Vec<Vec<Candidate>>,
     /// (objective at the first ranking point, stroke) of a thinned sample of all designs.
     pub sample: Vec<(f64, f64)>,
+    /// Whether `sample` is thinned (false: it holds every design that has an objective).
+    pub thinned: bool,
     /// Heat-map data (two-variable grids, first ranking point).
     pub heat: Option<Heat>,
     /// Saltelli plans: the indices of every [`SENSITIVITY_OUTPUTS`] output (outer) and variable
@@ -196,6 +198,14 @@ impl Thinning {
         Thinning::SubGrid(axes)
     }
 
+    /// True when every design is kept.
+    fn keeps_all(&self) -> bool {
+        match self {
+            Thinning::Every(n) => *n <= 1,
+            Thinning::SubGrid(axes) => axes.iter().all(|&(n, m)| m >= n),
+        }
+    }
+
     fn keeps(&self, d: u64) -> bool {
         match self {
             Thinning::Every(n) => d.is_multiple_of(*n),
@@ -260,6 +270,7 @@ impl<'a> PostProcessor<'a> {
             best: vec![Vec::new(); n],
             front: vec![Vec::new(); n],
             sample: Vec::new(),
+            thinned: !self.thinning.keeps_all(),
             heat,
             sensitivity: None,
             cases: 0,

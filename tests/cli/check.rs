@@ -276,7 +276,7 @@ fn a_broken_toml_gets_its_parsers_line_precise_error() {
     assert!(!err.contains("not a vehicle file"), "{err}");
     assert!(err.contains(&format!("error: syntax.toml, line {}: ", k1z + 1)), "{err}");
     assert!(err.contains(&format!("error: dup.toml, line {}: duplicate key", mc + 2)), "{err}");
-    assert!(err.contains("error: empty.toml, line 1: missing field `key`"), "{err}");
+    assert!(err.contains("error: empty.toml: missing key `key` at the top level (before any [table])"), "{err}");
     assert!(err.contains("error: plan.toml, line 4: "), "{err}");
     assert!(err.contains("4 of 4 files could not be checked"), "{err}");
     assert!(stdout(&o).is_empty(), "{}", stdout(&o));

@@ -734,9 +734,13 @@ fn draw_panel(area: &Area, p: &Panel) -> Result<()> {
     for m in &p.marks {
         match m {
             Mark::Point { x, y, marker, size, rgb: c, .. } => {
+                // Drawn on the panel, not clipped by the plotting area: a marked point in a
+                // corner (a best design on the grid's bound) stays whole.
                 let t = (to(xs, *x), to(ys, *y));
-                if t.0.is_finite() && t.1.is_finite() {
-                    draw_markers(&mut ctx, &[t], *marker, *size, rgb(*c))?;
+                let near = |v: f64, r: (f64, f64)| v >= r.0 - 1e-9 * (r.1 - r.0) && v <= r.1 + 1e-9 * (r.1 - r.0);
+                if t.0.is_finite() && t.1.is_finite() && near(t.0, xr) && near(t.1, yr) {
+                    let (at, base) = (ctx.backend_coord(&t), area.get_base_pixel());
+                    draw_marker_on(area, (at.0 - base.0, at.1 - base.1), *marker, *size, rgb(*c))?;
                 }
             }
             Mark::Text { x, y, text } => {
@@ -777,17 +781,37 @@ fn draw_markers(ctx: &mut Ctx, pts: &[(f64, f64)], m: Marker, size: u32, c: RGBC
     r.map_err(fail)
 }
 
+/// One marker at pixel `p` of `area` (relative to its top left corner).
+fn draw_marker_on(area: &Area, p: (i32, i32), m: Marker, size: u32, c: RGBColor) -> Result<()> {
+    let s = size as i32;
+    let r = match m {
+        Marker::Circle => area.draw(&Circle::new(p, s, c.filled())),
+        Marker::Triangle => area.draw(&TriangleMarker::new(p, s + 1, c.filled())),
+        Marker::Square => area.draw(&(EmptyElement::at(p) + Rectangle::new([(-s, -s), (s, s)], c.filled()))),
+        Marker::Cross => area.draw(&Cross::new(p, s + 1, c.stroke_width(2))),
+        Marker::Ring => {
+            area.draw(&Circle::new(p, s, WHITE.filled())).map_err(fail)?;
+            area.draw(&Circle::new(p, s, BLACK.stroke_width(2)))
+        }
+    };
+    r.map_err(fail)
+}
+
 /// `text` broken into lines of at most `width` characters, at spaces (a word longer than a line
 /// stays whole), never beside a number: "300 km/h", "wheelsets 1 and 2", "ζ_b 0.02" stay on one
 /// line (after "2," or before a number that follows ": " a break may fall).
 fn wrap(text: &str, width: usize) -> Vec<String> {
     let numeric = |w: &str| w.trim().trim_end_matches([',', ':', ';', ')']).parse::<f64>().is_ok();
     let punctuated = |w: &str| w.trim_end().ends_with([',', ':', ';']);
+    // A short parenthesis, "(λ 1–150 m)", is one group.
+    let open = |g: &str| g.matches('(').count() > g.matches(')').count() && g.chars().count() < 24;
     // Groups of words that stay on one line.
     let mut groups: Vec<String> = Vec::new();
     let mut last = "";
     for word in text.split_inclusive(' ') {
-        let glued = (numeric(last) && !punctuated(last)) || (numeric(word) && !punctuated(last));
+        let glued = (numeric(last) && !punctuated(last))
+            || (numeric(word) && !punctuated(last))
+            || groups.last().is_some_and(|g| open(g));
         match groups.last_mut() {
             Some(g) if glued => g.push_str(word),
             _ => groups.push(word.to_string()),
@@ -905,6 +929,12 @@ mod tests {
         assert_eq!(wrap("alpha beta gamma", 10), ["alpha beta", "gamma"]);
         for line in wrap("French Thalys (PBKA) [thalys], 300 km/h, track german-low (λ 1–150 m)", 30) {
             assert!(!line.ends_with(" 300") && !line.starts_with("km/h"), "{line}");
+        }
+        // Nor inside a short parenthesis (a heat map's title broke "(λ 1–150 m)" after "(λ").
+        for width in 20..80 {
+            let lines =
+                wrap("Sperling W_z at centre [-] over c1z × c2z: French Thalys, track german-low (λ 1–150 m)", width);
+            assert!(lines.iter().any(|l| l.ends_with("(λ 1–150 m)")), "{width}: {lines:?}");
         }
     }
 
