@@ -142,14 +142,14 @@ pub struct PostProcessor<'a> {
     current: Option<ScenarioSummary>,
     heat_stride: [u64; 2],
     /// [`Plan::heat_axes`].
-    heat_axes: Option<[usize; 2]>,
+    heat_axes: Option<[GridAxis; 2]>,
     thinning: Thinning,
     line: usize,
     /// The (variable × speed) map of a [`Plan::is_var_speed_grid`] plan, over all scenarios.
     speed_heat: Option<Heat>,
     speed_stride: u64,
     /// [`Plan::speed_axis`].
-    speed_axis: Option<usize>,
+    speed_axis: Option<GridAxis>,
     /// Saltelli plans: the current scenario's sensitivity outputs, `[design * 5 + output]`.
     sens_values: Vec<f64>,
 }
@@ -165,8 +165,37 @@ enum Thinning {
     /// evenly from the first to the last ([`spread_index`]), so that the sample spans every
     /// variable's whole range. (Every `n`-th design of a 1000 × 1000 grid, n = 500, held only
     /// two values of the last variable.)
-    SubGrid(Vec<(u64, u64)>),
+    SubGrid(Vec<(u64, u64)>, Vec<Vec<bool>>),
 }
+
+/// How a grid variable's index is read off a design number: `(d / inner) % points`, the
+/// division skipped for the last variable and the remainder for the first.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct GridAxis {
+    inner: u64,
+    points: u64,
+    first: bool,
+}
+
+impl GridAxis {
+    fn of(plan: &Plan, k: usize) -> GridAxis {
+        let inner = plan.vars[k + 1..].iter().map(|v| v.points).product();
+        GridAxis { inner, points: plan.vars[k].points, first: k == 0 }
+    }
+
+    /// [`Plan::grid_index`] of design `d`.
+    fn index(self, d: u64) -> u64 {
+        let q = if self.inner == 1 { d } else { d / self.inner };
+        if self.first {
+            q
+        } else {
+            q % self.points
+        }
+    }
+}
+
+/// The most points of a variable whose kept indices are tabulated (one byte each).
+const KEPT_TABLE: u64 = 1 << 20;
 
 /// Whether grid index `i` of `n` is one of the `m` (1 ≤ m ≤ n) indices round(k (n−1)/(m−1)),
 /// k = 0 … m−1, spread evenly from 0 to n−1 (both ends kept; only 0 when m = 1).
@@ -195,24 +224,29 @@ impl Thinning {
             let room = SAMPLE_MAX / (kept(&axes) / axes[k].1);
             axes[k].1 = (axes[k].1 - 1).min(next.max(room)).max(1);
         }
-        Thinning::SubGrid(axes)
+        let tables = axes
+            .iter()
+            .map(|&(n, m)| if n <= KEPT_TABLE { (0..n).map(|i| spread_index(i, n, m)).collect() } else { Vec::new() })
+            .collect();
+        Thinning::SubGrid(axes, tables)
     }
 
     /// True when every design is kept.
     fn keeps_all(&self) -> bool {
         match self {
             Thinning::Every(n) => *n <= 1,
-            Thinning::SubGrid(axes) => axes.iter().all(|&(n, m)| m >= n),
+            Thinning::SubGrid(axes, _) => axes.iter().all(|&(n, m)| m >= n),
         }
     }
 
     fn keeps(&self, d: u64) -> bool {
         match self {
             Thinning::Every(n) => d.is_multiple_of(*n),
-            Thinning::SubGrid(axes) => {
+            Thinning::SubGrid(axes, tables) => {
                 let mut rest = d;
-                for &(n, m) in axes.iter().rev() {
-                    if !spread_index(rest % n, n, m) {
+                for (&(n, m), table) in axes.iter().zip(tables).rev() {
+                    let i = rest % n;
+                    if !table.get(i as usize).copied().unwrap_or_else(|| spread_index(i, n, m)) {
                         return false;
                     }
                     rest /= n;
@@ -245,12 +279,12 @@ impl<'a> PostProcessor<'a> {
             layout,
             current: None,
             heat_stride,
-            heat_axes: plan.heat_axes(),
+            heat_axes: plan.heat_axes().map(|[a, b]| [GridAxis::of(plan, a), GridAxis::of(plan, b)]),
             thinning: Thinning::of(plan),
             line: 1,
             speed_heat,
             speed_stride,
-            speed_axis: plan.speed_axis(),
+            speed_axis: plan.speed_axis().map(|a| GridAxis::of(plan, a)),
             sens_values: Vec::new(),
         }
     }
@@ -344,7 +378,7 @@ impl<'a> PostProcessor<'a> {
             if r == 0 {
                 if let Some(h) = &mut self.speed_heat {
                     let ny = h.y.len();
-                    let i = self.speed_axis.map_or(d, |a| plan.grid_index(d, a));
+                    let i = self.speed_axis.map_or(d, |a| a.index(d));
                     lower(&mut h.z[(i / self.speed_stride) as usize * ny + s], obj);
                 }
                 if self.thinning.keeps(d) {
@@ -352,7 +386,7 @@ impl<'a> PostProcessor<'a> {
                 }
                 if let (Some(h), Some([a, b])) = (&mut cur.heat, self.heat_axes) {
                     let st = self.heat_stride;
-                    let (i, j) = (plan.grid_index(d, a), plan.grid_index(d, b));
+                    let (i, j) = (a.index(d), b.index(d));
                     let ny = h.y.len();
                     lower(&mut h.z[(i / st[0]) as usize * ny + (j / st[1]) as usize], obj);
                 }
@@ -581,6 +615,11 @@ mod tests {
         assert_eq!((heat.x.len(), heat.y.len()), (3, 4));
         // Design d = 4 i + j (k2z's one index is 0): cell (i, j) holds d.
         assert_eq!(heat.z, (0..12).map(|d| d as f64).collect::<Vec<_>>());
+        for d in 0..12 {
+            for k in 0..3 {
+                assert_eq!(GridAxis::of(&plan, k).index(d), plan.grid_index(d, k), "design {d} variable {k}");
+            }
+        }
         let mut v = [0.0; 3];
         plan.design_values(6, &mut v);
         assert_eq!((v[0], v[2]), (heat.x[1], heat.y[2]));
