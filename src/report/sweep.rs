@@ -204,12 +204,15 @@ fn cell_note(heat: &Heat) -> String {
     }
 }
 
-/// "; k2z held at 1.2e+06 N/m" for each grid variable of one point (the heat maps step through
+/// "; k2z held at 316200 N/m" for each grid variable of one point (the heat maps step through
 /// the others), else "".
 fn held_note(plan: &Plan) -> String {
+    if plan.file.method != crate::sweep::plan::Method::Grid {
+        return String::new();
+    }
     let axes = plan.grid_axes();
     (0..plan.vars.len())
-        .filter(|k| !axes.contains(k) && plan.file.method == crate::sweep::plan::Method::Grid)
+        .filter(|k| !axes.contains(k))
         .map(|k| {
             let v = &plan.vars[k];
             format!("; {} held at {} {}", v.name(), crate::util::round_sig(v.grid_value(0), 4), v.var.unit())
