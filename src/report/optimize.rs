@@ -424,51 +424,37 @@ counts; the tables below are on the scenario's band; multipliers in objective un
                 r.starts_spread
             );
         }
-        Some(c) if r.least_violating() => {
-            let ph = &c.phases;
-            let _ = writeln!(
-                s,
-                "Starts: {} explored (at most {} iterations, x_tol {:.0e}, f_tol {:.0e}), none found a feasible design; \
-each then searched the least-violating design (SPEC 6) with the run's tolerances, converged {conv}/{} ({best}), spread of \
-the starts' least violation measures {:.3e}",
-                r.starts.len(),
-                ph.explore_max_iters,
-                ph.explore_x_tol,
-                ph.explore_f_tol,
-                r.starts.len(),
-                r.starts_spread
-            );
-        }
-        Some(c) if c.only_baseline_feasible => {
-            let ph = &c.phases;
-            let _ = writeln!(
-                s,
-                "Starts: {} explored (at most {} iterations, x_tol {:.0e}, f_tol {:.0e}), none found a feasible point; \
-the baseline itself meets every constraint and is the optimum",
-                r.starts.len(),
-                ph.explore_max_iters,
-                ph.explore_x_tol,
-                ph.explore_f_tol,
-            );
-        }
         Some(c) => {
             let ph = &c.phases;
-            let _ = writeln!(
-                s,
-                "Starts: {} explored (at most {} iterations, x_tol {:.0e}, f_tol {:.0e}), {} polished with the run's \
-tolerances (at most {} iterations: start{} {}), converged {conv}/{} polished ({best}), spread of the starts' best \
-objectives {:.3e}",
+            let explored = format!(
+                "Starts: {} explored (at most {} iterations, x_tol {:.0e}, f_tol {:.0e})",
                 r.starts.len(),
                 ph.explore_max_iters,
                 ph.explore_x_tol,
-                ph.explore_f_tol,
-                ph.polished.len(),
-                ph.polish_max_iters,
-                if ph.polished.len() == 1 { "" } else { "s" },
-                ph.polished.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(", "),
-                ph.polished.len(),
-                r.starts_spread
+                ph.explore_f_tol
             );
+            let rest = if r.least_violating() {
+                format!(
+                    "none found a feasible design; each then searched the least-violating design (SPEC 6) with the \
+run's tolerances, converged {conv}/{} ({best}), spread of the starts' least violation measures {:.3e}",
+                    r.starts.len(),
+                    r.starts_spread
+                )
+            } else if c.only_baseline_feasible {
+                "none found a feasible point; the baseline itself meets every constraint and is the optimum".into()
+            } else {
+                format!(
+                    "{} polished with the run's tolerances (at most {} iterations: start{} {}), converged {conv}/{} \
+polished ({best}), spread of the starts' best objectives {:.3e}",
+                    ph.polished.len(),
+                    ph.polish_max_iters,
+                    if ph.polished.len() == 1 { "" } else { "s" },
+                    ph.polished.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(", "),
+                    ph.polished.len(),
+                    r.starts_spread
+                )
+            };
+            let _ = writeln!(s, "{explored}, {rest}");
         }
     }
     if let Some(w) = unconverged_warning(r) {

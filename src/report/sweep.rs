@@ -204,6 +204,11 @@ fn cell_note(heat: &Heat) -> String {
     }
 }
 
+/// A value of variable `v` to four digits with its unit: "316200 N/m".
+fn value_unit(v: &DesignVar, x: f64) -> String {
+    format!("{} {}", crate::util::round_sig(x, 4), v.var.unit())
+}
+
 /// "; k2z held at 316200 N/m" for each grid variable of one point (the heat maps step through
 /// the others), else "".
 fn held_note(plan: &Plan) -> String {
@@ -215,7 +220,7 @@ fn held_note(plan: &Plan) -> String {
         .filter(|k| !axes.contains(k))
         .map(|k| {
             let v = &plan.vars[k];
-            format!("; {} held at {} {}", v.name(), crate::util::round_sig(v.grid_value(0), 4), v.var.unit())
+            format!("; {} held at {}", v.name(), value_unit(v, v.grid_value(0)))
         })
         .collect()
 }
@@ -247,7 +252,7 @@ pub fn heatmap_svg(plan: &Plan, sum: &ScenarioSummary, heat: &Heat) -> Result<St
         let outside: Vec<String> = [(vx, a), (vy, b)]
             .iter()
             .filter(|(v, x)| !(v.min * (1.0 - 1e-9)..=v.max * (1.0 + 1e-9)).contains(x))
-            .map(|(v, x)| format!("{} = {} {}", v.name(), crate::util::round_sig(*x, 4), v.var.unit()))
+            .map(|(v, x)| format!("{} = {}", v.name(), value_unit(v, *x)))
             .collect();
         if outside.is_empty() {
             p = p.mark(baseline_mark(a, b, 7, "baseline"));

@@ -142,14 +142,14 @@ pub struct PostProcessor<'a> {
     current: Option<ScenarioSummary>,
     heat_stride: [u64; 2],
     /// [`Plan::heat_axes`].
-    heat_axes: Option<[GridAxis; 2]>,
+    heat_axes: Option<[super::plan::GridAxis; 2]>,
     thinning: Thinning,
     line: usize,
     /// The (variable × speed) map of a [`Plan::is_var_speed_grid`] plan, over all scenarios.
     speed_heat: Option<Heat>,
     speed_stride: u64,
     /// [`Plan::speed_axis`].
-    speed_axis: Option<GridAxis>,
+    speed_axis: Option<super::plan::GridAxis>,
     /// Saltelli plans: the current scenario's sensitivity outputs, `[design * 5 + output]`.
     sens_values: Vec<f64>,
 }
@@ -166,32 +166,6 @@ enum Thinning {
     /// variable's whole range. (Every `n`-th design of a 1000 × 1000 grid, n = 500, held only
     /// two values of the last variable.)
     SubGrid(Vec<(u64, u64)>, Vec<Vec<bool>>),
-}
-
-/// How a grid variable's index is read off a design number: `(d / inner) % points`, the
-/// division skipped for the last variable and the remainder for the first.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct GridAxis {
-    inner: u64,
-    points: u64,
-    first: bool,
-}
-
-impl GridAxis {
-    fn of(plan: &Plan, k: usize) -> GridAxis {
-        let inner = plan.vars[k + 1..].iter().map(|v| v.points).product();
-        GridAxis { inner, points: plan.vars[k].points, first: k == 0 }
-    }
-
-    /// [`Plan::grid_index`] of design `d`.
-    fn index(self, d: u64) -> u64 {
-        let q = if self.inner == 1 { d } else { d / self.inner };
-        if self.first {
-            q
-        } else {
-            q % self.points
-        }
-    }
 }
 
 /// The most points of a variable whose kept indices are tabulated (one byte each).
@@ -279,12 +253,12 @@ impl<'a> PostProcessor<'a> {
             layout,
             current: None,
             heat_stride,
-            heat_axes: plan.heat_axes().map(|[a, b]| [GridAxis::of(plan, a), GridAxis::of(plan, b)]),
+            heat_axes: plan.heat_axes().map(|[a, b]| [plan.grid_axis(a), plan.grid_axis(b)]),
             thinning: Thinning::of(plan),
             line: 1,
             speed_heat,
             speed_stride,
-            speed_axis: plan.speed_axis().map(|a| GridAxis::of(plan, a)),
+            speed_axis: plan.speed_axis().map(|a| plan.grid_axis(a)),
             sens_values: Vec::new(),
         }
     }
@@ -616,8 +590,10 @@ mod tests {
         // Design d = 4 i + j (k2z's one index is 0): cell (i, j) holds d.
         assert_eq!(heat.z, (0..12).map(|d| d as f64).collect::<Vec<_>>());
         for d in 0..12 {
-            for k in 0..3 {
-                assert_eq!(GridAxis::of(&plan, k).index(d), plan.grid_index(d, k), "design {d} variable {k}");
+            // Points 3, 1, 4: design d = 4 i + j.
+            let want = [d / 4, 0, d % 4];
+            for (k, &w) in want.iter().enumerate() {
+                assert_eq!(plan.grid_axis(k).index(d), w, "design {d} variable {k}");
             }
         }
         let mut v = [0.0; 3];

@@ -734,13 +734,11 @@ fn draw_panel(area: &Area, p: &Panel) -> Result<()> {
     for m in &p.marks {
         match m {
             Mark::Point { x, y, marker, size, rgb: c, .. } => {
-                // Drawn on the panel, not clipped by the plotting area: a marked point in a
-                // corner (a best design on the grid's bound) stays whole.
+                // Only inside the axes (a heat map's axes are its cells, not its marks).
                 let t = (to(xs, *x), to(ys, *y));
                 let near = |v: f64, r: (f64, f64)| v >= r.0 - 1e-9 * (r.1 - r.0) && v <= r.1 + 1e-9 * (r.1 - r.0);
                 if t.0.is_finite() && t.1.is_finite() && near(t.0, xr) && near(t.1, yr) {
-                    let (at, base) = (ctx.backend_coord(&t), area.get_base_pixel());
-                    draw_marker_on(area, (at.0 - base.0, at.1 - base.1), *marker, *size, rgb(*c))?;
+                    draw_markers(&mut ctx, &[t], *marker, *size, rgb(*c))?;
                 }
             }
             Mark::Text { x, y, text } => {
@@ -776,22 +774,6 @@ fn draw_markers(ctx: &mut Ctx, pts: &[(f64, f64)], m: Marker, size: u32, c: RGBC
         Marker::Ring => {
             ctx.draw_series(pts.iter().map(|p| Circle::new(*p, s, WHITE.filled()))).map_err(fail)?;
             ctx.draw_series(pts.iter().map(|p| Circle::new(*p, s, BLACK.stroke_width(2)))).map(|_| ())
-        }
-    };
-    r.map_err(fail)
-}
-
-/// One marker at pixel `p` of `area` (relative to its top left corner).
-fn draw_marker_on(area: &Area, p: (i32, i32), m: Marker, size: u32, c: RGBColor) -> Result<()> {
-    let s = size as i32;
-    let r = match m {
-        Marker::Circle => area.draw(&Circle::new(p, s, c.filled())),
-        Marker::Triangle => area.draw(&TriangleMarker::new(p, s + 1, c.filled())),
-        Marker::Square => area.draw(&(EmptyElement::at(p) + Rectangle::new([(-s, -s), (s, s)], c.filled()))),
-        Marker::Cross => area.draw(&Cross::new(p, s + 1, c.stroke_width(2))),
-        Marker::Ring => {
-            area.draw(&Circle::new(p, s, WHITE.filled())).map_err(fail)?;
-            area.draw(&Circle::new(p, s, BLACK.stroke_width(2)))
         }
     };
     r.map_err(fail)

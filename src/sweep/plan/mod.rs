@@ -518,11 +518,33 @@ impl Plan {
         }
     }
 
-    /// The grid index of variable `k` in design `d` of a grid plan (the last variable varies
-    /// fastest).
-    pub fn grid_index(&self, d: u64, k: usize) -> u64 {
-        let inner: u64 = self.vars[k + 1..].iter().map(|v| v.points).product();
-        (d / inner) % self.vars[k].points
+    /// How the grid index of variable `k` is read off a design number of a grid plan (the
+    /// last variable varies fastest).
+    pub fn grid_axis(&self, k: usize) -> GridAxis {
+        let inner = self.vars[k + 1..].iter().map(|v| v.points).product();
+        GridAxis { inner, points: self.vars[k].points, first: k == 0 }
+    }
+}
+
+/// How a grid variable's index is read off a design number `d`: `(d / inner) % points`, the
+/// division skipped for the last variable and the remainder for the first
+/// ([`Plan::grid_axis`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridAxis {
+    inner: u64,
+    points: u64,
+    first: bool,
+}
+
+impl GridAxis {
+    /// The variable's grid index in design `d`.
+    pub fn index(self, d: u64) -> u64 {
+        let q = if self.inner == 1 { d } else { d / self.inner };
+        if self.first {
+            q
+        } else {
+            q % self.points
+        }
     }
 }
 
