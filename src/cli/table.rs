@@ -225,5 +225,9 @@ fn write_table(
         out.write(format!("table-{}.svg", t.key), table_svg(t, &report)?.as_bytes())?;
     }
     out.write("table.json", serde_json::to_string_pretty(&report.json)?.as_bytes())?;
-    Ok((table_md(title, label, rows, &[]), rows.len()))
+    // The terminal gets the notes too (the objective, box, body and elements the table
+    // assumed), all but the limitations paragraph, which table.md keeps.
+    let limitations = rideopt::report::analysis::LIMITATIONS;
+    let notes: Vec<String> = report.notes.iter().filter(|n| n.as_str() != limitations).cloned().collect();
+    Ok((table_md(title, label, rows, &notes), rows.len()))
 }

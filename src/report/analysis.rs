@@ -69,11 +69,12 @@ pub fn body_text(vehicle: &Vehicle, modes: &Modes) -> String {
         None => String::new(),
     };
     format!(
-        "flexible body: f_b {} Hz{coupled}, zeta_b {}, L {} m, EI {:.2e} N m^2",
+        "flexible body: f_b {} Hz{coupled}, zeta_b {}, L {} m, EI {:.4e} N m^2, phi_c {:.5}",
         crate::util::round_sig(f.bending_hz, 6),
         crate::util::round_sig(f.damping_ratio, 6),
         crate::util::round_sig(f.length_m, 6),
-        f.ei(vehicle.m_c)
+        f.ei(vehicle.m_c),
+        f.phi_at(vehicle.l_c)
     )
 }
 
@@ -507,10 +508,12 @@ mod tests {
     fn body_text_says_rigid_or_gives_the_bending_data() {
         assert_eq!(vehicle_body_text(&thalys()), "rigid body");
         let t = vehicle_body_text(&thalys_flex());
-        // SPEC §9: coupled 10.0765 Hz, ζ 0.0397, EI 3.4944e9 N m² at the text's precision.
+        // SPEC §9: coupled 10.0765 Hz, ζ 0.0397, EI 3.4944e9 N m², φ_c −0.63528 at the text's
+        // precision.
         assert_eq!(
             t,
-            "flexible body: f_b 10 Hz (coupled 10.08 Hz, zeta 0.040), zeta_b 0.02, L 25.5 m, EI 3.49e9 N m^2"
+            "flexible body: f_b 10 Hz (coupled 10.08 Hz, zeta 0.040), zeta_b 0.02, L 25.5 m, EI 3.4944e9 N m^2, \
+             phi_c -0.63528"
         );
     }
 

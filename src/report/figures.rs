@@ -318,14 +318,26 @@ pub fn frf_svg(
 /// table's root of the same mode (`damped_of`) where the match is clear.
 pub fn modes_svg(train: &Train, vehicle: &Vehicle, design: &str, compare: Option<&Vehicle>) -> Result<String> {
     let shapes = undamped_shapes(vehicle);
-    let damped = crate::model::modal::modes(vehicle).damped;
-    let matched = damped_of(&shapes, &damped);
+    let table = crate::model::modal::modes(vehicle);
+    // The undamped table's body share of each shape (both ascend in frequency).
+    let shares: Vec<Option<f64>> = shapes
+        .iter()
+        .enumerate()
+        .map(|(m, sh)| table.undamped.get(m).filter(|u| u.kind == sh.kind).map(|u| u.body_share))
+        .collect();
+    let matched = damped_of(&shapes, &shares, &table.damped);
     let other = compare.map(undamped_shapes);
     let (lc, lb) = (vehicle.l_c, vehicle.l_b);
     let length = vehicle.flex.map_or(BodyFlex::default_length(lc), |f| f.length_m);
     let half = length / 2.0;
     let (y_bogie, y_body, amp) = (1.0, 2.0, 0.42);
-    let body_x: Vec<f64> = (0..=60).map(|i| -half + length * i as f64 / 60.0).collect();
+    // A rigid body is one straight segment (the SVG's whole-pixel coordinates would draw a
+    // polyline of a pitched rigid body as steps that read as bending); a flexible one bends.
+    let body_x: Vec<f64> = if vehicle.flex.is_some() {
+        (0..=60).map(|i| -half + length * i as f64 / 60.0).collect()
+    } else {
+        vec![-half, half]
+    };
     let mut panels = Vec::new();
     for (m, sh) in shapes.iter().enumerate() {
         let q = |i: usize| sh.q.get(i).copied().unwrap_or(0.0);
@@ -426,13 +438,16 @@ enum Damped<'d> {
 
 /// The damped modal table's root of each undamped shape, where the match is clear: the shapes
 /// and the complex roots (series-branch relaxation roots and real roots left out) of one
-/// label, paired in frequency order when there are as many of each; a label whose roots are
-/// all real is overdamped. Otherwise the match is ambiguous and left out: the damped table
+/// label, paired in frequency order when there are as many of each and no real root shares the
+/// label; a label whose roots are all real is overdamped; a label of one shape with real and
+/// complex roots takes the root of the nearest body share ([`nearest_share`]). Otherwise the
+/// match is ambiguous and left out: the damped table
 /// labels each root by its own body share, so heavy damping can give two oscillating roots
 /// one label and none the other (a label on two shapes but one complex root, or on one shape
 /// and two), and pairing by frequency alone could then give a mode another mode's ζ.
 fn damped_of<'d>(
     shapes: &[crate::model::shapes::ModeShape],
+    shares: &[Option<f64>],
     damped: &'d [crate::model::modal::DampedMode],
 ) -> Vec<Damped<'d>> {
     shapes
@@ -446,13 +461,38 @@ fn damped_of<'d>(
                 roots.iter().copied().filter(|d| !d.overdamped).collect();
             if !roots.is_empty() && complex.is_empty() {
                 Damped::Overdamped
-            } else if same.len() == complex.len() {
+            } else if same.len() == complex.len() && complex.len() == roots.len() {
                 Damped::Root(complex[same.iter().position(|&k| k == m).expect("m is in same")])
+            } else if let (1, Some(share)) = (same.len(), shares.get(m).copied().flatten()) {
+                nearest_share(share, &roots)
             } else {
                 Damped::Unclear
             }
         })
         .collect()
+}
+
+/// Of the roots sharing one shape's label (real and complex ones), the one whose body share is
+/// nearest the shape's `share`, when it is clearly nearest (by 0.1 or more over the next). Heavy
+/// damping mixes the block's coordinates: CRH2's body pitch (share 0.998) has a real root of
+/// share 1.000 (its own: the mode is overdamped) beside a complex pair of share 0.837 (the
+/// bogie anti-phase bounce, mostly body); Thalys's body bounce with c1z = 4e5 N s/m (0.964) has
+/// its complex pair (0.988) beside a real root (0.738) that is the bogies'.
+fn nearest_share<'d>(share: f64, roots: &[&'d crate::model::modal::DampedMode]) -> Damped<'d> {
+    let mut by: Vec<(f64, &crate::model::modal::DampedMode)> =
+        roots.iter().map(|d| ((d.body_share - share).abs(), *d)).collect();
+    by.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let clear = by.get(1).is_none_or(|next| next.0 - by[0].0 >= 0.1);
+    match by.first() {
+        Some((_, d)) if clear => {
+            if d.overdamped {
+                Damped::Overdamped
+            } else {
+                Damped::Root(d)
+            }
+        }
+        _ => Damped::Unclear,
+    }
 }
 
 fn fmt_hz(f: f64) -> String {
@@ -478,7 +518,8 @@ pub fn sensitivity_svg(conditions: &str, objective: &Objective, r: &OptimizeResu
             None => ((31, 119, 180), "interior (no bound active)"),
         };
         p = p.mark(Mark::Rect { x0: 0.0, y0: y - 0.32, x1: *d, y1: y + 0.32, rgb, label: label.into() });
-        names.push((y, format!("{} [{}]: {d:+.3e}", v.name(), v.unit())));
+        // ∂ln f/∂ln x is dimensionless: the variable by its name alone.
+        names.push((y, format!("{}: {d:+.3e}", v.name())));
         hi = hi.max(d.abs());
     }
     let hi = if hi > 0.0 && hi.is_finite() { hi } else { 1e-3 };

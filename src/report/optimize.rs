@@ -107,6 +107,30 @@ fn low_bounce_flags(p: &Problem, r: &OptimizeResult) -> Vec<String> {
         .collect()
 }
 
+/// The warnings about the run's inputs, each once: the train's (SPEC §9's implausible bending
+/// frequency, SPEC §10's soft end bushes) and every scenario's (a track's speed range, no
+/// wheelset mass, an excited band beside the Sperling band), without the "warning: " prefix.
+fn input_warnings(run: &Run) -> Vec<String> {
+    let mut warnings: Vec<String> = Vec::new();
+    let train = run.train.notes.iter().filter_map(|n| n.strip_prefix("warning: ").map(str::to_string));
+    for w in train.chain(run.problem.scenarios.iter().flat_map(scenario_warnings)) {
+        if !warnings.contains(&w) {
+            warnings.push(w);
+        }
+    }
+    warnings
+}
+
+/// A sensitivity `d` for the tables: signed to four decimals, and a value that rounds to zero
+/// as "0.0000" (no "-0.0000" for an interior optimum's −1e-9).
+fn fmt_sensitivity(d: f64) -> String {
+    if d.abs() < 5e-5 {
+        "0.0000".into()
+    } else {
+        format!("{d:+.4}")
+    }
+}
+
 /// The starts that ran with the run's own tolerances and iteration limit: every start, or in a
 /// constrained run the polished ones (every start again when none found a feasible design:
 /// each then ran a least-violating search).
@@ -145,14 +169,7 @@ pub fn summary_json(run: &Run) -> Value {
     let bounds = bounds_json(p);
     let sens: serde_json::Map<String, Value> =
         r.sensitivities.iter().map(|(v, d)| (v.name().to_string(), json!(d))).collect();
-    let mut warnings: Vec<String> = Vec::new();
-    for sc in &p.scenarios {
-        for w in scenario_warnings(sc) {
-            if !warnings.contains(&w) {
-                warnings.push(w);
-            }
-        }
-    }
+    let mut warnings = input_warnings(run);
     if r.baseline_clipped {
         warnings.push("the box excludes the baseline: start 0 is the baseline clipped into the box".into());
     }
@@ -232,7 +249,11 @@ fn objective_title(p: &Problem) -> String {
     } else {
         String::new()
     };
-    format!("{}{} at the body {}{}", p.objective.label(), unit, p.point.name(), agg)
+    let point = match p.point {
+        crate::optimize::Point::Max => "the largest of the body centre, front and rear".to_string(),
+        other => format!("the body {}", other.name()),
+    };
+    format!("{}{} at {point}{}", p.objective.label(), unit, agg)
 }
 
 fn modes_side_by_side(a: &Modes, b: &Modes) -> String {
@@ -247,22 +268,44 @@ fn modes_side_by_side(a: &Modes, b: &Modes) -> String {
         };
         let _ = writeln!(s, "  {:<26} {:>10.4} {:>10}", kind, u.freq_hz, o);
     }
+    if let Some(note) = a.undamped_note().or(b.undamped_note()) {
+        let _ = writeln!(s, "  ({note})");
+    }
     let _ = writeln!(s, "  damped modes (|l|/2pi Hz, zeta):");
     let n = a.damped.len().max(b.damped.len());
+    // SPEC §10's relaxation roots (a damper on its bushes, the reservoir behind its orifice):
+    // tagged a, b, … with the element named below the table, as `analyze` names it per root.
+    let mut branches: Vec<&str> = Vec::new();
+    for d in a.damped.iter().chain(&b.damped) {
+        if let Some(br) = d.branch {
+            if !branches.contains(&br) {
+                branches.push(br);
+            }
+        }
+    }
+    let tag = |br: &str| (b'a' + branches.iter().position(|x| *x == br).unwrap_or(0) as u8) as char;
+    let flag_w = if branches.is_empty() { 5 } else { 7 };
     let cell = |m: Option<&crate::model::modal::DampedMode>| {
         m.map_or(String::new(), |d| {
-            format!(
-                "{:<24} {:>7.4} {:>6.3}{}",
-                d.kind,
-                d.freq_hz,
-                d.damping_ratio,
-                if d.overdamped { " real" } else { "     " }
-            )
+            let flag = match (d.overdamped, d.branch) {
+                (true, Some(br)) => format!(" real {}", tag(br)),
+                (true, None) => " real".to_string(),
+                (false, _) => String::new(),
+            };
+            format!("{:<24} {:>7.4} {:>6.3}{flag:<flag_w$}", d.kind, d.freq_hz, d.damping_ratio)
         })
     };
-    let _ = writeln!(s, "  {:<44} | optimum", "baseline");
+    let w = 39 + flag_w;
+    let _ = writeln!(s, "  {:<w$} | optimum", "baseline");
     for i in 0..n {
-        let _ = writeln!(s, "  {:<44} | {}", cell(a.damped.get(i)), cell(b.damped.get(i)));
+        let _ = writeln!(s, "  {:<w$} | {}", cell(a.damped.get(i)), cell(b.damped.get(i)));
+    }
+    for (k, br) in branches.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "  {}: a series element's relaxation root, energy mostly in the {br}",
+            (b'a' + k as u8) as char
+        );
     }
     s
 }
@@ -278,6 +321,9 @@ pub fn summary_text(run: &Run) -> String {
     let _ = writeln!(s, "Objective: {} ({})", objective_title(p), p.domain_description());
     for sc in &p.scenarios {
         let _ = writeln!(s, "Scenario: {}", scenario_line(sc));
+    }
+    for w in input_warnings(run) {
+        let _ = writeln!(s, "  warning: {w}");
     }
     let _ = writeln!(s);
     let _ = writeln!(
@@ -298,7 +344,7 @@ pub fn summary_text(run: &Run) -> String {
                 });
                 (
                     format!("{:.4e}-{:.4e}{}", p.space.lo[k], p.space.hi[k], flag),
-                    r.sensitivities.iter().find(|(w, _)| *w == v).map_or(String::new(), |(_, d)| format!("{d:+.4}")),
+                    r.sensitivities.iter().find(|(w, _)| *w == v).map_or(String::new(), |(_, d)| fmt_sensitivity(*d)),
                 )
             }
             None => ("(fixed at baseline)".to_string(), String::new()),
@@ -327,13 +373,13 @@ pub fn summary_text(run: &Run) -> String {
     if p.scenarios.len() > 1 {
         let _ = writeln!(
             s,
-            "  {:>10} {:<14} {:>10} {:>10} {:>8}",
-            "speed km/h", "track", "baseline", "optimum", "change %"
+            "  {:>10} {:<14} {:>10} {:>10} {:>13}",
+            "speed km/h", "track", "baseline", "optimum", "improvement %"
         );
         for c in &r.per_condition {
             let _ = writeln!(
                 s,
-                "  {:>10.1} {:<14} {:>10} {:>10} {:>8.2}",
+                "  {:>10.1} {:<14} {:>10} {:>10} {:>13.2}",
                 c.speed_kmh,
                 c.track,
                 fmt_obj(c.baseline),
@@ -477,10 +523,19 @@ polished ({best}), spread of the starts' best objectives {:.3e}",
 /// The comparison table of several trains (`--train all`).
 pub fn comparison_text(runs: &[Run]) -> String {
     let mut s = String::new();
+    let active = |r: &OptimizeResult| {
+        if r.active_bounds.is_empty() {
+            "none".to_string()
+        } else {
+            r.active_bounds.join(",")
+        }
+    };
+    // The active-bounds column as wide as its longest entry (four bounds need 40 characters).
+    let bw = runs.iter().map(|run| active(run.result).len()).max().unwrap_or(0).max(36);
     let _ = writeln!(s, "Comparison ({}):", runs.first().map_or(String::new(), |r| objective_title(r.problem)));
     let _ = writeln!(
         s,
-        "  {:<11} {:>10} {:>10} {:>8}  {:>7} {:>7} {:>7} {:>7}  {:<36} {:>7} {:>8}",
+        "  {:<11} {:>10} {:>10} {:>8}  {:>7} {:>7} {:>7} {:>7}  {:<bw$} {:>7} {:>8}",
         "train",
         "baseline",
         "optimum",
@@ -498,7 +553,7 @@ pub fn comparison_text(runs: &[Run]) -> String {
         let ratio: Vec<f64> = r.optimum.to_array().iter().zip(r.baseline.to_array()).map(|(o, b)| o / b).collect();
         let _ = writeln!(
             s,
-            "  {:<11} {:>10} {:>10} {:>8.2}  {:>7.3} {:>7.3} {:>7.3} {:>7.3}  {:<36} {:>7} {:>8.1}",
+            "  {:<11} {:>10} {:>10} {:>8.2}  {:>7.3} {:>7.3} {:>7.3} {:>7.3}  {:<bw$} {:>7} {:>8.1}",
             if r.least_violating() { format!("{}*", run.train.key) } else { run.train.key.clone() },
             fmt_obj(r.baseline_objective),
             fmt_obj(r.optimum_objective),
@@ -507,7 +562,7 @@ pub fn comparison_text(runs: &[Run]) -> String {
             ratio[1],
             ratio[2],
             ratio[3],
-            if r.active_bounds.is_empty() { "none".to_string() } else { r.active_bounds.join(",") },
+            active(r),
             r.evaluations,
             r.wall_s * 1e3
         );

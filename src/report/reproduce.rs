@@ -152,9 +152,11 @@ pub fn figures(results: &[SeedResult]) -> Result<Vec<(String, String)>> {
 fn explain_table4(input: &str, key: &str, paper: (Option<f64>, Option<f64>), ours: (f64, f64)) -> String {
     match (input, paper) {
         ("step", (None, Some(w))) => format!(
-            "The paper prints rms < 0.01 but Wz {w}; by its own eq. (1) (exponent 0.3) Wz {w} needs rms {:.1e} m/s², and any rms ≥ 0.01 gives Wz ≥ 1.12. \
+            "The paper prints rms < 0.01 but Wz {w}; by its own eq. (1) (exponent 0.3) Wz {w} needs rms {:.1e} m/s², and any rms ≥ 0.01 gives Wz ≥ {:.2}. \
              The step's damper impulse and transient give rms {:.4} over the 20 s (all samples, SPEC §2.3); the paper's step value is not reproducible.",
             (w / 4.42f64).powf(1.0 / 0.3),
+            // Rounded down: the bound holds at the printed digits (4.42 · 0.01^0.3 = 1.1103).
+            (100.0 * 4.42 * 0.01f64.powf(0.3)).floor() / 100.0,
             ours.0
         ),
         ("step", (None, None)) => format!(
@@ -300,7 +302,7 @@ pub fn report_markdown(results: &[SeedResult], freq: &[FreqResult]) -> String {
          The seed inputs drive only wheelsets 1–2, without delay, at one frequency or a 0.1 s hold: they miss the broadband excitation up to v/λ_min, \
          the wheelbase filtering and the front/rear body points, which are much worse than the centre.\n"
     );
-    let _ = writeln!(s, "| train | speed [km/h] | wz centre | wz front | wz rear | wz_seed centre | a_rms centre [m/s²] | sec. stroke rms [mm] | 3σ wheel load / Q0 |");
+    let _ = writeln!(s, "| train | speed [km/h] | wz centre | wz front | wz rear | wz_seed centre | a_rms centre [m/s²] | largest sec. stroke rms [mm] | largest 3σ wheel load / Q0 |");
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
     for FreqResult { train: t, spec, evaluation: ev } in freq {
         let _ = writeln!(

@@ -199,8 +199,9 @@ pub struct TableRow {
     pub active_constraints: Vec<String>,
     /// False when no design met every constraint (constrained tables; true otherwise).
     pub feasible: bool,
-    /// The box of each variable [SI] (for the figures; empty when not known).
-    #[serde(skip)]
+    /// The box of each variable [SI], `[lo, hi]` in the order of `vars` (table.json's `box`;
+    /// empty when not known).
+    #[serde(rename = "box", skip_serializing_if = "Vec::is_empty")]
     pub bounds: Vec<(f64, f64)>,
 }
 

@@ -92,6 +92,67 @@ fn bad_element_inputs_are_refused_with_the_key() {
 }
 
 #[test]
+fn the_optimize_report_keeps_the_input_warnings_and_explains_the_element_roots() {
+    let dir = tempdir();
+    let out = dir.path().join("o");
+    let o = rideopt(&[
+        "--train",
+        "thalys",
+        "--vars",
+        "c2z",
+        "--starts",
+        "2",
+        "--set",
+        "k2s=5e6",
+        "--set",
+        "k2r=1.5e6",
+        "--set",
+        "c2r=60e3",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    ok(&o);
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    let json: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let warnings: Vec<&str> = json["warnings"].as_array().unwrap().iter().map(|w| w.as_str().unwrap()).collect();
+    // SPEC §10's soft bush and SPEC §1's missing wheelset mass, in every output (the bush was on
+    // stderr only, the wheel-load caveat in summary.json only).
+    for want in
+        ["k2s = 5000000 N/m is below 10 x k2z", "no wheelset mass given: the dynamic wheel load is the suspension"]
+    {
+        assert!(text.contains(&format!("  warning: {want}")), "{want}: {text}");
+        assert!(md.contains(&format!("  warning: {want}")), "{want}: {md}");
+        assert!(warnings.iter().any(|w| w.starts_with(want)), "{want}: {warnings:?}");
+    }
+    // SPEC §10: the undamped table says it holds the static stiffnesses; each relaxation root of
+    // the damped table is tagged with the element that holds its energy.
+    assert!(text.contains("(undamped frequencies with the static stiffnesses k1z, k2z (SPEC 10)"), "{text}");
+    for (tag, element) in [("a", "air-spring reservoir (k2r, c2r)"), ("b", "secondary damper bushes (k2s)")] {
+        assert!(text.contains(&format!("1.000 real {tag}")), "{tag}: {text}");
+        assert!(
+            text.contains(&format!("  {tag}: a series element's relaxation root, energy mostly in the {element}")),
+            "{tag}: {text}"
+        );
+    }
+    // Ideal dampers: neither the note nor tags.
+    let ideal = rideopt(&[
+        "--train",
+        "thalys",
+        "--vars",
+        "c2z",
+        "--starts",
+        "2",
+        "--quiet",
+        "--out",
+        dir.path().join("i").to_str().unwrap(),
+    ]);
+    let t = String::from_utf8_lossy(&ideal.stdout).to_string();
+    assert!(!t.contains("static stiffnesses") && !t.contains("relaxation root"), "{t}");
+}
+
+#[test]
 fn c2r_is_a_design_variable_with_the_air_spring() {
     let dir = tempdir();
     let out = dir.path().join("o");

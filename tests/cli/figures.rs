@@ -162,7 +162,7 @@ fn optimize_draws_psds_per_point_on_log_axes_frf_modes_sensitivity_and_convergen
         "modes",
     );
     let (_, t) = figure(&o.join("sensitivity.svg"));
-    assert_has(&t, &["∂ln f/∂ln x at the optimum [-]", "c1z [N s/m]", "c2z [N s/m]"], "sensitivity");
+    assert_has(&t, &["∂ln f/∂ln x at the optimum [-]", "c1z: -", "c2z: -"], "sensitivity");
     let s = read_json(&o.join("summary.json"));
     let active = s["active_bounds"].as_array().unwrap();
     for v in ["c1z", "c2z"] {
@@ -213,7 +213,7 @@ fn optimize_over_several_conditions_draws_every_condition_and_the_aggregate_sens
     // aggregate over the four conditions.
     let over = "French Thalys (PBKA) [thalys], max over 4 conditions: 250, 300 km/h × tracks german-low, german-high (λ 1–150 m)";
     let (_, t) = figure(&m.join("sensitivity.svg"));
-    assert_has(&t, &["Sensitivity of wz at the optimum", over, "c1z [N s/m]", "c2z [N s/m]"], "sensitivity");
+    assert_has(&t, &["Sensitivity of wz at the optimum", over, "c1z: ", "c2z: "], "sensitivity");
     let (_, t) = figure(&m.join("convergence.svg"));
     assert_has(&t, &["Convergence of 2 starts: ", over], "convergence");
     let md = std::fs::read_to_string(m.join("summary.md")).unwrap();
@@ -251,6 +251,12 @@ fn analyze_draws_the_mode_shapes_of_its_modal_table_rigid_and_flexible() {
     ok(&run(&["analyze", "--train", "thalys", "--set", "vehicle.c1z=4e5", "--plots", "h"], d.path()));
     let (_, t) = figure(&d.path().join("h/modes.svg"));
     assert_has(&t, &["9.111 Hz bogie pitch rear, overdamped (real roots)", "body bounce, ζ 0.205"], "overdamped");
+    // CRH2's body pitch (body share 0.998): its damped label holds a real root (0.41 Hz, share
+    // 1.000, the mode's own) and a complex pair (2.15 Hz, share 0.837): overdamped (the title
+    // gave it the pair's "ζ 0.749, damped 1.425 Hz").
+    ok(&run(&["analyze", "--train", "crh2", "--plots", "c"], d.path()));
+    let (_, t) = figure(&d.path().join("c/modes.svg"));
+    assert_has(&t, &["2: 0.702 Hz body pitch, overdamped (real roots)"], "crh2 body pitch");
     ok(&run(
         &["analyze", "--train", "thalys", "--bending-hz", "10", "--body-length-m", "25.5", "--plots", "f"],
         d.path(),

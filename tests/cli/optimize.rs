@@ -326,6 +326,47 @@ fn jobs_1_and_2_give_identical_summaries() {
 }
 
 #[test]
+fn the_text_tables_line_up_and_read_as_they_are_headed() {
+    let d = tempfile::tempdir().unwrap();
+    let o = run(&["--train", "all", "--quiet", "--out", "all"], d.path());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    // The comparison's rows as wide as its header, whatever the active bounds (ICE 3 has all
+    // four active: 39 characters in a 36-character column pushed its evals 3 to the right).
+    let table: Vec<&str> = text
+        .lines()
+        .skip_while(|l| !l.starts_with("Comparison"))
+        .skip(1)
+        .take_while(|l| !l.trim().is_empty())
+        .collect();
+    assert_eq!(table.len(), 5, "{text}");
+    let width = table[0].chars().count();
+    assert!(table.iter().all(|l| l.chars().count() == width), "{table:#?}");
+    assert!(table.iter().any(|l| l.contains("k1z:lower,c1z:lower,k2z:lower,c2z:lower")), "{table:#?}");
+    // An interior optimum's sensitivity of −1e-9 reads 0.0000, not −0.0000.
+    assert!(!text.contains("-0.0000"), "{text}");
+    assert!(text.contains(" 0.0000\n"), "{text}");
+    // Several conditions: the per-condition column is the improvement (positive = better);
+    // the point max is named in words.
+    let o = run(
+        &["--train", "thalys", "--vars", "c2z", "--point", "max", "--speeds-kmh", "250,300", "--quiet", "--out", "m"],
+        d.path(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(text.contains("at the largest of the body centre, front and rear, max over 2 conditions"), "{text}");
+    let head = text.lines().find(|l| l.contains("speed km/h")).unwrap();
+    assert!(head.ends_with("improvement %"), "{head}");
+    let row = text.lines().find(|l| l.trim_start().starts_with("250.0")).unwrap();
+    let pct: f64 = row.split_whitespace().last().unwrap().parse().unwrap();
+    let (b, o): (f64, f64) = (
+        row.split_whitespace().nth(2).unwrap().parse().unwrap(),
+        row.split_whitespace().nth(3).unwrap().parse().unwrap(),
+    );
+    assert!((pct - 100.0 * (b - o) / b).abs() < 0.01, "{row}");
+}
+
+#[test]
 fn absolute_bounds_from_a_config_are_used_and_recorded() {
     // A config's [bounds] (SI) replace the default 0.5x-2x box for those variables; the
     // optimum lies inside them and the resolved config records them.

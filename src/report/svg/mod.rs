@@ -783,7 +783,11 @@ fn draw_markers(ctx: &mut Ctx, pts: &[(f64, f64)], m: Marker, size: u32, c: RGBC
 /// stays whole), never beside a number: "300 km/h", "wheelsets 1 and 2", "ζ_b 0.02" stay on one
 /// line (after "2," or before a number that follows ": " a break may fall).
 fn wrap(text: &str, width: usize) -> Vec<String> {
-    let numeric = |w: &str| w.trim().trim_end_matches([',', ':', ';', ')']).parse::<f64>().is_ok();
+    // A number, or a word that starts like one: a range "1–150", "0.5×".
+    let numeric = |w: &str| {
+        let w = w.trim().trim_end_matches([',', ':', ';', ')']);
+        w.parse::<f64>().is_ok() || w.starts_with(|c: char| c.is_ascii_digit())
+    };
     let punctuated = |w: &str| w.trim_end().ends_with([',', ':', ';']);
     // A short parenthesis, "(λ 1–150 m)", is one group.
     let open = |g: &str| g.matches('(').count() > g.matches(')').count() && g.chars().count() < 24;
@@ -911,6 +915,14 @@ mod tests {
         assert_eq!(wrap("alpha beta gamma", 10), ["alpha beta", "gamma"]);
         for line in wrap("French Thalys (PBKA) [thalys], 300 km/h, track german-low (λ 1–150 m)", 30) {
             assert!(!line.ends_with(" 300") && !line.starts_with("km/h"), "{line}");
+        }
+        // Nor beside a range: a Pareto title broke "λ 1–150 m" after "λ" or before "m".
+        for width in 20..110 {
+            let lines = wrap(
+                "thalys-lhs: Sperling W_z at centre [-] against the largest rms secondary stroke, 1 scenario, λ 1–150 m",
+                width,
+            );
+            assert!(lines.iter().any(|l| l.ends_with("λ 1–150 m")), "{width}: {lines:?}");
         }
         // Nor inside a short parenthesis (a heat map's title broke "(λ 1–150 m)" after "(λ").
         for width in 20..80 {
