@@ -76,8 +76,10 @@ pub fn run_merge(args: &MergeArgs) -> anyhow::Result<()> {
         bail!("no free results folder results/{}-N; choose --out", plan.file.name)
     };
     let merged = merge_into(&dir, existed, &shards, &plan, &text, args.quiet);
-    if merged.is_err() && created {
-        // A folder this merge made and left empty (a shard refused) is removed again.
+    // A folder this merge made and left empty (a shard refused) is removed again; one it wrote
+    // into (a full disk) keeps its lock file, which marks an incomplete merge that the same
+    // command, rerun, writes again (without it the rerun refused the merge's own files).
+    if merged.is_err() && created && output::contents(&dir).is_ok_and(|n| n.is_empty()) {
         let _ = std::fs::remove_file(dir.join(output::LOCK));
         let _ = std::fs::remove_dir(&dir);
     }

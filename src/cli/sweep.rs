@@ -512,6 +512,12 @@ fn resume(
             given.path.display()
         );
     }
+    // From here the folder's files may change (a torn line cut, rows appended, the
+    // post-processing rewritten): a folder marked complete or interrupted is marked running
+    // first, so that a kill or a full disk from now on does not leave it looking complete.
+    if old.status != RunStatus::Running {
+        write_manifest(dir, &Manifest { status: RunStatus::Running, ..old.clone() })?;
+    }
     let range = shard.range(given.plan.total());
     // The rows done are read back (checked, and fed to the post-processing): a bar, since that
     // takes seconds per 10^6 rows of cases.csv.
@@ -629,6 +635,38 @@ struct CasesSink<'a> {
     /// the writer held the workers up).
     cpu: Option<Duration>,
 }
+
+/// The signals the sweep's handler takes (SIGINT, SIGTERM, SIGHUP) that were ignored when the
+/// process started.
+#[cfg(target_os = "linux")]
+fn ignored_signals() -> Vec<libc::c_int> {
+    [libc::SIGINT, libc::SIGTERM, libc::SIGHUP]
+        .into_iter()
+        .filter(|&sig| {
+            // SAFETY: a query (null new action) into a zeroed struct of the right type.
+            let mut old: libc::sigaction = unsafe { std::mem::zeroed() };
+            let ok = unsafe { libc::sigaction(sig, std::ptr::null(), &mut old) } == 0;
+            ok && old.sa_sigaction == libc::SIG_IGN
+        })
+        .collect()
+}
+
+/// Sets `signals` back to ignored (after the handler was installed for them).
+#[cfg(target_os = "linux")]
+fn ignore_again(signals: &[libc::c_int]) {
+    for &sig in signals {
+        // SAFETY: SIG_IGN for a signal that was ignored at start; no handler state involved.
+        unsafe { libc::signal(sig, libc::SIG_IGN) };
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn ignored_signals() -> Vec<i32> {
+    Vec::new()
+}
+
+#[cfg(not(target_os = "linux"))]
+fn ignore_again(_: &[i32]) {}
 
 /// The CPU time of the calling thread (Linux).
 #[cfg(target_os = "linux")]
@@ -853,6 +891,9 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
         let presses = AtomicUsize::new(0);
         // Ctrl-C, SIGTERM (a cluster's preemption or time limit) and SIGHUP finish the batch;
         // a second signal stops at once (the resume repairs a torn last line).
+        // A signal ignored when the run started stays ignored: `nohup` ignores SIGHUP, and a
+        // non-interactive shell's background job SIGINT; the handler would undo that.
+        let ignored = ignored_signals();
         let _ = ctrlc::set_handler(move || {
             if presses.fetch_add(1, Ordering::SeqCst) > 0 {
                 errln!("\nstopped immediately; rerun the same command to resume");
@@ -861,6 +902,7 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
             stop.store(true, Ordering::SeqCst);
             errln!("\ninterrupted (Ctrl-C, SIGTERM or SIGHUP): finishing the current batch (again to stop at once)");
         });
+        ignore_again(&ignored);
     }
 
     let t0 = std::time::Instant::now();

@@ -840,21 +840,26 @@ pub fn read_part<R: ChunkReader + 'static>(r: R, read: Option<&[String]>, source
         .key_value_metadata()
         .and_then(|m| m.iter().find(|x| x.key == CHECKSUM_KEY))
         .and_then(|x| x.value.clone());
-    // Parts written before the checksum existed have none; they are read as before.
-    if let Some(stored) = stored {
-        let mut h = twox_hash::XxHash64::with_seed(0);
-        for rg in footer.row_groups() {
-            for c in rg.columns() {
-                let (start, len) = c.byte_range();
-                h.write(&r.get_bytes(start, len as usize).map_err(incomplete)?);
-            }
+    // Every part this format's writer makes carries the checksum: a part without one was
+    // rewritten by another program (which can change any value, ids included, unseen).
+    let Some(stored) = stored else {
+        return Err(damaged(format!(
+            "no {CHECKSUM_KEY} checksum in its metadata (every part rideopt writes has one, so another \
+             program rewrote it)"
+        )));
+    };
+    let mut h = twox_hash::XxHash64::with_seed(0);
+    for rg in footer.row_groups() {
+        for c in rg.columns() {
+            let (start, len) = c.byte_range();
+            h.write(&r.get_bytes(start, len as usize).map_err(incomplete)?);
         }
-        let found = format!("{:016x}", h.finish());
-        if found != stored {
-            return Err(damaged(format!(
-                "its data does not match its checksum ({CHECKSUM_KEY} {stored}, the data gives {found})"
-            )));
-        }
+    }
+    let found = format!("{:016x}", h.finish());
+    if found != stored {
+        return Err(damaged(format!(
+            "its data does not match its checksum ({CHECKSUM_KEY} {stored}, the data gives {found})"
+        )));
     }
     let f = SerializedFileReader::new(r).map_err(incomplete)?;
     let meta = f.metadata().file_metadata();
@@ -1071,6 +1076,27 @@ mod tests {
                 assert!(ra.column(c).compressed_size() < 300 * 8, "{}", ra.column(c).compressed_size());
             }
         }
+    }
+
+    #[test]
+    fn a_part_without_its_checksum_is_refused() {
+        // A part rewritten by another program (pyarrow keeps the other keys but drops or never
+        // writes rideopt.xxh64) could hold any ids or values: refused, as a changed byte is.
+        let text = "name='d'\ntrains=['thalys','crh2']\nmethod='grid'\npoints=3\n[scenario]\n\
+                    tracks=['german-low','german-high']\n\
+                    [vars.c1z]\nmin=20e3\nmax=80e3\n[vars.c2z]\nmin=20e3\nmax=80e3\n";
+        let plan = Plan::from_toml_str(text, "d.toml").unwrap();
+        let enc = PartEncoder::new(&plan, plan.layout()).unwrap();
+        let parts = columns(&plan, false);
+        let cols: Vec<EncodedColumn> = (0..enc.layout().len()).map(|c| enc.encode_column(c, &parts).unwrap()).collect();
+        let good = enc.write(Vec::new(), &cols, &(0..300)).unwrap();
+        assert!(read_part(Bytes::from(good.clone()), None, "good").is_ok());
+        // The key renamed in place (same length: the footer stays a valid Parquet footer).
+        let at = good.windows(CHECKSUM_KEY.len()).position(|w| w == CHECKSUM_KEY.as_bytes()).unwrap();
+        let mut renamed = good;
+        renamed[at + CHECKSUM_KEY.len() - 1] = b'X';
+        let e = read_part(Bytes::from(renamed), None, "p.parquet").unwrap_err().to_string();
+        assert!(e.contains("p.parquet") && e.contains("no rideopt.xxh64 checksum"), "{e}");
     }
 
     #[test]

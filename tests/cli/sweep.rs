@@ -156,6 +156,63 @@ fn ctrl_c_and_sigterm_finish_the_batch_and_say_how_to_resume() {
 }
 
 #[test]
+fn a_signal_ignored_at_start_stays_ignored() {
+    // `nohup rideopt sweep …` ignores SIGHUP: the sweep's handler must not take it back (a
+    // hang-up stopped such a run with exit 130).
+    let t = tempfile::tempdir().unwrap();
+    let plan = write_file(t.path(), "big.toml", BIG);
+    let cases = t.path().join("nohup/cases.csv");
+    let child = Command::new("nohup")
+        .arg(env!("CARGO_BIN_EXE_rideopt"))
+        .args(["sweep", plan.to_str().unwrap(), "--out", "nohup", "--quiet", "--batch-rows", "300", "--jobs", "1"])
+        .current_dir(t.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while std::fs::metadata(&cases).map(|m| m.len()).unwrap_or(0) < 1_000_000 {
+        assert!(start.elapsed() < Duration::from_secs(60), "the sweep did not start writing");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    assert!(Command::new("kill").args(["-HUP", &child.id().to_string()]).status().unwrap().success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(!err.contains("interrupted"), "{err}");
+    assert_eq!(rows(&cases), 316 * 316);
+}
+
+#[test]
+fn a_resumed_complete_folder_is_not_marked_complete_until_it_is() {
+    // Resuming a folder marked complete (here with its last rows cut off) changes its files, so
+    // it is marked running before: a kill or a full disk during the resume left "complete" over
+    // a cases.csv with rows missing. The post-processing's failure (best.csv made a folder)
+    // stands for any stop after the rows were touched.
+    let t = tempfile::tempdir().unwrap();
+    let plan = write_file(t.path(), "small.toml", SMALL);
+    let plan = plan.to_str().unwrap();
+    ok(&run(&["sweep", plan, "--out", "r", "--quiet"], t.path()));
+    let dir = t.path().join("r");
+    let status = || {
+        let m: serde_json::Value = serde_json::from_slice(&read(&dir.join("manifest.json"))).unwrap();
+        m["status"].as_str().unwrap().to_string()
+    };
+    assert_eq!(status(), "complete");
+    let full = read(&dir.join("cases.csv"));
+    std::fs::write(dir.join("cases.csv"), &full[..full.len() / 2]).unwrap();
+    std::fs::remove_file(dir.join("best.csv")).unwrap();
+    std::fs::create_dir(dir.join("best.csv")).unwrap();
+    let out = run(&["sweep", plan, "--out", "r", "--quiet"], t.path());
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(status(), "running");
+    assert_eq!(read(&dir.join("cases.csv")), full, "the rows were completed before the post-processing failed");
+    std::fs::remove_dir(dir.join("best.csv")).unwrap();
+    ok(&run(&["sweep", plan, "--out", "r", "--quiet"], t.path()));
+    assert_eq!(status(), "complete");
+}
+
+#[test]
 fn shards_merge_into_the_full_sweep() {
     let t = tempfile::tempdir().unwrap();
     let text = SMALL.replace("\"lhs\"", "\"sobol\"").replace("points = 300", "points = 256");
