@@ -35,7 +35,7 @@
 //! `--bending-hz`, `--bending-zeta`, `--body-length-m`), which add to or override the table.
 
 use crate::error::{require_positive, Error, Result};
-use crate::model::flex::{BodyFlex, DEFAULT_DAMPING_RATIO};
+use crate::model::flex::{BodyFlex, DEFAULT_DAMPING_RATIO, PLAUSIBLE_BENDING_HZ};
 use crate::model::{ElementFactors, ElementOptions, Suspension, Vehicle};
 use serde::{Deserialize, Serialize};
 
@@ -211,7 +211,17 @@ impl BodyFlexFile {
                     "exactly one of bending_hz [Hz] and ei_nm2 [N m^2] in [body_flex]",
                 ))
             }
-            (Some(f), None, _) if f == f64::INFINITY => return Ok((None, Vec::new())),
+            (Some(f), None, _) if f == f64::INFINITY => {
+                // A rigid body by its table: the table's other keys are still checked as for a
+                // flexible one (a damping ratio of 0.9 or a 5 m body was taken without a word).
+                BodyFlex {
+                    length_m: length,
+                    bending_hz: PLAUSIBLE_BENDING_HZ.0,
+                    damping_ratio: self.damping_ratio.unwrap_or(DEFAULT_DAMPING_RATIO),
+                }
+                .validated(vehicle.l_c)?;
+                return Ok((None, Vec::new()));
+            }
             (Some(f), None, _) => f,
             (None, Some(ei), _) => {
                 require_positive("body_flex.ei_nm2", ei)?;
@@ -287,6 +297,22 @@ impl FlexOverrides {
         }
         let mut out = train.clone();
         if self.bending_hz == Some(f64::INFINITY) {
+            // Rigid: the other flags are still checked as for a flexible body.
+            BodyFlex {
+                length_m: self
+                    .length_m
+                    .or(own.map(|f| f.length_m))
+                    .unwrap_or_else(|| BodyFlex::default_length(train.vehicle.l_c)),
+                bending_hz: PLAUSIBLE_BENDING_HZ.0,
+                damping_ratio: self.damping_ratio.or(own.map(|f| f.damping_ratio)).unwrap_or(DEFAULT_DAMPING_RATIO),
+            }
+            .validated(train.vehicle.l_c)
+            .map_err(|e| match e {
+                Error::InvalidParameter { name, value, allowed } => {
+                    Error::InvalidParameter { name: flag(&name), value, allowed }
+                }
+                other => other,
+            })?;
             out.vehicle.flex = None;
             out.notes = element_notes(&out.vehicle);
             return Ok(out);
@@ -553,6 +579,32 @@ impl TrainFile {
                 if lo >= hi {
                     return Err(Error::invalid(format!("bounds.{name}"), format!("[{lo}, {hi}]"), "lower < upper"));
                 }
+                // The documented box range, checked with the file (it was checked only when an
+                // optimisation used the variable, without the file's name and line).
+                let given = format!("[{}, {}]", crate::limits::num(lo), crate::limits::num(hi));
+                match [Some(v.k1z), Some(v.c1z), Some(v.k2z), Some(v.c2z), v.c2r][i] {
+                    None => {
+                        return Err(Error::invalid(
+                            format!("bounds.{name}"),
+                            given,
+                            "only for a vehicle with an air-spring reservoir (k2r and c2r in [vehicle], SPEC 10)",
+                        ))
+                    }
+                    Some(base) if !crate::limits::box_ok(lo / base, hi / base) => {
+                        let (f0, f1) = crate::limits::BOX_FACTOR;
+                        return Err(Error::invalid(
+                            format!("bounds.{name}"),
+                            given,
+                            format!(
+                                "bounds within {}x-{}x the baseline vehicle.{name} = {}",
+                                crate::limits::num(f0),
+                                crate::limits::num(f1),
+                                crate::limits::num(base)
+                            ),
+                        ));
+                    }
+                    Some(_) => {}
+                }
             }
         }
         let vehicle = Vehicle {
@@ -584,6 +636,15 @@ impl TrainFile {
         let vehicle = if flex.is_some() { vehicle.with_flex(flex).validated()? } else { vehicle };
         if self.key.is_empty() || !self.key.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
             return Err(Error::invalid("key", &self.key, "a non-empty name of letters, digits, '-' or '_'"));
+        }
+        // The name heads every report: one line, not empty (a line break split summary.md's
+        // heading; an empty name printed "rideopt analyze:  (thalys)").
+        if self.name.trim().is_empty() || self.name.chars().any(char::is_control) {
+            return Err(Error::invalid(
+                "name",
+                format!("{:?}", self.name),
+                "a non-empty name on one line (no line breaks, tabs or other control characters)",
+            ));
         }
         Ok(Train {
             key: self.key.clone(),
@@ -666,6 +727,51 @@ mod tests {
         assert!(
             msg.starts_with(&format!("x.toml, line {}: element_factors.k1z[2] = 0", line_of(&text, "k1z = [1.0"))),
             "{msg}"
+        );
+    }
+
+    #[test]
+    fn bounds_names_and_tables_are_checked_with_the_file() {
+        let refused = |extra: &str, from: &str, to: &str, want: &[&str]| {
+            let text = format!("{}\n{extra}", BUILTIN[0].1.replace(from, to));
+            let msg = Train::from_toml_str(&text, "x.toml").unwrap_err().to_string();
+            for w in want {
+                assert!(msg.contains(w), "{w}: {msg}");
+            }
+        };
+        // [bounds] beyond 1e-3x-1e3x the file's baseline (checked only when optimised, with no
+        // file or line), and c2r bounds without an air spring (never usable).
+        let line = |extra: &str, key: &str| {
+            let text = format!("{}\n{extra}", BUILTIN[0].1);
+            format!("x.toml, line {}:", line_of(&text, key))
+        };
+        let wide = "[bounds]\nc2z = [1.0, 1e12]\n";
+        refused(
+            wide,
+            "",
+            "",
+            &[
+                &line(wide, "c2z = [1.0"),
+                "bounds.c2z = [1, 1000000000000]",
+                "0.001x-1000x the baseline vehicle.c2z = 40000",
+            ],
+        );
+        let c2r = "[bounds]\nc2r = [1e3, 2e5]\n";
+        refused(c2r, "", "", &[&line(c2r, "c2r = [1e3"), "bounds.c2r", "air-spring reservoir"]);
+        let with_air = BUILTIN[0].1.replace("c2z = 40e3", "c2z = 40e3\nk2r = 1.5e6\nc2r = 60e3");
+        assert!(Train::from_toml_str(&format!("{with_air}\n{c2r}"), "x.toml").is_ok());
+        // The name heads every report: one line, not empty.
+        let name = BUILTIN[0].1.lines().find(|l| l.starts_with("name = ")).unwrap();
+        refused("", name, "name = \"Line one\\nLine two\"", &["name = \"Line one\\nLine two\"", "one line"]);
+        refused("", name, "name = \"\"", &["name = \"\"", "a non-empty name"]);
+        // A table given twice is named; a date-time is said to be one.
+        refused("[vehicle]\nm_w = 1800.0\n", "", "", &["table [vehicle] given twice"]);
+        let m_c = BUILTIN[0].1.lines().find(|l| l.starts_with("m_c = ")).unwrap();
+        refused(
+            "",
+            m_c,
+            "m_c = 1979-05-27T07:32:00Z",
+            &["vehicle.m_c: invalid type: the date-time 1979-05-27T07:32:00Z"],
         );
     }
 

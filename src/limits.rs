@@ -21,6 +21,16 @@ pub const BOX_FACTOR: (f64, f64) = (1e-3, 1e3);
 /// Time steps of one time-domain run (duration / dt): a history of 1e9 steps is tens of GB.
 pub const TIME_STEPS: f64 = 1e9;
 
+/// A car body's first bending frequency `body_flex.bending_hz` (SPEC §9) [Hz]: far beyond the
+/// 5–25 Hz of real bodies (warned about), short of a stiffness that underflows (1e-300 Hz gave
+/// EI = 0); the top end keeps room for the rigid limit (1e5 Hz gives SPEC §7 to 1e-4).
+pub const BENDING_HZ: (f64, f64) = (0.01, 1e6);
+
+/// The shortest evaluation window of a time-domain comfort index [s]: one period of 0.5 Hz,
+/// the lowest frequency the Sperling, Wk and Wb weightings count (SPEC §3). A shorter window
+/// gives the filters' start-up transient, not a comfort value.
+pub const MIN_WINDOW_S: f64 = 2.0;
+
 /// Worker threads of `--jobs`: far more than any machine's cores (starting tens of thousands of
 /// threads takes minutes and ends in a resource error).
 pub const MAX_JOBS: usize = 1024;

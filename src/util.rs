@@ -76,13 +76,23 @@ pub fn toml_error(text: &str, source_name: &str, err: &toml::de::Error) -> crate
             format!("missing key {key} at the top level (before any [table])"),
         );
     }
+    // serde sees a TOML date-time as a map: say what was written.
+    let value = err.span().and_then(|s| text.get(s)).map(str::trim).unwrap_or("");
+    let said = if said.starts_with("invalid type: map") && value.parse::<toml::value::Datetime>().is_ok() {
+        said.replacen("invalid type: map", &format!("invalid type: the date-time {value}"), 1)
+    } else {
+        said
+    };
     let message = match err.span().and_then(|s| toml_key_at(text, s.start)) {
         Some(key) => format!("{key}: {said}"),
-        // A key given twice: the parser names the line only, so the key is read from it.
+        // A key given twice: the parser names the line only, so the key is read from it; a
+        // table given twice, its header.
         None if said == "duplicate key" => {
-            let key = text.lines().nth(line - 1).and_then(|l| l.split_once('=')).map(|(k, _)| k.trim());
+            let here = text.lines().nth(line - 1).unwrap_or("").trim();
+            let key = here.split_once('=').map(|(k, _)| k.trim());
             match key {
                 Some(k) if !k.is_empty() => format!("duplicate key '{k}': each key once per table"),
+                _ if here.starts_with('[') => format!("table {here} given twice: each table once"),
                 _ => said,
             }
         }

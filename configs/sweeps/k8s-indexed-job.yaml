@@ -44,7 +44,10 @@ spec:
               value: "8"
           command: ["/bin/sh", "-c"]
           args:
-            - 'rideopt sweep "$PLAN" --shard "$((JOB_COMPLETION_INDEX + 1))/$SHARDS" --jobs "$JOBS" --format parquet --quiet'
+            # exec: rideopt replaces the shell as the container's PID 1, so it receives the
+            # SIGTERM of an eviction (a shell as PID 1 ignores it, and the pod is killed at the
+            # end of its grace period instead).
+            - 'exec rideopt sweep "$PLAN" --shard "$((JOB_COMPLETION_INDEX + 1))/$SHARDS" --jobs "$JOBS" --format parquet --quiet'
           resources:
             requests:
               cpu: "8"

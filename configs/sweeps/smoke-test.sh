@@ -35,7 +35,7 @@ rm -rf results
 SLURM_SUBMIT_DIR="$PWD" RIDEOPT="$(command -v rideopt)" SLURM_ARRAY_TASK_ID=1 SLURM_ARRAY_TASK_COUNT=4 \
   SLURM_CPUS_PER_TASK=1 PLAN=tiny.toml bash "$here/slurm-array.sh"
 check slurm cases.csv
-cmd=$(sed -n "s/^ *- '\(rideopt sweep .*\)'\$/\1/p" "$here/k8s-indexed-job.yaml")
+cmd=$(sed -n "s/^ *- '\(exec rideopt sweep .*\)'\$/\1/p" "$here/k8s-indexed-job.yaml")
 test -n "$cmd" || { echo "FAIL: kubernetes: no container command in k8s-indexed-job.yaml" >&2; exit 1; }
 JOB_COMPLETION_INDEX=0 SHARDS=4 JOBS=1 PLAN=tiny.toml sh -c "$cmd"
 check kubernetes cases/part-0000000000000-0000000000008.parquet

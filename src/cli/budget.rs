@@ -65,7 +65,7 @@ pub fn human(bytes: u64) -> String {
 }
 
 /// A size for the flag that would admit `bytes` (rounded up to a whole unit).
-fn flag_size(bytes: u64) -> String {
+pub fn flag_size(bytes: u64) -> String {
     let units = [("T", 4), ("G", 3), ("M", 2), ("K", 1)];
     for (s, p) in units {
         let unit = 1024f64.powi(p);

@@ -51,7 +51,9 @@ fn check_file(path: &Path, jobs: Option<usize>) -> anyhow::Result<String> {
         FileKind::Plan => {
             let (plan, _) = load_plan(path)?;
             let c = check::plan(&plan).with_context(|| format!("plan {name}"))?;
-            let mut s = plan_report(&name, &plan, &c, jobs, &Output::Csv(plan.layout().clone()), 1, 0..plan.total())?;
+            let max_memory = super::budget::parse_size(super::budget::DEFAULT_MAX_MEMORY).expect("a valid size");
+            let output = Output::Csv(plan.layout().clone());
+            let mut s = plan_report(&name, &plan, &c, jobs, &output, 1, 0..plan.total(), max_memory)?;
             for n in &plan.notes {
                 s += &format!("  {n}\n");
             }

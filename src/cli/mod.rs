@@ -206,6 +206,16 @@ impl FlexArgs {
                 anyhow::bail!("{flag} and --set {} give body_flex.{key} twice: give it once", s.given);
             }
         }
+        // The bending stiffness and the frequency are one quantity (SPEC §9: exactly one of the
+        // two); the flag silently replaced the --set EI.
+        if o.bending_hz.is_some() {
+            if let Some(s) = sets.iter().find(|s| s.table == "body_flex" && s.key == "ei_nm2") {
+                anyhow::bail!(
+                    "--bending-hz and --set {} both give the body's bending (SPEC 9: exactly one of bending_hz and ei_nm2): give one of the two",
+                    s.given
+                );
+            }
+        }
         let trains =
             trains.iter().map(|t| o.apply(&t.with_settings(&sets)?)).collect::<rideopt::error::Result<Vec<_>>>()?;
         for t in &trains {

@@ -95,10 +95,10 @@ pub struct OptimizeArgs {
     #[arg(long, value_name = "S", requires = "input", allow_hyphen_values = true)]
     duration: Option<f64>,
     /// Time step of the time-domain run [s].
-    #[arg(long, value_name = "S", default_value_t = 0.001, allow_hyphen_values = true)]
+    #[arg(long, value_name = "S", default_value_t = 0.001, requires = "input", allow_hyphen_values = true)]
     dt: f64,
     /// Seed of the time-domain input (random input, synthetic track).
-    #[arg(long, value_name = "N", default_value_t = 0, allow_negative_numbers = true)]
+    #[arg(long, value_name = "N", default_value_t = 0, requires = "input", allow_negative_numbers = true)]
     input_seed: u64,
     #[command(flatten)]
     budget: BudgetArgs,
@@ -167,6 +167,13 @@ fn plan(args: &OptimizeArgs) -> anyhow::Result<Plan> {
             let duration = args.duration.unwrap_or(default);
             if !(duration.is_finite() && duration > 0.0) {
                 bail!("--duration = {duration} is not allowed: a finite duration > 0 s");
+            }
+            let min = rideopt::limits::MIN_WINDOW_S;
+            if duration < min {
+                bail!(
+                    "--duration = {} s is not allowed: at least {min} s (one period of 0.5 Hz, the lowest frequency the comfort weightings count; the indices of a shorter window do not stand for the ride)",
+                    rideopt::limits::num(duration)
+                );
             }
             Some((*kind, duration))
         }

@@ -107,17 +107,23 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<()> {
     };
     // Every flag is checked and the run estimated before the folder: a run that would not
     // fit is refused.
+    // The scenario flags are checked whatever the input: a seed input uses none of them and a
+    // profile not --track, but nonsense (--speed-kmh nan, a missing track file) is refused,
+    // not ignored.
+    let speed = args.scenario.speed(&train)?;
+    let band = args.scenario.band()?;
+    let spectrum = args.scenario.spectrum()?;
     let run = match kind {
         InputKind::Seed(signal) => {
+            if args.scenario.speed_kmh.is_some() {
+                errln!("note: --speed-kmh has no effect on the seed inputs (signals in time on wheelsets 1 and 2)");
+            }
             let duration = args.duration.unwrap_or(SEED_DURATION_S);
             WheelInput::seed(signal).check_grid(dt, 1).context("--dt")?;
             step_count(duration, dt).context("--duration / --dt")?;
             Run::Seed(signal, duration)
         }
         InputKind::Track => {
-            let speed = args.scenario.speed(&train)?;
-            let band = args.scenario.band()?;
-            let spectrum = args.scenario.spectrum()?;
             spectrum.check_band(&band).context("--track / --wavelength-m")?;
             let duration = args.duration.unwrap_or(300.0);
             step_count(duration, dt).context("--duration / --dt")?;
@@ -135,8 +141,6 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<()> {
             Run::Track(TrackRun { speed, spectrum, band, dt, duration, seed: args.seed, bins })
         }
         InputKind::Profile(path) => {
-            let speed = args.scenario.speed(&train)?;
-            let band = args.scenario.band()?;
             let text = read_file(&path)?;
             let profile = Profile::from_csv_str(&text, &path.display().to_string())?;
             let duration = match args.duration {
@@ -147,6 +151,13 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<()> {
             Run::Profile { path, profile, speed, band, duration }
         }
     };
+    let window = match &run {
+        Run::Seed(_, duration) | Run::Profile { duration, .. } => *duration,
+        Run::Track(r) => r.duration,
+    };
+    if let Some(w) = rideopt::report::simulate::short_window(window) {
+        errln!("warning: {w}");
+    }
     let estimate = match &run {
         Run::Seed(_, duration) => rideopt::budget::seed_run(v, dt, *duration),
         Run::Track(r) => rideopt::budget::track_run(v, r),

@@ -189,6 +189,10 @@ pub fn threads(jobs: Option<usize>) -> anyhow::Result<usize> {
 /// of `batch_rows` (`check`: every case to cases.csv with every column). `Err` when a train's
 /// figures are not finite ([`PlanCheck::require_finite`]), for `check` and `sweep --dry-run`
 /// alike: the report would print them as NaN or inf.
+/// `max_memory`: the memory the timed sample may take ([`sweep_bound`]: the designs drawn for
+/// it, a Latin hypercube's permutations of every point); a plan that needs more is reported
+/// without the cost estimate.
+#[allow(clippy::too_many_arguments)]
 pub fn plan_report(
     name: &str,
     plan: &Plan,
@@ -197,8 +201,22 @@ pub fn plan_report(
     output: &Output,
     batch_rows: u64,
     cases: std::ops::Range<u64>,
+    max_memory: u64,
 ) -> anyhow::Result<String> {
     c.require_finite().with_context(|| format!("plan {name}"))?;
+    let bound = sweep_bound(plan, output, &cases, batch_rows);
+    if bound.memory > max_memory {
+        return Ok(format!(
+            "{}\n{}  note: no cost estimate: the sweep needs about {} of memory ({}), more than the {} allowed; \
+             `rideopt sweep {name} --dry-run --max-memory {}` estimates it\n",
+            file_line(name, FileKind::Plan.name(), plan_warning_count(c)),
+            plan_text(c, None),
+            budget::human(bound.memory),
+            bound.basis,
+            budget::human(max_memory),
+            budget::flag_size(bound.memory)
+        ));
+    }
     let s = sample(plan, output)?;
     let n = cases.end - cases.start;
     let parts = match output {
@@ -818,7 +836,10 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
         args.budget.check(&bound, "this sweep")?;
         let c = check::plan(&plan)?;
         let name = args.plan.display().to_string();
-        out!("{}", plan_report(&name, &plan, &c, args.jobs, &output, args.batch_rows, range.clone())?)?;
+        out!(
+            "{}",
+            plan_report(&name, &plan, &c, args.jobs, &output, args.batch_rows, range.clone(), args.budget.max_memory)?
+        )?;
         outln!(
             "  limits: --max-disk and --max-memory are checked against an upper bound, {} of files and {} of memory ({})",
             budget::human(bound.disk),

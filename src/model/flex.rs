@@ -108,6 +108,13 @@ impl BodyFlex {
         if !(self.bending_hz.is_finite() && self.bending_hz > 0.0) {
             return Err(Error::invalid("body_flex.bending_hz", self.bending_hz, "a finite frequency > 0 Hz"));
         }
+        crate::limits::in_range(
+            "body_flex.bending_hz",
+            self.bending_hz,
+            crate::limits::BENDING_HZ,
+            "a bending frequency",
+            "Hz",
+        )?;
         if !(self.damping_ratio > 0.0 && self.damping_ratio <= MAX_DAMPING_RATIO) {
             return Err(Error::invalid(
                 "body_flex.damping_ratio",
@@ -247,6 +254,9 @@ mod tests {
             (BodyFlex { length_m: f64::INFINITY, ..ok }, "length_m"),
             (BodyFlex { bending_hz: 0.0, ..ok }, "bending_hz"),
             (BodyFlex { bending_hz: f64::NAN, ..ok }, "bending_hz"),
+            // Below the documented range EI underflows (1e-300 Hz gave EI = 0: no stiffness).
+            (BodyFlex { bending_hz: 1e-300, ..ok }, "between 0.01 and 1000000 Hz"),
+            (BodyFlex { bending_hz: 2e6, ..ok }, "between 0.01 and 1000000 Hz"),
             (BodyFlex { damping_ratio: 0.0, ..ok }, "damping_ratio"),
             (BodyFlex { damping_ratio: 0.25, ..ok }, "damping_ratio"),
         ] {

@@ -117,12 +117,25 @@ pub fn indices_json(train: &Train, h: &History, info: &RunInfo, ix: &TimeIndices
         "samples": h.len() - h.eval_start,
         "indices": ix,
         "step": step,
-        "notes": notes(ix),
+        "notes": notes(ix, info.duration),
+    })
+}
+
+/// The warning for an evaluation window of `window_s` [s] shorter than
+/// [`crate::limits::MIN_WINDOW_S`] (`None` otherwise).
+pub fn short_window(window_s: f64) -> Option<String> {
+    (window_s < crate::limits::MIN_WINDOW_S).then(|| {
+        format!(
+            "the evaluation window of {} s is shorter than {} s (one period of 0.5 Hz, the lowest frequency the \
+             comfort weightings count): its comfort indices do not stand for the ride",
+            crate::limits::num(window_s),
+            crate::limits::MIN_WINDOW_S
+        )
     })
 }
 
 /// The notes of `indices.json`: what the indices mean and what the run is too short for.
-pub fn notes(ix: &TimeIndices) -> Vec<String> {
+pub fn notes(ix: &TimeIndices, window_s: f64) -> Vec<String> {
     let mut n = vec![
         "wz = 4.42 · rms(B_v-filtered a)^0.3 (SPEC §3.1); wz_seed uses the unweighted rms (the paper's eq. (1), exponent 0.3)".to_string(),
         "wz-lines depends on the 5 s window for broadband signals and differs from Sperling's law for a pure tone (leakage)".to_string(),
@@ -136,6 +149,7 @@ pub fn notes(ix: &TimeIndices) -> Vec<String> {
     if ix.points[0].wz_lines.is_none() {
         n.push("wz-lines and nmv-z need at least one 5 s window".to_string());
     }
+    n.extend(short_window(window_s));
     n
 }
 
@@ -172,6 +186,9 @@ pub fn summary(train: &Train, info: &RunInfo, ix: &TimeIndices, step: Option<&St
         );
     }
     let _ = writeln!(s, "  (a in m/s²) centre wz: {}", sperling_scale_label(ix.points[0].wz));
+    if let Some(w) = short_window(info.duration) {
+        let _ = writeln!(s, "  warning: {w}");
+    }
     if let Some(n) = ix.points[0].nmv_z {
         let _ = writeln!(
             s,

@@ -454,3 +454,22 @@ fn a_range_in_kilo_units_is_refused_with_its_si_reading() {
     }
     assert_eq!(files_in(d.path()), vec!["kn.toml".to_string()]);
 }
+
+#[test]
+fn a_plan_too_big_to_sample_is_checked_without_its_cost_estimate() {
+    // An LHS of 2^32 - 1 points (the documented maximum) draws 16 GiB of permutations before its
+    // first case: `check` took minutes, or panicked under a memory limit, to time its sample.
+    let t = tempdir();
+    let plan = "name = \"big\"\ntrains = [\"thalys\"]\nmethod = \"lhs\"\npoints = 4294967295\n\
+                [vars.c2z]\nmin = 20e3\nmax = 80e3\n";
+    write_file(t.path(), "big.toml", plan);
+    let o = run(&["check", "big.toml"], t.path());
+    let out = stdout(&o);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.contains("4294967295 cases") && !out.contains("  estimate:"), "{out}");
+    assert!(
+        out.contains("note: no cost estimate: the sweep needs about 16.0 GiB of memory")
+            && out.contains("--dry-run --max-memory 17G"),
+        "{out}"
+    );
+}

@@ -187,6 +187,30 @@ fn bad_flags_are_refused_with_the_flag_and_its_value() {
         &["analyze", "--train", "thalys", "--bending-hz", "10", "--body-length-m", "18.7"],
         &["--body-length-m = 18.7", "2 l_c = 18.7 m"],
     );
+    // A rigid body by `inf` still has its other flags checked (they were taken unchecked).
+    refused(
+        &["analyze", "--train", "thalys", "--bending-hz", "inf", "--bending-zeta", "0.9"],
+        &["--bending-zeta = 0.9", "0.2"],
+    );
+    refused(
+        &["analyze", "--train", "thalys", "--bending-hz", "inf", "--body-length-m", "5"],
+        &["--body-length-m = 5", "2 l_c = 18.7 m"],
+    );
+    refused(
+        &["analyze", "--train", "thalys", "--set", "body_flex.bending_hz=inf", "--set", "body_flex.damping_ratio=7"],
+        &["body_flex.damping_ratio", "= 7"],
+    );
+    // The frequency and the stiffness are one quantity: both given is refused (the flag won).
+    refused(
+        &["analyze", "--train", "thalys", "--bending-hz", "10", "--set", "body_flex.ei_nm2=3e9"],
+        &["--bending-hz and --set body_flex.ei_nm2=3e9", "exactly one of bending_hz and ei_nm2"],
+    );
+    // Outside the documented 0.01-1e6 Hz (1e-300 Hz gave EI = 0, a body without stiffness).
+    refused(
+        &["analyze", "--train", "thalys", "--bending-hz", "1e-300"],
+        &["--bending-hz = 1e-300 Hz", "0.01 and 1000000 Hz"],
+    );
+    refused(&["analyze", "--train", "thalys", "--set", "body_flex.ei_nm2=1e-300"], &["body_flex.bending_hz", "0.01"]);
     // Nothing is written: the optimisation's folder does not exist after a refusal.
     let d = tempdir();
     let out = d.path().join("opt");
@@ -225,6 +249,13 @@ fn bad_tables_are_refused_at_the_line_of_the_key() {
     check("[body_flex]\nbending_hz = 10.0\nei_nm2 = 3.5e9\n", "ei_nm2", &["body_flex.ei_nm2 = 3500000000", "not both"]);
     check("[body_flex]\ndamping_ratio = 0.02\n", "[body_flex]", &["body_flex.bending_hz = missing", "ei_nm2"]);
     check("[body_flex]\nei_nm2 = -1.0\n", "ei_nm2", &["body_flex.ei_nm2 = -1"]);
+    // A rigid body by its table (inf) keeps the table's other keys checked.
+    check(
+        "[body_flex]\nbending_hz = inf\ndamping_ratio = 0.9\n",
+        "damping_ratio",
+        &["body_flex.damping_ratio = 0.9", "0.2"],
+    );
+    check("[body_flex]\nbending_hz = inf\nlength_m = 5.0\n", "length_m", &["body_flex.length_m = 5", "18.7 m"]);
     // An unknown key is a parse error at its line, naming it.
     check("[body_flex]\nbending_hz = 10.0\nzeta = 0.02\n", "zeta", &["zeta"]);
 }

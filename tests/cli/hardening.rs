@@ -352,7 +352,7 @@ fn a_closed_pipe_ends_quietly_and_a_full_stdout_is_an_error() {
             "--out",
             "t",
         ],
-        &["simulate", "--train", "thalys", "--input", "step", "--duration", "1", "--out", "s"],
+        &["simulate", "--train", "thalys", "--input", "step", "--duration", "2", "--out", "s"],
     ];
     for args in commands {
         let full = std::fs::File::create("/dev/full").unwrap();
@@ -405,7 +405,7 @@ fn a_closed_stdout_is_an_error_and_dev_null_is_not() {
         &["trains"],
         &["analyze", "--train", "thalys"],
         &["check", concat!(env!("CARGO_MANIFEST_DIR"), "/configs/thalys.toml")],
-        &["simulate", "--train", "thalys", "--input", "step", "--duration", "1", "--out", "s"],
+        &["simulate", "--train", "thalys", "--input", "step", "--duration", "2", "--out", "s"],
         &["--help"],
         &["--version"],
     ];
@@ -473,7 +473,7 @@ fn oversized_runs_are_refused_up_front_with_their_estimate() {
         &["1.0 MiB"],
     );
     ok(&run(
-        &["simulate", "--train", "thalys", "--input", "step", "--duration", "1", "--max-memory", "1G", "--out", "s"],
+        &["simulate", "--train", "thalys", "--input", "step", "--duration", "2", "--max-memory", "1G", "--out", "s"],
         t.path(),
     ));
     assert_complete(&t.path().join("s"));
@@ -499,17 +499,27 @@ fn boxes_and_element_factors_outside_their_ranges_are_refused() {
         &["element_factors.k1z[0] = 1e20", "between 0.001 and 1000"],
     );
     let cfg = write_file(t.path(), "b.toml", &format!("{}\n[bounds]\nk1z = [1.0, 1e20]\n", thalys_with("", "")));
-    refused_in(&["--config", cfg.to_str().unwrap(), "--out", "o"], t.path(), &["bounds of k1z", "0.001x-1000x"]);
+    refused_in(
+        &["--config", cfg.to_str().unwrap(), "--out", "o"],
+        t.path(),
+        &["b.toml, line 23: bounds.k1z = [1, 1e20]", "0.001x-1000x the baseline vehicle.k1z"],
+    );
     // A model that would overflow (the eigen-solvers would never return) is refused at once.
     let started = Instant::now();
     refused_in(
-        &["analyze", "--train", "thalys", "--bending-hz", "1e300"],
+        &["analyze", "--train", "thalys", "--set", "m_b=1e-300"],
         t.path(),
-        &["vehicle stiffness over mass = inf"],
+        &["vehicle stiffness over mass (with m_b=1e-300) = 2.29075e307", "at most 1e100"],
     );
+    // A bending frequency that large is refused by its own range first (0.01-1e6 Hz).
+    refused_in(&["analyze", "--train", "thalys", "--bending-hz", "1e300"], t.path(), &["--bending-hz = 1e300 Hz"]);
     let flex = format!("{PLAN}[body_flex]\nlength_m = 25.5\n[vars.bending_hz]\nmin = 8\nmax = 1e300\n");
     let plan = write_file(t.path(), "f.toml", &flex);
-    refused_in(&["sweep", plan.to_str().unwrap(), "--out", "o"], t.path(), &["vars.bending_hz", "stiffness over mass"]);
+    refused_in(
+        &["sweep", plan.to_str().unwrap(), "--out", "o"],
+        t.path(),
+        &["vars.bending_hz = 1e300 Hz", "1000000 Hz"],
+    );
     assert!(started.elapsed() < Duration::from_secs(20), "{:?}", started.elapsed());
     let plan = write_file(t.path(), "p.toml", &PLAN.replace("max = 100e3", "max = 1e20"));
     refused_in(
@@ -560,7 +570,7 @@ fn suspension_elements_and_c2r_bounds_outside_their_ranges_are_refused() {
     refused_in(
         &["--config", cfg.to_str().unwrap(), "--vars", "c2z,c2r", "--out", "o"],
         t.path(),
-        &["bounds of c2r = [1, 1e20] N s/m", "0.001x-1000x the baseline 60000 N s/m"],
+        &["b.toml, line 25: bounds.c2r = [1, 1e20]", "0.001x-1000x the baseline vehicle.c2r = 60000"],
     );
     refused_in(
         &["--train", "thalys", "--set", "k2r=1.5e6", "--set", "c2r=60e3", "--vars", "c2r", "--bounds", "1e-4,2"],

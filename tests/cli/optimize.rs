@@ -475,6 +475,13 @@ fn time_domain_flags_are_checked() {
         (vec!["--train", "thalys", "--input", "sine", "--duration", "0"], "--duration"),
         (vec!["--train", "thalys", "--input", "sine", "--dt", "0.5"], "dt"),
         (vec!["--train", "thalys", "--input", "track", "--speeds-kmh", "200,300"], "one operating condition"),
+        // A window shorter than one period of 0.5 Hz (a 1 ms window reported a 42 % improvement).
+        (vec!["--train", "thalys", "--input", "track", "--duration", "0.001"], "at least 2 s"),
+        (vec!["--train", "thalys", "--input", "sine", "--duration", "1.999"], "--duration = 1.999 s"),
+        // The time-domain flags without --input (were taken and ignored, --dt nan included).
+        (vec!["--train", "thalys", "--dt", "nan"], "--input"),
+        (vec!["--train", "thalys", "--dt", "0.002"], "--input"),
+        (vec!["--train", "thalys", "--input-seed", "3"], "--input"),
     ] {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("out");

@@ -165,6 +165,10 @@ fn bad_input_gives_clear_errors_and_exit_code_2() {
         (vec!["--input".into(), format!("profile={}", unsorted.display())], vec!["unsorted.csv", "line 3", "increase"]),
         (vec!["--input".into(), "profile=/nonexistent/track.csv".into()], vec!["/nonexistent/track.csv"]),
         (vec!["--input".into(), "bump".into()], vec!["bump"]),
+        // The scenario flags are checked when the input does not use them (they were ignored).
+        (vec!["--input".into(), "sine".into(), "--speed-kmh".into(), "nan".into()], vec!["--speed-kmh", "NaN"]),
+        (vec!["--input".into(), "step".into(), "--track".into(), "/nonexistent.csv".into()], vec!["/nonexistent.csv"]),
+        (vec!["--input".into(), "random".into(), "--wavelength-m".into(), "150,1".into()], vec!["--wavelength-m"]),
     ];
     for (i, (extra, needles)) in cases.iter().enumerate() {
         let o = out(&format!("run{i}"));
@@ -178,6 +182,35 @@ fn bad_input_gives_clear_errors_and_exit_code_2() {
             assert!(err.contains(n), "{args:?}: '{n}' not in {err}");
         }
     }
+}
+
+#[test]
+fn a_window_shorter_than_two_seconds_is_said_to_be_no_comfort_value() {
+    // One period of 0.5 Hz, the lowest frequency the weightings count: a 1 ms window gave W_z
+    // 2.40 from two samples without a word.
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("s");
+    let r =
+        rideopt(&["simulate", "--train", "thalys", "--input", "sine", "--duration", "1", "--out", o.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&r.stderr).to_string();
+    assert!(r.status.success(), "{err}");
+    let warning = "the evaluation window of 1 s is shorter than 2 s";
+    assert!(err.contains(&format!("warning: {warning}")), "{err}");
+    assert!(String::from_utf8_lossy(&r.stdout).contains(warning));
+    let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(o.join("indices.json")).unwrap()).unwrap();
+    assert!(j["notes"].as_array().unwrap().iter().any(|n| n.as_str().unwrap().starts_with(warning)), "{}", j["notes"]);
+    let r = rideopt(&[
+        "simulate",
+        "--train",
+        "thalys",
+        "--input",
+        "sine",
+        "--duration",
+        "2",
+        "--out",
+        dir.path().join("t").to_str().unwrap(),
+    ]);
+    assert!(r.status.success() && !String::from_utf8_lossy(&r.stderr).contains("evaluation window"));
 }
 
 #[test]

@@ -326,6 +326,10 @@ impl Plan {
                     ),
                 ));
             }
+            for hz in [b.min, b.max] {
+                crate::limits::in_range("vars.bending_hz", hz, crate::limits::BENDING_HZ, "a bending frequency", "Hz")
+                    .map_err(|e| err("vars.bending_hz", e))?;
+            }
             // The body at the range's lower end, so the trains' canonical data do not depend on
             // the file's bending_hz (every case replaces it).
             for t in trains.iter_mut() {
