@@ -226,7 +226,9 @@ impl BodyFlexFile {
             (None, Some(ei), _) => {
                 require_positive("body_flex.ei_nm2", ei)?;
                 require_positive("body_flex.length_m", length)?;
-                BodyFlex::bending_hz_from_ei(ei, vehicle.m_c, length)
+                let f = BodyFlex::bending_hz_from_ei(ei, vehicle.m_c, length);
+                ei_in_range("body_flex.ei_nm2", ei, f, length)?;
+                f
             }
         };
         let flex = BodyFlex {
@@ -338,7 +340,12 @@ impl FlexOverrides {
         // A body the file gives by its bending stiffness keeps that EI at another length (its
         // f_b follows, as with `--set body_flex.length_m`); one given by f_b keeps f_b.
         let from_ei = match (self.bending_hz, self.length_m, train.file.body_flex.as_ref().and_then(|b| b.ei_nm2)) {
-            (None, Some(l), Some(ei)) => Some(BodyFlex::bending_hz_from_ei(ei, train.vehicle.m_c, l)),
+            (None, Some(l), Some(ei)) => {
+                let f = BodyFlex::bending_hz_from_ei(ei, train.vehicle.m_c, l);
+                // The length moved the frequency of the file's EI: the flag is named.
+                ei_in_range("--body-length-m", l, f, l)?;
+                Some(f)
+            }
             _ => None,
         };
         let flex = BodyFlex {
@@ -359,6 +366,30 @@ impl FlexOverrides {
         out.notes = notes;
         Ok(out)
     }
+}
+
+/// `Ok` when the bending frequency `f_hz` that an EI gives at length `length_m` lies in
+/// [`crate::limits::BENDING_HZ`]; else the error names `name` (the key or flag the user gave,
+/// `body_flex.ei_nm2` or `--body-length-m`, not a `bending_hz` they never wrote) with `value`.
+fn ei_in_range(name: &str, value: f64, f_hz: f64, length_m: f64) -> Result<()> {
+    let (lo, hi) = crate::limits::BENDING_HZ;
+    if f_hz >= lo && f_hz <= hi {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        name,
+        crate::limits::num(value),
+        format!(
+            "an EI and length whose bending frequency lies {} (here {} Hz at L = {} m)",
+            crate::limits::range_words(crate::limits::BENDING_HZ, "Hz"),
+            if (1e-3..1e7).contains(&f_hz) {
+                crate::limits::num(crate::util::round_sig(f_hz, 6))
+            } else {
+                format!("{f_hz:.5e}")
+            },
+            crate::limits::num(crate::util::round_sig(length_m, 6))
+        ),
+    ))
 }
 
 /// The warnings of SPEC §10's elements for `vehicle` (a soft end bush), as train notes.
@@ -432,7 +463,7 @@ impl Train {
     /// Parses and validates a train file; `source_name` names the file in errors.
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Train> {
         let file: TrainFile = toml::from_str(text).map_err(|e| crate::util::toml_error(text, source_name, &e))?;
-        file.validate().map_err(|e| match e {
+        file.validate().and_then(|t| file.bounds_in_range().map(|()| t)).map_err(|e| match e {
             Error::InvalidParameter { name, value, allowed } => {
                 // The key's line, or its table's when the key is missing.
                 let line = key_line(text, &name).or_else(|| key_line(text, name.rsplit_once('.')?.0));
@@ -499,6 +530,35 @@ pub fn builtin_keys() -> Vec<&'static str> {
 }
 
 impl TrainFile {
+    /// The file's `[bounds]` within the documented 1e-3x-1e3x of the file's own baseline, checked
+    /// with the file (it was checked only when an optimisation used the variable, without the
+    /// file's name and line). Not in [`TrainFile::validate`], which runs again with `--set` and a
+    /// plan's `[vehicle]`: a baseline moved there is checked where an optimisation uses the box
+    /// ([`crate::optimize::DesignSpace`]), and an air spring added there makes `[bounds] c2r`
+    /// usable, so c2r's bounds are checked only against a c2r of the file.
+    pub fn bounds_in_range(&self) -> Result<()> {
+        let (v, bounds) = (&self.vehicle, self.bounds.unwrap_or_default());
+        let base = [Some(v.k1z), Some(v.c1z), Some(v.k2z), Some(v.c2z), v.c2r];
+        for (i, name) in ["k1z", "c1z", "k2z", "c2z", "c2r"].iter().enumerate() {
+            if let (Some([lo, hi]), Some(base)) = (bounds.get(i), base[i]) {
+                if !crate::limits::box_ok(lo / base, hi / base) {
+                    let (f0, f1) = crate::limits::BOX_FACTOR;
+                    return Err(Error::invalid(
+                        format!("bounds.{name}"),
+                        format!("[{}, {}]", crate::limits::num(lo), crate::limits::num(hi)),
+                        format!(
+                            "bounds within {}x-{}x the baseline vehicle.{name} = {}",
+                            crate::limits::num(f0),
+                            crate::limits::num(f1),
+                            crate::limits::num(base)
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Validates into a [`Train`]: every physical parameter finite and > 0.
     pub fn validate(&self) -> Result<Train> {
         let v = &self.vehicle;
@@ -578,32 +638,6 @@ impl TrainFile {
                 require_positive(&format!("bounds.{name}[1]"), hi)?;
                 if lo >= hi {
                     return Err(Error::invalid(format!("bounds.{name}"), format!("[{lo}, {hi}]"), "lower < upper"));
-                }
-                // The documented box range, checked with the file (it was checked only when an
-                // optimisation used the variable, without the file's name and line).
-                let given = format!("[{}, {}]", crate::limits::num(lo), crate::limits::num(hi));
-                match [Some(v.k1z), Some(v.c1z), Some(v.k2z), Some(v.c2z), v.c2r][i] {
-                    None => {
-                        return Err(Error::invalid(
-                            format!("bounds.{name}"),
-                            given,
-                            "only for a vehicle with an air-spring reservoir (k2r and c2r in [vehicle], SPEC 10)",
-                        ))
-                    }
-                    Some(base) if !crate::limits::box_ok(lo / base, hi / base) => {
-                        let (f0, f1) = crate::limits::BOX_FACTOR;
-                        return Err(Error::invalid(
-                            format!("bounds.{name}"),
-                            given,
-                            format!(
-                                "bounds within {}x-{}x the baseline vehicle.{name} = {}",
-                                crate::limits::num(f0),
-                                crate::limits::num(f1),
-                                crate::limits::num(base)
-                            ),
-                        ));
-                    }
-                    Some(_) => {}
                 }
             }
         }
@@ -756,10 +790,13 @@ mod tests {
                 "0.001x-1000x the baseline vehicle.c2z = 40000",
             ],
         );
-        let c2r = "[bounds]\nc2r = [1e3, 2e5]\n";
-        refused(c2r, "", "", &[&line(c2r, "c2r = [1e3"), "bounds.c2r", "air-spring reservoir"]);
+        // c2r's bounds against the file's c2r; without an air spring in the file they wait for one
+        // from `--set` (checked where the box is used).
+        let c2r = "[bounds]\nc2r = [1.0, 1e9]\n";
         let with_air = BUILTIN[0].1.replace("c2z = 40e3", "c2z = 40e3\nk2r = 1.5e6\nc2r = 60e3");
-        assert!(Train::from_toml_str(&format!("{with_air}\n{c2r}"), "x.toml").is_ok());
+        let msg = Train::from_toml_str(&format!("{with_air}\n{c2r}"), "x.toml").unwrap_err().to_string();
+        assert!(msg.contains("bounds.c2r = [1, 1000000000]") && msg.contains("vehicle.c2r = 60000"), "{msg}");
+        assert!(Train::from_toml_str(&format!("{}\n{c2r}", BUILTIN[0].1), "x.toml").is_ok());
         // The name heads every report: one line, not empty.
         let name = BUILTIN[0].1.lines().find(|l| l.starts_with("name = ")).unwrap();
         refused("", name, "name = \"Line one\\nLine two\"", &["name = \"Line one\\nLine two\"", "one line"]);

@@ -206,9 +206,20 @@ pub fn plan_report(
     c.require_finite().with_context(|| format!("plan {name}"))?;
     let bound = sweep_bound(plan, output, &cases, batch_rows);
     if bound.memory > max_memory {
+        // The flags a dry run needs to estimate it: the memory, and the disk when its files
+        // exceed the default limit too.
+        let disk_limit = budget::parse_size(budget::DEFAULT_MAX_DISK).expect("a valid size");
+        let (flag, files) = if bound.disk > disk_limit {
+            (
+                format!(" --max-disk {}", budget::flag_size(bound.disk)),
+                format!(" (its files: about {})", budget::human(bound.disk)),
+            )
+        } else {
+            (String::new(), String::new())
+        };
         return Ok(format!(
             "{}\n{}  note: no cost estimate: the sweep needs about {} of memory ({}), more than the {} allowed; \
-             `rideopt sweep {name} --dry-run --max-memory {}` estimates it\n",
+             `rideopt sweep {name} --dry-run --max-memory {}{flag}` estimates it{files}\n",
             file_line(name, FileKind::Plan.name(), plan_warning_count(c)),
             plan_text(c, None),
             budget::human(bound.memory),

@@ -318,14 +318,8 @@ pub fn frf_svg(
 /// table's root of the same mode (`damped_of`) where the match is clear.
 pub fn modes_svg(train: &Train, vehicle: &Vehicle, design: &str, compare: Option<&Vehicle>) -> Result<String> {
     let shapes = undamped_shapes(vehicle);
-    let table = crate::model::modal::modes(vehicle);
-    // The undamped table's body share of each shape (both ascend in frequency).
-    let shares: Vec<Option<f64>> = shapes
-        .iter()
-        .enumerate()
-        .map(|(m, sh)| table.undamped.get(m).filter(|u| u.kind == sh.kind).map(|u| u.body_share))
-        .collect();
-    let matched = damped_of(&shapes, &shares, &table.damped);
+    let damped = crate::model::modal::modes(vehicle).damped;
+    let matched = damped_of(&shapes, &damped);
     let other = compare.map(undamped_shapes);
     let (lc, lb) = (vehicle.l_c, vehicle.l_b);
     let length = vehicle.flex.map_or(BodyFlex::default_length(lc), |f| f.length_m);
@@ -436,63 +430,51 @@ enum Damped<'d> {
     Unclear,
 }
 
-/// The damped modal table's root of each undamped shape, where the match is clear: the shapes
-/// and the complex roots (series-branch relaxation roots and real roots left out) of one
-/// label, paired in frequency order when there are as many of each and no real root shares the
-/// label; a label whose roots are all real is overdamped; a label of one shape with real and
-/// complex roots takes the root of the nearest body share ([`nearest_share`]). Otherwise the
-/// match is ambiguous and left out: the damped table
-/// labels each root by its own body share, so heavy damping can give two oscillating roots
-/// one label and none the other (a label on two shapes but one complex root, or on one shape
-/// and two), and pairing by frequency alone could then give a mode another mode's ζ.
+/// The damped modal table's root of each undamped shape, where the match is clear. The shapes
+/// and the complex roots (series-branch relaxation roots left out) of one label are paired in
+/// frequency order when there are as many of each and no real root shares the label. A label
+/// whose roots are all real is overdamped when it holds both real roots of its mode, or when
+/// every complex root of the table went to a shape (so none of its modes still oscillates).
+/// Otherwise the match is ambiguous and left out: the damped table labels each root by its own
+/// body share, so heavy damping can give two oscillating roots one label and none the other,
+/// or mix a block's real and complex roots over its labels. CRH2's antisymmetric block (body
+/// pitch, bogie anti-phase bounce) has real roots of each label and a complex pair labelled
+/// body pitch: one of its two modes oscillates, and which one the labels do not say (body pitch
+/// took the pair's ζ 0.749 and the anti-phase bounce was "overdamped"; now neither is named).
 fn damped_of<'d>(
     shapes: &[crate::model::shapes::ModeShape],
-    shares: &[Option<f64>],
     damped: &'d [crate::model::modal::DampedMode],
 ) -> Vec<Damped<'d>> {
-    shapes
+    let roots_of = |kind: &str| -> Vec<&'d crate::model::modal::DampedMode> {
+        damped.iter().filter(|d| d.kind == kind && d.branch.is_none()).collect()
+    };
+    let mut out: Vec<Damped<'d>> = shapes
         .iter()
         .enumerate()
         .map(|(m, sh)| {
             let same: Vec<usize> = (0..shapes.len()).filter(|&k| shapes[k].kind == sh.kind).collect();
-            let roots: Vec<&crate::model::modal::DampedMode> =
-                damped.iter().filter(|d| d.kind == sh.kind && d.branch.is_none()).collect();
+            let roots = roots_of(sh.kind);
             let complex: Vec<&crate::model::modal::DampedMode> =
                 roots.iter().copied().filter(|d| !d.overdamped).collect();
             if !roots.is_empty() && complex.is_empty() {
                 Damped::Overdamped
             } else if same.len() == complex.len() && complex.len() == roots.len() {
                 Damped::Root(complex[same.iter().position(|&k| k == m).expect("m is in same")])
-            } else if let (1, Some(share)) = (same.len(), shares.get(m).copied().flatten()) {
-                nearest_share(share, &roots)
             } else {
                 Damped::Unclear
             }
         })
-        .collect()
-}
-
-/// Of the roots sharing one shape's label (real and complex ones), the one whose body share is
-/// nearest the shape's `share`, when it is clearly nearest (by 0.1 or more over the next). Heavy
-/// damping mixes the block's coordinates: CRH2's body pitch (share 0.998) has a real root of
-/// share 1.000 (its own: the mode is overdamped) beside a complex pair of share 0.837 (the
-/// bogie anti-phase bounce, mostly body); Thalys's body bounce with c1z = 4e5 N s/m (0.964) has
-/// its complex pair (0.988) beside a real root (0.738) that is the bogies'.
-fn nearest_share<'d>(share: f64, roots: &[&'d crate::model::modal::DampedMode]) -> Damped<'d> {
-    let mut by: Vec<(f64, &crate::model::modal::DampedMode)> =
-        roots.iter().map(|d| ((d.body_share - share).abs(), *d)).collect();
-    by.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let clear = by.get(1).is_none_or(|next| next.0 - by[0].0 >= 0.1);
-    match by.first() {
-        Some((_, d)) if clear => {
-            if d.overdamped {
-                Damped::Overdamped
-            } else {
-                Damped::Root(d)
+        .collect();
+    let assigned = out.iter().filter(|d| matches!(d, Damped::Root(_))).count();
+    let oscillating = damped.iter().filter(|d| d.branch.is_none() && !d.overdamped).count();
+    if assigned < oscillating {
+        for (m, d) in out.iter_mut().enumerate() {
+            if matches!(d, Damped::Overdamped) && roots_of(shapes[m].kind).len() < 2 {
+                *d = Damped::Unclear;
             }
         }
-        _ => Damped::Unclear,
     }
+    out
 }
 
 fn fmt_hz(f: f64) -> String {

@@ -1080,8 +1080,8 @@ mod tests {
 
     #[test]
     fn a_part_without_its_checksum_is_refused() {
-        // A part rewritten by another program (pyarrow keeps the other keys but drops or never
-        // writes rideopt.xxh64) could hold any ids or values: refused, as a changed byte is.
+        // A part rewritten by another program without the key (which can then hold any ids or
+        // values) is refused, as a changed byte is.
         let text = "name='d'\ntrains=['thalys','crh2']\nmethod='grid'\npoints=3\n[scenario]\n\
                     tracks=['german-low','german-high']\n\
                     [vars.c1z]\nmin=20e3\nmax=80e3\n[vars.c2z]\nmin=20e3\nmax=80e3\n";

@@ -469,7 +469,13 @@ fn a_plan_too_big_to_sample_is_checked_without_its_cost_estimate() {
     assert!(out.contains("4294967295 cases") && !out.contains("  estimate:"), "{out}");
     assert!(
         out.contains("note: no cost estimate: the sweep needs about 16.0 GiB of memory")
-            && out.contains("--dry-run --max-memory 17G"),
+            && out.contains("--dry-run --max-memory 17G --max-disk 4T"),
         "{out}"
     );
+    // The limits it names admit the plan (the hint lacked --max-disk, and its command was refused):
+    // the dry run's own budget check, stopped before it samples (16 GiB) by a smaller --max-memory.
+    let o = run(&["sweep", "big.toml", "--dry-run", "--max-memory", "16G", "--max-disk", "4T"], t.path());
+    let err = stderr(&o);
+    assert!(err.contains("more than the limit of 16.0 GiB") && err.contains("--max-memory 17G"), "{err}");
+    assert!(!err.contains("--max-disk"), "the disk limit it names is enough: {err}");
 }

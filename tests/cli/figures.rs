@@ -250,13 +250,23 @@ fn analyze_draws_the_mode_shapes_of_its_modal_table_rigid_and_flexible() {
     // Stiff primary dampers make the bogie modes overdamped: real roots, no damped frequency.
     ok(&run(&["analyze", "--train", "thalys", "--set", "vehicle.c1z=4e5", "--plots", "h"], d.path()));
     let (_, t) = figure(&d.path().join("h/modes.svg"));
-    assert_has(&t, &["9.111 Hz bogie pitch rear, overdamped (real roots)", "body bounce, ζ 0.205"], "overdamped");
-    // CRH2's body pitch (body share 0.998): its damped label holds a real root (0.41 Hz, share
-    // 1.000, the mode's own) and a complex pair (2.15 Hz, share 0.837): overdamped (the title
-    // gave it the pair's "ζ 0.749, damped 1.425 Hz").
+    // Bogie pitch: both real roots under its label. Body bounce and pitch hold a real root and
+    // a complex pair each, and the bogie bounces one real root each: which mode oscillates the
+    // labels do not say, so those titles name no root.
+    assert_has(&t, &["9.111 Hz bogie pitch rear, overdamped (real roots)"], "overdamped");
+    for m in ["1.682 Hz body bounce", "2.351 Hz body pitch", "7.302 Hz bogie bounce in-phase"] {
+        assert!(t.iter().any(|s| s.ends_with(m)), "{m}: {t:?}");
+    }
+    // CRH2's antisymmetric block: a real root under each label and a complex pair (2.15 Hz,
+    // ζ 0.749) under body pitch, so one of the two modes oscillates: neither title names a
+    // root (body pitch took the pair's "ζ 0.749, damped 1.425 Hz" and the anti-phase bounce
+    // was "overdamped").
     ok(&run(&["analyze", "--train", "crh2", "--plots", "c"], d.path()));
     let (_, t) = figure(&d.path().join("c/modes.svg"));
-    assert_has(&t, &["2: 0.702 Hz body pitch, overdamped (real roots)"], "crh2 body pitch");
+    for m in ["2: 0.702 Hz body pitch", "4: 4.984 Hz bogie bounce anti-phase"] {
+        assert!(t.iter().any(|s| s == m), "{m}: {t:?}");
+    }
+    assert_has(&t, &["1: 0.522 Hz body bounce, ζ 0.863, damped 0.307 Hz"], "crh2 body bounce");
     ok(&run(
         &["analyze", "--train", "thalys", "--bending-hz", "10", "--body-length-m", "25.5", "--plots", "f"],
         d.path(),

@@ -210,7 +210,17 @@ fn bad_flags_are_refused_with_the_flag_and_its_value() {
         &["analyze", "--train", "thalys", "--bending-hz", "1e-300"],
         &["--bending-hz = 1e-300 Hz", "0.01 and 1000000 Hz"],
     );
-    refused(&["analyze", "--train", "thalys", "--set", "body_flex.ei_nm2=1e-300"], &["body_flex.bending_hz", "0.01"]);
+    // Given by EI, the EI is named, with the frequency it gives (it named a bending_hz never given).
+    refused(
+        &["analyze", "--train", "thalys", "--set", "body_flex.ei_nm2=1e-300"],
+        &["body_flex.ei_nm2", "= 1e-300", "between 0.01 and 1000000 Hz (here 1.69166e-154 Hz at L = 25.5 m)"],
+    );
+    let d = tempdir();
+    let cfg = thalys_with(d.path(), "[body_flex]\nei_nm2 = 3e19\nlength_m = 30.0\n");
+    refused(
+        &["analyze", "--config", &cfg, "--body-length-m", "19"],
+        &["--body-length-m = 19", "here 1440630 Hz at L = 19 m"],
+    );
     // Nothing is written: the optimisation's folder does not exist after a refusal.
     let d = tempdir();
     let out = d.path().join("opt");
