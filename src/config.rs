@@ -277,6 +277,13 @@ impl FlexOverrides {
             "body_flex.length_m" => "--body-length-m".to_string(),
             other => other.to_string(),
         };
+        // A body the flags made, refused under the flags' names.
+        let flagged = |e: Error| match e {
+            Error::InvalidParameter { name, value, allowed } => {
+                Error::InvalidParameter { name: flag(&name), value, allowed }
+            }
+            other => other,
+        };
         if let Some(f) = self.bending_hz {
             if f.is_nan() || f <= 0.0 {
                 return Err(Error::invalid("--bending-hz", f, "a frequency > 0 Hz (inf: a rigid body)"));
@@ -309,12 +316,7 @@ impl FlexOverrides {
                 damping_ratio: self.damping_ratio.or(own.map(|f| f.damping_ratio)).unwrap_or(DEFAULT_DAMPING_RATIO),
             }
             .validated(train.vehicle.l_c)
-            .map_err(|e| match e {
-                Error::InvalidParameter { name, value, allowed } => {
-                    Error::InvalidParameter { name: flag(&name), value, allowed }
-                }
-                other => other,
-            })?;
+            .map_err(flagged)?;
             out.vehicle.flex = None;
             out.notes = element_notes(&out.vehicle);
             return Ok(out);
@@ -354,12 +356,7 @@ impl FlexOverrides {
             damping_ratio: self.damping_ratio.or(own.map(|f| f.damping_ratio)).unwrap_or(DEFAULT_DAMPING_RATIO),
         }
         .validated(train.vehicle.l_c)
-        .map_err(|e| match e {
-            Error::InvalidParameter { name, value, allowed } => {
-                Error::InvalidParameter { name: flag(&name), value, allowed }
-            }
-            other => other,
-        })?;
+        .map_err(flagged)?;
         notes.extend(flex.warning().map(|w| format!("warning: {w}")));
         out.vehicle = out.vehicle.with_flex(Some(flex)).validated()?;
         notes.extend(element_notes(&out.vehicle));

@@ -1026,12 +1026,17 @@ mod tests {
             .collect()
     }
 
-    #[test]
-    fn the_fast_paths_write_what_the_crates_column_writer_writes() {
+    /// Two trains × two tracks (four scenarios, as [`columns`] writes), a 3 × 3 damping grid.
+    fn two_by_two_plan() -> Plan {
         let text = "name='d'\ntrains=['thalys','crh2']\nmethod='grid'\npoints=3\n[scenario]\n\
                     tracks=['german-low','german-high']\n\
                     [vars.c1z]\nmin=20e3\nmax=80e3\n[vars.c2z]\nmin=20e3\nmax=80e3\n";
-        let plan = Plan::from_toml_str(text, "d.toml").unwrap();
+        Plan::from_toml_str(text, "d.toml").unwrap()
+    }
+
+    #[test]
+    fn the_fast_paths_write_what_the_crates_column_writer_writes() {
+        let plan = two_by_two_plan();
         let enc = PartEncoder::new(&plan, plan.layout()).unwrap();
         for all_failed in [false, true] {
             let parts = columns(&plan, all_failed);
@@ -1082,10 +1087,7 @@ mod tests {
     fn a_part_without_its_checksum_is_refused() {
         // A part rewritten by another program without the key (which can then hold any ids or
         // values) is refused, as a changed byte is.
-        let text = "name='d'\ntrains=['thalys','crh2']\nmethod='grid'\npoints=3\n[scenario]\n\
-                    tracks=['german-low','german-high']\n\
-                    [vars.c1z]\nmin=20e3\nmax=80e3\n[vars.c2z]\nmin=20e3\nmax=80e3\n";
-        let plan = Plan::from_toml_str(text, "d.toml").unwrap();
+        let plan = two_by_two_plan();
         let enc = PartEncoder::new(&plan, plan.layout()).unwrap();
         let parts = columns(&plan, false);
         let cols: Vec<EncodedColumn> = (0..enc.layout().len()).map(|c| enc.encode_column(c, &parts).unwrap()).collect();
