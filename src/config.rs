@@ -35,7 +35,7 @@
 //! `--bending-hz`, `--bending-zeta`, `--body-length-m`), which add to or override the table.
 
 use crate::error::{require_positive, Error, Result};
-use crate::model::flex::{BodyFlex, DEFAULT_DAMPING_RATIO, PLAUSIBLE_BENDING_HZ};
+use crate::model::flex::{BodyFlex, DEFAULT_DAMPING_RATIO};
 use crate::model::{ElementFactors, ElementOptions, Suspension, Vehicle};
 use serde::{Deserialize, Serialize};
 
@@ -214,12 +214,8 @@ impl BodyFlexFile {
             (Some(f), None, _) if f == f64::INFINITY => {
                 // A rigid body by its table: the table's other keys are still checked as for a
                 // flexible one (a damping ratio of 0.9 or a 5 m body was taken without a word).
-                BodyFlex {
-                    length_m: length,
-                    bending_hz: PLAUSIBLE_BENDING_HZ.0,
-                    damping_ratio: self.damping_ratio.unwrap_or(DEFAULT_DAMPING_RATIO),
-                }
-                .validated(vehicle.l_c)?;
+                BodyFlex::check_length(length, vehicle.l_c)?;
+                BodyFlex::check_damping(self.damping_ratio.unwrap_or(DEFAULT_DAMPING_RATIO))?;
                 return Ok((None, Vec::new()));
             }
             (Some(f), None, _) => f,
@@ -307,15 +303,15 @@ impl FlexOverrides {
         let mut out = train.clone();
         if self.bending_hz == Some(f64::INFINITY) {
             // Rigid: the other flags are still checked as for a flexible body.
-            BodyFlex {
-                length_m: self
-                    .length_m
-                    .or(own.map(|f| f.length_m))
-                    .unwrap_or_else(|| BodyFlex::default_length(train.vehicle.l_c)),
-                bending_hz: PLAUSIBLE_BENDING_HZ.0,
-                damping_ratio: self.damping_ratio.or(own.map(|f| f.damping_ratio)).unwrap_or(DEFAULT_DAMPING_RATIO),
-            }
-            .validated(train.vehicle.l_c)
+            let length = self.length_m.or(own.map(|f| f.length_m));
+            BodyFlex::check_length(
+                length.unwrap_or_else(|| BodyFlex::default_length(train.vehicle.l_c)),
+                train.vehicle.l_c,
+            )
+            .map_err(flagged)?;
+            BodyFlex::check_damping(
+                self.damping_ratio.or(own.map(|f| f.damping_ratio)).unwrap_or(DEFAULT_DAMPING_RATIO),
+            )
             .map_err(flagged)?;
             out.vehicle.flex = None;
             out.notes = element_notes(&out.vehicle);

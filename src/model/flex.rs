@@ -97,14 +97,7 @@ impl BodyFlex {
     /// Checks the data against a body of half bogie spacing `l_c` (SPEC §9 "Validation"):
     /// L finite and > 2 l_c, f_b > 0 and finite, 0 < ζ_b ≤ 0.2.
     pub fn validated(self, l_c: f64) -> Result<Self> {
-        if !(self.length_m.is_finite() && self.length_m > 2.0 * l_c) {
-            return Err(Error::invalid(
-                "body_flex.length_m",
-                self.length_m,
-                format!("a finite body length greater than the bogie spacing 2 l_c = {} m", 2.0 * l_c),
-            ));
-        }
-        crate::limits::length_m("body_flex.length_m", self.length_m)?;
+        Self::check_length(self.length_m, l_c)?;
         if !(self.bending_hz.is_finite() && self.bending_hz > 0.0) {
             return Err(Error::invalid("body_flex.bending_hz", self.bending_hz, "a finite frequency > 0 Hz"));
         }
@@ -115,14 +108,35 @@ impl BodyFlex {
             "a bending frequency",
             "Hz",
         )?;
-        if !(self.damping_ratio > 0.0 && self.damping_ratio <= MAX_DAMPING_RATIO) {
+        Self::check_damping(self.damping_ratio)?;
+        Ok(self)
+    }
+
+    /// The length check of [`BodyFlex::validated`]: L finite, > 2 l_c and within
+    /// [`crate::limits::length_m`]. Also for a body made rigid by `bending_hz = inf`, whose
+    /// other keys are checked all the same.
+    pub fn check_length(length_m: f64, l_c: f64) -> Result<()> {
+        if !(length_m.is_finite() && length_m > 2.0 * l_c) {
+            return Err(Error::invalid(
+                "body_flex.length_m",
+                length_m,
+                format!("a finite body length greater than the bogie spacing 2 l_c = {} m", 2.0 * l_c),
+            ));
+        }
+        crate::limits::length_m("body_flex.length_m", length_m)?;
+        Ok(())
+    }
+
+    /// The damping check of [`BodyFlex::validated`]: 0 < ζ_b ≤ [`MAX_DAMPING_RATIO`].
+    pub fn check_damping(damping_ratio: f64) -> Result<()> {
+        if !(damping_ratio > 0.0 && damping_ratio <= MAX_DAMPING_RATIO) {
             return Err(Error::invalid(
                 "body_flex.damping_ratio",
-                self.damping_ratio,
+                damping_ratio,
                 format!("0 < damping_ratio <= {MAX_DAMPING_RATIO}"),
             ));
         }
-        Ok(self)
+        Ok(())
     }
 
     /// A warning when f_b lies outside the plausible 5–25 Hz (SPEC §9: warn, not fail).
