@@ -2,11 +2,11 @@
 //! points) on scenarios prepared for the default 0.5×–2× box and for 0.25×–4×, and the cost of
 //! preparing a scenario; and the 7-DOF flexible body of SPEC §9 (Thalys, default box, f_b 10
 //! Hz, ζ_b 0.02, L 25.5 m; target ≤ 2.0 µs per `evaluate`) on the structured kernel and on the
-//! general 7×7 path; and SPEC §10's elements (all present, target ≤ 2.5 µs); and preparing the widest box the limits allow. Run with `cargo bench --bench evaluate`.
+//! general 7×7 path; `evaluate_reusing` for designs that share their primary suspension; and SPEC §10's elements (all present, target ≤ 2.5 µs); and preparing the widest box the limits allow. Run with `cargo bench --bench evaluate`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rideopt::config::Train;
-use rideopt::evaluate::{evaluate, Scenario, ScenarioSpec};
+use rideopt::evaluate::{evaluate, evaluate_reusing, PrimaryTerms, Scenario, ScenarioSpec};
 use rideopt::model::flex::BodyFlex;
 use rideopt::model::ElementOptions;
 use std::hint::black_box;
@@ -23,6 +23,12 @@ fn bench(c: &mut Criterion) {
                 b.iter(|| evaluate(black_box(&design), black_box(&sc)))
             });
             if t.key == "thalys" {
+                // Designs that share their primary suspension (a sweep grid stepping c2z): the
+                // primary-only terms computed once (`evaluate_reusing`), the sums identical.
+                let mut terms = PrimaryTerms::default();
+                c.bench_function(&format!("evaluate-reusing/{}/box{lo}-{hi}", t.key), |b| {
+                    b.iter(|| evaluate_reusing(black_box(&design), black_box(&sc), &mut terms))
+                });
                 c.bench_function(&format!("evaluate-baseline-kernel/{}/box{lo}-{hi}", t.key), |b| {
                     b.iter(|| sc.evaluate_baseline_kernel(black_box(&design)))
                 });

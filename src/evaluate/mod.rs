@@ -26,10 +26,11 @@ use crate::excitation::spectrum::{TrackSpectrum, WavelengthBand};
 use crate::model::flex::BodyFlex;
 use crate::model::modal::modes;
 use crate::model::{Suspension, Vehicle};
+pub use crate::response::freq::PrimaryTerms;
 use crate::response::freq::{
     accumulate, accumulate_elements, accumulate_elements_travel, accumulate_flex, accumulate_flex_elements,
-    accumulate_flex_elements_travel, accumulate_flex_travel, accumulate_general, accumulate_travel, BodyEnds,
-    Equivalent, NodeChunk, Sums, FLAT_SUMS, LANES,
+    accumulate_flex_elements_travel, accumulate_flex_travel, accumulate_general, accumulate_reusing, accumulate_travel,
+    BodyEnds, Equivalent, NodeChunk, Sums, FLAT_SUMS, LANES,
 };
 use crate::response::simd::{with_kernel, Kernel};
 use std::f64::consts::PI;
@@ -145,7 +146,13 @@ pub struct Scenario {
     /// Quadrature nodes [Hz] in ascending order (without padding).
     pub nodes_hz: Vec<f64>,
     chunks: Vec<NodeChunk>,
+    /// A number no other scenario prepared by this process has (a clone keeps it: its nodes
+    /// are the same), the node-set key of [`evaluate_reusing`].
+    id: u64,
 }
+
+/// The next [`Scenario::id`].
+static NEXT_SCENARIO_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
 /// Comfort indices at one body point.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
@@ -723,6 +730,7 @@ impl Scenario {
             panels,
             nodes_hz: nodes.iter().map(|n| n.0).collect(),
             chunks,
+            id: NEXT_SCENARIO_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         })
     }
 
@@ -815,6 +823,25 @@ pub fn evaluate(design: &Suspension, scenario: &Scenario) -> Evaluation {
     scenario.finish(&v, sums_for(&v, &scenario.chunks))
 }
 
+/// [`evaluate`] for designs evaluated one after another on one thread, reusing `terms` (the
+/// terms that depend on the primary suspension only, [`PrimaryTerms`]) while consecutive
+/// designs of a rigid-body vehicle with ideal elements share their primary suspension (a sweep
+/// grid whose last variable is a secondary one). Identical to [`evaluate`] to the bit.
+pub fn evaluate_reusing(design: &Suspension, scenario: &Scenario, terms: &mut PrimaryTerms) -> Evaluation {
+    if !design.is_valid() {
+        return Evaluation::nan();
+    }
+    let v = scenario.vehicle.with_suspension(*design);
+    if v.flex.is_some() || Equivalent::of(&v).is_some() {
+        return scenario.finish(&v, sums_for(&v, &scenario.chunks));
+    }
+    let sums = match v.blocks() {
+        Some(b) => accumulate_reusing(&b, v.l_c, v.l_b, v.m_w.unwrap_or(0.0), &scenario.chunks, scenario.id, terms),
+        None => accumulate_general(&v, &scenario.chunks),
+    };
+    scenario.finish(&v, sums)
+}
+
 /// Every output of a full vehicle: its suspension AND its body (`vehicle.flex`, whose
 /// `bending_hz` and damping ratio may differ from the scenario's nominal body, e.g. in a sweep
 /// that varies `bending_hz`), on a scenario prepared for the same geometry (masses, inertias,
@@ -837,6 +864,63 @@ mod tests {
     use super::*;
     use crate::config::Train;
     use crate::model::ElementOptions;
+
+    #[test]
+    fn reusing_the_primary_terms_gives_the_bits_of_a_fresh_evaluation() {
+        let t = Train::builtin("thalys").unwrap();
+        let base = t.baseline();
+        // A grid row stepping c2z (the terms reused), then a new c1z, k1z (recomputed), then
+        // the first primary again; a second scenario (another node set) in between.
+        let designs: Vec<Suspension> = [
+            [1.0, 1.0, 1.0, 1.0],
+            [1.0, 1.0, 1.0, 0.6],
+            [1.0, 1.0, 1.3, 1.7],
+            [1.0, 0.7, 1.3, 1.7],
+            [1.4, 0.7, 1.3, 1.7],
+            [1.0, 1.0, 0.8, 0.9],
+        ]
+        .iter()
+        .map(|&f| base.scaled(f))
+        .collect();
+        let mut heavy = t.vehicle.clone();
+        heavy.m_w = Some(1800.0);
+        let mut bushed = t.vehicle.clone();
+        bushed.elements = ElementOptions { k1s: Some(3e7), k2s: Some(5e6), k2r: None, c2r: None };
+        let flexible = t.vehicle.with_flex(Some(BodyFlex { length_m: 25.5, bending_hz: 10.0, damping_ratio: 0.02 }));
+        for vehicle in [&t.vehicle, &heavy, &bushed, &flexible] {
+            let a = Scenario::prepare(vehicle, &ScenarioSpec::default_at(t.service_speed)).unwrap();
+            // A track twice as rough: the same nodes (so the terms' length alone does not tell
+            // the scenarios apart), other weights.
+            let mut rough = ScenarioSpec::default_at(t.service_speed);
+            match &mut rough.spectrum {
+                TrackSpectrum::German { a_v, .. } => *a_v *= 2.0,
+                other => panic!("the default track is a German spectrum, not {other:?}"),
+            }
+            let b = Scenario::prepare(vehicle, &rough).unwrap();
+            assert_eq!(a.nodes_hz, b.nodes_hz);
+            let c = Scenario::prepare(vehicle, &ScenarioSpec::default_at(0.6 * t.service_speed)).unwrap();
+            assert!(a.id != b.id && b.id != c.id);
+            for kernel in Kernel::VARIANTS {
+                with_kernel(kernel, || {
+                    let mut terms = PrimaryTerms::default();
+                    for (i, d) in designs.iter().enumerate() {
+                        for sc in [&a, &a, &b, &a, &c, &a] {
+                            let bits = |e: Evaluation| format!("{e:?}");
+                            assert_eq!(
+                                bits(evaluate_reusing(d, sc, &mut terms)),
+                                bits(evaluate(d, sc)),
+                                "{kernel:?}, design {i}"
+                            );
+                        }
+                    }
+                    // An invalid design is NaN, as in evaluate, and leaves the terms usable.
+                    let bad = Suspension { c2z: -1.0, ..designs[0] };
+                    assert!(!evaluate_reusing(&bad, &a, &mut terms).is_finite());
+                    assert_eq!(evaluate_reusing(&designs[1], &a, &mut terms), evaluate(&designs[1], &a));
+                });
+            }
+        }
+    }
 
     #[test]
     fn pole_designs_keep_the_default_box_density_in_a_wider_box() {

@@ -263,6 +263,149 @@ pub fn accumulate_travel(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: 
     accumulate_select::<f64, Blocks, false>(blocks, l_c, l_b, m_w, chunks)
 }
 
+/// The terms of [`accumulate`] that depend on the primary suspension only, per chunk of a node
+/// set: the bogie pitch `l_b θ_bi` of both bogies and, without a wheelset mass, the wheel-load
+/// weight `g_disp (k1² + ω² c1²)`. Designs that share their primary suspension (consecutive
+/// cases of a sweep grid whose last variable is a secondary one) share them: see
+/// [`accumulate_reusing`].
+#[derive(Debug, Clone, Default)]
+pub struct PrimaryTerms {
+    /// What the terms were computed for: the node set's key, then the bits of the bogie pitch
+    /// block, `l_b`, the bounce block's input stiffness and damping and the wheelset mass.
+    key: Option<(u64, [u64; 9])>,
+    /// Per chunk: the bogie pitch (re, im front, re, im rear) and the wheel-load weight.
+    terms: Vec<[Lanes; 5]>,
+}
+
+/// [`accumulate`] reusing `terms` when they were computed for the same node set (`node_set`: a
+/// key unique to `chunks`, e.g. its scenario's [`crate::evaluate::Scenario::id`]) and the same
+/// primary suspension, and recomputing them into `terms` otherwise. The arithmetic is that of
+/// [`accumulate`], operation for operation: the sums are identical to the bit.
+pub fn accumulate_reusing(
+    blocks: &Blocks,
+    l_c: f64,
+    l_b: f64,
+    m_w: f64,
+    chunks: &[NodeChunk],
+    node_set: u64,
+    terms: &mut PrimaryTerms,
+) -> Sums {
+    let pb = &blocks.bogie_pitch;
+    let bounce = &blocks.bounce;
+    let key = (node_set, [pb.m, pb.k, pb.c, pb.k_in, pb.c_in, l_b, bounce.k_in, bounce.c_in, m_w].map(f64::to_bits));
+    // Compared word by word (a call to memcmp per design cost more than the comparison).
+    let same = terms.key.is_some_and(|(n, k)| n == key.0 && k.iter().zip(&key.1).fold(0, |a, (x, y)| a | (x ^ y)) == 0);
+    if !same || terms.terms.len() != chunks.len() {
+        terms.key = None;
+        terms.terms.clear();
+        terms.terms.extend(chunks.iter().map(|ch| primary_terms(pb, l_b, (bounce.k_in, bounce.c_in), ch)));
+        terms.key = Some(key);
+    }
+    let pre = Precomputed(&terms.terms);
+    match selected_kernel() {
+        // SAFETY: `selected_kernel` only returns variants the CPU supports.
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx512 => unsafe { accumulate_pre_avx512(blocks, &pre, l_c, l_b, m_w, chunks) },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx2 => unsafe { accumulate_pre_avx2(blocks, &pre, l_c, l_b, m_w, chunks) },
+        _ => accumulate_pre_dispatch_mw(blocks, &pre, l_c, l_b, m_w, chunks),
+    }
+}
+
+/// The [`PrimaryTerms`] of one chunk, by the expressions of [`bogie_pitch_lanes`] and
+/// [`primary_lanes`].
+fn primary_terms(pb: &Block1, lb: f64, (k_in, c_in): (f64, f64), ch: &NodeChunk) -> [Lanes; 5] {
+    let [p0, p1, p2, p3] = bogie_pitch_lanes(pb, lb, &ch.omega, &ch.omega2, &ch.u);
+    let mut gf = [0.0; LANES];
+    for i in 0..LANES {
+        let k1 = k_in * 0.25;
+        let c1 = c_in * 0.25;
+        gf[i] = ch.g_disp[i] * (k1 * k1 + ch.omega2[i] * c1 * c1);
+    }
+    [p0, p1, p2, p3, gf]
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn accumulate_pre_avx512(
+    b: &Blocks,
+    pre: &Precomputed,
+    l_c: f64,
+    l_b: f64,
+    m_w: f64,
+    chunks: &[NodeChunk],
+) -> Sums {
+    accumulate_pre_dispatch_mw(b, pre, l_c, l_b, m_w, chunks)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn accumulate_pre_avx2(
+    b: &Blocks,
+    pre: &Precomputed,
+    l_c: f64,
+    l_b: f64,
+    m_w: f64,
+    chunks: &[NodeChunk],
+) -> Sums {
+    accumulate_pre_dispatch_mw(b, pre, l_c, l_b, m_w, chunks)
+}
+
+#[inline(always)]
+fn accumulate_pre_dispatch_mw(
+    b: &Blocks,
+    pre: &Precomputed,
+    l_c: f64,
+    l_b: f64,
+    m_w: f64,
+    chunks: &[NodeChunk],
+) -> Sums {
+    if m_w > 0.0 {
+        accumulate_impl::<f64, Blocks, Precomputed, true, true>(b, pre, l_c, l_b, m_w, chunks)
+    } else {
+        accumulate_impl::<f64, Blocks, Precomputed, false, true>(b, pre, l_c, l_b, 0.0, chunks)
+    }
+}
+
+/// Where the kernel takes the primary-only terms of chunk `k` from: computed in place
+/// ([`Computed`]) or from [`PrimaryTerms`] ([`Precomputed`]).
+trait PrimarySource<C: Coef> {
+    /// The bogie pitch of chunk `k` (`ch`, blocks `pb`).
+    fn pitch(&self, k: usize, pb: &Block1<C>, lb: f64, ch: &NodeChunk) -> [Lanes; 4];
+    /// The wheel-load weight of chunk `k` without a wheelset mass, or `None` to compute it.
+    fn load_weight(&self, k: usize) -> Option<&Lanes>;
+}
+
+/// The primary-only terms computed per chunk.
+struct Computed;
+
+impl<C: Coef> PrimarySource<C> for Computed {
+    #[inline(always)]
+    fn pitch(&self, _: usize, pb: &Block1<C>, lb: f64, ch: &NodeChunk) -> [Lanes; 4] {
+        bogie_pitch_lanes(pb, lb, &ch.omega, &ch.omega2, &ch.u)
+    }
+    #[inline(always)]
+    fn load_weight(&self, _: usize) -> Option<&Lanes> {
+        None
+    }
+}
+
+/// The primary-only terms of [`PrimaryTerms`].
+struct Precomputed<'a>(&'a [[Lanes; 5]]);
+
+impl PrimarySource<f64> for Precomputed<'_> {
+    #[inline(always)]
+    fn pitch(&self, k: usize, _: &Block1, _: f64, _: &NodeChunk) -> [Lanes; 4] {
+        let t = &self.0[k];
+        [t[0], t[1], t[2], t[3]]
+    }
+    #[inline(always)]
+    fn load_weight(&self, k: usize) -> Option<&Lanes> {
+        Some(&self.0[k][4])
+    }
+}
+
 fn accumulate_select<C: Coef, S: Source<Blocks<C>>, const ACC: bool>(
     src: &S,
     l_c: f64,
@@ -314,9 +457,9 @@ fn accumulate_dispatch_mw<C: Coef, S: Source<Blocks<C>>, const ACC: bool>(
     chunks: &[NodeChunk],
 ) -> Sums {
     if m_w > 0.0 {
-        accumulate_impl::<C, S, true, ACC>(src, l_c, l_b, m_w, chunks)
+        accumulate_impl::<C, S, Computed, true, ACC>(src, &Computed, l_c, l_b, m_w, chunks)
     } else {
-        accumulate_impl::<C, S, false, ACC>(src, l_c, l_b, 0.0, chunks)
+        accumulate_impl::<C, S, Computed, false, ACC>(src, &Computed, l_c, l_b, 0.0, chunks)
     }
 }
 
@@ -498,7 +641,7 @@ fn primary_lanes<T: Coef, const WITH_MW: bool>(
     (k_in, c_in): (T, T),
     mw: f64,
     [br, bi, dr, di]: [Lanes; 4],
-    p: &[Lanes; 4],
+    (p, gf_pre): (&[Lanes; 4], Option<&Lanes>),
     pri: &mut [Lanes; 4],
     frc: &mut [Lanes; 4],
 ) {
@@ -527,7 +670,10 @@ fn primary_lanes<T: Coef, const WITH_MW: bool>(
                 frc[j][i] += gd * (fr * fr + fi * fi);
             }
         } else {
-            let gf = gd * (k1 * k1 + w2[i] * c1 * c1);
+            let gf = match gf_pre {
+                Some(g) => g[i],
+                None => gd * (k1 * k1 + w2[i] * c1 * c1),
+            };
             for (j, &(xr, xi)) in d.iter().enumerate() {
                 let m2 = xr * xr + xi * xi;
                 pri[j][i] += gd * m2;
@@ -538,8 +684,9 @@ fn primary_lanes<T: Coef, const WITH_MW: bool>(
 }
 
 #[inline(always)]
-fn accumulate_impl<C: Coef, S: Source<Blocks<C>>, const WITH_MW: bool, const ACC: bool>(
+fn accumulate_impl<C: Coef, S: Source<Blocks<C>>, P: PrimarySource<C>, const WITH_MW: bool, const ACC: bool>(
     src: &S,
+    pre: &P,
     lc: f64,
     lb: f64,
     mw: f64,
@@ -550,7 +697,7 @@ fn accumulate_impl<C: Coef, S: Source<Blocks<C>>, const WITH_MW: bool, const ACC
     let mut sec = [[0.0f64; L]; 2];
     let mut pri = [[0.0f64; L]; 4];
     let mut frc = [[0.0f64; L]; 4];
-    for ch in chunks {
+    for (k, ch) in chunks.iter().enumerate() {
         let blocks = src.at(ch);
         let pb = &blocks.bogie_pitch;
         let bounce_in = (blocks.bounce.k_in, blocks.bounce.c_in);
@@ -559,7 +706,7 @@ fn accumulate_impl<C: Coef, S: Source<Blocks<C>>, const WITH_MW: bool, const ACC
         let [zr, zi, br, bi] = block2_lanes(&blocks.bounce, w, w2, &ch.wbar);
         let [tr, ti, dr, di] = block2_lanes(&blocks.pitch, w, w2, &ch.wd);
         // Bogie pitch l_b θ_bi = l_b h_p u_i.
-        let p = bogie_pitch_lanes(pb, lb, w, w2, &ch.u);
+        let p = pre.pitch(k, pb, lb, ch);
         // Accelerations (ω⁴ is folded into the weights) and secondary strokes
         // d_21 = (B − Z) + (δ − l_c θ_c), d_22 = (B − Z) − (δ − l_c θ_c).
         for i in 0..L {
@@ -585,7 +732,8 @@ fn accumulate_impl<C: Coef, S: Source<Blocks<C>>, const WITH_MW: bool, const ACC
             sec[1][i] += gd * ((sr - qr) * (sr - qr) + (si - qi) * (si - qi));
         }
         // Primary strokes d_1j = E_j − z_bi ∓ l_b θ_bi and wheel loads.
-        primary_lanes::<C, WITH_MW>(ch, bounce_in, mw, [br, bi, dr, di], &p, &mut pri, &mut frc);
+        let gf = pre.load_weight(k);
+        primary_lanes::<C, WITH_MW>(ch, bounce_in, mw, [br, bi, dr, di], (&p, gf), &mut pri, &mut frc);
     }
     let sum = |a: &[f64; L]| a.iter().sum::<f64>();
     let mut out = Sums::default();
@@ -813,7 +961,7 @@ fn accumulate_flex_impl<C: Coef, S: Source<FlexBlocks<C>>, const WITH_MW: bool, 
             sec[1][i] += gd * ((sr - qr) * (sr - qr) + (si - qi) * (si - qi));
         }
         // Primary strokes d_1j = E_j − z_bi ∓ l_b θ_bi and wheel loads.
-        primary_lanes::<C, WITH_MW>(ch, bounce_in, mw, [br, bi, dr, di], &p, &mut pri, &mut frc);
+        primary_lanes::<C, WITH_MW>(ch, bounce_in, mw, [br, bi, dr, di], (&p, None), &mut pri, &mut frc);
     }
     let sum = |a: &[f64; L]| a.iter().sum::<f64>();
     let mut out = Sums::default();

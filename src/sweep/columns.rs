@@ -82,7 +82,7 @@ impl ColumnPart {
         let n = self.outputs.len();
         if n > 0 {
             for (m, col) in self.outputs.iter_mut().enumerate() {
-                col.extend(self.staged.iter().skip(m).step_by(n));
+                col.extend(self.staged.chunks_exact(n).map(|row| row[m]));
             }
         }
         self.staged.clear();

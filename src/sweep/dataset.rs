@@ -30,6 +30,7 @@ use super::outcome::Outcome;
 use super::plan::Plan;
 use super::rows::{tool_version, BatchPart};
 use crate::error::{Error, Result};
+use crate::response::simd::{selected_kernel, Kernel};
 use bytes::Bytes;
 use parquet::basic::{Compression, Encoding, LogicalType, PageType, Repetition, Type as Physical, ZstdLevel};
 use parquet::column::page::{CompressedPage, Page, PageWriter};
@@ -344,7 +345,7 @@ impl PartEncoder {
         let n_levels = d.defined.as_ref().map_or(n_values, |defined| defined.iter().map(|p| p.len()).sum());
         let head = levels.as_ref().map_or(0, |l| 4 + l.len());
         let uncompressed = head + 8 * n_values;
-        let compressed = PAGE.with(|page| -> parquet::errors::Result<Vec<u8>> {
+        let compressed = PAGE.with(|page| -> parquet::errors::Result<(Vec<u8>, Bounds)> {
             // Every byte of the page is written below: the buffer only grows (zeroed once).
             let mut buf = page.borrow_mut();
             if buf.len() < uncompressed {
@@ -355,12 +356,12 @@ impl PartEncoder {
                 page[..4].copy_from_slice(&(l.len() as u32).to_le_bytes());
                 page[4..head].copy_from_slice(l);
             }
-            byte_stream_split(values, &mut page[head..]);
-            zstd_page(page)
+            let bounds = split_and_bounds(values, &mut page[head..]);
+            zstd_page(page).map(|p| (p, bounds))
         })?;
+        let (compressed, (min, max)) = compressed;
         // A row without outputs has a level 0 and no value.
         let nulls = (n_levels - n_values) as u64;
-        let (min, max) = min_max(values);
         let data = Page::DataPage {
             buf: Bytes::from(compressed),
             num_values: n_levels as u32,
@@ -710,8 +711,45 @@ fn rle_levels(parts: &[&[i16]]) -> Vec<u8> {
     out
 }
 
+/// The smallest and largest value of a column chunk ([`min_max`]).
+type Bounds = (Option<f64>, Option<f64>);
+
+/// [`byte_stream_split`] of `values` into `s`, then their [`min_max`], compiled for the widest
+/// [`selected_kernel`] variant (integer moves and comparisons only: every variant gives the same
+/// bytes and bounds).
+fn split_and_bounds<V: AsRef<[f64]>>(values: &[V], s: &mut [u8]) -> Bounds {
+    match selected_kernel() {
+        // SAFETY: `selected_kernel` only returns variants the CPU supports.
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx512 => unsafe { split_and_bounds_avx512(values, s) },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx2 => unsafe { split_and_bounds_avx2(values, s) },
+        _ => split_and_bounds_inline(values, s),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn split_and_bounds_avx512<V: AsRef<[f64]>>(values: &[V], s: &mut [u8]) -> Bounds {
+    split_and_bounds_inline(values, s)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn split_and_bounds_avx2<V: AsRef<[f64]>>(values: &[V], s: &mut [u8]) -> Bounds {
+    split_and_bounds_inline(values, s)
+}
+
+#[inline(always)]
+fn split_and_bounds_inline<V: AsRef<[f64]>>(values: &[V], s: &mut [u8]) -> Bounds {
+    byte_stream_split(values, s);
+    min_max(values)
+}
+
 /// The smallest and largest value ignoring NaN (`None` when every value is NaN or there is
 /// none), a zero minimum as -0 and a zero maximum as +0 (the parquet crate's statistics).
+#[inline(always)]
 fn min_max<V: AsRef<[f64]>>(values: &[V]) -> (Option<f64>, Option<f64>) {
     // Four lanes of compare-and-select (a NaN never compares less or greater, so it is skipped).
     let (mut lo, mut hi) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
@@ -739,51 +777,23 @@ fn min_max<V: AsRef<[f64]>>(values: &[V]) -> (Option<f64>, Option<f64>) {
     (Some(if lo == 0.0 { -0.0 } else { lo }), Some(if hi == 0.0 { 0.0 } else { hi }))
 }
 
-/// Transposes an 8 × 8 byte matrix held as eight little-endian words (row j = word j, column
-/// k = byte k): afterwards word k holds byte k of every input word, word j's byte at j.
-fn transpose8(w: &mut [u64; 8]) {
-    for j in [0, 2, 4, 6] {
-        let t = ((w[j] >> 8) ^ w[j + 1]) & 0x00FF_00FF_00FF_00FF;
-        w[j + 1] ^= t;
-        w[j] ^= t << 8;
-    }
-    for j in [0, 1, 4, 5] {
-        let t = ((w[j] >> 16) ^ w[j + 2]) & 0x0000_FFFF_0000_FFFF;
-        w[j + 2] ^= t;
-        w[j] ^= t << 16;
-    }
-    for j in [0, 1, 2, 3] {
-        let t = ((w[j] >> 32) ^ w[j + 4]) & 0x0000_0000_FFFF_FFFF;
-        w[j + 4] ^= t;
-        w[j] ^= t << 32;
-    }
-}
-
 /// Writes the BYTE_STREAM_SPLIT encoding of the doubles (the slices in order, n in all) into
 /// `s` (8n bytes, every one written): byte k of every value, little-endian, for k = 0 … 7 in
-/// turn (eight values at a time by a byte transpose).
+/// turn (one pass over the values per byte, which vectorises).
+#[inline(always)]
 fn byte_stream_split<V: AsRef<[f64]>>(values: &[V], s: &mut [u8]) {
     let n: usize = values.iter().map(|v| v.as_ref().len()).sum();
     assert_eq!(s.len(), 8 * n, "a byte-stream-split page holds 8 bytes per value");
-    let mut i = 0;
-    for v in values.iter().map(AsRef::as_ref) {
-        let mut octets = v.chunks_exact(8);
-        for q in &mut octets {
-            let mut w = [0u64; 8];
-            for (w, x) in w.iter_mut().zip(q) {
-                *w = x.to_bits();
+    if n == 0 {
+        return;
+    }
+    for (k, stream) in s.chunks_exact_mut(n).enumerate() {
+        let mut at = 0;
+        for v in values.iter().map(AsRef::as_ref) {
+            for (d, x) in stream[at..at + v.len()].iter_mut().zip(v) {
+                *d = (x.to_bits() >> (8 * k)) as u8;
             }
-            transpose8(&mut w);
-            for (k, w) in w.iter().enumerate() {
-                s[k * n + i..k * n + i + 8].copy_from_slice(&w.to_le_bytes());
-            }
-            i += 8;
-        }
-        for x in octets.remainder() {
-            for (k, b) in x.to_le_bytes().into_iter().enumerate() {
-                s[k * n + i] = b;
-            }
-            i += 1;
+            at += v.len();
         }
     }
 }
@@ -1112,7 +1122,7 @@ mod tests {
         let mut out = vec![0xAA; 16];
         byte_stream_split(&[&[f64::from_bits(0x0102030405060708)], &[f64::from_bits(0x1112131415161718)]], &mut out);
         assert_eq!(out, vec![8, 0x18, 7, 0x17, 6, 0x16, 5, 0x15, 4, 0x14, 3, 0x13, 2, 0x12, 1, 0x11]);
-        // Eight at a time (the transpose) and one at a time agree, for slices of any length.
+        // Slices of any length, and one value at a time, agree.
         let x: Vec<f64> = (0..61).map(|i| f64::from_bits(0x0123_4567_89ab_cdef_u64.wrapping_mul(i + 1))).collect();
         let (mut a, mut b) = (vec![0xAA; 8 * 61], vec![0xAA; 8 * 61]);
         byte_stream_split(&[&x[..29], &x[29..37], &x[37..]], &mut a);
@@ -1121,6 +1131,17 @@ mod tests {
         assert_eq!(a, b);
         for (k, stream) in a.chunks(61).enumerate() {
             assert!(stream.iter().zip(&x).all(|(&s, v)| s == v.to_le_bytes()[k]));
+        }
+        // Every compiled variant writes the same bytes and bounds.
+        let mut y = x.clone();
+        y[7] = f64::NAN;
+        for kernel in crate::response::simd::Kernel::VARIANTS {
+            let mut c = vec![0xAA; 8 * 61];
+            let (ran, bounds) =
+                crate::response::simd::with_kernel(kernel, || split_and_bounds(&[&y[..29], &y[29..]], &mut c));
+            let mut d = vec![0xAA; 8 * 61];
+            byte_stream_split(&[&y[..]], &mut d);
+            assert_eq!((c, bounds), (d, min_max(&[&y[..]])), "{ran:?}");
         }
         assert_eq!(min_max(&[&[f64::INFINITY]]), (Some(f64::INFINITY), Some(f64::INFINITY)));
         assert_eq!(

@@ -15,7 +15,7 @@ use super::layout::{output_values, Kind, Layout, FORMAT_VERSION};
 use super::outcome::Outcome;
 use super::plan::{Method, Plan, Shard};
 use crate::error::{Error, Result};
-use crate::evaluate::{evaluate, evaluate_vehicle, Evaluation, Scenario};
+use crate::evaluate::{evaluate_reusing, evaluate_vehicle, Evaluation, PrimaryTerms, Scenario};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::borrow::Borrow;
@@ -64,7 +64,15 @@ pub type CaseResult = std::result::Result<Evaluation, String>;
 
 /// Evaluates case `case_id` (its variable values go to `values`): the evaluation, or the
 /// status of a case whose scenario could not be prepared or whose evaluation panicked.
-pub fn evaluate_case(plan: &Plan, case_id: u64, prepared: &PreparedScenario, values: &mut [f64]) -> CaseResult {
+/// `terms` carries the primary-only terms from one case to the next (cases evaluated in turn
+/// on one thread; see [`evaluate_reusing`]).
+pub fn evaluate_case(
+    plan: &Plan,
+    case_id: u64,
+    prepared: &PreparedScenario,
+    values: &mut [f64],
+    terms: &mut PrimaryTerms,
+) -> CaseResult {
     let (s, d) = plan.split_id(case_id);
     plan.design_values(d, values);
     let sc = match &prepared.scenario {
@@ -75,7 +83,7 @@ pub fn evaluate_case(plan: &Plan, case_id: u64, prepared: &PreparedScenario, val
         if plan.train_of(s).vehicle.flex.is_some() {
             evaluate_vehicle(&plan.vehicle(s, values), sc)
         } else {
-            evaluate(&plan.design(s, values), sc)
+            evaluate_reusing(&plan.design(s, values), sc, terms)
         }
     }))
     .map_err(|panic| {
@@ -155,7 +163,7 @@ pub fn format_row(
     prepared: &PreparedScenario,
     values: &mut [f64],
 ) -> Outcome {
-    let r = evaluate_case(plan, case_id, prepared, values);
+    let r = evaluate_case(plan, case_id, prepared, values, &mut PrimaryTerms::default());
     push_csv_row(out, layout, case_id, prepared, values, &r);
     outcome_of(plan, case_id, &r)
 }
@@ -234,10 +242,17 @@ pub fn fill_part<P: Borrow<PreparedScenario>>(
     part.cols.clear(layout);
     part.outcomes.clear();
     let mut values = vec![0.0; plan.vars.len()];
+    let mut terms = PrimaryTerms::default();
+    // The scenario of the previous case (consecutive ids share theirs but at scenario ends).
+    let mut last: Option<(usize, &PreparedScenario)> = None;
     for id in ids {
         let s = plan.split_id(id).0;
-        let p: &PreparedScenario = prepared[&s].borrow();
-        let r = evaluate_case(plan, id, p, &mut values);
+        let p: &PreparedScenario = match last {
+            Some((ls, p)) if ls == s => p,
+            _ => prepared[&s].borrow(),
+        };
+        last = Some((s, p));
+        let r = evaluate_case(plan, id, p, &mut values, &mut terms);
         match form {
             RowForm::Text => push_csv_row(&mut part.rows, layout, id, p, &values, &r),
             RowForm::Columns => {
@@ -937,6 +952,7 @@ pub use crate::util::tool_version;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::evaluate::evaluate;
     use crate::sweep::layout::Index;
 
     #[test]
@@ -1072,11 +1088,11 @@ mod tests {
         let mut values = [0.0];
         // Case 0 ok, case 1 of a scenario that could not be prepared (no outputs), case 2
         // evaluated with a non-finite output.
-        let r0 = evaluate_case(&p, 0, &good, &mut values);
+        let r0 = evaluate_case(&p, 0, &good, &mut values, &mut PrimaryTerms::default());
         push_csv_row(&mut text, p.layout(), 0, &good, &values, &r0);
-        let r1 = evaluate_case(&p, 1, &bad, &mut values);
+        let r1 = evaluate_case(&p, 1, &bad, &mut values, &mut PrimaryTerms::default());
         push_csv_row(&mut text, p.layout(), 1, &bad, &values, &r1);
-        let mut e = evaluate_case(&p, 2, &good, &mut values).unwrap();
+        let mut e = evaluate_case(&p, 2, &good, &mut values, &mut PrimaryTerms::default()).unwrap();
         e.secondary_stroke_rms[1] = f64::INFINITY;
         push_csv_row(&mut text, p.layout(), 2, &good, &values, &Ok(e));
         assert!(text.contains(",failed: scenario not prepared: bad,") && text.contains(",failed: non-finite output,"));
