@@ -270,17 +270,30 @@ pub fn accumulate_travel(blocks: &Blocks, l_c: f64, l_b: f64, m_w: f64, chunks: 
 /// [`accumulate_reusing`].
 #[derive(Debug, Clone, Default)]
 pub struct PrimaryTerms {
-    /// What the terms were computed for: the node set's key, then the bits of the bogie pitch
+    /// What `terms` were computed for: the node set's key, then the bits of the bogie pitch
     /// block, `l_b`, the bounce block's input stiffness and damping and the wheelset mass.
-    key: Option<(u64, [u64; 9])>,
+    key: Option<TermsKey>,
+    /// The key of the previous call (the terms are computed when two calls in a row share one).
+    last: Option<TermsKey>,
     /// Per chunk: the bogie pitch (re, im front, re, im rear) and the wheel-load weight.
     terms: Vec<[Lanes; 5]>,
 }
 
+/// The node set and the bits of the primary-only block values ([`PrimaryTerms`]).
+type TermsKey = (u64, [u64; 9]);
+
+/// True when two keys are equal (compared word by word: a call to memcmp per design cost more
+/// than the comparison).
+fn same_key(a: &Option<TermsKey>, b: &TermsKey) -> bool {
+    a.is_some_and(|(n, k)| n == b.0 && k.iter().zip(&b.1).fold(0, |acc, (x, y)| acc | (x ^ y)) == 0)
+}
+
 /// [`accumulate`] reusing `terms` when they were computed for the same node set (`node_set`: a
 /// key unique to `chunks`, e.g. its scenario's [`crate::evaluate::Scenario::id`]) and the same
-/// primary suspension, and recomputing them into `terms` otherwise. The arithmetic is that of
-/// [`accumulate`], operation for operation: the sums are identical to the bit.
+/// primary suspension. The terms are computed when the previous call had the same node set
+/// and primary (so a run of designs that do not share them, e.g. a Latin hypercube, costs only
+/// the comparison). The arithmetic is that of [`accumulate`], operation for operation: the sums
+/// are identical to the bit.
 pub fn accumulate_reusing(
     blocks: &Blocks,
     l_c: f64,
@@ -293,16 +306,29 @@ pub fn accumulate_reusing(
     let pb = &blocks.bogie_pitch;
     let bounce = &blocks.bounce;
     let key = (node_set, [pb.m, pb.k, pb.c, pb.k_in, pb.c_in, l_b, bounce.k_in, bounce.c_in, m_w].map(f64::to_bits));
-    // Compared word by word (a call to memcmp per design cost more than the comparison).
-    let same = terms.key.is_some_and(|(n, k)| n == key.0 && k.iter().zip(&key.1).fold(0, |a, (x, y)| a | (x ^ y)) == 0);
-    if !same || terms.terms.len() != chunks.len() {
+    let kernel = selected_kernel();
+    let valid = same_key(&terms.key, &key) && terms.terms.len() == chunks.len();
+    if !valid {
+        if !same_key(&terms.last, &key) {
+            terms.last = Some(key);
+            return accumulate(blocks, l_c, l_b, m_w, chunks);
+        }
         terms.key = None;
         terms.terms.clear();
-        terms.terms.extend(chunks.iter().map(|ch| primary_terms(pb, l_b, (bounce.k_in, bounce.c_in), ch)));
+        terms.terms.resize(chunks.len(), [[0.0; LANES]; 5]);
+        match kernel {
+            // SAFETY: `selected_kernel` only returns variants the CPU supports.
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx512 => unsafe { primary_terms_avx512(blocks, l_b, chunks, &mut terms.terms) },
+            // SAFETY: as above.
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => unsafe { primary_terms_avx2(blocks, l_b, chunks, &mut terms.terms) },
+            _ => primary_terms(blocks, l_b, chunks, &mut terms.terms),
+        }
         terms.key = Some(key);
     }
     let pre = Precomputed(&terms.terms);
-    match selected_kernel() {
+    match kernel {
         // SAFETY: `selected_kernel` only returns variants the CPU supports.
         #[cfg(target_arch = "x86_64")]
         Kernel::Avx512 => unsafe { accumulate_pre_avx512(blocks, &pre, l_c, l_b, m_w, chunks) },
@@ -313,17 +339,34 @@ pub fn accumulate_reusing(
     }
 }
 
-/// The [`PrimaryTerms`] of one chunk, by the expressions of [`bogie_pitch_lanes`] and
-/// [`primary_lanes`].
-fn primary_terms(pb: &Block1, lb: f64, (k_in, c_in): (f64, f64), ch: &NodeChunk) -> [Lanes; 5] {
-    let [p0, p1, p2, p3] = bogie_pitch_lanes(pb, lb, &ch.omega, &ch.omega2, &ch.u);
-    let mut gf = [0.0; LANES];
-    for i in 0..LANES {
-        let k1 = k_in * 0.25;
-        let c1 = c_in * 0.25;
-        gf[i] = ch.g_disp[i] * (k1 * k1 + ch.omega2[i] * c1 * c1);
+/// The [`PrimaryTerms`] of every chunk into `out` (one entry per chunk), by the expressions of
+/// [`bogie_pitch_lanes`] and [`primary_lanes`].
+#[inline(always)]
+fn primary_terms(blocks: &Blocks, lb: f64, chunks: &[NodeChunk], out: &mut [[Lanes; 5]]) {
+    let pb = &blocks.bogie_pitch;
+    let (k_in, c_in) = (blocks.bounce.k_in, blocks.bounce.c_in);
+    for (t, ch) in out.iter_mut().zip(chunks) {
+        let [p0, p1, p2, p3] = bogie_pitch_lanes(pb, lb, &ch.omega, &ch.omega2, &ch.u);
+        let mut gf = [0.0; LANES];
+        for i in 0..LANES {
+            let k1 = k_in * 0.25;
+            let c1 = c_in * 0.25;
+            gf[i] = ch.g_disp[i] * (k1 * k1 + ch.omega2[i] * c1 * c1);
+        }
+        *t = [p0, p1, p2, p3, gf];
     }
-    [p0, p1, p2, p3, gf]
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn primary_terms_avx512(blocks: &Blocks, lb: f64, chunks: &[NodeChunk], out: &mut [[Lanes; 5]]) {
+    primary_terms(blocks, lb, chunks, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn primary_terms_avx2(blocks: &Blocks, lb: f64, chunks: &[NodeChunk], out: &mut [[Lanes; 5]]) {
+    primary_terms(blocks, lb, chunks, out)
 }
 
 #[cfg(target_arch = "x86_64")]
