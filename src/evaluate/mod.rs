@@ -734,6 +734,12 @@ impl Scenario {
         })
     }
 
+    /// A number no other scenario prepared by this process has (a clone keeps it): the
+    /// node-set key of [`crate::response::freq::accumulate_reusing`].
+    pub fn id(&self) -> u64 {
+        self.id
+    }
+
     /// Number of frequency nodes.
     pub fn node_count(&self) -> usize {
         self.nodes_hz.len()
