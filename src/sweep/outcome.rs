@@ -70,8 +70,13 @@ impl Outcome {
 
     /// The outcome of an evaluated case (`ok` when every output is finite, as its status).
     pub fn of(plan: &Plan, case_id: u64, e: &Evaluation) -> Outcome {
+        Outcome::of_evaluated(plan, case_id, e, e.is_finite())
+    }
+
+    /// [`Outcome::of`] with `finite` = `e.is_finite()` already known.
+    pub fn of_evaluated(plan: &Plan, case_id: u64, e: &Evaluation, finite: bool) -> Outcome {
         let at = |k: Kind| Ok::<f64, ()>(super::layout::kind_value(k, e));
-        Outcome::read(plan, case_id, e.is_finite(), at).expect("an evaluation has every output")
+        Outcome::read(plan, case_id, finite, at).expect("an evaluation has every output")
     }
 
     /// The outcome of a failed case.

@@ -73,27 +73,51 @@ pub fn evaluate_case(
     values: &mut [f64],
     terms: &mut PrimaryTerms,
 ) -> CaseResult {
-    let (s, d) = plan.split_id(case_id);
-    plan.design_values(d, values);
-    let sc = match &prepared.scenario {
-        Err(reason) => return Err(format!("failed: scenario not prepared: {}", sanitize(reason))),
-        Ok(sc) => sc,
-    };
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        if plan.train_of(s).vehicle.flex.is_some() {
-            evaluate_vehicle(&plan.vehicle(s, values), sc)
-        } else {
-            evaluate_reusing(&plan.design(s, values), sc, terms)
-        }
-    }))
-    .map_err(|panic| {
-        let msg = panic
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
-            .or_else(|| panic.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "unknown".into());
-        format!("failed: evaluation panicked: {}", sanitize(&msg))
-    })
+    let sc = scenario_of_case(plan, case_id, prepared, values)?;
+    let s = plan.split_id(case_id).0;
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| evaluate_design(plan, s, values, sc, terms))).map_err(
+        |panic| {
+            let msg = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown".into());
+            format!("failed: evaluation panicked: {}", sanitize(&msg))
+        },
+    )
+}
+
+/// [`evaluate_case`] without its guard against a panic (the caller catches it).
+fn evaluate_case_unguarded(
+    plan: &Plan,
+    case_id: u64,
+    prepared: &PreparedScenario,
+    values: &mut [f64],
+    terms: &mut PrimaryTerms,
+) -> CaseResult {
+    let sc = scenario_of_case(plan, case_id, prepared, values)?;
+    Ok(evaluate_design(plan, plan.split_id(case_id).0, values, sc, terms))
+}
+
+/// The variable values of case `case_id` into `values`, and its prepared scenario (or the
+/// status of a case whose scenario could not be prepared).
+fn scenario_of_case<'p>(
+    plan: &Plan,
+    case_id: u64,
+    prepared: &'p PreparedScenario,
+    values: &mut [f64],
+) -> std::result::Result<&'p Scenario, String> {
+    plan.design_values(plan.split_id(case_id).1, values);
+    prepared.scenario.as_ref().map_err(|reason| format!("failed: scenario not prepared: {}", sanitize(reason)))
+}
+
+/// The evaluation of the design `values` of scenario `s` on its prepared scenario `sc`.
+fn evaluate_design(plan: &Plan, s: usize, values: &[f64], sc: &Scenario, terms: &mut PrimaryTerms) -> Evaluation {
+    if plan.train_of(s).vehicle.flex.is_some() {
+        evaluate_vehicle(&plan.vehicle(s, values), sc)
+    } else {
+        evaluate_reusing(&plan.design(s, values), sc, terms)
+    }
 }
 
 /// The status of an evaluated case: `ok`, or `failed: non-finite output`.
@@ -238,6 +262,43 @@ pub fn fill_part<P: Borrow<PreparedScenario>>(
     ids: Range<u64>,
     part: &mut BatchPart,
 ) {
+    // One guard for the whole chunk (a guard per case cost a copy of every evaluation). If a
+    // case panics, the chunk is evaluated again case by case, each under its own guard, so that
+    // only the cases that panic are marked failed (their panic message is printed twice).
+    fill_part_using(plan, layout, form, prepared, ids, part, [evaluate_case_unguarded, evaluate_case]);
+}
+
+/// How [`fill_part`] evaluates a case: [`evaluate_case`] or its unguarded form.
+type CaseEvaluator = fn(&Plan, u64, &PreparedScenario, &mut [f64], &mut PrimaryTerms) -> CaseResult;
+
+/// [`fill_part`] with its evaluators: `[unguarded, guarded]`.
+fn fill_part_using<P: Borrow<PreparedScenario>>(
+    plan: &Plan,
+    layout: &Layout,
+    form: RowForm,
+    prepared: &HashMap<usize, P>,
+    ids: Range<u64>,
+    part: &mut BatchPart,
+    [unguarded, guarded]: [CaseEvaluator; 2],
+) {
+    let whole = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        fill_cases(plan, layout, form, prepared, ids.clone(), part, unguarded)
+    }));
+    if whole.is_err() {
+        fill_cases(plan, layout, form, prepared, ids, part, guarded);
+    }
+}
+
+/// The loop of [`fill_part`], each case evaluated by `eval`.
+fn fill_cases<P: Borrow<PreparedScenario>>(
+    plan: &Plan,
+    layout: &Layout,
+    form: RowForm,
+    prepared: &HashMap<usize, P>,
+    ids: Range<u64>,
+    part: &mut BatchPart,
+    eval: CaseEvaluator,
+) {
     part.rows.clear();
     part.cols.clear(layout);
     part.outcomes.clear();
@@ -252,19 +313,23 @@ pub fn fill_part<P: Borrow<PreparedScenario>>(
             _ => prepared[&s].borrow(),
         };
         last = Some((s, p));
-        let r = evaluate_case(plan, id, p, &mut values, &mut terms);
+        let r = eval(plan, id, p, &mut values, &mut terms);
+        let finite = matches!(&r, Ok(e) if e.is_finite());
         match form {
             RowForm::Text => push_csv_row(&mut part.rows, layout, id, p, &values, &r),
             RowForm::Columns => {
                 let status = match &r {
-                    Ok(e) if e.is_finite() => None,
-                    Ok(e) => Some(evaluated_status(e).to_string()),
+                    Ok(_) if finite => None,
+                    Ok(_) => Some(NON_FINITE_STATUS.to_string()),
                     Err(st) => Some(st.clone()),
                 };
                 part.cols.push(layout, id, s, &values, r.as_ref().ok(), status);
             }
         }
-        part.outcomes.push(outcome_of(plan, id, &r));
+        part.outcomes.push(match &r {
+            Ok(e) => Outcome::of_evaluated(plan, id, e, finite),
+            Err(_) => Outcome::failed(id),
+        });
     }
     part.cols.finish();
 }
@@ -1009,6 +1074,60 @@ mod tests {
         assert_eq!(at(l.index(0, Index::Wz)), e.points[0].wz.to_bits());
         assert_eq!(at(l.index(2, Index::AwWb)), e.points[2].aw_wb.to_bits());
         assert_eq!(at(l.secondary(1)), e.secondary_stroke_rms[1].to_bits());
+    }
+
+    #[test]
+    fn a_chunk_with_a_panicking_case_is_evaluated_again_case_by_case() {
+        fn panics_at_2(plan: &Plan, id: u64, p: &PreparedScenario, v: &mut [f64], t: &mut PrimaryTerms) -> CaseResult {
+            assert_ne!(id, 2, "case 2");
+            evaluate_case_unguarded(plan, id, p, v, t)
+        }
+        fn guarded(plan: &Plan, id: u64, p: &PreparedScenario, v: &mut [f64], t: &mut PrimaryTerms) -> CaseResult {
+            match id {
+                // As evaluate_case reports a panic: the case's values set, no outputs.
+                2 => Err(scenario_of_case(plan, id, p, v).map(|_| "failed: evaluation panicked: case 2".to_string())?),
+                _ => evaluate_case(plan, id, p, v, t),
+            }
+        }
+        // Three designs on each of two speeds: cases 0-3 touch both scenarios.
+        let p = Plan::from_toml_str(
+            "name='t'\ntrains=['thalys']\nmethod='grid'\npoints=3\n[vars.c2z]\nmin=20e3\nmax=80e3\n[scenario]\nspeeds_kmh=[200,300]\n",
+            "t",
+        )
+        .unwrap();
+        let prepared: HashMap<usize, PreparedScenario> =
+            scenarios_of(&p, &(0..4)).map(|s| (s, PreparedScenario::prepare(&p, s))).collect();
+        assert_eq!(prepared.len(), 2);
+        for form in [RowForm::Text, RowForm::Columns] {
+            let (mut whole, mut again) = (BatchPart::default(), BatchPart::default());
+            let evals: [CaseEvaluator; 2] = [evaluate_case_unguarded, guarded];
+            fill_part_using(&p, p.layout(), form, &prepared, 0..4, &mut whole, evals);
+            fill_part_using(&p, p.layout(), form, &prepared, 0..4, &mut again, [panics_at_2, guarded]);
+            // Four cases each, not the two of the interrupted pass before them.
+            assert_eq!(again.outcomes.len(), 4);
+            let ok: Vec<bool> = again.outcomes.iter().map(|o| o.ok).collect();
+            assert_eq!(ok, [true, true, false, true]);
+            match form {
+                RowForm::Text => {
+                    let (a, w): (Vec<&str>, Vec<&str>) = (again.rows.lines().collect(), whole.rows.lines().collect());
+                    assert_eq!(a.len(), 4);
+                    assert!(a[2].starts_with("2,thalys,200,german-low,80000.0,,failed: evaluation panicked: case 2,"));
+                    assert_eq!([a[0], a[1], a[3]], [w[0], w[1], w[3]]);
+                }
+                RowForm::Columns => {
+                    assert_eq!(again.cols.ids, [0, 1, 2, 3]);
+                    assert_eq!(again.cols.vars, whole.cols.vars);
+                    assert_eq!(again.cols.defined, [1, 1, 0, 1]);
+                    assert_eq!(again.cols.status[2].as_deref(), Some("failed: evaluation panicked: case 2"));
+                    // The outputs of the three other cases, as without the panic.
+                    let skip2 = |c: &Vec<f64>| [c[0], c[1], c[3]];
+                    assert_eq!(
+                        again.cols.outputs,
+                        whole.cols.outputs.iter().map(skip2).map(Vec::from).collect::<Vec<_>>()
+                    );
+                }
+            }
+        }
     }
 
     #[test]
