@@ -73,18 +73,15 @@ pub fn evaluate_case(
     values: &mut [f64],
     terms: &mut PrimaryTerms,
 ) -> CaseResult {
-    let sc = scenario_of_case(plan, case_id, prepared, values)?;
-    let s = plan.split_id(case_id).0;
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| evaluate_design(plan, s, values, sc, terms))).map_err(
-        |panic| {
-            let msg = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown".into());
-            format!("failed: evaluation panicked: {}", sanitize(&msg))
-        },
-    )
+    let unguarded = || evaluate_case_unguarded(plan, case_id, prepared, values, terms);
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(unguarded)).unwrap_or_else(|panic| {
+        let msg = panic
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown".into());
+        Err(format!("failed: evaluation panicked: {}", sanitize(&msg)))
+    })
 }
 
 /// [`evaluate_case`] without its guard against a panic (the caller catches it).
