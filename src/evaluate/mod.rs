@@ -838,7 +838,9 @@ pub fn evaluate_reusing(design: &Suspension, scenario: &Scenario, terms: &mut Pr
         return Evaluation::nan();
     }
     let v = scenario.vehicle.with_suspension(*design);
-    if v.flex.is_some() || Equivalent::of(&v).is_some() {
+    // A flexible body or SPEC §10's elements: the kernels of `sums_for`, which have no terms to
+    // reuse. An ideal rigid vehicle is what `sums_for` sends to `accumulate`.
+    if v.flex.is_some() || !v.elements.is_ideal() {
         return scenario.finish(&v, sums_for(&v, &scenario.chunks));
     }
     let sums = match v.blocks() {
