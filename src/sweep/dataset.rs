@@ -345,7 +345,7 @@ impl PartEncoder {
         let n_levels = d.defined.as_ref().map_or(n_values, |defined| defined.iter().map(|p| p.len()).sum());
         let head = levels.as_ref().map_or(0, |l| 4 + l.len());
         let uncompressed = head + 8 * n_values;
-        let compressed = PAGE.with(|page| -> parquet::errors::Result<(Vec<u8>, Bounds)> {
+        let (compressed, (min, max)) = PAGE.with(|page| -> parquet::errors::Result<(Vec<u8>, Bounds)> {
             // Every byte of the page is written below: the buffer only grows (zeroed once).
             let mut buf = page.borrow_mut();
             if buf.len() < uncompressed {
@@ -359,7 +359,6 @@ impl PartEncoder {
             let bounds = split_and_bounds(values, &mut page[head..]);
             zstd_page(page).map(|p| (p, bounds))
         })?;
-        let (compressed, (min, max)) = compressed;
         // A row without outputs has a level 0 and no value.
         let nulls = (n_levels - n_values) as u64;
         let data = Page::DataPage {
