@@ -341,9 +341,18 @@ impl TrackSpectrum {
         }
         let rms = self.variance(&band).sqrt();
         if rms.is_nan() || rms > crate::limits::PROFILE_RMS_M {
+            // A table with values near f64::MAX overflows the integral (inf − inf = NaN): say so
+            // rather than print "NaN m".
+            let value = match self {
+                TrackSpectrum::Tabulated { s, .. } if !rms.is_finite() => format!(
+                    "too large to compute (the integral overflows; the table's largest S is {} m² per rad/m)",
+                    crate::limits::num(s.iter().copied().fold(0.0, f64::max))
+                ),
+                _ => format!("{} m", crate::limits::num(rms)),
+            };
             return Err(Error::invalid(
                 format!("profile rms of track '{}' over wavelengths {} to {} m", self.name(), band.min_m, band.max_m),
-                format!("{} m", crate::limits::num(rms)),
+                value,
                 format!(
                     "at most {} m (a poor track has about 0.01 m; is S in m² per rad/m or per cycle/m, \
                      not mm²?)",
@@ -523,7 +532,7 @@ mod tests {
 
     /// A spectrum rougher than 1 m rms over the band is refused, naming the track, the band and
     /// the rms: german-low tabulated in mm² (10⁶ times S) gives 2.8649 mm × 1000 = 2.86 m over
-    /// 1–150 m (SPEC §2.2); one row of 1e308 overflows. Every built-in passes over the widest
+    /// 1–150 m (SPEC §2.2); one row of 1e308 is far too rough, two overflow the integral. Every built-in passes over the widest
     /// band allowed (0.01–10 000 m; FRA class 1 there: 0.22 m, closed form 0.25 A_v/Ω_lo).
     #[test]
     fn a_spectrum_rougher_than_a_metre_rms_is_refused() {
@@ -546,6 +555,10 @@ mod tests {
         let huge = "# omega_unit = rad/m\n# sided = one\n0.001,1e-3\n0.01,1e308\n10,1e-9\n100,1e-12\n";
         let e = TrackSpectrum::from_csv_str(huge, "huge.csv").unwrap().check_band(&b).unwrap_err().to_string();
         assert!(e.contains("track 'huge.csv'") && e.contains("at most 1 m"), "{e}");
+        // Two rows of 1e308 overflow the integral itself (inf − inf): no "NaN m" in the message.
+        let overflow = "# omega_unit = rad/m\n# sided = one\n0.01,1e308\n1,1e-6\n10,1e308\n";
+        let e = TrackSpectrum::from_csv_str(overflow, "o.csv").unwrap().check_band(&b).unwrap_err().to_string();
+        assert!(e.contains("too large to compute") && e.contains("largest S is 1e308") && !e.contains("NaN"), "{e}");
         let widest = band(0.01, 10_000.0);
         for name in ["german-low", "german-high", "fra-1", "fra-2", "fra-3", "fra-4", "fra-5", "fra-6"] {
             TrackSpectrum::named(name).unwrap().check_band(&widest).unwrap();
