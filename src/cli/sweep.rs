@@ -884,6 +884,34 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
         Some(d) => Box::new(std::iter::once(d.clone())),
         None => Box::new(default_dirs(&plan, shard)),
     };
+    // The handler is in place before the results folder is read back (a resume rescans every
+    // row): a signal then stops the run before its first batch, with the resume hint.
+    let stop = Arc::new(AtomicBool::new(false));
+    let reading = Arc::new(AtomicBool::new(true));
+    {
+        let (stop, reading) = (stop.clone(), reading.clone());
+        let presses = AtomicUsize::new(0);
+        // Ctrl-C, SIGTERM (a cluster's preemption or time limit) and SIGHUP finish the batch;
+        // a second signal stops at once (the resume repairs a torn last line).
+        // A signal ignored when the run started stays ignored: `nohup` ignores SIGHUP, and a
+        // non-interactive shell's background job SIGINT; the handler would undo that.
+        let ignored = ignored_signals();
+        let _ = ctrlc::set_handler(move || {
+            if presses.fetch_add(1, Ordering::SeqCst) > 0 {
+                errln!("\nstopped immediately; rerun the same command to resume");
+                super::exit_interrupted();
+            }
+            stop.store(true, Ordering::SeqCst);
+            if reading.load(Ordering::SeqCst) {
+                errln!("\ninterrupted (Ctrl-C, SIGTERM or SIGHUP): stopping once the results folder is read back (again to stop at once)");
+            } else {
+                errln!(
+                    "\ninterrupted (Ctrl-C, SIGTERM or SIGHUP): finishing the current batch (again to stop at once)"
+                );
+            }
+        });
+        ignore_again(&ignored);
+    }
     let mut found = None;
     for dir in candidates {
         // Shards are post-processed by `rideopt merge`.
@@ -898,6 +926,7 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     };
     let len = range.end - range.start;
     let start = range.start + opened.done;
+    reading.store(false, Ordering::SeqCst);
     errln!(
         "sweep {}: {} ({} x {}, {}), {}{}; results in {}",
         plan.file.name,
@@ -917,26 +946,6 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
     if plan.file.method == Method::Sobol && !plan.designs.is_power_of_two() {
         errln!("note: {} Sobol points is not a power of two; 2^k points are balanced best", plan.designs);
     }
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        let presses = AtomicUsize::new(0);
-        // Ctrl-C, SIGTERM (a cluster's preemption or time limit) and SIGHUP finish the batch;
-        // a second signal stops at once (the resume repairs a torn last line).
-        // A signal ignored when the run started stays ignored: `nohup` ignores SIGHUP, and a
-        // non-interactive shell's background job SIGINT; the handler would undo that.
-        let ignored = ignored_signals();
-        let _ = ctrlc::set_handler(move || {
-            if presses.fetch_add(1, Ordering::SeqCst) > 0 {
-                errln!("\nstopped immediately; rerun the same command to resume");
-                super::exit_interrupted();
-            }
-            stop.store(true, Ordering::SeqCst);
-            errln!("\ninterrupted (Ctrl-C, SIGTERM or SIGHUP): finishing the current batch (again to stop at once)");
-        });
-        ignore_again(&ignored);
-    }
-
     let t0 = std::time::Instant::now();
     let pb = progress_bar(len, args.quiet, "sweep");
     pb.set_position(opened.done);

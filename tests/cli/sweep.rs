@@ -183,6 +183,53 @@ fn a_signal_ignored_at_start_stays_ignored() {
     assert_eq!(rows(&cases), 316 * 316);
 }
 
+/// Whether process `pid` holds `file` open (Linux: its `/proc/PID/fd` links).
+#[cfg(target_os = "linux")]
+fn holds_open(pid: u32, file: &Path) -> bool {
+    let Ok(fds) = std::fs::read_dir(format!("/proc/{pid}/fd")) else { return false };
+    fds.flatten().any(|fd| std::fs::read_link(fd.path()).is_ok_and(|l| l == file))
+}
+
+#[test]
+#[cfg(target_os = "linux")]
+fn a_signal_during_the_read_back_of_a_resume_stops_it_with_the_resume_hint() {
+    // A resume reads back every row of cases.csv before its first batch (10^5 rows: a good part
+    // of a second). A Ctrl-C then killed the run at once, without the resume hint; now it stops
+    // the run before its first batch. The signal is sent while the resume holds cases.csv open,
+    // which it does from the read-back on.
+    let t = tempfile::tempdir().unwrap();
+    let plan = write_file(t.path(), "big.toml", BIG);
+    let plan = plan.to_str().unwrap();
+    ok(&run(&["sweep", plan, "--out", "r", "--quiet"], t.path()));
+    let cases = t.path().join("r/cases.csv").canonicalize().unwrap();
+    let full = read(&cases);
+    let cut = full[..full.len() * 2 / 3].iter().rposition(|&b| b == b'\n').unwrap() + 1;
+    std::fs::write(&cases, &full[..cut]).unwrap();
+    let kept = rows(&cases);
+    let child = bin()
+        .args(["sweep", plan, "--out", "r", "--quiet", "--jobs", "1"])
+        .current_dir(t.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !holds_open(child.id(), &cases) {
+        assert!(start.elapsed() < Duration::from_secs(60), "the resume did not open cases.csv");
+        std::thread::sleep(Duration::from_micros(200));
+    }
+    assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(err.contains("to resume run:"), "{err}");
+    assert!(rows(&cases) >= kept, "{err}");
+    let m: serde_json::Value = serde_json::from_slice(&read(&t.path().join("r/manifest.json"))).unwrap();
+    assert_eq!(m["status"], "interrupted", "{err}");
+    ok(&run(&["sweep", plan, "--out", "r", "--quiet"], t.path()));
+    assert_eq!(read(&cases), full);
+}
+
 #[test]
 fn a_resumed_complete_folder_is_not_marked_complete_until_it_is() {
     // Resuming a folder marked complete (here with its last rows cut off) changes its files, so
