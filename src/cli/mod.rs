@@ -352,6 +352,14 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
 /// (141, quietly, when stdout is a closed pipe).
 pub fn main() -> ExitCode {
     output::ignore_file_size_signal();
+    // A sweep evaluates a chunk of cases under one guard and, if a case panics, again case by
+    // case: the panic of the first pass is not printed, the second one is.
+    let print_panic = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !rideopt::sweep::rows::panic_will_be_retried() {
+            print_panic(info)
+        }
+    }));
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         // --help and --version: stdout as for any report.

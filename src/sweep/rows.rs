@@ -261,8 +261,22 @@ pub fn fill_part<P: Borrow<PreparedScenario>>(
 ) {
     // One guard for the whole chunk (a guard per case cost a copy of every evaluation). If a
     // case panics, the chunk is evaluated again case by case, each under its own guard, so that
-    // only the cases that panic are marked failed (their panic message is printed twice).
+    // only the cases that panic are marked failed (a panic hook that asks
+    // `panic_will_be_retried` prints each message once, from the second pass).
     fill_part_using(plan, layout, form, prepared, ids, part, [evaluate_case_unguarded, evaluate_case]);
+}
+
+thread_local! {
+    /// Set while this thread evaluates a chunk under its one guard (see [`fill_part`]).
+    static FIRST_PASS: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Whether a panic on this thread now comes from a chunk's first pass, which [`fill_part`]
+/// evaluates again case by case (so the same panic comes again, where it is caught and
+/// recorded in the case's status). A panic hook can skip printing such a panic, so that its
+/// message is printed once.
+pub fn panic_will_be_retried() -> bool {
+    FIRST_PASS.with(|f| f.get())
 }
 
 /// How [`fill_part`] evaluates a case: [`evaluate_case`] or its unguarded form.
@@ -278,9 +292,11 @@ fn fill_part_using<P: Borrow<PreparedScenario>>(
     part: &mut BatchPart,
     [unguarded, guarded]: [CaseEvaluator; 2],
 ) {
+    FIRST_PASS.with(|f| f.set(true));
     let whole = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         fill_cases(plan, layout, form, prepared, ids.clone(), part, unguarded)
     }));
+    FIRST_PASS.with(|f| f.set(false));
     if whole.is_err() {
         fill_cases(plan, layout, form, prepared, ids, part, guarded);
     }
@@ -1076,10 +1092,13 @@ mod tests {
     #[test]
     fn a_chunk_with_a_panicking_case_is_evaluated_again_case_by_case() {
         fn panics_at_2(plan: &Plan, id: u64, p: &PreparedScenario, v: &mut [f64], t: &mut PrimaryTerms) -> CaseResult {
+            // The first pass is marked (a panic hook then leaves its message to the second).
+            assert!(panic_will_be_retried());
             assert_ne!(id, 2, "case 2");
             evaluate_case_unguarded(plan, id, p, v, t)
         }
         fn guarded(plan: &Plan, id: u64, p: &PreparedScenario, v: &mut [f64], t: &mut PrimaryTerms) -> CaseResult {
+            assert!(!panic_will_be_retried(), "the second pass's panics are printed");
             match id {
                 // As evaluate_case reports a panic: the case's values set, no outputs.
                 2 => Err(scenario_of_case(plan, id, p, v).map(|_| "failed: evaluation panicked: case 2".to_string())?),
@@ -1100,6 +1119,7 @@ mod tests {
             let evals: [CaseEvaluator; 2] = [evaluate_case_unguarded, guarded];
             fill_part_using(&p, p.layout(), form, &prepared, 0..4, &mut whole, evals);
             fill_part_using(&p, p.layout(), form, &prepared, 0..4, &mut again, [panics_at_2, guarded]);
+            assert!(!panic_will_be_retried());
             // Four cases each, not the two of the interrupted pass before them.
             assert_eq!(again.outcomes.len(), 4);
             let ok: Vec<bool> = again.outcomes.iter().map(|o| o.ok).collect();
