@@ -461,8 +461,10 @@ pub fn spectrum(ts: &TrackSpectrum) -> Result<TrackCheck> {
             fmt(l_max)
         ));
         let default = WavelengthBand::new(1.0, 150.0).expect("a valid band");
-        let band = if ts.check_band(&default).is_ok() {
+        let band = if ts.covers(&default) {
             facts.push("covers the default wavelength band 1-150 m".into());
+            // Refused as the run commands refuse it with the default band (a table in mm²).
+            ts.check_band(&default)?;
             default
         } else {
             warnings.push(format!(
@@ -485,6 +487,14 @@ pub fn spectrum(ts: &TrackSpectrum) -> Result<TrackCheck> {
         )?;
         facts.push(format!("profile rms {} mm over {}-{} m", fmt(rms * 1e3), fmt(band.min_m), fmt(band.max_m)));
         warnings.extend(rms_warning("profile", rms));
+        if rms > crate::limits::PROFILE_RMS_M {
+            // Only a table that does not cover 1-150 m gets here: its whole range was measured.
+            warnings.push(format!(
+                "the run commands refuse a profile rms over {} m over the band they use: give a --wavelength-m \
+                 band where the rms is at most that",
+                crate::limits::PROFILE_RMS_M
+            ));
+        }
     }
     Ok(TrackCheck { facts, warnings })
 }
@@ -586,6 +596,32 @@ impl FileKind {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A one-sided rad/m table of constant S over Ω `lo`–`hi`: its variance over a band inside
+    /// it is S·(Ω_hi − Ω_lo) in closed form.
+    fn flat_table(lo: f64, hi: f64, s: f64) -> TrackSpectrum {
+        let text = format!("# omega_unit = rad/m\n# sided = one\n{lo},{s}\n{hi},{s}\n");
+        TrackSpectrum::from_csv_str(&text, "flat.csv").unwrap()
+    }
+
+    #[test]
+    fn a_spectrum_the_run_commands_refuse_is_refused_or_flagged() {
+        // Over 1-150 m, Ω 2π/150 … 2π rad/m: the rms is √(S · 6.2413) m, 1 m at S = 0.16022.
+        let c = spectrum(&flat_table(0.01, 10.0, 0.1602)).unwrap();
+        assert!(c.facts.iter().any(|f| f == "covers the default wavelength band 1-150 m"), "{:?}", c.facts);
+        assert!(c.facts.iter().any(|f| f.starts_with("profile rms 999.9 mm over 1-150 m")), "{:?}", c.facts);
+        assert!(!c.warnings.iter().any(|w| w.contains("run commands refuse")), "{:?}", c.warnings);
+        // Just over 1 m: refused as `analyze` refuses it. It was reported as not covering the
+        // default band, with its rms over the whole table, and passed.
+        let e = spectrum(&flat_table(0.01, 10.0, 0.1603)).unwrap_err().to_string();
+        assert!(e.contains("over wavelengths 1 to 150 m = 1.0002") && e.contains("at most 1 m"), "{e}");
+        // A table short of 150 m is measured over its own range (Ω 0.1-10: √(0.2 · 9.9) = 1.41
+        // m), where a narrower --wavelength-m band may still pass: a warning.
+        let c = spectrum(&flat_table(0.1, 10.0, 0.2)).unwrap();
+        assert!(c.warnings.iter().any(|w| w.starts_with("does not cover the default wavelength band")), "{:?}", c);
+        assert!(c.facts.iter().any(|f| f.starts_with("profile rms 1407 mm")), "{:?}", c.facts);
+        assert!(c.warnings.iter().any(|w| w.contains("the run commands refuse a profile rms over 1 m")), "{:?}", c);
+    }
 
     #[test]
     fn the_compiled_in_trains_raise_no_warning() {

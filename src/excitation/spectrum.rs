@@ -309,6 +309,19 @@ impl TrackSpectrum {
         }
     }
 
+    /// Whether the spectrum is defined over `band`: always for a built-in spectrum; for a
+    /// table, when its Ω range holds the band's (to a relative 1e-9).
+    pub fn covers(&self, band: &WavelengthBand) -> bool {
+        match self {
+            TrackSpectrum::Tabulated { omega, .. } if !omega.is_empty() => {
+                let (lo, hi) = band.omega_range();
+                let (first, last) = (omega[0], omega[omega.len() - 1]);
+                lo >= first * (1.0 - RANGE_SLACK) && hi <= last * (1.0 + RANGE_SLACK)
+            }
+            _ => true,
+        }
+    }
+
     /// Checks that the spectrum is defined over `band` (and that the band itself is valid).
     /// Built-in spectra are defined everywhere; a tabulated spectrum's table must cover the band
     /// (Ω range 2π/λ_max … 2π/λ_min), otherwise the error names both ranges. The profile rms
@@ -324,7 +337,7 @@ impl TrackSpectrum {
             }
             let (lo, hi) = band.omega_range();
             let (first, last) = (omega[0], omega[omega.len() - 1]);
-            if lo < first * (1.0 - RANGE_SLACK) || hi > last * (1.0 + RANGE_SLACK) {
+            if !self.covers(&band) {
                 return Err(Error::invalid(
                     "wavelength band",
                     format!("{} to {} m (Omega {:.6} to {:.6} rad/m)", band.min_m, band.max_m, lo, hi),
