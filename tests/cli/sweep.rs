@@ -194,7 +194,7 @@ fn holds_open(pid: u32, file: &Path) -> bool {
 #[cfg(target_os = "linux")]
 fn a_signal_during_the_read_back_of_a_resume_stops_it_with_the_resume_hint() {
     // A resume reads back every row of cases.csv before its first batch (10^5 rows: a good part
-    // of a second). A Ctrl-C then killed the run at once, without the resume hint; now it stops
+    // of a second). A Ctrl-C or SIGTERM then killed the run at once, without the resume hint; now it stops
     // the run before its first batch. The signal is sent while the resume holds cases.csv open,
     // which it does from the read-back on.
     let t = tempfile::tempdir().unwrap();
@@ -218,11 +218,11 @@ fn a_signal_during_the_read_back_of_a_resume_stops_it_with_the_resume_hint() {
         assert!(start.elapsed() < Duration::from_secs(60), "the resume did not open cases.csv");
         std::thread::sleep(Duration::from_micros(200));
     }
-    assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
+    assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "{err}");
-    assert!(err.contains("to resume run:"), "{err}");
+    assert!(err.contains("interrupted (Ctrl-C, SIGTERM or SIGHUP)") && err.contains("to resume run:"), "{err}");
     assert!(rows(&cases) >= kept, "{err}");
     let m: serde_json::Value = serde_json::from_slice(&read(&t.path().join("r/manifest.json"))).unwrap();
     assert_eq!(m["status"], "interrupted", "{err}");
