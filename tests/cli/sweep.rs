@@ -260,6 +260,51 @@ fn a_resumed_complete_folder_is_not_marked_complete_until_it_is() {
 }
 
 #[test]
+#[cfg(unix)]
+fn a_merge_that_failed_after_writing_its_folder_merges_again_there() {
+    // A merge that fails after it wrote into the folder it made (a full disk) keeps the folder's
+    // lock file, the mark of an incomplete merge: the same command, rerun, writes into it again.
+    // Without the lock the rerun refused the merge's own cases.csv as another run's files. The
+    // failure: a 16 KiB file-size limit (RLIMIT_FSIZE), over the 9-case cases.csv (6 kB) and
+    // under the heat map (26 kB), which is written after it.
+    use std::os::unix::process::CommandExt;
+    let t = tempfile::tempdir().unwrap();
+    let text = "name = \"tiny\"\ntrains = [\"thalys\"]\nmethod = \"grid\"\npoints = 3\n\
+                [vars.c1z]\nmin = 20e3\nmax = 80e3\n[vars.c2z]\nmin = 20e3\nmax = 80e3\n";
+    let plan = write_file(t.path(), "tiny.toml", text);
+    let plan = plan.to_str().unwrap();
+    for shard in ["1/2", "2/2"] {
+        ok(&run(&["sweep", plan, "--shard", shard, "--quiet"], t.path()));
+    }
+    let merge = ["merge", "results/tiny/shard-1-of-2", "results/tiny/shard-2-of-2", "--out", "merged", "--quiet"];
+    let mut limited = bin();
+    limited.args(merge).current_dir(t.path());
+    // SAFETY: setrlimit is async-signal-safe; nothing else runs between fork and exec.
+    unsafe {
+        limited.pre_exec(|| {
+            let lim = libc::rlimit { rlim_cur: 16 * 1024, rlim_max: 16 * 1024 };
+            match libc::setrlimit(libc::RLIMIT_FSIZE, &lim) {
+                0 => Ok(()),
+                _ => Err(std::io::Error::last_os_error()),
+            }
+        });
+    }
+    let out = limited.output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("cannot write"), "{err}");
+    let dir = t.path().join("merged");
+    assert!(dir.join(".lock").exists() && dir.join("cases.csv").exists(), "{err}");
+    assert!(!dir.join("manifest.json").exists());
+    let out = run(&merge, t.path());
+    ok(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("holds an incomplete earlier merge"), "{err}");
+    assert!(dir.join("manifest.json").exists() && dir.join("heatmap-thalys-300kmh-german-low.svg").exists());
+    assert_eq!(rows(&dir.join("cases.csv")), 9);
+}
+
+#[test]
 fn shards_merge_into_the_full_sweep() {
     let t = tempfile::tempdir().unwrap();
     let text = SMALL.replace("\"lhs\"", "\"sobol\"").replace("points = 300", "points = 256");
