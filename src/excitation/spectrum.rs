@@ -545,8 +545,9 @@ mod tests {
 
     /// A spectrum rougher than 1 m rms over the band is refused, naming the track, the band and
     /// the rms: german-low tabulated in mm² (10⁶ times S) gives 2.8649 mm × 1000 = 2.86 m over
-    /// 1–150 m (SPEC §2.2); one row of 1e308 is far too rough, two overflow the integral. Every built-in passes over the widest
-    /// band allowed (0.01–10 000 m; FRA class 1 there: 0.22 m, closed form 0.25 A_v/Ω_lo).
+    /// 1–150 m (SPEC §2.2); one row of 1e308 is far too rough, two overflow the integral. Every
+    /// built-in passes over the widest band allowed (0.01–10 000 m; FRA class 1 there: 0.22 m,
+    /// closed form 0.25 A_v/Ω_lo).
     #[test]
     fn a_spectrum_rougher_than_a_metre_rms_is_refused() {
         let b = WavelengthBand::default_band();
