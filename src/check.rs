@@ -299,6 +299,34 @@ pub struct PlanCheck {
     /// How many of the plan's notes ([`Plan::notes`], its trains' included) are warnings
     /// ([`warning_notes`]); the caller prints the notes themselves.
     pub note_warnings: usize,
+    /// The frequency nodes of the plan's first scenarios; `None` when none could be prepared.
+    pub nodes: Option<NodeCount>,
+}
+
+/// How many of a plan's scenarios [`plan`] prepares to count their frequency nodes.
+pub const NODE_SCENARIOS: usize = 16;
+
+/// The frequency nodes per case of a plan's scenarios (SPEC §4: each scenario's grid is refined
+/// for the designs the plan can produce), over the first [`NODE_SCENARIOS`] of them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NodeCount {
+    /// Fewest nodes of a scenario counted.
+    pub min: usize,
+    /// Most nodes of a scenario counted.
+    pub max: usize,
+    /// Scenarios counted (those prepared; at most [`NODE_SCENARIOS`]).
+    pub counted: usize,
+}
+
+impl NodeCount {
+    /// The node counts of the first [`NODE_SCENARIOS`] scenarios of `plan` that prepare.
+    fn of(plan: &Plan) -> Option<NodeCount> {
+        let counts: Vec<usize> = (0..plan.scenarios.len().min(NODE_SCENARIOS))
+            .filter_map(|s| Scenario::prepare(&plan.train_of(s).vehicle, &plan.scenario_spec(s)).ok())
+            .map(|sc| sc.node_count())
+            .collect();
+        Some(NodeCount { min: *counts.iter().min()?, max: *counts.iter().max()?, counted: counts.len() })
+    }
 }
 
 /// How many of `notes` (`note: …` or `warning: …`, as [`Train::notes`] and [`Plan::notes`]) are
@@ -338,6 +366,7 @@ pub fn plan(plan: &Plan) -> Result<PlanCheck> {
         vehicles,
         warnings,
         note_warnings: warning_notes(&plan.notes),
+        nodes: NodeCount::of(plan),
     })
 }
 
@@ -621,6 +650,29 @@ mod tests {
         assert!(c.warnings.iter().any(|w| w.starts_with("does not cover the default wavelength band")), "{:?}", c);
         assert!(c.facts.iter().any(|f| f.starts_with("profile rms 1407 mm")), "{:?}", c.facts);
         assert!(c.warnings.iter().any(|w| w.contains("the run commands refuse a profile rms over 1 m")), "{:?}", c);
+    }
+
+    #[test]
+    fn a_plan_check_counts_the_frequency_nodes_of_its_scenarios() {
+        let two = "name='t'\ntrains=['thalys']\nmethod='grid'\npoints=3\n\
+                   [vars.c1z]\nmin=10e3\nmax=100e3\n[vars.c2z]\nmin=10e3\nmax=100e3\n";
+        let p = Plan::from_toml_str(two, "t").unwrap();
+        let n = plan(&p).unwrap().nodes.unwrap();
+        let sc = Scenario::prepare(&p.train_of(0).vehicle, &p.scenario_spec(0)).unwrap();
+        assert_eq!((n.min, n.max, n.counted), (sc.node_count(), sc.node_count(), 1));
+        let text = crate::report::check::plan_text(&plan(&p).unwrap(), None);
+        assert!(text.contains(&format!("  frequency grid: {} nodes per case (SPEC §4", n.min)), "{text}");
+        // The springs over wide ranges too: a wider set of designs needs more nodes (README).
+        let four = format!("{two}[vars.k1z]\nmin=1.045e6\nmax=4.18e6\n[vars.k2z]\nmin=0.6125e6\nmax=6.125e6\n");
+        let n4 = plan(&Plan::from_toml_str(&four, "t").unwrap()).unwrap().nodes.unwrap();
+        assert!(n4.min > n.min, "{n4:?} vs {n:?}");
+        // 20 speeds: the first 16 scenarios are counted, and the text says so.
+        let speeds: Vec<String> = (0..20).map(|i| (100 + 10 * i).to_string()).collect();
+        let many = format!("{two}[scenario]\nspeeds_kmh=[{}]\n", speeds.join(","));
+        let c = plan(&Plan::from_toml_str(&many, "t").unwrap()).unwrap();
+        assert_eq!(c.nodes.unwrap().counted, NODE_SCENARIOS);
+        let text = crate::report::check::plan_text(&c, None);
+        assert!(text.contains(" nodes per case over the first 16 of its 20 scenarios (SPEC §4"), "{text}");
     }
 
     #[test]

@@ -78,6 +78,18 @@ pub fn plan_text(c: &PlanCheck, estimate: Option<&Estimate>) -> String {
         count(c.designs, "design"),
         count(c.cases, "case"),
     );
+    if let Some(n) = &c.nodes {
+        let nodes = if n.min == n.max { n.min.to_string() } else { format!("{}-{}", n.min, n.max) };
+        let over = match (c.scenarios, n.counted) {
+            (1, _) => String::new(),
+            (all, k) if k == all => format!(" over its {all} scenarios"),
+            (all, k) => format!(" over the first {k} of its {all} scenarios"),
+        };
+        let _ = writeln!(
+            s,
+            "  frequency grid: {nodes} nodes per case{over} (SPEC §4: refined for the designs the plan can produce)"
+        );
+    }
     if let Some(e) = estimate {
         // A shard's estimate says whose cases it is for.
         let of = if e.cases == c.cases { String::new() } else { format!(" for {}", count(e.cases, "case")) };
