@@ -902,13 +902,12 @@ pub fn run_sweep(args: &SweepArgs) -> anyhow::Result<SweepOutcome> {
                 super::exit_interrupted();
             }
             stop.store(true, Ordering::SeqCst);
-            if reading.load(Ordering::SeqCst) {
-                errln!("\ninterrupted (Ctrl-C, SIGTERM or SIGHUP): stopping once the results folder is read back (again to stop at once)");
+            let then = if reading.load(Ordering::SeqCst) {
+                "stopping once the results folder is read back"
             } else {
-                errln!(
-                    "\ninterrupted (Ctrl-C, SIGTERM or SIGHUP): finishing the current batch (again to stop at once)"
-                );
-            }
+                "finishing the current batch"
+            };
+            errln!("\ninterrupted (Ctrl-C, SIGTERM or SIGHUP): {then} (again to stop at once)");
         });
         ignore_again(&ignored);
     }
