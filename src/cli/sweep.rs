@@ -27,7 +27,7 @@ use rideopt::report::sweep::{
     writer_note, WriterTime,
 };
 use rideopt::sweep::dataset::PartEncoder;
-use rideopt::sweep::post::{Outcome, PostProcessor, ScenarioSummary};
+use rideopt::sweep::post::{Heat, Outcome, PostProcessor, ScenarioSummary};
 use rideopt::sweep::rows::{CasesFormat, Manifest, Mismatch, PreparedScenario, RowScan, RunStatus};
 use rideopt::sweep::run::{Batch, Output};
 use rideopt::sweep::{Layout, Method, Plan, Resolver, Shard};
@@ -354,8 +354,7 @@ impl<'a> Post<'a> {
     fn keep(&mut self, done: Option<ScenarioSummary>) -> anyhow::Result<()> {
         if let Some(mut s) = done {
             if let Some(h) = s.heat.take() {
-                let svg = heatmap_svg(self.plan, &s, &h)?;
-                write_file(&self.dir.join(heatmap_name(self.plan, s.scenario)), svg.as_bytes())?;
+                write_heatmap(self.plan, &self.dir, &s, &h)?;
             }
             self.summaries.push(s);
         }
@@ -376,10 +375,31 @@ impl<'a> Post<'a> {
     /// sensitivity.svg.
     pub(super) fn finish(mut self) -> anyhow::Result<()> {
         let speed_heat = self.pp.take_speed_heat();
-        let last = std::mem::replace(&mut self.pp, PostProcessor::new(self.plan, self.layout)).finish();
+        let mut last = std::mem::replace(&mut self.pp, PostProcessor::new(self.plan, self.layout)).finish();
+        // The last scenario's heat map is drawn beside the files below, which do not need it.
+        let last_heat = last.as_mut().and_then(|s| s.heat.take().map(|h| (s.scenario, h)));
         self.keep(last)?;
+        let this = &self;
+        let (heat, rest) = rayon::join(
+            || match &last_heat {
+                Some((scenario, h)) => {
+                    let s = this.summaries.iter().find(|s| s.scenario == *scenario).expect("kept above");
+                    write_heatmap(this.plan, &this.dir, s, h)
+                }
+                None => Ok(()),
+            },
+            || this.write_summaries(speed_heat.as_ref()),
+        );
+        heat?;
+        rest?;
+        self.report(speed_heat.is_some());
+        Ok(())
+    }
+
+    /// The files of [`Post::finish`] but the last heat map.
+    fn write_summaries(&self, speed_heat: Option<&Heat>) -> anyhow::Result<()> {
         let (plan, dir, summaries) = (self.plan, &self.dir, &self.summaries);
-        if let Some(h) = &speed_heat {
+        if let Some(h) = speed_heat {
             write_file(&dir.join(speed_heatmap_name(plan)), speed_heatmap_svg(plan, h)?.as_bytes())?;
         }
         let mut buf = Vec::new();
@@ -397,24 +417,35 @@ impl<'a> Post<'a> {
             write_file(&dir.join("sensitivity.csv"), &buf)?;
             write_file(&dir.join("sensitivity.svg"), sensitivity_svg(plan, summaries)?.as_bytes())?;
         }
-        let failed: u64 = summaries.iter().map(|s| s.failed).sum();
+        Ok(())
+    }
+
+    /// What [`Post::finish`] wrote, and how many cases failed.
+    fn report(&self, speed_heat: bool) {
+        let (plan, dir) = (self.plan, &self.dir);
+        let failed: u64 = self.summaries.iter().map(|s| s.failed).sum();
         if failed > 0 {
             errln!("warning: {failed} cases failed (see their status in cases.csv)");
         }
         errln!(
             "best.csv, pareto.csv, pareto.svg{}{} written to {}",
-            if saltelli { ", sensitivity.csv, sensitivity.svg" } else { "" },
+            if plan.file.method == Method::Saltelli { ", sensitivity.csv, sensitivity.svg" } else { "" },
             if plan.is_two_variable_grid() {
                 " and heat maps"
-            } else if speed_heat.is_some() {
+            } else if speed_heat {
                 " and the heat map over speed"
             } else {
                 ""
             },
             dir.display()
         );
-        Ok(())
     }
+}
+
+/// Draws and writes the heat map of scenario summary `s`.
+fn write_heatmap(plan: &Plan, dir: &Path, s: &ScenarioSummary, h: &Heat) -> anyhow::Result<()> {
+    let svg = heatmap_svg(plan, s, h)?;
+    write_file(&dir.join(heatmap_name(plan, s.scenario)), svg.as_bytes())
 }
 
 /// The plan as given and where it came from, for the checks of an existing folder, and the

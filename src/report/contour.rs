@@ -17,7 +17,9 @@ pub fn segments(xs: &[f64], ys: &[f64], z: &[f64], level: f64) -> Vec<Segment> {
             // Corners counter-clockwise from (i, j).
             let c = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
             let v = c.map(|(a, b)| at(a, b));
-            if v.iter().any(|x| !x.is_finite()) {
+            let above = v.map(|x| x >= level);
+            // Most cells lie wholly on one side of the level (a NaN compares as below).
+            if above == [above[0]; 4] || v.iter().any(|x| !x.is_finite()) {
                 continue;
             }
             let p = c.map(|(a, b)| (xs[a], ys[b]));
@@ -29,9 +31,13 @@ pub fn segments(xs: &[f64], ys: &[f64], z: &[f64], level: f64) -> Vec<Segment> {
                 let t = (level - v[a]) / (v[b] - v[a]);
                 (p[a].0 + t * (p[b].0 - p[a].0), p[a].1 + t * (p[b].1 - p[a].1))
             };
-            let above = v.map(|x| x >= level);
-            let edges: Vec<usize> = (0..4).filter(|&k| above[k] != above[(k + 1) % 4]).collect();
-            match edges.len() {
+            let mut edges = [0; 4];
+            let mut n = 0;
+            for k in (0..4).filter(|&k| above[k] != above[(k + 1) % 4]) {
+                edges[n] = k;
+                n += 1;
+            }
+            match n {
                 2 => out.push((cross(edges[0]), cross(edges[1]))),
                 4 => {
                     // A saddle: the centre value decides which corners connect.
