@@ -299,6 +299,23 @@ pub struct Blocks<T = f64> {
     pub bogie_pitch: Block1<T>,
 }
 
+impl Blocks {
+    /// True when the bounce and pitch pairs share their second row and their input (`k[2]`,
+    /// `c[2]`, `m[1]`, `k_in`, `c_in`, to the bit) and the bounce coupling damping is the negated
+    /// direct one (`c[1] = −c[0]`), as [`Vehicle::blocks_of`] builds them: the kernel then
+    /// computes those terms once.
+    pub fn shares_rows(&self) -> bool {
+        let (b, p) = (&self.bounce, &self.pitch);
+        let same = |x: f64, y: f64| x.to_bits() == y.to_bits();
+        same(b.k[2], p.k[2])
+            && same(b.c[2], p.c[2])
+            && same(b.m[1], p.m[1])
+            && same(b.k_in, p.k_in)
+            && same(b.c_in, p.c_in)
+            && same(b.c[1], -b.c[0])
+    }
+}
+
 /// A symmetric 3-DOF block `diag(m) q̈ + C q̇ + K q = (k_in + s c_in) u` driven on coordinate 2:
 /// the bounce triple (z_c, z̄_b, q_b) of the flexible body (SPEC §9 "Structure").
 #[derive(Debug, Clone, Copy, PartialEq)]

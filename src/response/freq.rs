@@ -404,10 +404,13 @@ fn accumulate_pre_dispatch_mw(
     m_w: f64,
     chunks: &[NodeChunk],
 ) -> Sums {
-    if m_w > 0.0 {
-        accumulate_impl::<f64, Blocks, Precomputed, true, true>(b, pre, l_c, l_b, m_w, chunks)
-    } else {
-        accumulate_impl::<f64, Blocks, Precomputed, false, true>(b, pre, l_c, l_b, 0.0, chunks)
+    match (m_w > 0.0, b.shares_rows()) {
+        (true, true) => accumulate_impl::<f64, Blocks, Precomputed, true, true, true>(b, pre, l_c, l_b, m_w, chunks),
+        (true, false) => accumulate_impl::<f64, Blocks, Precomputed, true, true, false>(b, pre, l_c, l_b, m_w, chunks),
+        (false, true) => accumulate_impl::<f64, Blocks, Precomputed, false, true, true>(b, pre, l_c, l_b, 0.0, chunks),
+        (false, false) => {
+            accumulate_impl::<f64, Blocks, Precomputed, false, true, false>(b, pre, l_c, l_b, 0.0, chunks)
+        }
     }
 }
 
@@ -499,10 +502,11 @@ fn accumulate_dispatch_mw<C: Coef, S: Source<Blocks<C>>, const ACC: bool>(
     m_w: f64,
     chunks: &[NodeChunk],
 ) -> Sums {
-    if m_w > 0.0 {
-        accumulate_impl::<C, S, Computed, true, ACC>(src, &Computed, l_c, l_b, m_w, chunks)
-    } else {
-        accumulate_impl::<C, S, Computed, false, ACC>(src, &Computed, l_c, l_b, 0.0, chunks)
+    match (m_w > 0.0, src.shares_rows()) {
+        (true, true) => accumulate_impl::<C, S, Computed, true, ACC, true>(src, &Computed, l_c, l_b, m_w, chunks),
+        (true, false) => accumulate_impl::<C, S, Computed, true, ACC, false>(src, &Computed, l_c, l_b, m_w, chunks),
+        (false, true) => accumulate_impl::<C, S, Computed, false, ACC, true>(src, &Computed, l_c, l_b, 0.0, chunks),
+        (false, false) => accumulate_impl::<C, S, Computed, false, ACC, false>(src, &Computed, l_c, l_b, 0.0, chunks),
     }
 }
 
@@ -512,12 +516,22 @@ fn accumulate_dispatch_mw<C: Coef, S: Source<Blocks<C>>, const ACC: bool>(
 pub trait Source<B> {
     /// The blocks of chunk `ch`.
     fn at(&self, ch: &NodeChunk) -> B;
+    /// True when every chunk's blocks share the rows of [`Blocks::shares_rows`] (the kernel then
+    /// computes them once per node); false unless known.
+    #[inline(always)]
+    fn shares_rows(&self) -> bool {
+        false
+    }
 }
 
 impl Source<Blocks> for Blocks {
     #[inline(always)]
     fn at(&self, _: &NodeChunk) -> Blocks {
         *self
+    }
+    #[inline(always)]
+    fn shares_rows(&self) -> bool {
+        Blocks::shares_rows(self)
     }
 }
 
@@ -653,6 +667,61 @@ fn block2_lanes<T: Coef>(b: &Block2<T>, w: &Lanes, w2: &Lanes, u: &[Lanes; 2]) -
     out
 }
 
+/// The bounce and pitch blocks of a chunk together, [`block2_lanes`] of each, for blocks that
+/// share their second row and their input (`k[2]`, `c[2]`, `m[1]`, `k_in`, `c_in`: both are the
+/// mean bogie bounce and the bogie stages, [`crate::model::Vehicle::blocks_of`]) and whose bounce
+/// coupling damping is the negated direct one (`c[1] = −c[0]`): `a22`, `jω c_in` and the bounce
+/// `a12i = −a11i` are computed once. Every value is the one [`block2_lanes`] computes, to the bit
+/// (rounding is symmetric, so `ω·(−c) = −(ω·c)`); [`Blocks::shares_rows`] says when it applies.
+#[inline(always)]
+fn block2_pair_lanes<T: Coef>(
+    b: &Block2<T>,
+    p: &Block2<T>,
+    w: &Lanes,
+    w2: &Lanes,
+    ub: &[Lanes; 2],
+    up: &[Lanes; 2],
+) -> ([Lanes; 4], [Lanes; 4]) {
+    let mut zb = [[0.0; LANES]; 4];
+    let mut td = [[0.0; LANES]; 4];
+    for i in 0..LANES {
+        let a22r = b.k[2].at(i) - w2[i] * b.m[1];
+        let a22i = w[i] * b.c[2].at(i);
+        let rr = b.k_in.at(i);
+        let ri = w[i] * b.c_in.at(i);
+        let a11r = b.k[0].at(i) - w2[i] * b.m[0];
+        let a11i = w[i] * b.c[0].at(i);
+        let (a12r, a12i) = (b.k[1].at(i), -a11i);
+        let detr = a11r * a22r - a11i * a22i - (a12r * a12r - a12i * a12i);
+        let deti = a11r * a22i + a11i * a22r - 2.0 * a12r * a12i;
+        let inv = 1.0 / (detr * detr + deti * deti);
+        let hr = (rr * detr + ri * deti) * inv;
+        let hi = (ri * detr - rr * deti) * inv;
+        let gr = hr * ub[0][i] - hi * ub[1][i];
+        let gi = hr * ub[1][i] + hi * ub[0][i];
+        zb[0][i] = -(a12r * gr - a12i * gi);
+        zb[1][i] = -(a12r * gi + a12i * gr);
+        zb[2][i] = a11r * gr - a11i * gi;
+        zb[3][i] = a11r * gi + a11i * gr;
+        let a11r = p.k[0].at(i) - w2[i] * p.m[0];
+        let a11i = w[i] * p.c[0].at(i);
+        let a12r = p.k[1].at(i);
+        let a12i = w[i] * p.c[1].at(i);
+        let detr = a11r * a22r - a11i * a22i - (a12r * a12r - a12i * a12i);
+        let deti = a11r * a22i + a11i * a22r - 2.0 * a12r * a12i;
+        let inv = 1.0 / (detr * detr + deti * deti);
+        let hr = (rr * detr + ri * deti) * inv;
+        let hi = (ri * detr - rr * deti) * inv;
+        let gr = hr * up[0][i] - hi * up[1][i];
+        let gi = hr * up[1][i] + hi * up[0][i];
+        td[0][i] = -(a12r * gr - a12i * gi);
+        td[1][i] = -(a12r * gi + a12i * gr);
+        td[2][i] = a11r * gr - a11i * gi;
+        td[3][i] = a11r * gi + a11i * gr;
+    }
+    (zb, td)
+}
+
 /// The bogie pitch of the lanes of a chunk: `l_b θ_bi = l_b h_p u_i` for the front and rear
 /// bogie (re, im of each), `h_p = (k_in + jω c_in) / (k − ω² m + jω c)`.
 #[inline(always)]
@@ -727,7 +796,14 @@ fn primary_lanes<T: Coef, const WITH_MW: bool>(
 }
 
 #[inline(always)]
-fn accumulate_impl<C: Coef, S: Source<Blocks<C>>, P: PrimarySource<C>, const WITH_MW: bool, const ACC: bool>(
+fn accumulate_impl<
+    C: Coef,
+    S: Source<Blocks<C>>,
+    P: PrimarySource<C>,
+    const WITH_MW: bool,
+    const ACC: bool,
+    const SHARED: bool,
+>(
     src: &S,
     pre: &P,
     lc: f64,
@@ -746,8 +822,11 @@ fn accumulate_impl<C: Coef, S: Source<Blocks<C>>, P: PrimarySource<C>, const WIT
         let bounce_in = (blocks.bounce.k_in, blocks.bounce.c_in);
         let (w, w2) = (&ch.omega, &ch.omega2);
         // Bounce pair (Z, B) and pitch pair (θ_c, δ).
-        let [zr, zi, br, bi] = block2_lanes(&blocks.bounce, w, w2, &ch.wbar);
-        let [tr, ti, dr, di] = block2_lanes(&blocks.pitch, w, w2, &ch.wd);
+        let ([zr, zi, br, bi], [tr, ti, dr, di]) = if SHARED {
+            block2_pair_lanes(&blocks.bounce, &blocks.pitch, w, w2, &ch.wbar, &ch.wd)
+        } else {
+            (block2_lanes(&blocks.bounce, w, w2, &ch.wbar), block2_lanes(&blocks.pitch, w, w2, &ch.wd))
+        };
         // Bogie pitch l_b θ_bi = l_b h_p u_i.
         let p = pre.pitch(k, pb, lb, ch);
         // Accelerations (ω⁴ is folded into the weights) and secondary strokes
@@ -1078,6 +1157,80 @@ mod tests {
 
     fn rel(a: Complex64, b: Complex64, scale: f64) -> f64 {
         (a - b).norm() / scale
+    }
+
+    /// Chunks of `n` nodes between 0.3 and 80 Hz with the delay phasors of `v` at 83 m/s and
+    /// positive weights (the kernel is arithmetic: any such values exercise it).
+    fn some_chunks(v: &Vehicle, n: usize) -> Vec<NodeChunk> {
+        let mut chunks = vec![NodeChunk::default(); n.div_ceil(LANES)];
+        for k in 0..n {
+            let (ch, i) = (&mut chunks[k / LANES], k % LANES);
+            let f = 0.3 * (80.0f64 / 0.3).powf(k as f64 / (n - 1) as f64);
+            let w = 2.0 * std::f64::consts::PI * f;
+            let e = delay_phasors(v, f, 83.0);
+            ch.omega[i] = w;
+            ch.omega2[i] = w * w;
+            let wbar = (e[0] + e[1] + e[2] + e[3]) / 4.0;
+            let wd = (e[0] + e[1] - e[2] - e[3]) / 4.0;
+            (ch.wbar[0][i], ch.wbar[1][i], ch.wd[0][i], ch.wd[1][i]) = (wbar.re, wbar.im, wd.re, wd.im);
+            for (j, u) in [e[0] - e[1], e[2] - e[3]].iter().enumerate() {
+                (ch.u[j][0][i], ch.u[j][1][i]) = (u.re, u.im);
+            }
+            for (j, ej) in e.iter().enumerate() {
+                (ch.e[j][0][i], ch.e[j][1][i]) = (ej.re, ej.im);
+            }
+            ch.g_disp[i] = 1e-7 / (1.0 + f);
+            for (q, g) in ch.g_acc.iter_mut().enumerate() {
+                g[i] = ch.g_disp[i] * w.powi(4) / (1.0 + q as f64 * f);
+            }
+        }
+        chunks
+    }
+
+    #[test]
+    fn the_rows_shared_by_the_bounce_and_pitch_blocks_give_the_bits_of_two_block_solves() {
+        let v = thalys();
+        let chunks = some_chunks(&v, 155);
+        let bits = |s: Sums| s.flat().map(f64::to_bits);
+        for f in [[1.0, 1.0, 1.0, 1.0], [0.5, 2.0, 1.7, 0.3], [2.5, 0.25, 0.4, 2.5]] {
+            let d = v.suspension.scaled(f);
+            let blocks = v.blocks_of(d.k1z, d.c1z, d.k2z, d.c2z);
+            assert!(blocks.shares_rows());
+            for mw in [0.0, 1800.0] {
+                // The two block solves of each chunk, on the baseline target.
+                let two = |b: &Blocks| {
+                    if mw > 0.0 {
+                        accumulate_impl::<f64, Blocks, Computed, true, true, false>(
+                            b, &Computed, v.l_c, v.l_b, mw, &chunks,
+                        )
+                    } else {
+                        accumulate_impl::<f64, Blocks, Computed, false, true, false>(
+                            b, &Computed, v.l_c, v.l_b, 0.0, &chunks,
+                        )
+                    }
+                };
+                let want = bits(two(&blocks));
+                for kernel in Kernel::VARIANTS {
+                    crate::response::simd::with_kernel(kernel, || {
+                        assert_eq!(
+                            bits(accumulate(&blocks, v.l_c, v.l_b, mw, &chunks)),
+                            want,
+                            "{kernel:?}, {f:?}, {mw}"
+                        );
+                        let mut terms = PrimaryTerms::default();
+                        for _ in 0..3 {
+                            let got = accumulate_reusing(&blocks, v.l_c, v.l_b, mw, &chunks, 7, &mut terms);
+                            assert_eq!(bits(got), want, "{kernel:?} reusing, {f:?}, {mw}");
+                        }
+                    });
+                }
+                // Blocks that do not share the rows take the two solves.
+                let mut other = blocks;
+                other.pitch.c[2] *= 1.5;
+                assert!(!other.shares_rows());
+                assert_eq!(bits(accumulate(&other, v.l_c, v.l_b, mw, &chunks)), bits(two(&other)));
+            }
+        }
     }
 
     #[test]
