@@ -638,31 +638,41 @@ pub fn accumulate_flex_elements_travel(eq: &Equivalent, m_w: f64, ends: BodyEnds
 
 type Lanes = [f64; LANES];
 
+/// The solve of one 2-DOF block at one node from its matrix entries `a11`, `a12`, `a22` and its
+/// input `r = k_in + jω c_in` (re, im each) and input phasor `u`: (x1, x2) = (−a12 h u, a11 h u)
+/// with h = r / det(A), as (re, im, re, im).
+#[inline(always)]
+fn solve2(
+    (a11r, a11i): (f64, f64),
+    (a12r, a12i): (f64, f64),
+    (a22r, a22i): (f64, f64),
+    (rr, ri): (f64, f64),
+    (ur, ui): (f64, f64),
+) -> [f64; 4] {
+    let detr = a11r * a22r - a11i * a22i - (a12r * a12r - a12i * a12i);
+    let deti = a11r * a22i + a11i * a22r - 2.0 * a12r * a12i;
+    let inv = 1.0 / (detr * detr + deti * deti);
+    let hr = (rr * detr + ri * deti) * inv;
+    let hi = (ri * detr - rr * deti) * inv;
+    let gr = hr * ur - hi * ui;
+    let gi = hr * ui + hi * ur;
+    [-(a12r * gr - a12i * gi), -(a12r * gi + a12i * gr), a11r * gr - a11i * gi, a11r * gi + a11i * gr]
+}
+
 /// One 2-DOF block for the lanes of a chunk: returns (x1, x2) = (−a12 h u, a11 h u) with
 /// h = (k_in + jω c_in) / det(A), A = K − ω²M + jωC, u the block's input phasor.
 #[inline(always)]
 fn block2_lanes<T: Coef>(b: &Block2<T>, w: &Lanes, w2: &Lanes, u: &[Lanes; 2]) -> [Lanes; 4] {
     let mut out = [[0.0; LANES]; 4];
     for i in 0..LANES {
-        let a11r = b.k[0].at(i) - w2[i] * b.m[0];
-        let a11i = w[i] * b.c[0].at(i);
-        let a12r = b.k[1].at(i);
-        let a12i = w[i] * b.c[1].at(i);
-        let a22r = b.k[2].at(i) - w2[i] * b.m[1];
-        let a22i = w[i] * b.c[2].at(i);
-        let detr = a11r * a22r - a11i * a22i - (a12r * a12r - a12i * a12i);
-        let deti = a11r * a22i + a11i * a22r - 2.0 * a12r * a12i;
-        let inv = 1.0 / (detr * detr + deti * deti);
-        let rr = b.k_in.at(i);
-        let ri = w[i] * b.c_in.at(i);
-        let hr = (rr * detr + ri * deti) * inv;
-        let hi = (ri * detr - rr * deti) * inv;
-        let gr = hr * u[0][i] - hi * u[1][i];
-        let gi = hr * u[1][i] + hi * u[0][i];
-        out[0][i] = -(a12r * gr - a12i * gi);
-        out[1][i] = -(a12r * gi + a12i * gr);
-        out[2][i] = a11r * gr - a11i * gi;
-        out[3][i] = a11r * gi + a11i * gr;
+        let a11 = (b.k[0].at(i) - w2[i] * b.m[0], w[i] * b.c[0].at(i));
+        let a12 = (b.k[1].at(i), w[i] * b.c[1].at(i));
+        let a22 = (b.k[2].at(i) - w2[i] * b.m[1], w[i] * b.c[2].at(i));
+        let r = (b.k_in.at(i), w[i] * b.c_in.at(i));
+        let x = solve2(a11, a12, a22, r, (u[0][i], u[1][i]));
+        for (o, x) in out.iter_mut().zip(x) {
+            o[i] = x;
+        }
     }
     out
 }
@@ -685,39 +695,19 @@ fn block2_pair_lanes<T: Coef>(
     let mut zb = [[0.0; LANES]; 4];
     let mut td = [[0.0; LANES]; 4];
     for i in 0..LANES {
-        let a22r = b.k[2].at(i) - w2[i] * b.m[1];
-        let a22i = w[i] * b.c[2].at(i);
-        let rr = b.k_in.at(i);
-        let ri = w[i] * b.c_in.at(i);
-        let a11r = b.k[0].at(i) - w2[i] * b.m[0];
-        let a11i = w[i] * b.c[0].at(i);
-        let (a12r, a12i) = (b.k[1].at(i), -a11i);
-        let detr = a11r * a22r - a11i * a22i - (a12r * a12r - a12i * a12i);
-        let deti = a11r * a22i + a11i * a22r - 2.0 * a12r * a12i;
-        let inv = 1.0 / (detr * detr + deti * deti);
-        let hr = (rr * detr + ri * deti) * inv;
-        let hi = (ri * detr - rr * deti) * inv;
-        let gr = hr * ub[0][i] - hi * ub[1][i];
-        let gi = hr * ub[1][i] + hi * ub[0][i];
-        zb[0][i] = -(a12r * gr - a12i * gi);
-        zb[1][i] = -(a12r * gi + a12i * gr);
-        zb[2][i] = a11r * gr - a11i * gi;
-        zb[3][i] = a11r * gi + a11i * gr;
-        let a11r = p.k[0].at(i) - w2[i] * p.m[0];
-        let a11i = w[i] * p.c[0].at(i);
-        let a12r = p.k[1].at(i);
-        let a12i = w[i] * p.c[1].at(i);
-        let detr = a11r * a22r - a11i * a22i - (a12r * a12r - a12i * a12i);
-        let deti = a11r * a22i + a11i * a22r - 2.0 * a12r * a12i;
-        let inv = 1.0 / (detr * detr + deti * deti);
-        let hr = (rr * detr + ri * deti) * inv;
-        let hi = (ri * detr - rr * deti) * inv;
-        let gr = hr * up[0][i] - hi * up[1][i];
-        let gi = hr * up[1][i] + hi * up[0][i];
-        td[0][i] = -(a12r * gr - a12i * gi);
-        td[1][i] = -(a12r * gi + a12i * gr);
-        td[2][i] = a11r * gr - a11i * gi;
-        td[3][i] = a11r * gi + a11i * gr;
+        let a22 = (b.k[2].at(i) - w2[i] * b.m[1], w[i] * b.c[2].at(i));
+        let r = (b.k_in.at(i), w[i] * b.c_in.at(i));
+        let a11 = (b.k[0].at(i) - w2[i] * b.m[0], w[i] * b.c[0].at(i));
+        let x = solve2(a11, (b.k[1].at(i), -a11.1), a22, r, (ub[0][i], ub[1][i]));
+        for (o, x) in zb.iter_mut().zip(x) {
+            o[i] = x;
+        }
+        let a11 = (p.k[0].at(i) - w2[i] * p.m[0], w[i] * p.c[0].at(i));
+        let a12 = (p.k[1].at(i), w[i] * p.c[1].at(i));
+        let x = solve2(a11, a12, a22, r, (up[0][i], up[1][i]));
+        for (o, x) in td.iter_mut().zip(x) {
+            o[i] = x;
+        }
     }
     (zb, td)
 }
