@@ -1207,6 +1207,9 @@ mod tests {
                             want,
                             "{kernel:?}, {f:?}, {mw}"
                         );
+                        // Strokes and wheel loads alone (constraint evaluations): the same bits.
+                        let travel = bits(accumulate_travel(&blocks, v.l_c, v.l_b, mw, &chunks));
+                        assert_eq!(travel[12..22], want[12..22], "{kernel:?} travel, {f:?}, {mw}");
                         let mut terms = PrimaryTerms::default();
                         for _ in 0..3 {
                             let got = accumulate_reusing(&blocks, v.l_c, v.l_b, mw, &chunks, 7, &mut terms);
