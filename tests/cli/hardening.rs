@@ -3,7 +3,7 @@
 //! killed runs rerun; broken pipes and full disks; unbounded work refused up front; non-finite
 //! results refused; strict input; messages that name the real key, value, line and file.
 
-use crate::util::{bin, ok, read, refused, run, stderr, tempdir, write_file};
+use crate::util::{bin, file_len, ok, read, refused, run, stderr, tempdir, wait_until, write_file};
 use std::os::unix::fs::FileTypeExt;
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -145,11 +145,9 @@ fn a_running_sweep_refuses_a_second_run_and_two_merges_give_one_folder() {
         .spawn()
         .unwrap();
     let cases = t.path().join("w/cases.csv");
-    let start = Instant::now();
-    while std::fs::metadata(&cases).map_or(0, |m| m.len()) < 10_000 {
-        assert!(start.elapsed() < Duration::from_secs(60), "the sweep did not start writing");
-        std::thread::sleep(Duration::from_millis(2));
-    }
+    wait_until("the sweep did not start writing", Duration::from_secs(60), Duration::from_millis(2), || {
+        file_len(&cases) >= 10_000
+    });
     refused_in(&["sweep", p, "--out", "w", "--quiet"], t.path(), &["another rideopt run is writing to w"]);
     assert!(child.try_wait().unwrap().is_none(), "the sweep ended before the second run: give it more work");
     child.kill().unwrap(); // SIGKILL
@@ -269,18 +267,15 @@ fn a_killed_run_is_rerun_into_its_folder() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let start = Instant::now();
-    while !t.path().join("k/.lock").exists() {
-        assert!(start.elapsed() < Duration::from_secs(60), "the table did not open its folder");
-        std::thread::sleep(Duration::from_millis(1));
-    }
+    wait_until("the table did not open its folder", Duration::from_secs(60), Duration::from_millis(1), || {
+        t.path().join("k/.lock").exists()
+    });
     let fifo = t.path().join("k/table.json");
     assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
     assert!(!t.path().join("k/table.csv").exists(), "the table was written before the FIFO: give it more work");
-    while !t.path().join("k/table-ice3.svg").exists() {
-        assert!(start.elapsed() < Duration::from_secs(120), "the table did not write its files");
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    wait_until("the table did not write its files", Duration::from_secs(120), Duration::from_millis(5), || {
+        t.path().join("k/table-ice3.svg").exists()
+    });
     std::thread::sleep(Duration::from_millis(200));
     assert!(child.try_wait().unwrap().is_none(), "the run ended although table.json could not be written");
     child.kill().unwrap(); // SIGKILL

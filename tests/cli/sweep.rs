@@ -4,10 +4,10 @@
 //! `--jobs 2` write the same bytes, a torn last line is repaired, a changed plan is refused,
 //! and bad plans exit with code 2 without creating a results folder.
 
-use crate::util::{bin, ok, read, run, write_file};
+use crate::util::{bin, file_len, ok, read, run, wait_until, write_file};
 use std::path::Path;
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// A small plan with two trains, two speeds and three design variables (LHS).
 const SMALL: &str = r#"
@@ -97,15 +97,9 @@ fn killed_sweep_resumes_to_the_uninterrupted_rows() {
         .spawn()
         .unwrap();
     // Kill once a few batches are on disk (well before the end).
-    let start = Instant::now();
-    loop {
-        let len = std::fs::metadata(&cases).map(|m| m.len()).unwrap_or(0);
-        if len as usize > full.len() / 20 {
-            break;
-        }
-        assert!(start.elapsed() < Duration::from_secs(60), "the sweep did not start writing");
-        std::thread::sleep(Duration::from_millis(2));
-    }
+    wait_until("the sweep did not start writing", Duration::from_secs(60), Duration::from_millis(2), || {
+        file_len(&cases) as usize > full.len() / 20
+    });
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     let partial = read(&cases);
@@ -132,11 +126,9 @@ fn ctrl_c_and_sigterm_finish_the_batch_and_say_how_to_resume() {
             .stderr(Stdio::piped())
             .spawn()
             .unwrap();
-        let start = Instant::now();
-        while std::fs::metadata(&cases).map(|m| m.len()).unwrap_or(0) < 1_000_000 {
-            assert!(start.elapsed() < Duration::from_secs(60), "the sweep did not start writing");
-            std::thread::sleep(Duration::from_millis(2));
-        }
+        wait_until("the sweep did not start writing", Duration::from_secs(60), Duration::from_millis(2), || {
+            file_len(&cases) >= 1_000_000
+        });
         let st = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
         assert!(st.success());
         let out = child.wait_with_output().unwrap();
@@ -170,11 +162,9 @@ fn a_signal_ignored_at_start_stays_ignored() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let start = Instant::now();
-    while std::fs::metadata(&cases).map(|m| m.len()).unwrap_or(0) < 1_000_000 {
-        assert!(start.elapsed() < Duration::from_secs(60), "the sweep did not start writing");
-        std::thread::sleep(Duration::from_millis(2));
-    }
+    wait_until("the sweep did not start writing", Duration::from_secs(60), Duration::from_millis(2), || {
+        file_len(&cases) >= 1_000_000
+    });
     assert!(Command::new("kill").args(["-HUP", &child.id().to_string()]).status().unwrap().success());
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
@@ -213,11 +203,9 @@ fn a_signal_during_the_read_back_of_a_resume_stops_it_with_the_resume_hint() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let start = Instant::now();
-    while !holds_open(child.id(), &cases) {
-        assert!(start.elapsed() < Duration::from_secs(60), "the resume did not open cases.csv");
-        std::thread::sleep(Duration::from_micros(200));
-    }
+    wait_until("the resume did not open cases.csv", Duration::from_secs(60), Duration::from_micros(200), || {
+        holds_open(child.id(), &cases)
+    });
     assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);

@@ -4,6 +4,7 @@
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use std::time::{Duration, Instant};
 
 /// The `rideopt` binary Cargo built for these tests.
 pub fn bin() -> Command {
@@ -91,4 +92,19 @@ pub fn outputs(e: &rideopt::evaluate::Evaluation) -> Vec<f64> {
     v.extend(e.wheel_load_rms);
     v.extend(e.wheel_load_ratio_3sigma);
     v
+}
+
+/// Polls `done` every `step` until it holds, failing with `what` after `limit` (a guard against a
+/// run that never gets there, not a measure of speed).
+pub fn wait_until(what: &str, limit: Duration, step: Duration, mut done: impl FnMut() -> bool) {
+    let start = Instant::now();
+    while !done() {
+        assert!(start.elapsed() < limit, "{what}");
+        std::thread::sleep(step);
+    }
+}
+
+/// The length of file `p` in bytes (0 while it does not exist).
+pub fn file_len(p: &Path) -> u64 {
+    std::fs::metadata(p).map_or(0, |m| m.len())
 }
