@@ -73,6 +73,15 @@ fn bench(c: &mut Criterion) {
             g.bench_function("parquet-write-10k-cases", |b| {
                 b.iter(|| encoder.write(Vec::with_capacity(1 << 22), black_box(&encoded), &(0..10_000)).unwrap().len())
             });
+            // Into a file as the sweep writes a part (unbuffered; without its sync).
+            let path = std::env::temp_dir().join(format!("rideopt-bench-part-{}.parquet", std::process::id()));
+            g.bench_function("parquet-write-10k-cases-file", |b| {
+                b.iter(|| {
+                    let f = std::fs::File::create(&path).unwrap();
+                    encoder.write(f, black_box(&encoded), &(0..10_000)).unwrap().metadata().unwrap().len()
+                })
+            });
+            std::fs::remove_file(&path).ok();
         }
     }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();

@@ -17,7 +17,6 @@ use rideopt::sweep::run::Batch;
 use rideopt::sweep::{Layout, Plan};
 use rideopt::util::cases_text;
 use std::fs::File;
-use std::io::BufWriter;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
@@ -136,12 +135,9 @@ impl<'a> PartsDir<'a> {
         let columns = batch.encoded.as_ref().map_err(Clone::clone)?;
         let (tmp, done) = (self.dir.join(temp_name(&batch.ids)), self.dir.join(part_name(&batch.ids)));
         let f = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-        let w = self
-            .encoder
-            .write(BufWriter::with_capacity(1 << 20, f), columns, &batch.ids)
-            .with_context(|| format!("cannot write {}", tmp.display()))?;
+        // Unbuffered: the column chunks go from their buffers to the file.
         let f =
-            w.into_inner().map_err(|e| e.into_error()).with_context(|| format!("cannot write {}", tmp.display()))?;
+            self.encoder.write(f, columns, &batch.ids).with_context(|| format!("cannot write {}", tmp.display()))?;
         f.sync_data().with_context(|| format!("cannot sync {}", tmp.display()))?;
         std::fs::rename(&tmp, &done).with_context(|| format!("cannot rename {} to {}", tmp.display(), done.display()))
     }

@@ -607,24 +607,128 @@ impl PartEncoder {
     }
 
     /// Writes one part (the columns of [`PartEncoder::encode`], holding the ids `cases`) into
-    /// `w` and returns it (flushed).
-    pub fn write<W: Write + Send>(&self, w: W, columns: &[EncodedColumn], cases: &Range<u64>) -> Result<W> {
+    /// `w` and returns it (flushed). The crate writes the file's magic, metadata and footer; the
+    /// column chunks go from their buffers to `w` as they are (one `write_all` each, no copy on
+    /// the way: pass an unbuffered file).
+    pub fn write<W: Write + Send>(&self, mut w: W, columns: &[EncodedColumn], cases: &Range<u64>) -> Result<W> {
         let e = |e| parquet_error("writing", e);
-        let mut f = SerializedFileWriter::new(w, self.root.clone(), self.props.clone()).map_err(e)?;
+        let chunks: Vec<&[u8]> = columns
+            .iter()
+            .map(|col| {
+                let (start, len) = col.close.metadata.byte_range();
+                &col.bytes[start as usize..(start + len) as usize]
+            })
+            .collect();
+        let magic = 4;
+        let mut f =
+            SerializedFileWriter::new(Splice::new(magic, &chunks), self.root.clone(), self.props.clone()).map_err(e)?;
         let mut rg = f.next_row_group().map_err(e)?;
         for col in columns {
-            rg.append_column(&col.bytes, col.close.clone()).map_err(e)?;
+            rg.append_column(&Placeholder, col.close.clone()).map_err(e)?;
         }
         rg.close().map_err(e)?;
         f.append_key_value_metadata(KeyValue::new("rideopt.cases".into(), format!("{}..{}", cases.start, cases.end)));
         let mut h = twox_hash::XxHash64::with_seed(0);
-        for col in columns {
-            // The bytes append_column copies into the file: the chunk's byte range.
-            let (start, len) = col.close.metadata.byte_range();
-            h.write(&col.bytes[start as usize..(start + len) as usize]);
+        for c in &chunks {
+            h.write(c);
         }
         f.append_key_value_metadata(KeyValue::new(CHECKSUM_KEY.into(), format!("{:016x}", h.finish())));
-        f.into_inner().map_err(e)
+        let meta = f.finish().map_err(e)?;
+        let splice = std::mem::take(f.inner_mut());
+        // The chunks sit where the metadata says (right after the magic, in column order).
+        let at = meta.row_groups().first().map(|rg| rg.columns());
+        let placed = at.is_some_and(|cols| {
+            cols.len() == chunks.len()
+                && cols.iter().zip(splice.starts()).zip(&chunks).all(|((c, start), chunk)| {
+                    let (s, len) = c.byte_range();
+                    s == start as u64 && len == chunk.len() as u64
+                })
+        });
+        if !placed || splice.head.len() != magic {
+            return Err(Error::Unsupported(
+                "Parquet writing: the column chunks are not where the footer places them".into(),
+            ));
+        }
+        let io = |x: std::io::Error| e(x.into());
+        w.write_all(&splice.head).map_err(io)?;
+        for c in &chunks {
+            w.write_all(c).map_err(io)?;
+        }
+        w.write_all(&splice.tail).map_err(io)?;
+        w.flush().map_err(io)?;
+        Ok(w)
+    }
+}
+
+/// What the crate's file writer writes into: the bytes before the column chunks (the magic)
+/// and after them (metadata and footer) are kept; the chunks' own bytes, which the crate copies
+/// from a [`Placeholder`], are counted and dropped (the caller writes them from their buffers).
+#[derive(Debug, Default)]
+struct Splice {
+    /// Where the chunks start in the file, and their lengths.
+    head_len: usize,
+    lens: Vec<usize>,
+    pos: usize,
+    head: Vec<u8>,
+    tail: Vec<u8>,
+}
+
+impl Splice {
+    fn new(head_len: usize, chunks: &[&[u8]]) -> Self {
+        Splice { head_len, lens: chunks.iter().map(|c| c.len()).collect(), ..Splice::default() }
+    }
+
+    /// The file offset of each chunk.
+    fn starts(&self) -> impl Iterator<Item = usize> + '_ {
+        self.lens.iter().scan(self.head_len, |at, len| {
+            let s = *at;
+            *at += len;
+            Some(s)
+        })
+    }
+}
+
+impl Write for Splice {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let body = self.head_len..self.head_len + self.lens.iter().sum::<usize>();
+        let end = self.pos + buf.len();
+        // The parts of `buf` before and after the chunks' span.
+        let before = body.start.saturating_sub(self.pos).min(buf.len());
+        self.head.extend_from_slice(&buf[..before]);
+        let after = end.saturating_sub(body.end.max(self.pos)).min(buf.len());
+        self.tail.extend_from_slice(&buf[buf.len() - after..]);
+        self.pos = end;
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// The source the crate's `append_column` copies a chunk from: bytes it does not look at, which
+/// [`Splice`] drops (the buffer the crate reads into is left as it is).
+struct Placeholder;
+
+impl parquet::file::reader::Length for Placeholder {
+    fn len(&self) -> u64 {
+        u64::MAX
+    }
+}
+
+impl ChunkReader for Placeholder {
+    type T = Placeholder;
+    fn get_read(&self, _: u64) -> parquet::errors::Result<Self::T> {
+        Ok(Placeholder)
+    }
+    fn get_bytes(&self, _: u64, length: usize) -> parquet::errors::Result<Bytes> {
+        Ok(Bytes::from(vec![0; length]))
+    }
+}
+
+impl std::io::Read for Placeholder {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        Ok(buf.len())
     }
 }
 
@@ -1090,6 +1194,38 @@ mod tests {
                 assert!(ra.column(c).compressed_size() < 300 * 8, "{}", ra.column(c).compressed_size());
             }
         }
+    }
+
+    #[test]
+    fn a_spliced_part_is_the_file_the_crate_writes_when_it_copies_the_chunks() {
+        let plan = two_by_two_plan();
+        let enc = PartEncoder::new(&plan, plan.layout()).unwrap();
+        for all_failed in [false, true] {
+            let parts = columns(&plan, all_failed);
+            let cols: Vec<EncodedColumn> =
+                (0..enc.layout().len()).map(|c| enc.encode_column(c, &parts).unwrap()).collect();
+            let ids = 0..300;
+            let spliced = enc.write(Vec::new(), &cols, &ids).unwrap();
+            // The crate copying each chunk from its buffer, with the same footer keys.
+            let mut f = SerializedFileWriter::new(Vec::new(), enc.root.clone(), enc.props.clone()).unwrap();
+            let mut rg = f.next_row_group().unwrap();
+            let mut h = twox_hash::XxHash64::with_seed(0);
+            for col in &cols {
+                rg.append_column(&col.bytes, col.close.clone()).unwrap();
+                let (start, len) = col.close.metadata.byte_range();
+                h.write(&col.bytes[start as usize..(start + len) as usize]);
+            }
+            rg.close().unwrap();
+            f.append_key_value_metadata(KeyValue::new("rideopt.cases".into(), "0..300".to_string()));
+            f.append_key_value_metadata(KeyValue::new(CHECKSUM_KEY.into(), format!("{:016x}", h.finish())));
+            let copied = f.into_inner().unwrap();
+            assert_eq!(spliced.len(), copied.len());
+            assert!(spliced == copied, "all failed: {all_failed}");
+            assert_eq!(read_part(Bytes::from(spliced), None, "spliced").unwrap().rows, 300);
+        }
+        // With no column chunk at all, too.
+        let none = enc.write(Vec::new(), &enc.encode(&[]).unwrap(), &(0..0)).unwrap();
+        assert_eq!(read_part(Bytes::from(none), None, "empty").unwrap().rows, 0);
     }
 
     #[test]
