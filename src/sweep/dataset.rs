@@ -48,7 +48,7 @@ use parquet::schema::types::{ColumnPath, SchemaDescPtr, SchemaDescriptor, Type, 
 use rayon::prelude::*;
 use std::borrow::Cow;
 use std::hash::Hasher;
-use std::io::Write;
+use std::io::{IoSlice, Write};
 use std::ops::Range;
 use std::sync::Arc;
 
@@ -608,8 +608,8 @@ impl PartEncoder {
 
     /// Writes one part (the columns of [`PartEncoder::encode`], holding the ids `cases`) into
     /// `w` and returns it (flushed). The crate writes the file's magic, metadata and footer; the
-    /// column chunks go from their buffers to `w` as they are (one `write_all` each, no copy on
-    /// the way: pass an unbuffered file).
+    /// column chunks go from their buffers to `w` as they are (one vectored write, no copy on the
+    /// way: pass an unbuffered file).
     pub fn write<W: Write + Send>(&self, mut w: W, columns: &[EncodedColumn], cases: &Range<u64>) -> Result<W> {
         let e = |e| parquet_error("writing", e);
         let chunks: Vec<&[u8]> = columns
@@ -649,15 +649,30 @@ impl PartEncoder {
                 "Parquet writing: the column chunks are not where the footer places them".into(),
             ));
         }
+        let mut slices: Vec<IoSlice> = std::iter::once(&splice.head[..])
+            .chain(chunks.iter().copied())
+            .chain(std::iter::once(&splice.tail[..]))
+            .map(IoSlice::new)
+            .collect();
         let io = |x: std::io::Error| e(x.into());
-        w.write_all(&splice.head).map_err(io)?;
-        for c in &chunks {
-            w.write_all(c).map_err(io)?;
-        }
-        w.write_all(&splice.tail).map_err(io)?;
+        write_all_vectored(&mut w, &mut slices).map_err(io)?;
         w.flush().map_err(io)?;
         Ok(w)
     }
+}
+
+/// Writes every byte of `slices` into `w`, as few calls as `w` takes (one `writev` of a file).
+fn write_all_vectored<W: Write>(w: &mut W, mut slices: &mut [IoSlice<'_>]) -> std::io::Result<()> {
+    IoSlice::advance_slices(&mut slices, 0);
+    while !slices.is_empty() {
+        match w.write_vectored(slices) {
+            Ok(0) => return Err(std::io::ErrorKind::WriteZero.into()),
+            Ok(n) => IoSlice::advance_slices(&mut slices, n),
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(())
 }
 
 /// What the crate's file writer writes into: the bytes before the column chunks (the magic)
