@@ -20,9 +20,11 @@
 //! tested equal in values, statistics and metadata to the crate's column writer, which is
 //! kept for ids that are not consecutive).
 //! The column chunks of a part are encoded in parallel on the sweep's rayon pool
-//! ([`PartEncoder::encode`], into memory) and spliced into the file by the writer
-//! ([`PartEncoder::write`], any `io::Write`); reading takes any Parquet `ChunkReader`. Nothing
-//! here opens a file.
+//! ([`PartEncoder::encode`], into memory: a page's compressed data stays in the buffer it was
+//! compressed into) and spliced into the file by the writer ([`PartEncoder::write`], any
+//! `io::Write`: the crate writes the magic and footer, the chunks go in one vectored write,
+//! copied nowhere on the way); reading takes any Parquet `ChunkReader`. Nothing here opens a
+//! file.
 
 use super::columns::ColumnPart;
 use super::layout::{Kind, Layout, FORMAT_VERSION};
@@ -144,11 +146,69 @@ pub fn scan_listing(names: &[String], range: &Range<u64>, source: &str) -> Resul
     Ok(Listing { parts, temporary, done })
 }
 
-/// One encoded column chunk of a part.
+/// One encoded column chunk of a part: its bytes in file order as segments (the page headers
+/// and the crate's writes in buffers of their own, each page's compressed data the buffer it was
+/// compressed into, not copied).
 #[derive(Debug, Clone)]
 pub struct EncodedColumn {
-    bytes: Bytes,
+    segments: Vec<Bytes>,
     close: ColumnCloseResult,
+}
+
+impl EncodedColumn {
+    /// The chunk's length in bytes.
+    fn len(&self) -> usize {
+        self.segments.iter().map(Bytes::len).sum()
+    }
+}
+
+/// What a column chunk is written into ([`EncodedColumn`]): the bytes written are kept in
+/// buffers of their own, except a write of (part of) a page's data, which the page writer passes
+/// through whole and which is kept as a slice of that page's buffer.
+struct Segments<'a> {
+    pages: &'a [Bytes],
+    /// Every byte written but the page data, in order (one buffer per chunk).
+    own: Vec<u8>,
+    /// The page data written, each with the length of `own` when it came.
+    borrowed: Vec<(usize, Bytes)>,
+}
+
+impl<'a> Segments<'a> {
+    fn new(pages: &'a [Bytes]) -> Self {
+        Segments { pages, own: Vec::new(), borrowed: Vec::new() }
+    }
+
+    fn finish(self) -> Vec<Bytes> {
+        let own = Bytes::from(self.own);
+        let mut out = Vec::with_capacity(2 * self.borrowed.len() + 1);
+        let mut at = 0;
+        for (end, page) in self.borrowed {
+            out.push(own.slice(at..end));
+            out.push(page);
+            at = end;
+        }
+        out.push(own.slice(at..));
+        out.retain(|b| !b.is_empty());
+        out
+    }
+}
+
+impl Write for Segments<'_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let within = |b: &&Bytes| {
+            let (b0, s0) = (b.as_ptr() as usize, buf.as_ptr() as usize);
+            s0 >= b0 && s0 + buf.len() <= b0 + b.len()
+        };
+        match self.pages.iter().find(within) {
+            Some(page) if !buf.is_empty() => self.borrowed.push((self.own.len(), page.slice_ref(buf))),
+            _ => self.own.extend_from_slice(buf),
+        }
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
 }
 
 /// Encodes batches of a plan's rows (in `layout`) into Parquet parts.
@@ -297,7 +357,7 @@ impl PartEncoder {
     /// Encodes column `c` with the parquet crate's column writer (ids that are not
     /// consecutive; for every other column the reference the fast paths are tested against).
     fn encode_column_generic(&self, c: usize, parts: &[BatchPart]) -> Result<EncodedColumn> {
-        let mut sink = TrackedWrite::new(Vec::new());
+        let mut sink = TrackedWrite::new(Segments::new(&[]));
         let close = {
             let pages = SerializedPageWriter::new(&mut sink);
             let mut w = get_column_writer(self.schema.column(c), self.props.clone(), Box::new(pages));
@@ -306,8 +366,8 @@ impl PartEncoder {
             }
             w.close().map_err(|e| parquet_error("encoding", e))?
         };
-        let bytes = sink.into_inner().map_err(|e| parquet_error("encoding", e))?;
-        Ok(EncodedColumn { bytes: Bytes::from(bytes), close })
+        let segments = sink.into_inner().map_err(|e| parquet_error("encoding", e))?.finish();
+        Ok(EncodedColumn { segments, close })
     }
 
     /// The values of column `c` when it is a DOUBLE column: the values per part and, for an
@@ -389,8 +449,8 @@ impl PartEncoder {
         string_bytes: Option<i64>,
     ) -> parquet::errors::Result<EncodedColumn> {
         let descr = self.schema.column(c);
-        let size: usize = pages.iter().map(|p| p.data().len() + 64).sum();
-        let mut sink = TrackedWrite::new(Vec::with_capacity(size));
+        let data: Vec<Bytes> = pages.iter().map(|p| p.compressed_page().buffer().clone()).collect();
+        let mut sink = TrackedWrite::new(Segments::new(&data));
         let mut meta = ColumnChunkMetaData::builder(descr.clone())
             .set_compression(self.props.compression(descr.path()))
             .set_encodings(encodings)
@@ -418,16 +478,17 @@ impl PartEncoder {
             .set_total_compressed_size(compressed)
             .set_total_uncompressed_size(uncompressed)
             .build()?;
-        let bytes = sink.into_inner()?;
+        let bytes_written = sink.bytes_written() as u64;
+        let segments = sink.into_inner()?.finish();
         let close = ColumnCloseResult {
-            bytes_written: bytes.len() as u64,
+            bytes_written,
             rows_written: rows as u64,
             metadata,
             bloom_filter: None,
             column_index: None,
             offset_index: None,
         };
-        Ok(EncodedColumn { bytes: Bytes::from(bytes), close })
+        Ok(EncodedColumn { segments, close })
     }
 
     /// Encodes the `case_id` column of consecutive ids directly (`None` if they are not): one
@@ -612,16 +673,15 @@ impl PartEncoder {
     /// way: pass an unbuffered file).
     pub fn write<W: Write + Send>(&self, mut w: W, columns: &[EncodedColumn], cases: &Range<u64>) -> Result<W> {
         let e = |e| parquet_error("writing", e);
-        let chunks: Vec<&[u8]> = columns
-            .iter()
-            .map(|col| {
-                let (start, len) = col.close.metadata.byte_range();
-                &col.bytes[start as usize..(start + len) as usize]
-            })
-            .collect();
+        // Each chunk's bytes are its segments, from the chunk's first byte.
+        if columns.iter().any(|col| col.close.metadata.byte_range() != (0, col.len() as u64)) {
+            return Err(Error::Unsupported("Parquet writing: a column chunk is not the bytes encoded for it".into()));
+        }
+        let lens: Vec<usize> = columns.iter().map(EncodedColumn::len).collect();
+        let segments = || columns.iter().flat_map(|col| col.segments.iter().map(|b| &b[..]));
         let magic = 4;
         let mut f =
-            SerializedFileWriter::new(Splice::new(magic, &chunks), self.root.clone(), self.props.clone()).map_err(e)?;
+            SerializedFileWriter::new(Splice::new(magic, &lens), self.root.clone(), self.props.clone()).map_err(e)?;
         let mut rg = f.next_row_group().map_err(e)?;
         for col in columns {
             rg.append_column(&Placeholder, col.close.clone()).map_err(e)?;
@@ -629,8 +689,8 @@ impl PartEncoder {
         rg.close().map_err(e)?;
         f.append_key_value_metadata(KeyValue::new("rideopt.cases".into(), format!("{}..{}", cases.start, cases.end)));
         let mut h = twox_hash::XxHash64::with_seed(0);
-        for c in &chunks {
-            h.write(c);
+        for b in segments() {
+            h.write(b);
         }
         f.append_key_value_metadata(KeyValue::new(CHECKSUM_KEY.into(), format!("{:016x}", h.finish())));
         let meta = f.finish().map_err(e)?;
@@ -638,11 +698,12 @@ impl PartEncoder {
         // The chunks sit where the metadata says (right after the magic, in column order).
         let at = meta.row_groups().first().map(|rg| rg.columns());
         let placed = at.is_some_and(|cols| {
-            cols.len() == chunks.len()
-                && cols.iter().zip(splice.starts()).zip(&chunks).all(|((c, start), chunk)| {
-                    let (s, len) = c.byte_range();
-                    s == start as u64 && len == chunk.len() as u64
-                })
+            cols.len() == lens.len()
+                && cols
+                    .iter()
+                    .zip(splice.starts())
+                    .zip(&lens)
+                    .all(|((c, start), &len)| c.byte_range() == (start as u64, len as u64))
         });
         if !placed || splice.head.len() != magic {
             return Err(Error::Unsupported(
@@ -650,7 +711,7 @@ impl PartEncoder {
             ));
         }
         let mut slices: Vec<IoSlice> = std::iter::once(&splice.head[..])
-            .chain(chunks.iter().copied())
+            .chain(segments())
             .chain(std::iter::once(&splice.tail[..]))
             .map(IoSlice::new)
             .collect();
@@ -689,8 +750,8 @@ struct Splice {
 }
 
 impl Splice {
-    fn new(head_len: usize, chunks: &[&[u8]]) -> Self {
-        Splice { head_len, lens: chunks.iter().map(|c| c.len()).collect(), ..Splice::default() }
+    fn new(head_len: usize, lens: &[usize]) -> Self {
+        Splice { head_len, lens: lens.to_vec(), ..Splice::default() }
     }
 
     /// The file offset of each chunk.
@@ -1226,9 +1287,9 @@ mod tests {
             let mut rg = f.next_row_group().unwrap();
             let mut h = twox_hash::XxHash64::with_seed(0);
             for col in &cols {
-                rg.append_column(&col.bytes, col.close.clone()).unwrap();
-                let (start, len) = col.close.metadata.byte_range();
-                h.write(&col.bytes[start as usize..(start + len) as usize]);
+                let bytes = Bytes::from(col.segments.concat());
+                rg.append_column(&bytes, col.close.clone()).unwrap();
+                h.write(&bytes);
             }
             rg.close().unwrap();
             f.append_key_value_metadata(KeyValue::new("rideopt.cases".into(), "0..300".to_string()));
@@ -1241,6 +1302,24 @@ mod tests {
         // With no column chunk at all, too.
         let none = enc.write(Vec::new(), &enc.encode(&[]).unwrap(), &(0..0)).unwrap();
         assert_eq!(read_part(Bytes::from(none), None, "empty").unwrap().rows, 0);
+    }
+
+    #[test]
+    fn a_chunk_keeps_its_page_data_in_the_page_buffer_and_copies_the_rest() {
+        let page = Bytes::from(vec![7u8; 100]);
+        let pages = [page.clone()];
+        let mut s = Segments::new(&pages);
+        s.write_all(b"head").unwrap();
+        s.write_all(&page[..60]).unwrap();
+        s.write_all(&page[60..]).unwrap();
+        s.write_all(&[7u8; 5]).unwrap();
+        s.write_all(b"tail").unwrap();
+        let out = s.finish();
+        assert_eq!(out.concat(), [&b"head"[..], &[7; 105][..], b"tail"].concat());
+        // The page's bytes are the page buffer's (two slices of it), the other writes one buffer.
+        assert_eq!(out.len(), 4);
+        assert_eq!((out[1].as_ptr(), out[2].as_ptr()), (page.as_ptr(), page[60..].as_ptr()));
+        assert_eq!(&out[3][..], &[&[7u8; 5][..], b"tail"].concat()[..]);
     }
 
     #[test]
