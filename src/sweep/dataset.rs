@@ -741,9 +741,9 @@ fn write_all_vectored<W: Write>(w: &mut W, mut slices: &mut [IoSlice<'_>]) -> st
 /// from a [`Placeholder`], are counted and dropped (the caller writes them from their buffers).
 #[derive(Debug, Default)]
 struct Splice {
-    /// Where the chunks start in the file, and their lengths.
-    head_len: usize,
+    /// The chunks' lengths, and the file offsets they span (right after the head).
     lens: Vec<usize>,
+    body: Range<usize>,
     pos: usize,
     head: Vec<u8>,
     tail: Vec<u8>,
@@ -751,12 +751,13 @@ struct Splice {
 
 impl Splice {
     fn new(head_len: usize, lens: &[usize]) -> Self {
-        Splice { head_len, lens: lens.to_vec(), ..Splice::default() }
+        let body = head_len..head_len + lens.iter().sum::<usize>();
+        Splice { lens: lens.to_vec(), body, ..Splice::default() }
     }
 
     /// The file offset of each chunk.
     fn starts(&self) -> impl Iterator<Item = usize> + '_ {
-        self.lens.iter().scan(self.head_len, |at, len| {
+        self.lens.iter().scan(self.body.start, |at, len| {
             let s = *at;
             *at += len;
             Some(s)
@@ -766,7 +767,7 @@ impl Splice {
 
 impl Write for Splice {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        let body = self.head_len..self.head_len + self.lens.iter().sum::<usize>();
+        let body = self.body.clone();
         let end = self.pos + buf.len();
         // The parts of `buf` before and after the chunks' span.
         let before = body.start.saturating_sub(self.pos).min(buf.len());
