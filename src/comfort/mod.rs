@@ -4,6 +4,7 @@
 pub mod fft;
 pub mod filter;
 pub mod iso;
+pub mod pow;
 pub mod sperling;
 pub mod time_domain;
 

@@ -87,6 +87,12 @@ pub fn wz_from_rms(a_m_s2: f64) -> f64 {
     4.42 * a_m_s2.powf(0.3)
 }
 
+/// [`wz_from_rms`] of each of several rms values [m/s²], with the same bits (the powers through
+/// [`super::pow::pow_each`], in vector lanes where the CPU allows).
+pub fn wz_from_rms_each<const N: usize>(a_m_s2: [f64; N]) -> [f64; N] {
+    super::pow::pow_each(a_m_s2, 0.3).map(|p| 4.42 * p)
+}
+
 /// Sperling perception scale (SPEC §3.1): the label of the highest scale entry ≤ `w`.
 /// Below 1 (no entry) the label is "not noticeable"; NaN gives "undefined".
 pub fn sperling_scale_label(w: f64) -> &'static str {

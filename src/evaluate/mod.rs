@@ -20,7 +20,7 @@
 //! it in [`time`].
 
 use crate::comfort::acceleration_weights_squared;
-use crate::comfort::sperling::wz_from_rms;
+use crate::comfort::sperling::wz_from_rms_each;
 use crate::error::{Error, Result};
 use crate::excitation::spectrum::{TrackSpectrum, WavelengthBand};
 use crate::model::flex::BodyFlex;
@@ -772,23 +772,24 @@ impl Scenario {
     fn finish(&self, v: &Vehicle, s: Sums) -> Evaluation {
         let lc = v.l_c;
         let xs = [0.0, lc, -lc];
-        let indices = |x_m: f64, acc: &[f64; 4]| {
-            let [a, bv, wk, wb] = acc.map(f64::sqrt);
-            PointIndices {
-                x_m,
-                wz: wz_from_rms(bv),
-                wz_seed: wz_from_rms(a),
-                a_rms: a,
-                aw_sperling: bv,
-                aw_wk: wk,
-                aw_wb: wb,
-            }
+        let point = |x_m: f64, [a, bv, wk, wb]: [f64; 4], [wz, wz_seed]: [f64; 2]| PointIndices {
+            x_m,
+            wz,
+            wz_seed,
+            a_rms: a,
+            aw_sperling: bv,
+            aw_wk: wk,
+            aw_wb: wb,
         };
-        let mut points = [PointIndices::default(); 3];
-        for p in 0..3 {
-            points[p] = indices(xs[p], &s.acc[p]);
-        }
-        let ends = v.flex.map(|f| 0.5 * f.length_m).map(|h| [indices(h, &s.ends[0]), indices(-h, &s.ends[1])]);
+        // W_z (B_v-weighted rms) and W_z seed (unweighted) of every point in one call.
+        let rms = s.acc.map(|acc| acc.map(f64::sqrt));
+        let wz = wz_from_rms_each([rms[0][1], rms[0][0], rms[1][1], rms[1][0], rms[2][1], rms[2][0]]);
+        let points = [0, 1, 2].map(|p| point(xs[p], rms[p], [wz[2 * p], wz[2 * p + 1]]));
+        let ends = v.flex.map(|f| 0.5 * f.length_m).map(|h| {
+            let rms = s.ends.map(|acc| acc.map(f64::sqrt));
+            let wz = wz_from_rms_each([rms[0][1], rms[0][0], rms[1][1], rms[1][0]]);
+            [point(h, rms[0], [wz[0], wz[1]]), point(-h, rms[1], [wz[2], wz[3]])]
+        });
         let q0 = v.static_wheel_load();
         let wheel_load_rms = s.force.map(f64::sqrt);
         Evaluation {
