@@ -2,9 +2,10 @@
 //! points) on scenarios prepared for the default 0.5×–2× box and for 0.25×–4×, and the cost of
 //! preparing a scenario; and the 7-DOF flexible body of SPEC §9 (Thalys, default box, f_b 10
 //! Hz, ζ_b 0.02, L 25.5 m; target ≤ 2.0 µs per `evaluate`) on the structured kernel and on the
-//! general 7×7 path; `evaluate_reusing` for designs that share their primary suspension; and SPEC §10's elements (all present, target ≤ 2.5 µs); and preparing the widest box the limits allow. Run with `cargo bench --bench evaluate`.
+//! general 7×7 path; `evaluate_reusing` for designs that share their primary suspension; and SPEC §10's elements (all present, target ≤ 2.5 µs); the six W_z of an evaluation, one `pow` call each against the batch; and preparing the widest box the limits allow. Run with `cargo bench --bench evaluate`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use rideopt::comfort::sperling::{wz_from_rms, wz_from_rms_each};
 use rideopt::config::Train;
 use rideopt::evaluate::{evaluate, evaluate_reusing, PrimaryTerms, Scenario, ScenarioSpec};
 use rideopt::model::flex::BodyFlex;
@@ -65,6 +66,14 @@ fn bench(c: &mut Criterion) {
     }
 }
 
+/// The six W_z of an evaluation (three points, B_v-weighted and unweighted): one call of the C
+/// library's `pow` each, against the batch (`comfort::pow`, the same bits).
+fn wz_six(c: &mut Criterion) {
+    let rms = [0.0231, 0.0587, 0.0412, 0.1033, 0.0375, 0.0919];
+    c.bench_function("wz/six-values-pow-each-call", |b| b.iter(|| black_box(rms).map(wz_from_rms)));
+    c.bench_function("wz/six-values-batch", |b| b.iter(|| wz_from_rms_each(black_box(rms))));
+}
+
 /// Preparing a scenario for the widest box the limits allow (1e-3×–1e3× of the baseline):
 /// thousands of poles of the box's designs steer the grid (a scan of all of them per panel and
 /// round took about 70 s before they were searched in frequency order).
@@ -84,6 +93,6 @@ fn wide_box(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(2)).warm_up_time(std::time::Duration::from_millis(500));
-    targets = bench, wide_box
+    targets = bench, wz_six, wide_box
 }
 criterion_main!(benches);

@@ -1,5 +1,5 @@
-//! `x^y` for a few values at once with the bits of the C library's `pow`: the W_z values of an
-//! evaluation (six powers 0.3 per case, SPEC §3.1) in two vector passes instead of six calls.
+//! `x^y` for a few values at once with the bits of the C library's `pow`: the six W_z values of
+//! an evaluation (powers 0.3, SPEC §3.1) in one vector pass instead of six calls.
 //!
 //! On x86-64 with glibc (2.28 or later) and a CPU with FMA and AVX2, `pow` is the FMA build of
 //! the algorithm of Arm's Optimized Routines (Szabolcs Nagy, 2018): `log(x)` in double-double
@@ -7,12 +7,13 @@
 //! of 2^(i/128) and a degree-5 polynomial; its error is below 0.52 ulp, so its results are not
 //! always the correctly rounded ones and another algorithm would differ from it in rare cases.
 //! [`pow_each`] evaluates that algorithm's main path with the same operations in the same order
-//! (the same fused multiply-adds where the C library's build fuses, the same tables and
-//! coefficients), four lanes at a time, so its results are the library's to the bit; a lane
-//! off the main path (`x` zero, negative, subnormal, infinite or NaN, `y` huge or tiny, or a
-//! result within about 2⁻⁵⁴ of 1 or beyond 2⁵¹²) is handed to the library's `pow` itself.
-//! Elsewhere (another CPU, C library or architecture) [`pow_each`] is the library's `pow`
-//! lane by lane. The test below holds it to the library's bits on millions of arguments.
+//! (fused multiply-adds exactly where the library's build fuses, the same tables and
+//! coefficients), so its results are the library's to the bit: eight lanes at a time with
+//! AVX-512, else one at a time inlined. A lane off the main path (`x` zero, negative,
+//! subnormal, infinite or NaN; `y` below 2⁻⁶⁵ or from 2⁶³ in magnitude; |y·ln x| below 2⁻⁵⁴ or
+//! from 512) is handed to the library's `pow` itself. Elsewhere (another CPU, C library or
+//! architecture) [`pow_each`] is the library's `pow` value by value. The tests hold every
+//! variant to the library's bits on millions of arguments.
 //!
 //! The tables and coefficients are those of Arm Optimized Routines (`math/pow_log_data.c`,
 //! `math/exp_data.c`; Copyright (c) 2018, Arm Limited; MIT OR Apache-2.0 WITH LLVM-exception),
@@ -21,23 +22,38 @@
 /// `x[i].powf(y)` for every `i`, bit for bit (see the module doc).
 pub fn pow_each<const N: usize>(x: [f64; N], y: f64) -> [f64; N] {
     #[cfg(all(target_arch = "x86_64", target_env = "gnu"))]
-    if uses_vector_path() && y_on_main_path(y) {
-        // SAFETY: the CPU has AVX2 and FMA (checked just above).
-        return unsafe { fma::pow_each(&x, y) };
+    if y_on_main_path(y) {
+        match path() {
+            // SAFETY: the CPU has what each variant is compiled for (`path`).
+            Path::Avx512 => return unsafe { fma::each_avx512(&x, y) },
+            Path::Fma => return unsafe { fma::each_fma(&x, y) },
+            Path::Library => {}
+        }
     }
     x.map(|v| v.powf(y))
 }
 
-/// True when [`pow_each`] takes its vector path on this machine (else it calls `pow` per value).
-pub fn uses_vector_path() -> bool {
+/// How [`pow_each`] computes on this machine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Path {
+    /// Eight lanes at a time (AVX-512, with FMA and AVX2).
+    Avx512,
+    /// One lane at a time, inlined (FMA and AVX2).
+    Fma,
+    /// The library's `pow` per value (another CPU, C library or architecture).
+    Library,
+}
+
+/// The path [`pow_each`] takes on this machine.
+pub fn path() -> Path {
     #[cfg(all(target_arch = "x86_64", target_env = "gnu"))]
     {
-        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        use std::arch::is_x86_feature_detected as has;
+        if has!("avx2") && has!("fma") {
+            return if has!("avx512f") { Path::Avx512 } else { Path::Fma };
+        }
     }
-    #[cfg(not(all(target_arch = "x86_64", target_env = "gnu")))]
-    {
-        false
-    }
+    Path::Library
 }
 
 /// The library's main path needs 2⁻⁶⁵ ≤ |y| < 2⁶³ (the 11 exponent bits of y in
@@ -46,138 +62,137 @@ fn y_on_main_path(y: f64) -> bool {
     ((y.to_bits() >> 52) & 0x7ff).wrapping_sub(0x3be) < 0x80
 }
 
+/// Reduction offset: x = 2^k · z with z in [0x1.69555p-1, 0x1.69555p0).
+const OFF: u64 = 0x3fe6_9555_0000_0000;
+const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fefa_3800);
+const LN2_LO: f64 = f64::from_bits(0x3d2e_f357_93c7_6730);
+/// log1p(r) ≈ r + A[0] r² + … + A[6] r⁸ (A[0] = −1/2).
+const A: [f64; 7] = [
+    f64::from_bits(0xbfe0_0000_0000_0000),
+    f64::from_bits(0xbfe5_5555_5555_5560),
+    f64::from_bits(0x3fe0_0000_0000_0006),
+    f64::from_bits(0x3fe9_9999_9959_554e),
+    f64::from_bits(0xbfe5_5555_5529_a47a),
+    f64::from_bits(0xbff2_495b_9b48_45e9),
+    f64::from_bits(0x3ff0_002b_8b26_3fc3),
+];
+/// 128/ln 2, −ln 2/128 (high and low parts) and 1.5·2⁵² (adding it rounds to an integer).
+const INV_LN2_N: f64 = f64::from_bits(0x4067_1547_652b_82fe);
+const NEG_LN2_HI_N: f64 = f64::from_bits(0xbf76_2e42_fefa_0000);
+const NEG_LN2_LO_N: f64 = f64::from_bits(0xbd0c_f79a_bc9e_3b3a);
+const SHIFT: f64 = f64::from_bits(0x4338_0000_0000_0000);
+/// exp(r) − 1 ≈ r + C[0] r² + C[1] r³ + C[2] r⁴ + C[3] r⁵.
+const C: [f64; 4] = [
+    f64::from_bits(0x3fdf_ffff_ffff_fdbd),
+    f64::from_bits(0x3fc5_5555_5555_543c),
+    f64::from_bits(0x3fa5_5555_cf17_2b91),
+    f64::from_bits(0x3f81_1111_67a4_d017),
+];
+
+/// `x^y` on the library's main path, and whether `x` and `y` are on it (else the value is
+/// meaningless). The operations of glibc's FMA build in its order: `mul_add` where it fuses
+/// (only exact with a hardware FMA, or it calls the library's `fma`); branch-free, so that a
+/// loop over lanes vectorises.
+#[inline(always)]
+fn main_path(x: f64, y: f64) -> (f64, bool) {
+    // log(x) = k ln2 + log(c) + log1p(z/c − 1), in double-double (log_hi + log_lo).
+    let ix = x.to_bits();
+    let tmp = ix.wrapping_sub(OFF);
+    let [invc, logc, logctail, _] = LOG_TABLE[((tmp >> 45) & 127) as usize].map(f64::from_bits);
+    // k = tmp >> 52 (arithmetic), exactly, as a double: the 12 bits sign-extended, 1.5·2⁵²
+    // added and taken away.
+    let k = ((tmp >> 52) ^ 0x800).wrapping_sub(0x800);
+    let kd = f64::from_bits(k.wrapping_add(SHIFT.to_bits())) - SHIFT;
+    let z = f64::from_bits(ix.wrapping_sub(tmp & 0xfff0_0000_0000_0000));
+    let r = z.mul_add(invc, -1.0);
+    let t1 = kd.mul_add(LN2_HI, logc);
+    let lo1 = kd.mul_add(LN2_LO, logctail);
+    let t2 = t1 + r;
+    let lo2 = (t1 - t2) + r;
+    let ar = r * A[0];
+    let ar2 = r * ar;
+    let ar3 = r * ar2;
+    let hi = t2 + ar2;
+    let lo3 = ar.mul_add(r, -ar2);
+    let lo4 = (t2 - hi) + ar2;
+    let q = ar2.mul_add(r.mul_add(A[6], A[5]).mul_add(ar2, r.mul_add(A[4], A[3])), r.mul_add(A[2], A[1]));
+    let lo = ar3.mul_add(q, ((lo1 + lo2) + lo3) + lo4);
+    let log_hi = hi + lo;
+    let log_lo = (hi - log_hi) + lo;
+    // y·log(x) = ehi + elo.
+    let ehi = y * log_hi;
+    let elo = y.mul_add(log_lo, log_hi.mul_add(y, -ehi));
+    // exp(ehi + elo) = 2^(j/128) · exp(r), j = round(ehi · 128/ln2).
+    let zs = ehi.mul_add(INV_LN2_N, SHIFT);
+    let j = zs.to_bits();
+    let jd = zs - SHIFT;
+    let r = elo + jd.mul_add(NEG_LN2_LO_N, jd.mul_add(NEG_LN2_HI_N, ehi));
+    let [tail, sbits] = EXP_TABLE[(j & 127) as usize];
+    let scale = f64::from_bits(sbits.wrapping_add(j << 45));
+    let r2 = r * r;
+    let t = r.mul_add(C[3], C[2]).mul_add(r2 * r2, r.mul_add(C[1], C[0]).mul_add(r2, f64::from_bits(tail) + r));
+    // The main path: the 12 top bits of x in 0x001 … 0x7fe (positive, normal, finite) and the
+    // exponent of ehi in 0x3c9 … 0x407 (2⁻⁵⁴ ≤ |ehi| < 512).
+    let on = (ix >> 52).wrapping_sub(1) < 0x7fe && ((ehi.to_bits() >> 52) & 0x7ff).wrapping_sub(0x3c9) < 0x3f;
+    (t.mul_add(scale, scale), on)
+}
+
+/// [`pow_each`] with `L` lanes at a time (`main_path` per lane, in a loop the compiler
+/// vectorises), the lanes off the main path through the library's `pow`.
+#[inline(always)]
+fn each<const N: usize, const L: usize>(x: &[f64; N], y: f64) -> [f64; N] {
+    let mut out = [0.0; N];
+    let mut at = 0;
+    while at < N {
+        // Lanes past the end hold 2 (on the main path).
+        let lanes: [f64; L] = std::array::from_fn(|l| if at + l < N { x[at + l] } else { 2.0 });
+        let mut v = [0.0; L];
+        let mut all_on = true;
+        for l in 0..L {
+            let (p, on) = main_path(lanes[l], y);
+            v[l] = p;
+            all_on &= on;
+        }
+        let n = L.min(N - at);
+        out[at..at + n].copy_from_slice(&v[..n]);
+        if !all_on {
+            for l in 0..n {
+                if !main_path(lanes[l], y).1 {
+                    out[at + l] = library_pow(lanes[l], y);
+                }
+            }
+        }
+        at += L;
+    }
+    out
+}
+
+/// The library's `pow`, out of line: inlined, the compiler may call it before the test that
+/// guards it (it counts `pow` as free of side effects) and so on every lane.
+#[cold]
+#[inline(never)]
+fn library_pow(x: f64, y: f64) -> f64 {
+    x.powf(y)
+}
+
 #[cfg(all(target_arch = "x86_64", target_env = "gnu"))]
 mod fma {
-    use std::arch::x86_64::*;
+    /// [`super::pow_each`] eight lanes at a time.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F, AVX2 and FMA.
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub(super) unsafe fn each_avx512<const N: usize>(x: &[f64; N], y: f64) -> [f64; N] {
+        super::each::<N, 8>(x, y)
+    }
 
-    /// Reduction offset: x = 2^k · z with z in [0x1.69555p-1, 0x1.69555p0).
-    const OFF: u64 = 0x3fe6_9555_0000_0000;
-    const LN2_HI: u64 = 0x3fe6_2e42_fefa_3800;
-    const LN2_LO: u64 = 0x3d2e_f357_93c7_6730;
-    /// log1p(r) ≈ r + A[0] r² + … + A[6] r⁸ (A[0] = −1/2).
-    const A: [u64; 7] = [
-        0xbfe0_0000_0000_0000,
-        0xbfe5_5555_5555_5560,
-        0x3fe0_0000_0000_0006,
-        0x3fe9_9999_9959_554e,
-        0xbfe5_5555_5529_a47a,
-        0xbff2_495b_9b48_45e9,
-        0x3ff0_002b_8b26_3fc3,
-    ];
-    /// 128/ln 2, −ln 2/128 (high and low parts) and 1.5·2⁵² (rounds to an integer).
-    const INV_LN2_N: u64 = 0x4067_1547_652b_82fe;
-    const NEG_LN2_HI_N: u64 = 0xbf76_2e42_fefa_0000;
-    const NEG_LN2_LO_N: u64 = 0xbd0c_f79a_bc9e_3b3a;
-    const SHIFT: u64 = 0x4338_0000_0000_0000;
-    /// exp(r) − 1 ≈ r + C[0] r² + C[1] r³ + C[2] r⁴ + C[3] r⁵.
-    const C: [u64; 4] = [0x3fdf_ffff_ffff_fdbd, 0x3fc5_5555_5555_543c, 0x3fa5_5555_cf17_2b91, 0x3f81_1111_67a4_d017];
-
-    /// [`super::pow_each`] on AVX2 and FMA, four lanes per pass.
+    /// [`super::pow_each`] one lane at a time, with the CPU's fused multiply-add.
     ///
     /// # Safety
     /// The CPU must support AVX2 and FMA.
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn pow_each<const N: usize>(x: &[f64; N], y: f64) -> [f64; N] {
-        let mut out = [0.0; N];
-        let mut at = 0;
-        while at < N {
-            // Lanes past the end hold 2 (on the main path, so they never call `pow`).
-            let lanes: [f64; 4] = std::array::from_fn(|l| if at + l < N { x[at + l] } else { 2.0 });
-            let (p, main) = pow4(&lanes, y);
-            let n = 4.min(N - at);
-            if main.trailing_ones() as usize >= n {
-                out[at..at + n].copy_from_slice(&p[..n]);
-            } else {
-                for l in 0..n {
-                    out[at + l] = if main & (1 << l) != 0 { p[l] } else { lanes[l].powf(y) };
-                }
-            }
-            at += 4;
-        }
-        out
-    }
-
-    /// `x^y` on the library's main path in four lanes, and the mask of the lanes that are on it
-    /// (the other lanes' values are meaningless).
-    #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    unsafe fn pow4(x: &[f64; 4], y: f64) -> ([f64; 4], i32) {
-        let c = |bits: u64| _mm256_set1_pd(f64::from_bits(bits));
-        let u = |v: u64| _mm256_set1_epi64x(v as i64);
-        let ix = _mm256_loadu_si256(x.as_ptr().cast());
-        // log(x) = k ln2 + log(c) + log1p(z/c − 1).
-        let tmp = _mm256_sub_epi64(ix, u(OFF));
-        let row = _mm256_and_si256(_mm256_srli_epi64(tmp, 45), u(0x7f));
-        // k = tmp >> 52 (arithmetic), exactly, as a double: sign-extend the 12 bits, then add
-        // and take away 1.5·2⁵².
-        let k = _mm256_sub_epi64(_mm256_xor_si256(_mm256_srli_epi64(tmp, 52), u(0x800)), u(0x800));
-        let kd = _mm256_sub_pd(_mm256_castsi256_pd(_mm256_add_epi64(k, u(SHIFT))), c(SHIFT));
-        let z = _mm256_castsi256_pd(_mm256_sub_epi64(ix, _mm256_and_si256(tmp, u(0xfff0_0000_0000_0000))));
-        let mut rows = [0u64; 4];
-        _mm256_storeu_si256(rows.as_mut_ptr().cast(), row);
-        let entry = |l: usize| _mm256_loadu_pd(super::LOG_TABLE[rows[l] as usize & 127].as_ptr().cast());
-        let (e01, e23) = ((entry(0), entry(1)), (entry(2), entry(3)));
-        let (lo01, lo23) = (_mm256_unpacklo_pd(e01.0, e01.1), _mm256_unpacklo_pd(e23.0, e23.1));
-        let hi01 = _mm256_unpackhi_pd(e01.0, e01.1);
-        let hi23 = _mm256_unpackhi_pd(e23.0, e23.1);
-        let invc = _mm256_permute2f128_pd::<0x20>(lo01, lo23);
-        let logctail = _mm256_permute2f128_pd::<0x31>(lo01, lo23);
-        let logc = _mm256_permute2f128_pd::<0x20>(hi01, hi23);
-        let r = _mm256_fmadd_pd(z, invc, _mm256_set1_pd(-1.0));
-        let t1 = _mm256_fmadd_pd(kd, c(LN2_HI), logc);
-        let lo1 = _mm256_fmadd_pd(kd, c(LN2_LO), logctail);
-        let t2 = _mm256_add_pd(t1, r);
-        let lo2 = _mm256_add_pd(_mm256_sub_pd(t1, t2), r);
-        let ar = _mm256_mul_pd(r, c(A[0]));
-        let ar2 = _mm256_mul_pd(r, ar);
-        let ar3 = _mm256_mul_pd(r, ar2);
-        let hi = _mm256_add_pd(t2, ar2);
-        let lo3 = _mm256_fmsub_pd(ar, r, ar2);
-        let lo4 = _mm256_add_pd(_mm256_sub_pd(t2, hi), ar2);
-        let q12 = _mm256_fmadd_pd(r, c(A[2]), c(A[1]));
-        let q34 = _mm256_fmadd_pd(r, c(A[4]), c(A[3]));
-        let q56 = _mm256_fmadd_pd(r, c(A[6]), c(A[5]));
-        let q = _mm256_fmadd_pd(ar2, _mm256_fmadd_pd(q56, ar2, q34), q12);
-        let lo = _mm256_add_pd(_mm256_add_pd(_mm256_add_pd(lo1, lo2), lo3), lo4);
-        let lo = _mm256_fmadd_pd(ar3, q, lo);
-        let log_hi = _mm256_add_pd(hi, lo);
-        let log_lo = _mm256_add_pd(_mm256_sub_pd(hi, log_hi), lo);
-        // y·log(x) = ehi + elo.
-        let yv = _mm256_set1_pd(y);
-        let ehi = _mm256_mul_pd(yv, log_hi);
-        let elo = _mm256_fmadd_pd(yv, log_lo, _mm256_fmsub_pd(log_hi, yv, ehi));
-        // exp(ehi + elo) = 2^(j/128) · exp(r), j = round(ehi · 128/ln2).
-        let zs = _mm256_fmadd_pd(ehi, c(INV_LN2_N), c(SHIFT));
-        let j = _mm256_castpd_si256(zs);
-        let jd = _mm256_sub_pd(zs, c(SHIFT));
-        let r = _mm256_fmadd_pd(jd, c(NEG_LN2_LO_N), _mm256_fmadd_pd(jd, c(NEG_LN2_HI_N), ehi));
-        let r = _mm256_add_pd(elo, r);
-        let mut slots = [0u64; 4];
-        _mm256_storeu_si256(slots.as_mut_ptr().cast(), _mm256_and_si256(j, u(0x7f)));
-        let pair = |l: usize| _mm_loadu_pd(super::EXP_TABLE[slots[l] as usize & 127].as_ptr().cast());
-        let w01 = _mm256_set_m128d(pair(1), pair(0));
-        let w23 = _mm256_set_m128d(pair(3), pair(2));
-        let p02 = _mm256_permute2f128_pd::<0x20>(w01, w23);
-        let p13 = _mm256_permute2f128_pd::<0x31>(w01, w23);
-        let tail = _mm256_unpacklo_pd(p02, p13);
-        let sbits = _mm256_add_epi64(_mm256_castpd_si256(_mm256_unpackhi_pd(p02, p13)), _mm256_slli_epi64(j, 45));
-        let t = _mm256_fmadd_pd(r, c(C[1]), c(C[0]));
-        let tr = _mm256_add_pd(tail, r);
-        let r2 = _mm256_mul_pd(r, r);
-        let t45 = _mm256_fmadd_pd(r, c(C[3]), c(C[2]));
-        let t = _mm256_fmadd_pd(t45, _mm256_mul_pd(r2, r2), _mm256_fmadd_pd(t, r2, tr));
-        let scale = _mm256_castsi256_pd(sbits);
-        let mut out = [0.0; 4];
-        _mm256_storeu_pd(out.as_mut_ptr(), _mm256_fmadd_pd(t, scale, scale));
-        // The main path: the 12 top bits of x in 0x001 … 0x7fe (positive, normal, finite) and the
-        // exponent of ehi in 0x3c9 … 0x407 (2⁻⁵⁴ ≤ |ehi| < 512).
-        let in_range = |v: __m256i, lo: u64, hi: u64| {
-            _mm256_and_si256(_mm256_cmpgt_epi64(v, u(lo - 1)), _mm256_cmpgt_epi64(u(hi + 1), v))
-        };
-        let top_x = _mm256_srli_epi64(ix, 52);
-        let e_exp = _mm256_and_si256(_mm256_srli_epi64(_mm256_castpd_si256(ehi), 52), u(0x7ff));
-        let main = _mm256_and_si256(in_range(top_x, 0x001, 0x7fe), in_range(e_exp, 0x3c9, 0x407));
-        (out, _mm256_movemask_pd(_mm256_castsi256_pd(main)))
+    pub(super) unsafe fn each_fma<const N: usize>(x: &[f64; N], y: f64) -> [f64; N] {
+        super::each::<N, 1>(x, y)
     }
 }
 
@@ -404,14 +419,33 @@ mod tests {
         a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
     }
 
-    /// Checks `pow_each` against the library's `pow`, six lanes at a time (as W_z uses it).
+    /// Checks `pow_each` and each of its variants that this CPU runs against the library's
+    /// `pow`, six lanes at a time (as W_z uses it).
     fn check(xs: &[f64], y: f64) {
+        type Variant = fn(&[f64; 6], f64) -> [f64; 6];
+        let mut variants: Vec<(&str, Variant)> = vec![("pow_each", |x, y| pow_each(*x, y))];
+        #[cfg(all(target_arch = "x86_64", target_env = "gnu"))]
+        if super::y_on_main_path(y) {
+            use std::arch::is_x86_feature_detected as has;
+            if has!("avx2") && has!("fma") {
+                // SAFETY: the CPU has AVX2 and FMA (and AVX-512F for the first).
+                if has!("avx512f") {
+                    variants.push(("eight lanes", |x, y| unsafe { super::fma::each_avx512(x, y) }));
+                }
+                variants.push(("one lane", |x, y| unsafe { super::fma::each_fma(x, y) }));
+            }
+        }
         for c in xs.chunks_exact(6) {
             let x: [f64; 6] = c.try_into().unwrap();
-            let got = pow_each(x, y);
-            for (g, &x) in got.iter().zip(&x) {
-                let want = x.powf(y);
-                assert!(same(*g, want), "pow({x:e} = {:#018x}, {y}): {g:e}, the library gives {want:e}", x.to_bits());
+            for (name, f) in &variants {
+                for (g, &x) in f(&x, y).iter().zip(&x) {
+                    let want = x.powf(y);
+                    assert!(
+                        same(*g, want),
+                        "{name}: pow({x:e} = {:#018x}, {y}): {g:e}, the library gives {want:e}",
+                        x.to_bits()
+                    );
+                }
             }
         }
     }
@@ -430,7 +464,7 @@ mod tests {
     fn powers_are_the_c_librarys_to_the_bit() {
         // The vector path is checked where it runs (x86-64, glibc, AVX2 + FMA: CI's machine);
         // elsewhere `pow_each` is the library's `pow` itself.
-        eprintln!("pow_each vector path in use: {}", super::uses_vector_path());
+        eprintln!("pow_each path: {:?}", super::path());
         let mut next = stream(0x9e37_79b9_7f4a_7c15);
         let uniform = |r: u64| (r >> 11) as f64 / (1u64 << 53) as f64;
         // Rms accelerations and far beyond: log-uniform over 10⁻¹² … 10¹².
