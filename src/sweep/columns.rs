@@ -67,7 +67,12 @@ impl ColumnPart {
         self.defined.push(i16::from(e.is_some()));
         if let Some(e) = e {
             let v = output_values(e);
-            self.staged.extend(layout.output_slots().iter().map(|&s| v[s]));
+            let slots = layout.output_slots();
+            if layout.output_slots_are_leading() {
+                self.staged.extend_from_slice(&v[..slots.len()]);
+            } else {
+                self.staged.extend(slots.iter().map(|&s| v[s]));
+            }
             if self.staged.len() >= STAGED_ROWS * self.outputs.len() {
                 self.finish();
             }

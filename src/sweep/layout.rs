@@ -410,6 +410,8 @@ pub struct Layout {
     status: usize,
     outputs: [Option<usize>; OUTPUT_SLOTS],
     slots: Vec<usize>,
+    /// `slots` is 0, 1, …, n − 1 (every output kept, or the first n).
+    leading: bool,
 }
 
 impl Layout {
@@ -438,7 +440,15 @@ impl Layout {
                 slots.push(s);
             }
         }
-        Layout { nvars: vars.len(), status: 4 + vars.len() + usize::from(wz), columns, outputs: positions, slots }
+        let leading = slots.iter().copied().eq(0..slots.len());
+        Layout {
+            nvars: vars.len(),
+            status: 4 + vars.len() + usize::from(wz),
+            columns,
+            outputs: positions,
+            slots,
+            leading,
+        }
     }
 
     /// The layout keeping the outputs named in `names` (the id, scenario, variable and status
@@ -544,6 +554,12 @@ impl Layout {
     /// [`Layout::failed_before_status`] come before `status`.
     pub fn output_slots(&self) -> &[usize] {
         &self.slots
+    }
+
+    /// True when the output slots are the first ones in order (0, 1, …: every output kept, as
+    /// by default), so that a case's output columns are the leading [`output_values`].
+    pub fn output_slots_are_leading(&self) -> bool {
+        self.leading
     }
 
     /// Empty output fields of a failed row between its variables and its status (`,` each).
@@ -663,6 +679,13 @@ mod tests {
             (5, Some(6), None, Some(7))
         );
         assert_eq!((l.failed_before_status(), l.failed_after_status()), (0, 2));
+        // Slots 10 (front, Wk) and 19 (rear stroke): not the leading ones. Every output, or the
+        // first two: leading.
+        assert_eq!(l.output_slots(), [10, 19]);
+        assert!(!l.output_slots_are_leading());
+        assert!(Layout::new(&vars).output_slots_are_leading() && Layout::new(&vars).output_slots().len() == 28);
+        let (l, _) = Layout::select(&vars, &["wz_seed_centre", "wz_centre"], &[]).unwrap();
+        assert!(l.output_slots() == [0, 1] && l.output_slots_are_leading());
         // wz stays before status; the user's order does not matter.
         let (l, added) = Layout::select(&vars, &["wheel_load_ratio_3sigma_2", "wz_centre"], &[]).unwrap();
         assert_eq!(
