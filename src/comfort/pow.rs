@@ -19,6 +19,9 @@
 //! `math/exp_data.c`; Copyright (c) 2018, Arm Limited; MIT OR Apache-2.0 WITH LLVM-exception),
 //! which glibc ships as `__pow_log_data` and `__exp_data`.
 
+// Off x86-64 with glibc only the library's `pow` runs: the main path below is compiled, unused.
+#![cfg_attr(not(all(target_arch = "x86_64", target_env = "gnu")), allow(dead_code))]
+
 /// `x[i].powf(y)` for every `i`, bit for bit (see the module doc).
 pub fn pow_each<const N: usize>(x: [f64; N], y: f64) -> [f64; N] {
     #[cfg(all(target_arch = "x86_64", target_env = "gnu"))]
@@ -90,9 +93,9 @@ const C: [f64; 4] = [
 ];
 
 /// `x^y` on the library's main path, and whether `x` and `y` are on it (else the value is
-/// meaningless). The operations of glibc's FMA build in its order: `mul_add` where it fuses
-/// (only exact with a hardware FMA, or it calls the library's `fma`); branch-free, so that a
-/// loop over lanes vectorises.
+/// meaningless). The operations of glibc's FMA build in its order, `mul_add` (one rounding)
+/// exactly where it fuses: fast only with a hardware FMA, which both callers require.
+/// Branch-free, so that a loop over lanes vectorises.
 #[inline(always)]
 fn main_path(x: f64, y: f64) -> (f64, bool) {
     // log(x) = k ln2 + log(c) + log1p(z/c − 1), in double-double (log_hi + log_lo).
