@@ -901,6 +901,11 @@ fn split_and_bounds<V: AsRef<[f64]>>(values: &[V], s: &mut [u8]) -> Bounds {
     match selected_kernel() {
         // SAFETY: `selected_kernel` only returns variants the CPU supports.
         #[cfg(target_arch = "x86_64")]
+        Kernel::Avx512 if std::arch::is_x86_feature_detected!("avx512vbmi") => unsafe {
+            split_and_bounds_vbmi(values, s)
+        },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
         Kernel::Avx512 => unsafe { split_and_bounds_avx512(values, s) },
         // SAFETY: as above.
         #[cfg(target_arch = "x86_64")]
@@ -919,6 +924,81 @@ unsafe fn split_and_bounds_avx512<V: AsRef<[f64]>>(values: &[V], s: &mut [u8]) -
 #[target_feature(enable = "avx2")]
 unsafe fn split_and_bounds_avx2<V: AsRef<[f64]>>(values: &[V], s: &mut [u8]) -> Bounds {
     split_and_bounds_inline(values, s)
+}
+
+/// [`split_and_bounds`] with AVX-512 VBMI, in one pass: 64 values at a time (a byte permute in
+/// each register and a transpose of eight registers' words give each stream 64 bytes; the
+/// bounds from the same registers, `min`/`max` being the same compare-and-select as
+/// [`min_max`]'s), the rest of each slice one value at a time.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vbmi")]
+unsafe fn split_and_bounds_vbmi<V: AsRef<[f64]>>(values: &[V], s: &mut [u8]) -> Bounds {
+    use std::arch::x86_64::*;
+    let n: usize = values.iter().map(|v| v.as_ref().len()).sum();
+    assert_eq!(s.len(), 8 * n, "a byte-stream-split page holds 8 bytes per value");
+    // Byte 8k + i of a register of 8 values gets byte k of value i.
+    const BYTES: [u8; 64] = {
+        let mut t = [0; 64];
+        let mut j = 0;
+        while j < 64 {
+            t[j] = ((j % 8) * 8 + j / 8) as u8;
+            j += 1;
+        }
+        t
+    };
+    // Two-source word permutes (index ≥ 8: the second register): pairs, quads, eights.
+    const PAIRS: [[i64; 8]; 2] = [[0, 8, 1, 9, 2, 10, 3, 11], [4, 12, 5, 13, 6, 14, 7, 15]];
+    const QUADS: [[i64; 8]; 2] = [[0, 1, 8, 9, 2, 3, 10, 11], [4, 5, 12, 13, 6, 7, 14, 15]];
+    const EIGHTS: [[i64; 8]; 2] = [[0, 1, 2, 3, 8, 9, 10, 11], [4, 5, 6, 7, 12, 13, 14, 15]];
+    let load = |w: &[i64; 8]| _mm512_loadu_si512(w.as_ptr().cast());
+    let bytes = _mm512_loadu_si512(BYTES.as_ptr().cast());
+    let (pairs, quads, eights) = (PAIRS.map(|w| load(&w)), QUADS.map(|w| load(&w)), EIGHTS.map(|w| load(&w)));
+    let (mut lo, mut hi) = (_mm512_set1_pd(f64::INFINITY), _mm512_set1_pd(f64::NEG_INFINITY));
+    let (mut rest_lo, mut rest_hi, mut seen) = (f64::INFINITY, f64::NEG_INFINITY, false);
+    let mut at = 0;
+    for v in values.iter().map(AsRef::as_ref) {
+        let mut blocks = v.chunks_exact(64);
+        for block in &mut blocks {
+            let x: [__m512d; 8] = std::array::from_fn(|j| _mm512_loadu_pd(block[8 * j..].as_ptr()));
+            for &x in &x {
+                // x < lo ? x : lo, x > hi ? x : hi (a NaN x keeps the bound).
+                lo = _mm512_min_pd(x, lo);
+                hi = _mm512_max_pd(x, hi);
+                seen |= _mm512_cmp_pd_mask::<_CMP_ORD_Q>(x, x) != 0;
+            }
+            // r[j] word k: byte k of values 8j … 8j + 7.
+            let r: [__m512i; 8] = std::array::from_fn(|j| _mm512_permutexvar_epi8(bytes, _mm512_castpd_si512(x[j])));
+            for half in 0..2 {
+                // p[m]: words k = 4·half … 4·half + 3 of r[2m], r[2m + 1], in pairs.
+                let p: [__m512i; 4] =
+                    std::array::from_fn(|m| _mm512_permutex2var_epi64(r[2 * m], pairs[half], r[2 * m + 1]));
+                for q in 0..2 {
+                    // Words k = 4·half + 2q, + 1 of r[0 … 3] and of r[4 … 7].
+                    let lo = _mm512_permutex2var_epi64(p[0], quads[q], p[1]);
+                    let hi = _mm512_permutex2var_epi64(p[2], quads[q], p[3]);
+                    for e in 0..2 {
+                        let k = 4 * half + 2 * q + e;
+                        let stream = _mm512_permutex2var_epi64(lo, eights[e], hi);
+                        _mm512_storeu_si512(s[k * n + at..k * n + at + 64].as_mut_ptr().cast(), stream);
+                    }
+                }
+            }
+            at += 64;
+        }
+        for &x in blocks.remainder() {
+            for (k, b) in x.to_bits().to_le_bytes().into_iter().enumerate() {
+                s[k * n + at] = b;
+            }
+            rest_lo = if x < rest_lo { x } else { rest_lo };
+            rest_hi = if x > rest_hi { x } else { rest_hi };
+            seen |= !x.is_nan();
+            at += 1;
+        }
+    }
+    let (mut los, mut his) = ([rest_lo; 9], [rest_hi; 9]);
+    _mm512_storeu_pd(los.as_mut_ptr(), lo);
+    _mm512_storeu_pd(his.as_mut_ptr(), hi);
+    bounds(&los, &his, seen)
 }
 
 #[inline(always)]
@@ -949,11 +1029,19 @@ fn min_max<V: AsRef<[f64]>>(values: &[V]) -> (Option<f64>, Option<f64>) {
         // ±inf alone leave a lane where it started: whether anything but NaN was seen.
         seen = seen || v.iter().any(|x| !x.is_nan());
     }
+    bounds(&lo, &hi, seen)
+}
+
+/// The bounds from lanes of running minima `lo` and maxima `hi` ([`min_max`]), `seen`: whether
+/// any value but NaN was seen. The order of the lanes does not matter (NaN is never kept, and
+/// the sign of a zero is set at the end).
+#[inline(always)]
+fn bounds(lo: &[f64], hi: &[f64], seen: bool) -> Bounds {
     if !seen {
         return (None, None);
     }
-    let lo = lo.into_iter().fold(f64::INFINITY, |a, b| if b < a { b } else { a });
-    let hi = hi.into_iter().fold(f64::NEG_INFINITY, |a, b| if b > a { b } else { a });
+    let lo = lo.iter().fold(f64::INFINITY, |a, &b| if b < a { b } else { a });
+    let hi = hi.iter().fold(f64::NEG_INFINITY, |a, &b| if b > a { b } else { a });
     (Some(if lo == 0.0 { -0.0 } else { lo }), Some(if hi == 0.0 { 0.0 } else { hi }))
 }
 
@@ -1362,16 +1450,40 @@ mod tests {
         for (k, stream) in a.chunks(61).enumerate() {
             assert!(stream.iter().zip(&x).all(|(&s, v)| s == v.to_le_bytes()[k]));
         }
-        // Every compiled variant writes the same bytes and bounds.
-        let mut y = x.clone();
+        // Every compiled variant writes the same bytes and bounds, on slices shorter and longer
+        // than a block of 64 values, at any offset.
+        let mut y: Vec<f64> = (0..421).map(|i| f64::from_bits(0x0123_4567_89ab_cdef_u64.wrapping_mul(i + 7))).collect();
         y[7] = f64::NAN;
-        for kernel in crate::response::simd::Kernel::VARIANTS {
-            let mut c = vec![0xAA; 8 * 61];
-            let (ran, bounds) =
-                crate::response::simd::with_kernel(kernel, || split_and_bounds(&[&y[..29], &y[29..]], &mut c));
-            let mut d = vec![0xAA; 8 * 61];
-            byte_stream_split(&[&y[..]], &mut d);
-            assert_eq!((c, bounds), (d, min_max(&[&y[..]])), "{ran:?}");
+        y[300] = f64::NAN;
+        // Also NaN but for one -inf, and zeros of both signs only.
+        let mut nans = vec![f64::NAN; 421];
+        nans[100] = f64::NEG_INFINITY;
+        let zeros: Vec<f64> = (0..421).map(|i| if i % 3 == 0 { -0.0 } else { 0.0 }).collect();
+        for (y, cuts) in [
+            (&y, vec![29]),
+            (&y, vec![29, 200, 264]),
+            (&y, vec![64, 128, 421]),
+            (&y, vec![1, 2, 3, 67]),
+            (&nans, vec![64, 300]),
+            (&zeros, vec![10, 100]),
+        ] {
+            let mut slices = Vec::new();
+            let mut from = 0;
+            for &to in cuts.iter().chain(std::iter::once(&421)) {
+                slices.push(&y[from..to.max(from)]);
+                from = to.max(from);
+            }
+            for kernel in crate::response::simd::Kernel::VARIANTS {
+                let mut c = vec![0xAA; 8 * 421];
+                let (ran, bounds) = crate::response::simd::with_kernel(kernel, || split_and_bounds(&slices, &mut c));
+                let mut d = vec![0xAA; 8 * 421];
+                byte_stream_split(&[&y[..]], &mut d);
+                assert!(d
+                    .chunks(421)
+                    .enumerate()
+                    .all(|(k, st)| st.iter().zip(y.iter()).all(|(&b, v)| b == v.to_le_bytes()[k])));
+                assert_eq!((c, bounds), (d, min_max(&[&y[..]])), "{ran:?} {cuts:?}");
+            }
         }
         assert_eq!(min_max(&[&[f64::INFINITY]]), (Some(f64::INFINITY), Some(f64::INFINITY)));
         assert_eq!(
