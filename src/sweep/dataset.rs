@@ -974,11 +974,11 @@ unsafe fn split_and_bounds_vbmi<V: AsRef<[f64]>>(values: &[V], s: &mut [u8]) -> 
                     std::array::from_fn(|m| _mm512_permutex2var_epi64(r[2 * m], pairs[half], r[2 * m + 1]));
                 for q in 0..2 {
                     // Words k = 4·half + 2q, + 1 of r[0 … 3] and of r[4 … 7].
-                    let lo = _mm512_permutex2var_epi64(p[0], quads[q], p[1]);
-                    let hi = _mm512_permutex2var_epi64(p[2], quads[q], p[3]);
+                    let first = _mm512_permutex2var_epi64(p[0], quads[q], p[1]);
+                    let second = _mm512_permutex2var_epi64(p[2], quads[q], p[3]);
                     for e in 0..2 {
                         let k = 4 * half + 2 * q + e;
-                        let stream = _mm512_permutex2var_epi64(lo, eights[e], hi);
+                        let stream = _mm512_permutex2var_epi64(first, eights[e], second);
                         _mm512_storeu_si512(s[k * n + at..k * n + at + 64].as_mut_ptr().cast(), stream);
                     }
                 }
@@ -1483,6 +1483,16 @@ mod tests {
                     .enumerate()
                     .all(|(k, st)| st.iter().zip(y.iter()).all(|(&b, v)| b == v.to_le_bytes()[k])));
                 assert_eq!((c, bounds), (d, min_max(&[&y[..]])), "{ran:?} {cuts:?}");
+            }
+            // The AVX-512 variant without VBMI (the kernel choice takes VBMI where the CPU has it).
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                let mut c = vec![0xAA; 8 * 421];
+                // SAFETY: the CPU has AVX-512F.
+                let bounds = unsafe { split_and_bounds_avx512(&slices, &mut c) };
+                let mut d = vec![0xAA; 8 * 421];
+                byte_stream_split(&[&y[..]], &mut d);
+                assert_eq!((c, bounds), (d, min_max(&[&y[..]])), "avx512f {cuts:?}");
             }
         }
         assert_eq!(min_max(&[&[f64::INFINITY]]), (Some(f64::INFINITY), Some(f64::INFINITY)));
