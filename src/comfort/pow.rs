@@ -427,14 +427,16 @@ mod tests {
     fn check(xs: &[f64], y: f64) {
         type Variant = fn(&[f64; 6], f64) -> [f64; 6];
         let mut variants: Vec<(&str, Variant)> = vec![("pow_each", |x, y| pow_each(*x, y))];
+        // Every variant the CPU runs, not only the one `pow_each` picks.
         #[cfg(all(target_arch = "x86_64", target_env = "gnu"))]
         if super::y_on_main_path(y) {
-            use std::arch::is_x86_feature_detected as has;
-            if has!("avx2") && has!("fma") {
-                // SAFETY: the CPU has AVX2 and FMA (and AVX-512F for the first).
-                if has!("avx512f") {
-                    variants.push(("eight lanes", |x, y| unsafe { super::fma::each_avx512(x, y) }));
-                }
+            use super::Path;
+            if super::path() == Path::Avx512 {
+                // SAFETY: the path says the CPU has AVX-512F, AVX2 and FMA.
+                variants.push(("eight lanes", |x, y| unsafe { super::fma::each_avx512(x, y) }));
+            }
+            if matches!(super::path(), Path::Avx512 | Path::Fma) {
+                // SAFETY: the path says the CPU has AVX2 and FMA.
                 variants.push(("one lane", |x, y| unsafe { super::fma::each_fma(x, y) }));
             }
         }
@@ -455,8 +457,9 @@ mod tests {
 
     #[test]
     fn exact_powers_come_out_exact() {
-        // Closed forms: 4^0.5 = 2, 0.25^0.5 = 0.5, (10⁶)^0.5 = 10³, 2^0.5 = √2 rounded (within the
-        // library's 0.52 ulp, so the correctly rounded double), 2² = 4, 0.5² = 1/4, 1024² = 2²⁰.
+        // Closed forms: 4^0.5 = 2, 0.25^0.5 = 0.5, (10⁶)^0.5 = 10³, 2^0.5 = √2 rounded to the nearest
+        // double (√2 lies far from a rounding midpoint, so any result within the library's 0.52
+        // ulp is that double), 2² = 4, 0.5² = 1/4, 1024² = 2²⁰, 3² = 9.
         let bits = |v: [f64; 4]| v.map(f64::to_bits);
         assert_eq!(bits(pow_each([4.0, 0.25, 1e6, 2.0], 0.5)), bits([2.0, 0.5, 1e3, std::f64::consts::SQRT_2]));
         assert_eq!(bits(pow_each([2.0, 0.5, 1024.0, 3.0], 2.0)), bits([4.0, 0.25, 1048576.0, 9.0]));

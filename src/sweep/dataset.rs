@@ -1467,22 +1467,20 @@ mod tests {
             (&nans, vec![64, 300]),
             (&zeros, vec![10, 100]),
         ] {
-            let mut slices = Vec::new();
-            let mut from = 0;
-            for &to in cuts.iter().chain(std::iter::once(&421)) {
-                slices.push(&y[from..to.max(from)]);
-                from = to.max(from);
-            }
+            let ends: Vec<usize> = std::iter::once(0).chain(cuts).chain(std::iter::once(421)).collect();
+            let slices: Vec<&[f64]> = ends.windows(2).map(|w| &y[w[0]..w[1]]).collect();
+            // The reference: the one-slice split (byte k of every value in stream k) and bounds.
+            let mut want = vec![0xAA; 8 * 421];
+            byte_stream_split(&[&y[..]], &mut want);
+            assert!(want
+                .chunks(421)
+                .enumerate()
+                .all(|(k, st)| st.iter().zip(y.iter()).all(|(&b, v)| b == v.to_le_bytes()[k])));
+            let want = (want, min_max(&[&y[..]]));
             for kernel in crate::response::simd::Kernel::VARIANTS {
                 let mut c = vec![0xAA; 8 * 421];
                 let (ran, bounds) = crate::response::simd::with_kernel(kernel, || split_and_bounds(&slices, &mut c));
-                let mut d = vec![0xAA; 8 * 421];
-                byte_stream_split(&[&y[..]], &mut d);
-                assert!(d
-                    .chunks(421)
-                    .enumerate()
-                    .all(|(k, st)| st.iter().zip(y.iter()).all(|(&b, v)| b == v.to_le_bytes()[k])));
-                assert_eq!((c, bounds), (d, min_max(&[&y[..]])), "{ran:?} {cuts:?}");
+                assert_eq!((c, bounds), want, "{ran:?} {ends:?}");
             }
             // The AVX-512 variant without VBMI (the kernel choice takes VBMI where the CPU has it).
             #[cfg(target_arch = "x86_64")]
@@ -1490,9 +1488,7 @@ mod tests {
                 let mut c = vec![0xAA; 8 * 421];
                 // SAFETY: the CPU has AVX-512F.
                 let bounds = unsafe { split_and_bounds_avx512(&slices, &mut c) };
-                let mut d = vec![0xAA; 8 * 421];
-                byte_stream_split(&[&y[..]], &mut d);
-                assert_eq!((c, bounds), (d, min_max(&[&y[..]])), "avx512f {cuts:?}");
+                assert_eq!((c, bounds), want, "avx512f {ends:?}");
             }
         }
         assert_eq!(min_max(&[&[f64::INFINITY]]), (Some(f64::INFINITY), Some(f64::INFINITY)));
