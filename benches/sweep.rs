@@ -123,6 +123,14 @@ fn bench(c: &mut Criterion) {
             row.len()
         })
     });
+    // The same floats in one call, as a row writes them (eight at a time where the CPU can).
+    c.bench_function(&format!("csv-row/{}-floats-batch", floats.len()), |b| {
+        b.iter(|| {
+            row.clear();
+            rideopt::sweep::float_text::push_each(&mut row, black_box(&floats));
+            row.len()
+        })
+    });
     let mut cols = ColumnPart::default();
     cols.clear(layout);
     let ev = e.as_ref().ok();

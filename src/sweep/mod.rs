@@ -8,6 +8,7 @@
 pub mod baseline;
 pub mod columns;
 pub mod dataset;
+pub mod float_text;
 pub mod layout;
 pub mod lhs;
 pub mod merge;

@@ -4,13 +4,15 @@
 //! the manifest stored next to the results.
 //!
 //! Floats are written in shortest round-trip form: the shortest decimal that reads back to the
-//! same bits (Ryū, see [`push_f64`]; a failed output is `NaN` or `inf`); speeds as written in
+//! same bits (as Ryū and zmij write it, see [`push_f64`] and [`float_text::push_each`]; a failed
+//! output is `NaN` or `inf`); speeds as written in
 //! the plan. Units: design variables in
 //! SI (N/m, N·s/m), speed in km/h, accelerations in m/s², strokes in m, wheel-load ratios
 //! dimensionless. `status` is `ok` or `failed: <reason>`; a failed case keeps its row (its
 //! index columns empty when the scenario itself could not be prepared) and the sweep goes on.
 
 use super::columns::ColumnPart;
+use super::float_text;
 use super::layout::{output_values, Kind, Layout, FORMAT_VERSION};
 use super::outcome::Outcome;
 use super::plan::{Method, Plan, Shard};
@@ -20,7 +22,6 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::borrow::Borrow;
 use std::collections::HashMap;
-use std::fmt::Write as _;
 use std::ops::Range;
 
 /// A scenario of the plan, prepared (or the reason it could not be), with its row prefix.
@@ -50,13 +51,9 @@ fn sanitize(reason: &str) -> String {
 /// Appends `,` and `v` in shortest round-trip form: the shortest decimal that reads back to the
 /// same bits, in the layout of Ryū and of serde_json (whose formatter, the `zmij` crate, this
 /// calls directly): `300.0`, `0.0012`, `1.5e-7`; `NaN`, `inf`, `-inf` for non-finite values.
+/// A row's floats go through [`float_text::push_each`], which writes the same bytes.
 pub fn push_f64(out: &mut String, v: f64) {
-    out.push(',');
-    if v.is_finite() {
-        out.push_str(zmij::Buffer::new().format_finite(v));
-    } else {
-        let _ = write!(out, "{v}");
-    }
+    float_text::push_one(out, v);
 }
 
 /// What evaluating one case gave: its evaluation, or the status of a case without outputs.
@@ -140,23 +137,32 @@ pub fn push_csv_row(
     out.push_str(itoa::Buffer::new().format(case_id));
     out.push(',');
     out.push_str(&prepared.prefix);
-    for v in values {
-        push_f64(out, *v);
-    }
     match r {
         Ok(e) => {
+            // The variables and the outputs before the status in one call, the rest in another.
             let v = output_values(e);
             let (before, after) = layout.output_slots().split_at(layout.failed_before_status());
-            for &s in before {
-                push_f64(out, v[s]);
+            let (mut stack, mut heap) = ([0.0; 64], Vec::new());
+            let total = values.len() + layout.output_slots().len();
+            let floats = if total <= stack.len() {
+                &mut stack[..total]
+            } else {
+                heap.resize(total, 0.0);
+                &mut heap[..]
+            };
+            floats[..values.len()].copy_from_slice(values);
+            for (f, &s) in floats[values.len()..].iter_mut().zip(layout.output_slots()) {
+                *f = v[s];
             }
+            let (head, tail) = floats.split_at(values.len() + before.len());
+            float_text::push_each(out, head);
             out.push(',');
             out.push_str(evaluated_status(e));
-            for &s in after {
-                push_f64(out, v[s]);
-            }
+            float_text::push_each(out, tail);
+            debug_assert_eq!(tail.len(), after.len());
         }
         Err(status) => {
+            float_text::push_each(out, values);
             (0..layout.failed_before_status()).for_each(|_| out.push(','));
             out.push(',');
             out.push_str(status);

@@ -1,0 +1,577 @@
+//! The shortest round-trip text of many floats at once: the bytes of the `zmij` crate's
+//! `format_finite` (serde_json's formatter), value by value, eight values at a time with
+//! AVX-512.
+//!
+//! The shortest round-trip text of a float is the shortest decimal that reads back to its bits
+//! (of two such, the nearer). zmij (Victor Zverovich's algorithm, ported to Rust by David
+//! Tolnay; MIT licence) finds it by Schubfach's method with Xiang JunBo's scaling: the binary
+//! significand, shifted, times the 128-bit significand of a power of ten, gives the 15- or
+//! 16-digit shorter candidate, whether it lies inside the rounding interval, and the digit
+//! after it. The AVX-512 path computes the same quantities with the same integer operations
+//! (its `to_decimal` for a regular double) for eight lanes at once: the 64 × 64-bit products
+//! from 32-bit ones, the powers of ten from registers. It then writes the 17 digits with
+//! multiplications and shifts (four, two, then one digit per field) and lays each value out
+//! with one byte permute from a table of zmij's layouts without an exponent (`300.0`,
+//! `12.34`, `0.001234`).
+//!
+//! A lane takes that path when its value is positive, normal, not a power of two (whose
+//! rounding interval is lopsided) and at least 10⁻⁵ and below 10¹⁶ (what zmij writes without
+//! an exponent). Every other value (zero, negative, subnormal, a power of two, one written with
+//! an exponent, NaN, ±∞), and every value on a CPU without AVX-512 F, BW, DQ, VL, CD and VBMI,
+//! is written by zmij itself. The tests hold both paths to zmij's bytes on millions of values.
+
+use std::fmt::Write as _;
+
+/// Appends `,` and the shortest round-trip text of each value of `vals` to `out`: the bytes of
+/// [`push_one`] for each value in turn.
+pub fn push_each(out: &mut String, vals: &[f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if path() == Path::Avx512 {
+        // SAFETY: the CPU has the features the variant is compiled for (`path`).
+        unsafe { avx512::push_each(out, vals) };
+        return;
+    }
+    for &v in vals {
+        push_one(out, v);
+    }
+}
+
+/// Appends `,` and `v` in shortest round-trip form with zmij (`NaN`, `inf`, `-inf` for values
+/// that are not finite).
+pub fn push_one(out: &mut String, v: f64) {
+    out.push(',');
+    if v.is_finite() {
+        out.push_str(zmij::Buffer::new().format_finite(v));
+    } else {
+        let _ = write!(out, "{v}");
+    }
+}
+
+/// How [`push_each`] writes on this machine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Path {
+    /// Eight values at a time (AVX-512 F, BW, DQ, VL, CD and VBMI).
+    Avx512,
+    /// zmij, value by value.
+    Scalar,
+}
+
+/// The path [`push_each`] takes on this machine.
+pub fn path() -> Path {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::is_x86_feature_detected as has;
+        if has!("avx512f")
+            && has!("avx512bw")
+            && has!("avx512dq")
+            && has!("avx512vl")
+            && has!("avx512cd")
+            && has!("avx512vbmi")
+        {
+            return Path::Avx512;
+        }
+    }
+    Path::Scalar
+}
+
+/// [`push_each`] on the given path (tests compare the paths; the AVX-512 one, asked for on a
+/// CPU without it, writes as the scalar one).
+pub fn push_each_on(path: Path, out: &mut String, vals: &[f64]) {
+    match path {
+        Path::Avx512 => push_each(out, vals),
+        Path::Scalar => vals.iter().for_each(|&v| push_one(out, v)),
+    }
+}
+
+/// `,` and `v` as [`push_one`] writes them, into `dst`; returns their length (at most 25).
+#[cold]
+#[inline(never)]
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+fn write_one(v: f64, dst: &mut [u8; 32]) -> usize {
+    let mut b = zmij::Buffer::new();
+    let s = if v.is_finite() {
+        b.format_finite(v)
+    } else if v.is_nan() {
+        "NaN"
+    } else if v > 0.0 {
+        "inf"
+    } else {
+        "-inf"
+    };
+    dst[0] = b',';
+    dst[1..=s.len()].copy_from_slice(s.as_bytes());
+    s.len() + 1
+}
+
+/// 10¹⁵: a shorter candidate from here on has 16 digits, below it 15.
+const THRESHOLD: u64 = 1_000_000_000_000_000;
+/// The decimal exponents e of the text (`d.ddd × 10^e`) that zmij writes without an exponent,
+/// from `E_MIN`: −5 ..= 15.
+const E_MIN: i64 = -5;
+const E_COUNT: usize = 21;
+/// The powers of ten the path scales by: 10^k for k in −1 ..= 20 (k = 14 − e or 15 − e).
+const K_COUNT: usize = 22;
+
+/// The 128-bit significands of 10^k for k in −1 ..= 20, rounded down and normalised (top bit
+/// set), as zmij's table holds them: the high words, then the low words, each padded to 24
+/// (three registers). 10^k for k ≥ 0 is exact in 128 bits; 10⁻¹ is 0.cccc… in hexadecimal.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+static POW10_WORDS: [[u64; 24]; 2] = {
+    let mut t = [[0; 24]; 2];
+    t[0][0] = 0xcccc_cccc_cccc_cccc;
+    t[1][0] = 0xcccc_cccc_cccc_cccc;
+    let mut k = 1;
+    let mut p: u128 = 1;
+    while k < K_COUNT {
+        let n = p << p.leading_zeros();
+        t[0][k] = (n >> 64) as u64;
+        t[1][k] = n as u64;
+        p *= 10;
+        k += 1;
+    }
+    t
+};
+
+/// Indices into a lane's 32 source bytes: the 17 digits are bytes 0 … 16, then `0`, `.`, `,`.
+const ZERO: u8 = 17;
+const POINT: u8 = 18;
+const COMMA: u8 = 19;
+
+/// The byte permute of each layout, by decimal exponent e (−5 ..= 15) and number of
+/// significant digits l (1 ..= 17), at `(e + 5) · 17 + l − 1`: `,` and then zmij's text.
+/// l ≤ e + 1: the digits, zeros up to e + 1 digits and `.0`; 0 ≤ e < l − 1: the digits with
+/// `.` after e + 1 of them; e < 0: `0.`, −e − 1 zeros and the digits.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+static LAYOUT: [[u8; 32]; E_COUNT * 17] = {
+    let mut t = [[ZERO; 32]; E_COUNT * 17];
+    let mut i = 0;
+    while i < t.len() {
+        let (e, l) = ((i / 17) as i64 + E_MIN, (i % 17) as i64 + 1);
+        let c = &mut t[i];
+        c[0] = COMMA;
+        let mut k = 0;
+        if l - 1 <= e {
+            while k <= e {
+                c[k as usize + 1] = if k < l { k as u8 } else { ZERO };
+                k += 1;
+            }
+            c[e as usize + 2] = POINT;
+        } else if e >= 0 {
+            while k < l {
+                c[(k + 1 + (k > e) as i64) as usize] = k as u8;
+                k += 1;
+            }
+            c[e as usize + 2] = POINT;
+        } else {
+            c[2] = POINT;
+            while k < l {
+                c[(2 - e + k) as usize] = k as u8;
+                k += 1;
+            }
+        }
+        i += 1;
+    }
+    t
+};
+
+/// The length of each layout's text with its comma (as [`LAYOUT`]): l ≤ e + 1: e + 4;
+/// 0 ≤ e < l − 1: l + 2; e < 0: l − e + 2.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+static LAYOUT_LEN: [u8; E_COUNT * 17] = {
+    let mut t = [0; E_COUNT * 17];
+    let mut i = 0;
+    while i < t.len() {
+        let (e, l) = ((i / 17) as i64 + E_MIN, (i % 17) as i64 + 1);
+        t[i] = (if l - 1 <= e {
+            e + 4
+        } else if e >= 0 {
+            l + 2
+        } else {
+            l - e + 2
+        }) as u8;
+        i += 1;
+    }
+    t
+};
+
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{E_COUNT, E_MIN, K_COUNT, LAYOUT, LAYOUT_LEN, POW10_WORDS, THRESHOLD};
+    use std::arch::x86_64::*;
+
+    /// [`super::push_each`] eight values at a time.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512 F, BW, DQ, VL, CD and VBMI.
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512cd,avx512vbmi")]
+    pub(super) unsafe fn push_each(out: &mut String, vals: &[f64]) {
+        const GROUP: usize = 32;
+        let mut rows = [[0u64; 4]; GROUP];
+        let mut info = [0u64; GROUP];
+        for group in vals.chunks(GROUP) {
+            // All lanes of the group first, then their text: the blocks' lane computations
+            // are independent, so the core overlaps them.
+            for (j, block) in group.chunks(8).enumerate() {
+                // SAFETY: the load reads the block's values only (the mask); the stores
+                // write rows and info of the block's eight lanes (the group holds them).
+                unsafe {
+                    let bits = _mm512_maskz_loadu_epi64(((1u32 << block.len()) - 1) as u8, block.as_ptr().cast());
+                    let (w0, w1, w2, inf) = lanes(bits);
+                    store_rows((&mut rows[8 * j..8 * j + 8]).try_into().unwrap(), w0, w1, w2);
+                    _mm512_storeu_si512(info[8 * j..].as_mut_ptr().cast(), inf);
+                }
+            }
+            // SAFETY: every byte written is ASCII, so `out` stays UTF-8; each value writes 32
+            // bytes into the capacity reserved for it and advances by its text's length.
+            unsafe {
+                let v = out.as_mut_vec();
+                v.reserve(group.len() * 32);
+                let mut at = v.len();
+                let base = v.as_mut_ptr();
+                for (i, &x) in group.iter().enumerate() {
+                    let dst = base.add(at);
+                    let k = info[i] as usize;
+                    if k < LAYOUT.len() {
+                        let ctrl = _mm256_loadu_si256(LAYOUT[k].as_ptr().cast());
+                        let src = _mm256_loadu_si256(rows[i].as_ptr().cast());
+                        _mm256_storeu_si256(dst.cast(), _mm256_permutexvar_epi8(ctrl, src));
+                        at += LAYOUT_LEN[k] as usize;
+                    } else {
+                        at += super::write_one(x, &mut *dst.cast::<[u8; 32]>());
+                    }
+                }
+                v.set_len(at);
+            }
+        }
+    }
+
+    /// Which of eight values take this path (bit i for value i), for the tests.
+    ///
+    /// # Safety
+    /// As [`push_each`].
+    #[cfg(test)]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512cd,avx512vbmi")]
+    pub(super) unsafe fn on_path(vals: &[f64; 8]) -> u8 {
+        // SAFETY: eight values are read.
+        let (_, _, _, index) = lanes(unsafe { _mm512_loadu_si512(vals.as_ptr().cast()) });
+        _mm512_cmplt_epu64_mask(index, c(LAYOUT.len() as u64))
+    }
+
+    /// The three source words of each lane into its row (the fourth word unused).
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn store_rows(rows: &mut [[u64; 4]; 8], w0: __m512i, w1: __m512i, w2: __m512i) {
+        for p in 0..4 {
+            let l = 2 * p as i64;
+            let a = _mm512_permutex2var_epi64(w0, _mm512_set_epi64(0, 0, 9 + l, 1 + l, 0, 0, 8 + l, l), w1);
+            let r = _mm512_permutex2var_epi64(a, _mm512_set_epi64(0, 9 + l, 5, 4, 0, 8 + l, 1, 0), w2);
+            // SAFETY: rows 2p and 2p + 1 are 64 contiguous bytes.
+            unsafe { _mm512_storeu_si512(rows[2 * p].as_mut_ptr().cast(), r) };
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn c(x: u64) -> __m512i {
+        _mm512_set1_epi64(x as i64)
+    }
+
+    /// The high and low words of the 128-bit products of the lanes of `a` and `b`.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn mul_wide(a: __m512i, b: __m512i) -> (__m512i, __m512i) {
+        let (a1, b1) = (_mm512_srli_epi64::<32>(a), _mm512_srli_epi64::<32>(b));
+        let p00 = _mm512_mul_epu32(a, b);
+        let p01 = _mm512_mul_epu32(a, b1);
+        let p10 = _mm512_mul_epu32(a1, b);
+        let p11 = _mm512_mul_epu32(a1, b1);
+        let m = c(0xffff_ffff);
+        let mut mid = _mm512_add_epi64(
+            _mm512_add_epi64(_mm512_srli_epi64::<32>(p00), _mm512_and_si512(p01, m)),
+            _mm512_and_si512(p10, m),
+        );
+        // Opaque to the compiler, which otherwise sees the 64-bit high product in these
+        // 32-bit ones and computes it lane by lane in scalar registers.
+        // SAFETY: an empty instruction template.
+        unsafe { std::arch::asm!("/* {0} */", inout(zmm_reg) mid, options(pure, nomem, nostack)) };
+        let hi = _mm512_add_epi64(
+            _mm512_add_epi64(p11, _mm512_srli_epi64::<32>(p01)),
+            _mm512_add_epi64(_mm512_srli_epi64::<32>(p10), _mm512_srli_epi64::<32>(mid)),
+        );
+        // The low word: mid's low half over p00's low half.
+        let lo = _mm512_mask_blend_epi32(0x5555, _mm512_slli_epi64::<32>(mid), p00);
+        (hi, lo)
+    }
+
+    /// Eight decimal digits of each lane (< 10⁸) as bytes 0 … 9, the first in the lowest byte.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw")]
+    fn bcd8(x: __m512i) -> __m512i {
+        // abcd·2³² + efgh, then ab·2¹⁶ + cd in each half, then a·2⁸ + b in each quarter.
+        let q = _mm512_srli_epi64::<40>(_mm512_mul_epu32(x, c(109_951_163)));
+        let y = _mm512_add_epi64(x, _mm512_mul_epu32(q, c((1 << 32) - 10_000)));
+        let q = _mm512_and_si512(
+            _mm512_srli_epi32::<19>(_mm512_mullo_epi32(y, _mm512_set1_epi32(5243))),
+            _mm512_set1_epi32(0x7f),
+        );
+        let y = _mm512_add_epi32(y, _mm512_mullo_epi32(q, _mm512_set1_epi32((1 << 16) - 100)));
+        let q = _mm512_and_si512(
+            _mm512_srli_epi16::<10>(_mm512_mullo_epi16(y, _mm512_set1_epi16(103))),
+            _mm512_set1_epi16(0xf),
+        );
+        let y = _mm512_add_epi16(y, _mm512_mullo_epi16(q, _mm512_set1_epi16((1 << 8) - 10)));
+        let swap = _mm512_set_epi64(
+            0x08090a0b0c0d0e0f,
+            0x0001020304050607,
+            0x08090a0b0c0d0e0f,
+            0x0001020304050607,
+            0x08090a0b0c0d0e0f,
+            0x0001020304050607,
+            0x08090a0b0c0d0e0f,
+            0x0001020304050607,
+        );
+        _mm512_shuffle_epi8(y, swap)
+    }
+
+    /// `x / d` and `x % d` per lane, for x < 2⁵⁷: a double estimate, corrected by one.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512dq")]
+    fn div_rem(x: __m512i, d: u64, inv: f64) -> (__m512i, __m512i) {
+        let q = _mm512_cvttpd_epi64(_mm512_mul_pd(_mm512_cvtepi64_pd(x), _mm512_set1_pd(inv)));
+        let r = _mm512_sub_epi64(x, _mm512_mullo_epi64(q, c(d)));
+        let lo = _mm512_cmplt_epi64_mask(r, _mm512_setzero_si512());
+        let hi = _mm512_cmpge_epi64_mask(r, c(d));
+        let q = _mm512_mask_add_epi64(_mm512_mask_sub_epi64(q, lo, q, c(1)), hi, q, c(1));
+        let r = _mm512_mask_sub_epi64(_mm512_mask_add_epi64(r, lo, r, c(d)), hi, r, c(d));
+        (q, r)
+    }
+
+    /// The lanes of eight values (their bits): the three source words of each (the ASCII
+    /// digits 0 … 7, 8 … 15, and digit 16 with `0`, `.`, `,`) and its layout index in
+    /// [`LAYOUT`] (`u64::MAX` for a lane off this path). The steps of zmij's `to_decimal` for
+    /// a regular double and of its `write`, branch-free.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512cd")]
+    fn lanes(bits: __m512i) -> (__m512i, __m512i, __m512i, __m512i) {
+        let raw_exp = _mm512_srli_epi64::<52>(bits);
+        let frac = _mm512_and_si512(bits, c((1 << 52) - 1));
+        let cc = _mm512_or_si512(frac, c(1 << 52));
+        let bin_exp = _mm512_sub_epi64(raw_exp, c(1075));
+        let dec_exp = _mm512_srai_epi64::<20>(_mm512_mullo_epi64(bin_exp, c(315_653)));
+        // Table row −dec_exp (k = −dec_exp − 1 from −1).
+        let row = _mm512_sub_epi64(_mm512_setzero_si512(), dec_exp);
+        let in_table = _mm512_cmplt_epu64_mask(row, c(K_COUNT as u64));
+        let row = _mm512_maskz_mov_epi64(in_table, row);
+        // The table's 22 rows from registers (three of eight words for each half).
+        // SAFETY: each load reads 8 of the 24 words.
+        let [phi, plo] = POW10_WORDS.map(|t| unsafe {
+            let w = |i: usize| _mm512_loadu_si512(t[8 * i..].as_ptr().cast());
+            let low = _mm512_permutex2var_epi64(w(0), row, w(1));
+            _mm512_mask_permutexvar_epi64(low, _mm512_cmpge_epu64_mask(row, c(16)), row, w(2))
+        });
+        let neg = _mm512_sub_epi64(c(!0), dec_exp); // −(dec_exp + 1)
+        let shift = _mm512_add_epi64(
+            _mm512_add_epi64(bin_exp, _mm512_srai_epi64::<16>(_mm512_mullo_epi64(neg, c(217_707)))),
+            c(7),
+        );
+        let shift_ok = _mm512_cmple_epu64_mask(_mm512_sub_epi64(shift, c(3)), c(4));
+        let shift = _mm512_and_si512(shift, c(7));
+        let even = _mm512_andnot_si512(cc, c(1));
+        let y = _mm512_sllv_epi64(cc, shift);
+        let (p_hi, p_lo) = mul_wide(phi, y);
+        let (q_hi, _) = mul_wide(plo, y);
+        let lo = _mm512_add_epi64(p_lo, q_hi);
+        let hi = _mm512_mask_add_epi64(p_hi, _mm512_cmplt_epu64_mask(lo, p_lo), p_hi, c(1));
+        let integral = _mm512_srli_epi64::<6>(hi);
+        let fractional = _mm512_or_si512(_mm512_slli_epi64::<58>(hi), _mm512_srli_epi64::<6>(lo));
+        let half_ulp = _mm512_add_epi64(_mm512_srlv_epi64(phi, _mm512_sub_epi64(c(7), shift)), even);
+        let round_up = _mm512_cmplt_epu64_mask(_mm512_add_epi64(fractional, half_ulp), fractional);
+        let round_down = _mm512_cmpgt_epu64_mask(half_ulp, fractional);
+        let sig = _mm512_mask_add_epi64(integral, round_up, integral, c(1));
+        let f8 = _mm512_slli_epi64::<3>(fractional);
+        let s = _mm512_add_epi64(f8, _mm512_slli_epi64::<1>(fractional));
+        let d_hi = _mm512_add_epi64(_mm512_srli_epi64::<61>(fractional), _mm512_srli_epi64::<63>(fractional));
+        let d_hi = _mm512_mask_add_epi64(d_hi, _mm512_cmplt_epu64_mask(s, f8), d_hi, c(1));
+        let s2 = _mm512_add_epi64(s, c((1 << 63) + 6));
+        let digit = _mm512_mask_add_epi64(d_hi, _mm512_cmplt_epu64_mask(s2, s), d_hi, c(1));
+        let digit = _mm512_mask_mov_epi64(digit, _mm512_cmpeq_epu64_mask(fractional, c(1 << 62)), c(2));
+        let has_last = !(round_up | round_down);
+        let extra = _mm512_cmpge_epu64_mask(sig, c(THRESHOLD));
+        let e = _mm512_mask_add_epi64(_mm512_add_epi64(dec_exp, c(15)), extra, dec_exp, c(16));
+        let n = _mm512_add_epi64(
+            _mm512_add_epi64(_mm512_slli_epi64::<3>(sig), _mm512_slli_epi64::<1>(sig)),
+            _mm512_maskz_mov_epi64(has_last, digit),
+        );
+        let n17 = _mm512_mask_add_epi64(n, !extra, _mm512_slli_epi64::<3>(n), _mm512_slli_epi64::<1>(n));
+        let (a, b) = div_rem(n17, 1_000_000_000, 1e-9);
+        let c8 = _mm512_srli_epi64::<35>(_mm512_mul_epu32(b, c(0xcccc_cccd)));
+        let d16 = _mm512_sub_epi64(b, _mm512_add_epi64(_mm512_slli_epi64::<3>(c8), _mm512_slli_epi64::<1>(c8)));
+        let (b0, b1) = (bcd8(a), bcd8(c8));
+        // Trailing zero digits (without the last digit): 0 if d16 ≠ 0, else 1 + those of b1,
+        // and 8 more plus those of b0 when b1 is 0.
+        let lz = |x| _mm512_srli_epi64::<3>(_mm512_lzcnt_epi64(x));
+        let b1_zero = _mm512_cmpeq_epu64_mask(b1, _mm512_setzero_si512());
+        let tz = _mm512_mask_add_epi64(_mm512_add_epi64(lz(b1), c(1)), b1_zero, _mm512_add_epi64(lz(b1), c(1)), lz(b0));
+        let tz = _mm512_maskz_mov_epi64(_mm512_cmpeq_epu64_mask(d16, _mm512_setzero_si512()), tz);
+        let l = _mm512_mask_mov_epi64(
+            _mm512_sub_epi64(c(17), tz),
+            has_last,
+            _mm512_mask_add_epi64(c(16), extra, c(16), c(1)),
+        );
+        let ok = _mm512_cmple_epu64_mask(_mm512_sub_epi64(raw_exp, c(1)), c(0x7fd))
+            & _mm512_test_epi64_mask(frac, frac)
+            & in_table
+            & shift_ok
+            & _mm512_cmple_epu64_mask(_mm512_sub_epi64(e, c(E_MIN as u64)), c(E_COUNT as u64 - 1))
+            & _mm512_cmple_epu64_mask(_mm512_sub_epi64(sig, c(THRESHOLD / 10)), c(THRESHOLD * 10 - THRESHOLD / 10 - 1))
+            & (_mm512_cmple_epu64_mask(digit, c(9)) | !has_last);
+        let index = _mm512_add_epi64(
+            _mm512_mullo_epi64(_mm512_sub_epi64(e, c(E_MIN as u64)), c(17)),
+            _mm512_sub_epi64(l, c(1)),
+        );
+        let index = _mm512_mask_mov_epi64(c(!0), ok, index);
+        let zeros = c(0x3030_3030_3030_3030);
+        let w2 = _mm512_or_si512(_mm512_add_epi64(d16, c(0x30)), c(0x2c2e_3000));
+        (_mm512_add_epi64(b0, zeros), _mm512_add_epi64(b1, zeros), w2, index)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The paths this CPU runs.
+    fn paths() -> Vec<Path> {
+        let mut p = vec![Path::Scalar];
+        if path() == Path::Avx512 {
+            p.push(Path::Avx512);
+        }
+        p
+    }
+
+    /// Asserts that every path writes `vals` as zmij does value by value, in calls of 1 … 41
+    /// values in turn (partial blocks and groups of every length, at every offset).
+    fn assert_zmij_bytes(what: &str, vals: &[f64]) {
+        for p in paths() {
+            let (mut at, mut n) = (0, 1);
+            while at < vals.len() {
+                let part = &vals[at..(at + n).min(vals.len())];
+                let mut want = String::from("x");
+                part.iter().for_each(|&v| push_one(&mut want, v));
+                let mut got = String::from("x");
+                push_each_on(p, &mut got, part);
+                if got != want {
+                    let first = part.iter().find(|&&v| {
+                        let (mut a, mut b) = (String::new(), String::new());
+                        push_one(&mut a, v);
+                        push_each_on(p, &mut b, &[v]);
+                        a != b
+                    });
+                    panic!("{what}, {p:?}: {got} != {want} (first: {first:?})");
+                }
+                at += n;
+                n = n % 41 + 1;
+            }
+        }
+    }
+
+    /// A xorshift stream of 64-bit words.
+    fn words(mut x: u64) -> impl FnMut() -> u64 {
+        move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        }
+    }
+
+    /// Values around the edges the path tests: powers of ten from 10⁻⁸ to 10¹⁸ (the range
+    /// without an exponent, the 15/16-digit threshold) and powers of two from 2⁻³⁰ to 2⁶⁰
+    /// (lopsided intervals), each with the 40 doubles on either side; specials.
+    fn edges() -> Vec<f64> {
+        let mut v = vec![0.0, -0.0, f64::MIN_POSITIVE, 5e-324, 1e-310, f64::MAX, f64::NAN, f64::INFINITY];
+        // The last: a tie at the 17th digit (…456.25 is written …456.2).
+        v.extend([f64::NEG_INFINITY, -f64::NAN, 1.0, 0.1, 0.3, 2.0 / 3.0, 1e-5, 1_234_567_890_123_456.0 + 0.25]);
+        let centres =
+            (-8..=18).map(|p| format!("1e{p}").parse::<f64>().unwrap()).chain((-30..=60).map(|k| 2f64.powi(k)));
+        for c in centres {
+            let mut x = c;
+            for _ in 0..40 {
+                x = x.next_down();
+            }
+            for _ in 0..81 {
+                v.push(x);
+                x = x.next_up();
+            }
+        }
+        v.extend(v.clone().iter().map(|x| -x));
+        v
+    }
+
+    #[test]
+    fn every_path_writes_the_bytes_of_zmij() {
+        assert_zmij_bytes("edges", &edges());
+        let mut w = words(0x9e37_79b9_7f4a_7c15);
+        let bits: Vec<f64> = (0..200_000).map(|_| f64::from_bits(w())).collect();
+        assert_zmij_bytes("random bit patterns", &bits);
+        // Log-uniform in 10⁻⁷ … 10¹⁸: mostly the 16- and 17-digit texts of computed values.
+        let logs: Vec<f64> =
+            (0..400_000).map(|_| 10f64.powf(-7.0 + 25.0 * (w() >> 11) as f64 / 2f64.powi(53))).collect();
+        assert_zmij_bytes("log-uniform", &logs);
+        // Short decimals (trailing zeros, integers, every layout): d · 10^p.
+        let short: Vec<f64> =
+            (0..200_000).map(|_| (w() % 100_000) as f64 * 10f64.powi((w() % 26) as i32 - 9)).collect();
+        assert_zmij_bytes("short decimals", &short);
+    }
+
+    /// The AVX-512 path takes exactly the values its doc names (else the test above would
+    /// only check the fallback).
+    #[test]
+    fn the_vector_path_takes_the_values_zmij_writes_without_an_exponent() {
+        if path() != Path::Avx512 {
+            return;
+        }
+        let mut w = words(0x2545_f491_4f6c_dd1d);
+        let mut vals = edges();
+        vals.extend((0..100_000).map(|_| 10f64.powf(-7.0 + 25.0 * (w() >> 11) as f64 / 2f64.powi(53))));
+        vals.extend((0..100_000).map(|_| (w() % 100_000) as f64 * 10f64.powi((w() % 26) as i32 - 9)));
+        let mut taken = 0;
+        for block in vals.chunks_exact(8) {
+            // SAFETY: the CPU has AVX-512 (path).
+            let mask = unsafe { avx512::on_path(block.try_into().unwrap()) };
+            for (i, &v) in block.iter().enumerate() {
+                let mut t = String::new();
+                push_one(&mut t, v);
+                let named = v > 0.0 && v.is_normal() && v.to_bits() & ((1 << 52) - 1) != 0 && !t.contains('e');
+                assert_eq!(mask >> i & 1 == 1, named, "{t}");
+                taken += named as usize;
+            }
+        }
+        assert!(taken > 150_000, "{taken}");
+    }
+
+    #[test]
+    fn the_layouts_are_zmijs() {
+        // (e, l) → the text of 1234…(l digits) × 10^(e − l + 1), against zmij.
+        let mut checked = 0;
+        for e in E_MIN..E_MIN + E_COUNT as i64 {
+            for l in 1..=17i64 {
+                let digits: String = (0..l).map(|i| char::from(b'1' + (i % 9) as u8)).collect();
+                let v: f64 = format!("{digits}e{}", e - l + 1).parse().unwrap();
+                let mut t = String::new();
+                push_one(&mut t, v);
+                // The value's own digits (17 may not be its shortest text): compare layouts only.
+                if t.trim_start_matches(',').replace(['.', '0'], "") != digits.replace('0', "") {
+                    continue;
+                }
+                let i = ((e - E_MIN) * 17 + l - 1) as usize;
+                let src: Vec<u8> = digits.bytes().chain(std::iter::repeat(b'9')).take(17).chain(*b"0.,").collect();
+                let text: Vec<u8> = LAYOUT[i][..LAYOUT_LEN[i] as usize].iter().map(|&k| src[k as usize]).collect();
+                assert_eq!(String::from_utf8(text).unwrap(), t, "e {e}, l {l}");
+                checked += 1;
+            }
+        }
+        // All but the 17-digit ones whose double's shortest text is shorter.
+        assert!(checked >= E_COUNT * 16, "{checked}");
+    }
+}
