@@ -27,7 +27,14 @@ use std::fmt::Write as _;
 /// Appends `,` and the shortest round-trip text of each value of `vals` to `out`: the bytes of
 /// [`push_one`] for each value in turn.
 pub fn push_each(out: &mut String, vals: &[f64]) {
-    push_each_on(path(), out, vals);
+    push_each_on(path(), out, vals, None);
+}
+
+/// [`push_each`] with `,` and `text` after the first `at` values (`at` ≤ `vals.len()`): a CSV
+/// row's floats around its status in one pass.
+pub fn push_each_around(out: &mut String, vals: &[f64], at: usize, text: &str) {
+    assert!(at <= vals.len(), "insertion point {at} past {} values", vals.len());
+    push_each_on(path(), out, vals, Some((at, text)));
 }
 
 /// Appends `,` and `v` in shortest round-trip form with zmij (`NaN`, `inf`, `-inf` for values
@@ -77,17 +84,28 @@ pub fn cpu_has_avx512() -> bool {
     false
 }
 
-/// [`push_each`] on the given path (the tests compare the paths; the AVX-512 one, asked for on
-/// a CPU without it, writes as the scalar one).
-pub fn push_each_on(path: Path, out: &mut String, vals: &[f64]) {
+/// [`push_each`] (with `insert`: [`push_each_around`]) on the given path (the tests compare the
+/// paths; the AVX-512 one, asked for on a CPU without it, writes as the scalar one).
+pub fn push_each_on(path: Path, out: &mut String, vals: &[f64], insert: Option<(usize, &str)>) {
     #[cfg(target_arch = "x86_64")]
     if path == Path::Avx512 && cpu_has_avx512() {
         // SAFETY: the CPU has the features the variant is compiled for.
-        unsafe { avx512::push_each(out, vals) };
+        unsafe { avx512::push_each(out, vals, insert) };
         return;
     }
     let _ = path;
-    vals.iter().for_each(|&v| push_one(out, v));
+    let (at, text) = insert.unwrap_or((usize::MAX, ""));
+    for (i, &v) in vals.iter().enumerate() {
+        if i == at {
+            out.push(',');
+            out.push_str(text);
+        }
+        push_one(out, v);
+    }
+    if at == vals.len() {
+        out.push(',');
+        out.push_str(text);
+    }
 }
 
 /// `,` and `v` as [`push_one`] writes them, into `dst`; returns their length (at most 25).
@@ -206,16 +224,17 @@ mod avx512 {
     use super::{E_COUNT, E_MIN, K_COUNT, LAYOUT, LAYOUT_LEN, POW10_WORDS, THRESHOLD};
     use std::arch::x86_64::*;
 
-    /// [`super::push_each`] eight values at a time.
+    /// [`super::push_each_on`] eight values at a time.
     ///
     /// # Safety
     /// The CPU must support AVX-512 F, BW, DQ, VL, CD and VBMI.
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512cd,avx512vbmi")]
-    pub(super) unsafe fn push_each(out: &mut String, vals: &[f64]) {
+    pub(super) unsafe fn push_each(out: &mut String, vals: &[f64], insert: Option<(usize, &str)>) {
         const GROUP: usize = 32;
+        let (insert_at, text) = insert.unwrap_or((usize::MAX, ""));
         let mut rows = [[0u64; 4]; GROUP];
         let mut info = [0u64; GROUP];
-        for group in vals.chunks(GROUP) {
+        for (g, group) in vals.chunks(GROUP).enumerate() {
             // All lanes of the group first, then their text: the blocks' lane computations
             // are independent, so the core overlaps them.
             for (j, block) in group.chunks(8).enumerate() {
@@ -228,14 +247,19 @@ mod avx512 {
                     _mm512_storeu_si512(info[8 * j..].as_mut_ptr().cast(), inf);
                 }
             }
-            // SAFETY: every byte written is ASCII, so `out` stays UTF-8; each value writes 32
-            // bytes into the capacity reserved for it and advances by its text's length.
+            // SAFETY: every byte written is ASCII or `text`, so `out` stays UTF-8; each value
+            // writes 32 bytes into the capacity reserved for it and advances by its text's
+            // length, the inserted text its length and comma.
             unsafe {
                 let v = out.as_mut_vec();
-                v.reserve(group.len() * 32);
+                v.reserve(group.len() * 32 + text.len() + 1);
                 let mut at = v.len();
                 let base = v.as_mut_ptr();
+                let first = g * GROUP;
                 for (i, &x) in group.iter().enumerate() {
+                    if first + i == insert_at {
+                        at += write_text(base.add(at), text);
+                    }
                     let dst = base.add(at);
                     let k = info[i] as usize;
                     if k < LAYOUT.len() {
@@ -250,6 +274,24 @@ mod avx512 {
                 v.set_len(at);
             }
         }
+        if insert_at == vals.len() {
+            out.push(',');
+            out.push_str(text);
+        }
+    }
+
+    /// Writes `,` and `text` at `dst`; returns their length.
+    ///
+    /// # Safety
+    /// `dst` must have room for them.
+    #[inline]
+    unsafe fn write_text(dst: *mut u8, text: &str) -> usize {
+        // SAFETY: as the caller promises.
+        unsafe {
+            *dst = b',';
+            std::ptr::copy_nonoverlapping(text.as_ptr(), dst.add(1), text.len());
+        }
+        text.len() + 1
     }
 
     /// Which of eight values take this path (bit i for value i), for the tests.
@@ -469,12 +511,12 @@ mod tests {
                 let mut want = String::from("x");
                 part.iter().for_each(|&v| push_one(&mut want, v));
                 let mut got = String::from("x");
-                push_each_on(p, &mut got, part);
+                push_each_on(p, &mut got, part, None);
                 if got != want {
                     let first = part.iter().find(|&&v| {
                         let (mut a, mut b) = (String::new(), String::new());
                         push_one(&mut a, v);
-                        push_each_on(p, &mut b, &[v]);
+                        push_each_on(p, &mut b, &[v], None);
                         a != b
                     });
                     panic!("{what}, {p:?}: {got} != {want} (first: {first:?})");
@@ -558,6 +600,25 @@ mod tests {
             }
         }
         assert!(taken > 150_000, "{taken}");
+    }
+
+    #[test]
+    fn a_text_goes_in_at_its_place() {
+        let mut w = words(7);
+        let vals: Vec<f64> = (0..70).map(|_| 10f64.powf(-3.0 + 6.0 * (w() >> 11) as f64 / 2f64.powi(53))).collect();
+        for p in paths() {
+            for n in 0..=vals.len() {
+                for at in 0..=n {
+                    let mut want = String::from("x");
+                    vals[..at].iter().for_each(|&v| push_one(&mut want, v));
+                    want.push_str(",ok");
+                    vals[at..n].iter().for_each(|&v| push_one(&mut want, v));
+                    let mut got = String::from("x");
+                    push_each_on(p, &mut got, &vals[..n], Some((at, "ok")));
+                    assert_eq!(got, want, "{p:?}, {n} values, at {at}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -139,9 +139,8 @@ pub fn push_csv_row(
     out.push_str(&prepared.prefix);
     match r {
         Ok(e) => {
-            // The variables and the outputs before the status in one call, the rest in another.
+            // The variables and outputs in one pass, the status among them.
             let v = output_values(e);
-            let (before, after) = layout.output_slots().split_at(layout.failed_before_status());
             let (mut stack, mut heap) = ([0.0; 64], Vec::new());
             let total = values.len() + layout.output_slots().len();
             let floats = if total <= stack.len() {
@@ -154,12 +153,8 @@ pub fn push_csv_row(
             for (f, &s) in floats[values.len()..].iter_mut().zip(layout.output_slots()) {
                 *f = v[s];
             }
-            let (head, tail) = floats.split_at(values.len() + before.len());
-            float_text::push_each(out, head);
-            out.push(',');
-            out.push_str(evaluated_status(e));
-            float_text::push_each(out, tail);
-            debug_assert_eq!(tail.len(), after.len());
+            let status_at = values.len() + layout.failed_before_status();
+            float_text::push_each_around(out, floats, status_at, evaluated_status(e));
         }
         Err(status) => {
             float_text::push_each(out, values);
