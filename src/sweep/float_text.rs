@@ -33,7 +33,6 @@ pub fn push_each(out: &mut String, vals: &[f64]) {
 /// [`push_each`] with `,` and `text` after the first `at` values (`at` ≤ `vals.len()`): a CSV
 /// row's floats around its status in one pass.
 pub fn push_each_around(out: &mut String, vals: &[f64], at: usize, text: &str) {
-    assert!(at <= vals.len(), "insertion point {at} past {} values", vals.len());
     push_each_on(path(), out, vals, Some((at, text)));
 }
 
@@ -87,6 +86,9 @@ pub fn cpu_has_avx512() -> bool {
 /// [`push_each`] (with `insert`: [`push_each_around`]) on the given path (the tests compare the
 /// paths; the AVX-512 one, asked for on a CPU without it, writes as the scalar one).
 pub fn push_each_on(path: Path, out: &mut String, vals: &[f64], insert: Option<(usize, &str)>) {
+    if let Some((at, _)) = insert {
+        assert!(at <= vals.len(), "insertion point {at} past {} values", vals.len());
+    }
     #[cfg(target_arch = "x86_64")]
     if path == Path::Avx512 && cpu_has_avx512() {
         // SAFETY: the CPU has the features the variant is compiled for.
@@ -600,6 +602,39 @@ mod tests {
             }
         }
         assert!(taken > 150_000, "{taken}");
+    }
+
+    /// The offline check (`cargo test --release --lib float_text -- --ignored`; 10⁹ values, or
+    /// `RIDEOPT_FLOAT_TEXT_VALUES`): the path's exponent range with random significands, short
+    /// decimals, random bit patterns, and integers and halves, quarters and eighths up to 2⁵³,
+    /// in blocks of 4096 written in calls of 1 … 64 values.
+    #[test]
+    #[ignore]
+    fn every_path_writes_the_bytes_of_zmij_on_many_values() {
+        let n: u64 = std::env::var("RIDEOPT_FLOAT_TEXT_VALUES").map_or(1_000_000_000, |v| v.parse().unwrap());
+        let mut w = words(0x5851_f42d_4c95_7f2d);
+        let scale = [1e-12, 1e-9, 1e-6, 1e-3, 1e-2, 0.1, 1.0, 10.0, 1e3, 1e6, 1e8];
+        let mut vals = vec![0.0; 4096];
+        let (mut got, mut want) = (String::new(), String::new());
+        for b in 0..n.div_ceil(4096) {
+            for v in vals.iter_mut() {
+                let r = w();
+                *v = match b % 4 {
+                    0 => f64::from_bits(((1006 + (r >> 52) % 71) << 52) | (r & ((1 << 52) - 1))),
+                    1 => (r % 100_000_000) as f64 * scale[(r >> 40) as usize % scale.len()],
+                    2 => f64::from_bits(r),
+                    _ => ((r >> 11) % (1 << 53)) as f64 * [0.125, 0.25, 0.5, 1.0, 2.0][(r >> 3) as usize % 5],
+                };
+            }
+            for p in paths() {
+                got.clear();
+                want.clear();
+                let len = 1 + (w() % 64) as usize;
+                vals.chunks(len).for_each(|c| push_each_on(p, &mut got, c, None));
+                vals.iter().for_each(|&v| push_one(&mut want, v));
+                assert!(got == want, "{p:?}, block {b}");
+            }
+        }
     }
 
     #[test]
