@@ -4,12 +4,11 @@
 //! the manifest stored next to the results.
 //!
 //! Floats are written in shortest round-trip form: the shortest decimal that reads back to the
-//! same bits (as Ryū and zmij write it, see [`push_f64`] and [`float_text::push_each`]; a failed
-//! output is `NaN` or `inf`); speeds as written in
-//! the plan. Units: design variables in
-//! SI (N/m, N·s/m), speed in km/h, accelerations in m/s², strokes in m, wheel-load ratios
-//! dimensionless. `status` is `ok` or `failed: <reason>`; a failed case keeps its row (its
-//! index columns empty when the scenario itself could not be prepared) and the sweep goes on.
+//! same bits (as Ryū and zmij write it, see [`push_f64`] and [`float_text`]; a failed output is
+//! `NaN` or `inf`); speeds as written in the plan. Units: design variables in SI (N/m, N·s/m),
+//! speed in km/h, accelerations in m/s², strokes in m, wheel-load ratios dimensionless.
+//! `status` is `ok` or `failed: <reason>`; a failed case keeps its row (its index columns empty
+//! when the scenario itself could not be prepared) and the sweep goes on.
 
 use super::columns::ColumnPart;
 use super::float_text;
@@ -51,7 +50,7 @@ fn sanitize(reason: &str) -> String {
 /// Appends `,` and `v` in shortest round-trip form: the shortest decimal that reads back to the
 /// same bits, in the layout of Ryū and of serde_json (whose formatter, the `zmij` crate, this
 /// calls directly): `300.0`, `0.0012`, `1.5e-7`; `NaN`, `inf`, `-inf` for non-finite values.
-/// A row's floats go through [`float_text::push_each`], which writes the same bytes.
+/// A row's floats go through [`float_text::push_each_around`], which writes the same bytes.
 pub fn push_f64(out: &mut String, v: f64) {
     float_text::push_one(out, v);
 }
