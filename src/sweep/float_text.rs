@@ -110,11 +110,12 @@ pub fn push_each_on(path: Path, out: &mut String, vals: &[f64], insert: Option<(
     }
 }
 
-/// `,` and `v` as [`push_one`] writes them, into `dst`; returns their length (at most 25).
+/// `,` and `v` as [`push_one`] writes them, at the start of 32 bytes, and their length (at
+/// most 25).
 #[cold]
 #[inline(never)]
 #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
-fn write_one(v: f64, dst: &mut [u8; 32]) -> usize {
+fn write_one(v: f64) -> ([u8; 32], usize) {
     let mut b = zmij::Buffer::new();
     let s = if v.is_finite() {
         b.format_finite(v)
@@ -125,9 +126,10 @@ fn write_one(v: f64, dst: &mut [u8; 32]) -> usize {
     } else {
         "-inf"
     };
-    dst[0] = b',';
-    dst[1..=s.len()].copy_from_slice(s.as_bytes());
-    s.len() + 1
+    let mut t = [0; 32];
+    t[0] = b',';
+    t[1..=s.len()].copy_from_slice(s.as_bytes());
+    (t, s.len() + 1)
 }
 
 /// 10¹⁵: a shorter candidate from here on has 16 digits, below it 15.
@@ -270,7 +272,9 @@ mod avx512 {
                         _mm256_storeu_si256(dst.cast(), _mm256_permutexvar_epi8(ctrl, src));
                         at += LAYOUT_LEN[k] as usize;
                     } else {
-                        at += super::write_one(x, &mut *dst.cast::<[u8; 32]>());
+                        let (t, len) = super::write_one(x);
+                        std::ptr::copy_nonoverlapping(t.as_ptr(), dst, 32);
+                        at += len;
                     }
                 }
                 v.set_len(at);
