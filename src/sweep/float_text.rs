@@ -11,14 +11,14 @@
 //! (its `to_decimal` for a regular double) for eight lanes at once: the 64 × 64-bit products
 //! from 32-bit ones, the powers of ten from registers. It then writes the 17 digits with
 //! multiplications and shifts (four, two, then one digit per field) and lays each value out
-//! with one byte permute from a table of zmij's layouts without an exponent (`300.0`,
-//! `12.34`, `0.001234`).
+//! by a byte permutation (two shuffles and a blend) from a table of zmij's layouts without an
+//! exponent (`300.0`, `12.34`, `0.001234`).
 //!
 //! A lane takes that path when its value is positive, normal, not a power of two (whose
 //! rounding interval is lopsided) and at least 10⁻⁵ and below 10¹⁶ (what zmij writes without
 //! an exponent). Every other value (zero, negative, subnormal, a power of two, one written with
 //! an exponent, NaN, ±∞) is written by zmij itself, as is every value on a CPU without AVX-512
-//! F, BW, DQ, VL, CD and VBMI or with another kernel choice (`RIDEOPT_KERNEL`, see
+//! F, BW, DQ and CD or with another kernel choice (`RIDEOPT_KERNEL`, see
 //! [`crate::response::simd`]). The tests hold both paths to zmij's bytes on millions of values.
 
 use crate::response::simd::{selected_kernel, Kernel};
@@ -50,52 +50,51 @@ pub fn push_one(out: &mut String, v: f64) {
 /// How [`push_each`] writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Path {
-    /// Eight values at a time (AVX-512 F, BW, DQ, VL, CD and VBMI).
+    /// Eight values at a time (AVX-512 F, BW, DQ and CD: Skylake-SP, Zen 4 and later).
     Avx512,
     /// zmij, value by value.
     Scalar,
 }
 
-/// The path [`push_each`] takes: AVX-512 when the kernel choice is AVX-512
-/// ([`selected_kernel`]: `RIDEOPT_KERNEL`, else the widest the CPU has) and the CPU has the
-/// extensions the path needs, else zmij.
+impl Path {
+    /// True when this CPU can take the path.
+    pub fn is_supported(self) -> bool {
+        match self {
+            Path::Scalar => true,
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx512 => {
+                use std::arch::is_x86_feature_detected as has;
+                has!("avx512f") && has!("avx512bw") && has!("avx512dq") && has!("avx512cd") && has!("avx2")
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            Path::Avx512 => false,
+        }
+    }
+}
+
+/// The path [`push_each`] takes: AVX-512 when the kernel choice is AVX-512 ([`selected_kernel`]:
+/// `RIDEOPT_KERNEL`, else the widest the CPU has) and the CPU has what the path needs, else
+/// zmij.
 pub fn path() -> Path {
-    if selected_kernel() == Kernel::Avx512 && cpu_has_avx512() {
+    if selected_kernel() == Kernel::Avx512 && Path::Avx512.is_supported() {
         Path::Avx512
     } else {
         Path::Scalar
     }
 }
 
-/// True when the CPU has AVX-512 F, BW, DQ, VL, CD and VBMI.
-pub fn cpu_has_avx512() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::is_x86_feature_detected as has;
-        has!("avx512f")
-            && has!("avx512bw")
-            && has!("avx512dq")
-            && has!("avx512vl")
-            && has!("avx512cd")
-            && has!("avx512vbmi")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    false
-}
-
 /// [`push_each`] (with `insert`: [`push_each_around`]) on the given path (the tests compare the
-/// paths; the AVX-512 one, asked for on a CPU without it, writes as the scalar one).
+/// paths; one the CPU cannot take writes as the scalar one).
 pub fn push_each_on(path: Path, out: &mut String, vals: &[f64], insert: Option<(usize, &str)>) {
     if let Some((at, _)) = insert {
         assert!(at <= vals.len(), "insertion point {at} past {} values", vals.len());
     }
     #[cfg(target_arch = "x86_64")]
-    if path == Path::Avx512 && cpu_has_avx512() {
+    if path != Path::Scalar && path.is_supported() {
         // SAFETY: the CPU has the features the variant is compiled for.
         unsafe { avx512::push_each(out, vals, insert) };
         return;
     }
-    let _ = path;
     let (at, text) = insert.unwrap_or((usize::MAX, ""));
     for (i, &v) in vals.iter().enumerate() {
         if i == at {
@@ -231,8 +230,8 @@ mod avx512 {
     /// [`super::push_each_on`] eight values at a time.
     ///
     /// # Safety
-    /// The CPU must support AVX-512 F, BW, DQ, VL, CD and VBMI.
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512cd,avx512vbmi")]
+    /// The CPU must support AVX-512 F, BW, DQ and CD, and AVX2.
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512cd,avx2")]
     pub(super) unsafe fn push_each(out: &mut String, vals: &[f64], insert: Option<(usize, &str)>) {
         const GROUP: usize = 32;
         let (insert_at, text) = insert.unwrap_or((usize::MAX, ""));
@@ -245,7 +244,8 @@ mod avx512 {
                 // SAFETY: the load reads the block's values only (the mask); the stores
                 // write rows and info of the block's eight lanes (the group holds them).
                 unsafe {
-                    let bits = _mm512_maskz_loadu_epi64(((1u32 << block.len()) - 1) as u8, block.as_ptr().cast());
+                    let mask = ((1u32 << block.len()) - 1) as u8;
+                    let bits = _mm512_maskz_loadu_epi64(mask, block.as_ptr().cast());
                     let (w0, w1, w2, inf) = lanes(bits);
                     store_rows((&mut rows[8 * j..8 * j + 8]).try_into().unwrap(), w0, w1, w2);
                     _mm512_storeu_si512(info[8 * j..].as_mut_ptr().cast(), inf);
@@ -267,9 +267,7 @@ mod avx512 {
                     let dst = base.add(at);
                     let k = info[i] as usize;
                     if k < LAYOUT.len() {
-                        let ctrl = _mm256_loadu_si256(LAYOUT[k].as_ptr().cast());
-                        let src = _mm256_loadu_si256(rows[i].as_ptr().cast());
-                        _mm256_storeu_si256(dst.cast(), _mm256_permutexvar_epi8(ctrl, src));
+                        _mm256_storeu_si256(dst.cast(), permute(&LAYOUT[k], &rows[i]));
                         at += LAYOUT_LEN[k] as usize;
                     } else {
                         let (t, len) = super::write_one(x);
@@ -283,6 +281,22 @@ mod avx512 {
         if insert_at == vals.len() {
             out.push(',');
             out.push_str(text);
+        }
+    }
+
+    /// The bytes of `row` at the 32 indices of `ctrl` (each below 32): each index's low four bits
+    /// pick from the row's first 16 bytes and from its last 16 (both in each half), and bit 4
+    /// chooses. (With VBMI this is one byte permute, but the two shuffles were as fast.)
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn permute(ctrl: &[u8; 32], row: &[u64; 4]) -> __m256i {
+        // SAFETY: both are 32 bytes.
+        unsafe {
+            let c = _mm256_loadu_si256(ctrl.as_ptr().cast());
+            let lo = _mm256_broadcastsi128_si256(_mm_loadu_si128(row.as_ptr().cast()));
+            let hi = _mm256_broadcastsi128_si256(_mm_loadu_si128(row[2..].as_ptr().cast()));
+            let high = _mm256_cmpgt_epi8(c, _mm256_set1_epi8(15));
+            _mm256_blendv_epi8(_mm256_shuffle_epi8(lo, c), _mm256_shuffle_epi8(hi, c), high)
         }
     }
 
@@ -305,7 +319,7 @@ mod avx512 {
     /// # Safety
     /// As [`push_each`].
     #[cfg(test)]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512cd,avx512vbmi")]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512cd")]
     pub(super) unsafe fn on_path(vals: &[f64; 8]) -> u8 {
         // SAFETY: eight values are read.
         let (_, _, _, index) = lanes(unsafe { _mm512_loadu_si512(vals.as_ptr().cast()) });
@@ -500,11 +514,7 @@ mod tests {
 
     /// The paths this CPU runs.
     fn paths() -> Vec<Path> {
-        let mut p = vec![Path::Scalar];
-        if cpu_has_avx512() {
-            p.push(Path::Avx512);
-        }
-        p
+        [Path::Scalar, Path::Avx512].into_iter().filter(|p| p.is_supported()).collect()
     }
 
     /// Asserts that every path writes `vals` as zmij does value by value, in calls of 1 … 41
@@ -586,7 +596,7 @@ mod tests {
     /// only check the fallback).
     #[test]
     fn the_vector_path_takes_the_values_zmij_writes_without_an_exponent() {
-        if !cpu_has_avx512() {
+        if !Path::Avx512.is_supported() {
             return;
         }
         let mut w = words(0x2545_f491_4f6c_dd1d);
@@ -665,7 +675,7 @@ mod tests {
         use crate::response::simd::with_kernel;
         assert_eq!(with_kernel(Kernel::Baseline, path).1, Path::Scalar);
         assert_eq!(with_kernel(Kernel::Avx2, path).1, Path::Scalar);
-        let want = if cpu_has_avx512() { Path::Avx512 } else { Path::Scalar };
+        let want = if Path::Avx512.is_supported() { Path::Avx512 } else { Path::Scalar };
         assert_eq!(with_kernel(Kernel::Avx512, path).1, want);
     }
 
