@@ -123,11 +123,20 @@ fn bench(c: &mut Criterion) {
             row.len()
         })
     });
-    // The same floats in one call, as a row writes them (eight at a time where the CPU can).
+    // The same floats in one call, as a row writes them (eight at a time where the CPU can), and
+    // on the AVX2 path (four at a time; zmij's on a CPU without AVX2).
+    use rideopt::sweep::float_text::{push_each, push_each_on, Path};
     c.bench_function(&format!("csv-row/{}-floats-batch", floats.len()), |b| {
         b.iter(|| {
             row.clear();
-            rideopt::sweep::float_text::push_each(&mut row, black_box(&floats));
+            push_each(&mut row, black_box(&floats));
+            row.len()
+        })
+    });
+    c.bench_function(&format!("csv-row/{}-floats-avx2", floats.len()), |b| {
+        b.iter(|| {
+            row.clear();
+            push_each_on(Path::Avx2, &mut row, black_box(&floats), None);
             row.len()
         })
     });

@@ -1,6 +1,6 @@
 //! The shortest round-trip text of many floats at once: the bytes of the `zmij` crate's
 //! `format_finite` (serde_json's formatter), value by value, eight values at a time with
-//! AVX-512.
+//! AVX-512 or four with AVX2.
 //!
 //! The shortest round-trip text of a float is the shortest decimal that reads back to its bits
 //! (of two such, the nearer). zmij (Victor Zverovich's algorithm, ported to Rust by David
@@ -17,9 +17,10 @@
 //! A lane takes that path when its value is positive, normal, not a power of two (whose
 //! rounding interval is lopsided) and at least 10⁻⁵ and below 10¹⁶ (what zmij writes without
 //! an exponent). Every other value (zero, negative, subnormal, a power of two, one written with
-//! an exponent, NaN, ±∞) is written by zmij itself, as is every value on a CPU without AVX-512
-//! F, BW, DQ and CD or with another kernel choice (`RIDEOPT_KERNEL`, see
-//! [`crate::response::simd`]). The tests hold both paths to zmij's bytes on millions of values.
+//! an exponent, NaN, ±∞) is written by zmij itself, as is every value on a CPU without AVX2 or
+//! with the baseline kernel choice (`RIDEOPT_KERNEL`, see [`crate::response::simd`]). The AVX2
+//! path does the AVX-512 one's steps four lanes at a time, with what AVX2 lacks built from what
+//! it has. The tests hold every path to zmij's bytes on millions of values.
 
 use crate::response::simd::{selected_kernel, Kernel};
 use std::fmt::Write as _;
@@ -50,8 +51,10 @@ pub fn push_one(out: &mut String, v: f64) {
 /// How [`push_each`] writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Path {
-    /// Eight values at a time (AVX-512 F, BW, DQ and CD: Skylake-SP, Zen 4 and later).
+    /// Eight values at a time (AVX-512 F, BW, DQ and CD, with AVX2: Skylake-SP, Zen 4 and later).
     Avx512,
+    /// Four values at a time (AVX2).
+    Avx2,
     /// zmij, value by value.
     Scalar,
 }
@@ -59,28 +62,34 @@ pub enum Path {
 impl Path {
     /// True when this CPU can take the path.
     pub fn is_supported(self) -> bool {
-        match self {
-            Path::Scalar => true,
-            #[cfg(target_arch = "x86_64")]
-            Path::Avx512 => {
-                use std::arch::is_x86_feature_detected as has;
-                has!("avx512f") && has!("avx512bw") && has!("avx512dq") && has!("avx512cd") && has!("avx2")
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::is_x86_feature_detected as has;
+            match self {
+                Path::Scalar => true,
+                Path::Avx2 => has!("avx2"),
+                Path::Avx512 => {
+                    has!("avx512f") && has!("avx512bw") && has!("avx512dq") && has!("avx512cd") && has!("avx2")
+                }
             }
-            #[cfg(not(target_arch = "x86_64"))]
-            Path::Avx512 => false,
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            self == Path::Scalar
         }
     }
 }
 
-/// The path [`push_each`] takes: AVX-512 when the kernel choice is AVX-512 ([`selected_kernel`]:
-/// `RIDEOPT_KERNEL`, else the widest the CPU has) and the CPU has what the path needs, else
+/// The path [`push_each`] takes: the widest vector path the kernel choice allows
+/// ([`selected_kernel`]: `RIDEOPT_KERNEL`, else the widest the CPU has) and the CPU has, else
 /// zmij.
 pub fn path() -> Path {
-    if selected_kernel() == Kernel::Avx512 && Path::Avx512.is_supported() {
-        Path::Avx512
-    } else {
-        Path::Scalar
-    }
+    let allowed: &[Path] = match selected_kernel() {
+        Kernel::Avx512 => &[Path::Avx512, Path::Avx2],
+        Kernel::Avx2 => &[Path::Avx2],
+        _ => &[],
+    };
+    allowed.iter().copied().find(|p| p.is_supported()).unwrap_or(Path::Scalar)
 }
 
 /// [`push_each`] (with `insert`: [`push_each_around`]) on the given path (the tests compare the
@@ -92,7 +101,12 @@ pub fn push_each_on(path: Path, out: &mut String, vals: &[f64], insert: Option<(
     #[cfg(target_arch = "x86_64")]
     if path != Path::Scalar && path.is_supported() {
         // SAFETY: the CPU has the features the variant is compiled for.
-        unsafe { avx512::push_each(out, vals, insert) };
+        unsafe {
+            match path {
+                Path::Avx512 => avx512::push_each(out, vals, insert),
+                _ => avx2::push_each(out, vals, insert),
+            }
+        }
         return;
     }
     let (at, text) = insert.unwrap_or((usize::MAX, ""));
@@ -289,7 +303,7 @@ mod avx512 {
     /// chooses. (With VBMI this is one byte permute, but the two shuffles were as fast.)
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn permute(ctrl: &[u8; 32], row: &[u64; 4]) -> __m256i {
+    pub(super) fn permute(ctrl: &[u8; 32], row: &[u64; 4]) -> __m256i {
         // SAFETY: both are 32 bytes.
         unsafe {
             let c = _mm256_loadu_si256(ctrl.as_ptr().cast());
@@ -305,7 +319,7 @@ mod avx512 {
     /// # Safety
     /// `dst` must have room for them.
     #[inline]
-    unsafe fn write_text(dst: *mut u8, text: &str) -> usize {
+    pub(super) unsafe fn write_text(dst: *mut u8, text: &str) -> usize {
         // SAFETY: as the caller promises.
         unsafe {
             *dst = b',';
@@ -508,13 +522,281 @@ mod avx512 {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    //! [`super::push_each_on`] four values at a time with AVX2: the AVX-512 path's operations,
+    //! with what AVX2 lacks built from what it has (unsigned 64-bit compares from signed ones,
+    //! arithmetic shifts from a bias, the double estimate of a quotient from the exponent
+    //! bits) and the significant-digit count taken per value.
+    use super::{E_COUNT, E_MIN, K_COUNT, LAYOUT, LAYOUT_LEN, POW10_WORDS, THRESHOLD};
+    use std::arch::x86_64::*;
+
+    /// [`super::push_each_on`] four values at a time.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn push_each(out: &mut String, vals: &[f64], insert: Option<(usize, &str)>) {
+        const GROUP: usize = 32;
+        let (insert_at, text) = insert.unwrap_or((usize::MAX, ""));
+        let mut rows = [[0u64; 4]; GROUP];
+        let mut info = [0u64; GROUP];
+        for (g, group) in vals.chunks(GROUP).enumerate() {
+            // All lanes of the group first, then their text (as on the AVX-512 path).
+            for (j, block) in group.chunks(4).enumerate() {
+                let mut bits = [0u64; 4];
+                for (b, v) in bits.iter_mut().zip(block) {
+                    *b = v.to_bits();
+                }
+                // SAFETY: the loads and stores touch `bits`, and the block's four rows and
+                // infos (the group holds them).
+                unsafe {
+                    let (w0, w1, w2, inf) = lanes(_mm256_loadu_si256(bits.as_ptr().cast()));
+                    store_rows((&mut rows[4 * j..4 * j + 4]).try_into().unwrap(), w0, w1, w2);
+                    _mm256_storeu_si256(info[4 * j..].as_mut_ptr().cast(), inf);
+                }
+            }
+            // SAFETY: as on the AVX-512 path.
+            unsafe {
+                let v = out.as_mut_vec();
+                v.reserve(group.len() * 32 + text.len() + 1);
+                let mut at = v.len();
+                let base = v.as_mut_ptr();
+                let first = g * GROUP;
+                for (i, &x) in group.iter().enumerate() {
+                    if first + i == insert_at {
+                        at += super::avx512::write_text(base.add(at), text);
+                    }
+                    let dst = base.add(at);
+                    let f = info[i];
+                    if f != u64::MAX {
+                        // The significant digits: 16 or 17 with the last digit, else up to the
+                        // last non-zero one (digits 16, then 15 … 8, then 7 … 0).
+                        let [w0, w1, w2, _] = rows[i].map(|w| w ^ 0x3030_3030_3030_3030);
+                        let tz = if w2 & 0xff != 0 {
+                            0
+                        } else if w1 != 0 {
+                            1 + w1.leading_zeros() / 8
+                        } else {
+                            9 + w0.leading_zeros() / 8
+                        };
+                        let l = if f >> 8 & 1 == 1 { 16 + (f >> 9 & 1) as u32 } else { 17 - tz };
+                        let k = (f & 0xff) as usize * 17 + l as usize - 1;
+                        _mm256_storeu_si256(dst.cast(), super::avx512::permute(&LAYOUT[k], &rows[i]));
+                        at += LAYOUT_LEN[k] as usize;
+                    } else {
+                        let (t, len) = super::write_one(x);
+                        std::ptr::copy_nonoverlapping(t.as_ptr(), dst, 32);
+                        at += len;
+                    }
+                }
+                v.set_len(at);
+            }
+        }
+        if insert_at == vals.len() {
+            out.push(',');
+            out.push_str(text);
+        }
+    }
+
+    /// Which of four values take this path (bit i for value i), for the tests.
+    ///
+    /// # Safety
+    /// As [`push_each`].
+    #[cfg(test)]
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn on_path(vals: &[f64; 4]) -> u8 {
+        // SAFETY: four values are read.
+        let (_, _, _, info) = lanes(unsafe { _mm256_loadu_si256(vals.as_ptr().cast()) });
+        let off = _mm256_cmpeq_epi64(info, _mm256_set1_epi64x(-1));
+        !_mm256_movemask_pd(_mm256_castsi256_pd(off)) as u8 & 0xf
+    }
+
+    /// The three source words of each of four lanes into its row (the fourth word 0).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn store_rows(rows: &mut [[u64; 4]; 4], w0: __m256i, w1: __m256i, w2: __m256i) {
+        let z = _mm256_setzero_si256();
+        let (t0, t1) = (_mm256_unpacklo_epi64(w0, w1), _mm256_unpackhi_epi64(w0, w1));
+        let (t2, t3) = (_mm256_unpacklo_epi64(w2, z), _mm256_unpackhi_epi64(w2, z));
+        let r = [
+            _mm256_permute2x128_si256::<0x20>(t0, t2),
+            _mm256_permute2x128_si256::<0x20>(t1, t3),
+            _mm256_permute2x128_si256::<0x31>(t0, t2),
+            _mm256_permute2x128_si256::<0x31>(t1, t3),
+        ];
+        for (row, r) in rows.iter_mut().zip(r) {
+            // SAFETY: a row is 32 bytes.
+            unsafe { _mm256_storeu_si256(row.as_mut_ptr().cast(), r) };
+        }
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn c(x: u64) -> __m256i {
+        _mm256_set1_epi64x(x as i64)
+    }
+
+    /// All ones in the lanes where `a < b` (unsigned).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn lt(a: __m256i, b: __m256i) -> __m256i {
+        let s = c(1 << 63);
+        _mm256_cmpgt_epi64(_mm256_xor_si256(b, s), _mm256_xor_si256(a, s))
+    }
+
+    /// `a` where `m` is all ones, else `b`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn sel(m: __m256i, a: __m256i, b: __m256i) -> __m256i {
+        _mm256_blendv_epi8(b, a, m)
+    }
+
+    /// `x >> S` for signed lanes above −2³⁰ · 2^S … (a bias makes them positive).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn sra<const S: i32>(x: __m256i) -> __m256i {
+        _mm256_sub_epi64(_mm256_srli_epi64::<S>(_mm256_add_epi64(x, c(1 << 40))), c(1 << (40 - S)))
+    }
+
+    /// As the AVX-512 path's `mul_wide`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn mul_wide(a: __m256i, b: __m256i) -> (__m256i, __m256i) {
+        let (a1, b1) = (_mm256_srli_epi64::<32>(a), _mm256_srli_epi64::<32>(b));
+        let p00 = _mm256_mul_epu32(a, b);
+        let p01 = _mm256_mul_epu32(a, b1);
+        let p10 = _mm256_mul_epu32(a1, b);
+        let p11 = _mm256_mul_epu32(a1, b1);
+        let m = c(0xffff_ffff);
+        let mut mid = _mm256_add_epi64(
+            _mm256_add_epi64(_mm256_srli_epi64::<32>(p00), _mm256_and_si256(p01, m)),
+            _mm256_and_si256(p10, m),
+        );
+        // SAFETY: an empty instruction template (see the AVX-512 path).
+        unsafe { std::arch::asm!("/* {0} */", inout(ymm_reg) mid, options(pure, nomem, nostack)) };
+        let hi = _mm256_add_epi64(
+            _mm256_add_epi64(p11, _mm256_srli_epi64::<32>(p01)),
+            _mm256_add_epi64(_mm256_srli_epi64::<32>(p10), _mm256_srli_epi64::<32>(mid)),
+        );
+        (hi, _mm256_blend_epi32::<0b0101_0101>(_mm256_slli_epi64::<32>(mid), p00))
+    }
+
+    /// As the AVX-512 path's `bcd8`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn bcd8(x: __m256i) -> __m256i {
+        let q = _mm256_srli_epi64::<40>(_mm256_mul_epu32(x, c(109_951_163)));
+        let y = _mm256_add_epi64(x, _mm256_mul_epu32(q, c((1 << 32) - 10_000)));
+        let q = _mm256_srli_epi32::<19>(_mm256_mullo_epi32(y, _mm256_set1_epi32(5243)));
+        let q = _mm256_and_si256(q, _mm256_set1_epi32(0x7f));
+        let y = _mm256_add_epi32(y, _mm256_mullo_epi32(q, _mm256_set1_epi32((1 << 16) - 100)));
+        let q = _mm256_srli_epi16::<10>(_mm256_mullo_epi16(y, _mm256_set1_epi16(103)));
+        let q = _mm256_and_si256(q, _mm256_set1_epi16(0xf));
+        let y = _mm256_add_epi16(y, _mm256_mullo_epi16(q, _mm256_set1_epi16((1 << 8) - 10)));
+        let swap = _mm256_set_epi64x(0x08090a0b0c0d0e0f, 0x0001020304050607, 0x08090a0b0c0d0e0f, 0x0001020304050607);
+        _mm256_shuffle_epi8(y, swap)
+    }
+
+    /// `x / 10⁹` and `x % 10⁹` per lane, for x < 2⁵⁷: a double estimate from x >> 5 (exact
+    /// below 2⁵², through the exponent bits), corrected by one.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn div_rem_1e9(x: __m256i) -> (__m256i, __m256i) {
+        const D: u64 = 1_000_000_000;
+        let two52 = c(0x4330_0000_0000_0000);
+        let f = _mm256_sub_pd(
+            _mm256_castsi256_pd(_mm256_or_si256(_mm256_srli_epi64::<5>(x), two52)),
+            _mm256_castsi256_pd(two52),
+        );
+        let t = _mm256_round_pd::<{ _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC }>(_mm256_mul_pd(f, _mm256_set1_pd(32e-9)));
+        let q = _mm256_xor_si256(_mm256_castpd_si256(_mm256_add_pd(t, _mm256_castsi256_pd(two52))), two52);
+        let r = _mm256_sub_epi64(x, _mm256_mul_epu32(q, c(D)));
+        let lo = _mm256_cmpgt_epi64(_mm256_setzero_si256(), r);
+        let hi = _mm256_cmpgt_epi64(r, c(D - 1));
+        let q = _mm256_sub_epi64(_mm256_add_epi64(q, lo), hi);
+        let r = _mm256_sub_epi64(_mm256_add_epi64(r, _mm256_and_si256(lo, c(D))), _mm256_and_si256(hi, c(D)));
+        (q, r)
+    }
+
+    /// The lanes of four values (their bits): the three source words of each (as on the
+    /// AVX-512 path) and its info: e + 5 (bits 0 … 7), whether the last digit is written (bit
+    /// 8) and whether the candidate has 16 digits (bit 9); `u64::MAX` for a lane off the path.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn lanes(bits: __m256i) -> (__m256i, __m256i, __m256i, __m256i) {
+        let ones = _mm256_set1_epi64x(-1);
+        let raw_exp = _mm256_srli_epi64::<52>(bits);
+        let frac = _mm256_and_si256(bits, c((1 << 52) - 1));
+        let cc = _mm256_or_si256(frac, c(1 << 52));
+        let bin_exp = _mm256_sub_epi64(raw_exp, c(1075));
+        let dec_exp = sra::<20>(_mm256_mul_epi32(bin_exp, c(315_653)));
+        let row = _mm256_sub_epi64(_mm256_setzero_si256(), dec_exp);
+        let in_table = lt(row, c(K_COUNT as u64));
+        let row = _mm256_and_si256(row, in_table);
+        // SAFETY: the rows are below K_COUNT (the others 0).
+        let [phi, plo] = POW10_WORDS.map(|t| unsafe { _mm256_i64gather_epi64::<8>(t.as_ptr().cast(), row) });
+        let neg = _mm256_sub_epi64(c(!0), dec_exp);
+        let shift = _mm256_add_epi64(_mm256_add_epi64(bin_exp, sra::<16>(_mm256_mul_epi32(neg, c(217_707)))), c(7));
+        let shift_ok = lt(_mm256_sub_epi64(shift, c(3)), c(5));
+        let shift = _mm256_and_si256(shift, c(7));
+        // (The `even` bit: see the AVX-512 path.)
+        let even = _mm256_andnot_si256(cc, c(1));
+        let y = _mm256_sllv_epi64(cc, shift);
+        let (p_hi, p_lo) = mul_wide(phi, y);
+        let (q_hi, _) = mul_wide(plo, y);
+        let lo = _mm256_add_epi64(p_lo, q_hi);
+        let hi = _mm256_sub_epi64(p_hi, lt(lo, p_lo));
+        let integral = _mm256_srli_epi64::<6>(hi);
+        let fractional = _mm256_or_si256(_mm256_slli_epi64::<58>(hi), _mm256_srli_epi64::<6>(lo));
+        let half_ulp = _mm256_add_epi64(_mm256_srlv_epi64(phi, _mm256_sub_epi64(c(7), shift)), even);
+        let round_up = lt(_mm256_add_epi64(fractional, half_ulp), fractional);
+        let round_down = lt(fractional, half_ulp);
+        let sig = _mm256_sub_epi64(integral, round_up);
+        let f8 = _mm256_slli_epi64::<3>(fractional);
+        let s = _mm256_add_epi64(f8, _mm256_slli_epi64::<1>(fractional));
+        let d_hi = _mm256_add_epi64(_mm256_srli_epi64::<61>(fractional), _mm256_srli_epi64::<63>(fractional));
+        let d_hi = _mm256_sub_epi64(d_hi, lt(s, f8));
+        let s2 = _mm256_add_epi64(s, c((1 << 63) + 6));
+        let digit = _mm256_sub_epi64(d_hi, lt(s2, s));
+        let digit = sel(_mm256_cmpeq_epi64(fractional, c(1 << 62)), c(2), digit);
+        let has_last = _mm256_andnot_si256(_mm256_or_si256(round_up, round_down), ones);
+        let extra = _mm256_andnot_si256(lt(sig, c(THRESHOLD)), ones);
+        let e5 = _mm256_sub_epi64(_mm256_add_epi64(dec_exp, c((15 - E_MIN) as u64)), extra);
+        let n = _mm256_add_epi64(
+            _mm256_add_epi64(_mm256_slli_epi64::<3>(sig), _mm256_slli_epi64::<1>(sig)),
+            _mm256_and_si256(has_last, digit),
+        );
+        let n17 = sel(extra, n, _mm256_add_epi64(_mm256_slli_epi64::<3>(n), _mm256_slli_epi64::<1>(n)));
+        let (a, b) = div_rem_1e9(n17);
+        let c8 = _mm256_srli_epi64::<35>(_mm256_mul_epu32(b, c(0xcccc_cccd)));
+        let d16 = _mm256_sub_epi64(b, _mm256_add_epi64(_mm256_slli_epi64::<3>(c8), _mm256_slli_epi64::<1>(c8)));
+        let ok = [
+            lt(_mm256_sub_epi64(raw_exp, c(1)), c(0x7fe)),
+            _mm256_andnot_si256(_mm256_cmpeq_epi64(frac, _mm256_setzero_si256()), ones),
+            in_table,
+            shift_ok,
+            lt(e5, c(E_COUNT as u64)),
+            lt(_mm256_sub_epi64(sig, c(THRESHOLD / 10)), c(THRESHOLD * 10 - THRESHOLD / 10)),
+            _mm256_or_si256(lt(digit, c(10)), _mm256_andnot_si256(has_last, ones)),
+        ]
+        .into_iter()
+        .fold(ones, |m, x| _mm256_and_si256(m, x));
+        let flags = _mm256_or_si256(_mm256_and_si256(has_last, c(1 << 8)), _mm256_and_si256(extra, c(1 << 9)));
+        let info = sel(ok, _mm256_or_si256(e5, flags), ones);
+        let zeros = c(0x3030_3030_3030_3030);
+        let w2 = _mm256_or_si256(_mm256_add_epi64(d16, c(0x30)), c(0x2c2e_3000));
+        (_mm256_add_epi64(bcd8(a), zeros), _mm256_add_epi64(bcd8(c8), zeros), w2, info)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     /// The paths this CPU runs.
     fn paths() -> Vec<Path> {
-        [Path::Scalar, Path::Avx512].into_iter().filter(|p| p.is_supported()).collect()
+        [Path::Scalar, Path::Avx2, Path::Avx512].into_iter().filter(|p| p.is_supported()).collect()
     }
 
     /// Asserts that every path writes `vals` as zmij does value by value, in calls of 1 … 41
@@ -596,23 +878,29 @@ mod tests {
     /// only check the fallback).
     #[test]
     fn the_vector_path_takes_the_values_zmij_writes_without_an_exponent() {
-        if !Path::Avx512.is_supported() {
-            return;
-        }
         let mut w = words(0x2545_f491_4f6c_dd1d);
         let mut vals = edges();
         vals.extend((0..100_000).map(|_| 10f64.powf(-7.0 + 25.0 * (w() >> 11) as f64 / 2f64.powi(53))));
         vals.extend((0..100_000).map(|_| (w() % 100_000) as f64 * 10f64.powi((w() % 26) as i32 - 9)));
+        let named = |v: f64| {
+            let mut t = String::new();
+            push_one(&mut t, v);
+            v > 0.0 && v.is_normal() && v.to_bits() & ((1 << 52) - 1) != 0 && !t.contains('e')
+        };
         let mut taken = 0;
         for block in vals.chunks_exact(8) {
-            // SAFETY: the CPU has AVX-512 (path).
-            let mask = unsafe { avx512::on_path(block.try_into().unwrap()) };
+            let masks = [
+                // SAFETY: each only when the CPU has its path.
+                Path::Avx512.is_supported().then(|| unsafe { avx512::on_path(block.try_into().unwrap()) }),
+                Path::Avx2.is_supported().then(|| unsafe {
+                    avx2::on_path(block[..4].try_into().unwrap()) | avx2::on_path(block[4..].try_into().unwrap()) << 4
+                }),
+            ];
             for (i, &v) in block.iter().enumerate() {
-                let mut t = String::new();
-                push_one(&mut t, v);
-                let named = v > 0.0 && v.is_normal() && v.to_bits() & ((1 << 52) - 1) != 0 && !t.contains('e');
-                assert_eq!(mask >> i & 1 == 1, named, "{t}");
-                taken += named as usize;
+                for mask in masks.iter().flatten() {
+                    assert_eq!(mask >> i & 1 == 1, named(v), "{v:e}");
+                }
+                taken += named(v) as usize;
             }
         }
         assert!(taken > 150_000, "{taken}");
@@ -673,10 +961,10 @@ mod tests {
     #[test]
     fn the_kernel_choice_picks_the_path() {
         use crate::response::simd::with_kernel;
+        let widest = |of: &[Path]| of.iter().copied().find(|p| p.is_supported()).unwrap();
         assert_eq!(with_kernel(Kernel::Baseline, path).1, Path::Scalar);
-        assert_eq!(with_kernel(Kernel::Avx2, path).1, Path::Scalar);
-        let want = if Path::Avx512.is_supported() { Path::Avx512 } else { Path::Scalar };
-        assert_eq!(with_kernel(Kernel::Avx512, path).1, want);
+        assert_eq!(with_kernel(Kernel::Avx2, path).1, widest(&[Path::Avx2, Path::Scalar]));
+        assert_eq!(with_kernel(Kernel::Avx512, path).1, widest(&[Path::Avx512, Path::Avx2, Path::Scalar]));
     }
 
     #[test]
