@@ -652,7 +652,7 @@ mod avx2 {
         _mm256_blendv_epi8(b, a, m)
     }
 
-    /// `x >> S` for signed lanes above −2³⁰ · 2^S … (a bias makes them positive).
+    /// `x >> S` (arithmetic) for lanes from −2⁴⁰ on: a bias of 2⁴⁰ makes them non-negative.
     #[inline]
     #[target_feature(enable = "avx2")]
     fn sra<const S: i32>(x: __m256i) -> __m256i {
