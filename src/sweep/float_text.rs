@@ -238,7 +238,7 @@ static LAYOUT_LEN: [u8; E_COUNT * 17] = {
 
 #[cfg(target_arch = "x86_64")]
 mod avx512 {
-    use super::{E_COUNT, E_MIN, K_COUNT, LAYOUT, LAYOUT_LEN, POW10_WORDS, THRESHOLD};
+    use super::{E_COUNT, E_MIN, K_COUNT, POW10_WORDS, THRESHOLD};
     use std::arch::x86_64::*;
 
     /// [`super::push_each_on`] eight values at a time.
@@ -247,16 +247,11 @@ mod avx512 {
     /// The CPU must support AVX-512 F, BW, DQ and CD, and AVX2.
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512cd,avx2")]
     pub(super) unsafe fn push_each(out: &mut String, vals: &[f64], insert: Option<(usize, &str)>) {
-        const GROUP: usize = 32;
-        let (insert_at, text) = insert.unwrap_or((usize::MAX, ""));
-        let mut rows = [[0u64; 4]; GROUP];
-        let mut info = [0u64; GROUP];
-        for (g, group) in vals.chunks(GROUP).enumerate() {
-            // All lanes of the group first, then their text: the blocks' lane computations
-            // are independent, so the core overlaps them.
+        use super::avx2::{push_groups, GROUP};
+        let fill = |group: &[f64], rows: &mut [[u64; 4]; GROUP], info: &mut [u64; GROUP]| {
             for (j, block) in group.chunks(8).enumerate() {
                 // SAFETY: the load reads the block's values only (the mask); the stores
-                // write rows and info of the block's eight lanes (the group holds them).
+                // write rows and infos of the block's eight lanes (the group holds them).
                 unsafe {
                     let mask = ((1u32 << block.len()) - 1) as u8;
                     let bits = _mm512_maskz_loadu_epi64(mask, block.as_ptr().cast());
@@ -265,67 +260,9 @@ mod avx512 {
                     _mm512_storeu_si512(info[8 * j..].as_mut_ptr().cast(), inf);
                 }
             }
-            // SAFETY: every byte written is ASCII or `text`, so `out` stays UTF-8; each value
-            // writes 32 bytes into the capacity reserved for it and advances by its text's
-            // length, the inserted text its length and comma.
-            unsafe {
-                let v = out.as_mut_vec();
-                v.reserve(group.len() * 32 + text.len() + 1);
-                let mut at = v.len();
-                let base = v.as_mut_ptr();
-                let first = g * GROUP;
-                for (i, &x) in group.iter().enumerate() {
-                    if first + i == insert_at {
-                        at += write_text(base.add(at), text);
-                    }
-                    let dst = base.add(at);
-                    let k = info[i] as usize;
-                    if k < LAYOUT.len() {
-                        _mm256_storeu_si256(dst.cast(), permute(&LAYOUT[k], &rows[i]));
-                        at += LAYOUT_LEN[k] as usize;
-                    } else {
-                        let (t, len) = super::write_one(x);
-                        std::ptr::copy_nonoverlapping(t.as_ptr(), dst, 32);
-                        at += len;
-                    }
-                }
-                v.set_len(at);
-            }
-        }
-        if insert_at == vals.len() {
-            out.push(',');
-            out.push_str(text);
-        }
-    }
-
-    /// The bytes of `row` at the 32 indices of `ctrl` (each below 32): each index's low four bits
-    /// pick from the row's first 16 bytes and from its last 16 (both in each half), and bit 4
-    /// chooses. (With VBMI this is one byte permute, but the two shuffles were as fast.)
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    pub(super) fn permute(ctrl: &[u8; 32], row: &[u64; 4]) -> __m256i {
-        // SAFETY: both are 32 bytes.
-        unsafe {
-            let c = _mm256_loadu_si256(ctrl.as_ptr().cast());
-            let lo = _mm256_broadcastsi128_si256(_mm_loadu_si128(row.as_ptr().cast()));
-            let hi = _mm256_broadcastsi128_si256(_mm_loadu_si128(row[2..].as_ptr().cast()));
-            let high = _mm256_cmpgt_epi8(c, _mm256_set1_epi8(15));
-            _mm256_blendv_epi8(_mm256_shuffle_epi8(lo, c), _mm256_shuffle_epi8(hi, c), high)
-        }
-    }
-
-    /// Writes `,` and `text` at `dst`; returns their length.
-    ///
-    /// # Safety
-    /// `dst` must have room for them.
-    #[inline]
-    pub(super) unsafe fn write_text(dst: *mut u8, text: &str) -> usize {
-        // SAFETY: as the caller promises.
-        unsafe {
-            *dst = b',';
-            std::ptr::copy_nonoverlapping(text.as_ptr(), dst.add(1), text.len());
-        }
-        text.len() + 1
+        };
+        // SAFETY: the CPU has AVX2 (the caller's promise).
+        unsafe { push_groups(out, vals, insert, fill) }
     }
 
     /// Which of eight values take this path (bit i for value i), for the tests.
@@ -337,7 +274,7 @@ mod avx512 {
     pub(super) unsafe fn on_path(vals: &[f64; 8]) -> u8 {
         // SAFETY: eight values are read.
         let (_, _, _, index) = lanes(unsafe { _mm512_loadu_si512(vals.as_ptr().cast()) });
-        _mm512_cmplt_epu64_mask(index, c(LAYOUT.len() as u64))
+        !_mm512_cmpeq_epu64_mask(index, c(!0))
     }
 
     /// The three source words of each lane into its row (the fourth word unused).
@@ -429,10 +366,9 @@ mod avx512 {
         (q, r)
     }
 
-    /// The lanes of eight values (their bits): the three source words of each (the ASCII
-    /// digits 0 … 7, 8 … 15, and digit 16 with `0`, `.`, `,`) and its layout index in
-    /// [`LAYOUT`] (`u64::MAX` for a lane off this path). The steps of zmij's `to_decimal` for
-    /// a regular double and of its `write`, branch-free.
+    /// The lanes of eight values (their bits): the three source words and the layout index of
+    /// each (as [`super::avx2::push_groups`] takes them). The steps of zmij's `to_decimal` for a
+    /// regular double and of its `write`, branch-free.
     #[inline]
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512cd")]
     fn lanes(bits: __m512i) -> (__m512i, __m512i, __m512i, __m512i) {
@@ -527,7 +463,8 @@ mod avx2 {
     //! [`super::push_each_on`] four values at a time with AVX2: the AVX-512 path's operations,
     //! with what AVX2 lacks built from what it has (unsigned 64-bit compares from signed ones,
     //! arithmetic shifts from a bias, the double estimate of a quotient from the exponent
-    //! bits) and the significant-digit count taken per value.
+    //! bits; the significant-digit count per value), and the driver both paths share
+    //! (`push_groups`).
     use super::{E_COUNT, E_MIN, K_COUNT, LAYOUT, LAYOUT_LEN, POW10_WORDS, THRESHOLD};
     use std::arch::x86_64::*;
 
@@ -537,12 +474,7 @@ mod avx2 {
     /// The CPU must support AVX2.
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn push_each(out: &mut String, vals: &[f64], insert: Option<(usize, &str)>) {
-        const GROUP: usize = 32;
-        let (insert_at, text) = insert.unwrap_or((usize::MAX, ""));
-        let mut rows = [[0u64; 4]; GROUP];
-        let mut info = [0u64; GROUP];
-        for (g, group) in vals.chunks(GROUP).enumerate() {
-            // All lanes of the group first, then their text (as on the AVX-512 path).
+        let fill = |group: &[f64], rows: &mut [[u64; 4]; GROUP], info: &mut [u64; GROUP]| {
             for (j, block) in group.chunks(4).enumerate() {
                 let mut bits = [0u64; 4];
                 for (b, v) in bits.iter_mut().zip(block) {
@@ -556,7 +488,62 @@ mod avx2 {
                     _mm256_storeu_si256(info[4 * j..].as_mut_ptr().cast(), inf);
                 }
             }
-            // SAFETY: as on the AVX-512 path.
+            for (f, row) in info.iter_mut().zip(rows.iter()).take(group.len()) {
+                *f = layout_index(*f, row);
+            }
+        };
+        // SAFETY: the CPU has AVX2 (the caller's promise).
+        unsafe { push_groups(out, vals, insert, fill) }
+    }
+
+    /// The layout index of a value from its lane's info (e + 5 in bits 0 … 7, whether the last
+    /// digit is written in bit 8, whether the candidate has 16 digits in bit 9; `u64::MAX` off
+    /// the path) and its row: the significant digits are 16 or 17 with the last digit, else up
+    /// to the last non-zero one (digits 16, then 15 … 8, then 7 … 0).
+    #[inline]
+    fn layout_index(info: u64, row: &[u64; 4]) -> u64 {
+        if info == u64::MAX {
+            return info;
+        }
+        let [w0, w1, w2, _] = row.map(|w| w ^ 0x3030_3030_3030_3030);
+        let tz = if w2 & 0xff != 0 {
+            0
+        } else if w1 != 0 {
+            1 + w1.leading_zeros() / 8
+        } else {
+            9 + w0.leading_zeros() / 8
+        };
+        let l = if info >> 8 & 1 == 1 { 16 + (info >> 9 & 1) as u32 } else { 17 - tz };
+        (info & 0xff) * 17 + l as u64 - 1
+    }
+
+    /// Values per group: their lanes are computed first, then their text.
+    pub(super) const GROUP: usize = 32;
+
+    /// What both vector paths share: `vals` in groups, `fill` giving each group's rows (the
+    /// source words of each value: the ASCII digits 0 … 7, 8 … 15, and digit 16 with `0`, `.`,
+    /// `,`) and layout indices in [`LAYOUT`] (`u64::MAX` for a value off the path), then each
+    /// value's text from its row and layout, or from zmij. The lane computations of a group are
+    /// independent, so the core overlaps them.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn push_groups(
+        out: &mut String,
+        vals: &[f64],
+        insert: Option<(usize, &str)>,
+        mut fill: impl FnMut(&[f64], &mut [[u64; 4]; GROUP], &mut [u64; GROUP]),
+    ) {
+        let (insert_at, text) = insert.unwrap_or((usize::MAX, ""));
+        let mut rows = [[0u64; 4]; GROUP];
+        let mut info = [0u64; GROUP];
+        for (g, group) in vals.chunks(GROUP).enumerate() {
+            fill(group, &mut rows, &mut info);
+            // SAFETY: every byte written is ASCII or `text`, so `out` stays UTF-8; each value
+            // writes 32 bytes into the capacity reserved for it and advances by its text's
+            // length, the inserted text its length and comma.
             unsafe {
                 let v = out.as_mut_vec();
                 v.reserve(group.len() * 32 + text.len() + 1);
@@ -565,24 +552,12 @@ mod avx2 {
                 let first = g * GROUP;
                 for (i, &x) in group.iter().enumerate() {
                     if first + i == insert_at {
-                        at += super::avx512::write_text(base.add(at), text);
+                        at += write_text(base.add(at), text);
                     }
                     let dst = base.add(at);
-                    let f = info[i];
-                    if f != u64::MAX {
-                        // The significant digits: 16 or 17 with the last digit, else up to the
-                        // last non-zero one (digits 16, then 15 … 8, then 7 … 0).
-                        let [w0, w1, w2, _] = rows[i].map(|w| w ^ 0x3030_3030_3030_3030);
-                        let tz = if w2 & 0xff != 0 {
-                            0
-                        } else if w1 != 0 {
-                            1 + w1.leading_zeros() / 8
-                        } else {
-                            9 + w0.leading_zeros() / 8
-                        };
-                        let l = if f >> 8 & 1 == 1 { 16 + (f >> 9 & 1) as u32 } else { 17 - tz };
-                        let k = (f & 0xff) as usize * 17 + l as usize - 1;
-                        _mm256_storeu_si256(dst.cast(), super::avx512::permute(&LAYOUT[k], &rows[i]));
+                    let k = info[i] as usize;
+                    if k < LAYOUT.len() {
+                        _mm256_storeu_si256(dst.cast(), permute(&LAYOUT[k], &rows[i]));
                         at += LAYOUT_LEN[k] as usize;
                     } else {
                         let (t, len) = super::write_one(x);
@@ -597,6 +572,36 @@ mod avx2 {
             out.push(',');
             out.push_str(text);
         }
+    }
+
+    /// The bytes of `row` at the 32 indices of `ctrl` (each below 32): each index's low four bits
+    /// pick from the row's first 16 bytes and from its last 16 (both in each half), and bit 4
+    /// chooses. (With VBMI this is one byte permute, but the two shuffles were as fast.)
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn permute(ctrl: &[u8; 32], row: &[u64; 4]) -> __m256i {
+        // SAFETY: both are 32 bytes.
+        unsafe {
+            let c = _mm256_loadu_si256(ctrl.as_ptr().cast());
+            let lo = _mm256_broadcastsi128_si256(_mm_loadu_si128(row.as_ptr().cast()));
+            let hi = _mm256_broadcastsi128_si256(_mm_loadu_si128(row[2..].as_ptr().cast()));
+            let high = _mm256_cmpgt_epi8(c, _mm256_set1_epi8(15));
+            _mm256_blendv_epi8(_mm256_shuffle_epi8(lo, c), _mm256_shuffle_epi8(hi, c), high)
+        }
+    }
+
+    /// Writes `,` and `text` at `dst`; returns their length.
+    ///
+    /// # Safety
+    /// `dst` must have room for them.
+    #[inline]
+    unsafe fn write_text(dst: *mut u8, text: &str) -> usize {
+        // SAFETY: as the caller promises.
+        unsafe {
+            *dst = b',';
+            std::ptr::copy_nonoverlapping(text.as_ptr(), dst.add(1), text.len());
+        }
+        text.len() + 1
     }
 
     /// Which of four values take this path (bit i for value i), for the tests.
